@@ -1,0 +1,34 @@
+//! The library's error type: one enum, one variant per thing a caller can check.
+
+use std::path::PathBuf;
+
+/// Result with the crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything kinatlas can refuse, each variant saying what to check.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A task file could not be read or parsed: check the named file and line.
+    #[error("{file}{}: {problem}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    Input {
+        /// The file (or `-` for standard input).
+        file: PathBuf,
+        /// 1-based line number, when the problem is on one line.
+        line: Option<usize>,
+        /// What is wrong, in words a user can act on.
+        problem: String,
+    },
+    /// The data is well-formed but geometrically degenerate (all points equal, a curve of
+    /// zero length, a motion that does not move): there is no shape to describe.
+    #[error("degenerate input: {0}")]
+    Degenerate(String),
+    /// A mechanism's dimensions are invalid (non-positive or non-finite lengths).
+    #[error("invalid mechanism: {0}")]
+    InvalidMechanism(String),
+    /// An option is out of its documented range.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// An I/O failure outside parsing.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}

@@ -1,0 +1,7 @@
+//! kinatlas (crate docs written below).
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod geom;
+
+pub use error::{Error, Result};
