@@ -1,0 +1,391 @@
+//! Task files (DESIGN input contract): CSV with an optional header — `x,y` for a path,
+//! `x,y,theta` (or `theta_deg`) for a motion — or JSON `{"points": [[x, y], ...]}` /
+//! `{"poses": [[x, y, theta], ...]}`. Every problem is reported with the file and line.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::geom::{Point, Pose};
+
+/// Fewest points a path file may hold.
+pub const MIN_PATH_POINTS: usize = 5;
+/// Fewest poses a motion file may hold.
+pub const MIN_MOTION_POSES: usize = 3;
+
+fn error(file: &Path, line: Option<usize>, problem: impl Into<String>) -> Error {
+    Error::Input {
+        file: file.to_path_buf(),
+        line,
+        problem: problem.into(),
+    }
+}
+
+fn read_text(file: &Path) -> Result<String> {
+    let mut text = String::new();
+    let read = if file == Path::new("-") {
+        std::io::stdin().read_to_string(&mut text).map(|_| ())
+    } else {
+        std::fs::File::open(file).and_then(|mut f| f.read_to_string(&mut text).map(|_| ()))
+    };
+    read.map_err(|e| error(file, None, format!("cannot read: {e}")))?;
+    Ok(text)
+}
+
+/// Reads a path (ordered points) from a CSV or JSON file (`-` reads standard input).
+pub fn read_path(file: &Path) -> Result<Vec<Point>> {
+    parse_path(&read_text(file)?, file)
+}
+
+/// Reads a motion (ordered poses) from a CSV or JSON file (`-` reads standard input).
+pub fn read_poses(file: &Path) -> Result<Vec<Pose>> {
+    parse_poses(&read_text(file)?, file)
+}
+
+/// Parses a path; `file` names the source in errors.
+pub fn parse_path(text: &str, file: &Path) -> Result<Vec<Point>> {
+    let rows = parse_rows(text, file, Kind::Path)?;
+    let points: Vec<Point> = rows
+        .iter()
+        .map(|r| Point::new(r.values[0], r.values[1]))
+        .collect();
+    if points.len() < MIN_PATH_POINTS {
+        return Err(error(
+            file,
+            None,
+            format!(
+                "a path needs at least {MIN_PATH_POINTS} points, found {}",
+                points.len()
+            ),
+        ));
+    }
+    let scale = points
+        .iter()
+        .map(|p| p.x.abs().max(p.y.abs()))
+        .fold(0.0, f64::max);
+    if points
+        .iter()
+        .all(|p| (p - points[0]).norm() <= 1e-12 * scale.max(f64::MIN_POSITIVE))
+    {
+        return Err(error(
+            file,
+            None,
+            "all points are equal: there is no path to match",
+        ));
+    }
+    Ok(points)
+}
+
+/// Parses a motion; `file` names the source in errors.
+pub fn parse_poses(text: &str, file: &Path) -> Result<Vec<Pose>> {
+    let rows = parse_rows(text, file, Kind::Motion)?;
+    let poses: Vec<Pose> = rows
+        .iter()
+        .map(|r| Pose::new(r.values[0], r.values[1], r.values[2]))
+        .collect();
+    if poses.len() < MIN_MOTION_POSES {
+        return Err(error(
+            file,
+            None,
+            format!(
+                "a motion needs at least {MIN_MOTION_POSES} poses, found {}",
+                poses.len()
+            ),
+        ));
+    }
+    let first = poses[0];
+    let scale = poses
+        .iter()
+        .map(|p| p.x.abs().max(p.y.abs()))
+        .fold(0.0, f64::max);
+    let still = poses.iter().all(|p| {
+        (p.x - first.x).hypot(p.y - first.y) <= 1e-12 * scale.max(f64::MIN_POSITIVE)
+            && (p.theta - first.theta).abs() <= 1e-12
+    });
+    if still {
+        return Err(error(
+            file,
+            None,
+            "the motion neither rotates nor translates: every pose is the same",
+        ));
+    }
+    Ok(poses)
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Path,
+    Motion,
+}
+
+struct Row {
+    values: Vec<f64>,
+}
+
+fn parse_rows(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
+    if text.trim_start().starts_with('{') {
+        parse_json(text, file, kind)
+    } else {
+        parse_csv(text, file, kind)
+    }
+}
+
+fn parse_json(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
+    let (key, width) = match kind {
+        Kind::Path => ("points", 2),
+        Kind::Motion => ("poses", 3),
+    };
+    let doc: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| error(file, Some(e.line()), format!("invalid JSON: {e}")))?;
+    let items = doc.get(key).and_then(|v| v.as_array()).ok_or_else(|| {
+        error(
+            file,
+            None,
+            format!(
+                "expected a JSON object with an array \"{key}\" of [{}]",
+                columns(kind).join(", ")
+            ),
+        )
+    })?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let values: Option<Vec<f64>> = item
+                .as_array()
+                .filter(|a| a.len() == width)
+                .and_then(|a| a.iter().map(|v| v.as_f64()).collect());
+            let values = values.ok_or_else(|| {
+                error(
+                    file,
+                    None,
+                    format!(
+                        "{key}[{i}] must be [{}] of numbers",
+                        columns(kind).join(", ")
+                    ),
+                )
+            })?;
+            check_finite(&values, kind, file, None, &format!("{key}[{i}]"))?;
+            Ok(Row { values })
+        })
+        .collect()
+}
+
+fn columns(kind: Kind) -> &'static [&'static str] {
+    match kind {
+        Kind::Path => &["x", "y"],
+        Kind::Motion => &["x", "y", "theta"],
+    }
+}
+
+fn check_finite(
+    values: &[f64],
+    kind: Kind,
+    file: &Path,
+    line: Option<usize>,
+    at: &str,
+) -> Result<()> {
+    for (v, name) in values.iter().zip(columns(kind)) {
+        if !v.is_finite() {
+            return Err(error(
+                file,
+                line,
+                format!("{at}{name} is {v}: coordinates must be finite numbers"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut layout: Option<(Vec<usize>, f64)> = None; // column indexes, angle factor
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            error(file, line, format!("unreadable CSV: {e}"))
+        })?;
+        let line = record.position().map(|p| p.line() as usize);
+        if record.iter().all(|f| f.is_empty()) {
+            continue;
+        }
+        if layout.is_none() {
+            let is_header = record.iter().any(|f| f.parse::<f64>().is_err());
+            if is_header {
+                layout = Some(header_layout(&record, kind, file, line)?);
+                continue;
+            }
+            let want = columns(kind).len();
+            if record.len() != want {
+                let hint = match kind {
+                    Kind::Path => "a path has columns x,y",
+                    Kind::Motion => "a motion has columns x,y,theta (radians; a header `x,y,theta_deg` means degrees)",
+                };
+                return Err(error(
+                    file,
+                    line,
+                    format!("expected {want} columns, found {}: {hint}", record.len()),
+                ));
+            }
+            layout = Some(((0..want).collect(), 1.0));
+        }
+        let (indexes, angle_factor) = layout.as_ref().expect("layout set above");
+        let mut values = Vec::with_capacity(indexes.len());
+        for (&i, name) in indexes.iter().zip(columns(kind)) {
+            let field = record.get(i).unwrap_or("");
+            let v: f64 = field.parse().map_err(|_| {
+                if field.is_empty() {
+                    error(file, line, format!("column {name} is missing"))
+                } else {
+                    error(
+                        file,
+                        line,
+                        format!("column {name}: `{field}` is not a number"),
+                    )
+                }
+            })?;
+            values.push(v);
+        }
+        if kind == Kind::Motion {
+            values[2] *= angle_factor;
+        }
+        check_finite(&values, kind, file, line, "")?;
+        rows.push(Row { values });
+    }
+    Ok(rows)
+}
+
+/// Column positions and the angle unit from a header row.
+fn header_layout(
+    record: &csv::StringRecord,
+    kind: Kind,
+    file: &Path,
+    line: Option<usize>,
+) -> Result<(Vec<usize>, f64)> {
+    let names: Vec<String> = record.iter().map(|f| f.to_ascii_lowercase()).collect();
+    let find = |name: &str| names.iter().position(|n| n == name);
+    let mut indexes = Vec::new();
+    let mut factor = 1.0;
+    for &name in columns(kind) {
+        let found = if name == "theta" {
+            match (find("theta"), find("theta_deg")) {
+                (Some(i), _) => Some(i),
+                (None, Some(i)) => {
+                    factor = std::f64::consts::PI / 180.0;
+                    Some(i)
+                }
+                _ => None,
+            }
+        } else {
+            find(name)
+        };
+        let i = found.ok_or_else(|| {
+            let want = match kind {
+                Kind::Path => "x,y".to_string(),
+                Kind::Motion => "x,y,theta or x,y,theta_deg".to_string(),
+            };
+            error(
+                file,
+                line,
+                format!(
+                    "the header `{}` has no column `{name}` (expected {want})",
+                    names.join(",")
+                ),
+            )
+        })?;
+        indexes.push(i);
+    }
+    Ok((indexes, factor))
+}
+
+/// The name used for standard input in messages.
+pub fn display_name(file: &Path) -> PathBuf {
+    if file == Path::new("-") {
+        PathBuf::from("<stdin>")
+    } else {
+        file.to_path_buf()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(text: &str) -> Result<Vec<Point>> {
+        parse_path(text, Path::new("task.csv"))
+    }
+
+    fn message(r: Result<impl std::fmt::Debug>) -> String {
+        r.unwrap_err().to_string()
+    }
+
+    #[test]
+    fn csv_with_and_without_header() {
+        let with = path("x,y\n0,0\n1,0\n1,1\n0,1\n0.5,1.5\n").unwrap();
+        let without = path("# a square\n0,0\n1,0\n\n1,1\n0,1\n0.5,1.5\n").unwrap();
+        assert_eq!(with, without);
+        let swapped = path("y,x\n0,0\n0,1\n1,1\n1,0\n1.5,0.5\n").unwrap();
+        assert_eq!(swapped, with);
+    }
+
+    #[test]
+    fn motion_in_degrees_and_json() {
+        let text =
+            "x,y,theta_deg,u\n2.0448,-0.1940,0,0.0\n1.9067,1.5029,30,0.2\n-0.8894,3.4852,-15,0.5\n";
+        let poses = parse_poses(text, Path::new("m.csv")).unwrap();
+        assert!((poses[1].theta - std::f64::consts::PI / 6.0).abs() < 1e-15);
+        let json = r#"{"poses": [[0, 0, 0], [1, 0, 0.1], [2, 0, 0.2]]}"#;
+        assert_eq!(
+            parse_poses(json, Path::new("m.json")).unwrap()[2].theta,
+            0.2
+        );
+        let json = r#"{"points": [[0, 0], [1, 0], [1, 1], [0, 1], [0, 2]]}"#;
+        assert_eq!(path(json).unwrap().len(), 5);
+    }
+
+    #[test]
+    fn bad_input_names_file_line_and_problem() {
+        let m = message(path("x,y\n0,0\n1,NaN\n1,1\n0,1\n2,2\n"));
+        assert!(m.contains("task.csv, line 3") && m.contains("NaN"), "{m}");
+        let m = message(path("0,0\n1,inf\n1,1\n0,1\n2,2\n"));
+        assert!(m.contains("line 2") && m.contains("finite"), "{m}");
+        let m = message(path("0,0\n1,0\n"));
+        assert!(m.contains("at least 5 points"), "{m}");
+        let m = message(path("1,1\n1,1\n1,1\n1,1\n1,1\n"));
+        assert!(m.contains("all points are equal"), "{m}");
+        let m = message(path("0,0,0\n1,0,0\n1,1,0\n0,1,0\n2,2,0\n"));
+        assert!(
+            m.contains("line 1") && m.contains("expected 2 columns, found 3"),
+            "{m}"
+        );
+        let m = message(path("a,b\n0,0\n"));
+        assert!(m.contains("no column `x`"), "{m}");
+        let m = message(path("x,y\n0,0\n1,zero\n"));
+        assert!(
+            m.contains("line 3") && m.contains("`zero` is not a number"),
+            "{m}"
+        );
+        let m = message(path("x,y\n0,0\n1\n"));
+        assert!(
+            m.contains("line 3") && m.contains("column y is missing"),
+            "{m}"
+        );
+        let m = message(path(r#"{"points": [[0, 0], [1]]}"#));
+        assert!(m.contains("points[1]"), "{m}");
+        let m = message(path("{\"points\": [[0, 0],\n [1, 2"));
+        assert!(m.contains("invalid JSON") && m.contains("line 2"), "{m}");
+        let m = message(parse_poses("0,0,0\n0,0,0\n0,0,0\n", Path::new("m.csv")));
+        assert!(m.contains("neither rotates nor translates"), "{m}");
+        let m = message(read_path(Path::new("/nonexistent/task.csv")));
+        assert!(
+            m.contains("/nonexistent/task.csv") && m.contains("cannot read"),
+            "{m}"
+        );
+    }
+}
