@@ -3,6 +3,7 @@
 
 pub mod align;
 pub mod curve;
+pub mod describe;
 pub mod descriptor;
 pub mod error;
 pub mod fourier;
