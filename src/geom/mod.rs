@@ -2,8 +2,10 @@
 //! and lines (reference chapters 2, 7.1–7.3, 10.1–10.2).
 
 mod pose;
+mod quaternion;
 
 pub use pose::Pose;
+pub use quaternion::PlanarQuaternion;
 
 use num_complex::Complex64;
 
