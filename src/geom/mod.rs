@@ -1,9 +1,13 @@
 //! Planar geometry: points, poses (displacements), planar quaternions, equiform transforms
 //! and lines (reference chapters 2, 7.1–7.3, 10.1–10.2).
 
+mod equiform;
+mod line;
 mod pose;
 mod quaternion;
 
+pub use equiform::Equiform;
+pub use line::Line;
 pub use pose::Pose;
 pub use quaternion::PlanarQuaternion;
 
