@@ -3,5 +3,6 @@
 
 pub mod error;
 pub mod geom;
+pub mod motion;
 
 pub use error::{Error, Result};
