@@ -1,7 +1,10 @@
 //! Rigid-body motions: ordered pose sequences and B-spline motions in planar-quaternion
 //! space (chapters 2.4, 7.1, 10.1), with point trajectories and line envelopes.
 
+mod bspline;
 mod envelope;
+
+pub use bspline::BSplineMotion;
 
 use nalgebra::Vector3;
 
@@ -82,7 +85,8 @@ impl Motion {
     /// second-order one-sided differences at the ends of an open one. For a smooth motion
     /// sampled evenly in a parameter this is second-order accurate in the step, and exact
     /// when the line's angle changes uniformly and its coordinates are trigonometric in it;
-    /// the envelope point is independent of the parametrization otherwise.
+    /// the envelope point is independent of the parametrization otherwise. For a
+    /// [`BSplineMotion`] prefer [`BSplineMotion::envelope`], which is analytic.
     ///
     /// `None` at poses where the line does not turn: there the contact point is at infinity
     /// (the angular rate changes sign there, as at an extreme of `theta`).
