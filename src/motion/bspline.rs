@@ -1,6 +1,6 @@
 //! Uniform rational cubic B-spline motions in planar-quaternion space (eq. 2.14).
 
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, Vector3};
 
 use super::{angle_difference, envelope, Motion};
 use crate::geom::{Line, PlanarQuaternion, Point, Pose};
@@ -54,6 +54,45 @@ impl BSplineMotion {
         } else {
             1.0
         };
+        Self::periodic_from(zs, wrap_sign)
+    }
+
+    /// The periodic spline that passes through `poses` at the knots, `evaluate(i) = poses[i]`
+    /// (as displacements): the control quaternions solve the cyclic system
+    /// `(Z_{i-1} + 4 Z_i + Z_{i+1}) / 6 = Q_i` for the sign-consistent unit quaternions
+    /// `Q_i` of the poses, with the same wrap sign. The system is strictly diagonally
+    /// dominant, hence always solvable. Errors as [`periodic`](Self::periodic).
+    pub fn periodic_interpolating(poses: &[Pose]) -> Result<Self> {
+        let qs = consistent_controls(poses, 3, "periodic")?;
+        let n = qs.len();
+        let wrap_sign = if qs[n - 1].rotation_dot(&qs[0]) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DMatrix::<f64>::zeros(n, 4);
+        for (i, q) in qs.iter().enumerate() {
+            a[(i, i)] = 4.0 / 6.0;
+            a[(i, (i + n - 1) % n)] = if i == 0 { wrap_sign } else { 1.0 } / 6.0;
+            a[(i, (i + 1) % n)] = if i == n - 1 { wrap_sign } else { 1.0 } / 6.0;
+            for (j, v) in [q.z1, q.z2, q.z3, q.z4].into_iter().enumerate() {
+                b[(i, j)] = v;
+            }
+        }
+        let x = a.lu().solve(&b).ok_or_else(|| {
+            Error::Degenerate("the interpolation system for the poses is singular".into())
+        })?;
+        let zs = (0..n)
+            .map(|i| PlanarQuaternion::new(x[(i, 0)], x[(i, 1)], x[(i, 2)], x[(i, 3)]))
+            .collect();
+        Self::periodic_from(zs, wrap_sign)
+    }
+
+    /// The periodic spline of sign-consistent control quaternions `zs` wrapping with
+    /// `Z_{i+n} = wrap_sign Z_i`.
+    fn periodic_from(zs: Vec<PlanarQuaternion>, wrap_sign: f64) -> Result<Self> {
+        let n = zs.len();
         // Z_{-1}, Z_0, …, Z_{n-1}, Z_n, Z_{n+1}; knots t_k = k - 3 so that the span
         // [i, i+1) uses Z_{i-1}..Z_{i+2}.
         let mut points = Vec::with_capacity(n + 3);
@@ -120,7 +159,8 @@ impl BSplineMotion {
         })
     }
 
-    /// The sign-consistent control quaternions (unit, one per control position).
+    /// The sign-consistent control quaternions, one per control position (unit, except for
+    /// [`periodic_interpolating`](Self::periodic_interpolating)).
     pub fn controls(&self) -> &[PlanarQuaternion] {
         &self.controls
     }
@@ -522,6 +562,48 @@ mod tests {
             .map(|(a, b)| (a.unwrap() - b.unwrap()).norm() / scale)
             .fold(0.0, f64::max);
         assert!(worst < 1e-3, "worst relative difference {worst}");
+    }
+
+    #[test]
+    // Table 9.1 lists 1.4142 as printed in the reference, not as an approximation of √2.
+    #[allow(clippy::approx_constant)]
+    fn periodic_interpolating_passes_through_the_poses() {
+        let table_9_1 = [
+            [3.4788, 0.7772, 0.0],
+            [2.9193, 2.0464, 0.3902],
+            [1.9396, 2.9964, 0.7654],
+            [0.7202, 3.5061, 1.1111],
+            [-0.5380, 3.5524, 1.4142],
+            [-1.6592, 3.1947, 1.6629],
+            [-2.5144, 2.5447, 1.8478],
+            [-3.0228, 1.7392, 1.9616],
+            [-3.1458, 0.9194, 2.0],
+            [-2.8788, 0.2153, 1.9616],
+            [-2.2482, -0.2711, 1.8478],
+            [-1.3115, -0.4844, 1.6629],
+            [-0.1616, -0.4298, 1.4142],
+            [1.0680, -0.1730, 1.1111],
+            [2.2057, 0.1805, 0.7654],
+            [3.0634, 0.5225, 0.3902],
+        ];
+        let full_turn: Vec<[f64; 3]> = (0..9)
+            .map(|i| {
+                let t = TAU * i as f64 / 9.0;
+                [t.cos(), 0.5 * t.sin(), t]
+            })
+            .collect();
+        for rows in [&table_9_1[..], &TABLE_8_2[..], &full_turn[..]] {
+            let poses: Vec<Pose> = rows.iter().map(|r| Pose::new(r[0], r[1], r[2])).collect();
+            let s = BSplineMotion::periodic_interpolating(&poses).unwrap();
+            for (i, p) in poses.iter().enumerate() {
+                assert_same_displacement(&s.evaluate(i as f64), p, 1e-12);
+            }
+            let (dt, dr) = largest_steps(&s.sample(50 * poses.len()).unwrap());
+            assert!(
+                dt < 0.15 && dr < 0.1,
+                "largest steps: translation {dt}, rotation {dr}"
+            );
+        }
     }
 
     #[test]
