@@ -77,7 +77,8 @@ impl PlanarQuaternion {
     pub(crate) fn pose_unchecked(&self) -> Pose {
         let (r, t) = (self.rotation(), self.translation());
         let d = 2.0 * t * r / r.norm_sqr();
-        Pose::new(d.re, d.im, 2.0 * self.z3.atan2(self.z4))
+        let theta = (2.0 * self.z3 * self.z4).atan2(self.z4 * self.z4 - self.z3 * self.z3);
+        Pose::new(d.re, d.im, theta)
     }
 
     /// The homogeneous transform of eq. 2.3. Dividing by `Z3^2 + Z4^2` makes every nonzero
@@ -227,6 +228,18 @@ mod tests {
         assert_relative_eq!(back.x, p.x, epsilon = 1e-12);
         assert_relative_eq!(back.y, p.y, epsilon = 1e-12);
         assert_relative_eq!(back.theta, p.theta, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn to_pose_angle_is_principal() {
+        let z = PlanarQuaternion::from_pose(&Pose::new(1.0, 0.0, 3.0)) * -1.0;
+        assert_relative_eq!(z.to_pose().unwrap().theta, 3.0, epsilon = 1e-12);
+        let z = PlanarQuaternion::from_pose(&Pose::new(1.0, 0.0, 4.0));
+        assert_relative_eq!(
+            z.to_pose().unwrap().theta,
+            4.0 - std::f64::consts::TAU,
+            epsilon = 1e-12
+        );
     }
 
     #[test]
