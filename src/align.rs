@@ -15,7 +15,7 @@ use num_complex::Complex64;
 use crate::curve::Curve;
 use crate::error::{Error, Result};
 use crate::fourier::Spectrum;
-use crate::geom::{from_complex, to_complex, Point};
+use crate::geom::{to_complex, Equiform};
 
 /// Options for [`align`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,10 +41,8 @@ impl Default for AlignOptions {
 /// The best placement of a candidate curve onto a target curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Alignment {
-    /// `s` of `z -> s z + c`: `|s|` is the scale, `arg s` the rotation.
-    pub scale_rotation: Complex64,
-    /// `c` of `z -> s z + c`.
-    pub translation: Complex64,
+    /// The similarity `z -> s z + c` (eq. 7.2) taking candidate points onto the target.
+    pub transform: Equiform,
     /// Start shift `tau` in samples, in `[0, N)`: target sample `i` matches candidate sample
     /// `i + tau`, or `tau - i` when reversed.
     pub shift: f64,
@@ -53,23 +51,6 @@ pub struct Alignment {
     /// RMS residual over the compared harmonics divided by the target's RMS radius: the sine
     /// of the angle between the two coefficient vectors, 0 for a perfect match.
     pub error: f64,
-}
-
-impl Alignment {
-    /// Where a candidate point lands in the target's coordinates.
-    pub fn apply(&self, p: Point) -> Point {
-        from_complex(self.scale_rotation * to_complex(p) + self.translation)
-    }
-
-    /// The scale factor `|s|`.
-    pub fn scale(&self) -> f64 {
-        self.scale_rotation.norm()
-    }
-
-    /// The rotation `arg s`.
-    pub fn rotation(&self) -> f64 {
-        self.scale_rotation.arg()
-    }
 }
 
 /// The coefficients of a closed curve's complex coordinates at `n` points evenly spaced by
@@ -170,8 +151,7 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
         // In the reversed search the shift found is for b_{-i}: b_{-(i + t)} = b_{(-t) - i}.
         let shift = if reversed { -tau } else { tau }.rem_euclid(n as f64);
         let candidate_alignment = Alignment {
-            scale_rotation: s,
-            translation: c,
+            transform: Equiform::from_scale_rotation(s, c),
             shift,
             reversed,
             error,
@@ -209,6 +189,7 @@ fn golden_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, tol: f64) -> f64
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::{from_complex, Point};
     use approx::assert_relative_eq;
     use proptest::prelude::*;
     use proptest::test_runner::{Config, RngSeed};
@@ -327,8 +308,8 @@ mod tests {
             prop_assert_eq!(found.reversed, reversed);
             let d = (found.shift - tau as f64).rem_euclid(N as f64);
             prop_assert!(d.min(N as f64 - d) < 1e-5, "shift {} vs {}", found.shift, tau);
-            prop_assert!((found.scale_rotation - s).norm() < 1e-7 * scale);
-            prop_assert!((found.translation - c).norm() < 1e-6 * (1.0 + c.norm()));
+            prop_assert!((found.transform.scale_rotation() - s).norm() < 1e-7 * scale);
+            prop_assert!((found.transform.translation() - c).norm() < 1e-6 * (1.0 + c.norm()));
         }
     }
 

@@ -32,7 +32,11 @@ fn describe_prints_one_json_document_with_four_descriptors() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "ellipse.csv", &ellipse_csv(80, true));
     let out = kinatlas(dir.path(), &["describe", "ellipse.csv", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON only");
     assert_eq!(doc["closure"]["closed"], true);
     assert_eq!(doc["closure"]["detected"], true);
@@ -42,7 +46,15 @@ fn describe_prints_one_json_document_with_four_descriptors() {
         .iter()
         .map(|d| d["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["position", "centroid-distance", "curvature", "cumulative-angle"]);
+    assert_eq!(
+        names,
+        [
+            "position",
+            "centroid-distance",
+            "curvature",
+            "cumulative-angle"
+        ]
+    );
 }
 
 #[test]
@@ -55,17 +67,31 @@ fn describe_detects_an_open_path_and_reports_it() {
     assert!(text.starts_with("48 points, open (detected)"), "{text}");
     assert!(text.contains("(double traced)"));
     let forced = kinatlas(dir.path(), &["describe", "arc.csv", "--closed"]);
-    assert!(String::from_utf8(forced.stdout).unwrap().contains("closed (given)"));
+    assert!(String::from_utf8(forced.stdout)
+        .unwrap()
+        .contains("closed (given)"));
 }
 
 #[test]
 fn bad_input_is_a_clear_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("nan.csv", "x,y\n0,0\n1,0\n1,NaN\n0,1\n0,2\n", "nan.csv, line 4: y is NaN"),
+        (
+            "nan.csv",
+            "x,y\n0,0\n1,0\n1,NaN\n0,1\n0,2\n",
+            "nan.csv, line 4: y is NaN",
+        ),
         ("few.csv", "0,0\n1,0\n1,1\n", "at least 5 points"),
-        ("same.csv", "2,2\n2,2\n2,2\n2,2\n2,2\n2,2\n", "all points are equal"),
-        ("cols.csv", "1,2,3\n4,5,6\n", "line 1: expected 2 columns, found 3"),
+        (
+            "same.csv",
+            "2,2\n2,2\n2,2\n2,2\n2,2\n2,2\n",
+            "all points are equal",
+        ),
+        (
+            "cols.csv",
+            "1,2,3\n4,5,6\n",
+            "line 1: expected 2 columns, found 3",
+        ),
         ("header.csv", "u,v\n1,2\n", "has no column `x`"),
     ];
     for (name, text, expected) in cases {
