@@ -3,5 +3,6 @@
 
 pub mod error;
 pub mod geom;
+pub mod linkage;
 
 pub use error::{Error, Result};

@@ -1,0 +1,14 @@
+//! Four-bar linkages: position analysis, Grashof class, feasible input ranges, circuits
+//! and cognates (reference chapter 6.1).
+//!
+//! A [`FourBar`] is stored by its pivots, link lengths and coupler-frame coupler point
+//! (the DESIGN contract). [`FourBar::position`] solves the loop closure (eq. 6.8) on
+//! either assembly [`Branch`]; [`FourBar::circuits`] traces every closed loop of the
+//! configuration space continuously, joining the two branches at the toggle positions
+//! when the input rocks.
+
+mod four_bar;
+mod grashof;
+
+pub use four_bar::{Branch, Circuit, FourBar, FourBarPosition, InputRange};
+pub use grashof::{Grashof, Link};
