@@ -518,6 +518,8 @@ mod tests {
     use super::*;
     use crate::linkage::Link;
     use approx::assert_relative_eq;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
 
     fn fb(l1: f64, l2: f64, l3: f64, l4: f64, u: f64, v: f64) -> FourBar {
         let linkage = FourBar::new(
@@ -770,5 +772,236 @@ mod tests {
         let minus = errors(Branch::Minus);
         eprintln!("Table 6.1 relative errors, plus: {plus:?}, minus: {minus:?}");
         assert!(minus.iter().all(|&e| e < 3e-3), "{minus:?}");
+    }
+
+    #[test]
+    fn translated_by_a_million_keeps_loop_closure() {
+        let near = table_6_2();
+        let far = FourBar::from_reference(
+            1e6 + 10.0,
+            1e6 + 14.0,
+            0.1745,
+            11.0,
+            6.0,
+            8.0,
+            10.0,
+            7.0,
+            0.6981,
+        )
+        .expect("valid");
+        assert_eq!(far.grashof(), near.grashof());
+        let circuits = far.circuits(SAMPLES);
+        // Round-off of coordinates near 1e6 is ~1e-10, well inside 1e-9 · 1e6.
+        assert_loop_closure(&far, &circuits, 1e-9 * 1e6 / size(&far));
+        // In fact the shape survives to the link sizes' precision.
+        let offset = nalgebra::Vector2::new(1e6, 1e6);
+        for (c_far, c_near) in circuits.iter().zip(near.circuits(SAMPLES)) {
+            for (p, q) in c_far.points.iter().zip(&c_near.points) {
+                assert!((p - offset - q).norm() < 1e-8);
+            }
+        }
+        // A rocking linkage far away too (toggles are where precision is lost first).
+        let rocking = fb(5.0, 4.5, 2.0, 4.0, 1.0, 1.5)
+            .transformed(Complex64::new(1.0, 0.0), Complex64::new(-1e6, 3e6))
+            .expect("valid");
+        assert_loop_closure(&rocking, &rocking.circuits(SAMPLES), 1e-9 * 1e6 / 5.0);
+    }
+
+    #[test]
+    fn transformed_maps_the_coupler_curve() {
+        let s = Complex64::from_polar(1.7, 0.6);
+        let c = Complex64::new(3.0, -2.0);
+        for m in [table_6_2(), fb(5.0, 4.5, 4.0, 2.0, 1.0, 1.5)] {
+            let t = m.transformed(s, c).expect("valid");
+            assert_relative_eq!(t.ground_length(), 1.7 * m.ground_length(), epsilon = 1e-12);
+            assert_eq!(t.grashof(), m.grashof());
+            let (ours, theirs) = (m.circuits(SAMPLES), t.circuits(SAMPLES));
+            assert_eq!(ours.len(), theirs.len());
+            for (a, b) in ours.iter().zip(&theirs) {
+                for (p, q) in a.points.iter().zip(&b.points) {
+                    let mapped = from_complex(s * to_complex(*p) + c);
+                    // At a toggle P moves like sqrt(φ - φ_toggle), so the round-off in
+                    // the toggle angle shows up as ~sqrt(ε) there.
+                    assert!((mapped - q).norm() < 1e-7 * size(&t));
+                }
+            }
+        }
+        let m = table_6_2();
+        assert!(matches!(
+            m.transformed(Complex64::new(0.0, 0.0), c),
+            Err(Error::InvalidMechanism(_))
+        ));
+    }
+
+    /// Largest distance from a point of `a` to the nearest point of `b`.
+    fn one_sided_distance(a: &[Circuit], b: &[Circuit]) -> f64 {
+        let b: Vec<Point> = b.iter().flat_map(|c| c.points.iter().copied()).collect();
+        a.iter()
+            .flat_map(|c| c.points.iter())
+            .map(|p| {
+                b.iter()
+                    .map(|q| (p - q).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn cognates_trace_the_same_coupler_curve() {
+        for m in [
+            table_6_2(),
+            fb(2.0, 4.0, 5.0, 4.5, 1.0, 1.5),
+            fb(5.0, 4.5, 2.0, 4.0, -0.5, 1.5),
+            fb(4.0, 2.8, 3.0, 3.4, 1.0, -0.7),
+        ] {
+            let original = m.circuits(400);
+            let cognates = m.cognates().expect("coupler point off the joints");
+            let zeta = Complex64::new(m.coupler_point[0], m.coupler_point[1]) / m.coupler;
+            let c0 = cognates[0].ground[1];
+            assert!((cognates[1].ground[1] - c0).norm() < 1e-12);
+            // Exact: every position of the original is a closed position of each cognate
+            // with the same coupler point.
+            for circuit in &original {
+                for (&phi, &branch) in circuit.input_angles.iter().zip(&circuit.branches) {
+                    let pos = m.position(phi, branch).expect("feasible");
+                    let (a0, b0) = (to_complex(m.ground[0]), to_complex(m.ground[1]));
+                    let (a, b, p) = (
+                        to_complex(pos.a),
+                        to_complex(pos.b),
+                        to_complex(pos.coupler_point),
+                    );
+                    let (va, vb, vq) = (a - a0, b - a, b - b0);
+                    let joints = [
+                        (a0 + zeta * vb, a0 + zeta * vb + zeta * va),
+                        (
+                            b0 + (zeta - 1.0) * vb,
+                            b0 + (zeta - 1.0) * vb + (1.0 - zeta) * vq,
+                        ),
+                    ];
+                    for (cog, (j1, j2)) in cognates.iter().zip(joints) {
+                        let tol = 1e-9 * size(cog);
+                        let piv = [to_complex(cog.ground[0]), to_complex(cog.ground[1])];
+                        assert!(((j1 - piv[0]).norm() - cog.crank).abs() < tol);
+                        assert!(((j2 - j1).norm() - cog.coupler).abs() < tol);
+                        assert!(((j2 - piv[1]).norm() - cog.rocker).abs() < tol);
+                        let uv = Complex64::new(cog.coupler_point[0], cog.coupler_point[1]);
+                        let q = j1 + uv * (j2 - j1) / (j2 - j1).norm();
+                        assert!((q - p).norm() < tol);
+                    }
+                }
+            }
+            // Point sets: the cognates' own traced circuits cover the same curve.
+            for cog in &cognates {
+                let dense = cog.circuits(4000);
+                let gap = dense
+                    .iter()
+                    .map(|c| max_step(&c.points))
+                    .fold(0.0, f64::max);
+                assert!(one_sided_distance(&original, &dense) <= gap);
+                let theirs = cog.circuits(400);
+                let ours_dense = m.circuits(4000);
+                let gap = ours_dense
+                    .iter()
+                    .map(|c| max_step(&c.points))
+                    .fold(0.0, f64::max);
+                assert!(one_sided_distance(&theirs, &ours_dense) <= gap);
+            }
+        }
+        let on_joint = fb(2.0, 4.0, 5.0, 4.5, 0.0, 0.0);
+        assert!(matches!(on_joint.cognates(), Err(Error::Degenerate(_))));
+    }
+
+    #[test]
+    fn invalid_dimensions_are_errors() {
+        let g = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+        let bad = [
+            FourBar::new(g, -1.0, 1.0, 1.0, [0.0, 0.0]),
+            FourBar::new(g, 1.0, 0.0, 1.0, [0.0, 0.0]),
+            FourBar::new(g, 1.0, 1.0, f64::NAN, [0.0, 0.0]),
+            FourBar::new(g, 1.0, 1.0, 1.0, [f64::INFINITY, 0.0]),
+            FourBar::new([g[0], g[0]], 1.0, 1.0, 1.0, [0.0, 0.0]),
+            FourBar::new(
+                [Point::new(1e6, 0.0), Point::new(1e6 + 1e-9, 0.0)],
+                1.0,
+                1.0,
+                1.0,
+                [0.0, 0.0],
+            ),
+            FourBar::from_reference(0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0),
+            FourBar::from_reference(0.0, 0.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0),
+        ];
+        for (i, result) in bad.into_iter().enumerate() {
+            assert!(
+                matches!(result, Err(Error::InvalidMechanism(_))),
+                "case {i}"
+            );
+        }
+    }
+
+    #[test]
+    fn serializes_as_the_design_contract() {
+        let m = FourBar::new(
+            [Point::new(0.0, 1.0), Point::new(2.0, 3.0)],
+            1.0,
+            2.5,
+            1.5,
+            [0.5, -0.25],
+        )
+        .expect("valid");
+        let json = serde_json::to_string(&m).expect("serializable");
+        assert_eq!(
+            json,
+            r#"{"ground":[[0.0,1.0],[2.0,3.0]],"crank":1.0,"coupler":2.5,"rocker":1.5,"coupler_point":[0.5,-0.25]}"#
+        );
+        let back: FourBar = serde_json::from_str(&json).expect("parsable");
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn reference_parameters_map_to_the_contract() {
+        let m = table_6_2();
+        assert_relative_eq!(m.ground_length(), 11.0, epsilon = 1e-12);
+        assert_relative_eq!(m.ground_angle(), 0.1745, epsilon = 1e-12);
+        assert_relative_eq!(m.coupler_point[0], 7.0 * 0.6981f64.cos(), epsilon = 1e-12);
+        assert_relative_eq!(m.coupler_point[1], 7.0 * 0.6981f64.sin(), epsilon = 1e-12);
+        assert_eq!(m.ground[0], Point::new(10.0, 14.0));
+    }
+
+    proptest! {
+        #![proptest_config(Config {
+            cases: 256,
+            rng_seed: RngSeed::Fixed(0x4b1a),
+            failure_persistence: None,
+            ..Config::default()
+        })]
+        #[test]
+        fn random_linkages_close_and_count_circuits(
+            l1 in 0.2f64..5.0, l2 in 0.2f64..5.0, l3 in 0.2f64..5.0, l4 in 0.2f64..5.0,
+            u in -3.0f64..3.0, v in -3.0f64..3.0,
+            x0 in -10.0f64..10.0, y0 in -10.0f64..10.0, theta in -3.0f64..3.0,
+        ) {
+            let m = FourBar::from_reference(x0, y0, theta, l1, l2, l3, l4, u.hypot(v), v.atan2(u))
+                .expect("valid");
+            let circuits = m.circuits(200);
+            let ranges = m.input_ranges();
+            let assemblable = !ranges.is_empty();
+            match m.grashof() {
+                g if g.is_grashof() => prop_assert_eq!(circuits.len(), 2),
+                Grashof::TripleRocker { .. } if assemblable => prop_assert_eq!(circuits.len(), 1),
+                _ => {}
+            }
+            let full = ranges.len() == 1 && ranges[0].is_full();
+            if assemblable {
+                prop_assert_eq!(circuits.iter().all(|c| c.full_rotation), full);
+            }
+            if m.grashof() != Grashof::ChangePoint {
+                prop_assert_eq!(full, m.grashof().input_is_crank());
+            }
+            assert_loop_closure(&m, &circuits, 1e-9);
+            let fine = m.circuits(800);
+            for (c, f) in circuits.iter().zip(&fine) {
+                prop_assert!(max_step(&f.points) < 0.5 * max_step(&c.points));
+            }
+        }
     }
 }
