@@ -377,9 +377,13 @@ impl FourBar {
     ///   branches coincide at the toggles (discriminant zero), so the loop is continuous
     ///   there. `φ = mid - half·cos(πt)` with `t` uniform, so that samples are spread
     ///   roughly evenly near the toggles, where `P` moves like `sqrt(φ - φ_toggle)`.
-    /// * Change points are traced by the same rules; their branches touch at the
-    ///   flattened position, where the tracing stays on the same root of eq. 6.8 (it
-    ///   continues smoothly only if the motion there happens to follow that root).
+    /// * Change points (Grashof class [`Grashof::ChangePoint`]) use the same sampling,
+    ///   but their two roots of eq. 6.8 cross at the singular (flattened) positions, so
+    ///   the trace follows whichever root continues the motion smoothly, switching
+    ///   [`Branch`] there (recorded per sample). The circuit count follows the input
+    ///   ranges as above; a circuit may then pass through the singular position twice
+    ///   (a figure-eight over both loops of the configuration space). The singular
+    ///   kite position `A = B0` itself is skipped.
     pub fn circuits(&self, samples: usize) -> Vec<Circuit> {
         if samples == 0 {
             return Vec::new();
@@ -410,18 +414,47 @@ impl FourBar {
         circuits
     }
 
+    /// Positions at the given `(φ, branch)` samples, skipping undetermined ones. For a
+    /// change point the branch given is only used for the first two samples; after
+    /// that each sample takes the root of eq. 6.8 nearest to the coupler direction
+    /// extrapolated from the previous two, so the trace runs smoothly through the
+    /// singular positions where the roots cross (and, as for other linkages, turns
+    /// back onto the other root at a toggle).
     fn trace(&self, samples: impl Iterator<Item = (f64, Branch)>, full_rotation: bool) -> Circuit {
+        let follow = self.grashof() == Grashof::ChangePoint;
         let mut circuit = Circuit {
             points: Vec::new(),
             input_angles: Vec::new(),
             branches: Vec::new(),
             full_rotation,
         };
-        for (phi, branch) in samples {
-            if let Some(pos) = self.position(phi, branch) {
+        // The last two accepted (sample index, e^{jλ}).
+        let mut last: [Option<(usize, Complex64)>; 2] = [None, None];
+        for (i, (phi, nominal)) in samples.enumerate() {
+            let branch = match last {
+                [Some((i0, e0)), Some((i1, e1))] if follow => {
+                    let k = (i - i1) as f64 / (i1 - i0) as f64;
+                    let predicted = e1 * Complex64::from_polar(1.0, k * (e1 / e0).arg());
+                    let miss = |b| {
+                        self.coupler_direction(phi, b)
+                            .map_or(f64::INFINITY, |e| (e - predicted).norm())
+                    };
+                    if miss(Branch::Minus) < miss(Branch::Plus) {
+                        Branch::Minus
+                    } else {
+                        Branch::Plus
+                    }
+                }
+                _ => nominal,
+            };
+            if let (Some(pos), Some(e)) = (
+                self.position(phi, branch),
+                self.coupler_direction(phi, branch),
+            ) {
                 circuit.points.push(pos.coupler_point);
                 circuit.input_angles.push(phi);
                 circuit.branches.push(branch);
+                last = [last[1], Some((i, e))];
             }
         }
         circuit
@@ -675,7 +708,7 @@ mod tests {
     }
 
     #[test]
-    fn change_points_trace_without_panics() {
+    fn change_points_trace_continuously() {
         for m in [
             fb(2.0, 2.0, 1.0, 3.0, 0.4, 0.7), // one interval, branches touch at φ = π
             fb(3.0, 1.0, 3.0, 1.0, 1.0, 1.0), // parallelogram
@@ -686,8 +719,18 @@ mod tests {
             assert!(!circuits.is_empty());
             for c in &circuits {
                 assert!(c.points.iter().all(|p| p.x.is_finite() && p.y.is_finite()));
+                let ratio = step_ratio(&c.points);
+                assert!(ratio <= 6.0, "{m:?}: max/median step {ratio}");
             }
             assert_loop_closure(&m, &circuits, 1e-9);
+            let fine = m.circuits(4 * SAMPLES);
+            for (c, f) in circuits.iter().zip(&fine) {
+                let shrink = max_step(&f.points) / max_step(&c.points);
+                assert!(
+                    shrink < 0.35,
+                    "{m:?}: largest step shrinks only to {shrink}"
+                );
+            }
         }
         // The kite's undetermined position is reported, not a NaN.
         let kite = fb(2.0, 2.0, 1.5, 1.5, 0.5, 0.2);
