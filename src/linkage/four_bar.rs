@@ -11,7 +11,7 @@ use crate::geom::{from_complex, to_complex, Point};
 
 /// Tolerance on `cos γ` (the coupler's law-of-cosines angle at `A`) within which a
 /// position just outside the feasible range — round-off at a toggle — is clamped onto it.
-/// The loop-closure error this admits is at most about this fraction of the link sizes.
+/// The loop-closure error this admits is of the order of this fraction of the link sizes.
 const TOGGLE_TOLERANCE: f64 = 1e-9;
 
 /// Tolerance on the `cos φ` bounds of eq. 6.11 when deciding whether the input reaches
@@ -24,7 +24,9 @@ const RANGE_TOLERANCE: f64 = 1e-12;
 pub enum Branch {
     /// The `+` root of eq. 6.8: `e^{jλ} = (-B + j sqrt(4|A|² - B²)) / 2A`.
     Plus,
-    /// The `-` root of eq. 6.8.
+    /// The `-` root of eq. 6.8. It turns `A → B` counterclockwise from `A → B0` (by the
+    /// triangle angle at `A`), `Plus` clockwise. `Minus` is the configuration of the
+    /// reference's closed-path example (Tables 6.1/6.2).
     Minus,
 }
 
@@ -97,7 +99,8 @@ pub struct Circuit {
     /// Assembly branch of each sample.
     pub branches: Vec<Branch>,
     /// True when the input turns fully on this circuit (it is then one branch over
-    /// `φ ∈ [0, 2π)`); false when the input rocks between two toggle positions.
+    /// `φ ∈ [0, 2π)`, except that a change point's trace switches branch where the
+    /// two roots cross); false when the input rocks between two toggle positions.
     pub full_rotation: bool,
 }
 
@@ -347,7 +350,12 @@ impl FourBar {
     /// `A = A0 + l2 e^{j(θ1+φ)}`, `B = A + l3 e^{j(θ1+λ)}`, `P = A + (u + jv) e^{j(θ1+λ)}`;
     /// `None` where [`coupler_angle`](Self::coupler_angle) is.
     pub fn position(&self, phi: f64, branch: Branch) -> Option<FourBarPosition> {
-        let lambda = self.coupler_direction(phi, branch)?;
+        self.coupler_direction(phi, branch)
+            .map(|lambda| self.position_from(phi, lambda))
+    }
+
+    /// Eq. 6.13 for a known `e^{jλ}`.
+    fn position_from(&self, phi: f64, lambda: Complex64) -> FourBarPosition {
         let a0 = to_complex(self.ground[0]);
         let ground = to_complex(self.ground[1]) - a0;
         let e1 = ground / ground.norm();
@@ -355,13 +363,13 @@ impl FourBar {
         let e3 = e1 * lambda;
         let b = a + e3 * self.coupler;
         let p = a + e3 * Complex64::new(self.coupler_point[0], self.coupler_point[1]);
-        Some(FourBarPosition {
+        FourBarPosition {
             a: from_complex(a),
             b: from_complex(b),
             coupler_point: from_complex(p),
             input_angle: phi,
             coupler_angle: lambda.arg(),
-        })
+        }
     }
 
     /// Every circuit of the coupler curve, each traced continuously with `samples`
@@ -447,11 +455,10 @@ impl FourBar {
                 }
                 _ => nominal,
             };
-            if let (Some(pos), Some(e)) = (
-                self.position(phi, branch),
-                self.coupler_direction(phi, branch),
-            ) {
-                circuit.points.push(pos.coupler_point);
+            if let Some(e) = self.coupler_direction(phi, branch) {
+                circuit
+                    .points
+                    .push(self.position_from(phi, e).coupler_point);
                 circuit.input_angles.push(phi);
                 circuit.branches.push(branch);
                 last = [last[1], Some((i, e))];
