@@ -9,6 +9,7 @@ pub mod error;
 pub mod fourier;
 pub mod geom;
 pub mod input;
+pub mod linkage;
 pub mod motion;
 pub mod signature;
 
