@@ -276,7 +276,7 @@ mod tests {
         Config {
             cases: 64,
             failure_persistence: None,
-            rng_seed: RngSeed::Fixed(0xa11_9e),
+            rng_seed: RngSeed::Fixed(0xa119e),
             ..Config::default()
         }
     }

@@ -1,4 +1,70 @@
-//! kinatlas (crate docs written below).
+//! # kinatlas
+//!
+//! A constraint-library database and retrieval engine for task-centred mechanism design
+//! (after the dissertation *Variational Kinematic Geometry*; equation numbers in these docs
+//! are the reference's). A task — a path a point must trace, or a motion a body must follow —
+//! is turned into curves, the curves into Fourier descriptors of four shape signatures, and
+//! those are matched against an atlas of mechanically realizable constraint curves; the
+//! exact alignment of a match places its mechanism, with real dimensions, in the task's
+//! coordinates.
+//!
+//! ```
+//! use kinatlas::align::{align, curve_spectrum, AlignOptions};
+//! use kinatlas::curve::Curve;
+//! use kinatlas::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
+//! use kinatlas::geom::{from_complex, to_complex};
+//! use kinatlas::linkage::FourBar;
+//! use num_complex::Complex64;
+//!
+//! # fn main() -> kinatlas::Result<()> {
+//! // A known crank-rocker (the reference's Table 6.2) and one of its coupler circuits.
+//! let linkage = FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981)?;
+//! let circuit = Curve::closed(linkage.circuits(360)[1].points.clone())?;
+//!
+//! // A task: the same curve at half the size, turned, moved and traced the other way.
+//! let (s, c) = (Complex64::from_polar(0.5, 1.0), Complex64::new(3.0, -2.0));
+//! let mut task: Vec<_> = circuit.points().iter().map(|p| from_complex(s * to_complex(*p) + c)).collect();
+//! task.reverse();
+//! let task = Curve::closed(task)?;
+//!
+//! // Same shape, same unit-normalized descriptors (chapter 9.3); the position descriptor
+//! // also sees the direction (reversal swaps the harmonics n and -n).
+//! let options = DescriptorOptions::default();
+//! let fd = |curve: &Curve| Descriptor::of(DescriptorKind::Position, curve, &options);
+//! let (a, b) = (fd(&task)?.index_vector(), fd(&circuit.reversed())?.index_vector());
+//! assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-3));
+//!
+//! // ... and the alignment recovers the similarity, so the linkage can be placed.
+//! let found = align(&curve_spectrum(&task, 256)?, &curve_spectrum(&circuit, 256)?, &AlignOptions::default())?;
+//! assert!(found.reversed && found.error < 1e-3);
+//! let placed = linkage.transformed(found.transform.scale_rotation(), found.transform.translation())?;
+//! assert!((placed.crank - 3.0).abs() < 1e-2 && (placed.coupler - 4.0).abs() < 1e-2);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! ## Concepts and flow
+//!
+//! ```text
+//! task file ─▶ motion / path ─▶ curve (arc-length resampled) ─▶ signature ─▶ descriptor
+//!                                                                     │
+//!                                         exact alignment ◀─ k-NN ◀───┘ ─▶ placed mechanism
+//! ```
+//!
+//! - [`input`] reads task files; [`motion::Motion`] and [`motion::BSplineMotion`] hold
+//!   motions, whose body points trace paths ([`motion::Motion::trajectory`]).
+//! - [`curve::Curve`] is a closed or open polyline; [`curve::Curve::closed_samples`] gives
+//!   the evenly spaced closed curve every descriptor is computed on (open curves double
+//!   traced, chapter 7.4).
+//! - [`signature::Signature`] is one of the four signatures (eqs. 9.2–9.7);
+//!   [`descriptor::Descriptor`] its Fourier descriptor, with the chapter 9 distance and the
+//!   vector indexed for nearest-neighbour search; [`descriptor::DescriptorKind`] is the
+//!   registry of kinds by stable name.
+//! - [`align::align`] finds the similarity, start shift and direction between two curves
+//!   from their complex coefficients.
+//! - [`linkage::FourBar`] solves the loop closure (eq. 6.8), classifies Grashof types and
+//!   traces each circuit continuously; [`fourier::FourierSeries`] fits finite Fourier series
+//!   to open ranges (eqs. 3.10–3.20).
 #![warn(missing_docs)]
 
 pub mod align;

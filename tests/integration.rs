@@ -106,3 +106,32 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     let out = kinatlas(dir.path(), &["describe", "missing.csv"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.csv: cannot read"));
 }
+
+/// The shipped example paths are the coupler curves their README says: regenerate and
+/// compare (`KINATLAS_BLESS=1` rewrites them).
+#[test]
+fn example_paths_are_the_linkages_they_claim() {
+    use kinatlas::linkage::{Branch, FourBar};
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
+    // Table 6.2's crank-rocker (assembly branch Minus reproduces Table 6.1), 100 points
+    // over one crank turn, and the 40% of it from input angle 0.
+    let m = FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981).unwrap();
+    let point = |phi: f64| m.position(phi, Branch::Minus).unwrap().coupler_point;
+    let tau = std::f64::consts::TAU;
+    let closed: Vec<_> = (0..100).map(|i| point(tau * i as f64 / 100.0)).collect();
+    let open: Vec<_> = (0..40)
+        .map(|i| point(0.4 * tau * i as f64 / 39.0))
+        .collect();
+    for (name, points) in [("table6.2-closed.csv", closed), ("table6.2-open.csv", open)] {
+        let mut text = String::from("x,y\n");
+        for p in &points {
+            text.push_str(&format!("{:.9},{:.9}\n", p.x, p.y));
+        }
+        let file = examples.join(name);
+        if std::env::var_os("KINATLAS_BLESS").is_some() {
+            std::fs::write(&file, &text).unwrap();
+        }
+        let stored = std::fs::read_to_string(&file).unwrap();
+        assert_eq!(stored, text, "{name} differs from its generator");
+    }
+}
