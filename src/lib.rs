@@ -72,6 +72,7 @@ pub mod curve;
 pub mod describe;
 pub mod descriptor;
 pub mod error;
+pub mod family;
 pub mod fourier;
 pub mod geom;
 pub mod input;
