@@ -75,9 +75,11 @@ pub mod error;
 pub mod family;
 pub mod fourier;
 pub mod geom;
+pub mod index;
 pub mod input;
 pub mod linkage;
 pub mod motion;
+pub mod preset;
 pub mod signature;
 
 pub use error::{Error, Result};
