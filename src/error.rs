@@ -28,6 +28,9 @@ pub enum Error {
     /// An option is out of its documented range.
     #[error("invalid option: {0}")]
     InvalidOption(String),
+    /// A library file cannot be used: see [`crate::store::StoreError`].
+    #[error(transparent)]
+    Store(Box<crate::store::StoreError>),
     /// An I/O failure outside parsing.
     #[error(transparent)]
     Io(#[from] std::io::Error),

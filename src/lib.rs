@@ -68,6 +68,8 @@
 #![warn(missing_docs)]
 
 pub mod align;
+pub mod atlas;
+pub mod build;
 pub mod curve;
 pub mod describe;
 pub mod descriptor;
@@ -81,5 +83,6 @@ pub mod linkage;
 pub mod motion;
 pub mod preset;
 pub mod signature;
+pub mod store;
 
 pub use error::{Error, Result};

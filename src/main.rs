@@ -7,7 +7,11 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 
+use indicatif::{ProgressBar, ProgressStyle};
+use kinatlas::atlas::{default_library_path, Atlas};
+use kinatlas::build::{build, BuildEvent, BuildSummary};
 use kinatlas::describe::{describe, Closure};
+use kinatlas::preset::Preset;
 use kinatlas::descriptor::DescriptorOptions;
 use kinatlas::input::read_path;
 
@@ -26,6 +30,44 @@ enum Command {
     ///
     /// Example: kinatlas describe library/examples/crank-rocker.csv --json
     Describe(DescribeArgs),
+    /// Build a library from a preset (written atomically: an interrupted build leaves any
+    /// previous library at the destination intact).
+    ///
+    /// Example: kinatlas build --preset tiny --out tiny.sqlite
+    Build(BuildArgs),
+    /// Show what a library holds: format version, families and counts, descriptor kinds,
+    /// build parameters.
+    ///
+    /// Example: kinatlas info --library tiny.sqlite --json
+    Info(InfoArgs),
+}
+
+#[derive(Args)]
+struct BuildArgs {
+    /// Preset: tiny (seconds; what tests use), default (1,000,000 four-bar curves), large
+    /// (10,000,000); see library/presets/.
+    #[arg(long, default_value = "default")]
+    preset: String,
+    /// Library file to write [default: the default library path for `default`, the same
+    /// folder with the preset's name otherwise].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the summary as one JSON document.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    /// Library file [default: $KINATLAS_LIBRARY or the default library path].
+    #[arg(long)]
+    library: Option<PathBuf>,
+    /// Print one JSON document.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -75,12 +117,108 @@ fn run_describe(args: &DescribeArgs, out: &mut impl Write) -> Result<()> {
     Ok(())
 }
 
+/// Where a preset's library goes by default.
+fn preset_path(preset: &str) -> PathBuf {
+    let default = default_library_path();
+    if preset == "default" {
+        default
+    } else {
+        default.with_file_name(format!("{preset}-v{}.sqlite", kinatlas::store::FORMAT_VERSION))
+    }
+}
+
+/// Builds `preset` into `out` with a progress bar on stderr.
+fn build_with_progress(preset: &Preset, out: &std::path::Path, threads: Option<usize>) -> Result<BuildSummary> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")?;
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>24} [{bar:32}] {human_pos}/{human_len} {per_sec} eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let on_event = |event: BuildEvent<'_>| match event {
+        BuildEvent::Family { name, expected } => {
+            bar.reset();
+            bar.set_length(expected.unwrap_or(0) as u64);
+            bar.set_message(name.to_string());
+        }
+        BuildEvent::Entries(n) => bar.set_position(n as u64),
+        BuildEvent::Indexing(kind) => {
+            bar.set_length(0);
+            bar.set_message(format!("indexing {kind}"));
+        }
+    };
+    let summary = pool
+        .install(|| build(preset, out, &on_event))
+        .with_context(|| format!("cannot build {}", out.display()))?;
+    bar.finish_and_clear();
+    Ok(summary)
+}
+
+fn run_build(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
+    if args.threads == Some(0) {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    let preset = Preset::named(&args.preset)?;
+    let file = args.out.clone().unwrap_or_else(|| preset_path(&args.preset));
+    let summary = build_with_progress(&preset, &file, args.threads)?;
+    if args.json {
+        serde_json::to_writer_pretty(&mut *out, &summary)?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "built {} (preset {}) in {:.1} s on {} threads: {} entries, {:.1} MB",
+            summary.file.display(),
+            summary.preset,
+            summary.seconds,
+            summary.threads,
+            summary.entries,
+            summary.bytes as f64 / 1e6
+        )?;
+        for f in &summary.families {
+            writeln!(out, "  {:<12} {:>10}", f.name, f.entries)?;
+        }
+    }
+    Ok(())
+}
+
+fn run_info(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
+    let file = args.library.clone().unwrap_or_else(default_library_path);
+    let atlas = Atlas::open(&file)?;
+    let info = atlas.info();
+    if args.json {
+        serde_json::to_writer_pretty(&mut *out, info)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(out, "library      {}", info.file.display())?;
+    writeln!(out, "format       v{} (kinatlas {})", info.format_version, info.kinatlas_version)?;
+    writeln!(out, "size         {:.1} MB, built in {:.1} s", info.bytes as f64 / 1e6, info.build_seconds)?;
+    let preset = info.preset["name"].as_str().unwrap_or("?");
+    writeln!(out, "preset       {preset}: {}", info.preset["description"].as_str().unwrap_or(""))?;
+    writeln!(out, "descriptors  {} samples, {} harmonics:", info.samples, info.harmonics)?;
+    for d in &info.descriptors {
+        writeln!(out, "  {:<18} v{}  {} dims", d.name, d.version, d.dims)?;
+    }
+    writeln!(out, "entries      {}", info.entries)?;
+    for f in &info.families {
+        writeln!(out, "  {:<12} {:>10}  {} v{}", f.name, f.entries, f.mechanism, f.version)?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let result = match &cli.command {
         Command::Describe(args) => run_describe(args, &mut out),
+        Command::Build(args) => run_build(args, &mut out),
+        Command::Info(args) => run_info(args, &mut out),
     }
     .and_then(|()| out.flush().map_err(Into::into));
     match result {
