@@ -78,7 +78,7 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
     };
     let numbers: Vec<i64> = (-(h as i64)..=h as i64).filter(|&k| k != 0).collect();
     // Even N: include the Nyquist term once when comparing everything.
-    let nyquist = options.harmonics == 0 && n % 2 == 0;
+    let nyquist = options.harmonics == 0 && n.is_multiple_of(2);
     let energy = |s: &Spectrum, sign: i64| {
         numbers
             .iter()

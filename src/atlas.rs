@@ -117,7 +117,10 @@ pub struct Atlas {
 }
 
 fn position(kind: DescriptorKind) -> usize {
-    DescriptorKind::ALL.iter().position(|k| *k == kind).unwrap_or(0)
+    DescriptorKind::ALL
+        .iter()
+        .position(|k| *k == kind)
+        .unwrap_or(0)
 }
 
 impl Atlas {
@@ -163,7 +166,11 @@ impl Atlas {
         if index.len() != self.info.entries {
             return Err(StoreError::Corrupt {
                 path: self.path.clone(),
-                detail: format!("the {kind} index has {} of {} entries", index.len(), self.info.entries),
+                detail: format!(
+                    "the {kind} index has {} of {} entries",
+                    index.len(),
+                    self.info.entries
+                ),
             }
             .into());
         }
@@ -172,7 +179,9 @@ impl Atlas {
 
     /// Loads every tree now (otherwise each loads on first use).
     pub fn load_indexes(&self) -> Result<()> {
-        DescriptorKind::ALL.into_iter().try_for_each(|k| self.index(k).map(|_| ()))
+        DescriptorKind::ALL
+            .into_iter()
+            .try_for_each(|k| self.index(k).map(|_| ()))
     }
 
     /// The `k` entries whose `kind` index vectors are nearest to `query`, nearest first.
@@ -199,8 +208,10 @@ impl Atlas {
             }
             .into()
         };
-        let family = FamilyKind::from_name(&family).ok_or_else(|| corrupt(format!("unknown family `{family}`")))?;
-        let params = store::f64s(&params).ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
+        let family = FamilyKind::from_name(&family)
+            .ok_or_else(|| corrupt(format!("unknown family `{family}`")))?;
+        let params = store::f64s(&params)
+            .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
         Ok(Entry {
             id,
             family,
@@ -213,7 +224,10 @@ impl Atlas {
     /// input, and what the tree was built from).
     pub fn vectors(&self, kind: DescriptorKind) -> Result<Vec<f32>> {
         let conn = self.conn();
-        let sql = format!("SELECT {} FROM descriptors ORDER BY entry", store::column(kind));
+        let sql = format!(
+            "SELECT {} FROM descriptors ORDER BY entry",
+            store::column(kind)
+        );
         let mut stmt = conn.prepare(&sql).map_err(read_error(&self.path))?;
         let mut rows = stmt.query([]).map_err(read_error(&self.path))?;
         let mut out = Vec::with_capacity(self.info.entries * crate::index::dims(kind));
@@ -240,7 +254,9 @@ fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
         .into()
     };
     let number = |key: &str| -> Result<usize> { get(key)?.parse().map_err(|_| corrupt(key)) };
-    let json = |key: &str| -> Result<serde_json::Value> { serde_json::from_str(&get(key)?).map_err(|_| corrupt(key)) };
+    let json = |key: &str| -> Result<serde_json::Value> {
+        serde_json::from_str(&get(key)?).map_err(|_| corrupt(key))
+    };
     let descriptors: Vec<DescriptorInfo> = json("descriptors")?
         .as_array()
         .ok_or_else(|| corrupt("descriptors"))?
@@ -277,7 +293,9 @@ fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
         harmonics: number("harmonics")?,
         descriptors,
         families,
-        build_seconds: get("build_seconds")?.parse().map_err(|_| corrupt("build_seconds"))?,
+        build_seconds: get("build_seconds")?
+            .parse()
+            .map_err(|_| corrupt("build_seconds"))?,
         preset: json("preset")?,
     })
 }

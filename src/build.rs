@@ -71,7 +71,10 @@ pub const VECTOR_LEN: usize = dims(DescriptorKind::Position)
     + dims(DescriptorKind::CumulativeAngle);
 
 /// The index vectors of all four kinds for a curve, end to end (`None` if any is not finite).
-pub fn index_vectors(generated: &Generated, options: &DescriptorOptions) -> Option<[f32; VECTOR_LEN]> {
+pub fn index_vectors(
+    generated: &Generated,
+    options: &DescriptorOptions,
+) -> Option<[f32; VECTOR_LEN]> {
     let samples = generated.curve.closed_samples(options.samples).ok()?;
     let mut out = [0f32; VECTOR_LEN];
     let mut at = 0;
@@ -108,7 +111,11 @@ struct Described {
 
 /// Builds the library `preset` describes into `out` (atomically: see [`StoreWriter`]), on
 /// the current rayon thread pool.
-pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + Sync)) -> Result<BuildSummary> {
+pub fn build(
+    preset: &Preset,
+    out: &Path,
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<BuildSummary> {
     preset.validate()?;
     let start = Instant::now();
     let options = preset.descriptor_options();
@@ -118,7 +125,13 @@ pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + S
     for (id, family) in preset.families().into_iter().enumerate() {
         let kind = family.kind();
         let settings = family.settings().to_string();
-        writer.family(id as i64, kind.name(), kind.version(), kind.mechanism(), &settings)?;
+        writer.family(
+            id as i64,
+            kind.name(),
+            kind.version(),
+            kind.mechanism(),
+            &settings,
+        )?;
         let target = family.target_entries();
         let candidates = family.candidates();
         progress(BuildEvent::Family {
@@ -127,7 +140,16 @@ pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + S
         });
         let (mut next, mut count) = (0usize, 0usize);
         while next < candidates && target.is_none_or(|t| count < t) {
-            let end = next.saturating_add(CHUNK).min(candidates);
+            // Near a target, take only about as many candidates as its yield so far needs.
+            let step = match target {
+                Some(t) if count > 0 => {
+                    let per_candidate = count as f64 / next as f64;
+                    (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
+                }
+                Some(t) => t.clamp(64, CHUNK),
+                None => CHUNK,
+            };
+            let end = next.saturating_add(step).min(candidates);
             let chunk: Vec<Vec<Described>> = (next..end)
                 .into_par_iter()
                 .map(|i| {
@@ -136,7 +158,11 @@ pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + S
                         .into_iter()
                         .filter_map(|g| {
                             let vectors = index_vectors(&g, &options)?;
-                            Some(Described { params: g.params, class: g.class, vectors })
+                            Some(Described {
+                                params: g.params,
+                                class: g.class,
+                                vectors,
+                            })
                         })
                         .collect()
                 })
@@ -163,13 +189,22 @@ pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + S
             next = end;
             progress(BuildEvent::Entries(count));
         }
-        families.push(FamilyCount { name: kind.name().into(), entries: count });
+        families.push(FamilyCount {
+            name: kind.name().into(),
+            entries: count,
+        });
     }
     let entries: usize = families.iter().map(|f| f.entries).sum();
     for (k, kind) in DescriptorKind::ALL.into_iter().enumerate() {
         progress(BuildEvent::Indexing(kind));
         let index = KdIndex::build(kind, &vectors[k])?;
-        writer.index(kind, kind.descriptor().version(), dims(kind), entries, &index.to_bytes()?)?;
+        writer.index(
+            kind,
+            kind.descriptor().version(),
+            dims(kind),
+            entries,
+            &index.to_bytes()?,
+        )?;
     }
     let seconds = start.elapsed().as_secs_f64();
     let descriptors: Vec<_> = DescriptorKind::ALL
@@ -182,7 +217,10 @@ pub fn build(preset: &Preset, out: &Path, progress: &(dyn Fn(BuildEvent<'_>) + S
         ("preset", serde_json::to_string(preset).unwrap_or_default()),
         ("samples", options.samples.to_string()),
         ("harmonics", options.harmonics.to_string()),
-        ("descriptors", serde_json::Value::from(descriptors).to_string()),
+        (
+            "descriptors",
+            serde_json::Value::from(descriptors).to_string(),
+        ),
         ("entries", entries.to_string()),
         ("build_seconds", format!("{seconds:.3}")),
     ] {

@@ -174,7 +174,7 @@ impl Curve {
     pub fn closed_samples(&self, n: usize) -> Result<Curve> {
         if self.closed {
             self.resample(n)
-        } else if n % 2 != 0 || n < 4 {
+        } else if !n.is_multiple_of(2) || n < 4 {
             Err(Error::InvalidOption(format!(
                 "an open curve is double traced: the sample count must be even and at least 4, got {n}"
             )))

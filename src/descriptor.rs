@@ -188,7 +188,7 @@ impl Default for DescriptorOptions {
 impl DescriptorOptions {
     /// Checks the documented ranges.
     pub fn validate(&self) -> Result<()> {
-        if self.samples < 8 || self.samples % 2 != 0 {
+        if self.samples < 8 || !self.samples.is_multiple_of(2) {
             return Err(Error::InvalidOption(format!(
                 "samples must be even and at least 8, got {}",
                 self.samples

@@ -172,7 +172,7 @@ impl KdIndex {
 
 fn check_len(kind: DescriptorKind, len: usize) -> Result<()> {
     let d = dims(kind);
-    if len % d == 0 {
+    if len.is_multiple_of(d) {
         Ok(())
     } else {
         Err(Error::InvalidOption(format!(
@@ -182,22 +182,39 @@ fn check_len(kind: DescriptorKind, len: usize) -> Result<()> {
 }
 
 /// The slow oracle: the `k` nearest vectors by a full scan, nearest first (ties by id).
-pub fn linear_scan(kind: DescriptorKind, vectors: &[f32], query: &[f32], k: usize) -> Vec<Neighbour> {
+pub fn linear_scan(
+    kind: DescriptorKind,
+    vectors: &[f32],
+    query: &[f32],
+    k: usize,
+) -> Vec<Neighbour> {
     let d = dims(kind);
     let mut all: Vec<Neighbour> = vectors
         .chunks_exact(d)
         .enumerate()
         .map(|(i, v)| Neighbour {
             entry: i as u32,
-            distance: v.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum::<f32>(),
+            distance: v
+                .iter()
+                .zip(query)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f32>(),
         })
         .collect();
     let k = k.min(all.len());
     if k > 0 && k < all.len() {
-        all.select_nth_unstable_by(k - 1, |a, b| a.distance.total_cmp(&b.distance).then(a.entry.cmp(&b.entry)));
+        all.select_nth_unstable_by(k - 1, |a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then(a.entry.cmp(&b.entry))
+        });
     }
     all.truncate(k);
-    all.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.entry.cmp(&b.entry)));
+    all.sort_by(|a, b| {
+        a.distance
+            .total_cmp(&b.distance)
+            .then(a.entry.cmp(&b.entry))
+    });
     all.iter_mut().for_each(|n| n.distance = n.distance.sqrt());
     all
 }
@@ -234,8 +251,10 @@ mod tests {
                     for (f, s) in fast.iter().zip(&slow) {
                         assert!((f.distance - s.distance).abs() <= 1e-6 * s.distance.max(1.0));
                     }
-                    let (mut a, mut b): (Vec<u32>, Vec<u32>) =
-                        (fast.iter().map(|n| n.entry).collect(), slow.iter().map(|n| n.entry).collect());
+                    let (mut a, mut b): (Vec<u32>, Vec<u32>) = (
+                        fast.iter().map(|n| n.entry).collect(),
+                        slow.iter().map(|n| n.entry).collect(),
+                    );
                     a.sort_unstable();
                     b.sort_unstable();
                     assert_eq!(a, b, "{kind} k={k}");
@@ -247,9 +266,16 @@ mod tests {
     #[test]
     fn wrong_lengths_and_garbage_bytes_are_errors() {
         assert!(KdIndex::build(DescriptorKind::Position, &[0.0; 7]).is_err());
-        let index = KdIndex::build(DescriptorKind::CumulativeAngle, &vectors(DescriptorKind::CumulativeAngle, 10)).unwrap();
+        let index = KdIndex::build(
+            DescriptorKind::CumulativeAngle,
+            &vectors(DescriptorKind::CumulativeAngle, 10),
+        )
+        .unwrap();
         assert!(index.nearest(&[0.0; 4], 3).is_err());
         let bytes = index.to_bytes().unwrap();
-        assert!(KdIndex::from_bytes(DescriptorKind::CumulativeAngle, &bytes[..bytes.len() / 2]).is_err());
+        assert!(
+            KdIndex::from_bytes(DescriptorKind::CumulativeAngle, &bytes[..bytes.len() / 2])
+                .is_err()
+        );
     }
 }

@@ -11,9 +11,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use kinatlas::atlas::{default_library_path, Atlas};
 use kinatlas::build::{build, BuildEvent, BuildSummary};
 use kinatlas::describe::{describe, Closure};
-use kinatlas::preset::Preset;
 use kinatlas::descriptor::DescriptorOptions;
 use kinatlas::input::read_path;
+use kinatlas::preset::Preset;
 
 /// Task-centred mechanism design: match a task path or motion against a library of
 /// mechanically realizable constraint curves.
@@ -123,21 +123,30 @@ fn preset_path(preset: &str) -> PathBuf {
     if preset == "default" {
         default
     } else {
-        default.with_file_name(format!("{preset}-v{}.sqlite", kinatlas::store::FORMAT_VERSION))
+        default.with_file_name(format!(
+            "{preset}-v{}.sqlite",
+            kinatlas::store::FORMAT_VERSION
+        ))
     }
 }
 
 /// Builds `preset` into `out` with a progress bar on stderr.
-fn build_with_progress(preset: &Preset, out: &std::path::Path, threads: Option<usize>) -> Result<BuildSummary> {
+fn build_with_progress(
+    preset: &Preset,
+    out: &std::path::Path,
+    threads: Option<usize>,
+) -> Result<BuildSummary> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
         .context("cannot start worker threads")?;
     let bar = ProgressBar::new(0);
     bar.set_style(
-        ProgressStyle::with_template("{msg:>24} [{bar:32}] {human_pos}/{human_len} {per_sec} eta {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg:>24} [{bar:32}] {human_pos}/{human_len} {per_sec} eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let on_event = |event: BuildEvent<'_>| match event {
         BuildEvent::Family { name, expected } => {
@@ -163,7 +172,10 @@ fn run_build(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
         anyhow::bail!("--threads must be at least 1");
     }
     let preset = Preset::named(&args.preset)?;
-    let file = args.out.clone().unwrap_or_else(|| preset_path(&args.preset));
+    let file = args
+        .out
+        .clone()
+        .unwrap_or_else(|| preset_path(&args.preset));
     let summary = build_with_progress(&preset, &file, args.threads)?;
     if args.json {
         serde_json::to_writer_pretty(&mut *out, &summary)?;
@@ -196,17 +208,38 @@ fn run_info(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
         return Ok(());
     }
     writeln!(out, "library      {}", info.file.display())?;
-    writeln!(out, "format       v{} (kinatlas {})", info.format_version, info.kinatlas_version)?;
-    writeln!(out, "size         {:.1} MB, built in {:.1} s", info.bytes as f64 / 1e6, info.build_seconds)?;
+    writeln!(
+        out,
+        "format       v{} (kinatlas {})",
+        info.format_version, info.kinatlas_version
+    )?;
+    writeln!(
+        out,
+        "size         {:.1} MB, built in {:.1} s",
+        info.bytes as f64 / 1e6,
+        info.build_seconds
+    )?;
     let preset = info.preset["name"].as_str().unwrap_or("?");
-    writeln!(out, "preset       {preset}: {}", info.preset["description"].as_str().unwrap_or(""))?;
-    writeln!(out, "descriptors  {} samples, {} harmonics:", info.samples, info.harmonics)?;
+    writeln!(
+        out,
+        "preset       {preset}: {}",
+        info.preset["description"].as_str().unwrap_or("")
+    )?;
+    writeln!(
+        out,
+        "descriptors  {} samples, {} harmonics:",
+        info.samples, info.harmonics
+    )?;
     for d in &info.descriptors {
         writeln!(out, "  {:<18} v{}  {} dims", d.name, d.version, d.dims)?;
     }
     writeln!(out, "entries      {}", info.entries)?;
     for f in &info.families {
-        writeln!(out, "  {:<12} {:>10}  {} v{}", f.name, f.entries, f.mechanism, f.version)?;
+        writeln!(
+            out,
+            "  {:<12} {:>10}  {} v{}",
+            f.name, f.entries, f.mechanism, f.version
+        )?;
     }
     Ok(())
 }

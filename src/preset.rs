@@ -59,7 +59,10 @@ impl Preset {
     pub fn named(name: &str) -> Result<Preset> {
         let (_, text) = SHIPPED.iter().find(|(n, _)| *n == name).ok_or_else(|| {
             let names: Vec<_> = SHIPPED.iter().map(|(n, _)| *n).collect();
-            Error::InvalidOption(format!("unknown preset `{name}`: expected one of {}", names.join(", ")))
+            Error::InvalidOption(format!(
+                "unknown preset `{name}`: expected one of {}",
+                names.join(", ")
+            ))
         })?;
         Self::from_toml(text, &format!("library/presets/{name}.toml"))
     }
@@ -85,12 +88,23 @@ impl Preset {
             )));
         }
         self.arc.as_ref().map_or(Ok(()), ArcFamily::validate)?;
-        self.ellipse.as_ref().map_or(Ok(()), EllipseFamily::validate)?;
-        self.parabola.as_ref().map_or(Ok(()), ParabolaFamily::validate)?;
-        self.hyperbola.as_ref().map_or(Ok(()), HyperbolaFamily::validate)?;
-        self.four_bar.as_ref().map_or(Ok(()), FourBarFamily::validate)?;
+        self.ellipse
+            .as_ref()
+            .map_or(Ok(()), EllipseFamily::validate)?;
+        self.parabola
+            .as_ref()
+            .map_or(Ok(()), ParabolaFamily::validate)?;
+        self.hyperbola
+            .as_ref()
+            .map_or(Ok(()), HyperbolaFamily::validate)?;
+        self.four_bar
+            .as_ref()
+            .map_or(Ok(()), FourBarFamily::validate)?;
         if self.families().is_empty() {
-            return Err(Error::InvalidOption(format!("preset `{}` has no families", self.name)));
+            return Err(Error::InvalidOption(format!(
+                "preset `{}` has no families",
+                self.name
+            )));
         }
         Ok(())
     }
@@ -151,8 +165,14 @@ mod tests {
     fn bad_presets_name_the_line() {
         let text = "name = \"x\"\ndescription = \"\"\n[descriptors]\nsamples = 256\nharmonics = 5\n[arc]\nangle = 3\n";
         let err = Preset::from_toml(text, "p.toml").unwrap_err().to_string();
-        assert!(err.contains("p.toml, line 7") && err.contains("angle"), "{err}");
+        assert!(
+            err.contains("p.toml, line 7") && err.contains("angle"),
+            "{err}"
+        );
         let text = "name = \"x\"\ndescription = \"\"\n[descriptors]\nsamples = 256\nharmonics = 4\n[circle]\n";
-        assert!(Preset::from_toml(text, "p.toml").unwrap_err().to_string().contains("harmonics must be 5"));
+        assert!(Preset::from_toml(text, "p.toml")
+            .unwrap_err()
+            .to_string()
+            .contains("harmonics must be 5"));
     }
 }

@@ -116,7 +116,7 @@ pub(crate) fn f32_bytes(values: &[f32]) -> Vec<u8> {
 
 /// Little-endian bytes back to `f64`s.
 pub(crate) fn f64s(bytes: &[u8]) -> Option<Vec<f64>> {
-    (bytes.len() % 8 == 0).then(|| {
+    bytes.len().is_multiple_of(8).then(|| {
         bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default()))
@@ -126,7 +126,7 @@ pub(crate) fn f64s(bytes: &[u8]) -> Option<Vec<f64>> {
 
 /// Little-endian bytes back to `f32`s.
 pub(crate) fn f32s(bytes: &[u8]) -> Option<Vec<f32>> {
-    (bytes.len() % 4 == 0).then(|| {
+    bytes.len().is_multiple_of(4).then(|| {
         bytes
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().unwrap_or_default()))
@@ -175,8 +175,12 @@ impl StoreWriter {
     /// Starts a library destined for `out`.
     pub fn create(out: &Path) -> Result<StoreWriter> {
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("{}: {e}", dir.display()))))?;
+            std::fs::create_dir_all(dir).map_err(|e| {
+                Error::Io(std::io::Error::new(
+                    e.kind(),
+                    format!("{}: {e}", dir.display()),
+                ))
+            })?;
         }
         let temp = Self::temp_path(out);
         match std::fs::remove_file(&temp) {
@@ -199,19 +203,31 @@ impl StoreWriter {
     }
 
     fn conn(&self) -> &Connection {
-        self.conn.as_ref().expect("the connection lives until finish")
+        self.conn
+            .as_ref()
+            .expect("the connection lives until finish")
     }
 
     /// Records a meta value.
     pub fn meta(&mut self, key: &str, value: &str) -> Result<()> {
         self.conn()
-            .execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)", params![key, value])
+            .execute(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)",
+                params![key, value],
+            )
             .map_err(write_error(&self.temp))?;
         Ok(())
     }
 
     /// Records a family; its entries follow with [`StoreWriter::entries`].
-    pub fn family(&mut self, id: i64, name: &str, version: u32, mechanism: &str, settings: &str) -> Result<()> {
+    pub fn family(
+        &mut self,
+        id: i64,
+        name: &str,
+        version: u32,
+        mechanism: &str,
+        settings: &str,
+    ) -> Result<()> {
         self.conn()
             .execute(
                 "INSERT INTO families (id, name, version, mechanism, settings, first_entry, entries)
@@ -226,9 +242,14 @@ impl StoreWriter {
     pub fn entries(&mut self, family: i64, rows: &[EntryRow<'_>]) -> Result<()> {
         let temp = &self.temp;
         let first = self.next_entry;
-        let conn = self.conn.as_ref().expect("the connection lives until finish");
+        let conn = self
+            .conn
+            .as_ref()
+            .expect("the connection lives until finish");
         let mut entry = conn
-            .prepare_cached("INSERT INTO entries (id, family, params, class) VALUES (?1, ?2, ?3, ?4)")
+            .prepare_cached(
+                "INSERT INTO entries (id, family, params, class) VALUES (?1, ?2, ?3, ?4)",
+            )
             .map_err(write_error(temp))?;
         let mut desc = conn
             .prepare_cached(
@@ -242,7 +263,8 @@ impl StoreWriter {
                 .execute(params![id, family, f64_bytes(row.params), row.class])
                 .map_err(write_error(temp))?;
             let [a, b, c, d] = row.vectors.map(f32_bytes);
-            desc.execute(params![id, a, b, c, d]).map_err(write_error(temp))?;
+            desc.execute(params![id, a, b, c, d])
+                .map_err(write_error(temp))?;
         }
         conn.execute(
             "UPDATE families SET entries = entries + ?1 WHERE id = ?2",
@@ -254,7 +276,14 @@ impl StoreWriter {
     }
 
     /// Stores a serialized tree.
-    pub fn index(&mut self, kind: DescriptorKind, version: u32, dims: usize, entries: usize, tree: &[u8]) -> Result<()> {
+    pub fn index(
+        &mut self,
+        kind: DescriptorKind,
+        version: u32,
+        dims: usize,
+        entries: usize,
+        tree: &[u8],
+    ) -> Result<()> {
         self.conn()
             .execute(
                 "INSERT INTO indexes (kind, version, dims, entries, checksum, tree) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
@@ -267,7 +296,8 @@ impl StoreWriter {
     /// Commits, syncs and renames the file into place, replacing any previous library.
     pub fn finish(mut self) -> Result<()> {
         let conn = self.conn.take().expect("finish runs once");
-        conn.execute_batch("COMMIT;").map_err(write_error(&self.temp))?;
+        conn.execute_batch("COMMIT;")
+            .map_err(write_error(&self.temp))?;
         conn.close().map_err(|(_, e)| write_error(&self.temp)(e))?;
         std::fs::File::open(&self.temp)?.sync_all()?;
         std::fs::rename(&self.temp, &self.out)?;
@@ -294,7 +324,10 @@ impl Drop for StoreWriter {
 pub(crate) fn open(path: &Path) -> Result<Connection> {
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => StoreError::Missing(path.to_path_buf()).into(),
-        _ => Error::Io(std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))),
+        _ => Error::Io(std::io::Error::new(
+            e.kind(),
+            format!("{}: {e}", path.display()),
+        )),
     })?;
     let foreign = |reason: &str| -> Error {
         StoreError::Foreign {
@@ -306,18 +339,36 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     if !meta.is_file() {
         return Err(foreign("not a regular file"));
     }
-    let mut magic = [0u8; 16];
+    // The 100-byte SQLite header: magic, page size (offset 16) and page count (offset 28).
+    let mut header = [0u8; 100];
     {
         use std::io::Read;
         let mut f = std::fs::File::open(path)?;
-        if f.read_exact(&mut magic).is_err() || &magic != b"SQLite format 3\0" {
+        if f.read_exact(&mut header).is_err() || &header[..16] != b"SQLite format 3\0" {
             return Err(foreign("not an SQLite database"));
         }
     }
-    let conn = Connection::open_with_flags(path, OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX)
-        .map_err(read_error(path))?;
+    let page_size = match u16::from_be_bytes([header[16], header[17]]) {
+        1 => 65536,
+        n => u64::from(n),
+    };
+    let pages = u64::from(u32::from_be_bytes([
+        header[28], header[29], header[30], header[31],
+    ]));
+    if meta.len() < page_size * pages {
+        return Err(corrupt(
+            path,
+            format!("truncated: {} of {} bytes", meta.len(), page_size * pages),
+        ));
+    }
+    let conn = Connection::open_with_flags(
+        path,
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(read_error(path))?;
     let pragma = |name: &str| -> Result<i64> {
-        conn.query_row(&format!("PRAGMA {name}"), [], |r| r.get(0)).map_err(read_error(path))
+        conn.query_row(&format!("PRAGMA {name}"), [], |r| r.get(0))
+            .map_err(read_error(path))
     };
     if pragma("application_id")? != APPLICATION_ID {
         return Err(foreign("an SQLite database of another application"));
@@ -330,10 +381,6 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
             expected: FORMAT_VERSION,
         }
         .into());
-    }
-    let expected = pragma("page_count")? * pragma("page_size")?;
-    if (meta.len() as i64) < expected {
-        return Err(corrupt(path, format!("truncated: {} of {expected} bytes", meta.len())));
     }
     Ok(conn)
 }
@@ -349,14 +396,19 @@ pub(crate) fn meta_value(conn: &Connection, path: &Path, key: &str) -> Result<St
 /// A tree's bytes, checksum-verified.
 pub(crate) fn tree_bytes(conn: &Connection, path: &Path, kind: DescriptorKind) -> Result<Vec<u8>> {
     let (checksum, tree): (i64, Vec<u8>) = conn
-        .query_row("SELECT checksum, tree FROM indexes WHERE kind = ?1", [kind.name()], |r| {
-            Ok((r.get(0)?, r.get(1)?))
-        })
+        .query_row(
+            "SELECT checksum, tree FROM indexes WHERE kind = ?1",
+            [kind.name()],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
         .optional()
         .map_err(read_error(path))?
         .ok_or_else(|| corrupt(path, format!("no {kind} index")))?;
     if crc32fast::hash(&tree) as i64 != checksum {
-        return Err(corrupt(path, format!("the {kind} index fails its checksum")));
+        return Err(corrupt(
+            path,
+            format!("the {kind} index fails its checksum"),
+        ));
     }
     Ok(tree)
 }

@@ -33,16 +33,22 @@ fn check_extent(center: f64, half_width: f64) -> Result<()> {
 /// The arc of `y = x^2` over `x` in `[center - half_width, center + half_width]`.
 pub(super) fn parabola(center: f64, half_width: f64) -> Result<Curve> {
     check_extent(center, half_width)?;
-    arc(center - half_width, center + half_width, |x| Point::new(x, x * x))
+    arc(center - half_width, center + half_width, |x| {
+        Point::new(x, x * x)
+    })
 }
 
 /// The arc of `(cosh t, beta sinh t)` over `t` in `[center - half_width, center + half_width]`.
 pub(super) fn hyperbola(beta: f64, center: f64, half_width: f64) -> Result<Curve> {
     check_extent(center, half_width)?;
-    if !(beta > 0.0) {
-        return Err(Error::InvalidOption(format!("a hyperbola's beta is positive, got {beta}")));
+    if beta.is_nan() || beta <= 0.0 {
+        return Err(Error::InvalidOption(format!(
+            "a hyperbola's beta is positive, got {beta}"
+        )));
     }
-    arc(center - half_width, center + half_width, |t| Point::new(t.cosh(), beta * t.sinh()))
+    arc(center - half_width, center + half_width, |t| {
+        Point::new(t.cosh(), beta * t.sinh())
+    })
 }
 
 /// Parabola arcs over a grid of centres and half widths (in `x` of `y = x^2`).
@@ -74,7 +80,13 @@ impl Family for ParabolaFamily {
         let c = self.center.value(i / self.half_width.count);
         let w = self.half_width.value(i % self.half_width.count);
         parabola(c, w)
-            .map(|curve| vec![Generated { params: vec![c, w], class: None, curve }])
+            .map(|curve| {
+                vec![Generated {
+                    params: vec![c, w],
+                    class: None,
+                    curve,
+                }]
+            })
             .unwrap_or_default()
     }
     fn settings(&self) -> serde_json::Value {
@@ -116,7 +128,13 @@ impl Family for HyperbolaFamily {
         let c = self.center.value(i / nw % nc);
         let w = self.half_width.value(i % nw);
         hyperbola(beta, c, w)
-            .map(|curve| vec![Generated { params: vec![beta, c, w], class: None, curve }])
+            .map(|curve| {
+                vec![Generated {
+                    params: vec![beta, c, w],
+                    class: None,
+                    curve,
+                }]
+            })
             .unwrap_or_default()
     }
     fn settings(&self) -> serde_json::Value {
@@ -133,16 +151,31 @@ mod tests {
         let p = parabola(0.5, 1.0).unwrap();
         assert!(p.points().iter().all(|q| (q.y - q.x * q.x).abs() < 1e-12));
         let h = hyperbola(2.0, -0.3, 0.8).unwrap();
-        assert!(h.points().iter().all(|q| (q.x * q.x - q.y * q.y / 4.0 - 1.0).abs() < 1e-9));
+        assert!(h
+            .points()
+            .iter()
+            .all(|q| (q.x * q.x - q.y * q.y / 4.0 - 1.0).abs() < 1e-9));
         assert!(parabola(0.0, 0.0).is_err() && hyperbola(-1.0, 0.0, 1.0).is_err());
     }
 
     #[test]
     fn every_grid_combination_is_one_entry() {
         let f = HyperbolaFamily {
-            beta: GridSpec { from: 0.5, to: 2.0, count: 3 },
-            center: GridSpec { from: -1.0, to: 1.0, count: 2 },
-            half_width: GridSpec { from: 0.5, to: 1.0, count: 4 },
+            beta: GridSpec {
+                from: 0.5,
+                to: 2.0,
+                count: 3,
+            },
+            center: GridSpec {
+                from: -1.0,
+                to: 1.0,
+                count: 2,
+            },
+            half_width: GridSpec {
+                from: 0.5,
+                to: 1.0,
+                count: 4,
+            },
         };
         assert_eq!(f.candidates(), 24);
         let params: Vec<Vec<f64>> = (0..24).map(|i| f.generate(i)[0].params.clone()).collect();

@@ -88,14 +88,23 @@ impl FourBarFamily {
         let len = |t: f64| k.powf(2.0 * t - 1.0);
         let (crank, coupler, rocker) = (len(x[0]), len(x[1]), len(x[2]));
         let links = [1.0, crank, coupler, rocker];
-        let (lo, hi) = links.iter().fold((f64::MAX, 0.0f64), |(lo, hi), &l| (lo.min(l), hi.max(l)));
+        let (lo, hi) = links
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(lo, hi), &l| (lo.min(l), hi.max(l)));
         if hi / lo > k {
             return None;
         }
         let [u0, v0, u1, v1] = self.coupler_region;
         let u = coupler * (u0 + (u1 - u0) * x[3]);
         let v = coupler * (v0 + (v1 - v0) * x[4]);
-        FourBar::new([Point::new(0.0, 0.0), Point::new(1.0, 0.0)], crank, coupler, rocker, [u, v]).ok()
+        FourBar::new(
+            [Point::new(0.0, 0.0), Point::new(1.0, 0.0)],
+            crank,
+            coupler,
+            rocker,
+            [u, v],
+        )
+        .ok()
     }
 }
 
@@ -126,7 +135,11 @@ fn entries(linkage: &FourBar) -> Vec<Generated> {
                 linkage.coupler_point[1],
                 i as f64,
             ];
-            Some(Generated { params, class: Some(class), curve })
+            Some(Generated {
+                params,
+                class: Some(class),
+                curve,
+            })
         })
         .collect()
 }

@@ -38,7 +38,14 @@ pub(super) fn arc(angle: f64) -> Result<Curve> {
 
 /// The segment from (1, 0) to (-1, 0) (Fig. 7.7), open.
 pub(super) fn line() -> Result<Curve> {
-    polyline(vec![Point::new(1.0, 0.0), Point::new(0.0, 0.0), Point::new(-1.0, 0.0)], false)
+    polyline(
+        vec![
+            Point::new(1.0, 0.0),
+            Point::new(0.0, 0.0),
+            Point::new(-1.0, 0.0),
+        ],
+        false,
+    )
 }
 
 /// The ellipse with semi-axes 1 (along x) and `rho`, counter-clockwise from (1, 0) (Fig. 7.8).
@@ -120,7 +127,8 @@ pub struct ArcFamily {
 impl ArcFamily {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
-        self.central_angle_deg.validate("arc central_angle_deg", 1e-3, 360.0 - 1e-3)
+        self.central_angle_deg
+            .validate("arc central_angle_deg", 1e-3, 360.0 - 1e-3)
     }
 }
 
@@ -187,19 +195,32 @@ mod tests {
         assert_relative_eq!(end.x, 2f64.cos(), epsilon = 1e-12);
         assert_relative_eq!(line().unwrap().length(), 2.0);
         let e = ellipse(0.5).unwrap();
-        assert!(e.points().iter().all(|p| (p.x * p.x + 4.0 * p.y * p.y - 1.0).abs() < 1e-12));
+        assert!(e
+            .points()
+            .iter()
+            .all(|p| (p.x * p.x + 4.0 * p.y * p.y - 1.0).abs() < 1e-12));
         assert!(arc(0.0).is_err() && arc(7.0).is_err() && ellipse(1.5).is_err());
     }
 
     #[test]
     fn grids_generate_one_entry_per_value() {
         let f = ArcFamily {
-            central_angle_deg: GridSpec { from: 10.0, to: 350.0, count: 5 },
+            central_angle_deg: GridSpec {
+                from: 10.0,
+                to: 350.0,
+                count: 5,
+            },
         };
         assert_eq!(f.candidates(), 5);
         assert_relative_eq!(f.generate(4)[0].params[0], 350f64.to_radians());
         assert!(f.validate().is_ok());
-        let bad = EllipseFamily { axis_ratio: GridSpec { from: 0.5, to: 2.0, count: 3 } };
+        let bad = EllipseFamily {
+            axis_ratio: GridSpec {
+                from: 0.5,
+                to: 2.0,
+                count: 3,
+            },
+        };
         assert!(bad.validate().is_err());
     }
 }
