@@ -78,8 +78,11 @@ pub fn index_vectors(
     let samples = generated.curve.closed_samples(options.samples).ok()?;
     let mut out = [0f32; VECTOR_LEN];
     let mut at = 0;
-    for kind in DescriptorKind::ALL {
-        let signature = Signature::of_uniform(kind.descriptor().signature(), &samples);
+    let signatures = Signature::all_uniform(
+        &DescriptorKind::ALL.map(|k| k.descriptor().signature()),
+        &samples,
+    );
+    for (kind, signature) in DescriptorKind::ALL.into_iter().zip(&signatures) {
         let spectrum = Spectrum::of(&signature.values);
         let v = Descriptor::from_spectrum(kind, &spectrum, options.harmonics).index_vector();
         for x in v {

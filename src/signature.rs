@@ -89,20 +89,26 @@ impl Signature {
     pub fn of(kind: SignatureKind, curve: &Curve) -> Signature {
         let closed = curve.double_traced();
         let dt = closed.segment_lengths();
-        Self::with_intervals(kind, closed.points(), dt)
+        Self::with_intervals(&[kind], closed.points(), dt).remove(0)
     }
 
     /// The signature of points evenly spaced by arc length, such as
     /// [`Curve::closed_samples`] gives: every interval is `T / N` (the polygon's own
     /// length over the point count), so the FFT is exactly eq. 3.7 over eq. 9.9's parameter.
     pub fn of_uniform(kind: SignatureKind, curve: &Curve) -> Signature {
+        Self::all_uniform(&[kind], curve).remove(0)
+    }
+
+    /// Several signatures of one evenly spaced curve (as [`Signature::of_uniform`]), sharing
+    /// the centroid and tangent angles.
+    pub fn all_uniform(kinds: &[SignatureKind], curve: &Curve) -> Vec<Signature> {
         let closed = curve.double_traced();
         let n = closed.len();
         let dt = vec![closed.length() / n as f64; n];
-        Self::with_intervals(kind, closed.points(), dt)
+        Self::with_intervals(kinds, closed.points(), dt)
     }
 
-    fn with_intervals(kind: SignatureKind, points: &[Point], dt: Vec<f64>) -> Signature {
+    fn with_intervals(kinds: &[SignatureKind], points: &[Point], dt: Vec<f64>) -> Vec<Signature> {
         let period: f64 = dt.iter().sum();
         let t: Vec<f64> = dt
             .iter()
@@ -112,63 +118,74 @@ impl Signature {
                 Some(ti)
             })
             .collect();
-        let real = |v: Vec<f64>| v.into_iter().map(|x| Complex64::new(x, 0.0)).collect();
-        let values = match kind {
-            SignatureKind::Position | SignatureKind::CentroidDistance => {
-                // Eq. 9.3: each point weighted by its interval.
-                let c = points
-                    .iter()
-                    .zip(&dt)
-                    .map(|(p, s)| to_complex(*p) * s)
-                    .sum::<Complex64>()
-                    / period;
-                let z = points.iter().map(|p| to_complex(*p) - c);
-                if kind == SignatureKind::Position {
-                    z.collect()
-                } else {
-                    z.map(|z| Complex64::new(z.norm(), 0.0)).collect()
-                }
-            }
-            SignatureKind::Curvature => {
-                let (theta, total) = tangent_angles(points);
-                let n = theta.len();
-                real(
-                    (0..n)
-                        .map(|i| {
-                            let next = if i + 1 < n {
-                                theta[i + 1]
-                            } else {
-                                theta[0] + total
-                            };
-                            if dt[i] > 0.0 {
-                                (next - theta[i]) / dt[i]
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect(),
-                )
-            }
-            SignatureKind::CumulativeAngle => {
-                // Eq. 9.6 subtracts 2 pi t / T for a counter-clockwise loop; subtracting the
-                // loop's own total turning makes psi periodic for either direction.
-                let (theta, total) = tangent_angles(points);
-                real(
-                    theta
-                        .iter()
-                        .zip(&t)
-                        .map(|(th, ti)| th - theta[0] - total * ti / period)
-                        .collect(),
-                )
-            }
+        // Eq. 9.3: each point weighted by its interval.
+        let centroid = || {
+            points
+                .iter()
+                .zip(&dt)
+                .map(|(p, s)| to_complex(*p) * s)
+                .sum::<Complex64>()
+                / period
         };
-        Signature {
-            kind,
-            values,
-            t,
-            dt,
-            period,
-        }
+        let mut tangents: Option<(Vec<f64>, f64)> = None;
+        let real = |v: Vec<f64>| v.into_iter().map(|x| Complex64::new(x, 0.0)).collect();
+        kinds
+            .iter()
+            .map(|&kind| {
+                let values = match kind {
+                    SignatureKind::Position => {
+                        let c = centroid();
+                        points.iter().map(|p| to_complex(*p) - c).collect()
+                    }
+                    SignatureKind::CentroidDistance => {
+                        let c = centroid();
+                        points
+                            .iter()
+                            .map(|p| Complex64::new((to_complex(*p) - c).norm(), 0.0))
+                            .collect()
+                    }
+                    SignatureKind::Curvature => {
+                        let (theta, total) = tangents.get_or_insert_with(|| tangent_angles(points));
+                        let n = theta.len();
+                        real(
+                            (0..n)
+                                .map(|i| {
+                                    let next = if i + 1 < n {
+                                        theta[i + 1]
+                                    } else {
+                                        theta[0] + *total
+                                    };
+                                    if dt[i] > 0.0 {
+                                        (next - theta[i]) / dt[i]
+                                    } else {
+                                        0.0
+                                    }
+                                })
+                                .collect(),
+                        )
+                    }
+                    SignatureKind::CumulativeAngle => {
+                        // Eq. 9.6 subtracts 2 pi t / T for a counter-clockwise loop; subtracting
+                        // the loop's own total turning makes psi periodic for either direction.
+                        let (theta, total) = tangents.get_or_insert_with(|| tangent_angles(points));
+                        real(
+                            theta
+                                .iter()
+                                .zip(&t)
+                                .map(|(th, ti)| th - theta[0] - *total * ti / period)
+                                .collect(),
+                        )
+                    }
+                };
+                Signature {
+                    kind,
+                    values,
+                    t: t.clone(),
+                    dt: dt.clone(),
+                    period,
+                }
+            })
+            .collect()
     }
 }
 

@@ -329,7 +329,7 @@ impl FourBar {
     fn coupler_direction(&self, phi: f64, branch: Branch) -> Option<Complex64> {
         let (l1, l2, l3, l4) = self.lengths();
         let w = Complex64::from_polar(l2, phi) - l1;
-        let d = w.norm();
+        let d = w.norm_sqr().sqrt();
         let scale = l1.max(l2).max(l3).max(l4);
         if d.is_nan() || d <= 1e-12 * scale {
             // A = 0 in eq. 6.8: A sits on B0 (possible only when l3 = l4) and any λ closes.
@@ -343,7 +343,7 @@ impl FourBar {
         let neg_disc = ((l3 + l4 - d) * (d - l3 + l4) * (d + l3 - l4) * (d + l3 + l4)).max(0.0);
         let sin_g = neg_disc.sqrt() / (2.0 * l3 * d);
         let turn = Complex64::new(cos_g.clamp(-1.0, 1.0), -branch.sign() * sin_g);
-        Some(-w / d * (turn / turn.norm()))
+        Some(-w * (turn / (d * turn.norm_sqr().sqrt())))
     }
 
     /// The full position at input `φ` on `branch` (eq. 6.13):
@@ -354,11 +354,16 @@ impl FourBar {
             .map(|lambda| self.position_from(phi, lambda))
     }
 
-    /// Eq. 6.13 for a known `e^{jλ}`.
-    fn position_from(&self, phi: f64, lambda: Complex64) -> FourBarPosition {
+    /// `A0` and the unit direction `e^{jθ1}` of the ground line, as complex numbers.
+    fn ground_frame(&self) -> (Complex64, Complex64) {
         let a0 = to_complex(self.ground[0]);
         let ground = to_complex(self.ground[1]) - a0;
-        let e1 = ground / ground.norm();
+        (a0, ground / ground.norm())
+    }
+
+    /// Eq. 6.13 for a known `e^{jλ}`.
+    fn position_from(&self, phi: f64, lambda: Complex64) -> FourBarPosition {
+        let (a0, e1) = self.ground_frame();
         let a = a0 + e1 * Complex64::from_polar(self.crank, phi);
         let e3 = e1 * lambda;
         let b = a + e3 * self.coupler;
@@ -436,6 +441,8 @@ impl FourBar {
             branches: Vec::new(),
             full_rotation,
         };
+        let (a0, e1) = self.ground_frame();
+        let zeta = Complex64::new(self.coupler_point[0], self.coupler_point[1]);
         // The last two accepted (sample index, e^{jλ}).
         let mut last: [Option<(usize, Complex64)>; 2] = [None, None];
         for (i, (phi, nominal)) in samples.enumerate() {
@@ -456,9 +463,9 @@ impl FourBar {
                 _ => nominal,
             };
             if let Some(e) = self.coupler_direction(phi, branch) {
-                circuit
-                    .points
-                    .push(self.position_from(phi, e).coupler_point);
+                // Eq. 6.13's coupler point alone: P = A0 + e^{jθ1} (l2 e^{jφ} + (u + jv) e^{jλ}).
+                let p = a0 + e1 * (Complex64::from_polar(self.crank, phi) + zeta * e);
+                circuit.points.push(from_complex(p));
                 circuit.input_angles.push(phi);
                 circuit.branches.push(branch);
                 last = [last[1], Some((i, e))];

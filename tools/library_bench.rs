@@ -1,0 +1,129 @@
+//! Library benchmark: builds a preset (release, all cores), then prints its build rate, file
+//! size, index load time, and top-10 k-NN latency of each tree against a linear scan over the
+//! same vectors, in the same run.
+//!
+//! cargo run --release --example library_bench -- [--preset default] [--queries 2000]
+//!     [--scan-queries 40] [--library FILE (reuse, skip the build)] [--seed 1]
+
+#[path = "common.rs"]
+mod common;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use common::{median, random_four_bar, Rng};
+use kinatlas::atlas::Atlas;
+use kinatlas::build::{build, index_vectors, vector_range};
+use kinatlas::curve::Curve;
+use kinatlas::descriptor::DescriptorKind;
+use kinatlas::family::Generated;
+use kinatlas::index::linear_scan;
+use kinatlas::preset::Preset;
+
+/// The closest public peer's build rate on this machine (DESIGN performance notes).
+const PEER_CURVES_PER_SECOND: f64 = 4300.0;
+
+fn arg(args: &[String], name: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let preset_name = arg(&args, "--preset").unwrap_or_else(|| "default".into());
+    let queries: usize = arg(&args, "--queries").map_or(Ok(2000), |s| s.parse())?;
+    let scan_queries: usize = arg(&args, "--scan-queries").map_or(Ok(40), |s| s.parse())?;
+    let seed: u64 = arg(&args, "--seed").map_or(Ok(1), |s| s.parse())?;
+    let dir = tempfile::tempdir()?;
+    let file = match arg(&args, "--library") {
+        Some(f) => PathBuf::from(f),
+        None => {
+            let file = dir.path().join(format!("{preset_name}.sqlite"));
+            let preset = Preset::named(&preset_name)?;
+            let summary = build(&preset, &file, &|_| {})?;
+            let rate = summary.entries as f64 / summary.seconds;
+            println!(
+                "build     preset {preset_name}: {} entries in {:.2} s on {} threads",
+                summary.entries, summary.seconds, summary.threads
+            );
+            println!("          {rate:.0} curves/s (all four descriptors, stored and indexed) = {:.1}x the peer's {PEER_CURVES_PER_SECOND:.0}/s", rate / PEER_CURVES_PER_SECOND);
+            println!("file      {:.1} MB", summary.bytes as f64 / 1e6);
+            file
+        }
+    };
+
+    let mut loads = Vec::new();
+    for _ in 0..5 {
+        let t = Instant::now();
+        let atlas = Atlas::open(&file)?;
+        atlas.load_indexes()?;
+        loads.push(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "load      open + all four trees: median {:.3} s over 5",
+        median(&mut loads)
+    );
+
+    let atlas = Atlas::open(&file)?;
+    atlas.load_indexes()?;
+    let options = kinatlas::descriptor::DescriptorOptions {
+        samples: atlas.info().samples,
+        harmonics: atlas.info().harmonics,
+    };
+    // Queries: coupler curves of random four-bars (not library entries).
+    let mut rng = Rng::new(seed);
+    let mut query_vectors = Vec::with_capacity(queries);
+    while query_vectors.len() < queries {
+        let m = random_four_bar(&mut rng, 5.0);
+        for c in m.circuits(256) {
+            let Ok(curve) = Curve::closed(c.points) else {
+                continue;
+            };
+            let g = Generated {
+                params: vec![],
+                class: None,
+                curve,
+            };
+            if let Some(v) = index_vectors(&g, &options) {
+                query_vectors.push(v);
+            }
+        }
+    }
+    query_vectors.truncate(queries);
+    println!("k-NN      top-10, {} entries, {queries} tree queries, {scan_queries} scans per kind (medians)", atlas.info().entries);
+    println!(
+        "          {:<18} {:>10} {:>12} {:>9} {:>8}",
+        "descriptor", "tree µs", "scan µs", "speedup", "agree"
+    );
+    for kind in DescriptorKind::ALL {
+        let vectors = atlas.vectors(kind)?;
+        let range = vector_range(kind);
+        let mut tree_times = Vec::new();
+        for q in &query_vectors {
+            let t = Instant::now();
+            let r = atlas.nearest(kind, &q[range.clone()], 10)?;
+            tree_times.push(t.elapsed().as_secs_f64() * 1e6);
+            std::hint::black_box(r);
+        }
+        let (mut scan_times, mut agree) = (Vec::new(), 0);
+        for q in query_vectors.iter().take(scan_queries) {
+            let t = Instant::now();
+            let slow = linear_scan(kind, &vectors, &q[range.clone()], 10);
+            scan_times.push(t.elapsed().as_secs_f64() * 1e6);
+            let fast = atlas.nearest(kind, &q[range.clone()], 10)?;
+            let same = fast
+                .iter()
+                .zip(&slow)
+                .all(|(a, b)| (a.distance - b.distance).abs() <= 1e-6 * b.distance.max(1e-3));
+            agree += usize::from(same);
+        }
+        let (tree, scan) = (median(&mut tree_times), median(&mut scan_times));
+        println!(
+            "          {:<18} {tree:>10.1} {scan:>12.0} {:>8.0}x {agree:>5}/{scan_queries}",
+            kind.name(),
+            scan / tree
+        );
+    }
+    Ok(())
+}
