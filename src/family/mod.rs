@@ -12,7 +12,7 @@ mod four_bar;
 mod simple;
 
 pub use conic::{HyperbolaFamily, ParabolaFamily};
-pub use four_bar::{FourBarFamily, Sampling};
+pub use four_bar::{linkage_of as four_bar_linkage, FourBarFamily, Sampling, COUPLER_SAMPLES};
 pub use simple::{ArcFamily, CircleFamily, EllipseFamily, LineFamily};
 
 use std::fmt;
