@@ -78,5 +78,6 @@ pub mod input;
 pub mod linkage;
 pub mod motion;
 pub mod signature;
+pub mod synth;
 
 pub use error::{Error, Result};

@@ -1,0 +1,389 @@
+//! What [`synthesize`](super::synthesize) reports: each design's structural error, the
+//! input-angle range it runs over, the honest fit error of the placed linkage, its
+//! parameters in the reference's and the DESIGN contract's terms; as JSON, a table or SVG.
+
+use std::f64::consts::TAU;
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use super::fourier_synthesis::{ReferenceParameters, SynthesizedDesign, TimedTask};
+use super::{SynthOptions, Timing};
+use crate::curve::rms_radius;
+use crate::describe::Closure;
+use crate::geom::{to_complex, Point};
+use crate::linkage::{Branch, FourBar};
+
+/// Samples of the traced circuit that [`fit_error`] measures against.
+const TRACE_SAMPLES: usize = 4096;
+
+/// The task as synthesized.
+#[derive(Clone, Debug, Serialize)]
+pub struct TaskReport {
+    /// Always `path`.
+    pub kind: &'static str,
+    /// Points read.
+    pub points: usize,
+    /// Closed or open, given or detected.
+    pub closure: Closure,
+    /// How the points were timed.
+    pub timing: Timing,
+    /// Input range `Δφ` the task spans (radians).
+    pub input_range: f64,
+    /// Harmonic order `p`.
+    pub harmonics: usize,
+    /// Maximum link ratio `K_max` (eq. 6.32).
+    pub kmax: f64,
+}
+
+/// A four-bar as the DESIGN contract writes it, with its type and Grashof class.
+#[derive(Clone, Debug, Serialize)]
+pub struct MechanismReport {
+    /// Always `four-bar`.
+    #[serde(rename = "type")]
+    pub kind: &'static str,
+    /// Pivots, lengths and coupler point.
+    #[serde(flatten)]
+    pub linkage: FourBar,
+    /// Grashof class name.
+    pub grashof: &'static str,
+}
+
+/// The input angles a design runs over: `φ0` to `φ0 + Δφ`, relative to the ground line.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct InputAngles {
+    /// `φ0`, in `[0, 2π)`.
+    pub start: f64,
+    /// `φ0 + Δφ`.
+    pub end: f64,
+    /// `Δφ`.
+    pub range: f64,
+}
+
+/// One synthesized design.
+#[derive(Clone, Debug, Serialize)]
+pub struct SynthResult {
+    /// 1-based rank by structural error.
+    pub rank: usize,
+    /// Always `four-bar`.
+    pub family: &'static str,
+    /// `I` of eq. 6.27 (task units squared).
+    pub structural_error: f64,
+    /// RMS distance from the task points to the linkage's traced circuit, over the RMS
+    /// radius of the task points about their centroid (DESIGN `fit_error`).
+    pub fit_error: f64,
+    /// RMS distance from each timed task point to the coupler point at its own input
+    /// angle `φ0 + ωt_i`, over the same radius: the error with the timing kept.
+    pub timing_error: f64,
+    /// The input-angle range used.
+    pub input_angle: InputAngles,
+    /// The assembly configuration (the `±` of eq. 6.8).
+    pub branch: Branch,
+    /// `[l2/l1, l3/l1, l4/l1]`.
+    pub ratios: [f64; 3],
+    /// The reference's ten design variables.
+    pub parameters: ReferenceParameters,
+    /// The placed linkage.
+    pub mechanism: MechanismReport,
+}
+
+/// The outcome of [`synthesize`](super::synthesize).
+#[derive(Clone, Debug, Serialize)]
+pub struct Synthesis {
+    /// The task.
+    pub task: TaskReport,
+    /// `grid`, `anneal` or `seeds`.
+    pub method: &'static str,
+    /// Wall time of the synthesis, milliseconds.
+    pub elapsed_ms: f64,
+    /// Structural-error evaluations made.
+    pub evaluations: usize,
+    /// Distinct designs, best first.
+    pub results: Vec<SynthResult>,
+    #[serde(skip)]
+    task_points: Vec<Point>,
+}
+
+impl Synthesis {
+    pub(crate) fn new(
+        points: &[Point],
+        task: &TimedTask,
+        closure: Closure,
+        options: &SynthOptions,
+        designs: Vec<SynthesizedDesign>,
+        evaluations: usize,
+        elapsed_ms: f64,
+    ) -> Synthesis {
+        let radius = rms_radius(points);
+        let results = designs
+            .into_iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let phi0 = d.parameters.phi0;
+                let mid = phi0 + 0.5 * task.range;
+                SynthResult {
+                    rank: i + 1,
+                    family: "four-bar",
+                    structural_error: d.structural_error,
+                    fit_error: fit_error(&d.linkage, mid, d.point.branch, points),
+                    timing_error: timing_error(&d, task, radius),
+                    input_angle: InputAngles {
+                        start: phi0,
+                        end: phi0 + task.range,
+                        range: task.range,
+                    },
+                    branch: d.point.branch,
+                    ratios: d.point.ratios,
+                    parameters: d.parameters,
+                    mechanism: MechanismReport {
+                        kind: "four-bar",
+                        linkage: d.linkage,
+                        grashof: d.linkage.grashof().name(),
+                    },
+                }
+            })
+            .collect();
+        Synthesis {
+            task: TaskReport {
+                kind: "path",
+                points: points.len(),
+                closure,
+                timing: options.timing,
+                input_range: task.range,
+                harmonics: task.harmonics(),
+                kmax: options.kmax,
+            },
+            method: options.start.name(),
+            elapsed_ms,
+            evaluations,
+            results,
+            task_points: points.to_vec(),
+        }
+    }
+
+    /// The readable report: the task, then one line per design and its parameters.
+    pub fn to_table(&self) -> String {
+        let t = &self.task;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{} points, {} ({}), timing {}, input range {:.4} rad, {} harmonics, K_max {}",
+            t.points,
+            if t.closure.closed { "closed" } else { "open" },
+            if t.closure.detected {
+                "detected"
+            } else {
+                "given"
+            },
+            t.timing.name(),
+            t.input_range,
+            t.harmonics,
+            t.kmax
+        );
+        let _ = writeln!(
+            out,
+            "method {}, {} evaluations, {:.1} ms\n",
+            self.method, self.evaluations, self.elapsed_ms
+        );
+        let _ = writeln!(
+            out,
+            "{:>4}  {:>11}  {:>10}  {:>10}  {:>6}  {:>8}  {:>14}",
+            "rank", "I", "fit_error", "timing_err", "branch", "phi0", "grashof"
+        );
+        for r in &self.results {
+            let _ = writeln!(
+                out,
+                "{:>4}  {:>11.4e}  {:>10.3e}  {:>10.3e}  {:>6}  {:>8.4}  {:>14}",
+                r.rank,
+                r.structural_error,
+                r.fit_error,
+                r.timing_error,
+                branch_name(r.branch),
+                r.parameters.phi0,
+                r.mechanism.grashof
+            );
+        }
+        for r in &self.results {
+            let p = &r.parameters;
+            let _ = writeln!(
+                out,
+                "\n#{}: x0 {:.4}  y0 {:.4}  theta1 {:.4}  l1 {:.4}  l2 {:.4}  l3 {:.4}  l4 {:.4}  \
+                 r {:.4}  alpha {:.4}  phi0 {:.4}",
+                r.rank, p.x0, p.y0, p.theta1, p.l1, p.l2, p.l3, p.l4, p.r, p.alpha, p.phi0
+            );
+        }
+        out
+    }
+
+    /// An SVG drawing of the best design: the task points (red), the design's traced
+    /// circuit (blue), and the linkage at `φ0` (ground pivots, crank, coupler triangle,
+    /// rocker).
+    pub fn to_svg(&self) -> String {
+        let mut out = String::new();
+        let Some(best) = self.results.first() else {
+            return out;
+        };
+        let m = &best.mechanism.linkage;
+        let mid = best.input_angle.start + 0.5 * best.input_angle.range;
+        let curve = own_circuit(m, mid, best.branch).unwrap_or_default();
+        let pose = m.position(best.input_angle.start, best.branch);
+        let mut all: Vec<Point> = self.task_points.clone();
+        all.extend(&curve);
+        all.extend(m.ground);
+        if let Some(p) = &pose {
+            all.extend([p.a, p.b, p.coupler_point]);
+        }
+        let (mut lo, mut hi) = (all[0], all[0]);
+        for p in &all {
+            lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        let span = (hi.x - lo.x).max(hi.y - lo.y).max(1e-12);
+        let margin = 0.05 * span;
+        let (w, h) = (hi.x - lo.x + 2.0 * margin, hi.y - lo.y + 2.0 * margin);
+        let stroke = span / 400.0;
+        let xy = |p: &Point| format!("{:.6},{:.6}", p.x, -p.y);
+        let _ = writeln!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="800" height="{:.0}" viewBox="{:.6} {:.6} {:.6} {:.6}">"#,
+            800.0 * h / w,
+            lo.x - margin,
+            -hi.y - margin,
+            w,
+            h
+        );
+        let path: Vec<String> = curve.iter().map(xy).collect();
+        let _ = writeln!(
+            out,
+            r#"<polygon points="{}" fill="none" stroke="blue" stroke-width="{stroke:.6}"/>"#,
+            path.join(" ")
+        );
+        for p in &self.task_points {
+            let _ = writeln!(
+                out,
+                r#"<circle cx="{:.6}" cy="{:.6}" r="{:.6}" fill="none" stroke="red" stroke-width="{:.6}"/>"#,
+                p.x,
+                -p.y,
+                3.0 * stroke,
+                stroke
+            );
+        }
+        if let Some(p) = pose {
+            let links = [
+                (m.ground[0], p.a),
+                (m.ground[1], p.b),
+                (m.ground[0], m.ground[1]),
+            ];
+            for (a, b) in links {
+                let _ = writeln!(
+                    out,
+                    r#"<line x1="{:.6}" y1="{:.6}" x2="{:.6}" y2="{:.6}" stroke="black" stroke-width="{:.6}"/>"#,
+                    a.x,
+                    -a.y,
+                    b.x,
+                    -b.y,
+                    2.0 * stroke
+                );
+            }
+            let _ = writeln!(
+                out,
+                r#"<polygon points="{} {} {}" fill="gray" fill-opacity="0.3" stroke="black" stroke-width="{:.6}"/>"#,
+                xy(&p.a),
+                xy(&p.b),
+                xy(&p.coupler_point),
+                2.0 * stroke
+            );
+            for q in [m.ground[0], m.ground[1], p.a, p.b] {
+                let _ = writeln!(
+                    out,
+                    r#"<circle cx="{:.6}" cy="{:.6}" r="{:.6}" fill="white" stroke="black" stroke-width="{:.6}"/>"#,
+                    q.x,
+                    -q.y,
+                    4.0 * stroke,
+                    stroke
+                );
+            }
+        }
+        out.push_str("</svg>\n");
+        out
+    }
+}
+
+fn branch_name(b: Branch) -> &'static str {
+    match b {
+        Branch::Plus => "plus",
+        Branch::Minus => "minus",
+    }
+}
+
+/// The circuit of `m` that the position at input `phi` on `branch` lies on, traced with
+/// [`TRACE_SAMPLES`] points.
+fn own_circuit(m: &FourBar, phi: f64, branch: Branch) -> Option<Vec<Point>> {
+    let at = m.position(phi, branch)?.coupler_point;
+    m.circuits(TRACE_SAMPLES)
+        .into_iter()
+        .map(|c| {
+            let d = c
+                .points
+                .iter()
+                .map(|p| (p - at).norm())
+                .fold(f64::INFINITY, f64::min);
+            (d, c.points)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, points)| points)
+}
+
+/// DESIGN `fit_error`: the RMS distance from `task` points to the closed polyline of the
+/// linkage's own circuit (the one through its position at input `phi` on `branch`,
+/// traced densely with [`FourBar::circuits`]), divided by the RMS radius of the task
+/// points about their centroid. Infinite when the linkage cannot be assembled there.
+pub fn fit_error(m: &FourBar, phi: f64, branch: Branch, task: &[Point]) -> f64 {
+    let Some(curve) = own_circuit(m, phi, branch) else {
+        return f64::INFINITY;
+    };
+    let n = curve.len();
+    let sum: f64 = task
+        .iter()
+        .map(|p| {
+            (0..n)
+                .map(|i| segment_distance_sq(*p, curve[i], curve[(i + 1) % n]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    (sum / task.len() as f64).sqrt() / rms_radius(task)
+}
+
+fn segment_distance_sq(p: Point, a: Point, b: Point) -> f64 {
+    let ab = b - a;
+    let len = ab.norm_squared();
+    let t = if len > 0.0 {
+        ((p - a).dot(&ab) / len).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm_squared()
+}
+
+/// RMS of `|T_i - P(φ0 + ωt_i)|` over the timed task points, over `radius`.
+fn timing_error(d: &SynthesizedDesign, task: &TimedTask, radius: f64) -> f64 {
+    let n = task.points.len();
+    let step = if task.closed {
+        TAU / n as f64
+    } else {
+        task.range / (n - 1) as f64
+    };
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (i, t) in task.points.iter().enumerate() {
+        let phi = d.parameters.phi0 + step * i as f64;
+        if let Some(p) = d.linkage.position(phi, d.point.branch) {
+            sum += (to_complex(p.coupler_point) - to_complex(*t)).norm_sqr();
+            count += 1;
+        }
+    }
+    if count == 0 {
+        f64::INFINITY
+    } else {
+        (sum / count as f64).sqrt() / radius
+    }
+}
