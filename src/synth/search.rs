@@ -438,7 +438,7 @@ mod tests {
             let r = reflect(v, 1.5);
             assert!((-1.5..=1.5).contains(&r), "{v} -> {r}");
         }
-        assert_eq!(reflect(0.3, 1.5), 0.3);
+        assert!((reflect(0.3, 1.5) - 0.3).abs() < 1e-12);
         assert!((reflect(1.7, 1.5) - 1.3).abs() < 1e-12);
     }
 }
