@@ -480,6 +480,7 @@ impl TimedTask {
             point: *x,
             structural_error: eval.error,
             feasible: self.violation(x) == 0.0,
+            input_range: self.range,
             parameters: ReferenceParameters {
                 x0: a0.re,
                 y0: a0.im,
@@ -532,10 +533,58 @@ pub struct SynthesizedDesign {
     pub structural_error: f64,
     /// Whether eq. 6.31 holds over the whole input range.
     pub feasible: bool,
+    /// The input range `Δφ` it runs over from `φ0`.
+    pub input_range: f64,
     /// The reference's parameters.
     pub parameters: ReferenceParameters,
     /// The placed four-bar.
     pub linkage: FourBar,
+}
+
+impl SynthesizedDesign {
+    /// The design point of this design's timing cognate: the Roberts–Chebyshev cognate
+    /// pivoted at `B0` and `C0` ([`FourBar::cognates`]), driven from `C0`, where its link
+    /// `(1 - ζ)(A - A0)` stays parallel to this crank. It traces the same coupler point
+    /// at the same input angles, so it is an equally good solution of the same timed task
+    /// (with the same `I`): time-prescribed synthesis is unique only up to this pair and
+    /// the assembly branch. `None` when the coupler point lies on a coupler joint.
+    pub fn timing_cognate(&self) -> Option<DesignPoint> {
+        let m = &self.linkage;
+        let [_, second] = m.cognates().ok()?;
+        let [b0, c0] = second.ground;
+        let [u, v] = second.coupler_point;
+        let driven = FourBar::new(
+            [c0, b0],
+            second.rocker,
+            second.coupler,
+            second.crank,
+            [second.coupler - u, -v],
+        )
+        .ok()?;
+        // Compare mid-range, where the branches differ (at a toggle they coincide).
+        let half = 0.5 * self.input_range;
+        let pos = m.position(self.point.phi0 + half, self.point.branch)?;
+        let zeta = Complex64::new(m.coupler_point[0], m.coupler_point[1]) / m.coupler;
+        let crank = (1.0 - zeta) * (to_complex(pos.a) - to_complex(m.ground[0]));
+        let mid = (crank / (to_complex(b0) - to_complex(c0))).arg();
+        let phi0 = (mid - half).rem_euclid(TAU);
+        let miss = |branch| {
+            driven.position(mid, branch).map_or(f64::INFINITY, |q| {
+                (q.coupler_point - pos.coupler_point).norm()
+            })
+        };
+        let branch = if miss(Branch::Plus) <= miss(Branch::Minus) {
+            Branch::Plus
+        } else {
+            Branch::Minus
+        };
+        let l1 = driven.ground_length();
+        Some(DesignPoint {
+            ratios: [driven.crank / l1, driven.coupler / l1, driven.rocker / l1],
+            phi0,
+            branch,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -24,11 +24,18 @@
 //!     .map(|i| m.position(tau * i as f64 / 60.0, Branch::Minus).unwrap().coupler_point)
 //!     .collect();
 //! let found = synthesize(&task, &SynthOptions::default())?;
-//! let best = &found.results[0];
-//! assert!((best.parameters.l1 - 11.0).abs() < 1e-3 && best.fit_error < 1e-4);
+//! // The generating linkage is found, and so is its timing cognate (same path, same timing).
+//! let generator = found.results.iter().find(|r| (r.parameters.l1 - 11.0).abs() < 1e-3);
+//! assert!(generator.is_some_and(|r| r.fit_error < 1e-4 && r.structural_error < 1e-9));
+//! assert!(found.results[..2].iter().all(|r| r.structural_error < 1e-9));
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! The solution of a time-prescribed task is not unique: besides the assembly branch,
+//! every design has a *timing cognate* ([`SynthesizedDesign::timing_cognate`]), the
+//! Roberts–Chebyshev cognate driven from the third pivot by a link that stays parallel to
+//! the crank. It traces the same path with the same timing, so both are reported.
 //!
 //! [`TimedTask`] holds the fitted task and evaluates `I` at any [`DesignPoint`];
 //! [`synthesize`] runs a [`Start`] and reports a [`Synthesis`].
@@ -212,6 +219,17 @@ pub fn synthesize(points: &[Point], options: &SynthOptions) -> Result<Synthesis>
         Start::Seeds(seeds) => seeds.clone(),
     };
     let mut refined: Vec<Candidate> = starts.iter().filter_map(|&x| searcher.refine(x)).collect();
+    // Each design's timing cognate solves the same task equally well: add those of the
+    // best, refined from there (which also restores feasibility lost to round-off when
+    // the task ends at toggle positions).
+    refined.sort_by(|a, b| a.error.total_cmp(&b.error));
+    let cognates: Vec<Candidate> = refined
+        .iter()
+        .take(options.results)
+        .filter_map(|c| task.design(&c.x).ok()?.timing_cognate())
+        .filter_map(|x| searcher.refine(x))
+        .collect();
+    refined.extend(cognates);
     refined.sort_by(|a, b| a.error.total_cmp(&b.error));
     let mut designs: Vec<SynthesizedDesign> = Vec::new();
     for c in refined {
