@@ -491,10 +491,20 @@ impl TimedTask {
                 l4,
                 r,
                 alpha,
-                phi0: x.phi0.rem_euclid(TAU),
+                phi0: normalized_angle(x.phi0),
             },
             linkage,
         })
+    }
+}
+
+/// `a` in `[0, 2π)`, with round-off just below `2π` reported as 0.
+fn normalized_angle(a: f64) -> f64 {
+    let a = a.rem_euclid(TAU);
+    if TAU - a < 1e-9 {
+        0.0
+    } else {
+        a
     }
 }
 

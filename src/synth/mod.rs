@@ -262,6 +262,15 @@ pub fn synthesize(points: &[Point], options: &SynthOptions) -> Result<Synthesis>
     ))
 }
 
+impl TimedTask {
+    /// The timed task [`synthesize`] works on: `points` closed or open (given or
+    /// detected), timed and fitted as `options` say.
+    pub fn from_points(points: &[Point], options: &SynthOptions) -> Result<TimedTask> {
+        options.validate()?;
+        timed_task(points, Closure::of(points, options.closed).closed, options)
+    }
+}
+
 /// The task's points at equal steps of the input angle, and its fit.
 fn timed_task(points: &[Point], closed: bool, options: &SynthOptions) -> Result<TimedTask> {
     let mut points = points.to_vec();
