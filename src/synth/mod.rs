@@ -323,3 +323,311 @@ fn same_point(a: &DesignPoint, b: &DesignPoint, tol: f64) -> bool {
             .zip(&b.ratios)
             .all(|(x, y)| (x / y).ln().abs() <= tol)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linkage::{Branch, FourBar};
+    use num_complex::Complex64;
+
+    /// Table 6.2's crank-rocker and Table 6.4's triple rocker, `(x0, y0, θ1, l1, l2, l3,
+    /// l4, r, α)`.
+    const TABLE_6_2: [f64; 9] = [10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981];
+    const TABLE_6_4: [f64; 9] = [-2.0, -3.0, 0.2, 3.0, 1.0, 2.0, 1.6, 0.5, 0.3];
+
+    fn linkage(p: [f64; 9]) -> FourBar {
+        FourBar::from_reference(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]).unwrap()
+    }
+
+    /// The coupler point at `n` equal steps of the input angle from `lo` over `range`
+    /// (`closed`: the end not repeated).
+    fn timed_path(m: &FourBar, lo: f64, range: f64, n: usize, closed: bool) -> Vec<Point> {
+        let step = range / if closed { n } else { n - 1 } as f64;
+        (0..n)
+            .map(|i| {
+                m.position(lo + step * i as f64, Branch::Minus)
+                    .expect("feasible")
+                    .coupler_point
+            })
+            .collect()
+    }
+
+    /// Largest relative error over the nine design values.
+    fn worst_relative_error(p: &ReferenceParameters, truth: [f64; 9]) -> f64 {
+        let found = [p.x0, p.y0, p.theta1, p.l1, p.l2, p.l3, p.l4, p.r, p.alpha];
+        found
+            .iter()
+            .zip(truth)
+            .map(|(f, t)| (f - t).abs() / t.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Checks that `truth` is among the results (every value within 0.5%) and that its
+    /// timing cognate is too; returns the generator's worst relative error.
+    fn assert_recovered(found: &Synthesis, truth: [f64; 9]) -> f64 {
+        let best = found
+            .results
+            .iter()
+            .map(|r| (worst_relative_error(&r.parameters, truth), r))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("results");
+        assert!(best.0 < 5e-3, "worst relative error {}", best.0);
+        assert!(best.1.rank <= 2, "the generator ranks {}", best.1.rank);
+        assert!(best.1.fit_error < 1e-4 && best.1.timing_error < 1e-4);
+        // The other exact solution is the timing cognate pivoted at C0 and B0.
+        let m = linkage(truth);
+        let [_, second] = m.cognates().unwrap();
+        let cognate = found
+            .results
+            .iter()
+            .find(|r| r.rank <= 2 && r.rank != best.1.rank)
+            .expect("two exact designs");
+        let g = cognate.mechanism.linkage.ground;
+        assert!((g[0] - second.ground[1]).norm() < 1e-3 * m.ground_length());
+        assert!((g[1] - second.ground[0]).norm() < 1e-3 * m.ground_length());
+        assert!(cognate.structural_error < 1e-9 && cognate.fit_error < 1e-4);
+        best.0
+    }
+
+    #[test]
+    fn table_6_2_is_recovered_from_its_closed_path() {
+        let m = linkage(TABLE_6_2);
+        let path = timed_path(&m, 0.0, TAU, 100, true);
+        for start in [Start::Anneal, Start::Grid] {
+            let options = SynthOptions {
+                start: start.clone(),
+                ..SynthOptions::default()
+            };
+            let found = synthesize(&path, &options).unwrap();
+            assert!(found.task.closure.closed && found.task.closure.detected);
+            let worst = assert_recovered(&found, TABLE_6_2);
+            eprintln!(
+                "Table 6.2 ({}): worst relative error {worst:.2e}, I = {:.2e}",
+                start.name(),
+                found.results[0].structural_error
+            );
+        }
+    }
+
+    #[test]
+    fn table_6_4_is_recovered_from_its_open_path() {
+        // One branch over the whole feasible input range of the triple rocker.
+        let m = linkage(TABLE_6_4);
+        let range = m.input_ranges()[0];
+        let path = timed_path(&m, range.lo, range.width(), 120, false);
+        for start in [Start::Anneal, Start::Grid] {
+            let options = SynthOptions {
+                closed: Some(false),
+                input_range: Some(range.width()),
+                start: start.clone(),
+                ..SynthOptions::default()
+            };
+            let found = synthesize(&path, &options).unwrap();
+            let worst = assert_recovered(&found, TABLE_6_4);
+            let best = &found.results[0];
+            assert!((best.input_angle.range - range.width()).abs() < 1e-12);
+            eprintln!(
+                "Table 6.4 ({}): worst relative error {worst:.2e}, I = {:.2e}",
+                start.name(),
+                best.structural_error
+            );
+        }
+    }
+
+    /// Eq. 6.33's two-harmonic target at `n` equal steps of `ωt ∈ [-π/2, π/2]`.
+    fn eq_6_33(n: usize) -> Vec<Point> {
+        let terms = [
+            (0, Complex64::new(10.0, 2.0)),
+            (-1, Complex64::new(2.0, 1.4)),
+            (1, Complex64::new(6.0, -3.0)),
+            (-2, Complex64::new(0.2, 0.4)),
+            (2, Complex64::new(0.9, -0.5)),
+        ];
+        (0..n)
+            .map(|i| {
+                let t = -PI / 2.0 + PI * i as f64 / (n - 1) as f64;
+                let z: Complex64 = terms
+                    .iter()
+                    .map(|&(k, c)| c * Complex64::from_polar(1.0, k as f64 * t))
+                    .sum();
+                Point::new(z.re, z.im)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn eq_6_33_segment_reaches_the_reference_error() {
+        let options = SynthOptions {
+            closed: Some(false),
+            input_range: Some(PI),
+            harmonics: 2,
+            ..SynthOptions::default()
+        };
+        let found = synthesize(&eq_6_33(100), &options).unwrap();
+        let best = &found.results[0];
+        eprintln!(
+            "eq. 6.33: I = {:.3e} (reference 0.0016), fit_error {:.2e}",
+            best.structural_error, best.fit_error
+        );
+        assert!(best.structural_error <= 0.0016);
+        assert!(best.mechanism.linkage.validate().is_ok());
+        let ratios = best.ratios.iter().chain([&1.0]);
+        let (lo, hi) = ratios.fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+        assert!(hi / lo <= 5.0 + 1e-9, "eq. 6.32");
+    }
+
+    #[test]
+    fn straight_line_reaches_the_reference_error() {
+        // From (0.5, 0) to (0.93, 0.25) at equal steps over an input range of 0.75π.
+        let line: Vec<Point> = (0..100)
+            .map(|i| {
+                let s = i as f64 / 99.0;
+                Point::new(0.5 + 0.43 * s, 0.25 * s)
+            })
+            .collect();
+        for harmonics in [3, 4, 5] {
+            let options = SynthOptions {
+                closed: Some(false),
+                input_range: Some(0.75 * PI),
+                harmonics,
+                ..SynthOptions::default()
+            };
+            let found = synthesize(&line, &options).unwrap();
+            let best = &found.results[0];
+            eprintln!(
+                "straight line, {harmonics} harmonics: I = {:.3e} (reference 0.0015-0.0017), \
+                 fit_error {:.2e}",
+                best.structural_error, best.fit_error
+            );
+            assert!(best.structural_error <= 0.0017);
+        }
+    }
+
+    #[test]
+    fn seeds_refine_to_the_nearby_design() {
+        let m = linkage(TABLE_6_2);
+        let path = timed_path(&m, 0.0, TAU, 64, true);
+        let seed = DesignPoint {
+            ratios: [0.57, 0.70, 0.95],
+            phi0: 0.2,
+            branch: Branch::Minus,
+        };
+        let options = SynthOptions {
+            start: Start::Seeds(vec![seed]),
+            ..SynthOptions::default()
+        };
+        let found = synthesize(&path, &options).unwrap();
+        assert_eq!(found.method, "seeds");
+        assert!(found
+            .results
+            .iter()
+            .any(|r| worst_relative_error(&r.parameters, TABLE_6_2) < 5e-3));
+    }
+
+    #[test]
+    fn arc_length_timing_recovers_a_uniformly_traced_circle() {
+        // A circle sampled at unequal steps: as timed, no crank traces it so; re-spaced by
+        // arc length, the crank itself (coupler point at A) does.
+        let path: Vec<Point> = (0..80)
+            .map(|i| {
+                let u = i as f64 / 80.0;
+                let t = TAU * (u + 0.04 * (TAU * u).sin());
+                Point::new(1.0 + 2.0 * t.cos(), -1.0 + 2.0 * t.sin())
+            })
+            .collect();
+        let run = |timing| {
+            let options = SynthOptions {
+                timing,
+                results: 1,
+                ..SynthOptions::default()
+            };
+            synthesize(&path, &options).unwrap().results[0].clone()
+        };
+        let (given, arc) = (run(Timing::InputAngle), run(Timing::ArcLength));
+        eprintln!(
+            "circle: I as timed {:.2e}, by arc length {:.2e}",
+            given.structural_error, arc.structural_error
+        );
+        assert!(arc.structural_error < 1e-6 && given.structural_error > 1e-4);
+        assert!(arc.fit_error < 1e-3);
+    }
+
+    #[test]
+    fn timing_cognate_traces_the_same_path_at_the_same_input_angles() {
+        let m = linkage(TABLE_6_2);
+        let path = timed_path(&m, 0.0, TAU, 100, true);
+        let options = SynthOptions::default();
+        let task = TimedTask::from_points(&path, &options).unwrap();
+        let x = DesignPoint {
+            ratios: [6.0 / 11.0, 8.0 / 11.0, 10.0 / 11.0],
+            phi0: 0.0,
+            branch: Branch::Minus,
+        };
+        let design = task.design(&x).unwrap();
+        let cognate = task.design(&design.timing_cognate().unwrap()).unwrap();
+        assert!(cognate.structural_error < 1e-9);
+        for i in 0..12 {
+            let t = TAU * i as f64 / 12.0;
+            let p = m.position(t, Branch::Minus).unwrap().coupler_point;
+            let q = cognate
+                .linkage
+                .position(cognate.parameters.phi0 + t, cognate.point.branch)
+                .unwrap()
+                .coupler_point;
+            assert!((p - q).norm() < 1e-6, "at {t}: {p} vs {q}");
+        }
+    }
+
+    #[test]
+    fn bad_options_are_errors_not_panics() {
+        let m = linkage(TABLE_6_2);
+        let path = timed_path(&m, 0.0, TAU, 30, true);
+        let bad = [
+            SynthOptions {
+                harmonics: 1,
+                ..SynthOptions::default()
+            },
+            SynthOptions {
+                kmax: 1.0,
+                ..SynthOptions::default()
+            },
+            SynthOptions {
+                results: 0,
+                ..SynthOptions::default()
+            },
+            SynthOptions {
+                closed: Some(false),
+                input_range: Some(0.0),
+                ..SynthOptions::default()
+            },
+            SynthOptions {
+                closed: Some(true),
+                input_range: Some(1.0),
+                ..SynthOptions::default()
+            },
+        ];
+        for (i, options) in bad.iter().enumerate() {
+            assert!(
+                matches!(synthesize(&path, options), Err(Error::InvalidOption(_))),
+                "case {i}"
+            );
+        }
+        let few = SynthOptions {
+            harmonics: 10,
+            ..SynthOptions::default()
+        };
+        assert!(matches!(
+            synthesize(&path[..12], &few),
+            Err(Error::Degenerate(_))
+        ));
+        let same = vec![Point::new(1.0, 1.0); 10];
+        assert!(matches!(
+            synthesize(&same, &SynthOptions::default()),
+            Err(Error::Degenerate(_))
+        ));
+        let nan = vec![Point::new(f64::NAN, 1.0); 10];
+        assert!(synthesize(&nan, &SynthOptions::default()).is_err());
+    }
+}
