@@ -135,3 +135,103 @@ fn example_paths_are_the_linkages_they_claim() {
         assert_eq!(stored, text, "{name} differs from its generator");
     }
 }
+
+fn synth_json(dir: &Path, args: &[&str]) -> serde_json::Value {
+    let out = kinatlas(dir, args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON only")
+}
+
+#[test]
+fn synth_fourbar_recovers_the_shipped_closed_example() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv");
+    let file = file.to_str().unwrap();
+    let svg = dir.path().join("best.svg");
+    let doc = synth_json(
+        dir.path(),
+        &[
+            "synth",
+            "fourbar",
+            file,
+            "-k",
+            "2",
+            "--json",
+            "--svg",
+            svg.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(doc["task"]["closure"]["closed"], true);
+    assert_eq!(doc["task"]["input_range"], std::f64::consts::TAU);
+    let results = doc["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2);
+    // The generator (crank 6 of Table 6.2) and its timing cognate, both exact.
+    let generator = results
+        .iter()
+        .find(|r| (r["mechanism"]["crank"].as_f64().unwrap() - 6.0).abs() < 0.03)
+        .expect("Table 6.2's linkage");
+    let m = &generator["mechanism"];
+    assert_eq!(m["type"], "four-bar");
+    assert_eq!(m["grashof"], "crank-rocker");
+    assert!((m["coupler"].as_f64().unwrap() - 8.0).abs() < 0.04);
+    assert!((m["rocker"].as_f64().unwrap() - 10.0).abs() < 0.05);
+    for r in results {
+        assert!(r["structural_error"].as_f64().unwrap() < 1e-9);
+        assert!(r["fit_error"].as_f64().unwrap() < 1e-4);
+        assert_eq!(r["input_angle"]["range"], std::f64::consts::TAU);
+    }
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}
+
+#[test]
+fn synth_fourbar_open_path_uses_the_given_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-open.csv");
+    let range = format!("{}", 0.4 * std::f64::consts::TAU);
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "synth",
+            "fourbar",
+            file.to_str().unwrap(),
+            "--range",
+            &range,
+            "--method",
+            "grid",
+            "-k",
+            "1",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("40 points, open (detected)"), "{text}");
+    assert!(text.contains("method grid"), "{text}");
+}
+
+#[test]
+fn synth_fourbar_refuses_what_it_cannot_do() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "ellipse.csv", &ellipse_csv(40, true));
+    let cases: [(&[&str], &str); 3] = [
+        (&["--method", "library"], "needs a library"),
+        (&["--harmonics", "1"], "harmonics must be between 2 and 20"),
+        (&["--closed", "--range", "1.0"], "applies to open paths"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["synth", "fourbar", "ellipse.csv"];
+        args.extend_from_slice(extra);
+        let out = kinatlas(dir.path(), &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{extra:?}: {stderr}");
+        assert!(stderr.contains(expected), "{extra:?}: {stderr}");
+        assert!(!stderr.contains("panicked") && out.stdout.is_empty());
+    }
+}
