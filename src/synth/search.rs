@@ -159,7 +159,7 @@ impl<'a> Searcher<'a> {
         let cooling = (t1 / t0).powf(1.0 / steps as f64);
         let mut bests = Vec::new();
         for chain in 0..schedule.chains {
-            let branch = if chain % 2 == 0 {
+            let branch = if chain.is_multiple_of(2) {
                 Branch::Minus
             } else {
                 Branch::Plus
