@@ -152,6 +152,91 @@ fn run(tasks: &[Task], start: &Start) -> Row {
     }
 }
 
+/// The reference's four chapter 6 problems: name, task, and reference `I` and time.
+fn reference_problems() -> Vec<(&'static str, Task, usize, &'static str)> {
+    let timed = |p: [f64; 9], lo: f64, range: f64, n: usize, closed: bool| -> Vec<Point> {
+        let m = FourBar::from_reference(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8])
+            .expect("valid");
+        let step = range / if closed { n } else { n - 1 } as f64;
+        (0..n)
+            .map(|i| {
+                let phi = lo + step * i as f64;
+                m.position(phi, Branch::Minus)
+                    .expect("feasible")
+                    .coupler_point
+            })
+            .collect()
+    };
+    let table_6_4 = [-2.0, -3.0, 0.2, 3.0, 1.0, 2.0, 1.6, 0.5, 0.3];
+    let b = FourBar::from_reference(-2.0, -3.0, 0.2, 3.0, 1.0, 2.0, 1.6, 0.5, 0.3)
+        .expect("valid")
+        .input_ranges()[0];
+    let eq_6_33: Vec<Point> = (0..100)
+        .map(|i| {
+            let t = -PI / 2.0 + PI * i as f64 / 99.0;
+            let (c, s) = (t.cos(), t.sin());
+            let (c2, s2) = ((2.0 * t).cos(), (2.0 * t).sin());
+            // (10+2i) + (2+1.4i)e^{-it} + (6-3i)e^{it} + (0.2+0.4i)e^{-2it} + (0.9-0.5i)e^{2it}
+            let x = 10.0
+                + (2.0 * c + 1.4 * s)
+                + (6.0 * c + 3.0 * s)
+                + (0.2 * c2 + 0.4 * s2)
+                + (0.9 * c2 + 0.5 * s2);
+            let y = 2.0
+                + (1.4 * c - 2.0 * s)
+                + (-3.0 * c + 6.0 * s)
+                + (0.4 * c2 - 0.2 * s2)
+                + (-0.5 * c2 + 0.9 * s2);
+            Point::new(x, y)
+        })
+        .collect();
+    let line: Vec<Point> = (0..100)
+        .map(|i| Point::new(0.5 + 0.43 * i as f64 / 99.0, 0.25 * i as f64 / 99.0))
+        .collect();
+    let open = |points, range| Task {
+        points,
+        closed: false,
+        range,
+    };
+    vec![
+        (
+            "Table 6.2",
+            Task {
+                points: timed(
+                    [10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981],
+                    0.0,
+                    TAU,
+                    100,
+                    true,
+                ),
+                closed: true,
+                range: TAU,
+            },
+            3,
+            "I 1.6e-5, 22 s",
+        ),
+        (
+            "Table 6.4",
+            open(timed(table_6_4, b.lo, b.width(), 120, false), b.width()),
+            3,
+            "I 1.2e-7",
+        ),
+        ("eq. 6.33", open(eq_6_33, PI), 2, "I 0.0016, 28.5 s"),
+        (
+            "line",
+            open(line.clone(), 0.75 * PI),
+            3,
+            "I 0.0015-0.0017, 52-179 s",
+        ),
+        (
+            "line",
+            open(line, 0.75 * PI),
+            5,
+            "I 0.0015-0.0017, 52-179 s",
+        ),
+    ]
+}
+
 fn main() {
     let per_kind: usize = std::env::args()
         .nth(1)
@@ -188,6 +273,37 @@ fn main() {
             "{:<8} {:<8} {:>11} {:>11} {:>9} {:>7}",
             kind, "library", "n/a", "n/a", "n/a", "n/a"
         );
+    }
+    println!("\nthe reference's problems (best design; the reference's MATLAB figures beside):");
+    println!(
+        "{:<10} {:>2} {:<8} {:>11} {:>11} {:>9}   reference",
+        "problem", "p", "start", "I", "fit_error", "ms"
+    );
+    for (name, task, harmonics, reference) in reference_problems() {
+        for start in [Start::Grid, Start::Anneal] {
+            let options = SynthOptions {
+                closed: Some(task.closed),
+                input_range: (!task.closed).then_some(task.range),
+                harmonics,
+                start: start.clone(),
+                results: 1,
+                ..SynthOptions::default()
+            };
+            let t = Instant::now();
+            let found = synthesize(&task.points, &options).expect("a design");
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            let best = &found.results[0];
+            println!(
+                "{:<10} {:>2} {:<8} {:>11.3e} {:>11.3e} {:>9.1}   {}",
+                name,
+                harmonics,
+                start.name(),
+                best.structural_error,
+                best.fit_error,
+                ms,
+                reference
+            );
+        }
     }
     println!(
         "\nlibrary: the library-seeded start (Start::Seeds from k-d candidates) needs the \

@@ -45,7 +45,7 @@ mod report;
 mod search;
 
 pub use fourier_synthesis::{DesignPoint, ReferenceParameters, SynthesizedDesign, TimedTask};
-pub use report::{fit_error, MechanismReport, SynthResult, Synthesis, TaskReport};
+pub use report::{fit_error, InputAngles, MechanismReport, SynthResult, Synthesis, TaskReport};
 
 use std::f64::consts::{PI, TAU};
 use std::time::Instant;
