@@ -11,7 +11,11 @@ use crate::mechanism::{Mechanism, FIT_SAMPLES};
 fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - (a + ab * t)).norm()
 }
 
@@ -29,9 +33,24 @@ pub fn distances(points: &[Point], curve: &[Point], closed: bool) -> Vec<f64> {
                 .iter()
                 .enumerate()
                 .map(|(i, q)| (i, (p - q).norm_squared()))
-                .fold((0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
-            let prev = if i > 0 { Some(i - 1) } else if closed { Some(m - 1) } else { None };
-            let next = if i + 1 < m { Some(i + 1) } else if closed { Some(0) } else { None };
+                .fold(
+                    (0, f64::INFINITY),
+                    |best, x| if x.1 < best.1 { x } else { best },
+                );
+            let prev = if i > 0 {
+                Some(i - 1)
+            } else if closed {
+                Some(m - 1)
+            } else {
+                None
+            };
+            let next = if i + 1 < m {
+                Some(i + 1)
+            } else if closed {
+                Some(0)
+            } else {
+                None
+            };
             let mut d = (p - curve[i]).norm();
             for j in [prev, next].into_iter().flatten() {
                 d = d.min(segment_distance(p, curve[i], curve[j]));
@@ -52,7 +71,9 @@ pub fn rms_distance(points: &[Point], curve: &[Point], closed: bool) -> f64 {
 /// centroid. Infinite if the mechanism no longer assembles on its circuit.
 pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
     match mechanism.curve(FIT_SAMPLES) {
-        Some((curve, closed)) => rms_distance(points, &curve, closed) / crate::curve::rms_radius(points),
+        Some((curve, closed)) => {
+            rms_distance(points, &curve, closed) / crate::curve::rms_radius(points)
+        }
         None => f64::INFINITY,
     }
 }
@@ -75,11 +96,22 @@ fn params(m: &Mechanism) -> Vec<f64> {
         Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
             vec![center[0], center[1], *radius]
         }
-        Mechanism::Slider { point, direction, .. } => vec![point[0], point[1], direction[1].atan2(direction[0])],
-        Mechanism::Trammel { center, semi_axes, angle } => {
+        Mechanism::Slider {
+            point, direction, ..
+        } => vec![point[0], point[1], direction[1].atan2(direction[0])],
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
             vec![center[0], center[1], semi_axes[0], semi_axes[1], *angle]
         }
-        Mechanism::ConicGenerator { conic, origin, angle, scale } => {
+        Mechanism::ConicGenerator {
+            conic,
+            origin,
+            angle,
+            scale,
+        } => {
             let mut p = vec![origin[0], origin[1], *angle, scale.ln()];
             match conic {
                 crate::mechanism::Conic::Parabola { range } => p.extend(range),
@@ -107,10 +139,21 @@ fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
                 [p[7], p[8]],
             )
             .ok()?;
-            Mechanism::FourBar { grashof: l.grashof(), linkage: l, circuit: *circuit }
+            Mechanism::FourBar {
+                grashof: l.grashof(),
+                linkage: l,
+                circuit: *circuit,
+            }
         }
-        Mechanism::Crank { .. } => Mechanism::Crank { center: [p[0], p[1]], radius: p[2].abs() },
-        Mechanism::Rocker { angles, .. } => Mechanism::Rocker { center: [p[0], p[1]], radius: p[2].abs(), angles: *angles },
+        Mechanism::Crank { .. } => Mechanism::Crank {
+            center: [p[0], p[1]],
+            radius: p[2].abs(),
+        },
+        Mechanism::Rocker { angles, .. } => Mechanism::Rocker {
+            center: [p[0], p[1]],
+            radius: p[2].abs(),
+            angles: *angles,
+        },
         Mechanism::Slider { extent, .. } => Mechanism::Slider {
             point: [p[0], p[1]],
             direction: [p[2].cos(), p[2].sin()],
@@ -118,17 +161,33 @@ fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
         },
         Mechanism::Trammel { .. } => {
             let (a, b) = (p[2].abs(), p[3].abs());
-            let (a, b, angle) = if a >= b { (a, b, p[4]) } else { (b, a, p[4] + std::f64::consts::FRAC_PI_2) };
-            Mechanism::Trammel { center: [p[0], p[1]], semi_axes: [a, b], angle }
+            let (a, b, angle) = if a >= b {
+                (a, b, p[4])
+            } else {
+                (b, a, p[4] + std::f64::consts::FRAC_PI_2)
+            };
+            Mechanism::Trammel {
+                center: [p[0], p[1]],
+                semi_axes: [a, b],
+                angle,
+            }
         }
         Mechanism::ConicGenerator { conic, .. } => {
             let conic = match conic {
-                crate::mechanism::Conic::Parabola { .. } => crate::mechanism::Conic::Parabola { range: [p[4], p[5]] },
-                crate::mechanism::Conic::Hyperbola { .. } => {
-                    crate::mechanism::Conic::Hyperbola { beta: p[4].exp(), range: [p[5], p[6]] }
-                }
+                crate::mechanism::Conic::Parabola { .. } => crate::mechanism::Conic::Parabola {
+                    range: [p[4], p[5]],
+                },
+                crate::mechanism::Conic::Hyperbola { .. } => crate::mechanism::Conic::Hyperbola {
+                    beta: p[4].exp(),
+                    range: [p[5], p[6]],
+                },
             };
-            Mechanism::ConicGenerator { conic, origin: [p[0], p[1]], angle: p[2], scale: p[3].exp() }
+            Mechanism::ConicGenerator {
+                conic,
+                origin: [p[0], p[1]],
+                angle: p[2],
+                scale: p[3].exp(),
+            }
         }
     })
 }
@@ -141,7 +200,9 @@ fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>
             let c = Point::new(center[0], center[1]);
             Some(points.iter().map(|p| (p - c).norm() - radius).collect())
         }
-        Mechanism::Slider { point, direction, .. } => Some(
+        Mechanism::Slider {
+            point, direction, ..
+        } => Some(
             points
                 .iter()
                 .map(|p| (p.x - point[0]) * -direction[1] + (p.y - point[1]) * direction[0])
@@ -158,20 +219,37 @@ fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>
 fn fit_stroke(points: &[Point], m: Mechanism) -> Mechanism {
     match m {
         Mechanism::Rocker { center, radius, .. } => {
-            let angles: Vec<f64> = points.iter().map(|p| (p.y - center[1]).atan2(p.x - center[0])).collect();
+            let angles: Vec<f64> = points
+                .iter()
+                .map(|p| (p.y - center[1]).atan2(p.x - center[0]))
+                .collect();
             // Unwrap about the mean direction so that the arc is the short way round.
-            let mean = angles.iter().map(|a| nalgebra::Vector2::new(a.cos(), a.sin())).sum::<nalgebra::Vector2<f64>>();
+            let mean = angles
+                .iter()
+                .map(|a| nalgebra::Vector2::new(a.cos(), a.sin()))
+                .sum::<nalgebra::Vector2<f64>>();
             let m0 = mean.y.atan2(mean.x);
-            let rel = angles.iter().map(|a| (a - m0 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI);
+            let rel = angles.iter().map(|a| {
+                (a - m0 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI
+            });
             let (lo, hi) = rel.fold((f64::MAX, f64::MIN), |(lo, hi), a| (lo.min(a), hi.max(a)));
-            Mechanism::Rocker { center, radius, angles: [m0 + lo, m0 + hi] }
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles: [m0 + lo, m0 + hi],
+            }
         }
-        Mechanism::Slider { point, direction, .. } => {
+        Mechanism::Slider {
+            point, direction, ..
+        } => {
             let d: Vec<f64> = points
                 .iter()
                 .map(|p| (p.x - point[0]) * direction[0] + (p.y - point[1]) * direction[1])
                 .collect();
-            let (lo, hi) = d.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            let (lo, hi) = d
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
             let mid = 0.5 * (lo + hi);
             Mechanism::Slider {
                 point: [point[0] + mid * direction[0], point[1] + mid * direction[1]],
@@ -194,7 +272,10 @@ pub struct RefineOptions {
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { iterations: 40, samples: 256 }
+        Self {
+            iterations: 40,
+            samples: 256,
+        }
     }
 }
 
@@ -267,8 +348,21 @@ mod tests {
 
     #[test]
     fn polyline_distances_are_exact_for_points_off_segments() {
-        let square = [Point::new(0.0, 0.0), Point::new(1.0, 0.0), Point::new(1.0, 1.0), Point::new(0.0, 1.0)];
-        let d = distances(&[Point::new(0.5, -0.25), Point::new(0.5, 0.5), Point::new(2.0, 2.0)], &square, true);
+        let square = [
+            Point::new(0.0, 0.0),
+            Point::new(1.0, 0.0),
+            Point::new(1.0, 1.0),
+            Point::new(0.0, 1.0),
+        ];
+        let d = distances(
+            &[
+                Point::new(0.5, -0.25),
+                Point::new(0.5, 0.5),
+                Point::new(2.0, 2.0),
+            ],
+            &square,
+            true,
+        );
         assert!((d[0] - 0.25).abs() < 1e-15 && (d[1] - 0.5).abs() < 1e-15);
         assert!((d[2] - 2f64.sqrt()).abs() < 1e-15);
         let open = distances(&[Point::new(-0.5, 0.5)], &square, false);
@@ -284,14 +378,35 @@ mod tests {
                 Point::new(0.3 + 1.2 * t.cos(), -0.1 + 1.2 * t.sin())
             })
             .collect();
-        let start = Mechanism::Crank { center: [0.0, 0.0], radius: 1.0 };
+        let start = Mechanism::Crank {
+            center: [0.0, 0.0],
+            radius: 1.0,
+        };
         let got = refine(&circle, &start, &RefineOptions::default());
         assert!(fit_error(&circle, &got) < 1e-6, "{got:?}");
 
-        let truth = FourBar::new([Point::new(0.0, 0.0), Point::new(1.0, 0.2)], 0.4, 1.1, 0.9, [0.5, 0.6]).unwrap();
+        let truth = FourBar::new(
+            [Point::new(0.0, 0.0), Point::new(1.0, 0.2)],
+            0.4,
+            1.1,
+            0.9,
+            [0.5, 0.6],
+        )
+        .unwrap();
         let task: Vec<Point> = truth.circuits(60)[0].points.clone();
-        let nudged = FourBar::new([Point::new(0.03, -0.02), Point::new(1.02, 0.18)], 0.42, 1.07, 0.92, [0.47, 0.62]).unwrap();
-        let start = Mechanism::FourBar { grashof: nudged.grashof(), linkage: nudged, circuit: 0 };
+        let nudged = FourBar::new(
+            [Point::new(0.03, -0.02), Point::new(1.02, 0.18)],
+            0.42,
+            1.07,
+            0.92,
+            [0.47, 0.62],
+        )
+        .unwrap();
+        let start = Mechanism::FourBar {
+            grashof: nudged.grashof(),
+            linkage: nudged,
+            circuit: 0,
+        };
         let before = fit_error(&task, &start);
         let got = refine(&task, &start, &RefineOptions::default());
         let after = fit_error(&task, &got);

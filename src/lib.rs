@@ -86,5 +86,6 @@ pub mod motion;
 pub mod preset;
 pub mod signature;
 pub mod store;
+pub mod synth;
 
 pub use error::{Error, Result};

@@ -181,52 +181,85 @@ impl Mechanism {
     /// The curve the mechanism's point traces, with about `samples` points, and whether it
     /// is closed. A four-bar traces its circuit; `None` if it no longer assembles there.
     pub fn curve(&self, samples: usize) -> Option<(Vec<Point>, bool)> {
-        let ring = |n: usize, f: &dyn Fn(f64) -> Point| (0..n).map(|i| f(i as f64 / n as f64)).collect::<Vec<_>>();
-        let span = |n: usize, f: &dyn Fn(f64) -> Point| (0..n).map(|i| f(i as f64 / (n - 1) as f64)).collect::<Vec<_>>();
+        let ring = |n: usize, f: &dyn Fn(f64) -> Point| {
+            (0..n).map(|i| f(i as f64 / n as f64)).collect::<Vec<_>>()
+        };
+        let span = |n: usize, f: &dyn Fn(f64) -> Point| {
+            (0..n)
+                .map(|i| f(i as f64 / (n - 1) as f64))
+                .collect::<Vec<_>>()
+        };
         Some(match self {
-            Mechanism::FourBar { linkage, circuit, .. } => {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => {
                 let c = linkage.circuits(samples).into_iter().nth(*circuit)?;
                 (c.points, true)
             }
             Mechanism::Crank { center, radius } => (
-                ring(samples, &|t| pt(*center) + nalgebra::Vector2::new((TAU * t).cos(), (TAU * t).sin()) * *radius),
+                ring(samples, &|t| {
+                    pt(*center) + nalgebra::Vector2::new((TAU * t).cos(), (TAU * t).sin()) * *radius
+                }),
                 true,
             ),
-            Mechanism::Rocker { center, radius, angles } => (
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => (
                 span(samples, &|t| {
                     let a = angles[0] + (angles[1] - angles[0]) * t;
                     pt(*center) + nalgebra::Vector2::new(a.cos(), a.sin()) * *radius
                 }),
                 false,
             ),
-            Mechanism::Slider { point, direction, extent } => (
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => (
                 span(samples.min(3), &|t| {
                     let d = extent[0] + (extent[1] - extent[0]) * t;
                     Point::new(point[0] + d * direction[0], point[1] + d * direction[1])
                 }),
                 false,
             ),
-            Mechanism::Trammel { center, semi_axes, angle } => {
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => {
                 let e = Complex64::from_polar(1.0, *angle);
                 (
                     ring(samples, &|t| {
-                        let z = Complex64::new(semi_axes[0] * (TAU * t).cos(), semi_axes[1] * (TAU * t).sin());
+                        let z = Complex64::new(
+                            semi_axes[0] * (TAU * t).cos(),
+                            semi_axes[1] * (TAU * t).sin(),
+                        );
                         from_complex(to_complex(pt(*center)) + e * z)
                     }),
                     true,
                 )
             }
-            Mechanism::ConicGenerator { conic, origin, angle, scale } => {
+            Mechanism::ConicGenerator {
+                conic,
+                origin,
+                angle,
+                scale,
+            } => {
                 let s = Complex64::from_polar(*scale, *angle);
                 let o = to_complex(pt(*origin));
                 let (range, f): ([f64; 2], Box<dyn Fn(f64) -> Complex64>) = match *conic {
                     Conic::Parabola { range } => (range, Box::new(|x| Complex64::new(x, x * x))),
-                    Conic::Hyperbola { beta, range } => {
-                        (range, Box::new(move |t: f64| Complex64::new(t.cosh(), beta * t.sinh())))
-                    }
+                    Conic::Hyperbola { beta, range } => (
+                        range,
+                        Box::new(move |t: f64| Complex64::new(t.cosh(), beta * t.sinh())),
+                    ),
                 };
                 (
-                    span(samples, &|t| from_complex(o + s * f(range[0] + (range[1] - range[0]) * t))),
+                    span(samples, &|t| {
+                        from_complex(o + s * f(range[0] + (range[1] - range[0]) * t))
+                    }),
                     false,
                 )
             }
@@ -238,10 +271,14 @@ impl Mechanism {
         let map = |p: [f64; 2]| xy(from_complex(s * to_complex(pt(p)) + c));
         let (k, turn) = (s.norm(), s.arg());
         if !(k > 0.0 && k.is_finite()) {
-            return Err(Error::InvalidMechanism(format!("cannot scale a mechanism by {k}")));
+            return Err(Error::InvalidMechanism(format!(
+                "cannot scale a mechanism by {k}"
+            )));
         }
         Ok(match self {
-            Mechanism::FourBar { linkage, circuit, .. } => {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => {
                 let linkage = linkage.transformed(s, c)?;
                 Mechanism::FourBar {
                     grashof: linkage.grashof(),
@@ -253,12 +290,20 @@ impl Mechanism {
                 center: map(*center),
                 radius: k * radius,
             },
-            Mechanism::Rocker { center, radius, angles } => Mechanism::Rocker {
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => Mechanism::Rocker {
                 center: map(*center),
                 radius: k * radius,
                 angles: [angles[0] + turn, angles[1] + turn],
             },
-            Mechanism::Slider { point, direction, extent } => {
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => {
                 let d = s * Complex64::new(direction[0], direction[1]) / k;
                 Mechanism::Slider {
                     point: map(*point),
@@ -266,12 +311,21 @@ impl Mechanism {
                     extent: [k * extent[0], k * extent[1]],
                 }
             }
-            Mechanism::Trammel { center, semi_axes, angle } => Mechanism::Trammel {
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => Mechanism::Trammel {
                 center: map(*center),
                 semi_axes: [k * semi_axes[0], k * semi_axes[1]],
                 angle: angle + turn,
             },
-            Mechanism::ConicGenerator { conic, origin, angle, scale } => Mechanism::ConicGenerator {
+            Mechanism::ConicGenerator {
+                conic,
+                origin,
+                angle,
+                scale,
+            } => Mechanism::ConicGenerator {
                 conic: *conic,
                 origin: map(*origin),
                 angle: angle + turn,
