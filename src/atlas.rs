@@ -192,10 +192,8 @@ impl Atlas {
     /// One entry.
     pub fn entry(&self, id: u32) -> Result<Entry> {
         let conn = self.conn();
-        let (family, params, class): (String, Vec<u8>, Option<String>) = conn
-            .prepare_cached(
-                "SELECT f.name, e.params, e.class FROM entries e JOIN families f ON f.id = e.family WHERE e.id = ?1",
-            )
+        let (family, params, class): (i64, Vec<u8>, Option<String>) = conn
+            .prepare_cached("SELECT family, params, class FROM entries WHERE id = ?1")
             .and_then(|mut s| s.query_row([id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?))))
             .map_err(|e| match e {
                 rusqlite::Error::QueryReturnedNoRows => Error::InvalidOption(format!("no entry {id}")),
@@ -208,8 +206,11 @@ impl Atlas {
             }
             .into()
         };
-        let family = FamilyKind::from_name(&family)
-            .ok_or_else(|| corrupt(format!("unknown family `{family}`")))?;
+        let family = usize::try_from(family)
+            .ok()
+            .and_then(|f| self.info.families.get(f))
+            .and_then(|f| FamilyKind::from_name(&f.name))
+            .ok_or_else(|| corrupt(format!("entry {id} has an unknown family {family}")))?;
         let params = store::f64s(&params)
             .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
         Ok(Entry {

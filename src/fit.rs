@@ -22,35 +22,43 @@ fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
 /// Distance from each point to the polyline `curve` (closed: the last point joins the
 /// first): the nearest vertex, then the segments on either side of it.
 pub fn distances(points: &[Point], curve: &[Point], closed: bool) -> Vec<f64> {
+    point_distances(points, curve, closed, false)
+}
+
+/// [`distances`], searching near the previous point's vertex first: fast for points in
+/// order along the curve, but a point may find a nearby local minimum rather than the
+/// nearest (where the curve passes close to itself). For iterating, not for reporting.
+fn distances_along(points: &[Point], curve: &[Point], closed: bool) -> Vec<f64> {
+    point_distances(points, curve, closed, true)
+}
+
+fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<f64> {
     let m = curve.len();
+    if m == 0 {
+        return vec![f64::INFINITY; points.len()];
+    }
+    let window = (m / 16).max(4);
+    let nearest_in = |p: Point, range: &mut dyn Iterator<Item = usize>| {
+        range
+            .map(|i| (i, (p - curve[i]).norm_squared()))
+            .fold((0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best })
+    };
+    let mut previous: Option<usize> = None;
     points
         .iter()
         .map(|&p| {
-            if m == 1 {
-                return (p - curve[0]).norm();
-            }
-            let (i, _) = curve
-                .iter()
-                .enumerate()
-                .map(|(i, q)| (i, (p - q).norm_squared()))
-                .fold(
-                    (0, f64::INFINITY),
-                    |best, x| if x.1 < best.1 { x } else { best },
-                );
-            let prev = if i > 0 {
-                Some(i - 1)
-            } else if closed {
-                Some(m - 1)
-            } else {
-                None
-            };
-            let next = if i + 1 < m {
-                Some(i + 1)
-            } else if closed {
-                Some(0)
-            } else {
-                None
-            };
+            let local = previous.filter(|_| along).and_then(|j| {
+                let lo = j as isize - window as isize;
+                let idx = |k: isize| if closed { k.rem_euclid(m as isize) as usize } else { k.clamp(0, m as isize - 1) as usize };
+                let (i, _) = nearest_in(p, &mut (0..=2 * window as isize).map(|k| idx(lo + k)));
+                // Accept only a minimum strictly inside the window.
+                let edge = |k: isize| idx(lo + k) == i;
+                (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == m - 1))).then_some(i)
+            });
+            let i = local.unwrap_or_else(|| nearest_in(p, &mut (0..m)).0);
+            previous = Some(i);
+            let prev = if i > 0 { Some(i - 1) } else if closed { Some(m - 1) } else { None };
+            let next = if i + 1 < m { Some(i + 1) } else if closed { Some(0) } else { None };
             let mut d = (p - curve[i]).norm();
             for j in [prev, next].into_iter().flatten() {
                 d = d.min(segment_distance(p, curve[i], curve[j]));
@@ -210,7 +218,7 @@ fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>
         ),
         _ => {
             let (curve, closed) = m.curve(samples)?;
-            Some(distances(points, &curve, closed))
+            Some(distances_along(points, &curve, closed))
         }
     }
 }
@@ -264,7 +272,7 @@ fn fit_stroke(points: &[Point], m: Mechanism) -> Mechanism {
 /// Options for [`refine`].
 #[derive(Clone, Copy, Debug)]
 pub struct RefineOptions {
-    /// Iteration limit. Default 40.
+    /// Iteration limit. Default 30.
     pub iterations: usize,
     /// Polyline samples of the mechanism's curve while iterating. Default 256.
     pub samples: usize,
@@ -328,7 +336,7 @@ pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) 
                     r = rq;
                     c = cost(&r);
                     mu = (mu / 3.0).max(1e-12);
-                    improved = gain > 1e-9;
+                    improved = gain > 1e-7;
                     break;
                 }
                 _ => mu *= 4.0,

@@ -84,6 +84,7 @@ pub mod linkage;
 pub mod mechanism;
 pub mod motion;
 pub mod preset;
+pub mod query;
 pub mod signature;
 pub mod store;
 pub mod synth;

@@ -41,9 +41,48 @@ enum Command {
     ///
     /// Example: kinatlas info --library tiny.sqlite --json
     Info(InfoArgs),
+    /// Query the library with a task.
+    #[command(subcommand)]
+    Query(QueryCommand),
     /// Synthesize a mechanism for a task.
     #[command(subcommand)]
     Synth(SynthCommand),
+}
+
+#[derive(Subcommand)]
+enum QueryCommand {
+    /// Mechanisms whose point traces a path: ranked, with real dimensions, placed in the
+    /// path's coordinates.
+    ///
+    /// Example: kinatlas query path library/examples/table6.2-closed.csv --svg fit.svg
+    Path(QueryPathArgs),
+}
+
+#[derive(Args)]
+struct QueryPathArgs {
+    /// Path file: CSV `x,y` (header optional) or JSON {"points": [[x, y], ...]}; `-` reads stdin.
+    file: PathBuf,
+    /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
+    #[arg(long)]
+    library: Option<PathBuf>,
+    /// Treat the path as open (a portion to follow), overriding detection.
+    #[arg(long, conflicts_with = "closed")]
+    open: bool,
+    /// Treat the path as closed, overriding detection.
+    #[arg(long)]
+    closed: bool,
+    /// Descriptor whose k-d tree gives the candidates.
+    #[arg(long, default_value = "position", value_parser = ["position", "centroid-distance", "curvature", "cumulative-angle"])]
+    descriptor: String,
+    /// Number of results.
+    #[arg(short = 'k', default_value_t = 5)]
+    k: usize,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also draw the task and the results into this SVG file.
+    #[arg(long)]
+    svg: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -264,6 +303,52 @@ fn run_build(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
     Ok(())
 }
 
+/// Opens a library; the default one is built first (with a progress bar) if it does not exist.
+fn open_library(given: &Option<PathBuf>) -> Result<Atlas> {
+    let file = given.clone().unwrap_or_else(default_library_path);
+    if given.is_none() && !file.exists() {
+        eprintln!(
+            "kinatlas: no library at {} yet; building the default library once (about a minute)",
+            file.display()
+        );
+        build_with_progress(&Preset::named("default")?, &file, None)?;
+    }
+    Ok(Atlas::open(&file)?)
+}
+
+fn run_query_path(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
+    if args.k == 0 {
+        anyhow::bail!("-k must be at least 1");
+    }
+    let points = read_path(&args.file)?;
+    let atlas = open_library(&args.library)?;
+    let options = kinatlas::query::PathQueryOptions {
+        closed: closure_flag(args.open, args.closed),
+        descriptor: args.descriptor.parse()?,
+        results: args.k,
+        ..Default::default()
+    };
+    let report = kinatlas::query::query_path(&atlas, &points, &options)
+        .with_context(|| format!("cannot query with {}", args.file.display()))?;
+    if let Some(svg) = &args.svg {
+        let drawn: Vec<(String, kinatlas::mechanism::Mechanism)> = report
+            .results
+            .iter()
+            .take(3)
+            .map(|r| (format!("{} {} fit {:.3}%", r.rank, r.mechanism.type_name(), 100.0 * r.fit_error), r.mechanism.clone()))
+            .collect();
+        std::fs::write(svg, kinatlas::svg::path_svg(&points, report.query.closed, &drawn))
+            .with_context(|| format!("cannot write {}", svg.display()))?;
+    }
+    if args.json {
+        serde_json::to_writer_pretty(&mut *out, &report)?;
+        writeln!(out)?;
+    } else {
+        write!(out, "{}", report.to_table())?;
+    }
+    Ok(())
+}
+
 fn run_info(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
     let file = args.library.clone().unwrap_or_else(default_library_path);
     let atlas = Atlas::open(&file)?;
@@ -356,6 +441,7 @@ fn main() -> ExitCode {
         Command::Describe(args) => run_describe(args, &mut out),
         Command::Build(args) => run_build(args, &mut out),
         Command::Info(args) => run_info(args, &mut out),
+        Command::Query(QueryCommand::Path(args)) => run_query_path(args, &mut out),
         Command::Synth(SynthCommand::Fourbar(args)) => run_synth_fourbar(args, &mut out),
     }
     .and_then(|()| out.flush().map_err(Into::into));

@@ -193,7 +193,7 @@ impl Mechanism {
             Mechanism::FourBar {
                 linkage, circuit, ..
             } => {
-                let c = linkage.circuits(samples).into_iter().nth(*circuit)?;
+                let c = linkage.circuit(*circuit, samples)?;
                 (c.points, true)
             }
             Mechanism::Crank { center, radius } => (

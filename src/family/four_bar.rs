@@ -160,9 +160,7 @@ pub(super) fn curve(params: &[f64]) -> Result<Curve> {
     let linkage = linkage_of(params)?;
     let circuit = params[5] as usize;
     linkage
-        .circuits(COUPLER_SAMPLES)
-        .into_iter()
-        .nth(circuit)
+        .circuit(circuit, COUPLER_SAMPLES)
         .ok_or_else(|| Error::InvalidOption(format!("the linkage has no circuit {circuit}")))
         .and_then(|c| Curve::closed(c.points))
 }

@@ -398,14 +398,27 @@ impl FourBar {
     ///   (a figure-eight over both loops of the configuration space). The singular
     ///   kite position `A = B0` itself is skipped.
     pub fn circuits(&self, samples: usize) -> Vec<Circuit> {
+        self.trace_circuits(samples, None)
+    }
+
+    /// Circuit `index` of [`FourBar::circuits`] alone (the others are not traced).
+    pub fn circuit(&self, index: usize, samples: usize) -> Option<Circuit> {
+        self.trace_circuits(samples, Some(index)).pop()
+    }
+
+    fn trace_circuits(&self, samples: usize, only: Option<usize>) -> Vec<Circuit> {
         if samples == 0 {
             return Vec::new();
         }
+        let wanted = |i: usize| only.is_none_or(|o| o == i);
         let mut circuits = Vec::new();
         match self.ranges() {
             Ranges::Empty => {}
             Ranges::Full => {
-                for branch in [Branch::Plus, Branch::Minus] {
+                for (i, branch) in [Branch::Plus, Branch::Minus].into_iter().enumerate() {
+                    if !wanted(i) {
+                        continue;
+                    }
                     let phis = (0..samples).map(|i| TAU * i as f64 / samples as f64);
                     circuits.push(self.trace(phis.map(|phi| (phi, branch)), true));
                 }
@@ -413,7 +426,10 @@ impl FourBar {
             Ranges::Rocking(intervals) => {
                 let n_plus = samples.div_ceil(2);
                 let n_minus = samples - n_plus;
-                for (lo, hi) in intervals {
+                for (i, (lo, hi)) in intervals.into_iter().enumerate() {
+                    if !wanted(i) {
+                        continue;
+                    }
                     let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
                     let at = |t: f64| mid - half * (PI * t).cos();
                     let plus = (0..n_plus).map(|i| (at(i as f64 / n_plus as f64), Branch::Plus));

@@ -1,0 +1,420 @@
+//! Path queries: from a task path to ranked mechanisms with real dimensions, placed in the
+//! task's coordinates.
+//!
+//! 1. The task is centred and scaled to unit RMS radius, resampled by arc length (open
+//!    paths double traced) and described.
+//! 2. The chosen descriptor's k-d tree gives candidates (the position descriptor is queried
+//!    in both traversal directions: reversal swaps its harmonics `n` and `-n`).
+//! 3. Each candidate's curve is regenerated and aligned exactly to the task on the complex
+//!    coefficients ([`crate::align`]): the alignment error ranks them, and the alignment
+//!    places the candidate's mechanism on the task.
+//! 4. The best distinct candidates are refined on the true point-to-curve fit
+//!    ([`crate::fit::refine`]) and ranked by it; near-duplicates are merged.
+
+use std::time::Instant;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::align::{align, curve_spectrum, AlignOptions};
+use crate::atlas::Atlas;
+use crate::build::{index_vectors, vector_range};
+use crate::curve::{rms_radius, Curve};
+use crate::describe::Closure;
+use crate::descriptor::DescriptorKind;
+use crate::error::{Error, Result};
+use crate::family::{FamilyKind, Generated};
+use crate::fit::{fit_error, refine, RefineOptions};
+use crate::geom::{from_complex, to_complex, Point};
+use crate::mechanism::Mechanism;
+
+/// Options of a path query.
+#[derive(Clone, Debug)]
+pub struct PathQueryOptions {
+    /// Closed or open; detected from the points when `None`.
+    pub closed: Option<bool>,
+    /// Descriptor whose tree gives the candidates. Default position.
+    pub descriptor: DescriptorKind,
+    /// Results wanted. Default 5.
+    pub results: usize,
+    /// Nearest neighbours taken from the tree (per traversal direction). Default 200.
+    pub candidates: usize,
+    /// Candidates refined on the point-to-curve fit (at least `results`). Default 8.
+    pub refined: usize,
+}
+
+impl Default for PathQueryOptions {
+    fn default() -> Self {
+        Self {
+            closed: None,
+            descriptor: DescriptorKind::Position,
+            results: 5,
+            candidates: 200,
+            refined: 8,
+        }
+    }
+}
+
+/// The task as the report describes it.
+#[derive(Clone, Debug, Serialize)]
+pub struct TaskSummary {
+    /// Always `path`.
+    pub kind: &'static str,
+    /// Points given.
+    pub points: usize,
+    /// Treated as closed.
+    pub closed: bool,
+    /// Whether closed/open was detected rather than given.
+    pub closure_detected: bool,
+}
+
+/// The library a query ran against.
+#[derive(Clone, Debug, Serialize)]
+pub struct LibrarySummary {
+    /// The file.
+    pub file: String,
+    /// Its entries.
+    pub entries: usize,
+}
+
+/// One ranked answer.
+#[derive(Clone, Debug, Serialize)]
+pub struct PathResult {
+    /// 1-based rank.
+    pub rank: usize,
+    /// The library family it came from.
+    pub family: &'static str,
+    /// Alignment error of the library curve before refinement (shape only).
+    pub shape_error: f64,
+    /// RMS distance from the task points to the mechanism's own curve over the task's RMS
+    /// radius (DESIGN `fit_error`).
+    pub fit_error: f64,
+    /// The mechanism, in the task's coordinates.
+    pub mechanism: Mechanism,
+    /// For a four-bar: its two Roberts–Chebyshev cognates, tracing the same curve.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cognates: Vec<Mechanism>,
+    /// The library entry it was seeded from.
+    pub library_entry: u32,
+}
+
+/// A path query's answer (DESIGN JSON contract).
+#[derive(Clone, Debug, Serialize)]
+pub struct PathReport {
+    /// The task.
+    pub query: TaskSummary,
+    /// Descriptor used for retrieval.
+    pub descriptor: &'static str,
+    /// The library.
+    pub library: LibrarySummary,
+    /// Wall time of the query (library already open), milliseconds.
+    pub elapsed_ms: f64,
+    /// Something the user should know (e.g. the path is a straight line).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Ranked answers.
+    pub results: Vec<PathResult>,
+}
+
+/// How many of the refined candidates get the full refinement (the rest get a few steps).
+const FULLY_REFINED: usize = 3;
+
+/// Relative deviation from the best-fit line below which a path counts as straight.
+pub const STRAIGHT_TOLERANCE: f64 = 1e-6;
+
+/// The task normalized: `z -> (z - center) / scale`.
+struct Normalized {
+    center: Complex64,
+    scale: f64,
+    points: Vec<Point>,
+}
+
+fn normalize(points: &[Point]) -> Normalized {
+    let n = points.len() as f64;
+    let center = points.iter().map(|p| to_complex(*p)).sum::<Complex64>() / n;
+    let scale = rms_radius(points);
+    let points = points.iter().map(|p| from_complex((to_complex(*p) - center) / scale)).collect();
+    Normalized { center, scale, points }
+}
+
+/// Whether normalized points lie on one line: the smaller principal axis's RMS is tiny.
+fn is_straight(points: &[Point]) -> bool {
+    let n = points.len() as f64;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in points {
+        sxx += p.x * p.x;
+        sxy += p.x * p.y;
+        syy += p.y * p.y;
+    }
+    let (a, b, c) = (sxx / n, sxy / n, syy / n);
+    let minor = 0.5 * (a + c) - (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    minor.max(0.0).sqrt() < STRAIGHT_TOLERANCE
+}
+
+/// The position index vector of the same curve traced the other way: reversal maps the
+/// coefficient `alpha_n` to `alpha_{-n}`, so the halves `n < 0` and `n > 0` swap.
+fn reversed_position(v: &[f32]) -> Vec<f32> {
+    let h = v.len() / 2;
+    // Layout: n = -h..-1 then 1..h.
+    let mut out = Vec::with_capacity(v.len());
+    out.extend(v[h..].iter().rev());
+    out.extend(v[..h].iter().rev());
+    out
+}
+
+struct Candidate {
+    entry: u32,
+    family: FamilyKind,
+    shape_error: f64,
+    mechanism: Mechanism,
+}
+
+/// Answers a path query against an opened library.
+pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -> Result<PathReport> {
+    let start = Instant::now();
+    let closure = Closure::of(points, options.closed);
+    Curve::new(points.to_vec(), closure.closed)?;
+    let task = normalize(points);
+    let info = atlas.info();
+    let report = |results, note| PathReport {
+        query: TaskSummary {
+            kind: "path",
+            points: points.len(),
+            closed: closure.closed,
+            closure_detected: closure.detected,
+        },
+        descriptor: options.descriptor.name(),
+        library: LibrarySummary {
+            file: atlas.path().display().to_string(),
+            entries: info.entries,
+        },
+        elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
+        note,
+        results,
+    };
+    let denormalize = |m: &Mechanism| m.transformed(Complex64::new(task.scale, 0.0), task.center);
+
+    if is_straight(&task.points) {
+        let slider = Mechanism::Slider { point: [0.0, 0.0], direction: [1.0, 0.0], extent: [0.0, 0.0] };
+        let slider = denormalize(&refine(&task.points, &slider, &RefineOptions::default()))?;
+        let result = PathResult {
+            rank: 1,
+            family: FamilyKind::Line.name(),
+            shape_error: 0.0,
+            fit_error: fit_error(points, &slider),
+            mechanism: slider,
+            cognates: Vec::new(),
+            library_entry: info.families.iter().find(|f| f.name == "line").map_or(0, |f| f.first_entry),
+        };
+        let note = "the points lie on a straight line: a slider realizes it, no four-bar is needed";
+        return Ok(report(vec![result], Some(note.to_string())));
+    }
+
+    let curve = Curve::new(task.points.clone(), closure.closed)?;
+    let samples = info.samples;
+    let generated = Generated { params: vec![], class: None, curve: curve.clone() };
+    let descriptor_options = crate::descriptor::DescriptorOptions { samples, harmonics: info.harmonics };
+    let vectors = index_vectors(&generated, &descriptor_options)
+        .ok_or_else(|| Error::Degenerate("the path's descriptors are not finite".into()))?;
+    let query = vectors[vector_range(options.descriptor)].to_vec();
+    let mut ids: Vec<u32> = atlas.nearest(options.descriptor, &query, options.candidates)?.iter().map(|n| n.entry).collect();
+    if options.descriptor == DescriptorKind::Position {
+        ids.extend(atlas.nearest(options.descriptor, &reversed_position(&query), options.candidates)?.iter().map(|n| n.entry));
+    }
+    // The simplest answers are always considered.
+    for f in &info.families {
+        if (f.name == "circle" || f.name == "line") && f.entries > 0 {
+            ids.push(f.first_entry);
+        }
+    }
+    ids.sort_unstable();
+    ids.dedup();
+
+    let task_spectrum = curve_spectrum(&curve, samples)?;
+    let entries = ids.iter().map(|&id| atlas.entry(id)).collect::<Result<Vec<_>>>()?;
+    let mut candidates: Vec<Candidate> = entries
+        .par_iter()
+        .filter_map(|entry| {
+            let c = entry.curve().ok()?;
+            let ranking = AlignOptions { subsample: false, ..AlignOptions::default() };
+            let alignment = align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
+            let mechanism = Mechanism::place(entry.family, &entry.params, &alignment.transform).ok()?;
+            Some(Candidate { entry: entry.id, family: entry.family, shape_error: alignment.error, mechanism })
+        })
+        .collect();
+    candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
+
+    // Refine the best few distinct ones (cognates count as one: they share their fixed
+    // pivots), keeping at least the best of each mechanism type in play.
+    let wanted = options.refined.max(options.results);
+    let mut chosen: Vec<&Candidate> = Vec::new();
+    for c in &candidates {
+        let new_type = !chosen.iter().any(|k| k.mechanism.type_name() == c.mechanism.type_name());
+        let distinct = !chosen.iter().any(|k| same_solution(&k.mechanism, &c.mechanism, 0.03));
+        if new_type || (chosen.len() < wanted && distinct) {
+            chosen.push(c);
+        }
+    }
+    // A few iterations for every choice, then the full refinement for the best.
+    let mut refined = refine_all(&task.points, chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(), 6);
+    let finals = refined.len().min(FULLY_REFINED);
+    let best: Vec<_> = refined.drain(..finals).map(|(c, m, _)| (c, m)).collect();
+    refined.extend(refine_all(&task.points, best, RefineOptions::default().iterations));
+    let mut ranked: Vec<(&Candidate, Mechanism, f64)> = refined.into_iter().filter(|r| r.2.is_finite()).collect();
+    // Simpler mechanisms win near-ties: each step of complexity costs 20% of fit error.
+    let key = |m: &Mechanism, e: f64| e * (1.0 + 0.2 * m.complexity() as f64);
+    ranked.sort_by(|a, b| key(&a.1, a.2).total_cmp(&key(&b.1, b.2)));
+    let mut results: Vec<PathResult> = Vec::new();
+    let mut kept: Vec<Mechanism> = Vec::new();
+    for (candidate, mechanism, _) in ranked {
+        if results.len() == options.results {
+            break;
+        }
+        let placed = denormalize(&mechanism)?;
+        let duplicate = kept.iter().any(|k| same_solution(k, &mechanism, 0.005));
+        if duplicate {
+            continue;
+        }
+        kept.push(mechanism);
+        let cognates = placed.cognates().map(Vec::from).unwrap_or_default();
+        results.push(PathResult {
+            rank: results.len() + 1,
+            family: candidate.family.name(),
+            shape_error: candidate.shape_error,
+            fit_error: fit_error(points, &placed),
+            mechanism: placed,
+            cognates,
+            library_entry: candidate.entry,
+        });
+    }
+    Ok(report(results, None))
+}
+
+/// Refines each chosen candidate's mechanism for `iterations` steps; best fit first.
+fn refine_all<'a>(
+    points: &[Point],
+    chosen: Vec<(&'a Candidate, Mechanism)>,
+    iterations: usize,
+) -> Vec<(&'a Candidate, Mechanism, f64)> {
+    let options = RefineOptions { iterations, ..RefineOptions::default() };
+    let mut out: Vec<(&Candidate, Mechanism, f64)> = chosen
+        .into_par_iter()
+        .map(|(c, m)| {
+            let m = refine(points, &m, &options);
+            let e = fit_error(points, &m);
+            (c, m, e)
+        })
+        .collect();
+    out.sort_by(|a, b| a.2.total_cmp(&b.2));
+    out
+}
+
+/// Whether two mechanisms (of a unit-size task) are the same solution to within `tol`:
+/// equal dimensions, and for four-bars the same fixed-pivot triangle `A0, B0, C0`, which a
+/// linkage shares with its cognates and with itself driven from the other pivot.
+fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
+    if a.type_name() != b.type_name() {
+        return false;
+    }
+    if let (Some(ta), Some(tb)) = (pivot_triangle(a), pivot_triangle(b)) {
+        const ORDERS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+        return ORDERS.iter().any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
+    }
+    let dims = |m: &Mechanism| -> Vec<f64> {
+        match m {
+            Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
+                vec![center[0], center[1], *radius]
+            }
+            Mechanism::Slider { point, direction, .. } => vec![point[0], point[1], direction[0], direction[1]],
+            Mechanism::Trammel { center, semi_axes, angle } => {
+                vec![center[0], center[1], semi_axes[0], semi_axes[1], angle.rem_euclid(std::f64::consts::PI)]
+            }
+            Mechanism::ConicGenerator { origin, angle, scale, .. } => vec![origin[0], origin[1], *angle, *scale],
+            Mechanism::FourBar { .. } => Vec::new(),
+        }
+    };
+    dims(a).iter().zip(dims(b)).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+/// A four-bar's fixed pivots `A0`, `B0` and its cognates' third pivot
+/// `C0 = A0 + zeta (B0 - A0)`, `zeta = (u + jv) / coupler`.
+fn pivot_triangle(m: &Mechanism) -> Option<[Complex64; 3]> {
+    let Mechanism::FourBar { linkage: l, .. } = m else {
+        return None;
+    };
+    let (a0, b0) = (to_complex(l.ground[0]), to_complex(l.ground[1]));
+    let zeta = Complex64::new(l.coupler_point[0], l.coupler_point[1]) / l.coupler;
+    Some([a0, b0, a0 + zeta * (b0 - a0)])
+}
+
+impl PathReport {
+    /// The readable table.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let how = if self.query.closure_detected { "detected" } else { "given" };
+        let kind = if self.query.closed { "closed" } else { "open" };
+        let _ = writeln!(
+            out,
+            "{} points, {kind} ({how}); {} descriptor, {} entries in {}; {:.1} ms",
+            self.query.points, self.descriptor, self.library.entries, self.library.file, self.elapsed_ms
+        );
+        if let Some(note) = &self.note {
+            let _ = writeln!(out, "note: {note}");
+        }
+        let _ = writeln!(out, "{:>4}  {:<16} {:>9} {:>9}  mechanism", "rank", "type", "fit", "shape");
+        for r in &self.results {
+            let _ = writeln!(
+                out,
+                "{:>4}  {:<16} {:>8.3}% {:>8.3}%  {}",
+                r.rank,
+                r.mechanism.type_name(),
+                100.0 * r.fit_error,
+                100.0 * r.shape_error,
+                describe_mechanism(&r.mechanism)
+            );
+            for (i, c) in r.cognates.iter().enumerate() {
+                let _ = writeln!(out, "{:>4}  {:<16} {:>9} {:>9}  {}", "", format!("  cognate {}", i + 1), "", "", describe_mechanism(c));
+            }
+        }
+        out
+    }
+}
+
+fn f2(p: [f64; 2]) -> String {
+    format!("({:.4}, {:.4})", p[0], p[1])
+}
+
+/// One line of dimensions.
+pub fn describe_mechanism(m: &Mechanism) -> String {
+    match m {
+        Mechanism::FourBar { linkage: l, grashof, .. } => format!(
+            "A0 {} B0 {} crank {:.4} coupler {:.4} rocker {:.4} point {} {}",
+            f2([l.ground[0].x, l.ground[0].y]),
+            f2([l.ground[1].x, l.ground[1].y]),
+            l.crank,
+            l.coupler,
+            l.rocker,
+            f2(l.coupler_point),
+            grashof.name()
+        ),
+        Mechanism::Crank { center, radius } => format!("centre {} radius {:.4}", f2(*center), radius),
+        Mechanism::Rocker { center, radius, angles } => {
+            format!("centre {} radius {:.4} angles [{:.4}, {:.4}]", f2(*center), radius, angles[0], angles[1])
+        }
+        Mechanism::Slider { point, direction, extent } => format!(
+            "through {} direction {} stroke [{:.4}, {:.4}]",
+            f2(*point),
+            f2(*direction),
+            extent[0],
+            extent[1]
+        ),
+        Mechanism::Trammel { center, semi_axes, angle } => {
+            format!("centre {} semi-axes {:.4} x {:.4} angle {:.4}", f2(*center), semi_axes[0], semi_axes[1], angle)
+        }
+        Mechanism::ConicGenerator { conic, origin, angle, scale } => {
+            format!("{conic:?} origin {} angle {:.4} scale {:.4}", f2(*origin), angle, scale)
+        }
+    }
+}
