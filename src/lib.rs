@@ -86,6 +86,7 @@ pub mod motion;
 pub mod preset;
 pub mod signature;
 pub mod store;
+pub mod svg;
 pub mod synth;
 
 pub use error::{Error, Result};
