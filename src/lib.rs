@@ -87,6 +87,7 @@ pub mod preset;
 pub mod query;
 pub mod signature;
 pub mod store;
+pub mod svg;
 pub mod synth;
 
 pub use error::{Error, Result};
