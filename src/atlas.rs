@@ -196,7 +196,9 @@ impl Atlas {
             .prepare_cached("SELECT family, params, class FROM entries WHERE id = ?1")
             .and_then(|mut s| s.query_row([id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?))))
             .map_err(|e| match e {
-                rusqlite::Error::QueryReturnedNoRows => Error::InvalidOption(format!("no entry {id}")),
+                rusqlite::Error::QueryReturnedNoRows => {
+                    Error::InvalidOption(format!("no entry {id}"))
+                }
                 e => read_error(&self.path)(e),
             })?;
         let corrupt = |detail: String| -> Error {

@@ -183,6 +183,46 @@ impl Curve {
         }
     }
 
+    /// The open portion of a closed curve from arc-length fraction `start` (of the
+    /// perimeter, from the first point) over `fraction` of the perimeter, as `n` points
+    /// evenly spaced by arc length.
+    pub fn portion(&self, start: f64, fraction: f64, n: usize) -> Result<Curve> {
+        if !(self.closed && fraction > 0.0 && fraction < 1.0 && start.is_finite() && n >= 3) {
+            return Err(Error::InvalidOption(format!(
+                "a portion takes a closed curve, a fraction in (0, 1) and at least 3 points; \
+                 got closed = {}, fraction {fraction}, {n} points",
+                self.closed
+            )));
+        }
+        let s = self.segment_lengths();
+        let total: f64 = s.iter().sum();
+        let mut cumulative = Vec::with_capacity(s.len() + 1);
+        cumulative.push(0.0);
+        for si in &s {
+            cumulative.push(cumulative[cumulative.len() - 1] + si);
+        }
+        let m = self.points.len();
+        let at = |arc: f64| {
+            let arc = arc.rem_euclid(total);
+            let seg = cumulative
+                .partition_point(|&c| c <= arc)
+                .saturating_sub(1)
+                .min(m - 1);
+            let t = if s[seg] > 0.0 {
+                (arc - cumulative[seg]) / s[seg]
+            } else {
+                0.0
+            };
+            let (a, b) = (self.points[seg], self.points[(seg + 1) % m]);
+            a + (b - a) * t.clamp(0.0, 1.0)
+        };
+        let (s0, len) = (start.rem_euclid(1.0) * total, fraction * total);
+        let points = (0..n)
+            .map(|k| at(s0 + len * k as f64 / (n - 1) as f64))
+            .collect();
+        Curve::open(points)
+    }
+
     /// The same points traced the other way round.
     pub fn reversed(&self) -> Curve {
         let mut points = self.points.clone();
@@ -274,6 +314,19 @@ mod tests {
             .segment_lengths()
             .iter()
             .all(|s| (s - 0.6).abs() < 1e-12));
+    }
+
+    #[test]
+    fn portions_follow_the_loop_by_arc_length() {
+        let c = Curve::closed(circle(360, 1.0)).unwrap();
+        let p = c.portion(0.75, 0.5, 181).unwrap();
+        assert!(!p.is_closed());
+        // From angle 270 degrees half way round, through 0, to 90.
+        assert_relative_eq!(p.points()[0].y, -1.0, epsilon = 1e-9);
+        assert_relative_eq!(p.points()[90].x, 1.0, epsilon = 1e-4);
+        assert_relative_eq!(p.points()[180].y, 1.0, epsilon = 1e-4);
+        assert_relative_eq!(p.length(), PI, max_relative = 1e-3);
+        assert!(c.portion(0.0, 1.0, 11).is_err());
     }
 
     #[test]

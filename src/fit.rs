@@ -41,7 +41,10 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
     let nearest_in = |p: Point, range: &mut dyn Iterator<Item = usize>| {
         range
             .map(|i| (i, (p - curve[i]).norm_squared()))
-            .fold((0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best })
+            .fold(
+                (0, f64::INFINITY),
+                |best, x| if x.1 < best.1 { x } else { best },
+            )
     };
     let mut previous: Option<usize> = None;
     points
@@ -49,16 +52,35 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
         .map(|&p| {
             let local = previous.filter(|_| along).and_then(|j| {
                 let lo = j as isize - window as isize;
-                let idx = |k: isize| if closed { k.rem_euclid(m as isize) as usize } else { k.clamp(0, m as isize - 1) as usize };
+                let idx = |k: isize| {
+                    if closed {
+                        k.rem_euclid(m as isize) as usize
+                    } else {
+                        k.clamp(0, m as isize - 1) as usize
+                    }
+                };
                 let (i, _) = nearest_in(p, &mut (0..=2 * window as isize).map(|k| idx(lo + k)));
                 // Accept only a minimum strictly inside the window.
                 let edge = |k: isize| idx(lo + k) == i;
-                (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == m - 1))).then_some(i)
+                (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == m - 1)))
+                    .then_some(i)
             });
             let i = local.unwrap_or_else(|| nearest_in(p, &mut (0..m)).0);
             previous = Some(i);
-            let prev = if i > 0 { Some(i - 1) } else if closed { Some(m - 1) } else { None };
-            let next = if i + 1 < m { Some(i + 1) } else if closed { Some(0) } else { None };
+            let prev = if i > 0 {
+                Some(i - 1)
+            } else if closed {
+                Some(m - 1)
+            } else {
+                None
+            };
+            let next = if i + 1 < m {
+                Some(i + 1)
+            } else if closed {
+                Some(0)
+            } else {
+                None
+            };
             let mut d = (p - curve[i]).norm();
             for j in [prev, next].into_iter().flatten() {
                 d = d.min(segment_distance(p, curve[i], curve[j]));

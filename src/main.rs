@@ -335,10 +335,23 @@ fn run_query_path(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
             .results
             .iter()
             .take(3)
-            .map(|r| (format!("{} {} fit {:.3}%", r.rank, r.mechanism.type_name(), 100.0 * r.fit_error), r.mechanism.clone()))
+            .map(|r| {
+                (
+                    format!(
+                        "{} {} fit {:.3}%",
+                        r.rank,
+                        r.mechanism.type_name(),
+                        100.0 * r.fit_error
+                    ),
+                    r.mechanism.clone(),
+                )
+            })
             .collect();
-        std::fs::write(svg, kinatlas::svg::path_svg(&points, report.query.closed, &drawn))
-            .with_context(|| format!("cannot write {}", svg.display()))?;
+        std::fs::write(
+            svg,
+            kinatlas::svg::path_svg(&points, report.query.closed, &drawn),
+        )
+        .with_context(|| format!("cannot write {}", svg.display()))?;
     }
     if args.json {
         serde_json::to_writer_pretty(&mut *out, &report)?;

@@ -167,7 +167,7 @@ impl Mechanism {
                 angle,
                 scale: k,
             },
-            FamilyKind::FourBar => {
+            FamilyKind::FourBar | FamilyKind::FourBarPortion => {
                 let linkage = crate::family::four_bar_linkage(params)?.transformed(s, c)?;
                 Mechanism::FourBar {
                     grashof: linkage.grashof(),

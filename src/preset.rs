@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 use crate::descriptor::DescriptorOptions;
 use crate::error::{Error, Result};
 use crate::family::{
-    ArcFamily, CircleFamily, EllipseFamily, Family, FourBarFamily, HyperbolaFamily, LineFamily,
-    ParabolaFamily,
+    ArcFamily, CircleFamily, EllipseFamily, Family, FourBarFamily, FourBarPortionFamily,
+    HyperbolaFamily, LineFamily, ParabolaFamily,
 };
 use crate::index::INDEX_HARMONICS;
 
@@ -52,6 +52,8 @@ pub struct Preset {
     pub hyperbola: Option<HyperbolaFamily>,
     /// Four-bar coupler curves, if present.
     pub four_bar: Option<FourBarFamily>,
+    /// Open portions of four-bar coupler curves, if present.
+    pub four_bar_portions: Option<FourBarPortionFamily>,
 }
 
 impl Preset {
@@ -141,6 +143,9 @@ impl Preset {
         if let Some(f) = &self.four_bar {
             out.push(f);
         }
+        if let Some(f) = &self.four_bar_portions {
+            out.push(f);
+        }
         out
     }
 }
@@ -154,7 +159,7 @@ mod tests {
         for (name, _) in SHIPPED {
             let p = Preset::named(name).unwrap();
             assert_eq!(p.name, name);
-            assert_eq!(p.families().len(), 7);
+            assert_eq!(p.families().len(), 8);
         }
         assert!(Preset::named("default").unwrap().four_bar.unwrap().curves >= 1_000_000);
         assert!(Preset::named("large").unwrap().four_bar.unwrap().curves >= 10_000_000);

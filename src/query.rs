@@ -134,8 +134,15 @@ fn normalize(points: &[Point]) -> Normalized {
     let n = points.len() as f64;
     let center = points.iter().map(|p| to_complex(*p)).sum::<Complex64>() / n;
     let scale = rms_radius(points);
-    let points = points.iter().map(|p| from_complex((to_complex(*p) - center) / scale)).collect();
-    Normalized { center, scale, points }
+    let points = points
+        .iter()
+        .map(|p| from_complex((to_complex(*p) - center) / scale))
+        .collect();
+    Normalized {
+        center,
+        scale,
+        points,
+    }
 }
 
 /// Whether normalized points lie on one line: the smaller principal axis's RMS is tiny.
@@ -171,7 +178,11 @@ struct Candidate {
 }
 
 /// Answers a path query against an opened library.
-pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -> Result<PathReport> {
+pub fn query_path(
+    atlas: &Atlas,
+    points: &[Point],
+    options: &PathQueryOptions,
+) -> Result<PathReport> {
     let start = Instant::now();
     let closure = Closure::of(points, options.closed);
     Curve::new(points.to_vec(), closure.closed)?;
@@ -196,7 +207,11 @@ pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -
     let denormalize = |m: &Mechanism| m.transformed(Complex64::new(task.scale, 0.0), task.center);
 
     if is_straight(&task.points) {
-        let slider = Mechanism::Slider { point: [0.0, 0.0], direction: [1.0, 0.0], extent: [0.0, 0.0] };
+        let slider = Mechanism::Slider {
+            point: [0.0, 0.0],
+            direction: [1.0, 0.0],
+            extent: [0.0, 0.0],
+        };
         let slider = denormalize(&refine(&task.points, &slider, &RefineOptions::default()))?;
         let result = PathResult {
             rank: 1,
@@ -205,7 +220,11 @@ pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -
             fit_error: fit_error(points, &slider),
             mechanism: slider,
             cognates: Vec::new(),
-            library_entry: info.families.iter().find(|f| f.name == "line").map_or(0, |f| f.first_entry),
+            library_entry: info
+                .families
+                .iter()
+                .find(|f| f.name == "line")
+                .map_or(0, |f| f.first_entry),
         };
         let note = "the points lie on a straight line: a slider realizes it, no four-bar is needed";
         return Ok(report(vec![result], Some(note.to_string())));
@@ -213,14 +232,34 @@ pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -
 
     let curve = Curve::new(task.points.clone(), closure.closed)?;
     let samples = info.samples;
-    let generated = Generated { params: vec![], class: None, curve: curve.clone() };
-    let descriptor_options = crate::descriptor::DescriptorOptions { samples, harmonics: info.harmonics };
+    let generated = Generated {
+        params: vec![],
+        class: None,
+        curve: curve.clone(),
+    };
+    let descriptor_options = crate::descriptor::DescriptorOptions {
+        samples,
+        harmonics: info.harmonics,
+    };
     let vectors = index_vectors(&generated, &descriptor_options)
         .ok_or_else(|| Error::Degenerate("the path's descriptors are not finite".into()))?;
     let query = vectors[vector_range(options.descriptor)].to_vec();
-    let mut ids: Vec<u32> = atlas.nearest(options.descriptor, &query, options.candidates)?.iter().map(|n| n.entry).collect();
+    let mut ids: Vec<u32> = atlas
+        .nearest(options.descriptor, &query, options.candidates)?
+        .iter()
+        .map(|n| n.entry)
+        .collect();
     if options.descriptor == DescriptorKind::Position {
-        ids.extend(atlas.nearest(options.descriptor, &reversed_position(&query), options.candidates)?.iter().map(|n| n.entry));
+        ids.extend(
+            atlas
+                .nearest(
+                    options.descriptor,
+                    &reversed_position(&query),
+                    options.candidates,
+                )?
+                .iter()
+                .map(|n| n.entry),
+        );
     }
     // The simplest answers are always considered.
     for f in &info.families {
@@ -232,15 +271,28 @@ pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -
     ids.dedup();
 
     let task_spectrum = curve_spectrum(&curve, samples)?;
-    let entries = ids.iter().map(|&id| atlas.entry(id)).collect::<Result<Vec<_>>>()?;
+    let entries = ids
+        .iter()
+        .map(|&id| atlas.entry(id))
+        .collect::<Result<Vec<_>>>()?;
     let mut candidates: Vec<Candidate> = entries
         .par_iter()
         .filter_map(|entry| {
             let c = entry.curve().ok()?;
-            let ranking = AlignOptions { subsample: false, ..AlignOptions::default() };
-            let alignment = align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
-            let mechanism = Mechanism::place(entry.family, &entry.params, &alignment.transform).ok()?;
-            Some(Candidate { entry: entry.id, family: entry.family, shape_error: alignment.error, mechanism })
+            let ranking = AlignOptions {
+                subsample: false,
+                ..AlignOptions::default()
+            };
+            let alignment =
+                align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
+            let mechanism =
+                Mechanism::place(entry.family, &entry.params, &alignment.transform).ok()?;
+            Some(Candidate {
+                entry: entry.id,
+                family: entry.family,
+                shape_error: alignment.error,
+                mechanism,
+            })
         })
         .collect();
     candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
@@ -250,18 +302,31 @@ pub fn query_path(atlas: &Atlas, points: &[Point], options: &PathQueryOptions) -
     let wanted = options.refined.max(options.results);
     let mut chosen: Vec<&Candidate> = Vec::new();
     for c in &candidates {
-        let new_type = !chosen.iter().any(|k| k.mechanism.type_name() == c.mechanism.type_name());
-        let distinct = !chosen.iter().any(|k| same_solution(&k.mechanism, &c.mechanism, 0.03));
+        let new_type = !chosen
+            .iter()
+            .any(|k| k.mechanism.type_name() == c.mechanism.type_name());
+        let distinct = !chosen
+            .iter()
+            .any(|k| same_solution(&k.mechanism, &c.mechanism, 0.03));
         if new_type || (chosen.len() < wanted && distinct) {
             chosen.push(c);
         }
     }
     // A few iterations for every choice, then the full refinement for the best.
-    let mut refined = refine_all(&task.points, chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(), 6);
+    let mut refined = refine_all(
+        &task.points,
+        chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
+        6,
+    );
     let finals = refined.len().min(FULLY_REFINED);
     let best: Vec<_> = refined.drain(..finals).map(|(c, m, _)| (c, m)).collect();
-    refined.extend(refine_all(&task.points, best, RefineOptions::default().iterations));
-    let mut ranked: Vec<(&Candidate, Mechanism, f64)> = refined.into_iter().filter(|r| r.2.is_finite()).collect();
+    refined.extend(refine_all(
+        &task.points,
+        best,
+        RefineOptions::default().iterations,
+    ));
+    let mut ranked: Vec<(&Candidate, Mechanism, f64)> =
+        refined.into_iter().filter(|r| r.2.is_finite()).collect();
     // Simpler mechanisms win near-ties: each step of complexity costs 20% of fit error.
     let key = |m: &Mechanism, e: f64| e * (1.0 + 0.2 * m.complexity() as f64);
     ranked.sort_by(|a, b| key(&a.1, a.2).total_cmp(&key(&b.1, b.2)));
@@ -297,7 +362,10 @@ fn refine_all<'a>(
     chosen: Vec<(&'a Candidate, Mechanism)>,
     iterations: usize,
 ) -> Vec<(&'a Candidate, Mechanism, f64)> {
-    let options = RefineOptions { iterations, ..RefineOptions::default() };
+    let options = RefineOptions {
+        iterations,
+        ..RefineOptions::default()
+    };
     let mut out: Vec<(&Candidate, Mechanism, f64)> = chosen
         .into_par_iter()
         .map(|(c, m)| {
@@ -318,23 +386,52 @@ fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
         return false;
     }
     if let (Some(ta), Some(tb)) = (pivot_triangle(a), pivot_triangle(b)) {
-        const ORDERS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
-        return ORDERS.iter().any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
+        const ORDERS: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        return ORDERS
+            .iter()
+            .any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
     }
     let dims = |m: &Mechanism| -> Vec<f64> {
         match m {
             Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
                 vec![center[0], center[1], *radius]
             }
-            Mechanism::Slider { point, direction, .. } => vec![point[0], point[1], direction[0], direction[1]],
-            Mechanism::Trammel { center, semi_axes, angle } => {
-                vec![center[0], center[1], semi_axes[0], semi_axes[1], angle.rem_euclid(std::f64::consts::PI)]
+            Mechanism::Slider {
+                point, direction, ..
+            } => vec![point[0], point[1], direction[0], direction[1]],
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => {
+                vec![
+                    center[0],
+                    center[1],
+                    semi_axes[0],
+                    semi_axes[1],
+                    angle.rem_euclid(std::f64::consts::PI),
+                ]
             }
-            Mechanism::ConicGenerator { origin, angle, scale, .. } => vec![origin[0], origin[1], *angle, *scale],
+            Mechanism::ConicGenerator {
+                origin,
+                angle,
+                scale,
+                ..
+            } => vec![origin[0], origin[1], *angle, *scale],
             Mechanism::FourBar { .. } => Vec::new(),
         }
     };
-    dims(a).iter().zip(dims(b)).all(|(x, y)| (x - y).abs() <= tol)
+    dims(a)
+        .iter()
+        .zip(dims(b))
+        .all(|(x, y)| (x - y).abs() <= tol)
 }
 
 /// A four-bar's fixed pivots `A0`, `B0` and its cognates' third pivot
@@ -353,17 +450,29 @@ impl PathReport {
     pub fn to_table(&self) -> String {
         use std::fmt::Write;
         let mut out = String::new();
-        let how = if self.query.closure_detected { "detected" } else { "given" };
+        let how = if self.query.closure_detected {
+            "detected"
+        } else {
+            "given"
+        };
         let kind = if self.query.closed { "closed" } else { "open" };
         let _ = writeln!(
             out,
             "{} points, {kind} ({how}); {} descriptor, {} entries in {}; {:.1} ms",
-            self.query.points, self.descriptor, self.library.entries, self.library.file, self.elapsed_ms
+            self.query.points,
+            self.descriptor,
+            self.library.entries,
+            self.library.file,
+            self.elapsed_ms
         );
         if let Some(note) = &self.note {
             let _ = writeln!(out, "note: {note}");
         }
-        let _ = writeln!(out, "{:>4}  {:<16} {:>9} {:>9}  mechanism", "rank", "type", "fit", "shape");
+        let _ = writeln!(
+            out,
+            "{:>4}  {:<16} {:>9} {:>9}  mechanism",
+            "rank", "type", "fit", "shape"
+        );
         for r in &self.results {
             let _ = writeln!(
                 out,
@@ -375,7 +484,15 @@ impl PathReport {
                 describe_mechanism(&r.mechanism)
             );
             for (i, c) in r.cognates.iter().enumerate() {
-                let _ = writeln!(out, "{:>4}  {:<16} {:>9} {:>9}  {}", "", format!("  cognate {}", i + 1), "", "", describe_mechanism(c));
+                let _ = writeln!(
+                    out,
+                    "{:>4}  {:<16} {:>9} {:>9}  {}",
+                    "",
+                    format!("  cognate {}", i + 1),
+                    "",
+                    "",
+                    describe_mechanism(c)
+                );
             }
         }
         out
@@ -389,7 +506,11 @@ fn f2(p: [f64; 2]) -> String {
 /// One line of dimensions.
 pub fn describe_mechanism(m: &Mechanism) -> String {
     match m {
-        Mechanism::FourBar { linkage: l, grashof, .. } => format!(
+        Mechanism::FourBar {
+            linkage: l,
+            grashof,
+            ..
+        } => format!(
             "A0 {} B0 {} crank {:.4} coupler {:.4} rocker {:.4} point {} {}",
             f2([l.ground[0].x, l.ground[0].y]),
             f2([l.ground[1].x, l.ground[1].y]),
@@ -399,22 +520,58 @@ pub fn describe_mechanism(m: &Mechanism) -> String {
             f2(l.coupler_point),
             grashof.name()
         ),
-        Mechanism::Crank { center, radius } => format!("centre {} radius {:.4}", f2(*center), radius),
-        Mechanism::Rocker { center, radius, angles } => {
-            format!("centre {} radius {:.4} angles [{:.4}, {:.4}]", f2(*center), radius, angles[0], angles[1])
+        Mechanism::Crank { center, radius } => {
+            format!("centre {} radius {:.4}", f2(*center), radius)
         }
-        Mechanism::Slider { point, direction, extent } => format!(
+        Mechanism::Rocker {
+            center,
+            radius,
+            angles,
+        } => {
+            format!(
+                "centre {} radius {:.4} angles [{:.4}, {:.4}]",
+                f2(*center),
+                radius,
+                angles[0],
+                angles[1]
+            )
+        }
+        Mechanism::Slider {
+            point,
+            direction,
+            extent,
+        } => format!(
             "through {} direction {} stroke [{:.4}, {:.4}]",
             f2(*point),
             f2(*direction),
             extent[0],
             extent[1]
         ),
-        Mechanism::Trammel { center, semi_axes, angle } => {
-            format!("centre {} semi-axes {:.4} x {:.4} angle {:.4}", f2(*center), semi_axes[0], semi_axes[1], angle)
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            format!(
+                "centre {} semi-axes {:.4} x {:.4} angle {:.4}",
+                f2(*center),
+                semi_axes[0],
+                semi_axes[1],
+                angle
+            )
         }
-        Mechanism::ConicGenerator { conic, origin, angle, scale } => {
-            format!("{conic:?} origin {} angle {:.4} scale {:.4}", f2(*origin), angle, scale)
+        Mechanism::ConicGenerator {
+            conic,
+            origin,
+            angle,
+            scale,
+        } => {
+            format!(
+                "{conic:?} origin {} angle {:.4} scale {:.4}",
+                f2(*origin),
+                angle,
+                scale
+            )
         }
     }
 }

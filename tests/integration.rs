@@ -380,7 +380,8 @@ mod library {
                 "ellipse",
                 "parabola",
                 "hyperbola",
-                "four-bar"
+                "four-bar",
+                "four-bar-portion"
             ]
         );
         assert_eq!(info["families"][6]["entries"], 3000);

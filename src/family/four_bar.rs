@@ -16,6 +16,8 @@ use crate::linkage::FourBar;
 
 /// Stored parameters per entry.
 pub(super) const PARAMS: usize = 6;
+/// Points of a stored portion, evenly spaced by arc length.
+pub const PORTION_POINTS: usize = 129;
 /// Samples per circuit when tracing a coupler curve.
 pub const COUPLER_SAMPLES: usize = 256;
 
@@ -165,6 +167,93 @@ pub(super) fn curve(params: &[f64]) -> Result<Curve> {
         .and_then(|c| Curve::closed(c.points))
 }
 
+/// Regenerates a stored portion: `[.., circuit, start, fraction]`, the part of the circuit
+/// from arc-length fraction `start` over `fraction` of its length.
+pub(super) fn portion(params: &[f64]) -> Result<Curve> {
+    curve(&params[..PARAMS])?.portion(params[PARAMS], params[PARAMS + 1], PORTION_POINTS)
+}
+
+/// Open portions of four-bar coupler curves: every circuit of the Halton linkages cut at
+/// `starts` evenly spaced start points, once per fraction of its length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FourBarPortionFamily {
+    /// Target number of portions (entries).
+    pub curves: usize,
+    /// Portion lengths as fractions of the circuit's length, each in (0, 1).
+    pub fractions: Vec<f64>,
+    /// Start points per circuit and fraction.
+    pub starts: usize,
+    /// `K` of eq. 6.32, as for [`FourBarFamily`].
+    pub max_link_ratio: f64,
+    /// The coupler-point region, as for [`FourBarFamily`].
+    pub coupler_region: [f64; 4],
+}
+
+impl FourBarPortionFamily {
+    fn linkages(&self) -> FourBarFamily {
+        FourBarFamily {
+            curves: self.curves,
+            max_link_ratio: self.max_link_ratio,
+            coupler_region: self.coupler_region,
+            sampling: Sampling::Halton,
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        self.linkages().validate()?;
+        if self.fractions.is_empty()
+            || self.fractions.iter().any(|f| !(*f > 0.0 && *f < 1.0))
+            || self.starts == 0
+        {
+            return Err(Error::InvalidOption(format!(
+                "four_bar_portions: fractions in (0, 1) and at least one start, got {:?} and {}",
+                self.fractions, self.starts
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Family for FourBarPortionFamily {
+    fn kind(&self) -> FamilyKind {
+        FamilyKind::FourBarPortion
+    }
+    fn candidates(&self) -> usize {
+        usize::MAX
+    }
+    fn target_entries(&self) -> Option<usize> {
+        Some(self.curves)
+    }
+    fn generate(&self, index: usize) -> Vec<Generated> {
+        let Some(linkage) = self.linkages().linkage(index) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for loop_entry in entries(&linkage) {
+            for &fraction in &self.fractions {
+                for k in 0..self.starts {
+                    let start = k as f64 / self.starts as f64;
+                    if let Ok(curve) = loop_entry.curve.portion(start, fraction, PORTION_POINTS) {
+                        let mut params = loop_entry.params.clone();
+                        params.extend([start, fraction]);
+                        out.push(Generated {
+                            params,
+                            class: loop_entry.class,
+                            curve,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+    fn settings(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
+
 impl Family for FourBarFamily {
     fn kind(&self) -> FamilyKind {
         FamilyKind::FourBar
@@ -226,6 +315,23 @@ mod tests {
         for g in &generated {
             let again = curve(&g.params).unwrap();
             assert_eq!(again.points(), g.curve.points());
+        }
+    }
+
+    #[test]
+    fn portions_regenerate_from_their_parameters() {
+        let f = FourBarPortionFamily {
+            curves: 100,
+            fractions: vec![0.3, 0.5],
+            starts: 3,
+            max_link_ratio: 5.0,
+            coupler_region: [-1.0, -1.5, 2.0, 1.5],
+        };
+        let generated: Vec<Generated> = (0..10).flat_map(|i| f.generate(i)).collect();
+        assert!(generated.len() >= 6 && generated.len().is_multiple_of(6));
+        for g in &generated {
+            assert!(!g.curve.is_closed());
+            assert_eq!(portion(&g.params).unwrap().points(), g.curve.points());
         }
     }
 

@@ -12,7 +12,10 @@ mod four_bar;
 mod simple;
 
 pub use conic::{HyperbolaFamily, ParabolaFamily};
-pub use four_bar::{linkage_of as four_bar_linkage, FourBarFamily, Sampling, COUPLER_SAMPLES};
+pub use four_bar::{
+    linkage_of as four_bar_linkage, FourBarFamily, FourBarPortionFamily, Sampling, COUPLER_SAMPLES,
+    PORTION_POINTS,
+};
 pub use simple::{ArcFamily, CircleFamily, EllipseFamily, LineFamily};
 
 use std::fmt;
@@ -44,11 +47,13 @@ pub enum FamilyKind {
     Hyperbola,
     /// One circuit of a four-bar coupler curve.
     FourBar,
+    /// An open portion of a four-bar coupler curve, double traced: what open tasks match.
+    FourBarPortion,
 }
 
 impl FamilyKind {
     /// Every family, in the order a library stores them.
-    pub const ALL: [FamilyKind; 7] = [
+    pub const ALL: [FamilyKind; 8] = [
         FamilyKind::Circle,
         FamilyKind::Arc,
         FamilyKind::Line,
@@ -56,6 +61,7 @@ impl FamilyKind {
         FamilyKind::Parabola,
         FamilyKind::Hyperbola,
         FamilyKind::FourBar,
+        FamilyKind::FourBarPortion,
     ];
 
     /// The stable name (DESIGN constraint `family`).
@@ -68,6 +74,7 @@ impl FamilyKind {
             FamilyKind::Parabola => "parabola",
             FamilyKind::Hyperbola => "hyperbola",
             FamilyKind::FourBar => "four-bar",
+            FamilyKind::FourBarPortion => "four-bar-portion",
         }
     }
 
@@ -84,7 +91,7 @@ impl FamilyKind {
             FamilyKind::Line => "slider",
             FamilyKind::Ellipse => "trammel",
             FamilyKind::Parabola | FamilyKind::Hyperbola => "conic-generator",
-            FamilyKind::FourBar => "four-bar",
+            FamilyKind::FourBar | FamilyKind::FourBarPortion => "four-bar",
         }
     }
 
@@ -101,6 +108,7 @@ impl FamilyKind {
             FamilyKind::Parabola => 2,
             FamilyKind::Hyperbola => 3,
             FamilyKind::FourBar => four_bar::PARAMS,
+            FamilyKind::FourBarPortion => four_bar::PARAMS + 2,
         };
         if params.len() != want || params.iter().any(|p| !p.is_finite()) {
             return Err(Error::InvalidOption(format!(
@@ -116,6 +124,7 @@ impl FamilyKind {
             FamilyKind::Parabola => conic::parabola(params[0], params[1]),
             FamilyKind::Hyperbola => conic::hyperbola(params[0], params[1], params[2]),
             FamilyKind::FourBar => four_bar::curve(params),
+            FamilyKind::FourBarPortion => four_bar::portion(params),
         }
     }
 }
