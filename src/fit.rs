@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::geom::Point;
 use crate::linkage::FourBar;
-use crate::mechanism::{Mechanism, FIT_SAMPLES};
+use crate::mechanism::Mechanism;
 
 /// Distance from `p` to the segment `a b`.
 fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
@@ -97,10 +97,10 @@ pub fn rms_distance(points: &[Point], curve: &[Point], closed: bool) -> f64 {
 }
 
 /// DESIGN `fit_error`: the RMS distance from the task points to the mechanism's own curve
-/// (traced with [`FIT_SAMPLES`] points), over the RMS radius of the task points about their
+/// ([`Mechanism::fit_curve`]), over the RMS radius of the task points about their
 /// centroid. Infinite if the mechanism no longer assembles on its circuit.
 pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
-    match mechanism.curve(FIT_SAMPLES) {
+    match mechanism.fit_curve() {
         Some((curve, closed)) => {
             rms_distance(points, &curve, closed) / crate::curve::rms_radius(points)
         }

@@ -101,6 +101,37 @@ fn pt(a: [f64; 2]) -> Point {
     Point::new(a[0], a[1])
 }
 
+/// A circuit traced at `samples` input angles, with the steps that come out longer than the
+/// mean subdivided at intermediate input angles: the coupler point can move many times
+/// faster on one part of a circuit than on another, and a polyline is only as good as its
+/// longest chord.
+fn dense_circuit(linkage: &FourBar, circuit: usize, samples: usize) -> Option<Vec<Point>> {
+    let c = linkage.circuit(circuit, samples)?;
+    let n = c.points.len();
+    let step = |i: usize| (c.points[(i + 1) % n] - c.points[i]).norm();
+    let mean = (0..n).map(step).sum::<f64>() / n as f64;
+    let mut out = Vec::with_capacity(n + n / 4);
+    for i in 0..n {
+        out.push(c.points[i]);
+        let j = (i + 1) % n;
+        let pieces = ((step(i) / mean).ceil() as usize).min(64);
+        if pieces < 2 || c.branches[i] != c.branches[j] {
+            continue;
+        }
+        let (a, mut b) = (c.input_angles[i], c.input_angles[j]);
+        if j == 0 && c.full_rotation {
+            b += TAU;
+        }
+        for k in 1..pieces {
+            let phi = a + (b - a) * k as f64 / pieces as f64;
+            if let Some(p) = linkage.position(phi, c.branches[i]) {
+                out.push(p.coupler_point);
+            }
+        }
+    }
+    Some(out)
+}
+
 /// How finely a mechanism's curve is traced when measuring a fit.
 pub const FIT_SAMPLES: usize = 2048;
 
@@ -192,10 +223,7 @@ impl Mechanism {
         Some(match self {
             Mechanism::FourBar {
                 linkage, circuit, ..
-            } => {
-                let c = linkage.circuit(*circuit, samples)?;
-                (c.points, true)
-            }
+            } => (linkage.circuit(*circuit, samples)?.points, true),
             Mechanism::Crank { center, radius } => (
                 ring(samples, &|t| {
                     pt(*center) + nalgebra::Vector2::new((TAU * t).cos(), (TAU * t).sin()) * *radius
@@ -264,6 +292,17 @@ impl Mechanism {
                 )
             }
         })
+    }
+
+    /// The curve traced finely enough to measure a fit on: [`Mechanism::curve`] with
+    /// [`FIT_SAMPLES`] points, a four-bar's long steps subdivided.
+    pub fn fit_curve(&self) -> Option<(Vec<Point>, bool)> {
+        match self {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => Some((dense_circuit(linkage, *circuit, FIT_SAMPLES)?, true)),
+            _ => self.curve(FIT_SAMPLES),
+        }
     }
 
     /// The mechanism moved by the similarity `z -> s z + c`.
