@@ -149,7 +149,8 @@ pub fn build(
                     let per_candidate = count as f64 / next as f64;
                     (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
                 }
-                Some(t) => t.clamp(64, CHUNK),
+                // No yield known yet: a small first step measures it.
+                Some(t) => t.clamp(64, 1024),
                 None => CHUNK,
             };
             let end = next.saturating_add(step).min(candidates);

@@ -38,9 +38,9 @@ pub struct PathQueryOptions {
     pub descriptor: DescriptorKind,
     /// Results wanted. Default 5.
     pub results: usize,
-    /// Nearest neighbours taken from the tree (per traversal direction). Default 200.
+    /// Nearest neighbours taken from the tree (per traversal direction). Default 400.
     pub candidates: usize,
-    /// Candidates refined on the point-to-curve fit (at least `results`). Default 8.
+    /// Candidates refined on the point-to-curve fit (at least `results`). Default 20.
     pub refined: usize,
 }
 
@@ -50,8 +50,8 @@ impl Default for PathQueryOptions {
             closed: None,
             descriptor: DescriptorKind::Position,
             results: 5,
-            candidates: 200,
-            refined: 8,
+            candidates: 400,
+            refined: 20,
         }
     }
 }
