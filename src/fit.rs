@@ -110,7 +110,7 @@ pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
 
 /// A mechanism's free dimensions as a vector, and back. Rockers and sliders are refined as
 /// the circle or line they move on; their stroke is then fitted to the points.
-fn params(m: &Mechanism) -> Vec<f64> {
+pub(crate) fn params(m: &Mechanism) -> Vec<f64> {
     match m {
         Mechanism::FourBar { linkage: l, .. } => vec![
             l.ground[0].x,
@@ -245,7 +245,8 @@ fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>
     }
 }
 
-/// Fits a rocker's arc or a slider's stroke to the points' projections.
+/// Fits a rocker's arc or a slider's stroke to the points' projections, and states a
+/// trammel's axis direction in (-pi/2, pi/2].
 fn fit_stroke(points: &[Point], m: Mechanism) -> Mechanism {
     match m {
         Mechanism::Rocker { center, radius, .. } => {
@@ -285,6 +286,20 @@ fn fit_stroke(points: &[Point], m: Mechanism) -> Mechanism {
                 point: [point[0] + mid * direction[0], point[1] + mid * direction[1]],
                 direction,
                 extent: [lo - mid, hi - mid],
+            }
+        }
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            // The major axis's direction, in (-pi/2, pi/2].
+            let half = std::f64::consts::FRAC_PI_2;
+            let angle = half - (half - angle).rem_euclid(std::f64::consts::PI);
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
             }
         }
         other => other,

@@ -29,7 +29,7 @@ struct Cli {
 enum Command {
     /// Print a path's four Fourier descriptors and its amplitude and phase spectra.
     ///
-    /// Example: kinatlas describe library/examples/crank-rocker.csv --json
+    /// Example: kinatlas describe library/examples/table6.2-closed.csv --json
     Describe(DescribeArgs),
     /// Build a library from a preset (written atomically: an interrupted build leaves any
     /// previous library at the destination intact).

@@ -38,9 +38,9 @@ pub struct PathQueryOptions {
     pub descriptor: DescriptorKind,
     /// Results wanted. Default 5.
     pub results: usize,
-    /// Nearest neighbours taken from the tree (per traversal direction). Default 400.
+    /// Nearest neighbours taken from the tree (per traversal direction). Default 300.
     pub candidates: usize,
-    /// Candidates refined on the point-to-curve fit (at least `results`). Default 20.
+    /// Candidates refined on the point-to-curve fit (at least `results`). Default 14.
     pub refined: usize,
 }
 
@@ -50,8 +50,8 @@ impl Default for PathQueryOptions {
             closed: None,
             descriptor: DescriptorKind::Position,
             results: 5,
-            candidates: 400,
-            refined: 20,
+            candidates: 300,
+            refined: 14,
         }
     }
 }
@@ -398,40 +398,8 @@ fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
             .iter()
             .any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
     }
-    let dims = |m: &Mechanism| -> Vec<f64> {
-        match m {
-            Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
-                vec![center[0], center[1], *radius]
-            }
-            Mechanism::Slider {
-                point, direction, ..
-            } => vec![point[0], point[1], direction[0], direction[1]],
-            Mechanism::Trammel {
-                center,
-                semi_axes,
-                angle,
-            } => {
-                vec![
-                    center[0],
-                    center[1],
-                    semi_axes[0],
-                    semi_axes[1],
-                    angle.rem_euclid(std::f64::consts::PI),
-                ]
-            }
-            Mechanism::ConicGenerator {
-                origin,
-                angle,
-                scale,
-                ..
-            } => vec![origin[0], origin[1], *angle, *scale],
-            Mechanism::FourBar { .. } => Vec::new(),
-        }
-    };
-    dims(a)
-        .iter()
-        .zip(dims(b))
-        .all(|(x, y)| (x - y).abs() <= tol)
+    let (pa, pb) = (crate::fit::params(a), crate::fit::params(b));
+    pa.len() == pb.len() && pa.iter().zip(&pb).all(|(x, y)| (x - y).abs() <= tol)
 }
 
 /// A four-bar's fixed pivots `A0`, `B0` and its cognates' third pivot
