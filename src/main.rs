@@ -154,6 +154,10 @@ struct FourbarArgs {
     /// Seed of the annealing generator.
     #[arg(long, default_value_t = SynthOptions::default().seed)]
     seed: u64,
+    /// Library for --method library [default: $KINATLAS_LIBRARY or the default library,
+    /// built on first use].
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
@@ -409,16 +413,31 @@ fn run_info(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
 }
 
 fn run_synth_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
+    let points = read_path(&args.file)?;
+    let closed = closure_flag(args.open, args.closed);
     let start = match args.method {
         MethodArg::Anneal => Start::Anneal,
         MethodArg::Grid => Start::Grid,
-        MethodArg::Library => anyhow::bail!(
-            "--method library needs a library: library-seeded synthesis is not available \
-             yet; use --method anneal or --method grid"
-        ),
+        MethodArg::Library => {
+            let atlas = open_library(&args.library)?;
+            let closed = kinatlas::describe::Closure::of(&points, closed).closed;
+            let seeds = kinatlas::synth::library_seeds(
+                &atlas,
+                &points,
+                closed,
+                kinatlas::synth::LIBRARY_RESULTS,
+            )
+            .with_context(|| {
+                format!(
+                    "cannot seed the synthesis from the library {}",
+                    atlas.path().display()
+                )
+            })?;
+            Start::Seeds(seeds)
+        }
     };
     let options = SynthOptions {
-        closed: closure_flag(args.open, args.closed),
+        closed,
         timing: match args.timing {
             TimingArg::InputAngle => Timing::InputAngle,
             TimingArg::ArcLength => Timing::ArcLength,
@@ -430,7 +449,6 @@ fn run_synth_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
         results: args.k,
         seed: args.seed,
     };
-    let points = read_path(&args.file)?;
     let synthesis = synthesize(&points, &options)
         .with_context(|| format!("cannot synthesize a four-bar for {}", args.file.display()))?;
     if let Some(svg) = &args.svg {

@@ -4,14 +4,21 @@
 //! (a random part of a feasible input range) — printing the median structural error `I`,
 //! fit error and time of each side by side.
 //!
-//! `cargo run --release --example synth_bench [-- TASKS_PER_KIND]` (default 12).
+//! `cargo run --release --example synth_bench [-- TASKS_PER_KIND] [--library FILE |
+//! --preset tiny|default]` (default 12 tasks per kind; without `--library` the preset,
+//! `tiny` unless given, is built into a temporary directory first). The library start's
+//! time includes its path query; opening the library and loading its index is reported
+//! apart.
 
 use std::f64::consts::{PI, TAU};
+use std::path::PathBuf;
 use std::time::Instant;
 
+use kinatlas::atlas::Atlas;
 use kinatlas::geom::Point;
 use kinatlas::linkage::{Branch, FourBar};
-use kinatlas::synth::{synthesize, Start, SynthOptions};
+use kinatlas::preset::Preset;
+use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions, LIBRARY_RESULTS};
 
 /// SplitMix64: the task generator's seeded source.
 struct Rng(u64);
@@ -119,29 +126,56 @@ struct Row {
     solved: f64,
 }
 
-fn run(tasks: &[Task], start: &Start) -> Row {
+/// A search start of the benchmark: one of the synthesis's own, or the library-seeded one.
+enum Method<'a> {
+    Own(Start),
+    Library(&'a Atlas),
+}
+
+impl Method<'_> {
+    fn name(&self) -> &'static str {
+        match self {
+            Method::Own(start) => start.name(),
+            Method::Library(_) => "library",
+        }
+    }
+
+    /// The best design's `I` and fit error (or the error), timed with the library query.
+    fn solve(&self, task: &Task, harmonics: usize) -> (kinatlas::Result<(f64, f64)>, f64) {
+        let t = Instant::now();
+        let found = (|| {
+            let start = match self {
+                Method::Own(start) => start.clone(),
+                Method::Library(atlas) => Start::Seeds(library_seeds(
+                    atlas,
+                    &task.points,
+                    task.closed,
+                    LIBRARY_RESULTS,
+                )?),
+            };
+            let options = SynthOptions {
+                closed: Some(task.closed),
+                input_range: (!task.closed).then_some(task.range),
+                harmonics,
+                start,
+                results: 1,
+                ..SynthOptions::default()
+            };
+            let s = synthesize(&task.points, &options)?;
+            Ok((s.results[0].structural_error, s.results[0].fit_error))
+        })();
+        (found, t.elapsed().as_secs_f64() * 1e3)
+    }
+}
+
+fn run(tasks: &[Task], method: &Method) -> Row {
     let (mut errors, mut fits, mut times) = (Vec::new(), Vec::new(), Vec::new());
     for task in tasks {
-        let options = SynthOptions {
-            closed: Some(task.closed),
-            input_range: (!task.closed).then_some(task.range),
-            start: start.clone(),
-            results: 1,
-            ..SynthOptions::default()
-        };
-        let t = Instant::now();
-        let found = synthesize(&task.points, &options);
-        times.push(t.elapsed().as_secs_f64() * 1e3);
-        match found {
-            Ok(s) => {
-                errors.push(s.results[0].structural_error);
-                fits.push(s.results[0].fit_error);
-            }
-            Err(_) => {
-                errors.push(f64::INFINITY);
-                fits.push(f64::INFINITY);
-            }
-        }
+        let (found, ms) = method.solve(task, 3);
+        times.push(ms);
+        let (error, fit) = found.unwrap_or((f64::INFINITY, f64::INFINITY));
+        errors.push(error);
+        fits.push(fit);
     }
     let solved = fits.iter().filter(|&&f| f < 1e-3).count() as f64 / tasks.len() as f64;
     Row {
@@ -237,14 +271,54 @@ fn reference_problems() -> Vec<(&'static str, Task, usize, &'static str)> {
     ]
 }
 
+/// The library to seed from: `--library FILE`, else the `--preset` (default `tiny`) built
+/// into `dir`.
+fn library(args: &[String], dir: &std::path::Path) -> PathBuf {
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+    };
+    if let Some(file) = value("--library") {
+        println!("library: {file}");
+        return PathBuf::from(file);
+    }
+    let name = value("--preset").map_or("tiny", |s| s.as_str());
+    let file = dir.join(format!("{name}.sqlite"));
+    let t = Instant::now();
+    let preset = Preset::named(name).expect("a known preset");
+    let summary = kinatlas::build::build(&preset, &file, &|_| {}).expect("the library builds");
+    println!(
+        "library: the {name} preset, built for this run in {:.1} s ({} entries)",
+        t.elapsed().as_secs_f64(),
+        summary.entries
+    );
+    file
+}
+
 fn main() {
-    let per_kind: usize = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(12);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let per_kind: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(12);
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let file = library(&args, dir.path());
+    let t = Instant::now();
+    let atlas = Atlas::open(&file).expect("the library opens");
+    atlas.load_indexes().expect("the index loads");
+    println!(
+        "library load (open and index): {:.1} ms, {} entries; the library start's time \
+         below includes its path query ({LIBRARY_RESULTS} results, each with its cognates, \
+         each driven from either pivot)",
+        t.elapsed().as_secs_f64() * 1e3,
+        atlas.info().entries
+    );
+    let methods = [
+        Method::Own(Start::Grid),
+        Method::Own(Start::Anneal),
+        Method::Library(&atlas),
+    ];
     let mut rng = Rng(0x6b17);
     println!(
-        "four-bar synthesis (chapter 6), {per_kind} generated time-prescribed tasks per kind, \
+        "\nfour-bar synthesis (chapter 6), {per_kind} generated time-prescribed tasks per kind, \
          3 harmonics, K_max 5"
     );
     println!("medians per task; 'solved' = fit_error below 1e-3\n");
@@ -257,22 +331,18 @@ fn main() {
             .map(|_| random_task(&mut rng, closed))
             .collect();
         let kind = if closed { "closed" } else { "open" };
-        for start in [Start::Grid, Start::Anneal] {
-            let row = run(&tasks, &start);
+        for method in &methods {
+            let row = run(&tasks, method);
             println!(
                 "{:<8} {:<8} {:>11.3e} {:>11.3e} {:>9.1} {:>6.0}%",
                 kind,
-                start.name(),
+                method.name(),
                 row.error,
                 row.fit,
                 row.ms,
                 100.0 * row.solved
             );
         }
-        println!(
-            "{:<8} {:<8} {:>11} {:>11} {:>9} {:>7}",
-            kind, "library", "n/a", "n/a", "n/a", "n/a"
-        );
     }
     println!("\nthe reference's problems (best design; the reference's MATLAB figures beside):");
     println!(
@@ -280,33 +350,28 @@ fn main() {
         "problem", "p", "start", "I", "fit_error", "ms"
     );
     for (name, task, harmonics, reference) in reference_problems() {
-        for start in [Start::Grid, Start::Anneal] {
-            let options = SynthOptions {
-                closed: Some(task.closed),
-                input_range: (!task.closed).then_some(task.range),
-                harmonics,
-                start: start.clone(),
-                results: 1,
-                ..SynthOptions::default()
-            };
-            let t = Instant::now();
-            let found = synthesize(&task.points, &options).expect("a design");
-            let ms = t.elapsed().as_secs_f64() * 1e3;
-            let best = &found.results[0];
-            println!(
-                "{:<10} {:>2} {:<8} {:>11.3e} {:>11.3e} {:>9.1}   {}",
-                name,
-                harmonics,
-                start.name(),
-                best.structural_error,
-                best.fit_error,
-                ms,
-                reference
-            );
+        for method in &methods {
+            let (found, ms) = method.solve(&task, harmonics);
+            match found {
+                Ok((error, fit)) => println!(
+                    "{:<10} {:>2} {:<8} {:>11.3e} {:>11.3e} {:>9.1}   {}",
+                    name,
+                    harmonics,
+                    method.name(),
+                    error,
+                    fit,
+                    ms,
+                    reference
+                ),
+                Err(e) => println!(
+                    "{:<10} {:>2} {:<8} {:>33.1}   {} ({e})",
+                    name,
+                    harmonics,
+                    method.name(),
+                    ms,
+                    reference
+                ),
+            }
         }
     }
-    println!(
-        "\nlibrary: the library-seeded start (Start::Seeds from k-d candidates) needs the \
-         constraint library and its index, which are not built yet; this column is left for later."
-    );
 }

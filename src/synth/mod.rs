@@ -41,10 +41,12 @@
 //! [`synthesize`] runs a [`Start`] and reports a [`Synthesis`].
 
 mod fourier_synthesis;
+mod library;
 mod report;
 mod search;
 
 pub use fourier_synthesis::{DesignPoint, ReferenceParameters, SynthesizedDesign, TimedTask};
+pub use library::{drive_seeds, driven_from_other_pivot, library_seeds, seed_of, LIBRARY_RESULTS};
 pub use report::{fit_error, InputAngles, MechanismReport, SynthResult, Synthesis, TaskReport};
 
 use std::f64::consts::{PI, TAU};
