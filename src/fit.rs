@@ -108,6 +108,18 @@ pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
     }
 }
 
+/// A quick estimate of [`fit_error`] for ranking: the refinement's own residuals, on a
+/// polyline of `samples` points searched along the curve.
+pub fn quick_fit_error(points: &[Point], mechanism: &Mechanism, samples: usize) -> f64 {
+    match residuals(points, mechanism, samples) {
+        Some(r) => {
+            (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt()
+                / crate::curve::rms_radius(points)
+        }
+        None => f64::INFINITY,
+    }
+}
+
 /// A mechanism's free dimensions as a vector, and back. Rockers and sliders are refined as
 /// the circle or line they move on; their stroke is then fitted to the points.
 pub(crate) fn params(m: &Mechanism) -> Vec<f64> {

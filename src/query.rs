@@ -25,7 +25,7 @@ use crate::describe::Closure;
 use crate::descriptor::DescriptorKind;
 use crate::error::{Error, Result};
 use crate::family::{FamilyKind, Generated};
-use crate::fit::{fit_error, refine, RefineOptions};
+use crate::fit::{fit_error, quick_fit_error, refine, RefineOptions};
 use crate::geom::{from_complex, to_complex, Point};
 use crate::mechanism::Mechanism;
 
@@ -330,28 +330,38 @@ pub fn query_path(
     // Simpler mechanisms win near-ties: each step of complexity costs 20% of fit error.
     let key = |m: &Mechanism, e: f64| e * (1.0 + 0.2 * m.complexity() as f64);
     ranked.sort_by(|a, b| key(&a.1, a.2).total_cmp(&key(&b.1, b.2)));
-    let mut results: Vec<PathResult> = Vec::new();
-    let mut kept: Vec<Mechanism> = Vec::new();
+    let mut kept: Vec<(&Candidate, Mechanism)> = Vec::new();
     for (candidate, mechanism, _) in ranked {
-        if results.len() == options.results {
+        if kept.len() == options.results {
             break;
         }
-        let placed = denormalize(&mechanism)?;
-        let duplicate = kept.iter().any(|k| same_solution(k, &mechanism, 0.005));
-        if duplicate {
-            continue;
+        if !kept
+            .iter()
+            .any(|(_, k)| same_solution(k, &mechanism, 0.005))
+        {
+            kept.push((candidate, mechanism));
         }
-        kept.push(mechanism);
-        let cognates = placed.cognates().map(Vec::from).unwrap_or_default();
-        results.push(PathResult {
-            rank: results.len() + 1,
-            family: candidate.family.name(),
-            shape_error: candidate.shape_error,
-            fit_error: fit_error(points, &placed),
-            mechanism: placed,
-            cognates,
-            library_entry: candidate.entry,
-        });
+    }
+    // The honest fit of each answer, in the task's own coordinates, decides the order.
+    let mut results = kept
+        .into_par_iter()
+        .map(|(candidate, mechanism)| {
+            let placed = denormalize(&mechanism)?;
+            Ok(PathResult {
+                rank: 0,
+                family: candidate.family.name(),
+                shape_error: candidate.shape_error,
+                fit_error: fit_error(points, &placed),
+                cognates: placed.cognates().map(Vec::from).unwrap_or_default(),
+                mechanism: placed,
+                library_entry: candidate.entry,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    results
+        .sort_by(|a, b| key(&a.mechanism, a.fit_error).total_cmp(&key(&b.mechanism, b.fit_error)));
+    for (i, r) in results.iter_mut().enumerate() {
+        r.rank = i + 1;
     }
     Ok(report(results, None))
 }
@@ -370,7 +380,7 @@ fn refine_all<'a>(
         .into_par_iter()
         .map(|(c, m)| {
             let m = refine(points, &m, &options);
-            let e = fit_error(points, &m);
+            let e = quick_fit_error(points, &m, 512);
             (c, m, e)
         })
         .collect();
