@@ -43,12 +43,45 @@
 //! # }
 //! ```
 //!
+//! The main job end to end: build a (tiny) library, then ask it which mechanism makes a
+//! point trace a circle.
+//!
+//! ```
+//! use kinatlas::atlas::Atlas;
+//! use kinatlas::geom::Point;
+//! use kinatlas::mechanism::Mechanism;
+//! use kinatlas::preset::Preset;
+//! use kinatlas::query::{query_path, PathQueryOptions};
+//!
+//! # fn main() -> kinatlas::Result<()> {
+//! let dir = tempfile::tempdir()?;
+//! let file = dir.path().join("tiny.sqlite");
+//! kinatlas::build::build(&Preset::named("tiny")?, &file, &|_| {})?;
+//! let atlas = Atlas::open(&file)?;
+//!
+//! let circle: Vec<Point> = (0..40)
+//!     .map(|i| {
+//!         let t = std::f64::consts::TAU * i as f64 / 40.0;
+//!         Point::new(5.0 + 2.0 * t.cos(), 1.0 + 2.0 * t.sin())
+//!     })
+//!     .collect();
+//! let report = query_path(&atlas, &circle, &PathQueryOptions::default())?;
+//! let best = &report.results[0];
+//! assert!(best.fit_error < 1e-6);
+//! let Mechanism::Crank { center, radius } = best.mechanism else { panic!("not a crank") };
+//! assert!((center[0] - 5.0).abs() < 1e-6 && (radius - 2.0).abs() < 1e-6);
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! ## Concepts and flow
 //!
 //! ```text
 //! task file ─▶ motion / path ─▶ curve (arc-length resampled) ─▶ signature ─▶ descriptor
-//!                                                                     │
-//!                                         exact alignment ◀─ k-NN ◀───┘ ─▶ placed mechanism
+//!                                                                                │
+//! preset ─▶ families ─▶ curves ─▶ descriptors ─▶ SQLite store + k-d trees ─▶ k-NN ┘
+//!                                                                                │
+//!               placed mechanisms ◀─ refinement ◀─ placement ◀─ exact alignment ◀┘
 //! ```
 //!
 //! - [`input`] reads task files; [`motion::Motion`] and [`motion::BSplineMotion`] hold
@@ -65,6 +98,12 @@
 //! - [`linkage::FourBar`] solves the loop closure (eq. 6.8), classifies Grashof types and
 //!   traces each circuit continuously; [`fourier::FourierSeries`] fits finite Fourier series
 //!   to open ranges (eqs. 3.10–3.20).
+//! - [`family`] generates the constraint curves, [`preset::Preset`] says which and how
+//!   densely, [`build::build`] describes and stores them in one SQLite file ([`store`]) with
+//!   a k-d tree per descriptor kind ([`index`]); [`atlas::Atlas`] opens it.
+//! - [`query::query_path`] answers a path with ranked [`mechanism::Mechanism`]s placed in the
+//!   path's coordinates, refined on the true fit ([`fit`]); [`synth`] is the chapter 6
+//!   Fourier synthesis of four-bars; [`svg`] draws the answers.
 #![warn(missing_docs)]
 
 pub mod align;
