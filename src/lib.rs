@@ -78,6 +78,7 @@ pub mod family;
 pub mod fit;
 pub mod fourier;
 pub mod geom;
+pub mod identify;
 pub mod index;
 pub mod input;
 pub mod linkage;
