@@ -12,8 +12,10 @@
 //! the body point to its fixed curve, divided by the RMS radius of the moving-frame
 //! origin's trajectory ([`constraint_error`]).
 
+pub mod error_map;
 pub mod least_squares;
 
+pub use error_map::{error_map, BestPoint, ErrorMap};
 pub use least_squares::{best_circle_point, best_line_point};
 
 use crate::curve::rms_radius;
