@@ -4,7 +4,7 @@
 //! - [`least_squares`] identifies, in closed form or by a seeded least-squares search, the
 //!   body point whose trajectory best fits a circle or a line (chapter 7.5, eqs. 7.5–7.11
 //!   specialized to those curves).
-//! - [`error_map`] samples a region of the moving body and, for every point, aligns its
+//! - [`mod@error_map`] samples a region of the moving body and, for every point, aligns its
 //!   trajectory with its nearest library curves, keeping the best error per family
 //!   (chapter 8.5: the error map).
 //!
