@@ -114,7 +114,11 @@ pub struct Atlas {
     conn: Mutex<Connection>,
     info: LibraryInfo,
     indexes: [OnceLock<KdIndex>; 4],
+    vector_cache: Mutex<VectorCache>,
 }
+
+/// Index vectors of entry ranges already read, by kind and range.
+type VectorCache = std::collections::HashMap<(DescriptorKind, u32, u32), std::sync::Arc<Vec<f32>>>;
 
 fn position(kind: DescriptorKind) -> usize {
     DescriptorKind::ALL
@@ -133,6 +137,7 @@ impl Atlas {
             conn: Mutex::new(conn),
             info,
             indexes: Default::default(),
+            vector_cache: Mutex::new(VectorCache::new()),
         })
     }
 
@@ -226,19 +231,50 @@ impl Atlas {
     /// Every entry's `kind` index vector, end to end in entry order (the linear-scan oracle's
     /// input, and what the tree was built from).
     pub fn vectors(&self, kind: DescriptorKind) -> Result<Vec<f32>> {
+        self.vectors_of(kind, 0..self.info.entries as u32)
+    }
+
+    /// The `kind` index vectors of the entries `ids`, end to end.
+    pub fn vectors_of(&self, kind: DescriptorKind, ids: std::ops::Range<u32>) -> Result<Vec<f32>> {
         let conn = self.conn();
         let sql = format!(
-            "SELECT {} FROM descriptors ORDER BY entry",
+            "SELECT {} FROM descriptors WHERE entry >= ?1 AND entry < ?2 ORDER BY entry",
             store::column(kind)
         );
         let mut stmt = conn.prepare(&sql).map_err(read_error(&self.path))?;
-        let mut rows = stmt.query([]).map_err(read_error(&self.path))?;
-        let mut out = Vec::with_capacity(self.info.entries * crate::index::dims(kind));
+        let mut rows = stmt
+            .query([ids.start, ids.end])
+            .map_err(read_error(&self.path))?;
+        let mut out = Vec::with_capacity(ids.len() * crate::index::dims(kind));
         while let Some(row) = rows.next().map_err(read_error(&self.path))? {
             let bytes: Vec<u8> = row.get(0).map_err(read_error(&self.path))?;
             out.extend(store::f32s(&bytes).unwrap_or_default());
         }
         Ok(out)
+    }
+
+    /// [`Atlas::vectors_of`], kept in memory after the first read (for the small families
+    /// every query scans).
+    pub fn cached_vectors_of(
+        &self,
+        kind: DescriptorKind,
+        ids: std::ops::Range<u32>,
+    ) -> Result<std::sync::Arc<Vec<f32>>> {
+        let key = (kind, ids.start, ids.end);
+        if let Some(v) = self
+            .vector_cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(&key)
+        {
+            return Ok(v.clone());
+        }
+        let v = std::sync::Arc::new(self.vectors_of(kind, ids)?);
+        self.vector_cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(key, v.clone());
+        Ok(v)
     }
 
     /// The serialized tree of `kind`, as stored.

@@ -117,6 +117,9 @@ pub struct PathReport {
     pub results: Vec<PathResult>,
 }
 
+/// Nearest entries of each simple (non-four-bar) family always considered.
+const SIMPLE_PER_FAMILY: usize = 3;
+
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
 const FULLY_REFINED: usize = 3;
 
@@ -261,10 +264,22 @@ pub fn query_path(
                 .map(|n| n.entry),
         );
     }
-    // The simplest answers are always considered.
-    for f in &info.families {
-        if (f.name == "circle" || f.name == "line") && f.entries > 0 {
-            ids.push(f.first_entry);
+    // Every simple family's nearest few are considered too, however many four-bars crowd
+    // the tree's answer (their entries are few: a scan of their vectors is cheap).
+    for f in info
+        .families
+        .iter()
+        .filter(|f| f.name != "four-bar" && f.name != "four-bar-portion")
+    {
+        let range = f.first_entry..f.first_entry + f.entries as u32;
+        let vectors = atlas.cached_vectors_of(options.descriptor, range)?;
+        for q in [query.clone(), reversed_position(&query)] {
+            let near =
+                crate::index::linear_scan(options.descriptor, &vectors, &q, SIMPLE_PER_FAMILY);
+            ids.extend(near.iter().map(|n| f.first_entry + n.entry));
+            if options.descriptor != DescriptorKind::Position {
+                break;
+            }
         }
     }
     ids.sort_unstable();
@@ -298,13 +313,11 @@ pub fn query_path(
     candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
 
     // Refine the best few distinct ones (cognates count as one: they share their fixed
-    // pivots), keeping at least the best of each mechanism type in play.
+    // pivots), keeping at least the best of each family in play.
     let wanted = options.refined.max(options.results);
     let mut chosen: Vec<&Candidate> = Vec::new();
     for c in &candidates {
-        let new_type = !chosen
-            .iter()
-            .any(|k| k.mechanism.type_name() == c.mechanism.type_name());
+        let new_type = !chosen.iter().any(|k| k.family == c.family);
         let distinct = !chosen
             .iter()
             .any(|k| same_solution(&k.mechanism, &c.mechanism, 0.03));
@@ -313,13 +326,29 @@ pub fn query_path(
         }
     }
     // A few iterations for every choice, then the full refinement for the best.
-    let mut refined = refine_all(
+    let refined = refine_all(
         &task.points,
         chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
         6,
     );
-    let finals = refined.len().min(FULLY_REFINED);
-    let best: Vec<_> = refined.drain(..finals).map(|(c, m, _)| (c, m)).collect();
+    // The best few overall and the best of each other family go on (`refined` is sorted).
+    let mut best = Vec::new();
+    let mut rest = Vec::new();
+    let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
+    for (i, (c, m, e)) in refined.into_iter().enumerate() {
+        // Families far behind after the first steps are not worth the full refinement.
+        let first_of_family = e < 10.0 * leader
+            && !best
+                .iter()
+                .any(|(k, _, _): &(&Candidate, Mechanism, f64)| k.family == c.family);
+        if i < FULLY_REFINED || first_of_family {
+            best.push((c, m, e));
+        } else {
+            rest.push((c, m, e));
+        }
+    }
+    let mut refined = rest;
+    let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
     refined.extend(refine_all(
         &task.points,
         best,
@@ -328,7 +357,13 @@ pub fn query_path(
     let mut ranked: Vec<(&Candidate, Mechanism, f64)> =
         refined.into_iter().filter(|r| r.2.is_finite()).collect();
     // Simpler mechanisms win near-ties: each step of complexity costs 20% of fit error.
-    let key = |m: &Mechanism, e: f64| e * (1.0 + 0.2 * m.complexity() as f64);
+    // A closed path is best traced by a mechanism that goes round: a rocker, slider or
+    // conic arc (an open curve) counts as one step more complex there.
+    let key = |m: &Mechanism, e: f64| {
+        let open = matches!(m.curve(3), Some((_, false)));
+        let steps = m.complexity() + usize::from(closure.closed && open);
+        e * (1.0 + 0.2 * steps as f64)
+    };
     ranked.sort_by(|a, b| key(&a.1, a.2).total_cmp(&key(&b.1, b.2)));
     let mut kept: Vec<(&Candidate, Mechanism)> = Vec::new();
     for (candidate, mechanism, _) in ranked {
@@ -544,8 +579,17 @@ pub fn describe_mechanism(m: &Mechanism) -> String {
             angle,
             scale,
         } => {
+            let arc = match conic {
+                crate::mechanism::Conic::Parabola { range } => {
+                    format!("parabola y = x^2, x in [{:.4}, {:.4}]", range[0], range[1])
+                }
+                crate::mechanism::Conic::Hyperbola { beta, range } => format!(
+                    "hyperbola (cosh t, {beta:.4} sinh t), t in [{:.4}, {:.4}]",
+                    range[0], range[1]
+                ),
+            };
             format!(
-                "{conic:?} origin {} angle {:.4} scale {:.4}",
+                "{arc}; frame origin {} angle {:.4} scale {:.4}",
                 f2(*origin),
                 angle,
                 scale
