@@ -13,9 +13,10 @@ use crate::curve::rms_radius;
 use crate::describe::Closure;
 use crate::geom::{to_complex, Point};
 use crate::linkage::{Branch, FourBar};
+use crate::mechanism::Mechanism;
 
-/// Samples of the traced circuit that [`fit_error`] measures against.
-const TRACE_SAMPLES: usize = 4096;
+/// Samples per circuit when finding which circuit a position lies on.
+const TRACE_SAMPLES: usize = 256;
 
 /// The task as synthesized.
 #[derive(Clone, Debug, Serialize)]
@@ -219,93 +220,24 @@ impl Synthesis {
     /// circuit (blue), and the linkage at `φ0` (ground pivots, crank, coupler triangle,
     /// rocker).
     pub fn to_svg(&self) -> String {
-        let mut out = String::new();
-        let Some(best) = self.results.first() else {
-            return out;
-        };
-        let m = &best.mechanism.linkage;
-        let mid = best.input_angle.start + 0.5 * best.input_angle.range;
-        let curve = own_circuit(m, mid, best.branch).unwrap_or_default();
-        let pose = m.position(best.input_angle.start, best.branch);
-        let mut all: Vec<Point> = self.task_points.clone();
-        all.extend(&curve);
-        all.extend(m.ground);
-        if let Some(p) = &pose {
-            all.extend([p.a, p.b, p.coupler_point]);
-        }
-        let (mut lo, mut hi) = (all[0], all[0]);
-        for p in &all {
-            lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        let span = (hi.x - lo.x).max(hi.y - lo.y).max(1e-12);
-        let margin = 0.05 * span;
-        let (w, h) = (hi.x - lo.x + 2.0 * margin, hi.y - lo.y + 2.0 * margin);
-        let stroke = span / 400.0;
-        let xy = |p: &Point| format!("{:.6},{:.6}", p.x, -p.y);
-        let _ = writeln!(
-            out,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="800" height="{:.0}" viewBox="{:.6} {:.6} {:.6} {:.6}">"#,
-            800.0 * h / w,
-            lo.x - margin,
-            -hi.y - margin,
-            w,
-            h
-        );
-        let path: Vec<String> = curve.iter().map(xy).collect();
-        let _ = writeln!(
-            out,
-            r#"<polygon points="{}" fill="none" stroke="blue" stroke-width="{stroke:.6}"/>"#,
-            path.join(" ")
-        );
-        for p in &self.task_points {
-            let _ = writeln!(
-                out,
-                r#"<circle cx="{:.6}" cy="{:.6}" r="{:.6}" fill="none" stroke="red" stroke-width="{:.6}"/>"#,
-                p.x,
-                -p.y,
-                3.0 * stroke,
-                stroke
-            );
-        }
-        if let Some(p) = pose {
-            let links = [
-                (m.ground[0], p.a),
-                (m.ground[1], p.b),
-                (m.ground[0], m.ground[1]),
-            ];
-            for (a, b) in links {
-                let _ = writeln!(
-                    out,
-                    r#"<line x1="{:.6}" y1="{:.6}" x2="{:.6}" y2="{:.6}" stroke="black" stroke-width="{:.6}"/>"#,
-                    a.x,
-                    -a.y,
-                    b.x,
-                    -b.y,
-                    2.0 * stroke
-                );
-            }
-            let _ = writeln!(
-                out,
-                r#"<polygon points="{} {} {}" fill="gray" fill-opacity="0.3" stroke="black" stroke-width="{:.6}"/>"#,
-                xy(&p.a),
-                xy(&p.b),
-                xy(&p.coupler_point),
-                2.0 * stroke
-            );
-            for q in [m.ground[0], m.ground[1], p.a, p.b] {
-                let _ = writeln!(
-                    out,
-                    r#"<circle cx="{:.6}" cy="{:.6}" r="{:.6}" fill="white" stroke="black" stroke-width="{:.6}"/>"#,
-                    q.x,
-                    -q.y,
-                    4.0 * stroke,
-                    stroke
-                );
-            }
-        }
-        out.push_str("</svg>\n");
-        out
+        let drawn: Vec<(String, Mechanism)> = self
+            .results
+            .iter()
+            .take(1)
+            .filter_map(|r| {
+                let mid = r.input_angle.start + 0.5 * r.input_angle.range;
+                let m = placed(&r.mechanism.linkage, mid, r.branch)?;
+                Some((
+                    format!(
+                        "1 four-bar, I {:.3e}, fit {:.3}%",
+                        r.structural_error,
+                        100.0 * r.fit_error
+                    ),
+                    m,
+                ))
+            })
+            .collect();
+        crate::svg::path_svg(&self.task_points, self.task.closure.closed, &drawn)
     }
 }
 
@@ -316,53 +248,33 @@ fn branch_name(b: Branch) -> &'static str {
     }
 }
 
-/// The circuit of `m` that the position at input `phi` on `branch` lies on, traced with
-/// [`TRACE_SAMPLES`] points.
-fn own_circuit(m: &FourBar, phi: f64, branch: Branch) -> Option<Vec<Point>> {
+/// `m` as a placed mechanism on the circuit through its position at input `phi` on
+/// `branch`.
+fn placed(m: &FourBar, phi: f64, branch: Branch) -> Option<Mechanism> {
     let at = m.position(phi, branch)?.coupler_point;
-    m.circuits(TRACE_SAMPLES)
-        .into_iter()
-        .map(|c| {
-            let d = c
-                .points
-                .iter()
-                .map(|p| (p - at).norm())
-                .fold(f64::INFINITY, f64::min);
-            (d, c.points)
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, points)| points)
+    let distance = |points: &[Point]| {
+        points
+            .iter()
+            .map(|p| (p - at).norm())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let circuits = m.circuits(TRACE_SAMPLES);
+    let circuit = (0..circuits.len())
+        .min_by(|&a, &b| distance(&circuits[a].points).total_cmp(&distance(&circuits[b].points)))?;
+    Some(Mechanism::FourBar {
+        linkage: *m,
+        grashof: m.grashof(),
+        circuit,
+    })
 }
 
-/// DESIGN `fit_error`: the RMS distance from `task` points to the closed polyline of the
-/// linkage's own circuit (the one through its position at input `phi` on `branch`,
-/// traced densely with [`FourBar::circuits`]), divided by the RMS radius of the task
-/// points about their centroid. Infinite when the linkage cannot be assembled there.
+/// DESIGN `fit_error` ([`crate::fit::fit_error`]) of the linkage on its own circuit, the
+/// one through its position at input `phi` on `branch`. Infinite when the linkage cannot
+/// be assembled there.
 pub fn fit_error(m: &FourBar, phi: f64, branch: Branch, task: &[Point]) -> f64 {
-    let Some(curve) = own_circuit(m, phi, branch) else {
-        return f64::INFINITY;
-    };
-    let n = curve.len();
-    let sum: f64 = task
-        .iter()
-        .map(|p| {
-            (0..n)
-                .map(|i| segment_distance_sq(*p, curve[i], curve[(i + 1) % n]))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .sum();
-    (sum / task.len() as f64).sqrt() / rms_radius(task)
-}
-
-fn segment_distance_sq(p: Point, a: Point, b: Point) -> f64 {
-    let ab = b - a;
-    let len = ab.norm_squared();
-    let t = if len > 0.0 {
-        ((p - a).dot(&ab) / len).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm_squared()
+    placed(m, phi, branch).map_or(f64::INFINITY, |mechanism| {
+        crate::fit::fit_error(task, &mechanism)
+    })
 }
 
 /// RMS of `|T_i - P(φ0 + ωt_i)|` over the timed task points, over `radius`.
