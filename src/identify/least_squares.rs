@@ -395,7 +395,7 @@ mod tests {
         for eps in [1e-3, 1e-2, 1e-1, 0.5] {
             let moved = PointConstraint {
                 body_point: [5.0 + eps, -eps],
-                ..exact
+                ..exact.clone()
             };
             let grown = PointConstraint {
                 fixed: FixedCurve::Circle {

@@ -12,26 +12,39 @@
 //! the body point to its fixed curve, divided by the RMS radius of the moving-frame
 //! origin's trajectory ([`constraint_error`]).
 
+pub mod ellipse;
 pub mod error_map;
 pub mod least_squares;
 
 pub use error_map::{error_map, BestPoint, ErrorMap};
 pub use least_squares::{best_circle_point, best_line_point};
 
+use std::f64::consts::TAU;
+
 use crate::curve::rms_radius;
 use crate::geom::Point;
+use crate::mechanism::Mechanism;
 use crate::motion::Motion;
 
-/// The fixed curve a body point stays on.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+/// The fixed curve a body point stays on (DESIGN constraint fields).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum FixedCurve {
-    /// A circle (a revolute crank or rocker).
+    /// A full circle: the point turns on a revolute crank.
     Circle {
         /// Centre, fixed frame.
         center: [f64; 2],
         /// Radius.
         radius: f64,
+    },
+    /// A circular arc: the point swings on a rocker.
+    Arc {
+        /// Centre, fixed frame.
+        center: [f64; 2],
+        /// Radius.
+        radius: f64,
+        /// The arc's angular range `[a0, a1]`, `a0 < a1 < a0 + 2π`, radians.
+        angles: [f64; 2],
     },
     /// A straight line (a slider).
     Line {
@@ -40,28 +53,80 @@ pub enum FixedCurve {
         /// Unit direction.
         direction: [f64; 2],
     },
+    /// An ellipse (a trammel or geared 2R dyad).
+    Ellipse {
+        /// Centre, fixed frame.
+        center: [f64; 2],
+        /// Semi-axes `[a, b]`, `a >= b`.
+        semi_axes: [f64; 2],
+        /// Direction of the `a` axis, radians.
+        angle: f64,
+    },
+    /// The coupler curve of a four-bar (the body point is pinned to its coupler point).
+    FourBar {
+        /// The four-bar, its circuit traced.
+        mechanism: Mechanism,
+    },
 }
 
 impl FixedCurve {
-    /// The distance from the fixed-frame point `q` to the curve.
-    pub fn distance(&self, q: Point) -> f64 {
-        match *self {
-            FixedCurve::Circle { center, radius } => {
-                ((q - Point::new(center[0], center[1])).norm() - radius).abs()
+    /// The distance from each fixed-frame point of `qs` to the curve (a four-bar's curve is
+    /// its circuit traced by [`Mechanism::fit_curve`]; infinite if it does not assemble).
+    pub fn distances(&self, qs: &[Point]) -> Vec<f64> {
+        let pt = |a: [f64; 2]| Point::new(a[0], a[1]);
+        match self {
+            FixedCurve::Circle { center, radius } => qs
+                .iter()
+                .map(|q| ((q - pt(*center)).norm() - radius).abs())
+                .collect(),
+            FixedCurve::Arc {
+                center,
+                radius,
+                angles,
+            } => {
+                let end = |a: f64| pt(*center) + nalgebra::Vector2::new(a.cos(), a.sin()) * *radius;
+                qs.iter()
+                    .map(|q| {
+                        let v = q - pt(*center);
+                        let into = (v.y.atan2(v.x) - angles[0]).rem_euclid(TAU);
+                        if into <= angles[1] - angles[0] {
+                            (v.norm() - radius).abs()
+                        } else {
+                            (q - end(angles[0])).norm().min((q - end(angles[1])).norm())
+                        }
+                    })
+                    .collect()
             }
             FixedCurve::Line { point, direction } => {
-                let (dx, dy) = (q.x - point[0], q.y - point[1]);
                 let norm = direction[0].hypot(direction[1]);
-                (dx * direction[1] - dy * direction[0]).abs() / norm
+                qs.iter()
+                    .map(|q| {
+                        let (dx, dy) = (q.x - point[0], q.y - point[1]);
+                        (dx * direction[1] - dy * direction[0]).abs() / norm
+                    })
+                    .collect()
             }
+            FixedCurve::Ellipse {
+                center,
+                semi_axes,
+                angle,
+            } => qs
+                .iter()
+                .map(|q| ellipse::distance(*q, *center, *semi_axes, *angle))
+                .collect(),
+            FixedCurve::FourBar { mechanism } => match mechanism.fit_curve() {
+                Some((curve, closed)) => crate::fit::distances(qs, &curve, closed),
+                None => vec![f64::INFINITY; qs.len()],
+            },
         }
     }
 }
 
 /// A point constraint: the body point (moving frame) and the fixed curve it stays on.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PointConstraint {
-    /// Constraint family name (DESIGN contract): `"circle"` or `"line"`.
+    /// Constraint family name (DESIGN contract): `"circle"`, `"arc"`, `"line"`,
+    /// `"ellipse"` or `"four-bar"`.
     pub family: &'static str,
     /// The body point, moving-frame coordinates.
     pub body_point: [f64; 2],
@@ -85,11 +150,8 @@ pub fn motion_scale(motion: &Motion) -> f64 {
 pub fn constraint_error(motion: &Motion, constraint: &PointConstraint) -> f64 {
     let p = Point::new(constraint.body_point[0], constraint.body_point[1]);
     let path = motion.trajectory(p);
-    let mean_sq = path
-        .iter()
-        .map(|q| constraint.fixed.distance(*q).powi(2))
-        .sum::<f64>()
-        / path.len() as f64;
+    let d = constraint.fixed.distances(&path);
+    let mean_sq = d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64;
     mean_sq.sqrt() / motion_scale(motion)
 }
 
@@ -175,7 +237,7 @@ mod tests {
                 center: [3.8, 0.0],
                 radius: 4.6,
             },
-            ..a
+            ..a.clone()
         };
         assert!(constraint_error(&motion, &b) < 1e-12);
         // The origin traces the crank circle: the scale is the crank length.
