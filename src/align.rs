@@ -7,8 +7,8 @@
 //! translation is `c = A_0 - s B_0` and the best scale-rotation is
 //! `s = corr(tau) / |B|^2` with `corr(tau) = sum_{n != 0} A_n conj(B_n) e^{-2 pi j n tau / N}`,
 //! leaving the residual `N (|A|^2 - |corr(tau)|^2 / |B|^2)`. `corr` at every integer shift is
-//! one FFT; a golden-section search on the trigonometric polynomial refines the shift
-//! between samples. A reversed candidate has coefficients `B_{-n}`.
+//! one FFT; Newton's method on the trigonometric polynomial refines the shift between
+//! samples. A reversed candidate has coefficients `B_{-n}`.
 
 use num_complex::Complex64;
 
@@ -121,25 +121,45 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
             .unwrap_or(0);
         let (mut tau, mut corr) = (tau0 as f64, corr_at(tau0));
         if options.subsample {
-            let eval = |t: f64| -> Complex64 {
-                x.iter()
-                    .enumerate()
-                    .filter(|(_, v)| v.norm_sqr() > 0.0)
-                    .map(|(k, v)| {
-                        let k = if k > n / 2 {
-                            k as f64 - n as f64
-                        } else {
-                            k as f64
-                        };
-                        v * Complex64::from_polar(
-                            1.0,
-                            -2.0 * std::f64::consts::PI * k * t / n as f64,
-                        )
-                    })
-                    .sum()
+            // corr(t) = sum_k X_k w^k with w = e^{-2 pi j t / N} (negative k: conj(w^|k|)),
+            // with its first two derivatives in t; Newton's method on d|corr|^2/dt.
+            let eval = |t: f64| -> [Complex64; 3] {
+                let step = -2.0 * std::f64::consts::PI / n as f64;
+                let w = Complex64::from_polar(1.0, step * t);
+                let mut wk = Complex64::new(1.0, 0.0);
+                let mut sum = [x[0], Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0)];
+                let mut add = |k: f64, term: Complex64| {
+                    let d = Complex64::new(0.0, step * k);
+                    sum[0] += term;
+                    sum[1] += d * term;
+                    sum[2] += d * d * term;
+                };
+                for k in 1..n.div_ceil(2) {
+                    wk *= w;
+                    add(k as f64, x[k] * wk);
+                    add(-(k as f64), x[n - k] * wk.conj());
+                }
+                if n.is_multiple_of(2) {
+                    add((n / 2) as f64, x[n / 2] * wk * w);
+                }
+                sum
             };
-            let t = golden_max(|t| eval(t).norm_sqr(), tau - 1.0, tau + 1.0, 1e-9);
-            let c = eval(t);
+            let mut t = tau;
+            for _ in 0..12 {
+                let [c, d1, d2] = eval(t);
+                let slope = 2.0 * (c.conj() * d1).re;
+                let curvature = 2.0 * (d1.norm_sqr() + (c.conj() * d2).re);
+                if curvature >= 0.0 {
+                    break;
+                }
+                let next = (t - slope / curvature).clamp(tau - 1.0, tau + 1.0);
+                let done = (next - t).abs() < 1e-10;
+                t = next;
+                if done {
+                    break;
+                }
+            }
+            let [c, _, _] = eval(t);
             if c.norm_sqr() > corr.norm_sqr() {
                 tau = t;
                 corr = c;
@@ -161,29 +181,6 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
         }
     }
     best.ok_or_else(|| Error::Degenerate("nothing to align".into()))
-}
-
-/// Golden-section search for the maximum of `f` on `[lo, hi]`.
-fn golden_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, tol: f64) -> f64 {
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    while hi - lo > tol {
-        if f1 < f2 {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = f(x2);
-        } else {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = f(x1);
-        }
-    }
-    (lo + hi) / 2.0
 }
 
 #[cfg(test)]
