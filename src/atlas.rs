@@ -277,10 +277,60 @@ impl Atlas {
         Ok(v)
     }
 
+    /// The library entries a query vector of `kind` is compared with: its `k` nearest by
+    /// the tree (for the position kind, also those of the reversed curve, since reversal
+    /// swaps the harmonics `n` and `-n`), plus the `per_simple_family` nearest entries of
+    /// every family other than the four-bar ones, found by a scan of their (few, cached)
+    /// vectors so that four-bars crowding the tree's answer never hide them. Sorted, no
+    /// duplicates.
+    pub fn candidates(
+        &self,
+        kind: DescriptorKind,
+        query: &[f32],
+        k: usize,
+        per_simple_family: usize,
+    ) -> Result<Vec<u32>> {
+        let mut queries = vec![query.to_vec()];
+        if kind == DescriptorKind::Position {
+            queries.push(reversed_position(query));
+        }
+        let mut ids = Vec::new();
+        for q in &queries {
+            ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
+        }
+        for f in self.info.families.iter().filter(|f| {
+            f.entries > 0
+                && f.name != FamilyKind::FourBar.name()
+                && f.name != FamilyKind::FourBarPortion.name()
+        }) {
+            let range = f.first_entry..f.first_entry + f.entries as u32;
+            let vectors = self.cached_vectors_of(kind, range)?;
+            for q in &queries {
+                let near = crate::index::linear_scan(kind, &vectors, q, per_simple_family);
+                ids.extend(near.iter().map(|n| f.first_entry + n.entry));
+            }
+        }
+        ids.sort_unstable();
+        ids.dedup();
+        Ok(ids)
+    }
+
     /// The serialized tree of `kind`, as stored.
     pub fn tree_bytes(&self, kind: DescriptorKind) -> Result<Vec<u8>> {
         store::tree_bytes(&self.conn(), &self.path, kind)
     }
+}
+
+/// The position index vector of the same curve traced the other way (harmonics `n` and
+/// `-n` swap; layout `n = -h..-1` then `1..h`).
+pub fn reversed_position(v: &[f32]) -> Vec<f32> {
+    let h = v.len() / 2;
+    v[h..]
+        .iter()
+        .rev()
+        .chain(v[..h].iter().rev())
+        .copied()
+        .collect()
 }
 
 fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {

@@ -96,6 +96,22 @@ pub fn index_vectors(
     Some(out)
 }
 
+/// The `kind` index vector of one curve alone (what [`index_vectors`] holds at
+/// [`vector_range`]`(kind)`), `None` if it is not finite.
+pub fn index_vector(
+    curve: &crate::curve::Curve,
+    kind: DescriptorKind,
+    options: &DescriptorOptions,
+) -> Option<Vec<f32>> {
+    let samples = curve.closed_samples(options.samples).ok()?;
+    let signature = Signature::of_uniform(kind.descriptor().signature(), &samples);
+    let spectrum = Spectrum::of(&signature.values);
+    let v = Descriptor::from_spectrum(kind, &spectrum, options.harmonics).index_vector();
+    v.iter()
+        .map(|x| x.is_finite().then_some(*x as f32))
+        .collect()
+}
+
 /// Offsets of each kind's vector within [`index_vectors`]' output.
 pub fn vector_range(kind: DescriptorKind) -> std::ops::Range<usize> {
     let start: usize = DescriptorKind::ALL

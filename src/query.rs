@@ -19,12 +19,12 @@ use serde::Serialize;
 
 use crate::align::{align, curve_spectrum, AlignOptions};
 use crate::atlas::Atlas;
-use crate::build::{index_vectors, vector_range};
+use crate::build::index_vector;
 use crate::curve::{rms_radius, Curve};
 use crate::describe::Closure;
 use crate::descriptor::DescriptorKind;
 use crate::error::{Error, Result};
-use crate::family::{FamilyKind, Generated};
+use crate::family::FamilyKind;
 use crate::fit::{fit_error, quick_fit_error, refine, RefineOptions};
 use crate::geom::{from_complex, to_complex, Point};
 use crate::mechanism::Mechanism;
@@ -162,17 +162,6 @@ fn is_straight(points: &[Point]) -> bool {
     minor.max(0.0).sqrt() < STRAIGHT_TOLERANCE
 }
 
-/// The position index vector of the same curve traced the other way: reversal maps the
-/// coefficient `alpha_n` to `alpha_{-n}`, so the halves `n < 0` and `n > 0` swap.
-fn reversed_position(v: &[f32]) -> Vec<f32> {
-    let h = v.len() / 2;
-    // Layout: n = -h..-1 then 1..h.
-    let mut out = Vec::with_capacity(v.len());
-    out.extend(v[h..].iter().rev());
-    out.extend(v[..h].iter().rev());
-    out
-}
-
 struct Candidate {
     entry: u32,
     family: FamilyKind,
@@ -235,55 +224,18 @@ pub fn query_path(
 
     let curve = Curve::new(task.points.clone(), closure.closed)?;
     let samples = info.samples;
-    let generated = Generated {
-        params: vec![],
-        class: None,
-        curve: curve.clone(),
-    };
     let descriptor_options = crate::descriptor::DescriptorOptions {
         samples,
         harmonics: info.harmonics,
     };
-    let vectors = index_vectors(&generated, &descriptor_options)
+    let query = index_vector(&curve, options.descriptor, &descriptor_options)
         .ok_or_else(|| Error::Degenerate("the path's descriptors are not finite".into()))?;
-    let query = vectors[vector_range(options.descriptor)].to_vec();
-    let mut ids: Vec<u32> = atlas
-        .nearest(options.descriptor, &query, options.candidates)?
-        .iter()
-        .map(|n| n.entry)
-        .collect();
-    if options.descriptor == DescriptorKind::Position {
-        ids.extend(
-            atlas
-                .nearest(
-                    options.descriptor,
-                    &reversed_position(&query),
-                    options.candidates,
-                )?
-                .iter()
-                .map(|n| n.entry),
-        );
-    }
-    // Every simple family's nearest few are considered too, however many four-bars crowd
-    // the tree's answer (their entries are few: a scan of their vectors is cheap).
-    for f in info
-        .families
-        .iter()
-        .filter(|f| f.name != "four-bar" && f.name != "four-bar-portion")
-    {
-        let range = f.first_entry..f.first_entry + f.entries as u32;
-        let vectors = atlas.cached_vectors_of(options.descriptor, range)?;
-        for q in [query.clone(), reversed_position(&query)] {
-            let near =
-                crate::index::linear_scan(options.descriptor, &vectors, &q, SIMPLE_PER_FAMILY);
-            ids.extend(near.iter().map(|n| f.first_entry + n.entry));
-            if options.descriptor != DescriptorKind::Position {
-                break;
-            }
-        }
-    }
-    ids.sort_unstable();
-    ids.dedup();
+    let ids = atlas.candidates(
+        options.descriptor,
+        &query,
+        options.candidates,
+        SIMPLE_PER_FAMILY,
+    )?;
 
     let task_spectrum = curve_spectrum(&curve, samples)?;
     let entries = ids

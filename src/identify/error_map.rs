@@ -5,8 +5,8 @@
 //! ([`index_vectors`]), its `k` nearest library entries by the chosen descriptor kind are
 //! aligned exactly ([`align`] on [`curve_spectrum`]s: the similarity of eq. 7.2 with the
 //! best start shift, the continuous counterpart of the shift search of chapter 7.5), and the
-//! smallest alignment error of each family is recorded. The single-entry families (circle,
-//! line) are always aligned, so their maps are complete.
+//! smallest alignment error of each family is recorded. The nearest entries of every simple
+//! family are always aligned too ([`Atlas::candidates`]), so their maps are complete.
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
@@ -16,10 +16,9 @@ use rayon::prelude::*;
 use super::least_squares::{check_region, grid_point};
 use crate::align::{align, curve_spectrum, AlignOptions, Alignment};
 use crate::atlas::Atlas;
-use crate::build::{index_vectors, vector_range};
+use crate::build::index_vector;
 use crate::curve::Curve;
 use crate::descriptor::{DescriptorKind, DescriptorOptions};
-use crate::family::Generated;
 use crate::fourier::Spectrum;
 use crate::geom::Point;
 use crate::motion::Motion;
@@ -28,6 +27,12 @@ use crate::{Error, Result};
 /// A trajectory shorter than this fraction of the longest corner trajectory of the region
 /// counts as a point that does not move (a rotation centre).
 const STILL: f64 = 1e-9;
+/// Nearest entries of each simple family aligned at every point, however many four-bars
+/// the tree returns.
+const PER_SIMPLE_FAMILY: usize = 2;
+/// Samples of the spectra aligned: trajectories of a body region are smooth, and their
+/// errors are refined by least squares once chosen.
+const ALIGN_SAMPLES: usize = 128;
 /// Largest grid side accepted.
 const MAX_GRID: usize = 1000;
 
@@ -87,7 +92,9 @@ enum Cell {
     Matched(HashMap<&'static str, (f64, u32, Alignment)>),
 }
 
-type SpectrumCache = Mutex<HashMap<u32, Option<Arc<(&'static str, Spectrum)>>>>;
+/// A library entry's family name and spectrum.
+type Candidate = Arc<(&'static str, Spectrum)>;
+type SpectrumCache = Mutex<HashMap<u32, Option<Candidate>>>;
 
 /// The error map of `motion` over the body `region` (`grid × grid` points), candidates
 /// chosen as the `k` nearest entries by `kind`. Grid points are evaluated in parallel on
@@ -116,12 +123,6 @@ pub fn error_map(
         samples: info.samples,
         harmonics: info.harmonics,
     };
-    let always: Vec<u32> = info
-        .families
-        .iter()
-        .filter(|f| f.entries == 1)
-        .map(|f| f.first_entry)
-        .collect();
     let closed = motion.is_closed();
     let reference = [(0, 0), (grid - 1, 0), (0, grid - 1), (grid - 1, grid - 1)]
         .iter()
@@ -140,44 +141,38 @@ pub fn error_map(
             let Ok(curve) = Curve::new(path, closed) else {
                 return Ok(Cell::Failed);
             };
-            let generated = Generated {
-                params: Vec::new(),
-                class: None,
-                curve,
-            };
-            let (Some(vectors), Ok(target)) = (
-                index_vectors(&generated, &options),
-                curve_spectrum(&generated.curve, options.samples),
+            let (Some(query), Ok(target)) = (
+                index_vector(&curve, kind, &options),
+                curve_spectrum(&curve, ALIGN_SAMPLES),
             ) else {
                 return Ok(Cell::Failed);
             };
-            let query = &vectors[vector_range(kind)];
-            let mut ids: Vec<u32> = atlas
-                .nearest(kind, query, k)?
-                .iter()
-                .map(|n| n.entry)
-                .collect();
-            if kind == DescriptorKind::Position {
-                let reversed = reversed_position(query);
-                ids.extend(atlas.nearest(kind, &reversed, k)?.iter().map(|n| n.entry));
-            }
-            ids.extend(&always);
-            ids.sort_unstable();
-            ids.dedup();
-            let mut best: HashMap<&'static str, (f64, u32, Alignment)> = HashMap::new();
+            let ids = atlas.candidates(kind, &query, k, PER_SIMPLE_FAMILY)?;
+            // Every candidate at whole-sample shifts, then each family's best between samples.
+            let coarse = AlignOptions {
+                subsample: false,
+                ..AlignOptions::default()
+            };
+            let mut best: HashMap<&'static str, (f64, u32, Candidate)> = HashMap::new();
             for id in ids {
-                let Some(candidate) = spectrum(atlas, &cache, id, options.samples)? else {
+                let Some(candidate) = spectrum(atlas, &cache, id, ALIGN_SAMPLES)? else {
                     continue;
                 };
-                let (family, spectrum) = &*candidate;
-                let Ok(found) = align(&target, spectrum, &AlignOptions::default()) else {
+                let Ok(found) = align(&target, &candidate.1, &coarse) else {
                     continue;
                 };
-                let slot = best.entry(family).or_insert((f64::INFINITY, id, found));
-                if found.error < slot.0 {
-                    *slot = (found.error, id, found);
+                let family = candidate.0;
+                if best.get(family).is_none_or(|b| found.error < b.0) {
+                    best.insert(family, (found.error, id, candidate));
                 }
             }
+            let best = best
+                .into_iter()
+                .filter_map(|(family, (_, id, candidate))| {
+                    let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
+                    Some((family, (found.error, id, found)))
+                })
+                .collect();
             Ok(Cell::Matched(best))
         })
         .collect::<Result<Vec<Cell>>>()?;
@@ -235,7 +230,7 @@ fn spectrum(
     cache: &SpectrumCache,
     id: u32,
     samples: usize,
-) -> Result<Option<Arc<(&'static str, Spectrum)>>> {
+) -> Result<Option<Candidate>> {
     if let Some(hit) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&id) {
         return Ok(hit.clone());
     }
@@ -259,18 +254,6 @@ fn path_length(points: &[Point], closed: bool) -> f64 {
         (true, Some(a), Some(b)) => open + (a - b).norm(),
         _ => open,
     }
-}
-
-/// The position index vector of the same curve traced the other way (harmonics `n` and
-/// `-n` swap; layout `n = -h..-1` then `1..h`).
-fn reversed_position(v: &[f32]) -> Vec<f32> {
-    let h = v.len() / 2;
-    v[h..]
-        .iter()
-        .rev()
-        .chain(v[..h].iter().rev())
-        .copied()
-        .collect()
 }
 
 #[cfg(test)]
