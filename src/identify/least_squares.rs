@@ -143,7 +143,8 @@ pub(crate) fn grid_point(region: [f64; 4], n: usize, ix: usize, iy: usize) -> Po
     )
 }
 
-fn check_scale(motion: &Motion) -> Result<()> {
+/// Checks that the moving-frame origin moves (the DESIGN error's normalization).
+pub(crate) fn check_scale(motion: &Motion) -> Result<()> {
     let scale = motion_scale(motion);
     if scale.is_finite() && scale > 0.0 {
         Ok(())

@@ -4,6 +4,9 @@
 //! - [`least_squares`] identifies, in closed form or by a seeded least-squares search, the
 //!   body point whose trajectory best fits a circle or a line (chapter 7.5, eqs. 7.5–7.11
 //!   specialized to those curves).
+//! - [`mod@ellipse`] finds, by a seeded Levenberg–Marquardt search started from direct
+//!   ellipse fits, the body points whose trajectories best fit an ellipse (eqs. 7.5–7.10
+//!   with the exact point-to-ellipse distance).
 //! - [`mod@error_map`] samples a region of the moving body and, for every point, aligns its
 //!   trajectory with its nearest library curves, keeping the best error per family
 //!   (chapter 8.5: the error map).
@@ -16,6 +19,7 @@ pub mod ellipse;
 pub mod error_map;
 pub mod least_squares;
 
+pub use ellipse::{best_ellipse_point, ellipse_points};
 pub use error_map::{error_map, BestPoint, ErrorMap};
 pub use least_squares::{best_circle_point, best_line_point};
 
