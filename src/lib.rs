@@ -104,8 +104,8 @@
 //! - [`query::query_path`] answers a path with ranked [`mechanism::Mechanism`]s placed in the
 //!   path's coordinates, refined on the true fit ([`fit`]); [`synth`] is the chapter 6
 //!   Fourier synthesis of four-bars; [`svg`] draws the answers.
-//! - [`identify`] finds the body points of a motion that follow circles and lines (chapter
-//!   7.5) and maps each body point's match against the library's families (chapter 8.5).
+//! - [`identify`] finds the body points of a motion that follow circles, lines and ellipses
+//!   (chapter 7.5) and maps each body point's match against the library's families (chapter 8.5).
 #![warn(missing_docs)]
 
 pub mod align;

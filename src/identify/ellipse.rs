@@ -195,7 +195,7 @@ fn signed_distances(poses: &[Pose], x: &Unknowns) -> Option<Vec<f64>> {
 
 /// Minimizes `Σ r_i(x)²` by Levenberg–Marquardt from `x0`, the Jacobian by forward
 /// differences with steps scaled by `scale` (every unknown is a length). Evaluates the
-/// Jacobian only at accepted steps. `None` if the start is not finite.
+/// Jacobian only at accepted steps. `None` if a residual or the result is not finite.
 fn minimize(
     x0: Unknowns,
     residuals: impl Fn(&Unknowns) -> Option<Vec<f64>>,
