@@ -16,7 +16,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_complex::Complex64;
 
-use super::{constraint_error, motion_scale, FixedCurve, PointConstraint};
+use super::{circle_or_arc, constraint_error, motion_scale, FixedCurve, PointConstraint};
 use crate::geom::{from_complex, to_complex, Point, Pose};
 use crate::motion::Motion;
 use crate::{Error, Result};
@@ -65,17 +65,12 @@ pub fn best_circle_point(motion: &Motion, region: [f64; 4]) -> Result<PointConst
     let (_, x) = best.ok_or_else(|| {
         Error::Degenerate("no body point's trajectory could be fitted with a circle".into())
     })?;
-    let mut constraint = PointConstraint {
-        family: "circle",
-        body_point: [x[0], x[1]],
-        fixed: FixedCurve::Circle {
-            center: [x[2], x[3]],
-            radius: x[4].abs(),
-        },
-        error: 0.0,
-    };
-    constraint.error = constraint_error(motion, &constraint);
-    Ok(constraint)
+    Ok(circle_or_arc(
+        motion,
+        Point::new(x[0], x[1]),
+        Point::new(x[2], x[3]),
+        x[4].abs(),
+    ))
 }
 
 /// The body point whose trajectory best fits a straight line: the global least-squares
@@ -93,11 +88,16 @@ pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
         .unwrap_or(0.0);
     let gamma = golden_section(cost, g0 - step, g0 + step);
     let (x, _) = line_fit(poses, gamma);
+    Ok(line_constraint(motion, Point::new(x[0], x[1]), gamma, x[2]))
+}
+
+/// The line constraint of body point `p` on the line `n · q = h`, `n = (cos γ, sin γ)`:
+/// the line given by its point nearest the trajectory's centroid.
+fn line_constraint(motion: &Motion, p: Point, gamma: f64, h: f64) -> PointConstraint {
     let normal = Point::new(gamma.cos(), gamma.sin());
-    // The line's point nearest the trajectory's centroid.
-    let path = motion.trajectory(Point::new(x[0], x[1]));
+    let path = motion.trajectory(p);
     let centroid = path.iter().fold(Point::origin(), |s, q| s + q.coords) / path.len() as f64;
-    let off = normal.coords.dot(&centroid.coords) - x[2];
+    let off = normal.coords.dot(&centroid.coords) - h;
     let point = centroid - normal.coords * off;
     let mut direction = [-normal.y, normal.x];
     if direction[0] < 0.0 || (direction[0] == 0.0 && direction[1] < 0.0) {
@@ -105,7 +105,7 @@ pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
     }
     let mut constraint = PointConstraint {
         family: "line",
-        body_point: [x[0], x[1]],
+        body_point: [p.x, p.y],
         fixed: FixedCurve::Line {
             point: [point.x, point.y],
             direction,
@@ -113,7 +113,74 @@ pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
         error: 0.0,
     };
     constraint.error = constraint_error(motion, &constraint);
-    Ok(constraint)
+    constraint
+}
+
+/// The circle point found by Levenberg–Marquardt from the body point `seed` (its
+/// trajectory's algebraic circle as the start), a [`circle_or_arc`] constraint.
+///
+/// [`Error::Degenerate`] when the origin does not move or the fit does not converge.
+pub fn circle_point_from(motion: &Motion, seed: Point) -> Result<PointConstraint> {
+    check_scale(motion)?;
+    let fail = || Error::Degenerate(format!("no circle fits the trajectory of {seed:?}"));
+    let (c, r) = algebraic_circle(&motion.trajectory(seed)).ok_or_else(fail)?;
+    let x0 = SVector::<f64, 5>::new(seed.x, seed.y, c.x, c.y, r);
+    let (x, _) = levenberg_marquardt(x0, |x| circle_residuals(motion.poses(), x));
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(fail());
+    }
+    Ok(circle_or_arc(
+        motion,
+        Point::new(x[0], x[1]),
+        Point::new(x[2], x[3]),
+        x[4].abs(),
+    ))
+}
+
+/// The line point found by Levenberg–Marquardt on `Σ (n(γ) · (R_i p + d_i) − h)²` from the
+/// body point `seed`, the line started along its trajectory's principal direction.
+///
+/// [`Error::Degenerate`] when the origin does not move or the fit does not converge.
+pub fn line_point_from(motion: &Motion, seed: Point) -> Result<PointConstraint> {
+    check_scale(motion)?;
+    let path = motion.trajectory(seed);
+    let m = path.len() as f64;
+    let mean = path.iter().fold(Point::origin(), |s, q| s + q.coords) / m;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for q in &path {
+        let v = q - mean;
+        (sxx, sxy, syy) = (sxx + v.x * v.x, sxy + v.x * v.y, syy + v.y * v.y);
+    }
+    // The normal is the minor principal axis.
+    let gamma0 = 0.5 * (2.0 * sxy).atan2(sxx - syy) + std::f64::consts::FRAC_PI_2;
+    let h0 = gamma0.cos() * mean.x + gamma0.sin() * mean.y;
+    let residuals = |x: &SVector<f64, 4>| -> (Vec<f64>, Vec<SVector<f64, 4>>) {
+        let (p, gamma, h) = (Point::new(x[0], x[1]), x[2], x[3]);
+        let (n, t) = (
+            nalgebra::Vector2::new(gamma.cos(), gamma.sin()),
+            nalgebra::Vector2::new(-gamma.sin(), gamma.cos()),
+        );
+        motion
+            .poses()
+            .iter()
+            .map(|pose| {
+                let q = pose.apply(p);
+                let a = Complex64::from_polar(1.0, gamma - pose.theta);
+                (
+                    n.dot(&q.coords) - h,
+                    SVector::<f64, 4>::new(a.re, a.im, t.dot(&q.coords), -1.0),
+                )
+            })
+            .unzip()
+    };
+    let x0 = SVector::<f64, 4>::new(seed.x, seed.y, gamma0, h0);
+    let (x, _) = levenberg_marquardt(x0, residuals);
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(Error::Degenerate(format!(
+            "no line fits the trajectory of {seed:?}"
+        )));
+    }
+    Ok(line_constraint(motion, Point::new(x[0], x[1]), x[2], x[3]))
 }
 
 /// Checks a body region `[x0, y0, x1, y1]`.
@@ -366,9 +433,21 @@ mod tests {
             let motion = Motion::new(poses, false).unwrap();
             let region = [p.x - 1.5, p.y - 1.5, p.x + 1.5, p.y + 1.5];
             let found = best_circle_point(&motion, region).unwrap();
-            let FixedCurve::Circle { center, radius } = found.fixed else {
-                unreachable!()
+            // The point sweeps less than a turn: an arc from `start` over `sweep`.
+            let FixedCurve::Arc {
+                center,
+                radius,
+                angles,
+            } = found.fixed
+            else {
+                panic!("case {case}: not an arc: {found:?}")
             };
+            let wrapped = (angles[0] - start).rem_euclid(std::f64::consts::TAU);
+            assert!(
+                (angles[1] - angles[0] - sweep).abs() < 1e-6
+                    && wrapped.min(std::f64::consts::TAU - wrapped) < 1e-6,
+                "case {case}: {angles:?}, expected from {start} over {sweep}"
+            );
             assert!(
                 close(found.body_point, [p.x, p.y], 1e-6)
                     && close(center, [c.x, c.y], 1e-6)

@@ -21,7 +21,7 @@ pub mod least_squares;
 
 pub use ellipse::{best_ellipse_point, ellipse_points};
 pub use error_map::{error_map, BestPoint, ErrorMap};
-pub use least_squares::{best_circle_point, best_line_point};
+pub use least_squares::{best_circle_point, best_line_point, circle_point_from, line_point_from};
 
 use std::f64::consts::TAU;
 
@@ -139,6 +139,59 @@ pub struct PointConstraint {
     pub fixed: FixedCurve,
     /// The DESIGN error, see [`constraint_error`].
     pub error: f64,
+}
+
+/// The constraint of body point `p` on the circle `(center, radius)`: a full `circle` (a
+/// crank) when its trajectory goes round the centre, else the `arc` it sweeps (a rocker).
+pub fn circle_or_arc(motion: &Motion, p: Point, center: Point, radius: f64) -> PointConstraint {
+    let path = motion.trajectory(p);
+    let angle = |q: &Point| (q.y - center.y).atan2(q.x - center.x);
+    let (mut lo, mut hi, mut at) = (0.0f64, 0.0f64, 0.0);
+    let mut previous = path.first().map(angle).unwrap_or(0.0);
+    let mut steps: Vec<&Point> = path.iter().skip(1).collect();
+    if motion.is_closed() {
+        steps.extend(path.first());
+    }
+    for q in steps {
+        let a = angle(q);
+        at += (a - previous + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
+        previous = a;
+        (lo, hi) = (lo.min(at), hi.max(at));
+    }
+    let start = path.first().map(angle).unwrap_or(0.0);
+    // A closed motion goes round when it winds once; an open one when it sweeps 2π.
+    let round = if motion.is_closed() {
+        at.abs() > std::f64::consts::PI
+    } else {
+        hi - lo >= TAU
+    };
+    let (family, fixed) = if round {
+        (
+            "circle",
+            FixedCurve::Circle {
+                center: [center.x, center.y],
+                radius,
+            },
+        )
+    } else {
+        let a0 = (start + lo + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
+        (
+            "arc",
+            FixedCurve::Arc {
+                center: [center.x, center.y],
+                radius,
+                angles: [a0, a0 + (hi - lo)],
+            },
+        )
+    };
+    let mut constraint = PointConstraint {
+        family,
+        body_point: [p.x, p.y],
+        fixed,
+        error: 0.0,
+    };
+    constraint.error = constraint_error(motion, &constraint);
+    constraint
 }
 
 /// The size every constraint error is divided by: the RMS radius of the moving-frame
