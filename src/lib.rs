@@ -109,6 +109,7 @@
 #![warn(missing_docs)]
 
 pub mod align;
+pub mod assembly;
 pub mod atlas;
 pub mod build;
 pub mod curve;

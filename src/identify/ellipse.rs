@@ -376,39 +376,47 @@ fn null_vector(m: &Matrix3<f64>) -> Option<Vector3<f64>> {
 }
 
 /// The distance from `q` to the ellipse with `center`, semi-axes `[a, b]` and its `a` axis
-/// at `angle`: the root of Eberly's function `F(t) = (a y0 / (t + a²))² + (b y1 / (t + b²))²
-/// − 1` in the ellipse frame, found by bisection (robust for every point, inside or out).
+/// at `angle`: `|q − nearest(q)|`, see [`nearest`].
 pub fn distance(q: Point, center: [f64; 2], semi_axes: [f64; 2], angle: f64) -> f64 {
+    (q - nearest(q, center, semi_axes, angle)).norm()
+}
+
+/// The point of the ellipse nearest `q`: the root of Eberly's function
+/// `F(t) = (a y0 / (t + a²))² + (b y1 / (t + b²))² − 1` in the ellipse frame, found by
+/// bisection (robust for every point, inside or out).
+pub fn nearest(q: Point, center: [f64; 2], semi_axes: [f64; 2], angle: f64) -> Point {
     let (c, s) = (angle.cos(), angle.sin());
     let (dx, dy) = (q.x - center[0], q.y - center[1]);
-    // The quadrant of the ellipse frame with the larger axis first.
-    let (mut x, mut y) = ((c * dx + s * dy).abs(), (-s * dx + c * dy).abs());
+    let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+    // The first quadrant of the ellipse frame, the larger axis first.
+    let (mut x, mut y) = (u.abs(), v.abs());
     let (mut a, mut b) = (semi_axes[0].abs(), semi_axes[1].abs());
-    if a < b {
+    let swapped = a < b;
+    if swapped {
         std::mem::swap(&mut a, &mut b);
         std::mem::swap(&mut x, &mut y);
     }
-    if b == 0.0 {
+    let (x0, y0) = if b == 0.0 {
         // A segment from -a to a on the x-axis.
-        return (x - x.min(a)).hypot(y);
-    }
-    let nearest = if y > 0.0 {
+        (x.min(a), 0.0)
+    } else if y > 0.0 {
         if x > 0.0 {
             let (z0, z1) = (x / a, y / b);
             let g = z0 * z0 + z1 * z1 - 1.0;
             if g == 0.0 {
-                return 0.0;
-            }
-            let r0 = (a / b).powi(2);
-            let s = bisect_root(r0, z0, z1, g);
-            let x0 = r0 * x / (s + r0);
-            // Near the major axis inside, s + 1 underflows: take y0 on the ellipse instead.
-            let y0 = if s + 1.0 > 1e-6 {
-                y / (s + 1.0)
+                (x, y)
             } else {
-                b * (1.0 - (x0 / a).powi(2)).max(0.0).sqrt()
-            };
-            (x0, y0)
+                let r0 = (a / b).powi(2);
+                let s = bisect_root(r0, z0, z1, g);
+                let x0 = r0 * x / (s + r0);
+                // Near the major axis inside, s + 1 underflows: take y0 on the ellipse.
+                let y0 = if s + 1.0 > 1e-6 {
+                    y / (s + 1.0)
+                } else {
+                    b * (1.0 - (x0 / a).powi(2)).max(0.0).sqrt()
+                };
+                (x0, y0)
+            }
         } else {
             (0.0, b)
         }
@@ -422,7 +430,9 @@ pub fn distance(q: Point, center: [f64; 2], semi_axes: [f64; 2], angle: f64) -> 
             (a, 0.0)
         }
     };
-    (x - nearest.0).hypot(y - nearest.1)
+    let (x0, y0) = if swapped { (y0, x0) } else { (x0, y0) };
+    let (x0, y0) = (x0.copysign(u), y0.copysign(v));
+    Point::new(center[0] + c * x0 - s * y0, center[1] + s * x0 + c * y0)
 }
 
 /// The root of `(r0 z0 / (s + r0))² + (z1 / (s + 1))² − 1` (Eberly, "Distance from a point
