@@ -515,7 +515,10 @@ mod tests {
         let found = assemble(&motion, &a, &b).unwrap();
         // The origin is the crank pin, which stays right; the body turns wrongly.
         let v = found.verification;
-        assert!(v.position_deviation < 1e-12 && v.orientation_deviation > 1e-2, "{v:?}");
+        assert!(
+            v.position_deviation < 1e-12 && v.orientation_deviation > 1e-2,
+            "{v:?}"
+        );
     }
 
     #[test]

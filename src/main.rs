@@ -56,6 +56,54 @@ enum QueryCommand {
     ///
     /// Example: kinatlas query path library/examples/table6.2-closed.csv --svg fit.svg
     Path(QueryPathArgs),
+    /// Mechanisms whose coupler follows a motion: error maps of the body's points against
+    /// every constraint family, the best points refined by least squares, pairs of them
+    /// assembled into 1-dof mechanisms and verified through the motion.
+    ///
+    /// Example: kinatlas query motion ../shared/data/seed-examples/table8.2-control-positions.csv --bspline 100
+    Motion(QueryMotionArgs),
+}
+
+#[derive(Args)]
+struct QueryMotionArgs {
+    /// Motion file: CSV `x,y,theta` (`theta_deg` in the header for degrees) or JSON
+    /// {"poses": [[x, y, theta], ...]}; `-` reads stdin.
+    file: PathBuf,
+    /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
+    #[arg(long)]
+    library: Option<PathBuf>,
+    /// Treat the poses as control positions of a uniform rational cubic B-spline motion
+    /// (chapter 2.4; periodic unless --open) sampled at N poses.
+    #[arg(long, value_name = "N")]
+    bspline: Option<usize>,
+    /// Treat the motion as open, overriding detection (B-spline motions: not periodic).
+    #[arg(long, conflicts_with = "closed")]
+    open: bool,
+    /// Treat the motion as closed (periodic), overriding detection.
+    #[arg(long)]
+    closed: bool,
+    /// Body region of the error maps, moving frame [default: a square of half-side 3 x
+    /// the motion size about the frame origin].
+    #[arg(
+        long,
+        value_name = "X0,Y0,X1,Y1",
+        value_delimiter = ',',
+        num_args = 4,
+        allow_negative_numbers = true
+    )]
+    region: Option<Vec<f64>>,
+    /// Grid points per side of the error maps.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+    /// Descriptor whose k-d tree gives each body point's candidates.
+    #[arg(long, default_value = "position", value_parser = ["position", "centroid-distance", "curvature", "cumulative-angle"])]
+    descriptor: String,
+    /// Number of mechanisms.
+    #[arg(short = 'k', default_value_t = 10)]
+    k: usize,
+    /// Print one JSON document instead of tables.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -366,6 +414,60 @@ fn run_query_path(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
     Ok(())
 }
 
+/// The task motion of `query motion`: the poses as given, or the B-spline motion they
+/// control sampled at `--bspline N` poses.
+fn read_motion(args: &QueryMotionArgs) -> Result<kinatlas::motion::Motion> {
+    use kinatlas::motion::{BSplineMotion, Motion};
+    let poses = kinatlas::input::read_poses(&args.file)?;
+    let flag = closure_flag(args.open, args.closed);
+    let name = args.file.display();
+    match args.bspline {
+        Some(n) => {
+            let spline = if flag.unwrap_or(true) {
+                BSplineMotion::periodic(&poses)
+            } else {
+                BSplineMotion::open(&poses)
+            }
+            .with_context(|| format!("{name}: not the control positions of a B-spline motion"))?;
+            Ok(spline
+                .sample(n)
+                .with_context(|| format!("{name}: cannot sample {n} poses"))?)
+        }
+        None => {
+            let origins: Vec<_> = poses
+                .iter()
+                .map(|p| kinatlas::geom::Point::new(p.x, p.y))
+                .collect();
+            let closed = Closure::of(&origins, flag).closed;
+            Ok(Motion::new(poses, closed).with_context(|| format!("{name}: not a motion"))?)
+        }
+    }
+}
+
+fn run_query_motion(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {
+    if args.k == 0 {
+        anyhow::bail!("-k must be at least 1");
+    }
+    let motion = read_motion(args)?;
+    let atlas = open_library(&args.library)?;
+    let options = kinatlas::query::MotionQueryOptions {
+        region: args.region.as_ref().map(|r| [r[0], r[1], r[2], r[3]]),
+        grid: args.grid,
+        descriptor: args.descriptor.parse()?,
+        results: args.k,
+        ..Default::default()
+    };
+    let report = kinatlas::query::query_motion(&atlas, &motion, &options)
+        .with_context(|| format!("cannot query with {}", args.file.display()))?;
+    if args.json {
+        serde_json::to_writer_pretty(&mut *out, &report)?;
+        writeln!(out)?;
+    } else {
+        write!(out, "{}", report.to_table())?;
+    }
+    Ok(())
+}
+
 fn run_info(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
     let file = args.library.clone().unwrap_or_else(default_library_path);
     let atlas = Atlas::open(&file)?;
@@ -473,6 +575,7 @@ fn main() -> ExitCode {
         Command::Build(args) => run_build(args, &mut out),
         Command::Info(args) => run_info(args, &mut out),
         Command::Query(QueryCommand::Path(args)) => run_query_path(args, &mut out),
+        Command::Query(QueryCommand::Motion(args)) => run_query_motion(args, &mut out),
         Command::Synth(SynthCommand::Fourbar(args)) => run_synth_fourbar(args, &mut out),
     }
     .and_then(|()| out.flush().map_err(Into::into));

@@ -127,13 +127,13 @@ const FULLY_REFINED: usize = 3;
 pub const STRAIGHT_TOLERANCE: f64 = 1e-6;
 
 /// The task normalized: `z -> (z - center) / scale`.
-struct Normalized {
-    center: Complex64,
-    scale: f64,
-    points: Vec<Point>,
+pub(super) struct Normalized {
+    pub(super) center: Complex64,
+    pub(super) scale: f64,
+    pub(super) points: Vec<Point>,
 }
 
-fn normalize(points: &[Point]) -> Normalized {
+pub(super) fn normalize(points: &[Point]) -> Normalized {
     let n = points.len() as f64;
     let center = points.iter().map(|p| to_complex(*p)).sum::<Complex64>() / n;
     let scale = rms_radius(points);

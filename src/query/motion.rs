@@ -1,0 +1,559 @@
+//! Motion queries (chapters 7 and 8): which body points of a task motion follow
+//! mechanically realizable constraint curves, and which pairs of them make 1-dof mechanisms.
+//!
+//! 1. An [error map](crate::identify::error_map) over a body region matches every grid
+//!    point's trajectory against every library family.
+//! 2. Each family's best separated minima of the map seed least-squares fits of the exact
+//!    constraint (chapter 7.5): circle or arc, line, ellipse, or a placed and refined
+//!    four-bar coupler curve. The region-wide least-squares searches of
+//!    [`crate::identify`] run too, independently of the map, and both are reported.
+//! 3. Pairs of distinct, separated constraints become mechanisms of the
+//!    [catalogue](crate::assembly), verified by assembling them at every task pose, and are
+//!    ranked by their constraint errors (simpler mechanisms win near-ties).
+
+use std::time::Instant;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::path::{normalize, LibrarySummary};
+use crate::align::{align, curve_spectrum, AlignOptions};
+use crate::assembly::{assemble, Assembly};
+use crate::atlas::Atlas;
+use crate::build::index_vector;
+use crate::curve::Curve;
+use crate::descriptor::{DescriptorKind, DescriptorOptions};
+use crate::error::{Error, Result};
+use crate::family::FamilyKind;
+use crate::fit::{refine, RefineOptions};
+use crate::geom::Point;
+use crate::identify::{
+    best_circle_point, best_ellipse_point, best_line_point, circle_point_from, constraint_error,
+    ellipse_points, error_map, line_point_from, motion_scale, ErrorMap, FixedCurve,
+    PointConstraint,
+};
+use crate::mechanism::Mechanism;
+use crate::motion::Motion;
+
+/// Options of a motion query.
+#[derive(Clone, Debug)]
+pub struct MotionQueryOptions {
+    /// Body region `[x0, y0, x1, y1]` (moving frame) the maps cover; by default the square
+    /// of half-side 3 × the motion size about the moving-frame origin.
+    pub region: Option<[f64; 4]>,
+    /// Grid points per side of the maps. Default 100 (the reference's).
+    pub grid: usize,
+    /// Descriptor whose tree gives each point's candidates. Default position.
+    pub descriptor: DescriptorKind,
+    /// Mechanisms wanted. Default 10.
+    pub results: usize,
+    /// Nearest library entries aligned per grid point (per traversal direction). Default 2.
+    pub candidates: usize,
+    /// Map minima refined per family. Default 3.
+    pub minima: usize,
+}
+
+impl Default for MotionQueryOptions {
+    fn default() -> Self {
+        Self {
+            region: None,
+            grid: 100,
+            descriptor: DescriptorKind::Position,
+            results: 10,
+            candidates: 2,
+            minima: 3,
+        }
+    }
+}
+
+/// The task motion as the report describes it.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionSummary {
+    /// Always `motion`.
+    pub kind: &'static str,
+    /// Poses.
+    pub poses: usize,
+    /// Whether the motion is periodic.
+    pub closed: bool,
+    /// The size constraint errors are divided by: the RMS radius of the moving-frame
+    /// origin's trajectory.
+    pub scale: f64,
+}
+
+/// A map's best point of one family.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapBest {
+    /// The body point (a grid point).
+    pub body_point: [f64; 2],
+    /// Its alignment error with the family's best library entry.
+    pub alignment_error: f64,
+}
+
+/// One family's best point found two ways: from the error map (then refined), and by the
+/// region-wide least-squares search without a grid (chapter 7.5).
+#[derive(Clone, Debug, Serialize)]
+pub struct Identified {
+    /// Constraint family.
+    pub family: &'static str,
+    /// The map's best grid point of the family.
+    pub map: Option<MapBest>,
+    /// The best constraint refined from the map's minima.
+    pub refined: Option<PointConstraint>,
+    /// The least-squares search's constraint.
+    pub least_squares: Option<PointConstraint>,
+    /// Distance between the two methods' body points over the motion size.
+    pub agreement: Option<f64>,
+}
+
+/// One ranked mechanism.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionResult {
+    /// 1-based rank.
+    pub rank: usize,
+    /// The mechanism, its constraints and their verification.
+    #[serde(flatten)]
+    pub assembly: Assembly,
+}
+
+/// A motion query's answer (DESIGN JSON contract).
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionReport {
+    /// The task.
+    pub query: MotionSummary,
+    /// Body region of the maps.
+    pub region: [f64; 4],
+    /// Grid points per side.
+    pub grid: usize,
+    /// Descriptor of the maps.
+    pub descriptor: &'static str,
+    /// The library.
+    pub library: LibrarySummary,
+    /// Wall time (library open), milliseconds.
+    pub elapsed_ms: f64,
+    /// Each family's best point, by map and by least squares.
+    pub identified: Vec<Identified>,
+    /// Ranked mechanisms.
+    pub results: Vec<MotionResult>,
+    /// The error map.
+    #[serde(skip)]
+    pub map: ErrorMap,
+}
+
+/// Map minima closer than this fraction of the region's diagonal are one.
+const MINIMA_SEPARATION: f64 = 0.05;
+/// Constraints whose body points are closer than this fraction of the motion size are one.
+const SAME_POINT: f64 = 1e-3;
+/// Pins closer than this fraction of the motion size do not make a mechanism.
+const PIN_SEPARATION: f64 = 0.05;
+/// Constraints paired into mechanisms, best first.
+const PAIRED: usize = 16;
+/// Errors below this count as equal when ranking (the numerical floor).
+const ERROR_FLOOR: f64 = 1e-7;
+/// Each step of mechanism complexity multiplies the ranking error by this.
+const COMPLEXITY_STEP: f64 = 2.0;
+
+/// The default body region: the square of half-side 3 × `scale` about the origin.
+pub fn default_region(scale: f64) -> [f64; 4] {
+    let h = 3.0 * scale;
+    [-h, -h, h, h]
+}
+
+/// Answers a task motion with ranked mechanisms (see the module docs).
+///
+/// [`Error::Degenerate`] when the moving-frame origin does not move (constraint errors
+/// are divided by its RMS radius); [`Error::InvalidOption`] for a bad region or grid.
+pub fn query_motion(
+    atlas: &Atlas,
+    motion: &Motion,
+    options: &MotionQueryOptions,
+) -> Result<MotionReport> {
+    let start = Instant::now();
+    let scale = motion_scale(motion);
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(Error::Degenerate(
+            "the moving-frame origin does not move, so constraint errors (divided by its RMS \
+             radius) are undefined: place the frame origin at a moving body point"
+                .into(),
+        ));
+    }
+    let region = options.region.unwrap_or_else(|| default_region(scale));
+    let map = error_map(
+        atlas,
+        motion,
+        region,
+        options.grid,
+        options.descriptor,
+        options.candidates,
+    )?;
+    let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
+    let seeds = |family: &str| minima(&map, family, options.minima, MINIMA_SEPARATION * diagonal);
+
+    // Constraints refined from the map's minima, each family in parallel.
+    let circle_seeds: Vec<Point> = seeds("circle").into_iter().chain(seeds("arc")).collect();
+    let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
+    let mut pool: Vec<PointConstraint> = {
+        let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![
+            Box::new(|| {
+                circle_seeds
+                    .iter()
+                    .filter_map(|p| circle_point_from(motion, *p).ok())
+                    .collect()
+            }),
+            Box::new(|| {
+                seeds("line")
+                    .iter()
+                    .filter_map(|p| line_point_from(motion, *p).ok())
+                    .collect()
+            }),
+            Box::new(|| ellipse_points(motion, &seeds("ellipse")).unwrap_or_default()),
+            Box::new(|| {
+                four_bar_seeds
+                    .par_iter()
+                    .filter_map(|p| four_bar_point(atlas, motion, *p, options).ok().flatten())
+                    .collect()
+            }),
+        ];
+        jobs.par_iter().flat_map(|job| job()).collect()
+    };
+
+    // The least-squares searches over the region, without the map.
+    let least_squares: Vec<PointConstraint> = [
+        best_circle_point(motion, region).ok(),
+        best_line_point(motion).ok(),
+        best_ellipse_point(motion, region, &[]).ok(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    pool.extend(least_squares.iter().cloned());
+    pool.retain(|c| c.error.is_finite());
+    pool.sort_by(|a, b| a.error.total_cmp(&b.error));
+    let mut distinct: Vec<PointConstraint> = Vec::new();
+    for c in pool {
+        if !distinct
+            .iter()
+            .any(|d| same_constraint(d, &c, SAME_POINT * scale))
+        {
+            distinct.push(c);
+        }
+    }
+    let identified = identify_report(&map, &distinct, &least_squares, scale);
+
+    // Pairs of the best distinct constraints.
+    let paired = &distinct[..distinct.len().min(PAIRED)];
+    let pairs: Vec<(usize, usize)> = (0..paired.len())
+        .flat_map(|i| (i + 1..paired.len()).map(move |j| (i, j)))
+        .collect();
+    let mut assemblies: Vec<Assembly> = pairs
+        .par_iter()
+        .filter_map(|&(i, j)| {
+            let (a, b) = (&paired[i], &paired[j]);
+            let gap = (Point::new(a.body_point[0], a.body_point[1])
+                - Point::new(b.body_point[0], b.body_point[1]))
+            .norm();
+            (gap >= PIN_SEPARATION * scale)
+                .then(|| assemble(motion, a, b))
+                .flatten()
+        })
+        .collect();
+    let key = |a: &Assembly| {
+        (
+            !a.verification.follows(),
+            a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32),
+        )
+    };
+    assemblies.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    let results = assemblies
+        .into_iter()
+        .take(options.results)
+        .enumerate()
+        .map(|(i, assembly)| MotionResult {
+            rank: i + 1,
+            assembly,
+        })
+        .collect();
+
+    Ok(MotionReport {
+        query: MotionSummary {
+            kind: "motion",
+            poses: motion.poses().len(),
+            closed: motion.is_closed(),
+            scale,
+        },
+        region,
+        grid: options.grid,
+        descriptor: options.descriptor.name(),
+        library: LibrarySummary {
+            file: atlas.path().display().to_string(),
+            entries: atlas.info().entries,
+        },
+        elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
+        identified,
+        results,
+        map,
+    })
+}
+
+impl MotionReport {
+    /// The report as plain-text tables.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let q = &self.query;
+        let _ = writeln!(
+            s,
+            "motion: {} poses, {}, size {:.4}; region [{:.3}, {:.3}, {:.3}, {:.3}], {} x {} grid, \
+             descriptor {}; {:.0} ms",
+            q.poses,
+            if q.closed { "closed" } else { "open" },
+            q.scale,
+            self.region[0],
+            self.region[1],
+            self.region[2],
+            self.region[3],
+            self.grid,
+            self.grid,
+            self.descriptor,
+            self.elapsed_ms
+        );
+        let _ = writeln!(
+            s,
+            "\nbest points (error: RMS distance to the curve / motion size)"
+        );
+        let _ = writeln!(
+            s,
+            "{:<9} {:>22} {:>10}   {:>22} {:>10}   {:>22} {:>10}",
+            "family", "map point", "map err", "refined point", "error", "least squares", "error"
+        );
+        let point = |p: [f64; 2]| format!("({:.4}, {:.4})", p[0], p[1]);
+        for id in &self.identified {
+            let map = id.map.as_ref().map_or(("-".into(), "-".into()), |m| {
+                (point(m.body_point), format!("{:.2e}", m.alignment_error))
+            });
+            let c = |c: &Option<PointConstraint>| {
+                c.as_ref().map_or(("-".into(), "-".into()), |c| {
+                    (point(c.body_point), format!("{:.2e}", c.error))
+                })
+            };
+            let (r, l) = (c(&id.refined), c(&id.least_squares));
+            let _ = writeln!(
+                s,
+                "{:<9} {:>22} {:>10}   {:>22} {:>10}   {:>22} {:>10}",
+                id.family, map.0, map.1, r.0, r.1, l.0, l.1
+            );
+        }
+        let _ = writeln!(s, "\nmechanisms");
+        if self.results.is_empty() {
+            let _ = writeln!(
+                s,
+                "  none: no two separated constraints make a catalogued mechanism"
+            );
+        }
+        for r in &self.results {
+            let a = &r.assembly;
+            let v = &a.verification;
+            let _ = writeln!(
+                s,
+                "{:>2}. {:<19} error {:.2e}   re-assembled: position {:.2e}, angle {:.2e} rad{}",
+                r.rank,
+                a.type_name,
+                a.error,
+                v.position_deviation,
+                v.orientation_deviation,
+                if v.follows() {
+                    String::new()
+                } else {
+                    format!(
+                        ", {} poses unassembled, {} branch changes",
+                        v.unassembled, v.branch_changes
+                    )
+                }
+            );
+            for c in &a.constraints {
+                let _ = writeln!(
+                    s,
+                    "      {:<8} body {:>22}  {}  error {:.2e}",
+                    c.family,
+                    point(c.body_point),
+                    describe_fixed(&c.fixed),
+                    c.error
+                );
+            }
+        }
+        s
+    }
+}
+
+/// The fixed curve in words.
+fn describe_fixed(fixed: &FixedCurve) -> String {
+    let p = |a: &[f64; 2]| format!("({:.4}, {:.4})", a[0], a[1]);
+    match fixed {
+        FixedCurve::Circle { center, radius } => {
+            format!("circle centre {} radius {:.4}", p(center), radius)
+        }
+        FixedCurve::Arc {
+            center,
+            radius,
+            angles,
+        } => format!(
+            "arc centre {} radius {:.4} over [{:.3}, {:.3}]",
+            p(center),
+            radius,
+            angles[0],
+            angles[1]
+        ),
+        FixedCurve::Line { point, direction } => {
+            format!("line through {} along {}", p(point), p(direction))
+        }
+        FixedCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        } => format!(
+            "ellipse centre {} semi-axes {:.4}, {:.4} at {:.4} rad",
+            p(center),
+            semi_axes[0],
+            semi_axes[1],
+            angle
+        ),
+        FixedCurve::FourBar { mechanism } => {
+            format!("coupler curve of {}", super::describe_mechanism(mechanism))
+        }
+    }
+}
+
+/// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
+/// least `separation` apart.
+fn minima(map: &ErrorMap, family: &str, count: usize, separation: f64) -> Vec<Point> {
+    let Some(errors) = map.errors.get(family) else {
+        return Vec::new();
+    };
+    let n = map.grid;
+    let mut cells: Vec<(f64, usize, usize)> = Vec::new();
+    for iy in 0..n {
+        for ix in 0..n {
+            let e = errors[iy * n + ix];
+            if !e.is_finite() {
+                continue;
+            }
+            let lower = (iy.saturating_sub(1)..(iy + 2).min(n)).any(|jy| {
+                (ix.saturating_sub(1)..(ix + 2).min(n)).any(|jx| errors[jy * n + jx] < e)
+            });
+            if !lower {
+                cells.push((e, ix, iy));
+            }
+        }
+    }
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<Point> = Vec::new();
+    for (_, ix, iy) in cells {
+        let p = map.body_point(ix, iy);
+        if out.iter().all(|q| (p - q).norm() >= separation) {
+            out.push(p);
+            if out.len() == count {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The four-bar coupler curve that body point `p`'s trajectory follows: its nearest library
+/// four-bars aligned, the best placed and refined on the trajectory. `None` when no
+/// four-bar entry is among the candidates.
+fn four_bar_point(
+    atlas: &Atlas,
+    motion: &Motion,
+    p: Point,
+    options: &MotionQueryOptions,
+) -> Result<Option<PointConstraint>> {
+    let path = motion.trajectory(p);
+    let task = normalize(&path);
+    let curve = Curve::new(task.points.clone(), motion.is_closed())?;
+    let info = atlas.info();
+    let descriptor_options = DescriptorOptions {
+        samples: info.samples,
+        harmonics: info.harmonics,
+    };
+    let Some(query) = index_vector(&curve, options.descriptor, &descriptor_options) else {
+        return Ok(None);
+    };
+    let target = curve_spectrum(&curve, info.samples)?;
+    let mut best: Option<(f64, Mechanism)> = None;
+    for id in atlas.candidates(options.descriptor, &query, 8, 0)? {
+        let entry = atlas.entry(id)?;
+        if entry.family != FamilyKind::FourBar {
+            continue;
+        }
+        let Ok(found) = entry
+            .curve()
+            .and_then(|c| curve_spectrum(&c, info.samples))
+            .and_then(|s| align(&target, &s, &AlignOptions::default()))
+        else {
+            continue;
+        };
+        if best.as_ref().is_none_or(|b| found.error < b.0) {
+            if let Ok(m) = Mechanism::place(entry.family, &entry.params, &found.transform) {
+                best = Some((found.error, m));
+            }
+        }
+    }
+    let Some((_, mechanism)) = best else {
+        return Ok(None);
+    };
+    let refined = refine(&task.points, &mechanism, &RefineOptions::default());
+    let placed = refined.transformed(Complex64::new(task.scale, 0.0), task.center)?;
+    let mut constraint = PointConstraint {
+        family: FamilyKind::FourBar.name(),
+        body_point: [p.x, p.y],
+        fixed: FixedCurve::FourBar { mechanism: placed },
+        error: 0.0,
+    };
+    constraint.error = constraint_error(motion, &constraint);
+    Ok(Some(constraint))
+}
+
+/// Whether two constraints are the same: one family, body points within `tol`.
+fn same_constraint(a: &PointConstraint, b: &PointConstraint, tol: f64) -> bool {
+    let family = |c: &PointConstraint| {
+        if c.family == "arc" {
+            "circle"
+        } else {
+            c.family
+        }
+    };
+    family(a) == family(b)
+        && (a.body_point[0] - b.body_point[0]).hypot(a.body_point[1] - b.body_point[1]) <= tol
+}
+
+fn identify_report(
+    map: &ErrorMap,
+    constraints: &[PointConstraint],
+    least_squares: &[PointConstraint],
+    scale: f64,
+) -> Vec<Identified> {
+    ["circle", "arc", "line", "ellipse", "four-bar"]
+        .into_iter()
+        .map(|family| {
+            let refined = constraints.iter().find(|c| c.family == family).cloned();
+            let ls = least_squares.iter().find(|c| c.family == family).cloned();
+            let agreement = refined.as_ref().zip(ls.as_ref()).map(|(a, b)| {
+                (a.body_point[0] - b.body_point[0]).hypot(a.body_point[1] - b.body_point[1]) / scale
+            });
+            Identified {
+                family,
+                map: map.best.get(family).map(|b| MapBest {
+                    body_point: b.body_point,
+                    alignment_error: b.alignment.error,
+                }),
+                refined,
+                least_squares: ls,
+                agreement,
+            }
+        })
+        .collect()
+}
