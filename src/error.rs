@@ -31,6 +31,10 @@ pub enum Error {
     /// A library file cannot be used: see [`crate::store::StoreError`].
     #[error(transparent)]
     Store(Box<crate::store::StoreError>),
+    /// A picture could not be drawn or encoded: the message names the drawing or PNG
+    /// encoder failure (the picture's size and the data drawn are the things to check).
+    #[error("plot: {0}")]
+    Plot(String),
     /// An I/O failure outside parsing.
     #[error(transparent)]
     Io(#[from] std::io::Error),

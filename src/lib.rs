@@ -104,6 +104,7 @@
 //! - [`query::query_path`] answers a path with ranked [`mechanism::Mechanism`]s placed in the
 //!   path's coordinates, refined on the true fit ([`fit`]); [`synth`] is the chapter 6
 //!   Fourier synthesis of four-bars; [`svg`] draws the answers.
+//! - [`plot`] writes PNG pictures of error maps and of curves with their spectra.
 //! - [`identify`] finds the body points of a motion that follow circles and lines (chapter
 //!   7.5) and maps each body point's match against the library's families (chapter 8.5).
 #![warn(missing_docs)]
@@ -125,6 +126,7 @@ pub mod input;
 pub mod linkage;
 pub mod mechanism;
 pub mod motion;
+pub mod plot;
 pub mod preset;
 pub mod query;
 pub mod signature;
