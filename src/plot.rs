@@ -112,13 +112,17 @@ pub struct Marker {
 pub struct Trace<'a> {
     /// Legend text (may be empty).
     pub label: String,
-    /// The curve's points, in order; non-finite points are left out.
+    /// The curve's points, in order; non-finite points (and beyond ±1e300) are left out.
     pub points: &'a [Point],
     /// Whether the last point joins the first.
     pub closed: bool,
 }
 
-/// Writes one heat map panel with its colour bar to `path` as a PNG.
+/// Writes one heat map panel with its colour bar to `path` as a PNG, 640 pixels wide and
+/// as tall as the map's aspect needs (at most 560).
+///
+/// Refused with [`Error::InvalidOption`] when `values` does not hold `grid * grid` values or
+/// the region is not finite; [`Error::Io`] when the file cannot be written.
 pub fn heatmap_png(path: &Path, map: &Heatmap) -> Result<()> {
     let cells = Cells::of(map)?;
     let size = (HEATMAP_SIZE.0, panel_height(map, &cells, HEATMAP_SIZE));
@@ -129,7 +133,9 @@ pub fn heatmap_png(path: &Path, map: &Heatmap) -> Result<()> {
 
 /// Writes several heat map panels, `columns` per row in the given order, to `path` as a
 /// PNG. Each panel has its own colour bar and its own log range, so panels whose values
-/// differ by decades stay readable; compare colours only within a panel.
+/// differ by decades stay readable; compare colours only within a panel. Panels are 460
+/// pixels wide and all as tall as the tallest needs. Refused as [`heatmap_png`] is, and
+/// for no panels or no columns.
 pub fn heatmap_grid_png(path: &Path, panels: &[Heatmap], columns: usize) -> Result<()> {
     if panels.is_empty() {
         return Err(Error::InvalidOption(
@@ -423,6 +429,10 @@ impl Cells {
             x0.max(x1) + size[0] / 2.0,
             y0.max(y1) + size[1] / 2.0,
         ];
+        let (ex, ey) = (extent[2] - extent[0], extent[3] - extent[1]);
+        if !(ex.is_finite() && ey.is_finite() && ex > 0.0 && ey > 0.0) {
+            return Err(bad(format!("region {:?} cannot be drawn", map.region)));
+        }
         Ok(Self {
             step,
             size,
@@ -659,12 +669,16 @@ fn draw_colour_bar(
     Ok(())
 }
 
-/// The finite points of a trace, closed with its first point when asked.
+/// Largest coordinate or amplitude drawn; beyond it a value is left out or clamped.
+const HUGE: f64 = 1e300;
+
+/// The drawable points of a trace (finite, within [`HUGE`]), closed with its first point
+/// when asked.
 fn trace_points(trace: &Trace) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = trace
         .points
         .iter()
-        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .filter(|p| p.x.abs() <= HUGE && p.y.abs() <= HUGE)
         .map(|p| (p.x, p.y))
         .collect();
     if trace.closed && out.len() > 2 {
@@ -754,7 +768,10 @@ fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
 
 /// Draws one bar chart of `amplitudes` at harmonic positions 0, 1, ...
 fn draw_spectrum(area: &Area, label: &str, amplitudes: &[f64], colour: RGBColor) -> Result<()> {
-    let finite = amplitudes.iter().copied().filter(|v| v.is_finite());
+    let finite = amplitudes
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.clamp(-HUGE, HUGE));
     let (lo, hi) = finite.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let pad = if hi > lo { 0.06 * (hi - lo) } else { 1.0 };
     let (lo, hi) = (if lo < 0.0 { lo - pad } else { 0.0 }, hi + pad);
@@ -794,7 +811,7 @@ fn draw_spectrum(area: &Area, label: &str, amplitudes: &[f64], colour: RGBColor)
                 .enumerate()
                 .filter(|(_, v)| v.is_finite())
                 .map(|(k, &v)| {
-                    let k = k as f64;
+                    let (k, v) = (k as f64, v.clamp(-HUGE, HUGE));
                     Rectangle::new([(k - 0.38, 0.0), (k + 0.38, v)], colour.filled())
                 }),
         )
@@ -1156,6 +1173,53 @@ mod tests {
         assert_eq!((img.0, img.1), (2 * PANEL_SIZE.0, 2 * h));
         let (x, y) = cell_pixel(&map, PANEL_SIZE, (0, h as i32), 0, 0);
         assert_eq!(pixel(&img, x, y), colour(viridis(0.0)));
+    }
+
+    #[test]
+    fn extreme_values_still_draw() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("extreme.png");
+        let far = [
+            Point::new(1.7e308, -1.7e308),
+            Point::new(-1e307, 1e307),
+            Point::new(0.0, 0.0),
+            Point::new(f64::INFINITY, 0.0),
+        ];
+        let same = [Point::new(1e-300, 1e-300); 3];
+        let traces = [
+            Trace {
+                label: "far".into(),
+                points: &far,
+                closed: true,
+            },
+            Trace {
+                label: "same".into(),
+                points: &same,
+                closed: true,
+            },
+        ];
+        let spectra = [("wild".to_string(), vec![f64::MAX, -f64::MAX, f64::NAN, 1.0])];
+        traces_png(&file, "extreme", &traces, &spectra).unwrap();
+        assert_eq!(decode(&file).1, 700);
+        let values = [1.0; 4];
+        let tiny = Heatmap {
+            title: "tiny".into(),
+            region: [0.0, 0.0, 5e-324, 5e-324],
+            grid: 2,
+            values: &values,
+            markers: Vec::new(),
+        };
+        // Drawn or refused, but never a panic.
+        let drawn = heatmap_png(&file, &tiny);
+        assert!(drawn.is_ok() || matches!(drawn, Err(Error::InvalidOption(_))));
+        let huge = Heatmap {
+            region: [-f64::MAX, 0.0, f64::MAX, 1.0],
+            ..tiny
+        };
+        assert!(matches!(
+            heatmap_png(&file, &huge),
+            Err(Error::InvalidOption(_))
+        ));
     }
 
     #[test]
