@@ -115,10 +115,13 @@ pub struct Atlas {
     info: LibraryInfo,
     indexes: [OnceLock<KdIndex>; 4],
     vector_cache: Mutex<VectorCache>,
+    family_trees: Mutex<FamilyTrees>,
 }
 
 /// Index vectors of entry ranges already read, by kind and range.
 type VectorCache = std::collections::HashMap<(DescriptorKind, u32, u32), std::sync::Arc<Vec<f32>>>;
+/// k-d trees over one family's vectors, by kind and entry range.
+type FamilyTrees = std::collections::HashMap<(DescriptorKind, u32, u32), std::sync::Arc<KdIndex>>;
 
 fn position(kind: DescriptorKind) -> usize {
     DescriptorKind::ALL
@@ -132,12 +135,16 @@ impl Atlas {
     pub fn open(path: &Path) -> Result<Atlas> {
         let conn = store::open(path)?;
         let info = read_info(&conn, path)?;
+        // Entries are read at random by queries: map the file rather than copy its pages.
+        conn.pragma_update(None, "mmap_size", 1i64 << 31)
+            .map_err(read_error(path))?;
         Ok(Atlas {
             path: path.to_path_buf(),
             conn: Mutex::new(conn),
             info,
             indexes: Default::default(),
             vector_cache: Mutex::new(VectorCache::new()),
+            family_trees: Mutex::new(FamilyTrees::new()),
         })
     }
 
@@ -303,16 +310,32 @@ impl Atlas {
                 && f.name != FamilyKind::FourBar.name()
                 && f.name != FamilyKind::FourBarPortion.name()
         }) {
-            let range = f.first_entry..f.first_entry + f.entries as u32;
-            let vectors = self.cached_vectors_of(kind, range)?;
+            let tree = self.family_tree(kind, f.first_entry..f.first_entry + f.entries as u32)?;
             for q in &queries {
-                let near = crate::index::linear_scan(kind, &vectors, q, per_simple_family);
+                let near = tree.nearest(q, per_simple_family)?;
                 ids.extend(near.iter().map(|n| f.first_entry + n.entry));
             }
         }
         ids.sort_unstable();
         ids.dedup();
         Ok(ids)
+    }
+
+    /// A k-d tree over the `kind` vectors of the entries `ids` alone (one family's), built
+    /// on first use and kept; its entry ids count from `ids.start`.
+    fn family_tree(
+        &self,
+        kind: DescriptorKind,
+        ids: std::ops::Range<u32>,
+    ) -> Result<std::sync::Arc<KdIndex>> {
+        let key = (kind, ids.start, ids.end);
+        let lock = || self.family_trees.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(t) = lock().get(&key) {
+            return Ok(t.clone());
+        }
+        let tree = std::sync::Arc::new(KdIndex::build(kind, &self.cached_vectors_of(kind, ids)?)?);
+        lock().insert(key, tree.clone());
+        Ok(tree)
     }
 
     /// The serialized tree of `kind`, as stored.

@@ -189,34 +189,32 @@ pub fn linear_scan(
     k: usize,
 ) -> Vec<Neighbour> {
     let d = dims(kind);
-    let mut all: Vec<Neighbour> = vectors
-        .chunks_exact(d)
-        .enumerate()
-        .map(|(i, v)| Neighbour {
+    let before = |a: &Neighbour, b: &Neighbour| {
+        a.distance
+            .total_cmp(&b.distance)
+            .then(a.entry.cmp(&b.entry))
+            .is_lt()
+    };
+    // The k best so far, nearest first.
+    let mut best: Vec<Neighbour> = Vec::with_capacity(k + 1);
+    for (i, v) in vectors.chunks_exact(d).enumerate() {
+        let n = Neighbour {
             entry: i as u32,
             distance: v
                 .iter()
                 .zip(query)
                 .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f32>(),
-        })
-        .collect();
-    let k = k.min(all.len());
-    if k > 0 && k < all.len() {
-        all.select_nth_unstable_by(k - 1, |a, b| {
-            a.distance
-                .total_cmp(&b.distance)
-                .then(a.entry.cmp(&b.entry))
-        });
+                .sum::<f32>()
+                .sqrt(),
+        };
+        if k == 0 || (best.len() == k && !before(&n, &best[k - 1])) {
+            continue;
+        }
+        let at = best.partition_point(|b| before(b, &n));
+        best.insert(at, n);
+        best.truncate(k);
     }
-    all.truncate(k);
-    all.sort_by(|a, b| {
-        a.distance
-            .total_cmp(&b.distance)
-            .then(a.entry.cmp(&b.entry))
-    });
-    all.iter_mut().for_each(|n| n.distance = n.distance.sqrt());
-    all
+    best
 }
 
 #[cfg(test)]

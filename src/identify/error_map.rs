@@ -29,7 +29,7 @@ use crate::{Error, Result};
 const STILL: f64 = 1e-9;
 /// Nearest entries of each simple family aligned at every point, however many four-bars
 /// the tree returns.
-const PER_SIMPLE_FAMILY: usize = 2;
+const PER_SIMPLE_FAMILY: usize = 1;
 /// Samples of the spectra aligned: trajectories of a body region are smooth, and their
 /// errors are refined by least squares once chosen.
 const ALIGN_SAMPLES: usize = 128;
@@ -129,6 +129,13 @@ pub fn error_map(
         .map(|&(ix, iy)| path_length(&motion.trajectory(grid_point(region, grid, ix, iy)), closed))
         .fold(0.0, f64::max);
     let cache: SpectrumCache = Mutex::new(HashMap::new());
+    // A closed trajectory is never an open portion of a coupler curve.
+    let excluded: Vec<std::ops::Range<u32>> = info
+        .families
+        .iter()
+        .filter(|f| closed && f.name == crate::family::FamilyKind::FourBarPortion.name())
+        .map(|f| f.first_entry..f.first_entry + f.entries as u32)
+        .collect();
 
     let cells = (0..grid * grid)
         .into_par_iter()
@@ -148,27 +155,39 @@ pub fn error_map(
                 return Ok(Cell::Failed);
             };
             let ids = atlas.candidates(kind, &query, k, PER_SIMPLE_FAMILY)?;
-            // Every candidate at whole-sample shifts, then each family's best between samples.
+            // Candidates by family; a family's several candidates are compared at whole-sample
+            // shifts first, and only its best is aligned between samples.
+            let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
+            for id in ids {
+                if excluded.iter().any(|r| r.contains(&id)) {
+                    continue;
+                }
+                if let Some(candidate) = spectrum(atlas, &cache, id, ALIGN_SAMPLES)? {
+                    by_family
+                        .entry(candidate.0)
+                        .or_default()
+                        .push((id, candidate));
+                }
+            }
             let coarse = AlignOptions {
                 subsample: false,
                 ..AlignOptions::default()
             };
-            let mut best: HashMap<&'static str, (f64, u32, Candidate)> = HashMap::new();
-            for id in ids {
-                let Some(candidate) = spectrum(atlas, &cache, id, ALIGN_SAMPLES)? else {
-                    continue;
-                };
-                let Ok(found) = align(&target, &candidate.1, &coarse) else {
-                    continue;
-                };
-                let family = candidate.0;
-                if best.get(family).is_none_or(|b| found.error < b.0) {
-                    best.insert(family, (found.error, id, candidate));
-                }
-            }
-            let best = best
+            let best = by_family
                 .into_iter()
-                .filter_map(|(family, (_, id, candidate))| {
+                .filter_map(|(family, candidates)| {
+                    let (id, candidate) = if candidates.len() == 1 {
+                        candidates.into_iter().next()?
+                    } else {
+                        candidates
+                            .into_iter()
+                            .filter_map(|(id, c)| {
+                                let e = align(&target, &c.1, &coarse).ok()?.error;
+                                Some((e, id, c))
+                            })
+                            .min_by(|a, b| a.0.total_cmp(&b.0))
+                            .map(|(_, id, c)| (id, c))?
+                    };
                     let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
                     Some((family, (found.error, id, found)))
                 })

@@ -148,6 +148,8 @@ const SAME_POINT: f64 = 1e-3;
 const PIN_SEPARATION: f64 = 0.05;
 /// Constraints paired into mechanisms, best first.
 const PAIRED: usize = 16;
+/// Ellipses whose axes differ by less than this fraction are circles.
+const ROUND: f64 = 1e-3;
 /// Errors below this count as equal when ranking (the numerical floor).
 const ERROR_FLOOR: f64 = 1e-7;
 /// Each step of mechanism complexity multiplies the ranking error by this.
@@ -227,7 +229,11 @@ pub fn query_motion(
     .flatten()
     .collect();
     pool.extend(least_squares.iter().cloned());
-    pool.retain(|c| c.error.is_finite());
+    // An ellipse with equal axes is a circle, found as one.
+    pool.retain(|c| {
+        let round = matches!(c.fixed, FixedCurve::Ellipse { semi_axes: [a, b], .. } if b >= a * (1.0 - ROUND));
+        c.error.is_finite() && !round
+    });
     pool.sort_by(|a, b| a.error.total_cmp(&b.error));
     let mut distinct: Vec<PointConstraint> = Vec::new();
     for c in pool {
