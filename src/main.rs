@@ -88,7 +88,6 @@ struct QueryMotionArgs {
         long,
         value_name = "X0,Y0,X1,Y1",
         value_delimiter = ',',
-        num_args = 4,
         allow_negative_numbers = true
     )]
     region: Option<Vec<f64>>,
@@ -104,6 +103,10 @@ struct QueryMotionArgs {
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
+    /// Write the error maps (one PNG per family) and a picture of the best points'
+    /// trajectories and spectra into this folder.
+    #[arg(long, value_name = "DIR")]
+    maps: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -448,10 +451,15 @@ fn run_query_motion(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> 
     if args.k == 0 {
         anyhow::bail!("-k must be at least 1");
     }
+    let region = match args.region.as_deref() {
+        None => None,
+        Some(&[x0, y0, x1, y1]) => Some([x0, y0, x1, y1]),
+        Some(r) => anyhow::bail!("--region takes four numbers X0,Y0,X1,Y1, got {}", r.len()),
+    };
     let motion = read_motion(args)?;
     let atlas = open_library(&args.library)?;
     let options = kinatlas::query::MotionQueryOptions {
-        region: args.region.as_ref().map(|r| [r[0], r[1], r[2], r[3]]),
+        region,
         grid: args.grid,
         descriptor: args.descriptor.parse()?,
         results: args.k,
@@ -459,6 +467,15 @@ fn run_query_motion(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> 
     };
     let report = kinatlas::query::query_motion(&atlas, &motion, &options)
         .with_context(|| format!("cannot query with {}", args.file.display()))?;
+    if let Some(dir) = &args.maps {
+        let files = kinatlas::query::write_maps(&report, &motion, dir)
+            .with_context(|| format!("cannot write the maps into {}", dir.display()))?;
+        eprintln!(
+            "kinatlas: wrote {} pictures into {}",
+            files.len(),
+            dir.display()
+        );
+    }
     if args.json {
         serde_json::to_writer_pretty(&mut *out, &report)?;
         writeln!(out)?;

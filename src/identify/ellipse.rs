@@ -445,14 +445,11 @@ fn bisect_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
     } else {
         (n0 * n0 + z1 * z1).sqrt() - 1.0
     };
-    let mut s = 0.0;
+    // Newton's method safeguarded by the bracket (F is convex and decreasing there);
+    // bisection whenever a Newton step would leave it.
+    let mut s = 0.5 * (s0 + s1);
     for _ in 0..200 {
-        s = 0.5 * (s0 + s1);
-        if s == s0 || s == s1 {
-            break;
-        }
-        let ratio0 = n0 / (s + r0);
-        let ratio1 = z1 / (s + 1.0);
+        let (ratio0, ratio1) = (n0 / (s + r0), z1 / (s + 1.0));
         let g = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
         if g > 0.0 {
             s0 = s;
@@ -461,6 +458,18 @@ fn bisect_root(r0: f64, z0: f64, z1: f64, g: f64) -> f64 {
         } else {
             break;
         }
+        let slope = -2.0 * (ratio0 * ratio0 / (s + r0) + ratio1 * ratio1 / (s + 1.0));
+        let newton = s - g / slope;
+        let next = if newton > s0 && newton < s1 {
+            newton
+        } else {
+            0.5 * (s0 + s1)
+        };
+        if next == s || (next - s).abs() <= 4.0 * f64::EPSILON * s.abs().max(1.0) {
+            s = next;
+            break;
+        }
+        s = next;
     }
     s
 }

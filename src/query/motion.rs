@@ -148,12 +148,16 @@ const SAME_POINT: f64 = 1e-3;
 const PIN_SEPARATION: f64 = 0.05;
 /// Constraints paired into mechanisms, best first.
 const PAIRED: usize = 16;
+/// Circles and ellipses larger than this many motion sizes are lines in all but name.
+const LARGEST: f64 = 100.0;
 /// Ellipses whose axes differ by less than this fraction are circles.
 const ROUND: f64 = 1e-3;
 /// Errors below this count as equal when ranking (the numerical floor).
 const ERROR_FLOOR: f64 = 1e-7;
 /// Each step of mechanism complexity multiplies the ranking error by this.
 const COMPLEXITY_STEP: f64 = 2.0;
+/// A mechanism that does not follow the task on one branch multiplies it by this.
+const BROKEN: f64 = 10.0;
 
 /// The default body region: the square of half-side 3 × `scale` about the origin.
 pub fn default_region(scale: f64) -> [f64; 4] {
@@ -220,19 +224,33 @@ pub fn query_motion(
     };
 
     // The least-squares searches over the region, without the map.
-    let least_squares: Vec<PointConstraint> = [
-        best_circle_point(motion, region).ok(),
-        best_line_point(motion).ok(),
-        best_ellipse_point(motion, region, &[]).ok(),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
+    let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
+        &|| best_circle_point(motion, region).ok(),
+        &|| best_line_point(motion).ok(),
+        &|| best_ellipse_point(motion, region, &[]).ok(),
+    ];
+    let least_squares: Vec<PointConstraint> =
+        searches.par_iter().filter_map(|search| search()).collect();
     pool.extend(least_squares.iter().cloned());
     // An ellipse with equal axes is a circle, found as one.
+    // A least-squares fit may run away from the region (a circle point running off to
+    // a huge radius is a line point): keep body points near the region and curves of the
+    // motion's size; an ellipse with equal axes is a circle, found as one.
+    let near = |p: [f64; 2]| {
+        let (cx, cy) = (0.5 * (region[0] + region[2]), 0.5 * (region[1] + region[3]));
+        (p[0] - cx).hypot(p[1] - cy) <= diagonal
+    };
     pool.retain(|c| {
-        let round = matches!(c.fixed, FixedCurve::Ellipse { semi_axes: [a, b], .. } if b >= a * (1.0 - ROUND));
-        c.error.is_finite() && !round
+        let sized = match c.fixed {
+            FixedCurve::Circle { radius, .. } | FixedCurve::Arc { radius, .. } => {
+                radius <= LARGEST * scale
+            }
+            FixedCurve::Ellipse {
+                semi_axes: [a, b], ..
+            } => a <= LARGEST * scale && b < a * (1.0 - ROUND),
+            _ => true,
+        };
+        c.error.is_finite() && sized && near(c.body_point)
     });
     pool.sort_by(|a, b| a.error.total_cmp(&b.error));
     let mut distinct: Vec<PointConstraint> = Vec::new();
@@ -263,16 +281,17 @@ pub fn query_motion(
                 .flatten()
         })
         .collect();
+    // Ranked by the larger constraint error; each step of complexity doubles it, and a
+    // mechanism that cannot follow the whole task on one branch counts ten times worse.
     let key = |a: &Assembly| {
-        (
-            !a.verification.follows(),
-            a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32),
-        )
+        let broken = if a.verification.follows() {
+            1.0
+        } else {
+            BROKEN
+        };
+        a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32) * broken
     };
-    assemblies.sort_by(|a, b| {
-        let (ka, kb) = (key(a), key(b));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-    });
+    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)));
     let results = assemblies
         .into_iter()
         .take(options.results)
@@ -430,6 +449,95 @@ fn describe_fixed(fixed: &FixedCurve) -> String {
             format!("coupler curve of {}", super::describe_mechanism(mechanism))
         }
     }
+}
+
+/// Writes the report's pictures into `dir` (created if needed): one error map per family
+/// (`{family}-{descriptor}.png`, the map's best grid point and the refined constraint
+/// points marked, degenerate points grey) and `best-points.png`, the trajectories of each
+/// family's refined point beside their spectra (position harmonics `−8..8`). Returns the
+/// files written.
+pub fn write_maps(
+    report: &MotionReport,
+    motion: &Motion,
+    dir: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>> {
+    use crate::plot::{heatmap_png, traces_png, Heatmap, Marker, Trace};
+    std::fs::create_dir_all(dir)?;
+    let map = &report.map;
+    let mut written = Vec::new();
+    for (family, errors) in &map.errors {
+        let mut markers: Vec<Marker> = map
+            .best
+            .get(family)
+            .map(|b| Marker {
+                at: b.body_point,
+                label: "map best".into(),
+            })
+            .into_iter()
+            .collect();
+        for id in report.identified.iter().filter(|i| i.family == family) {
+            markers.extend(id.refined.iter().map(|c| Marker {
+                at: c.body_point,
+                label: format!("refined {:.1e}", c.error),
+            }));
+        }
+        let values: Vec<f64> = errors
+            .iter()
+            .zip(&map.degenerate)
+            .map(|(e, still)| if *still { f64::NAN } else { *e })
+            .collect();
+        let file = dir.join(format!("{family}-{}.png", report.descriptor));
+        heatmap_png(
+            &file,
+            &Heatmap {
+                title: format!("{family} - {} (alignment error)", report.descriptor),
+                region: map.region,
+                grid: map.grid,
+                values: &values,
+                markers,
+            },
+        )?;
+        written.push(file);
+    }
+    let best: Vec<(String, Vec<Point>)> = report
+        .identified
+        .iter()
+        .filter_map(|id| {
+            let c = id.refined.as_ref()?;
+            let p = Point::new(c.body_point[0], c.body_point[1]);
+            Some((
+                format!("{} ({:.3}, {:.3})", id.family, p.x, p.y),
+                motion.trajectory(p),
+            ))
+        })
+        .collect();
+    let spectra: Vec<(String, Vec<f64>)> = best
+        .iter()
+        .map(|(label, path)| {
+            let amplitudes = Curve::new(path.clone(), motion.is_closed())
+                .and_then(|c| curve_spectrum(&c, 64))
+                .map(|s| (-8..=8).map(|n| s.get(n).norm()).collect())
+                .unwrap_or_default();
+            (label.clone(), amplitudes)
+        })
+        .collect();
+    let traces: Vec<Trace> = best
+        .iter()
+        .map(|(label, path)| Trace {
+            label: label.clone(),
+            points: path,
+            closed: motion.is_closed(),
+        })
+        .collect();
+    let file = dir.join("best-points.png");
+    traces_png(
+        &file,
+        "best points: trajectories and position spectra (harmonics -8..8)",
+        &traces,
+        &spectra,
+    )?;
+    written.push(file);
+    Ok(written)
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
