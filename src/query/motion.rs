@@ -532,7 +532,7 @@ pub fn write_maps(
     let file = dir.join("best-points.png");
     traces_png(
         &file,
-        "best points: trajectories and position spectra (harmonics -8..8)",
+        "best points: trajectories and position spectra (bar i: harmonic i - 8)",
         &traces,
         &spectra,
     )?;
