@@ -110,6 +110,30 @@ impl Assembled {
         }
     }
 
+    /// Whether it can switch branch where it folds (see [`Verification::change_point`]);
+    /// lengths compare to within `tol` relative.
+    pub fn is_change_point(&self, tol: f64) -> bool {
+        match self {
+            Assembled::FourBar { grashof, .. } => *grashof == Grashof::ChangePoint,
+            Assembled::SliderCrank {
+                crank_pivot,
+                crank,
+                coupler,
+                slider_point,
+                slider_direction,
+                ..
+            } => {
+                // Folded (|coupler − crank| from the pivot) on the slider line.
+                let (d, o) = (slider_direction, slider_point);
+                let offset = ((crank_pivot[0] - o[0]) * d[1] - (crank_pivot[1] - o[1]) * d[0])
+                    .abs()
+                    / d[0].hypot(d[1]);
+                ((coupler - crank).abs() - offset).abs() <= tol * crank.max(*coupler)
+            }
+            _ => false,
+        }
+    }
+
     /// How many parts beyond a four-bar it takes: simpler mechanisms win near-ties.
     pub fn complexity(&self) -> usize {
         match self {
@@ -136,12 +160,16 @@ pub struct Verification {
     /// dead centre (where the two branches meet and a mechanism passes from one to the
     /// other): a real mechanism would have to be taken apart there.
     pub branch_changes: usize,
+    /// Whether the mechanism is a change-point linkage (a four-bar of Grashof sum equal to
+    /// zero; a slider-crank whose crank and coupler fold onto the slider line): it can
+    /// switch branch where it folds, so it does not follow the task unguided.
+    pub change_point: bool,
 }
 
 impl Verification {
     /// Whether the mechanism follows the whole task on one branch.
     pub fn follows(&self) -> bool {
-        self.unassembled == 0 && self.branch_changes == 0
+        self.unassembled == 0 && self.branch_changes == 0 && !self.change_point
     }
 }
 
@@ -289,10 +317,14 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         },
         _ => return None,
     };
+    let verification = Verification {
+        change_point: mechanism.is_change_point(CHANGE_POINT),
+        ..verify(motion, p, q)
+    };
     Some(Assembly {
         type_name: mechanism.type_name(),
         error: p.error.max(q.error),
-        verification: verify(motion, p, q),
+        verification,
         constraints: [p.clone(), q.clone()],
         mechanism,
     })
@@ -311,6 +343,7 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
         orientation_deviation: 0.0,
         unassembled: 0,
         branch_changes: 0,
+        change_point: false,
     };
     let mut previous_branch: Option<f64> = None;
     for pose in motion.poses() {
@@ -338,6 +371,9 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
     }
     out
 }
+
+/// Relative tolerance of the change-point test.
+const CHANGE_POINT: f64 = 1e-6;
 
 /// Branches closer than this (as the follower's offset from the dead centre over the
 /// coupler length) may be passed between smoothly.
@@ -554,5 +590,15 @@ mod tests {
         // The trammel passes its dead centres (the body along a slider) twice a turn.
         let v = found.verification;
         assert!(v.follows() && v.position_deviation < 1e-9, "{found:?}");
+
+        // The midpoint of A B turns on a unit circle about the origin (the Cardan motion):
+        // with A's slider it makes an isosceles slider-crank, exact but a change-point
+        // linkage (it folds onto its slider line).
+        let mid = circle_or_arc(&motion, Point::new(1.0, 0.0), Point::new(0.0, 0.0), 1.0);
+        let found = assemble(&motion, &mid, &a).unwrap();
+        assert_eq!(found.type_name, "slider-crank");
+        let v = found.verification;
+        assert!(found.error < 1e-12 && v.position_deviation < 1e-9, "{found:?}");
+        assert!(v.change_point && !v.follows(), "{v:?}");
     }
 }

@@ -32,7 +32,7 @@ const STILL: f64 = 1e-9;
 const PER_SIMPLE_FAMILY: usize = 1;
 /// Samples of the spectra aligned: trajectories of a body region are smooth, and their
 /// errors are refined by least squares once chosen.
-const ALIGN_SAMPLES: usize = 128;
+const ALIGN_SAMPLES: usize = 64;
 /// Largest grid side accepted.
 const MAX_GRID: usize = 1000;
 

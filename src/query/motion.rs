@@ -291,7 +291,13 @@ pub fn query_motion(
         };
         a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32) * broken
     };
-    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)));
+    // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
+    // coupler base is the better conditioned mechanism.
+    let gap = |a: &Assembly| {
+        let [p, q] = &a.constraints;
+        -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
+    };
+    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)).then(gap(a).total_cmp(&gap(b))));
     let results = assemblies
         .into_iter()
         .take(options.results)
