@@ -1,0 +1,452 @@
+//! Motion-query benchmark: seeded closed motions (100 poses, one input cycle) of random
+//! crank-rocker four-bars, slider-cranks and elliptical trammels, each carried by a random
+//! body frame and placed randomly in the plane, queried against a library. A case succeeds
+//! when the top mechanism is of the generating type, its error is at most 1e-3 and its fixed
+//! pivots (or guides) are the generating ones within 0.5% of the motion size. The top
+//! result's constraint errors are recomputed here, independently of the query.
+//!
+//! cargo run --release --example motion_bench -- --library FILE [--cases 20] [--seed 7]
+//!     [--descriptor position] [--grid 100]
+
+#[path = "common.rs"]
+mod common;
+
+use std::f64::consts::TAU;
+use std::time::Instant;
+
+use common::{median, Rng};
+use kinatlas::assembly::Assembled;
+use kinatlas::atlas::Atlas;
+use kinatlas::descriptor::DescriptorKind;
+use kinatlas::geom::{Point, Pose};
+use kinatlas::identify::{error_map, motion_scale, FixedCurve};
+use kinatlas::linkage::{Branch, FourBar, Grashof};
+use kinatlas::motion::Motion;
+use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
+use nalgebra::Vector2;
+
+const POSES: usize = 100;
+/// Pivots must be found within this fraction of the motion size.
+const PIVOT_TOLERANCE: f64 = 0.005;
+/// The top result's error must not exceed this.
+const ERROR_TOLERANCE: f64 = 1e-3;
+
+fn arg(args: &[String], name: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
+}
+
+/// What generated a motion: fixed-frame pivots, guide lines as (point, unit direction).
+enum Truth {
+    FourBar {
+        pivots: [Point; 2],
+    },
+    SliderCrank {
+        pivot: Point,
+        line: (Point, Vector2<f64>),
+    },
+    Trammel {
+        center: Point,
+    },
+}
+
+impl Truth {
+    fn type_name(&self) -> &'static str {
+        match self {
+            Truth::FourBar { .. } => "four-bar",
+            Truth::SliderCrank { .. } => "slider-crank",
+            Truth::Trammel { .. } => "elliptical-trammel",
+        }
+    }
+}
+
+type Generator = fn(&mut Rng) -> Case;
+
+struct Case {
+    motion: Motion,
+    truth: Truth,
+}
+
+fn p(a: [f64; 2]) -> Point {
+    Point::new(a[0], a[1])
+}
+
+fn unit(angle: f64) -> Vector2<f64> {
+    Vector2::new(angle.cos(), angle.sin())
+}
+
+fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Distance of `q` from the line through `a` along the unit `d`.
+fn line_distance(q: Point, a: Point, d: Vector2<f64>) -> f64 {
+    cross(q - a, d).abs()
+}
+
+/// A random body frame carried by the coupler link of length `link` (coupler frame: origin
+/// at the first pin, x-axis toward the second), and a random placement in the plane.
+fn random_frames(rng: &mut Rng, link: f64) -> (Pose, Pose) {
+    let body = Pose::new(
+        link * rng.range(-0.5, 1.5),
+        link * rng.range(-1.0, 1.0),
+        rng.range(0.0, TAU),
+    );
+    let place = Pose::new(
+        rng.range(-5.0, 5.0),
+        rng.range(-5.0, 5.0),
+        rng.range(0.0, TAU),
+    );
+    (body, place)
+}
+
+/// The motion of the body frame `body` (in the coupler frame) whose coupler frame is at
+/// `couplers` (local frame), placed by `place`; `None` when a pin (local coupler-frame
+/// points `pins`) lies outside the default region or the pins are too close.
+fn finish(couplers: &[Pose], body: Pose, place: Pose, pins: [Point; 2]) -> Option<Motion> {
+    let poses = couplers
+        .iter()
+        .map(|c| place.compose(&c.compose(&body)))
+        .collect();
+    let motion = Motion::new(poses, true).ok()?;
+    let scale = motion_scale(&motion);
+    let region = default_region(scale);
+    let inv = body.inverse();
+    let [a, b] = pins.map(|q| inv.apply(q));
+    let inside =
+        |q: Point| (region[0]..=region[2]).contains(&q.x) && (region[1]..=region[3]).contains(&q.y);
+    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale).then_some(motion)
+}
+
+/// A random crank-rocker (ground 1, links within a factor 4 of each other, transmission
+/// angle within [20°, 160°]) driven through a full crank turn on one branch.
+fn four_bar_case(rng: &mut Rng) -> Case {
+    loop {
+        let len = |rng: &mut Rng| 4f64.powf(rng.range(-1.0, 1.0));
+        let (l2, l3, l4) = (len(rng), len(rng), len(rng));
+        let links = [1.0, l2, l3, l4];
+        let hi = links.iter().cloned().fold(0.0, f64::max);
+        let lo = links.iter().cloned().fold(f64::MAX, f64::min);
+        // The transmission angle at B over the turn: |A B0| runs over [1 - l2, 1 + l2].
+        let mu = |d: f64| ((l3 * l3 + l4 * l4 - d * d) / (2.0 * l3 * l4)).acos();
+        let (mu_lo, mu_hi) = (mu(1.0 - l2), mu(1.0 + l2));
+        let good = 20f64.to_radians()..=160f64.to_radians();
+        if hi / lo > 4.0 || !good.contains(&mu_lo) || !good.contains(&mu_hi) {
+            continue;
+        }
+        let ground = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+        let Ok(linkage) = FourBar::new(ground, l2, l3, l4, [0.0, 0.0]) else {
+            continue;
+        };
+        if linkage.grashof() != Grashof::CrankRocker {
+            continue;
+        }
+        let branch = if rng.uniform() < 0.5 {
+            Branch::Plus
+        } else {
+            Branch::Minus
+        };
+        let couplers: Option<Vec<Pose>> = (0..POSES)
+            .map(|i| {
+                let at = linkage.position(TAU * i as f64 / POSES as f64, branch)?;
+                let ab = at.b - at.a;
+                Some(Pose::new(at.a.x, at.a.y, ab.y.atan2(ab.x)))
+            })
+            .collect();
+        let (body, place) = random_frames(rng, l3);
+        let pins = [Point::origin(), Point::new(l3, 0.0)];
+        if let Some(motion) = couplers.and_then(|c| finish(&c, body, place, pins)) {
+            let pivots = ground.map(|g| place.apply(g));
+            return Case {
+                motion,
+                truth: Truth::FourBar { pivots },
+            };
+        }
+    }
+}
+
+/// A random slider-crank: crank 1 about the origin, the slider on the line `y = e`,
+/// coupler longer than `1 + |e|`, either assembly branch, driven through a full crank turn.
+fn slider_crank_case(rng: &mut Rng) -> Case {
+    loop {
+        let e = rng.range(-0.8, 0.8);
+        let l = (1.0 + e.abs()) * rng.range(1.2, 3.0);
+        let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+        let couplers: Vec<Pose> = (0..POSES)
+            .map(|i| {
+                let a = unit(TAU * i as f64 / POSES as f64);
+                let bx = a.x + side * (l * l - (e - a.y).powi(2)).sqrt();
+                Pose::new(a.x, a.y, (e - a.y).atan2(bx - a.x))
+            })
+            .collect();
+        let (body, place) = random_frames(rng, l);
+        let pins = [Point::origin(), Point::new(l, 0.0)];
+        if let Some(motion) = finish(&couplers, body, place, pins) {
+            let line = (
+                place.apply(Point::new(0.0, e)),
+                place.apply_vector(unit(0.0)),
+            );
+            return Case {
+                motion,
+                truth: Truth::SliderCrank {
+                    pivot: place.apply(Point::origin()),
+                    line,
+                },
+            };
+        }
+    }
+}
+
+/// A random elliptical trammel: guides through the origin along `u1 = (1, 0)` and `u2` at
+/// 30°..90° to it, pins `P = s u1`, `Q = t u2` a distance `L` apart with
+/// `s = L sin ψ / sin γ`, `t = L sin(ψ + γ) / sin γ` (the sine rule), `ψ` over a full turn.
+fn trammel_case(rng: &mut Rng) -> Case {
+    loop {
+        let gamma = rng.range(30f64.to_radians(), 90f64.to_radians());
+        let l = 1.0;
+        let u2 = unit(gamma);
+        let couplers: Vec<Pose> = (0..POSES)
+            .map(|i| {
+                let psi = TAU * i as f64 / POSES as f64;
+                let (s, t) = (
+                    l * psi.sin() / gamma.sin(),
+                    l * (psi + gamma).sin() / gamma.sin(),
+                );
+                let pq = u2 * t - Vector2::new(s, 0.0);
+                Pose::new(s, 0.0, pq.y.atan2(pq.x))
+            })
+            .collect();
+        let (body, place) = random_frames(rng, l);
+        let pins = [Point::origin(), Point::new(l, 0.0)];
+        if let Some(motion) = finish(&couplers, body, place, pins) {
+            return Case {
+                motion,
+                truth: Truth::Trammel {
+                    center: place.apply(Point::origin()),
+                },
+            };
+        }
+    }
+}
+
+/// The largest distance, over the motion size, between the found and the generating
+/// pivots (guides); infinite when the top mechanism is of another type.
+fn pivot_distance(truth: &Truth, found: &Assembled, scale: f64) -> f64 {
+    let d = match (truth, found) {
+        (Truth::FourBar { pivots: [a, b] }, Assembled::FourBar { linkage, .. }) => {
+            let [c, d] = linkage.ground;
+            let same = (a - c).norm().max((b - d).norm());
+            let swapped = (a - d).norm().max((b - c).norm());
+            same.min(swapped)
+        }
+        (
+            Truth::SliderCrank { pivot, line },
+            Assembled::SliderCrank {
+                crank_pivot,
+                slider_point,
+                slider_direction,
+                ..
+            },
+        ) => {
+            let dir = p(*slider_direction).coords.normalize();
+            // A direction off by angle δ moves points at the motion size by about δ·size.
+            let parallel = cross(dir, line.1).abs() * scale;
+            let offset = line_distance(p(*slider_point), line.0, line.1);
+            (p(*crank_pivot) - pivot).norm().max(parallel).max(offset)
+        }
+        (
+            Truth::Trammel { center },
+            Assembled::EllipticalTrammel {
+                slider_points: [a, b],
+                slider_directions: [u, v],
+                ..
+            },
+        ) => {
+            let (a, b, u, v) = (p(*a), p(*b), p(*u).coords, p(*v).coords);
+            // a + s u = b + t v  =>  s = cross(b - a, v) / cross(u, v).
+            let s = cross(b - a, v) / cross(u, v);
+            (a + u * s - center).norm()
+        }
+        _ => f64::INFINITY,
+    };
+    d / scale
+}
+
+/// The constraint error recomputed from the motion and the fixed curve alone: RMS over the
+/// poses of the body point's distance to its circle or line, over the RMS radius of the
+/// frame origin's trajectory about its centroid. `None` for other curves.
+fn recomputed_error(motion: &Motion, body_point: [f64; 2], fixed: &FixedCurve) -> Option<f64> {
+    let distance: Box<dyn Fn(Point) -> f64> = match fixed {
+        FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. } => {
+            let (c, r) = (p(*center), *radius);
+            Box::new(move |q| ((q - c).norm() - r).abs())
+        }
+        FixedCurve::Line { point, direction } => {
+            let (a, d) = (p(*point), p(*direction).coords.normalize());
+            Box::new(move |q| line_distance(q, a, d))
+        }
+        _ => return None,
+    };
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let poses = motion.poses();
+    let d: Vec<f64> = poses
+        .iter()
+        .map(|pose| distance(pose.apply(p(body_point))))
+        .collect();
+    let n = poses.len() as f64;
+    let (cx, cy) = (
+        poses.iter().map(|q| q.x).sum::<f64>() / n,
+        poses.iter().map(|q| q.y).sum::<f64>() / n,
+    );
+    let radii: Vec<f64> = poses.iter().map(|q| (q.x - cx).hypot(q.y - cy)).collect();
+    Some(rms(&d) / rms(&radii))
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
+    let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
+    let seed: u64 = arg(&args, "--seed").map_or(Ok(7), |s| s.parse())?;
+    let descriptor: DescriptorKind =
+        arg(&args, "--descriptor").map_or(Ok(DescriptorKind::Position), |s| s.parse())?;
+    let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
+    let options = MotionQueryOptions {
+        descriptor,
+        grid,
+        ..MotionQueryOptions::default()
+    };
+
+    let t = Instant::now();
+    let atlas = Atlas::open(std::path::Path::new(&file))?;
+    atlas.load_indexes()?;
+    println!(
+        "library {} entries, loaded in {:.2} s; {cases} cases per type, seed {seed}, descriptor {}, grid {grid}\n",
+        atlas.info().entries,
+        t.elapsed().as_secs_f64(),
+        descriptor.name()
+    );
+
+    let mut rng = Rng::new(seed);
+    let generators: [(&str, Generator); 3] = [
+        ("four-bar", four_bar_case),
+        ("slider-crank", slider_crank_case),
+        ("elliptical-trammel", trammel_case),
+    ];
+    let (mut all_times, mut disagreement, mut checked) = (Vec::new(), 0.0f64, 0);
+    let mut four_bar_motions = Vec::new();
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    for (label, generate) in generators {
+        let (mut errors, mut times, mut successes) = (Vec::new(), Vec::new(), 0);
+        for case in 0..cases {
+            let Case { motion, truth } = generate(&mut rng);
+            let t = Instant::now();
+            let report = query_motion(&atlas, &motion, &options)?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            let scale = motion_scale(&motion);
+            let top = report.results.first().map(|r| &r.assembly);
+            let error = top.map_or(f64::INFINITY, |a| a.error);
+            let pivots = top.map_or(f64::INFINITY, |a| {
+                pivot_distance(&truth, &a.mechanism, scale)
+            });
+            let kind = top.map_or("none", |a| a.type_name);
+            for c in top.iter().flat_map(|a| a.constraints.iter()) {
+                if let Some(e) = recomputed_error(&motion, c.body_point, &c.fixed) {
+                    disagreement = disagreement.max((e - c.error).abs() / c.error.max(1e-12));
+                    checked += 1;
+                }
+            }
+            if kind == truth.type_name() && error <= ERROR_TOLERANCE && pivots <= PIVOT_TOLERANCE {
+                successes += 1;
+            } else {
+                let pair = top.map_or(String::new(), |a| {
+                    format!(
+                        " ({} + {})",
+                        a.constraints[0].family, a.constraints[1].family
+                    )
+                });
+                // Where the generating type ranks, if at all.
+                let own = report
+                    .results
+                    .iter()
+                    .find(|r| r.assembly.type_name == truth.type_name())
+                    .map_or(format!("no {label} among the results"), |r| {
+                        let d = pivot_distance(&truth, &r.assembly.mechanism, scale);
+                        format!(
+                            "{label} at rank {}, error {:.2e}, pivot distance {:.3}%",
+                            r.rank,
+                            r.assembly.error,
+                            100.0 * d
+                        )
+                    });
+                failures.push(format!(
+                    "  {label:<18} case {case:>2}: top {kind}{pair} error {error:.2e}, pivot \
+                     distance {:.3}%; {own}",
+                    100.0 * pivots
+                ));
+            }
+            errors.push(error);
+            times.push(ms);
+            all_times.push(ms);
+            if label == "four-bar" {
+                four_bar_motions.push(motion);
+            }
+        }
+        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        rows.push(format!(
+            "{label:<18} {cases:>5} {:>8.0}% {:>11.2e} {:>11.2e} {:>10.0} {:>10.0}",
+            100.0 * successes as f64 / cases as f64,
+            median(&mut errors.clone()),
+            max(&errors),
+            median(&mut times.clone()),
+            max(&times)
+        ));
+    }
+    println!(
+        "{:<18} {:>5} {:>9} {:>11} {:>11} {:>10} {:>10}",
+        "type", "cases", "success", "med error", "max error", "med ms", "max ms"
+    );
+    rows.iter().for_each(|r| println!("{r}"));
+    println!("(target: success >= 95% per type)");
+    if !failures.is_empty() {
+        println!("\nfailures");
+        failures.iter().for_each(|f| println!("{f}"));
+    }
+    println!(
+        "\nconstraint errors recomputed independently: {checked} constraints, largest \
+         |recomputed - reported| / max(reported, 1e-12) {disagreement:.1e}"
+    );
+
+    println!("\ntiming (median per motion)");
+    println!(
+        "  full query, descriptor {:<17} {:>8.0} ms   (target <= 1000 ms)",
+        descriptor.name(),
+        median(&mut all_times)
+    );
+    let k = MotionQueryOptions::default().candidates;
+    let sample = &four_bar_motions[..four_bar_motions.len().min(5)];
+    let mut sum = 0.0;
+    for kind in DescriptorKind::ALL {
+        let mut times: Vec<f64> = sample
+            .iter()
+            .map(|m| {
+                let region = default_region(motion_scale(m));
+                let t = Instant::now();
+                error_map(&atlas, m, region, grid, kind, k).map(|_| t.elapsed().as_secs_f64() * 1e3)
+            })
+            .collect::<Result<_, _>>()?;
+        let ms = median(&mut times);
+        sum += ms;
+        println!("  error map alone, {:<18} {:>8.0} ms", kind.name(), ms);
+    }
+    println!(
+        "  error maps, all four {:<14} {sum:>8.0} ms   (target <= 3000 ms with all four)",
+        ""
+    );
+    println!(
+        "  ({} four-bar motions, grid {grid}, k = {k})",
+        sample.len()
+    );
+    Ok(())
+}
