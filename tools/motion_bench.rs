@@ -273,6 +273,37 @@ fn pivot_distance(truth: &Truth, found: &Assembled, scale: f64) -> f64 {
     d / scale
 }
 
+/// For a trammel motion answered by a slider-crank: how it relates to the trammel (the
+/// Cardan motion is also that of the isosceles slider-crank about the trammel's centre).
+fn trammel_note(truth: &Truth, found: &Assembled, scale: f64) -> String {
+    match (truth, found) {
+        (
+            Truth::Trammel { center },
+            Assembled::SliderCrank {
+                crank_pivot,
+                crank,
+                coupler,
+                slider_point,
+                slider_direction,
+                ..
+            },
+        ) => format!(
+            "; its crank pivot {:.3}% and slider line {:.3}% of size from the trammel centre, \
+             crank / coupler {:.6}",
+            100.0 * (p(*crank_pivot) - center).norm() / scale,
+            100.0
+                * line_distance(
+                    *center,
+                    p(*slider_point),
+                    p(*slider_direction).coords.normalize()
+                )
+                / scale,
+            crank / coupler
+        ),
+        _ => String::new(),
+    }
+}
+
 /// The constraint error recomputed from the motion and the fixed curve alone: RMS over the
 /// poses of the body point's distance to its circle or line, over the RMS radius of the
 /// frame origin's trajectory about its centroid. `None` for other curves.
@@ -380,9 +411,10 @@ fn main() -> anyhow::Result<()> {
                             100.0 * d
                         )
                     });
+                let note = top.map_or(String::new(), |a| trammel_note(&truth, &a.mechanism, scale));
                 failures.push(format!(
                     "  {label:<18} case {case:>2}: top {kind}{pair} error {error:.2e}, pivot \
-                     distance {:.3}%; {own}",
+                     distance {:.3}%; {own}{note}",
                     100.0 * pivots
                 ));
             }
