@@ -598,7 +598,10 @@ mod tests {
         let found = assemble(&motion, &mid, &a).unwrap();
         assert_eq!(found.type_name, "slider-crank");
         let v = found.verification;
-        assert!(found.error < 1e-12 && v.position_deviation < 1e-9, "{found:?}");
+        assert!(
+            found.error < 1e-12 && v.position_deviation < 1e-9,
+            "{found:?}"
+        );
         assert!(v.change_point && !v.follows(), "{v:?}");
     }
 }

@@ -146,6 +146,8 @@ const MINIMA_SEPARATION: f64 = 0.05;
 const SAME_POINT: f64 = 1e-3;
 /// Pins closer than this fraction of the motion size do not make a mechanism.
 const PIN_SEPARATION: f64 = 0.05;
+/// Refinement steps of a coupler-curve constraint's four-bar.
+const FOUR_BAR_ITERATIONS: usize = 20;
 /// Constraints paired into mechanisms, best first.
 const PAIRED: usize = 16;
 /// Circles and ellipses larger than this many motion sizes are lines in all but name.
@@ -198,7 +200,7 @@ pub fn query_motion(
     // Constraints refined from the map's minima, each family in parallel.
     let circle_seeds: Vec<Point> = seeds("circle").into_iter().chain(seeds("arc")).collect();
     let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
-    let mut pool: Vec<PointConstraint> = {
+    let refine_from_map = || -> Vec<PointConstraint> {
         let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![
             Box::new(|| {
                 circle_seeds
@@ -222,17 +224,17 @@ pub fn query_motion(
         ];
         jobs.par_iter().flat_map(|job| job()).collect()
     };
-
     // The least-squares searches over the region, without the map.
-    let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
-        &|| best_circle_point(motion, region).ok(),
-        &|| best_line_point(motion).ok(),
-        &|| best_ellipse_point(motion, region, &[]).ok(),
-    ];
-    let least_squares: Vec<PointConstraint> =
-        searches.par_iter().filter_map(|search| search()).collect();
+    let search_region = || -> Vec<PointConstraint> {
+        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
+            &|| best_circle_point(motion, region).ok(),
+            &|| best_line_point(motion).ok(),
+            &|| best_ellipse_point(motion, region, &[]).ok(),
+        ];
+        searches.par_iter().filter_map(|search| search()).collect()
+    };
+    let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
     pool.extend(least_squares.iter().cloned());
-    // An ellipse with equal axes is a circle, found as one.
     // A least-squares fit may run away from the region (a circle point running off to
     // a huge radius is a line point): keep body points near the region and curves of the
     // motion's size; an ellipse with equal axes is a circle, found as one.
@@ -625,7 +627,11 @@ fn four_bar_point(
     let Some((_, mechanism)) = best else {
         return Ok(None);
     };
-    let refined = refine(&task.points, &mechanism, &RefineOptions::default());
+    let options = RefineOptions {
+        iterations: FOUR_BAR_ITERATIONS,
+        ..RefineOptions::default()
+    };
+    let refined = refine(&task.points, &mechanism, &options);
     let placed = refined.transformed(Complex64::new(task.scale, 0.0), task.center)?;
     let mut constraint = PointConstraint {
         family: FamilyKind::FourBar.name(),
