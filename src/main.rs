@@ -60,7 +60,7 @@ enum QueryCommand {
     /// every constraint family, the best points refined by least squares, pairs of them
     /// assembled into 1-dof mechanisms and verified through the motion.
     ///
-    /// Example: kinatlas query motion ../shared/data/seed-examples/table8.2-control-positions.csv --bspline 100
+    /// Example: kinatlas query motion library/examples/table8.2-control-positions.csv --bspline 100
     Motion(QueryMotionArgs),
 }
 

@@ -1117,7 +1117,7 @@ mod motion_query {
     #[test]
     fn table_8_2_maps_and_best_points() {
         let dir = tempfile::tempdir().unwrap();
-        let file = example("../shared/data/seed-examples/table8.2-control-positions.csv");
+        let file = example("library/examples/table8.2-control-positions.csv");
         let maps = dir.path().join("maps");
         let report = query(
             dir.path(),
