@@ -2,7 +2,7 @@
 //! body, how well its trajectory matches each library family.
 //!
 //! Each grid point's trajectory (closed if the motion is) is described like a library curve
-//! ([`index_vectors`]), its `k` nearest library entries by the chosen descriptor kind are
+//! ([`index_vector`]), its `k` nearest library entries by the chosen descriptor kind are
 //! aligned exactly ([`align`] on [`curve_spectrum`]s: the similarity of eq. 7.2 with the
 //! best start shift, the continuous counterpart of the shift search of chapter 7.5), and the
 //! smallest alignment error of each family is recorded. The nearest entries of every simple
