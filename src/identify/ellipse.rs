@@ -16,6 +16,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
+use rayon::prelude::*;
 
 use super::least_squares::{check_region, check_scale, grid_point};
 use super::{constraint_error, motion_scale, FixedCurve, PointConstraint};
@@ -56,24 +57,21 @@ pub fn ellipse_points(motion: &Motion, seeds: &[Point]) -> Result<Vec<PointConst
     check_scale(motion)?;
     let scale = motion_scale(motion);
     let poses = motion.poses();
-    let mut found: Vec<PointConstraint> = Vec::new();
-    for seed in seeds.iter().filter(|s| s.x.is_finite() && s.y.is_finite()) {
-        let path = motion.trajectory(*seed);
-        let Some((center, axes, angle)) =
-            algebraic_ellipse(&path).or_else(|| principal_axes(&path))
-        else {
-            continue;
-        };
-        let m = shape_matrix(axes, angle);
-        let x0 = Unknowns::from([seed.x, seed.y, center.x, center.y, m[0], m[1], m[2]]);
-        let Some(x) = minimize(x0, |x| signed_distances(poses, x), scale) else {
-            continue;
-        };
-        let constraint = to_constraint(motion, &x);
-        if constraint.error.is_finite() {
-            found.push(constraint);
-        }
-    }
+    // Seeds in parallel, collected in seed order.
+    let mut found: Vec<PointConstraint> = seeds
+        .par_iter()
+        .filter(|s| s.x.is_finite() && s.y.is_finite())
+        .filter_map(|seed| {
+            let path = motion.trajectory(*seed);
+            let (center, axes, angle) =
+                algebraic_ellipse(&path).or_else(|| principal_axes(&path))?;
+            let m = shape_matrix(axes, angle);
+            let x0 = Unknowns::from([seed.x, seed.y, center.x, center.y, m[0], m[1], m[2]]);
+            let x = minimize(x0, |x| signed_distances(poses, x), scale)?;
+            let constraint = to_constraint(motion, &x);
+            constraint.error.is_finite().then_some(constraint)
+        })
+        .collect();
     found.sort_by(|a, b| a.error.total_cmp(&b.error));
     let mut distinct: Vec<PointConstraint> = Vec::new();
     for c in found {
