@@ -24,7 +24,7 @@ use crate::atlas::Atlas;
 use crate::build::index_vector;
 use crate::curve::Curve;
 use crate::descriptor::{DescriptorKind, DescriptorOptions};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::family::FamilyKind;
 use crate::fit::{refine, RefineOptions};
 use crate::geom::Point;
@@ -177,14 +177,8 @@ pub fn query_motion(
     options: &MotionQueryOptions,
 ) -> Result<MotionReport> {
     let start = Instant::now();
+    crate::identify::least_squares::check_scale(motion)?;
     let scale = motion_scale(motion);
-    if !(scale.is_finite() && scale > 0.0) {
-        return Err(Error::Degenerate(
-            "the moving-frame origin does not move, so constraint errors (divided by its RMS \
-             radius) are undefined: place the frame origin at a moving body point"
-                .into(),
-        ));
-    }
     let region = options.region.unwrap_or_else(|| default_region(scale));
     let map = error_map(
         atlas,
@@ -194,112 +188,10 @@ pub fn query_motion(
         options.descriptor,
         options.candidates,
     )?;
-    let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
-    let seeds = |family: &str| minima(&map, family, options.minima, MINIMA_SEPARATION * diagonal);
-
-    // Constraints refined from the map's minima, each family in parallel.
-    let circle_seeds: Vec<Point> = seeds("circle").into_iter().chain(seeds("arc")).collect();
-    let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
-    let refine_from_map = || -> Vec<PointConstraint> {
-        let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![
-            Box::new(|| {
-                circle_seeds
-                    .iter()
-                    .filter_map(|p| circle_point_from(motion, *p).ok())
-                    .collect()
-            }),
-            Box::new(|| {
-                seeds("line")
-                    .iter()
-                    .filter_map(|p| line_point_from(motion, *p).ok())
-                    .collect()
-            }),
-            Box::new(|| ellipse_points(motion, &seeds("ellipse")).unwrap_or_default()),
-            Box::new(|| {
-                four_bar_seeds
-                    .par_iter()
-                    .filter_map(|p| four_bar_point(atlas, motion, *p, options).ok().flatten())
-                    .collect()
-            }),
-        ];
-        jobs.par_iter().flat_map(|job| job()).collect()
-    };
-    // The least-squares searches over the region, without the map.
-    let search_region = || -> Vec<PointConstraint> {
-        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
-            &|| best_circle_point(motion, region).ok(),
-            &|| best_line_point(motion).ok(),
-            &|| best_ellipse_point(motion, region, &[]).ok(),
-        ];
-        searches.par_iter().filter_map(|search| search()).collect()
-    };
-    let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
-    pool.extend(least_squares.iter().cloned());
-    // A least-squares fit may run away from the region (a circle point running off to
-    // a huge radius is a line point): keep body points near the region and curves of the
-    // motion's size; an ellipse with equal axes is a circle, found as one.
-    let near = |p: [f64; 2]| {
-        let (cx, cy) = (0.5 * (region[0] + region[2]), 0.5 * (region[1] + region[3]));
-        (p[0] - cx).hypot(p[1] - cy) <= diagonal
-    };
-    pool.retain(|c| {
-        let sized = match c.fixed {
-            FixedCurve::Circle { radius, .. } | FixedCurve::Arc { radius, .. } => {
-                radius <= LARGEST * scale
-            }
-            FixedCurve::Ellipse {
-                semi_axes: [a, b], ..
-            } => a <= LARGEST * scale && b < a * (1.0 - ROUND),
-            _ => true,
-        };
-        c.error.is_finite() && sized && near(c.body_point)
-    });
-    pool.sort_by(|a, b| a.error.total_cmp(&b.error));
-    let mut distinct: Vec<PointConstraint> = Vec::new();
-    for c in pool {
-        if !distinct
-            .iter()
-            .any(|d| same_constraint(d, &c, SAME_POINT * scale))
-        {
-            distinct.push(c);
-        }
-    }
+    let (distinct, least_squares) = constraints(atlas, motion, &map, region, options);
     let identified = identify_report(&map, &distinct, &least_squares, scale);
 
-    // Pairs of the best distinct constraints.
-    let paired = &distinct[..distinct.len().min(PAIRED)];
-    let pairs: Vec<(usize, usize)> = (0..paired.len())
-        .flat_map(|i| (i + 1..paired.len()).map(move |j| (i, j)))
-        .collect();
-    let mut assemblies: Vec<Assembly> = pairs
-        .par_iter()
-        .filter_map(|&(i, j)| {
-            let (a, b) = (&paired[i], &paired[j]);
-            let gap = (Point::new(a.body_point[0], a.body_point[1])
-                - Point::new(b.body_point[0], b.body_point[1]))
-            .norm();
-            (gap >= PIN_SEPARATION * scale)
-                .then(|| assemble(motion, a, b))
-                .flatten()
-        })
-        .collect();
-    // Ranked by the larger constraint error; each step of complexity doubles it, and a
-    // mechanism that cannot follow the whole task on one branch counts ten times worse.
-    let key = |a: &Assembly| {
-        let broken = if a.verification.follows() {
-            1.0
-        } else {
-            BROKEN
-        };
-        a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32) * broken
-    };
-    // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
-    // coupler base is the better conditioned mechanism.
-    let gap = |a: &Assembly| {
-        let [p, q] = &a.constraints;
-        -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
-    };
-    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)).then(gap(a).total_cmp(&gap(b))));
+    let assemblies = mechanisms(motion, &distinct, scale);
     let results = assemblies
         .into_iter()
         .take(options.results)
@@ -546,6 +438,128 @@ pub fn write_maps(
     )?;
     written.push(file);
     Ok(written)
+}
+
+/// The distinct constraints of the motion, best first: refined from the map's minima and
+/// found by the region-wide searches (the latter also returned alone).
+fn constraints(
+    atlas: &Atlas,
+    motion: &Motion,
+    map: &ErrorMap,
+    region: [f64; 4],
+    options: &MotionQueryOptions,
+) -> (Vec<PointConstraint>, Vec<PointConstraint>) {
+    let scale = motion_scale(motion);
+    let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
+    let seeds = |family: &str| minima(map, family, options.minima, MINIMA_SEPARATION * diagonal);
+
+    // Constraints refined from the map's minima, each family in parallel.
+    let circle_seeds: Vec<Point> = seeds("circle").into_iter().chain(seeds("arc")).collect();
+    let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
+    let refine_from_map = || -> Vec<PointConstraint> {
+        let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![
+            Box::new(|| {
+                circle_seeds
+                    .iter()
+                    .filter_map(|p| circle_point_from(motion, *p).ok())
+                    .collect()
+            }),
+            Box::new(|| {
+                seeds("line")
+                    .iter()
+                    .filter_map(|p| line_point_from(motion, *p).ok())
+                    .collect()
+            }),
+            Box::new(|| ellipse_points(motion, &seeds("ellipse")).unwrap_or_default()),
+            Box::new(|| {
+                four_bar_seeds
+                    .par_iter()
+                    .filter_map(|p| four_bar_point(atlas, motion, *p, options).ok().flatten())
+                    .collect()
+            }),
+        ];
+        jobs.par_iter().flat_map(|job| job()).collect()
+    };
+    // The least-squares searches over the region, without the map.
+    let search_region = || -> Vec<PointConstraint> {
+        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
+            &|| best_circle_point(motion, region).ok(),
+            &|| best_line_point(motion).ok(),
+            &|| best_ellipse_point(motion, region, &[]).ok(),
+        ];
+        searches.par_iter().filter_map(|search| search()).collect()
+    };
+    let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
+    pool.extend(least_squares.iter().cloned());
+    // A least-squares fit may run away from the region (a circle point running off to
+    // a huge radius is a line point): keep body points near the region and curves of the
+    // motion's size; an ellipse with equal axes is a circle, found as one.
+    let near = |p: [f64; 2]| {
+        let (cx, cy) = (0.5 * (region[0] + region[2]), 0.5 * (region[1] + region[3]));
+        (p[0] - cx).hypot(p[1] - cy) <= diagonal
+    };
+    pool.retain(|c| {
+        let sized = match c.fixed {
+            FixedCurve::Circle { radius, .. } | FixedCurve::Arc { radius, .. } => {
+                radius <= LARGEST * scale
+            }
+            FixedCurve::Ellipse {
+                semi_axes: [a, b], ..
+            } => a <= LARGEST * scale && b < a * (1.0 - ROUND),
+            _ => true,
+        };
+        c.error.is_finite() && sized && near(c.body_point)
+    });
+    pool.sort_by(|a, b| a.error.total_cmp(&b.error));
+    let mut distinct: Vec<PointConstraint> = Vec::new();
+    for c in pool {
+        if !distinct
+            .iter()
+            .any(|d| same_constraint(d, &c, SAME_POINT * scale))
+        {
+            distinct.push(c);
+        }
+    }
+    (distinct, least_squares)
+}
+
+/// The catalogue's mechanisms from pairs of the best constraints, ranked.
+fn mechanisms(motion: &Motion, distinct: &[PointConstraint], scale: f64) -> Vec<Assembly> {
+    // Pairs of the best distinct constraints.
+    let paired = &distinct[..distinct.len().min(PAIRED)];
+    let pairs: Vec<(usize, usize)> = (0..paired.len())
+        .flat_map(|i| (i + 1..paired.len()).map(move |j| (i, j)))
+        .collect();
+    let mut assemblies: Vec<Assembly> = pairs
+        .par_iter()
+        .filter_map(|&(i, j)| {
+            let (a, b) = (&paired[i], &paired[j]);
+            let gap = (Point::new(a.body_point[0], a.body_point[1])
+                - Point::new(b.body_point[0], b.body_point[1]))
+            .norm();
+            (gap >= PIN_SEPARATION * scale)
+                .then(|| assemble(motion, a, b))
+                .flatten()
+        })
+        .collect();
+    // Ranked by the larger constraint error; each step of complexity doubles it, and a
+    // mechanism that cannot follow the whole task on one branch counts ten times worse.
+    let key = |a: &Assembly| {
+        let broken = if a.verification.follows() {
+            1.0
+        } else {
+            BROKEN
+        };
+        a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32) * broken
+    };
+    // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
+    // coupler base is the better conditioned mechanism.
+    let gap = |a: &Assembly| {
+        let [p, q] = &a.constraints;
+        -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
+    };
+    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)).then(gap(a).total_cmp(&gap(b))));
+    assemblies
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
