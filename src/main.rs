@@ -88,7 +88,7 @@ struct QueryMotionArgs {
         long,
         value_name = "X0,Y0,X1,Y1",
         value_delimiter = ',',
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     region: Option<Vec<f64>>,
     /// Grid points per side of the error maps.
