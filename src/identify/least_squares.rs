@@ -273,7 +273,7 @@ fn circle_residuals(poses: &[Pose], x: &SVector<f64, 5>) -> (Vec<f64>, Vec<SVect
 
 /// Minimizes `Σ f_i(x)²` from `x0` (`f` gives residuals and their gradients); returns the
 /// minimizer and the sum of squares.
-fn levenberg_marquardt<const N: usize>(
+pub(crate) fn levenberg_marquardt<const N: usize>(
     x0: SVector<f64, N>,
     f: impl Fn(&SVector<f64, N>) -> (Vec<f64>, Vec<SVector<f64, N>>),
 ) -> (SVector<f64, N>, f64) {

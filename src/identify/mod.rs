@@ -15,10 +15,12 @@
 //! the body point to its fixed curve, divided by the RMS radius of the moving-frame
 //! origin's trajectory ([`constraint_error`]).
 
+pub mod coupler;
 pub mod ellipse;
 pub mod error_map;
 pub mod least_squares;
 
+pub use coupler::best_coupler_point;
 pub use ellipse::{best_ellipse_point, ellipse_points};
 pub use error_map::{error_map, BestPoint, ErrorMap};
 pub use least_squares::{best_circle_point, best_line_point, circle_point_from, line_point_from};

@@ -6,7 +6,8 @@
 //! 2. Each family's best separated minima of the map seed least-squares fits of the exact
 //!    constraint (chapter 7.5): circle or arc, line, ellipse, or a placed and refined
 //!    four-bar coupler curve. The region-wide least-squares searches of
-//!    [`crate::identify`] run too, independently of the map, and both are reported.
+//!    [`crate::identify`] (circle, line, ellipse, and the map's best coupler curve) run
+//!    too, without the map's grid, and both are reported.
 //! 3. Pairs of distinct, separated constraints become mechanisms of the
 //!    [catalogue](crate::assembly), verified by assembling them at every task pose, and are
 //!    ranked by their constraint errors (simpler mechanisms win near-ties).
@@ -27,11 +28,11 @@ use crate::descriptor::{DescriptorKind, DescriptorOptions};
 use crate::error::Result;
 use crate::family::FamilyKind;
 use crate::fit::{refine, RefineOptions};
-use crate::geom::Point;
+use crate::geom::{Equiform, Point};
 use crate::identify::{
-    best_circle_point, best_ellipse_point, best_line_point, circle_point_from, constraint_error,
-    ellipse_points, error_map, line_point_from, motion_scale, ErrorMap, FixedCurve,
-    PointConstraint,
+    best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
+    constraint_error, ellipse_points, error_map, line_point_from, motion_scale, ErrorMap,
+    FixedCurve, PointConstraint,
 };
 use crate::mechanism::Mechanism;
 use crate::motion::Motion;
@@ -169,8 +170,8 @@ pub fn default_region(scale: f64) -> [f64; 4] {
 
 /// Answers a task motion with ranked mechanisms (see the module docs).
 ///
-/// [`Error::Degenerate`] when the moving-frame origin does not move (constraint errors
-/// are divided by its RMS radius); [`Error::InvalidOption`] for a bad region or grid.
+/// [`crate::Error::Degenerate`] when the moving-frame origin does not move (constraint errors
+/// are divided by its RMS radius); [`crate::Error::InvalidOption`] for a bad region or grid.
 pub fn query_motion(
     atlas: &Atlas,
     motion: &Motion,
@@ -482,10 +483,20 @@ fn constraints(
     };
     // The least-squares searches over the region, without the map.
     let search_region = || -> Vec<PointConstraint> {
-        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 3] = [
+        // The coupler curve given to its search is the map's best four-bar, unplaced.
+        let coupler = || {
+            let entry = atlas
+                .entry(map.best.get(FamilyKind::FourBar.name())?.entry)
+                .ok()?;
+            let curve =
+                Mechanism::place(entry.family, &entry.params, &Equiform::identity()).ok()?;
+            best_coupler_point(motion, &curve, region).ok()
+        };
+        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 4] = [
             &|| best_circle_point(motion, region).ok(),
             &|| best_line_point(motion).ok(),
             &|| best_ellipse_point(motion, region, &[]).ok(),
+            &coupler,
         ];
         searches.par_iter().filter_map(|search| search()).collect()
     };
