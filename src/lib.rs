@@ -104,6 +104,9 @@
 //! - [`query::query_path`] answers a path with ranked [`mechanism::Mechanism`]s placed in the
 //!   path's coordinates, refined on the true fit ([`fit`]); [`synth`] is the chapter 6
 //!   Fourier synthesis of four-bars; [`svg`] draws the answers.
+//! - [`compare`] measures the four descriptor kinds against each other on a labelled,
+//!   seeded benchmark of perturbed constraint curves, and draws the descriptor error maps
+//!   of chapter 9.7.
 //! - [`plot`] writes PNG pictures of error maps and of curves with their spectra.
 //! - [`identify`] finds the body points of a motion that follow circles, lines and ellipses
 //!   (chapter 7.5) and maps each body point's match against the library's families (chapter
@@ -115,6 +118,7 @@ pub mod align;
 pub mod assembly;
 pub mod atlas;
 pub mod build;
+pub mod compare;
 pub mod curve;
 pub mod describe;
 pub mod descriptor;

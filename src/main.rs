@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use kinatlas::atlas::{default_library_path, Atlas};
 use kinatlas::build::{build, BuildEvent, BuildSummary};
+use kinatlas::compare::CompareOptions;
 use kinatlas::describe::{describe, Closure};
 use kinatlas::descriptor::DescriptorOptions;
 use kinatlas::input::read_path;
@@ -47,6 +48,68 @@ enum Command {
     /// Synthesize a mechanism for a task.
     #[command(subcommand)]
     Synth(SynthCommand),
+    /// Compare the four descriptor kinds by measurement (chapter 9): a seeded, labelled
+    /// benchmark of perturbed constraint curves matched against a reference set per
+    /// descriptor and harmonic count (top-1 and top-10 family accuracy, parameter error,
+    /// contrast, accuracy against noise, query time); optionally retrieval through a
+    /// library's k-d trees, and the descriptor error maps of Figs. 9.9–9.12.
+    ///
+    /// Example: kinatlas compare --cases 10 --plot accuracy.svg --maps maps --motion library/examples/table9.1-control-positions.csv
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Also measure retrieval through this library's k-d trees (at its harmonic count).
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// Benchmark cases per family and noise level.
+    #[arg(long, value_name = "N", default_value_t = CompareOptions::default().cases)]
+    cases: usize,
+    /// Seed of the benchmark and the reference set; the same seed gives the same numbers.
+    #[arg(long, value_name = "S", default_value_t = CompareOptions::default().seed)]
+    seed: u64,
+    /// Harmonic counts to measure, comma separated.
+    #[arg(long, value_name = "LIST", default_value = "3,5,8")]
+    harmonics: String,
+    /// Reference entries per family (circle and line have one).
+    #[arg(long, value_name = "N", default_value_t = CompareOptions::default().references)]
+    references: usize,
+    /// Noise levels, percent of the RMS radius, comma separated.
+    #[arg(long, value_name = "LIST", default_value = "0,0.5,1,2,5")]
+    noise: String,
+    /// Print one JSON document instead of tables.
+    #[arg(long)]
+    json: bool,
+    /// Write an SVG chart of top-1 accuracy against noise per descriptor to this file.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Write the 4 x 4 descriptor error maps (constraints by rows, descriptors by columns)
+    /// of the --motion into this folder as descriptor-maps.png.
+    #[arg(long, value_name = "DIR", requires = "motion")]
+    maps: Option<PathBuf>,
+    /// Motion of the maps: control positions of a periodic B-spline motion (chapter 9.7
+    /// uses library/examples/table9.1-control-positions.csv).
+    #[arg(long, value_name = "FILE")]
+    motion: Option<PathBuf>,
+    /// Poses the B-spline motion is sampled at.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    bspline: usize,
+    /// Body region of the maps.
+    #[arg(
+        long,
+        value_name = "X0,Y0,X1,Y1",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        default_value = "-6,-3,6,3"
+    )]
+    region: Vec<f64>,
+    /// Grid points per side of the maps.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+    /// Harmonics of the maps' descriptors (chapter 9.7: the three lowest).
+    #[arg(long, value_name = "H", default_value_t = 3)]
+    map_harmonics: usize,
 }
 
 #[derive(Subcommand)]
@@ -583,6 +646,114 @@ fn run_synth_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
     Ok(())
 }
 
+/// A comma-separated list of numbers, e.g. `3,5,8`.
+fn parse_list<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>> {
+    text.split(',')
+        .map(|t| {
+            t.trim().parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{what}: `{t}` is not a number (expected a list such as {text:?} without it)"
+                )
+            })
+        })
+        .collect()
+}
+
+fn run_compare(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
+    let harmonics: Vec<usize> = parse_list(&args.harmonics, "--harmonics")?;
+    if let Some(h) = harmonics.iter().find(|h| **h == 0) {
+        anyhow::bail!("--harmonics: every harmonic count is at least 1, got {h}");
+    }
+    let noise: Vec<f64> = parse_list::<f64>(&args.noise, "--noise")?
+        .into_iter()
+        .map(|p| p / 100.0)
+        .collect();
+    let options = CompareOptions {
+        cases: args.cases,
+        seed: args.seed,
+        harmonics,
+        references: args.references,
+        noise,
+        ..Default::default()
+    };
+    options.validate()?;
+    let region = match args.region.as_slice() {
+        &[x0, y0, x1, y1] => [x0, y0, x1, y1],
+        r => anyhow::bail!("--region takes four numbers X0,Y0,X1,Y1, got {}", r.len()),
+    };
+    let atlas = args
+        .library
+        .as_ref()
+        .map(|f| Atlas::open(f).with_context(|| format!("cannot open {}", f.display())))
+        .transpose()?;
+    let report = kinatlas::compare::compare(&options, atlas.as_ref())?;
+    if let Some(plot) = &args.plot {
+        std::fs::write(plot, report.accuracy_svg())
+            .with_context(|| format!("cannot write {}", plot.display()))?;
+    }
+    let mut maps_json = serde_json::Value::Null;
+    let mut maps_table = String::new();
+    if let (Some(dir), Some(file)) = (&args.maps, &args.motion) {
+        let poses = kinatlas::input::read_poses(file)?;
+        let motion = kinatlas::motion::BSplineMotion::periodic(&poses)
+            .with_context(|| {
+                format!(
+                    "{}: not the control positions of a B-spline motion",
+                    file.display()
+                )
+            })?
+            .sample(args.bspline)
+            .with_context(|| format!("{}: cannot sample {} poses", file.display(), args.bspline))?;
+        let maps =
+            kinatlas::compare::descriptor_maps(&motion, region, args.grid, args.map_harmonics)?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let png = dir.join("descriptor-maps.png");
+        kinatlas::compare::write_maps_png(&png, &maps, region, args.grid)
+            .with_context(|| format!("cannot write {}", png.display()))?;
+        eprintln!("kinatlas: wrote {}", png.display());
+        maps_json = serde_json::to_value(&maps)?;
+        {
+            use std::fmt::Write as _;
+            writeln!(
+                maps_table,
+                "\ndescriptor maps of {} ({} harmonics): best point and distance",
+                file.display(),
+                args.map_harmonics
+            )?;
+            for m in &maps {
+                match m.best {
+                    Some((p, d)) => writeln!(
+                        maps_table,
+                        "  {:<8} {:<18} ({:>6.2}, {:>6.2})  {:.4}",
+                        m.constraint.name(),
+                        m.descriptor.name(),
+                        p[0],
+                        p[1],
+                        d
+                    )?,
+                    None => writeln!(
+                        maps_table,
+                        "  {:<8} {:<18} -",
+                        m.constraint.name(),
+                        m.descriptor.name()
+                    )?,
+                }
+            }
+        }
+    }
+    if args.json {
+        let mut doc = serde_json::to_value(&report)?;
+        if !maps_json.is_null() {
+            doc["maps"] = maps_json;
+        }
+        serde_json::to_writer_pretty(&mut *out, &doc)?;
+        writeln!(out)?;
+    } else {
+        write!(out, "{}{maps_table}", report.to_table())?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let stdout = std::io::stdout();
@@ -594,6 +765,7 @@ fn main() -> ExitCode {
         Command::Query(QueryCommand::Path(args)) => run_query_path(args, &mut out),
         Command::Query(QueryCommand::Motion(args)) => run_query_motion(args, &mut out),
         Command::Synth(SynthCommand::Fourbar(args)) => run_synth_fourbar(args, &mut out),
+        Command::Compare(args) => run_compare(args, &mut out),
     }
     .and_then(|()| out.flush().map_err(Into::into));
     match result {
