@@ -1124,6 +1124,11 @@ pub struct DescriptorMap {
     pub values: Vec<f64>,
     /// The grid point of the smallest distance and that distance.
     pub best: Option<([f64; 2], f64)>,
+    /// The median distance over the grid.
+    pub median: Option<f64>,
+    /// The map's contrast `(median - best) / (median + best)`: near 1 when the best point
+    /// stands out from the rest of the body, near 0 when the map is flat.
+    pub contrast: Option<f64>,
 }
 
 /// Descriptor distance maps (Figs. 9.9–9.12): for every point of a `grid` x `grid` lattice
@@ -1209,11 +1214,18 @@ pub fn descriptor_maps(
                     let p = at(i);
                     ([p.x, p.y], *v)
                 });
+            let median = median(values.iter().copied().filter(|v| v.is_finite()).collect());
+            let contrast = match (best, median) {
+                (Some((_, b)), Some(m)) if m + b > 0.0 => Some((m - b) / (m + b)),
+                _ => None,
+            };
             maps.push(DescriptorMap {
                 constraint: *family,
                 descriptor: kind,
                 values,
                 best,
+                median,
+                contrast,
             });
         }
     }

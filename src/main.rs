@@ -716,7 +716,7 @@ fn run_compare(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
             use std::fmt::Write as _;
             writeln!(
                 maps_table,
-                "\ndescriptor maps of {} ({} harmonics): best point and distance",
+                "\ndescriptor maps of {} ({} harmonics): best point, its distance, the median distance\nand the contrast (median - best) / (median + best)",
                 file.display(),
                 args.map_harmonics
             )?;
@@ -724,12 +724,14 @@ fn run_compare(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
                 match m.best {
                     Some((p, d)) => writeln!(
                         maps_table,
-                        "  {:<8} {:<18} ({:>6.2}, {:>6.2})  {:.4}",
+                        "  {:<8} {:<18} ({:>6.2}, {:>6.2})  {:.4}  {:.4}  {:.3}",
                         m.constraint.name(),
                         m.descriptor.name(),
                         p[0],
                         p[1],
-                        d
+                        d,
+                        m.median.unwrap_or(f64::NAN),
+                        m.contrast.unwrap_or(f64::NAN)
                     )?,
                     None => writeln!(
                         maps_table,
