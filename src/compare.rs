@@ -1,5 +1,5 @@
-//! Comparing the four descriptor kinds by measurement (chapter 9): a labelled benchmark of
-//! perturbed constraint curves matched against a reference set, and the error maps of
+//! Comparing the four descriptor kinds by measurement (chapter 9; the signatures of eqs.
+//! 9.2–9.7): a labelled benchmark of perturbed constraint curves matched against a reference set, and the error maps of
 //! Figs. 9.9–9.12.
 //!
 //! The benchmark draws curves of every family with known parameters (from the default
@@ -598,6 +598,9 @@ pub struct LibraryKindReport {
     pub top1_by_noise: Vec<f64>,
     /// Top-1 accuracy per true family name.
     pub top1_by_family: BTreeMap<String, f64>,
+    /// Median parameter error ([`parameter_error`]) of the nearest entry of the true family
+    /// among the 10 returned, per family name (cases without one are left out).
+    pub parameter_error: BTreeMap<String, f64>,
     /// Mean time per query (descriptor and tree search), microseconds: not reproducible.
     pub query_us: f64,
 }
@@ -791,6 +794,24 @@ impl CompareReport {
                         " {:>9}",
                         r.top1_by_family
                             .get(*f)
+                            .map_or("-".into(), |v| format!("{v:.3}"))
+                    );
+                }
+                let _ = writeln!(s);
+            }
+            let _ = write!(s, "{:<18}", "parameter error");
+            for f in with_params {
+                let _ = write!(s, " {:>9.9}", f);
+            }
+            let _ = writeln!(s);
+            for r in &l.kinds {
+                let _ = write!(s, "{:<18}", r.descriptor.name());
+                for f in with_params {
+                    let _ = write!(
+                        s,
+                        " {:>9}",
+                        r.parameter_error
+                            .get(f)
                             .map_or("-".into(), |v| format!("{v:.3}"))
                     );
                 }
@@ -991,6 +1012,14 @@ pub fn measure(
     Ok(out)
 }
 
+/// How one library query went.
+struct LibraryOutcome {
+    top1: bool,
+    top10: bool,
+    param_error: Option<f64>,
+    micros: f64,
+}
+
 /// Retrieval of `cases` through the library's k-d trees at its own harmonic count: the 10
 /// nearest entries (for the position kind, of both directions, merged by distance).
 pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<LibraryReport> {
@@ -1002,9 +1031,9 @@ pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<L
     let mut kinds = Vec::new();
     for kind in DescriptorKind::ALL {
         atlas.index(kind)?;
-        let outcomes: Vec<Option<(bool, bool, f64)>> = cases
+        let outcomes: Vec<Option<LibraryOutcome>> = cases
             .par_iter()
-            .map(|case| -> Result<Option<(bool, bool, f64)>> {
+            .map(|case| -> Result<Option<LibraryOutcome>> {
                 let started = Instant::now();
                 let Some(q) = crate::build::index_vector(&case.curve, kind, &options) else {
                     return Ok(None);
@@ -1021,16 +1050,22 @@ pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<L
                     near.truncate(TOP);
                 }
                 let micros = started.elapsed().as_secs_f64() * 1e6;
-                let families = near
+                let entries = near
                     .iter()
-                    .map(|n| atlas.entry(n.entry).map(|e| e.family))
+                    .map(|n| atlas.entry(n.entry))
                     .collect::<Result<Vec<_>>>()?;
-                let top1 = families.first() == Some(&case.family);
-                let top10 = families.contains(&case.family);
-                Ok(Some((top1, top10, micros)))
+                let top1 = entries.first().is_some_and(|e| e.family == case.family);
+                let true_best = entries.iter().find(|e| e.family == case.family);
+                Ok(Some(LibraryOutcome {
+                    top1,
+                    top10: true_best.is_some(),
+                    param_error: true_best
+                        .and_then(|e| parameter_error(case.family, &e.params, &case.params)),
+                    micros,
+                }))
             })
             .collect::<Result<_>>()?;
-        let hit = |o: &Option<(bool, bool, f64)>| o.is_some_and(|o| o.0);
+        let hit = |o: &Option<LibraryOutcome>| o.as_ref().is_some_and(|o| o.top1);
         let top1_by_noise = noise
             .iter()
             .map(|&level| {
@@ -1055,13 +1090,26 @@ pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<L
                 (!of.is_empty()).then(|| (f.name().to_string(), fraction(of.into_iter())))
             })
             .collect();
-        let timed: Vec<f64> = outcomes.iter().flatten().map(|o| o.2).collect();
+        let timed: Vec<f64> = outcomes.iter().flatten().map(|o| o.micros).collect();
+        let parameter_error = FamilyKind::ALL
+            .iter()
+            .filter_map(|&f| {
+                let errors = cases
+                    .iter()
+                    .zip(&outcomes)
+                    .filter(|(c, _)| c.family == f)
+                    .filter_map(|(_, o)| o.as_ref().and_then(|o| o.param_error))
+                    .collect();
+                median(errors).map(|m| (f.name().to_string(), m))
+            })
+            .collect();
         kinds.push(LibraryKindReport {
             descriptor: kind,
             top1: fraction(outcomes.iter().map(hit)),
-            top10: fraction(outcomes.iter().map(|o| o.is_some_and(|o| o.1))),
+            top10: fraction(outcomes.iter().map(|o| o.as_ref().is_some_and(|o| o.top10))),
             top1_by_noise,
             top1_by_family,
+            parameter_error,
             query_us: if timed.is_empty() {
                 0.0
             } else {
@@ -1358,6 +1406,18 @@ mod tests {
         }
         assert!(cases.iter().any(|c| c.perturbation.reversed));
         assert!(cases.iter().any(|c| !c.perturbation.reversed));
+    }
+
+    #[test]
+    fn parameter_errors_are_in_the_documented_units() {
+        let e = |f: FamilyKind, a: &[f64], b: &[f64]| parameter_error(f, a, b).unwrap();
+        assert!((e(FamilyKind::Arc, &[1.0], &[1.0 + 1f64.to_radians()]) - 1.0).abs() < 1e-9);
+        assert!((e(FamilyKind::Ellipse, &[0.5], &[0.6]) - 0.1).abs() < 1e-12);
+        assert!((e(FamilyKind::Parabola, &[0.0, 1.0], &[0.6, 1.0]) - 0.1).abs() < 1e-12);
+        let fb = [1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
+        let doubled = [2.0, 4.0, 6.0, 0.0, 0.0, 0.0];
+        assert!((e(FamilyKind::FourBar, &doubled, &fb) - 2f64.ln()).abs() < 1e-12);
+        assert_eq!(parameter_error(FamilyKind::Circle, &[], &[]), None);
     }
 
     #[test]
