@@ -11,6 +11,19 @@ fn kinatlas(dir: &Path, args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// The tiny preset, built once per test binary.
+fn tiny_library() -> &'static Path {
+    static LIB: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, file) = LIB.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny.sqlite");
+        let preset = kinatlas::preset::Preset::named("tiny").unwrap();
+        kinatlas::build::build(&preset, &file, &|_| {}).unwrap();
+        (dir, file)
+    });
+    file
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
@@ -801,25 +814,13 @@ mod path_query {
 
 mod library_synthesis {
     use std::path::{Path, PathBuf};
-    use std::sync::OnceLock;
 
     use kinatlas::atlas::Atlas;
     use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions};
 
     use super::{kinatlas, synth_json, write};
 
-    /// The tiny preset, built once per test binary.
-    fn tiny() -> &'static Path {
-        static LIB: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-        let (_, file) = LIB.get_or_init(|| {
-            let dir = tempfile::tempdir().unwrap();
-            let file = dir.path().join("tiny.sqlite");
-            let preset = kinatlas::preset::Preset::named("tiny").unwrap();
-            kinatlas::build::build(&preset, &file, &|_| {}).unwrap();
-            (dir, file)
-        });
-        file
-    }
+    use super::tiny_library as tiny;
 
     fn closed_example() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv")
@@ -936,24 +937,12 @@ mod library_synthesis {
 
 mod motion_query {
     use std::path::{Path, PathBuf};
-    use std::sync::OnceLock;
 
     use serde_json::Value;
 
     use super::kinatlas;
 
-    /// The tiny preset, built once per test binary.
-    fn tiny() -> &'static Path {
-        static LIB: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-        let (_, file) = LIB.get_or_init(|| {
-            let dir = tempfile::tempdir().unwrap();
-            let file = dir.path().join("tiny.sqlite");
-            let preset = kinatlas::preset::Preset::named("tiny").unwrap();
-            kinatlas::build::build(&preset, &file, &|_| {}).unwrap();
-            (dir, file)
-        });
-        file
-    }
+    use super::tiny_library as tiny;
 
     fn example(name: &str) -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
