@@ -124,10 +124,11 @@ impl Assembled {
                 ..
             } => {
                 // Folded (|coupler − crank| from the pivot) on the slider line.
-                let (d, o) = (slider_direction, slider_point);
-                let offset = ((crank_pivot[0] - o[0]) * d[1] - (crank_pivot[1] - o[1]) * d[0])
-                    .abs()
-                    / d[0].hypot(d[1]);
+                let slider = FixedCurve::Line {
+                    point: *slider_point,
+                    direction: *slider_direction,
+                };
+                let offset = slider.distances(&[pt(*crank_pivot)])[0];
                 ((coupler - crank).abs() - offset).abs() <= tol * crank.max(*coupler)
             }
             _ => false,
@@ -409,10 +410,7 @@ impl Projector {
                     pt(*center) + nalgebra::Vector2::new(*radius, 0.0)
                 }
             }
-            Projector::Curve(FixedCurve::Line { point, direction }) => {
-                let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
-                pt(*point) + d * (x - pt(*point)).dot(&d)
-            }
+            Projector::Curve(FixedCurve::Line { point, direction }) => foot(*point, *direction, x),
             Projector::Curve(FixedCurve::Ellipse {
                 center,
                 semi_axes,
@@ -422,6 +420,12 @@ impl Projector {
             Projector::Polyline(points, closed) => nearest_on_polyline(points, *closed, x),
         }
     }
+}
+
+/// The foot of the perpendicular from `x` on the line through `point` along `direction`.
+fn foot(point: [f64; 2], direction: [f64; 2], x: Point) -> Point {
+    let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
+    pt(point) + d * (x - pt(point)).dot(&d)
 }
 
 fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {
@@ -475,7 +479,7 @@ fn follower_position(
         }
         FixedCurve::Line { point, direction } => {
             let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
-            let foot = pt(*point) + d * (at_p - pt(*point)).dot(&d);
+            let foot = foot(*point, *direction, at_p);
             let off2 = (at_p - foot).norm_squared();
             let h2 = coupler * coupler - off2;
             if h2 < -1e-9 * coupler * coupler {
