@@ -130,6 +130,7 @@ pub mod geom;
 pub mod identify;
 pub mod index;
 pub mod input;
+pub mod lines;
 pub mod linkage;
 pub mod mechanism;
 pub mod motion;
