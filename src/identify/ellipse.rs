@@ -271,7 +271,7 @@ fn gradients(
 /// Flusser's numerically stable form), in coordinates centred at the centroid and scaled to
 /// unit RMS radius: centre, semi-axes and the angle of the first axis. `None` when the best
 /// conic is not a real ellipse (e.g. collinear points).
-fn algebraic_ellipse(points: &[Point]) -> Option<(Point, [f64; 2], f64)> {
+pub(crate) fn algebraic_ellipse(points: &[Point]) -> Option<(Point, [f64; 2], f64)> {
     let m = points.len() as f64;
     let mean = points.iter().fold(Point::origin(), |s, q| s + q.coords) / m;
     let size = (points

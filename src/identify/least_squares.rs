@@ -343,7 +343,7 @@ fn line_fit(poses: &[Pose], gamma: f64) -> (Vector3<f64>, f64) {
 }
 
 /// A minimizer of `f` on `[a, b]` by golden-section search.
-fn golden_section(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+pub(crate) fn golden_section(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     let k = (5f64.sqrt() - 1.0) / 2.0;
     let (mut c, mut d) = (b - k * (b - a), a + k * (b - a));
     let (mut fc, mut fd) = (f(c), f(d));
