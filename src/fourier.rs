@@ -90,6 +90,25 @@ impl Spectrum {
     }
 }
 
+/// The derivative, with respect to the sample index, of the trigonometric interpolant of
+/// one period of uniform samples (spectral differentiation: each harmonic `n` times
+/// `2πjn/N`, the Nyquist term of an even `N` dropped). Exact for band-limited signals.
+pub fn periodic_derivative(samples: &[f64]) -> Vec<f64> {
+    let n = samples.len();
+    let mut spectrum = Spectrum::of_real(samples);
+    for (k, c) in spectrum.coeffs.iter_mut().enumerate() {
+        let harmonic = if 2 * k < n {
+            k as f64
+        } else if 2 * k == n {
+            0.0
+        } else {
+            k as f64 - n as f64
+        };
+        *c *= Complex64::new(0.0, std::f64::consts::TAU * harmonic / n as f64);
+    }
+    spectrum.signal().iter().map(|z| z.re).collect()
+}
+
 /// The slow oracle of eq. 3.7 for samples at parameters `t_i` of period `period`, each
 /// weighted by its interval `dt_i / T`: `alpha_n = sum_i z_i e^{-2 pi j n t_i / T} dt_i / T`.
 pub fn naive_dft(signal: &[Complex64], t: &[f64], dt: &[f64], period: f64, n: i64) -> Complex64 {
@@ -205,6 +224,22 @@ mod tests {
             + Complex64::new(6.0, -3.0) * Complex64::from_polar(1.0, theta)
             + Complex64::new(0.2, 0.4) * Complex64::from_polar(1.0, -2.0 * theta)
             + Complex64::new(0.9, -0.5) * Complex64::from_polar(1.0, 2.0 * theta)
+    }
+
+    #[test]
+    fn periodic_derivative_is_exact_for_trigonometric_samples() {
+        for n in [7usize, 8, 63] {
+            let t = |i: usize| std::f64::consts::TAU * i as f64 / n as f64;
+            let f: Vec<f64> = (0..n)
+                .map(|i| 1.0 + (2.0 * t(i)).sin() - 0.5 * t(i).cos())
+                .collect();
+            let d = periodic_derivative(&f);
+            for (i, v) in d.iter().enumerate() {
+                let exact = (2.0 * (2.0 * t(i)).cos() + 0.5 * t(i).sin()) * std::f64::consts::TAU
+                    / n as f64;
+                assert!((v - exact).abs() < 1e-12, "n {n}, i {i}: {v} vs {exact}");
+            }
+        }
     }
 
     #[test]

@@ -117,25 +117,12 @@ pub fn error_map(
             "an error map needs 2 to {MAX_GRID} grid points per side and k >= 1, got grid {grid}, k {k}"
         )));
     }
-    atlas.index(kind)?;
-    let info = atlas.info();
-    let options = DescriptorOptions {
-        samples: info.samples,
-        harmonics: info.harmonics,
-    };
+    let matcher = Matcher::new(atlas, kind, k, motion.is_closed(), None)?;
     let closed = motion.is_closed();
     let reference = [(0, 0), (grid - 1, 0), (0, grid - 1), (grid - 1, grid - 1)]
         .iter()
         .map(|&(ix, iy)| path_length(&motion.trajectory(grid_point(region, grid, ix, iy)), closed))
         .fold(0.0, f64::max);
-    let cache: SpectrumCache = Mutex::new(HashMap::new());
-    // A closed trajectory is never an open portion of a coupler curve.
-    let excluded: Vec<std::ops::Range<u32>> = info
-        .families
-        .iter()
-        .filter(|f| closed && f.name == crate::family::FamilyKind::FourBarPortion.name())
-        .map(|f| f.first_entry..f.first_entry + f.entries as u32)
-        .collect();
 
     let cells = (0..grid * grid)
         .into_par_iter()
@@ -148,55 +135,12 @@ pub fn error_map(
             let Ok(curve) = Curve::new(path, closed) else {
                 return Ok(Cell::Failed);
             };
-            let (Some(query), Ok(target)) = (
-                index_vector(&curve, kind, &options),
-                curve_spectrum(&curve, ALIGN_SAMPLES),
-            ) else {
-                return Ok(Cell::Failed);
-            };
-            let ids = atlas.candidates(kind, &query, k, PER_SIMPLE_FAMILY)?;
-            // Candidates by family; a family's several candidates are compared at whole-sample
-            // shifts first, and only its best is aligned between samples.
-            let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
-            for id in ids {
-                if excluded.iter().any(|r| r.contains(&id)) {
-                    continue;
-                }
-                if let Some(candidate) = spectrum(atlas, &cache, id, ALIGN_SAMPLES)? {
-                    by_family
-                        .entry(candidate.0)
-                        .or_default()
-                        .push((id, candidate));
-                }
-            }
-            let coarse = AlignOptions {
-                subsample: false,
-                ..AlignOptions::default()
-            };
-            let best = by_family
-                .into_iter()
-                .filter_map(|(family, candidates)| {
-                    let (id, candidate) = if candidates.len() == 1 {
-                        candidates.into_iter().next()?
-                    } else {
-                        candidates
-                            .into_iter()
-                            .filter_map(|(id, c)| {
-                                let e = align(&target, &c.1, &coarse).ok()?.error;
-                                Some((e, id, c))
-                            })
-                            .min_by(|a, b| a.0.total_cmp(&b.0))
-                            .map(|(_, id, c)| (id, c))?
-                    };
-                    let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
-                    Some((family, (found.error, id, found)))
-                })
-                .collect();
-            Ok(Cell::Matched(best))
+            matcher.best_per_family(&curve)
         })
         .collect::<Result<Vec<Cell>>>()?;
 
-    let mut errors: BTreeMap<String, Vec<f64>> = info
+    let mut errors: BTreeMap<String, Vec<f64>> = atlas
+        .info()
         .families
         .iter()
         .filter(|f| f.entries > 0)
@@ -240,6 +184,119 @@ pub fn error_map(
         degenerate,
         best,
     })
+}
+
+/// Matches curves against a library: each curve's `k` nearest entries by one descriptor
+/// kind (and every simple family's nearest), aligned exactly, best per family. Spectra of
+/// the entries are regenerated once and shared between curves.
+pub(crate) struct Matcher<'a> {
+    atlas: &'a Atlas,
+    kind: DescriptorKind,
+    options: DescriptorOptions,
+    k: usize,
+    cache: SpectrumCache,
+    /// Entry ranges never matched.
+    excluded: Vec<std::ops::Range<u32>>,
+    /// When given, the only families matched.
+    families: Option<&'static [&'static str]>,
+}
+
+impl<'a> Matcher<'a> {
+    /// A matcher of `closed` (or open) curves; `families` limits the families matched.
+    pub(crate) fn new(
+        atlas: &'a Atlas,
+        kind: DescriptorKind,
+        k: usize,
+        closed: bool,
+        families: Option<&'static [&'static str]>,
+    ) -> Result<Self> {
+        atlas.index(kind)?;
+        let info = atlas.info();
+        // A closed curve is never an open portion of a coupler curve.
+        let excluded = info
+            .families
+            .iter()
+            .filter(|f| closed && f.name == crate::family::FamilyKind::FourBarPortion.name())
+            .map(|f| f.first_entry..f.first_entry + f.entries as u32)
+            .collect();
+        Ok(Self {
+            atlas,
+            kind,
+            options: DescriptorOptions {
+                samples: info.samples,
+                harmonics: info.harmonics,
+            },
+            k,
+            cache: Mutex::new(HashMap::new()),
+            excluded,
+            families,
+        })
+    }
+
+    /// Each family's best `(error, entry, alignment)` for `curve`.
+    fn best_per_family(&self, curve: &Curve) -> Result<Cell> {
+        let (Some(query), Ok(target)) = (
+            index_vector(curve, self.kind, &self.options),
+            curve_spectrum(curve, ALIGN_SAMPLES),
+        ) else {
+            return Ok(Cell::Failed);
+        };
+        let ids = self
+            .atlas
+            .candidates(self.kind, &query, self.k, PER_SIMPLE_FAMILY)?;
+        // Candidates by family; a family's several candidates are compared at whole-sample
+        // shifts first, and only its best is aligned between samples.
+        let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
+        for id in ids {
+            if self.excluded.iter().any(|r| r.contains(&id)) {
+                continue;
+            }
+            if let Some(candidate) = spectrum(self.atlas, &self.cache, id, ALIGN_SAMPLES)? {
+                if self.families.is_none_or(|f| f.contains(&candidate.0)) {
+                    by_family
+                        .entry(candidate.0)
+                        .or_default()
+                        .push((id, candidate));
+                }
+            }
+        }
+        let coarse = AlignOptions {
+            subsample: false,
+            ..AlignOptions::default()
+        };
+        let best = by_family
+            .into_iter()
+            .filter_map(|(family, candidates)| {
+                let (id, candidate) = if candidates.len() == 1 {
+                    candidates.into_iter().next()?
+                } else {
+                    candidates
+                        .into_iter()
+                        .filter_map(|(id, c)| {
+                            let e = align(&target, &c.1, &coarse).ok()?.error;
+                            Some((e, id, c))
+                        })
+                        .min_by(|a, b| a.0.total_cmp(&b.0))
+                        .map(|(_, id, c)| (id, c))?
+                };
+                let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
+                Some((family, (found.error, id, found)))
+            })
+            .collect();
+        Ok(Cell::Matched(best))
+    }
+
+    /// Each family's best `(error, entry, alignment)` for `curve`; `None` when it cannot be
+    /// described.
+    pub(crate) fn matches(
+        &self,
+        curve: &Curve,
+    ) -> Result<Option<HashMap<&'static str, (f64, u32, Alignment)>>> {
+        Ok(match self.best_per_family(curve)? {
+            Cell::Matched(m) => Some(m),
+            Cell::Still | Cell::Failed => None,
+        })
+    }
 }
 
 /// The family name and spectrum of entry `id`, regenerated once per map; `None` if its

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 use super::{LineConstraint, TangentCurve};
-use crate::geom::{Line, Point};
+use crate::geom::Line;
 use crate::identify::least_squares::{check_scale, golden_section, levenberg_marquardt};
 use crate::motion::Motion;
 use crate::Result;
@@ -162,7 +162,7 @@ pub(crate) fn numeric_jacobian<const N: usize>(
 mod tests {
     use super::super::synthetic::{crank_and_tangent, rebased, rebased_line};
     use super::*;
-    use crate::geom::Pose;
+    use crate::geom::{Point, Pose};
 
     /// Whether two body lines are the same, either way round.
     fn same_line(a: [f64; 3], b: Line, tol: f64) -> bool {

@@ -14,6 +14,7 @@
 //! constraint; [`LineConstraint::parallel`] turns it into the circle of any parallel.
 
 pub mod least_squares;
+pub mod map;
 pub mod synthetic;
 
 use crate::geom::{Line, Point, Pose};

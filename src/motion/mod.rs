@@ -8,6 +8,7 @@ pub use bspline::BSplineMotion;
 
 use nalgebra::Vector3;
 
+use crate::fourier::periodic_derivative;
 use crate::geom::{Line, Point, Pose};
 use crate::{Error, Result};
 
@@ -81,12 +82,12 @@ impl Motion {
     /// touches its envelope, `L × L'` (eqs. 10.7–10.9).
     ///
     /// `L'` is the derivative of the sampled homogeneous line coordinates with respect to
-    /// the pose index: central differences (wrapping around for a closed motion) and
-    /// second-order one-sided differences at the ends of an open one. For a smooth motion
-    /// sampled evenly in a parameter this is second-order accurate in the step, and exact
-    /// when the line's angle changes uniformly and its coordinates are trigonometric in it;
-    /// the envelope point is independent of the parametrization otherwise. For a
-    /// [`BSplineMotion`] prefer [`BSplineMotion::envelope`], which is analytic.
+    /// the pose index. A closed motion is differentiated spectrally
+    /// ([`periodic_derivative`]: exact for trigonometric motions and spectrally accurate for
+    /// smooth ones, which envelopes need, as they divide by the turning rate); an open one
+    /// by central differences with second-order one-sided differences at its ends. The
+    /// envelope point is independent of the parametrization. For a [`BSplineMotion`] prefer
+    /// [`BSplineMotion::envelope`], which is analytic.
     ///
     /// `None` at poses where the line does not turn: there the contact point is at infinity
     /// (the angular rate changes sign there, as at an extreme of `theta`).
@@ -97,21 +98,34 @@ impl Motion {
             .map(Line::homogeneous)
             .collect();
         let n = coords.len();
-        (0..n)
-            .map(|i| {
-                let d = if self.closed {
-                    (coords[(i + 1) % n] - coords[(i + n - 1) % n]) * 0.5
-                } else if n == 2 {
-                    coords[1] - coords[0]
-                } else if i == 0 {
-                    (coords[0] * -3.0 + coords[1] * 4.0 - coords[2]) * 0.5
-                } else if i == n - 1 {
-                    (coords[n - 1] * 3.0 - coords[n - 2] * 4.0 + coords[n - 3]) * 0.5
-                } else {
-                    (coords[i + 1] - coords[i - 1]) * 0.5
-                };
-                envelope::contact_point(coords[i], d)
-            })
+        let rates: Vec<Vector3<f64>> = if self.closed && n >= 4 {
+            let d: Vec<Vec<f64>> = (0..3)
+                .map(|k| periodic_derivative(&coords.iter().map(|c| c[k]).collect::<Vec<_>>()))
+                .collect();
+            (0..n)
+                .map(|i| Vector3::new(d[0][i], d[1][i], d[2][i]))
+                .collect()
+        } else {
+            (0..n)
+                .map(|i| {
+                    if self.closed {
+                        (coords[(i + 1) % n] - coords[(i + n - 1) % n]) * 0.5
+                    } else if n == 2 {
+                        coords[1] - coords[0]
+                    } else if i == 0 {
+                        (coords[0] * -3.0 + coords[1] * 4.0 - coords[2]) * 0.5
+                    } else if i == n - 1 {
+                        (coords[n - 1] * 3.0 - coords[n - 2] * 4.0 + coords[n - 3]) * 0.5
+                    } else {
+                        (coords[i + 1] - coords[i - 1]) * 0.5
+                    }
+                })
+                .collect()
+        };
+        coords
+            .iter()
+            .zip(&rates)
+            .map(|(l, d)| envelope::contact_point(*l, *d))
             .collect()
     }
 }
@@ -209,8 +223,8 @@ mod tests {
             .iter()
             .map(|p| ((p - c).norm() - rho).abs())
             .fold(0.0, f64::max);
-        // Central differences: error O(h^2) with h = 2π/400.
-        assert!(worst < 2e-3 * rho, "worst radial error {worst}");
+        // Spectral differentiation of a smooth periodic motion.
+        assert!(worst < 1e-9 * rho, "worst radial error {worst}");
         // Each envelope point lies on its line.
         for (p, l) in envelope.iter().zip(motion.line_trajectory(line)) {
             assert_relative_eq!(l.distance_to(*p), 0.0, epsilon = 1e-9);
