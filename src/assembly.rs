@@ -17,11 +17,17 @@
 //! | line | line | `elliptical-trammel` |
 //! | ellipse | circle, arc or line | `geared-2r` (`P` driven by a geared 2R dyad) |
 //! | four-bar coupler curve | circle, arc or line | `six-bar` (`P` pinned to the coupler point) |
+//!
+//! A line constraint (chapter 10) pairs with a crank: the body carries the crank pin `P`
+//! and a line that slides through a block pivoted at a fixed point `B0` (a `point` line
+//! constraint) — the `inverted-slider-crank` (slotted link). For each crank angle the body
+//! angle follows in closed form, on one of two branches ([`verify_inverted`]).
 
 use serde::Serialize;
 
 use crate::geom::{Point, Pose};
 use crate::identify::{ellipse, motion_scale, FixedCurve, PointConstraint};
+use crate::lines::{LineConstraint, TangentCurve};
 use crate::linkage::{FourBar, Grashof};
 use crate::mechanism::Mechanism;
 use crate::motion::Motion;
@@ -85,6 +91,23 @@ pub enum Assembled {
         /// The moving-frame origin in the coupler frame.
         coupler_point: [f64; 2],
     },
+    /// `P` on a crank; the body line slides through a block pivoted at `swivel`.
+    InvertedSliderCrank {
+        /// Crank pivot.
+        crank_pivot: [f64; 2],
+        /// Crank length.
+        crank: f64,
+        /// The block's fixed pivot.
+        swivel: [f64; 2],
+        /// The body line `[cos β, sin β, l]` that slides through the block.
+        body_line: [f64; 3],
+        /// Signed distance from the crank pin to the body line (0: the line passes through
+        /// the pin).
+        pin_offset: f64,
+        /// The moving-frame origin in the coupler frame (origin at `P`, x-axis along the
+        /// body line's direction).
+        coupler_point: [f64; 2],
+    },
     /// `P` pinned to the coupler point of `four_bar`, `Q` on `guide`.
     SixBar {
         /// The four-bar whose coupler point carries `P`.
@@ -107,6 +130,7 @@ impl Assembled {
             Assembled::EllipticalTrammel { .. } => "elliptical-trammel",
             Assembled::Geared2R { .. } => "geared-2r",
             Assembled::SixBar { .. } => "six-bar",
+            Assembled::InvertedSliderCrank { .. } => "inverted-slider-crank",
         }
     }
 
@@ -140,7 +164,8 @@ impl Assembled {
         match self {
             Assembled::FourBar { .. }
             | Assembled::SliderCrank { .. }
-            | Assembled::EllipticalTrammel { .. } => 0,
+            | Assembled::EllipticalTrammel { .. }
+            | Assembled::InvertedSliderCrank { .. } => 0,
             Assembled::Geared2R { .. } => 1,
             Assembled::SixBar { .. } => 2,
         }
@@ -174,6 +199,35 @@ impl Verification {
     }
 }
 
+/// A point or a line constraint (DESIGN: point constraints carry `body_point`, line
+/// constraints `body_line`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Constraint {
+    /// A body point on a fixed curve.
+    Point(PointConstraint),
+    /// A body line tangent to a fixed curve or through a fixed point.
+    Line(LineConstraint),
+}
+
+impl Constraint {
+    /// The DESIGN family name.
+    pub fn family(&self) -> &'static str {
+        match self {
+            Constraint::Point(c) => c.family,
+            Constraint::Line(c) => c.family,
+        }
+    }
+
+    /// The DESIGN error.
+    pub fn error(&self) -> f64 {
+        match self {
+            Constraint::Point(c) => c.error,
+            Constraint::Line(c) => c.error,
+        }
+    }
+}
+
 /// A mechanism made of two constraints, verified on the task.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Assembly {
@@ -182,8 +236,8 @@ pub struct Assembly {
     pub type_name: &'static str,
     /// The larger of the two constraint errors.
     pub error: f64,
-    /// The driver `P`'s constraint, then `Q`'s.
-    pub constraints: [PointConstraint; 2],
+    /// The driver `P`'s constraint, then the follower's.
+    pub constraints: [Constraint; 2],
     /// The mechanism's dimensions.
     pub mechanism: Assembled,
     /// Its re-assembly through the task.
@@ -326,7 +380,7 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         type_name: mechanism.type_name(),
         error: p.error.max(q.error),
         verification,
-        constraints: [p.clone(), q.clone()],
+        constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
         mechanism,
     })
 }
@@ -369,6 +423,106 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
             - std::f64::consts::PI;
         out.position_deviation = out.position_deviation.max(dev);
         out.orientation_deviation = out.orientation_deviation.max(turn.abs());
+    }
+    out
+}
+
+/// The `inverted-slider-crank` of a crank constraint `p` (circle or arc) and a line through
+/// a fixed point `l`, verified on `motion`; `None` for other pairs, or when the pivot lies
+/// on the crank circle (the pin would pass through the block).
+pub fn assemble_inverted(
+    motion: &Motion,
+    p: &PointConstraint,
+    l: &LineConstraint,
+) -> Option<Assembly> {
+    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) =
+        p.fixed
+    else {
+        return None;
+    };
+    let TangentCurve::Point { point: swivel } = l.fixed else {
+        return None;
+    };
+    if ((pt(swivel) - pt(center)).norm() - radius).abs() <= PIN_ON_CIRCLE * radius {
+        return None;
+    }
+    let line = l.line();
+    let pin = pt(p.body_point);
+    let pin_offset = pin.x * line.beta.cos() + pin.y * line.beta.sin() - line.l;
+    // Coupler frame: origin at the pin, x along the line's direction (normal turned +90°).
+    let e = line.direction();
+    let coupler_point = [-pin.coords.dot(&e), pin.x * e.y - pin.y * e.x];
+    let mechanism = Assembled::InvertedSliderCrank {
+        crank_pivot: center,
+        crank: radius,
+        swivel,
+        body_line: l.body_line,
+        pin_offset,
+        coupler_point,
+    };
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: p.error.max(l.error),
+        verification: verify_inverted(motion, p, l),
+        constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
+        mechanism,
+    })
+}
+
+/// Pivots closer to the crank circle than this fraction of the crank do not make an
+/// inverted slider-crank.
+const PIN_ON_CIRCLE: f64 = 1e-6;
+
+/// Assembles the inverted slider-crank of crank constraint `p` and line constraint `l` at
+/// every pose of `motion`: the crank pin at its circle's point nearest the task, then the
+/// body angle `θ` that makes the body line pass through the pivot `B0`,
+/// `n(β + θ)·(B0 − P) = l − n(β)·p` (the line's offset with the pin's part taken out), on
+/// the branch nearest the task. The branch is the sign of the sine of `β + θ − arg(B0 − P)`;
+/// it changes only away from the fold where the line is perpendicular to `P B0`.
+pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint) -> Verification {
+    let scale = motion_scale(motion);
+    let driver = Projector::new(&p.fixed);
+    let (pin, line) = (pt(p.body_point), l.line());
+    let swivel = l.fixed.center();
+    let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
+    let mut out = Verification {
+        position_deviation: 0.0,
+        orientation_deviation: 0.0,
+        unassembled: 0,
+        branch_changes: 0,
+        change_point: false,
+    };
+    let mut previous_branch: Option<f64> = None;
+    for pose in motion.poses() {
+        let at_p = driver.nearest(pose.apply(pin));
+        let w = swivel - at_p;
+        let (dist, arg) = (w.norm(), w.y.atan2(w.x));
+        if dist == 0.0 || k.abs() > dist * (1.0 + 1e-12) {
+            out.unassembled += 1;
+            previous_branch = None;
+            continue;
+        }
+        let spread = (k / dist).clamp(-1.0, 1.0).acos();
+        let (theta, branch) = [1.0, -1.0]
+            .iter()
+            .map(|&s| {
+                let theta = arg + s * spread - line.beta;
+                let turn = crate::motion::angle_difference(theta, pose.theta);
+                (pose.theta + turn, s * spread.sin())
+            })
+            .min_by(|a, b| (a.0 - pose.theta).abs().total_cmp(&(b.0 - pose.theta).abs()))
+            .unwrap_or((pose.theta, 0.0));
+        if previous_branch
+            .is_some_and(|b| b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
+        {
+            out.branch_changes += 1;
+        }
+        previous_branch = Some(branch);
+        let turned = Pose::new(0.0, 0.0, theta).apply(pin);
+        let origin = Point::new(at_p.x - turned.x, at_p.y - turned.y);
+        let dev = (origin - Point::new(pose.x, pose.y)).norm() / scale;
+        out.position_deviation = out.position_deviation.max(dev);
+        out.orientation_deviation = out.orientation_deviation.max((theta - pose.theta).abs());
     }
     out
 }
@@ -504,6 +658,7 @@ fn follower_position(
 mod tests {
     use super::*;
     use crate::identify::testing::{crank_rocker, slider_crank};
+    use crate::geom::Line;
     use crate::identify::{circle_or_arc, constraint_error};
 
     fn line(
@@ -607,5 +762,51 @@ mod tests {
             "{found:?}"
         );
         assert!(v.change_point && !v.follows(), "{v:?}");
+    }
+
+    #[test]
+    fn inverted_slider_crank_reassembles_on_both_kinds_of_guide() {
+        use crate::lines::synthetic::crank_and_tangent;
+        // Pivot inside the crank circle (the guide turns round) and outside (it rocks).
+        for (pivot, line) in [([0.3, 0.2], Line::new(0.4, 0.1)), ([2.5, -0.5], Line::new(2.0, 0.5))] {
+            let fixed = TangentCurve::Point { point: pivot };
+            let motion =
+                crank_and_tangent(Point::origin(), 1.0, Point::new(0.0, 0.0), line, &fixed, 1.0, 72)
+                    .unwrap();
+            let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 1.0);
+            let guide = LineConstraint::new(&motion, line, fixed);
+            let found = assemble_inverted(&motion, &crank, &guide).unwrap();
+            assert_eq!(found.type_name, "inverted-slider-crank");
+            let v = found.verification;
+            assert!(v.follows() && v.position_deviation < 1e-9, "{found:?}");
+            assert!(found.error < 1e-9);
+            let Assembled::InvertedSliderCrank { pin_offset, .. } = found.mechanism else {
+                unreachable!()
+            };
+            assert!((pin_offset + line.l).abs() < 1e-12);
+            // A pivot moved off the true one no longer follows.
+            let wrong = LineConstraint::new(
+                &motion,
+                line,
+                TangentCurve::Point {
+                    point: [pivot[0] + 0.2, pivot[1]],
+                },
+            );
+            let v = verify_inverted(&motion, &crank, &wrong);
+            assert!(v.position_deviation > 1e-2 || v.unassembled > 0, "{v:?}");
+        }
+        // Not a crank with a point line: no inverted slider-crank.
+        let motion = crate::identify::testing::crank_rocker().1;
+        let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 2.4);
+        let ellipse = LineConstraint::new(
+            &motion,
+            Line::new(0.0, 0.0),
+            TangentCurve::Ellipse {
+                center: [0.0, 0.0],
+                semi_axes: [2.0, 1.0],
+                angle: 0.0,
+            },
+        );
+        assert!(assemble_inverted(&motion, &crank, &ellipse).is_none());
     }
 }

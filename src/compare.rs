@@ -1291,6 +1291,7 @@ pub fn write_maps_png(
     let panels: Vec<crate::plot::Heatmap> = maps
         .iter()
         .map(|m| crate::plot::Heatmap {
+            axes: None,
             title: format!("{} — {}", m.constraint.name(), m.descriptor.name()),
             region,
             grid,

@@ -123,7 +123,12 @@ enum QueryCommand {
     /// every constraint family, the best points refined by least squares, pairs of them
     /// assembled into 1-dof mechanisms and verified through the motion.
     ///
+    /// With --lines, also the body lines that stay tangent to a circle or an ellipse or
+    /// pass through a fixed point (chapter 10), and cranks paired with those lines.
+    ///
     /// Example: kinatlas query motion library/examples/table8.2-control-positions.csv --bspline 100
+    ///
+    /// Example: kinatlas query motion library/examples/ch10.6-tangent-lines-motion.csv --lines
     Motion(QueryMotionArgs),
 }
 
@@ -167,9 +172,13 @@ struct QueryMotionArgs {
     #[arg(long)]
     json: bool,
     /// Write the error maps (one PNG per family) and a picture of the best points'
-    /// trajectories and spectra into this folder.
+    /// trajectories and spectra into this folder (with --lines, the line maps too).
     #[arg(long, value_name = "DIR")]
     maps: Option<PathBuf>,
+    /// Also identify line constraints: body lines tangent to circles or ellipses, or
+    /// through fixed points, by error map, explicit and implicit least squares.
+    #[arg(long)]
+    lines: bool,
 }
 
 #[derive(Args)]
@@ -526,6 +535,7 @@ fn run_query_motion(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> 
         grid: args.grid,
         descriptor: args.descriptor.parse()?,
         results: args.k,
+        lines: args.lines,
         ..Default::default()
     };
     let report = kinatlas::query::query_motion(&atlas, &motion, &options)

@@ -95,6 +95,9 @@ pub struct Heatmap<'a> {
     pub values: &'a [f64],
     /// Points to mark (best points and the like).
     pub markers: Vec<Marker>,
+    /// Axis titles `[x, y]` of a map over other coordinates than the body's, drawn square;
+    /// `None` for body coordinates `x`, `y` at equal scale.
+    pub axes: Option<[&'a str; 2]>,
 }
 
 /// A marked point of a heat map: a white disc with a black rim and centre dot, its label
@@ -511,9 +514,19 @@ fn legend_entries(values: &[f64]) -> Vec<(RGBColor, &'static str)> {
 /// wide map's plot are left out.
 fn panel_height(map: &Heatmap, cells: &Cells, basis: (u32, u32)) -> u32 {
     let rows = legend_entries(map.values).len() as i32;
-    let l = panel_layout(basis.0, basis.1, &cells.extent, rows as usize);
+    let l = panel_layout(basis.0, basis.1, &layout_extent(map, cells), rows as usize);
     let need = (l.plot.y1 + X_LABELS + PAD).max(l.bar.y1 + 8 + LEGEND_ROW * rows + PAD);
     (need.max(1) as u32).min(basis.1)
+}
+
+/// The extent a panel is laid out for: the map's own at equal scale, a square for
+/// labelled axes.
+fn layout_extent(map: &Heatmap, cells: &Cells) -> [f64; 4] {
+    if map.axes.is_some() {
+        [0.0, 0.0, 1.0, 1.0]
+    } else {
+        cells.extent
+    }
 }
 
 /// Draws one heat map panel (title, cells, axes, markers, colour bar) on `area`, laid out
@@ -521,7 +534,7 @@ fn panel_height(map: &Heatmap, cells: &Cells, basis: (u32, u32)) -> u32 {
 fn draw_panel(area: &Area, map: &Heatmap, cells: &Cells, basis: (u32, u32)) -> Result<()> {
     let w = area.dim_in_pixel().0;
     let legend = legend_entries(map.values);
-    let layout = panel_layout(basis.0, basis.1, &cells.extent, legend.len());
+    let layout = panel_layout(basis.0, basis.1, &layout_extent(map, cells), legend.len());
     let plot = layout.plot;
     let title = (FONT, 17)
         .into_font()
@@ -561,8 +574,8 @@ fn draw_panel(area: &Area, map: &Heatmap, cells: &Cells, basis: (u32, u32)) -> R
         .y_labels(6)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
-        .x_desc("x")
-        .y_desc("y")
+        .x_desc(map.axes.map_or("x", |a| a[0]))
+        .y_desc(map.axes.map_or("y", |a| a[1]))
         .draw()
         .map_err(plot_err)?;
 
@@ -857,7 +870,7 @@ mod tests {
         let layout = panel_layout(
             size.0,
             size.1,
-            &cells.extent,
+            &layout_extent(map, &cells),
             legend_entries(map.values).len(),
         );
         let (cx, cy) = cells.centre(&map.region, ix, iy);
@@ -880,6 +893,7 @@ mod tests {
 
     fn sample_map(values: &[f64]) -> Heatmap<'_> {
         Heatmap {
+            axes: None,
             title: "circle — position".into(),
             region: [-1.0, 0.0, 2.0, 3.0],
             grid: 4,
@@ -956,6 +970,7 @@ mod tests {
         let file = dir.path().join("nan.png");
         let values = [f64::NAN; 4];
         let map = Heatmap {
+            axes: None,
             title: String::new(),
             region: [0.0, 0.0, 1.0, 1.0],
             grid: 2,
@@ -986,6 +1001,7 @@ mod tests {
         ];
         for (i, (values, grid, region)) in cases.into_iter().enumerate() {
             let map = Heatmap {
+                axes: None,
                 title: format!("case {i}"),
                 region,
                 grid,
@@ -1000,6 +1016,7 @@ mod tests {
             assert_eq!(decode(&file).0, HEATMAP_SIZE.0);
         }
         let single = Heatmap {
+            axes: None,
             title: "one".into(),
             region: [0.0, 0.0, 0.0, 0.0],
             grid: 1,
@@ -1152,6 +1169,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let values: Vec<f64> = (0..25).map(|i| 1e-4 * (1.0 + i as f64)).collect();
         let map = Heatmap {
+            axes: None,
             title: "wide".into(),
             region: [0.0, 0.0, 4.0, 1.0],
             grid: 5,
@@ -1203,6 +1221,7 @@ mod tests {
         assert_eq!(decode(&file).1, 700);
         let values = [1.0; 4];
         let tiny = Heatmap {
+            axes: None,
             title: "tiny".into(),
             region: [0.0, 0.0, 5e-324, 5e-324],
             grid: 2,
@@ -1213,6 +1232,7 @@ mod tests {
         let drawn = heatmap_png(&file, &tiny);
         assert!(drawn.is_ok() || matches!(drawn, Err(Error::InvalidOption(_))));
         let huge = Heatmap {
+            axes: None,
             region: [-f64::MAX, 0.0, f64::MAX, 1.0],
             ..tiny
         };

@@ -15,7 +15,7 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use common::{median, Rng};
-use kinatlas::assembly::Assembled;
+use kinatlas::assembly::{Assembled, Constraint};
 use kinatlas::atlas::Atlas;
 use kinatlas::descriptor::DescriptorKind;
 use kinatlas::geom::{Point, Pose};
@@ -383,6 +383,7 @@ fn main() -> anyhow::Result<()> {
             });
             let kind = top.map_or("none", |a| a.type_name);
             for c in top.iter().flat_map(|a| a.constraints.iter()) {
+                let Constraint::Point(c) = c else { continue };
                 if let Some(e) = recomputed_error(&motion, c.body_point, &c.fixed) {
                     disagreement = disagreement.max((e - c.error).abs() / c.error.max(1e-12));
                     checked += 1;
@@ -394,7 +395,8 @@ fn main() -> anyhow::Result<()> {
                 let pair = top.map_or(String::new(), |a| {
                     format!(
                         " ({} + {})",
-                        a.constraints[0].family, a.constraints[1].family
+                        a.constraints[0].family(),
+                        a.constraints[1].family()
                     )
                 });
                 // Where the generating type ranks, if at all.

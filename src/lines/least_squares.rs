@@ -46,6 +46,21 @@ pub fn best_point_line(motion: &Motion) -> Result<LineConstraint> {
     ))
 }
 
+/// The line through a fixed point nearest the normal angle `beta`: [`best_point_line`]'s
+/// search confined to `beta ± half_width`.
+pub fn point_line_near(motion: &Motion, beta: f64, half_width: f64) -> Result<LineConstraint> {
+    check_scale(motion)?;
+    let beta = golden_section(|b| point_fit(motion, b).1, beta - half_width, beta + half_width);
+    let (x, _) = point_fit(motion, beta);
+    Ok(LineConstraint::new(
+        motion,
+        Line::new(beta, x.z),
+        TangentCurve::Point {
+            point: [x.x, x.y],
+        },
+    ))
+}
+
 /// For the body-line normal angle `beta`: the least-squares `(px, py, l)` of a line through
 /// a fixed point, and its sum of squared distances. Minimum-norm when the motion does not
 /// determine the point (a pure translation).

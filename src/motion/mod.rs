@@ -131,7 +131,7 @@ impl Motion {
 }
 
 /// `a - b` wrapped to `(-pi, pi]`.
-pub(crate) fn angle_difference(a: f64, b: f64) -> f64 {
+pub fn angle_difference(a: f64, b: f64) -> f64 {
     let d = a - b;
     d.sin().atan2(d.cos())
 }

@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use super::path::{normalize, LibrarySummary};
 use crate::align::{align, curve_spectrum, AlignOptions};
-use crate::assembly::{assemble, Assembly};
+use crate::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
 use crate::atlas::Atlas;
 use crate::build::index_vector;
 use crate::curve::Curve;
@@ -34,6 +34,8 @@ use crate::identify::{
     constraint_error, ellipse_points, error_map, line_point_from, motion_scale, ErrorMap,
     FixedCurve, PointConstraint,
 };
+use crate::lines::identify::{identify_lines, LineOptions, LineReport};
+use crate::lines::LineConstraint;
 use crate::mechanism::Mechanism;
 use crate::motion::Motion;
 
@@ -53,6 +55,8 @@ pub struct MotionQueryOptions {
     pub candidates: usize,
     /// Map minima refined per family. Default 3.
     pub minima: usize,
+    /// Also identify line constraints (chapter 10) and pair them with cranks. Default off.
+    pub lines: bool,
 }
 
 impl Default for MotionQueryOptions {
@@ -64,6 +68,7 @@ impl Default for MotionQueryOptions {
             results: 10,
             candidates: 2,
             minima: 3,
+            lines: false,
         }
     }
 }
@@ -136,6 +141,9 @@ pub struct MotionReport {
     pub identified: Vec<Identified>,
     /// Ranked mechanisms.
     pub results: Vec<MotionResult>,
+    /// Line constraints, with `--lines`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lines: Option<LineReport>,
     /// The error map.
     #[serde(skip)]
     pub map: ErrorMap,
@@ -191,8 +199,23 @@ pub fn query_motion(
     )?;
     let (distinct, least_squares) = constraints(atlas, motion, &map, region, options);
     let identified = identify_report(&map, &distinct, &least_squares, scale);
+    let lines = if options.lines {
+        let line_options = LineOptions {
+            grid: options.grid,
+            descriptor: options.descriptor,
+            minima: options.minima,
+            ..LineOptions::default()
+        };
+        Some(identify_lines(atlas, motion, &line_options)?)
+    } else {
+        None
+    };
+    let line_constraints: Vec<LineConstraint> = lines
+        .iter()
+        .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
+        .collect();
 
-    let assemblies = mechanisms(motion, &distinct, scale);
+    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale);
     let results = assemblies
         .into_iter()
         .take(options.results)
@@ -220,6 +243,7 @@ pub fn query_motion(
         elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
         identified,
         results,
+        lines,
         map,
     })
 }
@@ -300,17 +324,73 @@ impl MotionReport {
                 }
             );
             for c in &a.constraints {
+                let (body, fixed) = match c {
+                    Constraint::Point(c) => (point(c.body_point), describe_fixed(&c.fixed)),
+                    Constraint::Line(c) => (line(c.body_line), describe_tangent(&c.fixed)),
+                };
                 let _ = writeln!(
                     s,
                     "      {:<8} body {:>22}  {}  error {:.2e}",
+                    c.family(),
+                    body,
+                    fixed,
+                    c.error()
+                );
+            }
+        }
+        if let Some(lines) = &self.lines {
+            let _ = writeln!(
+                s,
+                "\nline constraints (body line [cos b, sin b, l]; error: RMS gap to the curve / motion size)"
+            );
+            if lines.constraints.is_empty() {
+                let _ = writeln!(s, "  none");
+            }
+            for r in lines.constraints.iter().take(LINES_SHOWN) {
+                let c = &r.constraint;
+                let _ = writeln!(
+                    s,
+                    "{:>2}. {:<8} body {:>28}  {}  error {:.2e}  ({})",
+                    r.rank,
                     c.family,
-                    point(c.body_point),
-                    describe_fixed(&c.fixed),
-                    c.error
+                    line(c.body_line),
+                    describe_tangent(&c.fixed),
+                    c.error,
+                    r.methods.join(", ")
                 );
             }
         }
         s
+    }
+}
+
+/// Line constraints listed in the table.
+const LINES_SHOWN: usize = 10;
+
+fn line(l: [f64; 3]) -> String {
+    format!("[{:.4}, {:.4}, {:.4}]", l[0], l[1], l[2])
+}
+
+/// A line constraint's fixed curve in words.
+fn describe_tangent(fixed: &crate::lines::TangentCurve) -> String {
+    use crate::lines::TangentCurve;
+    let p = |a: &[f64; 2]| format!("({:.4}, {:.4})", a[0], a[1]);
+    match fixed {
+        TangentCurve::Point { point } => format!("through {}", p(point)),
+        TangentCurve::Circle { center, radius } => {
+            format!("tangent to circle centre {} radius {:.4}", p(center), radius)
+        }
+        TangentCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        } => format!(
+            "tangent to ellipse centre {} semi-axes {:.4}, {:.4} at {:.4} rad",
+            p(center),
+            semi_axes[0],
+            semi_axes[1],
+            angle
+        ),
     }
 }
 
@@ -391,6 +471,7 @@ pub fn write_maps(
         heatmap_png(
             &file,
             &Heatmap {
+                axes: None,
                 title: format!("{family} - {} (alignment error)", report.descriptor),
                 region: map.region,
                 grid: map.grid,
@@ -438,6 +519,76 @@ pub fn write_maps(
         &spectra,
     )?;
     written.push(file);
+    if let Some(lines) = &report.lines {
+        written.extend(write_line_maps(lines, &report.descriptor, dir)?);
+    }
+    Ok(written)
+}
+
+/// One picture per line family (`line-{family}-{descriptor}.png`) over body-line angles
+/// and offsets, the map's best line and the ranked constraints of the family marked.
+fn write_line_maps(
+    lines: &LineReport,
+    descriptor: &str,
+    dir: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>> {
+    use crate::plot::{heatmap_png, Heatmap, Marker};
+    let map = &lines.map;
+    // (β in degrees within [0°, 180°), l) of a body line.
+    let at = |l: crate::geom::Line| {
+        let beta = l.beta.rem_euclid(std::f64::consts::TAU);
+        if beta >= std::f64::consts::PI {
+            [(beta - std::f64::consts::PI).to_degrees(), -l.l]
+        } else {
+            [beta.to_degrees(), l.l]
+        }
+    };
+    let mut written = Vec::new();
+    for (&family, errors) in &map.errors {
+        let mut markers: Vec<Marker> = map
+            .best
+            .get(family)
+            .map(|b| Marker {
+                at: at(b.line),
+                label: "map best".into(),
+            })
+            .into_iter()
+            .collect();
+        markers.extend(
+            lines
+                .constraints
+                .iter()
+                .filter(|r| r.constraint.family == family)
+                .take(3)
+                .map(|r| Marker {
+                    at: at(r.constraint.line()),
+                    label: format!("#{} {:.1e}", r.rank, r.constraint.error),
+                }),
+        );
+        let values: Vec<f64> = errors
+            .iter()
+            .zip(&map.degenerate)
+            .map(|(e, point)| if *point && family != "point" { f64::NAN } else { *e })
+            .collect();
+        let what = if family == "point" {
+            "RMS distance to the best fixed point / motion size".to_string()
+        } else {
+            format!("envelope alignment error, {descriptor}")
+        };
+        let file = dir.join(format!("line-{family}-{descriptor}.png"));
+        heatmap_png(
+            &file,
+            &Heatmap {
+                title: format!("line {family} ({what})"),
+                region: map.region_degrees(),
+                grid: map.grid,
+                values: &values,
+                markers,
+                axes: Some(["body line normal angle (degrees)", "offset l"]),
+            },
+        )?;
+        written.push(file);
+    }
     Ok(written)
 }
 
@@ -535,7 +686,12 @@ fn constraints(
 }
 
 /// The catalogue's mechanisms from pairs of the best constraints, ranked.
-fn mechanisms(motion: &Motion, distinct: &[PointConstraint], scale: f64) -> Vec<Assembly> {
+fn mechanisms(
+    motion: &Motion,
+    distinct: &[PointConstraint],
+    lines: &[LineConstraint],
+    scale: f64,
+) -> Vec<Assembly> {
     // Pairs of the best distinct constraints.
     let paired = &distinct[..distinct.len().min(PAIRED)];
     let pairs: Vec<(usize, usize)> = (0..paired.len())
@@ -553,6 +709,14 @@ fn mechanisms(motion: &Motion, distinct: &[PointConstraint], scale: f64) -> Vec<
                 .flatten()
         })
         .collect();
+    // Cranks with lines through fixed points: inverted slider-cranks.
+    let lines = &lines[..lines.len().min(PAIRED)];
+    assemblies.extend(
+        paired
+            .iter()
+            .flat_map(|p| lines.iter().filter_map(move |l| assemble_inverted(motion, p, l)))
+            .collect::<Vec<_>>(),
+    );
     // Ranked by the larger constraint error; each step of complexity doubles it, and a
     // mechanism that cannot follow the whole task on one branch counts ten times worse.
     let key = |a: &Assembly| {
@@ -565,9 +729,17 @@ fn mechanisms(motion: &Motion, distinct: &[PointConstraint], scale: f64) -> Vec<
     };
     // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
     // coupler base is the better conditioned mechanism.
-    let gap = |a: &Assembly| {
-        let [p, q] = &a.constraints;
-        -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
+    let gap = |a: &Assembly| match (&a.constraints, &a.mechanism) {
+        ([Constraint::Point(p), Constraint::Point(q)], _) => {
+            -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
+        }
+        (
+            _,
+            Assembled::InvertedSliderCrank {
+                crank_pivot, swivel, ..
+            },
+        ) => -(crank_pivot[0] - swivel[0]).hypot(crank_pivot[1] - swivel[1]),
+        _ => 0.0,
     };
     assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)).then(gap(a).total_cmp(&gap(b))));
     assemblies
