@@ -57,6 +57,8 @@ const POLISHED: usize = 4;
 /// Smallest placed ellipse (semi-minor axis, times the motion size) [`explicit_constraint`]
 /// accepts.
 const MIN_SIZE: f64 = 1e-6;
+/// Most restarts of the polish.
+const RESTARTS: usize = 200;
 
 /// The six parameters `(β, l, ξ, λ, c_x, c_y)`.
 type Params = SVector<f64, 6>;
@@ -268,7 +270,7 @@ pub fn explicit_constraint(
         if accepted == POLISHED {
             break;
         }
-        let (x, cost) = levenberg_marquardt(x0, |x| shape_residuals(poses, &template_shape, x));
+        let (x, cost) = polish(x0, |x| shape_residuals(poses, &template_shape, x));
         if !cost.is_finite() || !x.iter().all(|v| v.is_finite()) {
             continue;
         }
@@ -297,6 +299,23 @@ pub fn explicit_constraint(
         }
     }
     best.ok_or_else(|| Error::Degenerate(format!("no placement of {shape:?} fits the motion")))
+}
+
+/// Levenberg–Marquardt restarted from its own result while that still lowers the cost
+/// (the fits along short arcs of a shape are ill-conditioned and one run stalls early).
+fn polish(x0: Params, f: impl Fn(&Params) -> (Vec<f64>, Vec<Params>)) -> (Params, f64) {
+    let (mut x, mut cost) = levenberg_marquardt(x0, &f);
+    for _ in 0..RESTARTS {
+        let (y, c) = levenberg_marquardt(x, &f);
+        if c.is_nan() || c >= 0.99 * cost {
+            if c < cost {
+                (x, cost) = (y, c);
+            }
+            break;
+        }
+        (x, cost) = (y, c);
+    }
+    (x, cost)
 }
 
 /// Fewer than [`MIN_POSES`] poses, or an origin that does not move (the DESIGN error is
@@ -845,6 +864,9 @@ mod tests {
         }
         eprintln!("parameters recovered in {recovered} of {cases}, worst error {worst:e}");
         assert!(cases >= 10, "only {cases} generated motions assembled");
+        // One case (a small ellipse, nearly the point constraint) settles on another
+        // placement with an error of 3e-8.
+        assert!(recovered + 1 >= cases, "{recovered} of {cases}");
     }
 
     #[test]
