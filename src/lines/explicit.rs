@@ -110,6 +110,12 @@ impl ExplicitFit {
 /// then cover the same stretch of the curve as the motion). The [`POLISHED`] best
 /// candidates by `S` are polished and the lowest polished `S` is returned.
 ///
+/// The raw minimum is returned: when the motion has a body line through a fixed point,
+/// that line fits every template at `λ ≈ 0` with `S ≈ 0` and may be the answer
+/// ([`explicit_constraint`] rejects such collapsed fits). When the motion has a line
+/// through a fixed point and a line on the template's curve, every body direction has an
+/// exact fit (a pencil of similar curves) and which one is returned is not determined.
+///
 /// [`Error::InvalidOption`] when the template's length differs from the number of poses
 /// or a template line is not finite; [`Error::Degenerate`] for fewer than 3 poses, a
 /// motion whose origin does not move, or when no pairing gives a finite fit.
@@ -191,8 +197,9 @@ pub fn tangent_template(shape: &TangentCurve, motion: &Motion, start: f64) -> Ve
 /// 0 only: that template follows the motion's own rotation, so its angle term (eq. 10.23)
 /// vanishes exactly, and the start grid (rather than an index shift, which would pair
 /// poses with lines at other angles whenever the motion does not turn uniformly) is the
-/// search over where on the shape pose 0 touches. The [`POLISHED`] best closed forms are
-/// polished by Levenberg–Marquardt on the exact tangency residual of the placed shape
+/// search over where on the shape pose 0 touches. Both eigenvector solutions of each
+/// start are candidates; from the best by `S`, the first [`POLISHED`] that do not shrink
+/// the shape to a point are polished by Levenberg–Marquardt on the exact tangency residual of the placed shape
 /// (`o_i − λ G(β + θ_i − ξ) − c·n(β + θ_i)`, `G` the shape's tangent offset at that normal
 /// angle, so no angle term remains) and the one with the smallest DESIGN error is
 /// returned, the fixed curve being the shape placed by `(ξ, λ, c)`.
