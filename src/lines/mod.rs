@@ -13,6 +13,9 @@
 //! these apart, so they are reported once, as that [`point`](TangentCurve::Point)
 //! constraint; [`LineConstraint::parallel`] turns it into the circle of any parallel.
 
+pub mod explicit;
+pub mod identify;
+pub mod implicit;
 pub mod least_squares;
 pub mod map;
 pub mod synthetic;
