@@ -13,6 +13,7 @@
 //! these apart, so they are reported once, as that [`point`](TangentCurve::Point)
 //! constraint; [`LineConstraint::parallel`] turns it into the circle of any parallel.
 
+pub mod implicit;
 pub mod synthetic;
 
 use crate::geom::{Line, Point, Pose};
