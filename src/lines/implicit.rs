@@ -234,6 +234,9 @@ fn equiform_matrix(xi: f64, lambda: f64, c: [f64; 2]) -> Matrix3<f64> {
 /// alone, then settles on the nearest exact solution; an isolated solution is moved by a
 /// relative `~1e-4` at most, which the second polish undoes.
 const SIZE_PREFERENCE: f64 = 0.1;
+/// How far beyond the box of the frame origin's trajectory the search looks for the conic's
+/// centre, in motion sizes.
+const CENTRE_MARGIN: f64 = 3.0;
 /// Smallest conic size `λ sqrt(ab)` kept, as a fraction of the motion size: below it the
 /// polish has shrunk the conic to a point (a body line through a fixed pivot, chapter 10.1's
 /// point constraint, which is not this method's answer).
@@ -441,8 +444,8 @@ impl Problem<'_> {
 ///
 /// Each restart starts from a uniform random state: the body line's normal angle over the
 /// full turn and its offset within ±3 motion sizes ([`motion_scale`]) of the body origin,
-/// the conic's centre in the box of the origin's trajectory widened by one motion size on
-/// each side, its size `λ sqrt(ab)` over `[0.05, 5]` motion sizes (log-uniform), its
+/// the conic's centre in the box of the origin's trajectory widened by [`CENTRE_MARGIN`] motion
+/// sizes on each side, its size `λ sqrt(ab)` over `[0.05, 5]` motion sizes (log-uniform), its
 /// rotation over the full turn. Solutions are distinct when their body lines (either
 /// orientation) or conics differ by more than 1% of the motion size in offset, centre or
 /// size, or 0.01 rad in angle; a circle template's solutions are compared by the body
@@ -458,6 +461,32 @@ pub fn implicit_constraints(
     conic: &Matrix3<f64>,
     options: &AnnealOptions,
 ) -> Result<Vec<LineConstraint>> {
+    let problem = problem(motion, conic, options)?;
+    let mut found: Vec<(State, LineConstraint)> = runs(&problem, motion, conic, options)
+        .into_iter()
+        .flatten()
+        .collect();
+    found.sort_by(|a, b| a.1.error.total_cmp(&b.1.error));
+    let mut distinct: Vec<(State, LineConstraint)> = Vec::new();
+    for (x, c) in found {
+        if !distinct.iter().any(|(y, _)| same_solution(&problem, &x, y)) {
+            distinct.push((x, c));
+        }
+    }
+    if distinct.is_empty() {
+        return Err(Error::Degenerate(
+            "no annealing run gave a finite, non-degenerate conic constraint".into(),
+        ));
+    }
+    Ok(distinct.into_iter().map(|(_, c)| c).collect())
+}
+
+/// The checked problem of [`implicit_constraints`].
+fn problem<'a>(
+    motion: &'a Motion,
+    conic: &Matrix3<f64>,
+    options: &AnnealOptions,
+) -> Result<Problem<'a>> {
     let poses = motion.poses();
     if poses.len() < 3 {
         return Err(Error::Degenerate(format!(
@@ -481,7 +510,7 @@ pub fn implicit_constraints(
         lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
         hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
     }
-    let problem = Problem {
+    Ok(Problem {
         poses,
         hbar: poses.iter().map(Line::transform_matrix).collect(),
         template,
@@ -492,43 +521,39 @@ pub fn implicit_constraints(
         low: State::new(
             0.0,
             -3.0 * scale,
-            lo.x - scale,
-            lo.y - scale,
+            lo.x - CENTRE_MARGIN * scale,
+            lo.y - CENTRE_MARGIN * scale,
             (0.05 * scale / size).ln(),
             0.0,
         ),
         high: State::new(
             TAU,
             3.0 * scale,
-            hi.x + scale,
-            hi.y + scale,
+            hi.x + CENTRE_MARGIN * scale,
+            hi.y + CENTRE_MARGIN * scale,
             (5.0 * scale / size).ln(),
             TAU,
         ),
-    };
-    let mut found: Vec<(State, LineConstraint)> = (0..options.restarts)
+    })
+}
+
+/// Every restart's polished result, in restart order (`None` for a run that failed).
+fn runs(
+    problem: &Problem,
+    motion: &Motion,
+    conic: &Matrix3<f64>,
+    options: &AnnealOptions,
+) -> Vec<Option<(State, LineConstraint)>> {
+    (0..options.restarts)
         .into_par_iter()
-        .filter_map(|k| {
+        .map(|k| {
             let mut rng = SplitMix::new(options.seed, k as u64);
             let x = problem.anneal(options.iterations, &mut rng);
             let y = problem.polished(&x)?;
             let c = problem.constraint(motion, conic, &y)?;
             Some((y, c))
         })
-        .collect();
-    found.sort_by(|a, b| a.1.error.total_cmp(&b.1.error));
-    let mut distinct: Vec<(State, LineConstraint)> = Vec::new();
-    for (x, c) in found {
-        if !distinct.iter().any(|(y, _)| same_solution(&problem, &x, y)) {
-            distinct.push((x, c));
-        }
-    }
-    if distinct.is_empty() {
-        return Err(Error::Degenerate(
-            "no annealing run gave a finite, non-degenerate conic constraint".into(),
-        ));
-    }
-    Ok(distinct.into_iter().map(|(_, c)| c).collect())
+        .collect()
 }
 
 /// Whether two polished states are the same constraint (see [`implicit_constraints`]).
@@ -790,5 +815,107 @@ mod tests {
             flipped,
             implicit_constraints(&motion, &eq_10_36(), &options).unwrap()
         );
+    }
+
+    #[test]
+    fn crank_driven_ellipse_of_another_size_and_place_is_found() {
+        let ellipse = TangentCurve::Ellipse {
+            center: [3.0, 0.5],
+            semi_axes: [1.2, 0.5],
+            angle: 0.4,
+        };
+        let line = Line::new(1.2, 0.3);
+        let motion = synthetic::crank_and_tangent(
+            Point::new(0.5, -0.5),
+            1.0,
+            Point::new(0.0, 0.0),
+            line,
+            &ellipse,
+            1.0,
+            80,
+        )
+        .unwrap();
+        let scale = motion_scale(&motion);
+        // The template: twice the size, turned, elsewhere.
+        let template = conic_matrix(&TangentCurve::Ellipse {
+            center: [-1.0, 2.0],
+            semi_axes: [2.4, 1.0],
+            angle: 2.0,
+        })
+        .unwrap();
+        let solutions =
+            implicit_constraints(&motion, &template, &AnnealOptions::default()).unwrap();
+        eprintln!("{}", report(&solutions));
+        let best = &solutions[0];
+        assert!(best.error < 1e-9, "{}", report(&solutions));
+        let found = best.line();
+        let (dn, dl) = if (found.beta - line.beta).cos() > 0.0 {
+            (
+                (found.beta - line.beta).sin().abs(),
+                (found.l - line.l).abs(),
+            )
+        } else {
+            (
+                (found.beta - line.beta).sin().abs(),
+                (found.l + line.l).abs(),
+            )
+        };
+        assert!(dn < 1e-6 && dl < 1e-6 * scale, "{best:?}");
+        let TangentCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        } = best.fixed
+        else {
+            panic!("{best:?}")
+        };
+        assert!(
+            (center[0] - 3.0).hypot(center[1] - 0.5) < 1e-6 * scale,
+            "{best:?}"
+        );
+        assert_relative_eq!(semi_axes[0], 1.2, max_relative = 1e-6);
+        assert_relative_eq!(semi_axes[1], 0.5, max_relative = 1e-6);
+        assert!(
+            (angle - 0.4)
+                .rem_euclid(PI)
+                .min((0.4 - angle).rem_euclid(PI))
+                < 1e-6
+        );
+    }
+
+    /// Every body line of the chapter 10.6 motion follows an ellipse of the template's shape:
+    /// its normal is `α n_e + γ m` for the ellipse line's and the circle line's normals, so
+    /// its offset is `α` times the ellipse's support plus terms linear in the normal and a
+    /// constant. The template's own size (`|α| = 1`) picks the x-axis and the line at
+    /// `β = 2 β_c − 3π/2`; the restarts that converge end on one of the two.
+    #[test]
+    fn ch10_6_restarts_end_on_the_two_lines_of_the_template_size() {
+        let motion = synthetic::ch10_6();
+        let options = AnnealOptions::default();
+        let problem = problem(&motion, &eq_10_36(), &options).unwrap();
+        let all = runs(&problem, &motion, &eq_10_36(), &options);
+        let beta_c = synthetic::ch10_6_constraints()[1].0.beta;
+        let expected = [PI / 2.0, 2.0 * beta_c - 1.5 * PI];
+        let mut counts = [0usize; 2];
+        for (_, c) in all.iter().flatten().filter(|(_, c)| c.error < 1e-9) {
+            let beta = c.line().beta;
+            let hit = expected.iter().position(|b| {
+                let d = (beta - b).rem_euclid(PI);
+                d.min(PI - d) < 1e-6
+            });
+            let Some(i) = hit else {
+                panic!("unexpected exact solution {c:?}")
+            };
+            counts[i] += 1;
+        }
+        let errors: Vec<Option<f64>> = all
+            .iter()
+            .map(|r| r.as_ref().map(|(_, c)| c.error))
+            .collect();
+        eprintln!(
+            "exact runs per line: {counts:?} of {}; errors {errors:?}",
+            options.restarts
+        );
+        assert!(counts.iter().all(|n| *n > 0), "{counts:?}");
     }
 }
