@@ -16,13 +16,14 @@
 //! this is `≈ 2h (h − |o|)`. The raw sum of eq. 10.34 is not scale-invariant: it shrinks
 //! with `λ`, and every body line through a fixed pivot makes it vanish in the limit `λ → 0`
 //! (the zero-size conic is a point constraint). The search therefore minimizes the
-//! *relative* gap
+//! gap relative to the smaller of the conic's size and the motion's,
 //!
-//! `S = (1/N) Σ (L_iᵀ C'* L_i / (2 (λ s)²))²`, `s = sqrt(a b)` of the template,
+//! `S = (1/N) Σ (L_iᵀ C'* L_i / (2 λs · min(λs, m)))²`, `s = sqrt(a b)` of the template,
+//! `m` the motion size ([`motion_scale`]),
 //!
-//! each term `≈ (h − |o|) / (λ s)`: the gap as a fraction of the conic's size. It is
-//! invariant to scaling the whole problem, and the zero-size limit costs `≈ 1/2` per pose
-//! instead of nothing.
+//! each term `≈ (h − |o|) / min(λs, m)`. It is invariant to scaling the whole problem; the
+//! zero-size limit costs `≈ 1/2` per pose instead of nothing, and a conic much larger than
+//! the motion gains nothing from its size (a purely relative gap would reward it).
 //!
 //! # Search
 //!
@@ -34,6 +35,10 @@
 //! polished by Levenberg–Marquardt on the geometric gap [`TangentCurve::distance`] of the
 //! placed ellipse (closed form through its support function), the template's axis ratio
 //! fixed; distinct results are reported best first, each with its DESIGN error.
+//!
+//! Not every run converges: on the chapter 10.6 motion about one run in five reaches an
+//! exact solution, most of the others settle near the circle constraint, which the polish
+//! then shrinks to its pivot and drops; the default 20 restarts still find both solutions.
 //!
 //! Only ellipse and circle templates are supported: a hyperbola, parabola, a degenerate or
 //! imaginary conic is refused with [`Error::InvalidOption`].
@@ -282,7 +287,8 @@ impl Problem<'_> {
         let placed = e * self.dual * e.transpose();
         let (s, co) = x[0].sin_cos();
         let l = Vector3::new(co, s, -x[1]);
-        let denominator = 2.0 * (lambda * self.size).powi(2);
+        let size = lambda * self.size;
+        let denominator = 2.0 * size * size.min(self.scale);
         let sum: f64 = self
             .hbar
             .iter()
