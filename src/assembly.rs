@@ -435,8 +435,7 @@ pub fn assemble_inverted(
     p: &PointConstraint,
     l: &LineConstraint,
 ) -> Option<Assembly> {
-    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) =
-        p.fixed
+    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = p.fixed
     else {
         return None;
     };
@@ -510,7 +509,11 @@ pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint)
                 let turn = crate::motion::angle_difference(theta, pose.theta);
                 (pose.theta + turn, s * spread.sin())
             })
-            .min_by(|a, b| (a.0 - pose.theta).abs().total_cmp(&(b.0 - pose.theta).abs()))
+            .min_by(|a, b| {
+                (a.0 - pose.theta)
+                    .abs()
+                    .total_cmp(&(b.0 - pose.theta).abs())
+            })
             .unwrap_or((pose.theta, 0.0));
         if previous_branch
             .is_some_and(|b| b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
@@ -657,8 +660,8 @@ fn follower_position(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::testing::{crank_rocker, slider_crank};
     use crate::geom::Line;
+    use crate::identify::testing::{crank_rocker, slider_crank};
     use crate::identify::{circle_or_arc, constraint_error};
 
     fn line(
@@ -768,11 +771,21 @@ mod tests {
     fn inverted_slider_crank_reassembles_on_both_kinds_of_guide() {
         use crate::lines::synthetic::crank_and_tangent;
         // Pivot inside the crank circle (the guide turns round) and outside (it rocks).
-        for (pivot, line) in [([0.3, 0.2], Line::new(0.4, 0.1)), ([2.5, -0.5], Line::new(2.0, 0.5))] {
+        for (pivot, line) in [
+            ([0.3, 0.2], Line::new(0.4, 0.1)),
+            ([2.5, -0.5], Line::new(2.0, 0.5)),
+        ] {
             let fixed = TangentCurve::Point { point: pivot };
-            let motion =
-                crank_and_tangent(Point::origin(), 1.0, Point::new(0.0, 0.0), line, &fixed, 1.0, 72)
-                    .unwrap();
+            let motion = crank_and_tangent(
+                Point::origin(),
+                1.0,
+                Point::new(0.0, 0.0),
+                line,
+                &fixed,
+                1.0,
+                72,
+            )
+            .unwrap();
             let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 1.0);
             let guide = LineConstraint::new(&motion, line, fixed);
             let found = assemble_inverted(&motion, &crank, &guide).unwrap();

@@ -53,12 +53,15 @@ fn crank_case(rng: &mut Rng, make: fn(&mut Rng, Point) -> (TangentCurve, f64)) -
         let (fixed, reach) = make(rng, centre);
         let line = Line::new(rng.range(0.0, TAU), rng.range(-reach, reach));
         let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
-        let Ok(motion) =
-            crank_and_tangent(centre, 1.0, Point::origin(), line, &fixed, side, POSES)
+        let Ok(motion) = crank_and_tangent(centre, 1.0, Point::origin(), line, &fixed, side, POSES)
         else {
             continue;
         };
-        let frame = Pose::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.0, TAU));
+        let frame = Pose::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(0.0, TAU),
+        );
         let Ok(motion) = rebased(&motion, &frame) else {
             continue;
         };
@@ -78,7 +81,10 @@ fn pivot_offset(rng: &mut Rng, centre: Point) -> (Point, f64) {
         rng.range(1.5, 3.5)
     };
     let a = rng.range(0.0, TAU);
-    (centre + nalgebra::Vector2::new(a.cos(), a.sin()) * d, 0.8 * (d - 1.0).abs())
+    (
+        centre + nalgebra::Vector2::new(a.cos(), a.sin()) * d,
+        0.8 * (d - 1.0).abs(),
+    )
 }
 
 fn inverted(rng: &mut Rng, centre: Point) -> (TangentCurve, f64) {
@@ -177,7 +183,10 @@ fn recomputed_error(motion: &Motion, c: &LineConstraint) -> f64 {
                     semi_axes: [a, b],
                     angle,
                 } => {
-                    let (u, v) = (mx * angle.cos() + my * angle.sin(), -mx * angle.sin() + my * angle.cos());
+                    let (u, v) = (
+                        mx * angle.cos() + my * angle.sin(),
+                        -mx * angle.sin() + my * angle.cos(),
+                    );
                     (center, ((a * u).powi(2) + (b * v).powi(2)).sqrt())
                 }
             };
@@ -258,14 +267,23 @@ fn main() -> anyhow::Result<()> {
                     .constraints
                     .iter()
                     .find(|r| is_generating(&r.constraint, &case, &case.motion))
-                    .map_or("not found".to_string(), |r| format!("found at rank {}", r.rank));
+                    .map_or("not found".to_string(), |r| {
+                        format!("found at rank {}", r.rank)
+                    });
                 failures.push(format!(
                     "  {label:<22} case {case_no:>2}: top {:?}; generating {own}",
-                    top.map(|r| (&r.constraint.family, r.constraint.body_line, r.constraint.error))
+                    top.map(|r| (
+                        &r.constraint.family,
+                        r.constraint.body_line,
+                        r.constraint.error
+                    ))
                 ));
             }
             if !mechanism.is_empty()
-                && report.results.first().is_some_and(|r| r.assembly.type_name == mechanism)
+                && report
+                    .results
+                    .first()
+                    .is_some_and(|r| r.assembly.type_name == mechanism)
             {
                 top_mechanism += 1;
             }

@@ -82,14 +82,17 @@ impl ErrorMap {
     }
 }
 
+/// Best `(error, entry, alignment)` per family name.
+pub(crate) type FamilyMatches = HashMap<&'static str, (f64, u32, Alignment)>;
+
 /// What one grid point gave.
 enum Cell {
     /// The point does not move.
     Still,
     /// Its trajectory could not be described or aligned.
     Failed,
-    /// Best `(error, entry, alignment)` per family name.
-    Matched(HashMap<&'static str, (f64, u32, Alignment)>),
+    /// Its matches.
+    Matched(FamilyMatches),
 }
 
 /// A library entry's family name and spectrum.
@@ -288,10 +291,7 @@ impl<'a> Matcher<'a> {
 
     /// Each family's best `(error, entry, alignment)` for `curve`; `None` when it cannot be
     /// described.
-    pub(crate) fn matches(
-        &self,
-        curve: &Curve,
-    ) -> Result<Option<HashMap<&'static str, (f64, u32, Alignment)>>> {
+    pub(crate) fn matches(&self, curve: &Curve) -> Result<Option<FamilyMatches>> {
         Ok(match self.best_per_family(curve)? {
             Cell::Matched(m) => Some(m),
             Cell::Still | Cell::Failed => None,

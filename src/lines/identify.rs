@@ -11,8 +11,14 @@
 //!    10.30–10.35, [`implicit_constraints`]), with the same shape.
 //!
 //! Plus the closed-form line through a fixed point over all body lines
-//! ([`best_point_line`]). Each constraint comes with the dyad that realizes it
-//! ([`Generator`], Fig. 10.1).
+//! ([`best_point_line`]), and **pencils**: if the body line `L_E` stays tangent to an
+//! ellipse and `L_P` passes through a fixed point, every body line through their meeting
+//! point, `a L_E + b L_P` in homogeneous coordinates, stays tangent to the ellipse scaled by
+//! `|a|`, turned and moved ([`pencil_member`]) — the several solutions of chapter 10.6
+//! (Figs. 10.3–10.6) are members of one pencil. The member through the moving-frame origin
+//! is reported too. Each constraint comes with the dyad that realizes it ([`Generator`],
+//! Fig. 10.1). Constraints of equal error (at the numerical floor) are ranked simpler first,
+//! then by how close their line passes to the moving-frame origin.
 
 use std::f64::consts::PI;
 
@@ -43,6 +49,8 @@ const SAME: f64 = 1e-3;
 const RESTARTS: usize = 20;
 /// Start angles of the explicit search.
 const STARTS: usize = 36;
+/// Errors below this rank as equal (the numerical floor).
+const ERROR_FLOOR: f64 = 1e-9;
 /// Map minima refined per family, at least this many cells apart.
 const SEPARATION: usize = 3;
 
@@ -171,9 +179,7 @@ impl Default for LineOptions {
 /// [`crate::Error::InvalidOption`] for a bad grid or offsets.
 pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> Result<LineReport> {
     let scale = motion_scale(motion);
-    let offsets = options
-        .offsets
-        .unwrap_or([-3.0 * scale, 3.0 * scale]);
+    let offsets = options.offsets.unwrap_or([-3.0 * scale, 3.0 * scale]);
     let map = line_map(atlas, motion, offsets, options.grid, options.descriptor)?;
     let half_cell = PI / options.grid as f64;
 
@@ -250,6 +256,31 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
             constraint: c,
         }));
     }
+    // Pencils of the best line through a point with each ellipse line: the member through
+    // the moving-frame origin.
+    let point = found
+        .iter()
+        .filter(|f| f.constraint.family == "point")
+        .min_by(|a, b| a.constraint.error.total_cmp(&b.constraint.error))
+        .map(|f| f.constraint.clone());
+    if let Some(point) = point {
+        let members: Vec<FoundLine> = found
+            .iter()
+            .filter(|f| f.constraint.family == "ellipse")
+            .filter_map(|f| {
+                let l = (f.constraint.body_line, point.body_line);
+                // (a, b) ∝ (l_P, −l_E) zeroes the offset.
+                let (a, b) = (l.1[2], -l.0[2]);
+                pencil_member(motion, &f.constraint, &point, a, b)
+            })
+            .map(|constraint| FoundLine {
+                method: "pencil",
+                map_error: None,
+                constraint,
+            })
+            .collect();
+        found.extend(members);
+    }
     // Round ellipses are circles, which are points for a parallel line.
     for f in &mut found {
         if is_round(&f.constraint) {
@@ -266,6 +297,56 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
         constraints,
         map,
     })
+}
+
+/// The member `a L_E + b L_P` of the pencil of an ellipse constraint `e` and a point
+/// constraint `p` (module docs), normalized to a unit normal: the ellipse scaled by `|a|`
+/// (after normalization), turned by the angle between the member and `L_E`, and centred
+/// where the placed lines say. `None` when `a n_E + b n_P` vanishes or either constraint
+/// is of another family.
+pub fn pencil_member(
+    motion: &Motion,
+    e: &LineConstraint,
+    p: &LineConstraint,
+    a: f64,
+    b: f64,
+) -> Option<LineConstraint> {
+    let (
+        TangentCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        },
+        TangentCurve::Point { point },
+    ) = (e.fixed, p.fixed)
+    else {
+        return None;
+    };
+    let (le, lp) = (e.line(), p.line());
+    let n = |g: f64| nalgebra::Vector2::new(g.cos(), g.sin());
+    let normal = n(le.beta) * a + n(lp.beta) * b;
+    let norm = normal.norm();
+    if !(norm > 1e-12 && norm.is_finite()) {
+        return None;
+    }
+    let (a, b) = (a / norm, b / norm);
+    let beta = normal.y.atan2(normal.x);
+    let line = crate::geom::Line::new(beta, a * le.l + b * lp.l);
+    // The centre c' with n(β + θ)·c' = a n(β_E + θ)·c_E + b n(β_P + θ)·c for all θ: at
+    // θ = 0 and θ = π/2.
+    let (ce, cp) = (
+        nalgebra::Vector2::new(center[0], center[1]),
+        nalgebra::Vector2::new(point[0], point[1]),
+    );
+    let along = |t: f64| a * n(le.beta + t).dot(&ce) + b * n(lp.beta + t).dot(&cp);
+    let c = n(beta) * along(0.0)
+        + n(beta + std::f64::consts::FRAC_PI_2) * along(std::f64::consts::FRAC_PI_2);
+    let fixed = TangentCurve::Ellipse {
+        center: [c.x, c.y],
+        semi_axes: [a.abs() * semi_axes[0], a.abs() * semi_axes[1]],
+        angle: (angle + beta - le.beta).rem_euclid(PI),
+    };
+    Some(LineConstraint::new(motion, line, fixed))
 }
 
 fn is_round(c: &LineConstraint) -> bool {
@@ -300,9 +381,15 @@ fn rank(found: &[FoundLine], scale: f64) -> Vec<RankedLine> {
         .collect();
     let key = |c: &LineConstraint| {
         let simple = if c.family == "point" { 1.0 } else { 2.0 };
-        c.error.max(1e-9) * simple
+        c.error.max(ERROR_FLOOR) * simple
     };
-    order.sort_by(|a, b| key(&a.constraint).total_cmp(&key(&b.constraint)));
+    order.sort_by(|a, b| {
+        key(&a.constraint).total_cmp(&key(&b.constraint)).then(
+            a.constraint.body_line[2]
+                .abs()
+                .total_cmp(&b.constraint.body_line[2].abs()),
+        )
+    });
     let mut out: Vec<RankedLine> = Vec::new();
     for f in order {
         if let Some(same) = out
@@ -348,4 +435,116 @@ pub fn same_constraint(a: &LineConstraint, b: &LineConstraint, tol: f64) -> bool
         _ => false,
     };
     lines && curves
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::synthetic::{self, CH10_6_ELLIPSE};
+    use super::*;
+    use crate::geom::Point;
+
+    /// Whether `c` is the moving x-axis tangent to the chapter 10.6 ellipse, within 0.5% of
+    /// the motion size (0.005 rad for angles).
+    fn is_chapter_ellipse(c: &LineConstraint, scale: f64) -> bool {
+        let TangentCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        } = c.fixed
+        else {
+            return false;
+        };
+        let TangentCurve::Ellipse {
+            center: c0,
+            semi_axes: s0,
+            angle: a0,
+        } = CH10_6_ELLIPSE
+        else {
+            unreachable!()
+        };
+        let tol = 0.005 * scale;
+        let turn = (angle - a0).rem_euclid(PI);
+        let x_axis = [0.0, 1.0, 0.0];
+        let line = (0..3).all(|k| (c.body_line[k] - x_axis[k]).abs() < 0.005)
+            || (0..3).all(|k| (c.body_line[k] + x_axis[k]).abs() < 0.005);
+        line && (center[0] - c0[0]).hypot(center[1] - c0[1]) < tol
+            && (semi_axes[0] - s0[0]).abs() < tol
+            && (semi_axes[1] - s0[1]).abs() < tol
+            && turn.min(PI - turn) < 0.005
+    }
+
+    #[test]
+    fn ch10_6_constraints_by_every_method() {
+        let motion = synthetic::ch10_6();
+        let scale = motion_scale(&motion);
+        let tol = 0.005 * scale;
+
+        // The circle's line, as its parallel through the centre (closed-form least squares).
+        let point = best_point_line(&motion).unwrap();
+        assert!(point.error < 1e-9, "{point:?}");
+        let p = point.fixed.center();
+        assert!((p - Point::new(2.0, -3.0)).norm() < tol, "{point:?}");
+        let [c, s, _] = point.body_line;
+        assert!((c.abs() - 0.8090).abs() < 0.005 && (s.abs() - 0.5878).abs() < 0.005);
+        // Its parallel through the body origin is the chapter's line on the radius-1.5 circle.
+        let chapter = point.parallel(&motion, -point.body_line[2]).unwrap();
+        let TangentCurve::Circle { radius, .. } = chapter.fixed else {
+            panic!("{chapter:?}")
+        };
+        assert!(
+            (radius - 1.5).abs() < tol && chapter.error < 1e-9,
+            "{chapter:?}"
+        );
+
+        // Every line through the meeting point of the x-axis and the point's line is tangent
+        // to a similar ellipse: each method finds one of them, exact, and the pencil's member
+        // through the origin is the chapter's.
+        let shape = TangentCurve::Ellipse {
+            center: [0.0, 0.0],
+            semi_axes: [1.0, 0.6],
+            angle: 0.0,
+        };
+        let explicit = explicit_constraint(&motion, &shape, STARTS).unwrap();
+        let anneal = AnnealOptions::default();
+        let implicit = implicit_constraints(&motion, &conic_matrix(&shape).unwrap(), &anneal)
+            .unwrap()
+            .remove(0);
+        for e in [explicit, implicit] {
+            assert!(e.error < 1e-6, "{e:?}");
+            let (a, b) = (point.body_line[2], -e.body_line[2]);
+            let member = pencil_member(&motion, &e, &point, a, b).unwrap();
+            assert!(member.error < 1e-6, "{member:?}");
+            assert!(is_chapter_ellipse(&member, scale), "{e:?} -> {member:?}");
+        }
+
+        // The whole identification, on a grid with the x-axis on it: the map finds it
+        // directly, and it ranks right after the exact point constraint.
+        let (_dir, atlas) = super::super::test_atlas();
+        let options = LineOptions {
+            offsets: Some([-2.0, 2.0]),
+            grid: 20,
+            ..LineOptions::default()
+        };
+        let report = identify_lines(&atlas, &motion, &options).unwrap();
+        let by_map = report
+            .found
+            .iter()
+            .find(|f| f.method == "map" && is_chapter_ellipse(&f.constraint, scale));
+        assert!(by_map.is_some(), "{:#?}", report.found);
+        let top = &report.constraints;
+        assert_eq!(top[0].constraint.family, "point", "{top:#?}");
+        assert!(is_chapter_ellipse(&top[1].constraint, scale), "{top:#?}");
+        assert!(top[1].methods.contains(&"map"), "{top:#?}");
+        assert!(
+            matches!(top[1].generator, Generator::ConicGenerator { crank, .. } if (crank - 2.5).abs() < tol)
+        );
+        // Ranks are consecutive and errors recomputable.
+        for (k, r) in top.iter().enumerate() {
+            assert_eq!(r.rank, k + 1);
+            assert_eq!(
+                r.constraint.error,
+                super::super::line_constraint_error(&motion, &r.constraint)
+            );
+        }
+    }
 }

@@ -50,14 +50,16 @@ pub fn best_point_line(motion: &Motion) -> Result<LineConstraint> {
 /// search confined to `beta ± half_width`.
 pub fn point_line_near(motion: &Motion, beta: f64, half_width: f64) -> Result<LineConstraint> {
     check_scale(motion)?;
-    let beta = golden_section(|b| point_fit(motion, b).1, beta - half_width, beta + half_width);
+    let beta = golden_section(
+        |b| point_fit(motion, b).1,
+        beta - half_width,
+        beta + half_width,
+    );
     let (x, _) = point_fit(motion, beta);
     Ok(LineConstraint::new(
         motion,
         Line::new(beta, x.z),
-        TangentCurve::Point {
-            point: [x.x, x.y],
-        },
+        TangentCurve::Point { point: [x.x, x.y] },
     ))
 }
 

@@ -51,9 +51,10 @@ pub struct BestLine {
 /// Line errors over a grid of body lines, one grid per family.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LineMap {
-    /// Body-line offsets `[l0, l1]` spanned corner to corner.
+    /// Body-line offsets `[l0, l1)`.
     pub offsets: [f64; 2],
-    /// Angles and offsets per side: angles `π i / grid`, offsets evenly over `offsets`.
+    /// Angles and offsets per side: angles `π i / grid` over `[0, π)`, offsets
+    /// `l0 + (l1 − l0) j / grid` over `[l0, l1)` (so a symmetric range has `l = 0`).
     pub grid: usize,
     /// The descriptor kind that chose the envelopes' candidates.
     pub kind: DescriptorKind,
@@ -72,10 +73,10 @@ impl LineMap {
         grid_line(self.offsets, self.grid, i, j)
     }
 
-    /// The map's region as a picture: `[0°, l0, last angle in degrees, l1]`.
+    /// The map's region as a picture: `[0°, l0, last angle in degrees, last offset]`.
     pub fn region_degrees(&self) -> [f64; 4] {
-        let last = 180.0 * (self.grid - 1) as f64 / self.grid as f64;
-        [0.0, self.offsets[0], last, self.offsets[1]]
+        let last = self.line(self.grid - 1, self.grid - 1);
+        [0.0, self.offsets[0], last.beta.to_degrees(), last.l]
     }
 
     /// Up to `count` local minima of `family`, best first, farther apart than
@@ -93,19 +94,20 @@ impl LineMap {
                 if !e.is_finite() {
                     continue;
                 }
-                // Angles wrap: (β + π, −l) is the same line, so the neighbour across the
-                // seam is the mirrored offset.
+                // Angles wrap: (β + π, −l) is the same line, so across the seam the
+                // neighbour has the mirrored offset (on the grid when the offsets are
+                // symmetric: l_{n−j} = −l_j).
                 let lower = [-1i64, 0, 1].iter().any(|&di| {
                     (j.saturating_sub(1)..(j + 2).min(n)).any(|jj| {
                         let ii = i as i64 + di;
                         let (ii, jj) = if ii < 0 {
-                            (n - 1, n - 1 - jj)
+                            (n - 1, n - jj)
                         } else if ii as usize >= n {
-                            (0, n - 1 - jj)
+                            (0, n - jj)
                         } else {
                             (ii as usize, jj)
                         };
-                        at(ii, jj) < e
+                        jj < n && at(ii, jj) < e
                     })
                 });
                 if !lower {
@@ -135,14 +137,11 @@ impl LineMap {
     }
 }
 
-/// Body line `(i, j)` of the grid: normal angle `π i / grid`, offset `j` of `grid` evenly
-/// over `offsets`.
+/// Body line `(i, j)` of the grid: normal angle `π i / grid`, offset
+/// `l0 + (l1 − l0) j / grid`.
 fn grid_line(offsets: [f64; 2], grid: usize, i: usize, j: usize) -> Line {
-    let t = j as f64 / (grid.max(2) - 1) as f64;
-    Line::new(
-        PI * i as f64 / grid as f64,
-        offsets[0] + (offsets[1] - offsets[0]) * t,
-    )
+    let t = |k: usize| k as f64 / grid as f64;
+    Line::new(PI * t(i), offsets[0] + (offsets[1] - offsets[0]) * t(j))
 }
 
 /// What one grid line gave.
@@ -300,17 +299,10 @@ mod tests {
 
     #[test]
     fn ch10_6_map_finds_the_ellipse_and_the_circle_lines() {
-        let dir = tempfile::tempdir().unwrap();
-        let file = dir.path().join("tiny.kinatlas");
-        // Circles and ellipses only, the chapter's ratio 0.6 among them.
-        let text = "name = \"lines\"\ndescription = \"test\"\n[descriptors]\nsamples = 256\nharmonics = 5\n[circle]\n\
-                    [ellipse]\naxis_ratio = { from = 0.1, to = 0.9, count = 9 }\n";
-        let preset = crate::preset::Preset::from_toml(text, "test").unwrap();
-        crate::build::build(&preset, &file, &|_| {}).unwrap();
-        let atlas = Atlas::open(&file).unwrap();
+        let (_dir, atlas) = super::super::test_atlas();
         let motion = synthetic::ch10_6();
         // 9° steps: the x-axis is cell (10, 10), the circle's line (144°, 0) cell (16, 10).
-        let map = line_map(&atlas, &motion, [-2.0, 1.8], 20, DescriptorKind::Position).unwrap();
+        let map = line_map(&atlas, &motion, [-2.0, 2.0], 20, DescriptorKind::Position).unwrap();
         let minima = map.minima("ellipse", 5, 2);
         assert_eq!(minima[0].cell, [10, 10], "{minima:?}");
         assert!(minima[0].error < 1e-3, "{minima:?}");

@@ -195,6 +195,20 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// A small library of circles and ellipses (the chapter 10.6 ratio 0.6 among them), built
+/// in a temporary folder.
+#[cfg(test)]
+pub(crate) fn test_atlas() -> (tempfile::TempDir, crate::atlas::Atlas) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("lines.kinatlas");
+    let text = "name = \"lines\"\ndescription = \"test\"\n[descriptors]\nsamples = 256\n\
+                harmonics = 5\n[circle]\n[ellipse]\naxis_ratio = { from = 0.1, to = 0.9, count = 9 }\n";
+    let preset = crate::preset::Preset::from_toml(text, "test").unwrap();
+    crate::build::build(&preset, &file, &|_| {}).unwrap();
+    let atlas = crate::atlas::Atlas::open(&file).unwrap();
+    (dir, atlas)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -378,7 +378,11 @@ fn describe_tangent(fixed: &crate::lines::TangentCurve) -> String {
     match fixed {
         TangentCurve::Point { point } => format!("through {}", p(point)),
         TangentCurve::Circle { center, radius } => {
-            format!("tangent to circle centre {} radius {:.4}", p(center), radius)
+            format!(
+                "tangent to circle centre {} radius {:.4}",
+                p(center),
+                radius
+            )
         }
         TangentCurve::Ellipse {
             center,
@@ -520,7 +524,7 @@ pub fn write_maps(
     )?;
     written.push(file);
     if let Some(lines) = &report.lines {
-        written.extend(write_line_maps(lines, &report.descriptor, dir)?);
+        written.extend(write_line_maps(lines, report.descriptor, dir)?);
     }
     Ok(written)
 }
@@ -568,7 +572,13 @@ fn write_line_maps(
         let values: Vec<f64> = errors
             .iter()
             .zip(&map.degenerate)
-            .map(|(e, point)| if *point && family != "point" { f64::NAN } else { *e })
+            .map(|(e, point)| {
+                if *point && family != "point" {
+                    f64::NAN
+                } else {
+                    *e
+                }
+            })
             .collect();
         let what = if family == "point" {
             "RMS distance to the best fixed point / motion size".to_string()
@@ -714,7 +724,11 @@ fn mechanisms(
     assemblies.extend(
         paired
             .iter()
-            .flat_map(|p| lines.iter().filter_map(move |l| assemble_inverted(motion, p, l)))
+            .flat_map(|p| {
+                lines
+                    .iter()
+                    .filter_map(move |l| assemble_inverted(motion, p, l))
+            })
             .collect::<Vec<_>>(),
     );
     // Ranked by the larger constraint error; each step of complexity doubles it, and a
@@ -736,7 +750,9 @@ fn mechanisms(
         (
             _,
             Assembled::InvertedSliderCrank {
-                crank_pivot, swivel, ..
+                crank_pivot,
+                swivel,
+                ..
             },
         ) => -(crank_pivot[0] - swivel[0]).hypot(crank_pivot[1] - swivel[1]),
         _ => 0.0,
