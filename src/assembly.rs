@@ -797,7 +797,8 @@ mod tests {
                 unreachable!()
             };
             assert!((pin_offset + line.l).abs() < 1e-12);
-            // A pivot moved off the true one no longer follows.
+            // A pivot moved off the true one no longer follows (the body origin is the
+            // crank pin, so it shows in the body's angle).
             let wrong = LineConstraint::new(
                 &motion,
                 line,
@@ -806,7 +807,7 @@ mod tests {
                 },
             );
             let v = verify_inverted(&motion, &crank, &wrong);
-            assert!(v.position_deviation > 1e-2 || v.unassembled > 0, "{v:?}");
+            assert!(v.orientation_deviation > 1e-2 || v.unassembled > 0, "{v:?}");
         }
         // Not a crank with a point line: no inverted slider-crank.
         let motion = crate::identify::testing::crank_rocker().1;
