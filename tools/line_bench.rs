@@ -9,7 +9,7 @@
 //! The reported line errors are recomputed here from the poses, independently.
 //!
 //! cargo run --release --example line_bench -- --library FILE [--cases 20] [--seed 7]
-//!     [--grid 100]
+//!     [--grid 100] [--only ellipse|circle|inverted]
 
 #[path = "common.rs"]
 mod common;
@@ -213,6 +213,7 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
     let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
+    let only = arg(&args, "--only");
     let seed: u64 = arg(&args, "--seed").map_or(Ok(7), |s| s.parse())?;
     let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
 
@@ -243,6 +244,9 @@ fn main() -> anyhow::Result<()> {
     let (mut rows, mut failures) = (Vec::new(), Vec::new());
     let (mut worst, mut checked) = (0.0f64, 0usize);
     for (label, make, mechanism) in kinds {
+        if only.as_ref().is_some_and(|o| !label.contains(o.as_str())) {
+            continue;
+        }
         let (mut found, mut top_mechanism) = (0, 0);
         let (mut line_ms, mut query_ms, mut errors) = (Vec::new(), Vec::new(), Vec::new());
         for case_no in 0..cases {
@@ -255,7 +259,7 @@ fn main() -> anyhow::Result<()> {
             query_ms.push(t.elapsed().as_secs_f64() * 1e3);
             for r in &lines.constraints {
                 let e = recomputed_error(&case.motion, &r.constraint);
-                worst = worst.max((e - r.constraint.error).abs() / r.constraint.error.max(1e-12));
+                worst = worst.max((e - r.constraint.error).abs() / r.constraint.error.max(1e-9));
                 checked += 1;
             }
             let top = lines.constraints.first();
@@ -306,8 +310,8 @@ fn main() -> anyhow::Result<()> {
         println!("{r}");
     }
     println!(
-        "\nline errors recomputed independently: {checked} constraints, largest relative \
-         difference {worst:.1e}"
+        "\nline errors recomputed independently: {checked} constraints, largest difference \
+         {worst:.1e} relative (to errors of at least 1e-9)"
     );
     if !failures.is_empty() {
         println!("\nmisses:");

@@ -6,9 +6,10 @@
 //!    gap ([`tangent_line_from`], started from a direct ellipse fit of the envelope), and
 //!    points (or circles, which are points for a parallel line) in closed form.
 //! 2. **Explicit** least squares with the shift search (eqs. 10.15–10.26,
-//!    [`explicit_constraint`]), given the shape of the map's best ellipse.
+//!    [`explicit_constraint`]) for ellipse shapes of axis ratios 0.05–0.9, the best few then
+//!    refined with the ratio free.
 //! 3. **Implicit** dual-conic search by simulated annealing with restarts (eqs.
-//!    10.30–10.35, [`implicit_constraints`]), with the same shape.
+//!    10.30–10.35, [`implicit_constraints`]), with the shape of the best ellipse so far.
 //!
 //! Plus the closed-form line through a fixed point over all body lines
 //! ([`best_point_line`]), and **pencils**: if the body line `L_E` stays tangent to an
@@ -27,7 +28,7 @@ use serde::Serialize;
 
 use super::explicit::explicit_constraint;
 use super::implicit::{conic_matrix, implicit_constraints, AnnealOptions};
-use super::least_squares::{best_point_line, point_line_near, tangent_line_from};
+use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, tangent_line_from};
 use super::map::{envelope, line_map, LineMap};
 use super::{LineConstraint, TangentCurve};
 use crate::atlas::Atlas;
@@ -49,6 +50,15 @@ const SAME: f64 = 1e-3;
 const RESTARTS: usize = 20;
 /// Start angles of the explicit search.
 const STARTS: usize = 36;
+/// Axis ratios of the explicit search's shapes.
+const RATIOS: [f64; 18] = [
+    0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85,
+    0.9,
+];
+/// Directions of ellipse lines searched along their offsets.
+const DIRECTIONS: usize = 6;
+/// Explicit results refined with every parameter free.
+const REFINED: usize = 6;
 /// Errors below this rank as equal (the numerical floor).
 const ERROR_FLOOR: f64 = 1e-9;
 /// Map minima refined per family, at least this many cells apart.
@@ -224,7 +234,67 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
         .collect();
     found.extend(from_map);
 
-    // The shape of the best ellipse so far drives the explicit and implicit searches.
+    // The explicit search over a grid of axis ratios (a line that rocks through a small
+    // angle touches a short arc, which many ellipses nearly fit), its best few refined
+    // with every parameter free.
+    let explicit: Vec<LineConstraint> = RATIOS
+        .par_iter()
+        .filter_map(|&ratio| {
+            let shape = TangentCurve::Ellipse {
+                center: [0.0, 0.0],
+                semi_axes: [1.0, ratio],
+                angle: 0.0,
+            };
+            explicit_constraint(motion, &shape, STARTS).ok()
+        })
+        .collect();
+    let mut explicit: Vec<LineConstraint> = explicit
+        .into_iter()
+        .filter(|c| plausible(c, scale))
+        .collect();
+    explicit.sort_by(|a, b| a.error.total_cmp(&b.error));
+    explicit.truncate(REFINED);
+    let refined: Vec<LineConstraint> = explicit
+        .par_iter()
+        .map(|c| match tangent_line_from(motion, c.line(), &c.fixed) {
+            Ok(r) if r.error < c.error => r,
+            _ => c.clone(),
+        })
+        .collect();
+    found.extend(refined.into_iter().map(|c| FoundLine {
+        method: "explicit",
+        map_error: None,
+        constraint: c,
+    }));
+    // Along the directions of the ellipse lines found so far, the offset whose envelope is
+    // an ellipse.
+    let mut directions: Vec<f64> = Vec::new();
+    let mut ellipses: Vec<&LineConstraint> = found
+        .iter()
+        .map(|f| &f.constraint)
+        .filter(|c| c.family == "ellipse" && plausible(c, scale))
+        .collect();
+    ellipses.sort_by(|a, b| a.error.total_cmp(&b.error));
+    for c in ellipses {
+        let beta = c.line().beta.rem_euclid(PI);
+        let near = |b: &f64| {
+            let d = (b - beta).rem_euclid(PI);
+            d.min(PI - d) < SAME
+        };
+        if !directions.iter().any(near) && directions.len() < DIRECTIONS {
+            directions.push(beta);
+        }
+    }
+    let along: Vec<LineConstraint> = directions
+        .par_iter()
+        .filter_map(|&beta| ellipse_line_at(motion, beta, offsets))
+        .collect();
+    found.extend(along.into_iter().map(|c| FoundLine {
+        method: "least-squares",
+        map_error: None,
+        constraint: c,
+    }));
+    // The shape of the best ellipse so far drives the implicit search.
     let shape = found
         .iter()
         .filter(|f| plausible(&f.constraint, scale))
@@ -232,24 +302,14 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
         .min_by(|a, b| a.constraint.error.total_cmp(&b.constraint.error))
         .map(|f| f.constraint.fixed);
     if let Some(shape) = shape {
-        let (explicit, implicit) = rayon::join(
-            || explicit_constraint(motion, &shape, STARTS).ok(),
-            || {
-                let anneal = AnnealOptions {
-                    restarts: RESTARTS,
-                    seed: options.seed,
-                    ..AnnealOptions::default()
-                };
-                conic_matrix(&shape)
-                    .and_then(|c| implicit_constraints(motion, &c, &anneal))
-                    .unwrap_or_default()
-            },
-        );
-        found.extend(explicit.map(|c| FoundLine {
-            method: "explicit",
-            map_error: None,
-            constraint: c,
-        }));
+        let anneal = AnnealOptions {
+            restarts: RESTARTS,
+            seed: options.seed,
+            ..AnnealOptions::default()
+        };
+        let implicit = conic_matrix(&shape)
+            .and_then(|c| implicit_constraints(motion, &c, &anneal))
+            .unwrap_or_default();
         found.extend(implicit.into_iter().map(|c| FoundLine {
             method: "implicit",
             map_error: None,

@@ -5,10 +5,13 @@ use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 use super::{LineConstraint, TangentCurve};
 use crate::geom::Line;
+use crate::identify::ellipse::algebraic_ellipse;
 use crate::identify::least_squares::{check_scale, golden_section, levenberg_marquardt};
 use crate::motion::Motion;
 use crate::Result;
 
+/// Most restarts of the tangent refinement.
+const RESTARTS: usize = 50;
 /// Normal angles tried before the golden-section refinement of [`best_point_line`].
 const ANGLES: usize = 180;
 
@@ -132,12 +135,108 @@ pub fn tangent_line_from(
             .collect()
     };
     let x0 = SVector::<f64, 7>::from([line.beta, line.l, c.x, c.y, axes[0], axes[1], angle]);
-    let (x, _) = levenberg_marquardt(x0, |x| numeric_jacobian(x, &gaps));
+    // Restarted while it still gains: a line that rocks through a small angle touches a
+    // short arc, and the fit creeps along a shallow valley of near-solutions.
+    let f = |x: &SVector<f64, 7>| numeric_jacobian(x, &gaps);
+    let (mut x, mut cost) = levenberg_marquardt(x0, f);
+    for _ in 0..RESTARTS {
+        let (y, c) = levenberg_marquardt(x, f);
+        let gain = c < 0.9 * cost;
+        if c < cost {
+            (x, cost) = (y, c);
+        }
+        if !gain {
+            break;
+        }
+    }
     Ok(LineConstraint::new(
         motion,
         Line::new(x[0], x[1]),
         ellipse(&x),
     ))
+}
+
+/// The body line of normal angle `beta` whose envelope is most nearly an ellipse, searched
+/// over the offsets `[l0, l1]`: each offset's envelope (eqs. 10.8–10.9) gets a direct
+/// ellipse fit, measured by its exact tangency error, on a grid of [`OFFSETS`] offsets;
+/// the best few are refined by golden section and then by [`tangent_line_from`]. The
+/// envelope of a line that stays tangent to an ellipse is an arc of it, which the direct
+/// fit recovers exactly, while its parallels' envelopes (offset curves) are not ellipses:
+/// this finds the right offset even when the line rocks through a small angle and many
+/// ellipses nearly fit the short arc it touches. Envelope points where the line barely
+/// turns (within 5% of its fastest turning) are left out of the fits: there the contact
+/// point is a ratio of small rates. `None` when no offset's envelope fits an ellipse.
+pub fn ellipse_line_at(motion: &Motion, beta: f64, offsets: [f64; 2]) -> Option<LineConstraint> {
+    let fit = |l: f64| -> Option<LineConstraint> {
+        let line = Line::new(beta, l);
+        let points = turning_envelope(motion, line)?;
+        let (center, semi_axes, angle) = algebraic_ellipse(&points)?;
+        let fixed = TangentCurve::Ellipse {
+            center: [center.x, center.y],
+            semi_axes,
+            angle,
+        };
+        let c = LineConstraint::new(motion, line, fixed);
+        c.error.is_finite().then_some(c)
+    };
+    let cost = |l: f64| fit(l).map_or(f64::INFINITY, |c| c.error);
+    let step = (offsets[1] - offsets[0]) / (OFFSETS - 1) as f64;
+    let grid: Vec<f64> = (0..OFFSETS)
+        .map(|k| cost(offsets[0] + step * k as f64))
+        .collect();
+    let mut minima: Vec<(f64, usize)> = (0..OFFSETS)
+        .filter(|&k| {
+            grid[k].is_finite()
+                && (k == 0 || grid[k] <= grid[k - 1])
+                && (k + 1 == OFFSETS || grid[k] <= grid[k + 1])
+        })
+        .map(|k| (grid[k], k))
+        .collect();
+    minima.sort_by(|a, b| a.0.total_cmp(&b.0));
+    minima
+        .iter()
+        .take(OFFSET_MINIMA)
+        .filter_map(|&(_, k)| {
+            let centre = offsets[0] + step * k as f64;
+            let l = golden_section(cost, centre - step, centre + step);
+            let seed = fit(l)?;
+            let refined = tangent_line_from(motion, seed.line(), &seed.fixed).ok()?;
+            Some(if refined.error < seed.error {
+                refined
+            } else {
+                seed
+            })
+        })
+        .min_by(|a, b| a.error.total_cmp(&b.error))
+}
+
+/// Offsets scanned by [`ellipse_line_at`], and local minima refined.
+const OFFSETS: usize = 61;
+const OFFSET_MINIMA: usize = 3;
+
+/// The envelope points of `line` where it turns at least 5% as fast as its fastest.
+fn turning_envelope(motion: &Motion, line: Line) -> Option<Vec<crate::geom::Point>> {
+    let thetas: Vec<f64> = motion.poses().iter().map(|p| p.theta).collect();
+    let n = thetas.len();
+    let rate: Vec<f64> = (0..n)
+        .map(|i| {
+            let (a, b) = if motion.is_closed() {
+                ((i + n - 1) % n, (i + 1) % n)
+            } else {
+                (i.saturating_sub(1), (i + 1).min(n - 1))
+            };
+            crate::motion::angle_difference(thetas[b], thetas[a]).abs()
+        })
+        .collect();
+    let fastest = rate.iter().cloned().fold(0.0, f64::max);
+    let points: Vec<crate::geom::Point> = motion
+        .envelope(line)
+        .into_iter()
+        .zip(&rate)
+        .filter(|(_, r)| **r >= 0.05 * fastest)
+        .filter_map(|(p, _)| p)
+        .collect();
+    (points.len() >= 6).then_some(points)
 }
 
 /// The ellipse of the unknowns `[β, l, cx, cy, a, b, angle]`, axes ordered `a >= b`.

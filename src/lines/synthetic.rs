@@ -187,6 +187,20 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_shipped_example_is_the_chapter_10_6_motion() {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("library/examples/ch10.6-tangent-lines-motion.csv");
+        let shipped = crate::input::read_poses(&file).unwrap();
+        let motion = ch10_6();
+        assert_eq!(shipped.len(), motion.poses().len());
+        for (a, b) in shipped.iter().zip(motion.poses()) {
+            let d = (a.x - b.x).abs().max((a.y - b.y).abs());
+            let turn = crate::motion::angle_difference(a.theta, b.theta).abs();
+            assert!(d < 1e-12 && turn < 1e-12, "{a:?} vs {b:?}");
+        }
+    }
+
+    #[test]
     fn crank_driven_lines_follow_their_curves_in_any_body_frame() {
         let (center, pin) = (Point::new(0.5, -0.5), Point::new(0.0, 0.0));
         let cases = [
