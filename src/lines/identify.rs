@@ -7,7 +7,8 @@
 //!    points (or circles, which are points for a parallel line) in closed form.
 //! 2. **Explicit** least squares with the shift search (eqs. 10.15–10.26,
 //!    [`explicit_constraint`]) for ellipse shapes of axis ratios 0.05–0.9, the best few then
-//!    refined with the ratio free.
+//!    refined with the ratio free; along the directions of the best ellipse lines, the
+//!    offset whose envelope is exactly an ellipse ([`ellipse_line_at`]).
 //! 3. **Implicit** dual-conic search by simulated annealing with restarts (eqs.
 //!    10.30–10.35, [`implicit_constraints`]), with the shape of the best ellipse so far.
 //!
@@ -29,7 +30,7 @@ use serde::Serialize;
 use super::explicit::explicit_constraint;
 use super::implicit::{conic_matrix, implicit_constraints, AnnealOptions};
 use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, tangent_line_from};
-use super::map::{envelope, line_map, LineMap};
+use super::map::{envelope, line_map, BestLine, LineMap};
 use super::{LineConstraint, TangentCurve};
 use crate::atlas::Atlas;
 use crate::descriptor::DescriptorKind;
@@ -191,17 +192,50 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
     let scale = motion_scale(motion);
     let offsets = options.offsets.unwrap_or([-3.0 * scale, 3.0 * scale]);
     let map = line_map(atlas, motion, offsets, options.grid, options.descriptor)?;
-    let half_cell = PI / options.grid as f64;
 
-    let mut found: Vec<FoundLine> = Vec::new();
-    if let Ok(c) = best_point_line(motion) {
-        found.push(FoundLine {
-            method: "least-squares",
-            map_error: None,
-            constraint: c,
-        });
+    let mut found: Vec<FoundLine> = best_point_line(motion)
+        .into_iter()
+        .map(|c| FoundLine::new("least-squares", c))
+        .collect();
+    found.extend(from_map(motion, &map, options));
+    found.extend(explicit_search(motion, scale));
+    found.extend(along_directions(motion, &found, offsets, scale));
+    found.extend(implicit_search(motion, &found, options.seed, scale));
+    found.extend(pencil_members(motion, &found));
+    // Round ellipses are circles, which are points for a parallel line.
+    let half_cell = PI / options.grid as f64;
+    for f in &mut found {
+        if is_round(&f.constraint) {
+            if let Ok(c) = point_line_near(motion, f.constraint.line().beta, half_cell) {
+                f.constraint = c;
+            }
+        }
     }
-    let seeds: Vec<(&'static str, super::map::BestLine)> = ["point", "circle", "ellipse"]
+    let constraints = rank(&found, scale);
+    Ok(LineReport {
+        offsets,
+        grid: options.grid,
+        found,
+        constraints,
+        map,
+    })
+}
+
+impl FoundLine {
+    fn new(method: &'static str, constraint: LineConstraint) -> Self {
+        Self {
+            method,
+            map_error: None,
+            constraint,
+        }
+    }
+}
+
+/// Each family's separated map minima, refined: an ellipse from a direct fit of the
+/// line's envelope, a point (or circle) as the line through a fixed point near that angle.
+fn from_map(motion: &Motion, map: &LineMap, options: &LineOptions) -> Vec<FoundLine> {
+    let half_cell = PI / options.grid as f64;
+    let seeds: Vec<(&'static str, BestLine)> = ["point", "circle", "ellipse"]
         .into_iter()
         .flat_map(|f| {
             map.minima(f, options.minima, SEPARATION)
@@ -209,7 +243,7 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
                 .map(move |b| (f, b))
         })
         .collect();
-    let from_map: Vec<FoundLine> = seeds
+    seeds
         .par_iter()
         .filter_map(|(family, best)| {
             let constraint = match *family {
@@ -226,18 +260,18 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
                 _ => point_line_near(motion, best.line.beta, half_cell).ok()?,
             };
             Some(FoundLine {
-                method: "map",
                 map_error: Some(best.error),
-                constraint,
+                ..FoundLine::new("map", constraint)
             })
         })
-        .collect();
-    found.extend(from_map);
+        .collect()
+}
 
-    // The explicit search over a grid of axis ratios (a line that rocks through a small
-    // angle touches a short arc, which many ellipses nearly fit), its best few refined
-    // with every parameter free.
-    let explicit: Vec<LineConstraint> = RATIOS
+/// The explicit method for ellipse shapes over a grid of axis ratios (a line that rocks
+/// through a small angle touches a short arc, which many ellipses nearly fit), the best
+/// few refined with every parameter free.
+fn explicit_search(motion: &Motion, scale: f64) -> Vec<FoundLine> {
+    let mut explicit: Vec<LineConstraint> = RATIOS
         .par_iter()
         .filter_map(|&ratio| {
             let shape = TangentCurve::Ellipse {
@@ -247,34 +281,31 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
             };
             explicit_constraint(motion, &shape, STARTS).ok()
         })
-        .collect();
-    let mut explicit: Vec<LineConstraint> = explicit
-        .into_iter()
         .filter(|c| plausible(c, scale))
         .collect();
     explicit.sort_by(|a, b| a.error.total_cmp(&b.error));
     explicit.truncate(REFINED);
-    let refined: Vec<LineConstraint> = explicit
+    explicit
         .par_iter()
         .map(|c| match tangent_line_from(motion, c.line(), &c.fixed) {
             Ok(r) if r.error < c.error => r,
             _ => c.clone(),
         })
-        .collect();
-    found.extend(refined.into_iter().map(|c| FoundLine {
-        method: "explicit",
-        map_error: None,
-        constraint: c,
-    }));
-    // Along the directions of the ellipse lines found so far, the offset whose envelope is
-    // an ellipse.
-    let mut directions: Vec<f64> = Vec::new();
-    let mut ellipses: Vec<&LineConstraint> = found
-        .iter()
-        .map(|f| &f.constraint)
-        .filter(|c| c.family == "ellipse" && plausible(c, scale))
-        .collect();
+        .map(|c| FoundLine::new("explicit", c))
+        .collect()
+}
+
+/// Along the directions of the best ellipse lines found so far, the offset whose envelope
+/// is an ellipse ([`ellipse_line_at`]).
+fn along_directions(
+    motion: &Motion,
+    found: &[FoundLine],
+    offsets: [f64; 2],
+    scale: f64,
+) -> Vec<FoundLine> {
+    let mut ellipses: Vec<&LineConstraint> = ellipses(found, scale).collect();
     ellipses.sort_by(|a, b| a.error.total_cmp(&b.error));
+    let mut directions: Vec<f64> = Vec::new();
     for c in ellipses {
         let beta = c.line().beta.rem_euclid(PI);
         let near = |b: &f64| {
@@ -285,78 +316,58 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
             directions.push(beta);
         }
     }
-    let along: Vec<LineConstraint> = directions
+    directions
         .par_iter()
         .filter_map(|&beta| ellipse_line_at(motion, beta, offsets))
-        .collect();
-    found.extend(along.into_iter().map(|c| FoundLine {
-        method: "least-squares",
-        map_error: None,
-        constraint: c,
-    }));
-    // The shape of the best ellipse so far drives the implicit search.
-    let shape = found
+        .map(|c| FoundLine::new("least-squares", c))
+        .collect()
+}
+
+/// The implicit method with the shape of the best ellipse found so far.
+fn implicit_search(motion: &Motion, found: &[FoundLine], seed: u64, scale: f64) -> Vec<FoundLine> {
+    let Some(best) = ellipses(found, scale).min_by(|a, b| a.error.total_cmp(&b.error)) else {
+        return Vec::new();
+    };
+    let anneal = AnnealOptions {
+        restarts: RESTARTS,
+        seed,
+        ..AnnealOptions::default()
+    };
+    conic_matrix(&best.fixed)
+        .and_then(|c| implicit_constraints(motion, &c, &anneal))
+        .unwrap_or_default()
+        .into_iter()
+        .map(|c| FoundLine::new("implicit", c))
+        .collect()
+}
+
+/// The plausible ellipse constraints among `found`.
+fn ellipses(found: &[FoundLine], scale: f64) -> impl Iterator<Item = &LineConstraint> {
+    found
         .iter()
-        .filter(|f| plausible(&f.constraint, scale))
-        .filter(|f| f.constraint.family == "ellipse")
-        .min_by(|a, b| a.constraint.error.total_cmp(&b.constraint.error))
-        .map(|f| f.constraint.fixed);
-    if let Some(shape) = shape {
-        let anneal = AnnealOptions {
-            restarts: RESTARTS,
-            seed: options.seed,
-            ..AnnealOptions::default()
-        };
-        let implicit = conic_matrix(&shape)
-            .and_then(|c| implicit_constraints(motion, &c, &anneal))
-            .unwrap_or_default();
-        found.extend(implicit.into_iter().map(|c| FoundLine {
-            method: "implicit",
-            map_error: None,
-            constraint: c,
-        }));
-    }
-    // Pencils of the best line through a point with each ellipse line: the member through
-    // the moving-frame origin.
-    let point = found
+        .map(|f| &f.constraint)
+        .filter(move |c| c.family == "ellipse" && plausible(c, scale))
+}
+
+/// The pencils of the best line through a point with each ellipse line: their members
+/// through the moving-frame origin.
+fn pencil_members(motion: &Motion, found: &[FoundLine]) -> Vec<FoundLine> {
+    let Some(point) = found
         .iter()
-        .filter(|f| f.constraint.family == "point")
-        .min_by(|a, b| a.constraint.error.total_cmp(&b.constraint.error))
-        .map(|f| f.constraint.clone());
-    if let Some(point) = point {
-        let members: Vec<FoundLine> = found
-            .iter()
-            .filter(|f| f.constraint.family == "ellipse")
-            .filter_map(|f| {
-                let l = (f.constraint.body_line, point.body_line);
-                // (a, b) ∝ (l_P, −l_E) zeroes the offset.
-                let (a, b) = (l.1[2], -l.0[2]);
-                pencil_member(motion, &f.constraint, &point, a, b)
-            })
-            .map(|constraint| FoundLine {
-                method: "pencil",
-                map_error: None,
-                constraint,
-            })
-            .collect();
-        found.extend(members);
-    }
-    // Round ellipses are circles, which are points for a parallel line.
-    for f in &mut found {
-        if is_round(&f.constraint) {
-            if let Ok(c) = point_line_near(motion, f.constraint.line().beta, half_cell) {
-                f.constraint = c;
-            }
-        }
-    }
-    let constraints = rank(&found, scale);
-    Ok(LineReport {
-        offsets,
-        grid: options.grid,
-        found,
-        constraints,
-        map,
-    })
+        .map(|f| &f.constraint)
+        .filter(|c| c.family == "point")
+        .min_by(|a, b| a.error.total_cmp(&b.error))
+    else {
+        return Vec::new();
+    };
+    found
+        .iter()
+        .map(|f| &f.constraint)
+        .filter(|c| c.family == "ellipse")
+        // (a, b) ∝ (l_P, −l_E) zeroes the offset.
+        .filter_map(|e| pencil_member(motion, e, point, point.body_line[2], -e.body_line[2]))
+        .map(|c| FoundLine::new("pencil", c))
+        .collect()
 }
 
 /// The member `a L_E + b L_P` of the pencil of an ellipse constraint `e` and a point
