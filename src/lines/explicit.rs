@@ -107,7 +107,7 @@ impl ExplicitFit {
 /// Closed motions try every shift `n = 0..N` in both traversal directions of the template
 /// (`2N` closed forms). An open motion's ends are not joined, so only the pairings that keep
 /// the indices in range are tried: shift 0, forwards and backwards (the template must
-/// then cover the same stretch of the curve as the motion). The [`POLISHED`] best
+/// then cover the same stretch of the curve as the motion). The 4 (`POLISHED`) best
 /// candidates by `S` are polished and the lowest polished `S` is returned.
 ///
 /// The raw minimum is returned: when the motion has a body line through a fixed point,
@@ -198,7 +198,7 @@ pub fn tangent_template(shape: &TangentCurve, motion: &Motion, start: f64) -> Ve
 /// vanishes exactly, and the start grid (rather than an index shift, which would pair
 /// poses with lines at other angles whenever the motion does not turn uniformly) is the
 /// search over where on the shape pose 0 touches. Both eigenvector solutions of each
-/// start are candidates; from the best by `S`, the first [`POLISHED`] that do not shrink
+/// start are candidates; from the best by `S`, the first 4 (`POLISHED`) that do not shrink
 /// the shape to a point are polished by Levenberg–Marquardt on the exact tangency residual of the placed shape
 /// (`o_i − λ G(β + θ_i − ξ) − c·n(β + θ_i)`, `G` the shape's tangent offset at that normal
 /// angle, so no angle term remains) and the one with the smallest DESIGN error is

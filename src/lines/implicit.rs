@@ -450,7 +450,7 @@ impl Problem<'_> {
 ///
 /// Each restart starts from a uniform random state: the body line's normal angle over the
 /// full turn and its offset within ±3 motion sizes ([`motion_scale`]) of the body origin,
-/// the conic's centre in the box of the origin's trajectory widened by [`CENTRE_MARGIN`] motion
+/// the conic's centre in the box of the origin's trajectory widened by 3 motion
 /// sizes on each side, its size `λ sqrt(ab)` over `[0.05, 5]` motion sizes (log-uniform), its
 /// rotation over the full turn. Solutions are distinct when their body lines (either
 /// orientation) or conics differ by more than 1% of the motion size in offset, centre or

@@ -158,7 +158,7 @@ pub fn tangent_line_from(
 
 /// The body line of normal angle `beta` whose envelope is most nearly an ellipse, searched
 /// over the offsets `[l0, l1]`: each offset's envelope (eqs. 10.8–10.9) gets a direct
-/// ellipse fit, measured by its exact tangency error, on a grid of [`OFFSETS`] offsets;
+/// ellipse fit, measured by its exact tangency error, on a grid of 61 offsets;
 /// the best few are refined by golden section and then by [`tangent_line_from`]. The
 /// envelope of a line that stays tangent to an ellipse is an arc of it, which the direct
 /// fit recovers exactly, while its parallels' envelopes (offset curves) are not ellipses:
