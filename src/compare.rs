@@ -18,7 +18,7 @@
 //! each of four constraint curves, one map per curve and descriptor kind.
 
 use std::collections::BTreeMap;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -31,6 +31,7 @@ use crate::family::{FamilyKind, COUPLER_SAMPLES};
 use crate::geom::Point;
 use crate::linkage::FourBar;
 use crate::motion::Motion;
+use crate::rng::SplitMix64;
 use crate::{Error, Result};
 
 /// How the benchmark is drawn and measured.
@@ -96,37 +97,6 @@ impl CompareOptions {
     }
 }
 
-/// A small seeded generator (SplitMix64), so that a seed fixes the benchmark.
-#[derive(Clone, Debug)]
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64, stream: u64) -> Self {
-        let mut r = Rng(seed ^ stream.wrapping_mul(0xd1b5_4a32_d192_ed03));
-        r.next_u64();
-        r
-    }
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in `[0, 1)`.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    fn range(&mut self, from: f64, to: f64) -> f64 {
-        from + (to - from) * self.uniform()
-    }
-    /// Standard normal (Box–Muller).
-    fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        (-2.0 * u.ln()).sqrt() * (TAU * self.uniform()).cos()
-    }
-}
-
 /// Largest link ratio `K` of the four-bar families (eq. 6.32), as in the default preset.
 const MAX_LINK_RATIO: f64 = 5.0;
 /// The coupler-point region of the default preset, in coupler lengths.
@@ -136,7 +106,7 @@ const TOP: usize = 10;
 
 /// Parameters of a random member of `family`, drawn from the default preset's ranges
 /// (library/presets/default.toml); `None` when a draw is not realizable (retry).
-fn draw_params(family: FamilyKind, rng: &mut Rng) -> Option<Vec<f64>> {
+fn draw_params(family: FamilyKind, rng: &mut SplitMix64) -> Option<Vec<f64>> {
     Some(match family {
         FamilyKind::Circle | FamilyKind::Line => vec![],
         FamilyKind::Arc => vec![rng.range(5.0, 345.0).to_radians()],
@@ -183,7 +153,7 @@ fn draw_params(family: FamilyKind, rng: &mut Rng) -> Option<Vec<f64>> {
 }
 
 /// A random realizable member of `family`: its parameters and curve.
-fn draw_member(family: FamilyKind, rng: &mut Rng) -> Result<(Vec<f64>, Curve)> {
+fn draw_member(family: FamilyKind, rng: &mut SplitMix64) -> Result<(Vec<f64>, Curve)> {
     for _ in 0..1000 {
         if let Some(params) = draw_params(family, rng) {
             if let Ok(curve) = family.curve(&params) {
@@ -246,7 +216,7 @@ pub struct Case {
 /// Applies the perturbations of a task to `curve`: sparse non-uniform sampling from a
 /// random start, random direction, a random similarity, Gaussian noise of `noise` times
 /// the RMS radius per coordinate.
-fn perturb(curve: &Curve, noise: f64, rng: &mut Rng) -> Result<(Perturbation, Curve)> {
+fn perturb(curve: &Curve, noise: f64, rng: &mut SplitMix64) -> Result<(Perturbation, Curve)> {
     let closed = curve.is_closed();
     let pts = curve.points();
     let mut cum = vec![0.0];
@@ -324,7 +294,7 @@ pub fn benchmark(options: &CompareOptions) -> Result<Vec<Case>> {
         .collect();
     jobs.par_iter()
         .map(|&(i, family, noise)| {
-            let mut rng = Rng::new(options.seed, 2 * i as u64 + 1);
+            let mut rng = SplitMix64::stream(options.seed, 2 * i as u64 + 1);
             let (params, curve) = draw_member(family, &mut rng)?;
             let (perturbation, curve) = perturb(&curve, noise, &mut rng)?;
             Ok(Case {
@@ -397,7 +367,7 @@ pub fn reference_set(options: &CompareOptions) -> Result<Vec<Reference>> {
     let refs: Vec<Option<Reference>> = jobs
         .par_iter()
         .map(|&(i, family)| {
-            let mut rng = Rng::new(options.seed, 2 * i as u64 + 2);
+            let mut rng = SplitMix64::stream(options.seed, 2 * i as u64 + 2);
             let (params, curve) = draw_member(family, &mut rng)?;
             Ok(vectors(&curve, options)?.map(|vectors| Reference {
                 family,
@@ -1343,7 +1313,7 @@ mod tests {
         // Every family, a few entries of each, exactly and under a similarity.
         let mut cases = Vec::new();
         for family in FamilyKind::ALL {
-            let mut rng = Rng::new(99, family as u64);
+            let mut rng = SplitMix64::stream(99, family as u64);
             for r in refs.iter().filter(|r| r.family == family).take(3) {
                 let curve = family.curve(&r.params).unwrap();
                 let (s, a) = (10f64.powf(rng.range(-1.0, 1.0)), rng.range(-PI, PI));
@@ -1453,7 +1423,7 @@ mod tests {
     fn a_circle_point_maps_to_zero_circle_distance() {
         // A pure rotation about the origin: every body point traces a circle.
         let poses: Vec<_> = (0..60)
-            .map(|i| crate::geom::Pose::new(0.0, 0.0, TAU * i as f64 / 60.0))
+            .map(|i| crate::geom::Pose::new(0.0, 0.0, std::f64::consts::TAU * i as f64 / 60.0))
             .collect();
         let motion = Motion::new(poses, true).unwrap();
         let maps = descriptor_maps(&motion, [0.5, 0.5, 2.0, 2.0], 4, 3).unwrap();

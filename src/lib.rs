@@ -137,6 +137,7 @@ pub mod motion;
 pub mod plot;
 pub mod preset;
 pub mod query;
+mod rng;
 pub mod signature;
 pub mod store;
 pub mod svg;

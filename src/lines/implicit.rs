@@ -53,6 +53,7 @@ use crate::geom::{Line, Point, Pose};
 use crate::identify::least_squares::{check_scale, levenberg_marquardt};
 use crate::identify::motion_scale;
 use crate::motion::Motion;
+use crate::rng::SplitMix64;
 use crate::{Error, Result};
 
 /// Options of [`implicit_constraints`].
@@ -301,7 +302,7 @@ impl Problem<'_> {
     }
 
     /// A uniform random state in the search box.
-    fn random_state(&self, rng: &mut SplitMix) -> State {
+    fn random_state(&self, rng: &mut SplitMix64) -> State {
         State::from_fn(|k, _| rng.range(self.low[k], self.high[k]))
     }
 
@@ -323,7 +324,7 @@ impl Problem<'_> {
     }
 
     /// One annealing run from a random start; its lowest state.
-    fn anneal(&self, iterations: usize, rng: &mut SplitMix) -> State {
+    fn anneal(&self, iterations: usize, rng: &mut SplitMix64) -> State {
         const T_START: f64 = 2.0;
         const T_END: f64 = 1e-4;
         let width = self.high - self.low;
@@ -553,7 +554,7 @@ fn runs(
     (0..options.restarts)
         .into_par_iter()
         .map(|k| {
-            let mut rng = SplitMix::new(options.seed, k as u64);
+            let mut rng = SplitMix64::stream(options.seed, k as u64);
             let x = problem.anneal(options.iterations, &mut rng);
             let y = problem.polished(&x)?;
             let c = problem.constraint(motion, conic, &y)?;
@@ -578,41 +579,6 @@ fn same_solution(problem: &Problem, x: &State, y: &State) -> bool {
         || (close_angle(x[0], y[0] + PI, TAU) && (x[1] + y[1]).abs() <= tol);
     let size = ((x[4].exp() - y[4].exp()) * problem.size).abs() <= tol;
     same_line && centre && size && close_angle(x[5], y[5], PI)
-}
-
-/// A small seeded generator (SplitMix64); stream `k` of seed `s` is independent of others.
-#[derive(Clone, Debug)]
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn new(seed: u64, stream: u64) -> Self {
-        let mut r = SplitMix(seed ^ stream.wrapping_mul(0xd1b5_4a32_d192_ed03));
-        r.next_u64();
-        r
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    fn range(&mut self, from: f64, to: f64) -> f64 {
-        from + (to - from) * self.uniform()
-    }
-
-    /// Standard normal (Box–Muller).
-    fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        (-2.0 * u.ln()).sqrt() * (TAU * self.uniform()).cos()
-    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ use num_complex::Complex64;
 
 use super::fourier_synthesis::{DesignPoint, TimedTask};
 use crate::linkage::Branch;
+use crate::rng::SplitMix64;
 
 /// A design point and its structural error `I` (eq. 6.27); while searching, designs a
 /// little outside the feasible range are scored with the clamped extension of eq. 6.8.
@@ -382,37 +383,6 @@ pub(crate) fn nelder_mead(
     (x, v)
 }
 
-/// SplitMix64 (Steele, Lea and Flood): a tiny, fast, seeded generator, so annealing runs
-/// are reproducible.
-#[derive(Clone, Debug)]
-pub(crate) struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub(crate) fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub(crate) fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Standard normal (Box–Muller).
-    pub(crate) fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (TAU * v).cos()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -422,14 +392,6 @@ mod tests {
         let rosen = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
         let (x, v) = nelder_mead(rosen, &[-1.2, 1.0], &[0.1, 0.1], 2000);
         assert!(v < 1e-12 && (x[0] - 1.0).abs() < 1e-5, "{x:?} {v}");
-    }
-
-    #[test]
-    fn splitmix_is_reproducible_and_uniform() {
-        let (mut a, mut b) = (SplitMix64::new(7), SplitMix64::new(7));
-        assert_eq!(a.next_u64(), b.next_u64());
-        let mean = (0..10_000).map(|_| a.uniform()).sum::<f64>() / 10_000.0;
-        assert!((mean - 0.5).abs() < 0.02);
     }
 
     #[test]
