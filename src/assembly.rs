@@ -391,8 +391,27 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
     let (bp, bq) = (pt(p.body_point), pt(q.body_point));
     let coupler = (bq - bp).norm();
     let body_angle = (bq.y - bp.y).atan2(bq.x - bp.x);
-    let scale = motion_scale(motion);
     let driver = Projector::new(&p.fixed);
+    follow(motion, |pose| {
+        let at_p = driver.nearest(pose.apply(bp));
+        let (at_q, branch) = follower_position(&q.fixed, at_p, coupler, pose.apply(bq))?;
+        let theta = (at_q.y - at_p.y).atan2(at_q.x - at_p.x) - body_angle;
+        Some((body_pose(at_p, bp, theta), branch))
+    })
+}
+
+/// The body pose that puts body point `pin` at `at` turned by `theta`.
+fn body_pose(at: Point, pin: Point, theta: f64) -> Pose {
+    let turned = Pose::new(0.0, 0.0, theta).apply(pin);
+    Pose::new(at.x - turned.x, at.y - turned.y, theta)
+}
+
+/// Re-assembles a mechanism at every task pose: `assemble_at` gives the body pose it takes
+/// near the task pose, and the signed offset of its branch from the dead centre (`None`
+/// where it cannot be assembled). Deviations, unassembled poses and branch changes away
+/// from the dead centre are counted.
+fn follow(motion: &Motion, assemble_at: impl Fn(&Pose) -> Option<(Pose, f64)>) -> Verification {
+    let scale = motion_scale(motion);
     let mut out = Verification {
         position_deviation: 0.0,
         orientation_deviation: 0.0,
@@ -402,9 +421,7 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
     };
     let mut previous_branch: Option<f64> = None;
     for pose in motion.poses() {
-        let (p_task, q_task) = (pose.apply(bp), pose.apply(bq));
-        let at_p = driver.nearest(p_task);
-        let Some((at_q, branch)) = follower_position(&q.fixed, at_p, coupler, q_task) else {
+        let Some((at, branch)) = assemble_at(pose) else {
             out.unassembled += 1;
             previous_branch = None;
             continue;
@@ -415,12 +432,8 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
             out.branch_changes += 1;
         }
         previous_branch = Some(branch);
-        let theta = (at_q.y - at_p.y).atan2(at_q.x - at_p.x) - body_angle;
-        let turned = Pose::new(0.0, 0.0, theta).apply(bp);
-        let origin = Point::new(at_p.x - turned.x, at_p.y - turned.y);
-        let dev = (origin - Point::new(pose.x, pose.y)).norm() / scale;
-        let turn = (theta - pose.theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
+        let dev = (at.x - pose.x).hypot(at.y - pose.y) / scale;
+        let turn = crate::motion::angle_difference(at.theta, pose.theta);
         out.position_deviation = out.position_deviation.max(dev);
         out.orientation_deviation = out.orientation_deviation.max(turn.abs());
     }
@@ -479,27 +492,16 @@ const PIN_ON_CIRCLE: f64 = 1e-6;
 /// the branch nearest the task. The branch is the sign of the sine of `β + θ − arg(B0 − P)`;
 /// it changes only away from the fold where the line is perpendicular to `P B0`.
 pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint) -> Verification {
-    let scale = motion_scale(motion);
     let driver = Projector::new(&p.fixed);
     let (pin, line) = (pt(p.body_point), l.line());
     let swivel = l.fixed.center();
     let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
-    let mut out = Verification {
-        position_deviation: 0.0,
-        orientation_deviation: 0.0,
-        unassembled: 0,
-        branch_changes: 0,
-        change_point: false,
-    };
-    let mut previous_branch: Option<f64> = None;
-    for pose in motion.poses() {
+    follow(motion, |pose| {
         let at_p = driver.nearest(pose.apply(pin));
         let w = swivel - at_p;
         let (dist, arg) = (w.norm(), w.y.atan2(w.x));
         if dist == 0.0 || k.abs() > dist * (1.0 + 1e-12) {
-            out.unassembled += 1;
-            previous_branch = None;
-            continue;
+            return None;
         }
         let spread = (k / dist).clamp(-1.0, 1.0).acos();
         let (theta, branch) = [1.0, -1.0]
@@ -513,21 +515,9 @@ pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint)
                 (a.0 - pose.theta)
                     .abs()
                     .total_cmp(&(b.0 - pose.theta).abs())
-            })
-            .unwrap_or((pose.theta, 0.0));
-        if previous_branch
-            .is_some_and(|b| b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
-        {
-            out.branch_changes += 1;
-        }
-        previous_branch = Some(branch);
-        let turned = Pose::new(0.0, 0.0, theta).apply(pin);
-        let origin = Point::new(at_p.x - turned.x, at_p.y - turned.y);
-        let dev = (origin - Point::new(pose.x, pose.y)).norm() / scale;
-        out.position_deviation = out.position_deviation.max(dev);
-        out.orientation_deviation = out.orientation_deviation.max((theta - pose.theta).abs());
-    }
-    out
+            })?;
+        Some((body_pose(at_p, pin, theta), branch))
+    })
 }
 
 /// Relative tolerance of the change-point test.

@@ -324,7 +324,7 @@ fn spectrum(
 }
 
 /// The length of a trajectory, with the closing segment when `closed`.
-fn path_length(points: &[Point], closed: bool) -> f64 {
+pub(crate) fn path_length(points: &[Point], closed: bool) -> f64 {
     let open: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
     match (closed, points.first(), points.last()) {
         (true, Some(a), Some(b)) => open + (a - b).norm(),

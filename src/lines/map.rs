@@ -23,7 +23,7 @@ use crate::atlas::Atlas;
 use crate::curve::Curve;
 use crate::descriptor::DescriptorKind;
 use crate::geom::{Line, Point};
-use crate::identify::error_map::Matcher;
+use crate::identify::error_map::{path_length, Matcher};
 use crate::identify::motion_scale;
 use crate::motion::Motion;
 use crate::{Error, Result};
@@ -189,7 +189,7 @@ pub fn line_map(
             else {
                 return Ok(Cell::Values(point, Vec::new()));
             };
-            if length(&envelope, closed) <= STILL * scale {
+            if path_length(&envelope, closed) <= STILL * scale {
                 return Ok(Cell::Degenerate(point));
             }
             let Ok(curve) = Curve::new(envelope, closed) else {
@@ -282,14 +282,6 @@ pub fn point_error(motion: &Motion, line: Line) -> f64 {
 /// The envelope of `line` with its points, if it is finite everywhere.
 pub fn envelope(motion: &Motion, line: Line) -> Option<Vec<Point>> {
     motion.envelope(line).into_iter().collect()
-}
-
-fn length(points: &[Point], closed: bool) -> f64 {
-    let open: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    match (closed, points.first(), points.last()) {
-        (true, Some(a), Some(b)) => open + (a - b).norm(),
-        _ => open,
-    }
 }
 
 #[cfg(test)]
