@@ -327,14 +327,17 @@ fn line_fit(poses: &[Pose], gamma: f64) -> (Vector3<f64>, f64) {
             (Vector3::new(a.re, a.im, -1.0), b)
         })
         .collect();
-    let mut m = Matrix3::zeros();
-    let mut v = Vector3::zeros();
-    for (a, b) in &rows {
+    linear_least_squares(&rows)
+}
+
+/// The least-squares solution of the rows `a·x = b`, and its sum of squares. Minimum-norm
+/// where the rows do not determine `x` (a point a pure translation does not see).
+pub(crate) fn linear_least_squares(rows: &[(Vector3<f64>, f64)]) -> (Vector3<f64>, f64) {
+    let (mut m, mut v) = (Matrix3::zeros(), Vector3::zeros());
+    for (a, b) in rows {
         m += a * a.transpose();
         v += a * *b;
     }
-    // Minimum-norm solution: the point is not determined along directions the motion does
-    // not see (a pure translation).
     let svd = m.svd(true, true);
     let tol = 1e-12 * svd.singular_values.max();
     let x = svd.solve(&v, tol).unwrap_or_else(|_| Vector3::zeros());

@@ -1,12 +1,14 @@
 //! Least-squares line constraints: the body line through a fixed point in closed form, and
 //! the refinement of a line tangent to an ellipse on the exact tangency gap.
 
-use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use nalgebra::{SVector, Vector2, Vector3};
 
 use super::{LineConstraint, TangentCurve};
 use crate::geom::Line;
 use crate::identify::ellipse::algebraic_ellipse;
-use crate::identify::least_squares::{check_scale, golden_section, levenberg_marquardt};
+use crate::identify::least_squares::{
+    check_scale, golden_section, levenberg_marquardt, linear_least_squares,
+};
 use crate::motion::Motion;
 use crate::Result;
 
@@ -79,16 +81,7 @@ fn point_fit(motion: &Motion, beta: f64) -> (Vector3<f64>, f64) {
             (Vector3::new(n.x, n.y, -1.0), n.x * pose.x + n.y * pose.y)
         })
         .collect();
-    let (mut m, mut v) = (Matrix3::zeros(), Vector3::zeros());
-    for (a, b) in &rows {
-        m += a * a.transpose();
-        v += a * *b;
-    }
-    let svd = m.svd(true, true);
-    let tol = 1e-12 * svd.singular_values.max();
-    let x = svd.solve(&v, tol).unwrap_or_else(|_| Vector3::zeros());
-    let cost = rows.iter().map(|(a, b)| (a.dot(&x) - b).powi(2)).sum();
-    (x, cost)
+    linear_least_squares(&rows)
 }
 
 /// The line constraint refined from `line` tangent to `seed` (a circle or an ellipse) by

@@ -182,11 +182,7 @@ pub fn line_map(
         .map(|cell| {
             let line = grid_line(offsets, grid, cell % grid, cell / grid);
             let point = point_error(motion, line) / scale;
-            let Some(envelope) = motion
-                .envelope(line)
-                .into_iter()
-                .collect::<Option<Vec<Point>>>()
-            else {
+            let Some(envelope) = envelope(motion, line) else {
                 return Ok(Cell::Values(point, Vec::new()));
             };
             if path_length(&envelope, closed) <= STILL * scale {
