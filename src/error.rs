@@ -28,9 +28,9 @@ pub enum Error {
     /// An option is out of its documented range.
     #[error("invalid option: {0}")]
     InvalidOption(String),
-    /// A library file cannot be used: see [`crate::store::StoreError`].
+    /// A library file cannot be used: see [`StoreError`].
     #[error(transparent)]
-    Store(Box<crate::store::StoreError>),
+    Store(Box<StoreError>),
     /// A picture could not be drawn or encoded: the message names the drawing or PNG
     /// encoder failure (the picture's size and the data drawn are the things to check).
     #[error("plot: {0}")]
@@ -38,4 +38,47 @@ pub enum Error {
     /// An I/O failure outside parsing.
     #[error(transparent)]
     Io(#[from] std::io::Error),
+}
+
+/// Why a library file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// Nothing at the path: build a library first.
+    #[error("{0}: no library there; build one with `kinatlas build`")]
+    Missing(PathBuf),
+    /// The file is not a kinatlas library (not SQLite, or another application's database).
+    #[error("{path}: not a kinatlas library ({reason})")]
+    Foreign {
+        /// The file.
+        path: PathBuf,
+        /// What gave it away.
+        reason: String,
+    },
+    /// A kinatlas library of another format version: rebuild it.
+    #[error(
+        "{path}: library format version {found}, but this kinatlas reads version {expected}; \
+         rebuild it with `kinatlas build`"
+    )]
+    IncompatibleVersion {
+        /// The file.
+        path: PathBuf,
+        /// Its format version.
+        found: i64,
+        /// The version this build reads.
+        expected: i64,
+    },
+    /// The file is damaged (truncated, overwritten, or a checksum does not match): rebuild it.
+    #[error("{path}: the library is damaged ({detail}); rebuild it with `kinatlas build`")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+impl From<StoreError> for Error {
+    fn from(e: StoreError) -> Self {
+        Error::Store(Box::new(e))
+    }
 }

@@ -6,7 +6,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::geom::{Point, Pose};
+use crate::kinematics::geom::{Point, Pose};
 
 /// Fewest points a path file may hold.
 pub const MIN_PATH_POINTS: usize = 5;

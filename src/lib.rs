@@ -9,11 +9,11 @@
 //! coordinates.
 //!
 //! ```
-//! use kinatlas::align::{align, curve_spectrum, AlignOptions};
-//! use kinatlas::curve::Curve;
-//! use kinatlas::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
-//! use kinatlas::geom::{from_complex, to_complex};
-//! use kinatlas::linkage::FourBar;
+//! use kinatlas::kinematics::geom::{from_complex, to_complex};
+//! use kinatlas::kinematics::linkage::FourBar;
+//! use kinatlas::shape::align::{align, curve_spectrum, AlignOptions};
+//! use kinatlas::shape::curve::Curve;
+//! use kinatlas::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
 //! use num_complex::Complex64;
 //!
 //! # fn main() -> kinatlas::Result<()> {
@@ -47,16 +47,12 @@
 //! point trace a circle.
 //!
 //! ```
-//! use kinatlas::atlas::Atlas;
-//! use kinatlas::geom::Point;
-//! use kinatlas::mechanism::Mechanism;
-//! use kinatlas::preset::Preset;
-//! use kinatlas::query::{query_path, PathQueryOptions};
+//! use kinatlas::{query_path, Atlas, Mechanism, PathQueryOptions, Point, Preset};
 //!
 //! # fn main() -> kinatlas::Result<()> {
 //! let dir = tempfile::tempdir()?;
 //! let file = dir.path().join("tiny.sqlite");
-//! kinatlas::build::build(&Preset::named("tiny")?, &file, &|_| {})?;
+//! kinatlas::library::build::build(&Preset::named("tiny")?, &file, &|_| {})?;
 //! let atlas = Atlas::open(&file)?;
 //!
 //! let circle: Vec<Point> = (0..40)
@@ -84,63 +80,57 @@
 //!               placed mechanisms ◀─ refinement ◀─ placement ◀─ exact alignment ◀┘
 //! ```
 //!
-//! - [`input`] reads task files; [`motion::Motion`] and [`motion::BSplineMotion`] hold
-//!   motions, whose body points trace paths ([`motion::Motion::trajectory`]).
-//! - [`curve::Curve`] is a closed or open polyline; [`curve::Curve::closed_samples`] gives
-//!   the evenly spaced closed curve every descriptor is computed on (open curves double
-//!   traced, chapter 7.4).
-//! - [`signature::Signature`] is one of the four signatures (eqs. 9.2–9.7);
-//!   [`descriptor::Descriptor`] its Fourier descriptor, with the chapter 9 distance and the
-//!   vector indexed for nearest-neighbour search; [`descriptor::DescriptorKind`] is the
-//!   registry of kinds by stable name.
-//! - [`align::align`] finds the similarity, start shift and direction between two curves
-//!   from their complex coefficients.
-//! - [`linkage::FourBar`] solves the loop closure (eq. 6.8), classifies Grashof types and
-//!   traces each circuit continuously; [`fourier::FourierSeries`] fits finite Fourier series
-//!   to open ranges (eqs. 3.10–3.20).
-//! - [`family`] generates the constraint curves, [`preset::Preset`] says which and how
-//!   densely, [`build::build`] describes and stores them in one SQLite file ([`store`]) with
-//!   a k-d tree per descriptor kind ([`index`]); [`atlas::Atlas`] opens it.
-//! - [`query::query_path`] answers a path with ranked [`mechanism::Mechanism`]s placed in the
-//!   path's coordinates, refined on the true fit ([`fit`]); [`synth`] is the chapter 6
-//!   Fourier synthesis of four-bars; [`svg`] draws the answers.
-//! - [`compare`] measures the four descriptor kinds against each other on a labelled,
-//!   seeded benchmark of perturbed constraint curves, and draws the descriptor error maps
-//!   of chapter 9.7.
-//! - [`plot`] writes PNG pictures of error maps and of curves with their spectra.
-//! - [`identify`] finds the body points of a motion that follow circles, lines and ellipses
-//!   (chapter 7.5) and maps each body point's match against the library's families (chapter
-//!   8.5); [`query::query_motion`] pairs them into mechanisms of the [`assembly`] catalogue,
-//!   verified by re-assembly through the motion.
+//! The modules follow the flow, each stage using only the ones before it:
+//!
+//! 1. [`input`] reads task files into points and poses.
+//! 2. [`kinematics`]: [`kinematics::geom`] (points, poses, planar quaternions, equiform
+//!    transforms, lines), [`kinematics::motion`] ([`Motion`] and [`BSplineMotion`], whose
+//!    body points trace paths: [`Motion::trajectory`]) and [`kinematics::linkage`]
+//!    ([`FourBar`] solves the loop closure, eq. 6.8, classifies Grashof types and traces each
+//!    circuit continuously). [`numeric`] holds the DFT and the finite Fourier series
+//!    (eqs. 3.10–3.20) every stage shares.
+//! 3. [`shape`]: [`Curve`] is a closed or open polyline; [`Curve::closed_samples`] gives the
+//!    evenly spaced closed curve every descriptor is computed on (open curves double traced,
+//!    chapter 7.4); [`shape::signature`] holds the four signatures (eqs. 9.2–9.7) and
+//!    [`Descriptor`] their Fourier descriptors, with the chapter 9 distance and the vector
+//!    indexed for nearest-neighbour search ([`DescriptorKind`] is the registry of kinds by
+//!    stable name); [`shape::align::align`] finds the similarity, start shift and direction
+//!    between two curves from their complex coefficients.
+//! 4. [`library`]: [`library::family`] generates the constraint curves, [`Preset`] says
+//!    which and how densely, [`library::build::build`] describes and stores them in one
+//!    SQLite file ([`library::store`]) with a k-d tree per descriptor kind
+//!    ([`library::index`]); [`Atlas`] opens it.
+//! 5. [`query`]: [`query_path`] answers a path with ranked [`Mechanism`]s placed in the
+//!    path's coordinates, refined on the true fit ([`query::fit`]); [`query::identify`] finds
+//!    the body points of a motion that follow circles, lines and ellipses (chapter 7.5) and
+//!    maps each body point's match against the library's families (chapter 8.5),
+//!    [`query::lines`] does the same for body lines (chapter 10), and [`query_motion`] pairs
+//!    them into mechanisms of the [`query::assembly`] catalogue, verified by re-assembly
+//!    through the motion.
+//! 6. [`synth`] is the chapter 6 Fourier synthesis of four-bars.
+//! 7. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
+//!    [`report::svg`] and [`report::plot`] (drawings, error maps), and [`report::compare`],
+//!    which measures the four descriptor kinds against each other on a labelled, seeded
+//!    benchmark and draws the descriptor error maps of chapter 9.7.
 #![warn(missing_docs)]
 
-pub mod align;
-pub mod assembly;
-pub mod atlas;
-pub mod build;
-pub mod compare;
-pub mod curve;
-pub mod describe;
-pub mod descriptor;
 pub mod error;
-pub mod family;
-pub mod fit;
-pub mod fourier;
-pub mod geom;
-pub mod identify;
-pub mod index;
 pub mod input;
-pub mod lines;
-pub mod linkage;
-pub mod mechanism;
-pub mod motion;
-pub mod plot;
-pub mod preset;
+pub mod kinematics;
+pub mod library;
+pub mod numeric;
 pub mod query;
-mod rng;
-pub mod signature;
-pub mod store;
-pub mod svg;
+pub mod report;
+pub mod shape;
 pub mod synth;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, StoreError};
+pub use kinematics::geom::{Point, Pose};
+pub use kinematics::linkage::FourBar;
+pub use kinematics::motion::{BSplineMotion, Motion};
+pub use library::atlas::Atlas;
+pub use library::preset::Preset;
+pub use query::mechanism::Mechanism;
+pub use query::{query_motion, query_path, MotionQueryOptions, PathQueryOptions};
+pub use shape::curve::Curve;
+pub use shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};

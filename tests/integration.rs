@@ -17,8 +17,8 @@ fn tiny_library() -> &'static Path {
     let (_, file) = LIB.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("tiny.sqlite");
-        let preset = kinatlas::preset::Preset::named("tiny").unwrap();
-        kinatlas::build::build(&preset, &file, &|_| {}).unwrap();
+        let preset = kinatlas::library::preset::Preset::named("tiny").unwrap();
+        kinatlas::library::build::build(&preset, &file, &|_| {}).unwrap();
         (dir, file)
     });
     file
@@ -124,7 +124,7 @@ fn bad_input_is_a_clear_error_not_a_panic() {
 /// compare (`KINATLAS_BLESS=1` rewrites them).
 #[test]
 fn example_paths_are_the_linkages_they_claim() {
-    use kinatlas::linkage::{Branch, FourBar};
+    use kinatlas::kinematics::linkage::{Branch, FourBar};
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
     // Table 6.2's crank-rocker (assembly branch Minus reproduces Table 6.1), 100 points
     // over one crank turn, and the 40% of it from input angle 0.
@@ -153,12 +153,12 @@ mod library {
     use std::path::{Path, PathBuf};
     use std::sync::OnceLock;
 
-    use kinatlas::atlas::Atlas;
-    use kinatlas::build::build;
-    use kinatlas::descriptor::DescriptorKind;
-    use kinatlas::index::linear_scan;
-    use kinatlas::preset::Preset;
-    use kinatlas::store::StoreError;
+    use kinatlas::library::atlas::Atlas;
+    use kinatlas::library::build::build;
+    use kinatlas::library::index::linear_scan;
+    use kinatlas::library::preset::Preset;
+    use kinatlas::library::store::StoreError;
+    use kinatlas::shape::descriptor::DescriptorKind;
     use kinatlas::Error;
 
     use super::kinatlas;
@@ -197,7 +197,7 @@ mod library {
         let atlas = Atlas::open(tiny()).unwrap();
         for kind in DescriptorKind::ALL {
             let vectors = atlas.vectors(kind).unwrap();
-            let d = kinatlas::index::dims(kind);
+            let d = kinatlas::library::index::dims(kind);
             assert_eq!(vectors.len(), atlas.info().entries * d);
             // Queries: library vectors nudged off their points, so that ties are rare.
             for q in (0..atlas.info().entries).step_by(97) {
@@ -266,23 +266,23 @@ mod library {
     fn entries_regenerate_their_indexed_descriptors() {
         let atlas = Atlas::open(tiny()).unwrap();
         let info = atlas.info();
-        let options = kinatlas::descriptor::DescriptorOptions {
+        let options = kinatlas::shape::descriptor::DescriptorOptions {
             samples: info.samples,
             harmonics: info.harmonics,
         };
         let all = atlas.vectors(DescriptorKind::Position).unwrap();
-        let d = kinatlas::index::dims(DescriptorKind::Position);
+        let d = kinatlas::library::index::dims(DescriptorKind::Position);
         for family in &info.families {
             let id = family.first_entry + family.entries as u32 / 2;
             let entry = atlas.entry(id).unwrap();
             assert_eq!(entry.family.name(), family.name);
-            let generated = kinatlas::family::Generated {
+            let generated = kinatlas::library::family::Generated {
                 params: entry.params.clone(),
                 class: None,
                 curve: entry.curve().unwrap(),
             };
-            let v = kinatlas::build::index_vectors(&generated, &options).unwrap();
-            let range = kinatlas::build::vector_range(DescriptorKind::Position);
+            let v = kinatlas::library::build::index_vectors(&generated, &options).unwrap();
+            let range = kinatlas::library::build::vector_range(DescriptorKind::Position);
             assert_eq!(
                 &v[range],
                 &all[id as usize * d..(id as usize + 1) * d],
@@ -427,7 +427,7 @@ mod library {
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        let partial = kinatlas::store::StoreWriter::temp_path(&file);
+        let partial = kinatlas::library::store::StoreWriter::temp_path(&file);
         let start = std::time::Instant::now();
         while std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0) < 1 << 20 {
             assert!(
@@ -558,11 +558,11 @@ mod path_query {
     use std::path::{Path, PathBuf};
     use std::sync::OnceLock;
 
-    use kinatlas::atlas::Atlas;
-    use kinatlas::build::build;
-    use kinatlas::linkage::{Branch, FourBar};
-    use kinatlas::mechanism::Mechanism;
-    use kinatlas::preset::Preset;
+    use kinatlas::kinematics::linkage::{Branch, FourBar};
+    use kinatlas::library::atlas::Atlas;
+    use kinatlas::library::build::build;
+    use kinatlas::library::preset::Preset;
+    use kinatlas::query::mechanism::Mechanism;
     use kinatlas::query::{query_path, PathQueryOptions};
     use serde_json::Value;
 
@@ -607,8 +607,10 @@ mod path_query {
         };
         let size = truth.ground_length().max(truth.coupler);
         let near = |a: f64, b: f64| (a - b).abs() <= tol * size;
-        let same_point =
-            |p: kinatlas::geom::Point, q: kinatlas::geom::Point| (p - q).norm() <= tol * size;
+        let same_point = |p: kinatlas::kinematics::geom::Point,
+                          q: kinatlas::kinematics::geom::Point| {
+            (p - q).norm() <= tol * size
+        };
         let r = |u: f64, v: f64| u.hypot(v);
         let [tu, tv] = truth.coupler_point;
         let [u, v] = l.coupler_point;
@@ -627,7 +629,12 @@ mod path_query {
         near(l.coupler, truth.coupler) && (direct || swapped)
     }
 
-    fn recovers(file: &Path, points: &[kinatlas::geom::Point], closed: bool, truth: &FourBar) {
+    fn recovers(
+        file: &Path,
+        points: &[kinatlas::kinematics::geom::Point],
+        closed: bool,
+        truth: &FourBar,
+    ) {
         let atlas = Atlas::open(file).unwrap();
         let options = PathQueryOptions {
             closed: Some(closed),
@@ -815,7 +822,7 @@ mod path_query {
 mod library_synthesis {
     use std::path::{Path, PathBuf};
 
-    use kinatlas::atlas::Atlas;
+    use kinatlas::library::atlas::Atlas;
     use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions};
 
     use super::{kinatlas, synth_json, write};

@@ -1,8 +1,8 @@
 //! Shared pieces of the benchmarks: a seeded generator and random test linkages.
 #![allow(dead_code)]
 
-use kinatlas::geom::Point;
-use kinatlas::linkage::FourBar;
+use kinatlas::kinematics::geom::Point;
+use kinatlas::kinematics::linkage::FourBar;
 
 /// splitmix64: small, seeded, reproducible.
 pub struct Rng(u64);

@@ -12,13 +12,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use common::{median, random_four_bar, Rng};
-use kinatlas::atlas::Atlas;
-use kinatlas::build::{build, index_vectors, vector_range};
-use kinatlas::curve::Curve;
-use kinatlas::descriptor::DescriptorKind;
-use kinatlas::family::Generated;
-use kinatlas::index::linear_scan;
-use kinatlas::preset::Preset;
+use kinatlas::library::atlas::Atlas;
+use kinatlas::library::build::{build, index_vectors, vector_range};
+use kinatlas::library::family::Generated;
+use kinatlas::library::index::linear_scan;
+use kinatlas::library::preset::Preset;
+use kinatlas::shape::curve::Curve;
+use kinatlas::shape::descriptor::DescriptorKind;
 
 /// The closest public peer's build rate on this machine (DESIGN performance notes).
 const PEER_CURVES_PER_SECOND: f64 = 4300.0;
@@ -67,7 +67,7 @@ fn main() -> anyhow::Result<()> {
 
     let atlas = Atlas::open(&file)?;
     atlas.load_indexes()?;
-    let options = kinatlas::descriptor::DescriptorOptions {
+    let options = kinatlas::shape::descriptor::DescriptorOptions {
         samples: atlas.info().samples,
         harmonics: atlas.info().harmonics,
     };

@@ -18,13 +18,13 @@ use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
 use common::{median, Rng};
-use kinatlas::atlas::Atlas;
-use kinatlas::geom::{Line, Point, Pose};
-use kinatlas::identify::motion_scale;
-use kinatlas::lines::identify::{identify_lines, LineOptions};
-use kinatlas::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
-use kinatlas::lines::{LineConstraint, TangentCurve};
-use kinatlas::motion::Motion;
+use kinatlas::kinematics::geom::{Line, Point, Pose};
+use kinatlas::kinematics::motion::Motion;
+use kinatlas::library::atlas::Atlas;
+use kinatlas::query::identify::motion_scale;
+use kinatlas::query::lines::identify::{identify_lines, LineOptions};
+use kinatlas::query::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
+use kinatlas::query::lines::{LineConstraint, TangentCurve};
 use kinatlas::query::{query_motion, MotionQueryOptions};
 
 const POSES: usize = 100;
@@ -125,10 +125,11 @@ fn is_generating(found: &LineConstraint, case: &Case, motion: &Motion) -> bool {
     let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) <= tol;
     // The found line turned to face the generating one's way.
     let (mut beta, mut l) = (found.line().beta, found.line().l);
-    if kinatlas::motion::angle_difference(beta, case.line.beta).abs() > PI / 2.0 {
+    if kinatlas::kinematics::motion::angle_difference(beta, case.line.beta).abs() > PI / 2.0 {
         (beta, l) = (beta + PI, -l);
     }
-    let parallel = kinatlas::motion::angle_difference(beta, case.line.beta).abs() <= TOLERANCE;
+    let parallel =
+        kinatlas::kinematics::motion::angle_difference(beta, case.line.beta).abs() <= TOLERANCE;
     match (case.fixed, found.fixed) {
         (TangentCurve::Point { point: p }, TangentCurve::Point { point: q }) => {
             parallel && (l - case.line.l).abs() <= tol && close(p, q)

@@ -15,14 +15,14 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use common::{median, Rng};
-use kinatlas::assembly::{Assembled, Constraint};
-use kinatlas::atlas::Atlas;
-use kinatlas::descriptor::DescriptorKind;
-use kinatlas::geom::{Point, Pose};
-use kinatlas::identify::{error_map, motion_scale, FixedCurve};
-use kinatlas::linkage::{Branch, FourBar, Grashof};
-use kinatlas::motion::Motion;
+use kinatlas::kinematics::geom::{Point, Pose};
+use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
+use kinatlas::kinematics::motion::Motion;
+use kinatlas::library::atlas::Atlas;
+use kinatlas::query::assembly::{Assembled, Constraint};
+use kinatlas::query::identify::{error_map, motion_scale, FixedCurve};
 use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
+use kinatlas::shape::descriptor::DescriptorKind;
 use nalgebra::Vector2;
 
 const POSES: usize = 100;

@@ -14,10 +14,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use common::{median, random_four_bar, Rng};
-use kinatlas::atlas::Atlas;
-use kinatlas::curve::Curve;
-use kinatlas::geom::Point;
+use kinatlas::kinematics::geom::Point;
+use kinatlas::library::atlas::Atlas;
 use kinatlas::query::{query_path, PathQueryOptions};
+use kinatlas::shape::curve::Curve;
 use serde_json::Value;
 
 fn arg(args: &[String], name: &str) -> Option<String> {
@@ -239,7 +239,7 @@ fn task(rng: &mut Rng, closed: bool) -> Vec<Point> {
             )
         })
         .collect();
-    let sigma = 0.002 * kinatlas::curve::rms_radius(&moved);
+    let sigma = 0.002 * kinatlas::shape::curve::rms_radius(&moved);
     moved
         .iter()
         .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
@@ -256,7 +256,11 @@ fn main() -> anyhow::Result<()> {
         Some(f) => PathBuf::from(f),
         None => {
             let file = dir.path().join("default.sqlite");
-            kinatlas::build::build(&kinatlas::preset::Preset::named("default")?, &file, &|_| {})?;
+            kinatlas::library::build::build(
+                &kinatlas::library::preset::Preset::named("default")?,
+                &file,
+                &|_| {},
+            )?;
             file
         }
     };

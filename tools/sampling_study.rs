@@ -9,11 +9,11 @@
 mod common;
 
 use common::{median, quantile, random_four_bar, Rng};
-use kinatlas::build::{index_vectors, vector_range, VECTOR_LEN};
-use kinatlas::curve::Curve;
-use kinatlas::descriptor::{DescriptorKind, DescriptorOptions};
-use kinatlas::family::{Family, FourBarFamily, Generated, Sampling};
-use kinatlas::index::KdIndex;
+use kinatlas::library::build::{index_vectors, vector_range, VECTOR_LEN};
+use kinatlas::library::family::{Family, FourBarFamily, Generated, Sampling};
+use kinatlas::library::index::KdIndex;
+use kinatlas::shape::curve::Curve;
+use kinatlas::shape::descriptor::{DescriptorKind, DescriptorOptions};
 use rayon::prelude::*;
 
 fn arg(args: &[String], name: &str) -> Option<String> {

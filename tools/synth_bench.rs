@@ -14,10 +14,10 @@ use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 use std::time::Instant;
 
-use kinatlas::atlas::Atlas;
-use kinatlas::geom::Point;
-use kinatlas::linkage::{Branch, FourBar};
-use kinatlas::preset::Preset;
+use kinatlas::kinematics::geom::Point;
+use kinatlas::kinematics::linkage::{Branch, FourBar};
+use kinatlas::library::atlas::Atlas;
+use kinatlas::library::preset::Preset;
 use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions, LIBRARY_RESULTS};
 
 /// SplitMix64: the task generator's seeded source.
@@ -287,7 +287,8 @@ fn library(args: &[String], dir: &std::path::Path) -> PathBuf {
     let file = dir.join(format!("{name}.sqlite"));
     let t = Instant::now();
     let preset = Preset::named(name).expect("a known preset");
-    let summary = kinatlas::build::build(&preset, &file, &|_| {}).expect("the library builds");
+    let summary =
+        kinatlas::library::build::build(&preset, &file, &|_| {}).expect("the library builds");
     println!(
         "library: the {name} preset, built for this run in {:.1} s ({} entries)",
         t.elapsed().as_secs_f64(),

@@ -1,15 +1,15 @@
 //! Motion queries (chapters 7 and 8): which body points of a task motion follow
 //! mechanically realizable constraint curves, and which pairs of them make 1-dof mechanisms.
 //!
-//! 1. An [error map](crate::identify::error_map) over a body region matches every grid
+//! 1. An [error map](crate::query::identify::error_map) over a body region matches every grid
 //!    point's trajectory against every library family.
 //! 2. Each family's best separated minima of the map seed least-squares fits of the exact
 //!    constraint (chapter 7.5): circle or arc, line, ellipse, or a placed and refined
 //!    four-bar coupler curve. The region-wide least-squares searches of
-//!    [`crate::identify`] (circle, line, ellipse, and the map's best coupler curve) run
+//!    [`crate::query::identify`] (circle, line, ellipse, and the map's best coupler curve) run
 //!    too, without the map's grid, and both are reported.
 //! 3. Pairs of distinct, separated constraints become mechanisms of the
-//!    [catalogue](crate::assembly), verified by assembling them at every task pose, and are
+//!    [catalogue](crate::query::assembly), verified by assembling them at every task pose, and are
 //!    ranked by their constraint errors (simpler mechanisms win near-ties).
 
 use std::time::Instant;
@@ -19,25 +19,25 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::path::{normalize, LibrarySummary};
-use crate::align::{align, curve_spectrum, AlignOptions};
-use crate::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
-use crate::atlas::Atlas;
-use crate::build::index_vector;
-use crate::curve::Curve;
-use crate::descriptor::{DescriptorKind, DescriptorOptions};
 use crate::error::Result;
-use crate::family::FamilyKind;
-use crate::fit::{refine, RefineOptions};
-use crate::geom::{Equiform, Point};
-use crate::identify::{
+use crate::kinematics::geom::{Equiform, Point};
+use crate::kinematics::motion::Motion;
+use crate::library::atlas::Atlas;
+use crate::library::family::FamilyKind;
+use crate::query::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
+use crate::query::fit::{refine, RefineOptions};
+use crate::query::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
     constraint_error, ellipse_points, error_map, line_point_from, motion_scale, ErrorMap,
     FixedCurve, PointConstraint,
 };
-use crate::lines::identify::{identify_lines, LineOptions, LineReport};
-use crate::lines::LineConstraint;
-use crate::mechanism::Mechanism;
-use crate::motion::Motion;
+use crate::query::lines::identify::{identify_lines, LineOptions, LineReport};
+use crate::query::lines::LineConstraint;
+use crate::query::mechanism::Mechanism;
+use crate::shape::align::{align, curve_spectrum, AlignOptions};
+use crate::shape::curve::Curve;
+use crate::shape::descriptor::index_vector;
+use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 
 /// Options of a motion query.
 #[derive(Clone, Debug)]
@@ -186,7 +186,7 @@ pub fn query_motion(
     options: &MotionQueryOptions,
 ) -> Result<MotionReport> {
     let start = Instant::now();
-    crate::identify::least_squares::check_scale(motion)?;
+    crate::query::identify::least_squares::check_scale(motion)?;
     let scale = motion_scale(motion);
     let region = options.region.unwrap_or_else(|| default_region(scale));
     let map = error_map(
@@ -372,8 +372,8 @@ fn line(l: [f64; 3]) -> String {
 }
 
 /// A line constraint's fixed curve in words.
-fn describe_tangent(fixed: &crate::lines::TangentCurve) -> String {
-    use crate::lines::TangentCurve;
+fn describe_tangent(fixed: &crate::query::lines::TangentCurve) -> String {
+    use crate::query::lines::TangentCurve;
     let p = |a: &[f64; 2]| format!("({:.4}, {:.4})", a[0], a[1]);
     match fixed {
         TangentCurve::Point { point } => format!("through {}", p(point)),
@@ -434,172 +434,6 @@ fn describe_fixed(fixed: &FixedCurve) -> String {
             format!("coupler curve of {}", super::describe_mechanism(mechanism))
         }
     }
-}
-
-/// Writes the report's pictures into `dir` (created if needed): one error map per family
-/// (`{family}-{descriptor}.png`, the map's best grid point and the refined constraint
-/// points marked, degenerate points grey) and `best-points.png`, the trajectories of each
-/// family's refined point beside their spectra (position harmonics `−8..8`). Returns the
-/// files written.
-pub fn write_maps(
-    report: &MotionReport,
-    motion: &Motion,
-    dir: &std::path::Path,
-) -> Result<Vec<std::path::PathBuf>> {
-    use crate::plot::{heatmap_png, traces_png, Heatmap, Marker, Trace};
-    std::fs::create_dir_all(dir)?;
-    let map = &report.map;
-    let mut written = Vec::new();
-    for (family, errors) in &map.errors {
-        let mut markers: Vec<Marker> = map
-            .best
-            .get(family)
-            .map(|b| Marker {
-                at: b.body_point,
-                label: "map best".into(),
-            })
-            .into_iter()
-            .collect();
-        for id in report.identified.iter().filter(|i| i.family == family) {
-            markers.extend(id.refined.iter().map(|c| Marker {
-                at: c.body_point,
-                label: format!("refined {:.1e}", c.error),
-            }));
-        }
-        let values: Vec<f64> = errors
-            .iter()
-            .zip(&map.degenerate)
-            .map(|(e, still)| if *still { f64::NAN } else { *e })
-            .collect();
-        let file = dir.join(format!("{family}-{}.png", report.descriptor));
-        heatmap_png(
-            &file,
-            &Heatmap {
-                axes: None,
-                title: format!("{family} - {} (alignment error)", report.descriptor),
-                region: map.region,
-                grid: map.grid,
-                values: &values,
-                markers,
-            },
-        )?;
-        written.push(file);
-    }
-    let best: Vec<(String, Vec<Point>)> = report
-        .identified
-        .iter()
-        .filter_map(|id| {
-            let c = id.refined.as_ref()?;
-            let p = Point::new(c.body_point[0], c.body_point[1]);
-            Some((
-                format!("{} ({:.3}, {:.3})", id.family, p.x, p.y),
-                motion.trajectory(p),
-            ))
-        })
-        .collect();
-    let spectra: Vec<(String, Vec<f64>)> = best
-        .iter()
-        .map(|(label, path)| {
-            let amplitudes = Curve::new(path.clone(), motion.is_closed())
-                .and_then(|c| curve_spectrum(&c, 64))
-                .map(|s| (-8..=8).map(|n| s.get(n).norm()).collect())
-                .unwrap_or_default();
-            (label.clone(), amplitudes)
-        })
-        .collect();
-    let traces: Vec<Trace> = best
-        .iter()
-        .map(|(label, path)| Trace {
-            label: label.clone(),
-            points: path,
-            closed: motion.is_closed(),
-        })
-        .collect();
-    let file = dir.join("best-points.png");
-    traces_png(
-        &file,
-        "best points: trajectories and position spectra (bar i: harmonic i - 8)",
-        &traces,
-        &spectra,
-    )?;
-    written.push(file);
-    if let Some(lines) = &report.lines {
-        written.extend(write_line_maps(lines, report.descriptor, dir)?);
-    }
-    Ok(written)
-}
-
-/// One picture per line family (`line-{family}-{descriptor}.png`) over body-line angles
-/// and offsets, the map's best line and the ranked constraints of the family marked.
-fn write_line_maps(
-    lines: &LineReport,
-    descriptor: &str,
-    dir: &std::path::Path,
-) -> Result<Vec<std::path::PathBuf>> {
-    use crate::plot::{heatmap_png, Heatmap, Marker};
-    let map = &lines.map;
-    // (β in degrees within [0°, 180°), l) of a body line.
-    let at = |l: crate::geom::Line| {
-        let beta = l.beta.rem_euclid(std::f64::consts::TAU);
-        if beta >= std::f64::consts::PI {
-            [(beta - std::f64::consts::PI).to_degrees(), -l.l]
-        } else {
-            [beta.to_degrees(), l.l]
-        }
-    };
-    let mut written = Vec::new();
-    for (&family, errors) in &map.errors {
-        let mut markers: Vec<Marker> = map
-            .best
-            .get(family)
-            .map(|b| Marker {
-                at: at(b.line),
-                label: "map best".into(),
-            })
-            .into_iter()
-            .collect();
-        markers.extend(
-            lines
-                .constraints
-                .iter()
-                .filter(|r| r.constraint.family == family)
-                .take(3)
-                .map(|r| Marker {
-                    at: at(r.constraint.line()),
-                    label: format!("#{} {:.1e}", r.rank, r.constraint.error),
-                }),
-        );
-        let values: Vec<f64> = errors
-            .iter()
-            .zip(&map.degenerate)
-            .map(|(e, point)| {
-                if *point && family != "point" {
-                    f64::NAN
-                } else {
-                    *e
-                }
-            })
-            .collect();
-        let what = if family == "point" {
-            "RMS distance to the best fixed point / motion size".to_string()
-        } else {
-            format!("envelope alignment error, {descriptor}")
-        };
-        let file = dir.join(format!("line-{family}-{descriptor}.png"));
-        heatmap_png(
-            &file,
-            &Heatmap {
-                title: format!("line {family} ({what})"),
-                region: map.region_degrees(),
-                grid: map.grid,
-                values: &values,
-                markers,
-                axes: Some(["body line normal angle (degrees)", "offset l"]),
-            },
-        )?;
-        written.push(file);
-    }
-    Ok(written)
 }
 
 /// The distinct constraints of the motion, best first: refined from the map's minima and

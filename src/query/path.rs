@@ -6,10 +6,10 @@
 //! 2. The chosen descriptor's k-d tree gives candidates (the position descriptor is queried
 //!    in both traversal directions: reversal swaps its harmonics `n` and `-n`).
 //! 3. Each candidate's curve is regenerated and aligned exactly to the task on the complex
-//!    coefficients ([`crate::align`]): the alignment error ranks them, and the alignment
+//!    coefficients ([`crate::shape::align`]): the alignment error ranks them, and the alignment
 //!    places the candidate's mechanism on the task.
 //! 4. The best distinct candidates are refined on the true point-to-curve fit
-//!    ([`crate::fit::refine`]) and ranked by it; near-duplicates are merged.
+//!    ([`crate::query::fit::refine`]) and ranked by it; near-duplicates are merged.
 
 use std::time::Instant;
 
@@ -17,17 +17,17 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::align::{align, curve_spectrum, AlignOptions};
-use crate::atlas::Atlas;
-use crate::build::index_vector;
-use crate::curve::{rms_radius, Curve};
-use crate::describe::Closure;
-use crate::descriptor::DescriptorKind;
 use crate::error::{Error, Result};
-use crate::family::FamilyKind;
-use crate::fit::{fit_error, quick_fit_error, refine, RefineOptions};
-use crate::geom::{from_complex, to_complex, Point};
-use crate::mechanism::Mechanism;
+use crate::kinematics::geom::{from_complex, to_complex, Point};
+use crate::library::atlas::Atlas;
+use crate::library::family::FamilyKind;
+use crate::query::fit::{fit_error, quick_fit_error, refine, RefineOptions};
+use crate::query::mechanism::Mechanism;
+use crate::shape::align::{align, curve_spectrum, AlignOptions};
+use crate::shape::curve::Closure;
+use crate::shape::curve::{rms_radius, Curve};
+use crate::shape::descriptor::index_vector;
+use crate::shape::descriptor::DescriptorKind;
 
 /// Options of a path query.
 #[derive(Clone, Debug)]
@@ -224,7 +224,7 @@ pub fn query_path(
 
     let curve = Curve::new(task.points.clone(), closure.closed)?;
     let samples = info.samples;
-    let descriptor_options = crate::descriptor::DescriptorOptions {
+    let descriptor_options = crate::shape::descriptor::DescriptorOptions {
         samples,
         harmonics: info.harmonics,
     };
@@ -395,7 +395,7 @@ fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
             .iter()
             .any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
     }
-    let (pa, pb) = (crate::fit::params(a), crate::fit::params(b));
+    let (pa, pb) = (crate::query::fit::params(a), crate::query::fit::params(b));
     pa.len() == pb.len() && pa.iter().zip(&pb).all(|(x, y)| (x - y).abs() <= tol)
 }
 
@@ -532,10 +532,10 @@ pub fn describe_mechanism(m: &Mechanism) -> String {
             scale,
         } => {
             let arc = match conic {
-                crate::mechanism::Conic::Parabola { range } => {
+                crate::query::mechanism::Conic::Parabola { range } => {
                     format!("parabola y = x^2, x in [{:.4}, {:.4}]", range[0], range[1])
                 }
-                crate::mechanism::Conic::Hyperbola { beta, range } => format!(
+                crate::query::mechanism::Conic::Hyperbola { beta, range } => format!(
                     "hyperbola (cosh t, {beta:.4} sinh t), t in [{:.4}, {:.4}]",
                     range[0], range[1]
                 ),

@@ -10,8 +10,8 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::geom::{to_complex, Point};
-use crate::linkage::{Branch, FourBar};
+use crate::kinematics::geom::{to_complex, Point};
+use crate::kinematics::linkage::{Branch, FourBar};
 
 /// A point of the reduced search space `S̄1` (eq. 6.30) with its assembly configuration:
 /// the link ratios `l2/l1, l3/l1, l4/l1`, the initial input angle `φ0` and the `±` of eq.
@@ -650,7 +650,7 @@ mod tests {
         let basis = FourierBasis::new(&theta, &[1.0; 40], 3).unwrap();
         let mut ours = vec![Complex64::new(0.0, 0.0); 7];
         basis.fit_into(&z, &mut ours);
-        let theirs = crate::fourier::FourierSeries::fit(&z, &theta, 3).unwrap();
+        let theirs = crate::numeric::fourier::FourierSeries::fit(&z, &theta, 3).unwrap();
         for (k, c) in (-3..=3).zip(&ours) {
             assert!(
                 (c - theirs.coeff(k)).norm() < 1e-6 * (1.0 + c.norm()),

@@ -13,13 +13,13 @@ use std::f64::consts::TAU;
 
 use super::fourier_synthesis::DesignPoint;
 use super::same_point;
-use crate::atlas::Atlas;
 use crate::error::{Error, Result};
-use crate::fit::rms_distance;
-use crate::geom::Point;
-use crate::linkage::FourBar;
-use crate::mechanism::Mechanism;
+use crate::kinematics::geom::Point;
+use crate::kinematics::linkage::FourBar;
+use crate::library::atlas::Atlas;
+use crate::query::mechanism::Mechanism;
 use crate::query::{query_path, PathQueryOptions};
+use crate::shape::distance::rms_distance;
 
 /// Path-query results taken by default ([`library_seeds`]'s `count`): each gives up to
 /// six seeds, so this keeps the start at a few dozen local refinements.
@@ -156,7 +156,7 @@ pub fn library_seeds(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linkage::Branch;
+    use crate::kinematics::linkage::Branch;
 
     fn table_6_2() -> FourBar {
         FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981).unwrap()
@@ -190,7 +190,9 @@ mod tests {
                         .filter_map(|b| s.position(psi, b))
                         .min_by(|x, y| {
                             // Both branches put its crank end at B; the coupler end picks one.
-                            let d = |q: &crate::linkage::FourBarPosition| (q.b - p.a).norm();
+                            let d = |q: &crate::kinematics::linkage::FourBarPosition| {
+                                (q.b - p.a).norm()
+                            };
                             d(x).total_cmp(&d(y))
                         })
                         .unwrap();

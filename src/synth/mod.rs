@@ -13,7 +13,7 @@
 //! (eq. 6.31) — for the least structural error `I` (eq. 6.27).
 //!
 //! ```
-//! use kinatlas::linkage::{Branch, FourBar};
+//! use kinatlas::kinematics::linkage::{Branch, FourBar};
 //! use kinatlas::synth::{synthesize, SynthOptions};
 //!
 //! # fn main() -> kinatlas::Result<()> {
@@ -54,10 +54,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::curve::{rms_radius, Curve};
-use crate::describe::Closure;
 use crate::error::{Error, Result};
-use crate::geom::Point;
+use crate::kinematics::geom::Point;
+use crate::shape::curve::Closure;
+use crate::shape::curve::{rms_radius, Curve};
 use search::{AnnealSchedule, Candidate, GridResolution, Searcher};
 
 /// Default input range of an open task: `π`, the reference's eq. 6.33 example.
@@ -329,7 +329,7 @@ fn same_point(a: &DesignPoint, b: &DesignPoint, tol: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linkage::{Branch, FourBar};
+    use crate::kinematics::linkage::{Branch, FourBar};
     use num_complex::Complex64;
 
     /// Table 6.2's crank-rocker and Table 6.4's triple rocker, `(x0, y0, θ1, l1, l2, l3,

@@ -9,11 +9,11 @@ use serde::Serialize;
 
 use super::fourier_synthesis::{ReferenceParameters, SynthesizedDesign, TimedTask};
 use super::{SynthOptions, Timing};
-use crate::curve::rms_radius;
-use crate::describe::Closure;
-use crate::geom::{to_complex, Point};
-use crate::linkage::{Branch, FourBar};
-use crate::mechanism::Mechanism;
+use crate::kinematics::geom::{to_complex, Point};
+use crate::kinematics::linkage::{Branch, FourBar};
+use crate::query::mechanism::Mechanism;
+use crate::shape::curve::rms_radius;
+use crate::shape::curve::Closure;
 
 /// Samples per circuit when finding which circuit a position lies on.
 const TRACE_SAMPLES: usize = 256;
@@ -102,7 +102,7 @@ pub struct Synthesis {
     /// Distinct designs, best first.
     pub results: Vec<SynthResult>,
     #[serde(skip)]
-    task_points: Vec<Point>,
+    pub(crate) task_points: Vec<Point>,
 }
 
 impl Synthesis {
@@ -216,12 +216,10 @@ impl Synthesis {
         out
     }
 
-    /// An SVG drawing of the best design: the task points (red), the design's traced
-    /// circuit (blue), and the linkage at `φ0` (ground pivots, crank, coupler triangle,
-    /// rocker).
-    pub fn to_svg(&self) -> String {
-        let drawn: Vec<(String, Mechanism)> = self
-            .results
+    /// The best design placed on its circuit at mid-range input, labelled, as
+    /// [`crate::report::svg::synthesis_svg`] draws it.
+    pub fn drawn(&self) -> Vec<(String, Mechanism)> {
+        self.results
             .iter()
             .take(1)
             .filter_map(|r| {
@@ -236,8 +234,7 @@ impl Synthesis {
                     m,
                 ))
             })
-            .collect();
-        crate::svg::path_svg(&self.task_points, self.task.closure.closed, &drawn)
+            .collect()
     }
 }
 
@@ -268,12 +265,12 @@ fn placed(m: &FourBar, phi: f64, branch: Branch) -> Option<Mechanism> {
     })
 }
 
-/// DESIGN `fit_error` ([`crate::fit::fit_error`]) of the linkage on its own circuit, the
+/// DESIGN `fit_error` ([`crate::query::fit::fit_error`]) of the linkage on its own circuit, the
 /// one through its position at input `phi` on `branch`. Infinite when the linkage cannot
 /// be assembled there.
 pub fn fit_error(m: &FourBar, phi: f64, branch: Branch, task: &[Point]) -> f64 {
     placed(m, phi, branch).map_or(f64::INFINITY, |mechanism| {
-        crate::fit::fit_error(task, &mechanism)
+        crate::query::fit::fit_error(task, &mechanism)
     })
 }
 

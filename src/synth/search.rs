@@ -13,8 +13,8 @@ use std::f64::consts::TAU;
 use num_complex::Complex64;
 
 use super::fourier_synthesis::{DesignPoint, TimedTask};
-use crate::linkage::Branch;
-use crate::rng::SplitMix64;
+use crate::kinematics::linkage::Branch;
+use crate::numeric::rng::SplitMix64;
 
 /// A design point and its structural error `I` (eq. 6.27); while searching, designs a
 /// little outside the feasible range are scored with the clamped extension of eq. 6.8.

@@ -1,0 +1,73 @@
+//! Where libraries are and how the commands get one: the default path per preset, a build
+//! with a progress bar, and opening (building the default library on first use).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use kinatlas::library::atlas::{default_library_path, Atlas};
+use kinatlas::library::build::{build, BuildEvent, BuildSummary};
+use kinatlas::library::preset::Preset;
+
+/// Where a preset's library goes by default.
+pub fn preset_path(preset: &str) -> PathBuf {
+    let default = default_library_path();
+    if preset == "default" {
+        default
+    } else {
+        default.with_file_name(format!(
+            "{preset}-v{}.sqlite",
+            kinatlas::library::store::FORMAT_VERSION
+        ))
+    }
+}
+
+/// Builds `preset` into `out` with a progress bar on stderr.
+pub fn build_with_progress(
+    preset: &Preset,
+    out: &Path,
+    threads: Option<usize>,
+) -> Result<BuildSummary> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")?;
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{msg:>24} [{bar:32}] {human_pos}/{human_len} {per_sec} eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let on_event = |event: BuildEvent<'_>| match event {
+        BuildEvent::Family { name, expected } => {
+            bar.reset();
+            bar.set_length(expected.unwrap_or(0) as u64);
+            bar.set_message(name.to_string());
+        }
+        BuildEvent::Entries(n) => bar.set_position(n as u64),
+        BuildEvent::Indexing(kind) => {
+            bar.set_length(0);
+            bar.set_message(format!("indexing {kind}"));
+        }
+    };
+    let summary = pool
+        .install(|| build(preset, out, &on_event))
+        .with_context(|| format!("cannot build {}", out.display()))?;
+    bar.finish_and_clear();
+    Ok(summary)
+}
+
+/// Opens a library; the default one is built first (with a progress bar) if it does not exist.
+pub fn open_library(given: &Option<PathBuf>) -> Result<Atlas> {
+    let file = given.clone().unwrap_or_else(default_library_path);
+    if given.is_none() && !file.exists() {
+        eprintln!(
+            "kinatlas: no library at {} yet; building the default library once (about a minute)",
+            file.display()
+        );
+        build_with_progress(&Preset::named("default")?, &file, None)?;
+    }
+    Ok(Atlas::open(&file)?)
+}

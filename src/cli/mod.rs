@@ -1,0 +1,100 @@
+//! The command line: clap structs holding the raw arguments, one file per command turning
+//! them into the library's options, making one library call and printing its answer.
+
+mod build;
+mod compare;
+mod describe;
+mod info;
+mod library;
+mod output;
+mod query_motion;
+mod query_path;
+mod synth;
+
+use std::io::Write;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+/// Task-centred mechanism design: match a task path or motion against a library of
+/// mechanically realizable constraint curves.
+#[derive(Parser)]
+#[command(name = "kinatlas", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a path's four Fourier descriptors and its amplitude and phase spectra.
+    ///
+    /// Example: kinatlas describe library/examples/table6.2-closed.csv --json
+    Describe(describe::DescribeArgs),
+    /// Build a library from a preset (written atomically: an interrupted build leaves any
+    /// previous library at the destination intact).
+    ///
+    /// Example: kinatlas build --preset tiny --out tiny.sqlite
+    Build(build::BuildArgs),
+    /// Show what a library holds: format version, families and counts, descriptor kinds,
+    /// build parameters.
+    ///
+    /// Example: kinatlas info --library tiny.sqlite --json
+    Info(info::InfoArgs),
+    /// Query the library with a task.
+    #[command(subcommand)]
+    Query(QueryCommand),
+    /// Synthesize a mechanism for a task.
+    #[command(subcommand)]
+    Synth(SynthCommand),
+    /// Compare the four descriptor kinds by measurement (chapter 9): a seeded, labelled
+    /// benchmark of perturbed constraint curves matched against a reference set per
+    /// descriptor and harmonic count (top-1 and top-10 family accuracy, parameter error,
+    /// contrast, accuracy against noise, query time); optionally retrieval through a
+    /// library's k-d trees, and the descriptor error maps of Figs. 9.9–9.12.
+    ///
+    /// Example: kinatlas compare --cases 10 --plot accuracy.svg --maps maps --motion library/examples/table9.1-control-positions.csv
+    Compare(compare::CompareArgs),
+}
+
+#[derive(Subcommand)]
+enum QueryCommand {
+    /// Mechanisms whose point traces a path: ranked, with real dimensions, placed in the
+    /// path's coordinates.
+    ///
+    /// Example: kinatlas query path library/examples/table6.2-closed.csv --svg fit.svg
+    Path(query_path::QueryPathArgs),
+    /// Mechanisms whose coupler follows a motion: error maps of the body's points against
+    /// every constraint family, the best points refined by least squares, pairs of them
+    /// assembled into 1-dof mechanisms and verified through the motion.
+    ///
+    /// With --lines, also the body lines that stay tangent to a circle or an ellipse or
+    /// pass through a fixed point (chapter 10), and cranks paired with those lines.
+    ///
+    /// Example: kinatlas query motion library/examples/table8.2-control-positions.csv --bspline 100
+    ///
+    /// Example: kinatlas query motion library/examples/ch10.6-tangent-lines-motion.csv --lines
+    Motion(query_motion::QueryMotionArgs),
+}
+
+#[derive(Subcommand)]
+enum SynthCommand {
+    /// Four-bars whose coupler point follows a time-prescribed path (chapter 6): the
+    /// points are at equal steps of the input angle over the input range.
+    ///
+    /// Example: kinatlas synth fourbar library/examples/table6.2-closed.csv --json
+    Fourbar(synth::FourbarArgs),
+}
+
+/// Runs the command, printing its answer to `out`.
+pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
+    match &cli.command {
+        Command::Describe(args) => describe::run(args, out),
+        Command::Build(args) => build::run(args, out),
+        Command::Info(args) => info::run(args, out),
+        Command::Query(QueryCommand::Path(args)) => query_path::run(args, out),
+        Command::Query(QueryCommand::Motion(args)) => query_motion::run(args, out),
+        Command::Synth(SynthCommand::Fourbar(args)) => synth::run_fourbar(args, out),
+        Command::Compare(args) => compare::run(args, out),
+    }
+}

@@ -1,0 +1,265 @@
+//! The offline library build: every family's entries generated in parallel (collected by
+//! candidate index, so any thread count gives the same library), described with all four
+//! descriptors, stored, and indexed.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::library::family::Generated;
+use crate::library::index::{dims, KdIndex};
+use crate::library::preset::Preset;
+use crate::library::store::{EntryRow, StoreWriter, FORMAT_VERSION};
+use crate::numeric::fourier::Spectrum;
+use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
+use crate::shape::signature::Signature;
+
+/// Candidates generated per parallel step.
+const CHUNK: usize = 16_384;
+
+/// What a build reports while it runs.
+#[derive(Clone, Copy, Debug)]
+pub enum BuildEvent<'a> {
+    /// A family starts; `expected` entries when known.
+    Family {
+        /// Family name.
+        name: &'a str,
+        /// Entries expected.
+        expected: Option<usize>,
+    },
+    /// The current family has this many entries so far.
+    Entries(usize),
+    /// Building and storing the tree of one descriptor kind.
+    Indexing(DescriptorKind),
+}
+
+/// What a finished build made.
+#[derive(Clone, Debug, Serialize)]
+pub struct BuildSummary {
+    /// The library file.
+    pub file: PathBuf,
+    /// Preset name.
+    pub preset: String,
+    /// Entries per family, in library order.
+    pub families: Vec<FamilyCount>,
+    /// All entries.
+    pub entries: usize,
+    /// Wall time, seconds.
+    pub seconds: f64,
+    /// File size, bytes.
+    pub bytes: u64,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+impl BuildSummary {
+    /// The summary as `kinatlas build` prints it.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "built {} (preset {}) in {:.1} s on {} threads: {} entries, {:.1} MB",
+            self.file.display(),
+            self.preset,
+            self.seconds,
+            self.threads,
+            self.entries,
+            self.bytes as f64 / 1e6
+        );
+        for f in &self.families {
+            let _ = writeln!(out, "  {:<12} {:>10}", f.name, f.entries);
+        }
+        out
+    }
+}
+
+/// A family's entry count.
+#[derive(Clone, Debug, Serialize)]
+pub struct FamilyCount {
+    /// Family name.
+    pub name: String,
+    /// Entries.
+    pub entries: usize,
+}
+
+/// Index vectors of all four kinds, end to end in [`DescriptorKind::ALL`] order.
+pub const VECTOR_LEN: usize = dims(DescriptorKind::Position)
+    + dims(DescriptorKind::CentroidDistance)
+    + dims(DescriptorKind::Curvature)
+    + dims(DescriptorKind::CumulativeAngle);
+
+/// The index vectors of all four kinds for a curve, end to end (`None` if any is not finite).
+pub fn index_vectors(
+    generated: &Generated,
+    options: &DescriptorOptions,
+) -> Option<[f32; VECTOR_LEN]> {
+    let samples = generated.curve.closed_samples(options.samples).ok()?;
+    let mut out = [0f32; VECTOR_LEN];
+    let mut at = 0;
+    let signatures = Signature::all_uniform(
+        &DescriptorKind::ALL.map(|k| k.descriptor().signature()),
+        &samples,
+    );
+    for (kind, signature) in DescriptorKind::ALL.into_iter().zip(&signatures) {
+        let spectrum = Spectrum::of(&signature.values);
+        let v = Descriptor::from_spectrum(kind, &spectrum, options.harmonics).index_vector();
+        for x in v {
+            if !x.is_finite() {
+                return None;
+            }
+            out[at] = x as f32;
+            at += 1;
+        }
+    }
+    Some(out)
+}
+
+/// Offsets of each kind's vector within [`index_vectors`]' output.
+pub fn vector_range(kind: DescriptorKind) -> std::ops::Range<usize> {
+    let start: usize = DescriptorKind::ALL
+        .iter()
+        .take_while(|k| **k != kind)
+        .map(|k| dims(*k))
+        .sum();
+    start..start + dims(kind)
+}
+
+struct Described {
+    params: Vec<f64>,
+    class: Option<&'static str>,
+    vectors: [f32; VECTOR_LEN],
+}
+
+/// Builds the library `preset` describes into `out` (atomically: see [`StoreWriter`]), on
+/// the current rayon thread pool.
+pub fn build(
+    preset: &Preset,
+    out: &Path,
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<BuildSummary> {
+    preset.validate()?;
+    let start = Instant::now();
+    let options = preset.descriptor_options();
+    let mut writer = StoreWriter::create(out)?;
+    let mut vectors: [Vec<f32>; 4] = Default::default();
+    let mut families = Vec::new();
+    for (id, family) in preset.families().into_iter().enumerate() {
+        let kind = family.kind();
+        let settings = family.settings().to_string();
+        writer.family(
+            id as i64,
+            kind.name(),
+            kind.version(),
+            kind.mechanism(),
+            &settings,
+        )?;
+        let target = family.target_entries();
+        let candidates = family.candidates();
+        progress(BuildEvent::Family {
+            name: kind.name(),
+            expected: target.or(Some(candidates)),
+        });
+        let (mut next, mut count) = (0usize, 0usize);
+        while next < candidates && target.is_none_or(|t| count < t) {
+            // Near a target, take only about as many candidates as its yield so far needs.
+            let step = match target {
+                Some(t) if count > 0 => {
+                    let per_candidate = count as f64 / next as f64;
+                    (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
+                }
+                // No yield known yet: a small first step measures it.
+                Some(t) => t.clamp(64, 1024),
+                None => CHUNK,
+            };
+            let end = next.saturating_add(step).min(candidates);
+            let chunk: Vec<Vec<Described>> = (next..end)
+                .into_par_iter()
+                .map(|i| {
+                    family
+                        .generate(i)
+                        .into_iter()
+                        .filter_map(|g| {
+                            let vectors = index_vectors(&g, &options)?;
+                            Some(Described {
+                                params: g.params,
+                                class: g.class,
+                                vectors,
+                            })
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut described: Vec<Described> = chunk.into_iter().flatten().collect();
+            if let Some(t) = target {
+                described.truncate(t - count);
+            }
+            let rows: Vec<EntryRow<'_>> = described
+                .iter()
+                .map(|d| EntryRow {
+                    params: &d.params,
+                    class: d.class,
+                    vectors: DescriptorKind::ALL.map(|k| &d.vectors[vector_range(k)]),
+                })
+                .collect();
+            writer.entries(id as i64, &rows)?;
+            for d in &described {
+                for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
+                    vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
+                }
+            }
+            count += described.len();
+            next = end;
+            progress(BuildEvent::Entries(count));
+        }
+        families.push(FamilyCount {
+            name: kind.name().into(),
+            entries: count,
+        });
+    }
+    let entries: usize = families.iter().map(|f| f.entries).sum();
+    for (k, kind) in DescriptorKind::ALL.into_iter().enumerate() {
+        progress(BuildEvent::Indexing(kind));
+        let index = KdIndex::build(kind, &vectors[k])?;
+        writer.index(
+            kind,
+            kind.descriptor().version(),
+            dims(kind),
+            entries,
+            &index.to_bytes()?,
+        )?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let descriptors: Vec<_> = DescriptorKind::ALL
+        .iter()
+        .map(|k| serde_json::json!({"name": k.name(), "version": k.descriptor().version(), "dims": dims(*k)}))
+        .collect();
+    for (key, value) in [
+        ("format_version", FORMAT_VERSION.to_string()),
+        ("kinatlas_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("preset", serde_json::to_string(preset).unwrap_or_default()),
+        ("samples", options.samples.to_string()),
+        ("harmonics", options.harmonics.to_string()),
+        (
+            "descriptors",
+            serde_json::Value::from(descriptors).to_string(),
+        ),
+        ("entries", entries.to_string()),
+        ("build_seconds", format!("{seconds:.3}")),
+    ] {
+        writer.meta(key, &value)?;
+    }
+    writer.finish()?;
+    Ok(BuildSummary {
+        file: out.to_path_buf(),
+        preset: preset.name.clone(),
+        families,
+        entries,
+        seconds: start.elapsed().as_secs_f64(),
+        bytes: std::fs::metadata(out).map(|m| m.len()).unwrap_or(0),
+        threads: rayon::current_num_threads(),
+    })
+}

@@ -1,0 +1,372 @@
+//! The library file: one SQLite database with a versioned schema.
+//!
+//! ```text
+//! meta        (key, value)                       format and build parameters, as text / JSON
+//! families    (id, name, version, mechanism, settings, first_entry, entries)
+//! entries     (id, family, params, class)        params: f64 little-endian, regenerate the curve
+//! descriptors (entry, position, centroid_distance, curvature, cumulative_angle)
+//!                                                index vectors, f32 little-endian
+//! indexes     (kind, version, dims, entries, checksum, tree)
+//!                                                bincode kiddo trees, CRC-32 checked
+//! ```
+//!
+//! `PRAGMA application_id` marks the file as a kinatlas library and `PRAGMA user_version`
+//! holds [`FORMAT_VERSION`]; both are checked on open. A library is written to a temporary
+//! file beside its destination and renamed into place only once complete.
+
+use std::path::{Path, PathBuf};
+
+use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
+
+pub use crate::error::StoreError;
+use crate::error::{Error, Result};
+use crate::shape::descriptor::DescriptorKind;
+
+/// The schema version this kinatlas reads and writes.
+pub const FORMAT_VERSION: i64 = 1;
+/// `PRAGMA application_id` of kinatlas libraries ("KATL").
+pub const APPLICATION_ID: i64 = 0x4b41_544c;
+
+const SCHEMA: &str = "
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE families (
+    id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, version INTEGER NOT NULL,
+    mechanism TEXT NOT NULL, settings TEXT NOT NULL,
+    first_entry INTEGER NOT NULL, entries INTEGER NOT NULL);
+CREATE TABLE entries (
+    id INTEGER PRIMARY KEY, family INTEGER NOT NULL REFERENCES families(id),
+    params BLOB NOT NULL, class TEXT);
+CREATE TABLE descriptors (
+    entry INTEGER PRIMARY KEY REFERENCES entries(id),
+    position BLOB NOT NULL, centroid_distance BLOB NOT NULL,
+    curvature BLOB NOT NULL, cumulative_angle BLOB NOT NULL);
+CREATE TABLE indexes (
+    kind TEXT PRIMARY KEY, version INTEGER NOT NULL, dims INTEGER NOT NULL,
+    entries INTEGER NOT NULL, checksum INTEGER NOT NULL, tree BLOB NOT NULL);
+";
+
+fn corrupt(path: &Path, detail: impl std::fmt::Display) -> Error {
+    StoreError::Corrupt {
+        path: path.to_path_buf(),
+        detail: detail.to_string(),
+    }
+    .into()
+}
+
+/// SQLite errors while reading an opened library mean damage.
+pub(crate) fn read_error(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
+    move |e| corrupt(path, e)
+}
+
+fn write_error(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
+    move |e| Error::Io(std::io::Error::other(format!("{}: {e}", path.display())))
+}
+
+/// `f64`s as little-endian bytes.
+pub(crate) fn f64_bytes(values: &[f64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// `f32`s as little-endian bytes.
+pub(crate) fn f32_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// Little-endian bytes back to `f64`s.
+pub(crate) fn f64s(bytes: &[u8]) -> Option<Vec<f64>> {
+    bytes.len().is_multiple_of(8).then(|| {
+        bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default()))
+            .collect()
+    })
+}
+
+/// Little-endian bytes back to `f32`s.
+pub(crate) fn f32s(bytes: &[u8]) -> Option<Vec<f32>> {
+    bytes.len().is_multiple_of(4).then(|| {
+        bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap_or_default()))
+            .collect()
+    })
+}
+
+/// The column holding a kind's index vectors.
+pub(crate) fn column(kind: DescriptorKind) -> &'static str {
+    match kind {
+        DescriptorKind::Position => "position",
+        DescriptorKind::CentroidDistance => "centroid_distance",
+        DescriptorKind::Curvature => "curvature",
+        DescriptorKind::CumulativeAngle => "cumulative_angle",
+    }
+}
+
+/// One entry row to write.
+pub struct EntryRow<'a> {
+    /// Parameters regenerating the curve.
+    pub params: &'a [f64],
+    /// Class label within the family.
+    pub class: Option<&'a str>,
+    /// Index vectors in [`DescriptorKind::ALL`] order.
+    pub vectors: [&'a [f32]; 4],
+}
+
+/// Writes a library to a temporary file and renames it into place on [`StoreWriter::finish`].
+/// Dropped unfinished (an error, a panic), it removes the temporary file; a killed process
+/// leaves it behind, and the next build to the same destination replaces it.
+pub struct StoreWriter {
+    conn: Option<Connection>,
+    temp: PathBuf,
+    out: PathBuf,
+    next_entry: i64,
+}
+
+impl StoreWriter {
+    /// The temporary file a build of `out` writes.
+    pub fn temp_path(out: &Path) -> PathBuf {
+        let mut name = out.file_name().unwrap_or_default().to_os_string();
+        name.push(".partial");
+        out.with_file_name(name)
+    }
+
+    /// Starts a library destined for `out`.
+    pub fn create(out: &Path) -> Result<StoreWriter> {
+        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                Error::Io(std::io::Error::new(
+                    e.kind(),
+                    format!("{}: {e}", dir.display()),
+                ))
+            })?;
+        }
+        let temp = Self::temp_path(out);
+        match std::fs::remove_file(&temp) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+            _ => {}
+        }
+        let conn = Connection::open(&temp).map_err(write_error(&temp))?;
+        conn.execute_batch(&format!(
+            "PRAGMA journal_mode = OFF; PRAGMA synchronous = OFF; PRAGMA page_size = 65536;
+             PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {FORMAT_VERSION};
+             {SCHEMA} BEGIN;"
+        ))
+        .map_err(write_error(&temp))?;
+        Ok(StoreWriter {
+            conn: Some(conn),
+            temp,
+            out: out.to_path_buf(),
+            next_entry: 0,
+        })
+    }
+
+    fn conn(&self) -> &Connection {
+        self.conn
+            .as_ref()
+            .expect("the connection lives until finish")
+    }
+
+    /// Records a meta value.
+    pub fn meta(&mut self, key: &str, value: &str) -> Result<()> {
+        self.conn()
+            .execute(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)",
+                params![key, value],
+            )
+            .map_err(write_error(&self.temp))?;
+        Ok(())
+    }
+
+    /// Records a family; its entries follow with [`StoreWriter::entries`].
+    pub fn family(
+        &mut self,
+        id: i64,
+        name: &str,
+        version: u32,
+        mechanism: &str,
+        settings: &str,
+    ) -> Result<()> {
+        self.conn()
+            .execute(
+                "INSERT INTO families (id, name, version, mechanism, settings, first_entry, entries)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, 0)",
+                params![id, name, version, mechanism, settings, self.next_entry],
+            )
+            .map_err(write_error(&self.temp))?;
+        Ok(())
+    }
+
+    /// Appends entries of family `family`, numbered on from the last.
+    pub fn entries(&mut self, family: i64, rows: &[EntryRow<'_>]) -> Result<()> {
+        let temp = &self.temp;
+        let first = self.next_entry;
+        let conn = self
+            .conn
+            .as_ref()
+            .expect("the connection lives until finish");
+        let mut entry = conn
+            .prepare_cached(
+                "INSERT INTO entries (id, family, params, class) VALUES (?1, ?2, ?3, ?4)",
+            )
+            .map_err(write_error(temp))?;
+        let mut desc = conn
+            .prepare_cached(
+                "INSERT INTO descriptors (entry, position, centroid_distance, curvature, cumulative_angle)
+                 VALUES (?1, ?2, ?3, ?4, ?5)",
+            )
+            .map_err(write_error(temp))?;
+        for (i, row) in rows.iter().enumerate() {
+            let id = first + i as i64;
+            entry
+                .execute(params![id, family, f64_bytes(row.params), row.class])
+                .map_err(write_error(temp))?;
+            let [a, b, c, d] = row.vectors.map(f32_bytes);
+            desc.execute(params![id, a, b, c, d])
+                .map_err(write_error(temp))?;
+        }
+        conn.execute(
+            "UPDATE families SET entries = entries + ?1 WHERE id = ?2",
+            params![rows.len() as i64, family],
+        )
+        .map_err(write_error(temp))?;
+        self.next_entry += rows.len() as i64;
+        Ok(())
+    }
+
+    /// Stores a serialized tree.
+    pub fn index(
+        &mut self,
+        kind: DescriptorKind,
+        version: u32,
+        dims: usize,
+        entries: usize,
+        tree: &[u8],
+    ) -> Result<()> {
+        self.conn()
+            .execute(
+                "INSERT INTO indexes (kind, version, dims, entries, checksum, tree) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                params![kind.name(), version, dims as i64, entries as i64, crc32fast::hash(tree) as i64, tree],
+            )
+            .map_err(write_error(&self.temp))?;
+        Ok(())
+    }
+
+    /// Commits, syncs and renames the file into place, replacing any previous library.
+    pub fn finish(mut self) -> Result<()> {
+        let conn = self.conn.take().expect("finish runs once");
+        conn.execute_batch("COMMIT;")
+            .map_err(write_error(&self.temp))?;
+        conn.close().map_err(|(_, e)| write_error(&self.temp)(e))?;
+        std::fs::File::open(&self.temp)?.sync_all()?;
+        std::fs::rename(&self.temp, &self.out)?;
+        if let Some(dir) = self.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            // Make the rename durable; not every platform can open a directory.
+            if let Ok(d) = std::fs::File::open(dir) {
+                let _ = d.sync_all();
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StoreWriter {
+    fn drop(&mut self) {
+        if let Some(conn) = self.conn.take() {
+            drop(conn);
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Opens a library read-only and checks that it is a kinatlas library of this format version.
+pub(crate) fn open(path: &Path) -> Result<Connection> {
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => StoreError::Missing(path.to_path_buf()).into(),
+        _ => Error::Io(std::io::Error::new(
+            e.kind(),
+            format!("{}: {e}", path.display()),
+        )),
+    })?;
+    let foreign = |reason: &str| -> Error {
+        StoreError::Foreign {
+            path: path.to_path_buf(),
+            reason: reason.into(),
+        }
+        .into()
+    };
+    if !meta.is_file() {
+        return Err(foreign("not a regular file"));
+    }
+    // The 100-byte SQLite header: magic, page size (offset 16) and page count (offset 28).
+    let mut header = [0u8; 100];
+    {
+        use std::io::Read;
+        let mut f = std::fs::File::open(path)?;
+        if f.read_exact(&mut header).is_err() || &header[..16] != b"SQLite format 3\0" {
+            return Err(foreign("not an SQLite database"));
+        }
+    }
+    let page_size = match u16::from_be_bytes([header[16], header[17]]) {
+        1 => 65536,
+        n => u64::from(n),
+    };
+    let pages = u64::from(u32::from_be_bytes([
+        header[28], header[29], header[30], header[31],
+    ]));
+    if meta.len() < page_size * pages {
+        return Err(corrupt(
+            path,
+            format!("truncated: {} of {} bytes", meta.len(), page_size * pages),
+        ));
+    }
+    let conn = Connection::open_with_flags(
+        path,
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(read_error(path))?;
+    let pragma = |name: &str| -> Result<i64> {
+        conn.query_row(&format!("PRAGMA {name}"), [], |r| r.get(0))
+            .map_err(read_error(path))
+    };
+    if pragma("application_id")? != APPLICATION_ID {
+        return Err(foreign("an SQLite database of another application"));
+    }
+    let version = pragma("user_version")?;
+    if version != FORMAT_VERSION {
+        return Err(StoreError::IncompatibleVersion {
+            path: path.to_path_buf(),
+            found: version,
+            expected: FORMAT_VERSION,
+        }
+        .into());
+    }
+    Ok(conn)
+}
+
+/// A meta value.
+pub(crate) fn meta_value(conn: &Connection, path: &Path, key: &str) -> Result<String> {
+    conn.query_row("SELECT value FROM meta WHERE key = ?1", [key], |r| r.get(0))
+        .optional()
+        .map_err(read_error(path))?
+        .ok_or_else(|| corrupt(path, format!("meta has no `{key}`")))
+}
+
+/// A tree's bytes, checksum-verified.
+pub(crate) fn tree_bytes(conn: &Connection, path: &Path, kind: DescriptorKind) -> Result<Vec<u8>> {
+    let (checksum, tree): (i64, Vec<u8>) = conn
+        .query_row(
+            "SELECT checksum, tree FROM indexes WHERE kind = ?1",
+            [kind.name()],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .optional()
+        .map_err(read_error(path))?
+        .ok_or_else(|| corrupt(path, format!("no {kind} index")))?;
+    if crc32fast::hash(&tree) as i64 != checksum {
+        return Err(corrupt(
+            path,
+            format!("the {kind} index fails its checksum"),
+        ));
+    }
+    Ok(tree)
+}

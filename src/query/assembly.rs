@@ -1,0 +1,816 @@
+//! Two point constraints of a motion make a 1-dof mechanism (Table 8.1, Figs. 7.9,
+//! 8.15–8.21): the catalogue of pairs, the assembled mechanism's dimensions, and its
+//! verification by assembling it at every task pose.
+//!
+//! The body carries two pins, `P` and `Q`. `P` is the *driver*: its fixed curve is any
+//! constraint curve, and the mechanism's input puts `P` at a point of it. `Q` is guided by a
+//! revolute (circle or arc) or a slider (line), so for each position of `P` the body is
+//! fixed by where the circle of radius `|P Q|` about `P` meets `Q`'s guide — one of (at
+//! most) two assembly branches. That is what [`verify`] does at every task pose: the input
+//! nearest the task puts `P` on its curve, `Q` is assembled on the branch nearest the task,
+//! and the body pose that results is compared with the task's.
+//!
+//! | `P` on | `Q` on | mechanism |
+//! |---|---|---|
+//! | circle or arc | circle or arc | `four-bar` (the body is the coupler) |
+//! | circle or arc | line | `slider-crank` |
+//! | line | line | `elliptical-trammel` |
+//! | ellipse | circle, arc or line | `geared-2r` (`P` driven by a geared 2R dyad) |
+//! | four-bar coupler curve | circle, arc or line | `six-bar` (`P` pinned to the coupler point) |
+//!
+//! A line constraint (chapter 10) pairs with a crank: the body carries the crank pin `P`
+//! and a line that slides through a block pivoted at a fixed point `B0` (a `point` line
+//! constraint) — the `inverted-slider-crank` (slotted link). For each crank angle the body
+//! angle follows in closed form, on one of two branches ([`verify_inverted`]).
+
+use serde::Serialize;
+
+use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::linkage::{FourBar, Grashof};
+use crate::kinematics::motion::Motion;
+use crate::query::identify::{ellipse, motion_scale, FixedCurve, PointConstraint};
+use crate::query::lines::{LineConstraint, TangentCurve};
+use crate::query::mechanism::Mechanism;
+
+/// A mechanism assembled from two constraints (DESIGN mechanism names). Every variant
+/// carries the body (coupler) link: `coupler = |P Q|` and `coupler_point`, the moving-frame
+/// origin in the coupler frame (origin at `P`, x-axis toward `Q`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum Assembled {
+    /// `P` on a crank (`A0`, `crank`), `Q` on a rocker (`B0`, `rocker`).
+    FourBar {
+        /// The linkage (DESIGN four-bar fields).
+        #[serde(flatten)]
+        linkage: FourBar,
+        /// Its Grashof class.
+        grashof: Grashof,
+    },
+    /// `P` on a crank, `Q` on a slider.
+    SliderCrank {
+        /// Crank pivot.
+        crank_pivot: [f64; 2],
+        /// Crank length.
+        crank: f64,
+        /// `|P Q|`.
+        coupler: f64,
+        /// A point of the slider's line.
+        slider_point: [f64; 2],
+        /// Unit direction of the slider's line.
+        slider_direction: [f64; 2],
+        /// The moving-frame origin in the coupler frame.
+        coupler_point: [f64; 2],
+    },
+    /// `P` and `Q` both on sliders.
+    EllipticalTrammel {
+        /// A point of each slider's line.
+        slider_points: [[f64; 2]; 2],
+        /// Unit direction of each slider's line.
+        slider_directions: [[f64; 2]; 2],
+        /// `|P Q|`.
+        coupler: f64,
+        /// The moving-frame origin in the coupler frame.
+        coupler_point: [f64; 2],
+    },
+    /// `P` on an ellipse traced by a geared 2R dyad, `Q` on `guide`.
+    #[serde(rename = "geared-2r")]
+    Geared2R {
+        /// Centre of the ellipse (the dyad's fixed pivot).
+        center: [f64; 2],
+        /// Semi-axes `[a, b]`.
+        semi_axes: [f64; 2],
+        /// Direction of the `a` axis, radians.
+        angle: f64,
+        /// The dyad's links `[(a + b) / 2, (a − b) / 2]`, geared to turn at equal and
+        /// opposite rates.
+        links: [f64; 2],
+        /// `Q`'s fixed curve.
+        guide: FixedCurve,
+        /// `|P Q|`.
+        coupler: f64,
+        /// The moving-frame origin in the coupler frame.
+        coupler_point: [f64; 2],
+    },
+    /// `P` on a crank; the body line slides through a block pivoted at `swivel`.
+    InvertedSliderCrank {
+        /// Crank pivot.
+        crank_pivot: [f64; 2],
+        /// Crank length.
+        crank: f64,
+        /// The block's fixed pivot.
+        swivel: [f64; 2],
+        /// The body line `[cos β, sin β, l]` that slides through the block.
+        body_line: [f64; 3],
+        /// Signed distance from the crank pin to the body line (0: the line passes through
+        /// the pin).
+        pin_offset: f64,
+        /// The moving-frame origin in the coupler frame (origin at `P`, x-axis along the
+        /// body line's direction).
+        coupler_point: [f64; 2],
+    },
+    /// `P` pinned to the coupler point of `four_bar`, `Q` on `guide`.
+    SixBar {
+        /// The four-bar whose coupler point carries `P`.
+        four_bar: Mechanism,
+        /// `Q`'s fixed curve.
+        guide: FixedCurve,
+        /// `|P Q|`.
+        coupler: f64,
+        /// The moving-frame origin in the coupler frame.
+        coupler_point: [f64; 2],
+    },
+}
+
+impl Assembled {
+    /// The DESIGN `type` name.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Assembled::FourBar { .. } => "four-bar",
+            Assembled::SliderCrank { .. } => "slider-crank",
+            Assembled::EllipticalTrammel { .. } => "elliptical-trammel",
+            Assembled::Geared2R { .. } => "geared-2r",
+            Assembled::SixBar { .. } => "six-bar",
+            Assembled::InvertedSliderCrank { .. } => "inverted-slider-crank",
+        }
+    }
+
+    /// Whether it can switch branch where it folds (see [`Verification::change_point`]);
+    /// lengths compare to within `tol` relative.
+    pub fn is_change_point(&self, tol: f64) -> bool {
+        match self {
+            Assembled::FourBar { grashof, .. } => *grashof == Grashof::ChangePoint,
+            Assembled::SliderCrank {
+                crank_pivot,
+                crank,
+                coupler,
+                slider_point,
+                slider_direction,
+                ..
+            } => {
+                // Folded (|coupler − crank| from the pivot) on the slider line.
+                let slider = FixedCurve::Line {
+                    point: *slider_point,
+                    direction: *slider_direction,
+                };
+                let offset = slider.distances(&[pt(*crank_pivot)])[0];
+                ((coupler - crank).abs() - offset).abs() <= tol * crank.max(*coupler)
+            }
+            _ => false,
+        }
+    }
+
+    /// How many parts beyond a four-bar it takes: simpler mechanisms win near-ties.
+    pub fn complexity(&self) -> usize {
+        match self {
+            Assembled::FourBar { .. }
+            | Assembled::SliderCrank { .. }
+            | Assembled::EllipticalTrammel { .. }
+            | Assembled::InvertedSliderCrank { .. } => 0,
+            Assembled::Geared2R { .. } => 1,
+            Assembled::SixBar { .. } => 2,
+        }
+    }
+}
+
+/// How the assembled mechanism follows the task, from [`verify`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Verification {
+    /// Largest distance between the body origin as assembled and as the task puts it,
+    /// over the task poses, divided by the motion size ([`motion_scale`]).
+    pub position_deviation: f64,
+    /// Largest difference of body orientation, radians.
+    pub orientation_deviation: f64,
+    /// Task poses at which the mechanism cannot be assembled near the task.
+    pub unassembled: usize,
+    /// How often the assembly branch changes between consecutive task poses away from the
+    /// dead centre (where the two branches meet and a mechanism passes from one to the
+    /// other): a real mechanism would have to be taken apart there.
+    pub branch_changes: usize,
+    /// Whether the mechanism is a change-point linkage (a four-bar of Grashof sum equal to
+    /// zero; a slider-crank whose crank and coupler fold onto the slider line): it can
+    /// switch branch where it folds, so it does not follow the task unguided.
+    pub change_point: bool,
+}
+
+impl Verification {
+    /// Whether the mechanism follows the whole task on one branch.
+    pub fn follows(&self) -> bool {
+        self.unassembled == 0 && self.branch_changes == 0 && !self.change_point
+    }
+}
+
+/// A point or a line constraint (DESIGN: point constraints carry `body_point`, line
+/// constraints `body_line`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Constraint {
+    /// A body point on a fixed curve.
+    Point(PointConstraint),
+    /// A body line tangent to a fixed curve or through a fixed point.
+    Line(LineConstraint),
+}
+
+impl Constraint {
+    /// The DESIGN family name.
+    pub fn family(&self) -> &'static str {
+        match self {
+            Constraint::Point(c) => c.family,
+            Constraint::Line(c) => c.family,
+        }
+    }
+
+    /// The DESIGN error.
+    pub fn error(&self) -> f64 {
+        match self {
+            Constraint::Point(c) => c.error,
+            Constraint::Line(c) => c.error,
+        }
+    }
+}
+
+/// A mechanism made of two constraints, verified on the task.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Assembly {
+    /// Mechanism type (DESIGN name).
+    #[serde(rename = "type")]
+    pub type_name: &'static str,
+    /// The larger of the two constraint errors.
+    pub error: f64,
+    /// The driver `P`'s constraint, then the follower's.
+    pub constraints: [Constraint; 2],
+    /// The mechanism's dimensions.
+    pub mechanism: Assembled,
+    /// Its re-assembly through the task.
+    pub verification: Verification,
+}
+
+/// The role a constraint can play.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Revolute,
+    Slider,
+    Ellipse,
+    Coupler,
+}
+
+fn role(c: &PointConstraint) -> Role {
+    match c.fixed {
+        FixedCurve::Circle { .. } | FixedCurve::Arc { .. } => Role::Revolute,
+        FixedCurve::Line { .. } => Role::Slider,
+        FixedCurve::Ellipse { .. } => Role::Ellipse,
+        FixedCurve::FourBar { .. } => Role::Coupler,
+    }
+}
+
+fn pt(a: [f64; 2]) -> Point {
+    Point::new(a[0], a[1])
+}
+
+/// The mechanism of the catalogue that the two constraints make, verified on `motion`;
+/// `None` when the pair is not in the catalogue or its pins coincide.
+pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Option<Assembly> {
+    use Role::*;
+    let rank = |c: &PointConstraint| match (role(c), c.family) {
+        (Coupler, _) => 0,
+        (Ellipse, _) => 1,
+        (Revolute, "circle") => 2,
+        (Revolute, _) => 3,
+        (Slider, _) => 4,
+    };
+    // The driver is the pin whose curve the follower cannot be: coupler curve, ellipse,
+    // then a full circle (a crank) before an arc, before a slider.
+    let (p, q) = if rank(b) < rank(a) { (b, a) } else { (a, b) };
+    if !matches!(role(q), Revolute | Slider) {
+        return None;
+    }
+    let (bp, bq) = (pt(p.body_point), pt(q.body_point));
+    let coupler = (bq - bp).norm();
+    if !(coupler > 0.0 && coupler.is_finite()) {
+        return None;
+    }
+    // The origin's coordinates in the frame at P with x toward Q: (−P)·e and (−P)·e⊥.
+    let e = (bq - bp) / coupler;
+    let coupler_point = [-bp.coords.dot(&e), bp.x * e.y - bp.y * e.x];
+    let mechanism = match (&p.fixed, &q.fixed) {
+        (
+            FixedCurve::Circle {
+                center: a0,
+                radius: r0,
+            }
+            | FixedCurve::Arc {
+                center: a0,
+                radius: r0,
+                ..
+            },
+            FixedCurve::Circle {
+                center: b0,
+                radius: r1,
+            }
+            | FixedCurve::Arc {
+                center: b0,
+                radius: r1,
+                ..
+            },
+        ) => {
+            let linkage =
+                FourBar::new([pt(*a0), pt(*b0)], *r0, coupler, *r1, coupler_point).ok()?;
+            Assembled::FourBar {
+                grashof: linkage.grashof(),
+                linkage,
+            }
+        }
+        (
+            FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
+            FixedCurve::Line { point, direction },
+        ) => Assembled::SliderCrank {
+            crank_pivot: *center,
+            crank: *radius,
+            coupler,
+            slider_point: *point,
+            slider_direction: *direction,
+            coupler_point,
+        },
+        (
+            FixedCurve::Line {
+                point: p0,
+                direction: d0,
+            },
+            FixedCurve::Line {
+                point: p1,
+                direction: d1,
+            },
+        ) => Assembled::EllipticalTrammel {
+            slider_points: [*p0, *p1],
+            slider_directions: [*d0, *d1],
+            coupler,
+            coupler_point,
+        },
+        (
+            FixedCurve::Ellipse {
+                center,
+                semi_axes,
+                angle,
+            },
+            guide,
+        ) => Assembled::Geared2R {
+            center: *center,
+            semi_axes: *semi_axes,
+            angle: *angle,
+            links: [
+                0.5 * (semi_axes[0] + semi_axes[1]),
+                0.5 * (semi_axes[0] - semi_axes[1]),
+            ],
+            guide: guide.clone(),
+            coupler,
+            coupler_point,
+        },
+        (FixedCurve::FourBar { mechanism }, guide) => Assembled::SixBar {
+            four_bar: mechanism.clone(),
+            guide: guide.clone(),
+            coupler,
+            coupler_point,
+        },
+        _ => return None,
+    };
+    let verification = Verification {
+        change_point: mechanism.is_change_point(CHANGE_POINT),
+        ..verify(motion, p, q)
+    };
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: p.error.max(q.error),
+        verification,
+        constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
+        mechanism,
+    })
+}
+
+/// Assembles the mechanism of driver `p` and follower `q` at every pose of `motion` (see
+/// the module docs) and measures how far it is from the task.
+pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Verification {
+    let (bp, bq) = (pt(p.body_point), pt(q.body_point));
+    let coupler = (bq - bp).norm();
+    let body_angle = (bq.y - bp.y).atan2(bq.x - bp.x);
+    let driver = Projector::new(&p.fixed);
+    follow(motion, |pose| {
+        let at_p = driver.nearest(pose.apply(bp));
+        let (at_q, branch) = follower_position(&q.fixed, at_p, coupler, pose.apply(bq))?;
+        let theta = (at_q.y - at_p.y).atan2(at_q.x - at_p.x) - body_angle;
+        Some((body_pose(at_p, bp, theta), branch))
+    })
+}
+
+/// The body pose that puts body point `pin` at `at` turned by `theta`.
+fn body_pose(at: Point, pin: Point, theta: f64) -> Pose {
+    let turned = Pose::new(0.0, 0.0, theta).apply(pin);
+    Pose::new(at.x - turned.x, at.y - turned.y, theta)
+}
+
+/// Re-assembles a mechanism at every task pose: `assemble_at` gives the body pose it takes
+/// near the task pose, and the signed offset of its branch from the dead centre (`None`
+/// where it cannot be assembled). Deviations, unassembled poses and branch changes away
+/// from the dead centre are counted.
+fn follow(motion: &Motion, assemble_at: impl Fn(&Pose) -> Option<(Pose, f64)>) -> Verification {
+    let scale = motion_scale(motion);
+    let mut out = Verification {
+        position_deviation: 0.0,
+        orientation_deviation: 0.0,
+        unassembled: 0,
+        branch_changes: 0,
+        change_point: false,
+    };
+    let mut previous_branch: Option<f64> = None;
+    for pose in motion.poses() {
+        let Some((at, branch)) = assemble_at(pose) else {
+            out.unassembled += 1;
+            previous_branch = None;
+            continue;
+        };
+        if previous_branch
+            .is_some_and(|b| b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
+        {
+            out.branch_changes += 1;
+        }
+        previous_branch = Some(branch);
+        let dev = (at.x - pose.x).hypot(at.y - pose.y) / scale;
+        let turn = crate::kinematics::motion::angle_difference(at.theta, pose.theta);
+        out.position_deviation = out.position_deviation.max(dev);
+        out.orientation_deviation = out.orientation_deviation.max(turn.abs());
+    }
+    out
+}
+
+/// The `inverted-slider-crank` of a crank constraint `p` (circle or arc) and a line through
+/// a fixed point `l`, verified on `motion`; `None` for other pairs, or when the pivot lies
+/// on the crank circle (the pin would pass through the block).
+pub fn assemble_inverted(
+    motion: &Motion,
+    p: &PointConstraint,
+    l: &LineConstraint,
+) -> Option<Assembly> {
+    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = p.fixed
+    else {
+        return None;
+    };
+    let TangentCurve::Point { point: swivel } = l.fixed else {
+        return None;
+    };
+    if ((pt(swivel) - pt(center)).norm() - radius).abs() <= PIN_ON_CIRCLE * radius {
+        return None;
+    }
+    let line = l.line();
+    let pin = pt(p.body_point);
+    let pin_offset = pin.x * line.beta.cos() + pin.y * line.beta.sin() - line.l;
+    // Coupler frame: origin at the pin, x along the line's direction (normal turned +90°).
+    let e = line.direction();
+    let coupler_point = [-pin.coords.dot(&e), pin.x * e.y - pin.y * e.x];
+    let mechanism = Assembled::InvertedSliderCrank {
+        crank_pivot: center,
+        crank: radius,
+        swivel,
+        body_line: l.body_line,
+        pin_offset,
+        coupler_point,
+    };
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: p.error.max(l.error),
+        verification: verify_inverted(motion, p, l),
+        constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
+        mechanism,
+    })
+}
+
+/// Pivots closer to the crank circle than this fraction of the crank do not make an
+/// inverted slider-crank.
+const PIN_ON_CIRCLE: f64 = 1e-6;
+
+/// Assembles the inverted slider-crank of crank constraint `p` and line constraint `l` at
+/// every pose of `motion`: the crank pin at its circle's point nearest the task, then the
+/// body angle `θ` that makes the body line pass through the pivot `B0`,
+/// `n(β + θ)·(B0 − P) = l − n(β)·p` (the line's offset with the pin's part taken out), on
+/// the branch nearest the task. The branch is the sign of the sine of `β + θ − arg(B0 − P)`;
+/// it changes only away from the fold where the line is perpendicular to `P B0`.
+pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint) -> Verification {
+    let driver = Projector::new(&p.fixed);
+    let (pin, line) = (pt(p.body_point), l.line());
+    let swivel = l.fixed.center();
+    let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
+    follow(motion, |pose| {
+        let at_p = driver.nearest(pose.apply(pin));
+        let w = swivel - at_p;
+        let (dist, arg) = (w.norm(), w.y.atan2(w.x));
+        if dist == 0.0 || k.abs() > dist * (1.0 + 1e-12) {
+            return None;
+        }
+        let spread = (k / dist).clamp(-1.0, 1.0).acos();
+        let (theta, branch) = [1.0, -1.0]
+            .iter()
+            .map(|&s| {
+                let theta = arg + s * spread - line.beta;
+                let turn = crate::kinematics::motion::angle_difference(theta, pose.theta);
+                (pose.theta + turn, s * spread.sin())
+            })
+            .min_by(|a, b| {
+                (a.0 - pose.theta)
+                    .abs()
+                    .total_cmp(&(b.0 - pose.theta).abs())
+            })?;
+        Some((body_pose(at_p, pin, theta), branch))
+    })
+}
+
+/// Relative tolerance of the change-point test.
+const CHANGE_POINT: f64 = 1e-6;
+
+/// Branches closer than this (as the follower's offset from the dead centre over the
+/// coupler length) may be passed between smoothly.
+const DEAD_CENTRE: f64 = 0.25;
+
+/// The nearest point of a driver's curve.
+enum Projector {
+    Curve(FixedCurve),
+    Polyline(Vec<Point>, bool),
+}
+
+impl Projector {
+    fn new(fixed: &FixedCurve) -> Projector {
+        match fixed {
+            FixedCurve::FourBar { mechanism } => match mechanism.fit_curve() {
+                Some((points, closed)) => Projector::Polyline(points, closed),
+                None => Projector::Polyline(Vec::new(), false),
+            },
+            other => Projector::Curve(other.clone()),
+        }
+    }
+
+    fn nearest(&self, x: Point) -> Point {
+        match self {
+            Projector::Curve(
+                FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
+            ) => {
+                let v = x - pt(*center);
+                let n = v.norm();
+                if n > 0.0 {
+                    pt(*center) + v * (radius / n)
+                } else {
+                    pt(*center) + nalgebra::Vector2::new(*radius, 0.0)
+                }
+            }
+            Projector::Curve(FixedCurve::Line { point, direction }) => foot(*point, *direction, x),
+            Projector::Curve(FixedCurve::Ellipse {
+                center,
+                semi_axes,
+                angle,
+            }) => ellipse::nearest(x, *center, *semi_axes, *angle),
+            Projector::Curve(FixedCurve::FourBar { .. }) => x,
+            Projector::Polyline(points, closed) => nearest_on_polyline(points, *closed, x),
+        }
+    }
+}
+
+/// The foot of the perpendicular from `x` on the line through `point` along `direction`.
+fn foot(point: [f64; 2], direction: [f64; 2], x: Point) -> Point {
+    let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
+    pt(point) + d * (x - pt(point)).dot(&d)
+}
+
+fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {
+    let n = points.len();
+    let segments = if closed { n } else { n.saturating_sub(1) };
+    let mut best = (f64::INFINITY, x);
+    for i in 0..segments {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        let ab = b - a;
+        let t = if ab.norm_squared() > 0.0 {
+            ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let y = a + ab * t;
+        let d = (x - y).norm_squared();
+        if d < best.0 {
+            best = (d, y);
+        }
+    }
+    best.1
+}
+
+/// Where the follower pin is when the driver pin is at `at_p`: the meeting point of the
+/// circle of radius `coupler` about `at_p` with the follower's guide nearest `near`, and
+/// its signed offset from the dead centre (where the two meeting points coincide) over
+/// `coupler`: the sign tells the branch. `None` when they do not meet.
+fn follower_position(
+    guide: &FixedCurve,
+    at_p: Point,
+    coupler: f64,
+    near: Point,
+) -> Option<(Point, f64)> {
+    let (candidates, h) = match guide {
+        FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. } => {
+            let c = pt(*center);
+            let d = (c - at_p).norm();
+            if d == 0.0 {
+                return None;
+            }
+            // Along P→C at distance x, then ±h across.
+            let x = (d * d + coupler * coupler - radius * radius) / (2.0 * d);
+            let h2 = coupler * coupler - x * x;
+            if h2 < -1e-9 * coupler * coupler {
+                return None;
+            }
+            let h = h2.max(0.0).sqrt();
+            let u = (c - at_p) / d;
+            let w = nalgebra::Vector2::new(-u.y, u.x);
+            ([at_p + u * x + w * h, at_p + u * x - w * h], h)
+        }
+        FixedCurve::Line { point, direction } => {
+            let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
+            let foot = foot(*point, *direction, at_p);
+            let off2 = (at_p - foot).norm_squared();
+            let h2 = coupler * coupler - off2;
+            if h2 < -1e-9 * coupler * coupler {
+                return None;
+            }
+            let h = h2.max(0.0).sqrt();
+            ([foot + d * h, foot - d * h], h)
+        }
+        _ => return None,
+    };
+    let h = h / coupler;
+    Some(
+        if (candidates[0] - near).norm() <= (candidates[1] - near).norm() {
+            (candidates[0], h)
+        } else {
+            (candidates[1], -h)
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::geom::Line;
+    use crate::query::identify::testing::{crank_rocker, slider_crank};
+    use crate::query::identify::{circle_or_arc, constraint_error};
+
+    fn line(
+        body: [f64; 2],
+        point: [f64; 2],
+        direction: [f64; 2],
+        motion: &Motion,
+    ) -> PointConstraint {
+        let mut c = PointConstraint {
+            family: "line",
+            body_point: body,
+            fixed: FixedCurve::Line { point, direction },
+            error: 0.0,
+        };
+        c.error = constraint_error(motion, &c);
+        c
+    }
+
+    #[test]
+    fn the_crank_rocker_reassembles_exactly() {
+        let (linkage, motion) = crank_rocker();
+        let a = circle_or_arc(&motion, Point::new(0.0, 0.0), Point::new(0.0, 0.0), 2.4);
+        let b = circle_or_arc(&motion, Point::new(5.0, 0.0), Point::new(3.8, 0.0), 4.6);
+        assert_eq!((a.family, b.family), ("circle", "arc"));
+        // Either order: the crank drives.
+        let found = assemble(&motion, &b, &a).unwrap();
+        assert_eq!(found.type_name, "four-bar");
+        let Assembled::FourBar { linkage: got, .. } = &found.mechanism else {
+            unreachable!()
+        };
+        assert!((got.ground[0] - linkage.ground[0]).norm() < 1e-12);
+        assert!((got.ground[1] - linkage.ground[1]).norm() < 1e-12);
+        assert!((got.crank - 2.4).abs() < 1e-12 && (got.rocker - 4.6).abs() < 1e-12);
+        assert!((got.coupler - 5.0).abs() < 1e-12);
+        // The body origin is the crank pin A itself.
+        assert!(got.coupler_point[0].abs() < 1e-12 && got.coupler_point[1].abs() < 1e-12);
+        let v = found.verification;
+        assert!(
+            v.follows() && v.position_deviation < 1e-9 && v.orientation_deviation < 1e-9,
+            "{v:?}"
+        );
+    }
+
+    #[test]
+    fn a_wrong_rocker_shows_in_the_verification() {
+        let (_, motion) = crank_rocker();
+        let a = circle_or_arc(&motion, Point::new(0.0, 0.0), Point::new(0.0, 0.0), 2.4);
+        let b = circle_or_arc(&motion, Point::new(5.0, 0.0), Point::new(3.8, 0.1), 4.6);
+        let found = assemble(&motion, &a, &b).unwrap();
+        // The origin is the crank pin, which stays right; the body turns wrongly.
+        let v = found.verification;
+        assert!(
+            v.position_deviation < 1e-12 && v.orientation_deviation > 1e-2,
+            "{v:?}"
+        );
+    }
+
+    #[test]
+    fn slider_crank_and_trammel_from_their_motions() {
+        let motion = slider_crank(90);
+        let crank = circle_or_arc(&motion, Point::new(0.0, 0.0), Point::new(0.0, 0.0), 1.0);
+        let slider = line([3.0, 0.0], [0.0, 0.0], [1.0, 0.0], &motion);
+        let found = assemble(&motion, &slider, &crank).unwrap();
+        assert_eq!(found.type_name, "slider-crank");
+        assert!(found.verification.follows() && found.verification.position_deviation < 1e-9);
+        let json = serde_json::to_value(&found.mechanism).unwrap();
+        assert_eq!(json["type"], "slider-crank");
+        assert!((json["coupler"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+
+        // Trammel: A on the x-axis, B on the y-axis, |A B| = 2, the body frame at A with
+        // x toward B.
+        let poses: Vec<Pose> = (0..80)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 80.0;
+                let (a, b) = (
+                    Point::new(2.0 * t.cos(), 0.0),
+                    Point::new(0.0, 2.0 * t.sin()),
+                );
+                Pose::new(a.x, a.y, (b.y - a.y).atan2(b.x - a.x))
+            })
+            .collect();
+        let motion = Motion::new(poses, true).unwrap();
+        let a = line([0.0, 0.0], [0.0, 0.0], [1.0, 0.0], &motion);
+        let b = line([2.0, 0.0], [0.0, 0.0], [0.0, 1.0], &motion);
+        let found = assemble(&motion, &a, &b).unwrap();
+        assert_eq!(found.type_name, "elliptical-trammel");
+        assert!(found.error < 1e-12);
+        // The trammel passes its dead centres (the body along a slider) twice a turn.
+        let v = found.verification;
+        assert!(v.follows() && v.position_deviation < 1e-9, "{found:?}");
+
+        // The midpoint of A B turns on a unit circle about the origin (the Cardan motion):
+        // with A's slider it makes an isosceles slider-crank, exact but a change-point
+        // linkage (it folds onto its slider line).
+        let mid = circle_or_arc(&motion, Point::new(1.0, 0.0), Point::new(0.0, 0.0), 1.0);
+        let found = assemble(&motion, &mid, &a).unwrap();
+        assert_eq!(found.type_name, "slider-crank");
+        let v = found.verification;
+        assert!(
+            found.error < 1e-12 && v.position_deviation < 1e-9,
+            "{found:?}"
+        );
+        assert!(v.change_point && !v.follows(), "{v:?}");
+    }
+
+    #[test]
+    fn inverted_slider_crank_reassembles_on_both_kinds_of_guide() {
+        use crate::query::lines::synthetic::crank_and_tangent;
+        // Pivot inside the crank circle (the guide turns round) and outside (it rocks).
+        for (pivot, line) in [
+            ([0.3, 0.2], Line::new(0.4, 0.1)),
+            ([2.5, -0.5], Line::new(2.0, 0.5)),
+        ] {
+            let fixed = TangentCurve::Point { point: pivot };
+            let motion = crank_and_tangent(
+                Point::origin(),
+                1.0,
+                Point::new(0.0, 0.0),
+                line,
+                &fixed,
+                1.0,
+                72,
+            )
+            .unwrap();
+            let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 1.0);
+            let guide = LineConstraint::new(&motion, line, fixed);
+            let found = assemble_inverted(&motion, &crank, &guide).unwrap();
+            assert_eq!(found.type_name, "inverted-slider-crank");
+            let v = found.verification;
+            assert!(v.follows() && v.position_deviation < 1e-9, "{found:?}");
+            assert!(found.error < 1e-9);
+            let Assembled::InvertedSliderCrank { pin_offset, .. } = found.mechanism else {
+                unreachable!()
+            };
+            assert!((pin_offset + line.l).abs() < 1e-12);
+            // A pivot moved off the true one no longer follows (the body origin is the
+            // crank pin, so it shows in the body's angle).
+            let wrong = LineConstraint::new(
+                &motion,
+                line,
+                TangentCurve::Point {
+                    point: [pivot[0] + 0.2, pivot[1]],
+                },
+            );
+            let v = verify_inverted(&motion, &crank, &wrong);
+            assert!(v.orientation_deviation > 1e-2 || v.unassembled > 0, "{v:?}");
+        }
+        // Not a crank with a point line: no inverted slider-crank.
+        let motion = crate::query::identify::testing::crank_rocker().1;
+        let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 2.4);
+        let ellipse = LineConstraint::new(
+            &motion,
+            Line::new(0.0, 0.0),
+            TangentCurve::Ellipse {
+                center: [0.0, 0.0],
+                semi_axes: [2.0, 1.0],
+                angle: 0.0,
+            },
+        );
+        assert!(assemble_inverted(&motion, &crank, &ellipse).is_none());
+    }
+}

@@ -1,0 +1,364 @@
+//! How well a mechanism's own curve fits task points, and local refinement of a mechanism's
+//! dimensions on that true point-to-curve fit (Levenberg–Marquardt).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::kinematics::geom::Point;
+use crate::kinematics::linkage::FourBar;
+use crate::query::mechanism::Mechanism;
+use crate::shape::distance::{distances_along, rms_distance};
+
+/// DESIGN `fit_error`: the RMS distance from the task points to the mechanism's own curve
+/// ([`Mechanism::fit_curve`]), over the RMS radius of the task points about their
+/// centroid. Infinite if the mechanism no longer assembles on its circuit.
+pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
+    match mechanism.fit_curve() {
+        Some((curve, closed)) => {
+            rms_distance(points, &curve, closed) / crate::shape::curve::rms_radius(points)
+        }
+        None => f64::INFINITY,
+    }
+}
+
+/// A quick estimate of [`fit_error`] for ranking: the refinement's own residuals, on a
+/// polyline of `samples` points searched along the curve.
+pub fn quick_fit_error(points: &[Point], mechanism: &Mechanism, samples: usize) -> f64 {
+    match residuals(points, mechanism, samples) {
+        Some(r) => {
+            (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt()
+                / crate::shape::curve::rms_radius(points)
+        }
+        None => f64::INFINITY,
+    }
+}
+
+/// A mechanism's free dimensions as a vector, and back. Rockers and sliders are refined as
+/// the circle or line they move on; their stroke is then fitted to the points.
+pub(crate) fn params(m: &Mechanism) -> Vec<f64> {
+    match m {
+        Mechanism::FourBar { linkage: l, .. } => vec![
+            l.ground[0].x,
+            l.ground[0].y,
+            l.ground[1].x,
+            l.ground[1].y,
+            l.crank,
+            l.coupler,
+            l.rocker,
+            l.coupler_point[0],
+            l.coupler_point[1],
+        ],
+        Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
+            vec![center[0], center[1], *radius]
+        }
+        Mechanism::Slider {
+            point, direction, ..
+        } => vec![point[0], point[1], direction[1].atan2(direction[0])],
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            vec![center[0], center[1], semi_axes[0], semi_axes[1], *angle]
+        }
+        Mechanism::ConicGenerator {
+            conic,
+            origin,
+            angle,
+            scale,
+        } => {
+            let mut p = vec![origin[0], origin[1], *angle, scale.ln()];
+            match conic {
+                crate::query::mechanism::Conic::Parabola { range } => p.extend(range),
+                crate::query::mechanism::Conic::Hyperbola { beta, range } => {
+                    p.push(beta.ln());
+                    p.extend(range);
+                }
+            }
+            p
+        }
+    }
+}
+
+fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
+    if p.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    Some(match m {
+        Mechanism::FourBar { circuit, .. } => {
+            let l = FourBar::new(
+                [Point::new(p[0], p[1]), Point::new(p[2], p[3])],
+                p[4],
+                p[5],
+                p[6],
+                [p[7], p[8]],
+            )
+            .ok()?;
+            Mechanism::FourBar {
+                grashof: l.grashof(),
+                linkage: l,
+                circuit: *circuit,
+            }
+        }
+        Mechanism::Crank { .. } => Mechanism::Crank {
+            center: [p[0], p[1]],
+            radius: p[2].abs(),
+        },
+        Mechanism::Rocker { angles, .. } => Mechanism::Rocker {
+            center: [p[0], p[1]],
+            radius: p[2].abs(),
+            angles: *angles,
+        },
+        Mechanism::Slider { extent, .. } => Mechanism::Slider {
+            point: [p[0], p[1]],
+            direction: [p[2].cos(), p[2].sin()],
+            extent: *extent,
+        },
+        Mechanism::Trammel { .. } => {
+            let (a, b) = (p[2].abs(), p[3].abs());
+            let (a, b, angle) = if a >= b {
+                (a, b, p[4])
+            } else {
+                (b, a, p[4] + std::f64::consts::FRAC_PI_2)
+            };
+            Mechanism::Trammel {
+                center: [p[0], p[1]],
+                semi_axes: [a, b],
+                angle,
+            }
+        }
+        Mechanism::ConicGenerator { conic, .. } => {
+            let conic = match conic {
+                crate::query::mechanism::Conic::Parabola { .. } => {
+                    crate::query::mechanism::Conic::Parabola {
+                        range: [p[4], p[5]],
+                    }
+                }
+                crate::query::mechanism::Conic::Hyperbola { .. } => {
+                    crate::query::mechanism::Conic::Hyperbola {
+                        beta: p[4].exp(),
+                        range: [p[5], p[6]],
+                    }
+                }
+            };
+            Mechanism::ConicGenerator {
+                conic,
+                origin: [p[0], p[1]],
+                angle: p[2],
+                scale: p[3].exp(),
+            }
+        }
+    })
+}
+
+/// Residuals of the fit: each point's distance to the mechanism's curve. Circles and lines
+/// are measured exactly; other curves on a polyline of `samples` points.
+fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>> {
+    match m {
+        Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
+            let c = Point::new(center[0], center[1]);
+            Some(points.iter().map(|p| (p - c).norm() - radius).collect())
+        }
+        Mechanism::Slider {
+            point, direction, ..
+        } => Some(
+            points
+                .iter()
+                .map(|p| (p.x - point[0]) * -direction[1] + (p.y - point[1]) * direction[0])
+                .collect(),
+        ),
+        _ => {
+            let (curve, closed) = m.curve(samples)?;
+            Some(distances_along(points, &curve, closed))
+        }
+    }
+}
+
+/// Fits a rocker's arc or a slider's stroke to the points' projections, and states a
+/// trammel's axis direction in (-pi/2, pi/2].
+fn fit_stroke(points: &[Point], m: Mechanism) -> Mechanism {
+    match m {
+        Mechanism::Rocker { center, radius, .. } => {
+            let angles: Vec<f64> = points
+                .iter()
+                .map(|p| (p.y - center[1]).atan2(p.x - center[0]))
+                .collect();
+            // Unwrap about the mean direction so that the arc is the short way round.
+            let mean = angles
+                .iter()
+                .map(|a| nalgebra::Vector2::new(a.cos(), a.sin()))
+                .sum::<nalgebra::Vector2<f64>>();
+            let m0 = mean.y.atan2(mean.x);
+            let rel = angles.iter().map(|a| {
+                (a - m0 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI
+            });
+            let (lo, hi) = rel.fold((f64::MAX, f64::MIN), |(lo, hi), a| (lo.min(a), hi.max(a)));
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles: [m0 + lo, m0 + hi],
+            }
+        }
+        Mechanism::Slider {
+            point, direction, ..
+        } => {
+            let d: Vec<f64> = points
+                .iter()
+                .map(|p| (p.x - point[0]) * direction[0] + (p.y - point[1]) * direction[1])
+                .collect();
+            let (lo, hi) = d
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            let mid = 0.5 * (lo + hi);
+            Mechanism::Slider {
+                point: [point[0] + mid * direction[0], point[1] + mid * direction[1]],
+                direction,
+                extent: [lo - mid, hi - mid],
+            }
+        }
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            // The major axis's direction, in (-pi/2, pi/2].
+            let half = std::f64::consts::FRAC_PI_2;
+            let angle = half - (half - angle).rem_euclid(std::f64::consts::PI);
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            }
+        }
+        other => other,
+    }
+}
+
+/// Options for [`refine`].
+#[derive(Clone, Copy, Debug)]
+pub struct RefineOptions {
+    /// Iteration limit. Default 30.
+    pub iterations: usize,
+    /// Polyline samples of the mechanism's curve while iterating. Default 256.
+    pub samples: usize,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        Self {
+            iterations: 40,
+            samples: 256,
+        }
+    }
+}
+
+/// Refines every free dimension of `mechanism` (a four-bar's nine, keeping its circuit) to
+/// minimize the squared point-to-curve distances of `points`, by Levenberg–Marquardt with
+/// a forward-difference Jacobian. Points should be of unit size (the steps assume it).
+pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) -> Mechanism {
+    let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let eval = |p: &[f64]| -> Option<(Mechanism, Vec<f64>)> {
+        let m = with_params(mechanism, p)?;
+        let r = residuals(points, &m, options.samples)?;
+        Some((m, r))
+    };
+    let mut p = params(mechanism);
+    let Some((mut best, mut r)) = eval(&p) else {
+        return mechanism.clone();
+    };
+    let mut c = cost(&r);
+    let mut mu = 1e-3;
+    let (n, h) = (p.len(), 1e-6);
+    for _ in 0..options.iterations {
+        let mut jac = DMatrix::<f64>::zeros(r.len(), n);
+        for j in 0..n {
+            let mut q = p.clone();
+            q[j] += h;
+            let Some((_, rq)) = eval(&q) else { continue };
+            for i in 0..r.len() {
+                jac[(i, j)] = (rq[i] - r[i]) / h;
+            }
+        }
+        let jt = jac.transpose();
+        let jtj = &jt * &jac;
+        let g = &jt * DVector::from_column_slice(&r);
+        let mut improved = false;
+        for _ in 0..8 {
+            let mut a = jtj.clone();
+            for j in 0..n {
+                a[(j, j)] += mu * (jtj[(j, j)] + 1e-9);
+            }
+            let Some(step) = a.lu().solve(&(-&g)) else {
+                mu *= 10.0;
+                continue;
+            };
+            let q: Vec<f64> = p.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
+            match eval(&q) {
+                Some((m, rq)) if cost(&rq) < c => {
+                    let gain = (c - cost(&rq)) / c.max(1e-300);
+                    p = q;
+                    best = m;
+                    r = rq;
+                    c = cost(&r);
+                    mu = (mu / 3.0).max(1e-12);
+                    improved = gain > 1e-7;
+                    break;
+                }
+                _ => mu *= 4.0,
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    fit_stroke(points, best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    #[test]
+    fn refinement_recovers_a_circle_and_a_four_bar() {
+        let circle: Vec<Point> = (0..40)
+            .map(|i| {
+                let t = TAU * i as f64 / 40.0;
+                Point::new(0.3 + 1.2 * t.cos(), -0.1 + 1.2 * t.sin())
+            })
+            .collect();
+        let start = Mechanism::Crank {
+            center: [0.0, 0.0],
+            radius: 1.0,
+        };
+        let got = refine(&circle, &start, &RefineOptions::default());
+        assert!(fit_error(&circle, &got) < 1e-6, "{got:?}");
+
+        let truth = FourBar::new(
+            [Point::new(0.0, 0.0), Point::new(1.0, 0.2)],
+            0.4,
+            1.1,
+            0.9,
+            [0.5, 0.6],
+        )
+        .unwrap();
+        let task: Vec<Point> = truth.circuits(60)[0].points.clone();
+        let nudged = FourBar::new(
+            [Point::new(0.03, -0.02), Point::new(1.02, 0.18)],
+            0.42,
+            1.07,
+            0.92,
+            [0.47, 0.62],
+        )
+        .unwrap();
+        let start = Mechanism::FourBar {
+            grashof: nudged.grashof(),
+            linkage: nudged,
+            circuit: 0,
+        };
+        let before = fit_error(&task, &start);
+        let got = refine(&task, &start, &RefineOptions::default());
+        let after = fit_error(&task, &got);
+        assert!(after < 1e-4 && after < before / 50.0, "{before} -> {after}");
+    }
+}

@@ -1,0 +1,413 @@
+//! Error maps (chapters 8.5 and 9.6): for every point of a grid over a region of the moving
+//! body, how well its trajectory matches each library family.
+//!
+//! Each grid point's trajectory (closed if the motion is) is described like a library curve
+//! ([`index_vector`]), its `k` nearest library entries by the chosen descriptor kind are
+//! aligned exactly ([`align`] on [`curve_spectrum`]s: the similarity of eq. 7.2 with the
+//! best start shift, the continuous counterpart of the shift search of chapter 7.5), and the
+//! smallest alignment error of each family is recorded. The nearest entries of every simple
+//! family are always aligned too ([`Atlas::candidates`]), so their maps are complete.
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+
+use super::least_squares::{check_region, grid_point};
+use crate::kinematics::geom::Point;
+use crate::kinematics::motion::Motion;
+use crate::library::atlas::Atlas;
+use crate::numeric::fourier::Spectrum;
+use crate::shape::align::{align, curve_spectrum, AlignOptions, Alignment};
+use crate::shape::curve::Curve;
+use crate::shape::descriptor::index_vector;
+use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
+use crate::{Error, Result};
+
+/// A trajectory shorter than this fraction of the longest corner trajectory of the region
+/// counts as a point that does not move (a rotation centre).
+const STILL: f64 = 1e-9;
+/// Nearest entries of each simple family aligned at every point, however many four-bars
+/// the tree returns.
+const PER_SIMPLE_FAMILY: usize = 1;
+/// Samples of the spectra aligned: trajectories of a body region are smooth, and their
+/// errors are refined by least squares once chosen.
+const ALIGN_SAMPLES: usize = 64;
+/// Largest grid side accepted.
+const MAX_GRID: usize = 1000;
+
+/// The best grid point of one family.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BestPoint {
+    /// The body point, moving frame.
+    pub body_point: [f64; 2],
+    /// Its grid cell `[ix, iy]`.
+    pub cell: [usize; 2],
+    /// The library entry that matched best.
+    pub entry: u32,
+    /// Its alignment onto the trajectory (`error` is the map's value there).
+    pub alignment: Alignment,
+}
+
+/// Alignment errors over a grid of body points, one grid per library family.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ErrorMap {
+    /// The body region `[x0, y0, x1, y1]`; grid points span it corner to corner.
+    pub region: [f64; 4],
+    /// Grid points per side.
+    pub grid: usize,
+    /// The descriptor kind that chose the candidates.
+    pub kind: DescriptorKind,
+    /// Family name → errors at the grid points, index `iy * grid + ix`. NaN where the point
+    /// is degenerate or its trajectory could not be described; infinite where no entry of
+    /// the family was among the candidates.
+    pub errors: BTreeMap<String, Vec<f64>>,
+    /// Grid points whose trajectory has (nearly) zero length, index `iy * grid + ix`.
+    pub degenerate: Vec<bool>,
+    /// Family name → its best grid point (absent if the family never had a finite error).
+    pub best: BTreeMap<String, BestPoint>,
+}
+
+impl ErrorMap {
+    /// The body point of grid cell `(ix, iy)`.
+    pub fn body_point(&self, ix: usize, iy: usize) -> Point {
+        grid_point(self.region, self.grid, ix, iy)
+    }
+
+    /// The error of `family` at cell `(ix, iy)`, if both exist.
+    pub fn error(&self, family: &str, ix: usize, iy: usize) -> Option<f64> {
+        (ix < self.grid && iy < self.grid)
+            .then(|| self.errors.get(family).map(|e| e[iy * self.grid + ix]))
+            .flatten()
+    }
+}
+
+/// Best `(error, entry, alignment)` per family name.
+pub(crate) type FamilyMatches = HashMap<&'static str, (f64, u32, Alignment)>;
+
+/// What one grid point gave.
+enum Cell {
+    /// The point does not move.
+    Still,
+    /// Its trajectory could not be described or aligned.
+    Failed,
+    /// Its matches.
+    Matched(FamilyMatches),
+}
+
+/// A library entry's family name and spectrum.
+type Candidate = Arc<(&'static str, Spectrum)>;
+type SpectrumCache = Mutex<HashMap<u32, Option<Candidate>>>;
+
+/// The error map of `motion` over the body `region` (`grid × grid` points), candidates
+/// chosen as the `k` nearest entries by `kind`. Grid points are evaluated in parallel on
+/// the current rayon pool and collected by index, so the map does not depend on the thread
+/// count.
+///
+/// [`Error::InvalidOption`] for a bad region, `grid` outside `2..=1000` or `k == 0`; store
+/// errors of the library are passed on.
+pub fn error_map(
+    atlas: &Atlas,
+    motion: &Motion,
+    region: [f64; 4],
+    grid: usize,
+    kind: DescriptorKind,
+    k: usize,
+) -> Result<ErrorMap> {
+    check_region(region)?;
+    if !(2..=MAX_GRID).contains(&grid) || k == 0 {
+        return Err(Error::InvalidOption(format!(
+            "an error map needs 2 to {MAX_GRID} grid points per side and k >= 1, got grid {grid}, k {k}"
+        )));
+    }
+    let matcher = Matcher::new(atlas, kind, k, motion.is_closed(), None)?;
+    let closed = motion.is_closed();
+    let reference = [(0, 0), (grid - 1, 0), (0, grid - 1), (grid - 1, grid - 1)]
+        .iter()
+        .map(|&(ix, iy)| path_length(&motion.trajectory(grid_point(region, grid, ix, iy)), closed))
+        .fold(0.0, f64::max);
+
+    let cells = (0..grid * grid)
+        .into_par_iter()
+        .map(|cell| {
+            let p = grid_point(region, grid, cell % grid, cell / grid);
+            let path = motion.trajectory(p);
+            if path_length(&path, closed) <= STILL * reference {
+                return Ok(Cell::Still);
+            }
+            let Ok(curve) = Curve::new(path, closed) else {
+                return Ok(Cell::Failed);
+            };
+            matcher.best_per_family(&curve)
+        })
+        .collect::<Result<Vec<Cell>>>()?;
+
+    let mut errors: BTreeMap<String, Vec<f64>> = atlas
+        .info()
+        .families
+        .iter()
+        .filter(|f| f.entries > 0)
+        .map(|f| (f.name.clone(), vec![f64::INFINITY; grid * grid]))
+        .collect();
+    let mut best: BTreeMap<String, BestPoint> = BTreeMap::new();
+    let mut degenerate = vec![false; grid * grid];
+    for (i, cell) in cells.iter().enumerate() {
+        let matched = match cell {
+            Cell::Matched(m) => m,
+            Cell::Still | Cell::Failed => {
+                degenerate[i] = matches!(cell, Cell::Still);
+                errors.values_mut().for_each(|e| e[i] = f64::NAN);
+                continue;
+            }
+        };
+        for (&family, &(error, entry, alignment)) in matched {
+            if let Some(e) = errors.get_mut(family) {
+                e[i] = error;
+            }
+            if best.get(family).is_none_or(|b| error < b.alignment.error) {
+                let (ix, iy) = (i % grid, i / grid);
+                let p = grid_point(region, grid, ix, iy);
+                best.insert(
+                    family.to_string(),
+                    BestPoint {
+                        body_point: [p.x, p.y],
+                        cell: [ix, iy],
+                        entry,
+                        alignment,
+                    },
+                );
+            }
+        }
+    }
+    Ok(ErrorMap {
+        region,
+        grid,
+        kind,
+        errors,
+        degenerate,
+        best,
+    })
+}
+
+/// Matches curves against a library: each curve's `k` nearest entries by one descriptor
+/// kind (and every simple family's nearest), aligned exactly, best per family. Spectra of
+/// the entries are regenerated once and shared between curves.
+pub(crate) struct Matcher<'a> {
+    atlas: &'a Atlas,
+    kind: DescriptorKind,
+    options: DescriptorOptions,
+    k: usize,
+    cache: SpectrumCache,
+    /// Entry ranges never matched.
+    excluded: Vec<std::ops::Range<u32>>,
+    /// When given, the only families matched.
+    families: Option<&'static [&'static str]>,
+}
+
+impl<'a> Matcher<'a> {
+    /// A matcher of `closed` (or open) curves; `families` limits the families matched.
+    pub(crate) fn new(
+        atlas: &'a Atlas,
+        kind: DescriptorKind,
+        k: usize,
+        closed: bool,
+        families: Option<&'static [&'static str]>,
+    ) -> Result<Self> {
+        atlas.index(kind)?;
+        let info = atlas.info();
+        // A closed curve is never an open portion of a coupler curve.
+        let excluded = info
+            .families
+            .iter()
+            .filter(|f| {
+                closed && f.name == crate::library::family::FamilyKind::FourBarPortion.name()
+            })
+            .map(|f| f.first_entry..f.first_entry + f.entries as u32)
+            .collect();
+        Ok(Self {
+            atlas,
+            kind,
+            options: DescriptorOptions {
+                samples: info.samples,
+                harmonics: info.harmonics,
+            },
+            k,
+            cache: Mutex::new(HashMap::new()),
+            excluded,
+            families,
+        })
+    }
+
+    /// Each family's best `(error, entry, alignment)` for `curve`.
+    fn best_per_family(&self, curve: &Curve) -> Result<Cell> {
+        let (Some(query), Ok(target)) = (
+            index_vector(curve, self.kind, &self.options),
+            curve_spectrum(curve, ALIGN_SAMPLES),
+        ) else {
+            return Ok(Cell::Failed);
+        };
+        let ids = self
+            .atlas
+            .candidates(self.kind, &query, self.k, PER_SIMPLE_FAMILY)?;
+        // Candidates by family; a family's several candidates are compared at whole-sample
+        // shifts first, and only its best is aligned between samples.
+        let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
+        for id in ids {
+            if self.excluded.iter().any(|r| r.contains(&id)) {
+                continue;
+            }
+            if let Some(candidate) = spectrum(self.atlas, &self.cache, id, ALIGN_SAMPLES)? {
+                if self.families.is_none_or(|f| f.contains(&candidate.0)) {
+                    by_family
+                        .entry(candidate.0)
+                        .or_default()
+                        .push((id, candidate));
+                }
+            }
+        }
+        let coarse = AlignOptions {
+            subsample: false,
+            ..AlignOptions::default()
+        };
+        let best = by_family
+            .into_iter()
+            .filter_map(|(family, candidates)| {
+                let (id, candidate) = if candidates.len() == 1 {
+                    candidates.into_iter().next()?
+                } else {
+                    candidates
+                        .into_iter()
+                        .filter_map(|(id, c)| {
+                            let e = align(&target, &c.1, &coarse).ok()?.error;
+                            Some((e, id, c))
+                        })
+                        .min_by(|a, b| a.0.total_cmp(&b.0))
+                        .map(|(_, id, c)| (id, c))?
+                };
+                let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
+                Some((family, (found.error, id, found)))
+            })
+            .collect();
+        Ok(Cell::Matched(best))
+    }
+
+    /// Each family's best `(error, entry, alignment)` for `curve`; `None` when it cannot be
+    /// described.
+    pub(crate) fn matches(&self, curve: &Curve) -> Result<Option<FamilyMatches>> {
+        Ok(match self.best_per_family(curve)? {
+            Cell::Matched(m) => Some(m),
+            Cell::Still | Cell::Failed => None,
+        })
+    }
+}
+
+/// The family name and spectrum of entry `id`, regenerated once per map; `None` if its
+/// curve cannot be regenerated.
+fn spectrum(
+    atlas: &Atlas,
+    cache: &SpectrumCache,
+    id: u32,
+    samples: usize,
+) -> Result<Option<Candidate>> {
+    if let Some(hit) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&id) {
+        return Ok(hit.clone());
+    }
+    let entry = atlas.entry(id)?;
+    let value = entry
+        .curve()
+        .and_then(|c| curve_spectrum(&c, samples))
+        .ok()
+        .map(|s| Arc::new((entry.family.name(), s)));
+    cache
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(id, value.clone());
+    Ok(value)
+}
+
+/// The length of a trajectory, with the closing segment when `closed`.
+pub(crate) fn path_length(points: &[Point], closed: bool) -> f64 {
+    let open: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    match (closed, points.first(), points.last()) {
+        (true, Some(a), Some(b)) => open + (a - b).norm(),
+        _ => open,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::*;
+    use super::*;
+    use std::f64::consts::TAU;
+
+    #[test]
+    fn crank_rocker_map_and_still_point() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny.kinatlas");
+        let preset = crate::library::preset::Preset::named("tiny").unwrap();
+        crate::library::build::build(&preset, &file, &|_| {}).unwrap();
+        let atlas = Atlas::open(&file).unwrap();
+
+        // The crank pin A = (0, 0) and rocker pin B = (5, 0) are grid points (2, 7), (12, 7).
+        let (_, motion) = crank_rocker();
+        let region = [-1.0, -1.0, 6.0, 1.0];
+        let map = error_map(&atlas, &motion, region, 15, DescriptorKind::Position, 8).unwrap();
+        assert!(map.degenerate.iter().all(|d| !d));
+        let circle = map.best["circle"];
+        let near = |cell: [usize; 2], at: [usize; 2]| {
+            cell[0].abs_diff(at[0]) <= 1 && cell[1].abs_diff(at[1]) <= 1
+        };
+        assert!(
+            near(circle.cell, [2, 7]) || near(circle.cell, [12, 7]),
+            "{circle:?}"
+        );
+        assert!(circle.alignment.error < 1e-3, "{circle:?}");
+        assert_eq!(
+            map.error("circle", circle.cell[0], circle.cell[1]),
+            Some(circle.alignment.error)
+        );
+        // B rocks on an arc: some family matches its trajectory closely.
+        let at_b = map
+            .errors
+            .values()
+            .map(|e| e[7 * 15 + 12])
+            .fold(f64::INFINITY, f64::min);
+        assert!(at_b < 0.05, "{at_b}");
+        assert!(map.errors["circle"].iter().all(|e| e.is_finite()));
+
+        // A pure rotation about the body point (1, 0.5), grid point (2, 2) of 5 x 5.
+        let c = Point::new(1.0, 0.5);
+        let poses = rotation_about(c, (0..40).map(|i| TAU * i as f64 / 40.0));
+        let motion = Motion::new(poses, true).unwrap();
+        let map = error_map(
+            &atlas,
+            &motion,
+            [0.0, 0.0, 2.0, 1.0],
+            5,
+            DescriptorKind::Position,
+            4,
+        )
+        .unwrap();
+        let still: Vec<usize> = (0..25).filter(|&i| map.degenerate[i]).collect();
+        assert_eq!(still, vec![2 * 5 + 2]);
+        assert!(map.errors.values().all(|e| e[12].is_nan()));
+        // Every other point turns on a circle, sampled as a 40-gon.
+        let worst = (0..25)
+            .filter(|&i| i != 12)
+            .map(|i| map.errors["circle"][i])
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-2, "{worst}");
+
+        assert!(matches!(
+            error_map(
+                &atlas,
+                &motion,
+                [0.0, 0.0, 2.0, 1.0],
+                1,
+                DescriptorKind::Position,
+                4
+            ),
+            Err(Error::InvalidOption(_))
+        ));
+    }
+}

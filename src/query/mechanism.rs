@@ -1,0 +1,401 @@
+//! Placed mechanisms: what a path query answers with, in the task's coordinates and real
+//! units (DESIGN JSON contract), each able to trace its own curve.
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::kinematics::geom::{from_complex, to_complex, Equiform, Point};
+use crate::kinematics::linkage::{FourBar, Grashof};
+use crate::library::family::FamilyKind;
+
+/// A conic arc realized by a conic generator.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "conic", rename_all = "kebab-case")]
+pub enum Conic {
+    /// `y = x^2` in the conic frame, `x` over `range`.
+    Parabola {
+        /// Parameter range of the arc.
+        range: [f64; 2],
+    },
+    /// `(cosh t, beta sinh t)` in the conic frame, `t` over `range`.
+    Hyperbola {
+        /// Asymptote slope `b / a`.
+        beta: f64,
+        /// Parameter range of the arc.
+        range: [f64; 2],
+    },
+}
+
+/// A placed mechanism (DESIGN mechanism names).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum Mechanism {
+    /// A four-bar whose coupler point traces the path on one circuit.
+    FourBar {
+        /// The linkage.
+        #[serde(flatten)]
+        linkage: FourBar,
+        /// Its Grashof class.
+        grashof: Grashof,
+        /// Which circuit: index into [`FourBar::circuits`] (full rotation: the `plus`, then
+        /// the `minus` assembly branch; rocking input: the interval of positive input
+        /// angles first).
+        circuit: usize,
+    },
+    /// A revolute crank: the point turns on a circle.
+    Crank {
+        /// Fixed pivot.
+        center: [f64; 2],
+        /// Crank length.
+        radius: f64,
+    },
+    /// A rocker: the point swings on an arc.
+    Rocker {
+        /// Fixed pivot.
+        center: [f64; 2],
+        /// Rocker length.
+        radius: f64,
+        /// The arc's angular range, radians.
+        angles: [f64; 2],
+    },
+    /// A slider: the point moves on a line segment.
+    Slider {
+        /// A point of the line (the middle of the stroke).
+        point: [f64; 2],
+        /// Unit direction of the line.
+        direction: [f64; 2],
+        /// The stroke as signed distances from `point` along `direction`.
+        extent: [f64; 2],
+    },
+    /// An elliptical trammel (or geared 2R): the point traces an ellipse.
+    Trammel {
+        /// Centre of the ellipse.
+        center: [f64; 2],
+        /// Semi-axes `[a, b]`, `a >= b`.
+        semi_axes: [f64; 2],
+        /// Direction of the `a` axis, radians.
+        angle: f64,
+    },
+    /// A conic generator: the point traces a parabola or hyperbola arc.
+    ConicGenerator {
+        /// The conic and its arc.
+        #[serde(flatten)]
+        conic: Conic,
+        /// Origin of the conic frame (the parabola's vertex; the hyperbola's centre).
+        origin: [f64; 2],
+        /// Direction of the conic frame's x-axis, radians.
+        angle: f64,
+        /// Scale of the conic frame.
+        scale: f64,
+    },
+}
+
+fn xy(p: Point) -> [f64; 2] {
+    [p.x, p.y]
+}
+
+fn pt(a: [f64; 2]) -> Point {
+    Point::new(a[0], a[1])
+}
+
+/// A circuit traced at `samples` input angles, with the steps that come out longer than the
+/// mean subdivided at intermediate input angles: the coupler point can move many times
+/// faster on one part of a circuit than on another, and a polyline is only as good as its
+/// longest chord.
+fn dense_circuit(linkage: &FourBar, circuit: usize, samples: usize) -> Option<Vec<Point>> {
+    let c = linkage.circuit(circuit, samples)?;
+    let n = c.points.len();
+    let step = |i: usize| (c.points[(i + 1) % n] - c.points[i]).norm();
+    let mean = (0..n).map(step).sum::<f64>() / n as f64;
+    let mut out = Vec::with_capacity(n + n / 4);
+    for i in 0..n {
+        out.push(c.points[i]);
+        let j = (i + 1) % n;
+        let pieces = ((step(i) / mean).ceil() as usize).min(64);
+        if pieces < 2 || c.branches[i] != c.branches[j] {
+            continue;
+        }
+        let (a, mut b) = (c.input_angles[i], c.input_angles[j]);
+        if j == 0 && c.full_rotation {
+            b += TAU;
+        }
+        for k in 1..pieces {
+            let phi = a + (b - a) * k as f64 / pieces as f64;
+            if let Some(p) = linkage.position(phi, c.branches[i]) {
+                out.push(p.coupler_point);
+            }
+        }
+    }
+    Some(out)
+}
+
+/// How finely a mechanism's curve is traced when measuring a fit.
+pub const FIT_SAMPLES: usize = 2048;
+
+impl Mechanism {
+    /// The DESIGN `type` name.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Mechanism::FourBar { .. } => "four-bar",
+            Mechanism::Crank { .. } => "crank",
+            Mechanism::Rocker { .. } => "rocker",
+            Mechanism::Slider { .. } => "slider",
+            Mechanism::Trammel { .. } => "trammel",
+            Mechanism::ConicGenerator { .. } => "conic-generator",
+        }
+    }
+
+    /// How many parts it takes: simpler mechanisms win ties.
+    pub fn complexity(&self) -> usize {
+        match self {
+            Mechanism::Crank { .. } | Mechanism::Rocker { .. } | Mechanism::Slider { .. } => 0,
+            Mechanism::Trammel { .. } => 1,
+            Mechanism::ConicGenerator { .. } => 2,
+            Mechanism::FourBar { .. } => 3,
+        }
+    }
+
+    /// A library entry's mechanism placed by `transform` (canonical curve to task).
+    pub fn place(family: FamilyKind, params: &[f64], transform: &Equiform) -> Result<Mechanism> {
+        let s = transform.scale_rotation();
+        let c = transform.translation();
+        let (k, angle) = (s.norm(), s.arg());
+        let center = [c.re, c.im];
+        Ok(match family {
+            FamilyKind::Circle => Mechanism::Crank { center, radius: k },
+            FamilyKind::Arc => Mechanism::Rocker {
+                center,
+                radius: k,
+                angles: [angle, angle + params[0]],
+            },
+            FamilyKind::Line => Mechanism::Slider {
+                point: center,
+                direction: [angle.cos(), angle.sin()],
+                extent: [-k, k],
+            },
+            FamilyKind::Ellipse => Mechanism::Trammel {
+                center,
+                semi_axes: [k, k * params[0]],
+                angle,
+            },
+            FamilyKind::Parabola => Mechanism::ConicGenerator {
+                conic: Conic::Parabola {
+                    range: [params[0] - params[1], params[0] + params[1]],
+                },
+                origin: center,
+                angle,
+                scale: k,
+            },
+            FamilyKind::Hyperbola => Mechanism::ConicGenerator {
+                conic: Conic::Hyperbola {
+                    beta: params[0],
+                    range: [params[1] - params[2], params[1] + params[2]],
+                },
+                origin: center,
+                angle,
+                scale: k,
+            },
+            FamilyKind::FourBar | FamilyKind::FourBarPortion => {
+                let linkage =
+                    crate::library::family::four_bar_linkage(params)?.transformed(s, c)?;
+                Mechanism::FourBar {
+                    grashof: linkage.grashof(),
+                    linkage,
+                    circuit: params[5] as usize,
+                }
+            }
+        })
+    }
+
+    /// The curve the mechanism's point traces, with about `samples` points, and whether it
+    /// is closed. A four-bar traces its circuit; `None` if it no longer assembles there.
+    pub fn curve(&self, samples: usize) -> Option<(Vec<Point>, bool)> {
+        let ring = |n: usize, f: &dyn Fn(f64) -> Point| {
+            (0..n).map(|i| f(i as f64 / n as f64)).collect::<Vec<_>>()
+        };
+        let span = |n: usize, f: &dyn Fn(f64) -> Point| {
+            (0..n)
+                .map(|i| f(i as f64 / (n - 1) as f64))
+                .collect::<Vec<_>>()
+        };
+        Some(match self {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => (linkage.circuit(*circuit, samples)?.points, true),
+            Mechanism::Crank { center, radius } => (
+                ring(samples, &|t| {
+                    pt(*center) + nalgebra::Vector2::new((TAU * t).cos(), (TAU * t).sin()) * *radius
+                }),
+                true,
+            ),
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => (
+                span(samples, &|t| {
+                    let a = angles[0] + (angles[1] - angles[0]) * t;
+                    pt(*center) + nalgebra::Vector2::new(a.cos(), a.sin()) * *radius
+                }),
+                false,
+            ),
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => (
+                span(samples.min(3), &|t| {
+                    let d = extent[0] + (extent[1] - extent[0]) * t;
+                    Point::new(point[0] + d * direction[0], point[1] + d * direction[1])
+                }),
+                false,
+            ),
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => {
+                let e = Complex64::from_polar(1.0, *angle);
+                (
+                    ring(samples, &|t| {
+                        let z = Complex64::new(
+                            semi_axes[0] * (TAU * t).cos(),
+                            semi_axes[1] * (TAU * t).sin(),
+                        );
+                        from_complex(to_complex(pt(*center)) + e * z)
+                    }),
+                    true,
+                )
+            }
+            Mechanism::ConicGenerator {
+                conic,
+                origin,
+                angle,
+                scale,
+            } => {
+                let s = Complex64::from_polar(*scale, *angle);
+                let o = to_complex(pt(*origin));
+                let (range, f): ([f64; 2], Box<dyn Fn(f64) -> Complex64>) = match *conic {
+                    Conic::Parabola { range } => (range, Box::new(|x| Complex64::new(x, x * x))),
+                    Conic::Hyperbola { beta, range } => (
+                        range,
+                        Box::new(move |t: f64| Complex64::new(t.cosh(), beta * t.sinh())),
+                    ),
+                };
+                (
+                    span(samples, &|t| {
+                        from_complex(o + s * f(range[0] + (range[1] - range[0]) * t))
+                    }),
+                    false,
+                )
+            }
+        })
+    }
+
+    /// The curve traced finely enough to measure a fit on: [`Mechanism::curve`] with
+    /// [`FIT_SAMPLES`] points, a four-bar's long steps subdivided.
+    pub fn fit_curve(&self) -> Option<(Vec<Point>, bool)> {
+        match self {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => Some((dense_circuit(linkage, *circuit, FIT_SAMPLES)?, true)),
+            _ => self.curve(FIT_SAMPLES),
+        }
+    }
+
+    /// The mechanism moved by the similarity `z -> s z + c`.
+    pub fn transformed(&self, s: Complex64, c: Complex64) -> Result<Mechanism> {
+        let map = |p: [f64; 2]| xy(from_complex(s * to_complex(pt(p)) + c));
+        let (k, turn) = (s.norm(), s.arg());
+        if !(k > 0.0 && k.is_finite()) {
+            return Err(Error::InvalidMechanism(format!(
+                "cannot scale a mechanism by {k}"
+            )));
+        }
+        Ok(match self {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => {
+                let linkage = linkage.transformed(s, c)?;
+                Mechanism::FourBar {
+                    grashof: linkage.grashof(),
+                    linkage,
+                    circuit: *circuit,
+                }
+            }
+            Mechanism::Crank { center, radius } => Mechanism::Crank {
+                center: map(*center),
+                radius: k * radius,
+            },
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => Mechanism::Rocker {
+                center: map(*center),
+                radius: k * radius,
+                angles: [angles[0] + turn, angles[1] + turn],
+            },
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => {
+                let d = s * Complex64::new(direction[0], direction[1]) / k;
+                Mechanism::Slider {
+                    point: map(*point),
+                    direction: [d.re, d.im],
+                    extent: [k * extent[0], k * extent[1]],
+                }
+            }
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => Mechanism::Trammel {
+                center: map(*center),
+                semi_axes: [k * semi_axes[0], k * semi_axes[1]],
+                angle: angle + turn,
+            },
+            Mechanism::ConicGenerator {
+                conic,
+                origin,
+                angle,
+                scale,
+            } => Mechanism::ConicGenerator {
+                conic: *conic,
+                origin: map(*origin),
+                angle: angle + turn,
+                scale: k * scale,
+            },
+        })
+    }
+
+    /// The two Roberts–Chebyshev cognates of a four-bar, on the same curve.
+    pub fn cognates(&self) -> Option<[Mechanism; 2]> {
+        let Mechanism::FourBar { linkage, .. } = self else {
+            return None;
+        };
+        let task = self.curve(256)?.0;
+        let cognates = linkage.cognates().ok()?;
+        // The cognate's circuit is the one its coupler point traces over the original's.
+        let place = |l: FourBar| -> Option<Mechanism> {
+            let circuits = l.circuits(256);
+            let best = (0..circuits.len()).min_by(|&a, &b| {
+                let d = |i: usize| {
+                    crate::shape::distance::rms_distance(&task, &circuits[i].points, true)
+                };
+                d(a).total_cmp(&d(b))
+            })?;
+            Some(Mechanism::FourBar {
+                grashof: l.grashof(),
+                linkage: l,
+                circuit: best,
+            })
+        };
+        Some([place(cognates[0])?, place(cognates[1])?])
+    }
+}
