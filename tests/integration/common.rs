@@ -1,0 +1,44 @@
+//! What every integration test shares: the built binary, the tiny library, task files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs the built `kinatlas` binary in `dir`.
+pub fn kinatlas(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kinatlas"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// The tiny preset, built once per test binary.
+pub fn tiny_library() -> &'static Path {
+    static LIB: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, file) = LIB.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny.sqlite");
+        let preset = kinatlas::library::preset::Preset::named("tiny").unwrap();
+        kinatlas::library::build::build(&preset, &file, &|_| {}).unwrap();
+        (dir, file)
+    });
+    file
+}
+
+/// Writes `text` to `dir/name`.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// An ellipse's points as CSV: the whole loop, or (`closed_gap` false) three fifths of it.
+pub fn ellipse_csv(n: usize, closed_gap: bool) -> String {
+    let mut s = String::from("x,y\n");
+    let count = if closed_gap { n } else { n * 3 / 5 };
+    for i in 0..count {
+        let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+        s.push_str(&format!("{},{}\n", 3.0 + 2.0 * t.cos(), -1.0 + t.sin()));
+    }
+    s
+}

@@ -1,0 +1,176 @@
+//! The shipped examples: the linkages they claim, and their recorded answers.
+
+use std::path::Path;
+
+use crate::common::{kinatlas, tiny_library};
+
+/// The shipped example paths are the coupler curves their README says: regenerate and
+/// compare (`KINATLAS_BLESS=1` rewrites them).
+#[test]
+fn example_paths_are_the_linkages_they_claim() {
+    use kinatlas::kinematics::linkage::{Branch, FourBar};
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
+    // Table 6.2's crank-rocker (assembly branch Minus reproduces Table 6.1), 100 points
+    // over one crank turn, and the 40% of it from input angle 0.
+    let m = FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981).unwrap();
+    let point = |phi: f64| m.position(phi, Branch::Minus).unwrap().coupler_point;
+    let tau = std::f64::consts::TAU;
+    let closed: Vec<_> = (0..100).map(|i| point(tau * i as f64 / 100.0)).collect();
+    let open: Vec<_> = (0..40)
+        .map(|i| point(0.4 * tau * i as f64 / 39.0))
+        .collect();
+    for (name, points) in [("table6.2-closed.csv", closed), ("table6.2-open.csv", open)] {
+        let mut text = String::from("x,y\n");
+        for p in &points {
+            text.push_str(&format!("{:.9},{:.9}\n", p.x, p.y));
+        }
+        let file = examples.join(name);
+        if std::env::var_os("KINATLAS_BLESS").is_some() {
+            std::fs::write(&file, &text).unwrap();
+        }
+        let stored = std::fs::read_to_string(&file).unwrap();
+        assert_eq!(stored, text, "{name} differs from its generator");
+    }
+}
+
+/// A document without what changes from run to run: timings and file paths.
+fn without_run_details(doc: &mut serde_json::Value) {
+    match doc {
+        serde_json::Value::Object(map) => {
+            for key in ["elapsed_ms", "query_us", "build_seconds", "file"] {
+                map.remove(key);
+            }
+            map.values_mut().for_each(without_run_details);
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(without_run_details),
+        _ => {}
+    }
+}
+
+/// Every shipped example's `--json` answer on the tiny library, against the answer recorded
+/// in `tests/golden/` (timings and paths aside): a restructuring or speed-up must not change
+/// a single number. `KINATLAS_BLESS=1` records them anew.
+#[test]
+fn example_answers_match_the_recorded_ones() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let library = tiny_library().to_str().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let example = |name: &str| examples.join(name).to_str().unwrap().to_string();
+    let cases: Vec<(&str, Vec<String>)> = vec![
+        (
+            "info",
+            vec!["info".into(), "--library".into(), library.clone()],
+        ),
+        (
+            "describe-table6.2-closed",
+            vec!["describe".into(), example("table6.2-closed.csv")],
+        ),
+        (
+            "path-table6.2-closed",
+            vec![
+                "query".into(),
+                "path".into(),
+                example("table6.2-closed.csv"),
+            ],
+        ),
+        (
+            "path-table6.2-open",
+            vec!["query".into(), "path".into(), example("table6.2-open.csv")],
+        ),
+        (
+            "motion-ch7.6",
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("ch7.6-crank-rocker-motion.csv"),
+                "--grid".into(),
+                "40".into(),
+            ],
+        ),
+        (
+            "motion-table8.2",
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("table8.2-control-positions.csv"),
+                "--bspline".into(),
+                "100".into(),
+                "--region=-6,-3,6,3".into(),
+                "--grid".into(),
+                "40".into(),
+            ],
+        ),
+        (
+            "motion-ch10.6-lines",
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("ch10.6-tangent-lines-motion.csv"),
+                "--lines".into(),
+                "--grid".into(),
+                "30".into(),
+            ],
+        ),
+        (
+            "synth-table6.2-closed",
+            vec![
+                "synth".into(),
+                "fourbar".into(),
+                example("table6.2-closed.csv"),
+            ],
+        ),
+        (
+            "compare",
+            vec![
+                "compare".into(),
+                "--cases".into(),
+                "1".into(),
+                "--references".into(),
+                "10".into(),
+                "--harmonics".into(),
+                "3".into(),
+            ],
+        ),
+    ];
+    let bless = std::env::var_os("KINATLAS_BLESS").is_some();
+    let mut changed = Vec::new();
+    for (name, mut args) in cases {
+        if args[0] == "query" {
+            args.extend(["--library".into(), library.clone()]);
+        }
+        args.push("--json".into());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = kinatlas(dir.path(), &args);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut doc: serde_json::Value =
+            serde_json::from_slice(&out.stdout).expect("stdout is JSON only");
+        without_run_details(&mut doc);
+        // Compared as text: the shortest round-trip form of every number, exactly.
+        let text = serde_json::to_string_pretty(&doc).unwrap() + "\n";
+        let file = golden.join(format!("{name}.json"));
+        if bless {
+            std::fs::create_dir_all(&golden).unwrap();
+            std::fs::write(&file, text).unwrap();
+            continue;
+        }
+        let recorded =
+            std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        if let Some((line, (a, b))) = (1..)
+            .zip(text.lines().zip(recorded.lines()))
+            .find(|(_, (a, b))| a != b)
+        {
+            changed.push(format!("{name} line {line}: {a:?} (recorded {b:?})"));
+        } else if text.lines().count() != recorded.lines().count() {
+            changed.push(format!("{name}: a different number of lines"));
+        }
+    }
+    assert!(
+        changed.is_empty(),
+        "answers differ from tests/golden/ for {changed:?}"
+    );
+}

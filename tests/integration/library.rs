@@ -1,0 +1,285 @@
+//! Building, opening and refusing libraries.
+
+use std::path::Path;
+
+use kinatlas::library::atlas::Atlas;
+use kinatlas::library::build::build;
+use kinatlas::library::index::linear_scan;
+use kinatlas::library::preset::Preset;
+use kinatlas::library::store::StoreError;
+use kinatlas::shape::descriptor::DescriptorKind;
+use kinatlas::Error;
+
+use crate::common::{kinatlas, tiny_library as tiny};
+
+fn build_tiny(out: &Path, threads: usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let preset = Preset::named("tiny").unwrap();
+    pool.install(|| build(&preset, out, &|_| {})).unwrap();
+}
+
+fn store_error(path: &Path) -> StoreError {
+    match Atlas::open(path) {
+        Err(Error::Store(e)) => *e,
+        Err(e) => panic!("{}: expected a store error, got {e}", path.display()),
+        Ok(_) => panic!("{} opened", path.display()),
+    }
+}
+
+#[test]
+fn kd_tree_results_equal_a_linear_scan() {
+    let atlas = Atlas::open(tiny()).unwrap();
+    for kind in DescriptorKind::ALL {
+        let vectors = atlas.vectors(kind).unwrap();
+        let d = kinatlas::library::index::dims(kind);
+        assert_eq!(vectors.len(), atlas.info().entries * d);
+        // Queries: library vectors nudged off their points, so that ties are rare.
+        for q in (0..atlas.info().entries).step_by(97) {
+            let query: Vec<f32> = vectors[q * d..(q + 1) * d]
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v + 0.01 * ((q * 7 + i * 3) % 11) as f32 / 11.0)
+                .collect();
+            for k in [1, 5, 10, 50] {
+                let fast = atlas.nearest(kind, &query, k).unwrap();
+                let slow = linear_scan(kind, &vectors, &query, k);
+                let fd: Vec<f32> = fast.iter().map(|n| n.distance).collect();
+                let sd: Vec<f32> = slow.iter().map(|n| n.distance).collect();
+                for (a, b) in fd.iter().zip(&sd) {
+                    assert!(
+                        (a - b).abs() <= 1e-5 * b.max(1.0),
+                        "{kind} k={k}: {fd:?} vs {sd:?}"
+                    );
+                }
+                // Ids agree wherever the distance is not tied with a neighbour's.
+                for (i, n) in slow.iter().enumerate() {
+                    let tied = slow
+                        .iter()
+                        .enumerate()
+                        .any(|(j, m)| j != i && (m.distance - n.distance).abs() < 1e-6)
+                        || (i + 1 == k && slow.len() == k);
+                    if !tied {
+                        assert!(
+                            fast.iter().any(|f| f.entry == n.entry),
+                            "{kind} k={k}: entry {} missing",
+                            n.entry
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn one_and_two_threads_build_identical_libraries() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two) = (dir.path().join("one.sqlite"), dir.path().join("two.sqlite"));
+    build_tiny(&one, 1);
+    build_tiny(&two, 2);
+    let (a, b) = (Atlas::open(&one).unwrap(), Atlas::open(&two).unwrap());
+    assert_eq!(a.info().entries, b.info().entries);
+    for kind in DescriptorKind::ALL {
+        assert_eq!(
+            a.vectors(kind).unwrap(),
+            b.vectors(kind).unwrap(),
+            "{kind} descriptors"
+        );
+        assert_eq!(
+            a.tree_bytes(kind).unwrap(),
+            b.tree_bytes(kind).unwrap(),
+            "{kind} tree"
+        );
+    }
+    for id in (0..a.info().entries as u32).step_by(101) {
+        assert_eq!(a.entry(id).unwrap(), b.entry(id).unwrap());
+    }
+}
+
+#[test]
+fn entries_regenerate_their_indexed_descriptors() {
+    let atlas = Atlas::open(tiny()).unwrap();
+    let info = atlas.info();
+    let options = kinatlas::shape::descriptor::DescriptorOptions {
+        samples: info.samples,
+        harmonics: info.harmonics,
+    };
+    let all = atlas.vectors(DescriptorKind::Position).unwrap();
+    let d = kinatlas::library::index::dims(DescriptorKind::Position);
+    for family in &info.families {
+        let id = family.first_entry + family.entries as u32 / 2;
+        let entry = atlas.entry(id).unwrap();
+        assert_eq!(entry.family.name(), family.name);
+        let generated = kinatlas::library::family::Generated {
+            params: entry.params.clone(),
+            class: None,
+            curve: entry.curve().unwrap(),
+        };
+        let v = kinatlas::library::build::index_vectors(&generated, &options).unwrap();
+        let range = kinatlas::library::build::vector_range(DescriptorKind::Position);
+        assert_eq!(
+            &v[range],
+            &all[id as usize * d..(id as usize + 1) * d],
+            "{}",
+            family.name
+        );
+    }
+}
+
+#[test]
+fn damaged_foreign_and_wrong_version_files_are_refused_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = std::fs::read(tiny()).unwrap();
+    let write = |name: &str, data: &[u8]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, data).unwrap();
+        p
+    };
+    let truncated = write("truncated.sqlite", &bytes[..bytes.len() / 2]);
+    assert!(matches!(
+        store_error(&truncated),
+        StoreError::Corrupt { .. }
+    ));
+    let text = write(
+        "notes.sqlite",
+        b"just some text, not a database at all........",
+    );
+    assert!(matches!(store_error(&text), StoreError::Foreign { .. }));
+    let other = dir.path().join("other.sqlite");
+    rusqlite::Connection::open(&other)
+        .unwrap()
+        .execute_batch("CREATE TABLE t (x); INSERT INTO t VALUES (1);")
+        .unwrap();
+    assert!(matches!(store_error(&other), StoreError::Foreign { .. }));
+    let old = write("old.sqlite", &bytes);
+    rusqlite::Connection::open(&old)
+        .unwrap()
+        .execute_batch("PRAGMA user_version = 99;")
+        .unwrap();
+    let e = store_error(&old);
+    assert!(matches!(
+        e,
+        StoreError::IncompatibleVersion { found: 99, .. }
+    ));
+    assert!(e.to_string().contains("rebuild it with `kinatlas build`"));
+    // Flip bytes inside the last page (part of a tree blob): the checksum catches it.
+    let mut flipped = bytes.clone();
+    let at = flipped.len() - 1000;
+    for b in &mut flipped[at..at + 16] {
+        *b ^= 0x5a;
+    }
+    let flipped = write("flipped.sqlite", &flipped);
+    let atlas = Atlas::open(&flipped);
+    let damaged = atlas.and_then(|a| a.load_indexes());
+    assert!(matches!(damaged, Err(Error::Store(e)) if matches!(*e, StoreError::Corrupt { .. })));
+    assert!(matches!(
+        store_error(&dir.path().join("absent.sqlite")),
+        StoreError::Missing(_)
+    ));
+    let out = kinatlas(dir.path(), &["info", "--library", "truncated.sqlite"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("truncated.sqlite: the library is damaged (truncated"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn build_and_info_commands_report_families_and_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "build",
+            "--preset",
+            "tiny",
+            "--out",
+            "t.sqlite",
+            "--json",
+            "--threads",
+            "2",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["threads"], 2);
+    let out = kinatlas(dir.path(), &["info", "--library", "t.sqlite", "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(info["entries"], summary["entries"]);
+    let names: Vec<&str> = info["families"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "circle",
+            "arc",
+            "line",
+            "ellipse",
+            "parabola",
+            "hyperbola",
+            "four-bar",
+            "four-bar-portion"
+        ]
+    );
+    assert_eq!(info["families"][6]["entries"], 6000);
+    assert_eq!(info["families"][7]["entries"], 20000);
+    assert_eq!(info["descriptors"][0]["dims"], 10);
+    let text =
+        String::from_utf8(kinatlas(dir.path(), &["info", "--library", "t.sqlite"]).stdout).unwrap();
+    assert!(
+        text.contains("four-bar") && text.contains("format       v1"),
+        "{text}"
+    );
+    let bad = kinatlas(
+        dir.path(),
+        &["build", "--preset", "huge", "--out", "h.sqlite"],
+    );
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown preset `huge`"));
+}
+
+#[test]
+fn a_killed_build_leaves_the_previous_library_usable() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("lib.sqlite");
+    std::fs::copy(tiny(), &file).unwrap();
+    let before = Atlas::open(&file).unwrap().info().entries;
+    // The default preset takes far longer than this test waits.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kinatlas"))
+        .args(["build", "--preset", "default", "--out"])
+        .arg(&file)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = kinatlas::library::store::StoreWriter::temp_path(&file);
+    let start = std::time::Instant::now();
+    while std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0) < 1 << 20 {
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the build never started writing"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the build finished before it could be killed"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let atlas = Atlas::open(&file).unwrap();
+    assert_eq!(atlas.info().entries, before);
+    atlas.load_indexes().unwrap();
+    // The next build replaces the leftover partial file.
+    build_tiny(&file, 2);
+    assert!(!partial.exists());
+}

@@ -1,0 +1,13 @@
+//! The built `kinatlas` binary, run in temporary directories: one test binary, one module
+//! per use, sharing the tiny library of [`common`].
+
+mod bad_input;
+mod common;
+mod compare;
+mod describe;
+mod examples;
+mod library;
+mod lines;
+mod motion;
+mod path;
+mod synth;

@@ -1,0 +1,236 @@
+//! `kinatlas query motion`, the line constraints of `--lines` apart.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::common::{kinatlas, tiny_library as tiny};
+
+pub(crate) fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
+pub(crate) fn query(dir: &Path, args: &[&str]) -> Value {
+    let library = tiny().to_str().unwrap();
+    let mut all = vec!["query", "motion"];
+    all.extend(args);
+    all.extend(["--library", library, "--json"]);
+    let out = kinatlas(dir, &all);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    serde_json::from_slice(&out.stdout).expect("one JSON document")
+}
+
+pub(crate) fn xy(v: &Value) -> [f64; 2] {
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]
+}
+
+/// The DESIGN constraint error, recomputed from the poses and the constraint alone.
+fn recomputed_error(poses: &[[f64; 3]], c: &Value) -> Option<f64> {
+    let p = xy(&c["body_point"]);
+    let at = |q: &[f64; 3]| {
+        let (s, co) = q[2].sin_cos();
+        [q[0] + co * p[0] - s * p[1], q[1] + s * p[0] + co * p[1]]
+    };
+    let origins: Vec<[f64; 2]> = poses.iter().map(|q| [q[0], q[1]]).collect();
+    let n = origins.len() as f64;
+    let mean = origins
+        .iter()
+        .fold([0.0, 0.0], |m, o| [m[0] + o[0] / n, m[1] + o[1] / n]);
+    let scale = (origins
+        .iter()
+        .map(|o| (o[0] - mean[0]).powi(2) + (o[1] - mean[1]).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let distance: Box<dyn Fn([f64; 2]) -> f64> = match c["family"].as_str()? {
+        "circle" => {
+            let (m, r) = (xy(&c["center"]), c["radius"].as_f64()?);
+            Box::new(move |v| ((v[0] - m[0]).hypot(v[1] - m[1]) - r).abs())
+        }
+        "arc" => {
+            let (m, r, a) = (xy(&c["center"]), c["radius"].as_f64()?, xy(&c["angles"]));
+            Box::new(move |v| {
+                let t = (v[1] - m[1]).atan2(v[0] - m[0]);
+                if (t - a[0]).rem_euclid(std::f64::consts::TAU) <= a[1] - a[0] {
+                    ((v[0] - m[0]).hypot(v[1] - m[1]) - r).abs()
+                } else {
+                    a.iter()
+                        .map(|e| (v[0] - m[0] - r * e.cos()).hypot(v[1] - m[1] - r * e.sin()))
+                        .fold(f64::INFINITY, f64::min)
+                }
+            })
+        }
+        "line" => {
+            let (o, d) = (xy(&c["point"]), xy(&c["direction"]));
+            Box::new(move |v| ((v[0] - o[0]) * d[1] - (v[1] - o[1]) * d[0]).abs())
+        }
+        "ellipse" => {
+            // The nearest of many points along the ellipse.
+            let (m, ab, g) = (xy(&c["center"]), xy(&c["semi_axes"]), c["angle"].as_f64()?);
+            Box::new(move |v| {
+                (0..100_000)
+                    .map(|i| {
+                        let t = std::f64::consts::TAU * i as f64 / 100_000.0;
+                        let (x, y) = (ab[0] * t.cos(), ab[1] * t.sin());
+                        let e = [
+                            m[0] + g.cos() * x - g.sin() * y,
+                            m[1] + g.sin() * x + g.cos() * y,
+                        ];
+                        (v[0] - e[0]).hypot(v[1] - e[1])
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+        }
+        _ => return None,
+    };
+    let sum: f64 = poses.iter().map(|q| distance(at(q)).powi(2)).sum();
+    Some((sum / n).sqrt() / scale)
+}
+
+pub(crate) fn poses_of(file: &Path) -> Vec<[f64; 3]> {
+    kinatlas::input::read_poses(file)
+        .unwrap()
+        .iter()
+        .map(|p| [p.x, p.y, p.theta])
+        .collect()
+}
+
+#[test]
+fn chapter_7_6_crank_rocker_gives_its_crank_and_rocker_pins() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/ch7.6-crank-rocker-motion.csv");
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--grid", "40", "-k", "5"],
+    );
+    assert_eq!(report["query"]["poses"], 100);
+    assert_eq!(report["query"]["closed"], true);
+    let best = &report["results"][0];
+    assert_eq!(best["type"], "four-bar", "{best:#}");
+    assert!(best["error"].as_f64().unwrap() < 1e-9, "{best:#}");
+    let c = &best["constraints"];
+    // The crank pin A (body origin) on a circle of radius 2.4 about A0, the rocker pin B
+    // on an arc of radius 4.6 about B0.
+    assert_eq!(c[0]["family"], "circle");
+    assert_eq!(c[1]["family"], "arc");
+    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-6;
+    assert!(close(xy(&c[0]["body_point"]), [0.0, 0.0]) && close(xy(&c[0]["center"]), [0.0, 0.0]));
+    assert!(close(xy(&c[1]["body_point"]), [5.0, 0.0]) && close(xy(&c[1]["center"]), [3.8, 0.0]));
+    assert!((c[0]["radius"].as_f64().unwrap() - 2.4).abs() < 1e-6);
+    assert!((c[1]["radius"].as_f64().unwrap() - 4.6).abs() < 1e-6);
+    let m = &best["mechanism"];
+    assert!((m["crank"].as_f64().unwrap() - 2.4).abs() < 1e-6);
+    assert!((m["coupler"].as_f64().unwrap() - 5.0).abs() < 1e-6);
+    assert!((m["rocker"].as_f64().unwrap() - 4.6).abs() < 1e-6);
+    assert_eq!(m["grashof"], "crank-rocker");
+    let v = &best["verification"];
+    assert_eq!(v["branch_changes"], 0);
+    assert_eq!(v["unassembled"], 0);
+    assert!(v["position_deviation"].as_f64().unwrap() < 1e-9);
+    // Both methods agree on the circle point.
+    let circle = report["identified"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|i| i["family"] == "circle")
+        .unwrap();
+    assert!(circle["agreement"].as_f64().unwrap() < 1e-6, "{circle:#}");
+}
+
+#[test]
+fn every_reported_error_is_what_the_poses_give() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/ch7.6-crank-rocker-motion.csv");
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--grid", "30"]);
+    let poses = poses_of(&file);
+    let mut checked = 0;
+    for r in report["results"].as_array().unwrap() {
+        for c in r["constraints"].as_array().unwrap() {
+            let Some(e) = recomputed_error(&poses, c) else {
+                continue;
+            };
+            let reported = c["error"].as_f64().unwrap();
+            assert!(
+                (e - reported).abs() <= 1e-6 * e.max(1e-3),
+                "{c:#}: recomputed {e}, reported {reported}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "{checked}");
+}
+
+#[test]
+fn table_8_2_maps_and_best_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/table8.2-control-positions.csv");
+    let maps = dir.path().join("maps");
+    let report = query(
+        dir.path(),
+        &[
+            file.to_str().unwrap(),
+            "--bspline",
+            "100",
+            "--region=-6,-3,6,3",
+            "--grid",
+            "30",
+            "--maps",
+            maps.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(report["region"], serde_json::json!([-6.0, -3.0, 6.0, 3.0]));
+    for family in ["circle", "line", "ellipse"] {
+        let png = maps.join(format!("{family}-position.png"));
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{}", png.display());
+        let id = report["identified"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|i| i["family"] == family)
+            .unwrap();
+        let best = &id["least_squares"];
+        assert!(best["error"].as_f64().unwrap().is_finite(), "{id:#}");
+        assert!(id["map"]["alignment_error"].as_f64().unwrap().is_finite());
+    }
+    assert!(maps.join("best-points.png").exists());
+}
+
+#[test]
+fn bad_motion_input_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let still = crate::common::write(dir.path(), "still.csv", "x,y,theta\n1,2,0\n1,2,0\n1,2,0\n");
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "motion",
+            still.to_str().unwrap(),
+            "--library",
+            tiny().to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("still.csv"),
+        "{stderr}"
+    );
+    let file = example("library/examples/ch7.6-crank-rocker-motion.csv");
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "motion",
+            file.to_str().unwrap(),
+            "--region=0,0,1",
+            "--library",
+            tiny().to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("four numbers"),
+        "{stderr}"
+    );
+}

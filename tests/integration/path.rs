@@ -1,0 +1,262 @@
+//! `kinatlas query path`.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use kinatlas::kinematics::linkage::{Branch, FourBar};
+use kinatlas::library::atlas::Atlas;
+use kinatlas::library::build::build;
+use kinatlas::library::preset::Preset;
+use kinatlas::query::mechanism::Mechanism;
+use kinatlas::query::{query_path, PathQueryOptions};
+use serde_json::Value;
+
+use crate::common::{kinatlas, tiny_library, write};
+
+fn library(name: &str, preset: fn() -> Preset) -> PathBuf {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    let dir = DIR.get_or_init(|| tempfile::tempdir().unwrap());
+    let file = dir.path().join(format!("{name}.sqlite"));
+    if !file.exists() {
+        build(&preset(), &file, &|_| {}).unwrap();
+    }
+    file
+}
+
+fn tiny() -> PathBuf {
+    tiny_library().to_path_buf()
+}
+
+/// The tiny preset with 10,000 coupler curves and 30,000 portions.
+fn small() -> PathBuf {
+    static ONCE: OnceLock<PathBuf> = OnceLock::new();
+    ONCE.get_or_init(|| {
+        library("small", || {
+            let mut p = Preset::named("tiny").unwrap();
+            p.four_bar.as_mut().unwrap().curves = 10_000;
+            p.four_bar_portions.as_mut().unwrap().curves = 30_000;
+            p
+        })
+    })
+    .clone()
+}
+
+/// Whether `m` is physically the linkage `truth` (either pivot driving), within `tol`
+/// of the linkage's size: the same pivots with the same links, the same coupler
+/// triangle.
+fn is_linkage(m: &Mechanism, truth: &FourBar, tol: f64) -> bool {
+    let Mechanism::FourBar { linkage: l, .. } = m else {
+        return false;
+    };
+    let size = truth.ground_length().max(truth.coupler);
+    let near = |a: f64, b: f64| (a - b).abs() <= tol * size;
+    let same_point = |p: kinatlas::kinematics::geom::Point,
+                      q: kinatlas::kinematics::geom::Point| {
+        (p - q).norm() <= tol * size
+    };
+    let r = |u: f64, v: f64| u.hypot(v);
+    let [tu, tv] = truth.coupler_point;
+    let [u, v] = l.coupler_point;
+    let direct = same_point(l.ground[0], truth.ground[0])
+        && same_point(l.ground[1], truth.ground[1])
+        && near(l.crank, truth.crank)
+        && near(l.rocker, truth.rocker)
+        && near(r(u, v), r(tu, tv))
+        && near(r(u - l.coupler, v), r(tu - truth.coupler, tv));
+    let swapped = same_point(l.ground[0], truth.ground[1])
+        && same_point(l.ground[1], truth.ground[0])
+        && near(l.crank, truth.rocker)
+        && near(l.rocker, truth.crank)
+        && near(r(u, v), r(tu - truth.coupler, tv))
+        && near(r(u - l.coupler, v), r(tu, tv));
+    near(l.coupler, truth.coupler) && (direct || swapped)
+}
+
+fn recovers(
+    file: &Path,
+    points: &[kinatlas::kinematics::geom::Point],
+    closed: bool,
+    truth: &FourBar,
+) {
+    let atlas = Atlas::open(file).unwrap();
+    let options = PathQueryOptions {
+        closed: Some(closed),
+        ..PathQueryOptions::default()
+    };
+    let report = query_path(&atlas, points, &options).unwrap();
+    let top = &report.results[0];
+    assert!(top.fit_error < 1e-3, "fit {}", top.fit_error);
+    let found = std::iter::once(&top.mechanism)
+        .chain(&top.cognates)
+        .any(|m| is_linkage(m, truth, 5e-3));
+    assert!(found, "{:#?}", top);
+}
+
+fn table_6_2() -> FourBar {
+    FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981).unwrap()
+}
+
+#[test]
+fn table_6_2_closed_path_returns_its_linkage_or_a_cognate() {
+    let points = kinatlas::input::read_path(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv"),
+    )
+    .unwrap();
+    recovers(&tiny(), &points, true, &table_6_2());
+}
+
+#[test]
+fn table_6_4_open_path_returns_its_linkage_or_a_cognate() {
+    // One branch over the whole feasible input range (the reference's open example).
+    let truth = FourBar::from_reference(-2.0, -3.0, 0.2, 3.0, 1.0, 2.0, 1.6, 0.5, 0.3).unwrap();
+    let range = truth.input_ranges()[0];
+    let points: Vec<_> = (0..100)
+        .map(|i| {
+            let phi = range.lo + (range.hi - range.lo) * i as f64 / 99.0;
+            truth.position(phi, Branch::Minus).unwrap().coupler_point
+        })
+        .collect();
+    recovers(&small(), &points, false, &truth);
+}
+
+fn query_json(dir: &Path, file: &str, text: &str) -> Value {
+    write(dir, file, text);
+    let lib = tiny();
+    let out = kinatlas(
+        dir,
+        &[
+            "query",
+            "path",
+            file,
+            "--library",
+            lib.to_str().unwrap(),
+            "--json",
+            "-k",
+            "3",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON only")
+}
+
+fn csv(points: impl Iterator<Item = (f64, f64)>) -> String {
+    std::iter::once("x,y\n".to_string())
+        .chain(points.map(|(x, y)| format!("{x},{y}\n")))
+        .collect()
+}
+
+#[test]
+fn a_circle_returns_a_crank_an_ellipse_a_trammel_a_segment_a_slider() {
+    let dir = tempfile::tempdir().unwrap();
+    let tau = std::f64::consts::TAU;
+    let circle = csv((0..50).map(|i| {
+        let t = tau * i as f64 / 50.0;
+        (3.0 + 2.0 * t.cos(), -1.0 + 2.0 * t.sin())
+    }));
+    let doc = query_json(dir.path(), "circle.csv", &circle);
+    let m = &doc["results"][0]["mechanism"];
+    assert_eq!(m["type"], "crank", "{doc:#}");
+    assert!(
+        (m["center"][0].as_f64().unwrap() - 3.0).abs() < 1e-4
+            && (m["center"][1].as_f64().unwrap() + 1.0).abs() < 1e-4
+    );
+    assert!((m["radius"].as_f64().unwrap() - 2.0).abs() < 1e-4);
+
+    let ellipse = csv((0..60).map(|i| {
+        let t = tau * i as f64 / 60.0;
+        let (x, y) = (3.0 * t.cos(), 1.2 * t.sin());
+        (
+            1.0 + x * 0.5f64.cos() - y * 0.5f64.sin(),
+            2.0 + x * 0.5f64.sin() + y * 0.5f64.cos(),
+        )
+    }));
+    let doc = query_json(dir.path(), "ellipse.csv", &ellipse);
+    let m = &doc["results"][0]["mechanism"];
+    assert_eq!(m["type"], "trammel", "{doc:#}");
+    let axes = [
+        m["semi_axes"][0].as_f64().unwrap(),
+        m["semi_axes"][1].as_f64().unwrap(),
+    ];
+    assert!(
+        (axes[0] - 3.0).abs() < 1e-3 && (axes[1] - 1.2).abs() < 1e-3,
+        "{axes:?}"
+    );
+    let angle = m["angle"].as_f64().unwrap();
+    assert!(
+        ((angle - 0.5).rem_euclid(std::f64::consts::PI))
+            .min(std::f64::consts::PI - (angle - 0.5).rem_euclid(std::f64::consts::PI))
+            < 1e-3
+    );
+
+    let segment = csv((0..30).map(|i| (1.0 + 0.1 * i as f64, 2.0 - 0.05 * i as f64)));
+    let doc = query_json(dir.path(), "segment.csv", &segment);
+    assert_eq!(doc["results"][0]["mechanism"]["type"], "slider");
+    assert!(doc["note"].as_str().unwrap().contains("straight line"));
+    assert_eq!(doc["results"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn json_follows_the_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv"),
+    )
+    .unwrap();
+    let doc = query_json(dir.path(), "task.csv", &text);
+    assert_eq!(doc["query"]["kind"], "path");
+    assert_eq!(doc["query"]["points"], 100);
+    assert_eq!(doc["query"]["closed"], true);
+    assert_eq!(doc["descriptor"], "position");
+    assert!(
+        doc["library"]["entries"].as_u64().unwrap() > 0 && doc["elapsed_ms"].as_f64().is_some()
+    );
+    let r = &doc["results"][0];
+    assert_eq!(r["rank"], 1);
+    assert_eq!(r["family"], "four-bar");
+    assert!(r["shape_error"].as_f64().is_some() && r["fit_error"].as_f64().unwrap() < 1e-3);
+    let m = &r["mechanism"];
+    assert_eq!(m["type"], "four-bar");
+    for key in [
+        "ground",
+        "crank",
+        "coupler",
+        "rocker",
+        "coupler_point",
+        "grashof",
+    ] {
+        assert!(!m[key].is_null(), "{key}");
+    }
+    assert_eq!(r["cognates"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn bad_paths_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = tiny();
+    let cases = [
+        (
+            "same.csv",
+            "1,1\n1,1\n1,1\n1,1\n1,1\n1,1\n",
+            "all points are equal",
+        ),
+        ("few.csv", "0,0\n1,0\n1,1\n", "at least 5 points"),
+        ("nan.csv", "0,0\n1,0\nNaN,1\n0,1\n0,2\n", "line 3"),
+    ];
+    for (name, text, expected) in cases {
+        write(dir.path(), name, text);
+        let out = kinatlas(
+            dir.path(),
+            &["query", "path", name, "--library", lib.to_str().unwrap()],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+        assert!(
+            stderr.contains(expected) && !stderr.contains("panicked"),
+            "{name}: {stderr}"
+        );
+    }
+}
