@@ -204,7 +204,7 @@ fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
-    let mut layout: Option<(Vec<usize>, f64)> = None; // column indexes, angle factor
+    let mut layout: Option<Layout> = None;
     let mut rows = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| {
@@ -215,29 +215,38 @@ fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
         if record.iter().all(|f| f.is_empty()) {
             continue;
         }
-        if layout.is_none() {
-            let is_header = record.iter().any(|f| f.parse::<f64>().is_err());
-            if is_header {
+        // The first row is a header (any field not a number) or fixes the columns by count.
+        let layout = match layout {
+            Some(ref layout) => layout,
+            None if record.iter().any(|f| f.parse::<f64>().is_err()) => {
                 layout = Some(header_layout(&record, kind, file, line)?);
                 continue;
             }
-            let want = columns(kind).len();
-            if record.len() != want {
-                let hint = match kind {
-                    Kind::Path => "a path has columns x,y",
-                    Kind::Motion => "a motion has columns x,y,theta (radians; a header `x,y,theta_deg` means degrees)",
-                };
-                return Err(error(
-                    file,
-                    line,
-                    format!("expected {want} columns, found {}: {hint}", record.len()),
-                ));
-            }
-            layout = Some(((0..want).collect(), 1.0));
-        }
-        let (indexes, angle_factor) = layout.as_ref().expect("layout set above");
-        let mut values = Vec::with_capacity(indexes.len());
-        for (&i, name) in indexes.iter().zip(columns(kind)) {
+            None => layout.insert(positional_layout(&record, kind, file, line)?),
+        };
+        rows.push(layout.row(&record, kind, file, line)?);
+    }
+    Ok(rows)
+}
+
+/// Where a CSV file's columns are: the field index of each of [`columns`], and the factor
+/// taking its angles to radians.
+struct Layout {
+    indexes: Vec<usize>,
+    angle_factor: f64,
+}
+
+impl Layout {
+    /// The values of one data row, checked.
+    fn row(
+        &self,
+        record: &csv::StringRecord,
+        kind: Kind,
+        file: &Path,
+        line: Option<usize>,
+    ) -> Result<Row> {
+        let mut values = Vec::with_capacity(self.indexes.len());
+        for (&i, name) in self.indexes.iter().zip(columns(kind)) {
             let field = record.get(i).unwrap_or("");
             let v: f64 = field.parse().map_err(|_| {
                 if field.is_empty() {
@@ -253,12 +262,38 @@ fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
             values.push(v);
         }
         if kind == Kind::Motion {
-            values[2] *= angle_factor;
+            values[2] *= self.angle_factor;
         }
         check_finite(&values, kind, file, line, "")?;
-        rows.push(Row { values });
+        Ok(Row { values })
     }
-    Ok(rows)
+}
+
+/// The columns of a file without a header: exactly [`columns`], in order, in radians.
+fn positional_layout(
+    record: &csv::StringRecord,
+    kind: Kind,
+    file: &Path,
+    line: Option<usize>,
+) -> Result<Layout> {
+    let want = columns(kind).len();
+    if record.len() != want {
+        let hint = match kind {
+            Kind::Path => "a path has columns x,y",
+            Kind::Motion => {
+                "a motion has columns x,y,theta (radians; a header `x,y,theta_deg` means degrees)"
+            }
+        };
+        return Err(error(
+            file,
+            line,
+            format!("expected {want} columns, found {}: {hint}", record.len()),
+        ));
+    }
+    Ok(Layout {
+        indexes: (0..want).collect(),
+        angle_factor: 1.0,
+    })
 }
 
 /// Column positions and the angle unit from a header row.
@@ -267,7 +302,7 @@ fn header_layout(
     kind: Kind,
     file: &Path,
     line: Option<usize>,
-) -> Result<(Vec<usize>, f64)> {
+) -> Result<Layout> {
     let names: Vec<String> = record.iter().map(|f| f.to_ascii_lowercase()).collect();
     let find = |name: &str| names.iter().position(|n| n == name);
     let mut indexes = Vec::new();
@@ -301,7 +336,10 @@ fn header_layout(
         })?;
         indexes.push(i);
     }
-    Ok((indexes, factor))
+    Ok(Layout {
+        indexes,
+        angle_factor: factor,
+    })
 }
 
 /// The name used for standard input in messages.

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::library::family::Generated;
+use crate::library::family::{Family, Generated};
 use crate::library::index::{dims, KdIndex};
 use crate::library::preset::Preset;
 use crate::library::store::{EntryRow, StoreWriter, FORMAT_VERSION};
@@ -148,79 +148,136 @@ pub fn build(
     let mut vectors: [Vec<f32>; 4] = Default::default();
     let mut families = Vec::new();
     for (id, family) in preset.families().into_iter().enumerate() {
-        let kind = family.kind();
-        let settings = family.settings().to_string();
-        writer.family(
+        let entries = write_family(
+            &mut writer,
             id as i64,
-            kind.name(),
-            kind.version(),
-            kind.mechanism(),
-            &settings,
+            family,
+            &options,
+            &mut vectors,
+            progress,
         )?;
-        let target = family.target_entries();
-        let candidates = family.candidates();
-        progress(BuildEvent::Family {
-            name: kind.name(),
-            expected: target.or(Some(candidates)),
-        });
-        let (mut next, mut count) = (0usize, 0usize);
-        while next < candidates && target.is_none_or(|t| count < t) {
-            // Near a target, take only about as many candidates as its yield so far needs.
-            let step = match target {
-                Some(t) if count > 0 => {
-                    let per_candidate = count as f64 / next as f64;
-                    (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
-                }
-                // No yield known yet: a small first step measures it.
-                Some(t) => t.clamp(64, 1024),
-                None => CHUNK,
-            };
-            let end = next.saturating_add(step).min(candidates);
-            let chunk: Vec<Vec<Described>> = (next..end)
-                .into_par_iter()
-                .map(|i| {
-                    family
-                        .generate(i)
-                        .into_iter()
-                        .filter_map(|g| {
-                            let vectors = index_vectors(&g, &options)?;
-                            Some(Described {
-                                params: g.params,
-                                class: g.class,
-                                vectors,
-                            })
-                        })
-                        .collect()
-                })
-                .collect();
-            let mut described: Vec<Described> = chunk.into_iter().flatten().collect();
-            if let Some(t) = target {
-                described.truncate(t - count);
-            }
-            let rows: Vec<EntryRow<'_>> = described
-                .iter()
-                .map(|d| EntryRow {
-                    params: &d.params,
-                    class: d.class,
-                    vectors: DescriptorKind::ALL.map(|k| &d.vectors[vector_range(k)]),
-                })
-                .collect();
-            writer.entries(id as i64, &rows)?;
-            for d in &described {
-                for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
-                    vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
-                }
-            }
-            count += described.len();
-            next = end;
-            progress(BuildEvent::Entries(count));
-        }
         families.push(FamilyCount {
-            name: kind.name().into(),
-            entries: count,
+            name: family.kind().name().into(),
+            entries,
         });
     }
     let entries: usize = families.iter().map(|f| f.entries).sum();
+    write_indexes(&mut writer, &vectors, entries, progress)?;
+    write_meta(
+        &mut writer,
+        preset,
+        &options,
+        entries,
+        start.elapsed().as_secs_f64(),
+    )?;
+    writer.finish()?;
+    Ok(BuildSummary {
+        file: out.to_path_buf(),
+        preset: preset.name.clone(),
+        families,
+        entries,
+        seconds: start.elapsed().as_secs_f64(),
+        bytes: std::fs::metadata(out).map(|m| m.len()).unwrap_or(0),
+        threads: rayon::current_num_threads(),
+    })
+}
+
+/// Generates, describes and stores one family's entries in parallel chunks, appending
+/// their index vectors to `vectors` (one list per descriptor kind); returns the count.
+fn write_family(
+    writer: &mut StoreWriter,
+    id: i64,
+    family: &dyn Family,
+    options: &DescriptorOptions,
+    vectors: &mut [Vec<f32>; 4],
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<usize> {
+    let kind = family.kind();
+    let settings = family.settings().to_string();
+    writer.family(id, kind.name(), kind.version(), kind.mechanism(), &settings)?;
+    let target = family.target_entries();
+    let candidates = family.candidates();
+    progress(BuildEvent::Family {
+        name: kind.name(),
+        expected: target.or(Some(candidates)),
+    });
+    let (mut next, mut count) = (0usize, 0usize);
+    while next < candidates && target.is_none_or(|t| count < t) {
+        let end = next
+            .saturating_add(chunk_size(target, count, next))
+            .min(candidates);
+        let mut described = describe_candidates(family, next..end, options);
+        if let Some(t) = target {
+            described.truncate(t - count);
+        }
+        let rows: Vec<EntryRow<'_>> = described
+            .iter()
+            .map(|d| EntryRow {
+                params: &d.params,
+                class: d.class,
+                vectors: DescriptorKind::ALL.map(|k| &d.vectors[vector_range(k)]),
+            })
+            .collect();
+        writer.entries(id, &rows)?;
+        for d in &described {
+            for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
+                vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
+            }
+        }
+        count += described.len();
+        next = end;
+        progress(BuildEvent::Entries(count));
+    }
+    Ok(count)
+}
+
+/// Candidates to take next: a whole chunk without a target; near a target only about as
+/// many as its yield so far needs (a small first step measures the yield).
+fn chunk_size(target: Option<usize>, count: usize, next: usize) -> usize {
+    match target {
+        Some(t) if count > 0 => {
+            let per_candidate = count as f64 / next as f64;
+            (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
+        }
+        Some(t) => t.clamp(64, 1024),
+        None => CHUNK,
+    }
+}
+
+/// The entries a range of a family's candidates generate, described, in candidate order
+/// (curves whose descriptors are not finite left out).
+fn describe_candidates(
+    family: &dyn Family,
+    range: std::ops::Range<usize>,
+    options: &DescriptorOptions,
+) -> Vec<Described> {
+    let chunk: Vec<Vec<Described>> = range
+        .into_par_iter()
+        .map(|i| {
+            family
+                .generate(i)
+                .into_iter()
+                .filter_map(|g| {
+                    let vectors = index_vectors(&g, options)?;
+                    Some(Described {
+                        params: g.params,
+                        class: g.class,
+                        vectors,
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    chunk.into_iter().flatten().collect()
+}
+
+/// One k-d tree per descriptor kind over the stored vectors.
+fn write_indexes(
+    writer: &mut StoreWriter,
+    vectors: &[Vec<f32>; 4],
+    entries: usize,
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<()> {
     for (k, kind) in DescriptorKind::ALL.into_iter().enumerate() {
         progress(BuildEvent::Indexing(kind));
         let index = KdIndex::build(kind, &vectors[k])?;
@@ -232,7 +289,17 @@ pub fn build(
             &index.to_bytes()?,
         )?;
     }
-    let seconds = start.elapsed().as_secs_f64();
+    Ok(())
+}
+
+/// The `meta` table: format and build parameters.
+fn write_meta(
+    writer: &mut StoreWriter,
+    preset: &Preset,
+    options: &DescriptorOptions,
+    entries: usize,
+    seconds: f64,
+) -> Result<()> {
     let descriptors: Vec<_> = DescriptorKind::ALL
         .iter()
         .map(|k| serde_json::json!({"name": k.name(), "version": k.descriptor().version(), "dims": dims(*k)}))
@@ -252,14 +319,5 @@ pub fn build(
     ] {
         writer.meta(key, &value)?;
     }
-    writer.finish()?;
-    Ok(BuildSummary {
-        file: out.to_path_buf(),
-        preset: preset.name.clone(),
-        families,
-        entries,
-        seconds: start.elapsed().as_secs_f64(),
-        bytes: std::fs::metadata(out).map(|m| m.len()).unwrap_or(0),
-        threads: rayon::current_num_threads(),
-    })
+    Ok(())
 }

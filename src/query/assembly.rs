@@ -269,6 +269,29 @@ fn pt(a: [f64; 2]) -> Point {
 /// The mechanism of the catalogue that the two constraints make, verified on `motion`;
 /// `None` when the pair is not in the catalogue or its pins coincide.
 pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Option<Assembly> {
+    let (p, q) = driver_and_follower(a, b)?;
+    let (coupler, coupler_point) = coupler_link(p, q)?;
+    let mechanism = catalogue_entry(&p.fixed, &q.fixed, coupler, coupler_point)?;
+    let verification = Verification {
+        change_point: mechanism.is_change_point(CHANGE_POINT),
+        ..verify(motion, p, q)
+    };
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: p.error.max(q.error),
+        verification,
+        constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
+        mechanism,
+    })
+}
+
+/// The driver `P` and follower `Q` of a pair: the driver is the pin whose curve the
+/// follower cannot be — coupler curve, ellipse, then a full circle (a crank) before an arc,
+/// before a slider; `None` when the follower is not on a circle, arc or line.
+fn driver_and_follower<'a>(
+    a: &'a PointConstraint,
+    b: &'a PointConstraint,
+) -> Option<(&'a PointConstraint, &'a PointConstraint)> {
     use Role::*;
     let rank = |c: &PointConstraint| match (role(c), c.family) {
         (Coupler, _) => 0,
@@ -277,21 +300,31 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         (Revolute, _) => 3,
         (Slider, _) => 4,
     };
-    // The driver is the pin whose curve the follower cannot be: coupler curve, ellipse,
-    // then a full circle (a crank) before an arc, before a slider.
     let (p, q) = if rank(b) < rank(a) { (b, a) } else { (a, b) };
-    if !matches!(role(q), Revolute | Slider) {
-        return None;
-    }
+    matches!(role(q), Revolute | Slider).then_some((p, q))
+}
+
+/// The coupler `|P Q|` and the moving-frame origin in the frame at `P` with x toward `Q`:
+/// `(−P)·e` and `(−P)·e⊥`; `None` when the pins coincide.
+fn coupler_link(p: &PointConstraint, q: &PointConstraint) -> Option<(f64, [f64; 2])> {
     let (bp, bq) = (pt(p.body_point), pt(q.body_point));
     let coupler = (bq - bp).norm();
     if !(coupler > 0.0 && coupler.is_finite()) {
         return None;
     }
-    // The origin's coordinates in the frame at P with x toward Q: (−P)·e and (−P)·e⊥.
     let e = (bq - bp) / coupler;
-    let coupler_point = [-bp.coords.dot(&e), bp.x * e.y - bp.y * e.x];
-    let mechanism = match (&p.fixed, &q.fixed) {
+    Some((coupler, [-bp.coords.dot(&e), bp.x * e.y - bp.y * e.x]))
+}
+
+/// The catalogue (Table 8.1): the mechanism whose driver pin is on `p` and follower pin on
+/// `q`, joined by the coupler; `None` for a pair the catalogue does not hold.
+fn catalogue_entry(
+    p: &FixedCurve,
+    q: &FixedCurve,
+    coupler: f64,
+    coupler_point: [f64; 2],
+) -> Option<Assembled> {
+    Some(match (p, q) {
         (
             FixedCurve::Circle {
                 center: a0,
@@ -371,17 +404,6 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
             coupler_point,
         },
         _ => return None,
-    };
-    let verification = Verification {
-        change_point: mechanism.is_change_point(CHANGE_POINT),
-        ..verify(motion, p, q)
-    };
-    Some(Assembly {
-        type_name: mechanism.type_name(),
-        error: p.error.max(q.error),
-        verification,
-        constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
-        mechanism,
     })
 }
 

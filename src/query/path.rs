@@ -179,7 +179,6 @@ pub fn query_path(
     let closure = Closure::of(points, options.closed);
     Curve::new(points.to_vec(), closure.closed)?;
     let task = normalize(points);
-    let info = atlas.info();
     let report = |results, note| PathReport {
         query: TaskSummary {
             kind: "path",
@@ -190,39 +189,70 @@ pub fn query_path(
         descriptor: options.descriptor.name(),
         library: LibrarySummary {
             file: atlas.path().display().to_string(),
-            entries: info.entries,
+            entries: atlas.info().entries,
         },
         elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
         note,
         results,
     };
-    let denormalize = |m: &Mechanism| m.transformed(Complex64::new(task.scale, 0.0), task.center);
-
     if is_straight(&task.points) {
-        let slider = Mechanism::Slider {
-            point: [0.0, 0.0],
-            direction: [1.0, 0.0],
-            extent: [0.0, 0.0],
-        };
-        let slider = denormalize(&refine(&task.points, &slider, &RefineOptions::default()))?;
-        let result = PathResult {
-            rank: 1,
-            family: FamilyKind::Line.name(),
-            shape_error: 0.0,
-            fit_error: fit_error(points, &slider),
-            mechanism: slider,
-            cognates: Vec::new(),
-            library_entry: info
-                .families
-                .iter()
-                .find(|f| f.name == "line")
-                .map_or(0, |f| f.first_entry),
-        };
         let note = "the points lie on a straight line: a slider realizes it, no four-bar is needed";
-        return Ok(report(vec![result], Some(note.to_string())));
+        return Ok(report(
+            vec![slider_answer(atlas, points, &task)?],
+            Some(note.to_string()),
+        ));
     }
+    let candidates = aligned_candidates(atlas, &task, closure.closed, options)?;
+    let chosen = distinct_candidates(&candidates, options.refined.max(options.results));
+    let refined = refine_in_two_rounds(&task.points, chosen);
+    let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
+    let kept = best_distinct(refined, options.results, &ranking);
+    let results = placed_results(points, &task, kept, &ranking)?;
+    Ok(report(results, None))
+}
 
-    let curve = Curve::new(task.points.clone(), closure.closed)?;
+/// The normalized task's mechanism placed back in the task's coordinates.
+fn denormalize(task: &Normalized, m: &Mechanism) -> Result<Mechanism> {
+    m.transformed(Complex64::new(task.scale, 0.0), task.center)
+}
+
+/// The answer to a straight path: the slider, fitted to the points.
+fn slider_answer(atlas: &Atlas, points: &[Point], task: &Normalized) -> Result<PathResult> {
+    let slider = Mechanism::Slider {
+        point: [0.0, 0.0],
+        direction: [1.0, 0.0],
+        extent: [0.0, 0.0],
+    };
+    let slider = denormalize(
+        task,
+        &refine(&task.points, &slider, &RefineOptions::default()),
+    )?;
+    Ok(PathResult {
+        rank: 1,
+        family: FamilyKind::Line.name(),
+        shape_error: 0.0,
+        fit_error: fit_error(points, &slider),
+        mechanism: slider,
+        cognates: Vec::new(),
+        library_entry: atlas
+            .info()
+            .families
+            .iter()
+            .find(|f| f.name == "line")
+            .map_or(0, |f| f.first_entry),
+    })
+}
+
+/// The k-d tree's candidates (and every simple family's nearest), each regenerated,
+/// aligned exactly to the task and placed on it; best alignment first.
+fn aligned_candidates(
+    atlas: &Atlas,
+    task: &Normalized,
+    closed: bool,
+    options: &PathQueryOptions,
+) -> Result<Vec<Candidate>> {
+    let info = atlas.info();
+    let curve = Curve::new(task.points.clone(), closed)?;
     let samples = info.samples;
     let descriptor_options = crate::shape::descriptor::DescriptorOptions {
         samples,
@@ -236,7 +266,6 @@ pub fn query_path(
         options.candidates,
         SIMPLE_PER_FAMILY,
     )?;
-
     let task_spectrum = curve_spectrum(&curve, samples)?;
     let entries = ids
         .iter()
@@ -263,12 +292,14 @@ pub fn query_path(
         })
         .collect();
     candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
+    Ok(candidates)
+}
 
-    // Refine the best few distinct ones (cognates count as one: they share their fixed
-    // pivots), keeping at least the best of each family in play.
-    let wanted = options.refined.max(options.results);
+/// The best `wanted` distinct candidates (cognates count as one: they share their fixed
+/// pivots), and the best of every family besides, so each stays in play.
+fn distinct_candidates(candidates: &[Candidate], wanted: usize) -> Vec<&Candidate> {
     let mut chosen: Vec<&Candidate> = Vec::new();
-    for c in &candidates {
+    for c in candidates {
         let new_type = !chosen.iter().any(|k| k.family == c.family);
         let distinct = !chosen
             .iter()
@@ -277,13 +308,20 @@ pub fn query_path(
             chosen.push(c);
         }
     }
-    // A few iterations for every choice, then the full refinement for the best.
+    chosen
+}
+
+/// A few iterations for every choice, then the full refinement for the best few overall
+/// and the best of each other family; best quick fit first within each round.
+fn refine_in_two_rounds<'a>(
+    task: &[Point],
+    chosen: Vec<&'a Candidate>,
+) -> Vec<(&'a Candidate, Mechanism, f64)> {
     let refined = refine_all(
-        &task.points,
+        task,
         chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
         6,
     );
-    // The best few overall and the best of each other family go on (`refined` is sorted).
     let mut best = Vec::new();
     let mut rest = Vec::new();
     let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
@@ -301,25 +339,31 @@ pub fn query_path(
     }
     let mut refined = rest;
     let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
-    refined.extend(refine_all(
-        &task.points,
-        best,
-        RefineOptions::default().iterations,
-    ));
+    refined.extend(refine_all(task, best, RefineOptions::default().iterations));
+    refined
+}
+
+/// The fit error a mechanism is ranked by: simpler mechanisms win near-ties, each step of
+/// complexity costing 20% of fit error. A closed path is best traced by a mechanism that
+/// goes round: a rocker, slider or conic arc (an open curve) counts as one step more there.
+fn ranking_error(m: &Mechanism, error: f64, closed: bool) -> f64 {
+    let open = matches!(m.curve(3), Some((_, false)));
+    let steps = m.complexity() + usize::from(closed && open);
+    error * (1.0 + 0.2 * steps as f64)
+}
+
+/// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
+fn best_distinct<'a>(
+    refined: Vec<(&'a Candidate, Mechanism, f64)>,
+    results: usize,
+    ranking: &impl Fn(&Mechanism, f64) -> f64,
+) -> Vec<(&'a Candidate, Mechanism)> {
     let mut ranked: Vec<(&Candidate, Mechanism, f64)> =
         refined.into_iter().filter(|r| r.2.is_finite()).collect();
-    // Simpler mechanisms win near-ties: each step of complexity costs 20% of fit error.
-    // A closed path is best traced by a mechanism that goes round: a rocker, slider or
-    // conic arc (an open curve) counts as one step more complex there.
-    let key = |m: &Mechanism, e: f64| {
-        let open = matches!(m.curve(3), Some((_, false)));
-        let steps = m.complexity() + usize::from(closure.closed && open);
-        e * (1.0 + 0.2 * steps as f64)
-    };
-    ranked.sort_by(|a, b| key(&a.1, a.2).total_cmp(&key(&b.1, b.2)));
+    ranked.sort_by(|a, b| ranking(&a.1, a.2).total_cmp(&ranking(&b.1, b.2)));
     let mut kept: Vec<(&Candidate, Mechanism)> = Vec::new();
     for (candidate, mechanism, _) in ranked {
-        if kept.len() == options.results {
+        if kept.len() == results {
             break;
         }
         if !kept
@@ -329,11 +373,20 @@ pub fn query_path(
             kept.push((candidate, mechanism));
         }
     }
-    // The honest fit of each answer, in the task's own coordinates, decides the order.
+    kept
+}
+
+/// The kept mechanisms in the task's own coordinates, ranked by their honest fit there.
+fn placed_results(
+    points: &[Point],
+    task: &Normalized,
+    kept: Vec<(&Candidate, Mechanism)>,
+    ranking: &impl Fn(&Mechanism, f64) -> f64,
+) -> Result<Vec<PathResult>> {
     let mut results = kept
         .into_par_iter()
         .map(|(candidate, mechanism)| {
-            let placed = denormalize(&mechanism)?;
+            let placed = denormalize(task, &mechanism)?;
             Ok(PathResult {
                 rank: 0,
                 family: candidate.family.name(),
@@ -345,12 +398,13 @@ pub fn query_path(
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    results
-        .sort_by(|a, b| key(&a.mechanism, a.fit_error).total_cmp(&key(&b.mechanism, b.fit_error)));
+    results.sort_by(|a, b| {
+        ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
+    });
     for (i, r) in results.iter_mut().enumerate() {
         r.rank = i + 1;
     }
-    Ok(report(results, None))
+    Ok(results)
 }
 
 /// Refines each chosen candidate's mechanism for `iterations` steps; best fit first.

@@ -651,11 +651,6 @@ impl CompareReport {
             noise.join(" ")
         );
         for r in &self.results {
-            let by: Vec<String> = r
-                .top1_by_noise
-                .iter()
-                .map(|a| format!("{a:>6.3}"))
-                .collect();
             let _ = writeln!(
                 s,
                 "{:<18} {:>2} {:>6.3} {:>6.3} {:>8} {:>8.1} |                {}",
@@ -665,61 +660,32 @@ impl CompareReport {
                 r.top10,
                 r.contrast.map_or("-".into(), |c| format!("{c:.3}")),
                 r.query_us,
-                by.join(" ")
+                by_noise(&r.top1_by_noise)
             );
         }
         let families: Vec<&str> = FamilyKind::ALL.iter().map(|f| f.name()).collect();
+        let labelled = |r: &KindReport| format!("{:<18} {:>2}", r.descriptor.name(), r.harmonics);
         let _ = writeln!(s, "\ntop-1 by true family");
-        let _ = write!(s, "{:<18} {:>2}", "descriptor", "h");
-        for f in &families {
-            let _ = write!(s, " {:>9.9}", f);
-        }
-        let _ = writeln!(s);
-        for r in &self.results {
-            let _ = write!(s, "{:<18} {:>2}", r.descriptor.name(), r.harmonics);
-            for f in &families {
-                let _ = write!(
-                    s,
-                    " {:>9}",
-                    r.top1_by_family
-                        .get(*f)
-                        .map_or("-".into(), |v| format!("{v:.3}"))
-                );
-            }
-            let _ = writeln!(s);
-        }
-        let with_params = [
-            "arc",
-            "ellipse",
-            "parabola",
-            "hyperbola",
-            "four-bar",
-            "four-bar-portion",
-        ];
+        s += &by_name_table(
+            &format!("{:<18} {:>2}", "descriptor", "h"),
+            &families,
+            self.results
+                .iter()
+                .map(|r| (labelled(r), &r.top1_by_family)),
+        );
         let _ = writeln!(
             s,
             "\nmedian parameter error of the nearest entry of the true family\n\
              (arc: central angle, degrees; ellipse: axis ratio; conics: largest error / preset range;\n\
              four-bars: mean |ln| of link-length ratios)"
         );
-        let _ = write!(s, "{:<18} {:>2}", "descriptor", "h");
-        for f in with_params {
-            let _ = write!(s, " {:>9.9}", f);
-        }
-        let _ = writeln!(s);
-        for r in &self.results {
-            let _ = write!(s, "{:<18} {:>2}", r.descriptor.name(), r.harmonics);
-            for f in with_params {
-                let _ = write!(
-                    s,
-                    " {:>9}",
-                    r.parameter_error
-                        .get(f)
-                        .map_or("-".into(), |v| format!("{v:.3}"))
-                );
-            }
-            let _ = writeln!(s);
-        }
+        s += &by_name_table(
+            &format!("{:<18} {:>2}", "descriptor", "h"),
+            &WITH_PARAMETERS,
+            self.results
+                .iter()
+                .map(|r| (labelled(r), &r.parameter_error)),
+        );
         if let Some(l) = &self.library {
             let _ = writeln!(
                 s,
@@ -736,11 +702,6 @@ impl CompareReport {
                 noise.join(" ")
             );
             for r in &l.kinds {
-                let by: Vec<String> = r
-                    .top1_by_noise
-                    .iter()
-                    .map(|a| format!("{a:>6.3}"))
-                    .collect();
                 let _ = writeln!(
                     s,
                     "{:<18} {:>6.3} {:>6.3} {:>8.1} |                {}",
@@ -748,45 +709,20 @@ impl CompareReport {
                     r.top1,
                     r.top10,
                     r.query_us,
-                    by.join(" ")
+                    by_noise(&r.top1_by_noise)
                 );
             }
-            let _ = write!(s, "{:<18}", "top-1 by family");
-            for f in &families {
-                let _ = write!(s, " {:>9.9}", f);
-            }
-            let _ = writeln!(s);
-            for r in &l.kinds {
-                let _ = write!(s, "{:<18}", r.descriptor.name());
-                for f in &families {
-                    let _ = write!(
-                        s,
-                        " {:>9}",
-                        r.top1_by_family
-                            .get(*f)
-                            .map_or("-".into(), |v| format!("{v:.3}"))
-                    );
-                }
-                let _ = writeln!(s);
-            }
-            let _ = write!(s, "{:<18}", "parameter error");
-            for f in with_params {
-                let _ = write!(s, " {:>9.9}", f);
-            }
-            let _ = writeln!(s);
-            for r in &l.kinds {
-                let _ = write!(s, "{:<18}", r.descriptor.name());
-                for f in with_params {
-                    let _ = write!(
-                        s,
-                        " {:>9}",
-                        r.parameter_error
-                            .get(f)
-                            .map_or("-".into(), |v| format!("{v:.3}"))
-                    );
-                }
-                let _ = writeln!(s);
-            }
+            let named = |r: &LibraryKindReport| format!("{:<18}", r.descriptor.name());
+            s += &by_name_table(
+                &format!("{:<18}", "top-1 by family"),
+                &families,
+                l.kinds.iter().map(|r| (named(r), &r.top1_by_family)),
+            );
+            s += &by_name_table(
+                &format!("{:<18}", "parameter error"),
+                &WITH_PARAMETERS,
+                l.kinds.iter().map(|r| (named(r), &r.parameter_error)),
+            );
         }
         s
     }
@@ -1253,6 +1189,46 @@ pub fn descriptor_maps(
         }
     }
     Ok(maps)
+}
+
+/// The families whose parameter error the comparison reports.
+const WITH_PARAMETERS: [&str; 6] = [
+    "arc",
+    "ellipse",
+    "parabola",
+    "hyperbola",
+    "four-bar",
+    "four-bar-portion",
+];
+
+/// Top-1 accuracies by noise level, as table columns.
+fn by_noise(top1: &[f64]) -> String {
+    let by: Vec<String> = top1.iter().map(|a| format!("{a:>6.3}")).collect();
+    by.join(" ")
+}
+
+/// A table with one column per name: a header row (`head`, then the names), then each
+/// row's label and its value under each name (`-` where it has none).
+fn by_name_table<'a>(
+    head: &str,
+    names: &[&str],
+    rows: impl Iterator<Item = (String, &'a BTreeMap<String, f64>)>,
+) -> String {
+    use std::fmt::Write;
+    let mut s = head.to_string();
+    for name in names {
+        let _ = write!(s, " {name:>9.9}");
+    }
+    s.push('\n');
+    for (label, values) in rows {
+        s += &label;
+        for name in names {
+            let value = values.get(*name).map_or("-".into(), |v| format!("{v:.3}"));
+            let _ = write!(s, " {value:>9}");
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// The maps as `kinatlas compare --maps` prints them: per constraint and descriptor the best

@@ -71,27 +71,9 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
             candidate.len()
         )));
     }
-    let h = if options.harmonics == 0 || 2 * options.harmonics >= n {
-        (n - 1) / 2
-    } else {
-        options.harmonics
-    };
-    let numbers: Vec<i64> = (-(h as i64)..=h as i64).filter(|&k| k != 0).collect();
-    // Even N: include the Nyquist term once when comparing everything.
-    let nyquist = options.harmonics == 0 && n.is_multiple_of(2);
-    let energy = |s: &Spectrum, sign: i64| {
-        numbers
-            .iter()
-            .map(|&k| s.get(sign * k).norm_sqr())
-            .sum::<f64>()
-            + if nyquist {
-                s.get(n as i64 / 2).norm_sqr()
-            } else {
-                0.0
-            }
-    };
-    let ea = energy(target, 1);
-    let eb = energy(candidate, 1);
+    let harmonics = Harmonics::compared(n, options.harmonics);
+    let ea = harmonics.energy(target);
+    let eb = harmonics.energy(candidate);
     if ea <= 0.0 || eb <= 0.0 {
         return Err(Error::Degenerate(
             "a curve of a single point has no shape to align".into(),
@@ -104,67 +86,8 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
     };
     let mut best: Option<Alignment> = None;
     for &reversed in directions {
-        let sign = if reversed { -1 } else { 1 };
-        // X_k = A_k conj(B_{sign k}); corr(tau) = sum_k X_k e^{-2 pi j k tau / N}.
-        let mut x = vec![Complex64::new(0.0, 0.0); n];
-        for &k in &numbers {
-            x[k.rem_euclid(n as i64) as usize] = target.get(k) * candidate.get(sign * k).conj();
-        }
-        if nyquist {
-            let k = n as i64 / 2;
-            x[k as usize] = target.get(k) * candidate.get(k).conj();
-        }
-        let corr_all = Spectrum::of(&x);
-        let corr_at = |tau: usize| corr_all.coeffs()[tau] * n as f64;
-        let tau0 = (0..n)
-            .max_by(|&a, &b| corr_at(a).norm_sqr().total_cmp(&corr_at(b).norm_sqr()))
-            .unwrap_or(0);
-        let (mut tau, mut corr) = (tau0 as f64, corr_at(tau0));
-        if options.subsample {
-            // corr(t) = sum_k X_k w^k with w = e^{-2 pi j t / N} (negative k: conj(w^|k|)),
-            // with its first two derivatives in t; Newton's method on d|corr|^2/dt.
-            let eval = |t: f64| -> [Complex64; 3] {
-                let step = -2.0 * std::f64::consts::PI / n as f64;
-                let w = Complex64::from_polar(1.0, step * t);
-                let mut wk = Complex64::new(1.0, 0.0);
-                let mut sum = [x[0], Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0)];
-                let mut add = |k: f64, term: Complex64| {
-                    let d = Complex64::new(0.0, step * k);
-                    sum[0] += term;
-                    sum[1] += d * term;
-                    sum[2] += d * d * term;
-                };
-                for k in 1..n.div_ceil(2) {
-                    wk *= w;
-                    add(k as f64, x[k] * wk);
-                    add(-(k as f64), x[n - k] * wk.conj());
-                }
-                if n.is_multiple_of(2) {
-                    add((n / 2) as f64, x[n / 2] * wk * w);
-                }
-                sum
-            };
-            let mut t = tau;
-            for _ in 0..12 {
-                let [c, d1, d2] = eval(t);
-                let slope = 2.0 * (c.conj() * d1).re;
-                let curvature = 2.0 * (d1.norm_sqr() + (c.conj() * d2).re);
-                if curvature >= 0.0 {
-                    break;
-                }
-                let next = (t - slope / curvature).clamp(tau - 1.0, tau + 1.0);
-                let done = (next - t).abs() < 1e-10;
-                t = next;
-                if done {
-                    break;
-                }
-            }
-            let [c, _, _] = eval(t);
-            if c.norm_sqr() > corr.norm_sqr() {
-                tau = t;
-                corr = c;
-            }
-        }
+        let x = harmonics.cross_spectrum(target, candidate, reversed);
+        let (tau, corr) = best_shift(&x, options.subsample);
         let s = corr / eb;
         let c = target.get(0) - s * candidate.get(0);
         let error = (1.0 - corr.norm_sqr() / (ea * eb)).max(0.0).sqrt();
@@ -181,6 +104,125 @@ pub fn align(target: &Spectrum, candidate: &Spectrum, options: &AlignOptions) ->
         }
     }
     best.ok_or_else(|| Error::Degenerate("nothing to align".into()))
+}
+
+/// The harmonics an alignment compares: `±1..=h`, and the Nyquist term once when comparing
+/// everything of an even `N`.
+struct Harmonics {
+    n: usize,
+    numbers: Vec<i64>,
+    nyquist: bool,
+}
+
+impl Harmonics {
+    /// `wanted` harmonics each way (0 or too many: all of them) of `n` samples.
+    fn compared(n: usize, wanted: usize) -> Harmonics {
+        let h = if wanted == 0 || 2 * wanted >= n {
+            (n - 1) / 2
+        } else {
+            wanted
+        };
+        Harmonics {
+            n,
+            numbers: (-(h as i64)..=h as i64).filter(|&k| k != 0).collect(),
+            nyquist: wanted == 0 && n.is_multiple_of(2),
+        }
+    }
+
+    /// The energy of the compared harmonics (the translation `k = 0` left out).
+    fn energy(&self, s: &Spectrum) -> f64 {
+        self.numbers
+            .iter()
+            .map(|&k| s.get(k).norm_sqr())
+            .sum::<f64>()
+            + if self.nyquist {
+                s.get(self.n as i64 / 2).norm_sqr()
+            } else {
+                0.0
+            }
+    }
+
+    /// `X_k = A_k conj(B_{sign k})` at index `k mod N`, zero elsewhere: the correlation
+    /// over start shifts is `corr(tau) = sum_k X_k e^{-2 pi j k tau / N}`.
+    fn cross_spectrum(
+        &self,
+        target: &Spectrum,
+        candidate: &Spectrum,
+        reversed: bool,
+    ) -> Vec<Complex64> {
+        let n = self.n;
+        let sign = if reversed { -1 } else { 1 };
+        let mut x = vec![Complex64::new(0.0, 0.0); n];
+        for &k in &self.numbers {
+            x[k.rem_euclid(n as i64) as usize] = target.get(k) * candidate.get(sign * k).conj();
+        }
+        if self.nyquist {
+            let k = n as i64 / 2;
+            x[k as usize] = target.get(k) * candidate.get(k).conj();
+        }
+        x
+    }
+}
+
+/// The start shift `tau` of largest `|corr(tau)|` and `corr` there: the best whole sample by
+/// one FFT, then (`subsample`) Newton's method on `d|corr|^2/dt` within a sample of it.
+fn best_shift(x: &[Complex64], subsample: bool) -> (f64, Complex64) {
+    let n = x.len();
+    let corr_all = Spectrum::of(x);
+    let corr_at = |tau: usize| corr_all.coeffs()[tau] * n as f64;
+    let tau0 = (0..n)
+        .max_by(|&a, &b| corr_at(a).norm_sqr().total_cmp(&corr_at(b).norm_sqr()))
+        .unwrap_or(0);
+    let (tau, corr) = (tau0 as f64, corr_at(tau0));
+    if !subsample {
+        return (tau, corr);
+    }
+    let mut t = tau;
+    for _ in 0..12 {
+        let [c, d1, d2] = correlation_derivatives(x, t);
+        let slope = 2.0 * (c.conj() * d1).re;
+        let curvature = 2.0 * (d1.norm_sqr() + (c.conj() * d2).re);
+        if curvature >= 0.0 {
+            break;
+        }
+        let next = (t - slope / curvature).clamp(tau - 1.0, tau + 1.0);
+        let done = (next - t).abs() < 1e-10;
+        t = next;
+        if done {
+            break;
+        }
+    }
+    let [c, _, _] = correlation_derivatives(x, t);
+    if c.norm_sqr() > corr.norm_sqr() {
+        (t, c)
+    } else {
+        (tau, corr)
+    }
+}
+
+/// `corr(t) = sum_k X_k w^k` with `w = e^{-2 pi j t / N}` (negative `k`: `conj(w^|k|)`),
+/// and its first two derivatives in `t`.
+fn correlation_derivatives(x: &[Complex64], t: f64) -> [Complex64; 3] {
+    let n = x.len();
+    let step = -2.0 * std::f64::consts::PI / n as f64;
+    let w = Complex64::from_polar(1.0, step * t);
+    let mut wk = Complex64::new(1.0, 0.0);
+    let mut sum = [x[0], Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0)];
+    let mut add = |k: f64, term: Complex64| {
+        let d = Complex64::new(0.0, step * k);
+        sum[0] += term;
+        sum[1] += d * term;
+        sum[2] += d * d * term;
+    };
+    for k in 1..n.div_ceil(2) {
+        wk *= w;
+        add(k as f64, x[k] * wk);
+        add(-(k as f64), x[n - k] * wk.conj());
+    }
+    if n.is_multiple_of(2) {
+        add((n / 2) as f64, x[n / 2] * wk * w);
+    }
+    sum
 }
 
 #[cfg(test)]
