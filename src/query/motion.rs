@@ -178,8 +178,8 @@ pub fn default_region(scale: f64) -> [f64; 4] {
 
 /// Answers a task motion with ranked mechanisms (see the module docs).
 ///
-/// [`crate::Error::Degenerate`] when the moving-frame origin does not move (constraint errors
-/// are divided by its RMS radius); [`crate::Error::InvalidOption`] for a bad region or grid.
+/// [`crate::error::Error::Degenerate`] when the moving-frame origin does not move (constraint errors
+/// are divided by its RMS radius); [`crate::error::Error::InvalidOption`] for a bad region or grid.
 pub fn query_motion(
     atlas: &Atlas,
     motion: &Motion,

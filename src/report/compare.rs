@@ -24,6 +24,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBar;
 use crate::kinematics::motion::Motion;
@@ -32,7 +33,6 @@ use crate::library::family::{FamilyKind, COUPLER_SAMPLES};
 use crate::numeric::rng::SplitMix64;
 use crate::shape::curve::Curve;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions, SignatureSpectrum};
-use crate::{Error, Result};
 
 /// How the benchmark is drawn and measured.
 #[derive(Clone, Debug, PartialEq)]

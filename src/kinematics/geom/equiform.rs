@@ -4,7 +4,7 @@ use nalgebra::Matrix3;
 use num_complex::Complex64;
 
 use super::{from_complex, to_complex, Point, Pose};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// An equiform displacement `G = [E] g` (eq. 7.2) with `a = lambda cos xi`,
 /// `b = lambda sin xi`: in complex form `z -> s z + c` with `s = a + ib`, `c = cx + i cy`.

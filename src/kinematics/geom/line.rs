@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::{Equiform, Point, Pose};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// The line `x cos beta + y sin beta = l`, homogeneous coordinates
 /// `(cos beta, sin beta, -l)`: the unit normal at angle `beta` and the signed distance `l`

@@ -6,7 +6,7 @@ use nalgebra::Matrix3;
 use num_complex::Complex64;
 
 use super::Pose;
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// A planar quaternion `Z = (Z1, Z2, Z3, Z4)` (eq. 2.1), the image point of a planar
 /// displacement. Any nonzero multiple `wZ` represents the same displacement (eq. 2.3), so

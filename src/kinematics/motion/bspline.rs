@@ -3,8 +3,8 @@
 use nalgebra::{DMatrix, Vector3};
 
 use super::{angle_difference, envelope, Motion};
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, PlanarQuaternion, Point, Pose};
-use crate::{Error, Result};
 
 const DEGREE: usize = 3;
 

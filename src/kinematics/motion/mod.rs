@@ -8,9 +8,9 @@ pub use bspline::BSplineMotion;
 
 use nalgebra::Vector3;
 
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, Point, Pose};
 use crate::numeric::fourier::periodic_derivative;
-use crate::{Error, Result};
 
 /// A discretely given motion: an ordered sequence of poses, open or closed (periodic, the
 /// last pose followed by the first). Always at least two finite poses that do not all

@@ -14,13 +14,13 @@ use rayon::prelude::*;
 
 use super::least_squares::{check_region, check_scale, grid_point, levenberg_marquardt};
 use super::{constraint_error, motion_scale, FixedCurve, PointConstraint};
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::kinematics::motion::Motion;
 use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::Curve;
 use crate::shape::distance::distances;
-use crate::{Error, Result};
 
 /// Seeds per side of the region grid.
 const SEEDS_PER_SIDE: usize = 7;

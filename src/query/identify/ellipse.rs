@@ -20,9 +20,9 @@ use rayon::prelude::*;
 
 use super::least_squares::{check_region, check_scale, grid_point};
 use super::{constraint_error, motion_scale, FixedCurve, PointConstraint};
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::{Error, Result};
 
 /// Seeds per side of the region grid of [`best_ellipse_point`].
 const SEEDS_PER_SIDE: usize = 5;

@@ -14,6 +14,7 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use super::least_squares::{check_region, grid_point};
+use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
@@ -22,7 +23,6 @@ use crate::shape::align::{align, curve_spectrum, AlignOptions, Alignment};
 use crate::shape::curve::Curve;
 use crate::shape::descriptor::index_vector;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
-use crate::{Error, Result};
 
 /// A trajectory shorter than this fraction of the longest corner trajectory of the region
 /// counts as a point that does not move (a rotation centre).

@@ -17,9 +17,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_complex::Complex64;
 
 use super::{circle_or_arc, constraint_error, motion_scale, FixedCurve, PointConstraint};
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::{Error, Result};
 
 /// Seeds per side of the region grid of [`best_circle_point`].
 const SEEDS_PER_SIDE: usize = 5;

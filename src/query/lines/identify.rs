@@ -32,12 +32,12 @@ use super::implicit::{conic_matrix, implicit_constraints, AnnealOptions};
 use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, tangent_line_from};
 use super::map::{envelope, line_map, BestLine, LineMap};
 use super::{LineConstraint, TangentCurve};
+use crate::error::Result;
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::query::identify::ellipse::algebraic_ellipse;
 use crate::query::identify::motion_scale;
 use crate::shape::descriptor::DescriptorKind;
-use crate::Result;
 
 /// Ellipses whose axes differ by less than this fraction are circles.
 const ROUND: f64 = 1e-3;
@@ -186,8 +186,8 @@ impl Default for LineOptions {
 
 /// The line constraints of `motion` (see the module docs).
 ///
-/// [`crate::Error::Degenerate`] when the moving-frame origin does not move;
-/// [`crate::Error::InvalidOption`] for a bad grid or offsets.
+/// [`crate::error::Error::Degenerate`] when the moving-frame origin does not move;
+/// [`crate::error::Error::InvalidOption`] for a bad grid or offsets.
 pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> Result<LineReport> {
     let scale = motion_scale(motion);
     let offsets = options.offsets.unwrap_or([-3.0 * scale, 3.0 * scale]);

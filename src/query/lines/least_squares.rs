@@ -4,13 +4,13 @@
 use nalgebra::{SVector, Vector2, Vector3};
 
 use super::{LineConstraint, TangentCurve};
+use crate::error::Result;
 use crate::kinematics::geom::Line;
 use crate::kinematics::motion::Motion;
 use crate::query::identify::ellipse::algebraic_ellipse;
 use crate::query::identify::least_squares::{
     check_scale, golden_section, levenberg_marquardt, linear_least_squares,
 };
-use crate::Result;
 
 /// Most restarts of the tangent refinement.
 const RESTARTS: usize = 50;
@@ -23,7 +23,7 @@ const ANGLES: usize = 180;
 /// squares; `β` is searched over `[0, π)` (a grid, then golden section about its best
 /// three). The residual is the exact distance from `p` to the placed line.
 ///
-/// [`crate::Error::Degenerate`] when the moving-frame origin does not move.
+/// [`crate::error::Error::Degenerate`] when the moving-frame origin does not move.
 pub fn best_point_line(motion: &Motion) -> Result<LineConstraint> {
     check_scale(motion)?;
     let cost = |beta: f64| point_fit(motion, beta).1;
@@ -88,7 +88,7 @@ fn point_fit(motion: &Motion, beta: f64) -> (Vector3<f64>, f64) {
 /// Levenberg–Marquardt on the exact tangency gaps `σ (o_i − n_i·c) − h(n_i)` (see
 /// [`TangentCurve::distance`]; `σ` is the side the curve starts on) over the body line and
 /// the ellipse's centre, semi-axes and angle (a circle seed is refined as an ellipse).
-/// [`crate::Error::InvalidOption`] for a point seed ([`best_point_line`] solves those).
+/// [`crate::error::Error::InvalidOption`] for a point seed ([`best_point_line`] solves those).
 pub fn tangent_line_from(
     motion: &Motion,
     line: Line,
@@ -99,7 +99,7 @@ pub fn tangent_line_from(
     let c = seed.center();
     let (axes, angle) = match *seed {
         TangentCurve::Point { .. } => {
-            return Err(crate::Error::InvalidOption(
+            return Err(crate::error::Error::InvalidOption(
                 "a line through a point is refined by best_point_line, not as a tangent".into(),
             ))
         }

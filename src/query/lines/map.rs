@@ -19,6 +19,7 @@ use nalgebra::{Matrix2, Vector2};
 use rayon::prelude::*;
 
 use super::TangentCurve;
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
@@ -26,7 +27,6 @@ use crate::query::identify::error_map::{path_length, Matcher};
 use crate::query::identify::motion_scale;
 use crate::shape::curve::Curve;
 use crate::shape::descriptor::DescriptorKind;
-use crate::{Error, Result};
 
 /// The library families an envelope is matched against.
 const ENVELOPE_FAMILIES: &[&str] = &["circle", "ellipse"];

@@ -6,9 +6,9 @@ use std::f64::consts::TAU;
 use nalgebra::Vector2;
 
 use super::TangentCurve;
+use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::{Error, Result};
 
 /// The chapter 10.6 ellipse: semi-axes 2.5 and 1.5, centre (−1.5, 1.0), major axis at 30°.
 pub const CH10_6_ELLIPSE: TangentCurve = TangentCurve::Ellipse {
