@@ -28,6 +28,9 @@ pub enum Error {
     /// An option is out of its documented range.
     #[error("invalid option: {0}")]
     InvalidOption(String),
+    /// A task or a requested size exceeds a documented limit (the message names it).
+    #[error("too large: {0}")]
+    TooLarge(String),
     /// A library file cannot be used: see [`StoreError`].
     #[error(transparent)]
     Store(Box<StoreError>),

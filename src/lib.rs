@@ -121,6 +121,7 @@ pub mod library;
 pub mod numeric;
 pub mod query;
 pub mod report;
+pub mod serve;
 pub mod shape;
 pub mod synth;
 

@@ -9,6 +9,7 @@ mod library;
 mod output;
 mod query_motion;
 mod query_path;
+mod serve;
 mod synth;
 
 use std::io::Write;
@@ -55,6 +56,11 @@ enum Command {
     ///
     /// Example: kinatlas compare --cases 10 --plot accuracy.svg --maps maps --motion library/examples/table9.1-control-positions.csv
     Compare(compare::CompareArgs),
+    /// Serve the JSON API and the web app (path, motion, synthesis and library pages) on a
+    /// local port; every API answer is the document the CLI prints with --json.
+    ///
+    /// Example: kinatlas serve --library tiny.sqlite --addr 127.0.0.1:7878
+    Serve(serve::ServeArgs),
 }
 
 #[derive(Subcommand)]
@@ -96,5 +102,6 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
         Command::Query(QueryCommand::Motion(args)) => query_motion::run(args, out),
         Command::Synth(SynthCommand::Fourbar(args)) => synth::run_fourbar(args, out),
         Command::Compare(args) => compare::run(args, out),
+        Command::Serve(args) => serve::run(args, out),
     }
 }

@@ -410,16 +410,44 @@ fn catalogue_entry(
 /// Assembles the mechanism of driver `p` and follower `q` at every pose of `motion` (see
 /// the module docs) and measures how far it is from the task.
 pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Verification {
+    follow(motion, pair_placer(p, q))
+}
+
+/// The body pose of assembly's mechanism near each task pose, as [`verify`] and
+/// [`verify_inverted`] find it (`None` where it does not assemble): the mechanism moving
+/// through the task.
+pub fn reassembled(motion: &Motion, assembly: &Assembly) -> Vec<Option<Pose>> {
+    let poses = motion.poses();
+    let placed = |placer: &dyn Fn(&Pose) -> Option<(Pose, f64)>| {
+        poses
+            .iter()
+            .map(|pose| placer(pose).map(|(at, _)| at))
+            .collect()
+    };
+    match &assembly.constraints {
+        [Constraint::Point(p), Constraint::Point(q)] => placed(&pair_placer(p, q)),
+        [Constraint::Point(p), Constraint::Line(l)] => placed(&inverted_placer(p, l)),
+        _ => vec![None; poses.len()],
+    }
+}
+
+/// Where the mechanism of driver `p` and follower `q` puts the body near a task pose: the
+/// driver pin at its curve's point nearest the task, the follower pin on the branch nearest
+/// the task; with the branch's signed offset from the dead centre.
+fn pair_placer<'a>(
+    p: &'a PointConstraint,
+    q: &'a PointConstraint,
+) -> impl Fn(&Pose) -> Option<(Pose, f64)> + 'a {
     let (bp, bq) = (pt(p.body_point), pt(q.body_point));
     let coupler = (bq - bp).norm();
     let body_angle = (bq.y - bp.y).atan2(bq.x - bp.x);
     let driver = Projector::new(&p.fixed);
-    follow(motion, |pose| {
+    move |pose| {
         let at_p = driver.nearest(pose.apply(bp));
         let (at_q, branch) = follower_position(&q.fixed, at_p, coupler, pose.apply(bq))?;
         let theta = (at_q.y - at_p.y).atan2(at_q.x - at_p.x) - body_angle;
         Some((body_pose(at_p, bp, theta), branch))
-    })
+    }
 }
 
 /// The body pose that puts body point `pin` at `at` turned by `theta`.
@@ -514,11 +542,20 @@ const PIN_ON_CIRCLE: f64 = 1e-6;
 /// the branch nearest the task. The branch is the sign of the sine of `β + θ − arg(B0 − P)`;
 /// it changes only away from the fold where the line is perpendicular to `P B0`.
 pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint) -> Verification {
+    follow(motion, inverted_placer(p, l))
+}
+
+/// Where the inverted slider-crank of `p` and `l` puts the body near a task pose (see
+/// [`verify_inverted`]), with its branch.
+fn inverted_placer<'a>(
+    p: &'a PointConstraint,
+    l: &'a LineConstraint,
+) -> impl Fn(&Pose) -> Option<(Pose, f64)> + 'a {
     let driver = Projector::new(&p.fixed);
     let (pin, line) = (pt(p.body_point), l.line());
     let swivel = l.fixed.center();
     let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
-    follow(motion, |pose| {
+    move |pose| {
         let at_p = driver.nearest(pose.apply(pin));
         let w = swivel - at_p;
         let (dist, arg) = (w.norm(), w.y.atan2(w.x));
@@ -539,7 +576,7 @@ pub fn verify_inverted(motion: &Motion, p: &PointConstraint, l: &LineConstraint)
                     .total_cmp(&(b.0 - pose.theta).abs())
             })?;
         Some((body_pose(at_p, pin, theta), branch))
-    })
+    }
 }
 
 /// Relative tolerance of the change-point test.

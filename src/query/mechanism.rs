@@ -4,7 +4,7 @@
 use std::f64::consts::TAU;
 
 use num_complex::Complex64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Equiform, Point};
@@ -12,7 +12,7 @@ use crate::kinematics::linkage::{FourBar, Grashof};
 use crate::library::family::FamilyKind;
 
 /// A conic arc realized by a conic generator.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "conic", rename_all = "kebab-case")]
 pub enum Conic {
     /// `y = x^2` in the conic frame, `x` over `range`.
@@ -30,7 +30,7 @@ pub enum Conic {
 }
 
 /// A placed mechanism (DESIGN mechanism names).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case")]
 pub enum Mechanism {
     /// A four-bar whose coupler point traces the path on one circuit.
@@ -38,7 +38,9 @@ pub enum Mechanism {
         /// The linkage.
         #[serde(flatten)]
         linkage: FourBar,
-        /// Its Grashof class.
+        /// Its Grashof class (read back as given, then recomputed by
+        /// [`Mechanism::validated`]).
+        #[serde(deserialize_with = "any_grashof")]
         grashof: Grashof,
         /// Which circuit: index into [`FourBar::circuits`] (full rotation: the `plus`, then
         /// the `minus` assembly branch; rocking input: the interval of positive input
@@ -93,6 +95,11 @@ pub enum Mechanism {
     },
 }
 
+/// A Grashof class as read: the name is not trusted; [`Mechanism::validated`] recomputes it.
+fn any_grashof<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Grashof, D::Error> {
+    String::deserialize(d).map(|_| Grashof::ChangePoint)
+}
+
 fn xy(p: Point) -> [f64; 2] {
     [p.x, p.y]
 }
@@ -136,6 +143,69 @@ fn dense_circuit(linkage: &FourBar, circuit: usize, samples: usize) -> Option<Ve
 pub const FIT_SAMPLES: usize = 2048;
 
 impl Mechanism {
+    /// The mechanism checked as a document read from outside must be: every number finite,
+    /// every length positive, a slider's direction a unit vector, and a four-bar's Grashof
+    /// class recomputed from its links.
+    pub fn validated(self) -> Result<Mechanism> {
+        let bad = |what: &str| Err(Error::InvalidMechanism(what.to_string()));
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let positive = |v: f64| v > 0.0 && v.is_finite();
+        match self {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => {
+                let l = FourBar::new(
+                    linkage.ground,
+                    linkage.crank,
+                    linkage.coupler,
+                    linkage.rocker,
+                    linkage.coupler_point,
+                )?;
+                Ok(Mechanism::FourBar {
+                    grashof: l.grashof(),
+                    linkage: l,
+                    circuit,
+                })
+            }
+            Mechanism::Crank { center, radius } if finite(&center) && positive(radius) => Ok(self),
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } if finite(&center) && positive(radius) && finite(&angles) => Ok(self),
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } if finite(&point) && finite(&extent) && positive(pt(direction).coords.norm()) => {
+                let d = pt(direction).coords.normalize();
+                Ok(Mechanism::Slider {
+                    point,
+                    direction: [d.x, d.y],
+                    extent,
+                })
+            }
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } if finite(&center) && semi_axes.iter().all(|a| positive(*a)) && angle.is_finite() => {
+                Ok(self)
+            }
+            Mechanism::ConicGenerator {
+                conic,
+                origin,
+                angle,
+                scale,
+            } if finite(&origin) && angle.is_finite() && positive(scale) => match conic {
+                Conic::Parabola { range } if finite(&range) => Ok(self),
+                Conic::Hyperbola { beta, range } if positive(beta) && finite(&range) => Ok(self),
+                _ => bad("a conic's range and shape must be finite"),
+            },
+            _ => bad("every coordinate must be finite and every length positive"),
+        }
+    }
+
     /// The DESIGN `type` name.
     pub fn type_name(&self) -> &'static str {
         match self {

@@ -6,6 +6,7 @@
 
 pub mod assembly;
 pub mod fit;
+pub mod frames;
 pub mod identify;
 pub mod lines;
 pub mod mechanism;

@@ -1,0 +1,243 @@
+//! Front ends: `kinatlas serve`, a JSON API over the engine (every answer the document the
+//! CLI prints with `--json`) and the single-page web app embedded in the binary. Requests
+//! run in parallel on blocking threads, each bounded in body size, task size and time.
+
+mod app;
+pub mod tasks;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::{DefaultBodyLimit, State};
+use axum::http::{Method, StatusCode, Uri};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde_json::{json, Value};
+use tokio::sync::Semaphore;
+
+use crate::error::{Error, Result};
+use crate::library::atlas::Atlas;
+
+/// The bounds every request is held to; each is answered with a JSON error when exceeded.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    /// Largest request body, bytes (413 beyond). Default 8 MiB.
+    pub max_body_bytes: usize,
+    /// Most points or poses in a task, and B-spline samples (413 beyond). Default 20,000.
+    pub max_points: usize,
+    /// Largest error-map grid per side. Default 200.
+    pub max_grid: usize,
+    /// Most results (`k`). Default 100.
+    pub max_results: usize,
+    /// Most arc-length samples of `describe`. Default 65,536.
+    pub max_samples: usize,
+    /// Most comparison cases per family and noise level. Default 100.
+    pub max_cases: usize,
+    /// Most comparison reference entries per family. Default 2,000.
+    pub max_references: usize,
+    /// Longest a request may compute (503 beyond). Default 120 s.
+    pub timeout: Duration,
+    /// Requests computing at once (503 beyond). Default 32.
+    pub max_concurrent: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_body_bytes: 8 << 20,
+            max_points: 20_000,
+            max_grid: 200,
+            max_results: 100,
+            max_samples: 65_536,
+            max_cases: 100,
+            max_references: 2_000,
+            timeout: Duration::from_secs(120),
+            max_concurrent: 32,
+        }
+    }
+}
+
+impl Limits {
+    /// [`Error::TooLarge`] for a task of more than [`Limits::max_points`] points or poses.
+    pub fn check_points(&self, n: usize) -> Result<()> {
+        if n > self.max_points {
+            return Err(Error::TooLarge(format!(
+                "{n} points or poses; the server takes at most {}",
+                self.max_points
+            )));
+        }
+        Ok(())
+    }
+}
+
+struct Server {
+    atlas: Atlas,
+    limits: Limits,
+    permits: Arc<Semaphore>,
+}
+
+type Shared = Arc<Server>;
+
+/// Serves `atlas` on `addr` until interrupted, calling `ready` with the bound address once
+/// it listens (port 0 picks a free one). Every k-d tree is loaded before the first request.
+pub fn serve(
+    atlas: Atlas,
+    addr: SocketAddr,
+    limits: Limits,
+    ready: impl FnOnce(SocketAddr),
+) -> Result<()> {
+    atlas.load_indexes()?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(addr).await?;
+        ready(listener.local_addr()?);
+        let shutdown = async {
+            let _ = tokio::signal::ctrl_c().await;
+        };
+        axum::serve(listener, router(atlas, limits))
+            .with_graceful_shutdown(shutdown)
+            .await
+    })?;
+    Ok(())
+}
+
+/// The routes: the web app at `/`, the API under `/api/`.
+pub fn router(atlas: Atlas, limits: Limits) -> Router {
+    let body_limit = limits.max_body_bytes;
+    let state = Arc::new(Server {
+        permits: Arc::new(Semaphore::new(limits.max_concurrent)),
+        atlas,
+        limits,
+    });
+    Router::new()
+        .route("/", get(app::index))
+        .route("/app/{file}", get(app::file))
+        .route("/api/library", get(library))
+        .route(
+            "/api/query/path",
+            post(|s: State<Shared>, b| answer(s, b, tasks::path_query)),
+        )
+        .route(
+            "/api/query/motion",
+            post(|s: State<Shared>, b| answer(s, b, tasks::motion_query)),
+        )
+        .route(
+            "/api/synth/fourbar",
+            post(|s: State<Shared>, b| answer(s, b, tasks::synth_fourbar)),
+        )
+        .route(
+            "/api/describe",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::describe_path(b, l))),
+        )
+        .route(
+            "/api/compare",
+            post(|s: State<Shared>, b| answer(s, b, tasks::compare_descriptors)),
+        )
+        .route(
+            "/api/motion/point",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::motion_point(b, l))),
+        )
+        .route(
+            "/api/motion/assemble",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::motion_assemble(b, l))),
+        )
+        .route(
+            "/api/mechanism/frames",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_frames(b))),
+        )
+        .fallback(no_route)
+        .layer(DefaultBodyLimit::max(body_limit))
+        .with_state(state)
+}
+
+/// `{"error": message}` with `status`.
+fn error(status: StatusCode, message: impl std::fmt::Display) -> Response {
+    (status, Json(json!({ "error": message.to_string() }))).into_response()
+}
+
+/// The status an engine error is answered with.
+fn status_of(e: &Error) -> StatusCode {
+    match e {
+        Error::Input { .. }
+        | Error::Degenerate(_)
+        | Error::InvalidMechanism(_)
+        | Error::InvalidOption(_) => StatusCode::BAD_REQUEST,
+        Error::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
+        Error::Store(_) | Error::Plot(_) | Error::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
+    }
+}
+
+async fn library(State(server): State<Shared>) -> Response {
+    Json(server.atlas.info()).into_response()
+}
+
+async fn no_route(method: Method, uri: Uri) -> Response {
+    error(
+        StatusCode::NOT_FOUND,
+        format!("no such route: {method} {}", uri.path()),
+    )
+}
+
+/// Runs `task` on the request body on a blocking thread, within the concurrency and time
+/// limits, and answers its document or its error.
+async fn answer(
+    State(server): State<Shared>,
+    body: std::result::Result<Bytes, BytesRejection>,
+    task: fn(&Atlas, &Value, &Limits) -> Result<Value>,
+) -> Response {
+    let body = match body {
+        Ok(b) => b,
+        Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+            let limit = server.limits.max_body_bytes;
+            return error(
+                e.status(),
+                format!("too large: the request body exceeds {limit} bytes"),
+            );
+        }
+        Err(e) => return error(e.status(), e.body_text()),
+    };
+    let body: Value = match serde_json::from_slice(&body) {
+        Ok(v @ Value::Object(_)) => v,
+        Ok(_) => {
+            return error(
+                StatusCode::BAD_REQUEST,
+                "the request body must be a JSON object",
+            )
+        }
+        Err(e) => return error(StatusCode::BAD_REQUEST, format!("invalid JSON: {e}")),
+    };
+    let Ok(permit) = server.permits.clone().try_acquire_owned() else {
+        let n = server.limits.max_concurrent;
+        return error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("busy: {n} requests are computing; try again"),
+        );
+    };
+    let timeout = server.limits.timeout;
+    let worker = server.clone();
+    let job = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        task(&worker.atlas, &body, &worker.limits)
+    });
+    match tokio::time::timeout(timeout, job).await {
+        Ok(Ok(Ok(doc))) => Json(doc).into_response(),
+        Ok(Ok(Err(e))) => error(status_of(&e), e),
+        Ok(Err(e)) => error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the request failed: {e}"),
+        ),
+        Err(_) => error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!(
+                "the request took longer than the server's limit of {} s",
+                timeout.as_secs()
+            ),
+        ),
+    }
+}
