@@ -1,0 +1,664 @@
+// The Motion page (chapter 8's designer): a motion task, the error map of every constraint
+// family, a body point's trajectory, spectrum and constraints, two pins assembled into a
+// mechanism and animated through the motion, and the ranked mechanisms of the query.
+
+import { $, h, s, clear, num, deg, pointText, call, showError, clearMessage, closureOption, numberValue } from './util.js';
+import { Plot, bbox, validBox } from './plot.js';
+import { parseTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
+import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
+import { framesOf } from './design.js';
+
+const FAMILY_ORDER = ['circle', 'arc', 'line', 'ellipse', 'parabola', 'hyperbola', 'four-bar', 'four-bar-portion'];
+
+// Viridis, sampled: low errors dark, high errors light.
+const VIRIDIS = ['#440154', '#482878', '#3e4989', '#31688e', '#26828e', '#1f9e89', '#35b779', '#6ece58', '#b5de2b', '#fde725'];
+
+function hexRgb(hex) {
+  const v = parseInt(hex.slice(1), 16);
+  return [(v >> 16) & 255, (v >> 8) & 255, v & 255];
+}
+const STOPS = VIRIDIS.map(hexRgb);
+
+/** The colour of `t` in [0, 1]. */
+export function colour(t) {
+  const x = Math.min(1, Math.max(0, t)) * (STOPS.length - 1);
+  const i = Math.min(STOPS.length - 2, Math.floor(x));
+  const f = x - i;
+  return STOPS[i].map((c, k) => Math.round(c + (STOPS[i + 1][k] - c) * f));
+}
+
+const DEGENERATE = [160, 166, 173];
+const UNDEFINED = [206, 212, 218];
+
+/** A body point of pose `p` [x, y, theta] in the fixed frame. */
+export function place(p, q) {
+  const c = Math.cos(p[2]), sn = Math.sin(p[2]);
+  return [p[0] + c * q[0] - sn * q[1], p[1] + sn * q[0] + c * q[1]];
+}
+
+function fixedText(c) {
+  if (c.body_line) {
+    if (c.family === 'point') return `through ${pointText(c.point)}`;
+    if (c.family === 'circle') return `tangent to circle ${pointText(c.center)}, r ${num(c.radius)}`;
+    if (c.family === 'ellipse') return `tangent to ellipse ${pointText(c.center)}, ${num(c.semi_axes[0])} × ${num(c.semi_axes[1])}`;
+  }
+  switch (c.family) {
+    case 'circle': return `centre ${pointText(c.center)}, r ${num(c.radius)}`;
+    case 'arc': return `centre ${pointText(c.center)}, r ${num(c.radius)}, ${num(deg(c.angles[0]), 3)}°–${num(deg(c.angles[1]), 3)}°`;
+    case 'line': return `through ${pointText(c.point)}, along ${pointText(c.direction, 3)}`;
+    case 'ellipse': return `centre ${pointText(c.center)}, axes ${num(c.semi_axes[0])} × ${num(c.semi_axes[1])}, ${num(deg(c.angle), 3)}°`;
+    case 'four-bar': return c.mechanism ? `coupler curve of the four-bar ${pointText(c.mechanism.ground[0])}–${pointText(c.mechanism.ground[1])}` : 'four-bar coupler curve';
+    default: return '';
+  }
+}
+
+function constraintLabel(c) {
+  if (c.body_line) {
+    const [cb, sb, l] = c.body_line;
+    return `${c.family} line (β ${num(deg(Math.atan2(sb, cb)), 3)}°, l ${num(l, 3)})`;
+  }
+  return `${c.family} @ ${pointText(c.body_point, 3)}`;
+}
+
+/** Draws the fixed part of a constraint: its circle, arc, line, ellipse or coupler curve. */
+function drawFixed(plot, g, c, fourBarFrames) {
+  if (c.body_line) {
+    if (c.family === 'circle') s('circle', { cx: plot.X(c.center[0]), cy: plot.Y(c.center[1]), r: plot.len(c.radius), class: 'guide' }, g);
+    if (c.family === 'ellipse') ellipse(plot, g, c.center, c.semi_axes, c.angle);
+    return;
+  }
+  if (c.family === 'circle') s('circle', { cx: plot.X(c.center[0]), cy: plot.Y(c.center[1]), r: plot.len(c.radius), class: 'guide' }, g);
+  else if (c.family === 'arc') {
+    const [a0, a1] = c.angles;
+    const pts = Array.from({ length: 49 }, (_, k) => {
+      const a = a0 + ((a1 - a0) * k) / 48;
+      return [c.center[0] + c.radius * Math.cos(a), c.center[1] + c.radius * Math.sin(a)];
+    });
+    s('polyline', { points: plot.points(pts), class: 'guide' }, g);
+  } else if (c.family === 'line') guideLine(plot, g, c.point, c.direction);
+  else if (c.family === 'ellipse') ellipse(plot, g, c.center, c.semi_axes, c.angle);
+  else if (c.family === 'four-bar' && fourBarFrames) {
+    s('polyline', { points: plot.points([...fourBarFrames.curve, fourBarFrames.curve[0]]), class: 'curve faint' }, g);
+  }
+}
+
+export function initMotion() {
+  const state = {
+    input: null, options: null, answer: null, poses: null, controls: null,
+    pins: [null, null], point: null, anim: null,
+  };
+  const plot = new Plot($('#motion-canvas'));
+  for (const name of ['grid', 'region', 'poses', 'under', 'trajectory', 'mech', 'over']) plot.layer(name);
+  plot.fit({ x0: -5, y0: -3, x1: 5, y1: 3 }, 0);
+  plot.drawGrid();
+
+  const player = new Player({
+    button: $('#motion-play'), slider: $('#motion-slider'), label: $('#motion-frame-label'),
+    onFrame: (i) => drawFrame(i), period: 5000,
+    describe: (i, n) => `pose ${i + 1} / ${n}`,
+  });
+
+  function redraw() {
+    plot.drawGrid();
+    drawTask();
+    drawPointOverlay();
+    if (state.anim) {
+      drawStatic();
+      drawFrame(player.frame);
+    }
+  }
+  plot.enableZoom(redraw);
+  plot.svg.addEventListener('pointermove', (e) => {
+    const w = plot.eventWorld(e);
+    $('#motion-cursor').textContent = `${num(w[0], 4)}, ${num(w[1], 4)}`;
+  });
+  $('#motion-fit').addEventListener('click', () => fitView());
+
+  function motionOptions() {
+    const o = { ...closureOption($('#motion-closure')) };
+    if ($('#motion-bspline').checked) o.bspline = Math.round(numberValue($('#motion-bspline-n'), 100));
+    return o;
+  }
+
+  function fitView() {
+    const origins = (state.poses || state.input || []).map((p) => [p[0], p[1]]);
+    let b = bbox(origins);
+    if (state.answer) {
+      const r = state.answer.region;
+      b = bbox([[r[0], r[1]], [r[2], r[3]]], b);
+    }
+    if (state.anim) {
+      const span = Math.max(b.x1 - b.x0, b.y1 - b.y0);
+      const cx = (b.x0 + b.x1) / 2, cy = (b.y0 + b.y1) / 2;
+      const near = state.anim.fixedPoints.filter((p) => Math.hypot(p[0] - cx, p[1] - cy) < 2.5 * span);
+      b = bbox(near, b);
+    }
+    if (validBox(b)) plot.fit(b, 0.06);
+    redraw();
+  }
+
+  // ---- the task ----
+
+  function glyphSize() {
+    const scale = state.answer && state.answer.query.scale;
+    if (scale) return 0.22 * scale;
+    const b = bbox((state.poses || state.input || []).map((p) => [p[0], p[1]]));
+    return validBox(b) ? 0.08 * Math.max(b.x1 - b.x0, b.y1 - b.y0, 1e-9) : 0.5;
+  }
+
+  /** The body glyph (an arrow along the body x-axis) at pose `p`. */
+  function glyph(g, p, cls, attrs = {}) {
+    const d = glyphSize();
+    const pts = [[0, -0.35 * d], [d, 0], [0, 0.35 * d]].map((q) => place(p, q));
+    return s('polygon', { points: plot.points(pts), class: cls, ...attrs }, g);
+  }
+
+  function drawTask() {
+    const g = clear(plot.layer('poses'));
+    const rg = clear(plot.layer('region'));
+    if (state.answer) {
+      const r = state.answer.region;
+      s('rect', { x: plot.X(r[0]), y: plot.Y(r[3]), width: plot.len(r[2] - r[0]), height: plot.len(r[3] - r[1]), class: 'region', id: 'motion-region-box' }, rg);
+    }
+    const poses = state.poses || [];
+    if (poses.length > 1) s('polyline', { points: plot.points(poses.map((p) => [p[0], p[1]])), class: 'origin-path' }, g);
+    const step = Math.max(1, Math.ceil(poses.length / 40));
+    for (let i = 0; i < poses.length; i += step) glyph(g, poses[i], 'body', { 'data-pose': i });
+    for (const p of state.controls || []) glyph(g, p, 'body control');
+  }
+
+  async function load(text, name, example) {
+    let rows;
+    try {
+      rows = parseTask(text, 3);
+    } catch (e) {
+      return showError(`${name}: ${e.message}`);
+    }
+    if (example) {
+      $('#motion-bspline').checked = Boolean(example.bspline);
+      if (example.bspline) $('#motion-bspline-n').value = example.bspline;
+      $('#motion-lines').checked = Boolean(example.lines);
+    }
+    state.input = rows;
+    $('#motion-count').textContent = `${rows.length} ${$('#motion-bspline').checked ? 'control positions' : 'poses'} · ${name}`;
+    await run();
+  }
+
+  async function run() {
+    if (!state.input) return showError('Load a motion: a file of poses or an example.');
+    const mo = motionOptions();
+    const options = {
+      ...mo,
+      grid: Math.round(numberValue($('#motion-grid'), 40)),
+      descriptor: $('#motion-descriptor').value,
+      k: Math.round(numberValue($('#motion-k'), 10)),
+      lines: $('#motion-lines').checked,
+      maps: true,
+    };
+    const region = $('#motion-region').value.trim();
+    if (region) {
+      const r = region.split(/[\s,;]+/).map(Number);
+      if (r.length !== 4 || r.some((x) => !Number.isFinite(x))) return showError('The region takes four numbers: x0, y0, x1, y1.');
+      options.region = r;
+    }
+    const answer = await call('/api/query/motion', { poses: state.input, options });
+    if (!answer) return;
+    clearMessage();
+    state.answer = answer;
+    state.options = mo;
+    state.pins = [null, null];
+    state.point = null;
+    stopAnimation();
+    // The motion as the engine samples it: a B-spline's poses from two body points' paths.
+    state.controls = null;
+    state.poses = state.input;
+    if (mo.bspline) {
+      const [o, x] = await Promise.all([[0, 0], [1, 0]].map((p) => call('/api/motion/point', { poses: state.input, options: mo, point: p })));
+      if (o && x) {
+        state.poses = o.trajectory.map((p, i) => [p[0], p[1], Math.atan2(x.trajectory[i][1] - p[1], x.trajectory[i][0] - p[0])]);
+        state.controls = state.input;
+      }
+    }
+    $('#motion-point').hidden = true;
+    $('#motion-mechanism').hidden = true;
+    updatePins();
+    renderMaps(answer);
+    renderIdentified(answer);
+    renderResults(answer);
+    renderLines(answer);
+    fitView();
+  }
+
+  // ---- error maps ----
+
+  function renderMaps(answer) {
+    const maps = answer.maps;
+    const box = clear($('#motion-maps'));
+    const [x0, y0, x1, y1] = maps.region;
+    const n = maps.grid;
+    const families = [...FAMILY_ORDER.filter((f) => f in maps.errors), ...Object.keys(maps.errors).filter((f) => !FAMILY_ORDER.includes(f))];
+    let lo = Infinity, hi = -Infinity;
+    for (const f of families) for (const v of maps.errors[f]) if (v !== null && v > 0 && Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    if (!(hi > lo)) { lo = lo / 10 || 1e-6; hi = hi * 10 || 1; }
+    const L0 = Math.log10(lo), L1 = Math.log10(hi);
+    const t = (v) => (Math.log10(Math.max(v, lo)) - L0) / (L1 - L0);
+    $('#maps-info').textContent = `${n} × ${n} · ${maps.descriptor} · log scale`;
+    const best = {};
+    for (const id of answer.identified) best[id.family] = id;
+    state.mapInfo = { x0, y0, x1, y1, n, families };
+
+    for (const family of families) {
+      const errors = maps.errors[family];
+      const canvas = h('canvas', { id: `map-${family}`, width: n, height: n, 'data-family': family, class: 'map' });
+      const ctx = canvas.getContext('2d');
+      const img = ctx.createImageData(n, n);
+      let min = Infinity;
+      for (let iy = 0; iy < n; iy++) {
+        for (let ix = 0; ix < n; ix++) {
+          const i = iy * n + ix;
+          const v = errors[i];
+          const rgb = maps.degenerate[i] ? DEGENERATE : v === null || !Number.isFinite(v) ? UNDEFINED : colour(t(v));
+          if (v !== null && Number.isFinite(v)) min = Math.min(min, v);
+          const o = ((n - 1 - iy) * n + ix) * 4;
+          img.data[o] = rgb[0]; img.data[o + 1] = rgb[1]; img.data[o + 2] = rgb[2]; img.data[o + 3] = 255;
+        }
+      }
+      ctx.putImageData(img, 0, 0);
+      const wrap = h('div', { class: 'map-wrap', 'data-family': family }, canvas);
+      const cellAt = (e) => {
+        const r = canvas.getBoundingClientRect();
+        const ix = Math.min(n - 1, Math.max(0, Math.floor(((e.clientX - r.left) / r.width) * n)));
+        const iy = Math.min(n - 1, Math.max(0, n - 1 - Math.floor(((e.clientY - r.top) / r.height) * n)));
+        return { ix, iy, x: x0 + ((x1 - x0) * ix) / (n - 1), y: y0 + ((y1 - y0) * iy) / (n - 1) };
+      };
+      wrap.addEventListener('mousemove', (e) => {
+        const c = cellAt(e);
+        const i = c.iy * n + c.ix;
+        const v = errors[i];
+        const what = maps.degenerate[i] ? 'degenerate' : v === null ? 'undefined' : num(v, 4);
+        $('#map-readout').textContent = `${family} at (${num(c.x, 4)}, ${num(c.y, 4)}): ${what}`;
+      });
+      wrap.addEventListener('mouseleave', () => { $('#map-readout').innerHTML = '&nbsp;'; });
+      wrap.addEventListener('click', (e) => {
+        if (e.target.classList.contains('map-best')) return;
+        const c = cellAt(e);
+        inspect([c.x, c.y], e.shiftKey);
+      });
+      const id = best[family];
+      if (id && id.map && id.map.body_point) {
+        const [bx, by] = id.map.body_point;
+        const ix = Math.round(((bx - x0) / (x1 - x0)) * (n - 1));
+        const iy = Math.round(((by - y0) / (y1 - y0)) * (n - 1));
+        const marker = h('div', {
+          class: 'map-best', id: `map-${family}-best`, title: `best ${family} point ${pointText(id.map.body_point)}`,
+          'data-x': bx, 'data-y': by, 'data-ix': ix, 'data-iy': iy,
+          style: `left:${((ix + 0.5) / n) * 100}%;top:${((n - 1 - iy + 0.5) / n) * 100}%`,
+        });
+        marker.addEventListener('click', (e) => inspect([bx, by], e.shiftKey));
+        wrap.append(marker);
+      }
+      wrap.append(h('div', { class: 'map-marks' }));
+      const title = h('div', { class: 'map-title' }, h('strong', {}, family), h('span', { class: 'muted' }, Number.isFinite(min) ? `min ${num(min, 3)}` : 'no values'));
+      box.append(h('div', { class: 'map-card', 'data-family': family }, title, wrap));
+    }
+    drawColourBar(L0, L1);
+  }
+
+  function drawColourBar(L0, L1) {
+    const c = $('#map-colorbar');
+    const ctx = c.getContext('2d');
+    for (let x = 0; x < c.width; x++) {
+      const [r, g, b] = colour(x / (c.width - 1));
+      ctx.fillStyle = `rgb(${r},${g},${b})`;
+      ctx.fillRect(x, 0, 1, c.height);
+    }
+    const ticks = clear($('#map-colorbar-ticks'));
+    const first = Math.ceil(L0 - 1e-9), last = Math.floor(L1 + 1e-9);
+    const every = Math.max(1, Math.ceil((last - first + 1) / 7));
+    for (let e = first; e <= last; e += every) {
+      ticks.append(h('span', { style: `left:${((e - L0) / (L1 - L0)) * 100}%` }, `1e${e}`.replace('-', '−')));
+    }
+    c.title = `log colour scale from ${num(10 ** L0, 3)} to ${num(10 ** L1, 3)}; grey: degenerate or undefined`;
+  }
+
+  /** Marks the inspected point and the pins on every map. */
+  function updateMapMarkers() {
+    if (!state.mapInfo) return;
+    const { x0, y0, x1, y1 } = state.mapInfo;
+    for (const marks of document.querySelectorAll('#motion-maps .map-marks')) {
+      clear(marks);
+      const mark = (p, cls, text) => {
+        if (!p) return;
+        const fx = (p[0] - x0) / (x1 - x0), fy = (p[1] - y0) / (y1 - y0);
+        if (fx < 0 || fx > 1 || fy < 0 || fy > 1) return;
+        marks.append(h('span', { class: cls, style: `left:${fx * 100}%;top:${(1 - fy) * 100}%` }, text || ''));
+      };
+      mark(state.point && state.point.body_point, 'map-pick');
+      mark(state.pins[0], 'map-pin', '1');
+      mark(state.pins[1], 'map-pin', '2');
+    }
+  }
+
+  // ---- one body point ----
+
+  async function inspect(p, asPin) {
+    if (!state.answer) return;
+    const doc = await call('/api/motion/point', { poses: state.input, options: state.options, point: p });
+    if (!doc) return;
+    state.point = doc;
+    $('#motion-point').hidden = false;
+    $('#point-coords').textContent = pointText(doc.body_point);
+    drawSpectrum(doc.spectrum);
+    const tb = clear($('#point-constraints tbody'));
+    if (!doc.constraints.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 4 }, 'No constraint converges from this point.')));
+    for (const c of doc.constraints) {
+      tb.append(h('tr', { 'data-family': c.family, 'data-error': c.error },
+        h('td', {}, c.family), h('td', {}, num(c.error, 3)), h('td', {}, fixedText(c)), h('td', {}, pointText(c.body_point))));
+    }
+    drawPointOverlay();
+    updateMapMarkers();
+    if (asPin) setPin(state.pins[0] ? 1 : 0, doc.body_point);
+  }
+
+  function drawSpectrum(spectrum) {
+    const svg = clear($('#spectrum'));
+    const a = spectrum.amplitudes || [];
+    const [k0] = spectrum.harmonics;
+    const W = 340, H = 120, pad = 18;
+    const max = Math.max(...a, 1e-300);
+    const bw = (W - 2 * pad) / Math.max(1, a.length);
+    s('line', { x1: pad, y1: H - pad, x2: W - pad, y2: H - pad, stroke: '#adb5bd' }, svg);
+    a.forEach((v, i) => {
+      const hgt = ((H - 2 * pad) * v) / max;
+      const k = k0 + i;
+      const bar = s('rect', { x: pad + i * bw + 1.5, y: H - pad - hgt, width: bw - 3, height: Math.max(0.5, hgt), fill: k === 0 ? '#adb5bd' : '#1971c2', 'data-harmonic': k }, svg);
+      s('title', { text: `harmonic ${k}: ${num(v, 4)}` }, bar);
+      if (k % 2 === 0) s('text', { x: pad + (i + 0.5) * bw, y: H - 4, 'text-anchor': 'middle', 'font-size': 9, fill: '#6b7280', text: k }, svg);
+    });
+    s('text', { x: pad, y: 11, 'font-size': 9, fill: '#6b7280', text: `amplitude (max ${num(max, 3)})` }, svg);
+  }
+
+  /** The inspected point's trajectory and constraint curves on the task drawing. */
+  function drawPointOverlay() {
+    const g = clear(plot.layer('trajectory'));
+    const d = state.point;
+    if (!d) return;
+    for (const c of d.constraints) drawFixed(plot, g, c, null);
+    const closed = state.answer && state.answer.query.closed;
+    s('polyline', { points: plot.points(closed ? [...d.trajectory, d.trajectory[0]] : d.trajectory), class: 'trajectory', id: 'point-trajectory' }, g);
+  }
+
+  // ---- pins and the assembled mechanism ----
+
+  function setPin(k, p) {
+    state.pins[k] = [p[0], p[1]];
+    updatePins();
+    updateMapMarkers();
+    if (state.pins[0] && state.pins[1]) assemble();
+  }
+
+  function updatePins() {
+    $('#pin1').textContent = state.pins[0] ? pointText(state.pins[0]) : '—';
+    $('#pin2').textContent = state.pins[1] ? pointText(state.pins[1]) : '—';
+  }
+
+  $('#pin1-set').addEventListener('click', () => state.point && setPin(0, state.point.body_point));
+  $('#pin2-set').addEventListener('click', () => state.point && setPin(1, state.point.body_point));
+  $('#pins-clear').addEventListener('click', () => {
+    state.pins = [null, null];
+    updatePins();
+    updateMapMarkers();
+  });
+
+  async function assemble() {
+    const doc = await call('/api/motion/assemble', { poses: state.input, options: state.options, points: state.pins });
+    if (!doc) return;
+    for (const tr of document.querySelectorAll('#motion-results tr')) tr.classList.remove('selected');
+    const missing = doc.frames.filter((f) => f === null).length;
+    animate({
+      constraints: doc.constraints, frames: doc.frames, title: `${doc.type} from the pins`,
+      verification: doc.verification, error: doc.error, type: doc.type, source: 'assembled',
+      note: missing ? `${missing} poses do not assemble` : 'reassembled at every pose',
+    });
+  }
+
+  function showVerification(a) {
+    $('#motion-mechanism').hidden = false;
+    $('#motion-mechanism').dataset.type = a.type;
+    $('#motion-mechanism').dataset.source = a.source;
+    $('#motion-mechanism-title').textContent = `${a.title} · error ${num(a.error, 3)}`;
+    const v = a.verification;
+    const dl = clear($('#verification'));
+    const rows = [['constraints', a.constraints.map(constraintLabel).join(' + ')]];
+    if (v) {
+      rows.push(['position deviation', `${num(v.position_deviation, 3)} (of the motion size)`],
+        ['orientation deviation', `${num(deg(v.orientation_deviation), 3)}°`],
+        ['unassembled poses', v.unassembled], ['branch changes', v.branch_changes],
+        ['change point', v.change_point ? 'yes' : 'no']);
+    }
+    rows.push(['drawn', a.note]);
+    for (const [k, val] of rows) dl.append(h('dt', {}, k), h('dd', { 'data-key': k }, String(val)));
+  }
+
+  function stopAnimation() {
+    player.pause();
+    state.anim = null;
+    $('#motion-mech-controls').hidden = true;
+    clear(plot.layer('under'));
+    clear(plot.layer('mech'));
+    $('#motion-view-title').textContent = 'Task';
+  }
+
+  async function animate(a) {
+    player.pause();
+    a.fourBars = await Promise.all(a.constraints.map((c) => (c.family === 'four-bar' && c.mechanism ? framesOf(c.mechanism, { quiet: true }) : null)));
+    a.fixedPoints = [];
+    for (const c of a.constraints) {
+      if (c.center) a.fixedPoints.push(c.center);
+      if (c.point) a.fixedPoints.push(c.point);
+      if (c.mechanism && c.mechanism.ground) a.fixedPoints.push(...c.mechanism.ground);
+    }
+    state.anim = a;
+    $('#motion-view-title').textContent = a.title;
+    $('#motion-mech-controls').hidden = false;
+    showVerification(a);
+    fitView();
+    plot.svg.scrollIntoView({ block: 'nearest' });
+    player.frame = 0;
+    player.setCount(a.frames.length);
+    player.set(0);
+    player.play();
+  }
+
+  function drawStatic() {
+    const g = clear(plot.layer('under'));
+    const a = state.anim;
+    a.constraints.forEach((c, k) => drawFixed(plot, g, c, a.fourBars[k]));
+    // Each pin's path through the frames.
+    a.constraints.forEach((c) => {
+      if (!c.body_point) return;
+      const path = a.frames.map((f) => (f ? place(f, c.body_point) : null));
+      s('polyline', { points: plot.points(path), class: 'trajectory', 'stroke-opacity': 0.35 }, g);
+    });
+  }
+
+  function drawFrame(i) {
+    const g = clear(plot.layer('mech'));
+    const a = state.anim;
+    if (!a) return;
+    const pose = a.frames[i];
+    const task = state.poses && state.poses[i];
+    if (!pose) {
+      if (task) glyph(g, task, 'body missing', { id: 'motion-body', 'data-frame': i, 'data-assembled': 'false' });
+      const [x, y] = task ? plot.P([task[0], task[1]]) : [20, 20];
+      s('text', { x: x + 10, y: y - 10, class: 'label warn', text: 'does not assemble here' }, g);
+      return;
+    }
+    const pins = [];
+    a.constraints.forEach((c, k) => {
+      const cls = k === 0 ? 'crank' : 'rocker';
+      if (c.body_point) {
+        const pin = place(pose, c.body_point);
+        pins.push(pin);
+        if (c.family === 'circle' || c.family === 'arc') {
+          link(plot, g, c.center, pin, cls);
+          ground(plot, g, c.center);
+          joint(plot, g, c.center, 4.5);
+        } else if (c.family === 'line') {
+          block(plot, g, pin, c.direction);
+        } else if (c.family === 'ellipse') {
+          // The geared 2R dyad: links (a + b)/2 and (a − b)/2 turning at opposite rates.
+          const [ea, eb] = c.semi_axes;
+          const q = [pin[0] - c.center[0], pin[1] - c.center[1]];
+          const ca = Math.cos(-c.angle), sa = Math.sin(-c.angle);
+          const local = [ca * q[0] - sa * q[1], sa * q[0] + ca * q[1]];
+          const phi = Math.atan2(local[1] / eb, local[0] / ea);
+          const elbow = place([c.center[0], c.center[1], c.angle], [((ea + eb) / 2) * Math.cos(phi), ((ea + eb) / 2) * Math.sin(phi)]);
+          link(plot, g, c.center, elbow, cls);
+          link(plot, g, elbow, pin, `${cls} thin`);
+          ground(plot, g, c.center);
+          joint(plot, g, c.center, 4.5);
+          joint(plot, g, elbow, 3.5);
+        } else if (c.family === 'four-bar' && a.fourBars[k]) {
+          const fr = a.fourBars[k].frames;
+          let bestF = fr[0], bestD = Infinity;
+          for (const f of fr) {
+            const dd = Math.hypot(f.joints.P[0] - pin[0], f.joints.P[1] - pin[1]);
+            if (dd < bestD) { bestD = dd; bestF = f; }
+          }
+          const j = bestF.joints;
+          link(plot, g, j.A0, j.A, 'crank thin');
+          link(plot, g, j.B0, j.B, 'rocker thin');
+          s('polygon', { points: plot.points([j.A, j.B, j.P]), class: 'plate', 'fill-opacity': 0.1 }, g);
+          ground(plot, g, j.A0);
+          ground(plot, g, j.B0);
+          for (const q of [j.A0, j.B0, j.A, j.B]) joint(plot, g, q, 3.5);
+        }
+      } else if (c.body_line) {
+        const [cb, sb, l] = c.body_line;
+        const foot = place(pose, [l * cb, l * sb]);
+        const th = pose[2];
+        const dir = [Math.cos(th) * -sb - Math.sin(th) * cb, Math.sin(th) * -sb + Math.cos(th) * cb];
+        // The body line around its foot, reaching past the block it slides through.
+        const L = 1.5 * (state.answer ? state.answer.query.scale : 1);
+        const tp = c.point ? (c.point[0] - foot[0]) * dir[0] + (c.point[1] - foot[1]) * dir[1] : 0;
+        const t0 = Math.min(-L, tp - 0.3 * L), t1 = Math.max(L, tp + 0.3 * L);
+        link(plot, g, [foot[0] + dir[0] * t0, foot[1] + dir[1] * t0], [foot[0] + dir[0] * t1, foot[1] + dir[1] * t1], 'bar thin', { 'data-body-line': k });
+        if (c.family === 'point') {
+          ground(plot, g, c.point);
+          block(plot, g, c.point, dir);
+          joint(plot, g, c.point, 3.5);
+        }
+      }
+    });
+    const origin = [pose[0], pose[1]];
+    const plate = [...pins];
+    if (pins.every((p) => Math.hypot(p[0] - origin[0], p[1] - origin[1]) > 1e-6 * (1 + Math.abs(origin[0]) + Math.abs(origin[1])))) plate.push(origin);
+    if (plate.length >= 2) s(plate.length === 2 ? 'polyline' : 'polygon', { points: plot.points(plate), class: 'plate', id: 'motion-plate' }, g);
+    const body = glyph(g, pose, 'body current', { id: 'motion-body', 'data-frame': i, 'data-assembled': 'true' });
+    body.dataset.x = pose[0];
+    body.dataset.y = pose[1];
+    body.dataset.theta = pose[2];
+    pins.forEach((p, k) => joint(plot, g, p, 4.5, 'pin', { 'data-pin': k + 1 }));
+  }
+
+  // ---- the query's answers ----
+
+  function renderIdentified(answer) {
+    const tb = clear($('#motion-identified tbody'));
+    for (const id of answer.identified) {
+      const point = (id.refined && id.refined.body_point) || (id.map && id.map.body_point);
+      const buttons = h('td', { class: 'actions' });
+      if (point) {
+        const mk = (text, f, attrs) => {
+          const b = h('button', { class: 'small', 'data-family': id.family, ...attrs }, text);
+          b.addEventListener('click', f);
+          buttons.append(b);
+        };
+        mk('inspect', () => inspect(point), { 'data-action': 'inspect' });
+        mk('pin 1', () => setPin(0, point), { 'data-pin': 1 });
+        mk('pin 2', () => setPin(1, point), { 'data-pin': 2 });
+      }
+      tb.append(h('tr', { 'data-family': id.family },
+        h('td', {}, id.family),
+        h('td', {}, id.map ? pointText(id.map.body_point) : '—'),
+        h('td', {}, id.map ? num(id.map.alignment_error, 3) : '—'),
+        h('td', {}, id.refined ? pointText(id.refined.body_point) : 'did not converge'),
+        h('td', {}, id.refined ? num(id.refined.error, 3) : '—'),
+        buttons));
+    }
+  }
+
+  function renderResults(answer) {
+    const tb = clear($('#motion-results tbody'));
+    $('#motion-summary').textContent = `${answer.results.length} · ${answer.query.poses} poses, ${answer.query.closed ? 'closed' : 'open'} · ${num(answer.elapsed_ms, 3)} ms`;
+    if (!answer.results.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'No mechanism found.')));
+    answer.results.forEach((r) => {
+      const v = r.verification;
+      const tr = h('tr', { 'data-rank': r.rank, 'data-type': r.type, tabindex: 0 },
+        h('td', {}, r.rank), h('td', {}, r.type), h('td', {}, num(r.error, 3)),
+        h('td', {}, r.constraints.map(constraintLabel).join(' + ')),
+        h('td', {}, num(v.position_deviation, 3)), h('td', {}, `${num(deg(v.orientation_deviation), 3)}°`),
+        h('td', {}, v.unassembled), h('td', {}, `${v.branch_changes}${v.change_point ? ' (change point)' : ''}`));
+      const pick = () => {
+        for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
+        animate({
+          constraints: r.constraints, frames: state.poses, title: `rank ${r.rank} · ${r.type}`,
+          verification: v, error: r.error, type: r.type, source: 'result', note: 'body at the task poses',
+        });
+      };
+      tr.addEventListener('click', pick);
+      tr.addEventListener('keydown', (e) => { if (e.key === 'Enter') pick(); });
+      tb.append(tr);
+    });
+  }
+
+  function renderLines(answer) {
+    const card = $('#motion-lines-card');
+    const lines = answer.lines;
+    card.hidden = !lines;
+    if (!lines) return;
+    const tb = clear($('#motion-lines-table tbody'));
+    const list = lines.constraints || [];
+    if (!list.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 7 }, 'No line constraint found.')));
+    list.forEach((c, i) => {
+      const [cb, sb, l] = c.body_line;
+      const tr = h('tr', { 'data-rank': c.rank || i + 1, 'data-family': c.family, tabindex: 0 },
+        h('td', {}, c.rank || i + 1), h('td', {}, c.family), h('td', {}, num(c.error, 3)),
+        h('td', {}, `β ${num(deg(Math.atan2(sb, cb)), 4)}°, l ${num(l, 4)}`), h('td', {}, fixedText(c)),
+        h('td', {}, c.generator ? c.generator.type : '—'), h('td', {}, (c.methods || []).join(', ')));
+      tr.addEventListener('click', () => {
+        for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
+        animate({
+          constraints: [c], frames: state.poses, title: `line constraint ${c.rank || i + 1} · ${c.family}`,
+          verification: null,
+          error: c.error, type: 'line-constraint', source: 'line', note: 'body line at the task poses',
+        });
+      });
+      tb.append(tr);
+    });
+  }
+
+  // ---- inputs ----
+
+  fillExamples($('#motion-example'), MOTION_EXAMPLES);
+  $('#motion-example').addEventListener('change', async (e) => {
+    const ex = MOTION_EXAMPLES.find((x) => x.file === e.target.value);
+    if (!ex) return;
+    try {
+      await load(await fetchExample(ex.file), ex.file, ex);
+    } catch (err) {
+      showError(err.message);
+    }
+  });
+  $('#motion-file').addEventListener('change', async (e) => {
+    try {
+      const { name, text } = await readFile(e.target);
+      await load(text, name, null);
+    } catch (err) {
+      showError(err.message);
+    }
+    e.target.value = '';
+  });
+  $('#motion-run').addEventListener('click', run);
+}

@@ -1,0 +1,152 @@
+// The Path page: a path a point must trace → ranked mechanisms, drawn and animated.
+
+import { $, h, clear, num, pct, call, showError, clearMessage, closureOption, numberValue, pool } from './util.js';
+import { TaskEditor, parseTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
+import { MechanismView } from './mech.js';
+import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
+
+/** Shows `query.closed` / `closure_detected` in a badge. */
+export function closureBadge(badge, closed, detected) {
+  badge.hidden = false;
+  badge.textContent = `${closed ? 'closed' : 'open'} (${detected ? 'detected' : 'as set'})`;
+  badge.dataset.closed = String(closed);
+  badge.dataset.detected = String(detected);
+}
+
+export function initPath(app) {
+  const state = { answer: null, selected: -1, doc: null, frames: null, stale: false };
+  const table = $('#path-results tbody');
+
+  const editor = new TaskEditor({
+    svg: $('#path-canvas'), drawButton: $('#path-draw'), clearButton: $('#path-clear'),
+    fitButton: $('#path-fit'), count: $('#path-count'), cursor: $('#path-cursor'),
+    onChange: (kind) => {
+      if (kind === 'draw') view.hide();
+      if (kind === 'points') invalidate();
+    },
+  });
+  const view = new MechanismView({
+    editor, controls: $('#path-mech-controls'), button: $('#play'), slider: $('#input-slider'),
+    label: $('#input-label'),
+  });
+  const downloads = wireDownloads({
+    json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
+  }, () => ({ doc: state.doc, plot: editor.plot }));
+  app.pathTask = () => editor.points;
+
+  function invalidate() {
+    if (!state.answer) return;
+    state.answer = null;
+    state.doc = null;
+    view.hide();
+    $('#path-details').hidden = true;
+    $('#path-closure-info').hidden = true;
+    $('#path-summary').textContent = '';
+    clear(table).append(h('tr', { class: 'empty' }, h('td', { colspan: 7 }, 'The task changed: press Find mechanisms.')));
+  }
+
+  async function run() {
+    if (editor.points.length < 3) return showError('Give at least a few points: click on the canvas, or load a file or an example.');
+    const k = Math.round(numberValue($('#path-k'), 5));
+    const options = { ...closureOption($('#path-closure')), descriptor: $('#path-descriptor').value, k };
+    const answer = await call('/api/query/path', { points: editor.points, options });
+    if (!answer) return;
+    clearMessage();
+    state.answer = answer;
+    editor.setDrawing(false);
+    render(answer);
+    if (answer.results.length) await select(0);
+    pool(answer.results, 4, async (r, i) => {
+      const frames = await framesOf(r.mechanism, { quiet: true });
+      const cell = table.querySelector(`tr[data-index="${i}"] td.transmission`);
+      if (cell && state.answer === answer) cell.textContent = frames ? transmissionText(frames) : 'does not move';
+    });
+  }
+
+  function render(answer) {
+    const q = answer.query;
+    closureBadge($('#path-closure-info'), q.closed, q.closure_detected);
+    $('#path-summary').textContent = `${answer.results.length} of ${answer.library.entries.toLocaleString('en')} entries · ${answer.descriptor} · ${num(answer.elapsed_ms, 3)} ms`;
+    clear(table);
+    if (!answer.results.length) table.append(h('tr', { class: 'empty' }, h('td', { colspan: 7 }, 'No mechanism found.')));
+    answer.results.forEach((r, i) => {
+      const m = r.mechanism;
+      const tr = h('tr', { 'data-rank': r.rank, 'data-index': i, 'data-family': r.family, 'data-fit': r.fit_error, tabindex: 0 },
+        h('td', {}, r.rank), h('td', {}, m.type), h('td', {}, r.family), h('td', { class: 'fit' }, pct(r.fit_error)),
+        h('td', {}, num(r.shape_error, 3)), h('td', {}, m.grashof || '—'), h('td', { class: 'transmission' }, m.type === 'four-bar' ? '…' : '—'));
+      tr.addEventListener('click', () => select(i));
+      tr.addEventListener('keydown', (e) => { if (e.key === 'Enter') select(i); });
+      table.append(tr);
+    });
+  }
+
+  async function select(i) {
+    const r = state.answer && state.answer.results[i];
+    if (!r) return;
+    state.selected = i;
+    for (const tr of table.querySelectorAll('tr')) tr.classList.toggle('selected', tr.dataset.index === String(i));
+    const cognates = $('#cognates');
+    clear(cognates);
+    const docs = [r.mechanism, ...(r.cognates || [])];
+    if (docs.length > 1) {
+      docs.forEach((doc, c) => {
+        const b = h('button', { id: `cognate-${c}`, 'data-cognate': c }, c === 0 ? 'mechanism' : `cognate ${c}`);
+        b.addEventListener('click', () => showDoc(r, doc, c));
+        cognates.append(b);
+      });
+    }
+    await showDoc(r, r.mechanism, 0);
+  }
+
+  async function showDoc(r, doc, c) {
+    state.doc = doc;
+    for (const b of $('#cognates').children) b.classList.toggle('active', b.dataset.cognate === String(c));
+    const frames = await framesOf(doc);
+    if (state.doc !== doc) return;
+    state.frames = frames;
+    if (!frames) {
+      view.hide();
+      return;
+    }
+    view.show(doc, frames);
+    $('#path-details').hidden = false;
+    $('#path-selected-name').textContent = `rank ${r.rank} · ${r.family}${c ? ` · cognate ${c}` : ''}`;
+    showDims($('#path-dims'), doc, [
+      ['fit error', pct(r.fit_error)], ['shape error', num(r.shape_error)],
+      ['transmission angle', transmissionText(frames)], ['library entry', r.library_entry],
+    ]);
+    downloads.update(state.answer, doc, frames);
+  }
+
+  async function load(text, name) {
+    try {
+      const points = parseTask(text, 2);
+      editor.setPoints(points);
+      await run();
+    } catch (e) {
+      showError(`${name}: ${e.message}`);
+    }
+  }
+
+  fillExamples($('#path-example'), PATH_EXAMPLES);
+  $('#path-example').addEventListener('change', async (e) => {
+    const file = e.target.value;
+    if (!file) return;
+    try {
+      await load(await fetchExample(file), file);
+    } catch (err) {
+      showError(err.message);
+    }
+  });
+  $('#path-file').addEventListener('change', async (e) => {
+    try {
+      const { name, text } = await readFile(e.target);
+      await load(text, name);
+    } catch (err) {
+      showError(err.message);
+    }
+    e.target.value = '';
+  });
+  $('#path-run').addEventListener('click', run);
+  return { editor, view };
+}
