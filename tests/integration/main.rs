@@ -2,6 +2,7 @@
 //! per use, sharing the tiny library of [`common`].
 
 mod bad_input;
+mod browser;
 mod common;
 mod compare;
 mod describe;

@@ -1,0 +1,633 @@
+//! The web app in a real headless Chromium driven through WebDriver: `kinatlas serve` on the
+//! tiny library, Debian's `chromedriver` on a free port, one browser per test (one test at a
+//! time). Without `/usr/bin/chromium` or `/usr/bin/chromedriver` the tests are skipped, unless
+//! `KINATLAS_REQUIRE_BROWSER` is set (CI), when they fail. Screenshots of the key steps go to
+//! `target/screenshots/`.
+
+use std::io::{BufRead, BufReader, Cursor};
+use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use thirtyfour::prelude::*;
+
+use crate::common::tiny_library;
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+/// Collects the page's errors from before its first script runs: uncaught exceptions,
+/// unhandled rejections, failed resource loads and `console.error` calls.
+const ERROR_HOOK: &str = r#"
+window.__errors = [];
+window.addEventListener('error', (e) => {
+  const t = e.target;
+  const what = t && t !== window && (t.src || t.href) ? `failed to load ${t.src || t.href}` : `${e.message} at ${e.filename}:${e.lineno}`;
+  window.__errors.push(what);
+}, true);
+window.addEventListener('unhandledrejection', (e) => window.__errors.push(`unhandled rejection: ${e.reason && e.reason.stack ? e.reason.stack : e.reason}`));
+const consoleError = console.error.bind(console);
+console.error = (...args) => { window.__errors.push(`console.error: ${args.join(' ')}`); consoleError(...args); };
+"#;
+
+/// One browser at a time: the machine's cores are shared with the other tests.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// The server and the driver, killed when dropped (the driver with its browser: it runs in
+/// its own process group).
+struct Processes {
+    server: Child,
+    driver: Child,
+    profile: tempfile::TempDir,
+}
+
+impl Drop for Processes {
+    fn drop(&mut self) {
+        let group = format!("-{}", self.driver.id());
+        let _ = Command::new("kill")
+            .args(["-KILL", "--", &group])
+            .stderr(Stdio::null())
+            .status();
+        for child in [&mut self.driver, &mut self.server] {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// A page of the app in the browser.
+struct App {
+    driver: WebDriver,
+    url: String,
+    name: &'static str,
+    started: Instant,
+    _processes: Processes,
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+fn screenshots() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .expect("the target directory")
+        .join("screenshots");
+    std::fs::create_dir_all(&dir).expect("target/screenshots");
+    dir
+}
+
+fn example(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("library/examples")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// `kinatlas serve` on a free port; its URL from the line it prints.
+fn start_server() -> (Child, String) {
+    let library = tiny_library().to_str().expect("a UTF-8 path").to_string();
+    let mut server = Command::new(env!("CARGO_BIN_EXE_kinatlas"))
+        .args(["serve", "--library", &library, "--addr", "127.0.0.1:0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("kinatlas serve starts");
+    let mut line = String::new();
+    let stdout = server.stdout.take().expect("its stdout");
+    BufReader::new(stdout)
+        .read_line(&mut line)
+        .expect("kinatlas serve announces its address");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    (server, url)
+}
+
+impl App {
+    async fn start(name: &'static str) -> App {
+        let started = Instant::now();
+        let (server, url) = start_server();
+        let port = free_port();
+        let driver_process = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .process_group(0)
+            .spawn()
+            .expect("chromedriver starts");
+        let profile = tempfile::tempdir().expect("a browser profile directory");
+        let processes = Processes {
+            server,
+            driver: driver_process,
+            profile,
+        };
+        let started = Instant::now();
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                started.elapsed() < Duration::from_secs(20),
+                "chromedriver does not listen on {port}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let mut caps = DesiredCapabilities::chrome();
+        caps.set_binary(CHROMIUM).expect("binary");
+        let data_dir = format!("--user-data-dir={}", processes.profile.path().display());
+        for arg in [
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1440,1000",
+            &data_dir,
+        ] {
+            caps.add_arg(arg).expect("argument");
+        }
+        let driver = WebDriver::new(format!("http://127.0.0.1:{port}"), caps)
+            .await
+            .expect("a browser session");
+        driver
+            .cdp()
+            .send_raw(
+                "Page.addScriptToEvaluateOnNewDocument",
+                json!({ "source": ERROR_HOOK }),
+            )
+            .await
+            .expect("the error hook installs");
+        let app = App {
+            driver,
+            url,
+            name,
+            started,
+            _processes: processes,
+        };
+        app.step("browser ready");
+        app
+    }
+
+    /// Opens page `page` of the app and waits for the library summary.
+    async fn open(&self, page: &str) -> WebDriverResult<()> {
+        self.driver.goto(format!("{}#{page}", self.url)).await?;
+        self.wait_for("document.body.dataset.ready === 'true'", "the app to load")
+            .await?;
+        Ok(())
+    }
+
+    async fn js(&self, script: &str) -> WebDriverResult<Value> {
+        Ok(self
+            .driver
+            .execute(script, Vec::new())
+            .await?
+            .json()
+            .clone())
+    }
+
+    /// Waits (up to 30 s) for `condition` (a JS expression) to be truthy; its value.
+    async fn wait_for(&self, condition: &str, what: &str) -> WebDriverResult<Value> {
+        let started = Instant::now();
+        let script = format!("return ({condition}) || null;");
+        loop {
+            let v = self.js(&script).await?;
+            if !v.is_null() && v != Value::Bool(false) {
+                return Ok(v);
+            }
+            if started.elapsed() > Duration::from_secs(30) {
+                let message = self.message().await?;
+                panic!("timed out waiting for {what} (`{condition}`); message box: {message:?}");
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    /// The message box's text, if shown.
+    async fn message(&self) -> WebDriverResult<Option<String>> {
+        let v = self
+            .js("const m = document.querySelector('#message'); return m && !m.hidden ? m.textContent.trim() : null;")
+            .await?;
+        Ok(v.as_str().map(str::to_string))
+    }
+
+    async fn find(&self, css: &str) -> WebDriverResult<WebElement> {
+        self.driver.find(By::Css(css)).await
+    }
+
+    /// Attribute `name` of the element `css` selects, read in one script: the drawings are
+    /// redrawn every frame, so a found element may be gone by the next command.
+    async fn attr(&self, css: &str, name: &str) -> WebDriverResult<Option<String>> {
+        let v = self
+            .driver
+            .execute(
+                "const e = document.querySelector(arguments[0]); return e ? e.getAttribute(arguments[1]) : null;",
+                vec![json!(css), json!(name)],
+            )
+            .await?;
+        Ok(v.json().as_str().map(str::to_string))
+    }
+
+    async fn attr_f64(&self, css: &str, name: &str) -> WebDriverResult<f64> {
+        let v = self.attr(css, name).await?.unwrap_or_default();
+        Ok(v.parse()
+            .unwrap_or_else(|_| panic!("{css} [{name}] is not a number: {v:?}")))
+    }
+
+    /// Notes how long the test has run when it reaches `step`.
+    fn step(&self, step: &str) {
+        eprintln!(
+            "{}: {step} at {:.1} s",
+            self.name,
+            self.started.elapsed().as_secs_f64()
+        );
+    }
+
+    async fn screenshot(&self, step: &str) -> WebDriverResult<()> {
+        let file = screenshots().join(format!("{}-{step}.png", self.name));
+        self.driver.screenshot(&file).await
+    }
+
+    async fn errors(&self) -> WebDriverResult<Vec<String>> {
+        let v = self
+            .js("return window.__errors || ['the error hook is missing'];")
+            .await?;
+        Ok(serde_json::from_value(v).unwrap_or_default())
+    }
+}
+
+/// Runs `test` on a fresh browser and server; then the page must have logged no error and
+/// shown no error message.
+fn browser_test(name: &'static str, test: impl AsyncFnOnce(&App) -> WebDriverResult<()>) {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let missing: Vec<&str> = [CHROMIUM, CHROMEDRIVER]
+        .into_iter()
+        .filter(|p| !Path::new(p).exists())
+        .collect();
+    if !missing.is_empty() {
+        if std::env::var_os("KINATLAS_REQUIRE_BROWSER").is_some() {
+            panic!("KINATLAS_REQUIRE_BROWSER is set but {missing:?} is missing");
+        }
+        println!("skipped: no chromium ({} missing)", missing.join(", "));
+        return;
+    }
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("a runtime");
+    runtime.block_on(async {
+        let app = App::start(name).await;
+        let outcome = test(&app).await;
+        app.step("done");
+        if outcome.is_err() {
+            let _ = app.screenshot("failure").await;
+        }
+        let errors = app.errors().await.expect("the page's errors");
+        let message = app.message().await.expect("the message box");
+        let App {
+            driver, _processes, ..
+        } = app;
+        let _ = driver.quit().await;
+        drop(_processes);
+        outcome.expect("the browser test");
+        assert!(errors.is_empty(), "the page logged errors: {errors:#?}");
+        assert!(message.is_none(), "the page shows an error: {message:?}");
+    });
+}
+
+/// The points of an SVG `points` attribute.
+fn svg_points(text: &str) -> Vec<(f64, f64)> {
+    text.split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// Distance from `p` to the polyline `line`.
+fn distance_to_polyline(p: (f64, f64), line: &[(f64, f64)]) -> f64 {
+    line.windows(2)
+        .map(|s| {
+            let (a, b) = (s[0], s[1]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 > 0.0 {
+                (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+async fn coupler_point(app: &App) -> WebDriverResult<(f64, f64)> {
+    Ok((
+        app.attr_f64("#coupler-point", "cx").await?,
+        app.attr_f64("#coupler-point", "cy").await?,
+    ))
+}
+
+/// The drawn body's frame and outline.
+async fn body_pose(app: &App) -> WebDriverResult<Value> {
+    app.js("const b = document.querySelector('#motion-body'); return b && [b.dataset.frame, b.getAttribute('points')];")
+        .await
+}
+
+async fn curve(app: &App, css: &str) -> WebDriverResult<Vec<(f64, f64)>> {
+    Ok(svg_points(
+        &app.attr(css, "points").await?.unwrap_or_default(),
+    ))
+}
+
+/// Uploads the Table 6.2 path: rank 1 fits it to well under 0.1 % and is drawn.
+async fn upload_table_6_2(app: &App) -> WebDriverResult<()> {
+    app.open("path").await?;
+    app.step("app loaded");
+    app.find("#path-file")
+        .await?
+        .send_keys(example("table6.2-closed.csv"))
+        .await?;
+    app.wait_for(
+        "document.querySelector('#path-results tr[data-rank=\"1\"]') && document.querySelector('#coupler-point')",
+        "rank 1 drawn",
+    )
+    .await?;
+    app.step("rank 1 drawn");
+    let fit = app
+        .attr_f64("#path-results tr[data-rank=\"1\"]", "data-fit")
+        .await?;
+    assert!(fit * 100.0 < 0.1, "rank 1 fits to {} %", fit * 100.0);
+    let shown = app
+        .find("#path-results tr[data-rank=\"1\"] td.fit")
+        .await?
+        .text()
+        .await?;
+    assert!(shown.ends_with('%'), "the fit column shows {shown:?}");
+    let closed = app.attr("#path-closure-info", "data-closed").await?;
+    assert_eq!(closed.as_deref(), Some("true"));
+    // The mechanism drawn: links, coupler plate, pivots, curve and the task's 100 points.
+    for css in [
+        "#link-crank",
+        "#link-rocker",
+        "#link-coupler",
+        "#coupler-point",
+        "#path-canvas [data-joint=\"A0\"]",
+        "#path-canvas [data-joint=\"B0\"]",
+    ] {
+        app.find(css).await?;
+    }
+    assert!(curve(app, "#coupler-curve").await?.len() > 100);
+    let task_points = app
+        .driver
+        .find_all(By::Css("#path-canvas-task circle"))
+        .await?;
+    assert_eq!(task_points.len(), 100);
+    app.wait_for(
+        "document.querySelector('#path-results tr[data-rank=\"1\"] td.transmission').textContent.includes('°')",
+        "rank 1's transmission angle",
+    )
+    .await?;
+    app.screenshot("result").await
+}
+
+#[test]
+fn an_uploaded_path_is_answered_drawn_and_animated_along_its_curve() {
+    browser_test("path", async |app| {
+        upload_table_6_2(app).await?;
+        // Playing: the frame advances by itself.
+        let slider = app.find("#input-slider").await?;
+        let first = app.attr("#input-slider", "data-frame").await?;
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let later = app.attr("#input-slider", "data-frame").await?;
+        assert_ne!(later, first, "the animation runs");
+        // Paused, the slider sets the input: the coupler point moves along the drawn curve.
+        app.find("#play").await?.click().await?;
+        let before = coupler_point(app).await?;
+        let frame = app.attr("#input-slider", "data-frame").await?;
+        slider.send_keys("\u{e014}".repeat(20)).await?;
+        let after = coupler_point(app).await?;
+        assert_ne!(app.attr("#input-slider", "data-frame").await?, frame);
+        let moved = (after.0 - before.0).hypot(after.1 - before.1);
+        assert!(moved > 5.0, "the coupler point moved {moved} px");
+        let line = curve(app, "#coupler-curve").await?;
+        for p in [before, after] {
+            let off = distance_to_polyline(p, &line);
+            assert!(off < 1.0, "the coupler point is {off} px off its curve");
+        }
+        app.screenshot("slider").await?;
+        // A cognate traces the same curve with other links.
+        let crank = app.attr("#link-crank", "x1").await?;
+        app.find("#cognate-1").await?.click().await?;
+        app.wait_for(
+            "document.querySelector('#cognate-1.active') && document.querySelector('#link-crank')",
+            "cognate 1 drawn",
+        )
+        .await?;
+        assert_ne!(app.attr("#link-crank", "x1").await?, crank);
+        let line = curve(app, "#coupler-curve").await?;
+        let off = distance_to_polyline(coupler_point(app).await?, &line);
+        assert!(off < 1.0, "the cognate's coupler point is {off} px off");
+        app.screenshot("cognate").await
+    });
+}
+
+#[test]
+fn a_path_drawn_with_the_mouse_is_answered() {
+    browser_test("draw", async |app| {
+        app.open("path").await?;
+        let canvas = app.find("#path-canvas").await?;
+        // Clicks around an ellipse...
+        let mouse = || {
+            app.driver
+                .action_chain_with_delay(None, Some(Duration::from_millis(10)))
+        };
+        let mut clicks = mouse();
+        for i in 0..18 {
+            let a = std::f64::consts::TAU * i as f64 / 18.0;
+            let (x, y) = (260.0 * a.cos(), 130.0 * a.sin());
+            clicks = clicks
+                .move_to_element_with_offset(&canvas, x as i64, y as i64)
+                .click();
+        }
+        clicks.perform().await?;
+        let count = app.find("#path-count").await?.text().await?;
+        assert_eq!(count, "18 points");
+        app.find("#path-run").await?.click().await?;
+        app.wait_for(
+            "document.querySelector('#path-results tr[data-rank=\"1\"]') && document.querySelector('#coupler-point')",
+            "an answer to the clicked path",
+        )
+        .await?;
+        app.step("clicked path answered");
+        app.screenshot("clicked").await?;
+        // ...and a freehand stroke.
+        app.find("#path-clear").await?.click().await?;
+        let mut stroke = mouse()
+            .move_to_element_with_offset(&canvas, -250, 0)
+            .click_and_hold();
+        for i in 1..=30 {
+            let x = -250.0 + 500.0 * i as f64 / 30.0;
+            let y = -120.0 * (std::f64::consts::PI * i as f64 / 30.0).sin();
+            stroke = stroke.move_to_element_with_offset(&canvas, x as i64, y as i64);
+        }
+        stroke.release().perform().await?;
+        let count = app.find("#path-count").await?.text().await?;
+        let n: usize = count.split(' ').next().unwrap_or("0").parse().unwrap_or(0);
+        assert!(n >= 20, "the stroke gave {count:?}");
+        app.find("#path-run").await?.click().await?;
+        app.wait_for(
+            "document.querySelector('#path-results tr[data-rank=\"1\"]') && document.querySelector('#coupler-point')",
+            "an answer to the stroke",
+        )
+        .await?;
+        let closed = app.attr("#path-closure-info", "data-closed").await?;
+        assert_eq!(closed.as_deref(), Some("false"));
+        app.screenshot("stroke").await
+    });
+}
+
+#[test]
+fn the_motion_designer_inspects_a_map_point_and_assembles_two_pins() {
+    browser_test("motion", async |app| {
+        app.open("motion").await?;
+        let select = app.find("#motion-example").await?;
+        thirtyfour::components::SelectElement::new(&select)
+            .await?
+            .select_by_value("ch7.6-crank-rocker-motion.csv")
+            .await?;
+        app.wait_for("document.querySelector('#map-circle-best')", "the maps")
+            .await?;
+        app.step("maps shown");
+        let maps = app
+            .driver
+            .find_all(By::Css("#motion-maps canvas.map"))
+            .await?;
+        assert!(maps.len() >= 5, "{} maps", maps.len());
+        app.find("#map-circle").await?;
+        // The circle map's best point: a circle constraint converges from it.
+        app.find("#map-circle-best").await?.click().await?;
+        app.wait_for(
+            "document.querySelector('#point-constraints tr[data-family=\"circle\"]')",
+            "the point's constraints",
+        )
+        .await?;
+        let error = app
+            .attr_f64(
+                "#point-constraints tr[data-family=\"circle\"]",
+                "data-error",
+            )
+            .await?;
+        assert!(error < 1e-6, "the circle constraint's error is {error}");
+        assert!(curve(app, "#point-trajectory").await?.len() > 50);
+        let bars = app.driver.find_all(By::Css("#spectrum rect")).await?;
+        assert_eq!(bars.len(), 17);
+        app.step("point inspected");
+        app.screenshot("point").await?;
+        // Pins at the circle's and the arc's points: a four-bar, animated through the task.
+        for (family, pin) in [("circle", 1), ("arc", 2)] {
+            app.find(&format!(
+                "#motion-identified button[data-family=\"{family}\"][data-pin=\"{pin}\"]"
+            ))
+            .await?
+            .click()
+            .await?;
+        }
+        app.wait_for(
+            "document.querySelector('#motion-body[data-assembled=\"true\"]')",
+            "the assembled mechanism",
+        )
+        .await?;
+        let kind = app.attr("#motion-mechanism", "data-type").await?;
+        assert_eq!(kind.as_deref(), Some("four-bar"));
+        let unassembled = app
+            .find("#verification dd[data-key=\"unassembled poses\"]")
+            .await?
+            .text()
+            .await?;
+        assert_eq!(unassembled, "0");
+        let first = body_pose(app).await?;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let later = body_pose(app).await?;
+        assert_ne!(first[0], later[0], "the frame advances");
+        assert_ne!(first[1], later[1], "the body moves");
+        app.find("#motion-canvas [data-pin=\"2\"]").await?;
+        app.step("pins assembled");
+        app.screenshot("assembled").await?;
+        // A ranked mechanism of the query animates the same way.
+        app.find("#motion-results tr[data-rank=\"1\"]")
+            .await?
+            .click()
+            .await?;
+        app.wait_for(
+            "document.querySelector('#motion-mechanism[data-source=\"result\"]') && document.querySelector('#motion-body')",
+            "rank 1 animated",
+        )
+        .await?;
+        app.screenshot("rank1").await
+    });
+}
+
+#[test]
+fn the_dxf_download_is_the_selected_mechanisms_drawing() {
+    browser_test("dxf", async |app| {
+        upload_table_6_2(app).await?;
+        app.find("#download-dxf").await?.click().await?;
+        let href = app
+            .wait_for(
+                "(document.querySelector('#download-dxf').getAttribute('href') || '').startsWith('blob:') && document.querySelector('#download-dxf').href",
+                "the DXF download",
+            )
+            .await?;
+        let text = app
+            .driver
+            .execute_async(
+                "const done = arguments[arguments.length - 1]; fetch(arguments[0]).then((r) => r.text()).then(done, (e) => done('failed: ' + e));",
+                vec![href],
+            )
+            .await?
+            .json()
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        let drawing = dxf::Drawing::load(&mut Cursor::new(text.as_bytes()))
+            .unwrap_or_else(|e| panic!("the download is not DXF ({e}): {:.200}", text));
+        let layers: Vec<String> = drawing.layers().map(|l| l.name.clone()).collect();
+        for layer in ["crank", "coupler", "rocker", "coupler-curve"] {
+            assert!(
+                layers.iter().any(|l| l == layer),
+                "no layer {layer} in {layers:?}"
+            );
+        }
+        let entities: Vec<_> = drawing.entities().collect();
+        let circles = entities
+            .iter()
+            .filter(|e| matches!(e.specific, dxf::entities::EntityType::Circle(_)))
+            .count();
+        let polylines = entities
+            .iter()
+            .filter(|e| {
+                matches!(
+                    e.specific,
+                    dxf::entities::EntityType::LwPolyline(_)
+                        | dxf::entities::EntityType::Polyline(_)
+                )
+            })
+            .count();
+        assert!(circles > 0, "no pivot holes");
+        assert!(polylines > 0, "no polyline");
+        Ok(())
+    });
+}
