@@ -10,4 +10,5 @@ mod library;
 mod lines;
 mod motion;
 mod path;
+mod serve;
 mod synth;

@@ -1,0 +1,360 @@
+//! `kinatlas serve`: the API's answers are the CLI's `--json` documents; requests run in
+//! parallel; every bad request gets a JSON error and the server keeps answering.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+use serde_json::{json, Value};
+
+use crate::common::{kinatlas, tiny_library};
+
+/// A running `kinatlas serve` on an ephemeral port, stopped when dropped.
+pub(crate) struct Served {
+    child: Child,
+    pub(crate) url: String,
+    agent: ureq::Agent,
+}
+
+impl Served {
+    pub(crate) fn start(library: &Path, extra: &[&str]) -> Served {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_kinatlas"))
+            .args(["serve", "--addr", "127.0.0.1:0", "--library"])
+            .arg(library)
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("the binary runs");
+        let stdout = child.stdout.take().expect("stdout is piped");
+        let mut line = String::new();
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("the server announces itself");
+        let url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("http://"))
+            .unwrap_or_else(|| panic!("no URL in {line:?}"))
+            .trim_end_matches('/')
+            .to_string();
+        let agent = ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .build()
+            .into();
+        Served { child, url, agent }
+    }
+
+    /// The status and JSON answer of `POST route` with `body` (raw text).
+    pub(crate) fn post_text(&self, route: &str, body: &str) -> (u16, Value) {
+        let mut response = self
+            .agent
+            .post(format!("{}{route}", self.url))
+            .header("content-type", "application/json")
+            .send(body)
+            .expect("the server answers");
+        let status = response.status().as_u16();
+        let text = response
+            .body_mut()
+            .with_config()
+            .limit(1 << 30)
+            .read_to_string()
+            .unwrap();
+        (
+            status,
+            serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("{route}: not JSON ({e}): {text}")),
+        )
+    }
+
+    pub(crate) fn post(&self, route: &str, body: &Value) -> (u16, Value) {
+        self.post_text(route, &body.to_string())
+    }
+
+    pub(crate) fn get(&self, route: &str) -> (u16, Value) {
+        let mut response = self
+            .agent
+            .get(format!("{}{route}", self.url))
+            .call()
+            .expect("the server answers");
+        let status = response.status().as_u16();
+        let text = response.body_mut().read_to_string().unwrap();
+        (
+            status,
+            serde_json::from_str(&text).unwrap_or(Value::String(text)),
+        )
+    }
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn example(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("library/examples")
+        .join(name)
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+fn points_of(name: &str) -> Value {
+    let points = kinatlas::input::read_path(Path::new(&example(name))).unwrap();
+    json!(points.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>())
+}
+
+fn poses_of(name: &str) -> Value {
+    let poses = kinatlas::input::read_poses(Path::new(&example(name))).unwrap();
+    json!(poses
+        .iter()
+        .map(|p| [p.x, p.y, p.theta])
+        .collect::<Vec<_>>())
+}
+
+/// A document without its timings.
+fn untimed(mut doc: Value) -> Value {
+    fn strip(v: &mut Value) {
+        match v {
+            Value::Object(m) => {
+                m.remove("elapsed_ms");
+                m.remove("query_us");
+                m.values_mut().for_each(strip);
+            }
+            Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    strip(&mut doc);
+    doc
+}
+
+fn cli_json(args: &[&str]) -> Value {
+    let dir = tempfile::tempdir().unwrap();
+    let mut all: Vec<&str> = args.to_vec();
+    all.push("--json");
+    let out = kinatlas(dir.path(), &all);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn answers_are_the_cli_documents() {
+    let library = tiny_library();
+    let lib = library.to_str().unwrap();
+    let server = Served::start(library, &[]);
+    let cases: Vec<(&str, Value, Vec<String>)> = vec![
+        (
+            "/api/query/path",
+            json!({"points": points_of("table6.2-closed.csv")}),
+            vec![
+                "query".into(),
+                "path".into(),
+                example("table6.2-closed.csv"),
+            ],
+        ),
+        (
+            "/api/query/path",
+            json!({"points": points_of("table6.2-open.csv"), "options": {"k": 3, "descriptor": "curvature"}}),
+            vec![
+                "query".into(),
+                "path".into(),
+                example("table6.2-open.csv"),
+                "-k".into(),
+                "3".into(),
+                "--descriptor".into(),
+                "curvature".into(),
+            ],
+        ),
+        (
+            "/api/query/motion",
+            json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 30}}),
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("ch7.6-crank-rocker-motion.csv"),
+                "--grid".into(),
+                "30".into(),
+            ],
+        ),
+        (
+            "/api/query/motion",
+            json!({"poses": poses_of("table8.2-control-positions.csv"),
+                   "options": {"bspline": 100, "region": [-6, -3, 6, 3], "grid": 30}}),
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("table8.2-control-positions.csv"),
+                "--bspline".into(),
+                "100".into(),
+                "--region=-6,-3,6,3".into(),
+                "--grid".into(),
+                "30".into(),
+            ],
+        ),
+        (
+            "/api/query/motion",
+            json!({"poses": poses_of("ch10.6-tangent-lines-motion.csv"), "options": {"lines": true, "grid": 20}}),
+            vec![
+                "query".into(),
+                "motion".into(),
+                example("ch10.6-tangent-lines-motion.csv"),
+                "--lines".into(),
+                "--grid".into(),
+                "20".into(),
+            ],
+        ),
+        (
+            "/api/synth/fourbar",
+            json!({"points": points_of("table6.2-closed.csv")}),
+            vec![
+                "synth".into(),
+                "fourbar".into(),
+                example("table6.2-closed.csv"),
+            ],
+        ),
+        (
+            "/api/describe",
+            json!({"points": points_of("table6.2-open.csv"), "options": {"closed": false}}),
+            vec![
+                "describe".into(),
+                example("table6.2-open.csv"),
+                "--open".into(),
+            ],
+        ),
+        (
+            "/api/compare",
+            json!({"options": {"cases": 1, "references": 10, "harmonics": [3]}}),
+            vec![
+                "compare".into(),
+                "--cases".into(),
+                "1".into(),
+                "--references".into(),
+                "10".into(),
+                "--harmonics".into(),
+                "3".into(),
+            ],
+        ),
+    ];
+    for (route, body, mut args) in cases {
+        if args[0] == "query" {
+            args.extend(["--library".into(), lib.into()]);
+        }
+        let (status, doc) = server.post(route, &body);
+        assert_eq!(status, 200, "{route}: {doc}");
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        assert_eq!(untimed(doc), untimed(cli_json(&args)), "{route} {args:?}");
+    }
+    let (status, info) = server.get("/api/library");
+    assert_eq!(status, 200);
+    assert_eq!(info, cli_json(&["info", "--library", lib]));
+}
+
+#[test]
+fn motion_maps_come_as_numeric_grids() {
+    let server = Served::start(tiny_library(), &[]);
+    let (status, doc) = server.post(
+        "/api/query/motion",
+        &json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 12, "maps": true}}),
+    );
+    assert_eq!(status, 200, "{doc}");
+    let maps = &doc["maps"];
+    assert_eq!(maps["grid"], 12);
+    let circle = maps["errors"]["circle"].as_array().unwrap();
+    assert_eq!(circle.len(), 144);
+    assert_eq!(maps["degenerate"].as_array().unwrap().len(), 144);
+    // The crank pin (the frame origin) is the circle map's minimum, near the grid centre.
+    let best = circle
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| v.as_f64().map(|v| (i, v)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    let (ix, iy) = (best.0 % 12, best.0 / 12);
+    assert!((4..=7).contains(&ix) && (4..=7).contains(&iy), "{ix}, {iy}");
+}
+
+#[test]
+fn parallel_requests_all_succeed() {
+    let server = Served::start(tiny_library(), &[]);
+    let path = json!({"points": points_of("table6.2-closed.csv")});
+    let motion =
+        json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 30}});
+    std::thread::scope(|scope| {
+        let slow = scope.spawn(|| server.post("/api/query/motion", &motion));
+        let fast: Vec<_> = (0..16)
+            .map(|_| scope.spawn(|| server.post("/api/query/path", &path)))
+            .collect();
+        let first = fast
+            .into_iter()
+            .map(|h| h.join().unwrap())
+            .map(|(status, doc)| {
+                assert_eq!(status, 200, "{doc}");
+                doc["results"][0]["fit_error"].as_f64().unwrap()
+            });
+        let fits: Vec<f64> = first.collect();
+        assert!(fits.iter().all(|f| *f == fits[0] && *f < 1e-3), "{fits:?}");
+        let (status, doc) = slow.join().unwrap();
+        assert_eq!(status, 200, "{doc}");
+        assert_eq!(doc["results"][0]["type"], "four-bar");
+    });
+}
+
+#[test]
+fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
+    let server = Served::start(tiny_library(), &["--max-points", "1000"]);
+    let good = json!({"points": points_of("table6.2-closed.csv")});
+    let many: Vec<[f64; 2]> = (0..1001)
+        .map(|i| [(i as f64).cos(), (i as f64 * 0.37).sin()])
+        .collect();
+    let huge = format!(
+        "{{\"points\": [{}]}}",
+        vec!["[1.0, 2.0]"; 800_000].join(",")
+    );
+    let cases: Vec<(&str, String, u16, &str)> = vec![
+        ("/api/query/path", "{\"points\": [[0, 0], [1".into(), 400, "invalid JSON"),
+        ("/api/query/path", "[1, 2]".into(), 400, "JSON object"),
+        ("/api/query/path", "{\"points\": [[0, 0], [1, 1e999], [2, 0], [3, 1], [4, 0]]}".into(), 400, "invalid JSON"),
+        ("/api/query/path", "{\"points\": [[0, 0], [1, null], [2, 0], [3, 1], [4, 0]]}".into(), 400, "points[1]"),
+        ("/api/query/path", "{\"points\": [[0, 0], [0, 0], [0, 0], [0, 0], [0, 0]]}".into(), 400, "all points are equal"),
+        ("/api/query/path", "{\"poses\": []}".into(), 400, "\"points\""),
+        ("/api/query/path", json!({"points": good["points"], "options": {"k": 0}}).to_string(), 400, "-k must be at least 1"),
+        ("/api/query/path", json!({"points": good["points"], "options": {"k": 1000}}).to_string(), 400, "at most"),
+        ("/api/query/path", json!({"points": good["points"], "options": {"descriptor": "colour"}}).to_string(), 400, "colour"),
+        ("/api/query/path", json!({"points": good["points"], "options": {"samples": 3}}).to_string(), 400, "unknown field"),
+        ("/api/query/path", json!({"points": many}).to_string(), 413, "at most 1000"),
+        ("/api/query/path", huge, 413, "request body"),
+        ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 100000}}).to_string(), 400, "--grid"),
+        ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"region": [1, 2]}}).to_string(), 400, "four numbers"),
+        ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"bspline": 5000}}).to_string(), 413, "at most 1000"),
+        ("/api/mechanism/frames", json!({"mechanism": {"type": "crank", "center": [0, 0], "radius": -1}}).to_string(), 400, "positive"),
+        ("/api/nowhere", "{}".into(), 404, "no such route"),
+    ];
+    for (route, body, status, message) in cases {
+        let (got, doc) = server.post_text(route, &body);
+        let error = doc["error"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{route}: no error in {doc}"));
+        assert_eq!(
+            got,
+            status,
+            "{route} {}: {error}",
+            &body[..body.len().min(80)]
+        );
+        assert!(
+            error.contains(message),
+            "{route}: {error:?} lacks {message:?}"
+        );
+        // Still serving.
+        let (ok, doc) = server.post("/api/query/path", &good);
+        assert_eq!(ok, 200, "{doc}");
+    }
+    let (status, _) = server.get("/api/nowhere");
+    assert_eq!(status, 404);
+}
