@@ -1,8 +1,11 @@
 //! Shared pieces of the benchmarks: a seeded generator and random test linkages.
 #![allow(dead_code)]
 
+use std::f64::consts::TAU;
+
 use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::linkage::FourBar;
+use kinatlas::shape::curve::Curve;
 
 /// splitmix64: small, seeded, reproducible.
 pub struct Rng(u64);
@@ -78,4 +81,50 @@ pub fn median(values: &mut [f64]) -> f64 {
 pub fn quantile(values: &mut [f64], q: f64) -> f64 {
     values.sort_by(f64::total_cmp);
     values[((values.len() - 1) as f64 * q).round() as usize]
+}
+
+/// A task: 100 points of a random four-bar's circuit (closed) or of 40% of it (open),
+/// evenly spaced by arc length from a random start, moved by a random similarity, with
+/// Gaussian noise of 0.2% of the path's RMS radius.
+pub fn noisy_path(rng: &mut Rng, closed: bool) -> Vec<Point> {
+    let m = random_four_bar(rng, 5.0);
+    let circuits = m.circuits(2048);
+    let c = &circuits[(rng.next_u64() % circuits.len() as u64) as usize];
+    let loop_curve = Curve::closed(c.points.clone()).expect("a traced circuit");
+    let start = rng.uniform();
+    let points: Vec<Point> = if closed {
+        let shifted = loop_curve
+            .portion(start, 0.999_999, 2048)
+            .expect("portion")
+            .points()
+            .to_vec();
+        Curve::closed(shifted)
+            .expect("loop")
+            .resample(100)
+            .expect("resample")
+            .points()
+            .to_vec()
+    } else {
+        loop_curve
+            .portion(start, 0.4, 100)
+            .expect("portion")
+            .points()
+            .to_vec()
+    };
+    let (scale, angle) = (10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
+    let (tx, ty) = (rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
+    let moved: Vec<Point> = points
+        .iter()
+        .map(|p| {
+            Point::new(
+                scale * (angle.cos() * p.x - angle.sin() * p.y) + tx,
+                scale * (angle.sin() * p.x + angle.cos() * p.y) + ty,
+            )
+        })
+        .collect();
+    let sigma = 0.002 * kinatlas::shape::curve::rms_radius(&moved);
+    moved
+        .iter()
+        .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
+        .collect()
 }

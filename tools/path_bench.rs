@@ -13,11 +13,10 @@ use std::f64::consts::TAU;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, random_four_bar, Rng};
+use common::{median, noisy_path, Rng};
 use kinatlas::kinematics::geom::Point;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::query::{query_path, PathQueryOptions};
-use kinatlas::shape::curve::Curve;
 use serde_json::Value;
 
 fn arg(args: &[String], name: &str) -> Option<String> {
@@ -200,52 +199,6 @@ fn resimulated_fit(task: &[Point], mechanism: &Value) -> f64 {
     (sq / n).sqrt() / radius
 }
 
-/// A task: 100 points of a random four-bar's circuit (closed) or of 40% of it (open),
-/// evenly spaced by arc length from a random start, moved by a random similarity, with
-/// Gaussian noise of 0.2% of the path's RMS radius.
-fn task(rng: &mut Rng, closed: bool) -> Vec<Point> {
-    let m = random_four_bar(rng, 5.0);
-    let circuits = m.circuits(2048);
-    let c = &circuits[(rng.next_u64() % circuits.len() as u64) as usize];
-    let loop_curve = Curve::closed(c.points.clone()).expect("a traced circuit");
-    let start = rng.uniform();
-    let points: Vec<Point> = if closed {
-        let shifted = loop_curve
-            .portion(start, 0.999_999, 2048)
-            .expect("portion")
-            .points()
-            .to_vec();
-        Curve::closed(shifted)
-            .expect("loop")
-            .resample(100)
-            .expect("resample")
-            .points()
-            .to_vec()
-    } else {
-        loop_curve
-            .portion(start, 0.4, 100)
-            .expect("portion")
-            .points()
-            .to_vec()
-    };
-    let (scale, angle) = (10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
-    let (tx, ty) = (rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
-    let moved: Vec<Point> = points
-        .iter()
-        .map(|p| {
-            Point::new(
-                scale * (angle.cos() * p.x - angle.sin() * p.y) + tx,
-                scale * (angle.sin() * p.x + angle.cos() * p.y) + ty,
-            )
-        })
-        .collect();
-    let sigma = 0.002 * kinatlas::shape::curve::rms_radius(&moved);
-    moved
-        .iter()
-        .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
-        .collect()
-}
-
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let cases: usize = arg(&args, "--cases").map_or(Ok(30), |s| s.parse())?;
@@ -277,7 +230,7 @@ fn main() -> anyhow::Result<()> {
         let (mut fits, mut times, mut within) = (Vec::new(), Vec::new(), 0);
         let mut agree = 0.0f64;
         for case in 0..cases {
-            let points = task(&mut rng, closed);
+            let points = noisy_path(&mut rng, closed);
             let options = PathQueryOptions {
                 closed: Some(closed),
                 ..PathQueryOptions::default()
