@@ -11,6 +11,7 @@ use std::fmt::Write;
 use nalgebra::Vector2;
 
 use crate::kinematics::geom::Point;
+use crate::kinematics::linkage::FourBarPosition;
 use crate::query::mechanism::Mechanism;
 use crate::query::PathReport;
 use crate::synth::Synthesis;
@@ -160,75 +161,161 @@ impl Shape {
     }
 }
 
+/// A mechanism at the one pose it is drawn in, here and in the DXF export
+/// ([`super::dxf`]).
+pub(crate) enum Pose {
+    /// A four-bar at the first sample of its circuit.
+    FourBar {
+        /// The fixed pivots `[A0, B0]`.
+        ground: [Point; 2],
+        /// The moving joints `A`, `B` and the coupler point.
+        position: FourBarPosition,
+    },
+    /// A crank (at angle 0) or a rocker (at the middle of its arc).
+    Arm {
+        /// The fixed pivot.
+        center: Point,
+        /// The link's end, the point that traces the curve.
+        end: Point,
+    },
+    /// A slider at mid-stroke.
+    Slider {
+        /// The ends of the stroke.
+        rail: [Point; 2],
+        /// The block's centre, the point that traces the curve.
+        block: Point,
+        /// The rail's direction, as the mechanism gives it.
+        direction: [f64; 2],
+    },
+    /// A trammel: its centre and its two axes, end to end.
+    Trammel {
+        /// The ellipse's centre.
+        center: Point,
+        /// The major and the minor axis.
+        axes: [[Point; 2]; 2],
+    },
+    /// A conic generator: its frame.
+    Conic {
+        /// The frame's origin.
+        origin: Point,
+        /// The end of the frame's unit x-axis.
+        x_axis: Point,
+    },
+}
+
+impl Pose {
+    /// `mechanism` at its drawn pose; `None` for a four-bar that does not assemble on its
+    /// circuit.
+    pub(crate) fn of(mechanism: &Mechanism) -> Option<Pose> {
+        let on_circle = |c: Point, r: f64, a: f64| c + Vector2::new(a.cos(), a.sin()) * r;
+        Some(match mechanism {
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            } => {
+                let c = linkage.circuits(CURVE_SAMPLES).into_iter().nth(*circuit)?;
+                let (&phi, &branch) = (c.input_angles.first()?, c.branches.first()?);
+                Pose::FourBar {
+                    ground: linkage.ground,
+                    position: linkage.position(phi, branch)?,
+                }
+            }
+            Mechanism::Crank { center, radius } => Pose::Arm {
+                center: pt(*center),
+                end: on_circle(pt(*center), *radius, 0.0),
+            },
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => Pose::Arm {
+                center: pt(*center),
+                end: on_circle(pt(*center), *radius, 0.5 * (angles[0] + angles[1])),
+            },
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => {
+                let (p, d) = (pt(*point), Vector2::new(direction[0], direction[1]));
+                Pose::Slider {
+                    rail: [p + d * extent[0], p + d * extent[1]],
+                    block: p + d * (0.5 * (extent[0] + extent[1])),
+                    direction: *direction,
+                }
+            }
+            Mechanism::Trammel {
+                center,
+                semi_axes,
+                angle,
+            } => {
+                let c = pt(*center);
+                let u = Vector2::new(angle.cos(), angle.sin());
+                let v = Vector2::new(-u.y, u.x);
+                Pose::Trammel {
+                    center: c,
+                    axes: [
+                        [c - u * semi_axes[0], c + u * semi_axes[0]],
+                        [c - v * semi_axes[1], c + v * semi_axes[1]],
+                    ],
+                }
+            }
+            Mechanism::ConicGenerator {
+                origin,
+                angle,
+                scale,
+                ..
+            } => Pose::Conic {
+                origin: pt(*origin),
+                x_axis: on_circle(pt(*origin), *scale, *angle),
+            },
+        })
+    }
+}
+
 /// The mechanism at one pose, drawn back to front: links, then pivots, then joints.
 fn pose(mechanism: &Mechanism) -> Vec<Shape> {
-    let on_circle = |c: Point, r: f64, a: f64| c + Vector2::new(a.cos(), a.sin()) * r;
-    let shapes = match mechanism {
-        Mechanism::FourBar {
-            linkage, circuit, ..
-        } => {
-            let Some(c) = linkage.circuits(CURVE_SAMPLES).into_iter().nth(*circuit) else {
-                return Vec::new();
-            };
-            let (Some(&phi), Some(&branch)) = (c.input_angles.first(), c.branches.first()) else {
-                return Vec::new();
-            };
-            let Some(p) = linkage.position(phi, branch) else {
-                return Vec::new();
-            };
-            let [a0, b0] = linkage.ground;
+    let Some(pose) = Pose::of(mechanism) else {
+        return Vec::new();
+    };
+    let shapes = match pose {
+        Pose::FourBar {
+            ground: [a0, b0],
+            position: p,
+        } => vec![
+            Shape::Plate([p.a, p.b, p.coupler_point]),
+            Shape::Link(a0, p.a),
+            Shape::Link(b0, p.b),
+            Shape::Ground(a0),
+            Shape::Ground(b0),
+            Shape::Joint(p.a),
+            Shape::Joint(p.b),
+            Shape::Tracer(p.coupler_point),
+        ],
+        Pose::Arm { center, end } => {
             vec![
-                Shape::Plate([p.a, p.b, p.coupler_point]),
-                Shape::Link(a0, p.a),
-                Shape::Link(b0, p.b),
-                Shape::Ground(a0),
-                Shape::Ground(b0),
-                Shape::Joint(p.a),
-                Shape::Joint(p.b),
-                Shape::Tracer(p.coupler_point),
+                Shape::Link(center, end),
+                Shape::Ground(center),
+                Shape::Tracer(end),
             ]
         }
-        Mechanism::Crank { center, radius } => {
-            let (c, end) = (pt(*center), on_circle(pt(*center), *radius, 0.0));
-            vec![Shape::Link(c, end), Shape::Ground(c), Shape::Tracer(end)]
-        }
-        Mechanism::Rocker {
-            center,
-            radius,
-            angles,
-        } => {
-            let c = pt(*center);
-            let end = on_circle(c, *radius, 0.5 * (angles[0] + angles[1]));
-            vec![Shape::Link(c, end), Shape::Ground(c), Shape::Tracer(end)]
-        }
-        Mechanism::Slider {
-            point,
+        Pose::Slider {
+            rail: [from, to],
+            block,
             direction,
-            extent,
-        } => {
-            let (p, d) = (pt(*point), Vector2::new(direction[0], direction[1]));
-            let mid = p + d * (0.5 * (extent[0] + extent[1]));
-            vec![
-                Shape::Rail(p + d * extent[0], p + d * extent[1]),
-                Shape::Block(mid, *direction),
-                Shape::Tracer(mid),
-            ]
-        }
-        Mechanism::Trammel {
+        } => vec![
+            Shape::Rail(from, to),
+            Shape::Block(block, direction),
+            Shape::Tracer(block),
+        ],
+        Pose::Trammel {
             center,
-            semi_axes,
-            angle,
-        } => {
-            let c = pt(*center);
-            let u = Vector2::new(angle.cos(), angle.sin());
-            let v = Vector2::new(-u.y, u.x);
-            vec![
-                Shape::Axis(c - u * semi_axes[0], c + u * semi_axes[0]),
-                Shape::Axis(c - v * semi_axes[1], c + v * semi_axes[1]),
-                Shape::Origin(c),
-            ]
-        }
-        Mechanism::ConicGenerator { origin, .. } => vec![Shape::Origin(pt(*origin))],
+            axes: [[a0, a1], [b0, b1]],
+        } => vec![
+            Shape::Axis(a0, a1),
+            Shape::Axis(b0, b1),
+            Shape::Origin(center),
+        ],
+        Pose::Conic { origin, .. } => vec![Shape::Origin(origin)],
     };
     shapes.into_iter().filter(Shape::is_finite).collect()
 }

@@ -1,0 +1,815 @@
+//! A DXF drawing of one placed mechanism, to take it into CAD: each moving link as a plate
+//! outline, a hole at every joint, one layer per link, and the traced curve.
+//!
+//! The mechanism is drawn at the pose its SVG drawing shows ([`super::svg`]): a four-bar
+//! at the first sample of its circuit, a crank at angle 0, a rocker at the middle of its
+//! arc, a slider at mid-stroke. Lengths are the task's units; the file says nothing about
+//! units (`$INSUNITS` 0, unitless). Hole radius and plate half-width are fractions of the
+//! mechanism's size (its longest link), so the drawing reads the same at any scale.
+//!
+//! The file is ASCII DXF, AutoCAD 2000 (`AC1015`). Layers, each drawn only when used:
+//!
+//! * `ground`: the holes at the fixed pivots; a trammel's axes and centre, a conic
+//!   generator's frame (its origin and unit x-axis).
+//! * `crank`, `rocker`: the link's plate, a stadium around its two pivots, and the hole at
+//!   its moving end (`A`, `B`).
+//! * `coupler`: the four-bar coupler's plate, a rounded triangle around `A`, `B` and the
+//!   coupler point `P`, and the hole at `P`.
+//! * `rail`, `slider`: a slider's stroke as a line; its block and pin hole.
+//! * `coupler-curve`: the curve the point traces ([`Mechanism::fit_curve`]), a polyline,
+//!   closed when the curve is.
+//!
+//! Each joint's hole is drawn once, on the layer of the fixed pivot or of the link that
+//! carries it. Outlines are closed `LWPOLYLINE`s whose rounded ends are bulges, holes are
+//! `CIRCLE`s, rails and frame marks `LINE`s.
+
+use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
+use dxf::enums::AcadVersion;
+use dxf::tables::Layer;
+use dxf::{Color, Drawing, LwPolylineVertex};
+use nalgebra::Vector2;
+
+use super::svg::Pose;
+use crate::error::{Error, Result};
+use crate::kinematics::geom::Point;
+use crate::query::mechanism::{Conic, Mechanism};
+
+/// Hole radius, as a fraction of the mechanism's size.
+const HOLE: f64 = 0.02;
+/// Plate half-width (the outline's distance from the centres of its holes), as a fraction
+/// of the mechanism's size.
+const PLATE: f64 = 0.05;
+
+/// Every layer, in the order the file lists them, with its AutoCAD colour index.
+const LAYERS: [(&str, u8); 7] = [
+    ("ground", 8),
+    ("crank", 1),
+    ("coupler", 3),
+    ("rocker", 5),
+    ("rail", 8),
+    ("slider", 4),
+    ("coupler-curve", 6),
+];
+
+/// One entity of the drawing, in task coordinates.
+enum Item {
+    /// A circle: centre and radius.
+    Circle(Point, f64),
+    /// A line segment.
+    Line(Point, Point),
+    /// A polyline: each vertex with the bulge of the segment after it (`tan` of a quarter
+    /// of its arc's angle, positive counter-clockwise), and whether it is closed.
+    Polyline(Vec<(Point, f64)>, bool),
+}
+
+impl Item {
+    fn points(&self) -> Vec<Point> {
+        match self {
+            Item::Circle(c, _) => vec![*c],
+            Item::Line(a, b) => vec![*a, *b],
+            Item::Polyline(v, _) => v.iter().map(|(p, _)| *p).collect(),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        let numbers = match self {
+            Item::Circle(_, r) => vec![*r],
+            Item::Polyline(v, _) => v.iter().map(|(_, b)| *b).collect(),
+            Item::Line(..) => Vec::new(),
+        };
+        numbers.iter().all(|x| x.is_finite())
+            && self
+                .points()
+                .iter()
+                .all(|p| p.x.is_finite() && p.y.is_finite())
+    }
+
+    fn entity(&self, layer: &str) -> Entity {
+        let at = |p: Point| dxf::Point::new(p.x, p.y, 0.0);
+        let mut entity = Entity::new(match self {
+            Item::Circle(c, r) => EntityType::Circle(Circle::new(at(*c), *r)),
+            Item::Line(a, b) => EntityType::Line(Line::new(at(*a), at(*b))),
+            Item::Polyline(vertices, closed) => {
+                let mut poly = LwPolyline::default();
+                poly.set_is_closed(*closed);
+                poly.vertices = vertices
+                    .iter()
+                    .map(|(p, bulge)| LwPolylineVertex {
+                        x: p.x,
+                        y: p.y,
+                        bulge: *bulge,
+                        ..Default::default()
+                    })
+                    .collect();
+                EntityType::LwPolyline(poly)
+            }
+        });
+        entity.common.layer = layer.to_string();
+        // Line weight by layer (DXF code 370, -1).
+        entity.common.lineweight_enum_value = -1;
+        entity
+    }
+}
+
+/// The DXF text of `mechanism` at its drawn pose (see the [module](self) documentation).
+///
+/// Errors with [`Error::InvalidMechanism`] when a length is zero, negative or not finite,
+/// a coordinate or angle is not finite, a four-bar does not assemble on its circuit, or
+/// the drawing would have a coordinate that is not finite.
+pub fn mechanism_dxf(mechanism: &Mechanism) -> Result<String> {
+    let items = items(mechanism)?;
+    if !items.iter().all(|(_, item)| item.is_finite()) {
+        return Err(invalid(
+            mechanism,
+            "its drawing has coordinates that are not finite",
+        ));
+    }
+    let mut drawing = Drawing::new();
+    drawing.header.version = AcadVersion::R2000;
+    let (lo, hi) = extents(&items);
+    drawing.header.minimum_drawing_extents = dxf::Point::new(lo.x, lo.y, 0.0);
+    drawing.header.maximum_drawing_extents = dxf::Point::new(hi.x, hi.y, 0.0);
+    for (name, colour) in LAYERS {
+        if items.iter().any(|(layer, _)| *layer == name) {
+            drawing.add_layer(Layer {
+                name: name.to_string(),
+                color: Color::from_index(colour),
+                ..Default::default()
+            });
+        }
+    }
+    for (layer, item) in &items {
+        drawing.add_entity(item.entity(layer));
+    }
+    let mut out = Vec::new();
+    drawing
+        .save(&mut out)
+        .map_err(|e| Error::Plot(format!("cannot encode the DXF drawing: {e}")))?;
+    String::from_utf8(out)
+        .map_err(|e| Error::Plot(format!("the DXF drawing is not UTF-8 text: {e}")))
+}
+
+fn invalid(mechanism: &Mechanism, problem: &str) -> Error {
+    Error::InvalidMechanism(format!(
+        "cannot draw the {}: {problem}",
+        mechanism.type_name()
+    ))
+}
+
+/// Every entity with its layer, back to front: plates, then holes, then the curve.
+fn items(mechanism: &Mechanism) -> Result<Vec<(&'static str, Item)>> {
+    check(mechanism)?;
+    let pose = Pose::of(mechanism)
+        .ok_or_else(|| invalid(mechanism, "it does not assemble on its circuit"))?;
+    let (curve, closed) = mechanism
+        .fit_curve()
+        .ok_or_else(|| invalid(mechanism, "it traces no curve"))?;
+    let size = match &pose {
+        Pose::FourBar {
+            ground: [a0, b0],
+            position,
+        } => {
+            let (a, b, p) = (position.a, position.b, position.coupler_point);
+            [(b0 - a0), (a - a0), (b - a), (b - b0), (p - a), (p - b)]
+                .iter()
+                .map(|d| d.norm())
+                .fold(0.0, f64::max)
+        }
+        Pose::Arm { center, end } => (end - center).norm(),
+        Pose::Slider {
+            rail: [from, to], ..
+        } => (to - from).norm(),
+        Pose::Trammel {
+            axes: [major, _], ..
+        } => (major[1] - major[0]).norm(),
+        Pose::Conic { .. } => {
+            let (lo, hi) = bounds(curve.iter().copied());
+            (hi - lo).norm()
+        }
+    };
+    if !(size.is_finite() && size > 0.0) {
+        return Err(invalid(
+            mechanism,
+            &format!("its size (longest link) {size} must be positive and finite"),
+        ));
+    }
+    let (hole, plate) = (HOLE * size, PLATE * size);
+    let outline = |points: &[Point]| Item::Polyline(rounded_hull(points, plate), true);
+    let mut items = match pose {
+        Pose::FourBar {
+            ground: [a0, b0],
+            position,
+        } => {
+            let (a, b, p) = (position.a, position.b, position.coupler_point);
+            vec![
+                ("crank", outline(&[a0, a])),
+                ("rocker", outline(&[b0, b])),
+                ("coupler", outline(&[a, b, p])),
+                ("ground", Item::Circle(a0, hole)),
+                ("ground", Item::Circle(b0, hole)),
+                ("crank", Item::Circle(a, hole)),
+                ("rocker", Item::Circle(b, hole)),
+                ("coupler", Item::Circle(p, hole)),
+            ]
+        }
+        Pose::Arm { center, end } => {
+            let layer = match mechanism {
+                Mechanism::Rocker { .. } => "rocker",
+                _ => "crank",
+            };
+            vec![
+                (layer, outline(&[center, end])),
+                ("ground", Item::Circle(center, hole)),
+                (layer, Item::Circle(end, hole)),
+            ]
+        }
+        Pose::Slider {
+            rail: [from, to],
+            block,
+            ..
+        } => {
+            let u = (to - from) / (to - from).norm();
+            let v = Vector2::new(-u.y, u.x);
+            let corner = |s: f64, t: f64| (block + u * (2.0 * plate * s) + v * (plate * t), 0.0);
+            let outline = vec![
+                corner(-1.0, -1.0),
+                corner(1.0, -1.0),
+                corner(1.0, 1.0),
+                corner(-1.0, 1.0),
+            ];
+            vec![
+                ("rail", Item::Line(from, to)),
+                ("slider", Item::Polyline(outline, true)),
+                ("slider", Item::Circle(block, hole)),
+            ]
+        }
+        Pose::Trammel {
+            center,
+            axes: [[a0, a1], [b0, b1]],
+        } => vec![
+            ("ground", Item::Line(a0, a1)),
+            ("ground", Item::Line(b0, b1)),
+            ("ground", Item::Circle(center, hole)),
+        ],
+        Pose::Conic { origin, x_axis } => vec![
+            ("ground", Item::Line(origin, x_axis)),
+            ("ground", Item::Circle(origin, hole)),
+        ],
+    };
+    let curve = curve.into_iter().map(|p| (p, 0.0)).collect();
+    items.push(("coupler-curve", Item::Polyline(curve, closed)));
+    Ok(items)
+}
+
+/// Errors unless every number of `mechanism` is finite and every length positive.
+fn check(mechanism: &Mechanism) -> Result<()> {
+    let finite = |name: &str, values: &[f64]| {
+        if values.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(invalid(
+                mechanism,
+                &format!("{name} {values:?} must be finite"),
+            ))
+        }
+    };
+    let positive = |name: &str, value: f64| {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(invalid(
+                mechanism,
+                &format!("{name} {value} must be positive and finite"),
+            ))
+        }
+    };
+    match mechanism {
+        Mechanism::FourBar { linkage, .. } => linkage.validate().map_err(|e| match e {
+            Error::InvalidMechanism(problem) => invalid(mechanism, &problem),
+            e => e,
+        }),
+        Mechanism::Crank { center, radius } => {
+            finite("centre", center)?;
+            positive("radius", *radius)
+        }
+        Mechanism::Rocker {
+            center,
+            radius,
+            angles,
+        } => {
+            finite("centre", center)?;
+            finite("angles", angles)?;
+            positive("radius", *radius)
+        }
+        Mechanism::Slider {
+            point,
+            direction,
+            extent,
+        } => {
+            finite("point", point)?;
+            finite("direction", direction)?;
+            finite("extent", extent)?;
+            positive("direction length", direction[0].hypot(direction[1]))?;
+            positive("stroke", (extent[1] - extent[0]).abs())
+        }
+        Mechanism::Trammel {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            finite("centre", center)?;
+            finite("angle", &[*angle])?;
+            positive("semi-axis a", semi_axes[0])?;
+            positive("semi-axis b", semi_axes[1])
+        }
+        Mechanism::ConicGenerator {
+            conic,
+            origin,
+            angle,
+            scale,
+        } => {
+            finite("origin", origin)?;
+            finite("angle", &[*angle])?;
+            positive("scale", *scale)?;
+            let (range, beta) = match *conic {
+                Conic::Parabola { range } => (range, 1.0),
+                Conic::Hyperbola { beta, range } => (range, beta),
+            };
+            finite("range", &range)?;
+            finite("beta", &[beta])?;
+            positive("range width", (range[1] - range[0]).abs())
+        }
+    }
+}
+
+/// The least and greatest coordinates of `points` (infinite when there are none).
+fn bounds(points: impl IntoIterator<Item = Point>) -> (Point, Point) {
+    let (mut lo, mut hi) = (
+        Point::new(f64::INFINITY, f64::INFINITY),
+        Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for p in points {
+        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    (lo, hi)
+}
+
+/// The drawing's extents: the items' points, widened by the largest circle radius and
+/// the largest sagitta of a polyline's arcs.
+fn extents(items: &[(&str, Item)]) -> (Point, Point) {
+    let (lo, hi) = bounds(items.iter().flat_map(|(_, item)| item.points()));
+    let reach = items
+        .iter()
+        .map(|(_, item)| match item {
+            Item::Circle(_, r) => *r,
+            Item::Polyline(v, _) => (0..v.len())
+                .map(|i| 0.5 * v[i].1.abs() * (v[(i + 1) % v.len()].0 - v[i].0).norm())
+                .fold(0.0, f64::max),
+            Item::Line(..) => 0.0,
+        })
+        .fold(0.0, f64::max);
+    let margin = Vector2::new(reach, reach);
+    (lo - margin, hi + margin)
+}
+
+/// The outline at distance `r` around the convex hull of `points`, counter-clockwise:
+/// straight sides parallel to the hull's, joined by arcs of radius `r` about its corners
+/// (a stadium around two points, a rounded triangle around three, a circle around one).
+fn rounded_hull(points: &[Point], r: f64) -> Vec<(Point, f64)> {
+    let hull = convex_hull(points);
+    let n = hull.len();
+    match n {
+        0 => Vec::new(),
+        1 => vec![
+            (hull[0] + Vector2::new(r, 0.0), 1.0),
+            (hull[0] - Vector2::new(r, 0.0), 1.0),
+        ],
+        _ => {
+            // Outward normal of the side from corner `i` to the next.
+            let normal = |i: usize| {
+                let d = hull[(i + 1) % n] - hull[i];
+                Vector2::new(d.y, -d.x) / d.norm()
+            };
+            let mut out = Vec::with_capacity(2 * n);
+            for (i, &corner) in hull.iter().enumerate() {
+                let (before, after) = (normal((i + n - 1) % n), normal(i));
+                // The hull is convex: every corner turns left, by at most a half turn.
+                let turn = before.perp(&after).atan2(before.dot(&after)).abs();
+                out.push((corner + before * r, (0.25 * turn).tan()));
+                out.push((corner + after * r, 0.0));
+            }
+            out
+        }
+    }
+}
+
+/// The corners of the convex hull of `points`, counter-clockwise, without repeated or
+/// collinear points (Andrew's monotone chain).
+fn convex_hull(points: &[Point]) -> Vec<Point> {
+    let mut sorted = points.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    sorted.dedup();
+    if sorted.len() < 3 {
+        return sorted;
+    }
+    let cross = |o: Point, a: Point, b: Point| (a - o).perp(&(b - o));
+    let mut hull: Vec<Point> = Vec::with_capacity(2 * sorted.len());
+    for pass in [
+        &sorted[..],
+        &sorted.iter().rev().copied().collect::<Vec<_>>()[..],
+    ] {
+        let start = hull.len();
+        for &p in pass {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeSet;
+    use std::io::Cursor;
+
+    use dxf::entities::LwPolyline;
+    use num_complex::Complex64;
+
+    use super::*;
+    use crate::kinematics::geom::{from_complex, to_complex};
+    use crate::kinematics::linkage::FourBar;
+
+    fn load(text: &str) -> Drawing {
+        Drawing::load(&mut Cursor::new(text.as_bytes())).expect("the text reads back as DXF")
+    }
+
+    fn drawing(mechanism: &Mechanism) -> Drawing {
+        let text = mechanism_dxf(mechanism).expect("drawable");
+        assert!(text.contains("AC1015"), "AutoCAD 2000");
+        let d = load(&text);
+        all_finite(&d);
+        d
+    }
+
+    fn layers(d: &Drawing) -> BTreeSet<String> {
+        d.entities().map(|e| e.common.layer.clone()).collect()
+    }
+
+    fn xy(p: &dxf::Point) -> Point {
+        Point::new(p.x, p.y)
+    }
+
+    /// `(layer, centre, radius)` of every circle.
+    fn circles(d: &Drawing) -> Vec<(String, Point, f64)> {
+        d.entities()
+            .filter_map(|e| match &e.specific {
+                EntityType::Circle(c) => Some((e.common.layer.clone(), xy(&c.center), c.radius)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn polylines<'a>(d: &'a Drawing, layer: &str) -> Vec<&'a LwPolyline> {
+        d.entities()
+            .filter(|e| e.common.layer == layer)
+            .filter_map(|e| match &e.specific {
+                EntityType::LwPolyline(p) => Some(p),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn vertices(p: &LwPolyline) -> Vec<Point> {
+        p.vertices.iter().map(|v| Point::new(v.x, v.y)).collect()
+    }
+
+    fn all_finite(d: &Drawing) {
+        let mut numbers = Vec::new();
+        for e in d.entities() {
+            match &e.specific {
+                EntityType::Circle(c) => numbers.extend([c.center.x, c.center.y, c.radius]),
+                EntityType::Line(l) => numbers.extend([l.p1.x, l.p1.y, l.p2.x, l.p2.y]),
+                EntityType::LwPolyline(p) => {
+                    numbers.extend(p.vertices.iter().flat_map(|v| [v.x, v.y, v.bulge]))
+                }
+                other => panic!("unexpected entity {other:?}"),
+            }
+        }
+        let (lo, hi) = (
+            &d.header.minimum_drawing_extents,
+            &d.header.maximum_drawing_extents,
+        );
+        numbers.extend([lo.x, lo.y, hi.x, hi.y]);
+        assert!(numbers.iter().all(|x| x.is_finite()), "{numbers:?}");
+    }
+
+    fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
+        let d = b - a;
+        let t = ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+        (p - (a + d * t)).norm()
+    }
+
+    /// Every vertex of `plate` is `r` away from the polygon `corners` (its outline).
+    fn surrounds(plate: &LwPolyline, corners: &[Point], r: f64) {
+        assert!(plate.is_closed());
+        for v in vertices(plate) {
+            let n = corners.len();
+            let d = (0..n)
+                .map(|i| segment_distance(v, corners[i], corners[(i + 1) % n]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (d - r).abs() < 1e-9,
+                "{v} is {d} from the plate's corners, not {r}"
+            );
+        }
+        assert!(plate
+            .vertices
+            .iter()
+            .all(|v| (0.0..=1.0).contains(&v.bulge)));
+    }
+
+    fn near(p: Point, q: Point) -> bool {
+        (p - q).norm() < 1e-9
+    }
+
+    fn table_6_2() -> FourBar {
+        FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981)
+            .expect("valid")
+    }
+
+    /// Whether `p` is a coupler point of `l` in some position: `A` is where the crank's
+    /// circle meets the circle of radius `|A P|` about `p`, and the `B` that `A` and `p`
+    /// fix must be a rocker's length from `B0`.
+    fn on_coupler_curve(l: &FourBar, p: Point) -> bool {
+        let [a0, b0] = l.ground;
+        let uv = Complex64::new(l.coupler_point[0], l.coupler_point[1]);
+        let d = (p - a0).norm();
+        let x = (d * d + l.crank * l.crank - uv.norm_sqr()) / (2.0 * d);
+        let h2 = l.crank * l.crank - x * x;
+        if h2 < -1e-9 {
+            return false;
+        }
+        let e = (p - a0) / d;
+        let n = Vector2::new(-e.y, e.x);
+        [-1.0, 1.0].into_iter().any(|s| {
+            let a = a0 + e * x + n * (s * h2.max(0.0).sqrt());
+            let e3 = (to_complex(p) - to_complex(a)) / uv;
+            let b = from_complex(to_complex(a) + e3 * l.coupler);
+            ((b - b0).norm() - l.rocker).abs() < 1e-6
+        })
+    }
+
+    #[test]
+    fn four_bar_draws_a_layer_per_link_a_hole_per_joint_and_its_curve() {
+        let linkage = table_6_2();
+        let mechanism = Mechanism::FourBar {
+            grashof: linkage.grashof(),
+            linkage,
+            circuit: 1,
+        };
+        let d = drawing(&mechanism);
+        assert_eq!(d.header.version, AcadVersion::R2000);
+        let expected: BTreeSet<String> = ["ground", "crank", "coupler", "rocker", "coupler-curve"]
+            .map(String::from)
+            .into();
+        assert_eq!(layers(&d), expected);
+        assert!(expected.iter().all(|l| d.layers().any(|t| &t.name == l)));
+
+        // The pose: the first sample of circuit 1.
+        let c = linkage.circuit(1, 16).expect("assembles");
+        let p = linkage
+            .position(c.input_angles[0], c.branches[0])
+            .expect("assembles");
+        let [a0, b0] = linkage.ground;
+        let joints = [
+            ("ground", a0),
+            ("ground", b0),
+            ("crank", p.a),
+            ("rocker", p.b),
+            ("coupler", p.coupler_point),
+        ];
+        let holes = circles(&d);
+        assert_eq!(holes.len(), joints.len(), "{holes:?}");
+        for (layer, at) in joints {
+            let found: Vec<_> = holes.iter().filter(|(_, c, _)| near(*c, at)).collect();
+            assert_eq!(found.len(), 1, "one hole at {at}: {holes:?}");
+            assert_eq!(found[0].0, layer, "the hole at {at}");
+        }
+        // The longest link is the ground, 11: holes of 2%, plates 5% wide either side.
+        assert!(holes.iter().all(|(_, _, r)| (r - 0.22).abs() < 1e-9));
+        surrounds(polylines(&d, "crank")[0], &[a0, p.a], 0.55);
+        surrounds(polylines(&d, "rocker")[0], &[b0, p.b], 0.55);
+        let mut triangle = [p.a, p.b, p.coupler_point];
+        if (p.b - p.a).perp(&(p.coupler_point - p.a)) < 0.0 {
+            triangle.swap(1, 2);
+        }
+        surrounds(polylines(&d, "coupler")[0], &triangle, 0.55);
+
+        let curve = polylines(&d, "coupler-curve");
+        assert_eq!(curve.len(), 1);
+        assert!(curve[0].is_closed());
+        let points = vertices(curve[0]);
+        assert!(points.len() >= crate::query::mechanism::FIT_SAMPLES);
+        assert!(
+            near(points[0], p.coupler_point),
+            "the curve starts at the pose"
+        );
+        for q in &points {
+            assert!(
+                on_coupler_curve(&linkage, *q),
+                "{q} is not on the coupler curve"
+            );
+        }
+        assert!(!on_coupler_curve(
+            &linkage,
+            p.coupler_point + Vector2::new(0.3, 0.0)
+        ));
+    }
+
+    #[test]
+    fn crank_and_rocker_draw_their_link_and_curve() {
+        let crank = Mechanism::Crank {
+            center: [1.0, 2.0],
+            radius: 3.0,
+        };
+        let d = drawing(&crank);
+        let expected: BTreeSet<String> = ["ground", "crank", "coupler-curve"]
+            .map(String::from)
+            .into();
+        assert_eq!(layers(&d), expected);
+        let holes = circles(&d);
+        assert_eq!(holes.len(), 2);
+        let (c, end) = (Point::new(1.0, 2.0), Point::new(4.0, 2.0));
+        assert!(holes
+            .iter()
+            .any(|(l, p, r)| l == "ground" && near(*p, c) && (r - 0.06).abs() < 1e-12));
+        assert!(holes.iter().any(|(l, p, _)| l == "crank" && near(*p, end)));
+        surrounds(polylines(&d, "crank")[0], &[c, end], 0.15);
+        let curve = polylines(&d, "coupler-curve")[0];
+        assert!(curve.is_closed());
+        assert!(vertices(curve)
+            .iter()
+            .all(|p| ((p - c).norm() - 3.0).abs() < 1e-9));
+
+        let rocker = Mechanism::Rocker {
+            center: [0.0, 0.0],
+            radius: 5.0,
+            angles: [0.2, 1.4],
+        };
+        let d = drawing(&rocker);
+        let expected: BTreeSet<String> = ["ground", "rocker", "coupler-curve"]
+            .map(String::from)
+            .into();
+        assert_eq!(layers(&d), expected);
+        let end = Point::new(5.0 * 0.8f64.cos(), 5.0 * 0.8f64.sin());
+        assert!(circles(&d)
+            .iter()
+            .any(|(l, p, _)| l == "rocker" && near(*p, end)));
+        let curve = polylines(&d, "coupler-curve")[0];
+        assert!(!curve.is_closed());
+        assert!(vertices(curve)
+            .iter()
+            .all(|p| (p.coords.norm() - 5.0).abs() < 1e-9));
+    }
+
+    #[test]
+    fn slider_draws_its_rail_and_block() {
+        let slider = Mechanism::Slider {
+            point: [2.0, -1.0],
+            direction: [0.6, 0.8],
+            extent: [-4.0, 4.0],
+        };
+        let d = drawing(&slider);
+        let expected: BTreeSet<String> =
+            ["rail", "slider", "coupler-curve"].map(String::from).into();
+        assert_eq!(layers(&d), expected);
+        let rails: Vec<_> = d
+            .entities()
+            .filter_map(|e| match &e.specific {
+                EntityType::Line(l) if e.common.layer == "rail" => Some((xy(&l.p1), xy(&l.p2))),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(rails.len(), 1);
+        assert!(near(rails[0].0, Point::new(-0.4, -4.2)) && near(rails[0].1, Point::new(4.4, 2.2)));
+        let mid = Point::new(2.0, -1.0);
+        let holes = circles(&d);
+        assert_eq!(holes.len(), 1);
+        assert!(
+            holes[0].0 == "slider" && near(holes[0].1, mid) && (holes[0].2 - 0.16).abs() < 1e-12
+        );
+        let block = vertices(polylines(&d, "slider")[0]);
+        assert_eq!(block.len(), 4);
+        let centre = block.iter().fold(Vector2::zeros(), |s, p| s + p.coords) / 4.0;
+        assert!(near(Point::from(centre), mid));
+        let curve = polylines(&d, "coupler-curve")[0];
+        assert!(!curve.is_closed());
+        for p in vertices(curve) {
+            assert!(
+                (p - mid).perp(&Vector2::new(0.6, 0.8)).abs() < 1e-9,
+                "{p} is off the rail"
+            );
+        }
+    }
+
+    #[test]
+    fn trammel_and_conic_generator_draw_their_frames() {
+        let trammel = Mechanism::Trammel {
+            center: [3.0, 3.0],
+            semi_axes: [4.0, 2.0],
+            angle: 0.3,
+        };
+        let conic = Mechanism::ConicGenerator {
+            conic: Conic::Hyperbola {
+                beta: 0.7,
+                range: [-1.0, 1.5],
+            },
+            origin: [-2.0, 1.0],
+            angle: 0.5,
+            scale: 2.0,
+        };
+        for (mechanism, closed) in [(trammel, true), (conic, false)] {
+            let d = drawing(&mechanism);
+            let expected: BTreeSet<String> = ["ground", "coupler-curve"].map(String::from).into();
+            assert_eq!(layers(&d), expected);
+            assert_eq!(circles(&d).len(), 1);
+            assert_eq!(polylines(&d, "coupler-curve")[0].is_closed(), closed);
+        }
+    }
+
+    #[test]
+    fn degenerate_mechanisms_are_errors() {
+        let stuck = FourBar::new(
+            [Point::new(0.0, 0.0), Point::new(10.0, 0.0)],
+            1.0,
+            1.0,
+            1.0,
+            [0.5, 0.5],
+        )
+        .expect("valid");
+        let mut no_coupler = table_6_2();
+        no_coupler.coupler = 0.0;
+        let four_bar = |linkage: FourBar, circuit| Mechanism::FourBar {
+            grashof: linkage.grashof(),
+            linkage,
+            circuit,
+        };
+        let crank = |center, radius| Mechanism::Crank { center, radius };
+        let cases = [
+            four_bar(stuck, 0),
+            four_bar(no_coupler, 0),
+            four_bar(table_6_2(), 7),
+            crank([0.0, 0.0], 0.0),
+            crank([0.0, 0.0], -1.0),
+            crank([0.0, 0.0], f64::NAN),
+            crank([f64::INFINITY, 0.0], 1.0),
+            crank([1e308, 0.0], 1e308),
+            Mechanism::Rocker {
+                center: [0.0, 0.0],
+                radius: 1.0,
+                angles: [0.0, f64::NAN],
+            },
+            Mechanism::Slider {
+                point: [0.0, 0.0],
+                direction: [0.0, 0.0],
+                extent: [-1.0, 1.0],
+            },
+            Mechanism::Slider {
+                point: [0.0, 0.0],
+                direction: [1.0, 0.0],
+                extent: [1.0, 1.0],
+            },
+            Mechanism::Trammel {
+                center: [0.0, 0.0],
+                semi_axes: [1.0, 0.0],
+                angle: 0.0,
+            },
+            Mechanism::ConicGenerator {
+                conic: Conic::Parabola {
+                    range: [0.0, f64::NAN],
+                },
+                origin: [0.0, 0.0],
+                angle: 0.0,
+                scale: 1.0,
+            },
+            Mechanism::ConicGenerator {
+                conic: Conic::Parabola { range: [0.0, 1.0] },
+                origin: [0.0, 0.0],
+                angle: 0.0,
+                scale: 0.0,
+            },
+        ];
+        for mechanism in &cases {
+            match mechanism_dxf(mechanism) {
+                Err(Error::InvalidMechanism(message)) => assert!(!message.is_empty()),
+                other => panic!("{mechanism:?}: {other:?}"),
+            }
+        }
+    }
+}
