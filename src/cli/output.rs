@@ -1,8 +1,11 @@
 //! What every command prints: one JSON document with `--json`, else its table.
 
 use std::io::Write;
+use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use kinatlas::query::mechanism::Mechanism;
+use kinatlas::report::dxf::mechanism_dxf;
 use serde::Serialize;
 
 /// Writes `doc` as one pretty JSON document and a newline when `json`, else `table()`.
@@ -19,6 +22,17 @@ pub fn print(
         write!(out, "{}", table())?;
     }
     Ok(())
+}
+
+/// Writes `mechanism`'s DXF drawing to `file` (`--dxf`); an error naming the file when
+/// there is no mechanism or it cannot be drawn.
+pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
+    let write = || -> Result<()> {
+        let mechanism = mechanism.context("there is no mechanism to draw")?;
+        std::fs::write(file, mechanism_dxf(mechanism)?)?;
+        Ok(())
+    };
+    write().with_context(|| format!("cannot write {}", file.display()))
 }
 
 /// `Some(false)` for `--open`, `Some(true)` for `--closed`, `None` to detect it.

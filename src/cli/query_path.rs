@@ -10,7 +10,7 @@ use kinatlas::query::{query_path, PathQueryOptions};
 use kinatlas::report::svg::path_query_svg;
 
 use super::library::open_library;
-use super::output::{closure_flag, print};
+use super::output::{closure_flag, print, write_dxf};
 
 #[derive(Args)]
 pub struct QueryPathArgs {
@@ -37,6 +37,10 @@ pub struct QueryPathArgs {
     /// Also draw the task and the results into this SVG file.
     #[arg(long)]
     svg: Option<PathBuf>,
+    /// Also write the best (rank-1) mechanism to this DXF file for CAD: a layer per link
+    /// with its plate outline, a hole at every joint, and the traced curve.
+    #[arg(long, value_name = "OUT")]
+    dxf: Option<PathBuf>,
 }
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
@@ -56,6 +60,9 @@ pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
     if let Some(svg) = &args.svg {
         std::fs::write(svg, path_query_svg(&points, &report))
             .with_context(|| format!("cannot write {}", svg.display()))?;
+    }
+    if let Some(dxf) = &args.dxf {
+        write_dxf(dxf, report.results.first().map(|r| &r.mechanism))?;
     }
     print(out, args.json, &report, || report.to_table())
 }

@@ -11,7 +11,7 @@ use kinatlas::shape::curve::Closure;
 use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions, Timing, LIBRARY_RESULTS};
 
 use super::library::open_library;
-use super::output::{closure_flag, print};
+use super::output::{closure_flag, print, write_dxf};
 
 #[derive(Args)]
 pub struct FourbarArgs {
@@ -55,6 +55,10 @@ pub struct FourbarArgs {
     /// Also draw the best design and the task to this SVG file.
     #[arg(long, value_name = "OUT")]
     svg: Option<PathBuf>,
+    /// Also write the best design, placed on its circuit, to this DXF file for CAD: a layer
+    /// per link with its plate outline, a hole at every joint, and the traced curve.
+    #[arg(long, value_name = "OUT")]
+    dxf: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -107,6 +111,10 @@ pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
     if let Some(svg) = &args.svg {
         std::fs::write(svg, synthesis_svg(&synthesis))
             .with_context(|| format!("cannot write {}", svg.display()))?;
+    }
+    if let Some(dxf) = &args.dxf {
+        let drawn = synthesis.drawn();
+        write_dxf(dxf, drawn.first().map(|(_, m)| m))?;
     }
     print(out, args.json, &synthesis, || synthesis.to_table())
 }

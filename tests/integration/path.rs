@@ -260,3 +260,57 @@ fn bad_paths_are_clear_errors() {
         );
     }
 }
+
+#[test]
+fn dxf_draws_the_best_result_for_cad() {
+    let dir = tempfile::tempdir().unwrap();
+    let task = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv");
+    let lib = tiny();
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            task.to_str().unwrap(),
+            "--library",
+            lib.to_str().unwrap(),
+            "--dxf",
+            "out.dxf",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let drawing = dxf::Drawing::load_file(dir.path().join("out.dxf")).expect("a DXF file");
+    let layers: Vec<&str> = drawing
+        .entities()
+        .map(|e| e.common.layer.as_str())
+        .collect();
+    for layer in ["ground", "crank", "coupler", "rocker", "coupler-curve"] {
+        assert!(layers.contains(&layer), "{layer}: {layers:?}");
+    }
+    let circles = drawing
+        .entities()
+        .filter(|e| matches!(e.specific, dxf::entities::EntityType::Circle(_)))
+        .count();
+    assert!(circles >= 5, "{circles} holes");
+
+    // A file that cannot be written is named in the error.
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            task.to_str().unwrap(),
+            "--library",
+            lib.to_str().unwrap(),
+            "--dxf",
+            "missing/out.dxf",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cannot write missing/out.dxf"), "{stderr}");
+}

@@ -23,6 +23,7 @@ fn synth_fourbar_recovers_the_shipped_closed_example() {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv");
     let file = file.to_str().unwrap();
     let svg = dir.path().join("best.svg");
+    let dxf = dir.path().join("best.dxf");
     let doc = synth_json(
         dir.path(),
         &[
@@ -34,6 +35,8 @@ fn synth_fourbar_recovers_the_shipped_closed_example() {
             "--json",
             "--svg",
             svg.to_str().unwrap(),
+            "--dxf",
+            dxf.to_str().unwrap(),
         ],
     );
     assert_eq!(doc["task"]["closure"]["closed"], true);
@@ -56,6 +59,13 @@ fn synth_fourbar_recovers_the_shipped_closed_example() {
         assert_eq!(r["input_angle"]["range"], std::f64::consts::TAU);
     }
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let drawing = dxf::Drawing::load_file(&dxf).expect("a DXF file");
+    for layer in ["crank", "coupler", "rocker", "coupler-curve"] {
+        assert!(
+            drawing.entities().any(|e| e.common.layer == layer),
+            "{layer}"
+        );
+    }
 }
 
 #[test]
