@@ -150,6 +150,8 @@ fn example_answers_match_the_recorded_ones() {
         let mut doc: serde_json::Value =
             serde_json::from_slice(&out.stdout).expect("stdout is JSON only");
         without_run_details(&mut doc);
+        // Keys in sorted order, as recorded, whether or not serde_json preserves their order.
+        doc.sort_all_objects();
         // Compared as text: the shortest round-trip form of every number, exactly.
         let text = serde_json::to_string_pretty(&doc).unwrap() + "\n";
         let file = golden.join(format!("{name}.json"));
