@@ -11,4 +11,5 @@ mod library;
 mod lines;
 mod motion;
 mod path;
+mod serve;
 mod synth;
