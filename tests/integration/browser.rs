@@ -4,9 +4,10 @@
 //! `KINATLAS_REQUIRE_BROWSER` is set (CI), when they fail. Screenshots of the key steps go to
 //! `target/screenshots/`.
 
-use std::io::{BufRead, BufReader, Cursor};
+use std::io::Cursor;
 use std::net::{TcpListener, TcpStream};
 use std::os::unix::process::CommandExt;
+use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
@@ -16,6 +17,7 @@ use serde_json::{json, Value};
 use thirtyfour::prelude::*;
 
 use crate::common::tiny_library;
+use crate::serve::Served;
 
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
@@ -37,10 +39,10 @@ console.error = (...args) => { window.__errors.push(`console.error: ${args.join(
 /// One browser at a time: the machine's cores are shared with the other tests.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// The server and the driver, killed when dropped (the driver with its browser: it runs in
+/// The server and the driver, stopped when dropped (the driver with its browser: it runs in
 /// its own process group).
 struct Processes {
-    server: Child,
+    _server: Served,
     driver: Child,
     profile: tempfile::TempDir,
 }
@@ -52,10 +54,8 @@ impl Drop for Processes {
             .args(["-KILL", "--", &group])
             .stderr(Stdio::null())
             .status();
-        for child in [&mut self.driver, &mut self.server] {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
     }
 }
 
@@ -92,32 +92,11 @@ fn example(name: &str) -> String {
         .into_owned()
 }
 
-/// `kinatlas serve` on a free port; its URL from the line it prints.
-fn start_server() -> (Child, String) {
-    let library = tiny_library().to_str().expect("a UTF-8 path").to_string();
-    let mut server = Command::new(env!("CARGO_BIN_EXE_kinatlas"))
-        .args(["serve", "--library", &library, "--addr", "127.0.0.1:0"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("kinatlas serve starts");
-    let mut line = String::new();
-    let stdout = server.stdout.take().expect("its stdout");
-    BufReader::new(stdout)
-        .read_line(&mut line)
-        .expect("kinatlas serve announces its address");
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("no URL in {line:?}"))
-        .to_string();
-    (server, url)
-}
-
 impl App {
     async fn start(name: &'static str) -> App {
         let started = Instant::now();
-        let (server, url) = start_server();
+        let server = Served::start(tiny_library(), &[]);
+        let url = format!("{}/", server.url);
         let port = free_port();
         let driver_process = Command::new(CHROMEDRIVER)
             .arg(format!("--port={port}"))
@@ -128,14 +107,14 @@ impl App {
             .expect("chromedriver starts");
         let profile = tempfile::tempdir().expect("a browser profile directory");
         let processes = Processes {
-            server,
+            _server: server,
             driver: driver_process,
             profile,
         };
-        let started = Instant::now();
+        let waiting = Instant::now();
         while TcpStream::connect(("127.0.0.1", port)).is_err() {
             assert!(
-                started.elapsed() < Duration::from_secs(20),
+                waiting.elapsed() < Duration::from_secs(20),
                 "chromedriver does not listen on {port}"
             );
             std::thread::sleep(Duration::from_millis(50));
@@ -206,9 +185,11 @@ impl App {
             if !v.is_null() && v != Value::Bool(false) {
                 return Ok(v);
             }
+            if let Some(message) = self.message().await? {
+                panic!("waiting for {what}, the page shows an error: {message}");
+            }
             if started.elapsed() > Duration::from_secs(30) {
-                let message = self.message().await?;
-                panic!("timed out waiting for {what} (`{condition}`); message box: {message:?}");
+                panic!("timed out waiting for {what} (`{condition}`)");
             }
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
@@ -217,7 +198,7 @@ impl App {
     /// The message box's text, if shown.
     async fn message(&self) -> WebDriverResult<Option<String>> {
         let v = self
-            .js("const m = document.querySelector('#message'); return m && !m.hidden ? m.textContent.trim() : null;")
+            .js("const m = document.querySelector('#message'); return m && !m.hidden ? document.querySelector('#message-text').textContent : null;")
             .await?;
         Ok(v.as_str().map(str::to_string))
     }
@@ -286,24 +267,29 @@ fn browser_test(name: &'static str, test: impl AsyncFnOnce(&App) -> WebDriverRes
         .enable_all()
         .build()
         .expect("a runtime");
-    runtime.block_on(async {
-        let app = App::start(name).await;
-        let outcome = test(&app).await;
+    let app = runtime.block_on(App::start(name));
+    // A failed assertion must not skip the teardown: catch it, quit, then report it.
+    let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| runtime.block_on(test(&app))));
+    let (errors, message) = runtime.block_on(async {
         app.step("done");
-        if outcome.is_err() {
+        if !matches!(outcome, Ok(Ok(()))) {
             let _ = app.screenshot("failure").await;
         }
-        let errors = app.errors().await.expect("the page's errors");
-        let message = app.message().await.expect("the message box");
-        let App {
-            driver, _processes, ..
-        } = app;
-        let _ = driver.quit().await;
-        drop(_processes);
-        outcome.expect("the browser test");
-        assert!(errors.is_empty(), "the page logged errors: {errors:#?}");
-        assert!(message.is_none(), "the page shows an error: {message:?}");
+        (app.errors().await, app.message().await)
     });
+    let App {
+        driver, _processes, ..
+    } = app;
+    let _ = runtime.block_on(driver.quit());
+    drop(_processes);
+    match outcome {
+        Err(panic) => std::panic::resume_unwind(panic),
+        Ok(result) => result.expect("the browser test"),
+    }
+    let errors = errors.expect("the page's errors");
+    assert!(errors.is_empty(), "the page logged errors: {errors:#?}");
+    let message = message.expect("the message box");
+    assert!(message.is_none(), "the page shows an error: {message:?}");
 }
 
 /// The points of an SVG `points` attribute.

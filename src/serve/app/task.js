@@ -110,6 +110,7 @@ export class TaskEditor {
     this.onRedraw = () => {};
     this.drawButton = drawButton;
     this.drawing = true;
+    svg.classList.add('drawing');
     this.plot.fit({ x0: 0, y0: 0, x1: 10, y1: 6 }, 0);
     drawButton.addEventListener('click', () => this.setDrawing(!this.drawing));
     clearButton.addEventListener('click', () => {
@@ -130,6 +131,7 @@ export class TaskEditor {
     this.drawing = on;
     this.drawButton.setAttribute('aria-pressed', on ? 'true' : 'false');
     this.plot.svg.classList.toggle('drawing', on);
+    this.drawTask();
     if (on) this.onChange('draw');
   }
 
@@ -203,6 +205,12 @@ export class TaskEditor {
   drawTask() {
     const g = clear(this.plot.layer('task'));
     g.setAttribute('id', `${this.plot.svg.id}-task`);
+    if (this.points.length === 0) {
+      s('text', {
+        x: this.plot.W / 2, y: this.plot.H / 2, 'text-anchor': 'middle', class: 'label',
+        text: this.drawing ? 'Click to add points, or press and drag to draw the path' : 'Press ✎ Draw to draw a path',
+      }, g);
+    }
     if (this.points.length > 1) s('polyline', { points: this.plot.points(this.points) }, g);
     const r = this.points.length > 200 ? 1.6 : 2.6;
     for (const p of this.points) s('circle', { cx: this.plot.X(p[0]), cy: this.plot.Y(p[1]), r }, g);
