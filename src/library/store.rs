@@ -120,14 +120,62 @@ pub struct StoreWriter {
     temp: PathBuf,
     out: PathBuf,
     next_entry: i64,
+    /// `out`'s lock file, held (an exclusive advisory lock) for the whole build.
+    _lock: std::fs::File,
 }
 
 impl StoreWriter {
     /// The temporary file a build of `out` writes.
     pub fn temp_path(out: &Path) -> PathBuf {
+        Self::beside(out, ".partial")
+    }
+
+    /// The lock file a build of `out` holds: one build at a time per destination, so no
+    /// build removes or renames another's partial file. The lock goes with the process, so
+    /// a killed build does not keep it; the file itself stays.
+    pub fn lock_path(out: &Path) -> PathBuf {
+        Self::beside(out, ".lock")
+    }
+
+    fn beside(out: &Path, suffix: &str) -> PathBuf {
         let mut name = out.file_name().unwrap_or_default().to_os_string();
-        name.push(".partial");
+        name.push(suffix);
         out.with_file_name(name)
+    }
+
+    /// Takes `out`'s build lock, refusing a directory and a destination another build holds.
+    fn lock(out: &Path) -> Result<std::fs::File> {
+        if out.is_dir() {
+            return Err(Error::InvalidOption(format!(
+                "{} is a directory: the library is one file, name it (e.g. {})",
+                out.display(),
+                out.join("library.sqlite").display()
+            )));
+        }
+        let path = Self::lock_path(out);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| {
+                Error::Io(std::io::Error::new(
+                    e.kind(),
+                    format!("{}: {e}", path.display()),
+                ))
+            })?;
+        match file.try_lock() {
+            Ok(()) => Ok(file),
+            Err(std::fs::TryLockError::WouldBlock) => Err(Error::InvalidOption(format!(
+                "another build is writing {} ({} is locked): wait for it, or build elsewhere",
+                out.display(),
+                path.display()
+            ))),
+            Err(std::fs::TryLockError::Error(e)) => Err(Error::Io(std::io::Error::new(
+                e.kind(),
+                format!("{}: cannot lock: {e}", path.display()),
+            ))),
+        }
     }
 
     /// Starts a library destined for `out`.
@@ -140,6 +188,7 @@ impl StoreWriter {
                 ))
             })?;
         }
+        let lock = Self::lock(out)?;
         let temp = Self::temp_path(out);
         match std::fs::remove_file(&temp) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
@@ -157,6 +206,7 @@ impl StoreWriter {
             temp,
             out: out.to_path_buf(),
             next_entry: 0,
+            _lock: lock,
         })
     }
 

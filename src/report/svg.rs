@@ -488,8 +488,8 @@ pub fn path_query_svg(task: &[Point], report: &PathReport) -> String {
     path_svg(task, report.query.closed, &drawn)
 }
 
-/// [`path_svg`] of a synthesis: the task points, the best design's traced circuit, and the
-/// linkage at mid-range input (ground pivots, crank, coupler triangle, rocker).
+/// [`path_svg`] of a synthesis: the task points, the best design's traced circuit (the one
+/// through its mid-range position), and the linkage at that circuit's first sample.
 pub fn synthesis_svg(synthesis: &Synthesis) -> String {
     path_svg(
         &synthesis.task_points,

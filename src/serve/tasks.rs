@@ -435,14 +435,19 @@ pub fn compare_descriptors(atlas: &Atlas, body: &Value, limits: &Limits) -> Resu
     to_value(&compare(&options, library)?)
 }
 
-/// `POST /api/mechanism/frames` (`{"mechanism": ..., "frames": N}`): a path answer's
-/// mechanism moving along its curve, for drawing and animating it.
-pub fn mechanism_frames(body: &Value) -> Result<Value> {
+/// The request's `mechanism`: a path answer's mechanism document, checked.
+fn mechanism(body: &Value) -> Result<Mechanism> {
     let mechanism: Mechanism = body
         .get("mechanism")
         .and_then(|m| serde_json::from_value(m.clone()).ok())
         .ok_or_else(|| invalid("mechanism must be a mechanism document of a path answer"))?;
-    let mechanism = mechanism.validated()?;
+    mechanism.validated()
+}
+
+/// `POST /api/mechanism/frames` (`{"mechanism": ..., "frames": N}`): a path answer's
+/// mechanism moving along its curve, for drawing and animating it.
+pub fn mechanism_frames(body: &Value) -> Result<Value> {
+    let mechanism = mechanism(body)?;
     let count = match body.get("frames") {
         None => 120,
         Some(v) => v
@@ -452,6 +457,12 @@ pub fn mechanism_frames(body: &Value) -> Result<Value> {
             as usize,
     };
     to_value(&frames(&mechanism, count)?)
+}
+
+/// `POST /api/export/dxf` (`{"mechanism": ...}`): `{"dxf": text}`, the mechanism as
+/// `--dxf` writes it (link plates with pivot holes, one layer per link, the curve).
+pub fn mechanism_dxf(body: &Value) -> Result<Value> {
+    Ok(json!({ "dxf": crate::report::dxf::mechanism_dxf(&mechanism(body)?)? }))
 }
 
 fn to_value(doc: &impl serde::Serialize) -> Result<Value> {

@@ -283,3 +283,84 @@ fn a_killed_build_leaves_the_previous_library_usable() {
     build_tiny(&file, 2);
     assert!(!partial.exists());
 }
+
+/// Two builds to one destination at once, killed at seeded random moments, 20 times: the
+/// destination is always the old library or one complete new one, and a build that cannot
+/// take the destination says so.
+#[test]
+fn concurrent_and_killed_builds_leave_the_old_library_or_one_complete_new_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("lib.sqlite");
+    let mut preset = Preset::named("tiny").unwrap();
+    preset.four_bar.as_mut().unwrap().curves = 3000;
+    build(&preset, &file, &|_| {}).unwrap();
+    let old = Atlas::open(&file).unwrap().info().entries;
+    let new = Atlas::open(tiny()).unwrap().info().entries;
+    assert_ne!(old, new);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut random = |below: u64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed % below
+    };
+    let (mut completed, mut refused) = (0, 0);
+    for round in 0..20 {
+        let start = || {
+            std::process::Command::new(env!("CARGO_BIN_EXE_kinatlas"))
+                .args(["build", "--preset", "tiny", "--threads", "1", "--out"])
+                .arg(&file)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let mut builds = [start(), start()];
+        // Kill none, one or both, each after its own delay.
+        let kills = random(4);
+        for (i, b) in builds.iter_mut().enumerate() {
+            if kills & (1 << i) != 0 {
+                std::thread::sleep(std::time::Duration::from_millis(random(1500)));
+                let _ = b.kill();
+            }
+        }
+        for b in builds {
+            let out = b.wait_with_output().unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!stderr.contains("panicked"), "{stderr}");
+            match out.status.code() {
+                Some(0) => completed += 1,
+                Some(1) if stderr.contains("another build is writing") => refused += 1,
+                Some(code) => panic!("round {round}: exit {code}: {stderr}"),
+                None => {} // killed
+            }
+        }
+        let atlas = Atlas::open(&file).unwrap_or_else(|e| panic!("round {round}: {e}"));
+        let entries = atlas.info().entries;
+        assert!(
+            entries == old || entries == new,
+            "round {round}: {entries} entries"
+        );
+        atlas.load_indexes().unwrap();
+    }
+    assert!(
+        completed > 0 && refused > 0,
+        "{completed} completed, {refused} refused"
+    );
+    // A directory is refused before any work.
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "build",
+            "--preset",
+            "tiny",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("is a directory"),
+        "{stderr}"
+    );
+}
