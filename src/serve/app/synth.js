@@ -22,6 +22,12 @@ function circuitsOf(r) {
   return wrapped >= 0 ? [0, 1] : [1, 0];
 }
 
+/** An angle in [0, 2π). */
+function wrapAngle(a) {
+  const t = ((a % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI);
+  return t > 2 * Math.PI - 1e-6 ? 0 : t;
+}
+
 /** The design's four-bar as a mechanism document on its circuit, and its frames. */
 async function designFrames(r) {
   for (const circuit of circuitsOf(r)) {
@@ -124,7 +130,7 @@ export function initSynth(app) {
     const p = r.parameters;
     showDims($('#synth-dims'), doc, [
       ['structural error I', num(r.structural_error, 3)], ['fit error', pct(r.fit_error)], ['timing error', num(r.timing_error, 3)],
-      ['input', `φ0 ${num(deg(r.input_angle.start % (2 * Math.PI)), 4)}°, range ${num(deg(r.input_angle.range), 4)}°`],
+      ['input', `φ0 ${num(deg(wrapAngle(r.input_angle.start)), 4)}°, range ${num(deg(r.input_angle.range), 4)}°`],
       ['ratios l2/l1, l3/l1, l4/l1', r.ratios.map((x) => num(x, 4)).join(', ')],
       ['coupler point r, α', `${num(p.r)}, ${num(deg(p.alpha), 4)}°`],
       ['transmission angle', transmissionText(frames)],

@@ -54,8 +54,8 @@ export function pct(x) {
   if (x === null || x === undefined || !Number.isFinite(x)) return '—';
   const p = x * 100;
   if (p === 0) return '0 %';
-  if (Math.abs(p) < 1e-3) return `${p.toExponential(1)} %`;
-  return `${Number(p.toPrecision(3))} %`;
+  if (Math.abs(p) < 1e-3) return `${p.toExponential(1).replace(/-/g, '−')} %`;
+  return `${Number(p.toPrecision(3))} %`.replace(/-/g, '−');
 }
 
 export const deg = (rad) => (rad * 180) / Math.PI;
