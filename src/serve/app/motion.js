@@ -271,14 +271,22 @@ export function initMotion() {
         const iy = Math.min(n - 1, Math.max(0, n - 1 - Math.floor(((e.clientY - r.top) / r.height) * n)));
         return { ix, iy, x: x0 + ((x1 - x0) * ix) / (n - 1), y: y0 + ((y1 - y0) * iy) / (n - 1) };
       };
+      const hover = h('div', { class: 'map-hover', hidden: true, style: `width:${100 / n}%;height:${100 / n}%` });
+      wrap.append(hover);
       wrap.addEventListener('mousemove', (e) => {
         const c = cellAt(e);
         const i = c.iy * n + c.ix;
+        hover.hidden = false;
+        hover.style.left = `${(c.ix / n) * 100}%`;
+        hover.style.top = `${((n - 1 - c.iy) / n) * 100}%`;
         const v = errors[i];
         const what = maps.degenerate[i] ? 'degenerate' : v === null ? 'undefined' : num(v, 4);
         $('#map-readout').textContent = `${family} at (${num(c.x, 4)}, ${num(c.y, 4)}): ${what}`;
       });
-      wrap.addEventListener('mouseleave', () => { $('#map-readout').innerHTML = '&nbsp;'; });
+      wrap.addEventListener('mouseleave', () => {
+        hover.hidden = true;
+        $('#map-readout').innerHTML = '&nbsp;';
+      });
       wrap.addEventListener('click', (e) => {
         if (e.target.classList.contains('map-best')) return;
         const c = cellAt(e);
