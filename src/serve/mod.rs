@@ -151,6 +151,10 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
             "/api/mechanism/frames",
             post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_frames(b))),
         )
+        .route(
+            "/api/export/dxf",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_dxf(b))),
+        )
         .fallback(no_route)
         .layer(DefaultBodyLimit::max(body_limit))
         .with_state(state)
