@@ -9,10 +9,8 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::body::Bytes;
-use axum::extract::rejection::BytesRejection;
-use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{Method, StatusCode, Uri};
+use axum::extract::{Request, State};
+use axum::http::{header, Method, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
@@ -41,7 +39,7 @@ pub struct Limits {
     pub max_references: usize,
     /// Longest a request may compute (503 beyond). Default 120 s.
     pub timeout: Duration,
-    /// Requests computing at once (503 beyond). Default 32.
+    /// Requests admitted at once, computing (one per core) or queued (503 beyond). Default 32.
     pub max_concurrent: usize,
 }
 
@@ -77,7 +75,11 @@ impl Limits {
 struct Server {
     atlas: Atlas,
     limits: Limits,
+    /// Requests admitted (computing or waiting to).
     permits: Arc<Semaphore>,
+    /// Requests computing: one per core, taken in arrival order, so a burst of requests is
+    /// answered first come first served instead of all slowing down together.
+    workers: Arc<Semaphore>,
 }
 
 type Shared = Arc<Server>;
@@ -109,9 +111,11 @@ pub fn serve(
 
 /// The routes: the web app at `/`, the API under `/api/`.
 pub fn router(atlas: Atlas, limits: Limits) -> Router {
-    let body_limit = limits.max_body_bytes;
     let state = Arc::new(Server {
         permits: Arc::new(Semaphore::new(limits.max_concurrent)),
+        workers: Arc::new(Semaphore::new(
+            std::thread::available_parallelism().map_or(1, |n| n.get()),
+        )),
         atlas,
         limits,
     });
@@ -156,7 +160,6 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
             post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_dxf(b))),
         )
         .fallback(no_route)
-        .layer(DefaultBodyLimit::max(body_limit))
         .with_state(state)
 }
 
@@ -192,19 +195,27 @@ async fn no_route(method: Method, uri: Uri) -> Response {
 /// limits, and answers its document or its error.
 async fn answer(
     State(server): State<Shared>,
-    body: std::result::Result<Bytes, BytesRejection>,
+    request: Request,
     task: fn(&Atlas, &Value, &Limits) -> Result<Value>,
 ) -> Response {
-    let body = match body {
+    let limit = server.limits.max_body_bytes;
+    let too_large = || {
+        error(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!("too large: the request body exceeds {limit} bytes"),
+        )
+    };
+    // Refused from its announced length before any of it is read.
+    let announced = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
+    if announced.is_some_and(|n| n > limit as u64) {
+        return too_large();
+    }
+    let body = match axum::body::to_bytes(request.into_body(), limit).await {
         Ok(b) => b,
-        Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
-            let limit = server.limits.max_body_bytes;
-            return error(
-                e.status(),
-                format!("too large: the request body exceeds {limit} bytes"),
-            );
-        }
-        Err(e) => return error(e.status(), e.body_text()),
+        Err(_) => return too_large(),
     };
     let body: Value = match serde_json::from_slice(&body) {
         Ok(v @ Value::Object(_)) => v,
@@ -225,10 +236,14 @@ async fn answer(
     };
     let timeout = server.limits.timeout;
     let worker = server.clone();
-    let job = tokio::task::spawn_blocking(move || {
-        let _permit = permit;
-        task(&worker.atlas, &body, &worker.limits)
-    });
+    let job = async move {
+        let slot = worker.workers.clone().acquire_owned().await;
+        tokio::task::spawn_blocking(move || {
+            let _held = (permit, slot);
+            task(&worker.atlas, &body, &worker.limits)
+        })
+        .await
+    };
     match tokio::time::timeout(timeout, job).await {
         Ok(Ok(Ok(doc))) => Json(doc).into_response(),
         Ok(Ok(Err(e))) => error(status_of(&e), e),

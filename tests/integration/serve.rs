@@ -66,6 +66,59 @@ impl Served {
         )
     }
 
+    /// The answer to a request announcing a body of `length` bytes, read before any of the
+    /// body is sent: an oversized body is refused from its header, so the answer must not
+    /// depend on how much of it the connection takes before the server closes it.
+    pub(crate) fn post_announcing(&self, route: &str, length: usize) -> (u16, Value) {
+        use std::io::{Read, Write};
+        let addr = self.url.trim_start_matches("http://");
+        let mut stream = std::net::TcpStream::connect(addr).unwrap();
+        write!(
+            stream,
+            "POST {route} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
+             Content-Length: {length}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        // Read the head, then exactly the announced answer: the server need not close.
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs(30)))
+            .unwrap();
+        let (mut bytes, mut buf) = (Vec::new(), [0u8; 4096]);
+        let mut more = |bytes: &mut Vec<u8>| {
+            let n = stream.read(&mut buf).unwrap();
+            assert!(n > 0, "the connection closed before the whole answer");
+            bytes.extend_from_slice(&buf[..n]);
+        };
+        let (head, length) = loop {
+            more(&mut bytes);
+            let text = String::from_utf8_lossy(&bytes).to_string();
+            if let Some((head, _)) = text.split_once("\r\n\r\n") {
+                let length = head
+                    .lines()
+                    .find_map(|l| {
+                        let l = l.to_ascii_lowercase();
+                        l.strip_prefix("content-length:")
+                            .map(|v| v.trim().parse::<usize>().unwrap())
+                    })
+                    .expect("the answer has a length");
+                break (head.len() + 4, length);
+            }
+        };
+        while bytes.len() < head + length {
+            more(&mut bytes);
+        }
+        let answer = String::from_utf8_lossy(&bytes).to_string();
+        let status = answer
+            .split_whitespace()
+            .nth(1)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(0);
+        (
+            status,
+            serde_json::from_str(&answer[head..head + length]).unwrap(),
+        )
+    }
+
     pub(crate) fn post(&self, route: &str, body: &Value) -> (u16, Value) {
         self.post_text(route, &body.to_string())
     }
@@ -313,10 +366,6 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
     let many: Vec<[f64; 2]> = (0..1001)
         .map(|i| [(i as f64).cos(), (i as f64 * 0.37).sin()])
         .collect();
-    let huge = format!(
-        "{{\"points\": [{}]}}",
-        vec!["[1.0, 2.0]"; 800_000].join(",")
-    );
     let cases: Vec<(&str, String, u16, &str)> = vec![
         ("/api/query/path", "{\"points\": [[0, 0], [1".into(), 400, "invalid JSON"),
         ("/api/query/path", "[1, 2]".into(), 400, "JSON object"),
@@ -329,7 +378,6 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         ("/api/query/path", json!({"points": good["points"], "options": {"descriptor": "colour"}}).to_string(), 400, "colour"),
         ("/api/query/path", json!({"points": good["points"], "options": {"samples": 3}}).to_string(), 400, "unknown field"),
         ("/api/query/path", json!({"points": many}).to_string(), 413, "at most 1000"),
-        ("/api/query/path", huge, 413, "request body"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 100000}}).to_string(), 400, "--grid"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"region": [1, 2]}}).to_string(), 400, "four numbers"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"bspline": 5000}}).to_string(), 413, "at most 1000"),
@@ -355,6 +403,14 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         let (ok, doc) = server.post("/api/query/path", &good);
         assert_eq!(ok, 200, "{doc}");
     }
+    let (status, doc) = server.post_announcing("/api/query/path", 9 << 20);
+    assert_eq!(status, 413, "{doc}");
+    assert!(
+        doc["error"].as_str().unwrap().contains("request body"),
+        "{doc}"
+    );
+    let (ok, doc) = server.post("/api/query/path", &good);
+    assert_eq!(ok, 200, "{doc}");
     let (status, _) = server.get("/api/nowhere");
     assert_eq!(status, 404);
 }
