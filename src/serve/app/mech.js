@@ -47,7 +47,8 @@ export class Player {
     const tick = (now) => {
       if (!this.playing) return;
       const i = Math.floor(((now - start) / this.period) * this.n) % this.n;
-      if (i !== this.frame) this.set(i);
+      // Drawn only while its page is shown.
+      if (i !== this.frame && this.slider.offsetParent !== null) this.set(i);
       this.raf = requestAnimationFrame(tick);
     };
     this.raf = requestAnimationFrame(tick);
