@@ -235,9 +235,18 @@ impl App {
         );
     }
 
+    /// A screenshot of the whole page (the window stretched to its height for the shot).
     async fn screenshot(&self, step: &str) -> WebDriverResult<()> {
         let file = screenshots().join(format!("{}-{step}.png", self.name));
-        self.driver.screenshot(&file).await
+        let height = self
+            .js("window.scrollTo(0, 0); return document.documentElement.scrollHeight;")
+            .await?
+            .as_u64()
+            .map_or(1000, |h| h.clamp(1000, 4000) as u32);
+        self.driver.set_window_rect(0, 0, 1440, height).await?;
+        let shot = self.driver.screenshot(&file).await;
+        self.driver.set_window_rect(0, 0, 1440, 1000).await?;
+        shot
     }
 
     async fn errors(&self) -> WebDriverResult<Vec<String>> {
@@ -615,5 +624,63 @@ fn the_dxf_download_is_the_selected_mechanisms_drawing() {
         assert!(circles > 0, "no pivot holes");
         assert!(polylines > 0, "no polyline");
         Ok(())
+    });
+}
+
+#[test]
+fn the_synthesis_and_library_pages_show_their_answers() {
+    browser_test("synthesis", async |app| {
+        app.open("synthesis").await?;
+        app.find("#synth-file")
+            .await?
+            .send_keys(example("table6.2-closed.csv"))
+            .await?;
+        app.wait_for(
+            "document.querySelector('#synth-results tr[data-rank=\"1\"]') && document.querySelector('#synth-coupler-point')",
+            "the best design drawn",
+        )
+        .await?;
+        let fit = app
+            .attr_f64("#synth-results tr[data-rank=\"1\"]", "data-fit")
+            .await?;
+        assert!(fit < 1e-4, "the best design fits to {fit}");
+        let line = curve(app, "#synth-coupler-curve").await?;
+        let p = (
+            app.attr_f64("#synth-coupler-point", "cx").await?,
+            app.attr_f64("#synth-coupler-point", "cy").await?,
+        );
+        let off = distance_to_polyline(p, &line);
+        assert!(off < 1.0, "the coupler point is {off} px off its curve");
+        app.screenshot("design").await?;
+        app.step("design drawn");
+        // The library page: its families, and a two-case comparison drawn per descriptor.
+        app.open("library").await?;
+        let families = app
+            .driver
+            .find_all(By::Css("#library-families tbody tr"))
+            .await?;
+        assert_eq!(families.len(), 8);
+        app.find("#compare-run").await?.click().await?;
+        app.wait_for(
+            "document.querySelectorAll('#compare-chart .series').length === 4",
+            "the comparison chart",
+        )
+        .await?;
+        for descriptor in [
+            "position",
+            "centroid-distance",
+            "curvature",
+            "cumulative-angle",
+        ] {
+            let points = app
+                .attr(
+                    &format!("#compare-chart .series[data-descriptor=\"{descriptor}\"] polyline"),
+                    "points",
+                )
+                .await?
+                .unwrap_or_default();
+            assert_eq!(svg_points(&points).len(), 5, "{descriptor}'s line");
+        }
+        app.screenshot("library").await
     });
 }
