@@ -204,9 +204,9 @@ export class MechanismView {
     if (!f) return;
     const j = f.joints, d = this.doc, plot = this.plot;
     if (d.type === 'four-bar') {
+      s('polygon', { points: plot.points([j.A, j.B, j.P]), class: 'plate', id: `${this.prefix}link-coupler` }, g);
       link(plot, g, j.A0, j.A, 'crank', { id: `${this.prefix}link-crank` });
       link(plot, g, j.B0, j.B, 'rocker', { id: `${this.prefix}link-rocker` });
-      s('polygon', { points: plot.points([j.A, j.B, j.P]), class: 'plate', id: `${this.prefix}link-coupler` }, g);
       for (const name of ['A0', 'B0', 'A', 'B']) joint(plot, g, j[name], 4.5, 'joint', { 'data-joint': name });
     } else if (j.O) {
       link(plot, g, j.O, j.P, d.type === 'crank' ? 'crank' : 'rocker', { id: `${this.prefix}link-crank` });
