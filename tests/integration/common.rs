@@ -42,3 +42,17 @@ pub fn ellipse_csv(n: usize, closed_gap: bool) -> String {
     }
     s
 }
+
+/// `doc` without the given keys at any depth (what changes from run to run: timings, paths).
+pub fn without_keys(doc: &mut serde_json::Value, keys: &[&str]) {
+    match doc {
+        serde_json::Value::Object(map) => {
+            for key in keys {
+                map.remove(*key);
+            }
+            map.values_mut().for_each(|v| without_keys(v, keys));
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(|v| without_keys(v, keys)),
+        _ => {}
+    }
+}

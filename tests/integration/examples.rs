@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::common::{kinatlas, tiny_library};
+use crate::common::{kinatlas, tiny_library, without_keys};
 
 /// The shipped example paths are the coupler curves their README says: regenerate and
 /// compare (`KINATLAS_BLESS=1` rewrites them).
@@ -30,20 +30,6 @@ fn example_paths_are_the_linkages_they_claim() {
         }
         let stored = std::fs::read_to_string(&file).unwrap();
         assert_eq!(stored, text, "{name} differs from its generator");
-    }
-}
-
-/// A document without what changes from run to run: timings and file paths.
-fn without_run_details(doc: &mut serde_json::Value) {
-    match doc {
-        serde_json::Value::Object(map) => {
-            for key in ["elapsed_ms", "query_us", "build_seconds", "file"] {
-                map.remove(key);
-            }
-            map.values_mut().for_each(without_run_details);
-        }
-        serde_json::Value::Array(items) => items.iter_mut().for_each(without_run_details),
-        _ => {}
     }
 }
 
@@ -149,7 +135,10 @@ fn example_answers_match_the_recorded_ones() {
         );
         let mut doc: serde_json::Value =
             serde_json::from_slice(&out.stdout).expect("stdout is JSON only");
-        without_run_details(&mut doc);
+        without_keys(
+            &mut doc,
+            &["elapsed_ms", "query_us", "build_seconds", "file"],
+        );
         // Keys in sorted order, as recorded, whether or not serde_json preserves their order.
         doc.sort_all_objects();
         // Compared as text: the shortest round-trip form of every number, exactly.

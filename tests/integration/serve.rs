@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 
 use serde_json::{json, Value};
 
-use crate::common::{kinatlas, tiny_library};
+use crate::common::{kinatlas, tiny_library, without_keys};
 
 /// A running `kinatlas serve` on an ephemeral port, stopped when dropped.
 pub(crate) struct Served {
@@ -169,18 +169,7 @@ fn poses_of(name: &str) -> Value {
 
 /// A document without its timings.
 fn untimed(mut doc: Value) -> Value {
-    fn strip(v: &mut Value) {
-        match v {
-            Value::Object(m) => {
-                m.remove("elapsed_ms");
-                m.remove("query_us");
-                m.values_mut().for_each(strip);
-            }
-            Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    strip(&mut doc);
+    without_keys(&mut doc, &["elapsed_ms", "query_us"]);
     doc
 }
 
