@@ -7,29 +7,46 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{Point, Pose};
+use crate::limits::{
+    task_size, MAX_COORDINATE, MAX_TASK_POINTS, MIN_EXTENT, MIN_MOTION_POSES, MIN_PATH_POINTS,
+    MIN_RELATIVE_EXTENT,
+};
 
-/// Fewest points a path file may hold.
-pub const MIN_PATH_POINTS: usize = 5;
-/// Fewest poses a motion file may hold.
-pub const MIN_MOTION_POSES: usize = 3;
+/// Largest task file: room for [`MAX_TASK_POINTS`] rows with long numbers and comments.
+pub const MAX_TASK_BYTES: u64 = 256 * MAX_TASK_POINTS as u64;
 
 fn error(file: &Path, line: Option<usize>, problem: impl Into<String>) -> Error {
     Error::Input {
-        file: file.to_path_buf(),
+        file: display_name(file),
         line,
         problem: problem.into(),
     }
 }
 
 fn read_text(file: &Path) -> Result<String> {
-    let mut text = String::new();
+    let mut bytes = Vec::new();
     let read = if file == Path::new("-") {
-        std::io::stdin().read_to_string(&mut text).map(|_| ())
+        std::io::stdin()
+            .take(MAX_TASK_BYTES + 1)
+            .read_to_end(&mut bytes)
     } else {
-        std::fs::File::open(file).and_then(|mut f| f.read_to_string(&mut text).map(|_| ()))
+        std::fs::File::open(file).and_then(|f| f.take(MAX_TASK_BYTES + 1).read_to_end(&mut bytes))
     };
     read.map_err(|e| error(file, None, format!("cannot read: {e}")))?;
-    Ok(text)
+    if bytes.len() as u64 > MAX_TASK_BYTES {
+        return Err(error(
+            file,
+            None,
+            format!("larger than {MAX_TASK_BYTES} bytes, the largest task file accepted"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        error(file, Some(line), "not UTF-8 text")
+    })
 }
 
 /// Reads a path (ordered points) from a CSV or JSON file (`-` reads standard input).
@@ -49,31 +66,54 @@ pub fn parse_path(text: &str, file: &Path) -> Result<Vec<Point>> {
         .iter()
         .map(|r| Point::new(r.values[0], r.values[1]))
         .collect();
-    if points.len() < MIN_PATH_POINTS {
+    let spread = Spread::of(points.iter().copied());
+    if spread.is_point() {
         return Err(error(
             file,
             None,
             format!(
-                "a path needs at least {MIN_PATH_POINTS} points, found {}",
-                points.len()
+                "all points are equal{}: there is no path to match",
+                spread.within()
             ),
         ));
     }
-    let scale = points
-        .iter()
-        .map(|p| p.x.abs().max(p.y.abs()))
-        .fold(0.0, f64::max);
-    if points
-        .iter()
-        .all(|p| (p - points[0]).norm() <= 1e-12 * scale.max(f64::MIN_POSITIVE))
-    {
-        return Err(error(
-            file,
-            None,
-            "all points are equal: there is no path to match",
-        ));
-    }
     Ok(points)
+}
+
+/// How far a task's points (or a motion's frame origins) spread against the magnitude of
+/// their coordinates: degeneracy is judged relative to both, never by exact zero.
+struct Spread {
+    /// Largest distance from the first point.
+    extent: f64,
+    /// Largest coordinate magnitude.
+    magnitude: f64,
+}
+
+impl Spread {
+    fn of(points: impl Iterator<Item = Point> + Clone) -> Spread {
+        let first = points.clone().next().unwrap_or(Point::new(0.0, 0.0));
+        let (extent, magnitude) = points.fold((0.0, 0.0), |(e, m): (f64, f64), p| {
+            (e.max((p - first).norm()), m.max(p.x.abs()).max(p.y.abs()))
+        });
+        Spread { extent, magnitude }
+    }
+
+    /// Whether the points are one point to the resolution of their coordinates.
+    fn is_point(&self) -> bool {
+        self.extent < MIN_EXTENT.max(MIN_RELATIVE_EXTENT * self.magnitude)
+    }
+
+    /// How close the points are when not exactly equal, for messages.
+    fn within(&self) -> String {
+        if self.extent == 0.0 {
+            String::new()
+        } else {
+            format!(
+                " (they lie within {:e} of each other, coordinates up to {:e})",
+                self.extent, self.magnitude
+            )
+        }
+    }
 }
 
 /// Parses a motion; `file` names the source in errors.
@@ -83,31 +123,23 @@ pub fn parse_poses(text: &str, file: &Path) -> Result<Vec<Pose>> {
         .iter()
         .map(|r| Pose::new(r.values[0], r.values[1], r.values[2]))
         .collect();
-    if poses.len() < MIN_MOTION_POSES {
-        return Err(error(
-            file,
-            None,
-            format!(
-                "a motion needs at least {MIN_MOTION_POSES} poses, found {}",
-                poses.len()
-            ),
-        ));
-    }
-    let first = poses[0];
-    let scale = poses
+    let spread = Spread::of(poses.iter().map(|p| Point::new(p.x, p.y)));
+    let turns = poses
         .iter()
-        .map(|p| p.x.abs().max(p.y.abs()))
-        .fold(0.0, f64::max);
-    let still = poses.iter().all(|p| {
-        (p.x - first.x).hypot(p.y - first.y) <= 1e-12 * scale.max(f64::MIN_POSITIVE)
-            && (p.theta - first.theta).abs() <= 1e-12
-    });
-    if still {
-        return Err(error(
-            file,
-            None,
-            "the motion neither rotates nor translates: every pose is the same",
-        ));
+        .any(|p| (p.theta - poses[0].theta).abs() > MIN_RELATIVE_EXTENT);
+    if spread.is_point() {
+        let problem = if turns {
+            format!(
+                "the body only rotates, about ({}, {}){}: a revolute joint there is the whole \
+                 mechanism, with no link to size",
+                poses[0].x,
+                poses[0].y,
+                spread.within()
+            )
+        } else {
+            "the motion neither rotates nor translates: every pose is the same".to_string()
+        };
+        return Err(error(file, None, problem));
     }
     Ok(poses)
 }
@@ -123,11 +155,18 @@ struct Row {
 }
 
 fn parse_rows(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
-    if text.trim_start().starts_with('{') {
-        parse_json(text, file, kind)
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let rows = if text.trim_start().starts_with('{') {
+        parse_json(text, file, kind)?
     } else {
-        parse_csv(text, file, kind)
-    }
+        parse_csv(text, file, kind)?
+    };
+    let (items, fewest) = match kind {
+        Kind::Path => ("points", MIN_PATH_POINTS),
+        Kind::Motion => ("poses", MIN_MOTION_POSES),
+    };
+    task_size(items, rows.len(), fewest).map_err(|e| error(file, None, e.to_string()))?;
+    Ok(rows)
 }
 
 fn parse_json(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
@@ -147,6 +186,16 @@ fn parse_json(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
             ),
         )
     })?;
+    if items.len() > MAX_TASK_POINTS {
+        return Err(error(
+            file,
+            None,
+            format!(
+                "\"{key}\" holds {} items, more than the {MAX_TASK_POINTS} a task may hold",
+                items.len()
+            ),
+        ));
+    }
     items
         .iter()
         .enumerate()
@@ -193,6 +242,15 @@ fn check_finite(
                 format!("{at}{name} is {v}: coordinates must be finite numbers"),
             ));
         }
+        if v.abs() > MAX_COORDINATE {
+            return Err(error(
+                file,
+                line,
+                format!(
+                    "{at}{name} is {v:e}: coordinates are at most {MAX_COORDINATE:e} in magnitude"
+                ),
+            ));
+        }
     }
     Ok(())
 }
@@ -224,6 +282,13 @@ fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
             }
             None => layout.insert(positional_layout(&record, kind, file, line)?),
         };
+        if rows.len() == MAX_TASK_POINTS {
+            return Err(error(
+                file,
+                line,
+                format!("more than {MAX_TASK_POINTS} rows, the most a task may hold"),
+            ));
+        }
         rows.push(layout.row(&record, kind, file, line)?);
     }
     Ok(rows)
@@ -234,6 +299,15 @@ fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
 struct Layout {
     indexes: Vec<usize>,
     angle_factor: f64,
+    /// Fields of every row: the header's, or the first row's without one.
+    width: usize,
+    /// Where the width was set, for messages.
+    origin: &'static str,
+}
+
+/// Fields of a record, not counting empty ones at its end (a trailing comma).
+fn field_count(record: &csv::StringRecord) -> usize {
+    record.len() - record.iter().rev().take_while(|f| f.is_empty()).count()
 }
 
 impl Layout {
@@ -245,6 +319,17 @@ impl Layout {
         file: &Path,
         line: Option<usize>,
     ) -> Result<Row> {
+        let fields = field_count(record);
+        if fields > self.width {
+            return Err(error(
+                file,
+                line,
+                format!(
+                    "{fields} fields, but {} has {}: every row has the same columns",
+                    self.origin, self.width
+                ),
+            ));
+        }
         let mut values = Vec::with_capacity(self.indexes.len());
         for (&i, name) in self.indexes.iter().zip(columns(kind)) {
             let field = record.get(i).unwrap_or("");
@@ -277,7 +362,7 @@ fn positional_layout(
     line: Option<usize>,
 ) -> Result<Layout> {
     let want = columns(kind).len();
-    if record.len() != want {
+    if field_count(record) != want {
         let hint = match kind {
             Kind::Path => "a path has columns x,y",
             Kind::Motion => {
@@ -287,12 +372,17 @@ fn positional_layout(
         return Err(error(
             file,
             line,
-            format!("expected {want} columns, found {}: {hint}", record.len()),
+            format!(
+                "expected {want} columns, found {}: {hint}",
+                field_count(record)
+            ),
         ));
     }
     Ok(Layout {
         indexes: (0..want).collect(),
         angle_factor: 1.0,
+        width: want,
+        origin: "the first row",
     })
 }
 
@@ -325,20 +415,27 @@ fn header_layout(
                 Kind::Path => "x,y".to_string(),
                 Kind::Motion => "x,y,theta or x,y,theta_deg".to_string(),
             };
-            error(
-                file,
-                line,
-                format!(
+            let not_number = record.iter().find(|f| f.parse::<f64>().is_err());
+            let problem = match not_number {
+                // Some fields are numbers: more likely a data row with a typo than a header.
+                Some(field) if record.iter().any(|f| f.parse::<f64>().is_ok()) => format!(
+                    "`{field}` is not a number (were this row a header, it would need the \
+                     columns {want})"
+                ),
+                _ => format!(
                     "the header `{}` has no column `{name}` (expected {want})",
                     names.join(",")
                 ),
-            )
+            };
+            error(file, line, problem)
         })?;
         indexes.push(i);
     }
     Ok(Layout {
         indexes,
         angle_factor: factor,
+        width: field_count(record),
+        origin: "the header",
     })
 }
 
@@ -388,6 +485,23 @@ mod tests {
     }
 
     #[test]
+    fn byte_order_mark_and_trailing_commas_are_read() {
+        let json = "\u{feff}{\"points\": [[0, 0], [1, 0], [1, 1], [0, 1], [0, 2]]}";
+        assert_eq!(path(json).unwrap().len(), 5);
+        let csv = "\u{feff}x,y\n0,0,\n1,0\n1,1\n0,1\n0,2\n";
+        assert_eq!(path(csv).unwrap().len(), 5);
+    }
+
+    #[test]
+    fn task_size_is_bounded() {
+        let rows: String = (0..=MAX_TASK_POINTS)
+            .map(|i| format!("{i},{}\n", i % 7))
+            .collect();
+        let m = message(path(&rows));
+        assert!(m.contains("more than 100000 rows"), "{m}");
+    }
+
+    #[test]
     fn bad_input_names_file_line_and_problem() {
         let m = message(path("x,y\n0,0\n1,NaN\n1,1\n0,1\n2,2\n"));
         assert!(m.contains("task.csv, line 3") && m.contains("NaN"), "{m}");
@@ -420,6 +534,29 @@ mod tests {
         assert!(m.contains("invalid JSON") && m.contains("line 2"), "{m}");
         let m = message(parse_poses("0,0,0\n0,0,0\n0,0,0\n", Path::new("m.csv")));
         assert!(m.contains("neither rotates nor translates"), "{m}");
+        let m = message(path("x,y\n0,0\n1,0\n2,1,5\n1,2\n0,1\n"));
+        assert!(
+            m.contains("line 4") && m.contains("3 fields, but the header has 2"),
+            "{m}"
+        );
+        let m = message(path("0,0\n1,0\n2,1\n1,2,7\n0,1\n"));
+        assert!(
+            m.contains("line 4") && m.contains("the first row has 2"),
+            "{m}"
+        );
+        let m = message(path("0,zero\n1,0\n2,1\n1,2\n0,1\n"));
+        assert!(
+            m.contains("line 1") && m.contains("`zero` is not a number"),
+            "{m}"
+        );
+        let m = message(path("0,0\n1,0\n1,1\n0,1\n2,2e60\n"));
+        assert!(m.contains("line 5") && m.contains("at most 1e50"), "{m}");
+        let m = message(path("1e12,0\n1e12,0\n1e12,1e-6\n1e12,0\n1e12,0\n"));
+        assert!(m.contains("all points are equal (they lie within"), "{m}");
+        let m = message(parse_poses("5,5,0\n5,5,1\n5,5,2\n", Path::new("m.csv")));
+        assert!(m.contains("only rotates, about (5, 5)"), "{m}");
+        let m = message(parse_path("0,0\n1,0\n", Path::new("-")));
+        assert!(m.starts_with("<stdin>:"), "{m}");
         let m = message(read_path(Path::new("/nonexistent/task.csv")));
         assert!(
             m.contains("/nonexistent/task.csv") && m.contains("cannot read"),

@@ -118,6 +118,7 @@ pub mod error;
 pub mod input;
 pub mod kinematics;
 pub mod library;
+pub mod limits;
 pub mod numeric;
 pub mod query;
 pub mod report;

@@ -11,6 +11,7 @@ use super::library::{build_with_progress, preset_path};
 use super::output::print;
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct BuildArgs {
     /// Preset: tiny (seconds; what tests use), default (1,000,000 four-bar curves), large
     /// (10,000,000); see library/presets/.
@@ -20,7 +21,7 @@ pub struct BuildArgs {
     /// folder with the preset's name otherwise].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads [default: all cores].
+    /// Worker threads, 1 to 1024 [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
     /// Print the summary as one JSON document.
@@ -29,9 +30,6 @@ pub struct BuildArgs {
 }
 
 pub fn run(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
-    if args.threads == Some(0) {
-        anyhow::bail!("--threads must be at least 1");
-    }
     let preset = Preset::named(&args.preset)?;
     let file = args
         .out

@@ -15,6 +15,7 @@ use kinatlas::report::compare::{
 use super::output::{parse_list, print, region};
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
     /// Also measure retrieval through this library's k-d trees (at its harmonic count).
     #[arg(long, value_name = "FILE")]

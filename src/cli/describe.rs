@@ -13,6 +13,7 @@ use kinatlas::shape::descriptor::DescriptorOptions;
 use super::output::{closure_flag, print};
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct DescribeArgs {
     /// Path file: CSV `x,y` (header optional) or JSON {"points": [[x, y], ...]}; `-` reads stdin.
     file: PathBuf,
@@ -22,10 +23,10 @@ pub struct DescribeArgs {
     /// Treat the path as closed, overriding detection.
     #[arg(long)]
     closed: bool,
-    /// Arc-length samples of the closed curve (even).
+    /// Arc-length samples of the closed curve (even, 8 to 1048576).
     #[arg(long, default_value_t = DescriptorOptions::default().samples)]
     samples: usize,
-    /// Harmonics per descriptor.
+    /// Harmonics per descriptor (1 to samples / 2 - 1).
     #[arg(long, default_value_t = DescriptorOptions::default().harmonics)]
     harmonics: usize,
     /// Print one JSON document instead of tables.
@@ -34,11 +35,12 @@ pub struct DescribeArgs {
 }
 
 pub fn run(args: &DescribeArgs, out: &mut impl Write) -> Result<()> {
-    let points = read_path(&args.file)?;
     let options = DescriptorOptions {
         samples: args.samples,
         harmonics: args.harmonics,
     };
+    options.validate()?;
+    let points = read_path(&args.file)?;
     let closure = Closure::of(&points, closure_flag(args.open, args.closed));
     let description = describe(&points, closure, &options)
         .with_context(|| format!("cannot describe {}", args.file.display()))?;

@@ -10,6 +10,7 @@ use kinatlas::library::atlas::{default_library_path, Atlas};
 use super::output::print;
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct InfoArgs {
     /// Library file [default: $KINATLAS_LIBRARY or the default library path].
     #[arg(long)]

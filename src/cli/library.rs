@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use kinatlas::library::atlas::{default_library_path, Atlas};
 use kinatlas::library::build::{build, BuildEvent, BuildSummary};
 use kinatlas::library::preset::Preset;
+use kinatlas::limits::{within, THREADS};
 
 /// Where a preset's library goes by default.
 pub fn preset_path(preset: &str) -> PathBuf {
@@ -28,6 +29,9 @@ pub fn build_with_progress(
     out: &Path,
     threads: Option<usize>,
 ) -> Result<BuildSummary> {
+    let threads = threads
+        .map(|n| within("--threads", n, THREADS))
+        .transpose()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

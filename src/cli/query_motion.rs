@@ -5,17 +5,15 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use kinatlas::input::read_poses;
-use kinatlas::kinematics::geom::Point;
-use kinatlas::kinematics::motion::{BSplineMotion, Motion};
-use kinatlas::query::{query_motion, MotionQueryOptions};
+use kinatlas::input::{display_name, read_poses};
+use kinatlas::query::{query_motion, task_motion, MotionQueryOptions};
 use kinatlas::report::maps::write_maps;
-use kinatlas::shape::curve::Closure;
 
 use super::library::open_library;
 use super::output::{closure_flag, print, region};
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct QueryMotionArgs {
     /// Motion file: CSV `x,y,theta` (`theta_deg` in the header for degrees) or JSON
     /// {"poses": [[x, y, theta], ...]}; `-` reads stdin.
@@ -24,7 +22,7 @@ pub struct QueryMotionArgs {
     #[arg(long)]
     library: Option<PathBuf>,
     /// Treat the poses as control positions of a uniform rational cubic B-spline motion
-    /// (chapter 2.4; periodic unless --open) sampled at N poses.
+    /// (chapter 2.4; periodic unless --open) sampled at N poses, 3 to 100000.
     #[arg(long, value_name = "N")]
     bspline: Option<usize>,
     /// Treat the motion as open, overriding detection (B-spline motions: not periodic).
@@ -42,13 +40,13 @@ pub struct QueryMotionArgs {
         allow_hyphen_values = true
     )]
     region: Option<Vec<f64>>,
-    /// Grid points per side of the error maps.
+    /// Grid points per side of the error maps, 2 to 1000.
     #[arg(long, default_value_t = 100)]
     grid: usize,
     /// Descriptor whose k-d tree gives each body point's candidates.
     #[arg(long, default_value = "position", value_parser = ["position", "centroid-distance", "curvature", "cumulative-angle"])]
     descriptor: String,
-    /// Number of mechanisms.
+    /// Number of mechanisms, 1 to 1000.
     #[arg(short = 'k', default_value_t = 10)]
     k: usize,
     /// Print one JSON document instead of tables.
@@ -64,47 +62,20 @@ pub struct QueryMotionArgs {
     lines: bool,
 }
 
-/// The task motion: the poses as given, or the B-spline motion they control sampled at
-/// `--bspline N` poses.
-fn read_motion(args: &QueryMotionArgs) -> Result<Motion> {
-    let poses = read_poses(&args.file)?;
-    let flag = closure_flag(args.open, args.closed);
-    let name = args.file.display();
-    match args.bspline {
-        Some(n) => {
-            let spline = if flag.unwrap_or(true) {
-                BSplineMotion::periodic(&poses)
-            } else {
-                BSplineMotion::open(&poses)
-            }
-            .with_context(|| format!("{name}: not the control positions of a B-spline motion"))?;
-            Ok(spline
-                .sample(n)
-                .with_context(|| format!("{name}: cannot sample {n} poses"))?)
-        }
-        None => {
-            let origins: Vec<_> = poses.iter().map(|p| Point::new(p.x, p.y)).collect();
-            let closed = Closure::of(&origins, flag).closed;
-            Ok(Motion::new(poses, closed).with_context(|| format!("{name}: not a motion"))?)
-        }
-    }
-}
-
 pub fn run(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {
-    if args.k == 0 {
-        anyhow::bail!("-k must be at least 1");
-    }
-    let region = args.region.as_deref().map(region).transpose()?;
-    let motion = read_motion(args)?;
-    let atlas = open_library(&args.library)?;
     let options = MotionQueryOptions {
-        region,
+        region: args.region.as_deref().map(region).transpose()?,
         grid: args.grid,
         descriptor: args.descriptor.parse()?,
         results: args.k,
         lines: args.lines,
         ..Default::default()
     };
+    options.validate()?;
+    let poses = read_poses(&args.file)?;
+    let motion = task_motion(poses, closure_flag(args.open, args.closed), args.bspline)
+        .with_context(|| format!("{}: not a motion", display_name(&args.file).display()))?;
+    let atlas = open_library(&args.library)?;
     let report = query_motion(&atlas, &motion, &options)
         .with_context(|| format!("cannot query with {}", args.file.display()))?;
     if let Some(dir) = &args.maps {

@@ -13,6 +13,7 @@ use super::library::open_library;
 use super::output::{closure_flag, print, write_dxf};
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct QueryPathArgs {
     /// Path file: CSV `x,y` (header optional) or JSON {"points": [[x, y], ...]}; `-` reads stdin.
     file: PathBuf,
@@ -28,7 +29,7 @@ pub struct QueryPathArgs {
     /// Descriptor whose k-d tree gives the candidates.
     #[arg(long, default_value = "position", value_parser = ["position", "centroid-distance", "curvature", "cumulative-angle"])]
     descriptor: String,
-    /// Number of results.
+    /// Number of results, 1 to 1000.
     #[arg(short = 'k', default_value_t = 5)]
     k: usize,
     /// Print one JSON document instead of a table.
@@ -44,17 +45,15 @@ pub struct QueryPathArgs {
 }
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
-    if args.k == 0 {
-        anyhow::bail!("-k must be at least 1");
-    }
-    let points = read_path(&args.file)?;
-    let atlas = open_library(&args.library)?;
     let options = PathQueryOptions {
         closed: closure_flag(args.open, args.closed),
         descriptor: args.descriptor.parse()?,
         results: args.k,
         ..Default::default()
     };
+    options.validate()?;
+    let points = read_path(&args.file)?;
+    let atlas = open_library(&args.library)?;
     let report = query_path(&atlas, &points, &options)
         .with_context(|| format!("cannot query with {}", args.file.display()))?;
     if let Some(svg) = &args.svg {

@@ -12,6 +12,7 @@ use kinatlas::serve::{serve, Limits};
 use super::library::open_library;
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ServeArgs {
     /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
     #[arg(long)]

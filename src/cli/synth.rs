@@ -14,6 +14,7 @@ use super::library::open_library;
 use super::output::{closure_flag, print, write_dxf};
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct FourbarArgs {
     /// Path file: CSV `x,y` (header optional) or JSON {"points": [[x, y], ...]}; `-` reads stdin.
     file: PathBuf,
@@ -27,19 +28,19 @@ pub struct FourbarArgs {
     /// equal arc-length steps (when the timing is unknown).
     #[arg(long, value_enum, default_value_t = TimingArg::InputAngle)]
     timing: TimingArg,
-    /// Input range of an open path, radians (default π; a closed path spans 2π).
+    /// Input range of an open path, radians in (0, 2π] (default π; a closed path spans 2π).
     #[arg(long, value_name = "RAD")]
     range: Option<f64>,
-    /// Harmonic order of the Fourier fits.
+    /// Harmonic order of the Fourier fits, 2 to 20.
     #[arg(long, value_name = "P", default_value_t = SynthOptions::default().harmonics)]
     harmonics: usize,
-    /// Largest ratio between any two links.
+    /// Largest ratio between any two links, above 1 and at most 1e6.
     #[arg(long, value_name = "K", default_value_t = SynthOptions::default().kmax)]
     kmax: f64,
     /// Search start: annealing, the direct grid search, or library candidates.
     #[arg(long, value_enum, default_value_t = MethodArg::Anneal)]
     method: MethodArg,
-    /// Number of distinct designs to report.
+    /// Number of distinct designs to report, 1 to 1000.
     #[arg(short = 'k', value_name = "N", default_value_t = SynthOptions::default().results)]
     k: usize,
     /// Seed of the annealing generator.
@@ -75,9 +76,23 @@ enum MethodArg {
 }
 
 pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
-    let points = read_path(&args.file)?;
     let closed = closure_flag(args.open, args.closed);
-    let start = match args.method {
+    let mut options = SynthOptions {
+        closed,
+        timing: match args.timing {
+            TimingArg::InputAngle => Timing::InputAngle,
+            TimingArg::ArcLength => Timing::ArcLength,
+        },
+        input_range: args.range,
+        harmonics: args.harmonics,
+        kmax: args.kmax,
+        start: Start::Anneal,
+        results: args.k,
+        seed: args.seed,
+    };
+    options.validate()?;
+    let points = read_path(&args.file)?;
+    options.start = match args.method {
         MethodArg::Anneal => Start::Anneal,
         MethodArg::Grid => Start::Grid,
         MethodArg::Library => {
@@ -92,19 +107,6 @@ pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
                 })?;
             Start::Seeds(seeds)
         }
-    };
-    let options = SynthOptions {
-        closed,
-        timing: match args.timing {
-            TimingArg::InputAngle => Timing::InputAngle,
-            TimingArg::ArcLength => Timing::ArcLength,
-        },
-        input_range: args.range,
-        harmonics: args.harmonics,
-        kmax: args.kmax,
-        start,
-        results: args.k,
-        seed: args.seed,
     };
     let synthesis = synthesize(&points, &options)
         .with_context(|| format!("cannot synthesize a four-bar for {}", args.file.display()))?;

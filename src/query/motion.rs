@@ -19,13 +19,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::path::{normalize, LibrarySummary};
-use crate::error::Result;
-use crate::kinematics::geom::{Equiform, Point};
-use crate::kinematics::motion::Motion;
+use crate::error::{Error, Result};
+use crate::kinematics::geom::{Equiform, Point, Pose};
+use crate::kinematics::motion::{BSplineMotion, Motion};
 use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
+use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::query::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
 use crate::query::fit::{refine, RefineOptions};
+use crate::query::identify::least_squares::{check_region, check_scale};
 use crate::query::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
     constraint_error, ellipse_points, error_map, line_point_from, motion_scale, ErrorMap,
@@ -35,7 +37,7 @@ use crate::query::lines::identify::{identify_lines, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
 use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
-use crate::shape::curve::Curve;
+use crate::shape::curve::{Closure, Curve};
 use crate::shape::descriptor::index_vector;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 
@@ -57,6 +59,20 @@ pub struct MotionQueryOptions {
     pub minima: usize,
     /// Also identify line constraints (chapter 10) and pair them with cranks. Default off.
     pub lines: bool,
+}
+
+impl MotionQueryOptions {
+    /// Checks the documented ranges ([`crate::limits`]).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(region) = self.region {
+            check_region(region)?;
+        }
+        within("--grid", self.grid, GRID)?;
+        within("-k", self.results, RESULTS)?;
+        within("candidates", self.candidates, 1..=1_000)?;
+        within("minima", self.minima, 1..=100)?;
+        Ok(())
+    }
 }
 
 impl Default for MotionQueryOptions {
@@ -170,6 +186,38 @@ const COMPLEXITY_STEP: f64 = 2.0;
 /// A mechanism that does not follow the task on one branch multiplies it by this.
 const BROKEN: f64 = 10.0;
 
+/// The task motion from its poses: as given (closed when `closed` says so, else as the
+/// frame origin's path looks), or with `bspline = Some(n)` the uniform rational cubic
+/// B-spline motion they control (chapter 2.4; periodic unless `closed == Some(false)`)
+/// sampled at `n` poses.
+pub fn task_motion(
+    poses: Vec<Pose>,
+    closed: Option<bool>,
+    bspline: Option<usize>,
+) -> Result<Motion> {
+    match bspline {
+        Some(n) => {
+            within("--bspline", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
+            let spline = if closed.unwrap_or(true) {
+                BSplineMotion::periodic(&poses)
+            } else {
+                BSplineMotion::open(&poses)
+            };
+            spline
+                .map_err(|e| {
+                    Error::Degenerate(format!(
+                        "not the control positions of a B-spline motion: {e}"
+                    ))
+                })?
+                .sample(n)
+        }
+        None => {
+            let origins: Vec<Point> = poses.iter().map(|p| Point::new(p.x, p.y)).collect();
+            Motion::new(poses, Closure::of(&origins, closed).closed)
+        }
+    }
+}
+
 /// The default body region: the square of half-side 3 × `scale` about the origin.
 pub fn default_region(scale: f64) -> [f64; 4] {
     let h = 3.0 * scale;
@@ -186,7 +234,9 @@ pub fn query_motion(
     options: &MotionQueryOptions,
 ) -> Result<MotionReport> {
     let start = Instant::now();
-    crate::query::identify::least_squares::check_scale(motion)?;
+    options.validate()?;
+    task_size("poses", motion.poses().len(), MIN_MOTION_POSES)?;
+    check_scale(motion)?;
     let scale = motion_scale(motion);
     let region = options.region.unwrap_or_else(|| default_region(scale));
     let map = error_map(

@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
+use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
 use crate::query::fit::{fit_error, quick_fit_error, refine, RefineOptions};
 use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
@@ -42,6 +43,16 @@ pub struct PathQueryOptions {
     pub candidates: usize,
     /// Candidates refined on the point-to-curve fit (at least `results`). Default 14.
     pub refined: usize,
+}
+
+impl PathQueryOptions {
+    /// Checks the documented ranges ([`crate::limits`]).
+    pub fn validate(&self) -> Result<()> {
+        within("-k", self.results, RESULTS)?;
+        within("candidates", self.candidates, 1..=100_000)?;
+        within("refined candidates", self.refined, 1..=*RESULTS.end())?;
+        Ok(())
+    }
 }
 
 impl Default for PathQueryOptions {
@@ -176,6 +187,8 @@ pub fn query_path(
     options: &PathQueryOptions,
 ) -> Result<PathReport> {
     let start = Instant::now();
+    options.validate()?;
+    task_size("points", points.len(), MIN_PATH_POINTS)?;
     let closure = Closure::of(points, options.closed);
     Curve::new(points.to_vec(), closure.closed)?;
     let task = normalize(points);

@@ -9,13 +9,13 @@ use serde_json::{json, Value};
 use crate::error::{Error, Result};
 use crate::input::{parse_path, parse_poses};
 use crate::kinematics::geom::{Point, Pose};
-use crate::kinematics::motion::{BSplineMotion, Motion};
+use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::query::assembly::{assemble, reassembled, Assembly};
 use crate::query::frames::frames;
 use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::query::mechanism::Mechanism;
-use crate::query::{query_motion, query_path, MotionQueryOptions, PathQueryOptions};
+use crate::query::{query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions};
 use crate::report::compare::{compare, CompareOptions};
 use crate::report::describe::describe;
 use crate::shape::align::curve_spectrum;
@@ -79,6 +79,19 @@ fn poses(body: &Value, limits: &Limits) -> Result<Vec<Pose>> {
     Ok(poses)
 }
 
+/// A motion task: its poses, or with `bspline` the B-spline motion they control.
+fn motion(
+    body: &Value,
+    limits: &Limits,
+    bspline: Option<usize>,
+    closed: Option<bool>,
+) -> Result<Motion> {
+    if let Some(n) = bspline {
+        limits.check_points(n)?;
+    }
+    task_motion(poses(body, limits)?, closed, bspline)
+}
+
 /// The task part of the body as the task-file JSON the reader takes.
 fn task_text(body: &Value, key: &str) -> Result<String> {
     let task = body
@@ -123,34 +136,6 @@ struct MotionOptions {
     maps: Option<bool>,
 }
 
-impl MotionOptions {
-    /// The task motion: the poses as given, or the B-spline motion they control sampled at
-    /// `bspline` poses.
-    fn motion(&self, poses: Vec<Pose>, limits: &Limits) -> Result<Motion> {
-        let closed = closure(self.closed, self.open)?;
-        match self.bspline {
-            Some(n) => {
-                limits.check_points(n)?;
-                let spline = if closed.unwrap_or(true) {
-                    BSplineMotion::periodic(&poses)
-                } else {
-                    BSplineMotion::open(&poses)
-                }
-                .map_err(|e| {
-                    invalid(format!(
-                        "not the control positions of a B-spline motion: {e}"
-                    ))
-                })?;
-                spline.sample(n)
-            }
-            None => {
-                let origins: Vec<Point> = poses.iter().map(|p| Point::new(p.x, p.y)).collect();
-                Motion::new(poses, Closure::of(&origins, closed).closed)
-            }
-        }
-    }
-}
-
 /// `POST /api/query/motion`: the `query motion --json` document; with `"maps": true` also
 /// `maps`, the error maps as numeric grids.
 pub fn motion_query(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
@@ -180,7 +165,7 @@ pub fn motion_query(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Valu
         lines: o.lines.unwrap_or(false),
         ..Default::default()
     };
-    let motion = o.motion(poses(body, limits)?, limits)?;
+    let motion = motion(body, limits, o.bspline, closure(o.closed, o.open)?)?;
     let report = query_motion(atlas, &motion, &options)?;
     let mut doc = to_value(&report)?;
     if o.maps.unwrap_or(false) {
@@ -206,13 +191,7 @@ struct PointOptions {
 
 impl PointOptions {
     fn motion(&self, body: &Value, limits: &Limits) -> Result<Motion> {
-        MotionOptions {
-            bspline: self.bspline,
-            closed: self.closed,
-            open: self.open,
-            ..Default::default()
-        }
-        .motion(poses(body, limits)?, limits)
+        motion(body, limits, self.bspline, closure(self.closed, self.open)?)
     }
 }
 

@@ -270,7 +270,19 @@ impl Curve {
         if points.len() < 3 {
             return false;
         }
-        let mut steps: Vec<f64> = points.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+        // Repeated points carry no spacing: the median is taken over the steps that move.
+        let longest = points
+            .windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .fold(0.0, f64::max);
+        let mut steps: Vec<f64> = points
+            .windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .filter(|&s| s > 1e-12 * longest)
+            .collect();
+        if steps.is_empty() {
+            return false;
+        }
         steps.sort_by(f64::total_cmp);
         let median = steps[steps.len() / 2];
         let gap = (points[points.len() - 1] - points[0]).norm();
@@ -301,6 +313,16 @@ mod tests {
                 Point::new(r * t.cos(), r * t.sin())
             })
             .collect()
+    }
+
+    #[test]
+    fn repeated_points_do_not_open_a_closed_path() {
+        let twice: Vec<Point> = circle(12, 1.0).into_iter().flat_map(|p| [p, p]).collect();
+        assert!(Curve::looks_closed(&twice, CLOSURE_GAP_FACTOR));
+        assert!(!Curve::looks_closed(
+            &[Point::new(1.0, 1.0); 6],
+            CLOSURE_GAP_FACTOR
+        ));
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::error::{Error, Result};
+use crate::limits::{within, SAMPLES};
 use crate::numeric::fourier::Spectrum;
 use crate::shape::curve::Curve;
 use crate::shape::signature::{Signature, SignatureKind};
@@ -188,9 +189,10 @@ impl Default for DescriptorOptions {
 impl DescriptorOptions {
     /// Checks the documented ranges.
     pub fn validate(&self) -> Result<()> {
-        if self.samples < 8 || !self.samples.is_multiple_of(2) {
+        within("samples", self.samples, SAMPLES)?;
+        if !self.samples.is_multiple_of(2) {
             return Err(Error::InvalidOption(format!(
-                "samples must be even and at least 8, got {}",
+                "samples must be even, got {}",
                 self.samples
             )));
         }

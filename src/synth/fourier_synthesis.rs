@@ -53,7 +53,20 @@ impl FourierBasis {
         let a = DMatrix::from_fn(m, dim, |i, k| {
             Complex64::from_polar(q[i].sqrt(), (k as f64 - p as f64) * theta[i])
         });
-        let svd = a.svd(true, true);
+        let singular = || {
+            Error::Degenerate(format!(
+                "{p} harmonics cannot be fitted over this input range (the least-squares \
+                 system is singular); use fewer harmonics or a longer range"
+            ))
+        };
+        let svd = nalgebra::SVD::try_new(
+            a,
+            true,
+            true,
+            f64::EPSILON,
+            crate::numeric::DECOMPOSITION_SWEEPS,
+        )
+        .ok_or_else(singular)?;
         let (max, min) = svd
             .singular_values
             .iter()
@@ -61,10 +74,7 @@ impl FourierBasis {
                 (hi.max(s), lo.min(s))
             });
         if min.is_nan() || min <= 1e-12 * max {
-            return Err(Error::Degenerate(format!(
-                "{p} harmonics cannot be fitted over this input range (the least-squares \
-                 system is singular); use fewer harmonics or a longer range"
-            )));
+            return Err(singular());
         }
         let pinv = svd
             .pseudo_inverse(0.0)

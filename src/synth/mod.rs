@@ -56,6 +56,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
+use crate::limits::{within, RESULTS};
 use crate::shape::curve::Closure;
 use crate::shape::curve::{rms_radius, Curve};
 use search::{AnnealSchedule, Candidate, GridResolution, Searcher};
@@ -163,7 +164,8 @@ const ANNEAL_STEPS: usize = 2500;
 const GRID_REFINED: usize = 4;
 
 impl SynthOptions {
-    fn validate(&self) -> Result<()> {
+    /// Checks the documented ranges.
+    pub fn validate(&self) -> Result<()> {
         if !(2..=20).contains(&self.harmonics) {
             return Err(Error::InvalidOption(format!(
                 "harmonics must be between 2 and 20, got {}",
@@ -176,10 +178,12 @@ impl SynthOptions {
                 self.kmax
             )));
         }
-        if self.results == 0 {
-            return Err(Error::InvalidOption(
-                "at least one result must be asked for".into(),
-            ));
+        within("-k", self.results, RESULTS)?;
+        if self.kmax > 1e6 {
+            return Err(Error::InvalidOption(format!(
+                "the maximum link ratio must be at most 1e6, got {}",
+                self.kmax
+            )));
         }
         if let Some(range) = self.input_range {
             if !(range > 0.0 && range <= TAU + 1e-12) {

@@ -5,6 +5,7 @@ use nalgebra::{DMatrix, Vector3};
 use super::{angle_difference, envelope, Motion};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, PlanarQuaternion, Point, Pose};
+use crate::limits::{within, MAX_TASK_POINTS};
 
 const DEGREE: usize = 3;
 
@@ -221,11 +222,7 @@ impl BSplineMotion {
     /// The parameters of `n` samples evenly spaced in `u`: one period without repeating
     /// the first for a periodic spline, both ends included for an open one.
     fn sample_parameters(&self, n: usize) -> Result<Vec<f64>> {
-        if n < 2 {
-            return Err(Error::InvalidOption(format!(
-                "a B-spline motion needs at least 2 samples, got {n}"
-            )));
-        }
+        within("B-spline samples", n, 2..=MAX_TASK_POINTS)?;
         let (lo, hi) = self.domain();
         let step = if self.closed {
             (hi - lo) / n as f64

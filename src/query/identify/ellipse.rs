@@ -15,7 +15,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Schur, Vector3};
 use rayon::prelude::*;
 
 use super::least_squares::{check_region, check_scale, grid_point};
@@ -300,8 +300,11 @@ pub(crate) fn algebraic_ellipse(points: &[Point]) -> Option<(Point, [f64; 2], f6
     mm.set_row(1, &(-reduced.row(1)));
     mm.set_row(2, &(reduced.row(0) / 2.0));
     let norm = mm.norm();
+    // A bounded Schur iteration: an ill-posed fit (too few or coincident points) has no
+    // eigenvalues worth waiting for.
+    let schur = Schur::try_new(mm, f64::EPSILON, crate::numeric::DECOMPOSITION_SWEEPS)?;
     let mut best: Option<(f64, Vector3<f64>)> = None;
-    for lambda in mm.complex_eigenvalues().iter() {
+    for lambda in schur.complex_eigenvalues().iter() {
         if lambda.im.abs() > 1e-9 * (1.0 + norm) {
             continue;
         }

@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
+use crate::limits::GRID;
 use crate::numeric::fourier::Spectrum;
 use crate::shape::align::{align, curve_spectrum, AlignOptions, Alignment};
 use crate::shape::curve::Curve;
@@ -33,8 +34,6 @@ const PER_SIMPLE_FAMILY: usize = 1;
 /// Samples of the spectra aligned: trajectories of a body region are smooth, and their
 /// errors are refined by least squares once chosen.
 const ALIGN_SAMPLES: usize = 64;
-/// Largest grid side accepted.
-const MAX_GRID: usize = 1000;
 
 /// The best grid point of one family.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,9 +114,11 @@ pub fn error_map(
     k: usize,
 ) -> Result<ErrorMap> {
     check_region(region)?;
-    if !(2..=MAX_GRID).contains(&grid) || k == 0 {
+    if !GRID.contains(&grid) || k == 0 {
         return Err(Error::InvalidOption(format!(
-            "an error map needs 2 to {MAX_GRID} grid points per side and k >= 1, got grid {grid}, k {k}"
+            "an error map needs {} to {} grid points per side and k >= 1, got grid {grid}, k {k}",
+            GRID.start(),
+            GRID.end()
         )));
     }
     let matcher = Matcher::new(atlas, kind, k, motion.is_closed(), None)?;

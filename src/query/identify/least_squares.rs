@@ -20,6 +20,7 @@ use super::{circle_or_arc, constraint_error, motion_scale, FixedCurve, PointCons
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point, Pose};
 use crate::kinematics::motion::Motion;
+use crate::limits::{MAX_COORDINATE, MIN_EXTENT, MIN_RELATIVE_EXTENT};
 
 /// Seeds per side of the region grid of [`best_circle_point`].
 const SEEDS_PER_SIDE: usize = 5;
@@ -186,11 +187,12 @@ pub fn line_point_from(motion: &Motion, seed: Point) -> Result<PointConstraint> 
 /// Checks a body region `[x0, y0, x1, y1]`.
 pub(crate) fn check_region(region: [f64; 4]) -> Result<()> {
     let [x0, y0, x1, y1] = region;
-    if region.iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1 {
+    if region.iter().all(|v| v.abs() <= MAX_COORDINATE) && x0 < x1 && y0 < y1 {
         Ok(())
     } else {
         Err(Error::InvalidOption(format!(
-            "a region is [x0, y0, x1, y1] with finite x0 < x1 and y0 < y1, got {region:?}"
+            "a region is [x0, y0, x1, y1] with x0 < x1 and y0 < y1, each at most \
+             {MAX_COORDINATE:e} in magnitude, got {region:?}"
         )))
     }
 }
@@ -213,14 +215,20 @@ pub(crate) fn grid_point(region: [f64; 4], n: usize, ix: usize, iy: usize) -> Po
 /// Checks that the moving-frame origin moves (the DESIGN error's normalization).
 pub(crate) fn check_scale(motion: &Motion) -> Result<()> {
     let scale = motion_scale(motion);
-    if scale.is_finite() && scale > 0.0 {
+    let magnitude = motion
+        .poses()
+        .iter()
+        .fold(0.0, |m: f64, p| m.max(p.x.abs()).max(p.y.abs()));
+    let floor = MIN_EXTENT.max(MIN_RELATIVE_EXTENT * magnitude);
+    if scale.is_finite() && scale > floor {
         Ok(())
     } else {
-        Err(Error::Degenerate(
-            "the moving-frame origin does not move, so constraint errors (divided by its RMS \
-             radius) are undefined: place the frame origin at a moving body point"
-                .into(),
-        ))
+        Err(Error::Degenerate(format!(
+            "the moving-frame origin moves only {scale:e} (coordinates up to {magnitude:e}), \
+             so constraint errors (divided by its RMS radius) are undefined: if the body only \
+             rotates, a revolute joint at the frame origin is the whole mechanism; else place \
+             the frame origin at a moving body point"
+        )))
     }
 }
 
@@ -338,9 +346,18 @@ pub(crate) fn linear_least_squares(rows: &[(Vector3<f64>, f64)]) -> (Vector3<f64
         m += a * a.transpose();
         v += a * *b;
     }
-    let svd = m.svd(true, true);
-    let tol = 1e-12 * svd.singular_values.max();
-    let x = svd.solve(&v, tol).unwrap_or_else(|_| Vector3::zeros());
+    let x = nalgebra::SVD::try_new(
+        m,
+        true,
+        true,
+        f64::EPSILON,
+        crate::numeric::DECOMPOSITION_SWEEPS,
+    )
+    .and_then(|svd| {
+        let tol = 1e-12 * svd.singular_values.max();
+        svd.solve(&v, tol).ok()
+    })
+    .unwrap_or_else(Vector3::zeros);
     let cost = rows.iter().map(|(a, b)| (a.dot(&x) - b).powi(2)).sum();
     (x, cost)
 }

@@ -412,7 +412,13 @@ fn pseudo_inverse(m: &Matrix4<f64>) -> Option<Matrix4<f64>> {
     if !m.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let svd = m.svd(true, true);
+    let svd = nalgebra::SVD::try_new(
+        *m,
+        true,
+        true,
+        f64::EPSILON,
+        crate::numeric::DECOMPOSITION_SWEEPS,
+    )?;
     let largest = svd.singular_values.max();
     if largest <= 0.0 {
         return None;

@@ -23,6 +23,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
+use crate::limits::GRID;
 use crate::query::identify::error_map::{path_length, Matcher};
 use crate::query::identify::motion_scale;
 use crate::shape::curve::Curve;
@@ -34,8 +35,6 @@ const ENVELOPE_FAMILIES: &[&str] = &["circle", "ellipse"];
 const NEAREST: usize = 1;
 /// An envelope shorter than this many motion sizes is a point.
 const STILL: f64 = 1e-6;
-/// Largest grid side accepted.
-const MAX_GRID: usize = 1000;
 
 /// The best line of one family.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -163,9 +162,11 @@ pub fn line_map(
     grid: usize,
     kind: DescriptorKind,
 ) -> Result<LineMap> {
-    if !(2..=MAX_GRID).contains(&grid) {
+    if !GRID.contains(&grid) {
         return Err(Error::InvalidOption(format!(
-            "a line map needs 2 to {MAX_GRID} lines per side, got {grid}"
+            "a line map needs {} to {} lines per side, got {grid}",
+            GRID.start(),
+            GRID.end()
         )));
     }
     if !(offsets.iter().all(|v| v.is_finite()) && offsets[0] < offsets[1]) {
