@@ -123,23 +123,17 @@ pub fn parse_poses(text: &str, file: &Path) -> Result<Vec<Pose>> {
         .iter()
         .map(|r| Pose::new(r.values[0], r.values[1], r.values[2]))
         .collect();
-    let spread = Spread::of(poses.iter().map(|p| Point::new(p.x, p.y)));
+    // A body that only turns about its frame origin is a motion (every other body point
+    // circles); the queries that divide by the origin's travel refuse it themselves.
     let turns = poses
         .iter()
         .any(|p| (p.theta - poses[0].theta).abs() > MIN_RELATIVE_EXTENT);
-    if spread.is_point() {
-        let problem = if turns {
-            format!(
-                "the body only rotates, about ({}, {}){}: a revolute joint there is the whole \
-                 mechanism, with no link to size",
-                poses[0].x,
-                poses[0].y,
-                spread.within()
-            )
-        } else {
-            "the motion neither rotates nor translates: every pose is the same".to_string()
-        };
-        return Err(error(file, None, problem));
+    if !turns && Spread::of(poses.iter().map(|p| Point::new(p.x, p.y))).is_point() {
+        return Err(error(
+            file,
+            None,
+            "the motion neither rotates nor translates: every pose is the same",
+        ));
     }
     Ok(poses)
 }
@@ -553,8 +547,9 @@ mod tests {
         assert!(m.contains("line 5") && m.contains("at most 1e50"), "{m}");
         let m = message(path("1e12,0\n1e12,0\n1e12,1e-6\n1e12,0\n1e12,0\n"));
         assert!(m.contains("all points are equal (they lie within"), "{m}");
-        let m = message(parse_poses("5,5,0\n5,5,1\n5,5,2\n", Path::new("m.csv")));
-        assert!(m.contains("only rotates, about (5, 5)"), "{m}");
+        let m = message(parse_poses("5,5,0\n5,5,0\n5,5,1e-15\n", Path::new("m.csv")));
+        assert!(m.contains("every pose is the same"), "{m}");
+        assert!(parse_poses("5,5,0\n5,5,1\n5,5,2\n", Path::new("m.csv")).is_ok());
         let m = message(parse_path("0,0\n1,0\n", Path::new("-")));
         assert!(m.starts_with("<stdin>:"), "{m}");
         let m = message(read_path(Path::new("/nonexistent/task.csv")));

@@ -11,6 +11,7 @@ mod query_motion;
 mod query_path;
 mod serve;
 mod synth;
+mod verify;
 
 use std::io::Write;
 
@@ -42,6 +43,13 @@ enum Command {
     ///
     /// Example: kinatlas info --library tiny.sqlite --json
     Info(info::InfoArgs),
+    /// Check a library in full: SQLite integrity, schema, entry counts per family, every
+    /// tree's checksum, and a seeded sample of entries regenerated and re-described against
+    /// their stored descriptors and trees. A library that passes shows as verified in
+    /// `info`; a damaged one exits with status 1.
+    ///
+    /// Example: kinatlas verify --library tiny.sqlite
+    Verify(verify::VerifyArgs),
     /// Query the library with a task.
     #[command(subcommand)]
     Query(QueryCommand),
@@ -98,6 +106,7 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
         Command::Describe(args) => describe::run(args, out),
         Command::Build(args) => build::run(args, out),
         Command::Info(args) => info::run(args, out),
+        Command::Verify(args) => verify::run(args, out),
         Command::Query(QueryCommand::Path(args)) => query_path::run(args, out),
         Command::Query(QueryCommand::Motion(args)) => query_motion::run(args, out),
         Command::Synth(SynthCommand::Fourbar(args)) => synth::run_fourbar(args, out),

@@ -9,10 +9,10 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::library::family::FamilyKind;
-use crate::library::index::{KdIndex, Neighbour};
-use crate::library::store::{self, read_error, StoreError};
+use crate::library::index::{dims, KdIndex, Neighbour, INDEX_HARMONICS};
+use crate::library::store::{self, read_error};
 use crate::shape::curve::Curve;
-use crate::shape::descriptor::DescriptorKind;
+use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 
 /// Environment variable that overrides the default library location.
 pub const LIBRARY_ENV: &str = "KINATLAS_LIBRARY";
@@ -86,6 +86,8 @@ pub struct LibraryInfo {
     pub build_seconds: f64,
     /// The preset it was built from.
     pub preset: serde_json::Value,
+    /// Whether `kinatlas verify` passed it and it has not changed since.
+    pub verified: bool,
 }
 
 impl LibraryInfo {
@@ -94,7 +96,12 @@ impl LibraryInfo {
         use std::fmt::Write;
         let preset = self.preset["name"].as_str().unwrap_or("?");
         let mut out = String::new();
-        let _ = writeln!(out, "library      {}", self.file.display());
+        let verified = if self.verified {
+            "verified"
+        } else {
+            "not verified: run `kinatlas verify`"
+        };
+        let _ = writeln!(out, "library      {} ({verified})", self.file.display());
         let _ = writeln!(
             out,
             "format       v{} (kinatlas {})",
@@ -178,6 +185,7 @@ impl Atlas {
     pub fn open(path: &Path) -> Result<Atlas> {
         let conn = store::open(path)?;
         let info = read_info(&conn, path)?;
+        store::check_tables(&conn, path, info.entries)?;
         // Entries are read at random by queries: map the file rather than copy its pages.
         conn.pragma_update(None, "mmap_size", 1i64 << 31)
             .map_err(read_error(path))?;
@@ -212,22 +220,17 @@ impl Atlas {
             return Ok(index);
         }
         let bytes = store::tree_bytes(&self.conn(), &self.path, kind)?;
-        let index = KdIndex::from_bytes(kind, &bytes).map_err(|e| {
-            Error::from(StoreError::Corrupt {
-                path: self.path.clone(),
-                detail: format!("the {kind} index: {e}"),
-            })
-        })?;
+        let index = KdIndex::from_bytes(kind, &bytes)
+            .map_err(|e| store::corrupt(&self.path, format!("the {kind} index: {e}")))?;
         if index.len() != self.info.entries {
-            return Err(StoreError::Corrupt {
-                path: self.path.clone(),
-                detail: format!(
+            return Err(store::corrupt(
+                &self.path,
+                format!(
                     "the {kind} index has {} of {} entries",
                     index.len(),
                     self.info.entries
                 ),
-            }
-            .into());
+            ));
         }
         Ok(cell.get_or_init(|| index))
     }
@@ -256,13 +259,7 @@ impl Atlas {
                 }
                 e => read_error(&self.path)(e),
             })?;
-        let corrupt = |detail: String| -> Error {
-            StoreError::Corrupt {
-                path: self.path.clone(),
-                detail,
-            }
-            .into()
-        };
+        let corrupt = |detail: String| store::corrupt(&self.path, detail);
         let family = usize::try_from(family)
             .ok()
             .and_then(|f| self.info.families.get(f))
@@ -295,10 +292,24 @@ impl Atlas {
         let mut rows = stmt
             .query([ids.start, ids.end])
             .map_err(read_error(&self.path))?;
-        let mut out = Vec::with_capacity(ids.len() * crate::library::index::dims(kind));
+        let mut out = Vec::with_capacity(ids.len() * dims(kind));
         while let Some(row) = rows.next().map_err(read_error(&self.path))? {
             let bytes: Vec<u8> = row.get(0).map_err(read_error(&self.path))?;
-            out.extend(store::f32s(&bytes).unwrap_or_default());
+            match store::f32s(&bytes) {
+                Some(v) if v.len() == dims(kind) => out.extend(v),
+                _ => {
+                    return Err(store::corrupt(
+                        &self.path,
+                        format!("a stored {kind} descriptor is malformed"),
+                    ))
+                }
+            }
+        }
+        if out.len() != ids.len() * dims(kind) {
+            return Err(store::corrupt(
+                &self.path,
+                format!("{kind} descriptors are missing"),
+            ));
         }
         Ok(out)
     }
@@ -401,13 +412,7 @@ pub fn reversed_position(v: &[f32]) -> Vec<f32> {
 
 fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
     let get = |key: &str| store::meta_value(conn, path, key);
-    let corrupt = |key: &str| -> Error {
-        StoreError::Corrupt {
-            path: path.to_path_buf(),
-            detail: format!("meta `{key}` is malformed"),
-        }
-        .into()
-    };
+    let corrupt = |key: &str| store::corrupt(path, format!("meta `{key}` is malformed"));
     let number = |key: &str| -> Result<usize> { get(key)?.parse().map_err(|_| corrupt(key)) };
     let json = |key: &str| -> Result<serde_json::Value> {
         serde_json::from_str(&get(key)?).map_err(|_| corrupt(key))
@@ -427,18 +432,34 @@ fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
         .map_err(read_error(path))?;
     let families = stmt
         .query_map([], |r| {
-            Ok(FamilyInfo {
-                name: r.get(0)?,
-                version: r.get(1)?,
-                mechanism: r.get(2)?,
-                entries: r.get::<_, i64>(3)? as usize,
-                first_entry: r.get::<_, i64>(4)? as u32,
-                settings: serde_json::from_str(&r.get::<_, String>(5)?).unwrap_or_default(),
-            })
+            Ok((
+                r.get::<_, i64>(3)?,
+                r.get::<_, i64>(4)?,
+                FamilyInfo {
+                    name: r.get(0)?,
+                    version: r.get(1)?,
+                    mechanism: r.get(2)?,
+                    entries: 0,
+                    first_entry: 0,
+                    settings: serde_json::from_str(&r.get::<_, String>(5)?).unwrap_or_default(),
+                },
+            ))
         })
         .and_then(|rows| rows.collect::<rusqlite::Result<Vec<_>>>())
-        .map_err(read_error(path))?;
-    Ok(LibraryInfo {
+        .map_err(read_error(path))?
+        .into_iter()
+        .map(|(entries, first, mut f)| {
+            let count = |v: i64, what: &str| {
+                u32::try_from(v).map_err(|_| {
+                    store::corrupt(path, format!("family `{}`: {what} is {v}", f.name))
+                })
+            };
+            f.entries = count(entries, "entries")? as usize;
+            f.first_entry = count(first, "first_entry")?;
+            Ok(f)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let info = LibraryInfo {
         file: path.to_path_buf(),
         bytes: std::fs::metadata(path).map(|m| m.len()).unwrap_or(0),
         format_version: store::FORMAT_VERSION,
@@ -452,5 +473,60 @@ fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
             .parse()
             .map_err(|_| corrupt("build_seconds"))?,
         preset: json("preset")?,
-    })
+        verified: store::is_verified(path),
+    };
+    check_info(&info).map_err(|e| store::corrupt(path, e))?;
+    Ok(info)
+}
+
+/// The cheap consistency checks of every open: build parameters in range, the descriptor
+/// kinds this kinatlas indexes, known families numbering their entries consecutively from 0
+/// and adding up to the entry count.
+pub(crate) fn check_info(info: &LibraryInfo) -> std::result::Result<(), String> {
+    DescriptorOptions {
+        samples: info.samples,
+        harmonics: info.harmonics,
+    }
+    .validate()
+    .map_err(|e| {
+        format!(
+            "meta samples {} / harmonics {}: {e}",
+            info.samples, info.harmonics
+        )
+    })?;
+    if info.harmonics < INDEX_HARMONICS {
+        return Err(format!(
+            "meta harmonics {} is below the {INDEX_HARMONICS} the trees index",
+            info.harmonics
+        ));
+    }
+    for kind in DescriptorKind::ALL {
+        let stored = info.descriptors.iter().find(|d| d.name == kind.name());
+        if stored.is_none_or(|d| d.dims != dims(kind)) {
+            return Err(format!(
+                "meta descriptors: {kind} is missing or not of {} dimensions",
+                dims(kind)
+            ));
+        }
+    }
+    let mut next = 0usize;
+    for f in &info.families {
+        if FamilyKind::from_name(&f.name).is_none() {
+            return Err(format!("unknown family `{}`", f.name));
+        }
+        if f.first_entry as usize != next {
+            return Err(format!(
+                "family `{}` starts at entry {}, not {next}",
+                f.name, f.first_entry
+            ));
+        }
+        next += f.entries;
+    }
+    if next != info.entries || info.entries > u32::MAX as usize {
+        return Err(format!(
+            "the families hold {next} entries, meta says {}",
+            info.entries
+        ));
+    }
+    Ok(())
 }

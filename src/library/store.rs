@@ -15,8 +15,10 @@
 //! file beside its destination and renamed into place only once complete.
 
 use std::path::{Path, PathBuf};
+use std::time::UNIX_EPOCH;
 
 use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
+use serde::{Deserialize, Serialize};
 
 pub use crate::error::StoreError;
 use crate::error::{Error, Result};
@@ -45,7 +47,18 @@ CREATE TABLE indexes (
     entries INTEGER NOT NULL, checksum INTEGER NOT NULL, tree BLOB NOT NULL);
 ";
 
-fn corrupt(path: &Path, detail: impl std::fmt::Display) -> Error {
+/// The tables of [`SCHEMA`].
+pub(crate) const TABLES: [&str; 5] = ["meta", "families", "entries", "descriptors", "indexes"];
+
+/// An empty in-memory database of the current schema, to compare a file's with.
+pub(crate) fn fresh_schema() -> rusqlite::Result<Connection> {
+    let conn = Connection::open_in_memory()?;
+    conn.execute_batch(SCHEMA)?;
+    Ok(conn)
+}
+
+/// The error of a damaged library at `path`.
+pub(crate) fn corrupt(path: &Path, detail: impl std::fmt::Display) -> Error {
     StoreError::Corrupt {
         path: path.to_path_buf(),
         detail: detail.to_string(),
@@ -56,6 +69,16 @@ fn corrupt(path: &Path, detail: impl std::fmt::Display) -> Error {
 /// SQLite errors while reading an opened library mean damage.
 pub(crate) fn read_error(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
     move |e| corrupt(path, e)
+}
+
+/// An I/O error on `path`, naming it.
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |e| {
+        Error::Io(std::io::Error::new(
+            e.kind(),
+            format!("{}: {e}", path.display()),
+        ))
+    }
 }
 
 fn write_error(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
@@ -116,8 +139,9 @@ pub struct EntryRow<'a> {
 /// Dropped unfinished (an error, a panic), it removes the temporary file; a killed process
 /// leaves it behind, and the next build to the same destination replaces it.
 pub struct StoreWriter {
-    conn: Option<Connection>,
-    temp: PathBuf,
+    // Declared before `temp`: dropped (closed) before the partial file is removed.
+    conn: Connection,
+    temp: Partial,
     out: PathBuf,
     next_entry: i64,
     /// `out`'s lock file, held (an exclusive advisory lock) for the whole build.
@@ -158,12 +182,7 @@ impl StoreWriter {
             .truncate(false)
             .write(true)
             .open(&path)
-            .map_err(|e| {
-                Error::Io(std::io::Error::new(
-                    e.kind(),
-                    format!("{}: {e}", path.display()),
-                ))
-            })?;
+            .map_err(io_error(&path))?;
         match file.try_lock() {
             Ok(()) => Ok(file),
             Err(std::fs::TryLockError::WouldBlock) => Err(Error::InvalidOption(format!(
@@ -181,12 +200,7 @@ impl StoreWriter {
     /// Starts a library destined for `out`.
     pub fn create(out: &Path) -> Result<StoreWriter> {
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| {
-                Error::Io(std::io::Error::new(
-                    e.kind(),
-                    format!("{}: {e}", dir.display()),
-                ))
-            })?;
+            std::fs::create_dir_all(dir).map_err(io_error(dir))?;
         }
         let lock = Self::lock(out)?;
         let temp = Self::temp_path(out);
@@ -202,28 +216,22 @@ impl StoreWriter {
         ))
         .map_err(write_error(&temp))?;
         Ok(StoreWriter {
-            conn: Some(conn),
-            temp,
+            conn,
+            temp: Partial(temp),
             out: out.to_path_buf(),
             next_entry: 0,
             _lock: lock,
         })
     }
 
-    fn conn(&self) -> &Connection {
-        self.conn
-            .as_ref()
-            .expect("the connection lives until finish")
-    }
-
     /// Records a meta value.
     pub fn meta(&mut self, key: &str, value: &str) -> Result<()> {
-        self.conn()
+        self.conn
             .execute(
                 "INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)",
                 params![key, value],
             )
-            .map_err(write_error(&self.temp))?;
+            .map_err(write_error(&self.temp.0))?;
         Ok(())
     }
 
@@ -236,24 +244,21 @@ impl StoreWriter {
         mechanism: &str,
         settings: &str,
     ) -> Result<()> {
-        self.conn()
+        self.conn
             .execute(
                 "INSERT INTO families (id, name, version, mechanism, settings, first_entry, entries)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, 0)",
                 params![id, name, version, mechanism, settings, self.next_entry],
             )
-            .map_err(write_error(&self.temp))?;
+            .map_err(write_error(&self.temp.0))?;
         Ok(())
     }
 
     /// Appends entries of family `family`, numbered on from the last.
     pub fn entries(&mut self, family: i64, rows: &[EntryRow<'_>]) -> Result<()> {
-        let temp = &self.temp;
+        let temp = &self.temp.0;
         let first = self.next_entry;
-        let conn = self
-            .conn
-            .as_ref()
-            .expect("the connection lives until finish");
+        let conn = &self.conn;
         let mut entry = conn
             .prepare_cached(
                 "INSERT INTO entries (id, family, params, class) VALUES (?1, ?2, ?3, ?4)",
@@ -292,24 +297,28 @@ impl StoreWriter {
         entries: usize,
         tree: &[u8],
     ) -> Result<()> {
-        self.conn()
+        self.conn
             .execute(
                 "INSERT INTO indexes (kind, version, dims, entries, checksum, tree) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
                 params![kind.name(), version, dims as i64, entries as i64, crc32fast::hash(tree) as i64, tree],
             )
-            .map_err(write_error(&self.temp))?;
+            .map_err(write_error(&self.temp.0))?;
         Ok(())
     }
 
     /// Commits, syncs and renames the file into place, replacing any previous library.
-    pub fn finish(mut self) -> Result<()> {
-        let conn = self.conn.take().expect("finish runs once");
+    pub fn finish(self) -> Result<()> {
+        let StoreWriter {
+            conn, temp, out, ..
+        } = self;
         conn.execute_batch("COMMIT;")
-            .map_err(write_error(&self.temp))?;
-        conn.close().map_err(|(_, e)| write_error(&self.temp)(e))?;
-        std::fs::File::open(&self.temp)?.sync_all()?;
-        std::fs::rename(&self.temp, &self.out)?;
-        if let Some(dir) = self.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            .map_err(write_error(&temp.0))?;
+        conn.close().map_err(|(_, e)| write_error(&temp.0)(e))?;
+        std::fs::File::open(&temp.0)
+            .and_then(|f| f.sync_all())
+            .map_err(io_error(&temp.0))?;
+        std::fs::rename(&temp.0, &out).map_err(io_error(&out))?;
+        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
             // Make the rename durable; not every platform can open a directory.
             if let Ok(d) = std::fs::File::open(dir) {
                 let _ = d.sync_all();
@@ -319,12 +328,12 @@ impl StoreWriter {
     }
 }
 
-impl Drop for StoreWriter {
+/// A build's partial file, removed when dropped (renamed into place, it is gone already).
+struct Partial(PathBuf);
+
+impl Drop for Partial {
     fn drop(&mut self) {
-        if let Some(conn) = self.conn.take() {
-            drop(conn);
-            let _ = std::fs::remove_file(&self.temp);
-        }
+        let _ = std::fs::remove_file(&self.0);
     }
 }
 
@@ -332,10 +341,7 @@ impl Drop for StoreWriter {
 pub(crate) fn open(path: &Path) -> Result<Connection> {
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => StoreError::Missing(path.to_path_buf()).into(),
-        _ => Error::Io(std::io::Error::new(
-            e.kind(),
-            format!("{}: {e}", path.display()),
-        )),
+        _ => io_error(path)(e),
     })?;
     let foreign = |reason: &str| -> Error {
         StoreError::Foreign {
@@ -351,7 +357,7 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     let mut header = [0u8; 100];
     {
         use std::io::Read;
-        let mut f = std::fs::File::open(path)?;
+        let mut f = std::fs::File::open(path).map_err(io_error(path))?;
         if f.read_exact(&mut header).is_err() || &header[..16] != b"SQLite format 3\0" {
             return Err(foreign("not an SQLite database"));
         }
@@ -393,6 +399,41 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     Ok(conn)
 }
 
+/// The cheap checks of every open that the tables hold `entries` entries: the largest
+/// entry id of `entries` and `descriptors` (an index lookup each, no scan), and a tree of
+/// that many entries for every descriptor kind.
+pub(crate) fn check_tables(conn: &Connection, path: &Path, entries: usize) -> Result<()> {
+    let last = entries.checked_sub(1).map(|n| n as i64);
+    for (table, id) in [("entries", "id"), ("descriptors", "entry")] {
+        let found: Option<i64> = conn
+            .query_row(&format!("SELECT max({id}) FROM {table}"), [], |r| r.get(0))
+            .map_err(read_error(path))?;
+        if found != last {
+            return Err(corrupt(
+                path,
+                format!("the {table} table does not hold the {entries} entries meta counts"),
+            ));
+        }
+    }
+    for kind in DescriptorKind::ALL {
+        let indexed: Option<i64> = conn
+            .query_row(
+                "SELECT entries FROM indexes WHERE kind = ?1",
+                [kind.name()],
+                |r| r.get(0),
+            )
+            .optional()
+            .map_err(read_error(path))?;
+        if indexed != Some(entries as i64) {
+            return Err(corrupt(
+                path,
+                format!("no {kind} index of the {entries} entries"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A meta value.
 pub(crate) fn meta_value(conn: &Connection, path: &Path, key: &str) -> Result<String> {
     conn.query_row("SELECT value FROM meta WHERE key = ?1", [key], |r| r.get(0))
@@ -419,4 +460,51 @@ pub(crate) fn tree_bytes(conn: &Connection, path: &Path, kind: DescriptorKind) -
         ));
     }
     Ok(tree)
+}
+
+/// What a verified library's record (a small file beside it) holds: the file's size and modification time when it
+/// passed, so any later change makes the record stale.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct Record {
+    bytes: u64,
+    modified_ns: u128,
+    kinatlas_version: String,
+}
+
+/// The file recording that `library` passed `verify`.
+pub fn record_path(library: &Path) -> PathBuf {
+    let mut name = library.file_name().unwrap_or_default().to_os_string();
+    name.push(".verified");
+    library.with_file_name(name)
+}
+
+fn current_record(library: &Path) -> Option<Record> {
+    let meta = std::fs::metadata(library).ok()?;
+    Some(Record {
+        bytes: meta.len(),
+        modified_ns: meta
+            .modified()
+            .ok()?
+            .duration_since(UNIX_EPOCH)
+            .ok()?
+            .as_nanos(),
+        kinatlas_version: env!("CARGO_PKG_VERSION").into(),
+    })
+}
+
+/// Records `library` as verified; a library in a read-only folder simply stays unrecorded.
+pub(crate) fn record_verified(library: &Path) {
+    if let Some(record) = current_record(library) {
+        if let Ok(text) = serde_json::to_string(&record) {
+            let _ = std::fs::write(record_path(library), text);
+        }
+    }
+}
+
+/// Whether `library` passed `verify` and has not changed since.
+pub fn is_verified(library: &Path) -> bool {
+    let recorded = std::fs::read_to_string(record_path(library))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Record>(&t).ok());
+    recorded.is_some() && recorded == current_record(library)
 }

@@ -704,7 +704,9 @@ fn four_bar_point(
     let target = curve_spectrum(&curve, info.samples)?;
     let mut best: Option<(f64, Mechanism)> = None;
     for id in atlas.candidates(options.descriptor, &query, 8, 0)? {
-        let entry = atlas.entry(id)?;
+        let Ok(entry) = atlas.entry(id) else {
+            continue;
+        };
         if entry.family != FamilyKind::FourBar {
             continue;
         }

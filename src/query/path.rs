@@ -124,6 +124,11 @@ pub struct PathReport {
     /// Something the user should know (e.g. the path is a straight line).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// Candidates left out because they could not be used: an unreadable library entry, a
+    /// curve that cannot be regenerated, or a mechanism that cannot be placed on the task
+    /// (e.g. pivots that coincide at the task's coordinates). Omitted when none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub skipped: usize,
     /// Ranked answers.
     pub results: Vec<PathResult>,
 }
@@ -192,7 +197,7 @@ pub fn query_path(
     let closure = Closure::of(points, options.closed);
     Curve::new(points.to_vec(), closure.closed)?;
     let task = normalize(points);
-    let report = |results, note| PathReport {
+    let report = |results, note, skipped| PathReport {
         query: TaskSummary {
             kind: "path",
             points: points.len(),
@@ -206,6 +211,7 @@ pub fn query_path(
         },
         elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
         note,
+        skipped,
         results,
     };
     if is_straight(&task.points) {
@@ -213,15 +219,16 @@ pub fn query_path(
         return Ok(report(
             vec![slider_answer(atlas, points, &task)?],
             Some(note.to_string()),
+            0,
         ));
     }
-    let candidates = aligned_candidates(atlas, &task, closure.closed, options)?;
+    let (candidates, unusable) = aligned_candidates(atlas, &task, closure.closed, options)?;
     let chosen = distinct_candidates(&candidates, options.refined.max(options.results));
     let refined = refine_in_two_rounds(&task.points, chosen);
     let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
     let kept = best_distinct(refined, options.results, &ranking);
-    let results = placed_results(points, &task, kept, &ranking)?;
-    Ok(report(results, None))
+    let (results, unplaced) = placed_results(points, &task, kept, &ranking);
+    Ok(report(results, None, unusable + unplaced))
 }
 
 /// The normalized task's mechanism placed back in the task's coordinates.
@@ -257,13 +264,14 @@ fn slider_answer(atlas: &Atlas, points: &[Point], task: &Normalized) -> Result<P
 }
 
 /// The k-d tree's candidates (and every simple family's nearest), each regenerated,
-/// aligned exactly to the task and placed on it; best alignment first.
+/// aligned exactly to the task and placed on it; best alignment first, and how many could
+/// not be used.
 fn aligned_candidates(
     atlas: &Atlas,
     task: &Normalized,
     closed: bool,
     options: &PathQueryOptions,
-) -> Result<Vec<Candidate>> {
+) -> Result<(Vec<Candidate>, usize)> {
     let info = atlas.info();
     let curve = Curve::new(task.points.clone(), closed)?;
     let samples = info.samples;
@@ -280,10 +288,7 @@ fn aligned_candidates(
         SIMPLE_PER_FAMILY,
     )?;
     let task_spectrum = curve_spectrum(&curve, samples)?;
-    let entries = ids
-        .iter()
-        .map(|&id| atlas.entry(id))
-        .collect::<Result<Vec<_>>>()?;
+    let entries: Vec<_> = ids.iter().filter_map(|&id| atlas.entry(id).ok()).collect();
     let mut candidates: Vec<Candidate> = entries
         .par_iter()
         .filter_map(|entry| {
@@ -305,7 +310,8 @@ fn aligned_candidates(
         })
         .collect();
     candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
-    Ok(candidates)
+    let unusable = ids.len() - candidates.len();
+    Ok((candidates, unusable))
 }
 
 /// The best `wanted` distinct candidates (cognates count as one: they share their fixed
@@ -389,35 +395,43 @@ fn best_distinct<'a>(
     kept
 }
 
-/// The kept mechanisms in the task's own coordinates, ranked by their honest fit there.
+/// The kept mechanisms in the task's own coordinates, ranked by their honest fit there, and
+/// how many could not be placed there.
 fn placed_results(
     points: &[Point],
     task: &Normalized,
     kept: Vec<(&Candidate, Mechanism)>,
     ranking: &impl Fn(&Mechanism, f64) -> f64,
-) -> Result<Vec<PathResult>> {
-    let mut results = kept
+) -> (Vec<PathResult>, usize) {
+    let wanted = kept.len();
+    let mut results: Vec<PathResult> = kept
         .into_par_iter()
-        .map(|(candidate, mechanism)| {
-            let placed = denormalize(task, &mechanism)?;
-            Ok(PathResult {
+        .filter_map(|(candidate, mechanism)| {
+            let placed = denormalize(task, &mechanism).ok()?;
+            let fit_error = fit_error(points, &placed);
+            fit_error.is_finite().then(|| PathResult {
                 rank: 0,
                 family: candidate.family.name(),
                 shape_error: candidate.shape_error,
-                fit_error: fit_error(points, &placed),
+                fit_error,
                 cognates: placed.cognates().map(Vec::from).unwrap_or_default(),
                 mechanism: placed,
                 library_entry: candidate.entry,
             })
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    let unplaced = wanted - results.len();
     results.sort_by(|a, b| {
         ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
     });
     for (i, r) in results.iter_mut().enumerate() {
         r.rank = i + 1;
     }
-    Ok(results)
+    (results, unplaced)
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Refines each chosen candidate's mechanism for `iterations` steps; best fit first.
@@ -499,6 +513,13 @@ impl PathReport {
         );
         if let Some(note) = &self.note {
             let _ = writeln!(out, "note: {note}");
+        }
+        if self.skipped > 0 {
+            let _ = writeln!(
+                out,
+                "note: {} candidates could not be used and were left out",
+                self.skipped
+            );
         }
         let _ = writeln!(
             out,

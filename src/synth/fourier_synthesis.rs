@@ -63,7 +63,7 @@ impl FourierBasis {
             a,
             true,
             true,
-            f64::EPSILON,
+            crate::numeric::SVD_EPSILON,
             crate::numeric::DECOMPOSITION_SWEEPS,
         )
         .ok_or_else(singular)?;

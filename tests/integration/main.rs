@@ -7,6 +7,7 @@ mod common;
 mod compare;
 mod describe;
 mod examples;
+mod fuzz;
 mod library;
 mod lines;
 mod motion;

@@ -257,7 +257,7 @@ impl<'a> Matcher<'a> {
             if self.excluded.iter().any(|r| r.contains(&id)) {
                 continue;
             }
-            if let Some(candidate) = spectrum(self.atlas, &self.cache, id, ALIGN_SAMPLES)? {
+            if let Some(candidate) = spectrum(self.atlas, &self.cache, id, ALIGN_SAMPLES) {
                 if self.families.is_none_or(|f| f.contains(&candidate.0)) {
                     by_family
                         .entry(candidate.0)
@@ -302,28 +302,24 @@ impl<'a> Matcher<'a> {
     }
 }
 
-/// The family name and spectrum of entry `id`, regenerated once per map; `None` if its
-/// curve cannot be regenerated.
-fn spectrum(
-    atlas: &Atlas,
-    cache: &SpectrumCache,
-    id: u32,
-    samples: usize,
-) -> Result<Option<Candidate>> {
+/// The family name and spectrum of entry `id`, regenerated once per map; `None` if the
+/// entry cannot be read or its curve regenerated (one bad entry never fails a map).
+fn spectrum(atlas: &Atlas, cache: &SpectrumCache, id: u32, samples: usize) -> Option<Candidate> {
     if let Some(hit) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&id) {
-        return Ok(hit.clone());
+        return hit.clone();
     }
-    let entry = atlas.entry(id)?;
-    let value = entry
-        .curve()
-        .and_then(|c| curve_spectrum(&c, samples))
-        .ok()
-        .map(|s| Arc::new((entry.family.name(), s)));
+    let value = atlas
+        .entry(id)
+        .and_then(|entry| {
+            let spectrum = curve_spectrum(&entry.curve()?, samples)?;
+            Ok(Arc::new((entry.family.name(), spectrum)))
+        })
+        .ok();
     cache
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(id, value.clone());
-    Ok(value)
+    value
 }
 
 /// The length of a trajectory, with the closing segment when `closed`.

@@ -350,7 +350,7 @@ pub(crate) fn linear_least_squares(rows: &[(Vector3<f64>, f64)]) -> (Vector3<f64
         m,
         true,
         true,
-        f64::EPSILON,
+        crate::numeric::SVD_EPSILON,
         crate::numeric::DECOMPOSITION_SWEEPS,
     )
     .and_then(|svd| {

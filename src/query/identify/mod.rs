@@ -215,7 +215,7 @@ pub fn constraint_error(motion: &Motion, constraint: &PointConstraint) -> f64 {
 }
 
 #[cfg(test)]
-pub(crate) mod testing {
+pub mod testing {
     //! Motions with known constraints, shared by the tests of this module.
 
     use crate::kinematics::geom::{Point, Pose};

@@ -416,7 +416,7 @@ fn pseudo_inverse(m: &Matrix4<f64>) -> Option<Matrix4<f64>> {
         *m,
         true,
         true,
-        f64::EPSILON,
+        crate::numeric::SVD_EPSILON,
         crate::numeric::DECOMPOSITION_SWEEPS,
     )?;
     let largest = svd.singular_values.max();
@@ -748,7 +748,7 @@ mod tests {
     /// method returns some member of that pencil, exactly.
     #[test]
     fn ch10_6_has_a_pencil_of_exact_ellipse_constraints() {
-        let motion = ch10_6();
+        let motion = ch10_6().unwrap();
         let [(l1, _), (l2, _)] = ch10_6_constraints();
         let (b1, b2) = (l1.beta, l2.beta);
         let (c, pivot) = (CH10_6_ELLIPSE.center(), CH10_6_CIRCLE.center());
@@ -790,7 +790,7 @@ mod tests {
 
     #[test]
     fn ch10_6_circle_shape_finds_the_circle_line() {
-        let motion = ch10_6();
+        let motion = ch10_6().unwrap();
         let size = motion_scale(&motion);
         // Any circle: the second line, through the chapter circle's centre in its
         // point-through form.
@@ -884,7 +884,7 @@ mod tests {
 
     #[test]
     fn bad_input_gives_errors() {
-        let motion = ch10_6();
+        let motion = ch10_6().unwrap();
         let ellipse = TangentCurve::Ellipse {
             center: [0.0, 0.0],
             semi_axes: [1.0, 0.6],

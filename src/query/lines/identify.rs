@@ -546,7 +546,7 @@ mod tests {
 
     #[test]
     fn ch10_6_constraints_by_every_method() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let scale = motion_scale(&motion);
         let tol = 0.005 * scale;
 
@@ -590,7 +590,7 @@ mod tests {
 
         // The whole identification, on a grid with the x-axis on it: the map finds it
         // directly, and it ranks right after the exact point constraint.
-        let (_dir, atlas) = super::super::test_atlas();
+        let (_dir, atlas) = super::super::testing::test_atlas();
         let options = LineOptions {
             offsets: Some([-2.0, 2.0]),
             grid: 20,

@@ -627,7 +627,7 @@ mod tests {
 
     #[test]
     fn ch10_6_ellipse_is_found() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let scale = motion_scale(&motion);
         let t = std::time::Instant::now();
         let solutions =
@@ -672,7 +672,7 @@ mod tests {
 
     #[test]
     fn ch10_6_circle_is_found_with_a_circle_template() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let scale = motion_scale(&motion);
         let unit = conic_matrix(&TangentCurve::Circle {
             center: [0.0, 0.0],
@@ -709,7 +709,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_solutions_on_any_thread_count() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let options = AnnealOptions {
             restarts: 6,
             iterations: 1500,
@@ -734,7 +734,7 @@ mod tests {
 
     #[test]
     fn bad_input_is_refused() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let options = AnnealOptions::default();
         let two = Motion::new(motion.poses()[..2].to_vec(), false).unwrap();
         assert!(matches!(
@@ -862,7 +862,7 @@ mod tests {
     /// `β = 2 β_c − 3π/2`; the restarts that converge end on one of the two.
     #[test]
     fn ch10_6_restarts_end_on_the_two_lines_of_the_template_size() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         let options = AnnealOptions::default();
         let problem = problem(&motion, &eq_10_36(), &options).unwrap();
         let all = runs(&problem, &motion, &eq_10_36(), &options);

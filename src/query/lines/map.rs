@@ -288,8 +288,8 @@ mod tests {
 
     #[test]
     fn ch10_6_map_finds_the_ellipse_and_the_circle_lines() {
-        let (_dir, atlas) = super::super::test_atlas();
-        let motion = synthetic::ch10_6();
+        let (_dir, atlas) = super::super::testing::test_atlas();
+        let motion = synthetic::ch10_6().unwrap();
         // 9° steps: the x-axis is cell (10, 10), the circle's line (144°, 0) cell (16, 10).
         let map = line_map(&atlas, &motion, [-2.0, 2.0], 20, DescriptorKind::Position).unwrap();
         let minima = map.minima("ellipse", 5, 2);

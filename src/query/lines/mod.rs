@@ -195,18 +195,22 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// A small library of circles and ellipses (the chapter 10.6 ratio 0.6 among them), built
-/// in a temporary folder.
 #[cfg(test)]
-pub(crate) fn test_atlas() -> (tempfile::TempDir, crate::library::atlas::Atlas) {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("lines.kinatlas");
-    let text = "name = \"lines\"\ndescription = \"test\"\n[descriptors]\nsamples = 256\n\
-                harmonics = 5\n[circle]\n[ellipse]\naxis_ratio = { from = 0.1, to = 0.9, count = 9 }\n";
-    let preset = crate::library::preset::Preset::from_toml(text, "test").unwrap();
-    crate::library::build::build(&preset, &file, &|_| {}).unwrap();
-    let atlas = crate::library::atlas::Atlas::open(&file).unwrap();
-    (dir, atlas)
+pub mod testing {
+    //! A library for the tests of this module.
+
+    /// A small library of circles and ellipses (the chapter 10.6 ratio 0.6 among them), built
+    /// in a temporary folder.
+    pub fn test_atlas() -> (tempfile::TempDir, crate::library::atlas::Atlas) {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("lines.kinatlas");
+        let text = "name = \"lines\"\ndescription = \"test\"\n[descriptors]\nsamples = 256\n\
+                    harmonics = 5\n[circle]\n[ellipse]\naxis_ratio = { from = 0.1, to = 0.9, count = 9 }\n";
+        let preset = crate::library::preset::Preset::from_toml(text, "test").unwrap();
+        crate::library::build::build(&preset, &file, &|_| {}).unwrap();
+        let atlas = crate::library::atlas::Atlas::open(&file).unwrap();
+        (dir, atlas)
+    }
 }
 
 #[cfg(test)]
@@ -247,7 +251,7 @@ mod tests {
 
     #[test]
     fn ch10_6_lines_follow_their_constraints() {
-        let motion = synthetic::ch10_6();
+        let motion = synthetic::ch10_6().unwrap();
         assert_eq!(motion.poses().len(), 63);
         for (line, fixed) in synthetic::ch10_6_constraints() {
             let c = LineConstraint::new(&motion, line, fixed);

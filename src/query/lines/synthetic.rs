@@ -28,10 +28,9 @@ pub const CH10_6_CIRCLE: TangentCurve = TangentCurve::Circle {
 /// parameter, while the body line `(−0.8090, 0.5878, 0)` stays tangent to
 /// [`CH10_6_CIRCLE`]. The frame's x-axis runs along the ellipse's tangent, counter-clockwise,
 /// and the circle lies on the side of the second line's normal.
-pub fn ch10_6() -> Motion {
+pub fn ch10_6() -> Result<Motion> {
     let [(_, ellipse), (second, circle)] = ch10_6_constraints();
     tangent_pair(&ellipse, second.beta, &circle, 63)
-        .expect("the chapter 10.6 lines are not parallel")
 }
 
 /// The two line constraints of [`ch10_6`]: `(body line, fixed curve)`.
@@ -191,7 +190,7 @@ mod tests {
         let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("library/examples/ch10.6-tangent-lines-motion.csv");
         let shipped = crate::input::read_poses(&file).unwrap();
-        let motion = ch10_6();
+        let motion = ch10_6().unwrap();
         assert_eq!(shipped.len(), motion.poses().len());
         for (a, b) in shipped.iter().zip(motion.poses()) {
             let d = (a.x - b.x).abs().max((a.y - b.y).abs());

@@ -1,0 +1,328 @@
+//! The full check of a library file (`kinatlas verify`), beyond the cheap checks of every
+//! open: SQLite's own integrity check, the schema, the entry counts per family, every
+//! tree's checksum, and a seeded sample of entries regenerated and re-described to match
+//! their stored descriptors and their trees. A library that passes is recorded as verified
+//! ([`store::is_verified`]).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rusqlite::Connection;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::library::atlas::Atlas;
+use crate::library::build::{index_vectors, vector_range};
+use crate::library::family::Generated;
+use crate::library::store::{self, read_error};
+use crate::numeric::rng::SplitMix64;
+use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
+
+/// Entries regenerated and re-described by default, besides each family's first and last.
+pub const DEFAULT_SAMPLE: usize = 200;
+
+/// Families of at most this many entries are re-described whole.
+const SMALL_FAMILY: usize = 1_000;
+
+/// Largest difference between a stored index-vector component and its re-description
+/// (both are `f32` roundings of the same deterministic computation).
+const VECTOR_TOLERANCE: f32 = 1e-5;
+
+/// One check and what it found.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    /// What was checked.
+    pub name: &'static str,
+    /// Whether it passed.
+    pub ok: bool,
+    /// What was found, in words.
+    pub detail: String,
+}
+
+/// What `verify` found.
+#[derive(Clone, Debug, Serialize)]
+pub struct VerifyReport {
+    /// The library file.
+    pub file: PathBuf,
+    /// Every check passed.
+    pub ok: bool,
+    /// The checks, in order.
+    pub checks: Vec<Check>,
+    /// Entries regenerated and re-described.
+    pub sampled: usize,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+impl VerifyReport {
+    /// The report as `kinatlas verify` prints it.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        for c in &self.checks {
+            let mark = if c.ok { "ok    " } else { "FAILED" };
+            let _ = writeln!(out, "{mark}  {:<22} {}", c.name, c.detail);
+        }
+        let verdict = if self.ok { "verified" } else { "damaged" };
+        let _ = writeln!(
+            out,
+            "{}: {verdict} ({} entries re-described, {:.1} s)",
+            self.file.display(),
+            self.sampled,
+            self.seconds
+        );
+        out
+    }
+}
+
+/// Checks the library at `path` fully, re-describing `sample` seeded random entries
+/// besides the small families whole and each other family's first and last (a `sample` of
+/// at least the entry count re-describes every entry); records a passing library as
+/// verified. Errors only when
+/// the file is not a kinatlas library of this version at all; damage is reported.
+pub fn verify(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
+    let start = Instant::now();
+    let conn = store::open(path)?;
+    let mut checks = vec![integrity(&conn, path), schema(&conn, path)];
+    let mut sampled = 0;
+    match Atlas::open(path) {
+        Err(e) => checks.push(failed("metadata", e.to_string())),
+        Ok(atlas) => {
+            checks.push(passed(
+                "metadata",
+                format!(
+                    "{} entries in {} families, {} samples, {} harmonics",
+                    atlas.info().entries,
+                    atlas.info().families.len(),
+                    atlas.info().samples,
+                    atlas.info().harmonics
+                ),
+            ));
+            checks.push(family_counts(&conn, path, &atlas));
+            checks.push(trees(&atlas));
+            let ids = sample_ids(&atlas, sample, seed);
+            sampled = ids.len();
+            checks.push(entries(&atlas, &ids));
+        }
+    }
+    let ok = checks.iter().all(|c| c.ok);
+    if ok {
+        store::record_verified(path);
+    }
+    Ok(VerifyReport {
+        file: path.to_path_buf(),
+        ok,
+        checks,
+        sampled,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn passed(name: &'static str, detail: String) -> Check {
+    Check {
+        name,
+        ok: true,
+        detail,
+    }
+}
+
+fn failed(name: &'static str, detail: String) -> Check {
+    Check {
+        name,
+        ok: false,
+        detail,
+    }
+}
+
+/// `PRAGMA integrity_check`: every page, index and constraint of the SQLite file.
+fn integrity(conn: &Connection, path: &Path) -> Check {
+    let found: Result<Vec<String>> = conn
+        .prepare("PRAGMA integrity_check(20)")
+        .and_then(|mut s| {
+            s.query_map([], |r| r.get(0))?
+                .collect::<rusqlite::Result<Vec<String>>>()
+        })
+        .map_err(read_error(path));
+    match found {
+        Ok(rows) if rows == ["ok"] => passed("sqlite integrity", "ok".into()),
+        Ok(rows) => failed("sqlite integrity", rows.join("; ")),
+        Err(e) => failed("sqlite integrity", e.to_string()),
+    }
+}
+
+/// Every table of the schema with exactly its columns, compared with a fresh schema.
+fn schema(conn: &Connection, path: &Path) -> Check {
+    let columns = |c: &Connection, table: &str| -> Result<Vec<(String, String)>> {
+        c.prepare(&format!("PRAGMA table_info({table})"))
+            .and_then(|mut s| {
+                s.query_map([], |r| Ok((r.get(1)?, r.get(2)?)))?
+                    .collect::<rusqlite::Result<Vec<_>>>()
+            })
+            .map_err(read_error(path))
+    };
+    let check = || -> Result<std::result::Result<usize, String>> {
+        let fresh = store::fresh_schema().map_err(read_error(path))?;
+        let tables = store::TABLES;
+        for table in tables {
+            let (want, found) = (columns(&fresh, table)?, columns(conn, table)?);
+            if want != found {
+                let found: Vec<_> = found.iter().map(|c| c.0.as_str()).collect();
+                return Ok(Err(format!(
+                    "table `{table}` has columns [{}]",
+                    found.join(", ")
+                )));
+            }
+        }
+        Ok(Ok(tables.len()))
+    };
+    match check() {
+        Ok(Ok(n)) => passed("schema", format!("{n} tables as written")),
+        Ok(Err(e)) => failed("schema", e),
+        Err(e) => failed("schema", e.to_string()),
+    }
+}
+
+/// Each family's rows: as many as it declares, with consecutive ids from its first entry;
+/// a descriptor row for every entry.
+fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
+    let check = || -> Result<std::result::Result<String, String>> {
+        let rows = conn
+            .prepare("SELECT family, count(*), min(id), max(id) FROM entries GROUP BY family")
+            .and_then(|mut s| {
+                s.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))?
+                    .collect::<rusqlite::Result<Vec<(i64, i64, i64, i64)>>>()
+            })
+            .map_err(read_error(path))?;
+        let families = &atlas.info().families;
+        for (id, f) in families.iter().enumerate() {
+            let want = (
+                id as i64,
+                f.entries as i64,
+                i64::from(f.first_entry),
+                i64::from(f.first_entry) + f.entries as i64 - 1,
+            );
+            if f.entries > 0 && !rows.contains(&want) {
+                return Ok(Err(format!(
+                    "family `{}` does not hold entries {}..{} as declared",
+                    f.name, want.2, want.3
+                )));
+            }
+        }
+        if rows.len() != families.iter().filter(|f| f.entries > 0).count() {
+            return Ok(Err("entries of undeclared families".into()));
+        }
+        let described: i64 = conn
+            .query_row("SELECT count(*) FROM descriptors", [], |r| r.get(0))
+            .map_err(read_error(path))?;
+        if described != atlas.info().entries as i64 {
+            return Ok(Err(format!(
+                "{described} descriptor rows for {} entries",
+                atlas.info().entries
+            )));
+        }
+        Ok(Ok(format!("{} families as declared", families.len())))
+    };
+    match check() {
+        Ok(Ok(detail)) => passed("entry counts", detail),
+        Ok(Err(detail)) => failed("entry counts", detail),
+        Err(e) => failed("entry counts", e.to_string()),
+    }
+}
+
+/// Every tree: its checksum, its decoding and its entry count.
+fn trees(atlas: &Atlas) -> Check {
+    match atlas.load_indexes() {
+        Ok(()) => passed(
+            "k-d trees",
+            format!("{} trees, checksums match", DescriptorKind::ALL.len()),
+        ),
+        Err(e) => failed("k-d trees", e.to_string()),
+    }
+}
+
+/// Every entry of the small families (which every query scans), each other family's first
+/// and last entry, and `sample` seeded random ones; sorted.
+fn sample_ids(atlas: &Atlas, sample: usize, seed: u64) -> Vec<u32> {
+    let entries = atlas.info().entries as u64;
+    let mut ids: Vec<u32> = atlas
+        .info()
+        .families
+        .iter()
+        .filter(|f| f.entries > 0)
+        .flat_map(|f| {
+            let last = f.first_entry + f.entries as u32 - 1;
+            if f.entries <= SMALL_FAMILY {
+                (f.first_entry..=last).collect()
+            } else {
+                vec![f.first_entry, last]
+            }
+        })
+        .collect();
+    let mut rng = SplitMix64::new(seed);
+    if sample as u64 >= entries {
+        ids = (0..entries as u32).collect();
+    } else {
+        ids.extend((0..sample).map(|_| (rng.next_u64() % entries) as u32));
+    }
+    ids.sort_unstable();
+    ids.dedup();
+    ids
+}
+
+/// The entries `ids` regenerated from their parameters and re-described: their vectors
+/// must be the stored ones, and each kind's tree must hold a vector equal to it.
+fn entries(atlas: &Atlas, ids: &[u32]) -> Check {
+    let info = atlas.info();
+    let options = DescriptorOptions {
+        samples: info.samples,
+        harmonics: info.harmonics,
+    };
+    let check_one = |id: u32| -> std::result::Result<(), String> {
+        let entry = atlas.entry(id).map_err(|e| e.to_string())?;
+        let curve = entry
+            .curve()
+            .map_err(|e| format!("entry {id} does not regenerate: {e}"))?;
+        let generated = Generated {
+            params: entry.params.clone(),
+            class: None,
+            curve,
+        };
+        let vectors = index_vectors(&generated, &options)
+            .ok_or_else(|| format!("entry {id} has no finite descriptors"))?;
+        for kind in DescriptorKind::ALL {
+            let stored = atlas
+                .vectors_of(kind, id..id + 1)
+                .map_err(|e| e.to_string())?;
+            let fresh = &vectors[vector_range(kind)];
+            let same = stored.len() == fresh.len()
+                && stored
+                    .iter()
+                    .zip(fresh)
+                    .all(|(a, b)| (a - b).abs() <= VECTOR_TOLERANCE * (1.0 + b.abs()));
+            if !same {
+                return Err(format!(
+                    "entry {id}: its stored {kind} descriptor is not its curve's"
+                ));
+            }
+            let nearest = atlas.nearest(kind, fresh, 1).map_err(|e| e.to_string())?;
+            if nearest
+                .first()
+                .is_none_or(|n| n.distance > VECTOR_TOLERANCE)
+            {
+                return Err(format!("entry {id}: the {kind} tree does not hold it"));
+            }
+        }
+        Ok(())
+    };
+    let failures: Vec<String> = ids.iter().filter_map(|&id| check_one(id).err()).collect();
+    match failures.first() {
+        None => passed(
+            "entries re-described",
+            format!("{} entries match their descriptors and trees", ids.len()),
+        ),
+        Some(first) => failed(
+            "entries re-described",
+            format!("{} of {} differ; first: {first}", failures.len(), ids.len()),
+        ),
+    }
+}
