@@ -37,7 +37,8 @@ pub struct CompareArgs {
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
-    /// Write an SVG chart of top-1 accuracy against noise per descriptor to this file.
+    /// Write an SVG picture to this file: top-1 accuracy against noise per descriptor under
+    /// both protocols, and the per-family confusion matrices.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
     /// Write the 4 x 4 descriptor error maps (constraints by rows, descriptors by columns)
@@ -94,7 +95,7 @@ pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
         .transpose()?;
     let report = compare(&options, atlas.as_ref())?;
     if let Some(plot) = &args.plot {
-        std::fs::write(plot, report.accuracy_svg())
+        std::fs::write(plot, report.plot_svg())
             .with_context(|| format!("cannot write {}", plot.display()))?;
     }
     let mut doc = serde_json::to_value(&report)?;

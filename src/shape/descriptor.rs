@@ -34,6 +34,11 @@ pub trait ShapeDescriptor: Send + Sync {
 /// centroid); the only signature whose phases also place the curve.
 pub struct Position;
 /// Centroid distance: a real signal, so `|alpha_-n| = |alpha_n|`; `n = 0..h`.
+///
+/// An open curve symmetric about its midpoint (a circular arc, a parabola arc about its
+/// vertex) has a double-traced centroid distance that repeats every half perimeter, as a
+/// centrally symmetric closed curve's does: only even harmonics, so an arc and an ellipse can
+/// share this descriptor (see [`crate::report::compare`]).
 pub struct CentroidDistance;
 /// Curvature: a real signal; `n = 0..h` (`alpha_0` is the mean curvature).
 pub struct Curvature;

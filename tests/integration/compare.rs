@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::common::{kinatlas, write};
+use crate::common::{kinatlas, without_keys, write};
 
 fn compare_json(dir: &Path, args: &[&str]) -> serde_json::Value {
     let mut all = vec!["compare", "--json"];
@@ -18,10 +18,7 @@ fn compare_json(dir: &Path, args: &[&str]) -> serde_json::Value {
 
 /// The document without its timings.
 fn without_timings(mut doc: serde_json::Value) -> serde_json::Value {
-    doc["elapsed_ms"] = serde_json::Value::Null;
-    for r in doc["results"].as_array_mut().unwrap() {
-        r["query_us"] = serde_json::Value::Null;
-    }
+    without_keys(&mut doc, &["elapsed_ms", "query_us"]);
     doc
 }
 
@@ -46,10 +43,85 @@ fn compare_gives_the_same_numbers_for_the_same_seed() {
     let results = a["results"].as_array().unwrap();
     assert_eq!(results.len(), 2 * 4);
     assert_eq!(results[0]["descriptor"], "position");
-    assert_eq!(results[0]["top1_by_noise"].as_array().unwrap().len(), 5);
+    for protocol in ["pooled", "closure_aware"] {
+        let by_noise = results[0][protocol]["top1_by_noise"].as_array().unwrap();
+        assert_eq!(by_noise.len(), 5);
+    }
     assert_eq!(a["cases"], 5 * 8);
     let svg = std::fs::read_to_string(dir.path().join("accuracy.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("cumulative-angle"));
+    // Two accuracy lines and two confusion matrices per kind and harmonic count.
+    assert_eq!(svg.matches(r#"class="accuracy""#).count(), 2 * 8);
+    assert_eq!(svg.matches(r#"class="confusion""#).count(), 2 * 8);
+    let dashed = r#"class="accuracy" data-protocol="closure-aware""#;
+    assert_eq!(svg.matches(dashed).count(), 8);
+}
+
+#[test]
+fn compare_reports_both_protocols_with_confusion_matrices_that_add_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--cases",
+        "2",
+        "--references",
+        "8",
+        "--harmonics",
+        "5",
+        "--noise",
+        "0,2",
+    ];
+    let doc = compare_json(dir.path(), &args);
+    let closed = ["circle", "ellipse", "four-bar"];
+    for r in doc["results"].as_array().unwrap() {
+        for protocol in ["pooled", "closure_aware"] {
+            let p = &r[protocol];
+            let confusion = &p["confusion"];
+            let families: Vec<&str> = confusion["families"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|f| f.as_str().unwrap())
+                .collect();
+            assert_eq!(families.len(), 8);
+            let counts = confusion["counts"].as_array().unwrap();
+            let (mut hits, mut accuracies) = (0, Vec::new());
+            for (i, row) in counts.iter().enumerate() {
+                let row: Vec<u64> = row
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|c| c.as_u64().unwrap())
+                    .collect();
+                let total = row.iter().sum::<u64>() + confusion["unmatched"][i].as_u64().unwrap();
+                assert_eq!(total, 2 * 2, "{protocol} {}", families[i]);
+                hits += row[i];
+                let accuracy = row[i] as f64 / total as f64;
+                let reported = p["top1_by_family"][families[i]].as_f64().unwrap();
+                assert!((accuracy - reported).abs() < 1e-12);
+                accuracies.push(accuracy);
+                if protocol == "closure_aware" {
+                    for (j, count) in row.iter().enumerate() {
+                        let same = closed.contains(&families[i]) == closed.contains(&families[j]);
+                        assert!(same || *count == 0, "{} -> {}", families[i], families[j]);
+                    }
+                }
+            }
+            let top1 = p["top1"].as_f64().unwrap();
+            assert!(
+                (top1 - hits as f64 / 32.0).abs() < 1e-12,
+                "{protocol} top-1"
+            );
+            let balanced = accuracies.iter().sum::<f64>() / 8.0;
+            assert!((p["balanced_accuracy"].as_f64().unwrap() - balanced).abs() < 1e-12);
+        }
+    }
+    let out = kinatlas(dir.path(), &[&["compare"][..], &args].concat());
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("closure-aware") && table.contains("balanced"),
+        "{table}"
+    );
+    assert!(table.contains("largest confusions"), "{table}");
 }
 
 #[test]

@@ -51,22 +51,24 @@ function drawChart(answer) {
   s('line', { x1: L, y1: H - B, x2: W - R, y2: H - B, stroke: '#adb5bd' }, svg);
   s('line', { x1: L, y1: T, x2: L, y2: H - B, stroke: '#adb5bd' }, svg);
   s('text', { x: (L + W - R) / 2, y: H - 8, 'text-anchor': 'middle', 'font-size': 11, fill: '#495057', text: 'noise (% of the curve size)' }, svg);
-  s('text', { x: 12, y: (T + H - B) / 2, 'text-anchor': 'middle', 'font-size': 11, fill: '#495057', transform: `rotate(-90 12 ${(T + H - B) / 2})`, text: 'top-1 accuracy' }, svg);
+  s('text', { x: 12, y: (T + H - B) / 2, 'text-anchor': 'middle', 'font-size': 11, fill: '#495057', transform: `rotate(-90 12 ${(T + H - B) / 2})`, text: 'top-1 accuracy, pooled' }, svg);
   answer.results.forEach((r, i) => {
     const c = COLOURS[i % COLOURS.length];
-    const pts = r.top1_by_noise.map((y, k) => [X(noise[k]), Y(y)]);
+    const pts = r.pooled.top1_by_noise.map((y, k) => [X(noise[k]), Y(y)]);
     const name = `${r.descriptor}${answer.results.filter((q) => q.descriptor === r.descriptor).length > 1 ? ` (${r.harmonics})` : ''}`;
     const g = s('g', { 'data-descriptor': r.descriptor, 'data-harmonics': r.harmonics, class: 'series' }, svg);
     s('polyline', { points: pts.map((p) => p.join(',')).join(' '), fill: 'none', stroke: c, 'stroke-width': 2 }, g);
     for (const [k, p] of pts.entries()) {
       const dot = s('circle', { cx: p[0], cy: p[1], r: 3, fill: c }, g);
-      s('title', { text: `${name}: ${Math.round(r.top1_by_noise[k] * 100)}% at ${num(noise[k], 3)}% noise` }, dot);
+      s('title', { text: `${name}: ${Math.round(r.pooled.top1_by_noise[k] * 100)}% at ${num(noise[k], 3)}% noise` }, dot);
     }
     const ly = T + 8 + i * 16;
     s('line', { x1: W - R + 12, y1: ly, x2: W - R + 30, y2: ly, stroke: c, 'stroke-width': 2 }, svg);
     s('text', { x: W - R + 36, y: ly + 4, 'font-size': 11, fill: '#1f2933', text: name }, svg);
   });
 }
+
+const pct = (x) => `${Math.round(x * 1000) / 10}%`;
 
 export function initLibrary() {
   $('#compare-run').addEventListener('click', async () => {
@@ -90,7 +92,8 @@ export function initLibrary() {
     const tb = clear($('#compare-table tbody'));
     for (const r of answer.results) {
       tb.append(h('tr', { 'data-descriptor': r.descriptor }, h('td', {}, r.descriptor), h('td', {}, r.harmonics),
-        h('td', {}, `${Math.round(r.top1 * 1000) / 10}%`), h('td', {}, `${Math.round(r.top10 * 1000) / 10}%`), h('td', {}, num(r.contrast, 3))));
+        h('td', {}, pct(r.pooled.top1)), h('td', {}, pct(r.closure_aware.top1)), h('td', {}, pct(r.closure_aware.balanced_accuracy)),
+        h('td', {}, pct(r.pooled.top10)), h('td', {}, num(r.pooled.contrast, 3))));
     }
     $('#compare-chart').dataset.cases = answer.cases;
   });
