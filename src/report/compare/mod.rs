@@ -115,8 +115,7 @@ impl CompareOptions {
 const TOP: usize = 10;
 
 /// Which reference entries a benchmark case is matched against.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Protocol {
     /// Every reference entry, open or closed.
     Pooled,
@@ -228,6 +227,7 @@ struct CaseMatch {
 }
 
 impl CaseMatch {
+    /// The outcome under `protocol` (its discriminant is its place in [`Protocol::ALL`]).
     fn outcome(&self, protocol: Protocol) -> &Outcome {
         &self.outcomes[protocol as usize]
     }

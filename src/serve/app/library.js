@@ -92,8 +92,8 @@ export function initLibrary() {
     const tb = clear($('#compare-table tbody'));
     for (const r of answer.results) {
       tb.append(h('tr', { 'data-descriptor': r.descriptor }, h('td', {}, r.descriptor), h('td', {}, r.harmonics),
-        h('td', {}, pct(r.pooled.top1)), h('td', {}, pct(r.closure_aware.top1)), h('td', {}, pct(r.closure_aware.balanced_accuracy)),
-        h('td', {}, pct(r.pooled.top10)), h('td', {}, num(r.pooled.contrast, 3))));
+        h('td', {}, pct(r.pooled.top1)), h('td', {}, pct(r.closure_aware.top1)), h('td', {}, pct(r.pooled.top10)),
+        h('td', {}, num(r.pooled.contrast, 3))));
     }
     $('#compare-chart').dataset.cases = answer.cases;
   });
