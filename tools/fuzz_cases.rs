@@ -59,7 +59,7 @@ pub fn run(
     progress: &dyn Fn(&Tally),
 ) -> Tally {
     let atlas = Atlas::open(library).expect("the fuzzing library opens");
-    let bytes = std::fs::read(library).expect("the fuzzing library reads");
+    let bytes = small_library(scratch);
     let mut tally = Tally::default();
     std::panic::set_hook(Box::new(|info| {
         *LAST_PANIC.lock().unwrap_or_else(|e| e.into_inner()) = info.to_string();
@@ -400,6 +400,23 @@ fn options_case(rng: &mut SplitMix64, tally: &mut Tally) -> Outcome {
         }
     }
     Ok(())
+}
+
+/// Every family, few curves: the library damaged copies are made of (small, so that
+/// writing one per case stays cheap).
+const SMALL_PRESET: &str = "name = \"fuzz\"\ndescription = \"damaged-library cases\"\n\
+    [descriptors]\nsamples = 256\nharmonics = 5\n[circle]\n[line]\n\
+    [arc]\ncentral_angle_deg = { from = 15.0, to = 345.0, count = 4 }\n\
+    [ellipse]\naxis_ratio = { from = 0.1, to = 0.9, count = 4 }\n\
+    [four_bar]\ncurves = 300\nmax_link_ratio = 5.0\ncoupler_region = [-1.0, -1.5, 2.0, 1.5]\n\
+    sampling = \"halton\"\n";
+
+/// The bytes of a library of [`SMALL_PRESET`], built under `scratch`.
+fn small_library(scratch: &Path) -> Vec<u8> {
+    let file = scratch.join("small.sqlite");
+    let preset = kinatlas::Preset::from_toml(SMALL_PRESET, "fuzz").expect("the preset parses");
+    kinatlas::library::build::build(&preset, &file, &|_| {}).expect("the small library builds");
+    std::fs::read(&file).expect("the small library reads")
 }
 
 /// A copy of the library with a few bytes flipped (or its rows edited): opening and

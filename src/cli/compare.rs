@@ -20,7 +20,7 @@ pub struct CompareArgs {
     /// Also measure retrieval through this library's k-d trees (at its harmonic count).
     #[arg(long, value_name = "FILE")]
     library: Option<PathBuf>,
-    /// Benchmark cases per family and noise level.
+    /// Benchmark cases per family and noise level, 1 to 10000.
     #[arg(long, value_name = "N", default_value_t = CompareOptions::default().cases)]
     cases: usize,
     /// Seed of the benchmark and the reference set; the same seed gives the same numbers.
@@ -29,10 +29,10 @@ pub struct CompareArgs {
     /// Harmonic counts to measure, comma separated.
     #[arg(long, value_name = "LIST", default_value = "3,5,8")]
     harmonics: String,
-    /// Reference entries per family (circle and line have one).
+    /// Reference entries per family (circle and line have one), 1 to 100000.
     #[arg(long, value_name = "N", default_value_t = CompareOptions::default().references)]
     references: usize,
-    /// Noise levels, percent of the RMS radius, comma separated.
+    /// Noise levels, percent of the RMS radius (0 to 100), comma separated.
     #[arg(long, value_name = "LIST", default_value = "0,0.5,1,2,5")]
     noise: String,
     /// Print one JSON document instead of tables.

@@ -201,7 +201,7 @@ impl DescriptorOptions {
                 self.samples
             )));
         }
-        if self.harmonics == 0 || 2 * self.harmonics >= self.samples {
+        if self.harmonics == 0 || self.harmonics >= self.samples / 2 {
             return Err(Error::InvalidOption(format!(
                 "harmonics must be between 1 and {} for {} samples, got {}",
                 self.samples / 2 - 1,

@@ -36,3 +36,204 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     let out = kinatlas(dir.path(), &["describe", "missing.csv"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.csv: cannot read"));
 }
+
+/// Runs `args` and returns (exit code, stderr), checking that nothing panicked and that
+/// stdout stayed empty.
+fn refused(dir: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = kinatlas(dir, args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+    (out.status.code(), stderr)
+}
+
+#[test]
+fn out_of_range_options_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "path.csv",
+        &crate::common::ellipse_csv(40, true),
+    );
+    write(
+        dir.path(),
+        "motion.csv",
+        "x,y,theta\n0,0,0\n1,0,0.1\n2,1,0.3\n",
+    );
+    // The library named does not exist: each refusal must come before it is needed.
+    let cases: [(&[&str], &str); 9] = [
+        (
+            &["query", "path", "path.csv", "-k", "0"],
+            "-k must be between 1 and 1000",
+        ),
+        (
+            &["query", "path", "path.csv", "-k", "99999999999"],
+            "between 1 and 1000",
+        ),
+        (
+            &["query", "path", "path.csv", "-k", "-1"],
+            "invalid value '-1'",
+        ),
+        (
+            &["query", "motion", "motion.csv", "--grid", "1"],
+            "--grid must be between 2",
+        ),
+        (
+            &["query", "motion", "motion.csv", "--bspline", "2"],
+            "--bspline must be between 3",
+        ),
+        (
+            &[
+                "query",
+                "motion",
+                "motion.csv",
+                "--bspline",
+                "4611686018427387904",
+            ],
+            "100000",
+        ),
+        (
+            &["describe", "path.csv", "--samples", "4611686018427387904"],
+            "samples must be between",
+        ),
+        (
+            &[
+                "build",
+                "--preset",
+                "tiny",
+                "--out",
+                "x.sqlite",
+                "--threads",
+                "5000",
+            ],
+            "--threads must be between 1 and 1024",
+        ),
+        (
+            &["compare", "--cases", "10000000000"],
+            "--cases must be between 1 and 10000",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = args.to_vec();
+        if matches!(args[0], "query") {
+            all.extend(["--library", "missing.sqlite"]);
+        }
+        let (code, stderr) = refused(dir.path(), &all);
+        assert!(matches!(code, Some(1 | 2)), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+    assert!(!dir.path().join("x.sqlite").exists());
+}
+
+#[test]
+fn hostile_task_files_are_refused_or_answered_sanely() {
+    let dir = tempfile::tempdir().unwrap();
+    let library = crate::common::tiny_library().to_str().unwrap().to_string();
+    let circle = |s: f64, o: f64| -> String {
+        let mut t = String::from("x,y\n");
+        for i in 0..40 {
+            let a = std::f64::consts::TAU * i as f64 / 40.0;
+            t.push_str(&format!(
+                "{},{}\n",
+                o + s * 3.0 * a.cos(),
+                o + s * 2.0 * a.sin()
+            ));
+        }
+        t
+    };
+    let refusals = [
+        (
+            "ragged.csv",
+            "x,y\n0,0\n1,0\n2,1,5\n1,2\n0,1\n".to_string(),
+            "line 4: 3 fields, but the header has 2",
+        ),
+        (
+            "huge.csv",
+            circle(1e154, 0.0),
+            "coordinates are at most 1e50 in magnitude",
+        ),
+        (
+            "flat.csv",
+            circle(0.01, 1e12),
+            "all points are equal (they lie within",
+        ),
+        (
+            "typo.csv",
+            "0,zero\n1,0\n2,1\n1,2\n0,1\n".to_string(),
+            "line 1: `zero` is not a number",
+        ),
+    ];
+    for (name, text, expected) in refusals {
+        write(dir.path(), name, &text);
+        let (code, stderr) = refused(dir.path(), &["query", "path", name, "--library", &library]);
+        assert_eq!(code, Some(1), "{name}: {stderr}");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+    }
+    let (_, stderr) = refused(dir.path(), &["describe", "-"]);
+    assert!(stderr.contains("<stdin>"), "{stderr}");
+
+    // Answered: a byte-order mark, every point repeated (still closed), far from the origin.
+    let doubled: String = circle(1.0, 0.0)
+        .lines()
+        .flat_map(|l| [l, l])
+        .skip(1)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let answered = [
+        (
+            "bom.json",
+            "\u{feff}{\"points\": [[0,0],[1,0],[2,1],[1,2],[0,1]]}".to_string(),
+        ),
+        ("doubled.csv", doubled),
+        ("far.csv", circle(1.0, 1e12)),
+    ];
+    for (name, text) in answered {
+        write(dir.path(), name, &text);
+        let out = kinatlas(
+            dir.path(),
+            &["query", "path", name, "--json", "--library", &library],
+        );
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert!(!doc["results"].as_array().unwrap().is_empty(), "{name}");
+        if name != "bom.json" {
+            assert_eq!(doc["query"]["closed"], true, "{name}");
+            assert!(
+                doc["results"][0]["fit_error"].as_f64().unwrap() < 1e-3,
+                "{name}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_motion_that_only_turns_is_refused_by_the_motion_query() {
+    let dir = tempfile::tempdir().unwrap();
+    let library = crate::common::tiny_library().to_str().unwrap().to_string();
+    write(
+        dir.path(),
+        "turn.csv",
+        "x,y,theta\n5,5,0\n5,5,1\n5,5,2\n5,5,2.5\n5,5,1.5\n",
+    );
+    let (code, stderr) = refused(
+        dir.path(),
+        &[
+            "query",
+            "motion",
+            "turn.csv",
+            "--bspline",
+            "40",
+            "--library",
+            &library,
+        ],
+    );
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the moving-frame origin moves only"),
+        "{stderr}"
+    );
+}

@@ -364,3 +364,88 @@ fn concurrent_and_killed_builds_leave_the_old_library_or_one_complete_new_one() 
         "{stderr}"
     );
 }
+
+/// A copy of the tiny library with `sql` applied.
+fn damaged(dir: &Path, sql: &str) -> std::path::PathBuf {
+    let file = dir.join("damaged.sqlite");
+    std::fs::copy(tiny(), &file).unwrap();
+    let conn = rusqlite::Connection::open(&file).unwrap();
+    conn.execute_batch(&format!("PRAGMA foreign_keys = OFF; {sql}"))
+        .unwrap();
+    file
+}
+
+#[test]
+fn inconsistent_metadata_is_refused_on_open() {
+    let dir = tempfile::tempdir().unwrap();
+    for (sql, expected) in [
+        (
+            "UPDATE meta SET value = '0' WHERE key = 'harmonics'",
+            "harmonics",
+        ),
+        (
+            "UPDATE families SET entries = -5 WHERE id = 2",
+            "entries is -5",
+        ),
+        (
+            "UPDATE families SET entries = entries + 1 WHERE id = 0",
+            "starts at entry",
+        ),
+        ("DROP TABLE descriptors", "descriptors"),
+        ("DELETE FROM entries WHERE id > 26000", "does not hold"),
+    ] {
+        let file = damaged(dir.path(), sql);
+        match store_error(&file) {
+            StoreError::Corrupt { detail, .. } => {
+                assert!(detail.contains(expected), "{sql}: {detail}")
+            }
+            e => panic!("{sql}: {e}"),
+        }
+    }
+}
+
+#[test]
+fn verify_passes_an_intact_library_and_finds_edited_entries() {
+    let dir = tempfile::tempdir().unwrap();
+    let intact = dir.path().join("intact.sqlite");
+    std::fs::copy(tiny(), &intact).unwrap();
+    let info = |file: &Path| {
+        let out = kinatlas(
+            dir.path(),
+            &["info", "--json", "--library", file.to_str().unwrap()],
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["verified"].clone()
+    };
+    assert_eq!(info(&intact), false);
+    let out = kinatlas(
+        dir.path(),
+        &["verify", "--json", "--library", intact.to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["ok"], true);
+    assert!(report["sampled"].as_u64().unwrap() > 200);
+    assert_eq!(info(&intact), true);
+
+    // Parameters of a four-bar entry edited to another valid linkage: only verify sees it.
+    let file = damaged(
+        dir.path(),
+        "UPDATE entries SET params = (SELECT params FROM entries WHERE id = 20001) WHERE id = 20000",
+    );
+    let file = file.to_str().unwrap();
+    let sampled = kinatlas(
+        dir.path(),
+        &["verify", "--library", file, "--sample", "1000000"],
+    );
+    assert_eq!(sampled.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&sampled.stdout);
+    assert!(
+        stdout.contains("FAILED") && stdout.contains("entry 20000"),
+        "{stdout}"
+    );
+    assert!(String::from_utf8_lossy(&sampled.stderr).contains("the library is damaged"));
+}

@@ -314,3 +314,29 @@ fn dxf_draws_the_best_result_for_cad() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("cannot write missing/out.dxf"), "{stderr}");
 }
+
+#[test]
+fn answers_are_the_same_from_1e_minus_45_to_1e45() {
+    let atlas = Atlas::open(&tiny()).unwrap();
+    let errors = |scale: f64| -> Vec<f64> {
+        let points: Vec<kinatlas::Point> = (0..40)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 40.0;
+                let (x, y) = (3.0 + 3.0 * t.cos(), 2.0 * t.sin() + 0.5 * (2.0 * t).sin());
+                kinatlas::Point::new(scale * x, scale * y)
+            })
+            .collect();
+        let report = query_path(&atlas, &points, &PathQueryOptions::default()).unwrap();
+        report.results.iter().map(|r| r.fit_error).collect()
+    };
+    // The best answers are the same; lower ranks, refined less, may differ by a little.
+    let unit = errors(1.0);
+    for scale in [1e-45, 1e-12, 1e12, 1e45] {
+        let scaled = errors(scale);
+        assert_eq!(scaled.len(), unit.len(), "{scale}");
+        assert!(scaled.iter().all(|e| e.is_finite()), "{scale}: {scaled:?}");
+        for (a, b) in scaled.iter().zip(&unit).take(2) {
+            assert!((a - b).abs() <= 1e-4 * b.max(1e-9), "{scale}: {a} vs {b}");
+        }
+    }
+}

@@ -36,6 +36,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
+use crate::limits::within;
 use crate::shape::curve::Closure;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
 
@@ -80,20 +81,13 @@ impl Default for CompareOptions {
 }
 
 impl CompareOptions {
-    /// Checks the ranges: at least one case, reference and noise level, harmonic counts
-    /// valid for the sample count, noise levels finite and non-negative.
+    /// Checks the ranges: 1 to 10,000 cases and 1 to 100,000 references per family, 1 to 64
+    /// harmonic counts valid for the sample count and 1 to 64 noise levels in `[0, 1]`.
     pub fn validate(&self) -> Result<()> {
-        if self.cases == 0 || self.references == 0 {
-            return Err(Error::InvalidOption(format!(
-                "a comparison needs at least one case and one reference entry per family, got {} and {}",
-                self.cases, self.references
-            )));
-        }
-        if self.harmonics.is_empty() {
-            return Err(Error::InvalidOption(
-                "a comparison needs at least one harmonic count".into(),
-            ));
-        }
+        within("--cases", self.cases, 1..=10_000)?;
+        within("--references", self.references, 1..=100_000)?;
+        within("harmonic counts", self.harmonics.len(), 1..=64)?;
+        within("noise levels", self.noise.len(), 1..=64)?;
         for &h in &self.harmonics {
             DescriptorOptions {
                 samples: self.samples,
@@ -101,9 +95,9 @@ impl CompareOptions {
             }
             .validate()?;
         }
-        if self.noise.is_empty() || self.noise.iter().any(|n| !(n.is_finite() && *n >= 0.0)) {
+        if self.noise.iter().any(|n| !(0.0..=1.0).contains(n)) {
             return Err(Error::InvalidOption(format!(
-                "noise levels are finite and non-negative, at least one; got {:?}",
+                "noise levels are between 0 and 100%, at least one; got {:?}",
                 self.noise
             )));
         }
