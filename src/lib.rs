@@ -89,6 +89,9 @@
 //!    ([`FourBar`] solves the loop closure, eq. 6.8, classifies Grashof types and traces each
 //!    circuit continuously). [`numeric`] holds the DFT and the finite Fourier series
 //!    (eqs. 3.10–3.20) every stage shares.
+//!    [`convexity`] is chapter 4's kinematic convexity beside them: displacements as unit
+//!    quaternions with an approximately bi-invariant metric, the convex hull of a set of
+//!    displacements, Bézier motions and their separation from a fixed displacement.
 //! 3. [`shape`]: [`Curve`] is a closed or open polyline; [`Curve::closed_samples`] gives the
 //!    evenly spaced closed curve every descriptor is computed on (open curves double traced,
 //!    chapter 7.4); [`shape::signature`] holds the four signatures (eqs. 9.2–9.7) and
@@ -114,6 +117,7 @@
 //!    benchmark and draws the descriptor error maps of chapter 9.7.
 #![warn(missing_docs)]
 
+pub mod convexity;
 pub mod error;
 pub mod input;
 pub mod kinematics;

@@ -4,11 +4,13 @@
 mod build;
 mod compare;
 mod describe;
+mod hull;
 mod info;
 mod library;
 mod output;
 mod query_motion;
 mod query_path;
+mod separation;
 mod serve;
 mod synth;
 
@@ -61,6 +63,16 @@ enum Command {
     ///
     /// Example: kinatlas serve --library tiny.sqlite --addr 127.0.0.1:7878
     Serve(serve::ServeArgs),
+    /// The extreme displacements of a set of poses: the vertices of their convex hull in
+    /// the image space (chapter 4.2).
+    ///
+    /// Example: kinatlas hull library/examples/table8.2-control-positions.csv --json
+    Hull(hull::HullArgs),
+    /// The pose of a Bézier or B-spline motion nearest to a fixed displacement, by convex
+    /// hulls and subdivision (chapter 4.4), with the estimate after each level.
+    ///
+    /// Example: kinatlas separation library/examples/ch4.4-bezier-gripper.csv --obstacle 2.5,1.8,0.9 --plot separation.png
+    Separation(separation::SeparationArgs),
 }
 
 #[derive(Subcommand)]
@@ -103,5 +115,7 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
         Command::Synth(SynthCommand::Fourbar(args)) => synth::run_fourbar(args, out),
         Command::Compare(args) => compare::run(args, out),
         Command::Serve(args) => serve::run(args, out),
+        Command::Hull(args) => hull::run(args, out),
+        Command::Separation(args) => separation::run(args, out),
     }
 }

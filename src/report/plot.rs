@@ -1,5 +1,6 @@
 //! PNG pictures of error maps (heat maps over a lattice of body points, like the
-//! reference's Figs. 8.11–8.14) and of traced curves next to their spectra.
+//! reference's Figs. 8.11–8.14), of traced curves next to their spectra, and panels of
+//! line drawings (a body at many poses, Figs. 4.4–4.5).
 //!
 //! Plain data in, files out. Heat maps colour the log10 of their values with a
 //! viridis-like colormap: **low values (small errors) are dark purple, high values
@@ -205,6 +206,111 @@ pub fn traces_png(
             }
             Ok(())
         }
+    })
+}
+
+/// One polyline of a drawing panel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stroke {
+    /// The points, in order; non-finite points are left out.
+    pub points: Vec<Point>,
+    /// Its colour.
+    pub colour: [u8; 3],
+    /// Line width in pixels.
+    pub width: u32,
+}
+
+/// One panel of line drawings (the moving body at several poses, say).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawingPanel {
+    /// Title above the panel.
+    pub title: String,
+    /// The polylines, drawn in order (later ones on top).
+    pub strokes: Vec<Stroke>,
+    /// Legend entries: text and the colour it names.
+    pub legend: Vec<(String, [u8; 3])>,
+}
+
+/// Writes `panels` of line drawings, `columns` per row, to `path` as a PNG: 520 x 480
+/// pixels each, all at one equal axis scale over the union of their strokes, so the
+/// panels compare directly. Refused with [`Error::InvalidOption`] for no panels or no
+/// columns; [`Error::Io`] when the file cannot be written.
+pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Result<()> {
+    const SIZE: (u32, u32) = (520, 480);
+    const MARGIN: i32 = 12;
+    if panels.is_empty() || columns == 0 {
+        return Err(Error::InvalidOption(
+            "a drawing needs at least one panel and one column".into(),
+        ));
+    }
+    let columns = columns.min(panels.len());
+    let rows = panels.len().div_ceil(columns);
+    let size = (
+        side(columns, SIZE.0, "columns")?,
+        side(rows, SIZE.1, "rows")?,
+    );
+    let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
+    let all: Vec<(f64, f64)> = panels
+        .iter()
+        .flat_map(|panel| panel.strokes.iter().flat_map(|s| s.points.iter()))
+        .filter(finite)
+        .map(|p| (p.x, p.y))
+        .collect();
+    let pw = SIZE.0 as f64 - (2 * MARGIN + Y_LABELS) as f64;
+    let ph = SIZE.1 as f64 - (2 * MARGIN + X_LABELS + TITLE_BAND) as f64;
+    let (xr, yr) = equal_ranges(&all, pw, ph);
+    write_png(path, size, |root| {
+        for (area, panel) in root.split_evenly((rows, columns)).iter().zip(panels) {
+            let body = area
+                .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
+                .map_err(plot_err)?;
+            let mut chart = ChartBuilder::on(&body)
+                .margin(MARGIN)
+                .x_label_area_size(X_LABELS)
+                .y_label_area_size(Y_LABELS)
+                .build_cartesian_2d(xr[0]..xr[1], yr[0]..yr[1])
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .bold_line_style(RGBColor(230, 230, 230))
+                .label_style((FONT, 12))
+                .axis_desc_style((FONT, 13))
+                .x_desc("x")
+                .y_desc("y")
+                .draw()
+                .map_err(plot_err)?;
+            for stroke in &panel.strokes {
+                let colour = rgb(stroke.colour);
+                chart
+                    .draw_series(LineSeries::new(
+                        stroke.points.iter().filter(finite).map(|p| (p.x, p.y)),
+                        colour.stroke_width(stroke.width),
+                    ))
+                    .map_err(plot_err)?;
+            }
+            for (label, colour) in &panel.legend {
+                let colour = rgb(*colour);
+                chart
+                    .draw_series(LineSeries::new(std::iter::empty(), colour.stroke_width(2)))
+                    .map_err(plot_err)?
+                    .label(label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            if !panel.legend.is_empty() {
+                chart
+                    .configure_series_labels()
+                    .label_font((FONT, 12))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(plot_err)?;
+            }
+        }
+        Ok(())
     })
 }
 

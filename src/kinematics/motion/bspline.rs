@@ -129,15 +129,7 @@ impl BSplineMotion {
         // The rotation part of Z(u) is a convex combination of four consecutive controls'
         // rotation parts; it cannot vanish if those lie in an open half-plane.
         for (i, w) in points.windows(DEGREE + 1).enumerate() {
-            let mut half_angle = 0.0f64;
-            let (mut lo, mut hi) = (0.0f64, 0.0f64);
-            for pair in w.windows(2) {
-                let cross = pair[0].z4 * pair[1].z3 - pair[0].z3 * pair[1].z4;
-                half_angle += cross.atan2(pair[0].rotation_dot(&pair[1]));
-                lo = lo.min(half_angle);
-                hi = hi.max(half_angle);
-            }
-            if hi - lo >= std::f64::consts::PI - 1e-9 {
+            if !rotations_in_open_half_plane(w) {
                 return Err(Error::Degenerate(format!(
                     "control positions of span {i} turn by 2π or more in total; the blended \
                      rotation can vanish — insert intermediate control positions"
@@ -194,6 +186,25 @@ impl BSplineMotion {
         let (u, sign) = self.reduce(u);
         let knots = &self.knots[1..self.knots.len() - 1];
         de_boor(&self.derivative_points, knots, DEGREE - 1, u) * sign
+    }
+
+    /// The spline in Bézier form, one cubic piece per knot span over the domain: each item
+    /// is the span's parameter range `[a, b]` and its four Bézier points, the blossoms
+    /// `Z(a,a,a), Z(a,a,b), Z(a,b,b), Z(b,b,b)`, so that de Casteljau's algorithm at
+    /// `(u - a)/(b - a)` gives [`quaternion`](Self::quaternion)`(u)` (chapter 4.3 works on
+    /// these pieces).
+    pub fn bezier_spans(&self) -> Vec<((f64, f64), [PlanarQuaternion; 4])> {
+        (DEGREE..self.points.len())
+            .filter(|&k| self.knots[k + 1] > self.knots[k])
+            .map(|k| {
+                let (a, b) = (self.knots[k], self.knots[k + 1]);
+                let f = |us: [f64; DEGREE]| blossom(&self.points, &self.knots, k, us);
+                (
+                    (a, b),
+                    [f([a, a, a]), f([a, a, b]), f([a, b, b]), f([b, b, b])],
+                )
+            })
+            .collect()
     }
 
     /// The pose at `u` (eq. 2.3), with `theta` in `(-pi, pi]`.
@@ -286,6 +297,21 @@ impl BSplineMotion {
     }
 }
 
+/// Whether the rotation parts `(Z3, Z4)` of `points`, followed in order, turn through less
+/// than a half-plane (a half-angle spread below π), so that no positive combination of
+/// them vanishes.
+pub(crate) fn rotations_in_open_half_plane(points: &[PlanarQuaternion]) -> bool {
+    let mut half_angle = 0.0f64;
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for pair in points.windows(2) {
+        let cross = pair[0].z4 * pair[1].z3 - pair[0].z3 * pair[1].z4;
+        half_angle += cross.atan2(pair[0].rotation_dot(&pair[1]));
+        lo = lo.min(half_angle);
+        hi = hi.max(half_angle);
+    }
+    hi - lo < std::f64::consts::PI - 1e-9
+}
+
 /// The unit quaternions of `controls` with neighbour signs made consistent.
 fn consistent_controls(controls: &[Pose], min: usize, kind: &str) -> Result<Vec<PlanarQuaternion>> {
     if controls.len() < min {
@@ -327,6 +353,26 @@ fn de_boor(points: &[PlanarQuaternion], knots: &[f64], degree: usize, u: f64) ->
         }
     }
     d[degree]
+}
+
+/// The blossom of the cubic spline on span `k` (`knots[k] <= u < knots[k+1]`): de Boor's
+/// recursion with the `r`-th level evaluated at `us[r-1]`; with all `us` equal to `u` it
+/// is [`de_boor`] at `u`.
+fn blossom(
+    points: &[PlanarQuaternion],
+    knots: &[f64],
+    k: usize,
+    us: [f64; DEGREE],
+) -> PlanarQuaternion {
+    let mut d: Vec<PlanarQuaternion> = points[k - DEGREE..=k].to_vec();
+    for (r, &u) in (1..=DEGREE).zip(&us) {
+        for j in (r..=DEGREE).rev() {
+            let i = j + k - DEGREE;
+            let alpha = (u - knots[i]) / (knots[i + DEGREE + 1 - r] - knots[i]);
+            d[j] = d[j - 1] * (1.0 - alpha) + d[j] * alpha;
+        }
+    }
+    d[DEGREE]
 }
 
 #[cfg(test)]
@@ -603,6 +649,38 @@ mod tests {
                 dt < 0.15 && dr < 0.1,
                 "largest steps: translation {dt}, rotation {dr}"
             );
+        }
+    }
+
+    #[test]
+    fn bezier_spans_reproduce_the_spline() {
+        let cubic = |b: &[PlanarQuaternion; 4], s: f64| {
+            let w = [
+                (1.0 - s).powi(3),
+                3.0 * s * (1.0 - s).powi(2),
+                3.0 * s * s * (1.0 - s),
+                s.powi(3),
+            ];
+            b.iter()
+                .zip(w)
+                .fold(PlanarQuaternion::new(0.0, 0.0, 0.0, 0.0), |acc, (z, w)| {
+                    acc + *z * w
+                })
+        };
+        for s in [
+            BSplineMotion::periodic(&table_8_2()).unwrap(),
+            BSplineMotion::open(&table_8_2()[..9]).unwrap(),
+        ] {
+            let spans = s.bezier_spans();
+            let (lo, hi) = s.domain();
+            assert_eq!(spans.len(), (hi - lo) as usize);
+            for ((a, b), points) in &spans {
+                for f in [0.0, 0.3, 0.77, 1.0] {
+                    let u = a + (b - a) * f;
+                    let d = cubic(points, f) - s.quaternion(u);
+                    assert!(d.dot(&d) < 1e-26, "u = {u}");
+                }
+            }
         }
     }
 

@@ -4,6 +4,7 @@
 mod bspline;
 mod envelope;
 
+pub(crate) use bspline::rotations_in_open_half_plane;
 pub use bspline::BSplineMotion;
 
 use nalgebra::Vector3;
