@@ -21,7 +21,7 @@ pub struct HullArgs {
     method: String,
     /// Characteristic length R of the image space [default: the largest distance of a
     /// pose from the origin].
-    #[arg(long, value_name = "R")]
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
     length: Option<f64>,
     /// Print one JSON document instead of tables.
     #[arg(long)]

@@ -42,11 +42,16 @@ pub struct SeparationArgs {
     #[arg(long, value_name = "N", conflicts_with = "tolerance")]
     levels: Option<usize>,
     /// Subdivide until the estimate is within this fraction of the nearest pose's distance.
-    #[arg(long, value_name = "T", default_value_t = 1e-4)]
+    #[arg(
+        long,
+        value_name = "T",
+        default_value_t = 1e-4,
+        allow_hyphen_values = true
+    )]
     tolerance: f64,
     /// Characteristic length R of the metric [default: the largest distance of a control
     /// position or the obstacle from the origin].
-    #[arg(long, value_name = "R")]
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
     length: Option<f64>,
     /// Print one JSON document instead of tables.
     #[arg(long)]

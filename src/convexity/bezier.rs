@@ -5,7 +5,9 @@
 use super::image::{ImagePoint, ImageSpace};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{PlanarQuaternion, Pose};
-use crate::kinematics::motion::{angle_difference, rotations_in_open_half_plane, BSplineMotion};
+use crate::kinematics::motion::{
+    angle_difference, finite_controls, rotations_in_open_half_plane, BSplineMotion,
+};
 
 /// The de Casteljau triangle of eq. 4.4 for the coefficients `(alpha0, alpha1)`:
 /// `b_i^r = alpha0 b_i^{r-1} + alpha1 b_{i+1}^{r-1}`. Returns `b_0^n` and the two halves'
@@ -128,12 +130,7 @@ impl ImageMotion {
     /// than two or non-finite controls, or when their rotations turn through a full turn
     /// or more, where the blended rotation could vanish.
     pub fn bezier(controls: &[Pose], space: ImageSpace) -> Result<Self> {
-        if let Some(i) = controls.iter().position(|p| !p.is_finite()) {
-            return Err(Error::Degenerate(format!(
-                "control position {i} has a non-finite value: {:?}",
-                controls[i]
-            )));
-        }
+        finite_controls(controls)?;
         let mut points: Vec<ImagePoint> = Vec::with_capacity(controls.len());
         for p in controls {
             let g = space.image(p);

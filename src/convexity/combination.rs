@@ -25,7 +25,8 @@ pub fn convex_combination(points: &[ImagePoint], alphas: &[f64]) -> Result<Image
     }
     let sum: ImagePoint = points.iter().zip(alphas).map(|(p, a)| p * *a).sum();
     let scale: f64 = points.iter().zip(alphas).map(|(p, a)| p.norm() * a).sum();
-    if !(sum.norm() > 1e-14 * scale) {
+    let size = sum.norm();
+    if size.is_nan() || size <= 1e-14 * scale {
         return Err(Error::InvalidOption(
             "the combination is zero: all coefficients are zero, or antipodal points are \
              combined in the ratio of their weights"
@@ -80,7 +81,8 @@ pub fn locate(simplex: &[ImagePoint; 4], point: &ImagePoint) -> Option<Location>
     // (alpha_0 .. alpha_3) [G_i rows] = G*, i.e. [G_i columns] alpha = G*.
     let m = Matrix4::from_columns(simplex);
     let scale = simplex.iter().map(|g| g.norm()).product::<f64>();
-    if !(m.determinant().abs() > 1e-12 * scale) {
+    let det = m.determinant().abs();
+    if det.is_nan() || det <= 1e-12 * scale {
         return None;
     }
     let alpha = m.lu().solve(point)?;

@@ -303,7 +303,8 @@ impl Prepared {
         let columns: Vec<DVector<f64>> = simplex.iter().map(|&i| h(i)).collect();
         let a = DMatrix::from_columns(&columns);
         let scale = columns.iter().map(|c| c.norm()).product::<f64>();
-        if !(a.determinant().abs() > 1e-12 * scale) {
+        let det = a.determinant().abs();
+        if det.is_nan() || det <= 1e-12 * scale {
             return false;
         }
         a.lu().solve(&h(m)).is_some_and(|alpha| {

@@ -4,7 +4,7 @@
 //! and the projective test ([`combination`], eqs. 4.1–4.3), the convex hull of a set of
 //! displacements ([`hull`]), rational Bézier motions by de Casteljau's algorithm
 //! ([`bezier`], eqs. 4.4–4.5) and the kinematic separation of a motion from a fixed
-//! displacement by subdivision ([`separation`], eqs. 4.6–4.12).
+//! displacement by subdivision ([`mod@separation`], eqs. 4.6–4.12).
 //!
 //! ```
 //! use kinatlas::convexity::{separation, ImageMotion, ImageSpace, SeparationOptions};

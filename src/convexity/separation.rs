@@ -188,7 +188,8 @@ fn nearest_oriented(units: &[ImagePoint], p: &ImagePoint) -> (f64, Vec<(usize, f
         for face in combinations(units.len(), size) {
             let gram = DMatrix::from_fn(size, size, |r, c| units[face[r]].dot(&units[face[c]]));
             // Unit diagonal, so the determinant measures how far the face is from flat.
-            if !(gram.determinant() > 1e-12) {
+            let det = gram.determinant();
+            if det.is_nan() || det <= 1e-12 {
                 continue;
             }
             let rhs = DVector::from_iterator(size, face.iter().map(|&i| m[i]));
@@ -382,7 +383,7 @@ mod tests {
         .normalize();
         let m: Vec<f64> = g.iter().map(|gi| gi.dot(&p)).collect();
         let f = |i: usize, j: usize| g[i].dot(&g[j]);
-        let gram = Matrix4::from_fn(|r, c| f(r, c));
+        let gram = Matrix4::from_fn(f);
         let c: Vec<f64> = (0..4)
             .map(|i| {
                 let mut a = gram;

@@ -343,7 +343,7 @@ fn check(mechanism: &Mechanism) -> Result<()> {
 }
 
 /// The least and greatest coordinates of `points` (infinite when there are none).
-fn bounds(points: impl IntoIterator<Item = Point>) -> (Point, Point) {
+pub(crate) fn bounds(points: impl IntoIterator<Item = Point>) -> (Point, Point) {
     let (mut lo, mut hi) = (
         Point::new(f64::INFINITY, f64::INFINITY),
         Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),

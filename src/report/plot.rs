@@ -16,6 +16,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -264,22 +265,7 @@ pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Res
             let body = area
                 .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
                 .map_err(plot_err)?;
-            let mut chart = ChartBuilder::on(&body)
-                .margin(MARGIN)
-                .x_label_area_size(X_LABELS)
-                .y_label_area_size(Y_LABELS)
-                .build_cartesian_2d(xr[0]..xr[1], yr[0]..yr[1])
-                .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .light_line_style(WHITE)
-                .bold_line_style(RGBColor(230, 230, 230))
-                .label_style((FONT, 12))
-                .axis_desc_style((FONT, 13))
-                .x_desc("x")
-                .y_desc("y")
-                .draw()
-                .map_err(plot_err)?;
+            let mut chart = xy_chart(&body, MARGIN, xr, yr)?;
             for stroke in &panel.strokes {
                 let colour = rgb(stroke.colour);
                 chart
@@ -828,17 +814,15 @@ fn equal_ranges(points: &[(f64, f64)], pw: f64, ph: f64) -> ([f64; 2], [f64; 2])
     ([cx - hx, cx + hx], [cy - hy, cy + hy])
 }
 
-/// Draws the curves with equal axis scale, a dot at each start and a legend.
-fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
-    const MARGIN: i32 = 12;
-    let curves: Vec<Vec<(f64, f64)>> = traces.iter().map(trace_points).collect();
-    let all: Vec<(f64, f64)> = curves.iter().flatten().copied().collect();
-    let (w, h) = area.dim_in_pixel();
-    let pw = w as f64 - (2 * MARGIN + Y_LABELS) as f64;
-    let ph = h as f64 - (2 * MARGIN + X_LABELS) as f64;
-    let (xr, yr) = equal_ranges(&all, pw, ph);
+/// An x-y chart over `xr` x `yr` on `area` with its light mesh and axis titles.
+fn xy_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    margin: i32,
+    xr: [f64; 2],
+    yr: [f64; 2],
+) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
     let mut chart = ChartBuilder::on(area)
-        .margin(MARGIN)
+        .margin(margin)
         .x_label_area_size(X_LABELS)
         .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(xr[0]..xr[1], yr[0]..yr[1])
@@ -853,6 +837,19 @@ fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
         .y_desc("y")
         .draw()
         .map_err(plot_err)?;
+    Ok(chart)
+}
+
+/// Draws the curves with equal axis scale, a dot at each start and a legend.
+fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
+    const MARGIN: i32 = 12;
+    let curves: Vec<Vec<(f64, f64)>> = traces.iter().map(trace_points).collect();
+    let all: Vec<(f64, f64)> = curves.iter().flatten().copied().collect();
+    let (w, h) = area.dim_in_pixel();
+    let pw = w as f64 - (2 * MARGIN + Y_LABELS) as f64;
+    let ph = h as f64 - (2 * MARGIN + X_LABELS) as f64;
+    let (xr, yr) = equal_ranges(&all, pw, ph);
+    let mut chart = xy_chart(area, MARGIN, xr, yr)?;
     let mut labelled = false;
     for (i, (trace, points)) in traces.iter().zip(&curves).enumerate() {
         let colour = PALETTE[i % PALETTE.len()];

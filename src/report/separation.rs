@@ -7,6 +7,7 @@ use std::path::Path;
 use crate::convexity::{ImageMotion, Separation};
 use crate::error::Result;
 use crate::kinematics::geom::{Point, Pose};
+use crate::report::dxf::bounds;
 use crate::report::plot::{drawings_png, DrawingPanel, Stroke};
 
 /// Levels drawn after the overview panel (Fig. 4.5 shows four).
@@ -23,7 +24,7 @@ const OBSTACLE: [u8; 3] = [200, 40, 40];
 const NEAREST: [u8; 3] = [20, 140, 60];
 
 /// Writes the separation picture of `found` on `motion` to `path`: an overview panel and
-/// one per subdivision level (the first [`LEVEL_PANELS`]).
+/// one per subdivision level (the first five, as Fig. 4.5 shows four).
 pub fn separation_png(path: &Path, motion: &ImageMotion, found: &Separation) -> Result<()> {
     let space = motion.space();
     let samples = motion.poses(&motion.parameters(400));
@@ -94,14 +95,7 @@ pub fn separation_png(path: &Path, motion: &ImageMotion, found: &Separation) -> 
 /// The gripper's size: a tenth of the motion's extent (or of the characteristic length
 /// for a motion that barely translates).
 fn gripper_size(points: &[Point], length: f64) -> f64 {
-    let (mut lo, mut hi) = (
-        Point::new(f64::INFINITY, f64::INFINITY),
-        Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-    );
-    for p in points {
-        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-    }
+    let (lo, hi) = bounds(points.iter().copied());
     let extent = (hi - lo).norm();
     0.1 * if extent.is_finite() && extent > 0.0 {
         extent

@@ -5,6 +5,7 @@ mod bad_input;
 mod browser;
 mod common;
 mod compare;
+mod convexity;
 mod describe;
 mod examples;
 mod library;

@@ -312,6 +312,17 @@ pub(crate) fn rotations_in_open_half_plane(points: &[PlanarQuaternion]) -> bool 
     hi - lo < std::f64::consts::PI - 1e-9
 }
 
+/// [`Error::Degenerate`] naming the first control position with a non-finite value.
+pub(crate) fn finite_controls(controls: &[Pose]) -> Result<()> {
+    match controls.iter().position(|p| !p.is_finite()) {
+        Some(i) => Err(Error::Degenerate(format!(
+            "control position {i} has a non-finite value: {:?}",
+            controls[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The unit quaternions of `controls` with neighbour signs made consistent.
 fn consistent_controls(controls: &[Pose], min: usize, kind: &str) -> Result<Vec<PlanarQuaternion>> {
     if controls.len() < min {
@@ -320,12 +331,7 @@ fn consistent_controls(controls: &[Pose], min: usize, kind: &str) -> Result<Vec<
             controls.len()
         )));
     }
-    if let Some(i) = controls.iter().position(|p| !p.is_finite()) {
-        return Err(Error::Degenerate(format!(
-            "control position {i} has a non-finite value: {:?}",
-            controls[i]
-        )));
-    }
+    finite_controls(controls)?;
     let mut zs: Vec<PlanarQuaternion> = Vec::with_capacity(controls.len());
     for p in controls {
         let z = PlanarQuaternion::from_pose(p);

@@ -4,8 +4,8 @@
 mod bspline;
 mod envelope;
 
-pub(crate) use bspline::rotations_in_open_half_plane;
 pub use bspline::BSplineMotion;
+pub(crate) use bspline::{finite_controls, rotations_in_open_half_plane};
 
 use nalgebra::Vector3;
 
