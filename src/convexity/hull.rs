@@ -24,6 +24,9 @@ use crate::kinematics::geom::Pose;
 /// Sets up to this size are hulled by [`extreme_naive`] in [`extreme`], larger ones by
 /// [`extreme_quickhull`].
 pub const NAIVE_LIMIT: usize = 16;
+/// Most displacements [`hull_of_poses`] hulls by the naive algorithm on request (it is
+/// O(n^5): about half a second for 40).
+pub const NAIVE_MAX: usize = 40;
 
 /// Which algorithm found the hull.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -161,7 +164,8 @@ impl PoseHull {
 
 /// The extreme displacements of `poses` in `space`, their angles taken as given for the
 /// sense (see [`ImageSpace::dimensionless`]), by `method` (`None`: [`extreme`]'s choice).
-/// Errors as [`extreme_quickhull`].
+/// Errors as [`extreme_quickhull`], and [`Error::TooLarge`] for the naive algorithm on
+/// more than [`NAIVE_MAX`] displacements.
 pub fn hull_of_poses(
     poses: &[Pose],
     space: ImageSpace,
@@ -171,6 +175,13 @@ pub fn hull_of_poses(
         return Err(Error::Degenerate(format!(
             "pose {i} has a non-finite value: {:?}",
             poses[i]
+        )));
+    }
+    if method == Some(HullMethod::Naive) && poses.len() > NAIVE_MAX {
+        return Err(Error::TooLarge(format!(
+            "the naive hull takes O(n^5) time and at most {NAIVE_MAX} displacements, got {}; \
+             use quickhull",
+            poses.len()
         )));
     }
     let images: Vec<ImagePoint> = poses.iter().map(|p| space.image(p)).collect();

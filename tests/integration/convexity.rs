@@ -101,6 +101,9 @@ fn separation_json_is_honest_and_converges() {
     );
     assert_eq!(numbers(&fixed["levels"]).len(), 4);
     assert!(fixed["distance"].as_f64().unwrap() >= d - 1e-15);
+    // Chapter 4.4's degree-six motion settles after a few levels (the reference: four);
+    // this one is within 1e-3 after five.
+    assert!((levels[5] - d).abs() <= 1e-3 * d, "{levels:?}");
 }
 
 #[test]
@@ -238,7 +241,11 @@ fn convexity_commands_refuse_bad_input_clearly() {
         "turning.csv",
         "x,y,theta\n0,0,0\n1,0,2\n2,0,4\n3,0,6\n4,0,8\n",
     );
-    let cases: [(&[&str], &str); 7] = [
+    let many: String = (0..41)
+        .map(|i| format!("{i},0,{}\n", 0.01 * i as f64))
+        .collect();
+    write(dir.path(), "many.csv", &format!("x,y,theta\n{many}"));
+    let cases: [(&[&str], &str); 8] = [
         (
             &["separation", "gripper.csv", "--obstacle", "1,2"],
             "--obstacle takes three numbers",
@@ -285,6 +292,10 @@ fn convexity_commands_refuse_bad_input_clearly() {
             "full turn",
         ),
         (&["hull", "nan.csv"], "nan.csv, line 3"),
+        (
+            &["hull", "many.csv", "--method", "naive"],
+            "at most 40 displacements",
+        ),
     ];
     for (args, expected) in cases {
         let out = kinatlas(dir.path(), args);
