@@ -286,14 +286,7 @@ pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Res
                     });
             }
             if !panel.legend.is_empty() {
-                chart
-                    .configure_series_labels()
-                    .label_font((FONT, 12))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(plot_err)?;
+                draw_legend(&mut chart)?;
             }
         }
         Ok(())
@@ -820,7 +813,7 @@ fn xy_chart<'a, 'b>(
     margin: i32,
     xr: [f64; 2],
     yr: [f64; 2],
-) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+) -> Result<XyChart<'a, 'b>> {
     let mut chart = ChartBuilder::on(area)
         .margin(margin)
         .x_label_area_size(X_LABELS)
@@ -838,6 +831,22 @@ fn xy_chart<'a, 'b>(
         .draw()
         .map_err(plot_err)?;
     Ok(chart)
+}
+
+/// The x-y chart type of [`xy_chart`].
+type XyChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the labelled series' legend in the upper right corner.
+fn draw_legend<'a, 'b: 'a>(chart: &mut XyChart<'a, 'b>) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(plot_err)
 }
 
 /// Draws the curves with equal axis scale, a dot at each start and a legend.
@@ -870,14 +879,7 @@ fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
             .map_err(plot_err)?;
     }
     if labelled {
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(plot_err)?;
+        draw_legend(&mut chart)?;
     }
     Ok(())
 }
