@@ -107,6 +107,19 @@ fn example_answers_match_the_recorded_ones() {
             ],
         ),
         (
+            "separation-ch4.4-gripper",
+            vec![
+                "separation".into(),
+                example("ch4.4-bezier-gripper.csv"),
+                "--obstacle".into(),
+                "4,2.6,0.3".into(),
+            ],
+        ),
+        (
+            "hull-table8.2",
+            vec!["hull".into(), example("table8.2-control-positions.csv")],
+        ),
+        (
             "compare",
             vec![
                 "compare".into(),
