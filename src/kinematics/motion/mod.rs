@@ -5,6 +5,7 @@ mod bspline;
 mod envelope;
 
 pub use bspline::BSplineMotion;
+pub(crate) use bspline::{finite_controls, rotations_in_open_half_plane};
 
 use nalgebra::Vector3;
 
