@@ -130,8 +130,8 @@ fn compare_refuses_bad_lists_clearly() {
     for (args, message) in [
         (&["--harmonics", "0"][..], "at least 1"),
         (&["--harmonics", "3,x"][..], "not a number"),
-        (&["--noise=-1"][..], "non-negative"),
-        (&["--cases", "0"][..], "at least one case"),
+        (&["--noise=-1"][..], "between 0 and 100%"),
+        (&["--cases", "0"][..], "--cases must be between 1 and 10000"),
     ] {
         let mut all = vec!["compare"];
         all.extend_from_slice(args);
