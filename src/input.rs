@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{Point, Pose};
 use crate::limits::{
-    task_size, MAX_COORDINATE, MAX_TASK_POINTS, MIN_EXTENT, MIN_MOTION_POSES, MIN_PATH_POINTS,
+    resolves, task_size, MAX_COORDINATE, MAX_TASK_POINTS, MIN_MOTION_POSES, MIN_PATH_POINTS,
     MIN_RELATIVE_EXTENT,
 };
 
@@ -100,7 +100,7 @@ impl Spread {
 
     /// Whether the points are one point to the resolution of their coordinates.
     fn is_point(&self) -> bool {
-        self.extent < MIN_EXTENT.max(MIN_RELATIVE_EXTENT * self.magnitude)
+        !resolves(self.extent, self.magnitude)
     }
 
     /// How close the points are when not exactly equal, for messages.

@@ -31,6 +31,12 @@ pub const SAMPLES: RangeInclusive<usize> = 8..=1 << 20;
 /// Worker threads of a build.
 pub const THREADS: RangeInclusive<usize> = 1..=1_024;
 
+/// Whether an extent is a shape at all for coordinates of up to `magnitude`: above
+/// [`MIN_EXTENT`] and [`MIN_RELATIVE_EXTENT`] of the magnitude.
+pub fn resolves(extent: f64, magnitude: f64) -> bool {
+    extent >= MIN_EXTENT.max(MIN_RELATIVE_EXTENT * magnitude)
+}
+
 /// `value` when inside `range`, else an [`Error::InvalidOption`] naming `name` and the range.
 pub fn within<T: PartialOrd + Display + Copy>(
     name: &str,

@@ -20,7 +20,7 @@ use super::{circle_or_arc, constraint_error, motion_scale, FixedCurve, PointCons
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::limits::{MAX_COORDINATE, MIN_EXTENT, MIN_RELATIVE_EXTENT};
+use crate::limits::{resolves, MAX_COORDINATE};
 
 /// Seeds per side of the region grid of [`best_circle_point`].
 const SEEDS_PER_SIDE: usize = 5;
@@ -219,8 +219,7 @@ pub(crate) fn check_scale(motion: &Motion) -> Result<()> {
         .poses()
         .iter()
         .fold(0.0, |m: f64, p| m.max(p.x.abs()).max(p.y.abs()));
-    let floor = MIN_EXTENT.max(MIN_RELATIVE_EXTENT * magnitude);
-    if scale.is_finite() && scale > floor {
+    if scale.is_finite() && resolves(scale, magnitude) {
         Ok(())
     } else {
         Err(Error::Degenerate(format!(
