@@ -644,6 +644,10 @@ fn the_synthesis_and_library_pages_show_their_answers() {
             .attr_f64("#synth-results tr[data-rank=\"1\"]", "data-fit")
             .await?;
         assert!(fit < 1e-4, "the best design fits to {fit}");
+        // Paused first: reading cx and cy of a moving point takes two frames.
+        if app.attr("#synth-play", "data-playing").await?.as_deref() == Some("true") {
+            app.find("#synth-play").await?.click().await?;
+        }
         let line = curve(app, "#synth-coupler-curve").await?;
         let p = (
             app.attr_f64("#synth-coupler-point", "cx").await?,
