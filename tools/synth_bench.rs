@@ -156,7 +156,7 @@ impl Method<'_> {
             let options = SynthOptions {
                 closed: Some(task.closed),
                 input_range: (!task.closed).then_some(task.range),
-                harmonics,
+                harmonics: Some(harmonics),
                 start,
                 results: 1,
                 ..SynthOptions::default()

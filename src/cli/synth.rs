@@ -31,9 +31,10 @@ pub struct FourbarArgs {
     /// Input range of an open path, radians in (0, 2π] (default π; a closed path spans 2π).
     #[arg(long, value_name = "RAD")]
     range: Option<f64>,
-    /// Harmonic order of the Fourier fits, 2 to 20.
-    #[arg(long, value_name = "P", default_value_t = SynthOptions::default().harmonics)]
-    harmonics: usize,
+    /// Harmonic order of the Fourier fits, 2 to 20 [default: each of 2 to 5 the points
+    /// allow, the best fitting kept].
+    #[arg(long, value_name = "P")]
+    harmonics: Option<usize>,
     /// Largest ratio between any two links, above 1 and at most 1e6.
     #[arg(long, value_name = "K", default_value_t = SynthOptions::default().kmax)]
     kmax: f64,

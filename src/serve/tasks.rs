@@ -328,7 +328,7 @@ pub fn synth_fourbar(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Val
         closed,
         timing,
         input_range: o.range,
-        harmonics: o.harmonics.unwrap_or(defaults.harmonics),
+        harmonics: o.harmonics,
         kmax: o.kmax.unwrap_or(defaults.kmax),
         start,
         results: results(o.k, defaults.results, limits.max_results)?,

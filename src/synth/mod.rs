@@ -121,8 +121,9 @@ pub struct SynthOptions {
     /// Input range `Δφ` of an open task, in `(0, 2π]`; default [`DEFAULT_OPEN_RANGE`].
     /// A closed task always spans `2π` (giving another range is an error).
     pub input_range: Option<f64>,
-    /// Harmonic order `p` of the fits, at least 2; default 3.
-    pub harmonics: usize,
+    /// Harmonic order `p` of the fits, 2 to 20; by default (`None`) each of
+    /// [`AUTO_HARMONICS`] the points allow is tried and the best fitting kept.
+    pub harmonics: Option<usize>,
     /// Largest ratio between any two links, `K_max` of eq. 6.32, above 1; default 5.
     pub kmax: f64,
     /// The search start; default [`Start::Anneal`].
@@ -139,7 +140,7 @@ impl Default for SynthOptions {
             closed: None,
             timing: Timing::InputAngle,
             input_range: None,
-            harmonics: 3,
+            harmonics: None,
             kmax: 5.0,
             start: Start::Anneal,
             results: 5,
@@ -166,11 +167,8 @@ const GRID_REFINED: usize = 4;
 impl SynthOptions {
     /// Checks the documented ranges.
     pub fn validate(&self) -> Result<()> {
-        if !(2..=20).contains(&self.harmonics) {
-            return Err(Error::InvalidOption(format!(
-                "harmonics must be between 2 and 20, got {}",
-                self.harmonics
-            )));
+        if let Some(p) = self.harmonics {
+            within("--harmonics", p, 2..=20)?;
         }
         if !(self.kmax.is_finite() && self.kmax > 1.0) {
             return Err(Error::InvalidOption(format!(
@@ -205,6 +203,55 @@ impl SynthOptions {
 pub fn synthesize(points: &[Point], options: &SynthOptions) -> Result<Synthesis> {
     let started = Instant::now();
     options.validate()?;
+    if options.harmonics.is_some() {
+        return synthesize_at(points, options, started);
+    }
+    // Each order fits the task's own Fourier approximation, so their structural errors do
+    // not compare; the designs' fit to the task points does.
+    let mut best: Option<Synthesis> = None;
+    let (mut evaluations, mut tried) = (0, Vec::new());
+    for p in AUTO_HARMONICS {
+        let at = SynthOptions {
+            harmonics: Some(p),
+            ..options.clone()
+        };
+        let Ok(synthesis) = synthesize_at(points, &at, started) else {
+            continue;
+        };
+        tried.push(p);
+        evaluations += synthesis.evaluations;
+        let fit = |s: &Synthesis| s.results.first().map_or(f64::INFINITY, |r| r.fit_error);
+        if best.as_ref().is_none_or(|b| fit(&synthesis) < fit(b)) {
+            best = Some(synthesis);
+        }
+    }
+    let Some(mut synthesis) = best else {
+        // None served: the error of the lowest order says why.
+        return synthesize_at(
+            points,
+            &SynthOptions {
+                harmonics: Some(*AUTO_HARMONICS.start()),
+                ..options.clone()
+            },
+            started,
+        );
+    };
+    synthesis.evaluations = evaluations;
+    synthesis.elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+    if tried.len() < AUTO_HARMONICS.count() {
+        synthesis.note = Some(format!(
+            "harmonic orders {tried:?} were tried (the points allow no more), {} fits best",
+            synthesis.task.harmonics
+        ));
+    }
+    Ok(synthesis)
+}
+
+/// The harmonic orders tried when none is given.
+pub const AUTO_HARMONICS: std::ops::RangeInclusive<usize> = 2..=5;
+
+/// [`synthesize`] at the harmonic order `options` gives.
+fn synthesize_at(points: &[Point], options: &SynthOptions, started: Instant) -> Result<Synthesis> {
     let closure = Closure::of(points, options.closed);
     let task = timed_task(points, closure.closed, options)?;
     let mut searcher = Searcher::new(&task);
@@ -303,7 +350,13 @@ fn timed_task(points: &[Point], closed: bool, options: &SynthOptions) -> Result<
         (true, _) => TAU,
         (false, r) => r.unwrap_or(DEFAULT_OPEN_RANGE),
     };
-    TimedTask::new(points, closed, range, options.harmonics, options.kmax)
+    TimedTask::new(
+        points,
+        closed,
+        range,
+        options.harmonics.unwrap_or(*AUTO_HARMONICS.start()),
+        options.kmax,
+    )
 }
 
 /// Up to `per_branch` grid points per branch, best first, skipping near neighbours.
@@ -466,7 +519,7 @@ mod tests {
         let options = SynthOptions {
             closed: Some(false),
             input_range: Some(PI),
-            harmonics: 2,
+            harmonics: Some(2),
             ..SynthOptions::default()
         };
         let found = synthesize(&eq_6_33(100), &options).unwrap();
@@ -485,6 +538,33 @@ mod tests {
     }
 
     #[test]
+    fn the_default_order_fits_best_and_few_points_lower_it() {
+        let path = eq_6_33(100);
+        let open = |harmonics| SynthOptions {
+            closed: Some(false),
+            input_range: Some(PI),
+            harmonics,
+            ..SynthOptions::default()
+        };
+        let chosen = synthesize(&path, &open(None)).unwrap();
+        for p in AUTO_HARMONICS {
+            let at = synthesize(&path, &open(Some(p))).unwrap();
+            assert!(
+                chosen.results[0].fit_error <= at.results[0].fit_error,
+                "order {p}"
+            );
+        }
+        assert!(chosen.note.is_none());
+        // Seven points allow orders 2 and 3 only (2p + 1 coefficients each).
+        let seven: Vec<Point> = path.iter().step_by(16).copied().collect();
+        assert_eq!(seven.len(), 7);
+        let few = synthesize(&seven, &open(None)).unwrap();
+        let note = few.note.unwrap();
+        assert!(note.contains("[2, 3]"), "{note}");
+        assert!(synthesize(&seven, &open(Some(5))).is_err());
+    }
+
+    #[test]
     fn straight_line_reaches_the_reference_error() {
         // From (0.5, 0) to (0.93, 0.25) at equal steps over an input range of 0.75π.
         let line: Vec<Point> = (0..100)
@@ -497,7 +577,7 @@ mod tests {
             let options = SynthOptions {
                 closed: Some(false),
                 input_range: Some(0.75 * PI),
-                harmonics,
+                harmonics: Some(harmonics),
                 ..SynthOptions::default()
             };
             let found = synthesize(&line, &options).unwrap();
@@ -592,7 +672,7 @@ mod tests {
         let path = timed_path(&m, 0.0, TAU, 30, true);
         let bad = [
             SynthOptions {
-                harmonics: 1,
+                harmonics: Some(1),
                 ..SynthOptions::default()
             },
             SynthOptions {
@@ -621,7 +701,7 @@ mod tests {
             );
         }
         let few = SynthOptions {
-            harmonics: 10,
+            harmonics: Some(10),
             ..SynthOptions::default()
         };
         assert!(matches!(

@@ -99,6 +99,9 @@ pub struct Synthesis {
     pub elapsed_ms: f64,
     /// Structural-error evaluations made.
     pub evaluations: usize,
+    /// Something the user should know (e.g. which harmonic orders the points allowed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
     /// Distinct designs, best first.
     pub results: Vec<SynthResult>,
     #[serde(skip)]
@@ -157,6 +160,7 @@ impl Synthesis {
             method: options.start.name(),
             elapsed_ms,
             evaluations,
+            note: None,
             results,
             task_points: points.to_vec(),
         }
@@ -181,6 +185,9 @@ impl Synthesis {
             t.harmonics,
             t.kmax
         );
+        if let Some(note) = &self.note {
+            let _ = writeln!(out, "note: {note}");
+        }
         let _ = writeln!(
             out,
             "method {}, {} evaluations, {:.1} ms\n",
