@@ -142,6 +142,7 @@ pub fn build(
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<BuildSummary> {
     preset.validate()?;
+    check_space(preset, out)?;
     let start = Instant::now();
     let options = preset.descriptor_options();
     let mut writer = StoreWriter::create(out)?;
@@ -180,6 +181,39 @@ pub fn build(
         bytes: std::fs::metadata(out).map(|m| m.len()).unwrap_or(0),
         threads: rayon::current_num_threads(),
     })
+}
+
+/// File bytes per entry, with margin (the built presets take 326–357).
+const BYTES_PER_ENTRY: u64 = 450;
+
+/// Refuses a build that would not fit on the destination's file system, before any work:
+/// the estimate is the preset's entries (its targets, else its candidates) at
+/// [`BYTES_PER_ENTRY`]. A destination whose folder does not exist yet is not estimated.
+fn check_space(preset: &Preset, out: &Path) -> Result<()> {
+    let entries: u64 = preset
+        .families()
+        .iter()
+        .map(|f| f.target_entries().unwrap_or(f.candidates()) as u64)
+        .sum();
+    let need = entries.saturating_mul(BYTES_PER_ENTRY);
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match fs4::available_space(dir) {
+        Ok(free) if free < need => Err(std::io::Error::new(
+            std::io::ErrorKind::StorageFull,
+            format!(
+                "{}: {:.0} MB free, but the {} preset needs about {:.0} MB",
+                dir.display(),
+                free as f64 / 1e6,
+                preset.name,
+                need as f64 / 1e6
+            ),
+        )
+        .into()),
+        _ => Ok(()),
+    }
 }
 
 /// Generates, describes and stores one family's entries in parallel chunks, appending
@@ -320,4 +354,27 @@ fn write_meta(
         writer.meta(key, &value)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_build_larger_than_the_free_space_is_refused_before_any_work() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("huge.sqlite");
+        let text = "name = \"huge\"\ndescription = \"test\"\n[descriptors]\nsamples = 256\n\
+                    harmonics = 5\n[four_bar]\ncurves = 1000000000000000\nmax_link_ratio = 5.0\n\
+                    coupler_region = [-1.0, -1.5, 2.0, 1.5]\nsampling = \"halton\"\n";
+        let preset = Preset::from_toml(text, "test").unwrap();
+        let err = build(&preset, &out, &|_| {}).err().unwrap().to_string();
+        assert!(
+            err.contains("MB free, but the huge preset needs about"),
+            "{err}"
+        );
+        assert!(!StoreWriter::temp_path(&out).exists() && !out.exists());
+        let tiny = Preset::named("tiny").unwrap();
+        assert!(check_space(&tiny, &out).is_ok());
+    }
 }
