@@ -1,5 +1,6 @@
 //! An opened library: its build information, entries, and k-nearest-neighbour queries per
-//! descriptor kind. Trees load on first use of their kind.
+//! descriptor kind. Trees load on first use of their kind, read into memory as archives and
+//! queried in place.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
@@ -18,7 +19,7 @@ use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 pub const LIBRARY_ENV: &str = "KINATLAS_LIBRARY";
 
 /// Where the default library lives: `$KINATLAS_LIBRARY` if set, else
-/// `$XDG_DATA_HOME/kinatlas/default-v1.sqlite` (`~/.local/share/kinatlas/...` without
+/// `$XDG_DATA_HOME/kinatlas/default-v2.sqlite` (`~/.local/share/kinatlas/...` without
 /// `XDG_DATA_HOME`).
 pub fn default_library_path() -> PathBuf {
     if let Some(p) = std::env::var_os(LIBRARY_ENV).filter(|p| !p.is_empty()) {
@@ -163,15 +164,14 @@ pub struct Atlas {
     path: PathBuf,
     conn: Mutex<Connection>,
     info: LibraryInfo,
+    /// Class labels by id.
+    classes: Vec<String>,
+    /// Each kind's tree over every entry.
     indexes: [OnceLock<KdIndex>; 4],
-    vector_cache: Mutex<VectorCache>,
-    family_trees: Mutex<FamilyTrees>,
+    /// Each kind's trees of the families with their own ([`store::own_tree`]), in family
+    /// order.
+    family_trees: [OnceLock<Vec<(u32, KdIndex)>>; 4],
 }
-
-/// Index vectors of entry ranges already read, by kind and range.
-type VectorCache = std::collections::HashMap<(DescriptorKind, u32, u32), std::sync::Arc<Vec<f32>>>;
-/// k-d trees over one family's vectors, by kind and entry range.
-type FamilyTrees = std::collections::HashMap<(DescriptorKind, u32, u32), std::sync::Arc<KdIndex>>;
 
 fn position(kind: DescriptorKind) -> usize {
     DescriptorKind::ALL
@@ -185,7 +185,10 @@ impl Atlas {
     pub fn open(path: &Path) -> Result<Atlas> {
         let conn = store::open(path)?;
         let info = read_info(&conn, path)?;
-        store::check_tables(&conn, path, info.entries)?;
+        let mut trees = vec![(store::ALL, info.entries)];
+        trees.extend(own_trees(&info).map(|f| (f.name.as_str(), f.entries)));
+        store::check_tables(&conn, path, info.entries, &trees)?;
+        let classes = read_classes(&conn, path)?;
         // Entries are read at random by queries: map the file rather than copy its pages.
         conn.pragma_update(None, "mmap_size", 1i64 << 31)
             .map_err(read_error(path))?;
@@ -193,9 +196,9 @@ impl Atlas {
             path: path.to_path_buf(),
             conn: Mutex::new(conn),
             info,
+            classes,
             indexes: Default::default(),
-            vector_cache: Mutex::new(VectorCache::new()),
-            family_trees: Mutex::new(FamilyTrees::new()),
+            family_trees: Default::default(),
         })
     }
 
@@ -213,33 +216,55 @@ impl Atlas {
         self.conn.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The tree of `kind`, loaded (and checksum-verified) on first use.
+    /// The tree of `kind` over every entry, loaded on first use.
     pub fn index(&self, kind: DescriptorKind) -> Result<&KdIndex> {
         let cell = &self.indexes[position(kind)];
         if let Some(index) = cell.get() {
             return Ok(index);
         }
-        let bytes = store::tree_bytes(&self.conn(), &self.path, kind)?;
-        let index = KdIndex::from_bytes(kind, &bytes)
-            .map_err(|e| store::corrupt(&self.path, format!("the {kind} index: {e}")))?;
-        if index.len() != self.info.entries {
-            return Err(store::corrupt(
-                &self.path,
-                format!(
-                    "the {kind} index has {} of {} entries",
-                    index.len(),
-                    self.info.entries
-                ),
-            ));
-        }
+        let index = store::read_tree(&self.conn(), &self.path, kind, store::ALL)?;
+        self.check_len(&index, store::ALL, self.info.entries)?;
         Ok(cell.get_or_init(|| index))
     }
 
-    /// Loads every tree now (otherwise each loads on first use).
-    pub fn load_indexes(&self) -> Result<()> {
-        DescriptorKind::ALL
-            .into_iter()
-            .try_for_each(|k| self.index(k).map(|_| ()))
+    fn check_len(&self, index: &KdIndex, scope: &str, entries: usize) -> Result<()> {
+        if index.len() == entries {
+            return Ok(());
+        }
+        Err(store::corrupt(
+            &self.path,
+            format!(
+                "the {} index of `{scope}` has {} of {entries} entries",
+                index.kind(),
+                index.len()
+            ),
+        ))
+    }
+
+    /// The trees of `kind` of the families with their own, with each family's first entry
+    /// (their items count from it), loaded on first use.
+    fn family_trees(&self, kind: DescriptorKind) -> Result<&[(u32, KdIndex)]> {
+        let cell = &self.family_trees[position(kind)];
+        if let Some(trees) = cell.get() {
+            return Ok(trees);
+        }
+        let conn = self.conn();
+        let trees = own_trees(&self.info)
+            .map(|f| {
+                let tree = store::read_tree(&conn, &self.path, kind, &f.name)?;
+                self.check_len(&tree, &f.name, f.entries)?;
+                Ok((f.first_entry, tree))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(cell.get_or_init(|| trees))
+    }
+
+    /// Loads every tree now (otherwise each loads on first use); the number of trees.
+    pub fn load_indexes(&self) -> Result<usize> {
+        DescriptorKind::ALL.into_iter().try_fold(0, |count, k| {
+            self.index(k)?;
+            Ok(count + 1 + self.family_trees(k)?.len())
+        })
     }
 
     /// The `k` entries whose `kind` index vectors are nearest to `query`, nearest first.
@@ -250,9 +275,9 @@ impl Atlas {
     /// One entry.
     pub fn entry(&self, id: u32) -> Result<Entry> {
         let conn = self.conn();
-        let (family, params, class): (i64, Vec<u8>, Option<String>) = conn
-            .prepare_cached("SELECT family, params, class FROM entries WHERE id = ?1")
-            .and_then(|mut s| s.query_row([id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?))))
+        let (params, class): (Vec<u8>, Option<i64>) = conn
+            .prepare_cached("SELECT params, class FROM entries WHERE id = ?1")
+            .and_then(|mut s| s.query_row([id], |r| Ok((r.get(0)?, r.get(1)?))))
             .map_err(|e| match e {
                 rusqlite::Error::QueryReturnedNoRows => {
                     Error::InvalidOption(format!("no entry {id}"))
@@ -260,13 +285,24 @@ impl Atlas {
                 e => read_error(&self.path)(e),
             })?;
         let corrupt = |detail: String| store::corrupt(&self.path, detail);
-        let family = usize::try_from(family)
-            .ok()
-            .and_then(|f| self.info.families.get(f))
-            .and_then(|f| FamilyKind::from_name(&f.name))
-            .ok_or_else(|| corrupt(format!("entry {id} has an unknown family {family}")))?;
+        let families = &self.info.families;
+        // Families number their entries consecutively from 0 (checked on open).
+        let family = families
+            .partition_point(|f| f.first_entry <= id)
+            .checked_sub(1)
+            .and_then(|f| FamilyKind::from_name(&families[f].name))
+            .ok_or_else(|| corrupt(format!("entry {id} is in no family")))?;
         let params = store::f64s(&params)
             .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
+        let class = class
+            .map(|c| {
+                usize::try_from(c)
+                    .ok()
+                    .and_then(|c| self.classes.get(c))
+                    .cloned()
+                    .ok_or_else(|| corrupt(format!("entry {id} has an unknown class {c}")))
+            })
+            .transpose()?;
         Ok(Entry {
             id,
             family,
@@ -275,67 +311,24 @@ impl Atlas {
         })
     }
 
-    /// Every entry's `kind` index vector, end to end in entry order (the linear-scan oracle's
-    /// input, and what the tree was built from).
+    /// Every entry's `kind` index vector, end to end in entry order, as the tree holds
+    /// them (the linear-scan oracle's input, and what the tree was built from).
     pub fn vectors(&self, kind: DescriptorKind) -> Result<Vec<f32>> {
-        self.vectors_of(kind, 0..self.info.entries as u32)
+        self.index(kind)?
+            .vectors()
+            .map_err(|e| store::corrupt(&self.path, e))
     }
 
-    /// The `kind` index vectors of the entries `ids`, end to end.
-    pub fn vectors_of(&self, kind: DescriptorKind, ids: std::ops::Range<u32>) -> Result<Vec<f32>> {
-        let conn = self.conn();
-        let sql = format!(
-            "SELECT {} FROM descriptors WHERE entry >= ?1 AND entry < ?2 ORDER BY entry",
-            store::column(kind)
-        );
-        let mut stmt = conn.prepare(&sql).map_err(read_error(&self.path))?;
-        let mut rows = stmt
-            .query([ids.start, ids.end])
-            .map_err(read_error(&self.path))?;
-        let mut out = Vec::with_capacity(ids.len() * dims(kind));
-        while let Some(row) = rows.next().map_err(read_error(&self.path))? {
-            let bytes: Vec<u8> = row.get(0).map_err(read_error(&self.path))?;
-            match store::f32s(&bytes) {
-                Some(v) if v.len() == dims(kind) => out.extend(v),
-                _ => {
-                    return Err(store::corrupt(
-                        &self.path,
-                        format!("a stored {kind} descriptor is malformed"),
-                    ))
-                }
-            }
-        }
-        if out.len() != ids.len() * dims(kind) {
-            return Err(store::corrupt(
-                &self.path,
-                format!("{kind} descriptors are missing"),
-            ));
-        }
-        Ok(out)
-    }
-
-    /// [`Atlas::vectors_of`], kept in memory after the first read (for the small families
-    /// every query scans).
-    pub fn cached_vectors_of(
-        &self,
-        kind: DescriptorKind,
-        ids: std::ops::Range<u32>,
-    ) -> Result<std::sync::Arc<Vec<f32>>> {
-        let key = (kind, ids.start, ids.end);
-        if let Some(v) = self
-            .vector_cache
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .get(&key)
-        {
-            return Ok(v.clone());
-        }
-        let v = std::sync::Arc::new(self.vectors_of(kind, ids)?);
-        self.vector_cache
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .insert(key, v.clone());
-        Ok(v)
+    /// The `kind` index vectors of the families with their own trees, each with its
+    /// family's first entry: what those trees hold, end to end in entry order.
+    pub fn family_vectors(&self, kind: DescriptorKind) -> Result<Vec<(u32, Vec<f32>)>> {
+        self.family_trees(kind)?
+            .iter()
+            .map(|(first, tree)| {
+                let v = tree.vectors().map_err(|e| store::corrupt(&self.path, e))?;
+                Ok((*first, v))
+            })
+            .collect()
     }
 
     /// The library entries a query vector of `kind` is compared with: its `k` nearest by
@@ -359,15 +352,10 @@ impl Atlas {
         for q in &queries {
             ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
         }
-        for f in self.info.families.iter().filter(|f| {
-            f.entries > 0
-                && f.name != FamilyKind::FourBar.name()
-                && f.name != FamilyKind::FourBarPortion.name()
-        }) {
-            let tree = self.family_tree(kind, f.first_entry..f.first_entry + f.entries as u32)?;
+        for (first, tree) in self.family_trees(kind)? {
             for q in &queries {
                 let near = tree.nearest(q, per_simple_family)?;
-                ids.extend(near.iter().map(|n| f.first_entry + n.entry));
+                ids.extend(near.iter().map(|n| first + n.entry));
             }
         }
         ids.sort_unstable();
@@ -375,27 +363,32 @@ impl Atlas {
         Ok(ids)
     }
 
-    /// A k-d tree over the `kind` vectors of the entries `ids` alone (one family's), built
-    /// on first use and kept; its entry ids count from `ids.start`.
-    fn family_tree(
-        &self,
-        kind: DescriptorKind,
-        ids: std::ops::Range<u32>,
-    ) -> Result<std::sync::Arc<KdIndex>> {
-        let key = (kind, ids.start, ids.end);
-        let lock = || self.family_trees.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(t) = lock().get(&key) {
-            return Ok(t.clone());
-        }
-        let tree = std::sync::Arc::new(KdIndex::build(kind, &self.cached_vectors_of(kind, ids)?)?);
-        lock().insert(key, tree.clone());
-        Ok(tree)
-    }
-
-    /// The serialized tree of `kind`, as stored.
+    /// The stored archive of the `kind` tree over every entry.
     pub fn tree_bytes(&self, kind: DescriptorKind) -> Result<Vec<u8>> {
-        store::tree_bytes(&self.conn(), &self.path, kind)
+        Ok(self.index(kind)?.as_bytes().to_vec())
     }
+}
+
+/// The families with trees of their own ([`store::own_tree`]) that hold entries.
+fn own_trees(info: &LibraryInfo) -> impl Iterator<Item = &FamilyInfo> {
+    info.families
+        .iter()
+        .filter(|f| f.entries > 0 && store::own_tree(&f.name))
+}
+
+/// The class labels, by id.
+fn read_classes(conn: &Connection, path: &Path) -> Result<Vec<String>> {
+    let rows: Vec<(i64, String)> = conn
+        .prepare("SELECT id, name FROM classes ORDER BY id")
+        .and_then(|mut s| {
+            s.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?
+                .collect::<rusqlite::Result<_>>()
+        })
+        .map_err(read_error(path))?;
+    if rows.iter().enumerate().any(|(i, (id, _))| *id != i as i64) {
+        return Err(store::corrupt(path, "class ids are not numbered from 0"));
+    }
+    Ok(rows.into_iter().map(|(_, name)| name).collect())
 }
 
 /// The position index vector of the same curve traced the other way (harmonics `n` and

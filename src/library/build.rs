@@ -12,7 +12,7 @@ use crate::error::Result;
 use crate::library::family::{Family, Generated};
 use crate::library::index::{dims, KdIndex};
 use crate::library::preset::Preset;
-use crate::library::store::{EntryRow, StoreWriter, FORMAT_VERSION};
+use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
 use crate::numeric::fourier::Spectrum;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
 use crate::shape::signature::Signature;
@@ -163,7 +163,7 @@ pub fn build(
         });
     }
     let entries: usize = families.iter().map(|f| f.entries).sum();
-    write_indexes(&mut writer, &vectors, entries, progress)?;
+    write_indexes(&mut writer, &vectors, &families, progress)?;
     write_meta(
         &mut writer,
         preset,
@@ -183,8 +183,8 @@ pub fn build(
     })
 }
 
-/// File bytes per entry, with margin (the built presets take 326–357).
-const BYTES_PER_ENTRY: u64 = 450;
+/// File bytes per entry, with margin (the built presets take 192–205).
+const BYTES_PER_ENTRY: u64 = 300;
 
 /// Refuses a build that would not fit on the destination's file system, before any work:
 /// the estimate is the preset's entries (its targets, else its candidates) at
@@ -249,7 +249,6 @@ fn write_family(
             .map(|d| EntryRow {
                 params: &d.params,
                 class: d.class,
-                vectors: DescriptorKind::ALL.map(|k| &d.vectors[vector_range(k)]),
             })
             .collect();
         writer.entries(id, &rows)?;
@@ -305,28 +304,30 @@ fn describe_candidates(
     chunk.into_iter().flatten().collect()
 }
 
-/// One k-d tree per descriptor kind over the stored vectors.
+/// Indexes each kind: one tree over every entry, and one per family with its own
+/// ([`own_tree`]).
 fn write_indexes(
     writer: &mut StoreWriter,
     vectors: &[Vec<f32>; 4],
-    entries: usize,
+    families: &[FamilyCount],
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<()> {
     for (k, kind) in DescriptorKind::ALL.into_iter().enumerate() {
         progress(BuildEvent::Indexing(kind));
-        let index = KdIndex::build(kind, &vectors[k])?;
-        writer.index(
-            kind,
-            kind.descriptor().version(),
-            dims(kind),
-            entries,
-            &index.to_bytes()?,
-        )?;
+        let version = kind.descriptor().version();
+        writer.index(ALL, version, &KdIndex::build(kind, &vectors[k])?)?;
+        let mut first = 0;
+        for f in families {
+            let range = first * dims(kind)..(first + f.entries) * dims(kind);
+            if f.entries > 0 && own_tree(&f.name) {
+                writer.index(&f.name, version, &KdIndex::build(kind, &vectors[k][range])?)?;
+            }
+            first += f.entries;
+        }
     }
     Ok(())
 }
 
-/// The `meta` table: format and build parameters.
 fn write_meta(
     writer: &mut StoreWriter,
     preset: &Preset,

@@ -1,12 +1,19 @@
 //! k-d trees over descriptor index vectors, one per descriptor kind (kiddo
-//! `ImmutableKdTree`, serialized with bincode), and the linear scan they must agree with.
+//! `ImmutableKdTree`), kept as rkyv archives and queried in place, and the linear scan they
+//! must agree with.
+//!
+//! A tree is built once, archived, and from then on only its archive is held: the bytes a
+//! library stores are the bytes queries read, so opening a library decodes nothing. The
+//! archive's structure is validated (rkyv's `bytecheck`) whenever bytes become a tree.
 //!
 //! Tree dimensions are const generics, so each kind's vector length is fixed here by the
 //! library's harmonic count [`INDEX_HARMONICS`].
 
 use std::num::NonZero;
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::kd_tree::ArchivedKdTree;
+use kiddo::{Eytzinger, ImmutableKdTree, SquaredEuclidean, VecOfArenas};
+use rkyv::util::AlignedVec;
 
 use crate::error::{Error, Result};
 use crate::shape::descriptor::DescriptorKind;
@@ -29,7 +36,14 @@ const CENTROID: usize = dims(DescriptorKind::CentroidDistance);
 const CURVATURE: usize = dims(DescriptorKind::Curvature);
 const ANGLE: usize = dims(DescriptorKind::CumulativeAngle);
 
+/// Points per leaf, as `ImmutableKdTree` has it.
+const BUCKET: usize = 32;
+/// Alignment of an archive in memory: kiddo's stems and leaf arenas are cache-line aligned.
+const ALIGN: usize = 128;
+
 type Tree<const K: usize> = ImmutableKdTree<f32, K>;
+type Archived<const K: usize> =
+    ArchivedKdTree<f32, u32, Eytzinger, VecOfArenas<f32, u32, K, BUCKET>, K, BUCKET>;
 
 /// A library entry found near a query, with its Euclidean index-vector distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,36 +54,57 @@ pub struct Neighbour {
     pub distance: f32,
 }
 
-/// One descriptor kind's k-d tree.
-pub enum KdIndex {
-    /// Position descriptors.
-    Position(Tree<POSITION>),
-    /// Centroid-distance descriptors.
-    CentroidDistance(Tree<CENTROID>),
-    /// Curvature descriptors.
-    Curvature(Tree<CURVATURE>),
-    /// Cumulative-angle descriptors.
-    CumulativeAngle(Tree<ANGLE>),
+/// One descriptor kind's k-d tree: a validated rkyv archive, queried in place.
+pub struct KdIndex {
+    kind: DescriptorKind,
+    archive: AlignedVec<ALIGN>,
+    len: usize,
 }
 
-fn arrays<const K: usize>(flat: &[f32]) -> Vec<[f32; K]> {
-    flat.chunks_exact(K)
-        .map(|c| {
-            let mut a = [0.0; K];
-            a.copy_from_slice(c);
-            a
-        })
-        .collect()
+/// Calls `$body` with `$tree` bound to the archived tree of `$index`'s kind.
+macro_rules! with_tree {
+    ($index:expr, |$tree:ident| $body:expr) => {
+        match $index.kind {
+            DescriptorKind::Position => {
+                let $tree = $index.archived::<POSITION>();
+                $body
+            }
+            DescriptorKind::CentroidDistance => {
+                let $tree = $index.archived::<CENTROID>();
+                $body
+            }
+            DescriptorKind::Curvature => {
+                let $tree = $index.archived::<CURVATURE>();
+                $body
+            }
+            DescriptorKind::CumulativeAngle => {
+                let $tree = $index.archived::<ANGLE>();
+                $body
+            }
+        }
+    };
 }
 
-fn tree<const K: usize>(flat: &[f32]) -> Result<Tree<K>> {
-    Tree::<K>::new_from_slice_parallel(&arrays::<K>(flat))
-        .map_err(|e| Error::InvalidOption(format!("cannot build a k-d tree: {e:?}")))
+fn archive<const K: usize>(flat: &[f32]) -> Result<AlignedVec<ALIGN>> {
+    let points: Vec<[f32; K]> = flat
+        .chunks_exact(K)
+        .map(|c| std::array::from_fn(|i| c[i]))
+        .collect();
+    let tree = Tree::<K>::new_from_slice_parallel(&points)
+        .map_err(|e| Error::InvalidOption(format!("cannot build a k-d tree: {e:?}")))?;
+    rkyv::api::high::to_bytes_in::<_, rkyv::rancor::Error>(&tree, AlignedVec::<ALIGN>::new())
+        .map_err(|e| Error::InvalidOption(format!("cannot archive a k-d tree: {e}")))
 }
 
-fn query<const K: usize>(tree: &Tree<K>, q: &[f32], k: NonZero<usize>) -> Vec<Neighbour> {
-    let mut point = [0.0; K];
-    point.copy_from_slice(q);
+/// The size of a valid archive of a `K`-dimensional tree.
+fn validate<const K: usize>(bytes: &[u8]) -> Result<usize> {
+    rkyv::access::<Archived<K>, rkyv::rancor::Error>(bytes)
+        .map(|tree| tree.size())
+        .map_err(|e| Error::Degenerate(format!("the k-d tree is not a valid archive: {e}")))
+}
+
+fn nearest_in<const K: usize>(tree: &Archived<K>, q: &[f32], k: NonZero<usize>) -> Vec<Neighbour> {
+    let point: [f32; K] = std::array::from_fn(|i| q[i]);
     tree.query(&point)
         .nearest_n::<SquaredEuclidean<f32>>(k)
         .execute()
@@ -81,8 +116,9 @@ fn query<const K: usize>(tree: &Tree<K>, q: &[f32], k: NonZero<usize>) -> Vec<Ne
         .collect()
 }
 
-fn config() -> bincode::config::Configuration {
-    bincode::config::standard()
+/// Every `(item, vector)` of a tree, in leaf order.
+fn points_of<const K: usize>(tree: &Archived<K>) -> Vec<(u32, Vec<f32>)> {
+    tree.iter().map(|(item, p)| (item, p.to_vec())).collect()
 }
 
 impl KdIndex {
@@ -90,83 +126,108 @@ impl KdIndex {
     /// `i * dims(kind)`); entry ids are positions.
     pub fn build(kind: DescriptorKind, vectors: &[f32]) -> Result<KdIndex> {
         check_len(kind, vectors.len())?;
-        Ok(match kind {
-            DescriptorKind::Position => KdIndex::Position(tree(vectors)?),
-            DescriptorKind::CentroidDistance => KdIndex::CentroidDistance(tree(vectors)?),
-            DescriptorKind::Curvature => KdIndex::Curvature(tree(vectors)?),
-            DescriptorKind::CumulativeAngle => KdIndex::CumulativeAngle(tree(vectors)?),
+        let archive = match kind {
+            DescriptorKind::Position => archive::<POSITION>(vectors)?,
+            DescriptorKind::CentroidDistance => archive::<CENTROID>(vectors)?,
+            DescriptorKind::Curvature => archive::<CURVATURE>(vectors)?,
+            DescriptorKind::CumulativeAngle => archive::<ANGLE>(vectors)?,
+        };
+        Ok(KdIndex {
+            kind,
+            archive,
+            len: vectors.len() / dims(kind),
         })
+    }
+
+    /// A tree from its archive ([`KdIndex::as_bytes`]), validated; `fill` writes the
+    /// archive's `len` bytes into the aligned buffer it is given (a copy from a file or a
+    /// slice).
+    pub fn from_archive(
+        kind: DescriptorKind,
+        len: usize,
+        fill: impl FnOnce(&mut [u8]) -> Result<()>,
+    ) -> Result<KdIndex> {
+        let mut archive = AlignedVec::<ALIGN>::with_capacity(len);
+        archive.resize(len, 0);
+        fill(&mut archive)?;
+        let len = match kind {
+            DescriptorKind::Position => validate::<POSITION>(&archive)?,
+            DescriptorKind::CentroidDistance => validate::<CENTROID>(&archive)?,
+            DescriptorKind::Curvature => validate::<CURVATURE>(&archive)?,
+            DescriptorKind::CumulativeAngle => validate::<ANGLE>(&archive)?,
+        };
+        Ok(KdIndex { kind, archive, len })
+    }
+
+    /// A tree back from the bytes of [`KdIndex::as_bytes`].
+    pub fn from_bytes(kind: DescriptorKind, bytes: &[u8]) -> Result<KdIndex> {
+        Self::from_archive(kind, bytes.len(), |buffer| {
+            buffer.copy_from_slice(bytes);
+            Ok(())
+        })
+    }
+
+    /// The archive, as a library stores it.
+    pub fn as_bytes(&self) -> &[u8] {
+        &self.archive
+    }
+
+    fn archived<const K: usize>(&self) -> &Archived<K> {
+        // SAFETY: `archive` was validated as an `Archived<K>` of this kind's `K` when the
+        // index was made (`from_archive`) or written by rkyv itself (`build`), and is
+        // never modified afterwards.
+        unsafe { rkyv::access_unchecked::<Archived<K>>(&self.archive) }
     }
 
     /// The kind indexed.
     pub fn kind(&self) -> DescriptorKind {
-        match self {
-            KdIndex::Position(_) => DescriptorKind::Position,
-            KdIndex::CentroidDistance(_) => DescriptorKind::CentroidDistance,
-            KdIndex::Curvature(_) => DescriptorKind::Curvature,
-            KdIndex::CumulativeAngle(_) => DescriptorKind::CumulativeAngle,
-        }
+        self.kind
     }
 
     /// Number of entries.
     pub fn len(&self) -> usize {
-        match self {
-            KdIndex::Position(t) => t.size(),
-            KdIndex::CentroidDistance(t) => t.size(),
-            KdIndex::Curvature(t) => t.size(),
-            KdIndex::CumulativeAngle(t) => t.size(),
-        }
+        self.len
     }
 
     /// Whether the tree is empty.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
 
     /// The `k` entries nearest to `query` (an index vector of this kind), nearest first.
     pub fn nearest(&self, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
-        check_len(self.kind(), query.len())?;
-        let Some(k) = NonZero::new(k.min(self.len())) else {
+        if query.len() != dims(self.kind) {
+            return Err(Error::InvalidOption(format!(
+                "a {} query has {} values; got {}",
+                self.kind,
+                dims(self.kind),
+                query.len()
+            )));
+        }
+        let Some(k) = NonZero::new(k.min(self.len)) else {
             return Ok(Vec::new());
         };
-        Ok(match self {
-            KdIndex::Position(t) => self::query(t, query, k),
-            KdIndex::CentroidDistance(t) => self::query(t, query, k),
-            KdIndex::Curvature(t) => self::query(t, query, k),
-            KdIndex::CumulativeAngle(t) => self::query(t, query, k),
-        })
+        Ok(with_tree!(self, |tree| nearest_in(tree, query, k)))
     }
 
-    /// The tree serialized (bincode, standard configuration).
-    pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        let encoded = match self {
-            KdIndex::Position(t) => bincode::serde::encode_to_vec(t, config()),
-            KdIndex::CentroidDistance(t) => bincode::serde::encode_to_vec(t, config()),
-            KdIndex::Curvature(t) => bincode::serde::encode_to_vec(t, config()),
-            KdIndex::CumulativeAngle(t) => bincode::serde::encode_to_vec(t, config()),
-        };
-        encoded.map_err(|e| Error::InvalidOption(format!("cannot serialize a k-d tree: {e}")))
-    }
-
-    /// A tree back from [`KdIndex::to_bytes`].
-    pub fn from_bytes(kind: DescriptorKind, bytes: &[u8]) -> Result<KdIndex> {
-        fn decode<const K: usize>(bytes: &[u8]) -> Result<Tree<K>> {
-            let (tree, used) = bincode::serde::decode_from_slice(bytes, config())
-                .map_err(|e| Error::Degenerate(format!("the k-d tree does not decode: {e}")))?;
-            if used != bytes.len() {
+    /// Every vector the tree holds, end to end in entry order (entries `0..len`).
+    /// [`Error::Degenerate`] if the tree's items are not exactly those entries.
+    pub fn vectors(&self) -> Result<Vec<f32>> {
+        let d = dims(self.kind);
+        let mut out = vec![f32::NAN; self.len * d];
+        let mut seen = vec![false; self.len];
+        for (item, v) in with_tree!(self, |tree| points_of(tree)) {
+            let i = item as usize;
+            if seen.get(i) != Some(&false) {
                 return Err(Error::Degenerate(format!(
-                    "the k-d tree has {} trailing bytes",
-                    bytes.len() - used
+                    "the {} tree holds entry {item} twice or beyond its {} entries",
+                    self.kind, self.len
                 )));
             }
-            Ok(tree)
+            seen[i] = true;
+            out[i * d..(i + 1) * d].copy_from_slice(&v);
         }
-        Ok(match kind {
-            DescriptorKind::Position => KdIndex::Position(decode(bytes)?),
-            DescriptorKind::CentroidDistance => KdIndex::CentroidDistance(decode(bytes)?),
-            DescriptorKind::Curvature => KdIndex::Curvature(decode(bytes)?),
-            DescriptorKind::CumulativeAngle => KdIndex::CumulativeAngle(decode(bytes)?),
-        })
+        Ok(out)
     }
 }
 
@@ -238,7 +299,8 @@ mod tests {
         for kind in DescriptorKind::ALL {
             let v = vectors(kind, 3000);
             let index = KdIndex::build(kind, &v).unwrap();
-            let back = KdIndex::from_bytes(kind, &index.to_bytes().unwrap()).unwrap();
+            let back = KdIndex::from_bytes(kind, index.as_bytes()).unwrap();
+            assert_eq!(back.vectors().unwrap(), v);
             assert_eq!(back.len(), 3000);
             for q in 0..20 {
                 let query = &vectors(kind, 3020)[(3000 + q) * dims(kind)..(3001 + q) * dims(kind)];
@@ -270,10 +332,12 @@ mod tests {
         )
         .unwrap();
         assert!(index.nearest(&[0.0; 4], 3).is_err());
-        let bytes = index.to_bytes().unwrap();
-        assert!(
-            KdIndex::from_bytes(DescriptorKind::CumulativeAngle, &bytes[..bytes.len() / 2])
-                .is_err()
-        );
+        let bytes = index.as_bytes();
+        for damaged in [&bytes[..bytes.len() / 2], &bytes[..0]] {
+            assert!(KdIndex::from_bytes(DescriptorKind::CumulativeAngle, damaged).is_err());
+        }
+        let mut garbage = bytes.to_vec();
+        garbage.iter_mut().rev().take(64).for_each(|b| *b = 0xff);
+        assert!(KdIndex::from_bytes(DescriptorKind::CumulativeAngle, &garbage).is_err());
     }
 }

@@ -3,12 +3,16 @@
 //! ```text
 //! meta        (key, value)                       format and build parameters, as text / JSON
 //! families    (id, name, version, mechanism, settings, first_entry, entries)
-//! entries     (id, family, params, class)        params: f64 little-endian, regenerate the curve
-//! descriptors (entry, position, centroid_distance, curvature, cumulative_angle)
-//!                                                index vectors, f32 little-endian
-//! indexes     (kind, version, dims, entries, checksum, tree)
-//!                                                bincode kiddo trees, CRC-32 checked
+//! classes     (id, name)                         class labels within families
+//! entries     (id, params, class)                params: f64 little-endian, regenerate the curve
+//! indexes     (kind, scope, version, dims, entries, checksum, tree)
+//!                                                k-d trees as rkyv archives, CRC-32 checked
 //! ```
+//!
+//! An entry's family follows from its id (families number their entries consecutively) and
+//! its descriptors live only in the trees, which hold every index vector: `scope` is `all`
+//! for a kind's tree over the whole library, or the name of a family whose own tree queries
+//! scan besides it (the simple families, see [`own_tree`]).
 //!
 //! `PRAGMA application_id` marks the file as a kinatlas library and `PRAGMA user_version`
 //! holds [`FORMAT_VERSION`]; both are checked on open. A library is written to a temporary
@@ -22,10 +26,12 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::error::StoreError;
 use crate::error::{Error, Result};
+use crate::library::family::FamilyKind;
+use crate::library::index::{self, KdIndex};
 use crate::shape::descriptor::DescriptorKind;
 
 /// The schema version this kinatlas reads and writes.
-pub const FORMAT_VERSION: i64 = 1;
+pub const FORMAT_VERSION: i64 = 2;
 /// `PRAGMA application_id` of kinatlas libraries ("KATL").
 pub const APPLICATION_ID: i64 = 0x4b41_544c;
 
@@ -35,20 +41,27 @@ CREATE TABLE families (
     id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, version INTEGER NOT NULL,
     mechanism TEXT NOT NULL, settings TEXT NOT NULL,
     first_entry INTEGER NOT NULL, entries INTEGER NOT NULL);
+CREATE TABLE classes (id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE);
 CREATE TABLE entries (
-    id INTEGER PRIMARY KEY, family INTEGER NOT NULL REFERENCES families(id),
-    params BLOB NOT NULL, class TEXT);
-CREATE TABLE descriptors (
-    entry INTEGER PRIMARY KEY REFERENCES entries(id),
-    position BLOB NOT NULL, centroid_distance BLOB NOT NULL,
-    curvature BLOB NOT NULL, cumulative_angle BLOB NOT NULL);
+    id INTEGER PRIMARY KEY, params BLOB NOT NULL, class INTEGER REFERENCES classes(id));
 CREATE TABLE indexes (
-    kind TEXT PRIMARY KEY, version INTEGER NOT NULL, dims INTEGER NOT NULL,
-    entries INTEGER NOT NULL, checksum INTEGER NOT NULL, tree BLOB NOT NULL);
+    kind TEXT NOT NULL, scope TEXT NOT NULL, version INTEGER NOT NULL, dims INTEGER NOT NULL,
+    entries INTEGER NOT NULL, checksum INTEGER NOT NULL, tree BLOB NOT NULL,
+    PRIMARY KEY (kind, scope));
 ";
 
+/// The `scope` of a kind's tree over every entry.
+pub const ALL: &str = "all";
+
+/// Whether family `name` has trees of its own beside the whole library's: the families
+/// other than the four-bar ones, few enough to scan at every query, so that four-bars
+/// crowding the whole tree's answer never hide them.
+pub fn own_tree(name: &str) -> bool {
+    name != FamilyKind::FourBar.name() && name != FamilyKind::FourBarPortion.name()
+}
+
 /// The tables of [`SCHEMA`].
-pub(crate) const TABLES: [&str; 5] = ["meta", "families", "entries", "descriptors", "indexes"];
+pub(crate) const TABLES: [&str; 5] = ["meta", "families", "classes", "entries", "indexes"];
 
 /// An empty in-memory database of the current schema, to compare a file's with.
 pub(crate) fn fresh_schema() -> rusqlite::Result<Connection> {
@@ -90,11 +103,6 @@ pub(crate) fn f64_bytes(values: &[f64]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
-/// `f32`s as little-endian bytes.
-pub(crate) fn f32_bytes(values: &[f32]) -> Vec<u8> {
-    values.iter().flat_map(|v| v.to_le_bytes()).collect()
-}
-
 /// Little-endian bytes back to `f64`s.
 pub(crate) fn f64s(bytes: &[u8]) -> Option<Vec<f64>> {
     bytes.len().is_multiple_of(8).then(|| {
@@ -105,34 +113,12 @@ pub(crate) fn f64s(bytes: &[u8]) -> Option<Vec<f64>> {
     })
 }
 
-/// Little-endian bytes back to `f32`s.
-pub(crate) fn f32s(bytes: &[u8]) -> Option<Vec<f32>> {
-    bytes.len().is_multiple_of(4).then(|| {
-        bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes(c.try_into().unwrap_or_default()))
-            .collect()
-    })
-}
-
-/// The column holding a kind's index vectors.
-pub(crate) fn column(kind: DescriptorKind) -> &'static str {
-    match kind {
-        DescriptorKind::Position => "position",
-        DescriptorKind::CentroidDistance => "centroid_distance",
-        DescriptorKind::Curvature => "curvature",
-        DescriptorKind::CumulativeAngle => "cumulative_angle",
-    }
-}
-
 /// One entry row to write.
 pub struct EntryRow<'a> {
     /// Parameters regenerating the curve.
     pub params: &'a [f64],
     /// Class label within the family.
     pub class: Option<&'a str>,
-    /// Index vectors in [`DescriptorKind::ALL`] order.
-    pub vectors: [&'a [f32]; 4],
 }
 
 /// Writes a library to a temporary file and renames it into place on [`StoreWriter::finish`].
@@ -144,6 +130,8 @@ pub struct StoreWriter {
     temp: Partial,
     out: PathBuf,
     next_entry: i64,
+    /// Class labels written, with their ids.
+    classes: std::collections::HashMap<String, i64>,
     /// `out`'s lock file, held (an exclusive advisory lock) for the whole build.
     _lock: std::fs::File,
 }
@@ -220,6 +208,7 @@ impl StoreWriter {
             temp: Partial(temp),
             out: out.to_path_buf(),
             next_entry: 0,
+            classes: Default::default(),
             _lock: lock,
         })
     }
@@ -260,23 +249,27 @@ impl StoreWriter {
         let first = self.next_entry;
         let conn = &self.conn;
         let mut entry = conn
-            .prepare_cached(
-                "INSERT INTO entries (id, family, params, class) VALUES (?1, ?2, ?3, ?4)",
-            )
-            .map_err(write_error(temp))?;
-        let mut desc = conn
-            .prepare_cached(
-                "INSERT INTO descriptors (entry, position, centroid_distance, curvature, cumulative_angle)
-                 VALUES (?1, ?2, ?3, ?4, ?5)",
-            )
+            .prepare_cached("INSERT INTO entries (id, params, class) VALUES (?1, ?2, ?3)")
             .map_err(write_error(temp))?;
         for (i, row) in rows.iter().enumerate() {
-            let id = first + i as i64;
+            let class = match row.class {
+                None => None,
+                Some(name) => Some(match self.classes.get(name) {
+                    Some(&id) => id,
+                    None => {
+                        let id = self.classes.len() as i64;
+                        conn.execute(
+                            "INSERT INTO classes (id, name) VALUES (?1, ?2)",
+                            params![id, name],
+                        )
+                        .map_err(write_error(temp))?;
+                        self.classes.insert(name.to_string(), id);
+                        id
+                    }
+                }),
+            };
             entry
-                .execute(params![id, family, f64_bytes(row.params), row.class])
-                .map_err(write_error(temp))?;
-            let [a, b, c, d] = row.vectors.map(f32_bytes);
-            desc.execute(params![id, a, b, c, d])
+                .execute(params![first + i as i64, f64_bytes(row.params), class])
                 .map_err(write_error(temp))?;
         }
         conn.execute(
@@ -288,19 +281,22 @@ impl StoreWriter {
         Ok(())
     }
 
-    /// Stores a serialized tree.
-    pub fn index(
-        &mut self,
-        kind: DescriptorKind,
-        version: u32,
-        dims: usize,
-        entries: usize,
-        tree: &[u8],
-    ) -> Result<()> {
+    /// Stores a tree of `scope` ([`ALL`] or a family name), checksummed.
+    pub fn index(&mut self, scope: &str, version: u32, tree: &KdIndex) -> Result<()> {
+        let kind = tree.kind();
         self.conn
             .execute(
-                "INSERT INTO indexes (kind, version, dims, entries, checksum, tree) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-                params![kind.name(), version, dims as i64, entries as i64, crc32fast::hash(tree) as i64, tree],
+                "INSERT INTO indexes (kind, scope, version, dims, entries, checksum, tree)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    kind.name(),
+                    scope,
+                    version,
+                    index::dims(kind) as i64,
+                    tree.len() as i64,
+                    crc32fast::hash(tree.as_bytes()) as i64,
+                    tree.as_bytes()
+                ],
             )
             .map_err(write_error(&self.temp.0))?;
         Ok(())
@@ -399,36 +395,39 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     Ok(conn)
 }
 
-/// The cheap checks of every open that the tables hold `entries` entries: the largest
-/// entry id of `entries` and `descriptors` (an index lookup each, no scan), and a tree of
-/// that many entries for every descriptor kind.
-pub(crate) fn check_tables(conn: &Connection, path: &Path, entries: usize) -> Result<()> {
-    let last = entries.checked_sub(1).map(|n| n as i64);
-    for (table, id) in [("entries", "id"), ("descriptors", "entry")] {
-        let found: Option<i64> = conn
-            .query_row(&format!("SELECT max({id}) FROM {table}"), [], |r| r.get(0))
-            .map_err(read_error(path))?;
-        if found != last {
-            return Err(corrupt(
-                path,
-                format!("the {table} table does not hold the {entries} entries meta counts"),
-            ));
-        }
+/// The cheap checks of every open: the largest entry id of `entries` (an index lookup, no
+/// scan), and for every descriptor kind a tree of each `(scope, entries)` of `trees`.
+pub(crate) fn check_tables(
+    conn: &Connection,
+    path: &Path,
+    entries: usize,
+    trees: &[(&str, usize)],
+) -> Result<()> {
+    let last: Option<i64> = conn
+        .query_row("SELECT max(id) FROM entries", [], |r| r.get(0))
+        .map_err(read_error(path))?;
+    if last != entries.checked_sub(1).map(|n| n as i64) {
+        return Err(corrupt(
+            path,
+            format!("the entries table does not hold the {entries} entries meta counts"),
+        ));
     }
     for kind in DescriptorKind::ALL {
-        let indexed: Option<i64> = conn
-            .query_row(
-                "SELECT entries FROM indexes WHERE kind = ?1",
-                [kind.name()],
-                |r| r.get(0),
-            )
-            .optional()
-            .map_err(read_error(path))?;
-        if indexed != Some(entries as i64) {
-            return Err(corrupt(
-                path,
-                format!("no {kind} index of the {entries} entries"),
-            ));
+        for &(scope, count) in trees {
+            let indexed: Option<i64> = conn
+                .query_row(
+                    "SELECT entries FROM indexes WHERE kind = ?1 AND scope = ?2",
+                    [kind.name(), scope],
+                    |r| r.get(0),
+                )
+                .optional()
+                .map_err(read_error(path))?;
+            if indexed != Some(count as i64) {
+                return Err(corrupt(
+                    path,
+                    format!("no {kind} index of the {count} entries of `{scope}`"),
+                ));
+            }
         }
     }
     Ok(())
@@ -442,24 +441,60 @@ pub(crate) fn meta_value(conn: &Connection, path: &Path, key: &str) -> Result<St
         .ok_or_else(|| corrupt(path, format!("meta has no `{key}`")))
 }
 
-/// A tree's bytes, checksum-verified.
-pub(crate) fn tree_bytes(conn: &Connection, path: &Path, kind: DescriptorKind) -> Result<Vec<u8>> {
-    let (checksum, tree): (i64, Vec<u8>) = conn
+/// Bytes of a tree read from its blob at a time, checksummed while in cache.
+const TREE_CHUNK: usize = 1 << 20;
+
+/// The `kind` tree of `scope`, read straight from its blob into aligned memory, its CRC-32
+/// compared chunk by chunk as it is read and its archive validated: nothing is decoded.
+/// (A blob spans SQLite's overflow pages, so it cannot be queried where the file maps it;
+/// this one copy is the whole cost of a load.)
+pub(crate) fn read_tree(
+    conn: &Connection,
+    path: &Path,
+    kind: DescriptorKind,
+    scope: &str,
+) -> Result<KdIndex> {
+    let (row, stored, len, dims): (i64, i64, i64, i64) = conn
         .query_row(
-            "SELECT checksum, tree FROM indexes WHERE kind = ?1",
-            [kind.name()],
-            |r| Ok((r.get(0)?, r.get(1)?)),
+            "SELECT rowid, checksum, length(tree), dims FROM indexes WHERE kind = ?1 AND scope = ?2",
+            [kind.name(), scope],
+            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)),
         )
         .optional()
         .map_err(read_error(path))?
-        .ok_or_else(|| corrupt(path, format!("no {kind} index")))?;
-    if crc32fast::hash(&tree) as i64 != checksum {
+        .ok_or_else(|| corrupt(path, format!("no {kind} index of `{scope}`")))?;
+    // The archive does not record its dimension: a tree of another is refused here.
+    if dims != index::dims(kind) as i64 {
         return Err(corrupt(
             path,
-            format!("the {kind} index fails its checksum"),
+            format!(
+                "the {kind} index of `{scope}` has {dims} dimensions, not {}",
+                index::dims(kind)
+            ),
         ));
     }
-    Ok(tree)
+    let len = usize::try_from(len).map_err(|_| corrupt(path, "a tree of negative length"))?;
+    let blob = conn
+        .blob_open("main", "indexes", "tree", row, true)
+        .map_err(read_error(path))?;
+    KdIndex::from_archive(kind, len, |buffer| {
+        let mut crc = crc32fast::Hasher::new();
+        for (i, chunk) in buffer.chunks_mut(TREE_CHUNK).enumerate() {
+            blob.read_at_exact(chunk, i * TREE_CHUNK)
+                .map_err(read_error(path))?;
+            crc.update(chunk);
+        }
+        if i64::from(crc.finalize()) != stored {
+            return Err(Error::Degenerate("it fails its checksum".into()));
+        }
+        Ok(())
+    })
+    .map_err(|e| match e {
+        Error::Degenerate(detail) => {
+            corrupt(path, format!("the {kind} index of `{scope}`: {detail}"))
+        }
+        e => e,
+    })
 }
 
 /// What a verified library's record (a small file beside it) holds: the file's size and modification time when it

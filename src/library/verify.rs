@@ -1,7 +1,7 @@
 //! The full check of a library file (`kinatlas verify`), beyond the cheap checks of every
-//! open: SQLite's own integrity check, the schema, the entry counts per family, every
-//! tree's checksum, and a seeded sample of entries regenerated and re-described to match
-//! their stored descriptors and their trees. A library that passes is recorded as verified
+//! open: SQLite's own integrity check, the schema, the entry and class rows, every tree's
+//! checksum and contents, and a seeded sample of entries regenerated and re-described to
+//! match the vectors their trees hold. A library that passes is recorded as verified
 //! ([`store::is_verified`]).
 
 use std::path::{Path, PathBuf};
@@ -14,6 +14,7 @@ use crate::error::Result;
 use crate::library::atlas::Atlas;
 use crate::library::build::{index_vectors, vector_range};
 use crate::library::family::Generated;
+use crate::library::index::dims;
 use crate::library::store::{self, read_error};
 use crate::numeric::rng::SplitMix64;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
@@ -182,45 +183,36 @@ fn schema(conn: &Connection, path: &Path) -> Check {
     }
 }
 
-/// Each family's rows: as many as it declares, with consecutive ids from its first entry;
-/// a descriptor row for every entry.
+/// The entry rows: ids `0..entries`, each class one of the class rows.
 fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
     let check = || -> Result<std::result::Result<String, String>> {
-        let rows = conn
-            .prepare("SELECT family, count(*), min(id), max(id) FROM entries GROUP BY family")
-            .and_then(|mut s| {
-                s.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))?
-                    .collect::<rusqlite::Result<Vec<(i64, i64, i64, i64)>>>()
+        let (count, min, max): (i64, Option<i64>, Option<i64>) = conn
+            .query_row("SELECT count(*), min(id), max(id) FROM entries", [], |r| {
+                Ok((r.get(0)?, r.get(1)?, r.get(2)?))
             })
             .map_err(read_error(path))?;
-        let families = &atlas.info().families;
-        for (id, f) in families.iter().enumerate() {
-            let want = (
-                id as i64,
-                f.entries as i64,
-                i64::from(f.first_entry),
-                i64::from(f.first_entry) + f.entries as i64 - 1,
-            );
-            if f.entries > 0 && !rows.contains(&want) {
-                return Ok(Err(format!(
-                    "family `{}` does not hold entries {}..{} as declared",
-                    f.name, want.2, want.3
-                )));
-            }
-        }
-        if rows.len() != families.iter().filter(|f| f.entries > 0).count() {
-            return Ok(Err("entries of undeclared families".into()));
-        }
-        let described: i64 = conn
-            .query_row("SELECT count(*) FROM descriptors", [], |r| r.get(0))
-            .map_err(read_error(path))?;
-        if described != atlas.info().entries as i64 {
+        let entries = atlas.info().entries as i64;
+        let ids = (entries > 0).then_some((0, entries - 1));
+        if count != entries || min.zip(max) != ids {
             return Ok(Err(format!(
-                "{described} descriptor rows for {} entries",
-                atlas.info().entries
+                "{count} entry rows, ids {min:?}..{max:?}, for {entries} entries"
             )));
         }
-        Ok(Ok(format!("{} families as declared", families.len())))
+        let unknown: i64 = conn
+            .query_row(
+                "SELECT count(*) FROM entries WHERE class IS NOT NULL
+                 AND class NOT IN (SELECT id FROM classes)",
+                [],
+                |r| r.get(0),
+            )
+            .map_err(read_error(path))?;
+        if unknown > 0 {
+            return Ok(Err(format!("{unknown} entries have an unknown class")));
+        }
+        Ok(Ok(format!(
+            "{entries} entries in {} families as declared",
+            atlas.info().families.len()
+        )))
     };
     match check() {
         Ok(Ok(detail)) => passed("entry counts", detail),
@@ -229,13 +221,27 @@ fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
     }
 }
 
-/// Every tree: its checksum, its decoding and its entry count.
+/// Every tree: its checksum, its archive and its entry count; and the trees of the
+/// families with their own hold the very vectors of the whole library's tree.
 fn trees(atlas: &Atlas) -> Check {
-    match atlas.load_indexes() {
-        Ok(()) => passed(
-            "k-d trees",
-            format!("{} trees, checksums match", DescriptorKind::ALL.len()),
-        ),
+    let check = || -> Result<std::result::Result<String, String>> {
+        let count = atlas.load_indexes()?;
+        for kind in DescriptorKind::ALL {
+            let all = atlas.vectors(kind)?;
+            for (first, own) in atlas.family_vectors(kind)? {
+                let start = first as usize * dims(kind);
+                if all.get(start..start + own.len()) != Some(&own[..]) {
+                    return Ok(Err(format!(
+                        "the {kind} tree of the family from entry {first} differs from the whole tree"
+                    )));
+                }
+            }
+        }
+        Ok(Ok(format!("{count} trees, checksums match")))
+    };
+    match check() {
+        Ok(Ok(detail)) => passed("k-d trees", detail),
+        Ok(Err(detail)) => failed("k-d trees", detail),
         Err(e) => failed("k-d trees", e.to_string()),
     }
 }
@@ -270,8 +276,16 @@ fn sample_ids(atlas: &Atlas, sample: usize, seed: u64) -> Vec<u32> {
 }
 
 /// The entries `ids` regenerated from their parameters and re-described: their vectors
-/// must be the stored ones, and each kind's tree must hold a vector equal to it.
+/// must be the ones each kind's tree holds for them, and be found there by a query.
 fn entries(atlas: &Atlas, ids: &[u32]) -> Check {
+    let stored = match DescriptorKind::ALL
+        .into_iter()
+        .map(|kind| atlas.vectors(kind))
+        .collect::<Result<Vec<_>>>()
+    {
+        Ok(v) => v,
+        Err(e) => return failed("entries re-described", e.to_string()),
+    };
     let info = atlas.info();
     let options = DescriptorOptions {
         samples: info.samples,
@@ -289,10 +303,9 @@ fn entries(atlas: &Atlas, ids: &[u32]) -> Check {
         };
         let vectors = index_vectors(&generated, &options)
             .ok_or_else(|| format!("entry {id} has no finite descriptors"))?;
-        for kind in DescriptorKind::ALL {
-            let stored = atlas
-                .vectors_of(kind, id..id + 1)
-                .map_err(|e| e.to_string())?;
+        for (kind, all) in DescriptorKind::ALL.into_iter().zip(&stored) {
+            let d = dims(kind);
+            let stored = &all[id as usize * d..(id as usize + 1) * d];
             let fresh = &vectors[vector_range(kind)];
             let same = stored.len() == fresh.len()
                 && stored

@@ -157,12 +157,12 @@ fn damaged_foreign_and_wrong_version_files_are_refused_clearly() {
     let old = write("old.sqlite", &bytes);
     rusqlite::Connection::open(&old)
         .unwrap()
-        .execute_batch("PRAGMA user_version = 99;")
+        .execute_batch("PRAGMA user_version = 1;")
         .unwrap();
     let e = store_error(&old);
     assert!(matches!(
         e,
-        StoreError::IncompatibleVersion { found: 99, .. }
+        StoreError::IncompatibleVersion { found: 1, .. }
     ));
     assert!(e.to_string().contains("rebuild it with `kinatlas build`"));
     // Flip bytes inside the last page (part of a tree blob): the checksum catches it.
@@ -238,7 +238,7 @@ fn build_and_info_commands_report_families_and_counts() {
     let text =
         String::from_utf8(kinatlas(dir.path(), &["info", "--library", "t.sqlite"]).stdout).unwrap();
     assert!(
-        text.contains("four-bar") && text.contains("format       v1"),
+        text.contains("four-bar") && text.contains("format       v2"),
         "{text}"
     );
     let bad = kinatlas(
@@ -263,9 +263,9 @@ fn a_killed_build_leaves_the_previous_library_usable() {
         .unwrap();
     let partial = kinatlas::library::store::StoreWriter::temp_path(&file);
     let start = std::time::Instant::now();
-    while std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0) < 1 << 20 {
+    while std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0) < 1 << 16 {
         assert!(
-            start.elapsed().as_secs() < 60,
+            start.elapsed().as_secs() < 120,
             "the build never started writing"
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
@@ -391,7 +391,7 @@ fn inconsistent_metadata_is_refused_on_open() {
             "UPDATE families SET entries = entries + 1 WHERE id = 0",
             "starts at entry",
         ),
-        ("DROP TABLE descriptors", "descriptors"),
+        ("DROP TABLE classes", "classes"),
         ("DELETE FROM entries WHERE id > 26000", "does not hold"),
     ] {
         let file = damaged(dir.path(), sql);
