@@ -1,6 +1,7 @@
 //! Library benchmark: builds a preset (release, all cores), then prints its build rate, file
-//! size, index load time, and top-10 k-NN latency of each tree against a linear scan over the
-//! same vectors, in the same run.
+//! size, the open time of one CLI call (process start to first answer), index load time, and
+//! top-10 k-NN latency of each tree against a linear scan over the same vectors, in the same
+//! run.
 //!
 //! cargo run --release --example library_bench -- [--preset default] [--queries 2000]
 //!     [--scan-queries 40] [--library FILE (reuse, skip the build)] [--seed 1]
@@ -48,10 +49,18 @@ fn main() -> anyhow::Result<()> {
                 summary.entries, summary.seconds, summary.threads
             );
             println!("          {rate:.0} curves/s (all four descriptors, stored and indexed) = {:.1}x the peer's {PEER_CURVES_PER_SECOND:.0}/s", rate / PEER_CURVES_PER_SECOND);
-            println!("file      {:.1} MB", summary.bytes as f64 / 1e6);
             file
         }
     };
+
+    let entries = Atlas::open(&file)?.info().entries;
+    let bytes = std::fs::metadata(&file)?.len();
+    println!(
+        "file      {:.1} MB, {:.0} bytes per entry",
+        bytes as f64 / 1e6,
+        bytes as f64 / entries as f64
+    );
+    first_answer(&file)?;
 
     let mut loads = Vec::new();
     for _ in 0..5 {
@@ -125,5 +134,46 @@ fn main() -> anyhow::Result<()> {
             scan / tree
         );
     }
+    Ok(())
+}
+
+/// Whole-process wall time of one path query on the shipped Table 6.2 example, five runs
+/// after one warm-up (the file in the page cache, as after any recent use).
+fn first_answer(file: &std::path::Path) -> anyhow::Result<()> {
+    // The examples are built beside the `kinatlas` binary's folder (`target/release/examples`).
+    let exe = std::env::current_exe()?;
+    let Some(cli) = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .map(|d| d.join("kinatlas"))
+        .filter(|p| p.exists())
+    else {
+        println!("open      skipped: build the command line first (cargo build --release)");
+        return Ok(());
+    };
+    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/library/examples/table6.2-closed.csv");
+    let mut times = Vec::new();
+    for run in 0..6 {
+        let t = Instant::now();
+        let out = std::process::Command::new(&cli)
+            .args(["query", "path", example, "--library"])
+            .arg(file)
+            .output()?;
+        anyhow::ensure!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if run > 0 {
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    let median = median(&mut times);
+    println!(
+        "open      one CLI call, start to first answer (query path table6.2-closed.csv): {:.3} / {:.3} / {:.3} s min / median / max of 5",
+        times[0],
+        median,
+        times[times.len() - 1]
+    );
     Ok(())
 }
