@@ -151,7 +151,10 @@ fn first_answer(file: &std::path::Path) -> anyhow::Result<()> {
         println!("open      skipped: build the command line first (cargo build --release)");
         return Ok(());
     };
-    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/library/examples/table6.2-closed.csv");
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/library/examples/table6.2-closed.csv"
+    );
     let mut times = Vec::new();
     for run in 0..6 {
         let t = Instant::now();

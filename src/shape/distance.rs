@@ -34,6 +34,7 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
         return vec![f64::INFINITY; points.len()];
     }
     let window = (m / 16).max(4);
+    let runs = Runs::new(curve);
     let nearest_in = |p: Point, range: &mut dyn Iterator<Item = usize>| {
         range
             .map(|i| (i, (p - curve[i]).norm_squared()))
@@ -61,7 +62,7 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
                 (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == m - 1)))
                     .then_some(i)
             });
-            let i = local.unwrap_or_else(|| nearest_in(p, &mut (0..m)).0);
+            let i = local.unwrap_or_else(|| runs.nearest(p, previous.unwrap_or(0)));
             previous = Some(i);
             let prev = if i > 0 {
                 Some(i - 1)
@@ -86,6 +87,65 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
         .collect()
 }
 
+/// Vertices of a polyline in runs of [`RUN`] with their bounding boxes, for finding the
+/// nearest vertex without visiting the runs that cannot hold it.
+struct Runs<'a> {
+    curve: &'a [Point],
+    boxes: Vec<[f64; 4]>,
+}
+
+/// Vertices per run.
+const RUN: usize = 16;
+
+impl<'a> Runs<'a> {
+    fn new(curve: &'a [Point]) -> Self {
+        let boxes = curve
+            .chunks(RUN)
+            .map(|run| {
+                run.iter().fold(
+                    [
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::NEG_INFINITY,
+                    ],
+                    |[x0, y0, x1, y1], v| [x0.min(v.x), y0.min(v.y), x1.max(v.x), y1.max(v.y)],
+                )
+            })
+            .collect();
+        Runs { curve, boxes }
+    }
+
+    /// The vertex nearest to `p`, the first of equally near ones: exactly what a scan of
+    /// every vertex finds. The run of `hint` is visited first; a run is skipped when its
+    /// box is farther than the best so far (rounding is monotone, so the box distance never
+    /// exceeds the distance of a vertex inside it).
+    fn nearest(&self, p: Point, hint: usize) -> usize {
+        // As the scan starts: vertex 0 until one is strictly nearer (so also for NaN).
+        let mut best = (f64::INFINITY, 0);
+        let visit = |run: usize, best: &mut (f64, usize)| {
+            let start = run * RUN;
+            for (i, v) in self.curve[start..].iter().take(RUN).enumerate() {
+                let d = (p - v).norm_squared();
+                if d < best.0 || (d == best.0 && start + i < best.1) {
+                    *best = (d, start + i);
+                }
+            }
+        };
+        let first = (hint / RUN).min(self.boxes.len().saturating_sub(1));
+        visit(first, &mut best);
+        for (run, [x0, y0, x1, y1]) in self.boxes.iter().enumerate() {
+            let dx = (x0 - p.x).max(p.x - x1).max(0.0);
+            let dy = (y0 - p.y).max(p.y - y1).max(0.0);
+            let bound = dx * dx + dy * dy;
+            if run != first && (bound <= best.0 || bound.is_nan()) {
+                visit(run, &mut best);
+            }
+        }
+        best.1
+    }
+}
+
 /// RMS of [`distances`].
 pub fn rms_distance(points: &[Point], curve: &[Point], closed: bool) -> f64 {
     let d = distances(points, curve, closed);
@@ -95,6 +155,47 @@ pub fn rms_distance(points: &[Point], curve: &[Point], closed: bool) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The first vertex of least squared distance, by a scan of every vertex.
+    fn scanned(p: Point, curve: &[Point]) -> usize {
+        curve
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (i, (p - v).norm_squared()))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+            .0
+    }
+
+    #[test]
+    fn runs_find_the_vertex_a_full_scan_finds() {
+        let mut rng = crate::numeric::rng::SplitMix64::new(7);
+        for case in 0..400 {
+            let m = 1 + (rng.next_u64() % 300) as usize;
+            // Coarse coordinates make ties and repeated vertices common.
+            let coarse = case % 2 == 0;
+            let mut point = |rng: &mut crate::numeric::rng::SplitMix64| {
+                let mut c = || {
+                    let u = rng.range(-2.0, 2.0);
+                    if coarse {
+                        u.round()
+                    } else {
+                        u
+                    }
+                };
+                Point::new(c(), c())
+            };
+            let curve: Vec<Point> = (0..m).map(|_| point(&mut rng)).collect();
+            let runs = Runs::new(&curve);
+            for _ in 0..20 {
+                let p = point(&mut rng);
+                let hint = (rng.next_u64() % (m as u64 + 5)) as usize;
+                assert_eq!(runs.nearest(p, hint), scanned(p, &curve), "case {case}");
+            }
+        }
+        let nan = Point::new(f64::NAN, 0.0);
+        let curve = [Point::new(1.0, 1.0), Point::new(0.0, 0.0)];
+        assert_eq!(Runs::new(&curve).nearest(nan, 1), scanned(nan, &curve));
+    }
 
     #[test]
     fn polyline_distances_are_exact_for_points_off_segments() {
