@@ -334,25 +334,37 @@ impl Atlas {
     /// The library entries a query vector of `kind` is compared with: its `k` nearest by
     /// the tree (for the position kind, also those of the reversed curve, since reversal
     /// swaps the harmonics `n` and `-n`), plus the `per_simple_family` nearest entries of
-    /// every family other than the four-bar ones, found by a scan of their (few, cached)
-    /// vectors so that four-bars crowding the tree's answer never hide them. Sorted, no
-    /// duplicates.
+    /// every family with its own tree, so that four-bars crowding the whole tree's answer
+    /// never hide them. With `only`, just the entries of those families are wanted: when
+    /// each has its own tree and `k <= per_simple_family`, the whole tree is not searched,
+    /// as its `k` nearest of a family are that family's `k` nearest (ties of equal distance
+    /// aside). Sorted, no duplicates.
     pub fn candidates(
         &self,
         kind: DescriptorKind,
         query: &[f32],
         k: usize,
         per_simple_family: usize,
+        only: Option<&[&str]>,
     ) -> Result<Vec<u32>> {
         let mut queries = vec![query.to_vec()];
         if kind == DescriptorKind::Position {
             queries.push(reversed_position(query));
         }
+        let own: Vec<&str> = own_trees(&self.info).map(|f| f.name.as_str()).collect();
+        let whole = only.is_none_or(|only| {
+            k > per_simple_family || only.iter().any(|name| !own.contains(name))
+        });
         let mut ids = Vec::new();
-        for q in &queries {
-            ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
+        if whole {
+            for q in &queries {
+                ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
+            }
         }
-        for (first, tree) in self.family_trees(kind)? {
+        for (name, (first, tree)) in own.iter().zip(self.family_trees(kind)?) {
+            if only.is_some_and(|only| !only.contains(name)) {
+                continue;
+            }
             for q in &queries {
                 let near = tree.nearest(q, per_simple_family)?;
                 ids.extend(near.iter().map(|n| first + n.entry));

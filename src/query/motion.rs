@@ -703,7 +703,7 @@ fn four_bar_point(
     };
     let target = curve_spectrum(&curve, info.samples)?;
     let mut best: Option<(f64, Mechanism)> = None;
-    for id in atlas.candidates(options.descriptor, &query, 8, 0)? {
+    for id in atlas.candidates(options.descriptor, &query, 8, 0, None)? {
         let Ok(entry) = atlas.entry(id) else {
             continue;
         };

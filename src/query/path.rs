@@ -286,6 +286,7 @@ fn aligned_candidates(
         &query,
         options.candidates,
         SIMPLE_PER_FAMILY,
+        None,
     )?;
     let task_spectrum = curve_spectrum(&curve, samples)?;
     let entries: Vec<_> = ids.iter().filter_map(|&id| atlas.entry(id).ok()).collect();

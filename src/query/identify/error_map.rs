@@ -247,9 +247,9 @@ impl<'a> Matcher<'a> {
         ) else {
             return Ok(Cell::Failed);
         };
-        let ids = self
-            .atlas
-            .candidates(self.kind, &query, self.k, PER_SIMPLE_FAMILY)?;
+        let ids =
+            self.atlas
+                .candidates(self.kind, &query, self.k, PER_SIMPLE_FAMILY, self.families)?;
         // Candidates by family; a family's several candidates are compared at whole-sample
         // shifts first, and only its best is aligned between samples.
         let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
