@@ -138,6 +138,100 @@ pub fn parse_poses(text: &str, file: &Path) -> Result<Vec<Pose>> {
     Ok(poses)
 }
 
+/// Reads a motion and, when the file gives them, the time parameter of each pose: a CSV
+/// column `u` (with a header), or a JSON array `"u"` beside `"poses"`. Every data row then
+/// needs a finite `u`.
+pub fn read_timed_poses(file: &Path) -> Result<(Vec<Pose>, Option<Vec<f64>>)> {
+    let text = read_text(file)?;
+    let poses = parse_poses(&text, file)?;
+    let times = parse_times(&text, file)?;
+    if let Some(u) = &times {
+        if u.len() != poses.len() {
+            return Err(error(
+                file,
+                None,
+                format!("{} poses but {} values of u", poses.len(), u.len()),
+            ));
+        }
+    }
+    Ok((poses, times))
+}
+
+/// The `u` column of a CSV motion with a header, or the `"u"` array of a JSON one.
+fn parse_times(text: &str, file: &Path) -> Result<Option<Vec<f64>>> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if text.trim_start().starts_with('{') {
+        let doc: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| error(file, Some(e.line()), format!("invalid JSON: {e}")))?;
+        let Some(items) = doc.get("u") else {
+            return Ok(None);
+        };
+        let values: Option<Vec<f64>> = items
+            .as_array()
+            .and_then(|a| a.iter().map(|v| v.as_f64()).collect());
+        return match values {
+            Some(v) if v.iter().all(|x| x.is_finite()) => Ok(Some(v)),
+            _ => Err(error(
+                file,
+                None,
+                "\"u\" must be an array of finite numbers",
+            )),
+        };
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut column: Option<Option<usize>> = None;
+    let mut times = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            error(file, line, format!("unreadable CSV: {e}"))
+        })?;
+        let line = record.position().map(|p| p.line() as usize);
+        if record.iter().all(|f| f.is_empty()) {
+            continue;
+        }
+        let index = match column {
+            Some(index) => index,
+            None => {
+                let header = record.iter().any(|f| f.parse::<f64>().is_err());
+                let index = header
+                    .then(|| record.iter().position(|f| f.eq_ignore_ascii_case("u")))
+                    .flatten();
+                column = Some(index);
+                if header {
+                    continue;
+                }
+                index
+            }
+        };
+        let Some(i) = index else {
+            return Ok(None);
+        };
+        let field = record.get(i).unwrap_or("");
+        let v: f64 = field.parse().map_err(|_| {
+            error(
+                file,
+                line,
+                if field.is_empty() {
+                    "column u is missing".to_string()
+                } else {
+                    format!("column u: `{field}` is not a number")
+                },
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(error(file, line, format!("u is {v}: it must be finite")));
+        }
+        times.push(v);
+    }
+    Ok(column.flatten().map(|_| times))
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
     Path,

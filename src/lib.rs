@@ -110,7 +110,8 @@
 //!    [`query::lines`] does the same for body lines (chapter 10), and [`query_motion`] pairs
 //!    them into mechanisms of the [`query::assembly`] catalogue, verified by re-assembly
 //!    through the motion.
-//! 6. [`synth`] is the chapter 6 Fourier synthesis of four-bars.
+//! 6. [`synth`] is the chapter 6 Fourier synthesis of four-bars; [`manifold`] the
+//!    chapter 5 synthesis of planar 6R closed chains by constraint manifolds.
 //! 7. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
 //!    [`report::svg`] and [`report::plot`] (drawings, error maps), and [`report::compare`],
 //!    which measures the four descriptor kinds against each other on a labelled, seeded
@@ -123,6 +124,7 @@ pub mod input;
 pub mod kinematics;
 pub mod library;
 pub mod limits;
+pub mod manifold;
 pub mod numeric;
 pub mod query;
 pub mod report;

@@ -13,6 +13,7 @@ mod query_path;
 mod separation;
 mod serve;
 mod synth;
+mod synth_6r;
 mod verify;
 
 use std::io::Write;
@@ -110,6 +111,13 @@ enum SynthCommand {
     ///
     /// Example: kinatlas synth fourbar library/examples/table6.2-closed.csv --json
     Fourbar(synth::FourbarArgs),
+    /// Planar 6R closed chains for a motion (chapter 5): each of its two 3R chains has a
+    /// constraint manifold (a pair of sheared hyperboloids) that must contain the motion's
+    /// image curve; the tightest ones are found, ranked and verified by inverse kinematics.
+    ///
+    /// Example: kinatlas synth 6r library/examples/ch5-table5.2-positions.csv --plot plots
+    #[command(name = "6r")]
+    SixR(synth_6r::SixRArgs),
 }
 
 /// Runs the command, printing its answer to `out`.
@@ -122,6 +130,7 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
         Command::Query(QueryCommand::Path(args)) => query_path::run(args, out),
         Command::Query(QueryCommand::Motion(args)) => query_motion::run(args, out),
         Command::Synth(SynthCommand::Fourbar(args)) => synth::run_fourbar(args, out),
+        Command::Synth(SynthCommand::SixR(args)) => synth_6r::run(args, out),
         Command::Compare(args) => compare::run(args, out),
         Command::Serve(args) => serve::run(args, out),
         Command::Hull(args) => hull::run(args, out),

@@ -7,6 +7,7 @@
 pub mod compare;
 pub mod describe;
 pub mod dxf;
+pub mod manifold;
 pub mod maps;
 pub mod plot;
 pub mod separation;

@@ -293,6 +293,102 @@ pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Res
     })
 }
 
+/// Writes `panels` of line drawings like [`drawings_png`], but each panel at its own
+/// scale on each axis (projections whose coordinates differ in size), its axes named by
+/// `axes[i]`.
+pub fn projections_png(
+    path: &Path,
+    panels: &[DrawingPanel],
+    axes: &[[&str; 2]],
+    columns: usize,
+) -> Result<()> {
+    const SIZE: (u32, u32) = (520, 480);
+    const MARGIN: i32 = 12;
+    if panels.is_empty() || columns == 0 || axes.len() != panels.len() {
+        return Err(Error::InvalidOption(
+            "a drawing needs at least one panel, one column and axis names per panel".into(),
+        ));
+    }
+    let columns = columns.min(panels.len());
+    let rows = panels.len().div_ceil(columns);
+    let size = (
+        side(columns, SIZE.0, "columns")?,
+        side(rows, SIZE.1, "rows")?,
+    );
+    let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
+    write_png(path, size, |root| {
+        for ((area, panel), [xname, yname]) in root
+            .split_evenly((rows, columns))
+            .iter()
+            .zip(panels)
+            .zip(axes)
+        {
+            let range = |f: &dyn Fn(&Point) -> f64| -> [f64; 2] {
+                let (lo, hi) = panel
+                    .strokes
+                    .iter()
+                    .flat_map(|s| s.points.iter())
+                    .filter(finite)
+                    .map(f)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                        (a.min(v), b.max(v))
+                    });
+                if lo.is_finite() && hi > lo {
+                    let pad = 0.05 * (hi - lo);
+                    [lo - pad, hi + pad]
+                } else if lo.is_finite() {
+                    [lo - 1.0, lo + 1.0]
+                } else {
+                    [-1.0, 1.0]
+                }
+            };
+            let (xr, yr) = (range(&|p| p.x), range(&|p| p.y));
+            let body = area
+                .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
+                .map_err(plot_err)?;
+            let mut chart = ChartBuilder::on(&body)
+                .margin(MARGIN)
+                .x_label_area_size(X_LABELS)
+                .y_label_area_size(Y_LABELS)
+                .build_cartesian_2d(xr[0]..xr[1], yr[0]..yr[1])
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .bold_line_style(RGBColor(225, 225, 225))
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 14))
+                .x_desc(*xname)
+                .y_desc(*yname)
+                .draw()
+                .map_err(plot_err)?;
+            for stroke in &panel.strokes {
+                let colour = rgb(stroke.colour);
+                chart
+                    .draw_series(LineSeries::new(
+                        stroke.points.iter().filter(finite).map(|p| (p.x, p.y)),
+                        colour.stroke_width(stroke.width),
+                    ))
+                    .map_err(plot_err)?;
+            }
+            for (label, colour) in &panel.legend {
+                let colour = rgb(*colour);
+                chart
+                    .draw_series(LineSeries::new(std::iter::empty(), colour.stroke_width(2)))
+                    .map_err(plot_err)?
+                    .label(label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            if !panel.legend.is_empty() {
+                draw_legend(&mut chart)?;
+            }
+        }
+        Ok(())
+    })
+}
+
 /// The drawing area type all pictures are drawn on.
 type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
 

@@ -48,6 +48,7 @@ mod search;
 pub use fourier_synthesis::{DesignPoint, ReferenceParameters, SynthesizedDesign, TimedTask};
 pub use library::{drive_seeds, driven_from_other_pivot, library_seeds, seed_of, LIBRARY_RESULTS};
 pub use report::{fit_error, InputAngles, MechanismReport, SynthResult, Synthesis, TaskReport};
+pub(crate) use search::nelder_mead;
 
 use std::f64::consts::{PI, TAU};
 use std::time::Instant;
