@@ -750,6 +750,120 @@ mod tests {
         }
     }
 
+    fn table_5_2_curve() -> ImageCurve {
+        use crate::manifold::InterpolatingSpline;
+        let rows: [(f64, f64, f64, f64); 5] = [
+            (2.0448, -0.1940, 0.0, 0.0),
+            (1.9067, 1.5029, 30.0, 0.2),
+            (-0.8894, 3.4852, -15.0, 0.5),
+            (-0.7851, 3.2652, 15.0, 0.75),
+            (-2.3005, 3.1448, 31.0, 1.0),
+        ];
+        let poses: Vec<Pose> = rows
+            .iter()
+            .map(|r| Pose::new(r.0, r.1, r.2.to_radians()))
+            .collect();
+        let u: Vec<f64> = rows.iter().map(|r| r.3).collect();
+        InterpolatingSpline::new(&poses, &u)
+            .unwrap()
+            .image_curve(400)
+            .unwrap()
+    }
+
+    /// The reference's Table 5.3 chains against the Table 5.2 motion, and Table 5.4 against
+    /// eqs. 5.3 and 5.9: the right chain agrees throughout and contains the curve; the left
+    /// chain's Table 5.4 coefficients give back its h and α (by the consistent eq. 5.9) and
+    /// x = -1.6, but y = σ1 + τ2 = 0.7 where Table 5.3 prints 1.7; with y = 0.7 it contains
+    /// the curve, as printed it leaves it.
+    #[test]
+    fn table_5_3_chains_contain_the_table_5_2_motion_with_y1_from_table_5_4() {
+        let curve = table_5_2_curve();
+        let deg = f64::to_radians;
+        let right = ThreeRChain::from_reference(-0.8, -0.22, 0.8297, deg(164.6), 3.7, 0.7).unwrap();
+        let printed_left =
+            ThreeRChain::from_reference(-1.6, 1.7, 2.9682, deg(122.6), 5.5, 0.3).unwrap();
+        let left = ThreeRChain::from_reference(-1.6, 0.7, 2.9682, deg(122.6), 5.5, 0.3).unwrap();
+        for chain in [right, left] {
+            let r = chain_report(&chain, &curve);
+            assert!(r.containment.contained, "{chain:?}: {:?}", r.containment);
+            assert!(r.motion.continuous && r.motion.reached == curve.poses.len());
+        }
+        let r = chain_report(&printed_left, &curve);
+        assert!(!r.containment.contained);
+        assert_eq!(r.containment.excursions[0].bound, "inner");
+        // Table 5.4 (its last two columns are r_min = (a - b)/2 and r_max = (a + b)/2, not
+        // a - b and a + b as headed) through eq. 5.9.
+        let table_5_4 = [
+            (
+                [1.6, 0.0],
+                [-1.6, -0.9],
+                2.6,
+                2.9,
+                (-1.6, 0.7, 2.9682, 122.6, 5.5, 0.3),
+            ),
+            (
+                [0.0, 0.0],
+                [-0.8, -0.22],
+                1.5,
+                2.2,
+                (-0.8, -0.22, 0.8297, 164.6, 3.7, 0.7),
+            ),
+        ];
+        for (sigma, tau, r_min, r_max, (x, y, h, alpha, a, b)) in table_5_4 {
+            let m = ConstraintManifold {
+                sigma,
+                tau,
+                r_min,
+                r_max,
+            };
+            let p = m.chain().unwrap().reference();
+            for (found, printed, tol) in [
+                (p.x, x, 1e-12),
+                (p.y, y, 1e-12),
+                (p.h, h, 1e-4),
+                (p.alpha_deg, alpha, 0.05),
+                (p.a, a, 1e-12),
+                (p.b, b, 1e-12),
+            ] {
+                assert!((found - printed).abs() < tol, "{found} against {printed}");
+            }
+            // And eq. 5.3 takes Table 5.3's values (y = 0.7) back to Table 5.4 to its
+            // printed precision.
+            let back = ThreeRChain::from_reference(x, y, h, alpha.to_radians(), a, b)
+                .unwrap()
+                .manifold();
+            for (u, v) in back
+                .sigma
+                .iter()
+                .chain(&back.tau)
+                .zip(sigma.iter().chain(&tau))
+            {
+                assert!((u - v).abs() < 5e-4, "{u} against {v}");
+            }
+        }
+        // The printed h of eq. 5.9, sqrt(σ1² + σ2² + τ1² + τ2²), is not Table 5.3's h.
+        let printed_h = (1.6f64 * 1.6 + 1.6 * 1.6 + 0.9 * 0.9).sqrt();
+        assert!((printed_h - 2.9682).abs() > 0.5);
+    }
+
+    /// The synthesis on the Table 5.2 motion: every solution's chains contain the curve,
+    /// reach every pose on one branch, and are tighter than the reference's.
+    #[test]
+    fn table_5_2_synthesis_contains_and_reaches() {
+        let curve = table_5_2_curve();
+        let report = synthesize_6r(&curve, &SixROptions::default(), &[]).unwrap();
+        assert_eq!(report.results.len(), 3);
+        for solution in &report.results {
+            assert!(solution.verified);
+            for c in &solution.chains {
+                assert!(c.containment.contained && c.containment.clearance > 0.0);
+                assert_eq!(c.motion.reached, curve.poses.len());
+            }
+        }
+        let reference_spread = (5.5f64 * 0.3).max(3.7 * 0.7) / curve.scale().powi(2);
+        assert!(report.results[0].relative_spread < reference_spread);
+    }
+
     /// Two random 3R chains on one body, the first chain's joints driven by smooth
     /// periodic inputs and the second's elbow; the body pose follows by loop closure.
     pub(crate) fn generated_6r_motion(rng: &mut SplitMix64) -> (ImageCurve, [ThreeRChain; 2]) {

@@ -14,4 +14,5 @@ mod lines;
 mod motion;
 mod path;
 mod serve;
+mod sixr;
 mod synth;
