@@ -14,7 +14,7 @@
 //!
 //! # fn main() -> kinatlas::Result<()> {
 //! // Table 5.2's positions (the fourth at u = 0.75, see library/examples).
-//! let rows = [(2.0448, -0.1940, 0.0, 0.0), (1.9067, 1.5029, 30.0, 0.2),
+//! let rows: [(f64, f64, f64, f64); 5] = [(2.0448, -0.1940, 0.0, 0.0), (1.9067, 1.5029, 30.0, 0.2),
 //!             (-0.8894, 3.4852, -15.0, 0.5), (-0.7851, 3.2652, 15.0, 0.75),
 //!             (-2.3005, 3.1448, 31.0, 1.0)];
 //! let poses: Vec<Pose> = rows.iter().map(|r| Pose::new(r.0, r.1, r.2.to_radians())).collect();

@@ -6,10 +6,11 @@
 //! least-area annulus about its trajectory ([`least_area_annulus`]): its centre is the
 //! fixed pivot and its radii are the reach of the chain, `a + b` and `|a - b|` (twice the
 //! image radii `r_max`, `r_min` of Table 5.1, so `a = r_max + r_min` as eq. 5.9 has it);
-//! the spread of `F`, `r_max² - r_min²`, is `a b`, the annulus area over 4π. What remains is a search over the
-//! body point: a grid over a region of the moving body, its local minima refined by
-//! Nelder–Mead. Distinct chains are ranked by their spread; pairs of them pinned at
-//! distinct points to distinct pivots make the 6R solutions.
+//! the spread of `F`, `r_max² - r_min²`, is `a b`, the annulus area over 4π. What remains
+//! is a search over the body point: a grid over a region of the moving body, whose best
+//! points, each at least [`SixROptions::separation`] from the better ones, are refined by
+//! Nelder–Mead within a quarter of it. Distinct chains are ranked by their spread; pairs
+//! of them pinned at distinct points to distinct pivots make the 6R solutions.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -368,7 +369,7 @@ pub fn chain_report(chain: &ThreeRChain, curve: &ImageCurve) -> ChainReport {
 
 /// Poses used while searching (every pose enters the final chains).
 const SEARCH_POSES: usize = 240;
-/// Grid minima refined, per requested solution (at least [`MIN_STARTS`]).
+/// Grid points refined, per requested solution (at least `MIN_STARTS`).
 const STARTS_PER_RESULT: usize = 4;
 const MIN_STARTS: usize = 12;
 /// Nelder–Mead evaluations per start.
