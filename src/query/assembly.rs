@@ -228,6 +228,25 @@ impl Constraint {
     }
 }
 
+/// The defects of one mechanism over the task (`defects` in the JSON), found by the
+/// `defects` module's sweep of its input.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Defects {
+    /// The link whose rotation drives the mechanism through the task: `crank` (about
+    /// `ground[0]` or `crank_pivot`) or `rocker` (about `ground[1]`).
+    pub input: &'static str,
+    /// Whether no input, turning one way, takes the mechanism through the poses in the
+    /// given order on one branch.
+    pub order_defect: bool,
+    /// Whether the task's poses lie on both assembly branches.
+    pub branch_defect: bool,
+    /// The transmission angle's minimum and maximum over the swept task, degrees.
+    pub transmission_deg: [f64; 2],
+    /// The input's signed rotation from the first pose to the last, radians (positive
+    /// counter-clockwise).
+    pub input_sweep: f64,
+}
+
 /// A mechanism made of two constraints, verified on the task.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Assembly {
@@ -242,6 +261,15 @@ pub struct Assembly {
     pub mechanism: Assembled,
     /// Its re-assembly through the task.
     pub verification: Verification,
+    /// Its order and branch defects and transmission angle over the task (four-bars and
+    /// slider-cranks; [`crate::query::defects`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub defects: Option<Defects>,
+    /// Whether a constraint of it is undetermined by the task (too few poses for its
+    /// family's parameters): such a mechanism is no evidence, and ranks after every
+    /// determined one. Serialized only when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub undetermined: bool,
 }
 
 /// The role a constraint can play.
@@ -276,13 +304,16 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         change_point: mechanism.is_change_point(CHANGE_POINT),
         ..verify(motion, p, q)
     };
-    Some(Assembly {
+    let assembly = Assembly {
         type_name: mechanism.type_name(),
         error: p.error.max(q.error),
         verification,
         constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
         mechanism,
-    })
+        defects: None,
+        undetermined: p.undetermined || q.undetermined,
+    };
+    Some(assembly)
 }
 
 /// The driver `P` and follower `Q` of a pair: the driver is the pin whose curve the
@@ -528,6 +559,8 @@ pub fn assemble_inverted(
         verification: verify_inverted(motion, p, l),
         constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
         mechanism,
+        defects: None,
+        undetermined: p.undetermined,
     })
 }
 
@@ -724,6 +757,7 @@ mod tests {
             body_point: body,
             fixed: FixedCurve::Line { point, direction },
             error: 0.0,
+            undetermined: false,
         };
         c.error = constraint_error(motion, &c);
         c

@@ -5,6 +5,8 @@
 //! ranked reports to [`crate::report`] and mechanisms to [`crate::synth`].
 
 pub mod assembly;
+pub mod burmester;
+pub mod defects;
 pub mod fit;
 pub mod frames;
 pub mod identify;

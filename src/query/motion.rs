@@ -26,12 +26,14 @@ use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::query::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
+use crate::query::burmester::{burmester, BurmesterReport};
+use crate::query::defects::defects;
 use crate::query::fit::{refine, RefineOptions};
 use crate::query::identify::least_squares::{check_region, check_scale};
 use crate::query::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
-    constraint_error, ellipse_points, error_map, line_point_from, motion_scale, ErrorMap,
-    FixedCurve, PointConstraint,
+    constraint_error, ellipse_points, error_map, line_point_from, motion_scale, parameters,
+    ErrorMap, FixedCurve, PointConstraint,
 };
 use crate::query::lines::identify::{identify_lines, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
@@ -160,6 +162,18 @@ pub struct MotionReport {
     /// Line constraints, with `--lines`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lines: Option<LineReport>,
+    /// Precision poses (4 or 5): the Burmester curves or points ([`crate::query::burmester`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub burmester: Option<BurmesterReport>,
+    /// The noise of the task estimated from the residuals: the smallest RMS constraint error
+    /// of a determined constraint, corrected for its fitted parameters (see [`noise_estimate`]);
+    /// over the motion size. Absent when no constraint is determined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise: Option<f64>,
+    /// Remarks on the answer: undetermined constraints, precision poses, a best mechanism
+    /// whose error is large ([`LARGE_ERROR`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// The error map.
     #[serde(skip)]
     pub map: ErrorMap,
@@ -183,8 +197,14 @@ const ROUND: f64 = 1e-3;
 const ERROR_FLOOR: f64 = 1e-7;
 /// Each step of mechanism complexity multiplies the ranking error by this.
 const COMPLEXITY_STEP: f64 = 2.0;
-/// A mechanism that does not follow the task on one branch multiplies it by this.
+/// A mechanism that does not follow the task on one branch, or whose input cannot take it
+/// through the poses in order, multiplies it by this.
 const BROKEN: f64 = 10.0;
+/// A best mechanism whose error exceeds this (1% of the motion size) gets a note: it follows
+/// the task only roughly, several times the 0.1–0.5% noise of measured poses.
+pub const LARGE_ERROR: f64 = 0.01;
+/// Tasks of at most this many poses are precision poses: open unless said otherwise.
+pub const PRECISION_POSES: usize = 5;
 
 /// The task motion from its poses: as given (closed when `closed` says so, else as the
 /// frame origin's path looks), or with `bspline = Some(n)` the uniform rational cubic
@@ -210,6 +230,11 @@ pub fn task_motion(
                     ))
                 })?
                 .sample(n)
+        }
+        // A handful of precision poses is a sequence, not a cycle: open unless told.
+        None if poses.len() <= PRECISION_POSES => {
+            let closed = closed.unwrap_or(false);
+            Motion::new(poses, closed)
         }
         None => {
             let origins: Vec<Point> = poses.iter().map(|p| Point::new(p.x, p.y)).collect();
@@ -247,7 +272,32 @@ pub fn query_motion(
         options.descriptor,
         options.candidates,
     )?;
-    let (distinct, least_squares) = constraints(atlas, motion, &map, region, options);
+    let (mut distinct, mut least_squares) = constraints(atlas, motion, &map, region, options);
+    let burmester = burmester(motion, region)?;
+    if let Some(b) = &burmester {
+        // Five poses: the Burmester points are the exact circle points; searches may find
+        // them too.
+        let mut exact = b.points.clone();
+        exact.retain(|c| c.error.is_finite());
+        distinct.retain(|c| {
+            !exact
+                .iter()
+                .any(|e| same_constraint(e, c, SAME_POINT * scale))
+        });
+        exact.append(&mut distinct);
+        distinct = exact;
+    }
+    let poses = motion.poses().len();
+    for c in distinct.iter_mut().chain(least_squares.iter_mut()) {
+        c.undetermined = poses <= parameters(c.family);
+    }
+    // Determined constraints first, each group by error.
+    distinct.sort_by(|a, b| {
+        a.undetermined
+            .cmp(&b.undetermined)
+            .then(a.error.total_cmp(&b.error))
+    });
+    let noise = noise_estimate(&distinct, poses);
     let identified = identify_report(&map, &distinct, &least_squares, scale);
     let lines = if options.lines {
         let line_options = LineOptions {
@@ -266,6 +316,7 @@ pub fn query_motion(
         .collect();
 
     let assemblies = mechanisms(motion, &distinct, &line_constraints, scale);
+    let notes = notes(poses, &distinct, &assemblies, burmester.as_ref());
     let results = assemblies
         .into_iter()
         .take(options.results)
@@ -294,8 +345,75 @@ pub fn query_motion(
         identified,
         results,
         lines,
+        burmester,
+        noise,
+        notes,
         map,
     })
+}
+
+/// The noise of the task from the residuals: the best determined constraint's RMS error
+/// `e` with `p` curve parameters and the body point's two, `e √(n / (n − p − 2))` — the
+/// unbiased estimate of the residual standard deviation (each fitted parameter takes one
+/// degree of freedom). `None` when no determined constraint has spare poses.
+pub fn noise_estimate(constraints: &[PointConstraint], poses: usize) -> Option<f64> {
+    constraints
+        .iter()
+        .filter(|c| !c.undetermined && c.error.is_finite())
+        .filter_map(|c| {
+            let k = parameters(c.family) + 2;
+            (poses > k).then(|| c.error * (poses as f64 / (poses - k) as f64).sqrt())
+        })
+        .min_by(f64::total_cmp)
+}
+
+/// The report's notes.
+fn notes(
+    poses: usize,
+    constraints: &[PointConstraint],
+    assemblies: &[Assembly],
+    burmester: Option<&BurmesterReport>,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut loose: Vec<&str> = constraints
+        .iter()
+        .filter(|c| c.undetermined)
+        .map(|c| c.family)
+        .collect();
+    loose.sort_unstable();
+    loose.dedup();
+    if !loose.is_empty() {
+        out.push(format!(
+            "{poses} poses do not determine {} constraints (a family of p parameters needs \
+             more than p poses): they are marked undetermined and rank after the others",
+            loose.join(", ")
+        ));
+    }
+    if let Some(b) = burmester {
+        if b.poses == 4 {
+            out.push(
+                "4 precision poses: every circle point of `burmester.circle_point_curve` is \
+                 exact with its centre; any two make a four-bar through the poses"
+                    .into(),
+            );
+        } else {
+            out.push(format!(
+                "5 precision poses: {} real Burmester points",
+                b.points.len()
+            ));
+        }
+    }
+    if let Some(best) = assemblies.first() {
+        if best.error > LARGE_ERROR {
+            out.push(format!(
+                "the best mechanism's constraint error is {:.2}% of the motion size, above \
+                 the {:.0}% counted as large: it follows the task only roughly",
+                100.0 * best.error,
+                100.0 * LARGE_ERROR
+            ));
+        }
+    }
+    out
 }
 
 impl MotionReport {
@@ -615,15 +733,27 @@ fn mechanisms(
             })
             .collect::<Vec<_>>(),
     );
-    // Ranked by the larger constraint error; each step of complexity doubles it, and a
-    // mechanism that cannot follow the whole task on one branch counts ten times worse.
+    for a in assemblies.iter_mut() {
+        a.defects = defects(motion, a);
+    }
+    let poses = motion.poses().len();
+    // Ranked by the information criterion of the pair (`penalized_error`); each step of
+    // complexity doubles it, and a mechanism that cannot follow the whole task on one branch
+    // or through the poses in order counts ten times worse. Undetermined ones come last.
     let key = |a: &Assembly| {
-        let broken = if a.verification.follows() {
-            1.0
-        } else {
-            BROKEN
-        };
-        a.error.max(ERROR_FLOOR) * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32) * broken
+        let broken =
+            if a.verification.follows() && !a.defects.as_ref().is_some_and(|d| d.order_defect) {
+                1.0
+            } else {
+                BROKEN
+            };
+        let [e0, e1] = [a.constraints[0].error(), a.constraints[1].error()];
+        let k = parameters(a.constraints[0].family()) + parameters(a.constraints[1].family()) + 4;
+        let criterion = penalized_error(e0, e1, k, poses);
+        let key = criterion.max(ERROR_FLOOR)
+            * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32)
+            * broken;
+        (a.undetermined, key)
     };
     // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
     // coupler base is the better conditioned mechanism.
@@ -641,8 +771,25 @@ fn mechanisms(
         ) => -(crank_pivot[0] - swivel[0]).hypot(crank_pivot[1] - swivel[1]),
         _ => 0.0,
     };
-    assemblies.sort_by(|a, b| key(a).total_cmp(&key(b)).then(gap(a).total_cmp(&gap(b))));
+    assemblies.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0)
+            .then(ka.1.total_cmp(&kb.1))
+            .then(gap(a).total_cmp(&gap(b)))
+    });
     assemblies
+}
+
+/// The error a pair of constraints is ranked by: their RMS error `e` (over the motion size)
+/// penalized by the Bayesian information criterion (Schwarz 1978) for `k` fitted parameters
+/// (both curves' and the two body points') over the `N = 2n` residuals of `n` poses.
+/// Under Gaussian noise `BIC = N ln(RSS / N) + k ln N`, so comparing `BIC`s is comparing
+/// `e · N^(k / 2N)`: a parameter more must lower the RMS error by the factor `N^(1/2N)`
+/// (1.3% at 100 poses), well beyond the 0.5% one extra parameter gains by fitting noise,
+/// so a noisy slider's line beats the circle or ellipse that fits its noise a little better.
+pub fn penalized_error(e0: f64, e1: f64, k: usize, poses: usize) -> f64 {
+    let n = (2 * poses.max(1)) as f64;
+    (0.5 * (e0 * e0 + e1 * e1)).sqrt() * n.powf(k as f64 / (2.0 * n))
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
@@ -737,6 +884,7 @@ fn four_bar_point(
         body_point: [p.x, p.y],
         fixed: FixedCurve::FourBar { mechanism: placed },
         error: 0.0,
+        undetermined: false,
     };
     constraint.error = constraint_error(motion, &constraint);
     Ok(Some(constraint))

@@ -6,9 +6,13 @@ use std::path::{Path, PathBuf};
 use crate::error::Result;
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
+use crate::query::burmester::BurmesterReport;
+use crate::query::identify::FixedCurve;
 use crate::query::lines::identify::LineReport;
 use crate::query::MotionReport;
-use crate::report::plot::{heatmap_png, traces_png, Heatmap, Marker, Trace};
+use crate::report::plot::{
+    drawings_png, heatmap_png, traces_png, DrawingPanel, Heatmap, Marker, Stroke, Trace,
+};
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -97,7 +101,102 @@ pub fn write_maps(report: &MotionReport, motion: &Motion, dir: &Path) -> Result<
     if let Some(lines) = &report.lines {
         written.extend(write_line_maps(lines, report.descriptor, dir)?);
     }
+    if let Some(b) = &report.burmester {
+        let file = dir.join("burmester.png");
+        write_burmester(b, motion, &file)?;
+        written.push(file);
+    }
     Ok(written)
+}
+
+/// `burmester.png`: the circle-point curve (moving frame) beside the centre-point curve
+/// (fixed frame) of four poses, or the five poses' Burmester points and centres; the task's
+/// frame origins in the fixed panel.
+fn write_burmester(b: &BurmesterReport, motion: &Motion, file: &Path) -> Result<()> {
+    const CURVE: [u8; 3] = [31, 119, 180];
+    const POINT: [u8; 3] = [214, 39, 40];
+    const TASK: [u8; 3] = [90, 90, 90];
+    let p = |a: &[f64; 2]| Point::new(a[0], a[1]);
+    let size = (b.body_region[2] - b.body_region[0]).max(b.body_region[3] - b.body_region[1]);
+    let cross = |at: Point, colour: [u8; 3]| {
+        let h = 0.015 * size;
+        [
+            Stroke {
+                points: vec![
+                    Point::new(at.x - h, at.y - h),
+                    Point::new(at.x + h, at.y + h),
+                ],
+                colour,
+                width: 2,
+            },
+            Stroke {
+                points: vec![
+                    Point::new(at.x - h, at.y + h),
+                    Point::new(at.x + h, at.y - h),
+                ],
+                colour,
+                width: 2,
+            },
+        ]
+    };
+    let curve = |points: &[[f64; 2]]| Stroke {
+        points: points.iter().map(p).collect(),
+        colour: CURVE,
+        width: 2,
+    };
+    let mut body: Vec<Stroke> = b
+        .circle_point_curve
+        .iter()
+        .map(|c| curve(&c.circle_points))
+        .collect();
+    let mut fixed: Vec<Stroke> = b
+        .center_point_curve
+        .iter()
+        .map(|c| curve(&c.centers))
+        .collect();
+    fixed.extend(
+        motion
+            .trajectory(Point::origin())
+            .into_iter()
+            .flat_map(|q| cross(q, TASK)),
+    );
+    for c in &b.points {
+        body.extend(cross(p(&c.body_point), POINT));
+        if let FixedCurve::Circle { center, .. } | FixedCurve::Arc { center, .. } = &c.fixed {
+            fixed.extend(cross(p(center), POINT));
+        }
+    }
+    let legend = |what: &str| {
+        vec![
+            (what.to_string(), if b.poses == 4 { CURVE } else { POINT }),
+            ("task frame origins".to_string(), TASK),
+        ]
+    };
+    drawings_png(
+        file,
+        &[
+            DrawingPanel {
+                title: format!("{} poses: circle points (moving frame)", b.poses),
+                strokes: body,
+                legend: legend(if b.poses == 4 {
+                    "circle-point curve"
+                } else {
+                    "Burmester points"
+                })[..1]
+                    .to_vec(),
+            },
+            DrawingPanel {
+                title: format!("{} poses: centre points (fixed frame)", b.poses),
+                strokes: fixed,
+                legend: legend(if b.poses == 4 {
+                    "centre-point curve"
+                } else {
+                    "their centres"
+                }),
+            },
+        ],
+        2,
+    )
 }
 
 /// One picture per line family (`line-{family}-{descriptor}.png`) over body-line angles

@@ -13,5 +13,6 @@ mod library;
 mod lines;
 mod motion;
 mod path;
+mod poses;
 mod serve;
 mod synth;

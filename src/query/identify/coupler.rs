@@ -121,6 +121,7 @@ pub fn best_coupler_point(
         body_point: [x[0], x[1]],
         fixed: FixedCurve::FourBar { mechanism },
         error: 0.0,
+        undetermined: false,
     };
     constraint.error = constraint_error(motion, &constraint);
     Ok(constraint)

@@ -130,6 +130,7 @@ fn to_constraint(motion: &Motion, x: &Unknowns) -> PointConstraint {
             angle,
         },
         error: 0.0,
+        undetermined: false,
     };
     constraint.error = constraint_error(motion, &constraint);
     constraint

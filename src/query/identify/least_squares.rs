@@ -112,6 +112,7 @@ fn line_constraint(motion: &Motion, p: Point, gamma: f64, h: f64) -> PointConstr
             direction,
         },
         error: 0.0,
+        undetermined: false,
     };
     constraint.error = constraint_error(motion, &constraint);
     constraint
@@ -488,6 +489,7 @@ mod tests {
                 radius: 4.6,
             },
             error: 0.0,
+            undetermined: false,
         };
         let mut last = constraint_error(&motion, &exact);
         assert!(last < 1e-12);

@@ -141,6 +141,24 @@ pub struct PointConstraint {
     pub fixed: FixedCurve,
     /// The DESIGN error, see [`constraint_error`].
     pub error: f64,
+    /// Whether the task has too few poses to identify the fixed curve: no more than its
+    /// free parameters ([`parameters`]), so some curve of the family fits any body point's
+    /// positions and a small error says nothing. Serialized only when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub undetermined: bool,
+}
+
+/// The free parameters of a constraint family's fixed curve: a line 2, a circle or arc 3,
+/// an ellipse 5, a four-bar coupler curve 9 (two pivots, three link lengths, the coupler
+/// point's two coordinates). A curve of `p` parameters is identified by more than `p`
+/// positions of its body point; with `p` or fewer an exact fit exists for almost any point.
+pub fn parameters(family: &str) -> usize {
+    match family {
+        "line" | "point" => 2,
+        "circle" | "arc" => 3,
+        "ellipse" | "parabola" | "hyperbola" => 5,
+        _ => 9,
+    }
 }
 
 /// The constraint of body point `p` on the circle `(center, radius)`: a full `circle` (a
@@ -191,6 +209,7 @@ pub fn circle_or_arc(motion: &Motion, p: Point, center: Point, radius: f64) -> P
         body_point: [p.x, p.y],
         fixed,
         error: 0.0,
+        undetermined: false,
     };
     constraint.error = constraint_error(motion, &constraint);
     constraint
@@ -288,6 +307,7 @@ mod tests {
                 radius: linkage.crank,
             },
             error: 0.0,
+            undetermined: false,
         };
         assert!(constraint_error(&motion, &a) < 1e-12);
         let b = PointConstraint {
@@ -315,6 +335,7 @@ mod tests {
                 direction: [1.0, 0.0],
             },
             error: 0.0,
+            undetermined: false,
         };
         assert!(!constraint_error(&motion, &c).is_finite());
     }

@@ -1,0 +1,195 @@
+//! `kinatlas query motion` on real-world tasks: precision poses (Burmester) and noisy poses.
+
+use std::f64::consts::TAU;
+
+use kinatlas::kinematics::geom::Point;
+use kinatlas::kinematics::linkage::{Branch, FourBar};
+use kinatlas::numeric::rng::SplitMix64;
+use serde_json::Value;
+
+use crate::common::write;
+use crate::motion::{query, xy};
+
+/// The chapter 7.6 crank-rocker (`A0 = (0, 0)`, `B0 = (3.8, 0)`, crank 2.4, coupler 5,
+/// rocker 4.6): its coupler frame (origin at `A`, x toward `B`, so the pins are the body
+/// points (0, 0) and (5, 0)) at the crank angles `angles`, as CSV.
+fn crank_rocker_csv(angles: &[f64]) -> String {
+    let linkage = FourBar::new(
+        [Point::new(0.0, 0.0), Point::new(3.8, 0.0)],
+        2.4,
+        5.0,
+        4.6,
+        [0.0, 0.0],
+    )
+    .unwrap();
+    let mut s = String::from("x,y,theta\n");
+    for &a in angles {
+        let at = linkage.position(a, Branch::Minus).unwrap();
+        let ab = at.b - at.a;
+        s += &format!("{},{},{}\n", at.a.x, at.a.y, ab.y.atan2(ab.x));
+    }
+    s
+}
+
+fn close(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
+    (a[0] - b[0]).hypot(a[1] - b[1]) <= tol
+}
+
+fn undetermined(r: &Value) -> bool {
+    r["undetermined"].as_bool().unwrap_or(false)
+}
+
+#[test]
+fn five_precision_poses_give_the_four_bar_whose_pivots_are_known() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "five.csv",
+        &crank_rocker_csv(&[0.2, 0.9, 1.7, 2.6, 3.5]),
+    );
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--grid", "30", "-k", "40"],
+    );
+    assert_eq!(report["query"]["closed"], false, "precision poses are open");
+    // Both pins are Burmester points, each with its pivot.
+    let points = report["burmester"]["points"].as_array().unwrap();
+    for (pin, pivot) in [([0.0, 0.0], [0.0, 0.0]), ([5.0, 0.0], [3.8, 0.0])] {
+        assert!(
+            points
+                .iter()
+                .any(|c| close(xy(&c["body_point"]), pin, 1e-6)
+                    && close(xy(&c["center"]), pivot, 1e-6)),
+            "{pin:?} not among {points:#?}"
+        );
+    }
+    let results = report["results"].as_array().unwrap();
+    // The top result is exact through the poses and free of order defects; no undetermined
+    // mechanism ranks above a determined one.
+    let top = &results[0];
+    assert!(
+        matches!(top["type"].as_str(), Some("four-bar" | "slider-crank")),
+        "{top:#}"
+    );
+    assert!(
+        !undetermined(top) && top["error"].as_f64().unwrap() < 1e-9,
+        "{top:#}"
+    );
+    assert_eq!(top["defects"]["order_defect"], false, "{top:#}");
+    assert!(results
+        .windows(2)
+        .all(|w| !(undetermined(&w[0]) && !undetermined(&w[1]))));
+    // Five poses determine circles and lines but not ellipses: any geared 2R is marked.
+    for r in results {
+        if r["type"] == "geared-2r" {
+            assert!(undetermined(r), "{r:#}");
+        }
+    }
+    // The generating four-bar is among the results, exact, in order, on one branch.
+    let own = results
+        .iter()
+        .find(|r| {
+            r["type"] == "four-bar" && {
+                let g = &r["mechanism"]["ground"];
+                let (a, b) = (xy(&g[0]), xy(&g[1]));
+                (close(a, [0.0, 0.0], 1e-6) && close(b, [3.8, 0.0], 1e-6))
+                    || (close(b, [0.0, 0.0], 1e-6) && close(a, [3.8, 0.0], 1e-6))
+            }
+        })
+        .unwrap_or_else(|| panic!("no generating four-bar in {results:#?}"));
+    let d = &own["defects"];
+    assert_eq!(d["order_defect"], false, "{own:#}");
+    assert_eq!(d["branch_defect"], false, "{own:#}");
+    let [lo, hi] = [
+        d["transmission_deg"][0].as_f64().unwrap(),
+        d["transmission_deg"][1].as_f64().unwrap(),
+    ];
+    assert!(0.0 < lo && lo <= hi && hi < 180.0, "{d:#}");
+}
+
+#[test]
+fn four_precision_poses_give_a_centre_point_curve_through_the_known_pivots() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "four.csv",
+        &crank_rocker_csv(&[0.3, 1.1, 2.0, 3.2]),
+    );
+    let maps = dir.path().join("maps");
+    let report = query(
+        dir.path(),
+        &[
+            file.to_str().unwrap(),
+            "--grid",
+            "30",
+            "--maps",
+            maps.to_str().unwrap(),
+        ],
+    );
+    let scale = report["query"]["scale"].as_f64().unwrap();
+    let b = &report["burmester"];
+    assert_eq!(b["poses"], 4);
+    // Distance from q to the sampled branches, as polylines.
+    let nearest = |curve: &str, field: &str, q: [f64; 2]| {
+        let mut best = f64::INFINITY;
+        for branch in b[curve].as_array().unwrap() {
+            let points: Vec<[f64; 2]> = branch[field].as_array().unwrap().iter().map(xy).collect();
+            for w in points.windows(2) {
+                let (a, d) = (w[0], [w[1][0] - w[0][0], w[1][1] - w[0][1]]);
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                let t = if len2 > 0.0 {
+                    (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                best = best.min((a[0] + t * d[0] - q[0]).hypot(a[1] + t * d[1] - q[1]));
+            }
+        }
+        best
+    };
+    for pivot in [[0.0, 0.0], [3.8, 0.0]] {
+        let d = nearest("center_point_curve", "centers", pivot);
+        assert!(d < 0.005 * scale, "pivot {pivot:?}: {d}");
+    }
+    for pin in [[0.0, 0.0], [5.0, 0.0]] {
+        let d = nearest("circle_point_curve", "circle_points", pin);
+        assert!(d < 0.005 * scale, "pin {pin:?}: {d}");
+    }
+    let png = std::fs::read(maps.join("burmester.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn a_noisy_slider_crank_ranks_as_a_slider_crank() {
+    // Crank 1 about the origin, coupler 3, slider on the x-axis, 100 poses over a turn with
+    // Gaussian noise of 0.3% of the crank on the origin and 0.003 rad on the angle.
+    let mut rng = SplitMix64::new(15);
+    let mut s = String::from("x,y,theta\n");
+    for i in 0..100 {
+        let phi = TAU * i as f64 / 100.0;
+        let a = Point::new(phi.cos(), phi.sin());
+        let b = Point::new(a.x + (9.0 - a.y * a.y).sqrt(), 0.0);
+        let theta = (b.y - a.y).atan2(b.x - a.x);
+        s += &format!(
+            "{},{},{}\n",
+            a.x + 0.003 * rng.normal(),
+            a.y + 0.003 * rng.normal(),
+            theta + 0.003 * rng.normal()
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "noisy.csv", &s);
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--grid", "40"]);
+    let top = &report["results"][0];
+    assert_eq!(top["type"], "slider-crank", "{top:#}");
+    let m = &top["mechanism"];
+    assert!(close(xy(&m["crank_pivot"]), [0.0, 0.0], 0.03), "{m:#}");
+    // The slider line is the x-axis, to the noise.
+    let (p, d) = (xy(&m["slider_point"]), xy(&m["slider_direction"]));
+    assert!(
+        d[1].abs() < 0.01 && (p[1] - d[1] / d[0] * p[0]).abs() < 0.03,
+        "{m:#}"
+    );
+    let noise = report["noise"].as_f64().unwrap();
+    assert!(noise > 0.0005 && noise < 0.02, "{noise}");
+}

@@ -1,0 +1,715 @@
+//! Real-world motion tasks (issue 15): few precision poses, noisy poses, partial cycles.
+//! Seeded; every answer is read back from its JSON document and re-simulated here, by code
+//! independent of the query, and the rate at which the top result is right is printed per
+//! task kind:
+//!
+//! - **5 poses** of random crank-rockers (crank angles increasing, 40°–330° in all): right
+//!   when the top result is a four-bar or slider-crank whose joints reach every pose (each
+//!   pin at its link length from its pivot and from the other pin, error ≤ 1e-6 of the
+//!   motion size), whose input (either link) turns one way through the poses in order on
+//!   one branch, and no undetermined result ranks above a determined one;
+//! - **4 poses**: right when both generating pivots lie within 0.5% of the motion size of
+//!   the reported centre-point curve (and every reported sample is re-checked: its four
+//!   positions at one distance from its centre);
+//! - **100 poses with 0.3% noise** (four-bar, slider-crank, elliptical trammel; Gaussian
+//!   noise of 0.3% of the motion size on each origin coordinate and 0.003 rad on each
+//!   angle): right when the top is the generating type with its pivots (guides) within 3%
+//!   of the motion size;
+//! - **40% of a cycle** (100 poses, open): right when the top is the generating type, its
+//!   error at most 1e-6 and its pivots within 0.5%.
+//!
+//! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
+//!     [--grid 100] [--rows 5,4,noise,partial]
+
+#[path = "common.rs"]
+mod common;
+
+use std::f64::consts::TAU;
+use std::time::Instant;
+
+use common::{median, Rng};
+use kinatlas::kinematics::geom::{Point, Pose};
+use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
+use kinatlas::kinematics::motion::Motion;
+use kinatlas::library::atlas::Atlas;
+use kinatlas::query::identify::motion_scale;
+use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
+use nalgebra::Vector2;
+use serde_json::Value;
+
+fn arg(args: &[String], name: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
+}
+
+/// What generated a motion, in the fixed frame.
+#[derive(Clone, Copy)]
+enum Truth {
+    FourBar {
+        pivots: [Point; 2],
+    },
+    SliderCrank {
+        pivot: Point,
+        line: (Point, Vector2<f64>),
+    },
+    Trammel {
+        center: Point,
+    },
+}
+
+impl Truth {
+    fn type_name(&self) -> &'static str {
+        match self {
+            Truth::FourBar { .. } => "four-bar",
+            Truth::SliderCrank { .. } => "slider-crank",
+            Truth::Trammel { .. } => "elliptical-trammel",
+        }
+    }
+}
+
+fn unit(angle: f64) -> Vector2<f64> {
+    Vector2::new(angle.cos(), angle.sin())
+}
+
+fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+fn xy(v: &Value) -> Option<Point> {
+    Some(Point::new(v[0].as_f64()?, v[1].as_f64()?))
+}
+
+fn num(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+/// A random body frame on the coupler link of length `link` and a random placement.
+fn random_frames(rng: &mut Rng, link: f64) -> (Pose, Pose) {
+    let body = Pose::new(
+        link * rng.range(-0.5, 1.5),
+        link * rng.range(-1.0, 1.0),
+        rng.range(0.0, TAU),
+    );
+    let place = Pose::new(
+        rng.range(-5.0, 5.0),
+        rng.range(-5.0, 5.0),
+        rng.range(0.0, TAU),
+    );
+    (body, place)
+}
+
+/// The motion of body frame `body` whose coupler frames are `couplers`, placed by `place`;
+/// `None` when a pin (coupler-frame points `pins`) is outside the default region of the
+/// motion or the pins are too close.
+fn finish(
+    couplers: &[Pose],
+    body: Pose,
+    place: Pose,
+    pins: [Point; 2],
+    closed: bool,
+) -> Option<Motion> {
+    let poses = couplers
+        .iter()
+        .map(|c| place.compose(&c.compose(&body)))
+        .collect();
+    let motion = Motion::new(poses, closed).ok()?;
+    let scale = motion_scale(&motion);
+    let region = default_region(scale);
+    let inv = body.inverse();
+    let [a, b] = pins.map(|q| inv.apply(q));
+    let inside =
+        |q: Point| (region[0]..=region[2]).contains(&q.x) && (region[1]..=region[3]).contains(&q.y);
+    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale).then_some(motion)
+}
+
+/// A random crank-rocker (ground 1, links within a factor 4, transmission angle within
+/// [20°, 160°]) and a branch.
+fn crank_rocker(rng: &mut Rng) -> (FourBar, Branch) {
+    loop {
+        let len = |rng: &mut Rng| 4f64.powf(rng.range(-1.0, 1.0));
+        let (l2, l3, l4) = (len(rng), len(rng), len(rng));
+        let links = [1.0, l2, l3, l4];
+        let hi = links.iter().cloned().fold(0.0, f64::max);
+        let lo = links.iter().cloned().fold(f64::MAX, f64::min);
+        let mu = |d: f64| ((l3 * l3 + l4 * l4 - d * d) / (2.0 * l3 * l4)).acos();
+        let good = 20f64.to_radians()..=160f64.to_radians();
+        if hi / lo > 4.0 || !good.contains(&mu(1.0 - l2)) || !good.contains(&mu(1.0 + l2)) {
+            continue;
+        }
+        let ground = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+        let Ok(linkage) = FourBar::new(ground, l2, l3, l4, [0.0, 0.0]) else {
+            continue;
+        };
+        if linkage.grashof() == Grashof::CrankRocker {
+            let branch = if rng.uniform() < 0.5 {
+                Branch::Plus
+            } else {
+                Branch::Minus
+            };
+            return (linkage, branch);
+        }
+    }
+}
+
+/// A crank-rocker's motion at crank angles `angles`.
+fn four_bar_motion(
+    rng: &mut Rng,
+    angles: &dyn Fn(&mut Rng) -> Vec<f64>,
+    closed: bool,
+) -> (Motion, Truth) {
+    loop {
+        let (linkage, branch) = crank_rocker(rng);
+        let phis = angles(rng);
+        let couplers: Option<Vec<Pose>> = phis
+            .iter()
+            .map(|&phi| {
+                let at = linkage.position(phi, branch)?;
+                let ab = at.b - at.a;
+                Some(Pose::new(at.a.x, at.a.y, ab.y.atan2(ab.x)))
+            })
+            .collect();
+        let l3 = linkage.coupler;
+        let (body, place) = random_frames(rng, l3);
+        let pins = [Point::origin(), Point::new(l3, 0.0)];
+        if let Some(motion) = couplers.and_then(|c| finish(&c, body, place, pins, closed)) {
+            let pivots = linkage.ground.map(|g| place.apply(g));
+            return (motion, Truth::FourBar { pivots });
+        }
+    }
+}
+
+/// A random slider-crank's motion at crank angles `angles`.
+fn slider_crank_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, Truth) {
+    loop {
+        let e = rng.range(-0.8, 0.8);
+        let l = (1.0 + e.abs()) * rng.range(1.2, 3.0);
+        let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+        let couplers: Vec<Pose> = angles
+            .iter()
+            .map(|&phi| {
+                let a = unit(phi);
+                let bx = a.x + side * (l * l - (e - a.y).powi(2)).sqrt();
+                Pose::new(a.x, a.y, (e - a.y).atan2(bx - a.x))
+            })
+            .collect();
+        let (body, place) = random_frames(rng, l);
+        let pins = [Point::origin(), Point::new(l, 0.0)];
+        if let Some(motion) = finish(&couplers, body, place, pins, closed) {
+            let line = (
+                place.apply(Point::new(0.0, e)),
+                place.apply_vector(unit(0.0)),
+            );
+            let pivot = place.apply(Point::origin());
+            return (motion, Truth::SliderCrank { pivot, line });
+        }
+    }
+}
+
+/// A random elliptical trammel's motion at angles `angles` (guides at 30°–90°).
+fn trammel_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, Truth) {
+    loop {
+        let gamma = rng.range(30f64.to_radians(), 90f64.to_radians());
+        let u2 = unit(gamma);
+        let couplers: Vec<Pose> = angles
+            .iter()
+            .map(|&psi| {
+                let (s, t) = (psi.sin() / gamma.sin(), (psi + gamma).sin() / gamma.sin());
+                let pq = u2 * t - Vector2::new(s, 0.0);
+                Pose::new(s, 0.0, pq.y.atan2(pq.x))
+            })
+            .collect();
+        let (body, place) = random_frames(rng, 1.0);
+        let pins = [Point::origin(), Point::new(1.0, 0.0)];
+        if let Some(motion) = finish(&couplers, body, place, pins, closed) {
+            let center = place.apply(Point::origin());
+            return (motion, Truth::Trammel { center });
+        }
+    }
+}
+
+/// The motion with Gaussian noise: `level` of the motion size on each origin coordinate,
+/// `level` radians on each angle.
+fn noisy(rng: &mut Rng, motion: &Motion, level: f64) -> Motion {
+    let s = motion_scale(motion);
+    let poses = motion
+        .poses()
+        .iter()
+        .map(|p| {
+            Pose::new(
+                p.x + level * s * rng.normal(),
+                p.y + level * s * rng.normal(),
+                p.theta + level * rng.normal(),
+            )
+        })
+        .collect();
+    Motion::new(poses, motion.is_closed()).expect("noisy poses")
+}
+
+/// The largest distance between the reported and the generating pivots (guides), from the
+/// mechanism's JSON, over the motion size `scale` (a slider direction off by δ counts as
+/// δ · scale); infinite for another type.
+fn pivot_distance(truth: &Truth, m: &Value, scale: f64) -> f64 {
+    let d = || -> Option<f64> {
+        Some(match (truth, m["type"].as_str()?) {
+            (Truth::FourBar { pivots: [a, b] }, "four-bar") => {
+                let (c, d) = (xy(&m["ground"][0])?, xy(&m["ground"][1])?);
+                let same = (a - c).norm().max((b - d).norm());
+                let swapped = (a - d).norm().max((b - c).norm());
+                same.min(swapped)
+            }
+            (Truth::SliderCrank { pivot, line }, "slider-crank") => {
+                let dir = xy(&m["slider_direction"])?.coords.normalize();
+                let parallel = cross(dir, line.1).abs() * scale;
+                let offset = cross(xy(&m["slider_point"])? - line.0, line.1).abs();
+                (xy(&m["crank_pivot"])? - pivot)
+                    .norm()
+                    .max(parallel)
+                    .max(offset)
+            }
+            (Truth::Trammel { center }, "elliptical-trammel") => {
+                let (a, b) = (xy(&m["slider_points"][0])?, xy(&m["slider_points"][1])?);
+                let (u, v) = (
+                    xy(&m["slider_directions"][0])?.coords,
+                    xy(&m["slider_directions"][1])?.coords,
+                );
+                let s = cross(b - a, v) / cross(u, v);
+                (a + u * s - center).norm()
+            }
+            _ => return None,
+        })
+    };
+    d().unwrap_or(f64::INFINITY) / scale
+}
+
+/// The pins' fixed curves from a result's constraints: body point, and a circle
+/// (centre, radius) or a line (point, unit direction).
+enum Guide {
+    Circle(Point, f64),
+    Line(Point, Vector2<f64>),
+}
+
+fn guides(result: &Value) -> Option<[(Point, Guide); 2]> {
+    let one = |c: &Value| -> Option<(Point, Guide)> {
+        let body = xy(&c["body_point"])?;
+        Some(match c["family"].as_str()? {
+            "circle" | "arc" => (body, Guide::Circle(xy(&c["center"])?, num(&c["radius"])?)),
+            "line" => (
+                body,
+                Guide::Line(xy(&c["point"])?, xy(&c["direction"])?.coords.normalize()),
+            ),
+            _ => return None,
+        })
+    };
+    Some([
+        one(&result["constraints"][0])?,
+        one(&result["constraints"][1])?,
+    ])
+}
+
+/// Re-simulation of a four-bar or slider-crank from its JSON through every pose: the
+/// largest, over the poses, of each pin's distance from its guide and the change of the
+/// pins' distance, over the motion size.
+fn through_every_pose(poses: &[Pose], result: &Value, scale: f64) -> f64 {
+    let Some([(bp, gp), (bq, gq)]) = guides(result) else {
+        return f64::INFINITY;
+    };
+    let off = |g: &Guide, x: Point| match g {
+        Guide::Circle(c, r) => ((x - c).norm() - r).abs(),
+        Guide::Line(a, d) => cross(x - a, *d).abs(),
+    };
+    let coupler = num(&result["mechanism"]["coupler"]).unwrap_or(f64::NAN);
+    poses
+        .iter()
+        .map(|pose| {
+            let (p, q) = (pose.apply(bp), pose.apply(bq));
+            off(&gp, p)
+                .max(off(&gq, q))
+                .max(((p - q).norm() - coupler).abs())
+        })
+        .fold(0.0, f64::max)
+        / scale
+}
+
+/// Whether some input (either pin's link, for a circle guide) turning one way takes the
+/// mechanism from pose to pose in order, the other pin tracked continuously on one branch
+/// (steps of 0.25°): the independent order and branch check.
+fn in_order(poses: &[Pose], result: &Value) -> bool {
+    let Some([a, b]) = guides(result) else {
+        return false;
+    };
+    [(&a, &b), (&b, &a)].iter().any(|(driver, follower)| {
+        let (bp, Guide::Circle(c, r)) = driver else {
+            return false;
+        };
+        let (bq, guide) = follower;
+        let len = (bq - bp).norm();
+        let places = |p: Point| -> Option<[Point; 2]> {
+            match guide {
+                Guide::Circle(c2, r2) => {
+                    let d = (c2 - p).norm();
+                    let x = (d * d + len * len - r2 * r2) / (2.0 * d);
+                    let h2 = len * len - x * x;
+                    (h2 >= 0.0 && d > 0.0).then(|| {
+                        let u = (c2 - p) / d;
+                        let w = Vector2::new(-u.y, u.x) * h2.sqrt();
+                        [p + u * x + w, p + u * x - w]
+                    })
+                }
+                Guide::Line(a, dir) => {
+                    let foot = a + dir * (p - a).dot(dir);
+                    let o = (p - foot).norm();
+                    (o <= len).then(|| {
+                        let h = (len * len - o * o).sqrt();
+                        [foot + dir * h, foot - dir * h]
+                    })
+                }
+            }
+        };
+        let angle = |pose: &Pose| {
+            let p = pose.apply(*bp);
+            (p.y - c.y).atan2(p.x - c.x)
+        };
+        let at = |phi: f64| c + Vector2::new(phi.cos(), phi.sin()) * *r;
+        [1.0, -1.0].iter().any(|&sense| {
+            let mut q = poses[0].apply(*bq);
+            let mut phi = angle(&poses[0]);
+            for pose in &poses[1..] {
+                let target = angle(pose);
+                let mut delta = (sense * (target - phi)).rem_euclid(TAU);
+                if delta > TAU - 1e-9 {
+                    delta = 0.0;
+                }
+                let steps = (delta / 0.25f64.to_radians()).ceil().max(1.0) as usize;
+                for k in 1..=steps {
+                    let Some(two) = places(at(phi + sense * delta * k as f64 / steps as f64))
+                    else {
+                        return false;
+                    };
+                    q = if (two[0] - q).norm() <= (two[1] - q).norm() {
+                        two[0]
+                    } else {
+                        two[1]
+                    };
+                }
+                phi = target;
+                if (q - pose.apply(*bq)).norm() > 1e-6 * len {
+                    return false;
+                }
+            }
+            true
+        })
+    })
+}
+
+/// Distance from `x` to the polylines `lines`.
+fn to_polylines(x: Point, lines: &[Vec<Point>]) -> f64 {
+    let mut best = f64::INFINITY;
+    for line in lines {
+        for w in line.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let ab = b - a;
+            let t = if ab.norm_squared() > 0.0 {
+                ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            best = best.min((x - (a + ab * t)).norm());
+        }
+    }
+    best
+}
+
+struct Row {
+    label: String,
+    cases: usize,
+    right: usize,
+    times: Vec<f64>,
+    failures: Vec<String>,
+}
+
+impl Row {
+    fn new(label: &str) -> Row {
+        Row {
+            label: label.into(),
+            cases: 0,
+            right: 0,
+            times: Vec::new(),
+            failures: Vec::new(),
+        }
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
+    let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
+    let seed: u64 = arg(&args, "--seed").map_or(Ok(15), |s| s.parse())?;
+    let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
+    let rows_wanted = arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial".into());
+    let wanted: Vec<&str> = rows_wanted.split(',').collect();
+    let options = MotionQueryOptions {
+        grid,
+        ..MotionQueryOptions::default()
+    };
+    let atlas = Atlas::open(std::path::Path::new(&file))?;
+    atlas.load_indexes()?;
+    println!(
+        "library {} entries; {cases} cases per row, seed {seed}, grid {grid}\n",
+        atlas.info().entries
+    );
+    let query = |motion: &Motion| -> anyhow::Result<(Value, f64)> {
+        let t = Instant::now();
+        let report = query_motion(&atlas, motion, &options)?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        Ok((serde_json::to_value(&report)?, ms))
+    };
+    let mut rows: Vec<Row> = Vec::new();
+
+    if wanted.contains(&"5") {
+        let mut rng = Rng::new(seed);
+        let mut row = Row::new("5 poses of random four-bars");
+        // Five increasing crank angles spread over 40°–330°.
+        let angles = |rng: &mut Rng| {
+            let start = rng.range(0.0, TAU);
+            let spread = rng.range(40f64.to_radians(), 330f64.to_radians());
+            let mut t: Vec<f64> = (0..3).map(|_| rng.uniform()).collect();
+            t.sort_by(f64::total_cmp);
+            let mut out = vec![start];
+            out.extend(t.iter().map(|u| start + spread * (0.1 + 0.8 * u)));
+            out.push(start + spread);
+            out
+        };
+        for case in 0..cases {
+            let (motion, truth) = four_bar_motion(&mut rng, &angles, false);
+            let (json, ms) = query(&motion)?;
+            row.times.push(ms);
+            row.cases += 1;
+            let scale = motion_scale(&motion);
+            let results = json["results"].as_array().cloned().unwrap_or_default();
+            let undetermined = |r: &Value| r["undetermined"].as_bool().unwrap_or(false);
+            let ordered = results
+                .windows(2)
+                .all(|w| !(undetermined(&w[0]) && !undetermined(&w[1])));
+            let Some(top) = results.first() else {
+                row.failures.push(format!("case {case}: no result"));
+                continue;
+            };
+            let kind = top["type"].as_str().unwrap_or("");
+            let through = through_every_pose(motion.poses(), top, scale);
+            let order = in_order(motion.poses(), top);
+            let ok = matches!(kind, "four-bar" | "slider-crank")
+                && !undetermined(top)
+                && ordered
+                && through <= 1e-6
+                && order;
+            if ok {
+                row.right += 1;
+            } else {
+                row.failures.push(format!(
+                    "case {case}: top {kind}, through every pose {through:.1e}, in order {order}, \
+                     undetermined ranked first {}; {} Burmester points; generating pivot \
+                     distance {:.2e}",
+                    !ordered || undetermined(top),
+                    json["burmester"]["points"]
+                        .as_array()
+                        .map_or(0, |p| p.len()),
+                    pivot_distance(&truth, &top["mechanism"], scale)
+                ));
+            }
+        }
+        rows.push(row);
+    }
+
+    if wanted.contains(&"4") {
+        let mut rng = Rng::new(seed + 1);
+        let mut row = Row::new("4 poses: pivots on the centre-point curve");
+        let angles = |rng: &mut Rng| {
+            let start = rng.range(0.0, TAU);
+            let spread = rng.range(40f64.to_radians(), 330f64.to_radians());
+            let (a, b) = (rng.uniform(), rng.uniform());
+            let (a, b) = (a.min(b), a.max(b));
+            vec![
+                start,
+                start + spread * (0.1 + 0.8 * a),
+                start + spread * (0.1 + 0.8 * b),
+                start + spread,
+            ]
+        };
+        let (mut bad_samples, mut samples) = (0usize, 0usize);
+        for case in 0..cases {
+            let (motion, truth) = four_bar_motion(&mut rng, &angles, false);
+            let (json, ms) = query(&motion)?;
+            row.times.push(ms);
+            row.cases += 1;
+            let scale = motion_scale(&motion);
+            let branches = json["burmester"]["center_point_curve"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default();
+            let mut lines: Vec<Vec<Point>> = Vec::new();
+            for b in &branches {
+                let centers: Vec<Point> = b["centers"]
+                    .as_array()
+                    .map(|v| v.iter().filter_map(xy).collect())
+                    .unwrap_or_default();
+                let circle_points: Vec<Point> = b["circle_points"]
+                    .as_array()
+                    .map(|v| v.iter().filter_map(xy).collect())
+                    .unwrap_or_default();
+                // Re-check every tenth sample: four positions at one distance from the centre.
+                for (p, c) in circle_points.iter().zip(&centers).step_by(10) {
+                    let d: Vec<f64> = motion
+                        .poses()
+                        .iter()
+                        .map(|pose| (pose.apply(*p) - c).norm())
+                        .collect();
+                    let (lo, hi) = d
+                        .iter()
+                        .fold((f64::INFINITY, 0.0f64), |(l, h), x| (l.min(*x), h.max(*x)));
+                    samples += 1;
+                    if hi - lo > 1e-6 * hi.max(scale) {
+                        bad_samples += 1;
+                    }
+                }
+                lines.push(centers);
+            }
+            let Truth::FourBar { pivots } = truth else {
+                unreachable!()
+            };
+            let worst = pivots
+                .iter()
+                .map(|p| to_polylines(*p, &lines) / scale)
+                .fold(0.0, f64::max);
+            if worst <= 0.005 {
+                row.right += 1;
+            } else {
+                row.failures.push(format!(
+                    "case {case}: a generating pivot is {:.3}% of the motion size off the curve \
+                     ({} branches)",
+                    100.0 * worst,
+                    lines.len()
+                ));
+            }
+        }
+        row.failures.push(format!(
+            "(re-checked samples: {samples}, of which {bad_samples} not circle points to 1e-6)"
+        ));
+        rows.push(row);
+    }
+
+    let cycle = |n: usize, fraction: f64, start: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                start
+                    + TAU * fraction * i as f64
+                        / if fraction < 1.0 {
+                            (n - 1) as f64
+                        } else {
+                            n as f64
+                        }
+            })
+            .collect()
+    };
+    if wanted.contains(&"noise") {
+        let mut rng = Rng::new(seed + 2);
+        for kind in ["four-bar", "slider-crank", "elliptical-trammel"] {
+            let mut row = Row::new(&format!("100 poses, 0.3% noise: {kind}"));
+            for case in 0..cases {
+                let full = cycle(100, 1.0, 0.0);
+                let (clean, truth) = match kind {
+                    "four-bar" => four_bar_motion(&mut rng, &|_| cycle(100, 1.0, 0.0), true),
+                    "slider-crank" => slider_crank_motion(&mut rng, &full, true),
+                    _ => trammel_motion(&mut rng, &full, true),
+                };
+                let motion = noisy(&mut rng, &clean, 0.003);
+                let (json, ms) = query(&motion)?;
+                row.times.push(ms);
+                row.cases += 1;
+                let scale = motion_scale(&motion);
+                let top = &json["results"][0];
+                let d = pivot_distance(&truth, &top["mechanism"], scale);
+                if top["type"] == truth.type_name() && d <= 0.03 {
+                    row.right += 1;
+                } else {
+                    let own = json["results"]
+                        .as_array()
+                        .and_then(|r| r.iter().position(|x| x["type"] == truth.type_name()))
+                        .map_or("absent".into(), |i| format!("rank {}", i + 1));
+                    row.failures.push(format!(
+                        "case {case}: top {} ({} + {}) error {:.2e}, pivots {:.2}%; {kind} {own}",
+                        top["type"],
+                        top["constraints"][0]["family"],
+                        top["constraints"][1]["family"],
+                        num(&top["error"]).unwrap_or(f64::NAN),
+                        100.0 * d
+                    ));
+                }
+            }
+            rows.push(row);
+        }
+    }
+
+    if wanted.contains(&"partial") {
+        let mut rng = Rng::new(seed + 3);
+        for kind in ["four-bar", "slider-crank", "elliptical-trammel"] {
+            let mut row = Row::new(&format!("40% of a cycle: {kind}"));
+            for case in 0..cases {
+                let start = rng.range(0.0, TAU);
+                let part = cycle(100, 0.4, start);
+                let (motion, truth) = match kind {
+                    "four-bar" => {
+                        four_bar_motion(&mut rng, &|r| cycle(100, 0.4, r.range(0.0, TAU)), false)
+                    }
+                    "slider-crank" => slider_crank_motion(&mut rng, &part, false),
+                    _ => trammel_motion(&mut rng, &part, false),
+                };
+                let (json, ms) = query(&motion)?;
+                row.times.push(ms);
+                row.cases += 1;
+                let scale = motion_scale(&motion);
+                let top = &json["results"][0];
+                let d = pivot_distance(&truth, &top["mechanism"], scale);
+                let exact = through_every_pose(motion.poses(), top, scale);
+                if top["type"] == truth.type_name() && exact <= 1e-6 && d <= 0.005 {
+                    row.right += 1;
+                } else {
+                    row.failures.push(format!(
+                        "case {case}: top {} ({} + {}) error {:.2e}, re-simulated {:.1e}, pivots {:.2}%",
+                        top["type"],
+                        top["constraints"][0]["family"],
+                        top["constraints"][1]["family"],
+                        num(&top["error"]).unwrap_or(f64::NAN),
+                        exact,
+                        100.0 * d
+                    ));
+                }
+            }
+            rows.push(row);
+        }
+    }
+
+    println!(
+        "{:<46} {:>5} {:>7} {:>9} {:>9}",
+        "task kind", "cases", "right", "med ms", "max ms"
+    );
+    for r in &rows {
+        println!(
+            "{:<46} {:>5} {:>6.0}% {:>9.0} {:>9.0}",
+            r.label,
+            r.cases,
+            100.0 * r.right as f64 / r.cases.max(1) as f64,
+            median(&mut r.times.clone()),
+            r.times.iter().cloned().fold(0.0, f64::max)
+        );
+    }
+    println!("(target: >= 95% per row)");
+    for r in &rows {
+        if r.failures.is_empty() {
+            continue;
+        }
+        println!("\n{}", r.label);
+        r.failures.iter().for_each(|f| println!("  {f}"));
+    }
+    Ok(())
+}
