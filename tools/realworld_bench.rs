@@ -516,6 +516,9 @@ fn main() -> anyhow::Result<()> {
                         .map_or(0, |p| p.len()),
                     pivot_distance(&truth, &top["mechanism"], scale)
                 ));
+                if std::env::var_os("REALWORLD_DEBUG").is_some() {
+                    println!("{:?}\n{}", motion.poses(), serde_json::to_string(top)?);
+                }
             }
         }
         rows.push(row);
@@ -590,6 +593,13 @@ fn main() -> anyhow::Result<()> {
                     100.0 * worst,
                     lines.len()
                 ));
+                if std::env::var_os("REALWORLD_DEBUG").is_some() {
+                    println!(
+                        "{:?}\npivots {pivots:?} fixed region {}",
+                        motion.poses(),
+                        json["burmester"]["fixed_region"]
+                    );
+                }
             }
         }
         row.failures.push(format!(
@@ -635,7 +645,28 @@ fn main() -> anyhow::Result<()> {
                     let own = json["results"]
                         .as_array()
                         .and_then(|r| r.iter().position(|x| x["type"] == truth.type_name()))
-                        .map_or("absent".into(), |i| format!("rank {}", i + 1));
+                        .map_or("absent".into(), |i| {
+                            let r = &json["results"][i];
+                            format!(
+                                "rank {} errors {:.2e} {:.2e}",
+                                i + 1,
+                                num(&r["constraints"][0]["error"]).unwrap_or(f64::NAN),
+                                num(&r["constraints"][1]["error"]).unwrap_or(f64::NAN)
+                            )
+                        });
+                    if std::env::var_os("REALWORLD_DEBUG").is_some() {
+                        for r in json["results"].as_array().into_iter().flatten() {
+                            println!(
+                                "    {} {} {} {} {:?} {}",
+                                r["type"],
+                                r["constraints"][0]["family"],
+                                r["constraints"][0]["error"],
+                                r["constraints"][1]["error"],
+                                r["defects"],
+                                r["verification"]
+                            );
+                        }
+                    }
                     row.failures.push(format!(
                         "case {case}: top {} ({} + {}) error {:.2e}, pivots {:.2}%; {kind} {own}",
                         top["type"],

@@ -332,6 +332,66 @@ fn contour(f: &dyn Fn(Point) -> f64, region: [f64; 4], grid: usize) -> Vec<Vec<P
     out
 }
 
+/// Projects `x` onto the zero set of `f` by Newton steps along the gradient
+/// (central differences of step `h`); `None` when it does not converge.
+fn project(f: &dyn Fn(Point) -> f64, x: Point, h: f64) -> Option<Point> {
+    let mut p = x;
+    for _ in 0..20 {
+        let v = f(p);
+        let gx = (f(p + nalgebra::Vector2::new(h, 0.0)) - f(p - nalgebra::Vector2::new(h, 0.0)))
+            / (2.0 * h);
+        let gy = (f(p + nalgebra::Vector2::new(0.0, h)) - f(p - nalgebra::Vector2::new(0.0, h)))
+            / (2.0 * h);
+        let g2 = gx * gx + gy * gy;
+        if !(g2 > 0.0 && g2.is_finite() && v.is_finite()) {
+            return None;
+        }
+        let step = nalgebra::Vector2::new(gx, gy) * (v / g2);
+        p -= step;
+        if step.norm() <= 1e-13 * (1.0 + p.coords.norm()) {
+            return Some(p);
+        }
+    }
+    (f(p).abs() <= 1e-9).then_some(p)
+}
+
+/// Refines a contoured polyline until every segment's midpoint, projected onto the
+/// curve, is within `tol` of the chord (at most [`REFINE_DEPTH`] halvings), so the
+/// polyline follows the curve to `tol` where marching squares cut corners.
+fn refine(f: &dyn Fn(Point) -> f64, line: &[Point], tol: f64, h: f64) -> Vec<Point> {
+    fn split(
+        f: &dyn Fn(Point) -> f64,
+        a: Point,
+        b: Point,
+        tol: f64,
+        h: f64,
+        depth: usize,
+        out: &mut Vec<Point>,
+    ) {
+        let m = Point::from((a.coords + b.coords) * 0.5);
+        if depth < REFINE_DEPTH {
+            if let Some(q) = project(f, m, h) {
+                if (q - m).norm() > tol && (q - m).norm() < (b - a).norm() {
+                    split(f, a, q, tol, h, depth + 1, out);
+                    split(f, q, b, tol, h, depth + 1, out);
+                    return;
+                }
+            }
+        }
+        out.push(b);
+    }
+    let mut out: Vec<Point> = line.iter().take(1).copied().collect();
+    for w in line.windows(2) {
+        split(f, w[0], w[1], tol, h, 0, &mut out);
+    }
+    out
+}
+
+/// Halvings of a contour segment by [`refine`].
+const REFINE_DEPTH: usize = 6;
+/// Largest gap between a refined polyline and its curve (normalized: of the motion size).
+const CURVE_TOLERANCE: f64 = 5e-4;
+
 /// The square of half-side `factor` × the region's half-diagonal about its centre.
 fn widened(region: [f64; 4], factor: f64) -> [f64; 4] {
     let (cx, cy) = (0.5 * (region[0] + region[2]), 0.5 * (region[1] + region[3]));
@@ -379,8 +439,10 @@ pub fn burmester(motion: &Motion, region: [f64; 4]) -> Result<Option<BurmesterRe
     let all = [0, 1, 2, 3];
     if count == 4 {
         let circle = |p: Point| norm.circle_det(p, all);
+        let h = 1e-7 * (body[2] - body[0]);
         report.circle_point_curve = contour(&circle, body, CURVE_GRID)
             .into_iter()
+            .map(|line| refine(&circle, &line, CURVE_TOLERANCE, h))
             .flat_map(|line| branches(&line, |p| norm.center_of(p, &all).map(|c| (p, c))))
             .map(|pairs| CurveBranch {
                 circle_points: pairs.iter().map(|(p, _)| norm.body(*p)).collect(),
@@ -388,8 +450,10 @@ pub fn burmester(motion: &Motion, region: [f64; 4]) -> Result<Option<BurmesterRe
             })
             .collect();
         let center = |c: Point| norm.center_det(c, all);
+        let h = 1e-7 * (fixed[2] - fixed[0]);
         report.center_point_curve = contour(&center, fixed, CURVE_GRID)
             .into_iter()
+            .map(|line| refine(&center, &line, CURVE_TOLERANCE, h))
             .flat_map(|line| branches(&line, |c| norm.circle_point_of(c, &all).map(|p| (p, c))))
             .map(|pairs| CurveBranch {
                 circle_points: pairs.iter().map(|(p, _)| norm.body(*p)).collect(),
@@ -454,7 +518,14 @@ fn burmester_points(norm: &Normalized, region: [f64; 4]) -> Vec<Point> {
     let mut found: Vec<Point> = Vec::new();
     for iy in 0..n - 1 {
         for ix in 0..n - 1 {
-            if !(changes(&va, ix, iy) && changes(&vb, ix, iy)) {
+            // Where one curve crosses this cell and the other this cell or a neighbour
+            // (two curves meeting at a shallow angle may cross different cells).
+            let near = |v: &[f64]| {
+                (iy.saturating_sub(1)..(iy + 2).min(n - 1)).any(|jy| {
+                    (ix.saturating_sub(1)..(ix + 2).min(n - 1)).any(|jx| changes(v, jx, jy))
+                })
+            };
+            if !(changes(&va, ix, iy) && near(&vb)) {
                 continue;
             }
             let start = Point::from((at(ix, iy).coords + at(ix + 1, iy + 1).coords) * 0.5);

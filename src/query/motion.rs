@@ -203,6 +203,10 @@ const BROKEN: f64 = 10.0;
 /// A best mechanism whose error exceeds this (1% of the motion size) gets a note: it follows
 /// the task only roughly, several times the 0.1–0.5% noise of measured poses.
 pub const LARGE_ERROR: f64 = 0.01;
+/// A task whose estimated noise exceeds this (of the motion size) is noisy.
+const NOISY: f64 = 1e-4;
+/// On a noisy task, one pose in this many may be out of a mechanism's reach.
+const UNREACHED: usize = 25;
 /// Tasks of at most this many poses are precision poses: open unless said otherwise.
 pub const PRECISION_POSES: usize = 5;
 
@@ -315,7 +319,7 @@ pub fn query_motion(
         .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
         .collect();
 
-    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale);
+    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
     let notes = notes(poses, &distinct, &assemblies, burmester.as_ref());
     let results = assemblies
         .into_iter()
@@ -703,6 +707,7 @@ fn mechanisms(
     distinct: &[PointConstraint],
     lines: &[LineConstraint],
     scale: f64,
+    noise: Option<f64>,
 ) -> Vec<Assembly> {
     // Pairs of the best distinct constraints.
     let paired = &distinct[..distinct.len().min(PAIRED)];
@@ -741,12 +746,19 @@ fn mechanisms(
     // complexity doubles it, and a mechanism that cannot follow the whole task on one branch
     // or through the poses in order counts ten times worse. Undetermined ones come last.
     let key = |a: &Assembly| {
-        let broken =
-            if a.verification.follows() && !a.defects.as_ref().is_some_and(|d| d.order_defect) {
-                1.0
-            } else {
-                BROKEN
-            };
+        // With its defects known (four-bars, slider-cranks), a mechanism follows the task
+        // when some input takes it through the poses in order on one branch: the branch
+        // changes `verify` counts with the crank driving are toggles when the rocker drives.
+        let v = &a.verification;
+        // On a noisy task a pose near a dead centre may lie just beyond the mechanism's
+        // reach: a few such poses are noise, not a broken mechanism.
+        let noisy = noise.is_some_and(|n| n > NOISY);
+        let assembles = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
+        let follows = match &a.defects {
+            Some(d) => assembles && !v.change_point && !d.order_defect,
+            None => assembles && v.branch_changes == 0 && !v.change_point,
+        };
+        let broken = if follows { 1.0 } else { BROKEN };
         let [e0, e1] = [a.constraints[0].error(), a.constraints[1].error()];
         let k = parameters(a.constraints[0].family()) + parameters(a.constraints[1].family()) + 4;
         let criterion = penalized_error(e0, e1, k, poses);
