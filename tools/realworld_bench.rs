@@ -490,7 +490,7 @@ fn main() -> anyhow::Result<()> {
             let undetermined = |r: &Value| r["undetermined"].as_bool().unwrap_or(false);
             let ordered = results
                 .windows(2)
-                .all(|w| !(undetermined(&w[0]) && !undetermined(&w[1])));
+                .all(|w| !undetermined(&w[0]) || undetermined(&w[1]));
             let Some(top) = results.first() else {
                 row.failures.push(format!("case {case}: no result"));
                 continue;

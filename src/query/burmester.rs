@@ -209,7 +209,7 @@ fn solve2(rows: &[[f64; 3]]) -> Option<Point> {
         br += r[1] * r[2];
     }
     let det = aa * bb - ab * ab;
-    if !(det.abs() > 1e-14 * (aa * bb).max(f64::MIN_POSITIVE)) {
+    if det.is_nan() || det.abs() <= 1e-14 * (aa * bb).max(f64::MIN_POSITIVE) {
         return None;
     }
     let x = Point::new((bb * ar - ab * br) / det, (aa * br - ab * ar) / det);

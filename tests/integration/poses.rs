@@ -78,7 +78,7 @@ fn five_precision_poses_give_the_four_bar_whose_pivots_are_known() {
     assert_eq!(top["defects"]["order_defect"], false, "{top:#}");
     assert!(results
         .windows(2)
-        .all(|w| !(undetermined(&w[0]) && !undetermined(&w[1]))));
+        .all(|w| !undetermined(&w[0]) || undetermined(&w[1])));
     // Five poses determine circles and lines but not ellipses: any geared 2R is marked.
     for r in results {
         if r["type"] == "geared-2r" {
