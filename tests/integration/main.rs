@@ -13,6 +13,7 @@ mod library;
 mod lines;
 mod motion;
 mod path;
+mod poses;
 mod serve;
 mod sixr;
 mod synth;
