@@ -173,7 +173,7 @@ mod tests {
             let m = 1 + (rng.next_u64() % 300) as usize;
             // Coarse coordinates make ties and repeated vertices common.
             let coarse = case % 2 == 0;
-            let mut point = |rng: &mut crate::numeric::rng::SplitMix64| {
+            let point = |rng: &mut crate::numeric::rng::SplitMix64| {
                 let mut c = || {
                     let u = rng.range(-2.0, 2.0);
                     if coarse {
