@@ -178,12 +178,7 @@ fn parse_times(text: &str, file: &Path) -> Result<Option<Vec<f64>>> {
             )),
         };
     }
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+    let mut reader = csv_reader(text);
     let mut column: Option<Option<usize>> = None;
     let mut times = Vec::new();
     for record in reader.records() {
@@ -343,13 +338,18 @@ fn check_finite(
     Ok(())
 }
 
-fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
-    let mut reader = csv::ReaderBuilder::new()
+/// A reader of task CSV: no fixed header, rows of any width, `#` comments, fields trimmed.
+fn csv_reader(text: &str) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+        .from_reader(text.as_bytes())
+}
+
+fn parse_csv(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
+    let mut reader = csv_reader(text);
     let mut layout: Option<Layout> = None;
     let mut rows = Vec::new();
     for record in reader.records() {
