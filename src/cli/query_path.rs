@@ -6,9 +6,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
+use kinatlas::query::bounds::PATH_TYPES;
 use kinatlas::query::{query_path, PathQueryOptions};
 use kinatlas::report::svg::path_query_svg;
 
+use super::bounds::DesignArgs;
 use super::library::open_library;
 use super::output::{closure_flag, print, write_dxf};
 
@@ -42,6 +44,8 @@ pub struct QueryPathArgs {
     /// with its plate outline, a hole at every joint, and the traced curve.
     #[arg(long, value_name = "OUT")]
     dxf: Option<PathBuf>,
+    #[command(flatten)]
+    design: DesignArgs,
 }
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
@@ -49,6 +53,7 @@ pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
         closed: closure_flag(args.open, args.closed),
         descriptor: args.descriptor.parse()?,
         results: args.k,
+        bounds: args.design.bounds(&PATH_TYPES)?,
         ..Default::default()
     };
     options.validate()?;

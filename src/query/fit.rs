@@ -256,10 +256,22 @@ impl Default for RefineOptions {
 /// minimize the squared point-to-curve distances of `points`, by Levenberg–Marquardt with
 /// a forward-difference Jacobian. Points should be of unit size (the steps assume it).
 pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) -> Mechanism {
+    refine_penalized(points, mechanism, options, &|_| Vec::new())
+}
+
+/// [`refine`] with `penalties(m)` appended to the residuals: the design bounds of
+/// [`crate::query::bounds`], zero where they hold.
+pub fn refine_penalized(
+    points: &[Point],
+    mechanism: &Mechanism,
+    options: &RefineOptions,
+    penalties: &(dyn Fn(&Mechanism) -> Vec<f64> + Sync),
+) -> Mechanism {
     let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let eval = |p: &[f64]| -> Option<(Mechanism, Vec<f64>)> {
         let m = with_params(mechanism, p)?;
-        let r = residuals(points, &m, options.samples)?;
+        let mut r = residuals(points, &m, options.samples)?;
+        r.extend(penalties(&m));
         Some((m, r))
     };
     let mut p = params(mechanism);
@@ -274,7 +286,9 @@ pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) 
         for j in 0..n {
             let mut q = p.clone();
             q[j] += h;
-            let Some((_, rq)) = eval(&q) else { continue };
+            let Some((_, rq)) = eval(&q).filter(|(_, rq)| rq.len() == r.len()) else {
+                continue;
+            };
             for i in 0..r.len() {
                 jac[(i, j)] = (rq[i] - r[i]) / h;
             }
@@ -294,7 +308,7 @@ pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) 
             };
             let q: Vec<f64> = p.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
             match eval(&q) {
-                Some((m, rq)) if cost(&rq) < c => {
+                Some((m, rq)) if rq.len() == r.len() && cost(&rq) < c => {
                     let gain = (c - cost(&rq)) / c.max(1e-300);
                     p = q;
                     best = m;

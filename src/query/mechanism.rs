@@ -218,6 +218,18 @@ impl Mechanism {
         }
     }
 
+    /// The type name of the mechanisms [`Mechanism::place`] makes of `family`'s entries.
+    pub fn type_of(family: FamilyKind) -> &'static str {
+        match family {
+            FamilyKind::Circle => "crank",
+            FamilyKind::Arc => "rocker",
+            FamilyKind::Line => "slider",
+            FamilyKind::Ellipse => "trammel",
+            FamilyKind::Parabola | FamilyKind::Hyperbola => "conic-generator",
+            FamilyKind::FourBar | FamilyKind::FourBarPortion => "four-bar",
+        }
+    }
+
     /// How many parts it takes: simpler mechanisms win ties.
     pub fn complexity(&self) -> usize {
         match self {

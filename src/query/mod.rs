@@ -5,6 +5,7 @@
 //! ranked reports to [`crate::report`] and mechanisms to [`crate::synth`].
 
 pub mod assembly;
+pub mod bounds;
 pub mod burmester;
 pub mod defects;
 pub mod fit;

@@ -19,10 +19,11 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
-use crate::library::atlas::Atlas;
+use crate::library::atlas::{Atlas, Entry};
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
-use crate::query::fit::{fit_error, quick_fit_error, refine, RefineOptions};
+use crate::query::bounds::{figures, DesignBounds, DesignFigures};
+use crate::query::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::Closure;
@@ -43,6 +44,8 @@ pub struct PathQueryOptions {
     pub candidates: usize,
     /// Candidates refined on the point-to-curve fit (at least `results`). Default 14.
     pub refined: usize,
+    /// Design constraints every answer must satisfy.
+    pub bounds: DesignBounds,
 }
 
 impl PathQueryOptions {
@@ -51,7 +54,7 @@ impl PathQueryOptions {
         within("-k", self.results, RESULTS)?;
         within("candidates", self.candidates, 1..=100_000)?;
         within("refined candidates", self.refined, 1..=*RESULTS.end())?;
-        Ok(())
+        self.bounds.validate()
     }
 }
 
@@ -63,6 +66,7 @@ impl Default for PathQueryOptions {
             results: 5,
             candidates: 300,
             refined: 14,
+            bounds: DesignBounds::default(),
         }
     }
 }
@@ -108,6 +112,8 @@ pub struct PathResult {
     pub cognates: Vec<Mechanism>,
     /// The library entry it was seeded from.
     pub library_entry: u32,
+    /// Its figures against the design bounds (whether or not any were given).
+    pub design: DesignFigures,
 }
 
 /// A path query's answer (DESIGN JSON contract).
@@ -214,21 +220,86 @@ pub fn query_path(
         skipped,
         results,
     };
-    if is_straight(&task.points) {
+    let bounds = &options.bounds;
+    if is_straight(&task.points) && bounds.allows_type("slider") {
         let note = "the points lie on a straight line: a slider realizes it, no four-bar is needed";
         return Ok(report(
-            vec![slider_answer(atlas, points, &task)?],
+            vec![slider_answer(atlas, points, &task, closure.closed)?],
             Some(note.to_string()),
             0,
         ));
     }
     let (candidates, unusable) = aligned_candidates(atlas, &task, closure.closed, options)?;
-    let chosen = distinct_candidates(&candidates, options.refined.max(options.results));
-    let refined = refine_in_two_rounds(&task.points, chosen);
+    let within = Within {
+        bounds: bounds.normalized(from_complex(task.center), task.scale),
+        task: &task.points,
+        closed: closure.closed,
+    };
+    let wanted = options.refined.max(options.results);
+    let chosen = if bounds.is_empty() {
+        distinct_candidates(&candidates, wanted)
+    } else {
+        // Those within the bounds first, then the best of the rest, which the penalized
+        // refinement may bring inside.
+        let (inside, outside): (Vec<&Candidate>, Vec<&Candidate>) =
+            candidates.iter().partition(|c| within.admits(&c.mechanism));
+        let mut chosen = distinct_candidates(inside, wanted);
+        chosen.extend(distinct_candidates(outside, wanted / 2));
+        chosen
+    };
+    let refined = refine_in_two_rounds(&within, chosen);
     let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
-    let kept = best_distinct(refined, options.results, &ranking);
-    let (results, unplaced) = placed_results(points, &task, kept, &ranking);
-    Ok(report(results, None, unusable + unplaced))
+    let admitted = refined
+        .into_iter()
+        .filter(|(_, m, _)| within.admits(m))
+        .collect();
+    let kept = best_distinct(admitted, options.results, &ranking);
+    let (results, unplaced) = placed_results(
+        points,
+        &task,
+        kept,
+        &ranking,
+        &options.bounds,
+        closure.closed,
+    );
+    let note =
+        (!bounds.is_empty() && results.len() < options.results).then(|| match results.len() {
+            0 => "no mechanism found within the design bounds".to_string(),
+            n => format!("only {n} mechanisms found within the design bounds"),
+        });
+    Ok(report(results, note, unusable + unplaced))
+}
+
+/// The design bounds in the normalized task's coordinates, and the task they apply over.
+struct Within<'a> {
+    bounds: DesignBounds,
+    task: &'a [Point],
+    closed: bool,
+}
+
+impl Within<'_> {
+    fn admits(&self, m: &Mechanism) -> bool {
+        self.bounds.is_empty()
+            || self
+                .bounds
+                .admits(m.type_name(), &figures(m, self.task, self.closed))
+    }
+
+    /// Refines `m` under the bounds' penalties, their weight raised tenfold per round.
+    fn refine(&self, m: &Mechanism, options: &RefineOptions) -> Mechanism {
+        if self.bounds.is_empty() {
+            return refine(self.task, m, options);
+        }
+        let round = RefineOptions {
+            iterations: options.iterations.div_ceil(3),
+            ..*options
+        };
+        [1.0, 10.0, 100.0].iter().fold(m.clone(), |m, &weight| {
+            let penalties =
+                |m: &Mechanism| self.bounds.penalties(m, self.task, self.closed, weight);
+            refine_penalized(self.task, &m, &round, &penalties)
+        })
+    }
 }
 
 /// The normalized task's mechanism placed back in the task's coordinates.
@@ -237,7 +308,12 @@ fn denormalize(task: &Normalized, m: &Mechanism) -> Result<Mechanism> {
 }
 
 /// The answer to a straight path: the slider, fitted to the points.
-fn slider_answer(atlas: &Atlas, points: &[Point], task: &Normalized) -> Result<PathResult> {
+fn slider_answer(
+    atlas: &Atlas,
+    points: &[Point],
+    task: &Normalized,
+    closed: bool,
+) -> Result<PathResult> {
     let slider = Mechanism::Slider {
         point: [0.0, 0.0],
         direction: [1.0, 0.0],
@@ -252,6 +328,7 @@ fn slider_answer(atlas: &Atlas, points: &[Point], task: &Normalized) -> Result<P
         family: FamilyKind::Line.name(),
         shape_error: 0.0,
         fit_error: fit_error(points, &slider),
+        design: figures(&slider, points, closed),
         mechanism: slider,
         cognates: Vec::new(),
         library_entry: atlas
@@ -290,6 +367,9 @@ fn aligned_candidates(
     )?;
     let task_spectrum = curve_spectrum(&curve, samples)?;
     let entries: Vec<_> = ids.iter().filter_map(|&id| atlas.entry(id).ok()).collect();
+    let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
+    let unwanted = entries.iter().filter(|e| !wanted(e)).count();
+    let entries: Vec<_> = entries.into_iter().filter(wanted).collect();
     let mut candidates: Vec<Candidate> = entries
         .par_iter()
         .filter_map(|entry| {
@@ -311,13 +391,16 @@ fn aligned_candidates(
         })
         .collect();
     candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
-    let unusable = ids.len() - candidates.len();
+    let unusable = ids.len() - unwanted - candidates.len();
     Ok((candidates, unusable))
 }
 
 /// The best `wanted` distinct candidates (cognates count as one: they share their fixed
 /// pivots), and the best of every family besides, so each stays in play.
-fn distinct_candidates(candidates: &[Candidate], wanted: usize) -> Vec<&Candidate> {
+fn distinct_candidates<'a>(
+    candidates: impl IntoIterator<Item = &'a Candidate>,
+    wanted: usize,
+) -> Vec<&'a Candidate> {
     let mut chosen: Vec<&Candidate> = Vec::new();
     for c in candidates {
         let new_type = !chosen.iter().any(|k| k.family == c.family);
@@ -334,11 +417,11 @@ fn distinct_candidates(candidates: &[Candidate], wanted: usize) -> Vec<&Candidat
 /// A few iterations for every choice, then the full refinement for the best few overall
 /// and the best of each other family; best quick fit first within each round.
 fn refine_in_two_rounds<'a>(
-    task: &[Point],
+    within: &Within<'_>,
     chosen: Vec<&'a Candidate>,
 ) -> Vec<(&'a Candidate, Mechanism, f64)> {
     let refined = refine_all(
-        task,
+        within,
         chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
         6,
     );
@@ -359,7 +442,11 @@ fn refine_in_two_rounds<'a>(
     }
     let mut refined = rest;
     let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
-    refined.extend(refine_all(task, best, RefineOptions::default().iterations));
+    refined.extend(refine_all(
+        within,
+        best,
+        RefineOptions::default().iterations,
+    ));
     refined
 }
 
@@ -403,6 +490,8 @@ fn placed_results(
     task: &Normalized,
     kept: Vec<(&Candidate, Mechanism)>,
     ranking: &impl Fn(&Mechanism, f64) -> f64,
+    bounds: &DesignBounds,
+    closed: bool,
 ) -> (Vec<PathResult>, usize) {
     let wanted = kept.len();
     let mut results: Vec<PathResult> = kept
@@ -410,12 +499,26 @@ fn placed_results(
         .filter_map(|(candidate, mechanism)| {
             let placed = denormalize(task, &mechanism).ok()?;
             let fit_error = fit_error(points, &placed);
+            let design = figures(&placed, points, closed);
+            // Checked again where the designer stated them.
+            if !bounds.admits(placed.type_name(), &design) {
+                return None;
+            }
             fit_error.is_finite().then(|| PathResult {
+                design,
                 rank: 0,
                 family: candidate.family.name(),
                 shape_error: candidate.shape_error,
                 fit_error,
-                cognates: placed.cognates().map(Vec::from).unwrap_or_default(),
+                // A cognate traces the same curve with other links: listed if it too is
+                // within the bounds.
+                cognates: placed
+                    .cognates()
+                    .map(Vec::from)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .filter(|c| bounds.admits(c.type_name(), &figures(c, points, closed)))
+                    .collect(),
                 mechanism: placed,
                 library_entry: candidate.entry,
             })
@@ -437,7 +540,7 @@ fn is_zero(n: &usize) -> bool {
 
 /// Refines each chosen candidate's mechanism for `iterations` steps; best fit first.
 fn refine_all<'a>(
-    points: &[Point],
+    within: &Within<'_>,
     chosen: Vec<(&'a Candidate, Mechanism)>,
     iterations: usize,
 ) -> Vec<(&'a Candidate, Mechanism, f64)> {
@@ -445,16 +548,19 @@ fn refine_all<'a>(
         iterations,
         ..RefineOptions::default()
     };
-    let mut out: Vec<(&Candidate, Mechanism, f64)> = chosen
+    let points = within.task;
+    let out: Vec<(&Candidate, Mechanism, f64)> = chosen
         .into_par_iter()
         .map(|(c, m)| {
-            let m = refine(points, &m, &options);
+            let m = within.refine(&m, &options);
             let e = quick_fit_error(points, &m, 512);
             (c, m, e)
         })
         .collect();
-    out.sort_by(|a, b| a.2.total_cmp(&b.2));
-    out
+    // Within the bounds first: the full refinement goes to what can be answered.
+    let mut keyed: Vec<_> = out.into_iter().map(|r| (!within.admits(&r.1), r)).collect();
+    keyed.sort_by(|(a, ra), (b, rb)| a.cmp(b).then(ra.2.total_cmp(&rb.2)));
+    keyed.into_iter().map(|(_, r)| r).collect()
 }
 
 /// Whether two mechanisms (of a unit-size task) are the same solution to within `tol`:
@@ -528,9 +634,14 @@ impl PathReport {
             "rank", "type", "fit", "shape"
         );
         for r in &self.results {
+            let transmission = r
+                .design
+                .transmission_deg
+                .map(|[lo, hi]| format!(", transmission {lo:.0}-{hi:.0} deg"))
+                .unwrap_or_default();
             let _ = writeln!(
                 out,
-                "{:>4}  {:<16} {:>8.3}% {:>8.3}%  {}",
+                "{:>4}  {:<16} {:>8.3}% {:>8.3}%  {}{transmission}",
                 r.rank,
                 r.mechanism.type_name(),
                 100.0 * r.fit_error,

@@ -12,6 +12,7 @@ use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::query::assembly::{assemble, reassembled, Assembly};
+use crate::query::bounds::{DesignBounds, PATH_TYPES};
 use crate::query::frames::frames;
 use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::query::mechanism::Mechanism;
@@ -107,6 +108,55 @@ struct PathOptions {
     open: Option<bool>,
     descriptor: Option<String>,
     k: Option<usize>,
+    #[serde(flatten)]
+    design: DesignOptions,
+}
+
+/// The design-constraint options (`--max-link-ratio`, ...); a list is a comma-separated
+/// string as on the command line, or an array of names.
+#[derive(Default, Deserialize)]
+struct DesignOptions {
+    max_link_ratio: Option<f64>,
+    pivots_in: Option<[f64; 4]>,
+    grashof: Option<Names>,
+    min_transmission: Option<f64>,
+    types: Option<Names>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Names {
+    Text(String),
+    List(Vec<String>),
+}
+
+impl Names {
+    fn joined(&self) -> String {
+        match self {
+            Names::Text(t) => t.clone(),
+            Names::List(l) => l.join(","),
+        }
+    }
+}
+
+impl DesignOptions {
+    fn bounds(&self, types: &[&str]) -> Result<DesignBounds> {
+        let bounds = DesignBounds {
+            max_link_ratio: self.max_link_ratio,
+            pivots_in: self.pivots_in,
+            grashof: match &self.grashof {
+                Some(g) => DesignBounds::parse_grashof(&g.joined())?,
+                None => Vec::new(),
+            },
+            min_transmission_deg: self.min_transmission,
+            types: match &self.types {
+                Some(t) => DesignBounds::parse_types(&t.joined(), types)?,
+                None => Vec::new(),
+            },
+        };
+        bounds.validate()?;
+        Ok(bounds)
+    }
 }
 
 /// `POST /api/query/path`: the `query path --json` document.
@@ -116,6 +166,7 @@ pub fn path_query(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value>
         closed: closure(o.closed, o.open)?,
         descriptor: descriptor(&o.descriptor)?,
         results: results(o.k, 5, limits.max_results)?,
+        bounds: o.design.bounds(&PATH_TYPES)?,
         ..Default::default()
     };
     let points = points(body, limits)?;

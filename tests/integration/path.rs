@@ -340,3 +340,157 @@ fn answers_are_the_same_from_1e_minus_45_to_1e45() {
         }
     }
 }
+
+/// The transmission angle range of a four-bar over its whole circuit, traced here apart
+/// from the query's own code: the angle at `B` between `B -> A` and `B -> B0`.
+fn transmission_over_circuit(l: &FourBar, circuit: usize) -> [f64; 2] {
+    let c = l.circuit(circuit, 720).unwrap();
+    let mut range = [f64::MAX, f64::MIN];
+    for (phi, branch) in c.input_angles.iter().zip(&c.branches) {
+        let p = l.position(*phi, *branch).unwrap();
+        let (u, v) = (p.a - p.b, l.ground[1] - p.b);
+        let mu = (u.dot(&v) / (u.norm() * v.norm())).acos().to_degrees();
+        range = [range[0].min(mu), range[1].max(mu)];
+    }
+    range
+}
+
+#[test]
+fn design_bounds_hold_for_every_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let example =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv");
+    let lib = tiny();
+    let run = |extra: &[&str]| -> Value {
+        let mut args = vec![
+            "query",
+            "path",
+            example.to_str().unwrap(),
+            "--library",
+            lib.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend(extra);
+        let out = kinatlas(dir.path(), &args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (ratio, mu_min, box_) = (2.2, 35.0, [5.0, 8.0, 25.0, 25.0]);
+    let violates = |r: &Value| -> Vec<String> {
+        let m: Mechanism = serde_json::from_value(r["mechanism"].clone()).unwrap();
+        let m = m.validated().unwrap();
+        let mut broken = Vec::new();
+        let inside = |p: kinatlas::Point| {
+            (box_[0]..=box_[2]).contains(&p.x) && (box_[1]..=box_[3]).contains(&p.y)
+        };
+        match &m {
+            Mechanism::FourBar {
+                linkage: l,
+                circuit,
+                ..
+            } => {
+                let links = [l.ground_length(), l.crank, l.coupler, l.rocker];
+                let (lo, hi) = links
+                    .iter()
+                    .fold((f64::MAX, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+                if hi / lo > ratio + 1e-9 {
+                    broken.push(format!("link ratio {}", hi / lo));
+                }
+                let [a, b] = transmission_over_circuit(l, *circuit);
+                if a < mu_min - 0.5 || b > 180.0 - mu_min + 0.5 {
+                    broken.push(format!("transmission [{a}, {b}]"));
+                }
+                if !l.ground.iter().all(|p| inside(*p)) {
+                    broken.push("pivots".into());
+                }
+            }
+            Mechanism::Trammel {
+                center, semi_axes, ..
+            } => {
+                if semi_axes[0] / semi_axes[1] > ratio + 1e-9 {
+                    broken.push("trammel ratio".into());
+                }
+                if !inside(kinatlas::Point::new(center[0], center[1])) {
+                    broken.push("pivots".into());
+                }
+            }
+            other => broken.push(format!("type {}", other.type_name())),
+        }
+        broken
+    };
+    // Unbounded, the answers break the bounds; bounded, none does.
+    let free = run(&[]);
+    assert!(free["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| !violates(r).is_empty()));
+    let bounded = run(&[
+        "--max-link-ratio",
+        "2.2",
+        "--min-transmission",
+        "35",
+        "--pivots-in",
+        "5,8,25,25",
+        "--types",
+        "four-bar,trammel",
+    ]);
+    let results = bounded["results"].as_array().unwrap();
+    assert!(!results.is_empty(), "{bounded}");
+    for r in results {
+        assert_eq!(violates(r), Vec::<String>::new(), "{r}");
+        assert!(r["design"]["pivots"].is_array());
+    }
+    // The best bounded four-bar still traces the path.
+    assert!(
+        results[0]["fit_error"].as_f64().unwrap() < 0.02,
+        "{bounded}"
+    );
+    // A Grashof class asked for is the class answered.
+    let doubles = run(&[
+        "--grashof",
+        "double-crank,double-rocker",
+        "--types",
+        "four-bar",
+    ]);
+    for r in doubles["results"].as_array().unwrap() {
+        let g = r["mechanism"]["grashof"].as_str().unwrap();
+        assert!(g == "double-crank" || g == "double-rocker", "{r}");
+    }
+}
+
+#[test]
+fn bad_design_bounds_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let example =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.2-closed.csv");
+    let lib = tiny();
+    for (args, expected) in [
+        (vec!["--max-link-ratio", "0.5"], "--max-link-ratio"),
+        (vec!["--pivots-in", "1,2,3"], "--pivots-in"),
+        (vec!["--pivots-in", "3,0,1,1"], "--pivots-in"),
+        (vec!["--min-transmission", "100"], "--min-transmission"),
+        (vec!["--grashof", "crank-slider"], "--grashof"),
+        (vec!["--types", "six-bar"], "--types"),
+    ] {
+        let mut all = vec![
+            "query",
+            "path",
+            example.to_str().unwrap(),
+            "--library",
+            lib.to_str().unwrap(),
+        ];
+        all.extend(&args);
+        let out = kinatlas(dir.path(), &all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains(expected),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
