@@ -6,9 +6,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::{display_name, read_poses};
+use kinatlas::query::bounds::MOTION_TYPES;
 use kinatlas::query::{query_motion, task_motion, MotionQueryOptions};
 use kinatlas::report::maps::write_maps;
 
+use super::bounds::DesignArgs;
 use super::library::open_library;
 use super::output::{closure_flag, print, region};
 
@@ -60,6 +62,8 @@ pub struct QueryMotionArgs {
     /// through fixed points, by error map, explicit and implicit least squares.
     #[arg(long)]
     lines: bool,
+    #[command(flatten)]
+    design: DesignArgs,
 }
 
 pub fn run(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {
@@ -69,6 +73,7 @@ pub fn run(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {
         descriptor: args.descriptor.parse()?,
         results: args.k,
         lines: args.lines,
+        bounds: args.design.bounds(&MOTION_TYPES)?,
         ..Default::default()
     };
     options.validate()?;

@@ -12,6 +12,8 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::{Circuit, FourBar, Grashof};
+use crate::query::assembly::{Assembled, Assembly};
+use crate::query::identify::FixedCurve;
 use crate::query::mechanism::Mechanism;
 
 /// The Grashof class names a bound may list.
@@ -32,6 +34,16 @@ pub const PATH_TYPES: [&str; 6] = [
     "trammel",
     "conic-generator",
     "four-bar",
+];
+
+/// The mechanism types of a motion query's answers.
+pub const MOTION_TYPES: [&str; 6] = [
+    "four-bar",
+    "slider-crank",
+    "elliptical-trammel",
+    "geared-2r",
+    "six-bar",
+    "inverted-slider-crank",
 ];
 
 /// Samples of a circuit over which the transmission angle is measured.
@@ -337,6 +349,85 @@ fn figures_on(m: &Mechanism, portion: Option<&[Point]>, transmission: bool) -> D
         },
         Mechanism::Slider { .. } => none,
     }
+}
+
+/// The figures of a mechanism assembled for a motion: its links (the ground link is the
+/// distance between two fixed pivots), its fixed pivots, a four-bar's Grashof class and,
+/// for four-bars and slider-cranks, the transmission angle over the task (from its
+/// [`crate::query::defects`]).
+pub fn assembly_figures(a: &Assembly) -> DesignFigures {
+    let ratio = |links: &[f64]| {
+        let longest = links.iter().cloned().fold(0.0, f64::max);
+        let shortest = links.iter().cloned().fold(f64::INFINITY, f64::min);
+        Some(longest / shortest)
+    };
+    let guide_pivot = |g: &FixedCurve| match g {
+        FixedCurve::Circle { center, .. } | FixedCurve::Arc { center, .. } => Some(*center),
+        _ => None,
+    };
+    let distance = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]);
+    let transmission_deg = a.defects.as_ref().map(|d| d.transmission_deg);
+    let mut f = match &a.mechanism {
+        Assembled::FourBar { linkage, .. } => figures_on(
+            &Mechanism::FourBar {
+                grashof: linkage.grashof(),
+                linkage: *linkage,
+                circuit: 0,
+            },
+            None,
+            false,
+        ),
+        Assembled::SliderCrank {
+            crank_pivot,
+            crank,
+            coupler,
+            ..
+        } => DesignFigures {
+            link_ratio: ratio(&[*crank, *coupler]),
+            pivots: vec![*crank_pivot],
+            grashof: None,
+            transmission_deg: None,
+        },
+        Assembled::EllipticalTrammel { .. } => DesignFigures {
+            link_ratio: None,
+            pivots: Vec::new(),
+            grashof: None,
+            transmission_deg: None,
+        },
+        Assembled::Geared2R {
+            center,
+            links,
+            guide,
+            coupler,
+            ..
+        } => DesignFigures {
+            link_ratio: ratio(&[links[0], links[1], *coupler]),
+            pivots: std::iter::once(*center).chain(guide_pivot(guide)).collect(),
+            grashof: None,
+            transmission_deg: None,
+        },
+        Assembled::InvertedSliderCrank {
+            crank_pivot,
+            crank,
+            swivel,
+            ..
+        } => DesignFigures {
+            link_ratio: ratio(&[*crank, distance(*crank_pivot, *swivel)]),
+            pivots: vec![*crank_pivot, *swivel],
+            grashof: None,
+            transmission_deg: None,
+        },
+        Assembled::SixBar {
+            four_bar, guide, ..
+        } => {
+            let mut f = figures_on(four_bar, None, false);
+            f.pivots.extend(guide_pivot(guide));
+            f.transmission_deg = None;
+            f
+        }
+    };
+    f.transmission_deg = f.transmission_deg.or(transmission_deg);
+    f
 }
 
 /// The transmission angle at `B` between `B → A` and `B → B0`, degrees in `[0, 180]`.

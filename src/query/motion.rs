@@ -12,6 +12,7 @@
 //!    [catalogue](crate::query::assembly), verified by assembling them at every task pose, and are
 //!    ranked by their constraint errors (simpler mechanisms win near-ties).
 
+use crate::query::bounds::{assembly_figures, DesignBounds, DesignFigures};
 use std::time::Instant;
 
 use num_complex::Complex64;
@@ -61,6 +62,8 @@ pub struct MotionQueryOptions {
     pub minima: usize,
     /// Also identify line constraints (chapter 10) and pair them with cranks. Default off.
     pub lines: bool,
+    /// Design constraints every mechanism answered must satisfy.
+    pub bounds: DesignBounds,
 }
 
 impl MotionQueryOptions {
@@ -73,7 +76,7 @@ impl MotionQueryOptions {
         within("-k", self.results, RESULTS)?;
         within("candidates", self.candidates, 1..=1_000)?;
         within("minima", self.minima, 1..=100)?;
-        Ok(())
+        self.bounds.validate()
     }
 }
 
@@ -87,6 +90,7 @@ impl Default for MotionQueryOptions {
             candidates: 2,
             minima: 3,
             lines: false,
+            bounds: DesignBounds::default(),
         }
     }
 }
@@ -138,6 +142,8 @@ pub struct MotionResult {
     /// The mechanism, its constraints and their verification.
     #[serde(flatten)]
     pub assembly: Assembly,
+    /// Its figures against the design bounds (whether or not any were given).
+    pub design: DesignFigures,
 }
 
 /// A motion query's answer (DESIGN JSON contract).
@@ -320,16 +326,25 @@ pub fn query_motion(
         .collect();
 
     let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
-    let notes = notes(poses, &distinct, &assemblies, burmester.as_ref());
-    let results = assemblies
+    let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref());
+    let results: Vec<MotionResult> = assemblies
         .into_iter()
+        .map(|assembly| (assembly_figures(&assembly), assembly))
+        .filter(|(design, a)| options.bounds.admits(a.type_name, design))
         .take(options.results)
         .enumerate()
-        .map(|(i, assembly)| MotionResult {
+        .map(|(i, (design, assembly))| MotionResult {
             rank: i + 1,
             assembly,
+            design,
         })
         .collect();
+    if !options.bounds.is_empty() && results.len() < options.results {
+        notes.push(format!(
+            "{} mechanisms assembled from the task's constraints are within the design bounds",
+            results.len()
+        ));
+    }
 
     Ok(MotionReport {
         query: MotionSummary {

@@ -12,7 +12,7 @@ use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::query::assembly::{assemble, reassembled, Assembly};
-use crate::query::bounds::{DesignBounds, PATH_TYPES};
+use crate::query::bounds::{DesignBounds, MOTION_TYPES, PATH_TYPES};
 use crate::query::frames::frames;
 use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::query::mechanism::Mechanism;
@@ -185,6 +185,8 @@ struct MotionOptions {
     k: Option<usize>,
     lines: Option<bool>,
     maps: Option<bool>,
+    #[serde(flatten)]
+    design: DesignOptions,
 }
 
 /// `POST /api/query/motion`: the `query motion --json` document; with `"maps": true` also
@@ -214,6 +216,7 @@ pub fn motion_query(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Valu
         descriptor: descriptor(&o.descriptor)?,
         results: results(o.k, 10, limits.max_results)?,
         lines: o.lines.unwrap_or(false),
+        bounds: o.design.bounds(&MOTION_TYPES)?,
         ..Default::default()
     };
     let motion = motion(body, limits, o.bspline, closure(o.closed, o.open)?)?;

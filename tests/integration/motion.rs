@@ -234,3 +234,66 @@ fn bad_motion_input_is_a_clear_error() {
         "{stderr}"
     );
 }
+
+#[test]
+fn design_bounds_hold_for_every_mechanism() {
+    let dir = tempfile::tempdir().unwrap();
+    let motion = example("library/examples/ch7.6-crank-rocker-motion.csv");
+    let motion = motion.to_str().unwrap();
+    let dist = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]);
+    // The links and fixed pivots read back from the JSON alone.
+    let links_and_pivots = |r: &Value| -> (Vec<f64>, Vec<[f64; 2]>) {
+        let r = &r["mechanism"];
+        match r["type"].as_str().unwrap() {
+            "four-bar" => {
+                let g = [xy(&r["ground"][0]), xy(&r["ground"][1])];
+                let l = |k: &str| r[k].as_f64().unwrap();
+                (
+                    vec![dist(g[0], g[1]), l("crank"), l("coupler"), l("rocker")],
+                    g.to_vec(),
+                )
+            }
+            "slider-crank" => (
+                vec![r["crank"].as_f64().unwrap(), r["coupler"].as_f64().unwrap()],
+                vec![xy(&r["crank_pivot"])],
+            ),
+            other => panic!("type {other} was not asked for"),
+        }
+    };
+    let ratio = |links: &[f64]| {
+        links.iter().cloned().fold(0.0, f64::max) / links.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    let free = query(dir.path(), &[motion, "-k", "10"]);
+    let free = free["results"].as_array().unwrap();
+    assert!(
+        free.iter().any(|r| r["type"] == "six-bar"),
+        "the bounds below exclude something"
+    );
+    let bounded = query(
+        dir.path(),
+        &[
+            motion,
+            "-k",
+            "10",
+            "--types",
+            "four-bar,slider-crank",
+            "--max-link-ratio",
+            "3",
+            "--pivots-in",
+            "-1,-1,5,1",
+        ],
+    );
+    let results = bounded["results"].as_array().unwrap();
+    assert!(results.iter().any(|r| r["type"] == "four-bar"), "{bounded}");
+    for r in results {
+        let (links, pivots) = links_and_pivots(r);
+        assert!(ratio(&links) <= 3.0 + 1e-9, "{r}");
+        for p in pivots {
+            assert!(
+                (-1.0..=5.0).contains(&p[0]) && (-1.0..=1.0).contains(&p[1]),
+                "{r}"
+            );
+        }
+        assert!((ratio(&links) - r["design"]["link_ratio"].as_f64().unwrap()).abs() < 1e-9);
+    }
+}
