@@ -16,10 +16,15 @@
 //!   angle): right when the top is the generating type with its pivots (guides) within 3%
 //!   of the motion size;
 //! - **40% of a cycle** (100 poses, open): right when the top is the generating type, its
-//!   error at most 1e-6 and its pivots within 0.5%.
+//!   error at most 1e-6 and its pivots within 0.5%;
+//! - **design bounds** on noisy coupler paths (closed, and 40% open; random link-ratio,
+//!   transmission, Grashof and pivot-box bounds, four-bars only): right when every result
+//!   is within every bound, recomputed here from its JSON — links from the pivots, the
+//!   Grashof class from `s + l` against `p + q`, the transmission angle at the circuit
+//!   position nearest each task point.
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
-//!     [--grid 100] [--rows 5,4,noise,partial]
+//!     [--grid 100] [--rows 5,4,noise,partial,bounds]
 
 #[path = "common.rs"]
 mod common;
@@ -27,13 +32,17 @@ mod common;
 use std::f64::consts::TAU;
 use std::time::Instant;
 
-use common::{median, Rng};
+use common::{median, noisy_path, Rng};
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
+use kinatlas::query::bounds::DesignBounds;
 use kinatlas::query::identify::motion_scale;
-use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
+use kinatlas::query::mechanism::Mechanism;
+use kinatlas::query::{
+    default_region, query_motion, query_path, MotionQueryOptions, PathQueryOptions,
+};
 use nalgebra::Vector2;
 use serde_json::Value;
 
@@ -446,7 +455,7 @@ fn main() -> anyhow::Result<()> {
     let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
     let seed: u64 = arg(&args, "--seed").map_or(Ok(15), |s| s.parse())?;
     let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
-    let rows_wanted = arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial".into());
+    let rows_wanted = arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial,bounds".into());
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
         grid,
@@ -720,6 +729,10 @@ fn main() -> anyhow::Result<()> {
         }
     }
 
+    if wanted.contains(&"bounds") {
+        rows.push(bounds_row(&atlas, cases, seed + 9)?);
+    }
+
     println!(
         "{:<46} {:>5} {:>7} {:>9} {:>9}",
         "task kind", "cases", "right", "med ms", "max ms"
@@ -743,4 +756,149 @@ fn main() -> anyhow::Result<()> {
         r.failures.iter().for_each(|f| println!("  {f}"));
     }
     Ok(())
+}
+
+/// Why a path result breaks `bounds`, recomputed from its JSON alone (empty when it does not).
+fn broken_bounds(result: &Value, task: &[Point], bounds: &DesignBounds) -> Vec<String> {
+    let Ok(m) = serde_json::from_value::<Mechanism>(result["mechanism"].clone()) else {
+        return vec!["unreadable mechanism".into()];
+    };
+    let Mechanism::FourBar {
+        linkage: l,
+        circuit,
+        ..
+    } = m
+    else {
+        return vec![format!("type {}", m.type_name())];
+    };
+    let mut broken = Vec::new();
+    let links = [
+        (l.ground[1] - l.ground[0]).norm(),
+        l.crank,
+        l.coupler,
+        l.rocker,
+    ];
+    let mut sorted = links;
+    sorted.sort_by(f64::total_cmp);
+    if let Some(k) = bounds.max_link_ratio {
+        if sorted[3] / sorted[0] > k * (1.0 + 1e-9) {
+            broken.push(format!("link ratio {:.3} > {k}", sorted[3] / sorted[0]));
+        }
+    }
+    if !bounds.grashof.is_empty() {
+        let (s, l_, p, q) = (sorted[0], sorted[3], sorted[1], sorted[2]);
+        let grashof = s + l_ < p + q;
+        let shortest = links.iter().position(|&x| x == s).unwrap_or(0);
+        let class = match (grashof, shortest) {
+            (false, _) => "triple-rocker",
+            (true, 0) => "double-crank",
+            (true, 1) => "crank-rocker",
+            (true, 2) => "double-rocker",
+            _ => "rocker-crank",
+        };
+        if !bounds.grashof.iter().any(|g| g == class) {
+            broken.push(format!("class {class}"));
+        }
+    }
+    if let Some([x0, y0, x1, y1]) = bounds.pivots_in {
+        for p in l.ground {
+            if p.x < x0 || p.x > x1 || p.y < y0 || p.y > y1 {
+                broken.push(format!("pivot ({:.3}, {:.3}) outside", p.x, p.y));
+            }
+        }
+    }
+    if let Some(d) = bounds.min_transmission_deg {
+        let Some(c) = l.circuit(circuit, 2048) else {
+            return vec!["circuit does not assemble".into()];
+        };
+        for t in task {
+            let i = (0..c.points.len())
+                .min_by(|&i, &j| {
+                    (c.points[i] - t)
+                        .norm()
+                        .total_cmp(&(c.points[j] - t).norm())
+                })
+                .unwrap_or(0);
+            let Some(at) = l.position(c.input_angles[i], c.branches[i]) else {
+                continue;
+            };
+            let (u, v) = (at.a - at.b, l.ground[1] - at.b);
+            let mu = (u.dot(&v) / (u.norm() * v.norm()))
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            if mu < d - 0.2 || mu > 180.0 - d + 0.2 {
+                broken.push(format!("transmission {mu:.1} deg"));
+                break;
+            }
+        }
+    }
+    broken
+}
+
+/// Noisy coupler paths under random design bounds: every result must be within them.
+fn bounds_row(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<Row> {
+    let mut rng = Rng::new(seed);
+    let mut row = Row::new("design bounds: every result within");
+    let (mut answered, mut fits) = (0, Vec::new());
+    for case in 0..cases {
+        let closed = case % 2 == 0;
+        let task = noisy_path(&mut rng, closed);
+        let (mut lo, mut hi) = (
+            Point::new(f64::MAX, f64::MAX),
+            Point::new(f64::MIN, f64::MIN),
+        );
+        for p in &task {
+            lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        let grow = rng.range(0.5, 2.0) * (hi - lo).norm();
+        let classes = [
+            "crank-rocker",
+            "double-crank",
+            "double-rocker",
+            "rocker-crank",
+            "triple-rocker",
+        ];
+        let bounds = DesignBounds {
+            max_link_ratio: Some(rng.range(2.0, 5.0)),
+            pivots_in: Some([lo.x - grow, lo.y - grow, hi.x + grow, hi.y + grow]),
+            grashof: classes
+                .iter()
+                .filter(|_| rng.uniform() < 0.6)
+                .map(|c| c.to_string())
+                .collect(),
+            min_transmission_deg: Some(rng.range(15.0, 40.0)),
+            types: vec!["four-bar".into()],
+        };
+        let options = PathQueryOptions {
+            closed: Some(closed),
+            bounds: bounds.clone(),
+            ..PathQueryOptions::default()
+        };
+        let t = Instant::now();
+        let report = serde_json::to_value(query_path(atlas, &task, &options)?)?;
+        row.times.push(t.elapsed().as_secs_f64() * 1e3);
+        row.cases += 1;
+        let results = report["results"].as_array().cloned().unwrap_or_default();
+        let broken: Vec<String> = results
+            .iter()
+            .flat_map(|r| broken_bounds(r, &task, &bounds))
+            .collect();
+        if let Some(top) = results.first() {
+            answered += 1;
+            fits.push(num(&top["fit_error"]).unwrap_or(f64::NAN));
+        }
+        if broken.is_empty() {
+            row.right += 1;
+        } else {
+            row.failures
+                .push(format!("case {case}: {}", broken.join("; ")));
+        }
+    }
+    println!(
+        "design bounds: {answered}/{cases} tasks answered within the bounds, median top fit {:.3}%",
+        100.0 * median(&mut fits)
+    );
+    Ok(row)
 }
