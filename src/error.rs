@@ -70,6 +70,15 @@ pub enum StoreError {
         /// The version this build reads.
         expected: i64,
     },
+    /// A shard set is incomplete or inconsistent (a shard missing, listed twice, of another
+    /// preset, or ranges that overlap): the detail names the file; rebuild the set.
+    #[error("{manifest}: shard set: {detail}")]
+    ShardSet {
+        /// The manifest.
+        manifest: PathBuf,
+        /// What is wrong, naming the shard file.
+        detail: String,
+    },
     /// The file is damaged (truncated, overwritten, or a checksum does not match): rebuild it.
     #[error("{path}: the library is damaged ({detail}); rebuild it with `kinatlas build`")]
     Corrupt {

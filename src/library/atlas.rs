@@ -1,19 +1,18 @@
 //! An opened library: its build information, entries, and k-nearest-neighbour queries per
-//! descriptor kind. Trees load on first use of their kind, read into memory as archives and
-//! queried in place.
+//! descriptor kind, over one library file or a shard set. Each part is a [`Shard`]; k-NN
+//! answers are gathered from every part and merged by `(distance, id)`, so a shard set
+//! answers exactly as the unsharded file does.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, OnceLock};
 
-use rusqlite::Connection;
-use serde::Serialize;
-
-use crate::error::{Error, Result};
-use crate::library::family::FamilyKind;
-use crate::library::index::{dims, KdIndex, Neighbour, INDEX_HARMONICS};
-use crate::library::store::{self, read_error};
-use crate::shape::curve::Curve;
-use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
+use crate::error::{Error, Result, StoreError};
+use crate::library::file::LibraryFile;
+pub use crate::library::info::{DescriptorInfo, Entry, FamilyInfo, LibraryInfo};
+use crate::library::index::Neighbour;
+use crate::library::shard::{merge_nearest, Shard};
+use crate::library::shard_set::{self, Manifest};
+use crate::library::store;
+use crate::shape::descriptor::DescriptorKind;
 
 /// Environment variable that overrides the default library location.
 pub const LIBRARY_ENV: &str = "KINATLAS_LIBRARY";
@@ -34,301 +33,195 @@ pub fn default_library_path() -> PathBuf {
         .join(format!("default-v{}.sqlite", store::FORMAT_VERSION))
 }
 
-/// A family as stored.
-#[derive(Clone, Debug, Serialize)]
-pub struct FamilyInfo {
-    /// Stable name.
-    pub name: String,
-    /// Generator version.
-    pub version: u32,
-    /// Mechanism type realizing it.
-    pub mechanism: String,
-    /// Entries.
-    pub entries: usize,
-    /// Id of its first entry (entries are consecutive).
-    pub first_entry: u32,
-    /// Generator settings.
-    pub settings: serde_json::Value,
-}
 
-/// A descriptor kind as indexed.
-#[derive(Clone, Debug, Serialize)]
-pub struct DescriptorInfo {
-    /// Stable name.
-    pub name: String,
-    /// Version.
-    pub version: u32,
-    /// Index-vector length.
-    pub dims: usize,
-}
-
-/// What a library holds and how it was built.
-#[derive(Clone, Debug, Serialize)]
-pub struct LibraryInfo {
-    /// The file.
-    pub file: PathBuf,
-    /// File size, bytes.
-    pub bytes: u64,
-    /// Format version.
-    pub format_version: i64,
-    /// kinatlas version that built it.
-    pub kinatlas_version: String,
-    /// All entries.
-    pub entries: usize,
-    /// Arc-length samples per curve.
-    pub samples: usize,
-    /// Harmonics per descriptor.
-    pub harmonics: usize,
-    /// Indexed descriptor kinds.
-    pub descriptors: Vec<DescriptorInfo>,
-    /// Families in entry order.
-    pub families: Vec<FamilyInfo>,
-    /// Build wall time, seconds.
-    pub build_seconds: f64,
-    /// The preset it was built from.
-    pub preset: serde_json::Value,
-    /// Whether `kinatlas verify` passed it and it has not changed since.
-    pub verified: bool,
-}
-
-impl LibraryInfo {
-    /// The summary as `kinatlas info` prints it.
-    pub fn to_table(&self) -> String {
-        use std::fmt::Write;
-        let preset = self.preset["name"].as_str().unwrap_or("?");
-        let mut out = String::new();
-        let verified = if self.verified {
-            "verified"
-        } else {
-            "not verified: run `kinatlas verify`"
-        };
-        let _ = writeln!(out, "library      {} ({verified})", self.file.display());
-        let _ = writeln!(
-            out,
-            "format       v{} (kinatlas {})",
-            self.format_version, self.kinatlas_version
-        );
-        let _ = writeln!(
-            out,
-            "size         {:.1} MB, built in {:.1} s",
-            self.bytes as f64 / 1e6,
-            self.build_seconds
-        );
-        let _ = writeln!(
-            out,
-            "preset       {preset}: {}",
-            self.preset["description"].as_str().unwrap_or("")
-        );
-        let _ = writeln!(
-            out,
-            "descriptors  {} samples, {} harmonics:",
-            self.samples, self.harmonics
-        );
-        for d in &self.descriptors {
-            let _ = writeln!(out, "  {:<18} v{}  {} dims", d.name, d.version, d.dims);
-        }
-        let _ = writeln!(out, "entries      {}", self.entries);
-        for f in &self.families {
-            let _ = writeln!(
-                out,
-                "  {:<12} {:>10}  {} v{}",
-                f.name, f.entries, f.mechanism, f.version
-            );
-        }
-        out
-    }
-}
-
-/// A library entry.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Entry {
-    /// Entry id (the k-d trees' item).
-    pub id: u32,
-    /// Its family.
-    pub family: FamilyKind,
-    /// Parameters regenerating its curve.
-    pub params: Vec<f64>,
-    /// Class within the family (a four-bar's Grashof class).
-    pub class: Option<String>,
-}
-
-impl Entry {
-    /// The entry's curve, regenerated.
-    pub fn curve(&self) -> Result<Curve> {
-        self.family.curve(&self.params)
-    }
-}
-
-/// An opened library.
+/// An opened library: one file, or the shards of a set.
 pub struct Atlas {
     path: PathBuf,
-    conn: Mutex<Connection>,
     info: LibraryInfo,
-    /// Class labels by id.
-    classes: Vec<String>,
-    /// Each kind's tree over every entry.
-    indexes: [OnceLock<KdIndex>; 4],
-    /// Each kind's trees of the families with their own ([`store::own_tree`]), in family
-    /// order.
-    family_trees: [OnceLock<Vec<(u32, KdIndex)>>; 4],
-}
-
-fn position(kind: DescriptorKind) -> usize {
-    DescriptorKind::ALL
-        .iter()
-        .position(|k| *k == kind)
-        .unwrap_or(0)
+    /// The parts, in id order.
+    shards: Vec<Box<dyn Shard>>,
+    /// Each part's first id, ascending.
+    starts: Vec<u32>,
 }
 
 impl Atlas {
-    /// Opens a library, checking that it is one and of this format version.
+    /// Opens a library file, or the shard set a manifest at `path` lists ([`shard_set`]),
+    /// checking that the file is a library of this format version and that a set is
+    /// complete and consistent.
     pub fn open(path: &Path) -> Result<Atlas> {
-        let conn = store::open(path)?;
-        let info = read_info(&conn, path)?;
-        let mut trees = vec![(store::ALL, info.entries)];
-        trees.extend(own_trees(&info).map(|f| (f.name.as_str(), f.entries)));
-        store::check_tables(&conn, path, info.entries, &trees)?;
-        let classes = read_classes(&conn, path)?;
-        // Entries are read at random by queries: map the file rather than copy its pages.
-        conn.pragma_update(None, "mmap_size", 1i64 << 31)
-            .map_err(read_error(path))?;
+        if !shard_set::is_manifest(path) {
+            let file = LibraryFile::open(path)?;
+            if let Some(s) = &file.info().shard {
+                if s.count > 1 {
+                    return Err(StoreError::ShardSet {
+                        manifest: path.to_path_buf(),
+                        detail: format!(
+                            "this file is shard {} of {}: open the set's manifest, which \
+                             `kinatlas build --shards N` or `kinatlas shards write` writes",
+                            s.index, s.count
+                        ),
+                    }
+                    .into());
+                }
+            }
+            return Atlas::from_shards(path, None, vec![Box::new(file)]);
+        }
+        let manifest = Manifest::read(path)?;
+        let shards = manifest
+            .files(path)
+            .iter()
+            .map(|f| {
+                LibraryFile::open(f)
+                    .map(|s| Box::new(s) as Box<dyn Shard>)
+                    .map_err(|e| {
+                        Error::from(StoreError::ShardSet {
+                            manifest: path.to_path_buf(),
+                            detail: e.to_string(),
+                        })
+                    })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Atlas::from_shards(path, Some(&manifest), shards)
+    }
+
+    /// A library over `shards`: one whole library (its `shard` info `None`, or shard 1 of
+    /// 1), or every shard of a set, in any order, checked as [`shard_set::combine`] does
+    /// (against `manifest` when given). `path` names the library in answers and errors.
+    pub fn from_shards(
+        path: &Path,
+        manifest: Option<&Manifest>,
+        shards: Vec<Box<dyn Shard>>,
+    ) -> Result<Atlas> {
+        let whole = shards.len() == 1 && shards[0].info().shard.is_none();
+        let (shards, info) = if whole {
+            let info = shards[0].info().clone();
+            (shards, info)
+        } else {
+            let infos: Vec<&LibraryInfo> = shards.iter().map(|s| s.info()).collect();
+            let (order, info) = shard_set::combine(path, manifest, &infos)?;
+            let mut slots: Vec<Option<Box<dyn Shard>>> = shards.into_iter().map(Some).collect();
+            let ordered = order.iter().filter_map(|&i| slots[i].take()).collect();
+            (ordered, info)
+        };
+        let starts = shards
+            .iter()
+            .map(|s| s.info().shard.as_ref().map_or(0, |p| p.first))
+            .collect();
         Ok(Atlas {
             path: path.to_path_buf(),
-            conn: Mutex::new(conn),
             info,
-            classes,
-            indexes: Default::default(),
-            family_trees: Default::default(),
+            shards,
+            starts,
         })
     }
 
-    /// What the library holds.
+    /// What the library holds (a set's: its shards' summed).
     pub fn info(&self) -> &LibraryInfo {
         &self.info
     }
 
-    /// The file.
+    /// The file (a set's manifest).
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    fn conn(&self) -> std::sync::MutexGuard<'_, Connection> {
-        self.conn.lock().unwrap_or_else(|e| e.into_inner())
+    /// The parts, in id order (one for a library file).
+    pub fn shards(&self) -> &[Box<dyn Shard>] {
+        &self.shards
     }
 
-    /// The tree of `kind` over every entry, loaded on first use.
-    pub fn index(&self, kind: DescriptorKind) -> Result<&KdIndex> {
-        let cell = &self.indexes[position(kind)];
-        if let Some(index) = cell.get() {
-            return Ok(index);
-        }
-        let index = store::read_tree(&self.conn(), &self.path, kind, store::ALL)?;
-        self.check_len(&index, store::ALL, self.info.entries)?;
-        Ok(cell.get_or_init(|| index))
+    /// Loads the trees of `kind` of every part now (otherwise each loads on first use);
+    /// how many.
+    pub fn load(&self, kind: DescriptorKind) -> Result<usize> {
+        self.shards.iter().try_fold(0, |n, s| Ok(n + s.load(kind)?))
     }
 
-    fn check_len(&self, index: &KdIndex, scope: &str, entries: usize) -> Result<()> {
-        if index.len() == entries {
-            return Ok(());
-        }
-        Err(store::corrupt(
-            &self.path,
-            format!(
-                "the {} index of `{scope}` has {} of {entries} entries",
-                index.kind(),
-                index.len()
-            ),
-        ))
-    }
-
-    /// The trees of `kind` of the families with their own, with each family's first entry
-    /// (their items count from it), loaded on first use.
-    fn family_trees(&self, kind: DescriptorKind) -> Result<&[(u32, KdIndex)]> {
-        let cell = &self.family_trees[position(kind)];
-        if let Some(trees) = cell.get() {
-            return Ok(trees);
-        }
-        let conn = self.conn();
-        let trees = own_trees(&self.info)
-            .map(|f| {
-                let tree = store::read_tree(&conn, &self.path, kind, &f.name)?;
-                self.check_len(&tree, &f.name, f.entries)?;
-                Ok((f.first_entry, tree))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        Ok(cell.get_or_init(|| trees))
-    }
-
-    /// Loads every tree now (otherwise each loads on first use); the number of trees.
+    /// Loads every tree now; the number of trees.
     pub fn load_indexes(&self) -> Result<usize> {
-        DescriptorKind::ALL.into_iter().try_fold(0, |count, k| {
-            self.index(k)?;
-            Ok(count + 1 + self.family_trees(k)?.len())
-        })
+        DescriptorKind::ALL
+            .into_iter()
+            .try_fold(0, |n, k| Ok(n + self.load(k)?))
     }
 
-    /// The `k` entries whose `kind` index vectors are nearest to `query`, nearest first.
+    /// The `k` entries whose `kind` index vectors are nearest to `query`: exactly the first
+    /// `k` by `(distance, id)`, in that order.
     pub fn nearest(&self, kind: DescriptorKind, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
-        self.index(kind)?.nearest(query, k)
+        if let [one] = &self.shards[..] {
+            return one.nearest(kind, query, k);
+        }
+        let lists = self
+            .shards
+            .iter()
+            .map(|s| s.nearest(kind, query, k))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(merge_nearest(lists, k))
+    }
+
+    /// The `k` entries of family `family` nearest to `query` by its own trees, by
+    /// `(distance, id)`.
+    pub fn family_nearest(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        query: &[f32],
+        k: usize,
+    ) -> Result<Vec<Neighbour>> {
+        if let [one] = &self.shards[..] {
+            return one.family_nearest(kind, family, query, k);
+        }
+        let lists = self
+            .shards
+            .iter()
+            .map(|s| s.family_nearest(kind, family, query, k))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(merge_nearest(lists, k))
+    }
+
+    /// The part holding `id`.
+    fn shard_of(&self, id: u32) -> Result<&dyn Shard> {
+        self.starts
+            .partition_point(|&s| s <= id)
+            .checked_sub(1)
+            .map(|i| self.shards[i].as_ref())
+            .filter(|_| (id as usize) < self.info.entries)
+            .ok_or_else(|| Error::InvalidOption(format!("no entry {id}")))
     }
 
     /// One entry.
     pub fn entry(&self, id: u32) -> Result<Entry> {
-        let conn = self.conn();
-        let (params, class): (Vec<u8>, Option<i64>) = conn
-            .prepare_cached("SELECT params, class FROM entries WHERE id = ?1")
-            .and_then(|mut s| s.query_row([id], |r| Ok((r.get(0)?, r.get(1)?))))
-            .map_err(|e| match e {
-                rusqlite::Error::QueryReturnedNoRows => {
-                    Error::InvalidOption(format!("no entry {id}"))
-                }
-                e => read_error(&self.path)(e),
-            })?;
-        let corrupt = |detail: String| store::corrupt(&self.path, detail);
-        let families = &self.info.families;
-        // Families number their entries consecutively from 0 (checked on open).
-        let family = families
-            .partition_point(|f| f.first_entry <= id)
-            .checked_sub(1)
-            .and_then(|f| FamilyKind::from_name(&families[f].name))
-            .ok_or_else(|| corrupt(format!("entry {id} is in no family")))?;
-        let params = store::f64s(&params)
-            .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
-        let class = class
-            .map(|c| {
-                usize::try_from(c)
-                    .ok()
-                    .and_then(|c| self.classes.get(c))
-                    .cloned()
-                    .ok_or_else(|| corrupt(format!("entry {id} has an unknown class {c}")))
-            })
-            .transpose()?;
-        Ok(Entry {
-            id,
-            family,
-            params,
-            class,
-        })
+        self.shard_of(id)?
+            .entries(&[id])?
+            .pop()
+            .ok_or_else(|| Error::InvalidOption(format!("no entry {id}")))
     }
 
-    /// Every entry's `kind` index vector, end to end in entry order, as the tree holds
-    /// them (the linear-scan oracle's input, and what the tree was built from).
+    /// Every entry's `kind` index vector, end to end in entry order, as the trees hold
+    /// them (the linear-scan oracle's input, and what the trees were built from).
     pub fn vectors(&self, kind: DescriptorKind) -> Result<Vec<f32>> {
-        self.index(kind)?
-            .vectors()
-            .map_err(|e| store::corrupt(&self.path, e))
+        let mut all = Vec::new();
+        for s in &self.shards {
+            all.extend(s.vectors(kind)?);
+        }
+        Ok(all)
     }
 
     /// The `kind` index vectors of the families with their own trees, each with its
-    /// family's first entry: what those trees hold, end to end in entry order.
+    /// family's first entry: what those trees hold, end to end in entry order (a family
+    /// split between shards is joined).
     pub fn family_vectors(&self, kind: DescriptorKind) -> Result<Vec<(u32, Vec<f32>)>> {
-        self.family_trees(kind)?
-            .iter()
-            .map(|(first, tree)| {
-                let v = tree.vectors().map_err(|e| store::corrupt(&self.path, e))?;
-                Ok((*first, v))
-            })
-            .collect()
+        let d = crate::library::index::dims(kind);
+        let mut out: Vec<(u32, Vec<f32>)> = Vec::new();
+        for s in &self.shards {
+            for (first, v) in s.family_vectors(kind)? {
+                match out.last_mut() {
+                    Some((f, joined)) if *f as usize + joined.len() / d == first as usize => {
+                        joined.extend(v)
+                    }
+                    _ => out.push((first, v)),
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// The library entries a query vector of `kind` is compared with: its `k` nearest by
@@ -337,8 +230,7 @@ impl Atlas {
     /// every family with its own tree, so that four-bars crowding the whole tree's answer
     /// never hide them. With `only`, just the entries of those families are wanted: when
     /// each has its own tree and `k <= per_simple_family`, the whole tree is not searched,
-    /// as its `k` nearest of a family are that family's `k` nearest (ties of equal distance
-    /// aside). Sorted, no duplicates.
+    /// as its `k` nearest of a family are that family's `k` nearest. Sorted, no duplicates.
     pub fn candidates(
         &self,
         kind: DescriptorKind,
@@ -351,7 +243,13 @@ impl Atlas {
         if kind == DescriptorKind::Position {
             queries.push(reversed_position(query));
         }
-        let own: Vec<&str> = own_trees(&self.info).map(|f| f.name.as_str()).collect();
+        let own: Vec<&str> = self
+            .info
+            .families
+            .iter()
+            .filter(|f| f.entries > 0 && store::own_tree(&f.name))
+            .map(|f| f.name.as_str())
+            .collect();
         let whole = only.is_none_or(|only| {
             k > per_simple_family || only.iter().any(|name| !own.contains(name))
         });
@@ -361,46 +259,19 @@ impl Atlas {
                 ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
             }
         }
-        for (name, (first, tree)) in own.iter().zip(self.family_trees(kind)?) {
+        for name in &own {
             if only.is_some_and(|only| !only.contains(name)) {
                 continue;
             }
             for q in &queries {
-                let near = tree.nearest(q, per_simple_family)?;
-                ids.extend(near.iter().map(|n| first + n.entry));
+                let near = self.family_nearest(kind, name, q, per_simple_family)?;
+                ids.extend(near.iter().map(|n| n.entry));
             }
         }
         ids.sort_unstable();
         ids.dedup();
         Ok(ids)
     }
-
-    /// The stored archive of the `kind` tree over every entry.
-    pub fn tree_bytes(&self, kind: DescriptorKind) -> Result<Vec<u8>> {
-        Ok(self.index(kind)?.as_bytes().to_vec())
-    }
-}
-
-/// The families with trees of their own ([`store::own_tree`]) that hold entries.
-fn own_trees(info: &LibraryInfo) -> impl Iterator<Item = &FamilyInfo> {
-    info.families
-        .iter()
-        .filter(|f| f.entries > 0 && store::own_tree(&f.name))
-}
-
-/// The class labels, by id.
-fn read_classes(conn: &Connection, path: &Path) -> Result<Vec<String>> {
-    let rows: Vec<(i64, String)> = conn
-        .prepare("SELECT id, name FROM classes ORDER BY id")
-        .and_then(|mut s| {
-            s.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?
-                .collect::<rusqlite::Result<_>>()
-        })
-        .map_err(read_error(path))?;
-    if rows.iter().enumerate().any(|(i, (id, _))| *id != i as i64) {
-        return Err(store::corrupt(path, "class ids are not numbered from 0"));
-    }
-    Ok(rows.into_iter().map(|(_, name)| name).collect())
 }
 
 /// The position index vector of the same curve traced the other way (harmonics `n` and
@@ -415,123 +286,3 @@ pub fn reversed_position(v: &[f32]) -> Vec<f32> {
         .collect()
 }
 
-fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
-    let get = |key: &str| store::meta_value(conn, path, key);
-    let corrupt = |key: &str| store::corrupt(path, format!("meta `{key}` is malformed"));
-    let number = |key: &str| -> Result<usize> { get(key)?.parse().map_err(|_| corrupt(key)) };
-    let json = |key: &str| -> Result<serde_json::Value> {
-        serde_json::from_str(&get(key)?).map_err(|_| corrupt(key))
-    };
-    let descriptors: Vec<DescriptorInfo> = json("descriptors")?
-        .as_array()
-        .ok_or_else(|| corrupt("descriptors"))?
-        .iter()
-        .map(|d| DescriptorInfo {
-            name: d["name"].as_str().unwrap_or_default().to_string(),
-            version: d["version"].as_u64().unwrap_or_default() as u32,
-            dims: d["dims"].as_u64().unwrap_or_default() as usize,
-        })
-        .collect();
-    let mut stmt = conn
-        .prepare("SELECT name, version, mechanism, entries, first_entry, settings FROM families ORDER BY id")
-        .map_err(read_error(path))?;
-    let families = stmt
-        .query_map([], |r| {
-            Ok((
-                r.get::<_, i64>(3)?,
-                r.get::<_, i64>(4)?,
-                FamilyInfo {
-                    name: r.get(0)?,
-                    version: r.get(1)?,
-                    mechanism: r.get(2)?,
-                    entries: 0,
-                    first_entry: 0,
-                    settings: serde_json::from_str(&r.get::<_, String>(5)?).unwrap_or_default(),
-                },
-            ))
-        })
-        .and_then(|rows| rows.collect::<rusqlite::Result<Vec<_>>>())
-        .map_err(read_error(path))?
-        .into_iter()
-        .map(|(entries, first, mut f)| {
-            let count = |v: i64, what: &str| {
-                u32::try_from(v).map_err(|_| {
-                    store::corrupt(path, format!("family `{}`: {what} is {v}", f.name))
-                })
-            };
-            f.entries = count(entries, "entries")? as usize;
-            f.first_entry = count(first, "first_entry")?;
-            Ok(f)
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let info = LibraryInfo {
-        file: path.to_path_buf(),
-        bytes: std::fs::metadata(path).map(|m| m.len()).unwrap_or(0),
-        format_version: store::FORMAT_VERSION,
-        kinatlas_version: get("kinatlas_version")?,
-        entries: number("entries")?,
-        samples: number("samples")?,
-        harmonics: number("harmonics")?,
-        descriptors,
-        families,
-        build_seconds: get("build_seconds")?
-            .parse()
-            .map_err(|_| corrupt("build_seconds"))?,
-        preset: json("preset")?,
-        verified: store::is_verified(path),
-    };
-    check_info(&info).map_err(|e| store::corrupt(path, e))?;
-    Ok(info)
-}
-
-/// The cheap consistency checks of every open: build parameters in range, the descriptor
-/// kinds this kinatlas indexes, known families numbering their entries consecutively from 0
-/// and adding up to the entry count.
-pub(crate) fn check_info(info: &LibraryInfo) -> std::result::Result<(), String> {
-    DescriptorOptions {
-        samples: info.samples,
-        harmonics: info.harmonics,
-    }
-    .validate()
-    .map_err(|e| {
-        format!(
-            "meta samples {} / harmonics {}: {e}",
-            info.samples, info.harmonics
-        )
-    })?;
-    if info.harmonics < INDEX_HARMONICS {
-        return Err(format!(
-            "meta harmonics {} is below the {INDEX_HARMONICS} the trees index",
-            info.harmonics
-        ));
-    }
-    for kind in DescriptorKind::ALL {
-        let stored = info.descriptors.iter().find(|d| d.name == kind.name());
-        if stored.is_none_or(|d| d.dims != dims(kind)) {
-            return Err(format!(
-                "meta descriptors: {kind} is missing or not of {} dimensions",
-                dims(kind)
-            ));
-        }
-    }
-    let mut next = 0usize;
-    for f in &info.families {
-        if FamilyKind::from_name(&f.name).is_none() {
-            return Err(format!("unknown family `{}`", f.name));
-        }
-        if f.first_entry as usize != next {
-            return Err(format!(
-                "family `{}` starts at entry {}, not {next}",
-                f.name, f.first_entry
-            ));
-        }
-        next += f.entries;
-    }
-    if next != info.entries || info.entries > u32::MAX as usize {
-        return Err(format!(
-            "the families hold {next} entries, meta says {}",
-            info.entries
-        ));
-    }
-    Ok(())
-}

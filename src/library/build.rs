@@ -8,10 +8,12 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::library::family::{Family, Generated};
 use crate::library::index::{dims, KdIndex};
 use crate::library::preset::Preset;
+use crate::library::shard::{preset_hash, ShardPart, ShardSpec};
+use crate::library::shard_set::{Manifest, MANIFEST_FORMAT};
 use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
 use crate::numeric::fourier::Spectrum;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
@@ -53,6 +55,9 @@ pub struct BuildSummary {
     pub bytes: u64,
     /// Worker threads used.
     pub threads: usize,
+    /// The shard written, when one was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardPart>,
 }
 
 impl BuildSummary {
@@ -70,6 +75,13 @@ impl BuildSummary {
             self.entries,
             self.bytes as f64 / 1e6
         );
+        if let Some(s) = &self.shard {
+            let _ = writeln!(
+                out,
+                "  shard {} of {}: entries {}..{}",
+                s.index, s.count, s.first, s.end
+            );
+        }
         for f in &self.families {
             let _ = writeln!(out, "  {:<12} {:>10}", f.name, f.entries);
         }
@@ -141,46 +153,242 @@ pub fn build(
     out: &Path,
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<BuildSummary> {
+    let mut built = build_parts(preset, &[(None, out.to_path_buf())], progress)?;
+    built
+        .pop()
+        .ok_or_else(|| Error::InvalidOption("the build wrote no library".into()))
+}
+
+/// Builds shard `spec` of the library `preset` describes into `out` (atomically): the
+/// entries of its id range ([`ShardSpec::range`]), with their ids, parameters and
+/// descriptors as the unsharded library has them, and trees over just them. The entries
+/// before the range are generated too, to number them, but not stored.
+pub fn build_shard(
+    preset: &Preset,
+    spec: ShardSpec,
+    out: &Path,
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<BuildSummary> {
+    let mut built = build_parts(preset, &[(Some(spec), out.to_path_buf())], progress)?;
+    built
+        .pop()
+        .ok_or_else(|| Error::InvalidOption("the build wrote no shard".into()))
+}
+
+/// What a shard-set build made.
+#[derive(Clone, Debug, Serialize)]
+pub struct ShardSetSummary {
+    /// The manifest.
+    pub manifest: PathBuf,
+    /// Each shard's build, in shard order.
+    pub shards: Vec<BuildSummary>,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+impl ShardSetSummary {
+    /// The summary as `kinatlas build --shards` prints it.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let entries: usize = self.shards.iter().map(|s| s.entries).sum();
+        let _ = writeln!(
+            out,
+            "built shard set {} in {:.1} s: {} shards, {entries} entries",
+            self.manifest.display(),
+            self.seconds,
+            self.shards.len()
+        );
+        for s in &self.shards {
+            let range = s
+                .shard
+                .as_ref()
+                .map(|p| format!("{}/{} entries {}..{}", p.index, p.count, p.first, p.end))
+                .unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "  {:<40} {range}, {:.1} MB",
+                s.file.display(),
+                s.bytes as f64 / 1e6
+            );
+        }
+        out
+    }
+}
+
+/// The file of shard `index` of `count` of a set whose manifest is `manifest`: beside it,
+/// named after it (`set.toml` → `set.shard-2-of-4.sqlite`).
+pub fn shard_file(manifest: &Path, index: u32, count: u32) -> PathBuf {
+    let stem = manifest
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "library".into());
+    manifest.with_file_name(format!("{stem}.shard-{index}-of-{count}.sqlite"))
+}
+
+/// Builds all `count` shards of the library `preset` describes in one pass (each entry
+/// generated once), beside the manifest `manifest` ([`shard_file`]), and writes the
+/// manifest last. Each shard file is written atomically.
+pub fn build_shard_set(
+    preset: &Preset,
+    count: u32,
+    manifest: &Path,
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<ShardSetSummary> {
+    let start = Instant::now();
+    if manifest.is_dir() {
+        return Err(Error::InvalidOption(format!(
+            "{} is a directory: the shard set's manifest is one file, name it (e.g. {})",
+            manifest.display(),
+            manifest.join("library.toml").display()
+        )));
+    }
+    let parts = (1..=count)
+        .map(|i| Ok((Some(ShardSpec::new(i, count)?), shard_file(manifest, i, count))))
+        .collect::<Result<Vec<_>>>()?;
+    let shards = build_parts(preset, &parts, progress)?;
+    let names = parts
+        .iter()
+        .map(|(_, f)| PathBuf::from(f.file_name().unwrap_or_default()))
+        .collect();
+    Manifest {
+        format: MANIFEST_FORMAT.into(),
+        preset: preset.name.clone(),
+        preset_hash: preset_hash(preset),
+        shards: names,
+    }
+    .write(manifest)?;
+    Ok(ShardSetSummary {
+        manifest: manifest.to_path_buf(),
+        shards,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// One file being built: a whole library or one shard, the ids `first..end` it takes.
+struct Part {
+    writer: StoreWriter,
+    out: PathBuf,
+    spec: Option<ShardSpec>,
+    first: u32,
+    end: Option<u32>,
+    vectors: [Vec<f32>; 4],
+    families: Vec<FamilyCount>,
+}
+
+impl Part {
+    fn takes(&self, id: usize) -> bool {
+        id >= self.first as usize && self.end.is_none_or(|e| id < e as usize)
+    }
+}
+
+/// Builds the files `parts` (a whole library, `None`, or a shard) in one generation pass.
+fn build_parts(
+    preset: &Preset,
+    parts: &[(Option<ShardSpec>, PathBuf)],
+    progress: &(dyn Fn(BuildEvent<'_>) + Sync),
+) -> Result<Vec<BuildSummary>> {
     preset.validate()?;
-    check_space(preset, out)?;
+    let estimate = estimated_entries(preset);
+    for (spec, out) in parts {
+        let share = spec.map_or(1.0, |s| 1.0 / f64::from(s.count));
+        check_space(preset, out, share)?;
+    }
     let start = Instant::now();
     let options = preset.descriptor_options();
-    let mut writer = StoreWriter::create(out)?;
-    let mut vectors: [Vec<f32>; 4] = Default::default();
-    let mut families = Vec::new();
+    let mut files = Vec::new();
+    for (spec, out) in parts {
+        let (first, end) = spec.map_or((0, None), |s| s.range(estimate));
+        files.push(Part {
+            writer: StoreWriter::create(out, first)?,
+            out: out.clone(),
+            spec: *spec,
+            first,
+            end,
+            vectors: Default::default(),
+            families: Vec::new(),
+        });
+    }
+    // Generation stops once every part is full.
+    let limit = files
+        .iter()
+        .map(|p| p.end)
+        .try_fold(0u32, |m, e| e.map(|e| m.max(e)));
+    let mut total = 0usize;
     for (id, family) in preset.families().into_iter().enumerate() {
-        let entries = write_family(
-            &mut writer,
+        total += write_family(
+            &mut files,
             id as i64,
             family,
             &options,
-            &mut vectors,
+            (total, limit),
             progress,
         )?;
-        families.push(FamilyCount {
-            name: family.kind().name().into(),
-            entries,
-        });
     }
-    let entries: usize = families.iter().map(|f| f.entries).sum();
-    write_indexes(&mut writer, &vectors, &families, progress)?;
-    write_meta(
-        &mut writer,
-        preset,
-        &options,
-        entries,
-        start.elapsed().as_secs_f64(),
-    )?;
-    writer.finish()?;
-    Ok(BuildSummary {
-        file: out.to_path_buf(),
-        preset: preset.name.clone(),
-        families,
-        entries,
-        seconds: start.elapsed().as_secs_f64(),
-        bytes: std::fs::metadata(out).map(|m| m.len()).unwrap_or(0),
-        threads: rayon::current_num_threads(),
-    })
+    let mut summaries = Vec::new();
+    let mut done = Vec::new();
+    for mut part in files {
+        let entries: usize = part.families.iter().map(|f| f.entries).sum();
+        let shard = match part.spec {
+            None => None,
+            Some(spec) if entries == 0 => {
+                return Err(Error::InvalidOption(format!(
+                    "shard {spec} of the {} preset would hold no entries (the library has \
+                     {total}): use fewer shards",
+                    preset.name
+                )))
+            }
+            Some(spec) => Some(ShardPart {
+                index: spec.index,
+                count: spec.count,
+                first: part.first,
+                end: part.first + entries as u32,
+                preset: preset.name.clone(),
+                preset_hash: preset_hash(preset),
+            }),
+        };
+        write_indexes(&mut part.writer, &part.vectors, &part.families, progress)?;
+        write_meta(
+            &mut part.writer,
+            preset,
+            &options,
+            entries,
+            start.elapsed().as_secs_f64(),
+        )?;
+        if let Some(shard) = &shard {
+            let json = serde_json::to_string(shard)
+                .map_err(|e| Error::InvalidOption(format!("cannot record the shard: {e}")))?;
+            part.writer.meta("shard", &json)?;
+        }
+        summaries.push(BuildSummary {
+            file: part.out.clone(),
+            preset: preset.name.clone(),
+            families: part.families,
+            entries,
+            seconds: 0.0,
+            bytes: 0,
+            threads: rayon::current_num_threads(),
+            shard,
+        });
+        done.push(part.writer);
+    }
+    // Every part complete: rename them into place.
+    for (writer, summary) in done.into_iter().zip(&mut summaries) {
+        writer.finish()?;
+        summary.seconds = start.elapsed().as_secs_f64();
+        summary.bytes = std::fs::metadata(&summary.file).map_or(0, |m| m.len());
+    }
+    Ok(summaries)
+}
+
+/// The entries a preset is expected to make: its families' targets, else their
+/// candidates (what shard ranges split).
+pub fn estimated_entries(preset: &Preset) -> u64 {
+    preset
+        .families()
+        .iter()
+        .map(|f| f.target_entries().unwrap_or(f.candidates()) as u64)
+        .fold(0u64, u64::saturating_add)
 }
 
 /// File bytes per entry, with margin (the built presets take 192–205).
@@ -188,13 +396,10 @@ const BYTES_PER_ENTRY: u64 = 300;
 
 /// Refuses a build that would not fit on the destination's file system, before any work:
 /// the estimate is the preset's entries (its targets, else its candidates) at
-/// [`BYTES_PER_ENTRY`]. A destination whose folder does not exist yet is not estimated.
-fn check_space(preset: &Preset, out: &Path) -> Result<()> {
-    let entries: u64 = preset
-        .families()
-        .iter()
-        .map(|f| f.target_entries().unwrap_or(f.candidates()) as u64)
-        .sum();
+/// [`BYTES_PER_ENTRY`], times the `share` of them the file holds. A destination whose
+/// folder does not exist yet is not estimated.
+fn check_space(preset: &Preset, out: &Path, share: f64) -> Result<()> {
+    let entries = (estimated_entries(preset) as f64 * share) as u64;
     let need = entries.saturating_mul(BYTES_PER_ENTRY);
     let dir = match out.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -216,19 +421,29 @@ fn check_space(preset: &Preset, out: &Path) -> Result<()> {
     }
 }
 
-/// Generates, describes and stores one family's entries in parallel chunks, appending
-/// their index vectors to `vectors` (one list per descriptor kind); returns the count.
+/// Generates and describes one family's entries in parallel chunks, numbered on from
+/// `at.0`, and stores in each part the ones of its range, appending their index vectors to
+/// the part's (one list per descriptor kind); stops at `at.1`, past every part's range.
+/// Returns the entries generated.
 fn write_family(
-    writer: &mut StoreWriter,
+    parts: &mut [Part],
     id: i64,
     family: &dyn Family,
     options: &DescriptorOptions,
-    vectors: &mut [Vec<f32>; 4],
+    at: (usize, Option<u32>),
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<usize> {
+    let (before, limit) = at;
     let kind = family.kind();
     let settings = family.settings().to_string();
-    writer.family(id, kind.name(), kind.version(), kind.mechanism(), &settings)?;
+    for part in parts.iter_mut() {
+        part.writer
+            .family(id, kind.name(), kind.version(), kind.mechanism(), &settings)?;
+        part.families.push(FamilyCount {
+            name: kind.name().into(),
+            entries: 0,
+        });
+    }
     let target = family.target_entries();
     let candidates = family.candidates();
     progress(BuildEvent::Family {
@@ -236,7 +451,10 @@ fn write_family(
         expected: target.or(Some(candidates)),
     });
     let (mut next, mut count) = (0usize, 0usize);
-    while next < candidates && target.is_none_or(|t| count < t) {
+    while next < candidates
+        && target.is_none_or(|t| count < t)
+        && limit.is_none_or(|l| before + count < l as usize)
+    {
         let end = next
             .saturating_add(chunk_size(target, count, next))
             .min(candidates);
@@ -244,17 +462,32 @@ fn write_family(
         if let Some(t) = target {
             described.truncate(t - count);
         }
-        let rows: Vec<EntryRow<'_>> = described
-            .iter()
-            .map(|d| EntryRow {
-                params: &d.params,
-                class: d.class,
-            })
-            .collect();
-        writer.entries(id, &rows)?;
-        for d in &described {
-            for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
-                vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
+        for part in parts.iter_mut() {
+            let first = before + count;
+            let taken: Vec<&Described> = described
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| part.takes(first + j))
+                .map(|(_, d)| d)
+                .collect();
+            if taken.is_empty() {
+                continue;
+            }
+            let rows: Vec<EntryRow<'_>> = taken
+                .iter()
+                .map(|d| EntryRow {
+                    params: &d.params,
+                    class: d.class,
+                })
+                .collect();
+            part.writer.entries(id, &rows)?;
+            for d in &taken {
+                for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
+                    part.vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
+                }
+            }
+            if let Some(f) = part.families.last_mut() {
+                f.entries += taken.len();
             }
         }
         count += described.len();
@@ -376,6 +609,6 @@ mod tests {
         );
         assert!(!StoreWriter::temp_path(&out).exists() && !out.exists());
         let tiny = Preset::named("tiny").unwrap();
-        assert!(check_space(&tiny, &out).is_ok());
+        assert!(check_space(&tiny, &out, 1.0).is_ok());
     }
 }

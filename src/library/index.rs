@@ -194,7 +194,10 @@ impl KdIndex {
         self.len == 0
     }
 
-    /// The `k` entries nearest to `query` (an index vector of this kind), nearest first.
+    /// The `k` entries nearest to `query` (an index vector of this kind): exactly the first
+    /// `k` by `(distance, id)`, in that order, so that ties are broken the same way whatever
+    /// tree holds the entries. (The tree alone may return any of several entries tied at the
+    /// `k`-th distance: it is asked for more until the one after the `k`-th is farther.)
     pub fn nearest(&self, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
         if query.len() != dims(self.kind) {
             return Err(Error::InvalidOption(format!(
@@ -204,10 +207,31 @@ impl KdIndex {
                 query.len()
             )));
         }
-        let Some(k) = NonZero::new(k.min(self.len)) else {
+        let k = k.min(self.len);
+        if k == 0 {
             return Ok(Vec::new());
-        };
-        Ok(with_tree!(self, |tree| nearest_in(tree, query, k)))
+        }
+        let mut ask = k;
+        loop {
+            ask = (ask + 1).min(self.len);
+            let Some(n) = NonZero::new(ask) else {
+                return Ok(Vec::new());
+            };
+            let mut found = with_tree!(self, |tree| nearest_in(tree, query, n));
+            found.sort_unstable_by(|a, b| {
+                a.distance
+                    .total_cmp(&b.distance)
+                    .then(a.entry.cmp(&b.entry))
+            });
+            let settled = ask == self.len
+                || found.len() <= k
+                || found[k].distance.total_cmp(&found[k - 1].distance).is_gt();
+            if settled {
+                found.truncate(k);
+                return Ok(found);
+            }
+            ask = ask.saturating_mul(2);
+        }
     }
 
     /// Every vector the tree holds, end to end in entry order (entries `0..len`).

@@ -1,12 +1,17 @@
 //! The library, the third stage: constraint [`family`] generators, [`preset`]s saying which
 //! curves and how densely, the offline [`build`] into one SQLite file ([`store`]) with a k-d
-//! tree per descriptor kind ([`index`]), and the opened [`atlas::Atlas`] answering k-NN
-//! queries, checked in full by [`verify`]. It hands candidate entries to [`crate::query`].
+//! tree per descriptor kind ([`index`]) or into the [`shard`]s of a set ([`shard_set`]), and
+//! the opened [`atlas::Atlas`] answering k-NN queries over a [`file::LibraryFile`] or a
+//! shard set, checked in full by [`verify`]. It hands candidate entries to [`crate::query`].
 
 pub mod atlas;
 pub mod build;
 pub mod family;
+pub mod file;
 pub mod index;
+pub mod info;
 pub mod preset;
+pub mod shard;
+pub mod shard_set;
 pub mod store;
 pub mod verify;

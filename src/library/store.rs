@@ -185,8 +185,9 @@ impl StoreWriter {
         }
     }
 
-    /// Starts a library destined for `out`.
-    pub fn create(out: &Path) -> Result<StoreWriter> {
+    /// Starts a library destined for `out`, its entries numbered from `first` (0 but for
+    /// a shard).
+    pub fn create(out: &Path, first: u32) -> Result<StoreWriter> {
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io_error(dir))?;
         }
@@ -207,7 +208,7 @@ impl StoreWriter {
             conn,
             temp: Partial(temp),
             out: out.to_path_buf(),
-            next_entry: 0,
+            next_entry: i64::from(first),
             classes: Default::default(),
             _lock: lock,
         })
@@ -395,18 +396,25 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     Ok(conn)
 }
 
-/// The cheap checks of every open: the largest entry id of `entries` (an index lookup, no
-/// scan), and for every descriptor kind a tree of each `(scope, entries)` of `trees`.
+/// The cheap checks of every open: the smallest and largest ids of the `entries` from id
+/// `first` (index lookups, no scan), and for every descriptor kind a tree of each `(scope,
+/// entries)` of `trees`.
 pub(crate) fn check_tables(
     conn: &Connection,
     path: &Path,
+    first: u32,
     entries: usize,
     trees: &[(&str, usize)],
 ) -> Result<()> {
-    let last: Option<i64> = conn
-        .query_row("SELECT max(id) FROM entries", [], |r| r.get(0))
+    let (low, last): (Option<i64>, Option<i64>) = conn
+        .query_row("SELECT min(id), max(id) FROM entries", [], |r| {
+            Ok((r.get(0)?, r.get(1)?))
+        })
         .map_err(read_error(path))?;
-    if last != entries.checked_sub(1).map(|n| n as i64) {
+    let expected = entries
+        .checked_sub(1)
+        .map(|n| (i64::from(first), i64::from(first) + n as i64));
+    if low.zip(last) != expected {
         return Err(corrupt(
             path,
             format!("the entries table does not hold the {entries} entries meta counts"),
@@ -431,6 +439,13 @@ pub(crate) fn check_tables(
         }
     }
     Ok(())
+}
+
+/// A meta value, `None` when the key is absent.
+pub(crate) fn meta_option(conn: &Connection, path: &Path, key: &str) -> Result<Option<String>> {
+    conn.query_row("SELECT value FROM meta WHERE key = ?1", [key], |r| r.get(0))
+        .optional()
+        .map_err(read_error(path))
 }
 
 /// A meta value.

@@ -11,7 +11,9 @@ use rusqlite::Connection;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::library::atlas::Atlas;
+use crate::library::file::LibraryFile;
+use crate::library::shard::Shard;
+use crate::library::shard_set::{self, Manifest};
 use crate::library::build::{index_vectors, vector_range};
 use crate::library::family::Generated;
 use crate::library::index::dims;
@@ -79,20 +81,85 @@ impl VerifyReport {
 /// Checks the library at `path` fully, re-describing `sample` seeded random entries
 /// besides the small families whole and each other family's first and last (a `sample` of
 /// at least the entry count re-describes every entry); records a passing library as
-/// verified. Errors only when
-/// the file is not a kinatlas library of this version at all; damage is reported.
+/// verified. A shard set's manifest is checked as a set and each shard file as above (with
+/// `sample` entries each), their checks named after the file. Errors only when the file is
+/// not a kinatlas library (or manifest) of this version at all; damage is reported.
 pub fn verify(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
+    if !shard_set::is_manifest(path) {
+        return verify_file(path, sample, seed);
+    }
+    let start = Instant::now();
+    let manifest = Manifest::read(path)?;
+    let mut checks = Vec::new();
+    let mut sampled = 0;
+    let mut infos = Vec::new();
+    for file in manifest.files(path) {
+        match verify_file(&file, sample, seed) {
+            Ok(report) => {
+                sampled += report.sampled;
+                checks.extend(report.checks.into_iter().map(|mut c| {
+                    c.detail = format!("{}: {}", file.display(), c.detail);
+                    c
+                }));
+            }
+            Err(e) => checks.push(failed("shard file", e.to_string())),
+        }
+        if let Ok(f) = LibraryFile::open(&file) {
+            infos.push(f.info().clone());
+        }
+    }
+    let set = if infos.len() == manifest.shards.len() {
+        let refs: Vec<_> = infos.iter().collect();
+        match shard_set::combine(path, Some(&manifest), &refs) {
+            Ok((_, info)) => passed(
+                "shard set",
+                format!(
+                    "{} shards, entries 0..{} each in one shard",
+                    refs.len(),
+                    info.entries
+                ),
+            ),
+            Err(e) => failed("shard set", e.to_string()),
+        }
+    } else {
+        failed(
+            "shard set",
+            format!(
+                "{} of {} shard files open",
+                infos.len(),
+                manifest.shards.len()
+            ),
+        )
+    };
+    checks.insert(0, set);
+    Ok(VerifyReport {
+        file: path.to_path_buf(),
+        ok: checks.iter().all(|c| c.ok),
+        checks,
+        sampled,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// [`verify`] of one library file (a whole library or one shard).
+fn verify_file(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
     let start = Instant::now();
     let conn = store::open(path)?;
     let mut checks = vec![integrity(&conn, path), schema(&conn, path)];
     let mut sampled = 0;
-    match Atlas::open(path) {
+    match LibraryFile::open(path) {
         Err(e) => checks.push(failed("metadata", e.to_string())),
         Ok(atlas) => {
+            let shard = atlas
+                .info()
+                .shard
+                .as_ref()
+                .map(|s| format!(" (shard {} of {}: entries {}..{})", s.index, s.count, s.first, s.end))
+                .unwrap_or_default();
             checks.push(passed(
                 "metadata",
                 format!(
-                    "{} entries in {} families, {} samples, {} harmonics",
+                    "{} entries in {} families, {} samples, {} harmonics{shard}",
                     atlas.info().entries,
                     atlas.info().families.len(),
                     atlas.info().samples,
@@ -117,6 +184,11 @@ pub fn verify(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
         sampled,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The first id a file holds (0 but for a shard).
+fn first_id(atlas: &LibraryFile) -> u32 {
+    atlas.info().shard.as_ref().map_or(0, |s| s.first)
 }
 
 fn passed(name: &'static str, detail: String) -> Check {
@@ -183,8 +255,8 @@ fn schema(conn: &Connection, path: &Path) -> Check {
     }
 }
 
-/// The entry rows: ids `0..entries`, each class one of the class rows.
-fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
+/// The entry rows: ids `0..entries` (from a shard's first), each class one of the class rows.
+fn family_counts(conn: &Connection, path: &Path, atlas: &LibraryFile) -> Check {
     let check = || -> Result<std::result::Result<String, String>> {
         let (count, min, max): (i64, Option<i64>, Option<i64>) = conn
             .query_row("SELECT count(*), min(id), max(id) FROM entries", [], |r| {
@@ -192,7 +264,8 @@ fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
             })
             .map_err(read_error(path))?;
         let entries = atlas.info().entries as i64;
-        let ids = (entries > 0).then_some((0, entries - 1));
+        let first = i64::from(first_id(atlas));
+        let ids = (entries > 0).then_some((first, first + entries - 1));
         if count != entries || min.zip(max) != ids {
             return Ok(Err(format!(
                 "{count} entry rows, ids {min:?}..{max:?}, for {entries} entries"
@@ -223,13 +296,13 @@ fn family_counts(conn: &Connection, path: &Path, atlas: &Atlas) -> Check {
 
 /// Every tree: its checksum, its archive and its entry count; and the trees of the
 /// families with their own hold the very vectors of the whole library's tree.
-fn trees(atlas: &Atlas) -> Check {
+fn trees(atlas: &LibraryFile) -> Check {
     let check = || -> Result<std::result::Result<String, String>> {
         let count = atlas.load_indexes()?;
         for kind in DescriptorKind::ALL {
             let all = atlas.vectors(kind)?;
             for (first, own) in atlas.family_vectors(kind)? {
-                let start = first as usize * dims(kind);
+                let start = (first - first_id(atlas)) as usize * dims(kind);
                 if all.get(start..start + own.len()) != Some(&own[..]) {
                     return Ok(Err(format!(
                         "the {kind} tree of the family from entry {first} differs from the whole tree"
@@ -248,8 +321,9 @@ fn trees(atlas: &Atlas) -> Check {
 
 /// Every entry of the small families (which every query scans), each other family's first
 /// and last entry, and `sample` seeded random ones; sorted.
-fn sample_ids(atlas: &Atlas, sample: usize, seed: u64) -> Vec<u32> {
+fn sample_ids(atlas: &LibraryFile, sample: usize, seed: u64) -> Vec<u32> {
     let entries = atlas.info().entries as u64;
+    let base = first_id(atlas);
     let mut ids: Vec<u32> = atlas
         .info()
         .families
@@ -266,9 +340,9 @@ fn sample_ids(atlas: &Atlas, sample: usize, seed: u64) -> Vec<u32> {
         .collect();
     let mut rng = SplitMix64::new(seed);
     if sample as u64 >= entries {
-        ids = (0..entries as u32).collect();
+        ids = (base..base + entries as u32).collect();
     } else {
-        ids.extend((0..sample).map(|_| (rng.next_u64() % entries) as u32));
+        ids.extend((0..sample).map(|_| base + (rng.next_u64() % entries) as u32));
     }
     ids.sort_unstable();
     ids.dedup();
@@ -277,7 +351,7 @@ fn sample_ids(atlas: &Atlas, sample: usize, seed: u64) -> Vec<u32> {
 
 /// The entries `ids` regenerated from their parameters and re-described: their vectors
 /// must be the ones each kind's tree holds for them, and be found there by a query.
-fn entries(atlas: &Atlas, ids: &[u32]) -> Check {
+fn entries(atlas: &LibraryFile, ids: &[u32]) -> Check {
     let stored = match DescriptorKind::ALL
         .into_iter()
         .map(|kind| atlas.vectors(kind))
@@ -305,7 +379,8 @@ fn entries(atlas: &Atlas, ids: &[u32]) -> Check {
             .ok_or_else(|| format!("entry {id} has no finite descriptors"))?;
         for (kind, all) in DescriptorKind::ALL.into_iter().zip(&stored) {
             let d = dims(kind);
-            let stored = &all[id as usize * d..(id as usize + 1) * d];
+            let at = (id - first_id(atlas)) as usize;
+            let stored = all.get(at * d..(at + 1) * d).unwrap_or_default();
             let fresh = &vectors[vector_range(kind)];
             let same = stored.len() == fresh.len()
                 && stored

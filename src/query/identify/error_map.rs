@@ -214,7 +214,7 @@ impl<'a> Matcher<'a> {
         closed: bool,
         families: Option<&'static [&'static str]>,
     ) -> Result<Self> {
-        atlas.index(kind)?;
+        atlas.load(kind)?;
         let info = atlas.info();
         // A closed curve is never an open portion of a coupler curve.
         let excluded = info

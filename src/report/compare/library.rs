@@ -66,7 +66,7 @@ pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<L
     };
     let mut kinds = Vec::new();
     for kind in DescriptorKind::ALL {
-        atlas.index(kind)?;
+        atlas.load(kind)?;
         let outcomes: Vec<Option<LibraryOutcome>> = cases
             .par_iter()
             .map(|case| -> Result<Option<LibraryOutcome>> {

@@ -1,0 +1,157 @@
+//! What a library holds ([`LibraryInfo`]) and its entries ([`Entry`]): the types every part
+//! of the library shares.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::library::family::FamilyKind;
+use crate::library::shard::ShardPart;
+use crate::shape::curve::Curve;
+
+/// A family as stored.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FamilyInfo {
+    /// Stable name.
+    pub name: String,
+    /// Generator version.
+    pub version: u32,
+    /// Mechanism type realizing it.
+    pub mechanism: String,
+    /// Entries.
+    pub entries: usize,
+    /// Id of its first entry (entries are consecutive).
+    pub first_entry: u32,
+    /// Generator settings.
+    pub settings: serde_json::Value,
+}
+
+/// A descriptor kind as indexed.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DescriptorInfo {
+    /// Stable name.
+    pub name: String,
+    /// Version.
+    pub version: u32,
+    /// Index-vector length.
+    pub dims: usize,
+}
+
+/// What a library holds and how it was built.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LibraryInfo {
+    /// The file.
+    pub file: PathBuf,
+    /// File size, bytes.
+    pub bytes: u64,
+    /// Format version.
+    pub format_version: i64,
+    /// kinatlas version that built it.
+    pub kinatlas_version: String,
+    /// All entries.
+    pub entries: usize,
+    /// Arc-length samples per curve.
+    pub samples: usize,
+    /// Harmonics per descriptor.
+    pub harmonics: usize,
+    /// Indexed descriptor kinds.
+    pub descriptors: Vec<DescriptorInfo>,
+    /// Families in entry order.
+    pub families: Vec<FamilyInfo>,
+    /// Build wall time, seconds.
+    pub build_seconds: f64,
+    /// The preset it was built from.
+    pub preset: serde_json::Value,
+    /// Whether `kinatlas verify` passed it and it has not changed since (for a shard set,
+    /// every shard).
+    pub verified: bool,
+    /// A shard's place in its set; `None` for a whole library or a shard set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardPart>,
+    /// A shard set's shard files, in shard order; empty for one file.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shards: Vec<PathBuf>,
+}
+
+impl LibraryInfo {
+    /// The summary as `kinatlas info` prints it.
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let preset = self.preset["name"].as_str().unwrap_or("?");
+        let mut out = String::new();
+        let verified = if self.verified {
+            "verified"
+        } else {
+            "not verified: run `kinatlas verify`"
+        };
+        let _ = writeln!(out, "library      {} ({verified})", self.file.display());
+        let _ = writeln!(
+            out,
+            "format       v{} (kinatlas {})",
+            self.format_version, self.kinatlas_version
+        );
+        let _ = writeln!(
+            out,
+            "size         {:.1} MB, built in {:.1} s",
+            self.bytes as f64 / 1e6,
+            self.build_seconds
+        );
+        let _ = writeln!(
+            out,
+            "preset       {preset}: {}",
+            self.preset["description"].as_str().unwrap_or("")
+        );
+        let _ = writeln!(
+            out,
+            "descriptors  {} samples, {} harmonics:",
+            self.samples, self.harmonics
+        );
+        for d in &self.descriptors {
+            let _ = writeln!(out, "  {:<18} v{}  {} dims", d.name, d.version, d.dims);
+        }
+        if let Some(s) = &self.shard {
+            let _ = writeln!(
+                out,
+                "shard        {} of {}: entries {}..{}",
+                s.index, s.count, s.first, s.end
+            );
+        }
+        if !self.shards.is_empty() {
+            let _ = writeln!(out, "shard set    {} shards:", self.shards.len());
+            for f in &self.shards {
+                let _ = writeln!(out, "  {}", f.display());
+            }
+        }
+        let _ = writeln!(out, "entries      {}", self.entries);
+        for f in &self.families {
+            let _ = writeln!(
+                out,
+                "  {:<12} {:>10}  {} v{}",
+                f.name, f.entries, f.mechanism, f.version
+            );
+        }
+        out
+    }
+}
+
+/// A library entry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    /// Entry id (the k-d trees' item).
+    pub id: u32,
+    /// Its family.
+    pub family: FamilyKind,
+    /// Parameters regenerating its curve.
+    pub params: Vec<f64>,
+    /// Class within the family (a four-bar's Grashof class).
+    pub class: Option<String>,
+}
+
+impl Entry {
+    /// The entry's curve, regenerated.
+    pub fn curve(&self) -> Result<Curve> {
+        self.family.curve(&self.params)
+    }
+}
+
