@@ -6,8 +6,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use kinatlas::library::atlas::{default_library_path, Atlas};
-use kinatlas::library::build::{build, BuildEvent, BuildSummary};
+use kinatlas::library::build::{
+    build, build_shard, build_shard_set, BuildEvent, BuildSummary, ShardSetSummary,
+};
 use kinatlas::library::preset::Preset;
+use kinatlas::library::shard::ShardSpec;
 use kinatlas::limits::{within, THREADS};
 
 /// Where a preset's library goes by default.
@@ -23,12 +26,32 @@ pub fn preset_path(preset: &str) -> PathBuf {
     }
 }
 
-/// Builds `preset` into `out` with a progress bar on stderr.
+/// What a build writes.
+#[derive(Clone, Copy)]
+pub enum Target {
+    /// The whole library.
+    Whole,
+    /// One shard.
+    Shard(ShardSpec),
+    /// Every shard of a set and its manifest.
+    Set(u32),
+}
+
+/// What a build wrote.
+pub enum Built {
+    /// A library or a shard.
+    One(BuildSummary),
+    /// A shard set.
+    Set(ShardSetSummary),
+}
+
+/// Builds `preset`'s `target` into `out` with a progress bar on stderr.
 pub fn build_with_progress(
     preset: &Preset,
     out: &Path,
     threads: Option<usize>,
-) -> Result<BuildSummary> {
+    target: Target,
+) -> Result<Built> {
     let threads = threads
         .map(|n| within("--threads", n, THREADS))
         .transpose()?;
@@ -56,11 +79,17 @@ pub fn build_with_progress(
             bar.set_message(format!("indexing {kind}"));
         }
     };
-    let summary = pool
-        .install(|| build(preset, out, &on_event))
+    let built = pool
+        .install(|| -> kinatlas::Result<Built> {
+            Ok(match target {
+                Target::Whole => Built::One(build(preset, out, &on_event)?),
+                Target::Shard(spec) => Built::One(build_shard(preset, spec, out, &on_event)?),
+                Target::Set(count) => Built::Set(build_shard_set(preset, count, out, &on_event)?),
+            })
+        })
         .with_context(|| format!("cannot build {}", out.display()))?;
     bar.finish_and_clear();
-    Ok(summary)
+    Ok(built)
 }
 
 /// Opens a library; the default one is built first (with a progress bar) if it does not exist.
@@ -71,7 +100,7 @@ pub fn open_library(given: &Option<PathBuf>) -> Result<Atlas> {
             "kinatlas: no library at {} yet; building the default library once (about a minute)",
             file.display()
         );
-        build_with_progress(&Preset::named("default")?, &file, None)?;
+        build_with_progress(&Preset::named("default")?, &file, None, Target::Whole)?;
     }
     Ok(Atlas::open(&file)?)
 }

@@ -12,6 +12,7 @@ mod query_motion;
 mod query_path;
 mod separation;
 mod serve;
+mod shards;
 mod synth;
 mod synth_6r;
 mod verify;
@@ -37,10 +38,15 @@ enum Command {
     /// Example: kinatlas describe library/examples/table6.2-closed.csv --json
     Describe(describe::DescribeArgs),
     /// Build a library from a preset (written atomically: an interrupted build leaves any
-    /// previous library at the destination intact).
+    /// previous library at the destination intact), one shard of it, or a shard set.
     ///
     /// Example: kinatlas build --preset tiny --out tiny.sqlite
+    ///
+    /// Example: kinatlas build --preset tiny --shards 4 --out tiny-set.toml
     Build(build::BuildArgs),
+    /// Shard sets: write a manifest of shard files built one by one.
+    #[command(subcommand)]
+    Shards(shards::ShardsCommand),
     /// Show what a library holds: format version, families and counts, descriptor kinds,
     /// build parameters.
     ///
@@ -125,6 +131,7 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
     match &cli.command {
         Command::Describe(args) => describe::run(args, out),
         Command::Build(args) => build::run(args, out),
+        Command::Shards(command) => shards::run(command, out),
         Command::Info(args) => info::run(args, out),
         Command::Verify(args) => verify::run(args, out),
         Command::Query(QueryCommand::Path(args)) => query_path::run(args, out),

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result, StoreError};
 use crate::library::file::LibraryFile;
-pub use crate::library::info::{DescriptorInfo, Entry, FamilyInfo, LibraryInfo};
 use crate::library::index::Neighbour;
+pub use crate::library::info::{DescriptorInfo, Entry, FamilyInfo, LibraryInfo};
 use crate::library::shard::{merge_nearest, Shard};
 use crate::library::shard_set::{self, Manifest};
 use crate::library::store;
@@ -32,7 +32,6 @@ pub fn default_library_path() -> PathBuf {
     base.join("kinatlas")
         .join(format!("default-v{}.sqlite", store::FORMAT_VERSION))
 }
-
 
 /// An opened library: one file, or the shards of a set.
 pub struct Atlas {
@@ -285,4 +284,3 @@ pub fn reversed_position(v: &[f32]) -> Vec<f32> {
         .copied()
         .collect()
 }
-

@@ -244,7 +244,12 @@ pub fn build_shard_set(
         )));
     }
     let parts = (1..=count)
-        .map(|i| Ok((Some(ShardSpec::new(i, count)?), shard_file(manifest, i, count))))
+        .map(|i| {
+            Ok((
+                Some(ShardSpec::new(i, count)?),
+                shard_file(manifest, i, count),
+            ))
+        })
         .collect::<Result<Vec<_>>>()?;
     let shards = build_parts(preset, &parts, progress)?;
     let names = parts

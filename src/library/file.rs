@@ -199,7 +199,6 @@ impl LibraryFile {
     }
 }
 
-
 impl Shard for LibraryFile {
     fn info(&self) -> &LibraryInfo {
         &self.info

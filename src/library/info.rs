@@ -154,4 +154,3 @@ impl Entry {
         self.family.curve(&self.params)
     }
 }
-

@@ -169,7 +169,9 @@ mod tests {
             ShardSpec::parse("2/4").unwrap(),
             ShardSpec { index: 2, count: 4 }
         );
-        for bad in ["0/4", "5/4", "1/0", "4", "a/b", "-1/4", "1/4097", "", "1/2/3"] {
+        for bad in [
+            "0/4", "5/4", "1/0", "4", "a/b", "-1/4", "1/4097", "", "1/2/3",
+        ] {
             let err = ShardSpec::parse(bad).err().map(|e| e.to_string());
             assert!(
                 err.as_deref().is_some_and(|e| e.contains("shard")),

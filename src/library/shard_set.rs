@@ -91,10 +91,7 @@ impl Manifest {
         let files = manifest.files(path);
         for (i, f) in files.iter().enumerate() {
             if files[..i].contains(f) {
-                return Err(set_error(
-                    path,
-                    format!("{} is listed twice", f.display()),
-                ));
+                return Err(set_error(path, format!("{} is listed twice", f.display())));
             }
         }
         Ok(manifest)
@@ -119,7 +116,10 @@ impl Manifest {
         let io = |p: &Path| {
             let p = p.to_path_buf();
             move |e: std::io::Error| {
-                Error::Io(std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))
+                Error::Io(std::io::Error::new(
+                    e.kind(),
+                    format!("{}: {e}", p.display()),
+                ))
             }
         };
         std::fs::write(&temp, text).map_err(io(&temp))?;
@@ -180,9 +180,10 @@ pub fn combine(
             && s.format_version == first.format_version
             && same_families(&s.families, &first.families)
             && s.descriptors.len() == first.descriptors.len()
-            && s.descriptors.iter().zip(&first.descriptors).all(|(a, b)| {
-                a.name == b.name && a.version == b.version && a.dims == b.dims
-            });
+            && s.descriptors
+                .iter()
+                .zip(&first.descriptors)
+                .all(|(a, b)| a.name == b.name && a.version == b.version && a.dims == b.dims);
         if !same_build {
             return Err(err(format!(
                 "{} and {} are not shards of the same build (preset, descriptors or families differ)",
@@ -286,4 +287,42 @@ fn same_families(a: &[FamilyInfo], b: &[FamilyInfo]) -> bool {
                 && a.mechanism == b.mechanism
                 && a.settings == b.settings
         })
+}
+
+/// Writes the manifest `path` of the shard files `files` (any order) after checking that
+/// they make one complete, consistent set; lists them in shard order, relative to the
+/// manifest's folder where they are inside it.
+pub fn write_manifest(path: &Path, files: &[PathBuf]) -> Result<Manifest> {
+    let opened = files
+        .iter()
+        .map(|f| crate::library::file::LibraryFile::open(f))
+        .collect::<Result<Vec<_>>>()?;
+    let infos: Vec<&LibraryInfo> = opened.iter().map(|f| f.info()).collect();
+    let (order, _) = combine(path, None, &infos)?;
+    let part = infos
+        .first()
+        .and_then(|i| i.shard.clone())
+        .ok_or_else(|| set_error(path, "lists no shards"))?;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    let shards = order
+        .iter()
+        .map(|&i| {
+            let file = std::fs::canonicalize(&files[i]).unwrap_or_else(|_| files[i].clone());
+            file.strip_prefix(&dir)
+                .map(Path::to_path_buf)
+                .unwrap_or(file)
+        })
+        .collect();
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT.into(),
+        preset: part.preset,
+        preset_hash: part.preset_hash,
+        shards,
+    };
+    manifest.write(path)?;
+    Ok(manifest)
 }

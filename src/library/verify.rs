@@ -11,12 +11,12 @@ use rusqlite::Connection;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::library::file::LibraryFile;
-use crate::library::shard::Shard;
-use crate::library::shard_set::{self, Manifest};
 use crate::library::build::{index_vectors, vector_range};
 use crate::library::family::Generated;
+use crate::library::file::LibraryFile;
 use crate::library::index::dims;
+use crate::library::shard::Shard;
+use crate::library::shard_set::{self, Manifest};
 use crate::library::store::{self, read_error};
 use crate::numeric::rng::SplitMix64;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
@@ -154,7 +154,12 @@ fn verify_file(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
                 .info()
                 .shard
                 .as_ref()
-                .map(|s| format!(" (shard {} of {}: entries {}..{})", s.index, s.count, s.first, s.end))
+                .map(|s| {
+                    format!(
+                        " (shard {} of {}: entries {}..{})",
+                        s.index, s.count, s.first, s.end
+                    )
+                })
                 .unwrap_or_default();
             checks.push(passed(
                 "metadata",

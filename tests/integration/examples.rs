@@ -178,3 +178,67 @@ fn example_answers_match_the_recorded_ones() {
         "answers differ from tests/golden/ for {changed:?}"
     );
 }
+
+/// The path, motion and line examples answer over the tiny library split into 4 shards
+/// exactly as over the single file (timings and library paths aside).
+#[test]
+fn example_answers_over_a_shard_set_equal_the_single_file() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
+    let example = |name: &str| examples.join(name).to_str().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "build", "--preset", "tiny", "--shards", "4", "--out", "set.toml",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let single = tiny_library().to_str().unwrap().to_string();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["path".into(), example("table6.2-closed.csv")],
+        vec!["path".into(), example("table6.2-open.csv")],
+        vec![
+            "motion".into(),
+            example("table8.2-control-positions.csv"),
+            "--bspline".into(),
+            "100".into(),
+            "--region=-6,-3,6,3".into(),
+            "--grid".into(),
+            "40".into(),
+        ],
+        vec![
+            "motion".into(),
+            example("ch10.6-tangent-lines-motion.csv"),
+            "--lines".into(),
+            "--grid".into(),
+            "30".into(),
+        ],
+    ];
+    for case in cases {
+        let answer = |library: &str| {
+            let mut args = vec!["query".to_string()];
+            args.extend(case.iter().cloned());
+            args.extend(["--library".into(), library.into(), "--json".into()]);
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let out = kinatlas(dir.path(), &args);
+            assert!(
+                out.status.success(),
+                "{case:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let mut doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            without_keys(&mut doc, &["elapsed_ms", "query_us", "file"]);
+            doc
+        };
+        let (a, b) = (answer(&single), answer("set.toml"));
+        assert!(
+            a["results"].as_array().is_some_and(|r| !r.is_empty()),
+            "{case:?}"
+        );
+        assert_eq!(a, b, "{case:?}");
+    }
+}

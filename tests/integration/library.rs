@@ -3,9 +3,11 @@
 use std::path::Path;
 
 use kinatlas::library::atlas::Atlas;
-use kinatlas::library::build::build;
+use kinatlas::library::build::{build, build_shard, build_shard_set};
+use kinatlas::library::file::LibraryFile;
 use kinatlas::library::index::linear_scan;
 use kinatlas::library::preset::Preset;
+use kinatlas::library::shard::ShardSpec;
 use kinatlas::library::store::StoreError;
 use kinatlas::shape::descriptor::DescriptorKind;
 use kinatlas::Error;
@@ -81,6 +83,10 @@ fn one_and_two_threads_build_identical_libraries() {
     build_tiny(&one, 1);
     build_tiny(&two, 2);
     let (a, b) = (Atlas::open(&one).unwrap(), Atlas::open(&two).unwrap());
+    let (fa, fb) = (
+        LibraryFile::open(&one).unwrap(),
+        LibraryFile::open(&two).unwrap(),
+    );
     assert_eq!(a.info().entries, b.info().entries);
     for kind in DescriptorKind::ALL {
         assert_eq!(
@@ -89,8 +95,8 @@ fn one_and_two_threads_build_identical_libraries() {
             "{kind} descriptors"
         );
         assert_eq!(
-            a.tree_bytes(kind).unwrap(),
-            b.tree_bytes(kind).unwrap(),
+            fa.tree_bytes(kind).unwrap(),
+            fb.tree_bytes(kind).unwrap(),
             "{kind} tree"
         );
     }
@@ -448,4 +454,321 @@ fn verify_passes_an_intact_library_and_finds_edited_entries() {
         "{stdout}"
     );
     assert!(String::from_utf8_lossy(&sampled.stderr).contains("the library is damaged"));
+}
+
+/// The tiny preset as a 4-shard set, built once per test binary: its manifest.
+fn tiny_set() -> &'static Path {
+    static SET: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf)> =
+        std::sync::OnceLock::new();
+    let (_, file) = SET.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny-set.toml");
+        let preset = Preset::named("tiny").unwrap();
+        build_shard_set(&preset, 4, &file, &|_| {}).unwrap();
+        (dir, file)
+    });
+    file
+}
+
+#[test]
+fn shards_union_equals_the_single_build() {
+    let (single, set) = (
+        Atlas::open(tiny()).unwrap(),
+        Atlas::open(tiny_set()).unwrap(),
+    );
+    assert_eq!(set.shards().len(), 4);
+    assert_eq!(set.info().entries, single.info().entries);
+    let families = |a: &Atlas| -> Vec<(String, usize, u32)> {
+        a.info()
+            .families
+            .iter()
+            .map(|f| (f.name.clone(), f.entries, f.first_entry))
+            .collect()
+    };
+    assert_eq!(families(&set), families(&single));
+    for kind in DescriptorKind::ALL {
+        assert_eq!(
+            set.vectors(kind).unwrap(),
+            single.vectors(kind).unwrap(),
+            "{kind}"
+        );
+        assert_eq!(
+            set.family_vectors(kind).unwrap(),
+            single.family_vectors(kind).unwrap(),
+            "{kind} families"
+        );
+    }
+    for id in 0..single.info().entries as u32 {
+        assert_eq!(
+            set.entry(id).unwrap(),
+            single.entry(id).unwrap(),
+            "entry {id}"
+        );
+    }
+    let past = single.info().entries as u32;
+    assert!(set.entry(past).is_err() && single.entry(past).is_err());
+    // The shards' ranges chain and each holds a quarter of the estimate.
+    let mut next = 0;
+    for s in set.shards() {
+        let part = s.info().shard.clone().unwrap();
+        assert_eq!(part.first, next);
+        assert!(part.end > part.first);
+        next = part.end;
+    }
+    assert_eq!(next as usize, single.info().entries);
+}
+
+#[test]
+fn a_shard_built_alone_equals_that_shard_of_the_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("two.sqlite");
+    let preset = Preset::named("tiny").unwrap();
+    let summary = build_shard(&preset, ShardSpec::new(2, 4).unwrap(), &out, &|_| {}).unwrap();
+    let alone = LibraryFile::open(&out).unwrap();
+    let set = Atlas::open(tiny_set()).unwrap();
+    let of_set = &set.shards()[1];
+    assert_eq!(alone.info().shard, of_set.info().shard);
+    assert_eq!(summary.shard, of_set.info().shard);
+    for kind in DescriptorKind::ALL {
+        assert_eq!(alone.vectors(kind).unwrap(), of_set.vectors(kind).unwrap());
+    }
+    // A lone shard is not a library: its set's manifest is.
+    let err = Atlas::open(&out).err().unwrap().to_string();
+    assert!(
+        err.contains("shard 2 of 4") && err.contains("manifest"),
+        "{err}"
+    );
+}
+
+#[test]
+fn nearest_and_candidates_over_the_set_equal_the_single_file() {
+    let (single, set) = (
+        Atlas::open(tiny()).unwrap(),
+        Atlas::open(tiny_set()).unwrap(),
+    );
+    for kind in DescriptorKind::ALL {
+        let vectors = single.vectors(kind).unwrap();
+        let d = kinatlas::library::index::dims(kind);
+        for q in (0..single.info().entries).step_by(389) {
+            let query = &vectors[q * d..(q + 1) * d];
+            for k in [1, 8, 40] {
+                let a = single.nearest(kind, query, k).unwrap();
+                assert_eq!(set.nearest(kind, query, k).unwrap(), a, "{kind} {q} {k}");
+                assert_eq!(a, linear_scan(kind, &vectors, query, k), "{kind} {q} {k}");
+                assert_eq!(
+                    set.candidates(kind, query, k, 3, None).unwrap(),
+                    single.candidates(kind, query, k, 3, None).unwrap()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_shard_sets_are_clear_errors() {
+    let set = tiny_set();
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(set).unwrap();
+    let files: Vec<std::path::PathBuf> = (1..=4)
+        .map(|i| set.with_file_name(format!("tiny-set.shard-{i}-of-4.sqlite")))
+        .collect();
+    let manifest = |name: &str, shards: &[&Path], preset: Option<&str>| {
+        let list: Vec<String> = shards
+            .iter()
+            .map(|p| format!("{:?}", p.to_str().unwrap()))
+            .collect();
+        let mut body = text
+            .lines()
+            .filter(|l| !l.starts_with("shards"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        if let Some(p) = preset {
+            body = body.replace("preset = \"tiny\"", &format!("preset = \"{p}\""));
+        }
+        let path = dir.path().join(name);
+        std::fs::write(&path, format!("{body}\nshards = [{}]\n", list.join(", "))).unwrap();
+        path
+    };
+    let error = |path: &Path| -> String {
+        match Atlas::open(path) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("{} opened", path.display()),
+        }
+    };
+    let f: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
+    // The manifest as written opens.
+    assert!(Atlas::open(&manifest("ok.toml", &f, None)).is_ok());
+    let missing = error(&manifest("missing.toml", &f[..3], None));
+    assert!(missing.contains("shard 4 of 4 is missing"), "{missing}");
+    let twice = error(&manifest("twice.toml", &[f[0], f[1], f[1], f[3]], None));
+    assert!(twice.contains("listed twice"), "{twice}");
+    // A copy of shard 2 under another name: two files that are both shard 2.
+    let copy = dir.path().join("copy.sqlite");
+    std::fs::copy(f[1], &copy).unwrap();
+    let dup = error(&manifest("dup.toml", &[f[0], f[1], &copy, f[3]], None));
+    assert!(
+        dup.contains("are both shard 2 of 4") && dup.contains("copy.sqlite"),
+        "{dup}"
+    );
+    let other = error(&manifest("other.toml", &f, Some("default")));
+    assert!(
+        other.contains("preset `tiny`") && other.contains("the manifest's is `default`"),
+        "{other}"
+    );
+    let absent = dir.path().join("absent.sqlite");
+    let gone = error(&manifest("gone.toml", &[f[0], f[1], f[2], &absent], None));
+    assert!(
+        gone.contains("absent.sqlite") && gone.contains("no library there"),
+        "{gone}"
+    );
+    let garbage = dir.path().join("garbage.sqlite");
+    std::fs::write(&garbage, "not a library at all").unwrap();
+    let bad = error(&manifest(
+        "garbage.toml",
+        &[f[0], f[1], f[2], &garbage],
+        None,
+    ));
+    assert!(
+        bad.contains("garbage.sqlite") && bad.contains("not a kinatlas library"),
+        "{bad}"
+    );
+    // Overlapping ranges: shards of 4 and of another split cannot mix, and a 2-shard set's
+    // first half overlaps the 4-shard set's second shard.
+    let half = dir.path().join("half.sqlite");
+    build_shard(
+        &Preset::named("tiny").unwrap(),
+        ShardSpec::new(1, 2).unwrap(),
+        &half,
+        &|_| {},
+    )
+    .unwrap();
+    let mixed = error(&manifest("mixed.toml", &[f[0], &half, f[2], f[3]], None));
+    assert!(
+        mixed.contains("half.sqlite") && mixed.contains("of 2"),
+        "{mixed}"
+    );
+    let err = kinatlas::library::shard_set::combine(
+        Path::new("x.toml"),
+        None,
+        &[
+            LibraryFile::open(f[0]).unwrap().info(),
+            &{
+                let mut i = LibraryFile::open(f[1]).unwrap().info().clone();
+                if let Some(s) = i.shard.as_mut() {
+                    s.first -= 1;
+                }
+                i
+            },
+            LibraryFile::open(f[2]).unwrap().info(),
+            LibraryFile::open(f[3]).unwrap().info(),
+        ],
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(err.contains("overlaps"), "{err}");
+    let broken = dir.path().join("broken.toml");
+    std::fs::write(
+        &broken,
+        "format = \"kinatlas-shard-set-1\"\nshards = [1, 2\n",
+    )
+    .unwrap();
+    let e = error(&broken);
+    assert!(
+        e.contains("broken.toml") && e.contains("not a shard-set manifest"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_cli_builds_writes_and_opens_shard_sets() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, bad) in ["0/4", "5/4", "x", "1/5000"].iter().enumerate() {
+        let out = kinatlas(
+            dir.path(),
+            &[
+                "build",
+                "--preset",
+                "tiny",
+                "--shard",
+                bad,
+                "--out",
+                &format!("b{i}.sqlite"),
+            ],
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains("shard") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+    for i in 1..=2 {
+        let spec = format!("{i}/2");
+        let out = kinatlas(
+            dir.path(),
+            &[
+                "build",
+                "--preset",
+                "tiny",
+                "--shard",
+                &spec,
+                "--out",
+                &format!("s{i}.sqlite"),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "shards",
+            "write",
+            "--out",
+            "set.toml",
+            "s2.sqlite",
+            "s1.sqlite",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("set.toml")).unwrap();
+    assert!(
+        text.contains("shards = [\"s1.sqlite\", \"s2.sqlite\"]"),
+        "{text}"
+    );
+    let out = kinatlas(dir.path(), &["info", "--library", "set.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let single = Atlas::open(tiny()).unwrap();
+    assert_eq!(info["entries"].as_u64(), Some(single.info().entries as u64));
+    assert_eq!(info["shards"].as_array().map(|a| a.len()), Some(2));
+    let out = kinatlas(
+        dir.path(),
+        &["verify", "--library", "set.toml", "--sample", "20"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let out = kinatlas(
+        dir.path(),
+        &["shards", "write", "--out", "one.toml", "s1.sqlite"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("shard 2 of 2 is missing"),
+        "{err}"
+    );
 }
