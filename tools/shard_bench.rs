@@ -20,7 +20,9 @@ use kinatlas::input::read_poses;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::build::{build, build_shard_set};
 use kinatlas::library::preset::Preset;
-use kinatlas::query::{query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions};
+use kinatlas::query::{
+    query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions,
+};
 
 fn arg(args: &[String], name: &str) -> Option<String> {
     args.iter()
@@ -91,7 +93,11 @@ fn main() -> anyhow::Result<()> {
             let file = dir.join(format!("{}.sqlite", preset.name));
             let t = Instant::now();
             build(&preset, &file, &|_| {})?;
-            println!("built {} in {:.1} s", file.display(), t.elapsed().as_secs_f64());
+            println!(
+                "built {} in {:.1} s",
+                file.display(),
+                t.elapsed().as_secs_f64()
+            );
             file
         }
     };
@@ -121,17 +127,27 @@ fn main() -> anyhow::Result<()> {
     );
 
     let mut rng = Rng::new(seed);
-    let paths: Vec<_> = (0..cases).map(|i| noisy_path(&mut rng, i % 2 == 0)).collect();
+    let paths: Vec<_> = (0..cases)
+        .map(|i| noisy_path(&mut rng, i % 2 == 0))
+        .collect();
     let path = |atlas: &Atlas, case: usize| -> anyhow::Result<serde_json::Value> {
         let options = PathQueryOptions {
             closed: Some(case % 2 == 0),
             ..PathQueryOptions::default()
         };
-        Ok(serde_json::to_value(query_path(atlas, &paths[case], &options)?)?)
+        Ok(serde_json::to_value(query_path(
+            atlas,
+            &paths[case],
+            &options,
+        )?)?)
     };
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples");
     let motions = [
-        task_motion(read_poses(&examples.join("ch7.6-crank-rocker-motion.csv"))?, None, None)?,
+        task_motion(
+            read_poses(&examples.join("ch7.6-crank-rocker-motion.csv"))?,
+            None,
+            None,
+        )?,
         task_motion(
             read_poses(&examples.join("table8.2-control-positions.csv"))?,
             None,
@@ -149,7 +165,11 @@ fn main() -> anyhow::Result<()> {
     };
     println!();
     for (label, n, query) in [
-        ("path", cases, &path as &dyn Fn(&Atlas, usize) -> anyhow::Result<serde_json::Value>),
+        (
+            "path",
+            cases,
+            &path as &dyn Fn(&Atlas, usize) -> anyhow::Result<serde_json::Value>,
+        ),
         ("motion", motion_cases, &motion),
     ] {
         let (a, b) = time_both(&single, &set, n, query)?;

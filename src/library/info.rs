@@ -7,7 +7,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::library::family::FamilyKind;
-use crate::library::shard::ShardPart;
 use crate::shape::curve::Curve;
 
 /// A family as stored.
@@ -153,4 +152,21 @@ impl Entry {
     pub fn curve(&self) -> Result<Curve> {
         self.family.curve(&self.params)
     }
+}
+
+/// A shard's place in its set, as its `meta` records it (key `shard`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardPart {
+    /// 1-based shard number.
+    pub index: u32,
+    /// Shards in the set.
+    pub count: u32,
+    /// First id held.
+    pub first: u32,
+    /// One past the last id held.
+    pub end: u32,
+    /// The preset's name.
+    pub preset: String,
+    /// [`preset_hash`](crate::library::shard::preset_hash) of the preset.
+    pub preset_hash: String,
 }

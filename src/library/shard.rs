@@ -12,11 +12,10 @@
 //!
 //! [`Atlas`]: crate::library::atlas::Atlas
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{Error, Result};
-use crate::library::atlas::{Entry, LibraryInfo};
 use crate::library::index::Neighbour;
+pub use crate::library::info::ShardPart;
+use crate::library::info::{Entry, LibraryInfo};
 use crate::library::preset::Preset;
 use crate::shape::descriptor::DescriptorKind;
 
@@ -118,23 +117,6 @@ impl std::fmt::Display for ShardSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
     }
-}
-
-/// A shard's place in its set, as its `meta` records it (key `shard`).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ShardPart {
-    /// 1-based shard number.
-    pub index: u32,
-    /// Shards in the set.
-    pub count: u32,
-    /// First id held.
-    pub first: u32,
-    /// One past the last id held.
-    pub end: u32,
-    /// The preset's name.
-    pub preset: String,
-    /// [`preset_hash`] of the preset.
-    pub preset_hash: String,
 }
 
 /// A short hash of a preset's every setting (CRC-32 of its JSON form, hex): shards of one
