@@ -128,11 +128,11 @@ fn main() -> anyhow::Result<()> {
 
     let mut rng = Rng::new(seed);
     let paths: Vec<_> = (0..cases)
-        .map(|i| noisy_path(&mut rng, i % 2 == 0))
+        .map(|i| noisy_path(&mut rng, i.is_multiple_of(2)))
         .collect();
     let path = |atlas: &Atlas, case: usize| -> anyhow::Result<serde_json::Value> {
         let options = PathQueryOptions {
-            closed: Some(case % 2 == 0),
+            closed: Some(case.is_multiple_of(2)),
             ..PathQueryOptions::default()
         };
         Ok(serde_json::to_value(query_path(
