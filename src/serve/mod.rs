@@ -133,7 +133,7 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
         )
         .route(
             "/api/synth/fourbar",
-            post(|s: State<Shared>, b| answer(s, b, tasks::synth_fourbar)),
+            post(|s: State<Shared>, b| answer(s, b, synth_fourbar)),
         )
         .route(
             "/api/describe",
@@ -161,6 +161,11 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
         )
         .fallback(no_route)
         .with_state(state)
+}
+
+/// `POST /api/synth/fourbar`, seeded from the served library with `"method": "library"`.
+fn synth_fourbar(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
+    tasks::synth_fourbar(Some(atlas), body, limits)
 }
 
 /// `{"error": message}` with `status`.

@@ -296,8 +296,9 @@ struct SynthRequestOptions {
     seed: Option<u64>,
 }
 
-/// `POST /api/synth/fourbar`: the `synth fourbar --json` document.
-pub fn synth_fourbar(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
+/// `POST /api/synth/fourbar`: the `synth fourbar --json` document. Only `"method":
+/// "library"` reads `atlas`; without one that method is refused.
+pub fn synth_fourbar(atlas: Option<&Atlas>, body: &Value, limits: &Limits) -> Result<Value> {
     let o: SynthRequestOptions = options(body)?;
     let points = points(body, limits)?;
     let closed = closure(o.closed, o.open)?;
@@ -306,6 +307,8 @@ pub fn synth_fourbar(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Val
         "anneal" => Start::Anneal,
         "grid" => Start::Grid,
         "library" => {
+            let atlas =
+                atlas.ok_or_else(|| invalid("--method library needs a library to seed from"))?;
             let closed = Closure::of(&points, closed).closed;
             Start::Seeds(library_seeds(atlas, &points, closed, LIBRARY_RESULTS)?)
         }

@@ -1,0 +1,189 @@
+"""kinatlas: which mechanisms make a point trace a path, or a body follow a motion.
+
+A thin layer over the Rust engine. Every call sends the same request the HTTP API takes
+(``{"points": ..., "options": {...}}``) to the same engine call the server and the command
+line make, and answers the document ``kinatlas ... --json`` prints, as a dict::
+
+    import kinatlas, numpy as np
+
+    lib = kinatlas.Library.open()          # the default library, built on first use
+    t = np.linspace(0, 2 * np.pi, 60, endpoint=False)
+    answer = lib.query_path(np.c_[5 + 2 * np.cos(t), 1 + 2 * np.sin(t)], k=3)
+    answer["results"][0]["mechanism"]      # {'type': 'crank', 'center': [5.0, 1.0], ...}
+
+Options are the command line's long option names with ``-`` written ``_`` (``closed=True``,
+``k=5``, ``descriptor="curvature"``, ``bspline=100``, ``grid=50``,
+``region=(-3, -3, 3, 3)``, ``lines=True``). Queries release the GIL, so threads sharing one
+:class:`Library` run in parallel. Every refusal raises :class:`Error` with the command
+line's message.
+"""
+
+import json
+import os
+
+import numpy as np
+
+from . import _native
+
+__all__ = ["Error", "Library", "build", "default_library", "describe", "synth_fourbar"]
+__version__ = _native.__version__
+
+Error = _native.Error
+Error.__module__ = "kinatlas"
+
+_PATH_COLUMNS = ("x", "y")
+_MOTION_COLUMNS = ("x", "y", "theta")
+
+
+def _json_default(value):
+    """numpy scalars and arrays in options, as plain JSON numbers and lists."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    raise TypeError(f"{type(value).__name__} is not a JSON value")
+
+
+def _rows(data, key, columns):
+    """``data`` (an n × len(columns) array or nested sequence) as a list of rows of floats."""
+    width = len(columns)
+    shape_name = f"an n × {width} array of [{', '.join(columns)}] rows"
+    try:
+        array = np.asarray(data, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise Error(f"{key} must be {shape_name} of numbers: {e}") from None
+    if array.ndim != 2 or array.shape[1] != width:
+        raise Error(f"{key} must be {shape_name}, got an array of shape {array.shape}")
+    finite = np.isfinite(array)
+    if not finite.all():
+        i, j = (int(v) for v in np.argwhere(~finite)[0])
+        raise Error(
+            f"{key}[{i}]{columns[j]} is {array[i, j]}: coordinates must be finite numbers"
+        )
+    return array.tolist()
+
+
+def _request(key, data, columns, options):
+    """The HTTP API's request document for a task and its options, as JSON text."""
+    try:
+        return json.dumps(
+            {key: _rows(data, key, columns), "options": options},
+            default=_json_default,
+            allow_nan=False,
+        )
+    except (TypeError, ValueError) as e:
+        raise Error(f"options: {e}") from None
+
+
+class Library:
+    """An opened library file: the k-d trees load on first use and are shared by every
+    thread querying it."""
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native):
+        self._native = native
+
+    @classmethod
+    def open(cls, path=None):
+        """Opens the library at ``path``; with ``None``, the default library (the command
+        line's: ``$KINATLAS_LIBRARY`` or the user's data folder), built first when it does
+        not exist yet."""
+        if path is not None:
+            try:
+                path = os.fspath(path)
+            except TypeError:
+                raise Error(f"path must be a library path, got {path!r}") from None
+        return cls(_native.Library.open(path))
+
+    @property
+    def path(self):
+        """The library file."""
+        return self._native.path
+
+    def info(self):
+        """What the library holds: ``kinatlas info --json``."""
+        return json.loads(self._native.info())
+
+    def query_path(self, points, **options):
+        """Mechanisms whose point traces ``points`` (n × 2): ``kinatlas query path --json``.
+
+        Options: ``closed``/``open`` (bool, overriding detection), ``descriptor`` (``position``,
+        ``centroid-distance``, ``curvature``, ``cumulative-angle``), ``k`` (results, default 5).
+        """
+        body = _request("points", points, _PATH_COLUMNS, options)
+        return json.loads(self._native.query_path(body))
+
+    def query_motion(self, poses, **options):
+        """Mechanisms whose coupler follows ``poses`` (n × 3 of x, y, theta in radians):
+        ``kinatlas query motion --json``.
+
+        Options: ``bspline`` (sample the poses' B-spline motion at N poses), ``closed``/``open``,
+        ``region`` ((x0, y0, x1, y1)), ``grid``, ``descriptor``, ``k`` (default 10), ``lines``,
+        ``maps`` (also the error maps as numeric grids).
+        """
+        body = _request("poses", poses, _MOTION_COLUMNS, options)
+        return json.loads(self._native.query_motion(body))
+
+    def synth_fourbar(self, points, **options):
+        """:func:`synth_fourbar` with this library for ``method="library"``."""
+        body = _request("points", points, _PATH_COLUMNS, options)
+        return json.loads(self._native.synth_fourbar(body))
+
+    def __repr__(self):
+        return repr(self._native)
+
+
+def describe(points, **options):
+    """A path's four Fourier descriptors and spectra: ``kinatlas describe --json``.
+
+    Options: ``closed``/``open``, ``samples``, ``harmonics``.
+    """
+    body = _request("points", points, _PATH_COLUMNS, options)
+    return json.loads(_native.describe(body))
+
+
+def synth_fourbar(points, library=None, **options):
+    """Four-bars whose coupler point follows a time-prescribed path (chapter 6):
+    ``kinatlas synth fourbar --json``.
+
+    Options: ``closed``/``open``, ``timing`` (``input-angle``, ``arc-length``), ``range``,
+    ``harmonics``, ``kmax``, ``method`` (``anneal``, ``grid``, ``library``), ``k``, ``seed``.
+    ``method="library"`` seeds the search from ``library`` (a :class:`Library` or a path;
+    default: the default library).
+    """
+    if options.get("method") == "library":
+        if not isinstance(library, Library):
+            library = Library.open(library)
+        return library.synth_fourbar(points, **options)
+    if library is not None and not isinstance(library, (Library, str, os.PathLike)):
+        raise Error(f"library must be a Library or a path, got {type(library).__name__}")
+    body = _request("points", points, _PATH_COLUMNS, options)
+    return json.loads(_native.synth_fourbar(body))
+
+
+def build(preset, out, shard=None, threads=None):
+    """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
+    written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
+    (default: all cores)."""
+    if shard is not None:
+        raise Error("shard: this kinatlas builds whole libraries only")
+    if threads is not None and (
+        not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1
+    ):
+        raise Error(f"threads must be a positive integer, got {threads!r}")
+    if not isinstance(preset, str):
+        raise Error(f"preset must be a preset name, got {preset!r}")
+    try:
+        out = os.fspath(out)
+    except TypeError:
+        raise Error(f"out must be a file path, got {out!r}") from None
+    return json.loads(_native.build(preset, out, None if threads is None else int(threads)))
+
+
+def default_library():
+    """Where the default library is (``$KINATLAS_LIBRARY`` or the user's data folder)."""
+    return _native.default_library()
+

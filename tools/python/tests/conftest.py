@@ -1,0 +1,99 @@
+"""Fixtures: a tiny library built by the package, the command line to compare with, and
+the shipped example tasks read by an independent CSV reader."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kinatlas
+
+ROOT = Path(__file__).resolve().parents[3]
+EXAMPLES = ROOT / "library" / "examples"
+
+# Fields that measure time, different on every run.
+TIMING_FIELDS = {"elapsed_ms", "seconds", "build_seconds"}
+
+
+def without_timing(doc):
+    """``doc`` with every timing field removed, at any depth."""
+    if isinstance(doc, dict):
+        return {k: without_timing(v) for k, v in doc.items() if k not in TIMING_FIELDS}
+    if isinstance(doc, list):
+        return [without_timing(v) for v in doc]
+    return doc
+
+
+def read_task(name):
+    """An example task file as an n × columns array: comments and the header skipped, every
+    number parsed by Python's own float()."""
+    rows = []
+    for line in (EXAMPLES / name).read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        fields = line.split(",")
+        try:
+            rows.append([float(f) for f in fields])
+        except ValueError:
+            assert not rows, f"{name}: a second header line: {line}"
+            assert "theta_deg" not in line, f"{name}: degrees; these tests take radians"
+    return np.array(rows)
+
+
+def _cli_binary():
+    given = os.environ.get("KINATLAS_BIN")
+    if given:
+        return Path(given)
+    targets = [Path(os.environ["CARGO_TARGET_DIR"])] if "CARGO_TARGET_DIR" in os.environ else []
+    targets.append(ROOT / "target")
+    for target in targets:
+        for profile in ("release", "debug"):
+            candidate = target / profile / "kinatlas"
+            if candidate.is_file():
+                return candidate
+    return None
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """Runs the kinatlas command line with ``--json`` and answers its document."""
+    binary = _cli_binary()
+    assert binary is not None and binary.is_file(), (
+        "no kinatlas binary: build it with `cargo build --release` or set KINATLAS_BIN"
+    )
+
+    def run(*args):
+        done = subprocess.run(
+            [str(binary), *map(str, args), "--json"], capture_output=True, text=True
+        )
+        assert done.returncode == 0, f"kinatlas {' '.join(map(str, args))}: {done.stderr}"
+        return json.loads(done.stdout)
+
+    def fails(*args):
+        """The command line's error message for a command that must fail."""
+        done = subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True)
+        assert done.returncode != 0, f"kinatlas {' '.join(map(str, args))} succeeded"
+        return done.stderr
+
+    run.fails = fails
+    run.binary = binary
+    return run
+
+
+@pytest.fixture(scope="session")
+def tiny_file(tmp_path_factory):
+    """A tiny library built by ``kinatlas.build``."""
+    path = tmp_path_factory.mktemp("library") / "tiny.sqlite"
+    summary = kinatlas.build("tiny", path)
+    assert summary["preset"] == "tiny" and summary["entries"] > 0
+    assert Path(summary["file"]) == path and path.is_file()
+    return path
+
+
+@pytest.fixture(scope="session")
+def tiny(tiny_file):
+    return kinatlas.Library.open(tiny_file)
