@@ -167,7 +167,8 @@ def synth_fourbar(points, library=None, **options):
 def build(preset, out, shard=None, threads=None):
     """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
     written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
-    (default: all cores)."""
+    (default: all cores). ``shard`` (``"I/N"``, one shard of a sharded library) is refused
+    with :class:`Error` until the engine builds shards."""
     if shard is not None:
         raise Error("shard: this kinatlas builds whole libraries only")
     if threads is not None and (
