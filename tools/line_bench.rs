@@ -240,7 +240,7 @@ fn main() -> anyhow::Result<()> {
     let kinds: [(&str, Make, &str); 3] = [
         ("inverted slider-crank", inverted, "inverted-slider-crank"),
         ("tangent to a circle", circle, "inverted-slider-crank"),
-        ("tangent to an ellipse", ellipse, ""),
+        ("tangent to an ellipse", ellipse, "crank-conic-generator"),
     ];
     let (mut rows, mut failures) = (Vec::new(), Vec::new());
     let (mut worst, mut checked) = (0.0f64, 0usize);
@@ -305,7 +305,7 @@ fn main() -> anyhow::Result<()> {
             median(&mut query_ms),
         ));
     }
-    println!("| motion | top line is the generating one | rank-1 inverted slider-crank | median top error | median line identification | median query (--lines) |");
+    println!("| motion | top line is the generating one | rank-1 mechanism is the generating type | median top error | median line identification | median query (--lines) |");
     println!("|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");

@@ -21,14 +21,28 @@
 //! A line constraint (chapter 10) pairs with a crank: the body carries the crank pin `P`
 //! and a line that slides through a block pivoted at a fixed point `B0` (a `point` line
 //! constraint) — the `inverted-slider-crank` (slotted link). For each crank angle the body
-//! angle follows in closed form, on one of two branches ([`verify_inverted`]).
+//! angle follows in closed form, on one of two branches ([`verify_inverted`]). With the pin
+//! on a slider instead it is the `slider-swivel`.
+//!
+//! A body line tangent to a conic is held by a *conic generator* (Fig. 10.1): by the pedal
+//! property, the foot of the perpendicular from a focus `F` to a tangent lies on the
+//! auxiliary circle (centre `c`, radius `a`), so a crank of length `a` about `c` carries a
+//! guide that slides through a block pivoted at `F`, and the body slides along the guide's
+//! perpendicular through the crank pin `A`: the tangent `n·x = n·A`, `n = (A − F)/|A − F|`.
+//! Such a line pairs with a crank pin (`crank-conic-generator`: the body angle solves the
+//! tangency for each crank angle, [`verify_crank_conic`]) or with a second body line through
+//! a swivel block (`conic-generator-swivel`, the chapter 10.6 mechanism: the generator's
+//! crank angle fixes the body angle, and the swivel fixes where the body is along the
+//! tangent, [`verify_conic_swivel`]).
 
 use serde::Serialize;
 
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::linkage::{FourBar, Grashof};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::{ellipse, motion_scale, FixedCurve, PointConstraint};
+use crate::query::identify::{ellipse, motion_scale, parameters, FixedCurve, PointConstraint};
+use crate::kinematics::geom::Line;
+use crate::query::lines::identify::Generator;
 use crate::query::lines::{LineConstraint, TangentCurve};
 use crate::query::mechanism::Mechanism;
 
@@ -108,6 +122,55 @@ pub enum Assembled {
         /// body line's direction).
         coupler_point: [f64; 2],
     },
+    /// `P` on a slider; the body line slides through a block pivoted at `swivel`.
+    SliderSwivel {
+        /// A point of the slider's line.
+        slider_point: [f64; 2],
+        /// Unit direction of the slider's line.
+        slider_direction: [f64; 2],
+        /// The block's fixed pivot.
+        swivel: [f64; 2],
+        /// The body line `[cos β, sin β, l]` that slides through the block.
+        body_line: [f64; 3],
+        /// Signed distance from the slider pin to the body line.
+        pin_offset: f64,
+        /// The moving-frame origin in the coupler frame (origin at `P`, x-axis along the
+        /// body line's direction).
+        coupler_point: [f64; 2],
+    },
+    /// `P` on a crank; the body line `body_line` stays tangent to a conic, held by the
+    /// conic generator `generator` (Fig. 10.1) along which the body slides.
+    CrankConicGenerator {
+        /// Crank pivot.
+        crank_pivot: [f64; 2],
+        /// Crank length.
+        crank: f64,
+        /// The dyad holding the tangent line.
+        generator: Generator,
+        /// The body line `[cos β, sin β, l]` held tangent.
+        body_line: [f64; 3],
+        /// Signed distance from the crank pin to the body line.
+        pin_offset: f64,
+        /// The moving-frame origin in the coupler frame (origin at `P`, x-axis along the
+        /// body line's direction).
+        coupler_point: [f64; 2],
+    },
+    /// Two line constraints (chapter 10.6): the body line `tangent_line` held tangent to a
+    /// conic by the conic generator `generator`, along which the body slides, and the body
+    /// line `swivel_line` sliding through a block pivoted at `swivel`.
+    ConicGeneratorSwivel {
+        /// The dyad holding the tangent line (its crank is the input).
+        generator: Generator,
+        /// The body line `[cos β, sin β, l]` held tangent to the conic.
+        tangent_line: [f64; 3],
+        /// The block's fixed pivot.
+        swivel: [f64; 2],
+        /// The body line that slides through the block.
+        swivel_line: [f64; 3],
+        /// The moving-frame origin in the coupler frame: origin where the two body lines
+        /// meet, x-axis along the tangent line's direction.
+        coupler_point: [f64; 2],
+    },
     /// `P` pinned to the coupler point of `four_bar`, `Q` on `guide`.
     SixBar {
         /// The four-bar whose coupler point carries `P`.
@@ -131,6 +194,9 @@ impl Assembled {
             Assembled::Geared2R { .. } => "geared-2r",
             Assembled::SixBar { .. } => "six-bar",
             Assembled::InvertedSliderCrank { .. } => "inverted-slider-crank",
+            Assembled::SliderSwivel { .. } => "slider-swivel",
+            Assembled::CrankConicGenerator { .. } => "crank-conic-generator",
+            Assembled::ConicGeneratorSwivel { .. } => "conic-generator-swivel",
         }
     }
 
@@ -159,15 +225,29 @@ impl Assembled {
         }
     }
 
-    /// How many parts beyond a four-bar it takes: simpler mechanisms win near-ties.
+    /// How many links beyond a four-bar's four it takes: simpler mechanisms win near-ties.
+    /// A conic generator adds a crank, a guide and the focus block (three links; a circle's,
+    /// whose focus is the crank pivot, only the crank with the guide fixed to it), so the
+    /// chapter 10.6 mechanism has six links, like a six-bar.
     pub fn complexity(&self) -> usize {
+        let generator = |g: &Generator| match g {
+            Generator::ConicGenerator {
+                crank_pivot, focus, ..
+            } if crank_pivot == focus => 1,
+            _ => 3,
+        };
         match self {
             Assembled::FourBar { .. }
             | Assembled::SliderCrank { .. }
             | Assembled::EllipticalTrammel { .. }
-            | Assembled::InvertedSliderCrank { .. } => 0,
+            | Assembled::InvertedSliderCrank { .. }
+            | Assembled::SliderSwivel { .. } => 0,
             Assembled::Geared2R { .. } => 1,
             Assembled::SixBar { .. } => 2,
+            // Ground, crank, body and the generator.
+            Assembled::CrankConicGenerator { generator: g, .. } => generator(g) - 1,
+            // Ground, body, swivel block and the generator.
+            Assembled::ConicGeneratorSwivel { generator: g, .. } => generator(g) - 1,
         }
     }
 }
@@ -455,9 +535,25 @@ pub fn reassembled(motion: &Motion, assembly: &Assembly) -> Vec<Option<Pose>> {
             .map(|pose| placer(pose).map(|(at, _)| at))
             .collect()
     };
-    match &assembly.constraints {
-        [Constraint::Point(p), Constraint::Point(q)] => placed(&pair_placer(p, q)),
-        [Constraint::Point(p), Constraint::Line(l)] => placed(&inverted_placer(p, l)),
+    let circuits = |placer: &dyn Fn(&Pose) -> Option<(Pose, f64, i8)>| {
+        poses
+            .iter()
+            .map(|pose| placer(pose).map(|(at, _, _)| at))
+            .collect()
+    };
+    match (&assembly.constraints, &assembly.mechanism) {
+        ([Constraint::Point(p), Constraint::Point(q)], _) => placed(&pair_placer(p, q)),
+        ([Constraint::Point(p), Constraint::Line(l)], Assembled::CrankConicGenerator { .. }) => {
+            match crank_conic_placer(p, l) {
+                Some(placer) => circuits(&placer),
+                None => vec![None; poses.len()],
+            }
+        }
+        ([Constraint::Point(p), Constraint::Line(l)], _) => placed(&inverted_placer(p, l)),
+        ([Constraint::Line(e), Constraint::Line(s)], _) => match conic_swivel_placer(e, s) {
+            Some(placer) => circuits(&placer),
+            None => vec![None; poses.len()],
+        },
         _ => vec![None; poses.len()],
     }
 }
@@ -492,6 +588,18 @@ fn body_pose(at: Point, pin: Point, theta: f64) -> Pose {
 /// where it cannot be assembled). Deviations, unassembled poses and branch changes away
 /// from the dead centre are counted.
 fn follow(motion: &Motion, assemble_at: impl Fn(&Pose) -> Option<(Pose, f64)>) -> Verification {
+    follow_circuits(motion, |pose| {
+        assemble_at(pose).map(|(at, branch)| (at, branch, 0))
+    })
+}
+
+/// [`follow`] for mechanisms with separate circuits besides their branches: `assemble_at`
+/// also labels the circuit it took, and a change of circuit between consecutive poses
+/// counts as a branch change wherever it happens (the circuits never meet).
+fn follow_circuits(
+    motion: &Motion,
+    assemble_at: impl Fn(&Pose) -> Option<(Pose, f64, i8)>,
+) -> Verification {
     let scale = motion_scale(motion);
     let mut out = Verification {
         position_deviation: 0.0,
@@ -500,19 +608,19 @@ fn follow(motion: &Motion, assemble_at: impl Fn(&Pose) -> Option<(Pose, f64)>) -
         branch_changes: 0,
         change_point: false,
     };
-    let mut previous_branch: Option<f64> = None;
+    let mut previous: Option<(f64, i8)> = None;
     for pose in motion.poses() {
-        let Some((at, branch)) = assemble_at(pose) else {
+        let Some((at, branch, circuit)) = assemble_at(pose) else {
             out.unassembled += 1;
-            previous_branch = None;
+            previous = None;
             continue;
         };
-        if previous_branch
-            .is_some_and(|b| b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
-        {
+        if previous.is_some_and(|(b, c)| {
+            c != circuit || (b * branch < 0.0 && b.abs().min(branch.abs()) > DEAD_CENTRE)
+        }) {
             out.branch_changes += 1;
         }
-        previous_branch = Some(branch);
+        previous = Some((branch, circuit));
         let dev = (at.x - pose.x).hypot(at.y - pose.y) / scale;
         let turn = crate::kinematics::motion::angle_difference(at.theta, pose.theta);
         out.position_deviation = out.position_deviation.max(dev);
@@ -529,29 +637,44 @@ pub fn assemble_inverted(
     p: &PointConstraint,
     l: &LineConstraint,
 ) -> Option<Assembly> {
-    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = p.fixed
-    else {
-        return None;
-    };
     let TangentCurve::Point { point: swivel } = l.fixed else {
         return None;
     };
-    if ((pt(swivel) - pt(center)).norm() - radius).abs() <= PIN_ON_CIRCLE * radius {
-        return None;
-    }
     let line = l.line();
     let pin = pt(p.body_point);
     let pin_offset = pin.x * line.beta.cos() + pin.y * line.beta.sin() - line.l;
-    // Coupler frame: origin at the pin, x along the line's direction (normal turned +90°).
-    let e = line.direction();
-    let coupler_point = [-pin.coords.dot(&e), pin.x * e.y - pin.y * e.x];
-    let mechanism = Assembled::InvertedSliderCrank {
-        crank_pivot: center,
-        crank: radius,
-        swivel,
-        body_line: l.body_line,
-        pin_offset,
-        coupler_point,
+    let coupler_point = line_frame(pin, &line);
+    let mechanism = match p.fixed {
+        FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. } => {
+            if ((pt(swivel) - pt(center)).norm() - radius).abs() <= PIN_ON_CIRCLE * radius {
+                return None;
+            }
+            Assembled::InvertedSliderCrank {
+                crank_pivot: center,
+                crank: radius,
+                swivel,
+                body_line: l.body_line,
+                pin_offset,
+                coupler_point,
+            }
+        }
+        FixedCurve::Line { point, direction } => {
+            // The pin would pass through the block when the pivot is on the slider line.
+            let scale = motion_scale(motion);
+            if (foot(point, direction, pt(swivel)) - pt(swivel)).norm() <= PIN_ON_CIRCLE * scale
+            {
+                return None;
+            }
+            Assembled::SliderSwivel {
+                slider_point: point,
+                slider_direction: direction,
+                swivel,
+                body_line: l.body_line,
+                pin_offset,
+                coupler_point,
+            }
+        }
+        _ => return None,
     };
     Some(Assembly {
         type_name: mechanism.type_name(),
@@ -562,6 +685,13 @@ pub fn assemble_inverted(
         defects: None,
         undetermined: p.undetermined,
     })
+}
+
+/// The moving-frame origin in the frame at `pin` with its x-axis along `line`'s direction
+/// (the normal turned +90°).
+fn line_frame(pin: Point, line: &Line) -> [f64; 2] {
+    let e = line.direction();
+    [-pin.coords.dot(&e), pin.x * e.y - pin.y * e.x]
 }
 
 /// Pivots closer to the crank circle than this fraction of the crank do not make an
@@ -610,6 +740,304 @@ fn inverted_placer<'a>(
             })?;
         Some((body_pose(at_p, pin, theta), branch))
     }
+}
+
+/// The input of a conic generator and the focus its guide slides through (see the module
+/// docs): the tangent it holds as its pin moves.
+struct ConicDrive {
+    /// The pin's path: the crank circle, or the slider's line of a parabola's generator.
+    input: FixedCurve,
+    /// A length of the generator (its crank), for tolerances.
+    radius: f64,
+    focus: Point,
+}
+
+impl ConicDrive {
+    /// The drive of `generator`; `None` for a swivel block.
+    fn of(generator: &Generator) -> Option<Self> {
+        match *generator {
+            Generator::ConicGenerator {
+                crank_pivot,
+                crank,
+                focus,
+            } => Some(Self {
+                input: FixedCurve::Circle {
+                    center: crank_pivot,
+                    radius: crank,
+                },
+                radius: crank,
+                focus: pt(focus),
+            }),
+            Generator::SlidingConicGenerator {
+                slider_point,
+                slider_direction,
+                focus,
+            } => Some(Self {
+                input: FixedCurve::Line {
+                    point: slider_point,
+                    direction: slider_direction,
+                },
+                radius: (pt(focus) - pt(slider_point)).norm(),
+                focus: pt(focus),
+            }),
+            Generator::SwivelBlock { .. } => None,
+        }
+    }
+
+    /// The pin position nearest to holding the fixed line `line`: the foot of the
+    /// perpendicular from the focus on it (on the auxiliary circle, or a parabola's vertex
+    /// tangent, when `line` is a tangent: the pedal property), moved onto the pin's path.
+    fn input_near(&self, line: &Line) -> Point {
+        let n = nalgebra::Vector2::new(line.beta.cos(), line.beta.sin());
+        let foot = self.focus - n * line.distance_to(self.focus);
+        Projector::Curve(self.input.clone()).nearest(foot)
+    }
+
+    /// The tangent held with the pin at `a`: unit normal `(a − F)/|a − F|` and offset
+    /// `n·a`. For a circle (focus at the pivot) the guide is the crank itself. `None` when
+    /// the pin is at the focus.
+    fn tangent(&self, a: Point) -> Option<(nalgebra::Vector2<f64>, f64)> {
+        let w = a - self.focus;
+        let d = w.norm();
+        (d > 1e-12 * self.radius.max(1e-300)).then(|| {
+            let n = w / d;
+            (n, n.dot(&a.coords))
+        })
+    }
+}
+
+/// The `crank-conic-generator` of a crank constraint `p` (circle or arc) and a body line
+/// tangent to a conic `l`, verified on `motion`; `None` for other pairs.
+pub fn assemble_crank_conic(
+    motion: &Motion,
+    p: &PointConstraint,
+    l: &LineConstraint,
+) -> Option<Assembly> {
+    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = p.fixed
+    else {
+        return None;
+    };
+    let generator = Generator::of(&l.fixed);
+    ConicDrive::of(&generator)?;
+    let line = l.line();
+    let pin = pt(p.body_point);
+    let pin_offset = pin.x * line.beta.cos() + pin.y * line.beta.sin() - line.l;
+    let mechanism = Assembled::CrankConicGenerator {
+        crank_pivot: center,
+        crank: radius,
+        generator,
+        body_line: l.body_line,
+        pin_offset,
+        coupler_point: line_frame(pin, &line),
+    };
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: p.error.max(l.error),
+        verification: verify_crank_conic(motion, p, l)?,
+        constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
+        mechanism,
+        defects: None,
+        undetermined: p.undetermined || motion.poses().len() <= parameters(l.family),
+    })
+}
+
+/// Assembles the crank-conic generator of `p` and `l` at every pose of `motion`: the crank
+/// pin at its circle's point nearest the task, then the body angle `θ` at which the body
+/// line, at its fixed distance from the pin, touches the conic — a root of
+/// `k + n(β + θ)·P − T_s(β + θ)`, `k = l − n(β)·p` (the line's offset with the pin's part
+/// taken out) and `T_s` the offset of the conic's tangent of that normal on side `s`
+/// ([`TangentCurve::tangent_offset`]) — the root nearest the task. The branch is the sign
+/// of that function's slope there (the roots of one side meet where it vanishes, the dead
+/// centre); the side is the circuit, which cannot change. `None` when `l` is a point line.
+pub fn verify_crank_conic(
+    motion: &Motion,
+    p: &PointConstraint,
+    l: &LineConstraint,
+) -> Option<Verification> {
+    Some(follow_circuits(motion, crank_conic_placer(p, l)?))
+}
+
+/// Steps of the scan for the body angles of a crank-conic generator over a full turn.
+const TANGENT_STEPS: usize = 240;
+
+/// Where the crank-conic generator of `p` and `l` puts the body near a task pose (see
+/// [`verify_crank_conic`]), with its branch and circuit.
+fn crank_conic_placer<'a>(
+    p: &'a PointConstraint,
+    l: &'a LineConstraint,
+) -> Option<impl Fn(&Pose) -> Option<(Pose, f64, i8)> + 'a> {
+    let size = match l.fixed {
+        TangentCurve::Circle { radius, .. } => radius,
+        TangentCurve::Ellipse { semi_axes, .. } | TangentCurve::Hyperbola { semi_axes, .. } => {
+            semi_axes[0]
+        }
+        TangentCurve::Parabola { focal_length, .. } => focal_length,
+        TangentCurve::Point { .. } => return None,
+    };
+    let driver = Projector::new(&p.fixed);
+    let (pin, line) = (pt(p.body_point), l.line());
+    let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
+    let centre = l.fixed.center();
+    Some(move |pose: &Pose| {
+        let at_p = driver.nearest(pose.apply(pin));
+        let norm = (at_p - centre).norm() + size;
+        let gap = |theta: f64, side: f64| -> Option<f64> {
+            let g = line.beta + theta;
+            let offset = k + g.cos() * at_p.x + g.sin() * at_p.y;
+            Some((offset - l.fixed.tangent_offset(g, side)?) / norm)
+        };
+        let step = std::f64::consts::TAU / TANGENT_STEPS as f64;
+        let start = pose.theta - std::f64::consts::PI;
+        let mut best: Option<(f64, f64, i8)> = None;
+        for side in [1.0, -1.0] {
+            for i in 0..TANGENT_STEPS {
+                let (t0, t1) = (start + step * i as f64, start + step * (i + 1) as f64);
+                let (Some(g0), Some(g1)) = (gap(t0, side), gap(t1, side)) else {
+                    continue;
+                };
+                if g0.signum() == g1.signum() && g0 != 0.0 {
+                    continue;
+                }
+                let (mut lo, mut hi, mut glo) = (t0, t1, g0);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    let Some(gm) = gap(mid, side) else { break };
+                    if gm != 0.0 && gm.signum() == glo.signum() {
+                        (lo, glo) = (mid, gm);
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let root = 0.5 * (lo + hi);
+                // The slope there, per radian: the branch.
+                let slope = (g1 - g0) / step;
+                if best.is_none_or(|(b, _, _)| (root - pose.theta).abs() < (b - pose.theta).abs())
+                {
+                    best = Some((root, slope, side as i8));
+                }
+            }
+        }
+        let (theta, slope, side) = best?;
+        Some((body_pose(at_p, pin, theta), slope, side))
+    })
+}
+
+/// The `conic-generator-swivel` of two line constraints (chapter 10.6): one body line
+/// tangent to a conic, held by its conic generator, and one through a fixed
+/// point, sliding through a swivel block there; either order. Verified on `motion`; `None`
+/// for other pairs or parallel body lines.
+pub fn assemble_conic_swivel(
+    motion: &Motion,
+    a: &LineConstraint,
+    b: &LineConstraint,
+) -> Option<Assembly> {
+    let (e, s) = match (&a.fixed, &b.fixed) {
+        (TangentCurve::Point { .. }, TangentCurve::Point { .. }) => return None,
+        (_, TangentCurve::Point { .. }) => (a, b),
+        (TangentCurve::Point { .. }, _) => (b, a),
+        _ => return None,
+    };
+    let TangentCurve::Point { point: swivel } = s.fixed else {
+        return None;
+    };
+    let generator = Generator::of(&e.fixed);
+    ConicDrive::of(&generator)?;
+    let (le, ls) = (e.line(), s.line());
+    let meet = meeting_point(&le, &ls)?;
+    let mechanism = Assembled::ConicGeneratorSwivel {
+        generator,
+        tangent_line: e.body_line,
+        swivel,
+        swivel_line: s.body_line,
+        coupler_point: line_frame(meet, &le),
+    };
+    let poses = motion.poses().len();
+    Some(Assembly {
+        type_name: mechanism.type_name(),
+        error: e.error.max(s.error),
+        verification: verify_conic_swivel(motion, e, s)?,
+        constraints: [Constraint::Line(e.clone()), Constraint::Line(s.clone())],
+        mechanism,
+        defects: None,
+        undetermined: poses <= parameters(e.family) || poses <= parameters(s.family),
+    })
+}
+
+/// Body lines whose directions differ by less than this (the sine of their angle) are
+/// parallel: their meeting point, and the swivel's hold along the tangent, are lost.
+const PARALLEL: f64 = 1e-6;
+
+/// Where two body lines meet; `None` when they are parallel.
+fn meeting_point(a: &Line, b: &Line) -> Option<Point> {
+    let det = (b.beta - a.beta).sin();
+    if det.abs() < PARALLEL {
+        return None;
+    }
+    // x cos βa + y sin βa = la, x cos βb + y sin βb = lb.
+    let (sa, ca) = a.beta.sin_cos();
+    let (sb, cb) = b.beta.sin_cos();
+    Some(Point::new(
+        (a.l * sb - b.l * sa) / det,
+        (ca * b.l - cb * a.l) / det,
+    ))
+}
+
+/// Assembles the conic-generator-swivel of the tangent line `e` and the swivel line `s` at
+/// every pose of `motion`: the generator's crank pin where it holds the task's placed
+/// tangent line most nearly ([`ConicDrive::input_near`]); the held tangent `n·x = o` fixes
+/// the body angle, `β_e + θ` the direction of `σ n` (`σ = ±1`, the orientation nearest the
+/// task: two circuits that never meet); then the body origin `d` solves the two linear
+/// conditions `n(β_e + θ)·d = σ o − l_e` (the tangent) and `n(β_s + θ)·d = n(β_s + θ)·B0 −
+/// l_s` (the swivel line through its pivot `B0`). There is no other branch: the mechanism
+/// has no dead centre while the body lines are not parallel. `None` when `e` is a point
+/// line, `s` not one, or the lines are parallel.
+pub fn verify_conic_swivel(
+    motion: &Motion,
+    e: &LineConstraint,
+    s: &LineConstraint,
+) -> Option<Verification> {
+    Some(follow_circuits(motion, conic_swivel_placer(e, s)?))
+}
+
+/// Where the conic-generator-swivel of `e` and `s` puts the body near a task pose (see
+/// [`verify_conic_swivel`]), with its circuit.
+fn conic_swivel_placer<'a>(
+    e: &'a LineConstraint,
+    s: &'a LineConstraint,
+) -> Option<impl Fn(&Pose) -> Option<(Pose, f64, i8)> + 'a> {
+    let drive = ConicDrive::of(&Generator::of(&e.fixed))?;
+    let TangentCurve::Point { point: pivot } = s.fixed else {
+        return None;
+    };
+    let (le, ls) = (e.line(), s.line());
+    meeting_point(&le, &ls)?;
+    let pivot = pt(pivot);
+    Some(move |pose: &Pose| {
+        let placed = le.transformed(pose);
+        let a = drive.input_near(&placed);
+        let (n, o) = drive.tangent(a)?;
+        let (theta, sigma) = [1.0, -1.0]
+            .iter()
+            .map(|&sigma| {
+                let theta = (sigma * n.y).atan2(sigma * n.x) - le.beta;
+                let turn = crate::kinematics::motion::angle_difference(theta, pose.theta);
+                (pose.theta + turn, sigma)
+            })
+            .min_by(|x, y| {
+                (x.0 - pose.theta)
+                    .abs()
+                    .total_cmp(&(y.0 - pose.theta).abs())
+            })?;
+        let (ge, gs) = (le.beta + theta, ls.beta + theta);
+        let (me, ms) = (
+            nalgebra::Vector2::new(ge.cos(), ge.sin()),
+            nalgebra::Vector2::new(gs.cos(), gs.sin()),
+        );
+        let m = nalgebra::Matrix2::new(me.x, me.y, ms.x, ms.y);
+        let rhs = nalgebra::Vector2::new(sigma * o - le.l, ms.dot(&pivot.coords) - ls.l);
+        let d = m.try_inverse()? * rhs;
+        Some((Pose::new(d.x, d.y, theta), 1.0, sigma as i8))
+    })
 }
 
 /// Relative tolerance of the change-point test.
@@ -848,6 +1276,177 @@ mod tests {
             "{found:?}"
         );
         assert!(v.change_point && !v.follows(), "{v:?}");
+    }
+
+    /// The chapter 10.6 line constraints: the x-axis on the ellipse, and the circle's line
+    /// as its parallel through the centre (a swivel block there).
+    fn ch10_6_lines(motion: &Motion) -> (LineConstraint, LineConstraint) {
+        use crate::query::lines::synthetic::ch10_6_constraints;
+        let [(x_axis, ellipse), (line, circle)] = ch10_6_constraints();
+        let tangent = LineConstraint::new(motion, x_axis, ellipse);
+        let circle = LineConstraint::new(motion, line, circle);
+        let TangentCurve::Circle { radius, .. } = circle.fixed else {
+            unreachable!()
+        };
+        // The circle lies on the side of the line's normal: the parallel through the centre
+        // is `radius` further along it.
+        let swivel = circle.parallel(motion, radius).unwrap();
+        assert_eq!(swivel.family, "point");
+        (tangent, swivel)
+    }
+
+    #[test]
+    fn ch10_6_conic_generator_and_swivel_reassemble_exactly() {
+        let motion = crate::query::lines::synthetic::ch10_6().unwrap();
+        let (tangent, swivel) = ch10_6_lines(&motion);
+        assert!(tangent.error < 1e-12 && swivel.error < 1e-12);
+        // Either order: the conic line drives.
+        let found = assemble_conic_swivel(&motion, &swivel, &tangent).unwrap();
+        assert_eq!(found.type_name, "conic-generator-swivel");
+        let v = found.verification;
+        assert!(
+            v.follows() && v.position_deviation < 1e-9 && v.orientation_deviation < 1e-9,
+            "{v:?}"
+        );
+        let Assembled::ConicGeneratorSwivel {
+            generator:
+                Generator::ConicGenerator {
+                    crank_pivot,
+                    crank,
+                    focus,
+                },
+            swivel: pivot,
+            ..
+        } = found.mechanism
+        else {
+            panic!("{found:?}")
+        };
+        // The crank turns about the ellipse's centre with the semi-major axis; the focus is
+        // c = 2 from it along the 30° major axis; the block is at the circle's centre.
+        assert!((pt(crank_pivot) - Point::new(-1.5, 1.0)).norm() < 1e-12);
+        assert!((crank - 2.5).abs() < 1e-12);
+        let f = Point::new(-1.5 + 2.0 * 30f64.to_radians().cos(), 1.0 + 1.0);
+        assert!((pt(focus) - f).norm() < 1e-12, "{focus:?}");
+        assert!((pt(pivot) - Point::new(2.0, -3.0)).norm() < 1e-12);
+        assert_eq!(found.mechanism.complexity(), 2);
+        // Re-assembled poses are the task's.
+        for (at, pose) in reassembled(&motion, &found).iter().zip(motion.poses()) {
+            let at = at.unwrap();
+            assert!((at.x - pose.x).hypot(at.y - pose.y) < 1e-9);
+        }
+        // A swivel moved off its pivot no longer follows.
+        let moved = LineConstraint::new(
+            &motion,
+            swivel.line(),
+            TangentCurve::Point {
+                point: [2.1, -3.0],
+            },
+        );
+        let v = verify_conic_swivel(&motion, &tangent, &moved).unwrap();
+        assert!(v.position_deviation > 1e-2, "{v:?}");
+        // Two swivels, or parallel lines, make no such mechanism.
+        assert!(assemble_conic_swivel(&motion, &swivel, &swivel).is_none());
+        let parallel = LineConstraint::new(
+            &motion,
+            Line::new(tangent.line().beta, 0.5),
+            swivel.fixed,
+        );
+        assert!(assemble_conic_swivel(&motion, &tangent, &parallel).is_none());
+    }
+
+    #[test]
+    fn crank_conic_generator_reassembles_exactly() {
+        use crate::query::lines::synthetic::crank_and_tangent;
+        for (line, ellipse) in [
+            (
+                Line::new(1.2, 0.3),
+                TangentCurve::Ellipse {
+                    center: [3.0, 0.5],
+                    semi_axes: [1.2, 0.5],
+                    angle: 0.4,
+                },
+            ),
+            (
+                Line::new(2.0, -0.5),
+                TangentCurve::Circle {
+                    center: [4.0, 1.0],
+                    radius: 0.7,
+                },
+            ),
+        ] {
+            let motion = crank_and_tangent(
+                Point::new(0.5, -0.5),
+                1.0,
+                Point::origin(),
+                line,
+                &ellipse,
+                1.0,
+                80,
+            )
+            .unwrap();
+            let crank = circle_or_arc(&motion, Point::origin(), Point::new(0.5, -0.5), 1.0);
+            let tangent = LineConstraint::new(&motion, line, ellipse);
+            assert!(crank.error < 1e-12 && tangent.error < 1e-12);
+            let found = assemble_crank_conic(&motion, &crank, &tangent).unwrap();
+            assert_eq!(found.type_name, "crank-conic-generator");
+            let v = found.verification;
+            assert!(
+                v.follows() && v.position_deviation < 1e-9 && v.orientation_deviation < 1e-9,
+                "{v:?}"
+            );
+            // A wrong conic shows: the body turns otherwise.
+            let TangentCurve::Ellipse { .. } = ellipse else {
+                assert_eq!(found.mechanism.complexity(), 0);
+                continue;
+            };
+            assert_eq!(found.mechanism.complexity(), 2);
+            let wrong = LineConstraint::new(
+                &motion,
+                line,
+                TangentCurve::Ellipse {
+                    center: [3.0, 0.6],
+                    semi_axes: [1.2, 0.5],
+                    angle: 0.4,
+                },
+            );
+            let v = verify_crank_conic(&motion, &crank, &wrong).unwrap();
+            assert!(v.orientation_deviation > 1e-3 || v.unassembled > 0, "{v:?}");
+            // A point line with a crank is the inverted slider-crank's, not this.
+            let point = LineConstraint::new(&motion, line, TangentCurve::Point { point: [0.0; 2] });
+            assert!(assemble_crank_conic(&motion, &crank, &point).is_none());
+        }
+    }
+
+    #[test]
+    fn slider_swivel_reassembles_exactly() {
+        use crate::query::lines::synthetic::slider_and_swivel;
+        let (point, direction) = (Point::new(-1.0, 0.5), nalgebra::Vector2::new(0.8, 0.6));
+        let (line, pivot) = (Line::new(0.7, 0.3), Point::new(1.0, 3.0));
+        let motion =
+            slider_and_swivel(point, direction, 2.0, Point::origin(), line, pivot, 60).unwrap();
+        let slider = line_of(&motion, [0.0, 0.0], [-1.0, 0.5], [0.8, 0.6]);
+        let guide = LineConstraint::new(
+            &motion,
+            line,
+            TangentCurve::Point {
+                point: [pivot.x, pivot.y],
+            },
+        );
+        assert!(slider.error < 1e-12 && guide.error < 1e-12, "{slider:?} {guide:?}");
+        let found = assemble_inverted(&motion, &slider, &guide).unwrap();
+        assert_eq!(found.type_name, "slider-swivel");
+        let v = found.verification;
+        assert!(
+            v.follows() && v.position_deviation < 1e-9 && v.orientation_deviation < 1e-9,
+            "{v:?}"
+        );
+        let moved = LineConstraint::new(&motion, line, TangentCurve::Point { point: [1.2, 3.0] });
+        let v = verify_inverted(&motion, &slider, &moved);
+        assert!(v.orientation_deviation > 1e-3 || v.unassembled > 0, "{v:?}");
+    }
+
+    fn line_of(motion: &Motion, body: [f64; 2], point: [f64; 2], d: [f64; 2]) -> PointConstraint {
+        line(body, point, d, motion)
     }
 
     #[test]

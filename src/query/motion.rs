@@ -25,7 +25,10 @@ use crate::kinematics::motion::{BSplineMotion, Motion};
 use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
-use crate::query::assembly::{assemble, assemble_inverted, Assembled, Assembly, Constraint};
+use crate::query::assembly::{
+    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled,
+    Assembly, Constraint,
+};
 use crate::query::burmester::{burmester, BurmesterReport};
 use crate::query::defects::defects;
 use crate::query::fit::{refine, RefineOptions};
@@ -35,7 +38,7 @@ use crate::query::identify::{
     constraint_error, ellipse_points, error_map, line_point_from, motion_scale, parameters,
     ErrorMap, FixedCurve, PointConstraint,
 };
-use crate::query::lines::identify::{identify_lines, LineOptions, LineReport};
+use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
 use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
@@ -567,6 +570,27 @@ fn describe_tangent(fixed: &crate::query::lines::TangentCurve) -> String {
             semi_axes[1],
             angle
         ),
+        TangentCurve::Hyperbola {
+            center,
+            semi_axes,
+            angle,
+        } => format!(
+            "tangent to hyperbola centre {} semi-axes {:.4}, {:.4} at {:.4} rad",
+            p(center),
+            semi_axes[0],
+            semi_axes[1],
+            angle
+        ),
+        TangentCurve::Parabola {
+            vertex,
+            angle,
+            focal_length,
+        } => format!(
+            "tangent to parabola vertex {} focal length {:.4}, axis at {:.4} rad",
+            p(vertex),
+            focal_length,
+            angle
+        ),
     }
 }
 
@@ -726,16 +750,30 @@ fn mechanisms(
                 .flatten()
         })
         .collect();
-    // Cranks with lines through fixed points: inverted slider-cranks.
+    // Cranks and sliders with lines through fixed points (inverted slider-cranks,
+    // slider-swivels) and cranks with conic tangents (crank-conic generators).
     let lines = &lines[..lines.len().min(PAIRED)];
+    let with_lines: Vec<(usize, usize)> = (0..paired.len())
+        .flat_map(|i| (0..lines.len()).map(move |j| (i, j)))
+        .collect();
     assemblies.extend(
-        paired
-            .iter()
-            .flat_map(|p| {
-                lines
-                    .iter()
-                    .filter_map(move |l| assemble_inverted(motion, p, l))
+        with_lines
+            .par_iter()
+            .filter_map(|&(i, j)| {
+                let (p, l) = (&paired[i], &lines[j]);
+                assemble_inverted(motion, p, l).or_else(|| assemble_crank_conic(motion, p, l))
             })
+            .collect::<Vec<_>>(),
+    );
+    // Two line constraints: a conic generator with a swivel block (chapter 10.6), in the
+    // lines' rank order.
+    let line_pairs: Vec<(usize, usize)> = (0..lines.len())
+        .flat_map(|i| (i + 1..lines.len()).map(move |j| (i, j)))
+        .collect();
+    assemblies.extend(
+        line_pairs
+            .par_iter()
+            .filter_map(|&(i, j)| assemble_conic_swivel(motion, &lines[i], &lines[j]))
             .collect::<Vec<_>>(),
     );
     for a in assemblies.iter_mut() {
@@ -781,6 +819,16 @@ fn mechanisms(
                 ..
             },
         ) => -(crank_pivot[0] - swivel[0]).hypot(crank_pivot[1] - swivel[1]),
+        (
+            _,
+            Assembled::CrankConicGenerator {
+                crank_pivot,
+                generator: Generator::ConicGenerator { crank_pivot: c, .. },
+                ..
+            },
+        ) => -(crank_pivot[0] - c[0]).hypot(crank_pivot[1] - c[1]),
+        // Two line constraints keep the lines' order: exact ties go to the line nearest
+        // the frame origin (see `query::lines::identify`).
         _ => 0.0,
     };
     assemblies.sort_by(|a, b| {

@@ -133,3 +133,206 @@ fn chapter_10_6_lines_and_their_recomputed_errors() {
         );
     }
 }
+
+/// The body pose a `conic-generator-swivel` takes near the task pose `q`, computed from its
+/// JSON alone: the generator's crank pin where the perpendicular from the focus meets the
+/// placed tangent line (moved onto the crank circle), the tangent through the pin
+/// perpendicular to the guide from the focus, the body turned to lie along it in the
+/// orientation nearest the task, and slid along it until its swivel line passes through the
+/// swivel's pivot.
+fn conic_swivel_pose(m: &Value, q: &[f64; 3]) -> [f64; 3] {
+    let g = &m["generator"];
+    let (c, r, f) = (
+        xy(&g["crank_pivot"]),
+        g["crank"].as_f64().unwrap(),
+        xy(&g["focus"]),
+    );
+    let line = |v: &Value| {
+        let l: Vec<f64> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let norm = l[0].hypot(l[1]);
+        (l[1].atan2(l[0]), l[2] / norm)
+    };
+    let ((be, le), (bs, ls)) = (line(&m["tangent_line"]), line(&m["swivel_line"]));
+    let pivot = xy(&m["swivel"]);
+    // The task's placed tangent line, normal angle be + theta.
+    let ge = be + q[2];
+    let n = [ge.cos(), ge.sin()];
+    let offset = le + n[0] * q[0] + n[1] * q[1];
+    let off_f = n[0] * f[0] + n[1] * f[1] - offset;
+    let foot = [f[0] - n[0] * off_f, f[1] - n[1] * off_f];
+    let phi = (foot[1] - c[1]).atan2(foot[0] - c[0]);
+    let a = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
+    let w = [a[0] - f[0], a[1] - f[1]];
+    let wn = w[0].hypot(w[1]);
+    let held = [w[0] / wn, w[1] / wn];
+    let o = held[0] * a[0] + held[1] * a[1];
+    let mut best = [0.0; 3];
+    let mut nearest = f64::INFINITY;
+    for sigma in [1.0, -1.0] {
+        let theta0 = (sigma * held[1]).atan2(sigma * held[0]) - be;
+        let turn = (theta0 - q[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        let theta = q[2] + turn;
+        if turn.abs() >= nearest {
+            continue;
+        }
+        nearest = turn.abs();
+        let (me, ms) = (
+            [(be + theta).cos(), (be + theta).sin()],
+            [(bs + theta).cos(), (bs + theta).sin()],
+        );
+        let (r0, r1) = (
+            sigma * o - le,
+            ms[0] * pivot[0] + ms[1] * pivot[1] - ls,
+        );
+        let det = me[0] * ms[1] - me[1] * ms[0];
+        best = [
+            (r0 * ms[1] - r1 * me[1]) / det,
+            (me[0] * r1 - ms[0] * r0) / det,
+            theta,
+        ];
+    }
+    best
+}
+
+#[test]
+fn chapter_10_6_ends_with_its_conic_generator_and_swivel_block() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/ch10.6-tangent-lines-motion.csv");
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "40"]);
+    let best = &report["results"][0];
+    assert_eq!(best["type"], "conic-generator-swivel", "{best:#}");
+    let m = &best["mechanism"];
+    // The chapter's mechanism: the moving x-axis held by the crank of the 2.5 x 1.5 ellipse
+    // (the semi-major axis about its centre, the guide through its focus), the circle's
+    // line sliding through a block at the circle's centre.
+    let g = &m["generator"];
+    assert_eq!(g["type"], "conic-generator");
+    let (c, f) = (xy(&g["crank_pivot"]), xy(&g["focus"]));
+    assert!((c[0] + 1.5).hypot(c[1] - 1.0) < 1e-9, "{m:#}");
+    assert!((g["crank"].as_f64().unwrap() - 2.5).abs() < 1e-9, "{m:#}");
+    let f0 = [-1.5 + 3f64.sqrt(), 2.0];
+    assert!((f[0] - f0[0]).hypot(f[1] - f0[1]) < 1e-9, "{m:#}");
+    let s = xy(&m["swivel"]);
+    assert!((s[0] - 2.0).hypot(s[1] + 3.0) < 1e-9, "{m:#}");
+    let t = xy(&m["tangent_line"]);
+    assert!(t[0].abs() < 1e-9 && (t[1].abs() - 1.0).abs() < 1e-9, "{m:#}");
+    let v = &best["verification"];
+    assert!(v["position_deviation"].as_f64().unwrap() < 1e-9, "{v:#}");
+    assert!(v["orientation_deviation"].as_f64().unwrap() < 1e-9, "{v:#}");
+    assert_eq!(v["unassembled"], 0);
+    assert_eq!(v["branch_changes"], 0);
+    // Re-simulated from the JSON alone, it takes the body through every task pose.
+    let poses = poses_of(&file);
+    let mut worst = 0.0f64;
+    for q in &poses {
+        let at = conic_swivel_pose(m, q);
+        worst = worst
+            .max((at[0] - q[0]).hypot(at[1] - q[1]))
+            .max((at[2] - q[2]).abs());
+    }
+    assert!(worst < 1e-9, "re-simulated deviation {worst}");
+    // Its constraints are the line constraints, with their recomputed errors.
+    for c in best["constraints"].as_array().unwrap() {
+        assert!(c.get("body_line").is_some(), "{c:#}");
+        let e = recomputed_line_error(&poses, c);
+        assert!(e < 1e-9, "{c:#}: {e}");
+    }
+}
+
+/// Writes `motion` as a CSV task file.
+fn write_motion(dir: &std::path::Path, name: &str, motion: &kinatlas::kinematics::motion::Motion) -> std::path::PathBuf {
+    let mut text = String::from("x,y,theta\n");
+    for p in motion.poses() {
+        text.push_str(&format!("{:.17e},{:.17e},{:.17e}\n", p.x, p.y, p.theta));
+    }
+    let file = dir.join(name);
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// Seeded motions of each new line mechanism come back as that mechanism, with the
+/// generating dimensions and exact re-assembly.
+#[test]
+fn generated_line_mechanisms_are_recovered() {
+    use kinatlas::kinematics::geom::{Line, Point, Pose};
+    use kinatlas::numeric::rng::SplitMix64;
+    use kinatlas::query::lines::synthetic::{
+        crank_and_tangent, rebased, slider_and_swivel, tangent_pair,
+    };
+    use kinatlas::query::lines::TangentCurve;
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = SplitMix64::new(1017);
+    let close = |a: [f64; 2], b: [f64; 2], tol: f64| (a[0] - b[0]).hypot(a[1] - b[1]) < tol;
+
+    // Two line constraints: a line on an ellipse and one through a point, in a random body
+    // frame.
+    let ellipse = TangentCurve::Ellipse {
+        center: [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)],
+        semi_axes: [rng.range(2.0, 2.5), rng.range(1.0, 1.5)],
+        angle: rng.range(0.0, 3.0),
+    };
+    let pivot = [rng.range(2.5, 3.5), rng.range(-3.5, -2.5)];
+    let motion = tangent_pair(&ellipse, rng.range(1.9, 2.4), &TangentCurve::Point { point: pivot }, 72).unwrap();
+    let frame = Pose::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-1.0, 1.0));
+    let motion = rebased(&motion, &frame).unwrap();
+    let file = write_motion(dir.path(), "two-lines.csv", &motion);
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let best = &report["results"][0];
+    assert_eq!(best["type"], "conic-generator-swivel", "{best:#}");
+    let m = &best["mechanism"];
+    assert!(close(xy(&m["swivel"]), pivot, 1e-6), "{m:#}");
+    let v = best["verification"]["position_deviation"].as_f64().unwrap();
+    assert!(v < 1e-6, "{best:#}");
+    let poses = poses_of(&file);
+    for q in &poses {
+        let at = conic_swivel_pose(m, q);
+        assert!((at[0] - q[0]).hypot(at[1] - q[1]) < 1e-6, "{q:?} {at:?}");
+    }
+
+    // A crank pin and a line on an ellipse.
+    let (centre, crank) = ([rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)], rng.range(0.8, 1.2));
+    let ellipse = TangentCurve::Ellipse {
+        center: [rng.range(2.8, 3.2), rng.range(0.3, 0.7)],
+        semi_axes: [rng.range(1.1, 1.3), rng.range(0.4, 0.6)],
+        angle: rng.range(0.2, 0.6),
+    };
+    let line = Line::new(rng.range(1.0, 1.4), rng.range(0.1, 0.4));
+    let motion = crank_and_tangent(Point::new(centre[0], centre[1]), crank, Point::origin(), line, &ellipse, 1.0, 80).unwrap();
+    let file = write_motion(dir.path(), "crank-conic.csv", &motion);
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let found = report["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["type"] == "crank-conic-generator")
+        .unwrap_or_else(|| panic!("{:#}", report["results"]));
+    assert_eq!(found["rank"], 1, "{:#}", report["results"]);
+    let m = &found["mechanism"];
+    assert!(close(xy(&m["crank_pivot"]), centre, 1e-6), "{m:#}");
+    assert!((m["crank"].as_f64().unwrap() - crank).abs() < 1e-6, "{m:#}");
+    let TangentCurve::Ellipse { center, .. } = ellipse else { unreachable!() };
+    assert!(close(xy(&m["generator"]["crank_pivot"]), center, 1e-3), "{m:#}");
+    let v = &found["verification"];
+    assert!(v["position_deviation"].as_f64().unwrap() < 1e-3, "{v:#}");
+    assert_eq!(v["branch_changes"], 0, "{v:#}");
+
+    // A slider pin and a line through a pivot.
+    let pivot = Point::new(rng.range(0.5, 1.5), rng.range(2.5, 3.5));
+    let line = Line::new(rng.range(0.5, 0.9), rng.range(0.1, 0.5));
+    let (start, direction) = (
+        Point::new(rng.range(-1.5, -0.5), rng.range(0.0, 1.0)),
+        nalgebra::Vector2::new(0.8, 0.6),
+    );
+    let motion = slider_and_swivel(start, direction, 2.0, Point::origin(), line, pivot, 60).unwrap();
+    let file = write_motion(dir.path(), "slider-swivel.csv", &motion);
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let best = &report["results"][0];
+    assert_eq!(best["type"], "slider-swivel", "{:#}", report["results"]);
+    let m = &best["mechanism"];
+    assert!(close(xy(&m["swivel"]), [pivot.x, pivot.y], 1e-6), "{m:#}");
+    let d = xy(&m["slider_direction"]);
+    assert!((d[0] * 0.6 - d[1] * 0.8).abs() < 1e-6, "{m:#}");
+    let v = &best["verification"];
+    assert!(v["position_deviation"].as_f64().unwrap() < 1e-6, "{v:#}");
+}

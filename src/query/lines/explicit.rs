@@ -227,6 +227,13 @@ pub fn explicit_constraint(
         ));
     }
     let template_shape = match *shape {
+        TangentCurve::Hyperbola { .. } | TangentCurve::Parabola { .. } => {
+            return Err(Error::InvalidOption(
+                "the explicit method takes circle and ellipse shapes; hyperbolas and parabolas \
+                 are fitted by the general dual conic (`lines::conic`)"
+                    .into(),
+            ))
+        }
         TangentCurve::Point { .. } => {
             return Err(Error::InvalidOption(
                 "a point shape has no tangent lines to match; use a circle of any radius for \
@@ -503,6 +510,10 @@ fn shape_offset(shape: &TangentCurve, eta: f64) -> (f64, f64) {
             };
             (g + h, dg + dh)
         }
+        // Refused by `explicit_constraint`: only their support (no derivative) is defined.
+        TangentCurve::Hyperbola { .. } | TangentCurve::Parabola { .. } => {
+            (g + shape.support(eta), dg)
+        }
     }
 }
 
@@ -536,6 +547,24 @@ fn place(shape: &TangentCurve, xi: f64, lambda: f64, c: [f64; 2]) -> TangentCurv
                 angle: angle.rem_euclid(PI),
             }
         }
+        TangentCurve::Hyperbola {
+            semi_axes: [a, b],
+            angle,
+            ..
+        } => TangentCurve::Hyperbola {
+            center,
+            semi_axes: [(lambda * a).abs(), (lambda * b).abs()],
+            angle: (angle + xi).rem_euclid(PI),
+        },
+        TangentCurve::Parabola {
+            angle,
+            focal_length,
+            ..
+        } => TangentCurve::Parabola {
+            vertex: center,
+            angle: (angle + xi + if lambda < 0.0 { PI } else { 0.0 }).rem_euclid(2.0 * PI),
+            focal_length: (lambda * focal_length).abs(),
+        },
     }
 }
 

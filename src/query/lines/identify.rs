@@ -27,6 +27,7 @@ use std::f64::consts::PI;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::conic;
 use super::explicit::explicit_constraint;
 use super::implicit::{conic_matrix, implicit_constraints, AnnealOptions};
 use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, tangent_line_from};
@@ -68,7 +69,8 @@ const SEPARATION: usize = 3;
 /// How each line constraint was found.
 #[derive(Clone, Debug, Serialize)]
 pub struct FoundLine {
-    /// `map`, `least-squares`, `explicit` or `implicit`.
+    /// `map`, `least-squares`, `explicit`, `implicit`, `conic` (the general dual conic) or
+    /// `pencil`.
     pub method: &'static str,
     /// The map's value at the seed line, for map results.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -99,6 +101,21 @@ pub enum Generator {
         /// The block's pivot: a focus.
         focus: [f64; 2],
     },
+    /// A line tangent to a parabola (Fig. 10.1 d), by its pedal property (the foot of the
+    /// perpendicular from the focus to a tangent lies on the tangent at the vertex): a
+    /// slider on the vertex tangent, a guide pinned to it and sliding through a block
+    /// pivoted at the focus, and the body sliding along the guide's perpendicular through
+    /// the pin. A hyperbola's generator is the ellipse's, the focus outside the crank
+    /// circle.
+    #[serde(rename = "conic-generator")]
+    SlidingConicGenerator {
+        /// A point of the slider's line: the vertex.
+        slider_point: [f64; 2],
+        /// Unit direction of the slider's line (the tangent at the vertex).
+        slider_direction: [f64; 2],
+        /// The block's pivot: the focus.
+        focus: [f64; 2],
+    },
 }
 
 impl Generator {
@@ -121,6 +138,30 @@ impl Generator {
                     crank_pivot: center,
                     crank: a,
                     focus: [center[0] + c * angle.cos(), center[1] + c * angle.sin()],
+                }
+            }
+            TangentCurve::Hyperbola {
+                center,
+                semi_axes: [a, b],
+                angle,
+            } => {
+                let c = a.hypot(b);
+                Generator::ConicGenerator {
+                    crank_pivot: center,
+                    crank: a,
+                    focus: [center[0] + c * angle.cos(), center[1] + c * angle.sin()],
+                }
+            }
+            TangentCurve::Parabola {
+                vertex,
+                angle,
+                focal_length,
+            } => {
+                let (s, c) = angle.sin_cos();
+                Generator::SlidingConicGenerator {
+                    slider_point: vertex,
+                    slider_direction: [-s, c],
+                    focus: [vertex[0] + focal_length * c, vertex[1] + focal_length * s],
                 }
             }
         }
@@ -201,6 +242,7 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
     found.extend(explicit_search(motion, scale));
     found.extend(along_directions(motion, &found, offsets, scale));
     found.extend(implicit_search(motion, &found, options.seed, scale));
+    found.extend(conic_search(motion, offsets, scale));
     found.extend(pencil_members(motion, &found));
     // Round ellipses are circles, which are points for a parallel line.
     let half_cell = PI / options.grid as f64;
@@ -323,6 +365,66 @@ fn along_directions(
         .collect()
 }
 
+/// Angles and offsets of the general dual-conic search's grid.
+const CONIC_GRID: [usize; 2] = [36, 31];
+/// Its separated minima refined.
+const CONIC_SEEDS: usize = 4;
+
+/// Body lines tangent to a hyperbola or a parabola, by the general dual conic
+/// ([`super::conic`]): the algebraic fit of every body line of a grid (normal angles over
+/// `[0, π)`, offsets over `offsets`), its separated local minima (at least 2 cells apart)
+/// refined with the body line free, with `F` free and as a parabola. Refined fits that are
+/// ellipses are left to the ellipse methods above.
+fn conic_search(motion: &Motion, offsets: [f64; 2], scale: f64) -> Vec<FoundLine> {
+    let [na, no] = CONIC_GRID;
+    let line = |i: usize, j: usize| {
+        crate::kinematics::geom::Line::new(
+            PI * i as f64 / na as f64,
+            offsets[0] + (offsets[1] - offsets[0]) * j as f64 / (no - 1) as f64,
+        )
+    };
+    let residuals: Vec<f64> = (0..na * no)
+        .into_par_iter()
+        .map(|k| {
+            conic::algebraic_conic(motion, line(k % na, k / na), false)
+                .map_or(f64::INFINITY, |(r, _)| r)
+        })
+        .collect();
+    let at = |i: usize, j: usize| residuals[j * na + i];
+    let mut cells: Vec<(f64, usize, usize)> = Vec::new();
+    for j in 0..no {
+        for i in 0..na {
+            let e = at(i, j);
+            let lower = (j.saturating_sub(1)..(j + 2).min(no)).any(|jj| {
+                [na - 1, 0, 1].iter().any(|di| at((i + di) % na, jj) < e)
+            });
+            if e.is_finite() && !lower {
+                cells.push((e, i, j));
+            }
+        }
+    }
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut seeds: Vec<(usize, usize)> = Vec::new();
+    for (_, i, j) in cells {
+        let far = |&(a, b): &(usize, usize)| {
+            let di = a.abs_diff(i).min(na - a.abs_diff(i));
+            di.max(b.abs_diff(j)) >= 2
+        };
+        if seeds.iter().all(far) {
+            seeds.push((i, j));
+            if seeds.len() == CONIC_SEEDS {
+                break;
+            }
+        }
+    }
+    seeds
+        .par_iter()
+        .flat_map(|&(i, j)| conic::conic_lines(motion, line(i, j)))
+        .filter(|c| matches!(c.family, "hyperbola" | "parabola") && plausible(c, scale))
+        .map(|c| FoundLine::new("conic", c))
+        .collect()
+}
+
 /// The implicit method with the shape of the best ellipse found so far.
 fn implicit_search(motion: &Motion, found: &[FoundLine], seed: u64, scale: f64) -> Vec<FoundLine> {
     let Some(best) = ellipses(found, scale).min_by(|a, b| a.error.total_cmp(&b.error)) else {
@@ -426,7 +528,7 @@ fn is_round(c: &LineConstraint) -> bool {
         TangentCurve::Ellipse {
             semi_axes: [a, b], ..
         } => b >= a * (1.0 - ROUND),
-        TangentCurve::Point { .. } => false,
+        _ => false,
     }
 }
 
@@ -439,6 +541,12 @@ fn plausible(c: &LineConstraint, scale: f64) -> bool {
         } => a <= LARGEST * scale && a >= scale / LARGEST,
         TangentCurve::Circle { radius, .. } => radius <= LARGEST * scale,
         TangentCurve::Point { point } => point[0].hypot(point[1]).is_finite(),
+        TangentCurve::Hyperbola {
+            semi_axes: [a, b], ..
+        } => a.max(b) <= LARGEST * scale && a >= scale / LARGEST,
+        TangentCurve::Parabola { focal_length, .. } => {
+            focal_length <= LARGEST * scale && focal_length >= scale / LARGEST
+        }
     };
     c.error.is_finite() && sized
 }
@@ -503,6 +611,30 @@ pub fn same_constraint(a: &LineConstraint, b: &LineConstraint, tol: f64) -> bool
                 ..
             },
         ) => close(&c0, &c1) && close(&s0, &s1),
+        (
+            TangentCurve::Hyperbola {
+                center: c0,
+                semi_axes: s0,
+                ..
+            },
+            TangentCurve::Hyperbola {
+                center: c1,
+                semi_axes: s1,
+                ..
+            },
+        ) => close(&c0, &c1) && close(&s0, &s1),
+        (
+            TangentCurve::Parabola {
+                vertex: v0,
+                focal_length: f0,
+                ..
+            },
+            TangentCurve::Parabola {
+                vertex: v1,
+                focal_length: f1,
+                ..
+            },
+        ) => close(&v0, &v1) && (f0 - f1).abs() <= tol,
         _ => false,
     };
     lines && curves

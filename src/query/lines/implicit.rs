@@ -94,6 +94,13 @@ pub fn conic_matrix(shape: &TangentCurve) -> Result<Matrix3<f64>> {
                 "a point has no conic template: give a circle or an ellipse".into(),
             ))
         }
+        TangentCurve::Hyperbola { .. } | TangentCurve::Parabola { .. } => {
+            return Err(Error::InvalidOption(
+                "the annealing search takes circle and ellipse templates; hyperbolas and \
+                 parabolas are fitted by the general dual conic (`lines::conic`)"
+                    .into(),
+            ))
+        }
     };
     if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite() && angle.is_finite())
         || !(center[0].is_finite() && center[1].is_finite())

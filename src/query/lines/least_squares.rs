@@ -107,6 +107,11 @@ pub fn tangent_line_from(
         TangentCurve::Ellipse {
             semi_axes, angle, ..
         } => (semi_axes, angle),
+        TangentCurve::Hyperbola { .. } | TangentCurve::Parabola { .. } => {
+            return Err(crate::error::Error::InvalidOption(
+                "a hyperbola or parabola seed is refined by lines::conic::refine".into(),
+            ))
+        }
     };
     let side = {
         let first = line.transformed(&poses[0]);

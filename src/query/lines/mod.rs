@@ -13,6 +13,7 @@
 //! these apart, so they are reported once, as that [`point`](TangentCurve::Point)
 //! constraint; [`LineConstraint::parallel`] turns it into the circle of any parallel.
 
+pub mod conic;
 pub mod explicit;
 pub mod identify;
 pub mod implicit;
@@ -50,33 +51,62 @@ pub enum TangentCurve {
         /// Direction of the `a` axis, radians.
         angle: f64,
     },
+    /// The line stays tangent to a hyperbola `(x/a)² − (y/b)² = 1` in the frame of its
+    /// centre and axes (Fig. 10.1 c).
+    Hyperbola {
+        /// Centre, fixed frame.
+        center: [f64; 2],
+        /// Semi-axes `[a, b]`: `a` along the transverse axis (through the vertices).
+        semi_axes: [f64; 2],
+        /// Direction of the transverse axis, radians.
+        angle: f64,
+    },
+    /// The line stays tangent to a parabola `y = x² / (4 f)` in the frame of its vertex and
+    /// axis (Fig. 10.1 d).
+    Parabola {
+        /// The vertex, fixed frame.
+        vertex: [f64; 2],
+        /// Direction of the axis from the vertex into the parabola (toward the focus),
+        /// radians.
+        angle: f64,
+        /// The focal length `f`: the focus is `f` from the vertex along the axis.
+        focal_length: f64,
+    },
 }
 
 impl TangentCurve {
-    /// The DESIGN family name: `point`, `circle` or `ellipse`.
+    /// The DESIGN family name: `point`, `circle`, `ellipse`, `hyperbola` or `parabola`.
     pub fn family(&self) -> &'static str {
         match self {
             TangentCurve::Point { .. } => "point",
             TangentCurve::Circle { .. } => "circle",
             TangentCurve::Ellipse { .. } => "ellipse",
+            TangentCurve::Hyperbola { .. } => "hyperbola",
+            TangentCurve::Parabola { .. } => "parabola",
         }
     }
 
-    /// The centre (the point itself for a point).
+    /// The centre (the point itself for a point, the vertex of a parabola).
     pub fn center(&self) -> Point {
         let c = match self {
             TangentCurve::Point { point } => point,
-            TangentCurve::Circle { center, .. } | TangentCurve::Ellipse { center, .. } => center,
+            TangentCurve::Circle { center, .. }
+            | TangentCurve::Ellipse { center, .. }
+            | TangentCurve::Hyperbola { center, .. } => center,
+            TangentCurve::Parabola { vertex, .. } => vertex,
         };
         Point::new(c[0], c[1])
     }
 
     /// The support function `h(n)`: the tangent lines with unit normal `n = (cos g, sin g)`
     /// are `n·x = n·center ± h(n)`. For the ellipse of semi-axes `a, b` along `u, v`,
-    /// `h(n) = sqrt(a² (n·u)² + b² (n·v)²)`; `r` for a circle, 0 for a point.
+    /// `h(n) = sqrt(a² (n·u)² + b² (n·v)²)`; `r` for a circle, 0 for a point. For a
+    /// hyperbola `sqrt(a² (n·u)² − b² (n·v)²)` where that is real, else 0 (no tangent has
+    /// that normal); 0 for a parabola, which has one tangent per normal
+    /// ([`TangentCurve::tangent_offset`]).
     pub fn support(&self, g: f64) -> f64 {
         match *self {
-            TangentCurve::Point { .. } => 0.0,
+            TangentCurve::Point { .. } | TangentCurve::Parabola { .. } => 0.0,
             TangentCurve::Circle { radius, .. } => radius.abs(),
             TangentCurve::Ellipse {
                 semi_axes, angle, ..
@@ -84,6 +114,45 @@ impl TangentCurve {
                 let (s, c) = (g - angle).sin_cos();
                 (semi_axes[0] * c).hypot(semi_axes[1] * s)
             }
+            TangentCurve::Hyperbola {
+                semi_axes, angle, ..
+            } => hyperbola_support(semi_axes, g - angle).max(0.0).sqrt(),
+        }
+    }
+
+    /// The offset `o` of the tangent `n·x = o` with unit normal `n = (cos g, sin g)` on side
+    /// `side`: `+1` for the tangent the curve lies behind (its normal points away from the
+    /// curve), `−1` for the one it lies in front of; `n·c ± h(n)` for a circle or an
+    /// ellipse, `n·c` for a point.
+    ///
+    /// A hyperbola has the two tangents `n·c ± sqrt(a² (n·u)² − b² (n·v)²)` where that is
+    /// real, one on each branch, and none where the line is steeper than an asymptote. A
+    /// parabola has one tangent per normal, `n·x = n·V − f (n·u)² / (n·v)` (from the dual
+    /// conic `f u² − v w = 0` of `y = x²/(4f)`, the line `u x + v y + w = 0` in the
+    /// vertex frame), on side `+1` when the normal points away from the inside
+    /// (`n·v < 0`), and none for a normal across the axis.
+    pub fn tangent_offset(&self, g: f64, side: f64) -> Option<f64> {
+        let c = self.center();
+        let (s, co) = g.sin_cos();
+        let along = co * c.x + s * c.y;
+        match *self {
+            TangentCurve::Hyperbola {
+                semi_axes, angle, ..
+            } => {
+                let h2 = hyperbola_support(semi_axes, g - angle);
+                (h2 >= 0.0).then(|| along + side.signum() * h2.sqrt())
+            }
+            TangentCurve::Parabola {
+                angle,
+                focal_length,
+                ..
+            } => {
+                let (nu, nv) = ((g - angle).sin(), (g - angle).cos());
+                (side.signum() * nv < 0.0)
+                    .then(|| along - focal_length * nu * nu / nv)
+                    .filter(|o| o.is_finite())
+            }
+            _ => Some(along + side.signum() * self.support(g)),
         }
     }
 
@@ -91,17 +160,49 @@ impl TangentCurve {
     /// normal to the nearest parallel tangent, `| |n·c − l| − h(n) |`. For a line that
     /// misses the curve this is the distance between them; for a point, the distance from
     /// the point to the line.
+    ///
+    /// A hyperbola without a tangent parallel to the line (steeper than an asymptote) is
+    /// `sqrt(o'² + b² (n·v)² − a² (n·u)²)` from it, `o'` the line's offset from the centre:
+    /// the gap to the asymptote as the tangents approach it, growing with the angle
+    /// beyond. A line parallel to a parabola's axis is infinitely far from touching it.
     pub fn distance(&self, line: &Line) -> f64 {
         let c = self.center();
-        (line.distance_to(c).abs() - self.support(line.beta)).abs()
+        match *self {
+            TangentCurve::Hyperbola {
+                semi_axes, angle, ..
+            } => {
+                let h2 = hyperbola_support(semi_axes, line.beta - angle);
+                let o = line.distance_to(c);
+                if h2 >= 0.0 {
+                    (o.abs() - h2.sqrt()).abs()
+                } else {
+                    (o * o - h2).sqrt()
+                }
+            }
+            TangentCurve::Parabola { .. } => [1.0, -1.0]
+                .iter()
+                .filter_map(|&side| self.tangent_offset(line.beta, side))
+                .map(|o| (line.l - o).abs())
+                .fold(f64::INFINITY, f64::min),
+            _ => (line.distance_to(c).abs() - self.support(line.beta)).abs(),
+        }
     }
+}
+
+/// `a² (n·u)² − b² (n·v)²` for the normal at angle `t` from a hyperbola's transverse axis:
+/// the squared offset of its tangents of that normal from the centre, negative where it has
+/// none.
+fn hyperbola_support(semi_axes: [f64; 2], t: f64) -> f64 {
+    let (s, c) = t.sin_cos();
+    (semi_axes[0] * c).powi(2) - (semi_axes[1] * s).powi(2)
 }
 
 /// A line constraint: the body line (moving frame) and the fixed curve it stays tangent
 /// to.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct LineConstraint {
-    /// Constraint family name (DESIGN contract): `"point"`, `"circle"` or `"ellipse"`.
+    /// Constraint family name (DESIGN contract): `"point"`, `"circle"`, `"ellipse"`,
+    /// `"hyperbola"` or `"parabola"`.
     pub family: &'static str,
     /// The body line `[cos β, sin β, l]`: the moving-frame points `x cos β + y sin β = l`.
     pub body_line: [f64; 3],
@@ -139,7 +240,7 @@ impl LineConstraint {
     pub fn parallel(&self, motion: &Motion, t: f64) -> Option<LineConstraint> {
         let center = match self.fixed {
             TangentCurve::Point { .. } | TangentCurve::Circle { .. } => self.fixed.center(),
-            TangentCurve::Ellipse { .. } => return None,
+            _ => return None,
         };
         let line = self.line();
         let moved = Line::new(line.beta, line.l + t);

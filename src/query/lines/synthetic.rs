@@ -60,9 +60,9 @@ pub fn tangent_pair(
             angle,
         } => (center, semi_axes, angle),
         TangentCurve::Circle { center, radius } => (center, [radius, radius], 0.0),
-        TangentCurve::Point { .. } => {
+        _ => {
             return Err(Error::Degenerate(
-                "the first curve of a tangent pair must have tangents".into(),
+                "the first curve of a tangent pair must be a circle or an ellipse".into(),
             ))
         }
     };
@@ -84,12 +84,14 @@ pub fn tangent_pair(
             // The second line's fixed normal m; its offset m·O must be m·centre − h(m).
             let g = beta + theta;
             let m = Vector2::new(g.cos(), g.sin());
-            let target = m.dot(&second.center().coords) - second.support(g);
+            let target = second.tangent_offset(g, -1.0).ok_or_else(|| {
+                Error::Degenerate(format!("the second curve has no tangent of normal {g:.3}"))
+            })?;
             let s = (target - m.dot(&p.coords)) / m.dot(&tangent);
             let origin = p + tangent * s;
-            Pose::new(origin.x, origin.y, theta)
+            Ok(Pose::new(origin.x, origin.y, theta))
         })
-        .collect();
+        .collect::<Result<Vec<Pose>>>()?;
     Motion::new(poses, true)
 }
 
@@ -110,7 +112,6 @@ pub fn crank_and_tangent(
     n: usize,
 ) -> Result<Motion> {
     const STEPS: usize = 720;
-    let c = fixed.center();
     let n_at = |g: f64| Vector2::new(g.cos(), g.sin());
     let pin_offset = n_at(line.beta).dot(&pin.coords);
     let mut previous: Option<f64> = None;
@@ -118,11 +119,14 @@ pub fn crank_and_tangent(
     for i in 0..n {
         let phi = TAU * i as f64 / n as f64;
         let a = crank_center + n_at(phi) * crank;
-        // Placed line's offset minus the tangent's: zero when the line touches `fixed`.
+        // Placed line's offset minus the tangent's: zero when the line touches `fixed`
+        // (NaN where the curve has no tangent of that normal on that side).
         let gap = |theta: f64| {
             let g = line.beta + theta;
             let m = n_at(g);
-            line.l + m.dot(&a.coords) - pin_offset - m.dot(&c.coords) - side * fixed.support(g)
+            fixed
+                .tangent_offset(g, side)
+                .map_or(f64::NAN, |t| line.l + m.dot(&a.coords) - pin_offset - t)
         };
         let mut roots = Vec::new();
         for k in 0..STEPS {
@@ -131,11 +135,17 @@ pub fn crank_and_tangent(
                 TAU * (k + 1) as f64 / STEPS as f64,
             );
             let (g0, g1) = (gap(t0), gap(t1));
+            if g0.is_nan() || g1.is_nan() {
+                continue;
+            }
             if g0 == 0.0 || g0.signum() != g1.signum() {
                 let (mut lo, mut hi, mut glo) = (t0, t1, g0);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
                     let gm = gap(mid);
+                    if gm.is_nan() {
+                        break;
+                    }
                     if gm.signum() == glo.signum() && gm != 0.0 {
                         (lo, glo) = (mid, gm);
                     } else {
@@ -160,6 +170,49 @@ pub fn crank_and_tangent(
                 "the mechanism jumps branch at crank angle {phi:.3}"
             )));
         }
+        previous = Some(theta);
+        let placed = Pose::new(0.0, 0.0, theta).apply(pin);
+        poses.push(Pose::new(a.x - placed.x, a.y - placed.y, theta));
+    }
+    Motion::new(poses, true)
+}
+
+/// A closed motion of `n` poses of a slider-swivel: the body point `pin` slides along the
+/// fixed line through `point` with unit direction `direction`, to and fro over
+/// `±stroke` (`stroke cos t`, `t` evenly over a turn), while the body line `line` passes
+/// through the fixed `pivot`. The body angle is followed continuously from the solution
+/// nearest zero. [`Error::Degenerate`] when the line cannot reach the pivot at some pin
+/// position.
+pub fn slider_and_swivel(
+    point: Point,
+    direction: Vector2<f64>,
+    stroke: f64,
+    pin: Point,
+    line: Line,
+    pivot: Point,
+    n: usize,
+) -> Result<Motion> {
+    let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
+    let mut previous: Option<f64> = None;
+    let mut poses = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = TAU * i as f64 / n as f64;
+        let a = point + direction * (stroke * t.cos());
+        // n(β + θ)·(pivot − a) = k.
+        let w = pivot - a;
+        let (dist, arg) = (w.norm(), w.y.atan2(w.x));
+        if !(dist > k.abs()) {
+            return Err(Error::Degenerate(format!(
+                "the body line cannot reach the pivot at slider parameter {t:.3}"
+            )));
+        }
+        let spread = (k / dist).acos();
+        let reference = previous.unwrap_or(0.0);
+        let theta = [arg + spread - line.beta, arg - spread - line.beta]
+            .into_iter()
+            .map(|t| reference + crate::kinematics::motion::angle_difference(t, reference))
+            .min_by(|x, y| (x - reference).abs().total_cmp(&(y - reference).abs()))
+            .unwrap_or(reference);
         previous = Some(theta);
         let placed = Pose::new(0.0, 0.0, theta).apply(pin);
         poses.push(Pose::new(a.x - placed.x, a.y - placed.y, theta));
