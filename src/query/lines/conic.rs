@@ -126,9 +126,9 @@ fn classify(
     if corner == 0.0 {
         return None;
     }
-    // Corner −1: C* = [[S − c cᵀ, c], [cᵀ, −1]] for `nᵀ S n − (o − n·c)²`.
+    // Corner −1: C* = [[S − c cᵀ, −c], [−cᵀ, −1]] for `nᵀ S n − (o − n·c)²`, `r = −o`.
     let dual = dual * (-1.0 / corner);
-    let c = Vector2::new(dual[(0, 2)], dual[(1, 2)]);
+    let c = -Vector2::new(dual[(0, 2)], dual[(1, 2)]);
     let s = dual.fixed_view::<2, 2>(0, 0).into_owned() + c * c.transpose();
     let eigen = SymmetricEigen::new(s);
     let (i, j) = if eigen.eigenvalues[0] >= eigen.eigenvalues[1] {
@@ -325,21 +325,13 @@ fn minimize<const N: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::synthetic::crank_and_tangent;
+    use super::super::synthetic::{crank_and_tangent, tangent_pair};
     use super::*;
 
-    /// A crank-driven motion whose body line `line` stays tangent to `conic`.
-    fn motion_on(conic: &TangentCurve, line: Line, side: f64) -> Motion {
-        crank_and_tangent(
-            Point::new(0.3, -0.2),
-            0.4,
-            Point::origin(),
-            line,
-            conic,
-            side,
-            90,
-        )
-        .unwrap()
+    /// A motion whose x-axis rolls to and fro on `conic` while the body line through the
+    /// origin at normal angle 2 rad passes through (4, −3).
+    fn motion_on(conic: &TangentCurve) -> Motion {
+        tangent_pair(conic, 2.0, &TangentCurve::Point { point: [4.0, -3.0] }, 90).unwrap()
     }
 
     fn hyperbola() -> TangentCurve {
@@ -401,30 +393,39 @@ mod tests {
 
     #[test]
     fn the_dual_conic_of_a_tangent_line_is_classified_with_its_parameters() {
-        for (conic, line, side) in [
-            (hyperbola(), Line::new(0.1, 0.2), 1.0),
-            (parabola(), Line::new(0.2, 0.1), -1.0),
-        ] {
-            let motion = motion_on(&conic, line, side);
+        let line = Line::new(std::f64::consts::FRAC_PI_2, 0.0);
+        for conic in [hyperbola(), parabola()] {
+            let motion = motion_on(&conic);
             let exact = LineConstraint::new(&motion, line, conic);
             assert!(exact.error < 1e-12, "{exact:?}");
             let parabola = matches!(conic, TangentCurve::Parabola { .. });
             let (residual, found) = algebraic_conic(&motion, line, parabola).unwrap();
-            assert!(residual < 1e-20, "{residual}");
+            // Exact lines: the smallest eigenvalue is at the eigensolver's rounding floor
+            // (the matrix's entries are of order 1).
+            assert!(residual < 1e-12, "{residual}");
             assert!(close(&found, &conic, 1e-7), "{found:?} vs {conic:?}");
-            // The general fit says what it is: a hyperbola is a hyperbola; a parabola, fitted
-            // with F free, comes out a near-parabola of another kind whose refinement loses to
-            // the parabola's.
+            // From a line nearby the refinement ends on an exact solution of the same kind.
+            // The motion has a line through a fixed point too, so every body line through the
+            // two lines' meeting point is tangent to a similar conic (the pencil of
+            // `identify::pencil_member`): the one found is such a member.
             let all = conic_lines(&motion, Line::new(line.beta + 0.01, line.l - 0.02));
             let best = &all[0];
             assert_eq!(best.family, exact.family, "{all:?}");
             assert!(best.error < 1e-9, "{all:?}");
-            assert!(close(&best.fixed, &conic, 1e-6), "{best:?}");
+            if let (
+                TangentCurve::Hyperbola { semi_axes: s0, .. },
+                TangentCurve::Hyperbola { semi_axes: s1, .. },
+            ) = (best.fixed, conic)
+            {
+                assert!((s0[1] / s0[0] - s1[1] / s1[0]).abs() < 1e-6, "{best:?}");
+            }
         }
         // A body line through a fixed point is a degenerate dual conic.
         let point = TangentCurve::Point { point: [4.0, 1.0] };
         let line = Line::new(0.4, 0.1);
-        let motion = motion_on(&point, line, 1.0);
+        let motion =
+            crank_and_tangent(Point::new(0.3, -0.2), 1.0, Point::origin(), line, &point, 1.0, 90)
+                .unwrap();
         assert!(algebraic_conic(&motion, line, false).is_none());
     }
 

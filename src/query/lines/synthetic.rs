@@ -1,7 +1,7 @@
 //! Motions with known line constraints: the reference's chapter 10.6 example, and the
 //! generators the tests and benchmarks draw seeded cases from.
 
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, TAU};
 
 use nalgebra::Vector2;
 
@@ -53,16 +53,29 @@ pub fn tangent_pair(
     second: &TangentCurve,
     n: usize,
 ) -> Result<Motion> {
-    let (c, [a, b], angle) = match *ellipse {
+    // The first curve's point and tangent at parameter t: a full turn of an ellipse; to and
+    // fro along a hyperbola's branch (`(a cosh s, b sinh s)`, `s = sin t`) or a parabola
+    // (`(2 f s, f s²)` in its vertex frame, `s = 2 sin t`).
+    let (c, [a, b], angle, kind) = match *ellipse {
         TangentCurve::Ellipse {
             center,
             semi_axes,
             angle,
-        } => (center, semi_axes, angle),
-        TangentCurve::Circle { center, radius } => (center, [radius, radius], 0.0),
-        _ => {
+        } => (center, semi_axes, angle, 0),
+        TangentCurve::Circle { center, radius } => (center, [radius, radius], 0.0, 0),
+        TangentCurve::Hyperbola {
+            center,
+            semi_axes,
+            angle,
+        } => (center, semi_axes, angle, 1),
+        TangentCurve::Parabola {
+            vertex,
+            angle,
+            focal_length,
+        } => (vertex, [focal_length, focal_length], angle - FRAC_PI_2, 2),
+        TangentCurve::Point { .. } => {
             return Err(Error::Degenerate(
-                "the first curve of a tangent pair must be a circle or an ellipse".into(),
+                "the first curve of a tangent pair must have tangents".into(),
             ))
         }
     };
@@ -78,8 +91,29 @@ pub fn tangent_pair(
     let poses = (0..n)
         .map(|i| {
             let t = TAU * i as f64 / n as f64;
-            let p = Point::new(c[0], c[1]) + u * (a * t.cos()) + v * (b * t.sin());
-            let tangent = (u * (-a * t.sin()) + v * (b * t.cos())).normalize();
+            let centre = Point::new(c[0], c[1]);
+            let (p, tangent) = match kind {
+                0 => (
+                    centre + u * (a * t.cos()) + v * (b * t.sin()),
+                    u * (-a * t.sin()) + v * (b * t.cos()),
+                ),
+                1 => {
+                    let s = t.sin();
+                    (
+                        centre + u * (a * s.cosh()) + v * (b * s.sinh()),
+                        u * (a * s.sinh()) + v * (b * s.cosh()),
+                    )
+                }
+                _ => {
+                    // Here `u` is across the axis and `v` along it.
+                    let s = 2.0 * t.sin();
+                    (
+                        centre + u * (2.0 * a * s) + v * (a * s * s),
+                        u * (2.0 * a) + v * (2.0 * a * s),
+                    )
+                }
+            };
+            let tangent = tangent.normalize();
             let theta = tangent.y.atan2(tangent.x);
             // The second line's fixed normal m; its offset m·O must be m·centre − h(m).
             let g = beta + theta;
