@@ -37,11 +37,11 @@
 
 use serde::Serialize;
 
+use crate::kinematics::geom::Line;
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::linkage::{FourBar, Grashof};
 use crate::kinematics::motion::Motion;
 use crate::query::identify::{ellipse, motion_scale, parameters, FixedCurve, PointConstraint};
-use crate::kinematics::geom::Line;
 use crate::query::lines::identify::Generator;
 use crate::query::lines::{LineConstraint, TangentCurve};
 use crate::query::mechanism::Mechanism;
@@ -661,8 +661,7 @@ pub fn assemble_inverted(
         FixedCurve::Line { point, direction } => {
             // The pin would pass through the block when the pivot is on the slider line.
             let scale = motion_scale(motion);
-            if (foot(point, direction, pt(swivel)) - pt(swivel)).norm() <= PIN_ON_CIRCLE * scale
-            {
+            if (foot(point, direction, pt(swivel)) - pt(swivel)).norm() <= PIN_ON_CIRCLE * scale {
                 return None;
             }
             Assembled::SliderSwivel {
@@ -911,8 +910,7 @@ fn crank_conic_placer<'a>(
                 let root = 0.5 * (lo + hi);
                 // The slope there, per radian: the branch.
                 let slope = (g1 - g0) / step;
-                if best.is_none_or(|(b, _, _)| (root - pose.theta).abs() < (b - pose.theta).abs())
-                {
+                if best.is_none_or(|(b, _, _)| (root - pose.theta).abs() < (b - pose.theta).abs()) {
                     best = Some((root, slope, side as i8));
                 }
             }
@@ -1338,19 +1336,14 @@ mod tests {
         let moved = LineConstraint::new(
             &motion,
             swivel.line(),
-            TangentCurve::Point {
-                point: [2.1, -3.0],
-            },
+            TangentCurve::Point { point: [2.1, -3.0] },
         );
         let v = verify_conic_swivel(&motion, &tangent, &moved).unwrap();
         assert!(v.position_deviation > 1e-2, "{v:?}");
         // Two swivels, or parallel lines, make no such mechanism.
         assert!(assemble_conic_swivel(&motion, &swivel, &swivel).is_none());
-        let parallel = LineConstraint::new(
-            &motion,
-            Line::new(tangent.line().beta, 0.5),
-            swivel.fixed,
-        );
+        let parallel =
+            LineConstraint::new(&motion, Line::new(tangent.line().beta, 0.5), swivel.fixed);
         assert!(assemble_conic_swivel(&motion, &tangent, &parallel).is_none());
     }
 
@@ -1432,7 +1425,10 @@ mod tests {
                 point: [pivot.x, pivot.y],
             },
         );
-        assert!(slider.error < 1e-12 && guide.error < 1e-12, "{slider:?} {guide:?}");
+        assert!(
+            slider.error < 1e-12 && guide.error < 1e-12,
+            "{slider:?} {guide:?}"
+        );
         let found = assemble_inverted(&motion, &slider, &guide).unwrap();
         assert_eq!(found.type_name, "slider-swivel");
         let v = found.verification;

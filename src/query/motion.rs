@@ -26,8 +26,8 @@ use crate::library::atlas::Atlas;
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::query::assembly::{
-    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled,
-    Assembly, Constraint,
+    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
+    Constraint,
 };
 use crate::query::burmester::{burmester, BurmesterReport};
 use crate::query::defects::defects;

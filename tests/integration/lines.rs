@@ -148,7 +148,12 @@ fn conic_swivel_pose(m: &Value, q: &[f64; 3]) -> [f64; 3] {
         xy(&g["focus"]),
     );
     let line = |v: &Value| {
-        let l: Vec<f64> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let l: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         let norm = l[0].hypot(l[1]);
         (l[1].atan2(l[0]), l[2] / norm)
     };
@@ -181,10 +186,7 @@ fn conic_swivel_pose(m: &Value, q: &[f64; 3]) -> [f64; 3] {
             [(be + theta).cos(), (be + theta).sin()],
             [(bs + theta).cos(), (bs + theta).sin()],
         );
-        let (r0, r1) = (
-            sigma * o - le,
-            ms[0] * pivot[0] + ms[1] * pivot[1] - ls,
-        );
+        let (r0, r1) = (sigma * o - le, ms[0] * pivot[0] + ms[1] * pivot[1] - ls);
         let det = me[0] * ms[1] - me[1] * ms[0];
         best = [
             (r0 * ms[1] - r1 * me[1]) / det,
@@ -199,7 +201,10 @@ fn conic_swivel_pose(m: &Value, q: &[f64; 3]) -> [f64; 3] {
 fn chapter_10_6_ends_with_its_conic_generator_and_swivel_block() {
     let dir = tempfile::tempdir().unwrap();
     let file = example("library/examples/ch10.6-tangent-lines-motion.csv");
-    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "40"]);
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--lines", "--grid", "40"],
+    );
     let best = &report["results"][0];
     assert_eq!(best["type"], "conic-generator-swivel", "{best:#}");
     let m = &best["mechanism"];
@@ -216,7 +221,10 @@ fn chapter_10_6_ends_with_its_conic_generator_and_swivel_block() {
     let s = xy(&m["swivel"]);
     assert!((s[0] - 2.0).hypot(s[1] + 3.0) < 1e-9, "{m:#}");
     let t = xy(&m["tangent_line"]);
-    assert!(t[0].abs() < 1e-9 && (t[1].abs() - 1.0).abs() < 1e-9, "{m:#}");
+    assert!(
+        t[0].abs() < 1e-9 && (t[1].abs() - 1.0).abs() < 1e-9,
+        "{m:#}"
+    );
     let v = &best["verification"];
     assert!(v["position_deviation"].as_f64().unwrap() < 1e-9, "{v:#}");
     assert!(v["orientation_deviation"].as_f64().unwrap() < 1e-9, "{v:#}");
@@ -241,7 +249,11 @@ fn chapter_10_6_ends_with_its_conic_generator_and_swivel_block() {
 }
 
 /// Writes `motion` as a CSV task file.
-fn write_motion(dir: &std::path::Path, name: &str, motion: &kinatlas::kinematics::motion::Motion) -> std::path::PathBuf {
+fn write_motion(
+    dir: &std::path::Path,
+    name: &str,
+    motion: &kinatlas::kinematics::motion::Motion,
+) -> std::path::PathBuf {
     let mut text = String::from("x,y,theta\n");
     for p in motion.poses() {
         text.push_str(&format!("{:.17e},{:.17e},{:.17e}\n", p.x, p.y, p.theta));
@@ -273,11 +285,24 @@ fn generated_line_mechanisms_are_recovered() {
         angle: rng.range(0.0, 3.0),
     };
     let pivot = [rng.range(2.5, 3.5), rng.range(-3.5, -2.5)];
-    let motion = tangent_pair(&ellipse, rng.range(1.9, 2.4), &TangentCurve::Point { point: pivot }, 72).unwrap();
-    let frame = Pose::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-1.0, 1.0));
+    let motion = tangent_pair(
+        &ellipse,
+        rng.range(1.9, 2.4),
+        &TangentCurve::Point { point: pivot },
+        72,
+    )
+    .unwrap();
+    let frame = Pose::new(
+        rng.range(-0.3, 0.3),
+        rng.range(-0.3, 0.3),
+        rng.range(-1.0, 1.0),
+    );
     let motion = rebased(&motion, &frame).unwrap();
     let file = write_motion(dir.path(), "two-lines.csv", &motion);
-    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--lines", "--grid", "30"],
+    );
     let best = &report["results"][0];
     assert_eq!(best["type"], "conic-generator-swivel", "{best:#}");
     let m = &best["mechanism"];
@@ -291,16 +316,31 @@ fn generated_line_mechanisms_are_recovered() {
     }
 
     // A crank pin and a line on an ellipse.
-    let (centre, crank) = ([rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)], rng.range(0.8, 1.2));
+    let (centre, crank) = (
+        [rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)],
+        rng.range(0.8, 1.2),
+    );
     let ellipse = TangentCurve::Ellipse {
         center: [rng.range(2.8, 3.2), rng.range(0.3, 0.7)],
         semi_axes: [rng.range(1.1, 1.3), rng.range(0.4, 0.6)],
         angle: rng.range(0.2, 0.6),
     };
     let line = Line::new(rng.range(1.0, 1.4), rng.range(0.1, 0.4));
-    let motion = crank_and_tangent(Point::new(centre[0], centre[1]), crank, Point::origin(), line, &ellipse, 1.0, 80).unwrap();
+    let motion = crank_and_tangent(
+        Point::new(centre[0], centre[1]),
+        crank,
+        Point::origin(),
+        line,
+        &ellipse,
+        1.0,
+        80,
+    )
+    .unwrap();
     let file = write_motion(dir.path(), "crank-conic.csv", &motion);
-    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--lines", "--grid", "30"],
+    );
     let found = report["results"]
         .as_array()
         .unwrap()
@@ -311,8 +351,13 @@ fn generated_line_mechanisms_are_recovered() {
     let m = &found["mechanism"];
     assert!(close(xy(&m["crank_pivot"]), centre, 1e-6), "{m:#}");
     assert!((m["crank"].as_f64().unwrap() - crank).abs() < 1e-6, "{m:#}");
-    let TangentCurve::Ellipse { center, .. } = ellipse else { unreachable!() };
-    assert!(close(xy(&m["generator"]["crank_pivot"]), center, 1e-3), "{m:#}");
+    let TangentCurve::Ellipse { center, .. } = ellipse else {
+        unreachable!()
+    };
+    assert!(
+        close(xy(&m["generator"]["crank_pivot"]), center, 1e-3),
+        "{m:#}"
+    );
     let v = &found["verification"];
     assert!(v["position_deviation"].as_f64().unwrap() < 1e-3, "{v:#}");
     assert_eq!(v["branch_changes"], 0, "{v:#}");
@@ -324,9 +369,13 @@ fn generated_line_mechanisms_are_recovered() {
         Point::new(rng.range(-1.5, -0.5), rng.range(0.0, 1.0)),
         nalgebra::Vector2::new(0.8, 0.6),
     );
-    let motion = slider_and_swivel(start, direction, 2.0, Point::origin(), line, pivot, 60).unwrap();
+    let motion =
+        slider_and_swivel(start, direction, 2.0, Point::origin(), line, pivot, 60).unwrap();
     let file = write_motion(dir.path(), "slider-swivel.csv", &motion);
-    let report = query(dir.path(), &[file.to_str().unwrap(), "--lines", "--grid", "30"]);
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--lines", "--grid", "30"],
+    );
     let best = &report["results"][0];
     assert_eq!(best["type"], "slider-swivel", "{:#}", report["results"]);
     let m = &best["mechanism"];

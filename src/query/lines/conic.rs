@@ -64,7 +64,8 @@ fn dual_fit(lines: &[[f64; 3]], parabola: bool) -> Option<(SVector<f64, 6>, f64)
     m /= lines.len() as f64;
     if parabola {
         let sub: SMatrix<f64, 5, 5> = m.fixed_view::<5, 5>(0, 0).into_owned();
-        let eigen = SymmetricEigen::try_new(sub, f64::EPSILON, crate::numeric::DECOMPOSITION_SWEEPS)?;
+        let eigen =
+            SymmetricEigen::try_new(sub, f64::EPSILON, crate::numeric::DECOMPOSITION_SWEEPS)?;
         let k = eigen.eigenvalues.imin();
         let v = eigen.eigenvectors.column(k);
         let x = SVector::<f64, 6>::from([v[0], v[1], v[2], v[3], v[4], 0.0]);
@@ -72,7 +73,10 @@ fn dual_fit(lines: &[[f64; 3]], parabola: bool) -> Option<(SVector<f64, 6>, f64)
     } else {
         let eigen = SymmetricEigen::try_new(m, f64::EPSILON, crate::numeric::DECOMPOSITION_SWEEPS)?;
         let k = eigen.eigenvalues.imin();
-        Some((eigen.eigenvectors.column(k).into_owned(), eigen.eigenvalues[k].max(0.0)))
+        Some((
+            eigen.eigenvectors.column(k).into_owned(),
+            eigen.eigenvalues[k].max(0.0),
+        ))
     }
 }
 
@@ -423,9 +427,16 @@ mod tests {
         // A body line through a fixed point is a degenerate dual conic.
         let point = TangentCurve::Point { point: [4.0, 1.0] };
         let line = Line::new(0.4, 0.1);
-        let motion =
-            crank_and_tangent(Point::new(0.3, -0.2), 1.0, Point::origin(), line, &point, 1.0, 90)
-                .unwrap();
+        let motion = crank_and_tangent(
+            Point::new(0.3, -0.2),
+            1.0,
+            Point::origin(),
+            line,
+            &point,
+            1.0,
+            90,
+        )
+        .unwrap();
         assert!(algebraic_conic(&motion, line, false).is_none());
     }
 

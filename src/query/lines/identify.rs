@@ -395,9 +395,8 @@ fn conic_search(motion: &Motion, offsets: [f64; 2], scale: f64) -> Vec<FoundLine
     for j in 0..no {
         for i in 0..na {
             let e = at(i, j);
-            let lower = (j.saturating_sub(1)..(j + 2).min(no)).any(|jj| {
-                [na - 1, 0, 1].iter().any(|di| at((i + di) % na, jj) < e)
-            });
+            let lower = (j.saturating_sub(1)..(j + 2).min(no))
+                .any(|jj| [na - 1, 0, 1].iter().any(|di| at((i + di) % na, jj) < e));
             if e.is_finite() && !lower {
                 cells.push((e, i, j));
             }
