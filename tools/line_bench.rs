@@ -190,6 +190,37 @@ fn recomputed_error(motion: &Motion, c: &LineConstraint) -> f64 {
                     );
                     (center, ((a * u).powi(2) + (b * v).powi(2)).sqrt())
                 }
+                TangentCurve::Hyperbola {
+                    center,
+                    semi_axes: [a, b],
+                    angle,
+                } => {
+                    let (u, v) = (
+                        mx * angle.cos() + my * angle.sin(),
+                        -mx * angle.sin() + my * angle.cos(),
+                    );
+                    let h2 = (a * u).powi(2) - (b * v).powi(2);
+                    let o = offset - (mx * center[0] + my * center[1]);
+                    if h2 < 0.0 {
+                        // No parallel tangent: the gap to the asymptote, widened.
+                        return (o * o - h2).sqrt();
+                    }
+                    (center, h2.sqrt())
+                }
+                TangentCurve::Parabola {
+                    vertex,
+                    angle,
+                    focal_length,
+                } => {
+                    // The one tangent of normal m: m·V − f (m·u)² / (m·v), v along the axis.
+                    let (across, along) = (
+                        -mx * angle.sin() + my * angle.cos(),
+                        mx * angle.cos() + my * angle.sin(),
+                    );
+                    let tangent =
+                        mx * vertex[0] + my * vertex[1] - focal_length * across * across / along;
+                    return (offset - tangent).abs();
+                }
             };
             ((mx * centre[0] + my * centre[1] - offset).abs() - support).abs()
         })

@@ -524,6 +524,10 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
     follow(motion, pair_placer(p, q))
 }
 
+/// Where a mechanism with circuits puts the body near a task pose: the pose, its branch and
+/// its circuit (see [`follow_circuits`]).
+type CircuitPlacer<'a> = dyn Fn(&Pose) -> Option<(Pose, f64, i8)> + 'a;
+
 /// The body pose of assembly's mechanism near each task pose, as [`verify`] and
 /// [`verify_inverted`] find it (`None` where it does not assemble): the mechanism moving
 /// through the task.
@@ -535,7 +539,7 @@ pub fn reassembled(motion: &Motion, assembly: &Assembly) -> Vec<Option<Pose>> {
             .map(|pose| placer(pose).map(|(at, _)| at))
             .collect()
     };
-    let circuits = |placer: &dyn Fn(&Pose) -> Option<(Pose, f64, i8)>| {
+    let circuits = |placer: &CircuitPlacer| {
         poses
             .iter()
             .map(|pose| placer(pose).map(|(at, _, _)| at))

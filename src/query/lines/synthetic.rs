@@ -235,7 +235,7 @@ pub fn slider_and_swivel(
         // n(β + θ)·(pivot − a) = k.
         let w = pivot - a;
         let (dist, arg) = (w.norm(), w.y.atan2(w.x));
-        if !(dist > k.abs()) {
+        if dist.is_nan() || dist <= k.abs() {
             return Err(Error::Degenerate(format!(
                 "the body line cannot reach the pivot at slider parameter {t:.3}"
             )));
