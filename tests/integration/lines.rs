@@ -37,6 +37,31 @@ fn recomputed_line_error(poses: &[[f64; 3]], c: &Value) -> f64 {
                     );
                     (xy(&c["center"]), (ab[0] * u).hypot(ab[1] * v))
                 }
+                "hyperbola" => {
+                    let (ab, g) = (xy(&c["semi_axes"]), c["angle"].as_f64().unwrap());
+                    let (u, v) = (
+                        m[0] * g.cos() + m[1] * g.sin(),
+                        -m[0] * g.sin() + m[1] * g.cos(),
+                    );
+                    let centre = xy(&c["center"]);
+                    let h2 = (ab[0] * u).powi(2) - (ab[1] * v).powi(2);
+                    let o = offset - (m[0] * centre[0] + m[1] * centre[1]);
+                    if h2 < 0.0 {
+                        return (o * o - h2).sqrt();
+                    }
+                    (centre, h2.sqrt())
+                }
+                "parabola" => {
+                    // One tangent per normal: m·V − f (m·u)² / (m·v), v along the axis.
+                    let (vx, g) = (xy(&c["vertex"]), c["angle"].as_f64().unwrap());
+                    let f = c["focal_length"].as_f64().unwrap();
+                    let (across, along) = (
+                        -m[0] * g.sin() + m[1] * g.cos(),
+                        m[0] * g.cos() + m[1] * g.sin(),
+                    );
+                    let tangent = m[0] * vx[0] + m[1] * vx[1] - f * across * across / along;
+                    return (offset - tangent).abs();
+                }
                 other => panic!("unknown line family {other}"),
             };
             ((m[0] * centre[0] + m[1] * centre[1] - offset).abs() - support).abs()
@@ -384,4 +409,62 @@ fn generated_line_mechanisms_are_recovered() {
     assert!((d[0] * 0.6 - d[1] * 0.8).abs() < 1e-6, "{m:#}");
     let v = &best["verification"];
     assert!(v["position_deviation"].as_f64().unwrap() < 1e-6, "{v:#}");
+}
+
+/// Seeded motions whose moving x-axis rolls on a hyperbola or a parabola while another body
+/// line passes through a fixed point: the general dual conic names the conic, its
+/// parameters and error are what the poses give, and the two lines make a
+/// conic-generator-swivel that re-assembles the task.
+#[test]
+fn hyperbola_and_parabola_lines_are_identified_and_assembled() {
+    use kinatlas::numeric::rng::SplitMix64;
+    use kinatlas::query::lines::synthetic::tangent_pair;
+    use kinatlas::query::lines::TangentCurve;
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = SplitMix64::new(2026);
+    let cases = [
+        (
+            "hyperbola",
+            TangentCurve::Hyperbola {
+                center: [rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)],
+                semi_axes: [rng.range(2.5, 3.0), rng.range(1.2, 1.6)],
+                angle: rng.range(0.0, 0.5),
+            },
+        ),
+        (
+            "parabola",
+            TangentCurve::Parabola {
+                vertex: [rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)],
+                angle: rng.range(1.2, 1.9),
+                focal_length: rng.range(0.5, 0.8),
+            },
+        ),
+    ];
+    for (family, conic) in cases {
+        let pivot = [rng.range(3.5, 4.5), rng.range(-3.5, -2.5)];
+        let motion = tangent_pair(&conic, 2.0, &TangentCurve::Point { point: pivot }, 72).unwrap();
+        let file = write_motion(dir.path(), &format!("{family}.csv"), &motion);
+        let report = query(
+            dir.path(),
+            &[file.to_str().unwrap(), "--lines", "--grid", "30"],
+        );
+        let poses = poses_of(&file);
+        let lines = report["lines"]["constraints"].as_array().unwrap();
+        let found = lines
+            .iter()
+            .find(|c| c["family"] == family)
+            .unwrap_or_else(|| panic!("{family}: {lines:#?}"));
+        let e = found["error"].as_f64().unwrap();
+        assert!(e < 1e-9, "{found:#}");
+        assert!(
+            (recomputed_line_error(&poses, found) - e).abs() < 1e-9,
+            "{found:#}"
+        );
+        let best = &report["results"][0];
+        assert_eq!(best["type"], "conic-generator-swivel", "{family}: {best:#}");
+        let s = xy(&best["mechanism"]["swivel"]);
+        assert!((s[0] - pivot[0]).hypot(s[1] - pivot[1]) < 1e-6, "{best:#}");
+        let v = best["verification"]["position_deviation"].as_f64().unwrap();
+        assert!(v < 1e-6, "{family}: {best:#}");
+    }
 }
