@@ -986,8 +986,8 @@ fn meeting_point(a: &Line, b: &Line) -> Option<Point> {
 
 /// Assembles the conic-generator-swivel of the tangent line `e` and the swivel line `s` at
 /// every pose of `motion`: the generator's crank pin where it holds the task's placed
-/// tangent line most nearly (the foot of the perpendicular from the focus, on the crank circle); the held tangent `n·x = o` fixes
-/// the body angle, `β_e + θ` the direction of `σ n` (`σ = ±1`, the orientation nearest the
+/// tangent line most nearly (the foot of the perpendicular from the focus, moved onto the
+/// crank circle); the held tangent `n·x = o` fixes the body angle, `β_e + θ` the direction of `σ n` (`σ = ±1`, the orientation nearest the
 /// task: two circuits that never meet); then the body origin `d` solves the two linear
 /// conditions `n(β_e + θ)·d = σ o − l_e` (the tangent) and `n(β_s + θ)·d = n(β_s + θ)·B0 −
 /// l_s` (the swivel line through its pivot `B0`). There is no other branch: the mechanism
