@@ -37,13 +37,16 @@ pub const PATH_TYPES: [&str; 6] = [
 ];
 
 /// The mechanism types of a motion query's answers.
-pub const MOTION_TYPES: [&str; 6] = [
+pub const MOTION_TYPES: [&str; 9] = [
     "four-bar",
     "slider-crank",
     "elliptical-trammel",
     "geared-2r",
     "six-bar",
     "inverted-slider-crank",
+    "slider-swivel",
+    "crank-conic-generator",
+    "conic-generator-swivel",
 ];
 
 /// Samples of a circuit over which the transmission angle is measured.
@@ -414,6 +417,20 @@ pub fn assembly_figures(a: &Assembly) -> DesignFigures {
         } => DesignFigures {
             link_ratio: ratio(&[*crank, distance(*crank_pivot, *swivel)]),
             pivots: vec![*crank_pivot, *swivel],
+            grashof: None,
+            transmission_deg: None,
+        },
+        Assembled::SliderSwivel { swivel, .. } | Assembled::ConicGeneratorSwivel { swivel, .. } => {
+            DesignFigures {
+                link_ratio: None,
+                pivots: vec![*swivel],
+                grashof: None,
+                transmission_deg: None,
+            }
+        }
+        Assembled::CrankConicGenerator { crank_pivot, .. } => DesignFigures {
+            link_ratio: None,
+            pivots: vec![*crank_pivot],
             grashof: None,
             transmission_deg: None,
         },

@@ -1,7 +1,7 @@
 //! Motions with known line constraints: the reference's chapter 10.6 example, and the
 //! generators the tests and benchmarks draw seeded cases from.
 
-use std::f64::consts::TAU;
+use std::f64::consts::{FRAC_PI_2, TAU};
 
 use nalgebra::Vector2;
 
@@ -53,13 +53,26 @@ pub fn tangent_pair(
     second: &TangentCurve,
     n: usize,
 ) -> Result<Motion> {
-    let (c, [a, b], angle) = match *ellipse {
+    // The first curve's point and tangent at parameter t: a full turn of an ellipse; to and
+    // fro along a hyperbola's branch (`(a cosh s, b sinh s)`, `s = sin t`) or a parabola
+    // (`(2 f s, f s²)` in its vertex frame, `s = 2 sin t`).
+    let (c, [a, b], angle, kind) = match *ellipse {
         TangentCurve::Ellipse {
             center,
             semi_axes,
             angle,
-        } => (center, semi_axes, angle),
-        TangentCurve::Circle { center, radius } => (center, [radius, radius], 0.0),
+        } => (center, semi_axes, angle, 0),
+        TangentCurve::Circle { center, radius } => (center, [radius, radius], 0.0, 0),
+        TangentCurve::Hyperbola {
+            center,
+            semi_axes,
+            angle,
+        } => (center, semi_axes, angle, 1),
+        TangentCurve::Parabola {
+            vertex,
+            angle,
+            focal_length,
+        } => (vertex, [focal_length, focal_length], angle - FRAC_PI_2, 2),
         TangentCurve::Point { .. } => {
             return Err(Error::Degenerate(
                 "the first curve of a tangent pair must have tangents".into(),
@@ -78,18 +91,41 @@ pub fn tangent_pair(
     let poses = (0..n)
         .map(|i| {
             let t = TAU * i as f64 / n as f64;
-            let p = Point::new(c[0], c[1]) + u * (a * t.cos()) + v * (b * t.sin());
-            let tangent = (u * (-a * t.sin()) + v * (b * t.cos())).normalize();
+            let centre = Point::new(c[0], c[1]);
+            let (p, tangent) = match kind {
+                0 => (
+                    centre + u * (a * t.cos()) + v * (b * t.sin()),
+                    u * (-a * t.sin()) + v * (b * t.cos()),
+                ),
+                1 => {
+                    let s = t.sin();
+                    (
+                        centre + u * (a * s.cosh()) + v * (b * s.sinh()),
+                        u * (a * s.sinh()) + v * (b * s.cosh()),
+                    )
+                }
+                _ => {
+                    // Here `u` is across the axis and `v` along it.
+                    let s = 2.0 * t.sin();
+                    (
+                        centre + u * (2.0 * a * s) + v * (a * s * s),
+                        u * (2.0 * a) + v * (2.0 * a * s),
+                    )
+                }
+            };
+            let tangent = tangent.normalize();
             let theta = tangent.y.atan2(tangent.x);
             // The second line's fixed normal m; its offset m·O must be m·centre − h(m).
             let g = beta + theta;
             let m = Vector2::new(g.cos(), g.sin());
-            let target = m.dot(&second.center().coords) - second.support(g);
+            let target = second.tangent_offset(g, -1.0).ok_or_else(|| {
+                Error::Degenerate(format!("the second curve has no tangent of normal {g:.3}"))
+            })?;
             let s = (target - m.dot(&p.coords)) / m.dot(&tangent);
             let origin = p + tangent * s;
-            Pose::new(origin.x, origin.y, theta)
+            Ok(Pose::new(origin.x, origin.y, theta))
         })
-        .collect();
+        .collect::<Result<Vec<Pose>>>()?;
     Motion::new(poses, true)
 }
 
@@ -110,7 +146,6 @@ pub fn crank_and_tangent(
     n: usize,
 ) -> Result<Motion> {
     const STEPS: usize = 720;
-    let c = fixed.center();
     let n_at = |g: f64| Vector2::new(g.cos(), g.sin());
     let pin_offset = n_at(line.beta).dot(&pin.coords);
     let mut previous: Option<f64> = None;
@@ -118,11 +153,14 @@ pub fn crank_and_tangent(
     for i in 0..n {
         let phi = TAU * i as f64 / n as f64;
         let a = crank_center + n_at(phi) * crank;
-        // Placed line's offset minus the tangent's: zero when the line touches `fixed`.
+        // Placed line's offset minus the tangent's: zero when the line touches `fixed`
+        // (NaN where the curve has no tangent of that normal on that side).
         let gap = |theta: f64| {
             let g = line.beta + theta;
             let m = n_at(g);
-            line.l + m.dot(&a.coords) - pin_offset - m.dot(&c.coords) - side * fixed.support(g)
+            fixed
+                .tangent_offset(g, side)
+                .map_or(f64::NAN, |t| line.l + m.dot(&a.coords) - pin_offset - t)
         };
         let mut roots = Vec::new();
         for k in 0..STEPS {
@@ -131,11 +169,17 @@ pub fn crank_and_tangent(
                 TAU * (k + 1) as f64 / STEPS as f64,
             );
             let (g0, g1) = (gap(t0), gap(t1));
+            if g0.is_nan() || g1.is_nan() {
+                continue;
+            }
             if g0 == 0.0 || g0.signum() != g1.signum() {
                 let (mut lo, mut hi, mut glo) = (t0, t1, g0);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
                     let gm = gap(mid);
+                    if gm.is_nan() {
+                        break;
+                    }
                     if gm.signum() == glo.signum() && gm != 0.0 {
                         (lo, glo) = (mid, gm);
                     } else {
@@ -160,6 +204,49 @@ pub fn crank_and_tangent(
                 "the mechanism jumps branch at crank angle {phi:.3}"
             )));
         }
+        previous = Some(theta);
+        let placed = Pose::new(0.0, 0.0, theta).apply(pin);
+        poses.push(Pose::new(a.x - placed.x, a.y - placed.y, theta));
+    }
+    Motion::new(poses, true)
+}
+
+/// A closed motion of `n` poses of a slider-swivel: the body point `pin` slides along the
+/// fixed line through `point` with unit direction `direction`, to and fro over
+/// `±stroke` (`stroke cos t`, `t` evenly over a turn), while the body line `line` passes
+/// through the fixed `pivot`. The body angle is followed continuously from the solution
+/// nearest zero. [`Error::Degenerate`] when the line cannot reach the pivot at some pin
+/// position.
+pub fn slider_and_swivel(
+    point: Point,
+    direction: Vector2<f64>,
+    stroke: f64,
+    pin: Point,
+    line: Line,
+    pivot: Point,
+    n: usize,
+) -> Result<Motion> {
+    let k = line.l - (pin.x * line.beta.cos() + pin.y * line.beta.sin());
+    let mut previous: Option<f64> = None;
+    let mut poses = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = TAU * i as f64 / n as f64;
+        let a = point + direction * (stroke * t.cos());
+        // n(β + θ)·(pivot − a) = k.
+        let w = pivot - a;
+        let (dist, arg) = (w.norm(), w.y.atan2(w.x));
+        if dist.is_nan() || dist <= k.abs() {
+            return Err(Error::Degenerate(format!(
+                "the body line cannot reach the pivot at slider parameter {t:.3}"
+            )));
+        }
+        let spread = (k / dist).acos();
+        let reference = previous.unwrap_or(0.0);
+        let theta = [arg + spread - line.beta, arg - spread - line.beta]
+            .into_iter()
+            .map(|t| reference + crate::kinematics::motion::angle_difference(t, reference))
+            .min_by(|x, y| (x - reference).abs().total_cmp(&(y - reference).abs()))
+            .unwrap_or(reference);
         previous = Some(theta);
         let placed = Pose::new(0.0, 0.0, theta).apply(pin);
         poses.push(Pose::new(a.x - placed.x, a.y - placed.y, theta));
