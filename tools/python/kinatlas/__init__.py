@@ -25,7 +25,17 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["Error", "Library", "build", "default_library", "describe", "synth_fourbar"]
+__all__ = [
+    "Error",
+    "Library",
+    "ShardFile",
+    "build",
+    "default_library",
+    "describe",
+    "shard_set_files",
+    "synth_fourbar",
+    "write_shard_set",
+]
 __version__ = _native.__version__
 
 Error = _native.Error
@@ -98,6 +108,20 @@ class Library:
                 raise Error(f"path must be a library path, got {path!r}") from None
         return cls(_native.Library.open(path))
 
+    @classmethod
+    def from_shards(cls, path, shards, manifest=None):
+        """A library over ``shards``: every shard of one set, in any order, each an object
+        with :class:`ShardFile`'s methods (a :class:`ShardFile`, or a proxy of one held by
+        another process or machine, as :mod:`kinatlas.ray`'s). ``path`` names the library in
+        answers; with ``manifest``, the shards are checked against that manifest. Queries
+        run in Rust with the GIL released and call the shards' methods, taking it again."""
+        try:
+            path = os.fspath(path)
+            manifest = None if manifest is None else os.fspath(manifest)
+        except TypeError:
+            raise Error("path and manifest must be file paths") from None
+        return cls(_native.Library.from_shards(path, list(shards), manifest))
+
     @property
     def path(self):
         """The library file."""
@@ -164,13 +188,22 @@ def synth_fourbar(points, library=None, **options):
     return json.loads(_native.synth_fourbar(body))
 
 
+ShardFile = _native.ShardFile
+ShardFile.__doc__ = """One library file (a whole library or one shard of a set) answering the engine's
+shard calls: ``ShardFile.open(path)``; ``info()`` (JSON text), ``load(kind)``,
+``nearest(kind, query, k)`` and ``family_nearest(kind, family, query, k)`` (lists of
+``(id, distance)`` ranked by distance then id), ``entries(ids)`` (JSON text),
+``vectors(kind)``, ``family_vectors(kind)``. Kinds are descriptor names."""
+
+
 def build(preset, out, shard=None, threads=None):
     """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
     written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
-    (default: all cores). ``shard`` (``"I/N"``, one shard of a sharded library) is refused
-    with :class:`Error` until the engine builds shards."""
-    if shard is not None:
-        raise Error("shard: this kinatlas builds whole libraries only")
+    (default: all cores). With ``shard="I/N"``, builds only shard ``I`` of ``N`` of the
+    library (``kinatlas build --shard I/N``); :func:`write_shard_set` then lists the shards
+    in a manifest."""
+    if shard is not None and not isinstance(shard, str):
+        raise Error(f"shard must be a text I/N, got {shard!r}")
     if threads is not None and (
         not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1
     ):
@@ -181,7 +214,31 @@ def build(preset, out, shard=None, threads=None):
         out = os.fspath(out)
     except TypeError:
         raise Error(f"out must be a file path, got {out!r}") from None
-    return json.loads(_native.build(preset, out, None if threads is None else int(threads)))
+    threads = None if threads is None else int(threads)
+    return json.loads(_native.build(preset, out, threads, shard))
+
+
+def _paths(files, what):
+    try:
+        return [os.fspath(f) for f in files]
+    except TypeError:
+        raise Error(f"{what} must be file paths") from None
+
+
+def write_shard_set(manifest, files):
+    """Writes the shard-set manifest ``manifest`` listing the shard files ``files`` (any
+    order), after checking they make one complete set: ``kinatlas shards write``. Answers
+    the manifest as a dict."""
+    (manifest,) = _paths([manifest], "manifest")
+    if isinstance(files, (str, os.PathLike)):
+        raise Error("files must be a list of shard files")
+    return json.loads(_native.write_shard_set(manifest, _paths(files, "files")))
+
+
+def shard_set_files(manifest):
+    """The shard files the manifest ``manifest`` lists, in shard order."""
+    (manifest,) = _paths([manifest], "manifest")
+    return _native.shard_set_files(manifest)
 
 
 def default_library():

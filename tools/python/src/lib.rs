@@ -7,10 +7,16 @@
 use std::path::{Path, PathBuf};
 
 use kinatlas::library::atlas::{default_library_path, Atlas};
-use kinatlas::library::build::build as build_library;
+use kinatlas::library::build::{build as build_library, build_shard};
+use kinatlas::library::file::LibraryFile;
+use kinatlas::library::index::Neighbour;
+use kinatlas::library::info::{Entry, LibraryInfo};
 use kinatlas::library::preset::Preset;
+use kinatlas::library::shard::{Shard, ShardSpec};
+use kinatlas::library::shard_set::{write_manifest, Manifest};
 use kinatlas::limits::{within, GRID, MAX_TASK_POINTS, RESULTS, SAMPLES, THREADS};
 use kinatlas::serve::{tasks, Limits};
+use kinatlas::shape::descriptor::DescriptorKind;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -126,6 +132,35 @@ impl Library {
         })
     }
 
+    /// A library over `shards`: Python objects answering the [`Shard`] calls (as
+    /// [`ShardFile`] does, or a proxy of one reached elsewhere), every shard of one set in
+    /// any order, checked against the manifest `manifest` when given. `path` names the
+    /// library in answers and errors. Queries call the shards with the GIL taken again.
+    #[staticmethod]
+    #[pyo3(signature = (path, shards, manifest=None))]
+    fn from_shards(
+        py: Python<'_>,
+        path: PathBuf,
+        shards: Vec<Py<PyAny>>,
+        manifest: Option<PathBuf>,
+    ) -> PyResult<Library> {
+        let manifest = match manifest {
+            Some(m) => Some(py.detach(|| Manifest::read(&m)).map_err(raise)?),
+            None => None,
+        };
+        let mut parts: Vec<Box<dyn Shard>> = Vec::with_capacity(shards.len());
+        for (i, object) in shards.into_iter().enumerate() {
+            let text: String = object.call_method0(py, "info")?.extract(py)?;
+            let info: LibraryInfo = serde_json::from_str(&text)
+                .map_err(|e| Error::new_err(format!("shard {i}: info(): {e}")))?;
+            parts.push(Box::new(PyShard { object, info }));
+        }
+        let atlas = py
+            .detach(|| Atlas::from_shards(&path, manifest.as_ref(), parts))
+            .map_err(raise)?;
+        Ok(Library { atlas })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Library({:?}, entries={})",
@@ -133,6 +168,206 @@ impl Library {
             self.atlas.info().entries
         )
     }
+}
+
+/// A descriptor kind by name.
+fn kind(name: &str) -> PyResult<DescriptorKind> {
+    name.parse().map_err(raise)
+}
+
+fn json_text<T: serde::Serialize>(value: &T) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| Error::new_err(e.to_string()))
+}
+
+/// Neighbours as `(id, distance)` pairs.
+fn pairs(near: Vec<Neighbour>) -> Vec<(u32, f32)> {
+    near.into_iter().map(|n| (n.entry, n.distance)).collect()
+}
+
+/// One library file (a whole library or one shard of a set), opened to answer the
+/// [`Shard`] calls: what a worker holding a shard serves. Kinds are descriptor names;
+/// neighbours are `(id, distance)` pairs ranked by `(distance, id)`; `info` and `entries`
+/// answer JSON text. The GIL is released while the file answers.
+#[pyclass(frozen, module = "kinatlas._native")]
+struct ShardFile {
+    file: LibraryFile,
+}
+
+#[pymethods]
+impl ShardFile {
+    #[staticmethod]
+    fn open(py: Python<'_>, path: PathBuf) -> PyResult<ShardFile> {
+        let file = py.detach(|| LibraryFile::open(&path)).map_err(raise)?;
+        Ok(ShardFile { file })
+    }
+
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.file.path().to_path_buf()
+    }
+
+    /// `info --json` of this file as JSON text (with its place in a set).
+    fn info(&self) -> PyResult<String> {
+        json_text(self.file.info())
+    }
+
+    fn load(&self, py: Python<'_>, kind_name: &str) -> PyResult<usize> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::load(&self.file, kind)).map_err(raise)
+    }
+
+    fn nearest(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        query: Vec<f32>,
+        k: usize,
+    ) -> PyResult<Vec<(u32, f32)>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::nearest(&self.file, kind, &query, k))
+            .map(pairs)
+            .map_err(raise)
+    }
+
+    fn family_nearest(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        family: &str,
+        query: Vec<f32>,
+        k: usize,
+    ) -> PyResult<Vec<(u32, f32)>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::family_nearest(&self.file, kind, family, &query, k))
+            .map(pairs)
+            .map_err(raise)
+    }
+
+    /// The entries `ids` as a JSON list of `{"id", "family", "params", "class"}`.
+    fn entries(&self, py: Python<'_>, ids: Vec<u32>) -> PyResult<String> {
+        let entries = py
+            .detach(|| Shard::entries(&self.file, &ids))
+            .map_err(raise)?;
+        json_text(&entries)
+    }
+
+    fn vectors(&self, py: Python<'_>, kind_name: &str) -> PyResult<Vec<f32>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::vectors(&self.file, kind))
+            .map_err(raise)
+    }
+
+    fn family_vectors(&self, py: Python<'_>, kind_name: &str) -> PyResult<Vec<(u32, Vec<f32>)>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::family_vectors(&self.file, kind))
+            .map_err(raise)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("ShardFile({:?})", self.file.path().display().to_string())
+    }
+}
+
+/// A [`Shard`] answered by a Python object with [`ShardFile`]'s methods (a local file or a
+/// proxy of a remote one); each call takes the GIL.
+struct PyShard {
+    object: Py<PyAny>,
+    info: LibraryInfo,
+}
+
+impl PyShard {
+    /// Calls `method` with `args` on the object, holding the GIL; its answer as `T`.
+    fn call<A, T>(&self, method: &str, args: A) -> kinatlas::Result<T>
+    where
+        A: for<'py> pyo3::call::PyCallArgs<'py>,
+        T: for<'a, 'py> FromPyObject<'a, 'py, Error = PyErr>,
+    {
+        Python::attach(|py| {
+            let answer = self.object.bind(py).call_method1(method, args)?;
+            answer.extract::<T>()
+        })
+        .map_err(|e| self.error(method, e))
+    }
+
+    fn error(&self, method: &str, detail: impl std::fmt::Display) -> kinatlas::Error {
+        let place = self
+            .info
+            .shard
+            .as_ref()
+            .map_or_else(|| "1/1".to_string(), |p| format!("{}/{}", p.index, p.count));
+        kinatlas::Error::Io(std::io::Error::other(format!(
+            "shard {place}: {method}: {detail}"
+        )))
+    }
+}
+
+fn neighbours(pairs: Vec<(u32, f32)>) -> Vec<Neighbour> {
+    pairs
+        .into_iter()
+        .map(|(entry, distance)| Neighbour { entry, distance })
+        .collect()
+}
+
+impl Shard for PyShard {
+    fn info(&self) -> &LibraryInfo {
+        &self.info
+    }
+
+    fn load(&self, kind: DescriptorKind) -> kinatlas::Result<usize> {
+        self.call("load", (kind.name(),))
+    }
+
+    fn nearest(
+        &self,
+        kind: DescriptorKind,
+        query: &[f32],
+        k: usize,
+    ) -> kinatlas::Result<Vec<Neighbour>> {
+        self.call("nearest", (kind.name(), query.to_vec(), k))
+            .map(neighbours)
+    }
+
+    fn family_nearest(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        query: &[f32],
+        k: usize,
+    ) -> kinatlas::Result<Vec<Neighbour>> {
+        self.call("family_nearest", (kind.name(), family, query.to_vec(), k))
+            .map(neighbours)
+    }
+
+    fn entries(&self, ids: &[u32]) -> kinatlas::Result<Vec<Entry>> {
+        let text: String = self.call("entries", (ids.to_vec(),))?;
+        serde_json::from_str(&text).map_err(|e| self.error("entries", e))
+    }
+
+    fn vectors(&self, kind: DescriptorKind) -> kinatlas::Result<Vec<f32>> {
+        self.call("vectors", (kind.name(),))
+    }
+
+    fn family_vectors(&self, kind: DescriptorKind) -> kinatlas::Result<Vec<(u32, Vec<f32>)>> {
+        self.call("family_vectors", (kind.name(),))
+    }
+}
+
+/// Writes the manifest `manifest` of the shard files `files` (any order), checked to make
+/// one complete set; the manifest as JSON text.
+#[pyfunction]
+fn write_shard_set(py: Python<'_>, manifest: PathBuf, files: Vec<PathBuf>) -> PyResult<String> {
+    let written = py
+        .detach(|| write_manifest(&manifest, &files))
+        .map_err(raise)?;
+    json_text(&written)
+}
+
+/// The shard files the manifest `manifest` lists, in shard order, resolved against its
+/// folder.
+#[pyfunction]
+fn shard_set_files(py: Python<'_>, manifest: PathBuf) -> PyResult<Vec<PathBuf>> {
+    py.detach(|| Manifest::read(&manifest).map(|m| m.files(&manifest)))
+        .map_err(raise)
 }
 
 /// `describe --json` for the request `body`.
@@ -147,20 +382,35 @@ fn synth_fourbar(py: Python<'_>, body: &str) -> PyResult<String> {
     answer(py, body, |b, l| tasks::synth_fourbar(None, b, l))
 }
 
-/// Builds `preset` into `out` (written atomically) on `threads` workers (default: all
-/// cores); `build --json` as JSON text.
+/// Builds `preset` (or its shard `shard`, `I/N`) into `out` (written atomically) on
+/// `threads` workers (default: all cores); `build --json` as JSON text.
 #[pyfunction]
-#[pyo3(signature = (preset, out, threads=None))]
-fn build(py: Python<'_>, preset: &str, out: PathBuf, threads: Option<usize>) -> PyResult<String> {
-    py.detach(|| build_into(preset, &out, threads))
+#[pyo3(signature = (preset, out, threads=None, shard=None))]
+fn build(
+    py: Python<'_>,
+    preset: &str,
+    out: PathBuf,
+    threads: Option<usize>,
+    shard: Option<String>,
+) -> PyResult<String> {
+    py.detach(|| build_into(preset, &out, threads, shard.as_deref()))
         .map_err(raise)
 }
 
-fn build_into(preset: &str, out: &Path, threads: Option<usize>) -> kinatlas::Result<String> {
+fn build_into(
+    preset: &str,
+    out: &Path,
+    threads: Option<usize>,
+    shard: Option<&str>,
+) -> kinatlas::Result<String> {
     let preset = Preset::named(preset)?;
+    let spec = shard.map(ShardSpec::parse).transpose()?;
     let threads = threads.map(|n| within("threads", n, THREADS)).transpose()?;
     let pool = rayon_pool(threads)?;
-    let summary = pool.install(|| build_library(&preset, out, &|_| {}))?;
+    let summary = pool.install(|| match spec {
+        Some(spec) => build_shard(&preset, spec, out, &|_| {}),
+        None => build_library(&preset, out, &|_| {}),
+    })?;
     serde_json::to_string(&summary).map_err(|e| kinatlas::Error::Io(std::io::Error::other(e)))
 }
 
@@ -182,6 +432,9 @@ fn default_library() -> PathBuf {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add_class::<Library>()?;
+    m.add_class::<ShardFile>()?;
+    m.add_function(wrap_pyfunction!(write_shard_set, m)?)?;
+    m.add_function(wrap_pyfunction!(shard_set_files, m)?)?;
     m.add_function(wrap_pyfunction!(describe, m)?)?;
     m.add_function(wrap_pyfunction!(synth_fourbar, m)?)?;
     m.add_function(wrap_pyfunction!(build, m)?)?;

@@ -224,7 +224,9 @@ def test_libraries_that_cannot_be_used_raise(tmp_path, cli):
     assert "threads" in message(lambda: kinatlas.build("tiny", out, threads=0))
     assert "out must be a file path" in message(lambda: kinatlas.build("tiny", 5))
     assert "preset must be" in message(lambda: kinatlas.build(None, out))
-    assert "shard" in message(lambda: kinatlas.build("tiny", out, shard="1/4"))
+    m = message(lambda: kinatlas.build("tiny", out, shard="0/4"))
+    assert "shard" in m and m in cli.fails("build", "--preset", "tiny", "--shard", "0/4", "--out", out)
+    assert "shard must be" in message(lambda: kinatlas.build("tiny", out, shard=2))
     assert not out.exists()
 
 

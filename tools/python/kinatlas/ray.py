@@ -1,0 +1,167 @@
+"""Sharded kinatlas libraries on a Ray cluster: shard builds as Ray tasks, and a query
+service with one Ray actor per shard.
+
+``ray`` is an optional dependency (``pip install ray``); this module imports it::
+
+    import ray, kinatlas.ray as kray
+
+    ray.init()                                   # or ray.init(address="auto") on a cluster
+    kray.build_shards("default", 8, "/shared/set.toml")
+    service = kray.ShardService("/shared/set.toml")
+    service.query_path(points, k=3)              # the document `kinatlas query path --json` prints
+
+The shard files are written, and read, at the paths given: on a cluster of several machines
+they must be on a file system every node sees at that path (or copied there before the
+service starts).
+"""
+
+import os
+
+import ray
+
+import kinatlas
+
+__all__ = ["RemoteShard", "ShardActor", "ShardService", "build_shards", "shard_files"]
+
+
+def shard_files(manifest, n):
+    """The files of the ``n`` shards of the set ``manifest``, beside it and named after it as
+    ``kinatlas build --shards`` names them (``set.toml`` → ``set.shard-2-of-4.sqlite``)."""
+    manifest = os.path.abspath(os.fspath(manifest))
+    folder, name = os.path.split(manifest)
+    stem = os.path.splitext(name)[0] or "library"
+    return [os.path.join(folder, f"{stem}.shard-{i}-of-{n}.sqlite") for i in range(1, n + 1)]
+
+
+@ray.remote(num_cpus=1)
+def _build_shard(preset, out, shard, threads):
+    """One shard build (``kinatlas build --shard I/N``) on a Ray worker."""
+    return kinatlas.build(preset, out, shard=shard, threads=threads)
+
+
+def build_shards(preset, n, manifest, threads=1):
+    """Builds the ``n`` shards of the library ``preset`` as ``n`` Ray tasks (one CPU each,
+    ``threads`` worker threads inside each), then writes the manifest ``manifest`` listing
+    them. Answers ``{"manifest": ..., "shards": [build summary of each shard]}``."""
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise kinatlas.Error(f"n must be a positive number of shards, got {n!r}")
+    manifest = os.path.abspath(os.fspath(manifest))
+    files = shard_files(manifest, n)
+    builds = [
+        _build_shard.remote(preset, out, f"{i}/{n}", threads)
+        for i, out in enumerate(files, start=1)
+    ]
+    summaries = ray.get(builds)
+    written = kinatlas.write_shard_set(manifest, files)
+    return {"manifest": written, "shards": summaries}
+
+
+@ray.remote
+class ShardActor:
+    """A Ray actor holding one shard file open (:class:`kinatlas.ShardFile`) and answering
+    its calls."""
+
+    def __init__(self, path):
+        self._file = kinatlas.ShardFile.open(path)
+
+    def info(self):
+        return self._file.info()
+
+    def load(self, kind):
+        return self._file.load(kind)
+
+    def nearest(self, kind, query, k):
+        return self._file.nearest(kind, query, k)
+
+    def family_nearest(self, kind, family, query, k):
+        return self._file.family_nearest(kind, family, query, k)
+
+    def entries(self, ids):
+        return self._file.entries(ids)
+
+    def vectors(self, kind):
+        return self._file.vectors(kind)
+
+    def family_vectors(self, kind):
+        return self._file.family_vectors(kind)
+
+
+class RemoteShard:
+    """A :class:`ShardActor` seen as a shard: each call waits for the actor's answer. The
+    engine calls these methods from inside a query."""
+
+    __slots__ = ("actor", "_info")
+
+    def __init__(self, actor):
+        self.actor = actor
+        self._info = None
+
+    def info(self):
+        if self._info is None:
+            self._info = ray.get(self.actor.info.remote())
+        return self._info
+
+    def load(self, kind):
+        return ray.get(self.actor.load.remote(kind))
+
+    def nearest(self, kind, query, k):
+        return ray.get(self.actor.nearest.remote(kind, query, k))
+
+    def family_nearest(self, kind, family, query, k):
+        return ray.get(self.actor.family_nearest.remote(kind, family, query, k))
+
+    def entries(self, ids):
+        return ray.get(self.actor.entries.remote(ids))
+
+    def vectors(self, kind):
+        return ray.get(self.actor.vectors.remote(kind))
+
+    def family_vectors(self, kind):
+        return ray.get(self.actor.family_vectors.remote(kind))
+
+
+class ShardService:
+    """The shard set ``manifest`` served by one :class:`ShardActor` per shard, and queried
+    through a :class:`kinatlas.Library` over them: the query runs in this process, in Rust,
+    and asks every shard for its nearest entries and the entries it keeps.
+
+    ``num_cpus`` is what each actor reserves from Ray (0: actors are placed without taking
+    a CPU from tasks); ``actor_options`` go to ``ShardActor.options`` (e.g. ``memory=`` or
+    a ``scheduling_strategy``)."""
+
+    def __init__(self, manifest, num_cpus=0, **actor_options):
+        manifest = os.path.abspath(os.fspath(manifest))
+        files = kinatlas.shard_set_files(manifest)
+        options = {"num_cpus": num_cpus, **actor_options}
+        self.actors = [ShardActor.options(**options).remote(os.fspath(f)) for f in files]
+        self.shards = [RemoteShard(a) for a in self.actors]
+        self.library = kinatlas.Library.from_shards(manifest, self.shards, manifest=manifest)
+
+    @property
+    def path(self):
+        """The manifest."""
+        return self.library.path
+
+    def info(self):
+        """``kinatlas info --json`` of the set."""
+        return self.library.info()
+
+    def query_path(self, points, **options):
+        """:meth:`kinatlas.Library.query_path` over the served shards."""
+        return self.library.query_path(points, **options)
+
+    def query_motion(self, poses, **options):
+        """:meth:`kinatlas.Library.query_motion` over the served shards."""
+        return self.library.query_motion(poses, **options)
+
+    def close(self):
+        """Stops the actors."""
+        for actor in self.actors:
+            ray.kill(actor)
+        self.actors = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,76 @@
+"""kinatlas.ray on a real local Ray runtime (2 CPUs, no dashboard, no usage reporting):
+the shard builds as Ray tasks, and the query service with one actor per shard, against the
+single-file library. Skipped only when ray is not installed."""
+
+import os
+import time
+
+import pytest
+
+ray = pytest.importorskip("ray")
+
+import kinatlas  # noqa: E402
+import kinatlas.ray as kray  # noqa: E402
+from conftest import read_task  # noqa: E402
+from test_shards import assert_same_library, same_answer  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def runtime():
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def ray_set(runtime, tmp_path_factory):
+    """The tiny library built as 4 shards by Ray tasks."""
+    manifest = tmp_path_factory.mktemp("ray-set") / "set.toml"
+    started = time.perf_counter()
+    built = kray.build_shards("tiny", 4, manifest)
+    print(f"\n4-shard Ray build of tiny: {time.perf_counter() - started:.2f} s")
+    assert len(built["shards"]) == 4 and built["manifest"]["preset"] == "tiny"
+    return manifest
+
+
+def test_ray_build_equals_the_single_file(ray_set, tiny_file, tiny):
+    files = kinatlas.shard_set_files(ray_set)
+    assert [os.path.basename(f) for f in files] == [f"set.shard-{i}-of-4.sqlite" for i in range(1, 5)]
+    assert_same_library(files, tiny_file)
+    info = kinatlas.Library.open(ray_set).info()
+    assert info["entries"] == tiny.info()["entries"]
+    assert [f["entries"] for f in info["families"]] == [f["entries"] for f in tiny.info()["families"]]
+
+
+def test_bad_shard_counts_raise(runtime, tmp_path):
+    for n in (0, -1, 1.5, True):
+        with pytest.raises(kinatlas.Error, match="n must be"):
+            kray.build_shards("tiny", n, tmp_path / "set.toml")
+
+
+def test_service_answers_as_the_single_file(ray_set, tiny):
+    path = read_task("table6.2-closed.csv")
+    motion = read_task("ch7.6-crank-rocker-motion.csv")
+    with kray.ShardService(ray_set) as service:
+        assert len(service.actors) == 4
+        assert service.info() == kinatlas.Library.open(ray_set).info()
+        for options in ({}, {"descriptor": "curvature", "k": 3}):
+            answer = service.query_path(path, **options)
+            assert same_answer(answer, tiny.query_path(path, **options)), options
+            assert len(answer["results"]) == options.get("k", 5)
+        answer = service.query_motion(motion, grid=24)
+        assert same_answer(answer, tiny.query_motion(motion, grid=24))
+        assert answer["results"]
+        # The same manifest opened from files answers the very same document.
+        local = kinatlas.Library.open(ray_set).query_path(path)
+        assert same_answer(service.query_path(path), local)
+
+
+def test_service_reports_a_dead_shard(ray_set):
+    service = kray.ShardService(ray_set)
+    service.info()
+    ray.kill(service.actors[2])
+    with pytest.raises(kinatlas.Error, match="shard 3/4"):
+        service.query_path(read_task("table6.2-closed.csv"))
+    service.close()
