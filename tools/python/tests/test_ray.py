@@ -11,7 +11,7 @@ ray = pytest.importorskip("ray")
 
 import kinatlas  # noqa: E402
 import kinatlas.ray as kray  # noqa: E402
-from conftest import read_task  # noqa: E402
+from conftest import EXAMPLES, read_task  # noqa: E402
 from test_shards import assert_same_library, same_answer  # noqa: E402
 
 
@@ -49,7 +49,7 @@ def test_bad_shard_counts_raise(runtime, tmp_path):
             kray.build_shards("tiny", n, tmp_path / "set.toml")
 
 
-def test_service_answers_as_the_single_file(ray_set, tiny):
+def test_service_answers_as_the_single_file(ray_set, tiny, tiny_file, cli):
     path = read_task("table6.2-closed.csv")
     motion = read_task("ch7.6-crank-rocker-motion.csv")
     with kray.ShardService(ray_set) as service:
@@ -59,8 +59,16 @@ def test_service_answers_as_the_single_file(ray_set, tiny):
             answer = service.query_path(path, **options)
             assert same_answer(answer, tiny.query_path(path, **options)), options
             assert len(answer["results"]) == options.get("k", 5)
+        # and as the command line, over the single file and over the Ray-built manifest.
+        default = service.query_path(path)
+        for library in (tiny_file, ray_set):
+            expected = cli("query", "path", EXAMPLES / "table6.2-closed.csv", "--library", library)
+            assert same_answer(default, expected), library
         answer = service.query_motion(motion, grid=24)
         assert same_answer(answer, tiny.query_motion(motion, grid=24))
+        example = EXAMPLES / "ch7.6-crank-rocker-motion.csv"
+        expected = cli("query", "motion", example, "--grid", "24", "--library", ray_set)
+        assert same_answer(answer, expected)
         assert answer["results"]
         # The same manifest opened from files answers the very same document.
         local = kinatlas.Library.open(ray_set).query_path(path)
