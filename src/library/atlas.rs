@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result, StoreError};
 use crate::library::file::LibraryFile;
 use crate::library::index::Neighbour;
@@ -143,14 +145,14 @@ impl Atlas {
     }
 
     /// The `k` entries whose `kind` index vectors are nearest to `query`: exactly the first
-    /// `k` by `(distance, id)`, in that order.
+    /// `k` by `(distance, id)`, in that order. The shards are asked at once.
     pub fn nearest(&self, kind: DescriptorKind, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
         if let [one] = &self.shards[..] {
             return one.nearest(kind, query, k);
         }
         let lists = self
             .shards
-            .iter()
+            .par_iter()
             .map(|s| s.nearest(kind, query, k))
             .collect::<Result<Vec<_>>>()?;
         Ok(merge_nearest(lists, k))
@@ -170,7 +172,7 @@ impl Atlas {
         }
         let lists = self
             .shards
-            .iter()
+            .par_iter()
             .map(|s| s.family_nearest(kind, family, query, k))
             .collect::<Result<Vec<_>>>()?;
         Ok(merge_nearest(lists, k))
@@ -192,6 +194,32 @@ impl Atlas {
             .entries(&[id])?
             .pop()
             .ok_or_else(|| Error::InvalidOption(format!("no entry {id}")))
+    }
+
+    /// The entries `ids` that can be read, in the order given: one call per shard (a shard
+    /// reached over a network answers all of its ids at once), and one by one within a
+    /// shard whose batch fails, so that one unreadable entry costs only itself.
+    pub fn entries(&self, ids: &[u32]) -> Vec<Entry> {
+        let mut by_shard: Vec<Vec<u32>> = vec![Vec::new(); self.shards.len()];
+        for &id in ids {
+            if (id as usize) < self.info.entries {
+                let i = self.starts.partition_point(|&s| s <= id).saturating_sub(1);
+                by_shard[i].push(id);
+            }
+        }
+        let mut found: std::collections::HashMap<u32, Entry> = std::collections::HashMap::new();
+        for (shard, ids) in self.shards.iter().zip(&by_shard) {
+            if ids.is_empty() {
+                continue;
+            }
+            let entries = shard.entries(ids).unwrap_or_else(|_| {
+                ids.iter()
+                    .filter_map(|&id| shard.entries(&[id]).ok()?.pop())
+                    .collect()
+            });
+            found.extend(entries.into_iter().map(|e| (e.id, e)));
+        }
+        ids.iter().filter_map(|id| found.remove(id)).collect()
     }
 
     /// Every entry's `kind` index vector, end to end in entry order, as the trees hold

@@ -366,7 +366,7 @@ fn aligned_candidates(
         None,
     )?;
     let task_spectrum = curve_spectrum(&curve, samples)?;
-    let entries: Vec<_> = ids.iter().filter_map(|&id| atlas.entry(id).ok()).collect();
+    let entries = atlas.entries(&ids);
     let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
     let unwanted = entries.iter().filter(|e| !wanted(e)).count();
     let entries: Vec<_> = entries.into_iter().filter(wanted).collect();

@@ -507,6 +507,12 @@ fn shards_union_equals_the_single_build() {
     }
     let past = single.info().entries as u32;
     assert!(set.entry(past).is_err() && single.entry(past).is_err());
+    // Fetched in one batch per shard, unknown ids left out, in the order asked.
+    let ids: Vec<u32> = (0..past + 3).rev().step_by(97).collect();
+    let batch = set.entries(&ids);
+    let one_by_one: Vec<_> = ids.iter().filter_map(|&id| single.entry(id).ok()).collect();
+    assert_eq!(batch, one_by_one);
+    assert_eq!(batch.len(), ids.len() - 1);
     // The shards' ranges chain and each holds a quarter of the estimate.
     let mut next = 0;
     for s in set.shards() {
