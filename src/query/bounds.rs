@@ -49,6 +49,9 @@ pub const MOTION_TYPES: [&str; 9] = [
     "conic-generator-swivel",
 ];
 
+/// Task points, at most, located on a circuit to find the part of it a task follows.
+const COVER_POINTS: usize = 256;
+
 /// Samples of a circuit over which the transmission angle is measured.
 const TRANSMISSION_SAMPLES: usize = 360;
 
@@ -480,7 +483,9 @@ fn transmission_range(l: &FourBar, c: &Circuit, portion: Option<&[Point]>) -> Op
 fn covered_samples(loop_points: &[Point], points: &[Point]) -> Vec<usize> {
     let n = loop_points.len();
     let mut hit = vec![false; n];
-    for p in points {
+    // The task's points run along the loop: every few of them, and the last, find its span.
+    let stride = points.len().div_ceil(COVER_POINTS).max(1);
+    for p in points.iter().step_by(stride).chain(points.last()) {
         let nearest = (0..n)
             .min_by(|&i, &j| {
                 (loop_points[i] - p)
