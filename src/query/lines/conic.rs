@@ -21,11 +21,10 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, SymmetricEigen, Vector2};
 
-use super::least_squares::numeric_jacobian;
+use super::least_squares::minimize_restarted;
 use super::{LineConstraint, TangentCurve};
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::least_squares::levenberg_marquardt;
 use crate::query::identify::motion_scale;
 
 /// Smallest `|det C*| / |C*|³` (normalized coordinates) of a fit that is a conic, not a
@@ -312,19 +311,7 @@ fn minimize<const N: usize>(
     x0: SVector<f64, N>,
     gaps: &impl Fn(&SVector<f64, N>) -> Vec<f64>,
 ) -> SVector<f64, N> {
-    let f = |x: &SVector<f64, N>| numeric_jacobian(x, gaps);
-    let (mut x, mut cost) = levenberg_marquardt(x0, f);
-    for _ in 0..RESTARTS {
-        let (y, c) = levenberg_marquardt(x, f);
-        let gain = c < 0.9 * cost;
-        if c < cost {
-            (x, cost) = (y, c);
-        }
-        if !gain {
-            break;
-        }
-    }
-    x
+    minimize_restarted(x0, gaps, RESTARTS)
 }
 
 #[cfg(test)]

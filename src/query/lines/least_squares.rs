@@ -135,18 +135,7 @@ pub fn tangent_line_from(
     let x0 = SVector::<f64, 7>::from([line.beta, line.l, c.x, c.y, axes[0], axes[1], angle]);
     // Restarted while it still gains: a line that rocks through a small angle touches a
     // short arc, and the fit creeps along a shallow valley of near-solutions.
-    let f = |x: &SVector<f64, 7>| numeric_jacobian(x, &gaps);
-    let (mut x, mut cost) = levenberg_marquardt(x0, f);
-    for _ in 0..RESTARTS {
-        let (y, c) = levenberg_marquardt(x, f);
-        let gain = c < 0.9 * cost;
-        if c < cost {
-            (x, cost) = (y, c);
-        }
-        if !gain {
-            break;
-        }
-    }
+    let x = minimize_restarted(x0, &gaps, RESTARTS);
     Ok(LineConstraint::new(
         motion,
         Line::new(x[0], x[1]),
@@ -253,6 +242,28 @@ fn ellipse(x: &SVector<f64, 7>) -> TangentCurve {
 }
 
 /// Residuals and their central-difference gradients.
+/// Levenberg–Marquardt on `gaps` from `x0`, restarted (at most `restarts` times) while a
+/// restart still lowers the cost by a tenth.
+pub(crate) fn minimize_restarted<const N: usize>(
+    x0: SVector<f64, N>,
+    gaps: &impl Fn(&SVector<f64, N>) -> Vec<f64>,
+    restarts: usize,
+) -> SVector<f64, N> {
+    let f = |x: &SVector<f64, N>| numeric_jacobian(x, gaps);
+    let (mut x, mut cost) = levenberg_marquardt(x0, f);
+    for _ in 0..restarts {
+        let (y, c) = levenberg_marquardt(x, f);
+        let gain = c < 0.9 * cost;
+        if c < cost {
+            (x, cost) = (y, c);
+        }
+        if !gain {
+            break;
+        }
+    }
+    x
+}
+
 pub(crate) fn numeric_jacobian<const N: usize>(
     x: &SVector<f64, N>,
     f: &impl Fn(&SVector<f64, N>) -> Vec<f64>,
