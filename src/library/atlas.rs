@@ -20,7 +20,7 @@ use crate::shape::descriptor::DescriptorKind;
 pub const LIBRARY_ENV: &str = "KINATLAS_LIBRARY";
 
 /// Where the default library lives: `$KINATLAS_LIBRARY` if set, else
-/// `$XDG_DATA_HOME/kinatlas/default-v2.sqlite` (`~/.local/share/kinatlas/...` without
+/// `$XDG_DATA_HOME/kinatlas/default-v3.sqlite` (`~/.local/share/kinatlas/...` without
 /// `XDG_DATA_HOME`).
 pub fn default_library_path() -> PathBuf {
     if let Some(p) = std::env::var_os(LIBRARY_ENV).filter(|p| !p.is_empty()) {

@@ -6,13 +6,18 @@
 //! library stores are the bytes queries read, so opening a library decodes nothing. The
 //! archive's structure is validated (rkyv's `bytecheck`) whenever bytes become a tree.
 //!
+//! Entries whose vectors are identical ("twins": a family's shapes that differ only in what the
+//! descriptors normalize away) are held once, under the smallest id, with the other ids beside
+//! the tree: a tie among them never costs a search.
+//!
 //! Tree dimensions are const generics, so each kind's vector length is fixed here by the
 //! library's harmonic count [`INDEX_HARMONICS`].
 
+use std::collections::hash_map::Entry;
+use std::collections::{BTreeMap, HashMap};
 use std::num::NonZero;
 
-use kiddo::kd_tree::ArchivedKdTree;
-use kiddo::{Eytzinger, ImmutableKdTree, SquaredEuclidean, VecOfArenas};
+use kiddo::{ImmutableKdTree, SquaredEuclidean, DEFAULT_PARALLEL_CONSTRUCTION_THRESHOLD};
 use rkyv::util::AlignedVec;
 
 use crate::error::{Error, Result};
@@ -36,14 +41,24 @@ const CENTROID: usize = dims(DescriptorKind::CentroidDistance);
 const CURVATURE: usize = dims(DescriptorKind::Curvature);
 const ANGLE: usize = dims(DescriptorKind::CumulativeAngle);
 
-/// Points per leaf, as `ImmutableKdTree` has it.
-const BUCKET: usize = 32;
 /// Alignment of an archive in memory: kiddo's stems and leaf arenas are cache-line aligned.
 const ALIGN: usize = 128;
 
 type Tree<const K: usize> = ImmutableKdTree<f32, K>;
-type Archived<const K: usize> =
-    ArchivedKdTree<f32, u32, Eytzinger, VecOfArenas<f32, u32, K, BUCKET>, K, BUCKET>;
+
+/// What an archive holds: the tree over each distinct vector, its item the smallest id of
+/// the entries sharing it, and those entries' other ids.
+#[derive(rkyv::Archive, rkyv::Serialize)]
+struct Indexed<const K: usize> {
+    tree: Tree<K>,
+    /// Items with twins, ascending.
+    heads: Vec<u32>,
+    /// The twins of `heads[i]` are `twins[starts[i]..starts[i + 1]]`, ascending.
+    starts: Vec<u32>,
+    twins: Vec<u32>,
+}
+
+type Archived<const K: usize> = ArchivedIndexed<K>;
 
 /// A library entry found near a query, with its Euclidean index-vector distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,26 +101,69 @@ macro_rules! with_tree {
 }
 
 fn archive<const K: usize>(flat: &[f32]) -> Result<AlignedVec<ALIGN>> {
-    let points: Vec<[f32; K]> = flat
-        .chunks_exact(K)
-        .map(|c| std::array::from_fn(|i| c[i]))
-        .collect();
-    let tree = Tree::<K>::new_from_slice_parallel(&points)
+    // Group identical vectors (bit for bit) under their first id.
+    let mut first: HashMap<[u32; K], u32> = HashMap::with_capacity(flat.len() / K);
+    let mut entries: Vec<(u32, [f32; K])> = Vec::with_capacity(flat.len() / K);
+    let mut twins: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for (id, c) in flat.chunks_exact(K).enumerate() {
+        let id = u32::try_from(id)
+            .map_err(|_| Error::InvalidOption("a k-d tree holds at most 2^32 entries".into()))?;
+        let point: [f32; K] = std::array::from_fn(|i| c[i]);
+        match first.entry(point.map(f32::to_bits)) {
+            Entry::Occupied(head) => twins.entry(*head.get()).or_default().push(id),
+            Entry::Vacant(slot) => {
+                slot.insert(id);
+                entries.push((id, point));
+            }
+        }
+    }
+    let tree = Tree::<K>::builder()
+        .with_parallel_construction_threshold(DEFAULT_PARALLEL_CONSTRUCTION_THRESHOLD)
+        .build_from_entries(&entries)
         .map_err(|e| Error::InvalidOption(format!("cannot build a k-d tree: {e:?}")))?;
-    rkyv::api::high::to_bytes_in::<_, rkyv::rancor::Error>(&tree, AlignedVec::<ALIGN>::new())
+    let mut indexed = Indexed {
+        tree,
+        heads: Vec::with_capacity(twins.len()),
+        starts: vec![0],
+        twins: Vec::new(),
+    };
+    for (head, ids) in twins {
+        indexed.heads.push(head);
+        indexed.twins.extend(ids);
+        indexed.starts.push(indexed.twins.len() as u32);
+    }
+    rkyv::api::high::to_bytes_in::<_, rkyv::rancor::Error>(&indexed, AlignedVec::<ALIGN>::new())
         .map_err(|e| Error::InvalidOption(format!("cannot archive a k-d tree: {e}")))
 }
 
-/// The size of a valid archive of a `K`-dimensional tree.
+/// The number of entries of a valid archive of a `K`-dimensional tree: its structure checked
+/// by rkyv, its twin table by hand (heads ascending, each twin after its head).
 fn validate<const K: usize>(bytes: &[u8]) -> Result<usize> {
-    rkyv::access::<Archived<K>, rkyv::rancor::Error>(bytes)
-        .map(|tree| tree.size())
-        .map_err(|e| Error::Degenerate(format!("the k-d tree is not a valid archive: {e}")))
+    let bad = |detail: String| {
+        Error::Degenerate(format!("the k-d tree is not a valid archive: {detail}"))
+    };
+    let indexed =
+        rkyv::access::<Archived<K>, rkyv::rancor::Error>(bytes).map_err(|e| bad(e.to_string()))?;
+    let (heads, starts, twins) = (&indexed.heads, &indexed.starts, &indexed.twins);
+    let starts_ok = starts.len() == heads.len() + 1
+        && starts.first().map(|s| s.to_native()) == Some(0)
+        && starts.last().map(|s| s.to_native() as usize) == Some(twins.len())
+        && starts.windows(2).all(|w| w[0] < w[1]);
+    let heads_ok = heads.windows(2).all(|w| w[0] < w[1]);
+    let twins_ok = heads.iter().enumerate().all(|(i, head)| {
+        let group = &twins[starts[i].to_native() as usize..starts[i + 1].to_native() as usize];
+        group.first().is_some_and(|t| *t > *head) && group.windows(2).all(|w| w[0] < w[1])
+    });
+    if !(starts_ok && heads_ok && twins_ok) {
+        return Err(bad("its twin table is inconsistent".into()));
+    }
+    Ok(indexed.tree.size() + twins.len())
 }
 
 fn nearest_in<const K: usize>(tree: &Archived<K>, q: &[f32], k: NonZero<usize>) -> Vec<Neighbour> {
     let point: [f32; K] = std::array::from_fn(|i| q[i]);
-    tree.query(&point)
+    tree.tree
+        .query(&point)
         .nearest_n::<SquaredEuclidean<f32>>(k)
         .execute()
         .into_iter()
@@ -116,9 +174,31 @@ fn nearest_in<const K: usize>(tree: &Archived<K>, q: &[f32], k: NonZero<usize>) 
         .collect()
 }
 
-/// Every `(item, vector)` of a tree, in leaf order.
+/// The twins of `head` (ascending), none if it has none.
+fn twins_of<const K: usize>(tree: &Archived<K>, head: u32) -> impl Iterator<Item = u32> + '_ {
+    let range = match tree.heads.binary_search_by(|h| h.to_native().cmp(&head)) {
+        Ok(i) => tree.starts[i].to_native() as usize..tree.starts[i + 1].to_native() as usize,
+        Err(_) => 0..0,
+    };
+    tree.twins[range].iter().map(|t| t.to_native())
+}
+
+/// The number of distinct vectors.
+fn distinct<const K: usize>(tree: &Archived<K>) -> usize {
+    tree.tree.size()
+}
+
+/// Every `(entry, vector)` of a tree, twins included.
 fn points_of<const K: usize>(tree: &Archived<K>) -> Vec<(u32, Vec<f32>)> {
-    tree.iter().map(|(item, p)| (item, p.to_vec())).collect()
+    let mut out = Vec::new();
+    for (item, p) in tree.tree.iter() {
+        out.extend(
+            std::iter::once(item)
+                .chain(twins_of(tree, item))
+                .map(|id| (id, p.to_vec())),
+        );
+    }
+    out
 }
 
 impl KdIndex {
@@ -211,21 +291,42 @@ impl KdIndex {
         if k == 0 {
             return Ok(Vec::new());
         }
+        // Distinct vectors asked of the tree; each brings its twins at the same distance.
+        let groups = with_tree!(self, |tree| distinct(tree));
         let mut ask = k;
         loop {
-            ask = (ask + 1).min(self.len);
+            ask = (ask + 1).min(groups);
             let Some(n) = NonZero::new(ask) else {
                 return Ok(Vec::new());
             };
-            let mut found = with_tree!(self, |tree| nearest_in(tree, query, n));
+            let heads = with_tree!(self, |tree| nearest_in(tree, query, n));
+            let farthest = heads
+                .iter()
+                .map(|h| h.distance)
+                .fold(f32::NEG_INFINITY, f32::max);
+            let mut found: Vec<Neighbour> = heads
+                .iter()
+                .flat_map(|h| {
+                    let twins =
+                        with_tree!(self, |tree| twins_of(tree, h.entry).collect::<Vec<_>>());
+                    std::iter::once(h.entry)
+                        .chain(twins)
+                        .map(|entry| Neighbour {
+                            entry,
+                            distance: h.distance,
+                        })
+                })
+                .collect();
             found.sort_unstable_by(|a, b| {
                 a.distance
                     .total_cmp(&b.distance)
                     .then(a.entry.cmp(&b.entry))
             });
-            let settled = ask == self.len
-                || found.len() <= k
-                || found[k].distance.total_cmp(&found[k - 1].distance).is_gt();
+            // Every vector not returned is at least `farthest` away: the first k are settled
+            // once the k-th is nearer than that.
+            let settled = ask == groups
+                || found.len() < k
+                || found[k - 1].distance.total_cmp(&farthest).is_lt();
             if settled {
                 found.truncate(k);
                 return Ok(found);
@@ -343,6 +444,34 @@ mod tests {
                     b.sort_unstable();
                     assert_eq!(a, b, "{kind} k={k}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn twins_are_held_once_and_ranked_by_id_as_the_scan_ranks_them() {
+        // 1200 entries over 21 distinct vectors: half of them share the first.
+        let kind = DescriptorKind::CentroidDistance;
+        let d = dims(kind);
+        let shapes = vectors(kind, 40);
+        let mut v = Vec::new();
+        for i in 0..1200usize {
+            let pick = (i * 7919 + i * i) % 40;
+            let pick = if pick < 20 { 0 } else { pick };
+            v.extend_from_slice(&shapes[pick * d..(pick + 1) * d]);
+        }
+        let index =
+            KdIndex::from_bytes(kind, KdIndex::build(kind, &v).unwrap().as_bytes()).unwrap();
+        assert_eq!(index.len(), 1200);
+        assert!(with_tree!(index, |tree| distinct(tree)) <= 21);
+        assert_eq!(index.vectors().unwrap(), v);
+        let queries = vectors(kind, 50);
+        for q in queries.chunks_exact(d).chain(shapes.chunks_exact(d)) {
+            for k in [1, 5, 59, 61, 300, 1200, 5000] {
+                let fast = index.nearest(q, k).unwrap();
+                let slow = linear_scan(kind, &v, q, k);
+                let ids = |n: &[Neighbour]| n.iter().map(|n| n.entry).collect::<Vec<_>>();
+                assert_eq!(ids(&fast), ids(&slow), "k={k}");
             }
         }
     }

@@ -31,7 +31,7 @@ use crate::library::index::{self, KdIndex};
 use crate::shape::descriptor::DescriptorKind;
 
 /// The schema version this kinatlas reads and writes.
-pub const FORMAT_VERSION: i64 = 2;
+pub const FORMAT_VERSION: i64 = 3;
 /// `PRAGMA application_id` of kinatlas libraries ("KATL").
 pub const APPLICATION_ID: i64 = 0x4b41_544c;
 
@@ -407,9 +407,13 @@ pub(crate) fn check_tables(
     trees: &[(&str, usize)],
 ) -> Result<()> {
     let (low, last): (Option<i64>, Option<i64>) = conn
-        .query_row("SELECT min(id), max(id) FROM entries", [], |r| {
-            Ok((r.get(0)?, r.get(1)?))
-        })
+        // Two subqueries: SQLite answers a lone min() or max() from the primary key, but
+        // scans the table for both in one select.
+        .query_row(
+            "SELECT (SELECT min(id) FROM entries), (SELECT max(id) FROM entries)",
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
         .map_err(read_error(path))?;
     let expected = entries
         .checked_sub(1)

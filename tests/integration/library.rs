@@ -244,7 +244,7 @@ fn build_and_info_commands_report_families_and_counts() {
     let text =
         String::from_utf8(kinatlas(dir.path(), &["info", "--library", "t.sqlite"]).stdout).unwrap();
     assert!(
-        text.contains("four-bar") && text.contains("format       v2"),
+        text.contains("four-bar") && text.contains("format       v3"),
         "{text}"
     );
     let bad = kinatlas(
