@@ -178,6 +178,64 @@ impl Atlas {
         Ok(merge_nearest(lists, k))
     }
 
+    /// [`Atlas::nearest`] for each of `queries`: one call per shard for all of them.
+    pub fn nearest_many(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        self.merged(|s| s.nearest_many(kind, queries, k), queries.len(), k)
+    }
+
+    /// [`Atlas::family_nearest`] for each of `queries`: one call per shard for all of them.
+    pub fn family_nearest_many(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        self.merged(
+            |s| s.family_nearest_many(kind, family, queries, k),
+            queries.len(),
+            k,
+        )
+    }
+
+    /// The answers of every shard to `ask` (a list per query), merged query by query.
+    fn merged(
+        &self,
+        ask: impl Fn(&dyn Shard) -> Result<Vec<Vec<Neighbour>>> + Sync,
+        queries: usize,
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        if let [one] = &self.shards[..] {
+            return ask(one.as_ref());
+        }
+        let mut answers = self
+            .shards
+            .par_iter()
+            .map(|s| {
+                let lists = ask(s.as_ref())?;
+                if lists.len() == queries {
+                    Ok(lists.into_iter())
+                } else {
+                    Err(Error::InvalidOption(format!(
+                        "a shard answered {} of {queries} queries",
+                        lists.len()
+                    )))
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok((0..queries)
+            .map(|_| {
+                let lists = answers.iter_mut().filter_map(Iterator::next).collect();
+                merge_nearest(lists, k)
+            })
+            .collect())
+    }
+
     /// The part holding `id`.
     fn shard_of(&self, id: u32) -> Result<&dyn Shard> {
         self.starts
@@ -266,10 +324,33 @@ impl Atlas {
         per_simple_family: usize,
         only: Option<&[&str]>,
     ) -> Result<Vec<u32>> {
-        let mut queries = vec![query.to_vec()];
-        if kind == DescriptorKind::Position {
-            queries.push(reversed_position(query));
-        }
+        let mut all = self.candidates_many(kind, &[query.to_vec()], k, per_simple_family, only)?;
+        Ok(all.pop().unwrap_or_default())
+    }
+
+    /// [`Atlas::candidates`] of each of `queries`, each tree of each shard asked once for
+    /// all of them.
+    pub fn candidates_many(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+        per_simple_family: usize,
+        only: Option<&[&str]>,
+    ) -> Result<Vec<Vec<u32>>> {
+        // Each query, then (position) its reverse.
+        let ways = if kind == DescriptorKind::Position {
+            2
+        } else {
+            1
+        };
+        let asked: Vec<Vec<f32>> = queries
+            .iter()
+            .flat_map(|q| {
+                let reverse = (ways == 2).then(|| reversed_position(q));
+                std::iter::once(q.clone()).chain(reverse)
+            })
+            .collect();
         let own: Vec<&str> = self
             .info
             .families
@@ -280,23 +361,26 @@ impl Atlas {
         let whole = only.is_none_or(|only| {
             k > per_simple_family || only.iter().any(|name| !own.contains(name))
         });
-        let mut ids = Vec::new();
-        if whole {
-            for q in &queries {
-                ids.extend(self.nearest(kind, q, k)?.iter().map(|n| n.entry));
+        let mut ids = vec![Vec::new(); queries.len()];
+        let mut add = |lists: Vec<Vec<Neighbour>>| {
+            for (i, list) in lists.into_iter().enumerate() {
+                if let Some(to) = ids.get_mut(i / ways) {
+                    to.extend(list.iter().map(|n| n.entry));
+                }
             }
+        };
+        if whole {
+            add(self.nearest_many(kind, &asked, k)?);
         }
         for name in &own {
-            if only.is_some_and(|only| !only.contains(name)) {
-                continue;
-            }
-            for q in &queries {
-                let near = self.family_nearest(kind, name, q, per_simple_family)?;
-                ids.extend(near.iter().map(|n| n.entry));
+            if only.is_none_or(|only| only.contains(name)) {
+                add(self.family_nearest_many(kind, name, &asked, per_simple_family)?);
             }
         }
-        ids.sort_unstable();
-        ids.dedup();
+        for list in &mut ids {
+            list.sort_unstable();
+            list.dedup();
+        }
         Ok(ids)
     }
 }

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
+use rayon::prelude::*;
 use rusqlite::Connection;
 
 use crate::error::{Error, Result};
@@ -233,6 +234,31 @@ impl Shard for LibraryFile {
         let mut near = tree.nearest(query, k)?;
         near.iter_mut().for_each(|n| n.entry += first);
         Ok(near)
+    }
+
+    fn nearest_many(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        queries
+            .par_iter()
+            .map(|q| Shard::nearest(self, kind, q, k))
+            .collect()
+    }
+
+    fn family_nearest_many(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        queries
+            .par_iter()
+            .map(|q| Shard::family_nearest(self, kind, family, q, k))
+            .collect()
     }
 
     fn entries(&self, ids: &[u32]) -> Result<Vec<Entry>> {

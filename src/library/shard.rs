@@ -52,6 +52,31 @@ pub trait Shard: Send + Sync {
         k: usize,
     ) -> Result<Vec<Neighbour>>;
 
+    /// [`Shard::nearest`] for each of `queries`, answered in one call (one round trip for
+    /// a part reached over a network).
+    fn nearest_many(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        queries.iter().map(|q| self.nearest(kind, q, k)).collect()
+    }
+
+    /// [`Shard::family_nearest`] for each of `queries`, answered in one call.
+    fn family_nearest_many(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        queries
+            .iter()
+            .map(|q| self.family_nearest(kind, family, q, k))
+            .collect()
+    }
+
     /// The entries `ids`, in the order given; an error for an id the part does not hold.
     fn entries(&self, ids: &[u32]) -> Result<Vec<Entry>>;
 

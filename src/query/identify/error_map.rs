@@ -9,7 +9,7 @@
 //! family are always aligned too ([`Atlas::candidates`]), so their maps are complete.
 
 use std::collections::{BTreeMap, HashMap};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, RwLock};
 
 use rayon::prelude::*;
 
@@ -34,6 +34,9 @@ const PER_SIMPLE_FAMILY: usize = 1;
 /// Samples of the spectra aligned: trajectories of a body region are smooth, and their
 /// errors are refined by least squares once chosen.
 const ALIGN_SAMPLES: usize = 64;
+/// Grid points matched together: their candidates are asked of the library in one call
+/// per tree and shard.
+const CHUNK: usize = 4096;
 
 /// The best grid point of one family.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,7 +99,6 @@ enum Cell {
 
 /// A library entry's family name and spectrum.
 type Candidate = Arc<(&'static str, Spectrum)>;
-type SpectrumCache = Mutex<HashMap<u32, Option<Candidate>>>;
 
 /// The error map of `motion` over the body `region` (`grid × grid` points), candidates
 /// chosen as the `k` nearest entries by `kind`. Grid points are evaluated in parallel on
@@ -128,20 +130,26 @@ pub fn error_map(
         .map(|&(ix, iy)| path_length(&motion.trajectory(grid_point(region, grid, ix, iy)), closed))
         .fold(0.0, f64::max);
 
-    let cells = (0..grid * grid)
-        .into_par_iter()
-        .map(|cell| {
-            let p = grid_point(region, grid, cell % grid, cell / grid);
-            let path = motion.trajectory(p);
-            if path_length(&path, closed) <= STILL * reference {
-                return Ok(Cell::Still);
-            }
-            let Ok(curve) = Curve::new(path, closed) else {
-                return Ok(Cell::Failed);
-            };
-            matcher.best_per_family(&curve)
-        })
-        .collect::<Result<Vec<Cell>>>()?;
+    let mut cells = Vec::with_capacity(grid * grid);
+    for chunk in chunks(grid * grid) {
+        // Each point's trajectory: `None` if it does not move, else its curve if it has one.
+        let paths: Vec<Option<Option<Curve>>> = chunk
+            .into_par_iter()
+            .map(|cell| {
+                let p = grid_point(region, grid, cell % grid, cell / grid);
+                let path = motion.trajectory(p);
+                (path_length(&path, closed) > STILL * reference)
+                    .then(|| Curve::new(path, closed).ok())
+            })
+            .collect();
+        let curves: Vec<Curve> = paths.iter().flatten().flatten().cloned().collect();
+        let mut matched = matcher.matches_many(&curves)?.into_iter();
+        cells.extend(paths.iter().map(|path| match path {
+            None => Cell::Still,
+            Some(None) => Cell::Failed,
+            Some(Some(_)) => matched.next().flatten().map_or(Cell::Failed, Cell::Matched),
+        }));
+    }
 
     let mut errors: BTreeMap<String, Vec<f64>> = atlas
         .info()
@@ -198,7 +206,8 @@ pub(crate) struct Matcher<'a> {
     kind: DescriptorKind,
     options: DescriptorOptions,
     k: usize,
-    cache: SpectrumCache,
+    /// The spectra of the entries seen so far, regenerated once per matcher.
+    spectra: RwLock<HashMap<u32, Option<Candidate>>>,
     /// Entry ranges never matched.
     excluded: Vec<std::ops::Range<u32>>,
     /// When given, the only families matched.
@@ -233,31 +242,91 @@ impl<'a> Matcher<'a> {
                 harmonics: info.harmonics,
             },
             k,
-            cache: Mutex::new(HashMap::new()),
+            spectra: RwLock::new(HashMap::new()),
             excluded,
             families,
         })
     }
 
-    /// Each family's best `(error, entry, alignment)` for `curve`.
-    fn best_per_family(&self, curve: &Curve) -> Result<Cell> {
-        let (Some(query), Ok(target)) = (
-            index_vector(curve, self.kind, &self.options),
-            curve_spectrum(curve, ALIGN_SAMPLES),
-        ) else {
-            return Ok(Cell::Failed);
+    /// Each family's best `(error, entry, alignment)` for each of `curves`; `None` for a
+    /// curve that cannot be described. The curves' candidates are asked of the library
+    /// together, and the spectra of those not yet seen are regenerated in parallel.
+    pub(crate) fn matches_many(&self, curves: &[Curve]) -> Result<Vec<Option<FamilyMatches>>> {
+        let described: Vec<Option<(Vec<f32>, Spectrum)>> = curves
+            .par_iter()
+            .map(|curve| {
+                let query = index_vector(curve, self.kind, &self.options)?;
+                Some((query, curve_spectrum(curve, ALIGN_SAMPLES).ok()?))
+            })
+            .collect();
+        let queries: Vec<Vec<f32>> = described.iter().flatten().map(|d| d.0.clone()).collect();
+        let mut candidates = self
+            .atlas
+            .candidates_many(
+                self.kind,
+                &queries,
+                self.k,
+                PER_SIMPLE_FAMILY,
+                self.families,
+            )?
+            .into_iter();
+        let candidates: Vec<Option<Vec<u32>>> = described
+            .iter()
+            .map(|d| d.as_ref().and_then(|_| candidates.next()))
+            .collect();
+        self.regenerate(candidates.iter().flatten().flatten())?;
+        let spectra = self.spectra.read().unwrap_or_else(|e| e.into_inner());
+        Ok(described
+            .par_iter()
+            .zip(&candidates)
+            .map(|(d, ids)| {
+                let ((_, target), ids) = (d.as_ref()?, ids.as_ref()?);
+                Some(self.best_per_family(target, ids, &spectra))
+            })
+            .collect())
+    }
+
+    /// Regenerates the spectra of the entries `ids` not yet held (each once; an entry that
+    /// cannot be read or regenerated is held as `None`: one bad entry never fails a map).
+    fn regenerate<'i>(&self, ids: impl Iterator<Item = &'i u32>) -> Result<()> {
+        let mut missing: Vec<u32> = {
+            let held = self.spectra.read().unwrap_or_else(|e| e.into_inner());
+            ids.filter(|id| !held.contains_key(id)).copied().collect()
         };
-        let ids =
-            self.atlas
-                .candidates(self.kind, &query, self.k, PER_SIMPLE_FAMILY, self.families)?;
-        // Candidates by family; a family's several candidates are compared at whole-sample
-        // shifts first, and only its best is aligned between samples.
-        let mut by_family: HashMap<&'static str, Vec<(u32, Candidate)>> = HashMap::new();
-        for id in ids {
+        missing.sort_unstable();
+        missing.dedup();
+        if missing.is_empty() {
+            return Ok(());
+        }
+        let entries = self.atlas.entries(&missing);
+        let made: Vec<(u32, Candidate)> = entries
+            .into_par_iter()
+            .filter_map(|entry| {
+                let spectrum = curve_spectrum(&entry.curve().ok()?, ALIGN_SAMPLES).ok()?;
+                Some((entry.id, Arc::new((entry.family.name(), spectrum))))
+            })
+            .collect();
+        let mut spectra = self.spectra.write().unwrap_or_else(|e| e.into_inner());
+        spectra.extend(missing.iter().map(|&id| (id, None)));
+        spectra.extend(made.into_iter().map(|(id, c)| (id, Some(c))));
+        Ok(())
+    }
+
+    /// Each family's best `(error, entry, alignment)` for the spectrum `target` among the
+    /// entries `ids`: a family's several candidates are compared at whole-sample shifts
+    /// first, and only its best is aligned between samples.
+    fn best_per_family(
+        &self,
+        target: &Spectrum,
+        ids: &[u32],
+        spectra: &HashMap<u32, Option<Candidate>>,
+    ) -> FamilyMatches {
+        let mut by_family: HashMap<&'static str, Vec<(u32, &Candidate)>> = HashMap::new();
+        for &id in ids {
             if self.excluded.iter().any(|r| r.contains(&id)) {
                 continue;
             }
-            if let Some(candidate) = spectrum(self.atlas, &self.cache, id, ALIGN_SAMPLES) {
+            if let Some(Some(candidate)) = spectra.get(&id) {
                 if self.families.is_none_or(|f| f.contains(&candidate.0)) {
                     by_family
                         .entry(candidate.0)
@@ -270,7 +339,7 @@ impl<'a> Matcher<'a> {
             subsample: false,
             ..AlignOptions::default()
         };
-        let best = by_family
+        by_family
             .into_iter()
             .filter_map(|(family, candidates)| {
                 let (id, candidate) = if candidates.len() == 1 {
@@ -279,47 +348,23 @@ impl<'a> Matcher<'a> {
                     candidates
                         .into_iter()
                         .filter_map(|(id, c)| {
-                            let e = align(&target, &c.1, &coarse).ok()?.error;
+                            let e = align(target, &c.1, &coarse).ok()?.error;
                             Some((e, id, c))
                         })
                         .min_by(|a, b| a.0.total_cmp(&b.0))
                         .map(|(_, id, c)| (id, c))?
                 };
-                let found = align(&target, &candidate.1, &AlignOptions::default()).ok()?;
+                let found = align(target, &candidate.1, &AlignOptions::default()).ok()?;
                 Some((family, (found.error, id, found)))
             })
-            .collect();
-        Ok(Cell::Matched(best))
-    }
-
-    /// Each family's best `(error, entry, alignment)` for `curve`; `None` when it cannot be
-    /// described.
-    pub(crate) fn matches(&self, curve: &Curve) -> Result<Option<FamilyMatches>> {
-        Ok(match self.best_per_family(curve)? {
-            Cell::Matched(m) => Some(m),
-            Cell::Still | Cell::Failed => None,
-        })
+            .collect()
     }
 }
 
-/// The family name and spectrum of entry `id`, regenerated once per map; `None` if the
-/// entry cannot be read or its curve regenerated (one bad entry never fails a map).
-fn spectrum(atlas: &Atlas, cache: &SpectrumCache, id: u32, samples: usize) -> Option<Candidate> {
-    if let Some(hit) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&id) {
-        return hit.clone();
-    }
-    let value = atlas
-        .entry(id)
-        .and_then(|entry| {
-            let spectrum = curve_spectrum(&entry.curve()?, samples)?;
-            Ok(Arc::new((entry.family.name(), spectrum)))
-        })
-        .ok();
-    cache
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .insert(id, value.clone());
-    value
+/// The cells `0..n` in runs of at most [`CHUNK`]: each run's curves and spectra are held at
+/// once and its candidates asked of the library together.
+pub(crate) fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    (0..n).step_by(CHUNK).map(move |s| s..(s + CHUNK).min(n))
 }
 
 /// The length of a trajectory, with the closing segment when `closed`.

@@ -24,7 +24,7 @@ use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::limits::GRID;
-use crate::query::identify::error_map::{path_length, Matcher};
+use crate::query::identify::error_map::{chunks, path_length, Matcher};
 use crate::query::identify::motion_scale;
 use crate::shape::curve::Curve;
 use crate::shape::descriptor::DescriptorKind;
@@ -178,27 +178,40 @@ pub fn line_map(
     let scale = motion_scale(motion);
     let matcher = Matcher::new(atlas, kind, NEAREST, true, Some(ENVELOPE_FAMILIES))?;
     let closed = motion.is_closed();
-    let cells = (0..grid * grid)
-        .into_par_iter()
-        .map(|cell| {
-            let line = grid_line(offsets, grid, cell % grid, cell / grid);
-            let point = point_error(motion, line) / scale;
-            let Some(envelope) = envelope(motion, line) else {
-                return Ok(Cell::Values(point, Vec::new()));
-            };
-            if path_length(&envelope, closed) <= STILL * scale {
-                return Ok(Cell::Degenerate(point));
+    let mut cells = Vec::with_capacity(grid * grid);
+    for chunk in chunks(grid * grid) {
+        // Each line's point error and envelope: `None` if it shrinks to a point, else its
+        // curve if it has one.
+        let described: Vec<(f64, Option<Option<Curve>>)> = chunk
+            .into_par_iter()
+            .map(|cell| {
+                let line = grid_line(offsets, grid, cell % grid, cell / grid);
+                let point = point_error(motion, line) / scale;
+                let curve = match envelope(motion, line) {
+                    None => Some(None),
+                    Some(e) if path_length(&e, closed) <= STILL * scale => None,
+                    Some(e) => Some(Curve::new(e, closed).ok()),
+                };
+                (point, curve)
+            })
+            .collect();
+        let curves: Vec<Curve> = described
+            .iter()
+            .filter_map(|d| d.1.clone().flatten())
+            .collect();
+        let mut matched = matcher.matches_many(&curves)?.into_iter();
+        cells.extend(described.into_iter().map(|(point, curve)| match curve {
+            None => Cell::Degenerate(point),
+            Some(None) => Cell::Values(point, Vec::new()),
+            Some(Some(_)) => {
+                let found = matched
+                    .next()
+                    .flatten()
+                    .map(|m| m.into_iter().map(|(f, (e, _, _))| (f, e)).collect());
+                Cell::Values(point, found.unwrap_or_default())
             }
-            let Ok(curve) = Curve::new(envelope, closed) else {
-                return Ok(Cell::Values(point, Vec::new()));
-            };
-            let found = matcher
-                .matches(&curve)?
-                .map(|m| m.into_iter().map(|(f, (e, _, _))| (f, e)).collect())
-                .unwrap_or_default();
-            Ok(Cell::Values(point, found))
-        })
-        .collect::<Result<Vec<Cell>>>()?;
+        }));
+    }
 
     let mut errors: BTreeMap<&'static str, Vec<f64>> = ["point", "circle", "ellipse"]
         .into_iter()

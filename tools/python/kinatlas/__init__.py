@@ -192,7 +192,9 @@ ShardFile = _native.ShardFile
 ShardFile.__doc__ = """One library file (a whole library or one shard of a set) answering the engine's
 shard calls: ``ShardFile.open(path)``; ``info()`` (JSON text), ``load(kind)``,
 ``nearest(kind, query, k)`` and ``family_nearest(kind, family, query, k)`` (lists of
-``(id, distance)`` ranked by distance then id), ``entries(ids)`` (JSON text),
+``(id, distance)`` ranked by distance then id), ``nearest_many(kind, queries, k)`` and
+``family_nearest_many(kind, family, queries, k)`` (one such list per query: what a motion's
+error map asks in one call), ``entries(ids)`` (JSON text),
 ``vectors(kind)``, ``family_vectors(kind)``. Kinds are descriptor names."""
 
 

@@ -76,6 +76,12 @@ class ShardActor:
     def family_nearest(self, kind, family, query, k):
         return self._file.family_nearest(kind, family, query, k)
 
+    def nearest_many(self, kind, queries, k):
+        return self._file.nearest_many(kind, queries, k)
+
+    def family_nearest_many(self, kind, family, queries, k):
+        return self._file.family_nearest_many(kind, family, queries, k)
+
     def entries(self, ids):
         return self._file.entries(ids)
 
@@ -109,6 +115,12 @@ class RemoteShard:
 
     def family_nearest(self, kind, family, query, k):
         return ray.get(self.actor.family_nearest.remote(kind, family, query, k))
+
+    def nearest_many(self, kind, queries, k):
+        return ray.get(self.actor.nearest_many.remote(kind, queries, k))
+
+    def family_nearest_many(self, kind, family, queries, k):
+        return ray.get(self.actor.family_nearest_many.remote(kind, family, queries, k))
 
     def entries(self, ids):
         return ray.get(self.actor.entries.remote(ids))

@@ -243,6 +243,35 @@ impl ShardFile {
             .map_err(raise)
     }
 
+    /// `nearest` for each of `queries`, in one call.
+    fn nearest_many(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        queries: Vec<Vec<f32>>,
+        k: usize,
+    ) -> PyResult<Vec<Vec<(u32, f32)>>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::nearest_many(&self.file, kind, &queries, k))
+            .map(|lists| lists.into_iter().map(pairs).collect())
+            .map_err(raise)
+    }
+
+    /// `family_nearest` for each of `queries`, in one call.
+    fn family_nearest_many(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        family: &str,
+        queries: Vec<Vec<f32>>,
+        k: usize,
+    ) -> PyResult<Vec<Vec<(u32, f32)>>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::family_nearest_many(&self.file, kind, family, &queries, k))
+            .map(|lists| lists.into_iter().map(pairs).collect())
+            .map_err(raise)
+    }
+
     /// The entries `ids` as a JSON list of `{"id", "family", "params", "class"}`.
     fn entries(&self, py: Python<'_>, ids: Vec<u32>) -> PyResult<String> {
         let entries = py
@@ -336,6 +365,31 @@ impl Shard for PyShard {
     ) -> kinatlas::Result<Vec<Neighbour>> {
         self.call("family_nearest", (kind.name(), family, query.to_vec(), k))
             .map(neighbours)
+    }
+
+    fn nearest_many(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> kinatlas::Result<Vec<Vec<Neighbour>>> {
+        let lists: Vec<Vec<(u32, f32)>> =
+            self.call("nearest_many", (kind.name(), queries.to_vec(), k))?;
+        Ok(lists.into_iter().map(neighbours).collect())
+    }
+
+    fn family_nearest_many(
+        &self,
+        kind: DescriptorKind,
+        family: &str,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> kinatlas::Result<Vec<Vec<Neighbour>>> {
+        let lists: Vec<Vec<(u32, f32)>> = self.call(
+            "family_nearest_many",
+            (kind.name(), family, queries.to_vec(), k),
+        )?;
+        Ok(lists.into_iter().map(neighbours).collect())
     }
 
     fn entries(&self, ids: &[u32]) -> kinatlas::Result<Vec<Entry>> {
