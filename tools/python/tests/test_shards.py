@@ -123,7 +123,7 @@ def test_a_library_over_python_shards_answers_as_the_file(two_shards, tiny):
     motion = read_task("ch7.6-crank-rocker-motion.csv")
     assert same_answer(library.query_path(path, k=3), tiny.query_path(path, k=3))
     assert same_answer(library.query_motion(motion, grid=24), tiny.query_motion(motion, grid=24))
-    assert {"nearest", "family_nearest", "entries"} <= set(calls)
+    assert {"nearest_many", "family_nearest_many", "entries"} <= set(calls)
 
 
 def test_a_failing_shard_raises_its_message(two_shards):
