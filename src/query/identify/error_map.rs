@@ -274,7 +274,7 @@ impl<'a> Matcher<'a> {
             .iter()
             .map(|d| d.as_ref().and_then(|_| candidates.next()))
             .collect();
-        self.regenerate(candidates.iter().flatten().flatten())?;
+        self.regenerate(candidates.iter().flatten().flatten());
         let spectra = self.spectra.read().unwrap_or_else(|e| e.into_inner());
         Ok(described
             .par_iter()
@@ -288,7 +288,7 @@ impl<'a> Matcher<'a> {
 
     /// Regenerates the spectra of the entries `ids` not yet held (each once; an entry that
     /// cannot be read or regenerated is held as `None`: one bad entry never fails a map).
-    fn regenerate<'i>(&self, ids: impl Iterator<Item = &'i u32>) -> Result<()> {
+    fn regenerate<'i>(&self, ids: impl Iterator<Item = &'i u32>) {
         let mut missing: Vec<u32> = {
             let held = self.spectra.read().unwrap_or_else(|e| e.into_inner());
             ids.filter(|id| !held.contains_key(id)).copied().collect()
@@ -296,7 +296,7 @@ impl<'a> Matcher<'a> {
         missing.sort_unstable();
         missing.dedup();
         if missing.is_empty() {
-            return Ok(());
+            return;
         }
         let entries = self.atlas.entries(&missing);
         let made: Vec<(u32, Candidate)> = entries
@@ -309,7 +309,6 @@ impl<'a> Matcher<'a> {
         let mut spectra = self.spectra.write().unwrap_or_else(|e| e.into_inner());
         spectra.extend(missing.iter().map(|&id| (id, None)));
         spectra.extend(made.into_iter().map(|(id, c)| (id, Some(c))));
-        Ok(())
     }
 
     /// Each family's best `(error, entry, alignment)` for the spectrum `target` among the
