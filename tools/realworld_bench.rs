@@ -21,18 +21,26 @@
 //!   transmission, Grashof and pivot-box bounds, four-bars only): right when every result
 //!   is within every bound, recomputed here from its JSON — links from the pivots, the
 //!   Grashof class from `s + l` against `p + q`, the transmission angle at the circuit
-//!   position nearest each task point.
+//!   position nearest each task point;
+//! - **sparse paths** (`--rows sparse`): 15 (`--sparse-points`) unevenly spaced points of a
+//!   random four-bar's coupler loop, and of 20% of a loop, at sorted uniform random
+//!   arc-length fractions, with 0.2% noise: right when the top result's fit, re-simulated
+//!   from its JSON, is at most 1.5 times the fit of the generating four-bar itself to the
+//!   same noisy points, measured the same way (RMS distance to the traced curve, both
+//!   assembly branches, over the points' RMS radius).
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
-//!     [--grid 100] [--rows 5,4,noise,partial,bounds]
+//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse] [--sparse-points 15]
 
 #[path = "common.rs"]
 mod common;
+#[path = "resimulate.rs"]
+mod resimulate;
 
 use std::f64::consts::TAU;
 use std::time::Instant;
 
-use common::{median, noisy_path, Rng};
+use common::{median, noisy_path, random_four_bar, Rng};
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::Motion;
@@ -44,6 +52,8 @@ use kinatlas::query::{
     default_region, query_motion, query_path, MotionQueryOptions, PathQueryOptions,
 };
 use nalgebra::Vector2;
+use num_complex::Complex64;
+use resimulate::resimulated_fit;
 use serde_json::Value;
 
 fn arg(args: &[String], name: &str) -> Option<String> {
@@ -455,7 +465,9 @@ fn main() -> anyhow::Result<()> {
     let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
     let seed: u64 = arg(&args, "--seed").map_or(Ok(15), |s| s.parse())?;
     let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
-    let rows_wanted = arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial,bounds".into());
+    let sparse_points: usize = arg(&args, "--sparse-points").map_or(Ok(15), |s| s.parse())?;
+    let rows_wanted =
+        arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial,bounds,sparse".into());
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
         grid,
@@ -733,6 +745,17 @@ fn main() -> anyhow::Result<()> {
         rows.push(bounds_row(&atlas, cases, seed + 9)?);
     }
 
+    if wanted.contains(&"sparse") {
+        rows.push(sparse_row(&atlas, cases, seed + 10, sparse_points, None)?);
+        rows.push(sparse_row(
+            &atlas,
+            cases,
+            seed + 11,
+            sparse_points,
+            Some(0.2),
+        )?);
+    }
+
     println!(
         "{:<46} {:>5} {:>7} {:>9} {:>9}",
         "task kind", "cases", "right", "med ms", "max ms"
@@ -747,7 +770,7 @@ fn main() -> anyhow::Result<()> {
             r.times.iter().cloned().fold(0.0, f64::max)
         );
     }
-    println!("(target: >= 95% per row)");
+    println!("(target: >= 95% per row; 100% for portions of a loop)");
     for r in &rows {
         if r.failures.is_empty() {
             continue;
@@ -899,6 +922,143 @@ fn bounds_row(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<Row> {
     println!(
         "design bounds: {answered}/{cases} tasks answered within the bounds, median top fit {:.3}%",
         100.0 * median(&mut fits)
+    );
+    Ok(row)
+}
+
+/// A sparse task: `n` points at sorted uniform random arc-length fractions of a random
+/// four-bar's loop (`portion: None`: the whole loop from a random start; `Some(f)`: a
+/// fraction `f` of it, its ends included), moved by a random similarity, with Gaussian
+/// noise of 0.2% of the points' RMS radius; and the generating four-bar, placed with them,
+/// as DESIGN JSON.
+fn sparse_path(rng: &mut Rng, n: usize, portion: Option<f64>) -> (Vec<Point>, Value) {
+    loop {
+        let m = random_four_bar(rng, 5.0);
+        let circuits = m.circuits(4096);
+        let k = (rng.next_u64() % circuits.len() as u64) as usize;
+        let loop_points = &circuits[k].points;
+        let count = loop_points.len();
+        let mut cumulative = vec![0.0];
+        for i in 0..count {
+            let step = (loop_points[(i + 1) % count] - loop_points[i]).norm();
+            cumulative.push(cumulative[i] + step);
+        }
+        let total = cumulative[count];
+        let at = |fraction: f64| {
+            let arc = fraction.rem_euclid(1.0) * total;
+            let i = cumulative
+                .partition_point(|&c| c <= arc)
+                .saturating_sub(1)
+                .min(count - 1);
+            let span = cumulative[i + 1] - cumulative[i];
+            let t = if span > 0.0 {
+                (arc - cumulative[i]) / span
+            } else {
+                0.0
+            };
+            let (a, b) = (loop_points[i], loop_points[(i + 1) % count]);
+            a + (b - a) * t
+        };
+        let start = rng.uniform();
+        let mut t: Vec<f64> = match portion {
+            None => (0..n).map(|_| rng.uniform()).collect(),
+            Some(_) => {
+                let mut inner: Vec<f64> = (0..n - 2).map(|_| rng.uniform()).collect();
+                inner.extend([0.0, 1.0]);
+                inner
+            }
+        };
+        t.sort_by(f64::total_cmp);
+        let span = portion.unwrap_or(1.0);
+        let points: Vec<Point> = t.iter().map(|u| at(start + span * u)).collect();
+        let s = Complex64::from_polar(10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
+        let c = Complex64::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
+        let moved: Vec<Point> = points
+            .iter()
+            .map(|p| {
+                let z = s * Complex64::new(p.x, p.y) + c;
+                Point::new(z.re, z.im)
+            })
+            .collect();
+        let Ok(placed) = m.transformed(s, c) else {
+            continue;
+        };
+        let sigma = 0.002 * kinatlas::shape::curve::rms_radius(&moved);
+        let noisy = moved
+            .iter()
+            .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
+            .collect();
+        let truth = Mechanism::FourBar {
+            grashof: placed.grashof(),
+            linkage: placed,
+            circuit: k,
+        };
+        if let Ok(json) = serde_json::to_value(&truth) {
+            return (noisy, json);
+        }
+    }
+}
+
+/// Sparse uneven points of coupler loops (or of portions of them): right when the top
+/// result's re-simulated fit is at most 1.5 times the generating four-bar's own.
+fn sparse_row(
+    atlas: &Atlas,
+    cases: usize,
+    seed: u64,
+    n: usize,
+    portion: Option<f64>,
+) -> anyhow::Result<Row> {
+    let mut rng = Rng::new(seed);
+    let label = match portion {
+        None => format!("{n} uneven points of a loop, 0.2% noise"),
+        Some(f) => format!("{n} uneven points of {:.0}% of a loop", 100.0 * f),
+    };
+    let mut row = Row::new(&label);
+    let (mut ratios, mut own_fits, mut top_fits) = (Vec::new(), Vec::new(), Vec::new());
+    for case in 0..cases {
+        let (task, truth) = sparse_path(&mut rng, n, portion);
+        let options = PathQueryOptions {
+            closed: Some(portion.is_none()),
+            ..PathQueryOptions::default()
+        };
+        let t = Instant::now();
+        let report = serde_json::to_value(query_path(atlas, &task, &options)?)?;
+        row.times.push(t.elapsed().as_secs_f64() * 1e3);
+        row.cases += 1;
+        let own = resimulated_fit(&task, &truth);
+        let top = &report["results"][0];
+        let fit = if top.is_null() {
+            f64::INFINITY
+        } else {
+            resimulated_fit(&task, &top["mechanism"])
+        };
+        let ratio = fit / own;
+        ratios.push(ratio);
+        own_fits.push(own);
+        top_fits.push(fit);
+        if ratio <= 1.5 {
+            row.right += 1;
+        } else {
+            row.failures.push(format!(
+                "case {case}: top {} fit {:.3}% (reported {:.3}%), generating four-bar's {:.3}%: \
+                 {ratio:.2}x",
+                top["mechanism"]["type"],
+                100.0 * fit,
+                100.0 * num(&top["fit_error"]).unwrap_or(f64::NAN),
+                100.0 * own
+            ));
+            if std::env::var_os("REALWORLD_DEBUG").is_some() {
+                println!("{label} case {case}: task {task:?}\ntruth {truth}\ntop {top}");
+            }
+        }
+    }
+    println!(
+        "{label}: median top fit {:.3}%, generating four-bar's {:.3}%, ratio median {:.2}, \
+         worst {:.2}",
+        100.0 * median(&mut top_fits),
+        100.0 * median(&mut own_fits),
+        median(&mut ratios.clone()),
+        ratios.iter().cloned().fold(0.0, f64::max)
     );
     Ok(row)
 }

@@ -2,7 +2,9 @@
 //! task's coordinates.
 //!
 //! 1. The task is centred and scaled to unit RMS radius, resampled by arc length (open
-//!    paths double traced) and described.
+//!    paths double traced) and described; a sparse task (fewer than
+//!    [`SPARSE_PATH_POINTS`] points) by its interpolating spline
+//!    ([`crate::shape::spline`]), not by the polygon of its points.
 //! 2. The chosen descriptor's k-d tree gives candidates (the position descriptor is queried
 //!    in both traversal directions: reversal swaps its harmonics `n` and `-n`).
 //! 3. Each candidate's curve is regenerated and aligned exactly to the task on the complex
@@ -25,11 +27,12 @@ use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
 use crate::query::bounds::{figures, DesignBounds, DesignFigures};
 use crate::query::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 use crate::query::mechanism::Mechanism;
-use crate::shape::align::{align, curve_spectrum, AlignOptions};
+use crate::shape::align::{align, curve_spectrum, fit_to_points, AlignOptions};
 use crate::shape::curve::Closure;
 use crate::shape::curve::{rms_radius, Curve};
 use crate::shape::descriptor::index_vector;
 use crate::shape::descriptor::DescriptorKind;
+use crate::shape::spline::{described_curve, SPARSE_PATH_POINTS};
 
 /// Options of a path query.
 #[derive(Clone, Debug)]
@@ -145,6 +148,24 @@ const SIMPLE_PER_FAMILY: usize = 3;
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
 const FULLY_REFINED: usize = 3;
 
+/// A sparse path's spline only approximates the curve between its points, so the retrieved
+/// shapes are less sure: this many times the candidates are refined, and fully refined.
+const SPARSE_REFINEMENT_FACTOR: usize = 3;
+
+/// The full refinement of a sparse path's best candidates: with few points each one's
+/// residual weighs more, and the curve is followed more finely (the chord error of 256
+/// samples is near the noise at a coupler curve's sharp turns) and for longer.
+const SPARSE_FULL_REFINEMENT: RefineOptions = RefineOptions {
+    iterations: 120,
+    samples: 512,
+};
+
+/// How many of the best distinct four-bars describe a sparse loop anew.
+const REDESCRIBED_FROM: usize = 2;
+
+/// Closest-point steps placing each candidate's curve on a sparse path's points.
+const SPARSE_PLACEMENT_STEPS: usize = 10;
+
 /// Relative deviation from the best-fit line below which a path counts as straight.
 pub const STRAIGHT_TOLERANCE: f64 = 1e-6;
 
@@ -188,6 +209,9 @@ struct Candidate {
     entry: u32,
     family: FamilyKind,
     shape_error: f64,
+    /// What candidates are ordered by: the shape error, or for a sparse path the RMS
+    /// distance of its points to the candidate's curve placed on them.
+    order: f64,
     mechanism: Mechanism,
 }
 
@@ -229,25 +253,47 @@ pub fn query_path(
             0,
         ));
     }
-    let (candidates, unusable) = aligned_candidates(atlas, &task, closure.closed, options)?;
+    let sparse = points.len() < SPARSE_PATH_POINTS;
+    let description = described_curve(&task.points, closure.closed)?;
+    let (candidates, mut unusable) = aligned_candidates(atlas, &task, &description, options)?;
     let within = Within {
         bounds: bounds.normalized(from_complex(task.center), task.scale),
         task: &task.points,
         closed: closure.closed,
+        full: if sparse {
+            SPARSE_FULL_REFINEMENT
+        } else {
+            RefineOptions::default()
+        },
     };
-    let wanted = options.refined.max(options.results);
-    let chosen = if bounds.is_empty() {
-        distinct_candidates(&candidates, wanted)
-    } else {
-        // Those within the bounds first, then the best of the rest, which the penalized
-        // refinement may bring inside.
-        let (inside, outside): (Vec<&Candidate>, Vec<&Candidate>) =
-            candidates.iter().partition(|c| within.admits(&c.mechanism));
-        let mut chosen = distinct_candidates(inside, wanted);
-        chosen.extend(distinct_candidates(outside, wanted / 2));
-        chosen
+    let factor = if sparse { SPARSE_REFINEMENT_FACTOR } else { 1 };
+    let wanted = factor * options.refined.max(options.results);
+    let choose = |candidates| within.chosen(candidates, wanted);
+    let mut refined = refine_in_two_rounds(&within, choose(&candidates), factor * FULLY_REFINED);
+    // A sparse loop's spline guesses the curve across its gaps; the best four-bars found
+    // trace curves through its points that are better guesses, and the library is asked
+    // again with them, twice.
+    let redescribe = |refined: &[(&Candidate, Mechanism, f64)], previous: f64| {
+        if sparse && closure.closed {
+            redescribed(atlas, &task, refined, previous, options)
+        } else {
+            (Vec::new(), 0, previous)
+        }
     };
-    let refined = refine_in_two_rounds(&within, chosen);
+    let (again, skipped, fit) = redescribe(&refined, f64::INFINITY);
+    unusable += skipped;
+    refined.extend(refine_in_two_rounds(
+        &within,
+        choose(&again),
+        factor * FULLY_REFINED,
+    ));
+    let (third, skipped, _) = redescribe(&refined, fit);
+    unusable += skipped;
+    refined.extend(refine_in_two_rounds(
+        &within,
+        choose(&third),
+        factor * FULLY_REFINED,
+    ));
     let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
     let admitted = refined
         .into_iter()
@@ -275,9 +321,24 @@ struct Within<'a> {
     bounds: DesignBounds,
     task: &'a [Point],
     closed: bool,
+    /// The full refinement's options.
+    full: RefineOptions,
 }
 
 impl Within<'_> {
+    /// The `wanted` best distinct candidates to refine; with bounds, those within them
+    /// first, then the best of the rest, which the penalized refinement may bring inside.
+    fn chosen<'a>(&self, candidates: &'a [Candidate], wanted: usize) -> Vec<&'a Candidate> {
+        if self.bounds.is_empty() {
+            return distinct_candidates(candidates, wanted);
+        }
+        let (inside, outside): (Vec<&Candidate>, Vec<&Candidate>) =
+            candidates.iter().partition(|c| self.admits(&c.mechanism));
+        let mut chosen = distinct_candidates(inside, wanted);
+        chosen.extend(distinct_candidates(outside, wanted / 2));
+        chosen
+    }
+
     fn admits(&self, m: &Mechanism) -> bool {
         self.bounds.is_empty()
             || self
@@ -340,23 +401,24 @@ fn slider_answer(
     })
 }
 
-/// The k-d tree's candidates (and every simple family's nearest), each regenerated,
-/// aligned exactly to the task and placed on it; best alignment first, and how many could
-/// not be used.
+/// The k-d tree's candidates for the task described by `curve` (and every simple family's
+/// nearest), each regenerated, aligned exactly to the curve and placed on the task; best
+/// alignment (for a sparse task: best fit to its points) first, and how many could not be
+/// used.
 fn aligned_candidates(
     atlas: &Atlas,
     task: &Normalized,
-    closed: bool,
+    curve: &Curve,
     options: &PathQueryOptions,
 ) -> Result<(Vec<Candidate>, usize)> {
     let info = atlas.info();
-    let curve = Curve::new(task.points.clone(), closed)?;
+    let sparse = task.points.len() < SPARSE_PATH_POINTS;
     let samples = info.samples;
     let descriptor_options = crate::shape::descriptor::DescriptorOptions {
         samples,
         harmonics: info.harmonics,
     };
-    let query = index_vector(&curve, options.descriptor, &descriptor_options)
+    let query = index_vector(curve, options.descriptor, &descriptor_options)
         .ok_or_else(|| Error::Degenerate("the path's descriptors are not finite".into()))?;
     let ids = atlas.candidates(
         options.descriptor,
@@ -365,7 +427,7 @@ fn aligned_candidates(
         SIMPLE_PER_FAMILY,
         None,
     )?;
-    let task_spectrum = curve_spectrum(&curve, samples)?;
+    let task_spectrum = curve_spectrum(curve, samples)?;
     let entries = atlas.entries(&ids);
     let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
     let unwanted = entries.iter().filter(|e| !wanted(e)).count();
@@ -380,19 +442,77 @@ fn aligned_candidates(
             };
             let alignment =
                 align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
-            let mechanism =
-                Mechanism::place(entry.family, &entry.params, &alignment.transform).ok()?;
+            // A sparse path's points, not its spline, decide where the curve goes.
+            let (transform, order) = if sparse {
+                let (t, e) = fit_to_points(
+                    &task.points,
+                    &c,
+                    &alignment.transform,
+                    SPARSE_PLACEMENT_STEPS,
+                );
+                (t, e)
+            } else {
+                (alignment.transform, alignment.error)
+            };
+            let mechanism = Mechanism::place(entry.family, &entry.params, &transform).ok()?;
             Some(Candidate {
                 entry: entry.id,
                 family: entry.family,
                 shape_error: alignment.error,
+                order,
                 mechanism,
             })
         })
         .collect();
-    candidates.sort_by(|a, b| a.shape_error.total_cmp(&b.shape_error));
+    candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
     let unusable = ids.len() - unwanted - candidates.len();
     Ok((candidates, unusable))
+}
+
+/// The candidates for the task described anew by the curves of the two best distinct
+/// four-bars refined so far, how many could not be used, and the best one's fit; none when
+/// it does not improve on `previous` by 1%.
+fn redescribed(
+    atlas: &Atlas,
+    task: &Normalized,
+    refined: &[(&Candidate, Mechanism, f64)],
+    previous: f64,
+    options: &PathQueryOptions,
+) -> (Vec<Candidate>, usize, f64) {
+    let mut four_bars: Vec<&(&Candidate, Mechanism, f64)> = refined
+        .iter()
+        .filter(|(_, m, e)| e.is_finite() && matches!(m, Mechanism::FourBar { .. }))
+        .collect();
+    four_bars.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let Some(fit) = four_bars
+        .first()
+        .map(|b| b.2)
+        .filter(|&f| f < 0.99 * previous)
+    else {
+        return (Vec::new(), 0, previous);
+    };
+    let mut seeds: Vec<&Mechanism> = Vec::new();
+    for (_, m, _) in four_bars {
+        if seeds.len() == REDESCRIBED_FROM {
+            break;
+        }
+        if !seeds.iter().any(|k| same_solution(k, m, 0.03)) {
+            seeds.push(m);
+        }
+    }
+    let (mut candidates, mut skipped) = (Vec::new(), 0);
+    for m in seeds {
+        let found = m
+            .curve(atlas.info().samples)
+            .and_then(|(points, closed)| Curve::new(points, closed).ok())
+            .and_then(|curve| aligned_candidates(atlas, task, &curve, options).ok());
+        if let Some((c, k)) = found {
+            candidates.extend(c);
+            skipped += k;
+        }
+    }
+    candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
+    (candidates, skipped, fit)
 }
 
 /// The best `wanted` distinct candidates (cognates count as one: they share their fixed
@@ -414,16 +534,21 @@ fn distinct_candidates<'a>(
     chosen
 }
 
-/// A few iterations for every choice, then the full refinement for the best few overall
-/// and the best of each other family; best quick fit first within each round.
+/// A few iterations for every choice, then the full refinement for the best `fully`
+/// overall and the best of each other family; best quick fit first within each round.
 fn refine_in_two_rounds<'a>(
     within: &Within<'_>,
     chosen: Vec<&'a Candidate>,
+    fully: usize,
 ) -> Vec<(&'a Candidate, Mechanism, f64)> {
+    let first = RefineOptions {
+        iterations: 6,
+        ..RefineOptions::default()
+    };
     let refined = refine_all(
         within,
         chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
-        6,
+        first,
     );
     let mut best = Vec::new();
     let mut rest = Vec::new();
@@ -434,7 +559,7 @@ fn refine_in_two_rounds<'a>(
             && !best
                 .iter()
                 .any(|(k, _, _): &(&Candidate, Mechanism, f64)| k.family == c.family);
-        if i < FULLY_REFINED || first_of_family {
+        if i < fully || first_of_family {
             best.push((c, m, e));
         } else {
             rest.push((c, m, e));
@@ -442,11 +567,7 @@ fn refine_in_two_rounds<'a>(
     }
     let mut refined = rest;
     let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
-    refined.extend(refine_all(
-        within,
-        best,
-        RefineOptions::default().iterations,
-    ));
+    refined.extend(refine_all(within, best, within.full));
     refined
 }
 
@@ -538,16 +659,12 @@ fn is_zero(n: &usize) -> bool {
     *n == 0
 }
 
-/// Refines each chosen candidate's mechanism for `iterations` steps; best fit first.
+/// Refines each chosen candidate's mechanism by `options`; best fit first.
 fn refine_all<'a>(
     within: &Within<'_>,
     chosen: Vec<(&'a Candidate, Mechanism)>,
-    iterations: usize,
+    options: RefineOptions,
 ) -> Vec<(&'a Candidate, Mechanism, f64)> {
-    let options = RefineOptions {
-        iterations,
-        ..RefineOptions::default()
-    };
     let points = within.task;
     let out: Vec<(&Candidate, Mechanism, f64)> = chosen
         .into_par_iter()

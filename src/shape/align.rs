@@ -13,7 +13,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::kinematics::geom::{to_complex, Equiform};
+use crate::kinematics::geom::{to_complex, Equiform, Point};
 use crate::numeric::fourier::Spectrum;
 use crate::shape::curve::Curve;
 
@@ -225,6 +225,98 @@ fn correlation_derivatives(x: &[Complex64], t: f64) -> [Complex64; 3] {
     sum
 }
 
+/// The similarity, from `start`, that brings the polyline `curve` (closed or open as it
+/// says) closest to `points` in the least-squares sense of the true point-to-curve
+/// distance, and that RMS distance: iterative closest points (Besl and McKay 1992). Each
+/// step pairs every point with its foot on the placed polyline and solves the similarity
+/// `z -> s z + c` (eq. 7.2) of those pairs exactly, `s = sum (p - p_m) conj(y - y_m) /
+/// sum |y - y_m|^2`; the RMS distance never grows. For a few points the spectra of
+/// [`align`] see the curve between them only through an interpolant; this sees the points.
+pub fn fit_to_points(
+    points: &[Point],
+    curve: &Curve,
+    start: &Equiform,
+    iterations: usize,
+) -> (Equiform, f64) {
+    let vertices: Vec<Complex64> = curve.points().iter().map(|p| to_complex(*p)).collect();
+    let closed = curve.is_closed();
+    let targets: Vec<Complex64> = points.iter().map(|p| to_complex(*p)).collect();
+    let mut transform = *start;
+    let (mut feet, mut rms) = feet_on(&targets, &vertices, closed, &transform);
+    for _ in 0..iterations {
+        let n = targets.len() as f64;
+        let (pm, ym) = (
+            targets.iter().sum::<Complex64>() / n,
+            feet.iter().sum::<Complex64>() / n,
+        );
+        let spread: f64 = feet.iter().map(|y| (y - ym).norm_sqr()).sum();
+        if spread <= 0.0 || !spread.is_finite() {
+            break;
+        }
+        let s = targets
+            .iter()
+            .zip(&feet)
+            .map(|(p, y)| (p - pm) * (y - ym).conj())
+            .sum::<Complex64>()
+            / spread;
+        let next = Equiform::from_scale_rotation(s, pm - s * ym);
+        let (next_feet, next_rms) = feet_on(&targets, &vertices, closed, &next);
+        if next_rms >= rms || next_rms.is_nan() {
+            break;
+        }
+        let gain = (rms - next_rms) / rms.max(f64::MIN_POSITIVE);
+        (transform, feet, rms) = (next, next_feet, next_rms);
+        if gain < 1e-6 {
+            break;
+        }
+    }
+    (transform, rms)
+}
+
+/// Each target's nearest point on the polyline `vertices` placed by `transform`, in the
+/// polyline's own coordinates, and the RMS of those distances in the targets' coordinates.
+fn feet_on(
+    targets: &[Complex64],
+    vertices: &[Complex64],
+    closed: bool,
+    transform: &Equiform,
+) -> (Vec<Complex64>, f64) {
+    let (s, c) = (transform.scale_rotation(), transform.translation());
+    let m = vertices.len();
+    if m == 0 {
+        return (vec![Complex64::default(); targets.len()], f64::INFINITY);
+    }
+    let segments = if closed { m } else { m.saturating_sub(1) };
+    let placed: Vec<Complex64> = vertices.iter().map(|v| s * v + c).collect();
+    let mut sum = 0.0;
+    let feet = targets
+        .iter()
+        .map(|p| {
+            let (mut best, mut foot) = (f64::INFINITY, vertices[0]);
+            for i in 0..segments.max(1) {
+                let j = (i + 1) % m;
+                let (a, b) = (placed[i], placed[j]);
+                let ab = b - a;
+                let len2 = ab.norm_sqr();
+                let t = if len2 > 0.0 {
+                    ((p - a) * ab.conj()).re / len2
+                } else {
+                    0.0
+                }
+                .clamp(0.0, 1.0);
+                let d = (p - (a + ab * t)).norm_sqr();
+                if d < best {
+                    best = d;
+                    foot = vertices[i] + (vertices[j] - vertices[i]) * t;
+                }
+            }
+            sum += best;
+            foot
+        })
+        .collect();
+    (feet, (sum / targets.len().max(1) as f64).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,5 +472,31 @@ mod tests {
             align(&a, &dot, &AlignOptions::default()),
             Err(Error::Degenerate(_))
         ));
+    }
+
+    #[test]
+    fn a_few_points_pull_a_curve_onto_them() {
+        // Seven uneven points of the shape moved by a similarity; from a start 5% off in
+        // scale, 0.1 rad in rotation and 0.1 in translation, the fit finds the similarity.
+        let curve: Vec<Point> = shape().iter().map(|z| from_complex(*z)).collect();
+        let curve = Curve::closed(curve).unwrap();
+        let truth = Equiform::from_scale_rotation(
+            Complex64::from_polar(1.7, 0.4),
+            Complex64::new(2.0, -1.0),
+        );
+        let points: Vec<Point> = [0, 9, 13, 40, 41, 70, 100]
+            .iter()
+            .map(|&i| truth.apply(curve.points()[i]))
+            .collect();
+        let start = Equiform::from_scale_rotation(
+            Complex64::from_polar(1.7 * 1.05, 0.5),
+            Complex64::new(2.1, -0.9),
+        );
+        let (before, _) = fit_to_points(&points, &curve, &start, 0);
+        assert_eq!(before, start);
+        let (got, rms) = fit_to_points(&points, &curve, &start, 200);
+        assert!(rms < 1e-3, "rms {rms}");
+        assert_relative_eq!(got.scale(), 1.7, max_relative = 1e-3);
+        assert!((got.translation() - truth.translation()).norm() < 1e-2);
     }
 }

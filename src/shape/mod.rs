@@ -8,3 +8,4 @@ pub mod curve;
 pub mod descriptor;
 pub mod distance;
 pub mod signature;
+pub mod spline;

@@ -3,10 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::linkage::{Branch, FourBar};
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::build::build;
 use kinatlas::library::preset::Preset;
+use kinatlas::query::fit::fit_error;
 use kinatlas::query::mechanism::Mechanism;
 use kinatlas::query::{query_path, PathQueryOptions};
 use serde_json::Value;
@@ -493,4 +495,95 @@ fn bad_design_bounds_are_clear_errors() {
         );
         assert!(!err.contains("panicked"), "{err}");
     }
+}
+
+/// Points of `truth`'s circuit 0 at arc-length fractions `at` of the loop (from its first
+/// sample), with Gaussian noise of `noise` times their RMS radius (seeded splitmix64 and
+/// Box–Muller).
+fn uneven_points(truth: &FourBar, at: &[f64], noise: f64, seed: u64) -> Vec<Point> {
+    let circuit = &truth.circuits(4096)[0];
+    let loop_points = &circuit.points;
+    let n = loop_points.len();
+    let mut cumulative = vec![0.0];
+    for i in 0..n {
+        cumulative.push(cumulative[i] + (loop_points[(i + 1) % n] - loop_points[i]).norm());
+    }
+    let points: Vec<Point> = at
+        .iter()
+        .map(|f| {
+            let arc = f.rem_euclid(1.0) * cumulative[n];
+            let i = cumulative.partition_point(|&c| c <= arc).clamp(1, n) - 1;
+            let t = (arc - cumulative[i]) / (cumulative[i + 1] - cumulative[i]);
+            loop_points[i] + (loop_points[(i + 1) % n] - loop_points[i]) * t
+        })
+        .collect();
+    let mut state = seed;
+    let mut uniform = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let sigma = noise * kinatlas::shape::curve::rms_radius(&points);
+    points
+        .iter()
+        .map(|p| {
+            let (u, v) = (uniform().max(1e-300), uniform());
+            let r = sigma * (-2.0 * u.ln()).sqrt();
+            let a = std::f64::consts::TAU * v;
+            Point::new(p.x + r * a.cos(), p.y + r * a.sin())
+        })
+        .collect()
+}
+
+#[test]
+fn sparse_uneven_points_fit_as_well_as_their_own_four_bar() {
+    // Fifteen points of the Table 6.2 coupler loop with gaps from 1% to 19% of it, from 20
+    // starts, and fifteen over a fifth of the loop from 4, each with 0.2% noise: the top
+    // answer should fit them about as well as the linkage that traced them (the issue's
+    // 1.5 times its own fit). The tiny library's 6,000 curves leave some of these loops'
+    // shapes uncovered: at least 17 of the 20 loops (described by their polygon, 14 were),
+    // and every fifth.
+    let truth = table_6_2();
+    let own = Mechanism::FourBar {
+        grashof: truth.grashof(),
+        linkage: truth,
+        circuit: 0,
+    };
+    let loop_at = [
+        0.0, 0.01, 0.05, 0.06, 0.19, 0.25, 0.27, 0.40, 0.43, 0.52, 0.71, 0.74, 0.78, 0.86, 0.90,
+    ];
+    let fifth: Vec<f64> = [
+        0.0, 0.04, 0.05, 0.15, 0.2, 0.22, 0.36, 0.5, 0.52, 0.55, 0.7, 0.85, 0.88, 0.95, 1.0,
+    ]
+    .iter()
+    .map(|f| 0.2 * f)
+    .collect();
+    let atlas = Atlas::open(&tiny()).unwrap();
+    let misses = |at: &[f64], closed: bool, starts: &[(f64, u64)]| -> Vec<String> {
+        let options = PathQueryOptions {
+            closed: Some(closed),
+            ..PathQueryOptions::default()
+        };
+        starts
+            .iter()
+            .filter_map(|&(start, seed)| {
+                let at: Vec<f64> = at.iter().map(|f| f + start).collect();
+                let points = uneven_points(&truth, &at, 0.002, seed);
+                let report = query_path(&atlas, &points, &options).unwrap();
+                let best = report.results[0].fit_error;
+                let floor = fit_error(&points, &own);
+                (best > 1.5 * floor).then(|| {
+                    format!("from {start}: top fit {best}, the generating linkage's {floor}")
+                })
+            })
+            .collect()
+    };
+    let starts: Vec<(f64, u64)> = (0..20).map(|k| (0.05 * k as f64, k + 1)).collect();
+    let missed = misses(&loop_at, true, &starts);
+    assert!(missed.len() <= 3, "loops: {missed:#?}");
+    let starts: Vec<(f64, u64)> = (0..4).map(|k| (0.25 * k as f64, 5 * k + 1)).collect();
+    let missed = misses(&fifth, false, &starts);
+    assert!(missed.is_empty(), "fifths: {missed:#?}");
 }
