@@ -444,13 +444,12 @@ fn aligned_candidates(
                 align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
             // A sparse path's points, not its spline, decide where the curve goes.
             let (transform, order) = if sparse {
-                let (t, e) = fit_to_points(
+                fit_to_points(
                     &task.points,
                     &c,
                     &alignment.transform,
                     SPARSE_PLACEMENT_STEPS,
-                );
-                (t, e)
+                )
             } else {
                 (alignment.transform, alignment.error)
             };
