@@ -35,9 +35,9 @@ use crate::query::defects::defects;
 use crate::query::fit::{refine, RefineOptions};
 use crate::query::identify::least_squares::{check_region, check_scale};
 use crate::query::identify::{
-    best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
-    constraint_error, ellipse_points, error_map, line_point_from, motion_scale, parameters,
-    ErrorMap, FixedCurve, PointConstraint,
+    best_circle_point, best_coupler_point, best_ellipse_point, circle_point_from, constraint_error,
+    ellipse_points, error_map, line_point_from, line_points, motion_scale, parameters, ErrorMap,
+    FixedCurve, PointConstraint,
 };
 use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
@@ -194,6 +194,8 @@ const MINIMA_SEPARATION: f64 = 0.05;
 const SAME_POINT: f64 = 1e-3;
 /// Pins closer than this fraction of the motion size do not make a mechanism.
 const PIN_SEPARATION: f64 = 0.05;
+/// Line points of separated directions searched over the region ([`line_points`]).
+const LINE_POINTS: usize = 2;
 /// Refinement steps of a coupler-curve constraint's four-bar.
 const FOUR_BAR_ITERATIONS: usize = 20;
 /// Constraints paired into mechanisms, best first.
@@ -698,13 +700,19 @@ fn constraints(
                 Mechanism::place(entry.family, &entry.params, &Equiform::identity()).ok()?;
             best_coupler_point(motion, &curve, region).ok()
         };
-        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 4] = [
-            &|| best_circle_point(motion, region).ok(),
-            &|| best_line_point(motion).ok(),
-            &|| best_ellipse_point(motion, region, &[]).ok(),
-            &coupler,
+        // Two lines: an elliptical trammel has a line point in every direction, and its
+        // two sliders must be found apart (`line_points`).
+        let searches: [&(dyn Fn() -> Vec<PointConstraint> + Sync); 4] = [
+            &|| best_circle_point(motion, region).into_iter().collect(),
+            &|| line_points(motion, LINE_POINTS).unwrap_or_default(),
+            &|| {
+                best_ellipse_point(motion, region, &[])
+                    .into_iter()
+                    .collect()
+            },
+            &|| coupler().into_iter().collect(),
         ];
-        searches.par_iter().filter_map(|search| search()).collect()
+        searches.par_iter().flat_map(|search| search()).collect()
     };
     let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
     pool.extend(least_squares.iter().cloned());

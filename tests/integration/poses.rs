@@ -193,3 +193,51 @@ fn a_noisy_slider_crank_ranks_as_a_slider_crank() {
     let noise = report["noise"].as_f64().unwrap();
     assert!(noise > 0.0005 && noise < 0.02, "{noise}");
 }
+
+#[test]
+fn a_noisy_elliptical_trammel_ranks_as_a_trammel() {
+    // Sliders A on the line y = -0.2 and B on the line x = 0.5, |A B| = 2, so the centre is
+    // (0.5, -0.2): the midpoint M of A B turns on the unit circle about it at angle ψ while
+    // the body turns by π − ψ. The frame origin is the body point (0.3, 0.4) from M (x-axis
+    // toward B), 100 poses over a turn with Gaussian noise of 0.3% of the motion size on the
+    // origin and 0.003 rad on the angle. Every point of the body's moving centrode (the
+    // unit circle about M) is a line point: the query must find two of them.
+    let center = [0.5, -0.2];
+    let mut rng = SplitMix64::new(15);
+    let mut s = String::from("x,y,theta\n");
+    for i in 0..100 {
+        let psi = TAU * i as f64 / 100.0;
+        let theta = std::f64::consts::PI - psi;
+        let (sn, cs) = theta.sin_cos();
+        let x = center[0] + psi.cos() + 0.3 * cs - 0.4 * sn;
+        let y = center[1] + psi.sin() + 0.3 * sn + 0.4 * cs;
+        s += &format!(
+            "{},{},{}\n",
+            x + 0.0034 * rng.normal(),
+            y + 0.0034 * rng.normal(),
+            theta + 0.003 * rng.normal()
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "noisy-trammel.csv", &s);
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--grid", "40"]);
+    let top = &report["results"][0];
+    assert_eq!(top["type"], "elliptical-trammel", "{report:#}");
+    // The two slider lines meet at the centre, to the noise (3% of the motion size).
+    let m = &top["mechanism"];
+    let (a, b) = (xy(&m["slider_points"][0]), xy(&m["slider_points"][1]));
+    let (u, v) = (
+        xy(&m["slider_directions"][0]),
+        xy(&m["slider_directions"][1]),
+    );
+    let cross = |p: [f64; 2], q: [f64; 2]| p[0] * q[1] - p[1] * q[0];
+    let t = cross([b[0] - a[0], b[1] - a[1]], v) / cross(u, v);
+    let meet = [a[0] + t * u[0], a[1] + t * u[1]];
+    let scale = report["query"]["scale"].as_f64().unwrap();
+    assert!(close(meet, center, 0.03 * scale), "{meet:?} {m:#}");
+    // Both lines are fits to the noise: the constraint errors are of its size.
+    for c in top["constraints"].as_array().unwrap() {
+        assert_eq!(c["family"], "line", "{c:#}");
+        assert!(c["error"].as_f64().unwrap() < 0.01, "{c:#}");
+    }
+}

@@ -26,6 +26,18 @@ use crate::limits::{resolves, MAX_COORDINATE};
 const SEEDS_PER_SIDE: usize = 5;
 /// Normal angles tried over `[0, π)` by [`best_line_point`] before refining.
 const LINE_ANGLES: usize = 720;
+/// Normal angles of the line points of [`line_points`] differ by at least this (60°: two
+/// lines at that angle meet at a point their noise moves by at most 1.15 times its size).
+pub const LINE_SEPARATION: f64 = std::f64::consts::FRAC_PI_3;
+/// A later line point of [`line_points`] is kept when its error is at most this many times
+/// the best one's: the noise of a task varies along an elliptical trammel's centrode with
+/// the distance from the frame origin that the noise on the angles is multiplied by.
+const LINE_KEPT: f64 = 4.0;
+/// ... or below this (over the motion size): numerically exact.
+const LINE_FLOOR: f64 = 1e-6;
+/// A best line point of a larger error (1% of the motion size, several times the 0.1–0.5%
+/// noise of measured poses) is no slider, and no second one is searched.
+const LINE_PLAUSIBLE: f64 = 0.01;
 
 /// The body point whose trajectory best fits a circle, searched from seeds in the body
 /// region `[x0, y0, x1, y1]` (the point found may lie outside it).
@@ -79,17 +91,70 @@ pub fn best_circle_point(motion: &Motion, region: [f64; 4]) -> Result<PointConst
 ///
 /// [`Error::Degenerate`] when the moving-frame origin does not move.
 pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
+    line_points(motion, 1)?
+        .into_iter()
+        .next()
+        .ok_or_else(|| Error::Degenerate("no line fits any body point's trajectory".into()))
+}
+
+/// Up to `count` line points of separated directions, best first: the least-squares minimum
+/// of `S(p, h; γ)` over `(p, h)` (eqs. 7.5–7.11 for a line), minimized over normal angles
+/// `γ` at least [`LINE_SEPARATION`] from every one already taken, each refined by a
+/// golden-section search about its best sampled angle.
+///
+/// Two body points on lines of different directions make the motion an elliptical trammel's
+/// (chapter 7.6: two sliders), and then every point of its moving centrode traces a line
+/// through the fixed centre, in every direction. Under noise the best line is one of these,
+/// picked by the noise; the next ones, far enough from it for the lines to meet at a
+/// well-defined centre, are as good. Later points are searched only when the best one is a
+/// line point to within [`LINE_PLAUSIBLE`], and kept only when their error is within
+/// [`LINE_KEPT`] times the best one's (or below [`LINE_FLOOR`]): elsewhere the best point of
+/// another direction is no line point at all.
+///
+/// [`Error::Degenerate`] when the moving-frame origin does not move.
+pub fn line_points(motion: &Motion, count: usize) -> Result<Vec<PointConstraint>> {
     check_scale(motion)?;
     let poses = motion.poses();
     let step = std::f64::consts::PI / LINE_ANGLES as f64;
     let cost = |g: f64| line_fit(poses, g).1;
-    let g0 = (0..LINE_ANGLES)
-        .map(|k| k as f64 * step)
-        .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))
-        .unwrap_or(0.0);
-    let gamma = golden_section(cost, g0 - step, g0 + step);
-    let (x, _) = line_fit(poses, gamma);
-    Ok(line_constraint(motion, Point::new(x[0], x[1]), gamma, x[2]))
+    let costs: Vec<f64> = (0..LINE_ANGLES).map(|k| cost(k as f64 * step)).collect();
+    // Angular distance between normals, modulo π (a normal and its opposite are one line).
+    let apart = |a: usize, b: usize| {
+        let d = a.abs_diff(b);
+        d.min(LINE_ANGLES - d) as f64 * step
+    };
+    let mut taken: Vec<usize> = Vec::new();
+    let mut out: Vec<PointConstraint> = Vec::new();
+    while out.len() < count {
+        let mut pick: Option<usize> = None;
+        for (k, c) in costs.iter().enumerate() {
+            let free = taken
+                .iter()
+                .all(|&t| apart(k, t) >= LINE_SEPARATION - 0.5 * step);
+            if free && c.is_finite() && pick.is_none_or(|p| *c < costs[p]) {
+                pick = Some(k);
+            }
+        }
+        let Some(k) = pick else {
+            break;
+        };
+        taken.push(k);
+        let g0 = k as f64 * step;
+        let gamma = golden_section(cost, g0 - step, g0 + step);
+        let (x, _) = line_fit(poses, gamma);
+        let found = line_constraint(motion, Point::new(x[0], x[1]), gamma, x[2]);
+        if let Some(best) = out.first() {
+            if best.error.is_nan() || best.error > LINE_PLAUSIBLE {
+                break;
+            }
+            let bound = (LINE_KEPT * best.error).max(LINE_FLOOR);
+            if found.error.is_nan() || found.error > bound {
+                break;
+            }
+        }
+        out.push(found);
+    }
+    Ok(out)
 }
 
 /// The line constraint of body point `p` on the line `n · q = h`, `n = (cos γ, sin γ)`:
@@ -421,6 +486,47 @@ mod tests {
         // Its crank pin is a circle point.
         let circle = best_circle_point(&motion, [-1.0, -1.0, 1.0, 1.0]).unwrap();
         assert!(close(circle.body_point, [0.0, 0.0], 1e-6) && circle.error < 1e-6);
+    }
+
+    #[test]
+    fn a_trammel_has_two_separated_line_points_and_a_slider_crank_one() {
+        // Sliders on the x- and y-axes, |A B| = 2, the frame at the midpoint of A B (x-axis
+        // toward B): every point of the unit circle about the frame origin traces a line
+        // through the fixed origin.
+        let poses = (0..80)
+            .map(|i| {
+                let psi = std::f64::consts::TAU * i as f64 / 80.0;
+                Pose::new(psi.cos(), psi.sin(), std::f64::consts::PI - psi)
+            })
+            .collect();
+        let motion = Motion::new(poses, true).unwrap();
+        let found = line_points(&motion, 2).unwrap();
+        assert_eq!(found.len(), 2, "{found:?}");
+        let normal = |c: &PointConstraint| match c.fixed {
+            FixedCurve::Line { point, direction } => {
+                // Through the centre, from a body point on the moving centrode.
+                assert!(
+                    (point[0] * direction[1] - point[1] * direction[0]).abs() < 1e-6,
+                    "{c:?}"
+                );
+                direction
+            }
+            _ => panic!("not a line: {c:?}"),
+        };
+        for c in &found {
+            assert!(
+                (c.body_point[0].hypot(c.body_point[1]) - 1.0).abs() < 1e-6,
+                "{c:?}"
+            );
+            assert!(c.error < 1e-9, "{c:?}");
+        }
+        let (u, v) = (normal(&found[0]), normal(&found[1]));
+        let sin = (u[0] * v[1] - u[1] * v[0]).abs();
+        assert!(sin >= LINE_SEPARATION.sin() - 1e-3, "{u:?} {v:?}");
+        // A slider-crank has one slider: the best point of any other direction is no line.
+        let one = line_points(&slider_crank(100), 2).unwrap();
+        assert_eq!(one.len(), 1, "{one:?}");
+        assert_eq!(one[0], best_line_point(&slider_crank(100)).unwrap());
     }
 
     /// A tiny deterministic generator (xorshift64*) in `[0, 1)`.

@@ -23,7 +23,9 @@ pub mod least_squares;
 pub use coupler::best_coupler_point;
 pub use ellipse::{best_ellipse_point, ellipse_points};
 pub use error_map::{error_map, BestPoint, ErrorMap};
-pub use least_squares::{best_circle_point, best_line_point, circle_point_from, line_point_from};
+pub use least_squares::{
+    best_circle_point, best_line_point, circle_point_from, line_point_from, line_points,
+};
 
 use std::f64::consts::TAU;
 
