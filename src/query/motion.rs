@@ -820,9 +820,12 @@ fn mechanisms(
             None => assembles && v.branch_changes == 0 && !v.change_point,
         };
         let broken = if follows { 1.0 } else { BROKEN };
-        let [e0, e1] = [a.constraints[0].error(), a.constraints[1].error()];
-        let k = parameters(a.constraints[0].family()) + parameters(a.constraints[1].family()) + 4;
-        let criterion = penalized_error(e0, e1, k, poses);
+        // Each constraint's curve parameters and its body point's two.
+        let fitted = |c: &Constraint| (c.error(), parameters(c.family()) + 2);
+        let criterion = penalized_error(
+            [fitted(&a.constraints[0]), fitted(&a.constraints[1])],
+            poses,
+        );
         let key = criterion.max(ERROR_FLOOR)
             * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32)
             * broken;
@@ -863,16 +866,20 @@ fn mechanisms(
     assemblies
 }
 
-/// The error a pair of constraints is ranked by: their RMS error `e` (over the motion size)
-/// penalized by the Bayesian information criterion (Schwarz 1978) for `k` fitted parameters
-/// (both curves' and the two body points') over the `N = 2n` residuals of `n` poses.
-/// Under Gaussian noise `BIC = N ln(RSS / N) + k ln N`, so comparing `BIC`s is comparing
-/// `e · N^(k / 2N)`: a parameter more must lower the RMS error by the factor `N^(1/2N)`
-/// (1.3% at 100 poses), well beyond the 0.5% one extra parameter gains by fitting noise,
-/// so a noisy slider's line beats the circle or ellipse that fits its noise a little better.
-pub fn penalized_error(e0: f64, e1: f64, k: usize, poses: usize) -> f64 {
-    let n = (2 * poses.max(1)) as f64;
-    (0.5 * (e0 * e0 + e1 * e1)).sqrt() * n.powf(k as f64 / (2.0 * n))
+/// The error a pair of constraints is ranked by: each constraint's RMS error `e` (over the
+/// motion size) penalized by its own Bayesian information criterion (Schwarz 1978) for its
+/// `k` fitted parameters (its curve's and its body point's two) over its `n` residuals, one
+/// a pose, and the two combined as their RMS. Each constraint has a noise level of its own
+/// (the noise on the pose angles moves a body point in proportion to its distance from the
+/// frame origin), so each is weighed against its own: under Gaussian noise `BIC = n ln(RSS /
+/// n) + k ln n`, and comparing `BIC`s is comparing `e · n^(k / 2n)`. A parameter more must
+/// lower a constraint's RMS error by the factor `n^(1/2n)` (2.3% at 100 poses), well beyond
+/// the 0.5% one extra parameter gains by fitting noise, so a noisy slider's line beats the
+/// long rocker's arc, large circle or ellipse that fits its noise a little better.
+pub fn penalized_error(constraints: [(f64, usize); 2], poses: usize) -> f64 {
+    let n = poses.max(1) as f64;
+    let [a, b] = constraints.map(|(e, k)| e * n.powf(k as f64 / (2.0 * n)));
+    (0.5 * (a * a + b * b)).sqrt()
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
