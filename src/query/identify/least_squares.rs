@@ -102,13 +102,13 @@ pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
 /// `γ` at least [`LINE_SEPARATION`] from every one already taken, each refined by a
 /// golden-section search about its best sampled angle.
 ///
-/// Two body points on lines of different directions make the motion an elliptical trammel's
-/// (chapter 7.6: two sliders), and then every point of its moving centrode traces a line
-/// through the fixed centre, in every direction. Under noise the best line is one of these,
-/// picked by the noise; the next ones, far enough from it for the lines to meet at a
-/// well-defined centre, are as good. Later points are searched only when the best one is a
-/// line point to within [`LINE_PLAUSIBLE`], and kept only when their error is within
-/// [`LINE_KEPT`] times the best one's (or below [`LINE_FLOOR`]): elsewhere the best point of
+/// Two body points on lines of different directions make the motion an elliptical
+/// trammel's (chapter 7.6, Figure 7.9: two line constraints, two sliders), and then every
+/// point of its moving centrode traces a line through the fixed centre, in every direction.
+/// Under noise the best line is one of these, picked by the noise; the next ones, far
+/// enough from it for the lines to meet at a well-defined centre, are as good. Later points are searched only when the best one is a
+/// line point to within `LINE_PLAUSIBLE` (1%), and kept only when their error is at most
+/// `LINE_KEPT` (4) times the best one's (or below `LINE_FLOOR`): elsewhere the best point of
 /// another direction is no line point at all.
 ///
 /// [`Error::Degenerate`] when the moving-frame origin does not move.
@@ -522,7 +522,8 @@ mod tests {
         }
         let (u, v) = (normal(&found[0]), normal(&found[1]));
         let sin = (u[0] * v[1] - u[1] * v[0]).abs();
-        assert!(sin >= LINE_SEPARATION.sin() - 1e-3, "{u:?} {v:?}");
+        // At least the separation, less a sampling step either way.
+        assert!(sin >= (LINE_SEPARATION - 0.01).sin(), "{u:?} {v:?}");
         // A slider-crank has one slider: the best point of any other direction is no line.
         let one = line_points(&slider_crank(100), 2).unwrap();
         assert_eq!(one.len(), 1, "{one:?}");
