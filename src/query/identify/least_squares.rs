@@ -106,10 +106,10 @@ pub fn best_line_point(motion: &Motion) -> Result<PointConstraint> {
 /// trammel's (chapter 7.6, Figure 7.9: two line constraints, two sliders), and then every
 /// point of its moving centrode traces a line through the fixed centre, in every direction.
 /// Under noise the best line is one of these, picked by the noise; the next ones, far
-/// enough from it for the lines to meet at a well-defined centre, are as good. Later points are searched only when the best one is a
-/// line point to within `LINE_PLAUSIBLE` (1%), and kept only when their error is at most
-/// `LINE_KEPT` (4) times the best one's (or below `LINE_FLOOR`): elsewhere the best point of
-/// another direction is no line point at all.
+/// enough from it for the lines to meet at a well-defined centre, are as good. Later points
+/// are searched only when the best one is a line point to within `LINE_PLAUSIBLE` (1%), and
+/// kept only when their error is at most `LINE_KEPT` (4) times the best one's (or below
+/// `LINE_FLOOR`): elsewhere the best point of another direction is no line point at all.
 ///
 /// [`Error::Degenerate`] when the moving-frame origin does not move.
 pub fn line_points(motion: &Motion, count: usize) -> Result<Vec<PointConstraint>> {
