@@ -35,9 +35,9 @@ use crate::query::defects::defects;
 use crate::query::fit::{refine, RefineOptions};
 use crate::query::identify::least_squares::{check_region, check_scale};
 use crate::query::identify::{
-    best_circle_point, best_coupler_point, best_ellipse_point, best_line_point, circle_point_from,
-    constraint_error, ellipse_points, error_map, line_point_from, motion_scale, parameters,
-    ErrorMap, FixedCurve, PointConstraint,
+    best_circle_point, best_coupler_point, best_ellipse_point, circle_point_from, constraint_error,
+    ellipse_points, error_map, line_point_from, line_points, motion_scale, parameters, ErrorMap,
+    FixedCurve, PointConstraint,
 };
 use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
@@ -194,6 +194,8 @@ const MINIMA_SEPARATION: f64 = 0.05;
 const SAME_POINT: f64 = 1e-3;
 /// Pins closer than this fraction of the motion size do not make a mechanism.
 const PIN_SEPARATION: f64 = 0.05;
+/// Line points of separated directions searched over the region ([`line_points`]).
+const LINE_POINTS: usize = 2;
 /// Refinement steps of a coupler-curve constraint's four-bar.
 const FOUR_BAR_ITERATIONS: usize = 20;
 /// Constraints paired into mechanisms, best first.
@@ -698,13 +700,19 @@ fn constraints(
                 Mechanism::place(entry.family, &entry.params, &Equiform::identity()).ok()?;
             best_coupler_point(motion, &curve, region).ok()
         };
-        let searches: [&(dyn Fn() -> Option<PointConstraint> + Sync); 4] = [
-            &|| best_circle_point(motion, region).ok(),
-            &|| best_line_point(motion).ok(),
-            &|| best_ellipse_point(motion, region, &[]).ok(),
-            &coupler,
+        // Two lines: an elliptical trammel has a line point in every direction, and its
+        // two sliders must be found apart (`line_points`).
+        let searches: [&(dyn Fn() -> Vec<PointConstraint> + Sync); 4] = [
+            &|| best_circle_point(motion, region).into_iter().collect(),
+            &|| line_points(motion, LINE_POINTS).unwrap_or_default(),
+            &|| {
+                best_ellipse_point(motion, region, &[])
+                    .into_iter()
+                    .collect()
+            },
+            &|| coupler().into_iter().collect(),
         ];
-        searches.par_iter().filter_map(|search| search()).collect()
+        searches.par_iter().flat_map(|search| search()).collect()
     };
     let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
     pool.extend(least_squares.iter().cloned());
@@ -812,9 +820,12 @@ fn mechanisms(
             None => assembles && v.branch_changes == 0 && !v.change_point,
         };
         let broken = if follows { 1.0 } else { BROKEN };
-        let [e0, e1] = [a.constraints[0].error(), a.constraints[1].error()];
-        let k = parameters(a.constraints[0].family()) + parameters(a.constraints[1].family()) + 4;
-        let criterion = penalized_error(e0, e1, k, poses);
+        // Each constraint's curve parameters and its body point's two.
+        let fitted = |c: &Constraint| (c.error(), parameters(c.family()) + 2);
+        let criterion = penalized_error(
+            [fitted(&a.constraints[0]), fitted(&a.constraints[1])],
+            poses,
+        );
         let key = criterion.max(ERROR_FLOOR)
             * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32)
             * broken;
@@ -855,16 +866,20 @@ fn mechanisms(
     assemblies
 }
 
-/// The error a pair of constraints is ranked by: their RMS error `e` (over the motion size)
-/// penalized by the Bayesian information criterion (Schwarz 1978) for `k` fitted parameters
-/// (both curves' and the two body points') over the `N = 2n` residuals of `n` poses.
-/// Under Gaussian noise `BIC = N ln(RSS / N) + k ln N`, so comparing `BIC`s is comparing
-/// `e · N^(k / 2N)`: a parameter more must lower the RMS error by the factor `N^(1/2N)`
-/// (1.3% at 100 poses), well beyond the 0.5% one extra parameter gains by fitting noise,
-/// so a noisy slider's line beats the circle or ellipse that fits its noise a little better.
-pub fn penalized_error(e0: f64, e1: f64, k: usize, poses: usize) -> f64 {
-    let n = (2 * poses.max(1)) as f64;
-    (0.5 * (e0 * e0 + e1 * e1)).sqrt() * n.powf(k as f64 / (2.0 * n))
+/// The error a pair of constraints is ranked by: each constraint's RMS error `e` (over the
+/// motion size) penalized by its own Bayesian information criterion (Schwarz 1978) for its
+/// `k` fitted parameters (its curve's and its body point's two) over its `n` residuals, one
+/// a pose, and the two combined as their RMS. Each constraint has a noise level of its own
+/// (the noise on the pose angles moves a body point in proportion to its distance from the
+/// frame origin), so each is weighed against its own: under Gaussian noise `BIC = n ln(RSS /
+/// n) + k ln n`, and comparing `BIC`s is comparing `e · n^(k / 2n)`. A parameter more must
+/// lower a constraint's RMS error by the factor `n^(1/2n)` (2.3% at 100 poses), well beyond
+/// the 0.5% one extra parameter gains by fitting noise, so a noisy slider's line beats the
+/// long rocker's arc, large circle or ellipse that fits its noise a little better.
+pub fn penalized_error(constraints: [(f64, usize); 2], poses: usize) -> f64 {
+    let n = poses.max(1) as f64;
+    let [a, b] = constraints.map(|(e, k)| e * n.powf(k as f64 / (2.0 * n)));
+    (0.5 * (a * a + b * b)).sqrt()
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at
