@@ -185,7 +185,37 @@ impl Atlas {
         queries: &[Vec<f32>],
         k: usize,
     ) -> Result<Vec<Vec<Neighbour>>> {
-        self.merged(|s| s.nearest_many(kind, queries, k), queries.len(), k)
+        let [first, rest @ ..] = &self.shards[..] else {
+            return Ok(vec![Vec::new(); queries.len()]);
+        };
+        let bounds = first.nearest_many(kind, queries, k)?;
+        if rest.is_empty() {
+            return Ok(bounds);
+        }
+        // The first part's k-th distance bounds the merged k-th: the others search only
+        // within it, so a part whose entries are all far (four-bar portions, for a closed
+        // task) is not searched through.
+        let radius: Vec<f32> = bounds
+            .iter()
+            .map(|b| match b.get(k.saturating_sub(1)) {
+                Some(n) if b.len() >= k => n.distance * (1.0 + 1e-5),
+                _ => f32::INFINITY,
+            })
+            .collect();
+        let mut answers = vec![checked(bounds, queries.len())?.into_iter()];
+        answers.extend(
+            rest.par_iter()
+                .map(|s| {
+                    checked(
+                        s.nearest_many_within(kind, queries, k, &radius)?,
+                        queries.len(),
+                    )
+                })
+                .collect::<Result<Vec<_>>>()?
+                .into_iter()
+                .map(Vec::into_iter),
+        );
+        Ok(merge_each(answers, queries.len(), k))
     }
 
     /// [`Atlas::family_nearest`] for each of `queries`: one call per shard for all of them.
@@ -213,27 +243,12 @@ impl Atlas {
         if let [one] = &self.shards[..] {
             return ask(one.as_ref());
         }
-        let mut answers = self
+        let answers = self
             .shards
             .par_iter()
-            .map(|s| {
-                let lists = ask(s.as_ref())?;
-                if lists.len() == queries {
-                    Ok(lists.into_iter())
-                } else {
-                    Err(Error::InvalidOption(format!(
-                        "a shard answered {} of {queries} queries",
-                        lists.len()
-                    )))
-                }
-            })
+            .map(|s| checked(ask(s.as_ref())?, queries).map(Vec::into_iter))
             .collect::<Result<Vec<_>>>()?;
-        Ok((0..queries)
-            .map(|_| {
-                let lists = answers.iter_mut().filter_map(Iterator::next).collect();
-                merge_nearest(lists, k)
-            })
-            .collect())
+        Ok(merge_each(answers, queries, k))
     }
 
     /// The part holding `id`.
@@ -383,6 +398,32 @@ impl Atlas {
         }
         Ok(ids)
     }
+}
+
+/// A shard's answer to `queries` queries, refused if it answered another number.
+fn checked(lists: Vec<Vec<Neighbour>>, queries: usize) -> Result<Vec<Vec<Neighbour>>> {
+    if lists.len() == queries {
+        Ok(lists)
+    } else {
+        Err(Error::InvalidOption(format!(
+            "a shard answered {} of {queries} queries",
+            lists.len()
+        )))
+    }
+}
+
+/// Every shard's list for each of `queries` queries, merged query by query.
+fn merge_each(
+    mut answers: Vec<std::vec::IntoIter<Vec<Neighbour>>>,
+    queries: usize,
+    k: usize,
+) -> Vec<Vec<Neighbour>> {
+    (0..queries)
+        .map(|_| {
+            let lists = answers.iter_mut().filter_map(Iterator::next).collect();
+            merge_nearest(lists, k)
+        })
+        .collect()
 }
 
 /// The position index vector of the same curve traced the other way (harmonics `n` and

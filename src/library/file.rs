@@ -248,6 +248,25 @@ impl Shard for LibraryFile {
             .collect()
     }
 
+    fn nearest_many_within(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+        radius: &[f32],
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        let index = self.index(kind)?;
+        queries
+            .par_iter()
+            .zip(radius)
+            .map(|(q, &r)| {
+                let mut near = index.nearest_within(q, k, r)?;
+                near.iter_mut().for_each(|n| n.entry += self.first);
+                Ok(near)
+            })
+            .collect()
+    }
+
     fn family_nearest_many(
         &self,
         kind: DescriptorKind,

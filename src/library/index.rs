@@ -160,11 +160,18 @@ fn validate<const K: usize>(bytes: &[u8]) -> Result<usize> {
     Ok(indexed.tree.size() + twins.len())
 }
 
-fn nearest_in<const K: usize>(tree: &Archived<K>, q: &[f32], k: NonZero<usize>) -> Vec<Neighbour> {
+/// The `k` nearest distinct vectors within squared distance `r2` (inclusive) of `q`.
+fn nearest_in<const K: usize>(
+    tree: &Archived<K>,
+    q: &[f32],
+    k: NonZero<usize>,
+    r2: f32,
+) -> Vec<Neighbour> {
     let point: [f32; K] = std::array::from_fn(|i| q[i]);
     tree.tree
         .query(&point)
         .nearest_n::<SquaredEuclidean<f32>>(k)
+        .within(r2)
         .execute()
         .into_iter()
         .map(|r| Neighbour {
@@ -279,6 +286,14 @@ impl KdIndex {
     /// tree holds the entries. (The tree alone may return any of several entries tied at the
     /// `k`-th distance: it is asked for more until the one after the `k`-th is farther.)
     pub fn nearest(&self, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
+        self.nearest_within(query, k, f32::INFINITY)
+    }
+
+    /// [`KdIndex::nearest`] among the entries within `radius` of `query` only: the first
+    /// `k` of them by `(distance, id)`, fewer if fewer are that near. The bound is widened
+    /// by a few units in the last place, so an entry at exactly `radius` is never lost to
+    /// rounding.
+    pub fn nearest_within(&self, query: &[f32], k: usize, radius: f32) -> Result<Vec<Neighbour>> {
         if query.len() != dims(self.kind) {
             return Err(Error::InvalidOption(format!(
                 "a {} query has {} values; got {}",
@@ -288,9 +303,15 @@ impl KdIndex {
             )));
         }
         let k = k.min(self.len);
-        if k == 0 {
+        // No entry is within a negative or undefined radius.
+        if k == 0 || radius.is_nan() || radius < 0.0 {
             return Ok(Vec::new());
         }
+        let r2 = if radius.is_finite() {
+            (radius * radius * (1.0 + 1e-5)).max(f32::MIN_POSITIVE)
+        } else {
+            f32::INFINITY
+        };
         // Distinct vectors asked of the tree; each brings its twins at the same distance.
         let groups = with_tree!(self, |tree| distinct(tree));
         let mut ask = k;
@@ -299,7 +320,7 @@ impl KdIndex {
             let Some(n) = NonZero::new(ask) else {
                 return Ok(Vec::new());
             };
-            let heads = with_tree!(self, |tree| nearest_in(tree, query, n));
+            let heads = with_tree!(self, |tree| nearest_in(tree, query, n, r2));
             let farthest = heads
                 .iter()
                 .map(|h| h.distance)
@@ -322,9 +343,11 @@ impl KdIndex {
                     .total_cmp(&b.distance)
                     .then(a.entry.cmp(&b.entry))
             });
-            // Every vector not returned is at least `farthest` away: the first k are settled
-            // once the k-th is nearer than that.
+            // Every vector not returned is at least `farthest` away (or beyond the radius,
+            // when fewer came back than asked): the first k are settled once the k-th is
+            // nearer than that.
             let settled = ask == groups
+                || heads.len() < ask
                 || found.len() < k
                 || found[k - 1].distance.total_cmp(&farthest).is_lt();
             if settled {
@@ -474,6 +497,34 @@ mod tests {
                 assert_eq!(ids(&fast), ids(&slow), "k={k}");
             }
         }
+    }
+
+    #[test]
+    fn a_radius_keeps_the_first_k_of_the_entries_that_near() {
+        let kind = DescriptorKind::CumulativeAngle;
+        let d = dims(kind);
+        let v = vectors(kind, 2000);
+        let index = KdIndex::build(kind, &v).unwrap();
+        let queries = vectors(kind, 2030);
+        for q in queries[2000 * d..].chunks_exact(d) {
+            let all = linear_scan(kind, &v, q, 2000);
+            for (within, k) in [(0, 10), (4, 10), (30, 10), (1999, 3)] {
+                let r = all[within].distance;
+                let near = index.nearest_within(q, k, r).unwrap();
+                let expected: Vec<u32> = all
+                    .iter()
+                    .filter(|n| n.distance <= r * (1.0 + 1e-5))
+                    .take(k)
+                    .map(|n| n.entry)
+                    .collect();
+                let got: Vec<u32> = near.iter().map(|n| n.entry).collect();
+                assert_eq!(got, expected, "within {within}, k {k}");
+            }
+        }
+        assert!(index
+            .nearest_within(&queries[..d], 5, -1.0)
+            .unwrap()
+            .is_empty());
     }
 
     #[test]

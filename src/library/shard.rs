@@ -63,6 +63,23 @@ pub trait Shard: Send + Sync {
         queries.iter().map(|q| self.nearest(kind, q, k)).collect()
     }
 
+    /// [`Shard::nearest_many`] with query `i` searched within `radius[i]` of it only: the
+    /// part's first `k` by `(distance, id)` of its entries that near (the bound another
+    /// part's answer gives, so that a part whose nearest are all farther answers at once).
+    fn nearest_many_within(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+        radius: &[f32],
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        let mut lists = self.nearest_many(kind, queries, k)?;
+        for (list, r) in lists.iter_mut().zip(radius) {
+            list.retain(|n| n.distance <= *r);
+        }
+        Ok(lists)
+    }
+
     /// [`Shard::family_nearest`] for each of `queries`, answered in one call.
     fn family_nearest_many(
         &self,
