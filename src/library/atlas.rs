@@ -145,17 +145,10 @@ impl Atlas {
     }
 
     /// The `k` entries whose `kind` index vectors are nearest to `query`: exactly the first
-    /// `k` by `(distance, id)`, in that order. The shards are asked at once.
+    /// `k` by `(distance, id)`, in that order ([`Atlas::nearest_many`] of one query).
     pub fn nearest(&self, kind: DescriptorKind, query: &[f32], k: usize) -> Result<Vec<Neighbour>> {
-        if let [one] = &self.shards[..] {
-            return one.nearest(kind, query, k);
-        }
-        let lists = self
-            .shards
-            .par_iter()
-            .map(|s| s.nearest(kind, query, k))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(merge_nearest(lists, k))
+        let mut lists = self.nearest_many(kind, &[query.to_vec()], k)?;
+        Ok(lists.pop().unwrap_or_default())
     }
 
     /// The `k` entries of family `family` nearest to `query` by its own trees, by
@@ -167,15 +160,8 @@ impl Atlas {
         query: &[f32],
         k: usize,
     ) -> Result<Vec<Neighbour>> {
-        if let [one] = &self.shards[..] {
-            return one.family_nearest(kind, family, query, k);
-        }
-        let lists = self
-            .shards
-            .par_iter()
-            .map(|s| s.family_nearest(kind, family, query, k))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(merge_nearest(lists, k))
+        let mut lists = self.family_nearest_many(kind, family, &[query.to_vec()], k)?;
+        Ok(lists.pop().unwrap_or_default())
     }
 
     /// [`Atlas::nearest`] for each of `queries`: one call per shard for all of them.
