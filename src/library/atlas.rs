@@ -35,6 +35,18 @@ pub fn default_library_path() -> PathBuf {
         .join(format!("default-v{}.sqlite", store::FORMAT_VERSION))
 }
 
+/// Which `k` nearest a position query takes of its two traversal directions (the curve as
+/// given and reversed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Directions {
+    /// The `k` nearest to each direction: up to `2k` entries.
+    Each,
+    /// The `k` nearest by the nearer direction's distance, then id. The near direction's
+    /// `k`-th distance bounds the other's search, so a direction far from every entry costs
+    /// little: what many queries of a map need.
+    Nearer,
+}
+
 /// An opened library: one file, or the shards of a set.
 pub struct Atlas {
     path: PathBuf,
@@ -171,10 +183,25 @@ impl Atlas {
         queries: &[Vec<f32>],
         k: usize,
     ) -> Result<Vec<Vec<Neighbour>>> {
+        self.nearest_many_within(kind, queries, k, &vec![f32::INFINITY; queries.len()])
+    }
+
+    /// [`Atlas::nearest_many`] with query `i` searched within `radius[i]` of it only: the
+    /// first `k` by `(distance, id)` of the entries that near.
+    pub fn nearest_many_within(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+        radius: &[f32],
+    ) -> Result<Vec<Vec<Neighbour>>> {
         let [first, rest @ ..] = &self.shards[..] else {
             return Ok(vec![Vec::new(); queries.len()]);
         };
-        let bounds = first.nearest_many(kind, queries, k)?;
+        let bounds = checked(
+            first.nearest_many_within(kind, queries, k, radius)?,
+            queries.len(),
+        )?;
         if rest.is_empty() {
             return Ok(bounds);
         }
@@ -183,12 +210,10 @@ impl Atlas {
         // task) is not searched through.
         let radius: Vec<f32> = bounds
             .iter()
-            .map(|b| match b.get(k.saturating_sub(1)) {
-                Some(n) if b.len() >= k => n.distance * (1.0 + 1e-5),
-                _ => f32::INFINITY,
-            })
+            .zip(radius)
+            .map(|(b, &r)| kth_radius(b, k).min(r))
             .collect();
-        let mut answers = vec![checked(bounds, queries.len())?.into_iter()];
+        let mut answers = vec![bounds.into_iter()];
         answers.extend(
             rest.par_iter()
                 .map(|s| {
@@ -311,8 +336,8 @@ impl Atlas {
     }
 
     /// The library entries a query vector of `kind` is compared with: its `k` nearest by
-    /// the tree (for the position kind, also those of the reversed curve, since reversal
-    /// swaps the harmonics `n` and `-n`), plus the `per_simple_family` nearest entries of
+    /// the tree, taken as `directions` says for the position kind (reversal swaps its
+    /// harmonics `n` and `-n`), plus the `per_simple_family` nearest entries each way of
     /// every family with its own tree, so that four-bars crowding the whole tree's answer
     /// never hide them. With `only`, just the entries of those families are wanted: when
     /// each has its own tree and `k <= per_simple_family`, the whole tree is not searched,
@@ -322,10 +347,18 @@ impl Atlas {
         kind: DescriptorKind,
         query: &[f32],
         k: usize,
+        directions: Directions,
         per_simple_family: usize,
         only: Option<&[&str]>,
     ) -> Result<Vec<u32>> {
-        let mut all = self.candidates_many(kind, &[query.to_vec()], k, per_simple_family, only)?;
+        let mut all = self.candidates_many(
+            kind,
+            &[query.to_vec()],
+            k,
+            directions,
+            per_simple_family,
+            only,
+        )?;
         Ok(all.pop().unwrap_or_default())
     }
 
@@ -336,6 +369,7 @@ impl Atlas {
         kind: DescriptorKind,
         queries: &[Vec<f32>],
         k: usize,
+        directions: Directions,
         per_simple_family: usize,
         only: Option<&[&str]>,
     ) -> Result<Vec<Vec<u32>>> {
@@ -363,7 +397,7 @@ impl Atlas {
             k > per_simple_family || only.iter().any(|name| !own.contains(name))
         });
         let mut ids = vec![Vec::new(); queries.len()];
-        let mut add = |lists: Vec<Vec<Neighbour>>| {
+        let mut add = |lists: Vec<Vec<Neighbour>>, ways: usize| {
             for (i, list) in lists.into_iter().enumerate() {
                 if let Some(to) = ids.get_mut(i / ways) {
                     to.extend(list.iter().map(|n| n.entry));
@@ -371,11 +405,17 @@ impl Atlas {
             }
         };
         if whole {
-            add(self.nearest_many(kind, &asked, k)?);
+            match directions {
+                Directions::Each => add(self.nearest_many(kind, &asked, k)?, ways),
+                Directions::Nearer => add(self.nearest_either_way(kind, queries, k)?, 1),
+            }
         }
         for name in &own {
             if only.is_none_or(|only| only.contains(name)) {
-                add(self.family_nearest_many(kind, name, &asked, per_simple_family)?);
+                add(
+                    self.family_nearest_many(kind, name, &asked, per_simple_family)?,
+                    ways,
+                );
             }
         }
         for list in &mut ids {
@@ -386,8 +426,69 @@ impl Atlas {
     }
 }
 
+impl Atlas {
+    /// [`Directions::Nearer`]: the `k` entries nearest to each of `queries` or, for the position kind, to the same
+    /// curve traced the other way, by the nearer of the two distances, then id. The way a
+    /// probe of the first part finds nearer is searched first, and its `k`-th distance
+    /// bounds the search of the other way, so the way far from every entry (the mirror
+    /// image of a shape the library holds in one hand only) costs little.
+    pub fn nearest_either_way(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+    ) -> Result<Vec<Vec<Neighbour>>> {
+        if kind != DescriptorKind::Position || queries.is_empty() {
+            return self.nearest_many(kind, queries, k);
+        }
+        let reversed: Vec<Vec<f32>> = queries.iter().map(|q| reversed_position(q)).collect();
+        let probes = match self.shards.first() {
+            Some(s) => checked(
+                s.probe_many(kind, &[queries, &reversed[..]].concat())?,
+                2 * queries.len(),
+            )?,
+            None => vec![f32::INFINITY; 2 * queries.len()],
+        };
+        let (forward_probe, reversed_probe) = probes.split_at(queries.len());
+        let reverse_first: Vec<bool> = forward_probe
+            .iter()
+            .zip(reversed_probe)
+            .map(|(f, r)| r < f)
+            .collect();
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        for ((q, r), &swap) in queries.iter().zip(&reversed).zip(&reverse_first) {
+            let (a, b) = if swap { (r, q) } else { (q, r) };
+            first.push(a.clone());
+            second.push(b.clone());
+        }
+        let near = self.nearest_many(kind, &first, k)?;
+        let radius: Vec<f32> = near.iter().map(|n| kth_radius(n, k)).collect();
+        let far = self.nearest_many_within(kind, &second, k, &radius)?;
+        Ok(near
+            .into_iter()
+            .zip(far)
+            .map(|(a, b)| {
+                let mut both = merge_nearest(vec![a, b], usize::MAX);
+                let mut seen = std::collections::HashSet::new();
+                both.retain(|n| seen.insert(n.entry));
+                both.truncate(k);
+                both
+            })
+            .collect())
+    }
+}
+
+/// A search radius that keeps every entry as near as the `k`-th of `nearest` (widened by a
+/// few units in the last place); infinite when fewer than `k` were found.
+fn kth_radius(nearest: &[Neighbour], k: usize) -> f32 {
+    match nearest.get(k.saturating_sub(1)) {
+        Some(n) if nearest.len() >= k => n.distance * (1.0 + 1e-5),
+        _ => f32::INFINITY,
+    }
+}
+
 /// A shard's answer to `queries` queries, refused if it answered another number.
-fn checked(lists: Vec<Vec<Neighbour>>, queries: usize) -> Result<Vec<Vec<Neighbour>>> {
+fn checked<T>(lists: Vec<T>, queries: usize) -> Result<Vec<T>> {
     if lists.len() == queries {
         Ok(lists)
     } else {

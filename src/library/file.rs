@@ -267,6 +267,11 @@ impl Shard for LibraryFile {
             .collect()
     }
 
+    fn probe_many(&self, kind: DescriptorKind, queries: &[Vec<f32>]) -> Result<Vec<f32>> {
+        let index = self.index(kind)?;
+        queries.par_iter().map(|q| index.probe(q)).collect()
+    }
+
     fn family_nearest_many(
         &self,
         kind: DescriptorKind,

@@ -181,6 +181,19 @@ fn nearest_in<const K: usize>(
         .collect()
 }
 
+/// The distance from `q` to the nearest vector of the leaf it falls in (one descent, no
+/// backtracking): an entry's distance, so at least the nearest one's.
+fn probe_in<const K: usize>(tree: &Archived<K>, q: &[f32]) -> f32 {
+    let point: [f32; K] = std::array::from_fn(|i| q[i]);
+    tree.tree
+        .query(&point)
+        .nearest_one::<SquaredEuclidean<f32>>()
+        .approx()
+        .execute()
+        .distance
+        .sqrt()
+}
+
 /// The twins of `head` (ascending), none if it has none.
 fn twins_of<const K: usize>(tree: &Archived<K>, head: u32) -> impl Iterator<Item = u32> + '_ {
     let range = match tree.heads.binary_search_by(|h| h.to_native().cmp(&head)) {
@@ -289,19 +302,35 @@ impl KdIndex {
         self.nearest_within(query, k, f32::INFINITY)
     }
 
+    /// The distance from `query` to some entry near it, found by one descent of the tree:
+    /// at least the nearest entry's distance, infinite for an empty tree. A cheap guess
+    /// of how far the nearest entries are.
+    pub fn probe(&self, query: &[f32]) -> Result<f32> {
+        self.check_query(query)?;
+        if self.is_empty() {
+            return Ok(f32::INFINITY);
+        }
+        Ok(with_tree!(self, |tree| probe_in(tree, query)))
+    }
+
+    fn check_query(&self, query: &[f32]) -> Result<()> {
+        if query.len() == dims(self.kind) {
+            return Ok(());
+        }
+        Err(Error::InvalidOption(format!(
+            "a {} query has {} values; got {}",
+            self.kind,
+            dims(self.kind),
+            query.len()
+        )))
+    }
+
     /// [`KdIndex::nearest`] among the entries within `radius` of `query` only: the first
     /// `k` of them by `(distance, id)`, fewer if fewer are that near. The bound is widened
     /// by a few units in the last place, so an entry at exactly `radius` is never lost to
     /// rounding.
     pub fn nearest_within(&self, query: &[f32], k: usize, radius: f32) -> Result<Vec<Neighbour>> {
-        if query.len() != dims(self.kind) {
-            return Err(Error::InvalidOption(format!(
-                "a {} query has {} values; got {}",
-                self.kind,
-                dims(self.kind),
-                query.len()
-            )));
-        }
+        self.check_query(query)?;
         let k = k.min(self.len);
         // No entry is within a negative or undefined radius.
         if k == 0 || radius.is_nan() || radius < 0.0 {

@@ -80,6 +80,14 @@ pub trait Shard: Send + Sync {
         Ok(lists)
     }
 
+    /// For each of `queries`, the distance to some entry near it, found cheaply (one
+    /// descent of the tree): at least the nearest entry's distance, infinite when not
+    /// known. Only a guess of which queries are near entries, never part of an answer.
+    fn probe_many(&self, kind: DescriptorKind, queries: &[Vec<f32>]) -> Result<Vec<f32>> {
+        let _ = kind;
+        Ok(vec![f32::INFINITY; queries.len()])
+    }
+
     /// [`Shard::family_nearest`] for each of `queries`, answered in one call.
     fn family_nearest_many(
         &self,

@@ -23,7 +23,7 @@ use super::path::{normalize, LibrarySummary};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{Equiform, Point, Pose};
 use crate::kinematics::motion::{BSplineMotion, Motion};
-use crate::library::atlas::Atlas;
+use crate::library::atlas::{Atlas, Directions};
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::query::assembly::{
@@ -59,7 +59,8 @@ pub struct MotionQueryOptions {
     pub descriptor: DescriptorKind,
     /// Mechanisms wanted. Default 10.
     pub results: usize,
-    /// Nearest library entries aligned per grid point (per traversal direction). Default 2.
+    /// Nearest library entries aligned per grid point (for the position descriptor, by the
+    /// nearer traversal direction). Default 2.
     pub candidates: usize,
     /// Map minima refined per family. Default 3.
     pub minima: usize,
@@ -940,7 +941,7 @@ fn four_bar_point(
     };
     let target = curve_spectrum(&curve, info.samples)?;
     let mut best: Option<(f64, Mechanism)> = None;
-    for id in atlas.candidates(options.descriptor, &query, 8, 0, None)? {
+    for id in atlas.candidates(options.descriptor, &query, 8, Directions::Each, 0, None)? {
         let Ok(entry) = atlas.entry(id) else {
             continue;
         };

@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
-use crate::library::atlas::{Atlas, Entry};
+use crate::library::atlas::{Atlas, Directions, Entry};
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
 use crate::query::bounds::{figures, DesignBounds, DesignFigures};
@@ -424,6 +424,7 @@ fn aligned_candidates(
         options.descriptor,
         &query,
         options.candidates,
+        Directions::Each,
         SIMPLE_PER_FAMILY,
         None,
     )?;

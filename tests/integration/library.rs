@@ -2,13 +2,14 @@
 
 use std::path::Path;
 
-use kinatlas::library::atlas::Atlas;
+use kinatlas::library::atlas::{reversed_position, Atlas, Directions};
 use kinatlas::library::build::{build, build_shard, build_shard_set};
 use kinatlas::library::file::LibraryFile;
-use kinatlas::library::index::linear_scan;
+use kinatlas::library::index::{linear_scan, Neighbour};
 use kinatlas::library::preset::Preset;
 use kinatlas::library::shard::ShardSpec;
 use kinatlas::library::store::StoreError;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::shape::descriptor::DescriptorKind;
 use kinatlas::Error;
 
@@ -561,12 +562,68 @@ fn nearest_and_candidates_over_the_set_equal_the_single_file() {
                 let a = single.nearest(kind, query, k).unwrap();
                 assert_eq!(set.nearest(kind, query, k).unwrap(), a, "{kind} {q} {k}");
                 assert_eq!(a, linear_scan(kind, &vectors, query, k), "{kind} {q} {k}");
-                assert_eq!(
-                    set.candidates(kind, query, k, 3, None).unwrap(),
-                    single.candidates(kind, query, k, 3, None).unwrap()
-                );
+                for directions in [Directions::Each, Directions::Nearer] {
+                    assert_eq!(
+                        set.candidates(kind, query, k, directions, 3, None).unwrap(),
+                        single
+                            .candidates(kind, query, k, directions, 3, None)
+                            .unwrap()
+                    );
+                }
             }
         }
+    }
+}
+
+#[test]
+fn the_nearer_direction_is_the_scan_of_both_directions_merged() {
+    let (single, set) = (
+        Atlas::open(tiny()).unwrap(),
+        Atlas::open(tiny_set()).unwrap(),
+    );
+    let kind = DescriptorKind::Position;
+    let vectors = single.vectors(kind).unwrap();
+    let (d, n) = (kinatlas::library::index::dims(kind), single.info().entries);
+    let mut rng = SplitMix64::new(17);
+    // Entries' own vectors, their reverses (the far direction given first) and perturbed
+    // vectors.
+    let mut queries: Vec<Vec<f32>> = Vec::new();
+    for q in (0..n).step_by(211) {
+        let v = vectors[q * d..(q + 1) * d].to_vec();
+        let noisy = v
+            .iter()
+            .map(|x| x + rng.range(-0.05, 0.05) as f32)
+            .collect();
+        queries.extend([reversed_position(&v), noisy, v]);
+    }
+    for k in [1, 2, 9] {
+        let expected: Vec<Vec<Neighbour>> = queries
+            .iter()
+            .map(|q| {
+                // An entry among the merged first k is among the first k of its nearer way.
+                let mut both = linear_scan(kind, &vectors, q, k);
+                both.extend(linear_scan(kind, &vectors, &reversed_position(q), k));
+                both.sort_by(|a, b| {
+                    a.distance
+                        .total_cmp(&b.distance)
+                        .then(a.entry.cmp(&b.entry))
+                });
+                let mut seen = std::collections::HashSet::new();
+                both.retain(|x| seen.insert(x.entry));
+                both.truncate(k);
+                both
+            })
+            .collect();
+        assert_eq!(
+            single.nearest_either_way(kind, &queries, k).unwrap(),
+            expected,
+            "k {k}"
+        );
+        assert_eq!(
+            set.nearest_either_way(kind, &queries, k).unwrap(),
+            expected,
+            "k {k}"
+        );
     }
 }
 

@@ -17,7 +17,7 @@ use super::least_squares::{check_region, grid_point};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
-use crate::library::atlas::Atlas;
+use crate::library::atlas::{Atlas, Directions};
 use crate::limits::GRID;
 use crate::numeric::fourier::Spectrum;
 use crate::shape::align::{align, curve_spectrum, AlignOptions, Alignment};
@@ -266,6 +266,7 @@ impl<'a> Matcher<'a> {
                 self.kind,
                 &queries,
                 self.k,
+                Directions::Nearer,
                 PER_SIMPLE_FAMILY,
                 self.families,
             )?
