@@ -73,11 +73,7 @@ pub trait Shard: Send + Sync {
         k: usize,
         radius: &[f32],
     ) -> Result<Vec<Vec<Neighbour>>> {
-        let mut lists = self.nearest_many(kind, queries, k)?;
-        for (list, r) in lists.iter_mut().zip(radius) {
-            list.retain(|n| n.distance <= *r);
-        }
-        Ok(lists)
+        Ok(within_radius(self.nearest_many(kind, queries, k)?, radius))
     }
 
     /// For each of `queries`, the distance to some entry near it, found cheaply (one
@@ -112,6 +108,14 @@ pub trait Shard: Send + Sync {
     /// The `kind` index vectors of each family part with its own tree, with the part's
     /// first (global) id, end to end in id order (for verification and tests).
     fn family_vectors(&self, kind: DescriptorKind) -> Result<Vec<(u32, Vec<f32>)>>;
+}
+
+/// Each list of `lists` cut to its neighbours within `radius[i]` (inclusive).
+pub fn within_radius(mut lists: Vec<Vec<Neighbour>>, radius: &[f32]) -> Vec<Vec<Neighbour>> {
+    for (list, r) in lists.iter_mut().zip(radius) {
+        list.retain(|n| n.distance <= *r);
+    }
+    lists
 }
 
 /// Which shard of how many: `I/N`, `1 <= I <= N <= MAX_SHARDS`.

@@ -194,7 +194,9 @@ shard calls: ``ShardFile.open(path)``; ``info()`` (JSON text), ``load(kind)``,
 ``nearest(kind, query, k)`` and ``family_nearest(kind, family, query, k)`` (lists of
 ``(id, distance)`` ranked by distance then id), ``nearest_many(kind, queries, k)`` and
 ``family_nearest_many(kind, family, queries, k)`` (one such list per query: what a motion's
-error map asks in one call), ``entries(ids)`` (JSON text),
+error map asks in one call), ``nearest_many_within(kind, queries, k, radius)`` (query ``i``
+searched within ``radius[i]``) and ``probe_many(kind, queries)`` (a cheap distance to some
+entry near each query; both optional on other shard objects), ``entries(ids)`` (JSON text),
 ``vectors(kind)``, ``family_vectors(kind)``. Kinds are descriptor names."""
 
 

@@ -79,6 +79,12 @@ class ShardActor:
     def nearest_many(self, kind, queries, k):
         return self._file.nearest_many(kind, queries, k)
 
+    def nearest_many_within(self, kind, queries, k, radius):
+        return self._file.nearest_many_within(kind, queries, k, radius)
+
+    def probe_many(self, kind, queries):
+        return self._file.probe_many(kind, queries)
+
     def family_nearest_many(self, kind, family, queries, k):
         return self._file.family_nearest_many(kind, family, queries, k)
 
@@ -118,6 +124,12 @@ class RemoteShard:
 
     def nearest_many(self, kind, queries, k):
         return ray.get(self.actor.nearest_many.remote(kind, queries, k))
+
+    def nearest_many_within(self, kind, queries, k, radius):
+        return ray.get(self.actor.nearest_many_within.remote(kind, queries, k, radius))
+
+    def probe_many(self, kind, queries):
+        return ray.get(self.actor.probe_many.remote(kind, queries))
 
     def family_nearest_many(self, kind, family, queries, k):
         return ray.get(self.actor.family_nearest_many.remote(kind, family, queries, k))

@@ -12,7 +12,7 @@ use kinatlas::library::file::LibraryFile;
 use kinatlas::library::index::Neighbour;
 use kinatlas::library::info::{Entry, LibraryInfo};
 use kinatlas::library::preset::Preset;
-use kinatlas::library::shard::{Shard, ShardSpec};
+use kinatlas::library::shard::{within_radius, Shard, ShardSpec};
 use kinatlas::library::shard_set::{write_manifest, Manifest};
 use kinatlas::limits::{within, GRID, MAX_TASK_POINTS, RESULTS, SAMPLES, THREADS};
 use kinatlas::serve::{tasks, Limits};
@@ -257,6 +257,33 @@ impl ShardFile {
             .map_err(raise)
     }
 
+    /// `nearest_many` with query `i` searched within `radius[i]` of it only.
+    fn nearest_many_within(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        queries: Vec<Vec<f32>>,
+        k: usize,
+        radius: Vec<f32>,
+    ) -> PyResult<Vec<Vec<(u32, f32)>>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::nearest_many_within(&self.file, kind, &queries, k, &radius))
+            .map(|lists| lists.into_iter().map(pairs).collect())
+            .map_err(raise)
+    }
+
+    /// For each of `queries`, the distance to some entry near it (one descent of the tree).
+    fn probe_many(
+        &self,
+        py: Python<'_>,
+        kind_name: &str,
+        queries: Vec<Vec<f32>>,
+    ) -> PyResult<Vec<f32>> {
+        let kind = kind(kind_name)?;
+        py.detach(|| Shard::probe_many(&self.file, kind, &queries))
+            .map_err(raise)
+    }
+
     /// `family_nearest` for each of `queries`, in one call.
     fn family_nearest_many(
         &self,
@@ -318,6 +345,11 @@ impl PyShard {
         .map_err(|e| self.error(method, e))
     }
 
+    /// Whether the object has `method` (the optional calls fall back to the others).
+    fn has(&self, method: &str) -> bool {
+        Python::attach(|py| self.object.bind(py).hasattr(method).unwrap_or(false))
+    }
+
     fn error(&self, method: &str, detail: impl std::fmt::Display) -> kinatlas::Error {
         let place = self
             .info
@@ -376,6 +408,30 @@ impl Shard for PyShard {
         let lists: Vec<Vec<(u32, f32)>> =
             self.call("nearest_many", (kind.name(), queries.to_vec(), k))?;
         Ok(lists.into_iter().map(neighbours).collect())
+    }
+
+    fn nearest_many_within(
+        &self,
+        kind: DescriptorKind,
+        queries: &[Vec<f32>],
+        k: usize,
+        radius: &[f32],
+    ) -> kinatlas::Result<Vec<Vec<Neighbour>>> {
+        if !self.has("nearest_many_within") {
+            return Ok(within_radius(self.nearest_many(kind, queries, k)?, radius));
+        }
+        let lists: Vec<Vec<(u32, f32)>> = self.call(
+            "nearest_many_within",
+            (kind.name(), queries.to_vec(), k, radius.to_vec()),
+        )?;
+        Ok(lists.into_iter().map(neighbours).collect())
+    }
+
+    fn probe_many(&self, kind: DescriptorKind, queries: &[Vec<f32>]) -> kinatlas::Result<Vec<f32>> {
+        if !self.has("probe_many") {
+            return Ok(vec![f32::INFINITY; queries.len()]);
+        }
+        self.call("probe_many", (kind.name(), queries.to_vec()))
     }
 
     fn family_nearest_many(

@@ -123,7 +123,29 @@ def test_a_library_over_python_shards_answers_as_the_file(two_shards, tiny):
     motion = read_task("ch7.6-crank-rocker-motion.csv")
     assert same_answer(library.query_path(path, k=3), tiny.query_path(path, k=3))
     assert same_answer(library.query_motion(motion, grid=24), tiny.query_motion(motion, grid=24))
-    assert {"nearest_many", "family_nearest_many", "entries"} <= set(calls)
+    # A motion's map takes the nearer traversal direction: probed, then searched within.
+    assert {"nearest_many_within", "probe_many", "family_nearest_many", "entries"} <= set(calls)
+
+
+def test_shard_objects_without_the_optional_calls_answer_the_same(two_shards, tiny):
+    manifest, files = two_shards
+    required = {"info", "load", "nearest", "family_nearest", "nearest_many",
+                "family_nearest_many", "entries", "vectors", "family_vectors"}
+
+    class Plain:
+        """A shard file with only the required calls."""
+
+        def __init__(self, path):
+            self.file = kinatlas.ShardFile.open(path)
+
+        def __getattr__(self, name):
+            if name not in required:
+                raise AttributeError(name)
+            return getattr(self.file, name)
+
+    library = kinatlas.Library.from_shards(manifest, [Plain(f) for f in files], manifest)
+    motion = read_task("ch7.6-crank-rocker-motion.csv")
+    assert same_answer(library.query_motion(motion, grid=24), tiny.query_motion(motion, grid=24))
 
 
 def test_a_failing_shard_raises_its_message(two_shards):
