@@ -809,6 +809,13 @@ impl ConicDrive {
     }
 }
 
+/// Where the pin of `generator` is when it holds the fixed line `held` (see
+/// [`ConicDrive::input_near`]): on its crank circle, or its slider's line for a parabola's;
+/// `None` for a swivel block.
+pub fn generator_pin(generator: &Generator, held: &Line) -> Option<Point> {
+    ConicDrive::of(generator).map(|drive| drive.input_near(held))
+}
+
 /// The `crank-conic-generator` of a crank constraint `p` (circle or arc) and a body line
 /// tangent to a conic `l`, verified on `motion`; `None` for other pairs.
 pub fn assemble_crank_conic(
@@ -970,7 +977,7 @@ pub fn assemble_conic_swivel(
 const PARALLEL: f64 = 1e-6;
 
 /// Where two body lines meet; `None` when they are parallel.
-fn meeting_point(a: &Line, b: &Line) -> Option<Point> {
+pub(crate) fn meeting_point(a: &Line, b: &Line) -> Option<Point> {
     let det = (b.beta - a.beta).sin();
     if det.abs() < PARALLEL {
         return None;

@@ -10,6 +10,7 @@ use crate::query::burmester::BurmesterReport;
 use crate::query::identify::FixedCurve;
 use crate::query::lines::identify::LineReport;
 use crate::query::MotionReport;
+use crate::report::line_mechanism::{best_line_mechanism, line_mechanism_png};
 use crate::report::plot::{
     drawings_png, heatmap_png, traces_png, DrawingPanel, Heatmap, Marker, Stroke, Trace,
 };
@@ -19,8 +20,9 @@ use crate::shape::curve::Curve;
 /// Writes the report's pictures into `dir` (created if needed): one error map per family
 /// (`{family}-{descriptor}.png`, the map's best grid point and the refined constraint
 /// points marked, degenerate points grey) and `best-points.png`, the trajectories of each
-/// family's refined point beside their spectra (position harmonics `−8..8`). Returns the
-/// files written.
+/// family's refined point beside their spectra (position harmonics `−8..8`); with line
+/// constraints their maps and `line-mechanism.png`, the best-ranked mechanism holding a body
+/// line ([`line_mechanism_png`]). Returns the files written.
 pub fn write_maps(report: &MotionReport, motion: &Motion, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let map = &report.map;
@@ -100,6 +102,12 @@ pub fn write_maps(report: &MotionReport, motion: &Motion, dir: &Path) -> Result<
     written.push(file);
     if let Some(lines) = &report.lines {
         written.extend(write_line_maps(lines, report.descriptor, dir)?);
+        if let Some(best) = best_line_mechanism(&report.results) {
+            let file = dir.join("line-mechanism.png");
+            if line_mechanism_png(&file, best.rank, &best.assembly, motion)? {
+                written.push(file);
+            }
+        }
     }
     if let Some(b) = &report.burmester {
         let file = dir.join("burmester.png");

@@ -232,12 +232,24 @@ pub struct DrawingPanel {
     pub legend: Vec<(String, [u8; 3])>,
 }
 
+/// Size of one panel of line drawings, pixels.
+const DRAWING_SIZE: (u32, u32) = (520, 480);
+
 /// Writes `panels` of line drawings, `columns` per row, to `path` as a PNG: 520 x 480
 /// pixels each, all at one equal axis scale over the union of their strokes, so the
 /// panels compare directly. Refused with [`Error::InvalidOption`] for no panels or no
 /// columns; [`Error::Io`] when the file cannot be written.
 pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Result<()> {
-    const SIZE: (u32, u32) = (520, 480);
+    sized_drawings_png(path, panels, columns, DRAWING_SIZE)
+}
+
+/// [`drawings_png`] with panels of `size` pixels each.
+pub fn sized_drawings_png(
+    path: &Path,
+    panels: &[DrawingPanel],
+    columns: usize,
+    size: (u32, u32),
+) -> Result<()> {
     const MARGIN: i32 = 12;
     if panels.is_empty() || columns == 0 {
         return Err(Error::InvalidOption(
@@ -246,9 +258,9 @@ pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Res
     }
     let columns = columns.min(panels.len());
     let rows = panels.len().div_ceil(columns);
-    let size = (
-        side(columns, SIZE.0, "columns")?,
-        side(rows, SIZE.1, "rows")?,
+    let picture = (
+        side(columns, size.0, "columns")?,
+        side(rows, size.1, "rows")?,
     );
     let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
     let all: Vec<(f64, f64)> = panels
@@ -257,10 +269,10 @@ pub fn drawings_png(path: &Path, panels: &[DrawingPanel], columns: usize) -> Res
         .filter(finite)
         .map(|p| (p.x, p.y))
         .collect();
-    let pw = SIZE.0 as f64 - (2 * MARGIN + Y_LABELS) as f64;
-    let ph = SIZE.1 as f64 - (2 * MARGIN + X_LABELS + TITLE_BAND) as f64;
+    let pw = size.0 as f64 - (2 * MARGIN + Y_LABELS) as f64;
+    let ph = size.1 as f64 - (2 * MARGIN + X_LABELS + TITLE_BAND) as f64;
     let (xr, yr) = equal_ranges(&all, pw, ph);
-    write_png(path, size, |root| {
+    write_png(path, picture, |root| {
         for (area, panel) in root.split_evenly((rows, columns)).iter().zip(panels) {
             let body = area
                 .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
@@ -302,7 +314,6 @@ pub fn projections_png(
     axes: &[[&str; 2]],
     columns: usize,
 ) -> Result<()> {
-    const SIZE: (u32, u32) = (520, 480);
     const MARGIN: i32 = 12;
     if panels.is_empty() || columns == 0 || axes.len() != panels.len() {
         return Err(Error::InvalidOption(
@@ -312,8 +323,8 @@ pub fn projections_png(
     let columns = columns.min(panels.len());
     let rows = panels.len().div_ceil(columns);
     let size = (
-        side(columns, SIZE.0, "columns")?,
-        side(rows, SIZE.1, "rows")?,
+        side(columns, DRAWING_SIZE.0, "columns")?,
+        side(rows, DRAWING_SIZE.1, "rows")?,
     );
     let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
     write_png(path, size, |root| {

@@ -80,8 +80,9 @@ fn recomputed_line_error(poses: &[[f64; 3]], c: &Value) -> f64 {
     (gaps.iter().map(|g| g * g).sum::<f64>() / n).sqrt() / scale
 }
 
-#[test]
-fn chapter_10_6_lines_and_their_recomputed_errors() {
+/// The shipped chapter 10.6 motion queried with `--lines` on a `grid` lattice, its maps
+/// written: the folder, the report and the maps' folder.
+fn ch10_6_with_maps(grid: &str) -> (tempfile::TempDir, Value, std::path::PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let file = example("library/examples/ch10.6-tangent-lines-motion.csv");
     let maps = dir.path().join("maps");
@@ -91,11 +92,18 @@ fn chapter_10_6_lines_and_their_recomputed_errors() {
             file.to_str().unwrap(),
             "--lines",
             "--grid",
-            "40",
+            grid,
             "--maps",
             maps.to_str().unwrap(),
         ],
     );
+    (dir, report, maps)
+}
+
+#[test]
+fn chapter_10_6_lines_and_their_recomputed_errors() {
+    let file = example("library/examples/ch10.6-tangent-lines-motion.csv");
+    let (_dir, report, maps) = ch10_6_with_maps("40");
     assert_eq!(report["query"]["poses"], 63);
     assert_eq!(report["query"]["closed"], true);
     let lines = report["lines"]["constraints"].as_array().unwrap();
@@ -156,6 +164,33 @@ fn chapter_10_6_lines_and_their_recomputed_errors() {
             "{}",
             png.display()
         );
+    }
+}
+
+#[test]
+fn chapter_10_6_line_mechanism_picture() {
+    let (_dir, report, maps) = ch10_6_with_maps("12");
+    assert_eq!(report["results"][0]["type"], "conic-generator-swivel");
+    // A valid RGB PNG of the promised size, far from blank: white background, the task's
+    // grey, the body's light blue, the fixed ellipse's orange and the mechanism's dark blue.
+    let png = std::fs::File::open(maps.join("line-mechanism.png")).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(png))
+        .read_info()
+        .unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!((info.width, info.height), (960, 820));
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let rgb: Vec<&[u8]> = pixels[..info.buffer_size()].chunks(3).collect();
+    let inked = rgb.iter().filter(|p| **p != [255, 255, 255]).count();
+    assert!(
+        inked * 50 > rgb.len(),
+        "{inked} of {} pixels drawn",
+        rgb.len()
+    );
+    for colour in [[110, 110, 110], [160, 188, 228], [213, 94, 0], [0, 82, 155]] {
+        let n = rgb.iter().filter(|p| **p == colour).count();
+        assert!(n > 300, "{colour:?}: {n} pixels");
     }
 }
 
