@@ -82,7 +82,12 @@ impl LibraryFile {
         if let Some(index) = cell.get() {
             return Ok(index);
         }
-        let index = store::read_tree(&self.conn(), &self.path, kind, store::ALL)?;
+        // Threads that ask at once wait for the connection; the first one reads the tree.
+        let conn = self.conn();
+        if let Some(index) = cell.get() {
+            return Ok(index);
+        }
+        let index = store::read_tree(&conn, &self.path, kind, store::ALL)?;
         self.check_len(&index, store::ALL, self.info.entries)?;
         Ok(cell.get_or_init(|| index))
     }
@@ -109,6 +114,9 @@ impl LibraryFile {
             return Ok(trees);
         }
         let conn = self.conn();
+        if let Some(trees) = cell.get() {
+            return Ok(trees);
+        }
         let trees = own_trees(&self.info)
             .map(|f| {
                 let tree = store::read_tree(&conn, &self.path, kind, &f.name)?;
