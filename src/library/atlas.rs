@@ -424,14 +424,13 @@ impl Atlas {
         }
         Ok(ids)
     }
-}
 
-impl Atlas {
-    /// [`Directions::Nearer`]: the `k` entries nearest to each of `queries` or, for the position kind, to the same
-    /// curve traced the other way, by the nearer of the two distances, then id. The way a
-    /// probe of the first part finds nearer is searched first, and its `k`-th distance
-    /// bounds the search of the other way, so the way far from every entry (the mirror
-    /// image of a shape the library holds in one hand only) costs little.
+    /// [`Directions::Nearer`]: the `k` entries nearest to each of `queries` or, for the
+    /// position kind, to the same curve traced the other way, by the nearer of the two
+    /// distances, then id. The way a probe of the first part finds nearer is searched
+    /// first, and its `k`-th distance bounds the search of the other way, so the way far
+    /// from every entry (the mirror image of a shape the library holds in one hand only)
+    /// costs little.
     pub fn nearest_either_way(
         &self,
         kind: DescriptorKind,
@@ -455,12 +454,18 @@ impl Atlas {
             .zip(reversed_probe)
             .map(|(f, r)| r < f)
             .collect();
-        let (mut first, mut second) = (Vec::new(), Vec::new());
-        for ((q, r), &swap) in queries.iter().zip(&reversed).zip(&reverse_first) {
-            let (a, b) = if swap { (r, q) } else { (q, r) };
-            first.push(a.clone());
-            second.push(b.clone());
-        }
+        let (first, second): (Vec<Vec<f32>>, Vec<Vec<f32>>) = queries
+            .iter()
+            .zip(&reversed)
+            .zip(&reverse_first)
+            .map(|((q, r), &swap)| {
+                if swap {
+                    (r.clone(), q.clone())
+                } else {
+                    (q.clone(), r.clone())
+                }
+            })
+            .unzip();
         let near = self.nearest_many(kind, &first, k)?;
         let radius: Vec<f32> = near.iter().map(|n| kth_radius(n, k)).collect();
         let far = self.nearest_many_within(kind, &second, k, &radius)?;
