@@ -810,7 +810,7 @@ impl ConicDrive {
 }
 
 /// Where the pin of `generator` is when it holds the fixed line `held` (see
-/// [`ConicDrive::input_near`]): on its crank circle, or its slider's line for a parabola's;
+/// `ConicDrive::input_near`): on its crank circle, or its slider's line for a parabola's;
 /// `None` for a swivel block.
 pub fn generator_pin(generator: &Generator, held: &Line) -> Option<Point> {
     ConicDrive::of(generator).map(|drive| drive.input_near(held))
