@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBar;
 use crate::query::mechanism::Mechanism;
-use crate::shape::distance::{distances_along, rms_distance};
+use crate::shape::distance::{feet_along, rms_distance, Foot};
 
 /// DESIGN `fit_error`: the RMS distance from the task points to the mechanism's own curve
 /// ([`Mechanism::fit_curve`]), over the RMS radius of the task points about their
@@ -24,7 +24,7 @@ pub fn fit_error(points: &[Point], mechanism: &Mechanism) -> f64 {
 /// polyline of `samples` points searched along the curve.
 pub fn quick_fit_error(points: &[Point], mechanism: &Mechanism, samples: usize) -> f64 {
     match residuals(points, mechanism, samples) {
-        Some(r) => {
+        Some((r, _)) => {
             (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt()
                 / crate::shape::curve::rms_radius(points)
         }
@@ -150,25 +150,42 @@ fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
     })
 }
 
+/// A polyline traced for the residuals, and each point's foot on it.
+struct Traced {
+    curve: Vec<Point>,
+    feet: Vec<Foot>,
+}
+
 /// Residuals of the fit: each point's distance to the mechanism's curve. Circles and lines
-/// are measured exactly; other curves on a polyline of `samples` points.
-fn residuals(points: &[Point], m: &Mechanism, samples: usize) -> Option<Vec<f64>> {
+/// are measured exactly; other curves on a polyline of `samples` points, returned with
+/// the feet.
+fn residuals(
+    points: &[Point],
+    m: &Mechanism,
+    samples: usize,
+) -> Option<(Vec<f64>, Option<Traced>)> {
     match m {
         Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
             let c = Point::new(center[0], center[1]);
-            Some(points.iter().map(|p| (p - c).norm() - radius).collect())
+            Some((
+                points.iter().map(|p| (p - c).norm() - radius).collect(),
+                None,
+            ))
         }
         Mechanism::Slider {
             point, direction, ..
-        } => Some(
+        } => Some((
             points
                 .iter()
                 .map(|p| (p.x - point[0]) * -direction[1] + (p.y - point[1]) * direction[0])
                 .collect(),
-        ),
+            None,
+        )),
         _ => {
             let (curve, closed) = m.curve(samples)?;
-            Some(distances_along(points, &curve, closed))
+            let feet = feet_along(points, &curve, closed);
+            let r = feet.iter().map(|f| f.distance).collect();
+            Some((r, Some(Traced { curve, feet })))
         }
     }
 }
@@ -268,38 +285,33 @@ pub fn refine_penalized(
     penalties: &(dyn Fn(&Mechanism) -> Vec<f64> + Sync),
 ) -> Mechanism {
     let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
-    let eval = |p: &[f64]| -> Option<(Mechanism, Vec<f64>)> {
+    let eval = |p: &[f64]| -> Option<(Mechanism, Vec<f64>, Option<Traced>)> {
         let m = with_params(mechanism, p)?;
-        let mut r = residuals(points, &m, options.samples)?;
+        let (mut r, traced) = residuals(points, &m, options.samples)?;
         r.extend(penalties(&m));
-        Some((m, r))
+        Some((m, r, traced))
     };
     let mut p = params(mechanism);
-    let Some((mut best, mut r)) = eval(&p) else {
+    let Some((mut best, mut r, mut traced)) = eval(&p) else {
         return mechanism.clone();
     };
     let mut c = cost(&r);
     let mut mu = 1e-3;
-    let (n, h) = (p.len(), 1e-6);
+    let h = 1e-6;
     for _ in 0..options.iterations {
-        let mut jac = DMatrix::<f64>::zeros(r.len(), n);
-        for j in 0..n {
-            let mut q = p.clone();
-            q[j] += h;
-            let Some((_, rq)) = eval(&q).filter(|(_, rq)| rq.len() == r.len()) else {
-                continue;
-            };
-            for i in 0..r.len() {
-                jac[(i, j)] = (rq[i] - r[i]) / h;
-            }
-        }
+        let jac = traced
+            .as_ref()
+            .and_then(|t| {
+                envelope_jacobian(points, &best, t, (&p, &r), options.samples, h, penalties)
+            })
+            .unwrap_or_else(|| difference_jacobian(&|q| eval(q).map(|e| e.1), &p, &r, h));
         let jt = jac.transpose();
         let jtj = &jt * &jac;
         let g = &jt * DVector::from_column_slice(&r);
         let mut improved = false;
         for _ in 0..8 {
             let mut a = jtj.clone();
-            for j in 0..n {
+            for j in 0..p.len() {
                 a[(j, j)] += mu * (jtj[(j, j)] + 1e-9);
             }
             let Some(step) = a.lu().solve(&(-&g)) else {
@@ -308,11 +320,12 @@ pub fn refine_penalized(
             };
             let q: Vec<f64> = p.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
             match eval(&q) {
-                Some((m, rq)) if rq.len() == r.len() && cost(&rq) < c => {
+                Some((m, rq, tq)) if rq.len() == r.len() && cost(&rq) < c => {
                     let gain = (c - cost(&rq)) / c.max(1e-300);
                     p = q;
                     best = m;
                     r = rq;
+                    traced = tq;
                     c = cost(&r);
                     mu = (mu / 3.0).max(1e-12);
                     improved = gain > 1e-7;
@@ -328,10 +341,173 @@ pub fn refine_penalized(
     fit_stroke(points, best)
 }
 
+/// The forward-difference Jacobian of the residuals `r` at `p`: one evaluation per
+/// parameter (a column left zero where a step does not evaluate).
+fn difference_jacobian(
+    residuals_at: &dyn Fn(&[f64]) -> Option<Vec<f64>>,
+    p: &[f64],
+    r: &[f64],
+    h: f64,
+) -> DMatrix<f64> {
+    let mut jac = DMatrix::<f64>::zeros(r.len(), p.len());
+    for j in 0..p.len() {
+        let mut q = p.to_vec();
+        q[j] += h;
+        let Some(rq) = residuals_at(&q).filter(|rq| rq.len() == r.len()) else {
+            continue;
+        };
+        for i in 0..r.len() {
+            jac[(i, j)] = (rq[i] - r[i]) / h;
+        }
+    }
+    jac
+}
+
+/// A four-bar's Jacobian by the envelope theorem: a point's distance to the coupler curve
+/// changes, to first order, only as the curve's point nearest to it moves along the
+/// line between them, `∂r_i/∂p_j = -n_i · ∂P(s_i)/∂p_j` with the nearest point's place
+/// `s_i` on the circuit held ([`FourBar::circuit_point`]). So each column differences
+/// the coupler point at the task points' `s_i` alone, not the whole traced curve and its
+/// distances. The penalty rows are differenced as they are. `None` (use
+/// [`difference_jacobian`]) for other mechanisms and where the circuit cannot be
+/// followed so: a change point, a skipped sample, a step that does not assemble.
+fn envelope_jacobian(
+    points: &[Point],
+    m: &Mechanism,
+    traced: &Traced,
+    (p, r): (&[f64], &[f64]),
+    samples: usize,
+    h: f64,
+    penalties: &(dyn Fn(&Mechanism) -> Vec<f64> + Sync),
+) -> Option<DMatrix<f64>> {
+    let Mechanism::FourBar {
+        linkage, circuit, ..
+    } = m
+    else {
+        return None;
+    };
+    let count = traced.curve.len();
+    if count != samples {
+        return None;
+    }
+    // Each foot's place on the circuit, in samples, and the unit normal it is measured on.
+    let mut places = Vec::with_capacity(points.len());
+    for (point, foot) in points.iter().zip(&traced.feet) {
+        let step = match foot.to {
+            to if to == (foot.from + 1) % count => 1.0,
+            to if (to + 1) % count == foot.from => -1.0,
+            _ => 0.0,
+        };
+        let s = (foot.from as f64 + step * foot.t).rem_euclid(count as f64);
+        let normal = if foot.distance > 1e-12 {
+            (point - foot.point) / foot.distance
+        } else {
+            // On the curve: the normal of the chord through the neighbouring samples.
+            let tangent = traced.curve[(foot.from + 1) % count]
+                - traced.curve[(foot.from + count - 1) % count];
+            nalgebra::Vector2::new(-tangent.y, tangent.x) / tangent.norm().max(1e-300)
+        };
+        places.push((s, normal));
+    }
+    let s: Vec<f64> = places.iter().map(|(s, _)| *s).collect();
+    let gradients = linkage.circuit_point_gradients(*circuit, samples, &s, h)?;
+    let mut jac = DMatrix::<f64>::zeros(r.len(), p.len());
+    for (i, ((_, gradient), (_, n))) in gradients.iter().zip(&places).enumerate() {
+        for (j, d) in gradient.iter().enumerate() {
+            jac[(i, j)] = -n.dot(d);
+        }
+    }
+    if r.len() > points.len() {
+        for j in 0..p.len() {
+            let mut q = p.to_vec();
+            q[j] += h;
+            let pen = penalties(&with_params(m, &q)?);
+            if pen.len() != r.len() - points.len() {
+                return None;
+            }
+            for (k, x) in pen.iter().enumerate() {
+                let i = points.len() + k;
+                jac[(i, j)] = (x - r[i]) / h;
+            }
+        }
+    }
+    Some(jac)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::TAU;
+
+    /// The envelope Jacobian against the difference Jacobian of the traced distances it
+    /// replaces, on noisy points of random four-bars of every rocking and turning kind.
+    #[test]
+    fn the_envelope_jacobian_is_the_difference_jacobian() {
+        let mut rng = crate::numeric::rng::SplitMix64::new(5);
+        let samples = RefineOptions::default().samples;
+        let none = |_: &Mechanism| Vec::new();
+        let mut misses = Vec::new();
+        while misses.len() < 40 {
+            let mut x = || rng.range(0.4, 2.0);
+            let (l1, l2, l3, l4) = (x(), x(), x(), x());
+            let (u, v) = (x() - 1.2, x() - 1.2);
+            let Ok(l) = FourBar::new(
+                [Point::new(0.0, 0.0), Point::new(l1, 0.0)],
+                l2,
+                l3,
+                l4,
+                [u, v],
+            ) else {
+                continue;
+            };
+            let Some(c) = l.circuit(0, 400) else { continue };
+            if l.grashof() == crate::kinematics::linkage::Grashof::ChangePoint {
+                continue;
+            }
+            // Off the curve along its normal, so that no distance is near its kink at zero.
+            let n = c.points.len();
+            let points: Vec<Point> = (0..n)
+                .step_by(8)
+                .map(|k| {
+                    let t = c.points[(k + 1) % n] - c.points[(k + n - 1) % n];
+                    let side = if rng.next_u64().is_multiple_of(2) {
+                        0.02
+                    } else {
+                        -0.02
+                    };
+                    c.points[k] + nalgebra::Vector2::new(-t.y, t.x) * (side / t.norm())
+                })
+                .collect();
+            let m = Mechanism::FourBar {
+                grashof: l.grashof(),
+                linkage: l,
+                circuit: 0,
+            };
+            let p = params(&m);
+            let eval = |q: &[f64]| residuals(&points, &with_params(&m, q)?, samples);
+            let (r, traced) = eval(&p).unwrap();
+            let traced = traced.unwrap();
+            let envelope =
+                envelope_jacobian(&points, &m, &traced, (&p, &r), samples, 1e-6, &none).unwrap();
+            // Central differences of the traced distances, with a step above the chords' kinks.
+            let h = 1e-4;
+            let mut differences = DMatrix::<f64>::zeros(r.len(), p.len());
+            for j in 0..p.len() {
+                let (mut a, mut b) = (p.clone(), p.clone());
+                a[j] += h;
+                b[j] -= h;
+                let (ra, rb) = (eval(&a).unwrap().0, eval(&b).unwrap().0);
+                for i in 0..r.len() {
+                    differences[(i, j)] = (ra[i] - rb[i]) / (2.0 * h);
+                }
+            }
+            let miss = (&envelope - &differences).norm() / differences.norm();
+            misses.push(miss);
+        }
+        // Near a toggle the traced polyline's distances bend a little from the curve's.
+        misses.sort_by(f64::total_cmp);
+        assert!(misses[20] < 0.01 && misses[39] < 0.1, "{misses:?}");
+    }
 
     #[test]
     fn refinement_recovers_a_circle_and_a_four_bar() {

@@ -3,8 +3,8 @@
 
 use crate::kinematics::geom::Point;
 
-/// Distance from `p` to the segment `a b`.
-fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
+/// The point of the segment `a b` nearest to `p`, at `t` of the way from `a`.
+fn segment_foot(p: Point, a: Point, b: Point) -> (f64, Point) {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -12,26 +12,50 @@ fn segment_distance(p: Point, a: Point, b: Point) -> f64 {
     } else {
         0.0
     };
-    (p - (a + ab * t)).norm()
+    (t, a + ab * t)
+}
+
+/// Where a point's distance to a polyline is measured: at `t` of the way from vertex
+/// `from` to its neighbour `to` (`t = 0` and `to == from` at a vertex).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Foot {
+    /// The nearest vertex.
+    pub from: usize,
+    /// The other end of the nearest segment.
+    pub to: usize,
+    /// The fraction of the way from `from` to `to`.
+    pub t: f64,
+    /// The nearest point.
+    pub point: Point,
+    /// The distance to it.
+    pub distance: f64,
 }
 
 /// Distance from each point to the polyline `curve` (closed: the last point joins the
 /// first): the nearest vertex, then the segments on either side of it.
 pub fn distances(points: &[Point], curve: &[Point], closed: bool) -> Vec<f64> {
-    point_distances(points, curve, closed, false)
+    let feet = feet(points, curve, closed, false);
+    feet.iter().map(|f| f.distance).collect()
 }
 
-/// [`distances`], searching near the previous point's vertex first: fast for points in
-/// order along the curve, but a point may find a nearby local minimum rather than the
-/// nearest (where the curve passes close to itself). For iterating, not for reporting.
-pub(crate) fn distances_along(points: &[Point], curve: &[Point], closed: bool) -> Vec<f64> {
-    point_distances(points, curve, closed, true)
+/// The feet of [`distances`], searching near the previous point's vertex first: fast for
+/// points in order along the curve, but a point may find a nearby local minimum rather than
+/// the nearest (where the curve passes close to itself). For iterating, not for reporting.
+pub(crate) fn feet_along(points: &[Point], curve: &[Point], closed: bool) -> Vec<Foot> {
+    feet(points, curve, closed, true)
 }
 
-fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<f64> {
+fn feet(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<Foot> {
     let m = curve.len();
     if m == 0 {
-        return vec![f64::INFINITY; points.len()];
+        let none = Foot {
+            from: 0,
+            to: 0,
+            t: 0.0,
+            point: Point::new(f64::NAN, f64::NAN),
+            distance: f64::INFINITY,
+        };
+        return vec![none; points.len()];
     }
     let window = (m / 16).max(4);
     let runs = Runs::new(curve);
@@ -78,11 +102,27 @@ fn point_distances(points: &[Point], curve: &[Point], closed: bool, along: bool)
             } else {
                 None
             };
-            let mut d = (p - curve[i]).norm();
+            let mut foot = Foot {
+                from: i,
+                to: i,
+                t: 0.0,
+                point: curve[i],
+                distance: (p - curve[i]).norm(),
+            };
             for j in [prev, next].into_iter().flatten() {
-                d = d.min(segment_distance(p, curve[i], curve[j]));
+                let (t, point) = segment_foot(p, curve[i], curve[j]);
+                let distance = (p - point).norm();
+                if distance < foot.distance {
+                    foot = Foot {
+                        from: i,
+                        to: j,
+                        t,
+                        point,
+                        distance,
+                    };
+                }
             }
-            d
+            foot
         })
         .collect()
 }

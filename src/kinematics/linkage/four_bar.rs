@@ -3,6 +3,7 @@
 
 use std::f64::consts::{PI, TAU};
 
+use nalgebra::Vector2;
 use num_complex::Complex64;
 
 use super::grashof::Grashof;
@@ -410,35 +411,19 @@ impl FourBar {
         if samples == 0 {
             return Vec::new();
         }
-        let wanted = |i: usize| only.is_none_or(|o| o == i);
-        let mut circuits = Vec::new();
-        match self.ranges() {
-            Ranges::Empty => {}
-            Ranges::Full => {
-                for (i, branch) in [Branch::Plus, Branch::Minus].into_iter().enumerate() {
-                    if !wanted(i) {
-                        continue;
-                    }
-                    let phis = (0..samples).map(|i| TAU * i as f64 / samples as f64);
-                    circuits.push(self.trace(phis.map(|phi| (phi, branch)), true));
-                }
-            }
-            Ranges::Rocking(intervals) => {
-                let n_plus = samples.div_ceil(2);
-                let n_minus = samples - n_plus;
-                for (i, (lo, hi)) in intervals.into_iter().enumerate() {
-                    if !wanted(i) {
-                        continue;
-                    }
-                    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-                    let at = |t: f64| mid - half * (PI * t).cos();
-                    let plus = (0..n_plus).map(|i| (at(i as f64 / n_plus as f64), Branch::Plus));
-                    let minus =
-                        (0..n_minus).map(|i| (at(1.0 - i as f64 / n_minus as f64), Branch::Minus));
-                    circuits.push(self.trace(plus.chain(minus), false));
-                }
-            }
-        }
+        let ranges = self.ranges();
+        let count = match &ranges {
+            Ranges::Empty => 0,
+            Ranges::Full => 2,
+            Ranges::Rocking(intervals) => intervals.len(),
+        };
+        let mut circuits: Vec<Circuit> = (0..count)
+            .filter(|i| only.is_none_or(|o| o == *i))
+            .map(|i| {
+                let at = (0..samples).filter_map(|k| circuit_sample(&ranges, i, samples, k as f64));
+                self.trace(at, matches!(ranges, Ranges::Full))
+            })
+            .collect();
         circuits.retain(|c| !c.points.is_empty());
         circuits
     }
@@ -488,6 +473,79 @@ impl FourBar {
             }
         }
         circuit
+    }
+
+    /// The coupler point at each fractional sample `s` of `places` (`0 <= s < samples`) on
+    /// circuit `index` as [`FourBar::circuit`] traces it with `samples` points (the same
+    /// input angle and branch, continued between the samples), with its derivatives with
+    /// respect to the nine dimensions in field order (`A0.x, A0.y, B0.x, B0.y`, crank,
+    /// coupler, rocker, `u, v`), the place held. In the ground frame the point is
+    /// `P = A0 + e^{jθ1} Q` with `Q = l2 e^{jφ} + (u + jv) e^{jλ}` a function of the four
+    /// lengths and the place alone (eq. 6.13): the derivatives in `u, v`, `θ1` and the
+    /// pivots' translation are exact, those in the lengths forward differences of step
+    /// `h`. `None` for a change point (its trace picks the branch as it goes), a circuit
+    /// the linkage does not have, or a place or step whose position is undetermined.
+    pub fn circuit_point_gradients(
+        &self,
+        index: usize,
+        samples: usize,
+        places: &[f64],
+        h: f64,
+    ) -> Option<Vec<(Point, [Vector2<f64>; 9])>> {
+        if self.grashof() == Grashof::ChangePoint {
+            return None;
+        }
+        let (a0, e1) = self.ground_frame();
+        let l1 = self.ground_length();
+        let zeta = Complex64::new(self.coupler_point[0], self.coupler_point[1]);
+        // The linkage and its four lengths each stepped by `h`, and their input ranges.
+        let mut stepped = [*self; 5];
+        stepped[1].ground[1] += from_complex(e1 * h).coords;
+        stepped[2].crank += h;
+        stepped[3].coupler += h;
+        stepped[4].rocker += h;
+        let ranges = stepped.map(|l| l.ranges());
+        let local = |k: usize, s: f64| -> Option<(Complex64, Complex64)> {
+            let l = &stepped[k];
+            let (phi, branch) = circuit_sample(&ranges[k], index, samples, s)?;
+            let e = l.coupler_direction(phi, branch)?;
+            Some((Complex64::from_polar(l.crank, phi) + zeta * e, e))
+        };
+        let v = |c: Complex64| Vector2::new(c.re, c.im);
+        places
+            .iter()
+            .map(|&s| {
+                let (q, e) = local(0, s)?;
+                let mut by_length = [Complex64::new(0.0, 0.0); 4];
+                for (k, d) in by_length.iter_mut().enumerate() {
+                    *d = e1 * (local(k + 1, s)?.0 - q) / h;
+                }
+                let [d_l1, d_crank, d_coupler, d_rocker] = by_length;
+                // Turning the ground line about A0.
+                let d_turn = Complex64::i() * e1 * q;
+                // B0 moved by δ lengthens the ground by Re(δ ē1) and turns it by Im(δ ē1)/l1;
+                // A0 moved by δ also translates everything by δ.
+                let by_b0 = |delta: Complex64| {
+                    let along = delta * e1.conj();
+                    d_l1 * along.re + d_turn * (along.im / l1)
+                };
+                let (x, y) = (Complex64::new(1.0, 0.0), Complex64::i());
+                Some((
+                    from_complex(a0 + e1 * q),
+                    [
+                        v(x - by_b0(x)),
+                        v(y - by_b0(y)),
+                        v(by_b0(x)),
+                        v(by_b0(y)),
+                        v(d_crank),
+                        v(d_coupler),
+                        v(d_rocker),
+                        v(e1 * e),
+                        v(e1 * y * e),
+                    ],
+                ))
+            })
+            .collect()
     }
 
     /// The two Roberts–Chebyshev cognates: other four-bars whose coupler point traces
@@ -573,6 +631,32 @@ mod ground_serde {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[Point; 2], D::Error> {
         let [[x0, y0], [x1, y1]] = <[[f64; 2]; 2]>::deserialize(d)?;
         Ok([Point::new(x0, y0), Point::new(x1, y1)])
+    }
+}
+
+/// The input angle and branch of the fractional sample `s` of circuit `index` traced with
+/// `samples` points ([`FourBar::circuits`]): a full rotation is one branch at
+/// `φ = 2π s / samples`; a rocking circuit is the `Plus` branch from `lo` to `hi`, then
+/// the `Minus` branch back, at `φ = mid - half·cos(πt)`.
+fn circuit_sample(ranges: &Ranges, index: usize, samples: usize, s: f64) -> Option<(f64, Branch)> {
+    match ranges {
+        Ranges::Empty => None,
+        Ranges::Full => {
+            let branch = [Branch::Plus, Branch::Minus].get(index)?;
+            Some((TAU * s / samples as f64, *branch))
+        }
+        Ranges::Rocking(intervals) => {
+            let &(lo, hi) = intervals.get(index)?;
+            let n_plus = samples.div_ceil(2) as f64;
+            let n_minus = samples as f64 - n_plus;
+            let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            let at = |t: f64| mid - half * (PI * t).cos();
+            Some(if s < n_plus {
+                (at(s / n_plus), Branch::Plus)
+            } else {
+                (at(1.0 - (s - n_plus) / n_minus), Branch::Minus)
+            })
+        }
     }
 }
 
@@ -722,6 +806,77 @@ mod tests {
             longest: Link::Rocker,
         };
         check_class(&m, class, 1, false);
+    }
+
+    #[test]
+    fn circuit_points_are_the_traced_samples_and_their_gradients_the_differences() {
+        let linkages = [
+            table_6_2(),
+            fb(2.0, 4.0, 5.0, 4.5, 1.0, 1.5),
+            fb(5.0, 4.5, 2.0, 4.0, 1.0, 1.5),
+            fb(5.0, 4.5, 4.0, 2.0, 1.0, 1.5),
+            fb(4.0, 2.8, 3.0, 3.4, 1.0, 1.5),
+            fb(2.0, 2.5, 1.2, 4.2, 0.3, -0.9),
+        ];
+        let samples = 101;
+        let point = |m: &FourBar, index: usize, s: f64| {
+            m.circuit_point_gradients(index, samples, &[s], 1e-7)
+                .map(|g| g[0].0)
+        };
+        // Each of the nine dimensions, in field order, moved by `h`.
+        let stepped = |m: &FourBar, j: usize, h: f64| {
+            let mut m = *m;
+            match j {
+                0 => m.ground[0].x += h,
+                1 => m.ground[0].y += h,
+                2 => m.ground[1].x += h,
+                3 => m.ground[1].y += h,
+                4 => m.crank += h,
+                5 => m.coupler += h,
+                6 => m.rocker += h,
+                7 => m.coupler_point[0] += h,
+                _ => m.coupler_point[1] += h,
+            }
+            m
+        };
+        for m in &linkages {
+            for (index, c) in m.circuits(samples).iter().enumerate() {
+                let n = c.points.len();
+                assert_eq!(n, samples);
+                for k in 0..n {
+                    assert_eq!(
+                        point(m, index, k as f64),
+                        Some(c.points[k]),
+                        "{m:?} {index} {k}"
+                    );
+                    // Half way to the next sample: near the chord's middle.
+                    let (a, b) = (c.points[k], c.points[(k + 1) % n]);
+                    let half = point(m, index, k as f64 + 0.5).unwrap();
+                    assert!((half - (a + (b - a) * 0.5)).norm() <= 0.6 * (b - a).norm() + 1e-12);
+                }
+                // Off the toggles (samples 0 and 51), where the position is only as exact as
+                // the square root of its round-off.
+                for s in [0.5, 3.3, 49.5, 50.0, 77.25, 100.9] {
+                    let (_, gradient) = m
+                        .circuit_point_gradients(index, samples, &[s], 1e-7)
+                        .unwrap()[0];
+                    for (j, d) in gradient.iter().enumerate() {
+                        let h = 1e-5;
+                        let ahead = point(&stepped(m, j, h), index, s).unwrap();
+                        let behind = point(&stepped(m, j, -h), index, s).unwrap();
+                        let central = (ahead - behind) / (2.0 * h);
+                        assert!(
+                            (d - central).norm() < 1e-4 * (1.0 + central.norm()),
+                            "{m:?} {index} {s} {j}: {d:?} {central:?}"
+                        );
+                    }
+                }
+            }
+            assert_eq!(point(m, 2, 0.0), None);
+        }
+        let change_point = fb(2.0, 1.0, 2.0, 1.0, 0.5, 0.5);
+        assert_eq!(change_point.grashof(), Grashof::ChangePoint);
+        assert_eq!(point(&change_point, 0, 0.0), None);
     }
 
     #[test]
