@@ -328,23 +328,8 @@ impl FourBar {
     /// angle at `A` between `A → B0` and `A → B`. `Plus` therefore turns `A → B` by `-γ`
     /// from `A → B0`.
     fn coupler_direction(&self, phi: f64, branch: Branch) -> Option<Complex64> {
-        let (l1, l2, l3, l4) = self.lengths();
-        let w = Complex64::from_polar(l2, phi) - l1;
-        let d = w.norm_sqr().sqrt();
-        let scale = l1.max(l2).max(l3).max(l4);
-        if d.is_nan() || d <= 1e-12 * scale {
-            // A = 0 in eq. 6.8: A sits on B0 (possible only when l3 = l4) and any λ closes.
-            return None;
-        }
-        let cos_g = (l3 * l3 + d * d - l4 * l4) / (2.0 * l3 * d);
-        if cos_g.is_nan() || cos_g.abs() > 1.0 + TOGGLE_TOLERANCE {
-            return None;
-        }
-        // -Δ1 Δ2 in factored form, accurate near the toggles; round-off below zero clamps.
-        let neg_disc = ((l3 + l4 - d) * (d - l3 + l4) * (d + l3 - l4) * (d + l3 + l4)).max(0.0);
-        let sin_g = neg_disc.sqrt() / (2.0 * l3 * d);
-        let turn = Complex64::new(cos_g.clamp(-1.0, 1.0), -branch.sign() * sin_g);
-        Some(-w * (turn / (d * turn.norm_sqr().sqrt())))
+        let lengths = self.lengths();
+        direction_from(lengths, Complex64::from_polar(lengths.1, phi), branch)
     }
 
     /// The full position at input `φ` on `branch` (eq. 6.13):
@@ -444,15 +429,17 @@ impl FourBar {
         };
         let (a0, e1) = self.ground_frame();
         let zeta = Complex64::new(self.coupler_point[0], self.coupler_point[1]);
+        let lengths = self.lengths();
         // The last two accepted (sample index, e^{jλ}).
         let mut last: [Option<(usize, Complex64)>; 2] = [None, None];
         for (i, (phi, nominal)) in samples.enumerate() {
+            let crank = Complex64::from_polar(self.crank, phi);
             let branch = match last {
                 [Some((i0, e0)), Some((i1, e1))] if follow => {
                     let k = (i - i1) as f64 / (i1 - i0) as f64;
                     let predicted = e1 * Complex64::from_polar(1.0, k * (e1 / e0).arg());
                     let miss = |b| {
-                        self.coupler_direction(phi, b)
+                        direction_from(lengths, crank, b)
                             .map_or(f64::INFINITY, |e| (e - predicted).norm())
                     };
                     if miss(Branch::Minus) < miss(Branch::Plus) {
@@ -463,9 +450,9 @@ impl FourBar {
                 }
                 _ => nominal,
             };
-            if let Some(e) = self.coupler_direction(phi, branch) {
+            if let Some(e) = direction_from(lengths, crank, branch) {
                 // Eq. 6.13's coupler point alone: P = A0 + e^{jθ1} (l2 e^{jφ} + (u + jv) e^{jλ}).
-                let p = a0 + e1 * (Complex64::from_polar(self.crank, phi) + zeta * e);
+                let p = a0 + e1 * (crank + zeta * e);
                 circuit.points.push(from_complex(p));
                 circuit.input_angles.push(phi);
                 circuit.branches.push(branch);
@@ -504,12 +491,13 @@ impl FourBar {
         stepped[2].crank += h;
         stepped[3].coupler += h;
         stepped[4].rocker += h;
-        let ranges = stepped.map(|l| l.ranges());
+        let ranges = stepped.map(|l| (l.lengths(), l.ranges()));
         let local = |k: usize, s: f64| -> Option<(Complex64, Complex64)> {
-            let l = &stepped[k];
-            let (phi, branch) = circuit_sample(&ranges[k], index, samples, s)?;
-            let e = l.coupler_direction(phi, branch)?;
-            Some((Complex64::from_polar(l.crank, phi) + zeta * e, e))
+            let (lengths, ranges) = &ranges[k];
+            let (phi, branch) = circuit_sample(ranges, index, samples, s)?;
+            let crank = Complex64::from_polar(lengths.1, phi);
+            let e = direction_from(*lengths, crank, branch)?;
+            Some((crank + zeta * e, e))
         };
         let v = |c: Complex64| Vector2::new(c.re, c.im);
         places
@@ -632,6 +620,31 @@ mod ground_serde {
         let [[x0, y0], [x1, y1]] = <[[f64; 2]; 2]>::deserialize(d)?;
         Ok([Point::new(x0, y0), Point::new(x1, y1)])
     }
+}
+
+/// `e^{jλ}` of [`FourBar::coupler_direction`] for the lengths `(l1, l2, l3, l4)` and the
+/// crank vector `l2 e^{jφ}` (ground frame), so that a trace computes each once.
+fn direction_from(
+    (l1, l2, l3, l4): (f64, f64, f64, f64),
+    crank: Complex64,
+    branch: Branch,
+) -> Option<Complex64> {
+    let w = crank - l1;
+    let d = w.norm_sqr().sqrt();
+    let scale = l1.max(l2).max(l3).max(l4);
+    if d.is_nan() || d <= 1e-12 * scale {
+        // A = 0 in eq. 6.8: A sits on B0 (possible only when l3 = l4) and any λ closes.
+        return None;
+    }
+    let cos_g = (l3 * l3 + d * d - l4 * l4) / (2.0 * l3 * d);
+    if cos_g.is_nan() || cos_g.abs() > 1.0 + TOGGLE_TOLERANCE {
+        return None;
+    }
+    // -Δ1 Δ2 in factored form, accurate near the toggles; round-off below zero clamps.
+    let neg_disc = ((l3 + l4 - d) * (d - l3 + l4) * (d + l3 - l4) * (d + l3 + l4)).max(0.0);
+    let sin_g = neg_disc.sqrt() / (2.0 * l3 * d);
+    let turn = Complex64::new(cos_g.clamp(-1.0, 1.0), -branch.sign() * sin_g);
+    Some(-w * (turn / (d * turn.norm_sqr().sqrt())))
 }
 
 /// The input angle and branch of the fractional sample `s` of circuit `index` traced with
