@@ -270,8 +270,9 @@ impl Default for RefineOptions {
 }
 
 /// Refines every free dimension of `mechanism` (a four-bar's nine, keeping its circuit) to
-/// minimize the squared point-to-curve distances of `points`, by Levenberg–Marquardt with
-/// a forward-difference Jacobian. Points should be of unit size (the steps assume it).
+/// minimize the squared point-to-curve distances of `points`, by Levenberg–Marquardt: a
+/// four-bar's Jacobian by the envelope theorem (`envelope_jacobian`), other curves' by
+/// forward differences. Points should be of unit size (the steps assume it).
 pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) -> Mechanism {
     refine_penalized(points, mechanism, options, &|_| Vec::new())
 }
@@ -391,28 +392,29 @@ fn envelope_jacobian(
         return None;
     }
     // Each foot's place on the circuit, in samples, and the unit normal it is measured on.
-    let mut places = Vec::with_capacity(points.len());
-    for (point, foot) in points.iter().zip(&traced.feet) {
-        let step = match foot.to {
-            to if to == (foot.from + 1) % count => 1.0,
-            to if (to + 1) % count == foot.from => -1.0,
-            _ => 0.0,
-        };
-        let s = (foot.from as f64 + step * foot.t).rem_euclid(count as f64);
-        let normal = if foot.distance > 1e-12 {
-            (point - foot.point) / foot.distance
-        } else {
+    let (places, normals): (Vec<f64>, Vec<nalgebra::Vector2<f64>>) = points
+        .iter()
+        .zip(&traced.feet)
+        .map(|(point, foot)| {
+            let step = match foot.to {
+                to if to == (foot.from + 1) % count => 1.0,
+                to if (to + 1) % count == foot.from => -1.0,
+                _ => 0.0,
+            };
+            let s = (foot.from as f64 + step * foot.t).rem_euclid(count as f64);
+            if foot.distance > 1e-12 {
+                return (s, (point - foot.point) / foot.distance);
+            }
             // On the curve: the normal of the chord through the neighbouring samples.
             let tangent = traced.curve[(foot.from + 1) % count]
                 - traced.curve[(foot.from + count - 1) % count];
-            nalgebra::Vector2::new(-tangent.y, tangent.x) / tangent.norm().max(1e-300)
-        };
-        places.push((s, normal));
-    }
-    let s: Vec<f64> = places.iter().map(|(s, _)| *s).collect();
-    let gradients = linkage.circuit_point_gradients(*circuit, samples, &s, h)?;
+            let normal = nalgebra::Vector2::new(-tangent.y, tangent.x);
+            (s, normal / tangent.norm().max(1e-300))
+        })
+        .unzip();
+    let gradients = linkage.circuit_point_gradients(*circuit, samples, &places, h)?;
     let mut jac = DMatrix::<f64>::zeros(r.len(), p.len());
-    for (i, ((_, gradient), (_, n))) in gradients.iter().zip(&places).enumerate() {
+    for (i, ((_, gradient), n)) in gradients.iter().zip(&normals).enumerate() {
         for (j, d) in gradient.iter().enumerate() {
             jac[(i, j)] = -n.dot(d);
         }
