@@ -11,6 +11,7 @@ use kinatlas::library::build::{
 };
 use kinatlas::library::preset::Preset;
 use kinatlas::library::shard::ShardSpec;
+use kinatlas::library::yields::{count_yields, YieldCount, YieldTable};
 use kinatlas::limits::{within, THREADS};
 
 /// Where a preset's library goes by default.
@@ -28,13 +29,15 @@ pub fn preset_path(preset: &str) -> PathBuf {
 
 /// What a build writes.
 #[derive(Clone, Copy)]
-pub enum Target {
+pub enum Target<'a> {
     /// The whole library.
     Whole,
-    /// One shard.
-    Shard(ShardSpec),
+    /// One shard, starting where a yield table says when one is given.
+    Shard(ShardSpec, Option<&'a YieldTable>),
     /// Every shard of a set and its manifest.
     Set(u32),
+    /// No library: the yields of these blocks, merged into one table.
+    Yields(&'a [YieldCount]),
 }
 
 /// What a build wrote.
@@ -43,6 +46,8 @@ pub enum Built {
     One(BuildSummary),
     /// A shard set.
     Set(ShardSetSummary),
+    /// A yield table (not yet written).
+    Yields(YieldTable),
 }
 
 /// Builds `preset`'s `target` into `out` with a progress bar on stderr.
@@ -50,7 +55,7 @@ pub fn build_with_progress(
     preset: &Preset,
     out: &Path,
     threads: Option<usize>,
-    target: Target,
+    target: Target<'_>,
 ) -> Result<Built> {
     let threads = threads
         .map(|n| within("--threads", n, THREADS))
@@ -83,8 +88,17 @@ pub fn build_with_progress(
         .install(|| -> kinatlas::Result<Built> {
             Ok(match target {
                 Target::Whole => Built::One(build(preset, out, &on_event)?),
-                Target::Shard(spec) => Built::One(build_shard(preset, spec, out, &on_event)?),
+                Target::Shard(spec, yields) => {
+                    Built::One(build_shard(preset, spec, yields, out, &on_event)?)
+                }
                 Target::Set(count) => Built::Set(build_shard_set(preset, count, out, &on_event)?),
+                Target::Yields(counts) => {
+                    let tables = counts
+                        .iter()
+                        .map(|c| count_yields(preset, c, &on_event))
+                        .collect::<kinatlas::Result<Vec<_>>>()?;
+                    Built::Yields(YieldTable::merge(preset, tables)?)
+                }
             })
         })
         .with_context(|| format!("cannot build {}", out.display()))?;

@@ -15,6 +15,7 @@ use crate::library::preset::Preset;
 use crate::library::shard::{preset_hash, ShardPart, ShardSpec};
 use crate::library::shard_set::{Manifest, MANIFEST_FORMAT};
 use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
+use crate::library::yields::YieldTable;
 use crate::numeric::fourier::Spectrum;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
 use crate::shape::signature::Signature;
@@ -153,7 +154,7 @@ pub fn build(
     out: &Path,
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<BuildSummary> {
-    let mut built = build_parts(preset, &[(None, out.to_path_buf())], progress)?;
+    let mut built = build_parts(preset, &[(None, out.to_path_buf())], None, progress)?;
     built
         .pop()
         .ok_or_else(|| Error::InvalidOption("the build wrote no library".into()))
@@ -161,15 +162,22 @@ pub fn build(
 
 /// Builds shard `spec` of the library `preset` describes into `out` (atomically): the
 /// entries of its id range ([`ShardSpec::range`]), with their ids, parameters and
-/// descriptors as the unsharded library has them, and trees over just them. The entries
-/// before the range are generated too, to number them, but not stored.
+/// descriptors as the unsharded library has them, and trees over just them.
+///
+/// Without `yields` the entries before the range are generated too, to number them, but
+/// not stored. With a [`YieldTable`] of the preset the shard skips the families before its
+/// range and starts generating at the block that holds its first id, so it generates
+/// about its own share; the file is the same. A table that does not reach the range's
+/// start is an error naming the blocks to count.
 pub fn build_shard(
     preset: &Preset,
     spec: ShardSpec,
+    yields: Option<&YieldTable>,
     out: &Path,
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<BuildSummary> {
-    let mut built = build_parts(preset, &[(Some(spec), out.to_path_buf())], progress)?;
+    let parts = [(Some(spec), out.to_path_buf())];
+    let mut built = build_parts(preset, &parts, yields, progress)?;
     built
         .pop()
         .ok_or_else(|| Error::InvalidOption("the build wrote no shard".into()))
@@ -251,7 +259,7 @@ pub fn build_shard_set(
             ))
         })
         .collect::<Result<Vec<_>>>()?;
-    let shards = build_parts(preset, &parts, progress)?;
+    let shards = build_parts(preset, &parts, None, progress)?;
     let names = parts
         .iter()
         .map(|(_, f)| PathBuf::from(f.file_name().unwrap_or_default()))
@@ -287,13 +295,19 @@ impl Part {
     }
 }
 
-/// Builds the files `parts` (a whole library, `None`, or a shard) in one generation pass.
+/// Builds the files `parts` (a whole library, `None`, or a shard) in one generation pass;
+/// with `yields`, each family's generation starts where the first part's range needs it
+/// ([`YieldTable::start`]).
 fn build_parts(
     preset: &Preset,
     parts: &[(Option<ShardSpec>, PathBuf)],
+    yields: Option<&YieldTable>,
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<Vec<BuildSummary>> {
     preset.validate()?;
+    if let Some(table) = yields {
+        table.check(preset)?;
+    }
     let estimate = estimated_entries(preset);
     for (spec, out) in parts {
         let share = spec.map_or(1.0, |s| 1.0 / f64::from(s.count));
@@ -319,14 +333,19 @@ fn build_parts(
         .iter()
         .map(|p| p.end)
         .try_fold(0u32, |m, e| e.map(|e| m.max(e)));
+    let first = files.iter().map(|p| p.first as usize).min().unwrap_or(0);
     let mut total = 0usize;
     for (id, family) in preset.families().into_iter().enumerate() {
+        let from = match yields {
+            Some(table) => table.start(family, total, first)?,
+            None => (0, 0),
+        };
         total += write_family(
             &mut files,
             id as i64,
             family,
             &options,
-            (total, limit),
+            (total, limit, from),
             progress,
         )?;
     }
@@ -429,16 +448,17 @@ fn check_space(preset: &Preset, out: &Path, share: f64) -> Result<()> {
 /// Generates and describes one family's entries in parallel chunks, numbered on from
 /// `at.0`, and stores in each part the ones of its range, appending their index vectors to
 /// the part's (one list per descriptor kind); stops at `at.1`, past every part's range.
-/// Returns the entries generated.
+/// Generation starts at candidate `at.2.0`, the family's `at.2.1` entries before it known
+/// (from a [`YieldTable`]). Returns the family's entries.
 fn write_family(
     parts: &mut [Part],
     id: i64,
     family: &dyn Family,
     options: &DescriptorOptions,
-    at: (usize, Option<u32>),
+    at: (usize, Option<u32>, (usize, usize)),
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<usize> {
-    let (before, limit) = at;
+    let (before, limit, (mut next, mut count)) = at;
     let kind = family.kind();
     let settings = family.settings().to_string();
     for part in parts.iter_mut() {
@@ -455,13 +475,18 @@ fn write_family(
         name: kind.name(),
         expected: target.or(Some(candidates)),
     });
-    let (mut next, mut count) = (0usize, 0usize);
     while next < candidates
         && target.is_none_or(|t| count < t)
         && limit.is_none_or(|l| before + count < l as usize)
     {
+        // Sized for what the target or the parts still need, whichever is nearer.
+        let need = limit.map(|l| l as usize - before);
+        let goal = match (target, need) {
+            (Some(t), Some(n)) => Some(t.min(n)),
+            (t, n) => t.or(n),
+        };
         let end = next
-            .saturating_add(chunk_size(target, count, next))
+            .saturating_add(chunk_size(goal, count, next))
             .min(candidates);
         let mut described = describe_candidates(family, next..end, options);
         if let Some(t) = target {
@@ -502,11 +527,11 @@ fn write_family(
     Ok(count)
 }
 
-/// Candidates to take next: a whole chunk without a target; near a target only about as
-/// many as its yield so far needs (a small first step measures the yield).
+/// Candidates to take next: a whole chunk without a target; near a target (of entries)
+/// only about as many as its yield so far needs (a small first step measures the yield).
 fn chunk_size(target: Option<usize>, count: usize, next: usize) -> usize {
     match target {
-        Some(t) if count > 0 => {
+        Some(t) if count > 0 && next > 0 => {
             let per_candidate = count as f64 / next as f64;
             (((t - count) as f64 / per_candidate * 1.05) as usize + 64).min(CHUNK)
         }

@@ -1,6 +1,7 @@
 //! The library, the third stage: constraint [`family`] generators, [`preset`]s saying which
 //! curves and how densely, the offline [`build`] into one SQLite file ([`store`]) with a k-d
-//! tree per descriptor kind ([`index`]) or into the [`shard`]s of a set ([`shard_set`]), and
+//! tree per descriptor kind ([`index`]) or into the [`shard`]s of a set ([`shard_set`]), each
+//! shard started at its own range by a table of the families' [`yields`], and
 //! the opened [`atlas::Atlas`] answering k-NN queries over a [`file::LibraryFile`] or a
 //! shard set, checked in full by [`verify`]. It hands candidate entries to [`crate::query`].
 
@@ -15,3 +16,4 @@ pub mod shard;
 pub mod shard_set;
 pub mod store;
 pub mod verify;
+pub mod yields;

@@ -530,7 +530,7 @@ fn a_shard_built_alone_equals_that_shard_of_the_set() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("two.sqlite");
     let preset = Preset::named("tiny").unwrap();
-    let summary = build_shard(&preset, ShardSpec::new(2, 4).unwrap(), &out, &|_| {}).unwrap();
+    let summary = build_shard(&preset, ShardSpec::new(2, 4).unwrap(), None, &out, &|_| {}).unwrap();
     let alone = LibraryFile::open(&out).unwrap();
     let set = Atlas::open(tiny_set()).unwrap();
     let of_set = &set.shards()[1];
@@ -701,6 +701,7 @@ fn bad_shard_sets_are_clear_errors() {
     build_shard(
         &Preset::named("tiny").unwrap(),
         ShardSpec::new(1, 2).unwrap(),
+        None,
         &half,
         &|_| {},
     )

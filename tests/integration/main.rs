@@ -17,3 +17,4 @@ mod poses;
 mod serve;
 mod sixr;
 mod synth;
+mod yields;
