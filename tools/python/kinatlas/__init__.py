@@ -30,11 +30,14 @@ __all__ = [
     "Library",
     "ShardFile",
     "build",
+    "count_yields",
     "default_library",
     "describe",
+    "merge_yields",
     "shard_set_files",
     "synth_fourbar",
     "write_shard_set",
+    "yield_plan",
 ]
 __version__ = _native.__version__
 
@@ -200,26 +203,82 @@ entry near each query; both optional on other shard objects), ``entries(ids)`` (
 ``vectors(kind)``, ``family_vectors(kind)``. Kinds are descriptor names."""
 
 
-def build(preset, out, shard=None, threads=None):
-    """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
-    written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
-    (default: all cores). With ``shard="I/N"``, builds only shard ``I`` of ``N`` of the
-    library (``kinatlas build --shard I/N``); :func:`write_shard_set` then lists the shards
-    in a manifest."""
-    if shard is not None and not isinstance(shard, str):
-        raise Error(f"shard must be a text I/N, got {shard!r}")
+def _check_threads(threads):
     if threads is not None and (
         not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1
     ):
         raise Error(f"threads must be a positive integer, got {threads!r}")
+    return None if threads is None else int(threads)
+
+
+def _check_preset(preset):
     if not isinstance(preset, str):
         raise Error(f"preset must be a preset name, got {preset!r}")
+
+
+def _table_text(table, what="yields"):
+    if not isinstance(table, dict):
+        raise Error(f"{what} must be a yield table (a dict, from count_yields), got {table!r}")
+    return json.dumps(table)
+
+
+def build(preset, out, shard=None, threads=None, yields=None):
+    """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
+    written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
+    (default: all cores). With ``shard="I/N"``, builds only shard ``I`` of ``N`` of the
+    library (``kinatlas build --shard I/N``); :func:`write_shard_set` then lists the shards
+    in a manifest. With ``yields``, a yield table of the preset (:func:`count_yields`,
+    :func:`merge_yields`), the shard generates only about its own share
+    (``--yields``); the file is the same."""
+    if shard is not None and not isinstance(shard, str):
+        raise Error(f"shard must be a text I/N, got {shard!r}")
+    threads = _check_threads(threads)
+    _check_preset(preset)
     try:
         out = os.fspath(out)
     except TypeError:
         raise Error(f"out must be a file path, got {out!r}") from None
-    threads = None if threads is None else int(threads)
-    return json.loads(_native.build(preset, out, threads, shard))
+    yields = None if yields is None else _table_text(yields)
+    return json.loads(_native.build(preset, out, threads, shard, yields))
+
+
+def count_yields(preset, family, blocks=None, threads=None):
+    """Counts how many entries each block of :func:`yield_plan`'s ``block`` candidates of
+    ``family`` yields, for blocks ``blocks = (first, end)`` (all of the family when
+    ``None``: up to its target for a sampled one), generating and describing them as a
+    build does: ``kinatlas build --count-yields FAMILY:FIRST..END``. Answers the yield table
+    as a dict; :func:`merge_yields` joins tables."""
+    _check_preset(preset)
+    if not isinstance(family, str):
+        raise Error(f"family must be a family name, got {family!r}")
+    if blocks is not None:
+        ok = isinstance(blocks, (tuple, list)) and len(blocks) == 2
+        ok = ok and all(
+            isinstance(b, (int, np.integer)) and not isinstance(b, bool) and b >= 0 for b in blocks
+        )
+        if not ok:
+            raise Error(f"blocks must be a pair (first, end) of block numbers, got {blocks!r}")
+        blocks = (int(blocks[0]), int(blocks[1]))
+    threads = _check_threads(threads)
+    return json.loads(_native.count_yields(preset, family, blocks, threads))
+
+
+def merge_yields(preset, tables):
+    """The yield tables ``tables`` (dicts, of any blocks) of ``preset`` as one table;
+    blocks counted twice must agree."""
+    _check_preset(preset)
+    if isinstance(tables, dict):
+        raise Error("tables must be a list of yield tables")
+    texts = [_table_text(t, "each table") for t in tables]
+    return json.loads(_native.merge_yields(preset, texts))
+
+
+def yield_plan(preset):
+    """What a yield count of ``preset`` covers: ``{"preset", "block": candidates per block,
+    "families": [{"family", "candidates", "blocks", "target"}]}``, ``candidates`` and
+    ``blocks`` ``None`` for a family sampled until its ``target``."""
+    _check_preset(preset)
+    return json.loads(_native.yield_plan(preset))
 
 
 def _paths(files, what):

@@ -1,12 +1,12 @@
-"""Sharded kinatlas libraries on a Ray cluster: shard builds as Ray tasks, and a query
-service with one Ray actor per shard.
+"""Sharded kinatlas libraries on a Ray cluster: shard builds as Ray tasks (a yield count,
+then the shards), and a query service with one Ray actor per shard.
 
 ``ray`` is an optional dependency (``pip install ray``); this module imports it::
 
     import ray, kinatlas.ray as kray
 
     ray.init()                                   # or ray.init(address="auto") on a cluster
-    kray.build_shards("default", 8, "/shared/set.toml")
+    kray.build_shards("default", 8, "/shared/set.toml")  # counts the yields, builds 8 shards
     service = kray.ShardService("/shared/set.toml")
     service.query_path(points, k=3)              # the document `kinatlas query path --json` prints
 
@@ -15,13 +15,21 @@ they must be on a file system every node sees at that path (or copied there befo
 service starts).
 """
 
+import math
 import os
 
 import ray
 
 import kinatlas
 
-__all__ = ["RemoteShard", "ShardActor", "ShardService", "build_shards", "shard_files"]
+__all__ = [
+    "RemoteShard",
+    "ShardActor",
+    "ShardService",
+    "build_shards",
+    "count_yields",
+    "shard_files",
+]
 
 
 def shard_files(manifest, n):
@@ -34,26 +42,103 @@ def shard_files(manifest, n):
 
 
 @ray.remote(num_cpus=1)
-def _build_shard(preset, out, shard, threads):
-    """One shard build (``kinatlas build --shard I/N``) on a Ray worker."""
-    return kinatlas.build(preset, out, shard=shard, threads=threads)
+def _build_shard(preset, out, shard, threads, yields):
+    """One shard build (``kinatlas build --shard I/N --yields``) on a Ray worker."""
+    return kinatlas.build(preset, out, shard=shard, threads=threads, yields=yields)
 
 
-def build_shards(preset, n, manifest, threads=1):
-    """Builds the ``n`` shards of the library ``preset`` as ``n`` Ray tasks (one CPU each,
-    ``threads`` worker threads inside each), then writes the manifest ``manifest`` listing
-    them. Answers ``{"manifest": ..., "shards": [build summary of each shard]}``."""
+@ray.remote(num_cpus=1)
+def _count_yields(preset, ranges, threads):
+    """The yields of ``ranges`` (``(family, first, end)`` blocks each) on a Ray worker, as
+    one table."""
+    tables = [kinatlas.count_yields(preset, f, (a, b), threads=threads) for f, a, b in ranges]
+    return kinatlas.merge_yields(preset, tables)
+
+
+def _split(blocks, tasks):
+    """``blocks`` (``(family, block, cost)`` each, in order) cut into at most ``tasks`` runs
+    of about equal cost, each as a list of ``(family, first, end)`` ranges."""
+    total = sum(c for _, _, c in blocks)
+    groups, load = [[]], 0
+    for family, block, cost in blocks:
+        if load >= total * len(groups) / tasks and groups[-1]:
+            groups.append([])
+        group = groups[-1]
+        if group and group[-1][0] == family and group[-1][2] == block:
+            group[-1][2] = block + 1
+        else:
+            group.append([family, block, block + 1])
+        load += cost
+    return [[tuple(r) for r in g] for g in groups if g]
+
+
+def _prefix(table, family):
+    """The yields of ``family``'s blocks from block 0 on in ``table``."""
+    runs = [r for r in table["runs"] if r["family"] == family and r["first_block"] == 0]
+    return runs[0]["entries"] if runs else []
+
+
+def count_yields(preset, tasks, threads=1):
+    """The yield table of ``preset``, counted by waves of at most ``tasks`` Ray tasks (one
+    CPU each, ``threads`` worker threads inside each): every block of the families with a
+    known number of candidates and ``tasks`` blocks of each family sampled until a target
+    first, then, while a sampled family's count is short of its target, the blocks its
+    yield so far says are left (and 2% more). A block's cost is taken as its candidates
+    plus the entries they are expected to yield (each is described). Answers the table (a
+    dict), which ``build_shards`` of any number of shards of the preset takes."""
+    if not isinstance(tasks, int) or isinstance(tasks, bool) or tasks < 1:
+        raise kinatlas.Error(f"tasks must be a positive number of Ray tasks, got {tasks!r}")
+    plan = kinatlas.yield_plan(preset)
+    block = plan["block"]
+
+    def blocks_of(f, first, end, per_candidate=1.0):
+        """Blocks ``first..end`` of family ``f``, each costed as its candidates and entries."""
+        out = []
+        for b in range(first, end):
+            n = block if f["candidates"] is None else min(block, f["candidates"] - b * block)
+            out.append((f["family"], b, n * (1 + per_candidate)))
+        return out
+
+    wave = []
+    for f in plan["families"]:
+        wave += blocks_of(f, 0, f["blocks"] if f["blocks"] is not None else tasks)
+    table = kinatlas.merge_yields(preset, [])
+    while wave:
+        counts = [_count_yields.remote(preset, r, threads) for r in _split(wave, tasks)]
+        table = kinatlas.merge_yields(preset, [table] + ray.get(counts))
+        wave = []
+        for f in plan["families"]:
+            target, yields = f["target"], _prefix(table, f["family"])
+            have = sum(yields)
+            if target is None or have >= target or len(yields) == f["blocks"]:
+                continue
+            per_block = have / len(yields)
+            more = math.ceil((target - have) / per_block * 1.02) if per_block else len(yields)
+            wave += blocks_of(f, len(yields), len(yields) + more, per_block / block)
+    return table
+
+
+def build_shards(preset, n, manifest, threads=1, yields=None):
+    """Builds the ``n`` shards of the library ``preset`` on Ray in two phases, then writes
+    the manifest ``manifest`` listing them: the yield table (``yields``, or counted by
+    :func:`count_yields` in ``n`` tasks at a time), then ``n`` shard tasks (one CPU each,
+    ``threads`` worker threads inside each), each generating about its own ``1/n`` of the
+    library with it. Answers ``{"manifest": ..., "shards": [build summary of each shard],
+    "yields": the table}``."""
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise kinatlas.Error(f"n must be a positive number of shards, got {n!r}")
     manifest = os.path.abspath(os.fspath(manifest))
     files = shard_files(manifest, n)
+    if yields is None:
+        yields = count_yields(preset, n, threads)
+    table = ray.put(yields)
     builds = [
-        _build_shard.remote(preset, out, f"{i}/{n}", threads)
+        _build_shard.remote(preset, out, f"{i}/{n}", threads, table)
         for i, out in enumerate(files, start=1)
     ]
     summaries = ray.get(builds)
     written = kinatlas.write_shard_set(manifest, files)
-    return {"manifest": written, "shards": summaries}
+    return {"manifest": written, "shards": summaries, "yields": yields}
 
 
 @ray.remote

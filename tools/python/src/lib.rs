@@ -14,6 +14,9 @@ use kinatlas::library::info::{Entry, LibraryInfo};
 use kinatlas::library::preset::Preset;
 use kinatlas::library::shard::{within_radius, Shard, ShardSpec};
 use kinatlas::library::shard_set::{write_manifest, Manifest};
+use kinatlas::library::yields::{
+    count_yields as count_family_yields, family_blocks, YieldCount, YieldTable, YIELD_BLOCK,
+};
 use kinatlas::limits::{within, GRID, MAX_TASK_POINTS, RESULTS, SAMPLES, THREADS};
 use kinatlas::serve::{tasks, Limits};
 use kinatlas::shape::descriptor::DescriptorKind;
@@ -492,18 +495,20 @@ fn synth_fourbar(py: Python<'_>, body: &str) -> PyResult<String> {
     answer(py, body, |b, l| tasks::synth_fourbar(None, b, l))
 }
 
-/// Builds `preset` (or its shard `shard`, `I/N`) into `out` (written atomically) on
-/// `threads` workers (default: all cores); `build --json` as JSON text.
+/// Builds `preset` (or its shard `shard`, `I/N`, starting where the yield table `yields`,
+/// JSON text, says when given) into `out` (written atomically) on `threads` workers
+/// (default: all cores); `build --json` as JSON text.
 #[pyfunction]
-#[pyo3(signature = (preset, out, threads=None, shard=None))]
+#[pyo3(signature = (preset, out, threads=None, shard=None, yields=None))]
 fn build(
     py: Python<'_>,
     preset: &str,
     out: PathBuf,
     threads: Option<usize>,
     shard: Option<String>,
+    yields: Option<String>,
 ) -> PyResult<String> {
-    py.detach(|| build_into(preset, &out, threads, shard.as_deref()))
+    py.detach(|| build_into(preset, &out, threads, shard.as_deref(), yields.as_deref()))
         .map_err(raise)
 }
 
@@ -512,16 +517,89 @@ fn build_into(
     out: &Path,
     threads: Option<usize>,
     shard: Option<&str>,
+    yields: Option<&str>,
 ) -> kinatlas::Result<String> {
     let preset = Preset::named(preset)?;
     let spec = shard.map(ShardSpec::parse).transpose()?;
+    let table = yields
+        .map(|t| YieldTable::from_json(t, "yields"))
+        .transpose()?;
+    if table.is_some() && spec.is_none() {
+        return Err(kinatlas::Error::InvalidOption(
+            "yields are for a shard build: give shard=\"I/N\" too".into(),
+        ));
+    }
     let threads = threads.map(|n| within("threads", n, THREADS)).transpose()?;
     let pool = rayon_pool(threads)?;
     let summary = pool.install(|| match spec {
-        Some(spec) => build_shard(&preset, spec, out, &|_| {}),
+        Some(spec) => build_shard(&preset, spec, table.as_ref(), out, &|_| {}),
         None => build_library(&preset, out, &|_| {}),
     })?;
     serde_json::to_string(&summary).map_err(|e| kinatlas::Error::Io(std::io::Error::other(e)))
+}
+
+/// Counts the entries each block of candidates `blocks` (`(first, end)`; all of the family
+/// when `None`) of `family` of `preset` yields, on `threads` workers: the yield table as
+/// JSON text (`build --count-yields FAMILY:FIRST..END`).
+#[pyfunction]
+#[pyo3(signature = (preset, family, blocks=None, threads=None))]
+fn count_yields(
+    py: Python<'_>,
+    preset: &str,
+    family: &str,
+    blocks: Option<(usize, usize)>,
+    threads: Option<usize>,
+) -> PyResult<String> {
+    let count = || -> kinatlas::Result<String> {
+        let preset = Preset::named(preset)?;
+        let what = YieldCount {
+            family: family.into(),
+            blocks: blocks.map(|(first, end)| first..end),
+        };
+        let threads = threads.map(|n| within("threads", n, THREADS)).transpose()?;
+        let table =
+            rayon_pool(threads)?.install(|| count_family_yields(&preset, &what, &|_| {}))?;
+        Ok(table.to_json())
+    };
+    py.detach(count).map_err(raise)
+}
+
+/// The yield tables `tables` (JSON texts) of `preset` merged into one (JSON text).
+#[pyfunction]
+fn merge_yields(py: Python<'_>, preset: &str, tables: Vec<String>) -> PyResult<String> {
+    let merge = || -> kinatlas::Result<String> {
+        let preset = Preset::named(preset)?;
+        let tables = tables
+            .iter()
+            .enumerate()
+            .map(|(i, t)| YieldTable::from_json(t, &format!("yield table {i}")))
+            .collect::<kinatlas::Result<Vec<_>>>()?;
+        Ok(YieldTable::merge(&preset, tables)?.to_json())
+    };
+    py.detach(merge).map_err(raise)
+}
+
+/// What a yield count of `preset` covers, as JSON text: the block size, and each family's
+/// name, blocks (`null` when its candidates are sampled until a target) and target.
+#[pyfunction]
+fn yield_plan(preset: &str) -> PyResult<String> {
+    let preset = Preset::named(preset).map_err(raise)?;
+    let families: Vec<Value> = preset
+        .families()
+        .iter()
+        .map(|f| {
+            let bounded = f.candidates() < usize::MAX;
+            serde_json::json!({
+                "family": f.kind().name(),
+                "candidates": bounded.then(|| f.candidates()),
+                "blocks": bounded.then(|| family_blocks(*f)),
+                "target": f.target_entries(),
+            })
+        })
+        .collect();
+    json_text(
+        &serde_json::json!({"preset": preset.name, "block": YIELD_BLOCK, "families": families}),
+    )
 }
 
 fn rayon_pool(threads: Option<usize>) -> kinatlas::Result<rayon::ThreadPool> {
@@ -548,6 +626,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(describe, m)?)?;
     m.add_function(wrap_pyfunction!(synth_fourbar, m)?)?;
     m.add_function(wrap_pyfunction!(build, m)?)?;
+    m.add_function(wrap_pyfunction!(count_yields, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_yields, m)?)?;
+    m.add_function(wrap_pyfunction!(yield_plan, m)?)?;
     m.add_function(wrap_pyfunction!(default_library, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,6 +1,7 @@
 """kinatlas.ray on a real local Ray runtime (2 CPUs, no dashboard, no usage reporting):
-the shard builds as Ray tasks, and the query service with one actor per shard, against the
-single-file library. Skipped only when ray is not installed."""
+the shard builds as Ray tasks (the yield count, then the shards), and the query service with
+one actor per shard, against the single-file library. Skipped only when ray is not
+installed."""
 
 import os
 import time
@@ -12,7 +13,7 @@ ray = pytest.importorskip("ray")
 import kinatlas  # noqa: E402
 import kinatlas.ray as kray  # noqa: E402
 from conftest import EXAMPLES, read_task  # noqa: E402
-from test_shards import assert_same_library, same_answer  # noqa: E402
+from test_shards import assert_same_library, same_answer, whole_yields  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -31,6 +32,7 @@ def ray_set(runtime, tmp_path_factory):
     built = kray.build_shards("tiny", 4, manifest)
     print(f"\n4-shard Ray build of tiny: {time.perf_counter() - started:.2f} s")
     assert len(built["shards"]) == 4 and built["manifest"]["preset"] == "tiny"
+    assert built["yields"]["preset"] == "tiny"
     return manifest
 
 
@@ -43,10 +45,28 @@ def test_ray_build_equals_the_single_file(ray_set, tiny_file, tiny):
     assert [f["entries"] for f in info["families"]] == [f["entries"] for f in tiny.info()["families"]]
 
 
+def test_yields_counted_in_waves_are_the_serial_count(runtime, tiny_file, tmp_path):
+    serial = {r["family"]: r["entries"] for r in whole_yields()["runs"]}
+    counted = kray.count_yields("tiny", 3)
+    runs = {r["family"]: r for r in counted["runs"]}
+    assert list(runs) == list(serial)
+    for family, entries in serial.items():
+        # From block 0, the blocks the serial count took and perhaps a few more.
+        assert runs[family]["first_block"] == 0
+        assert runs[family]["entries"][: len(entries)] == entries, family
+    # One table serves any number of shards.
+    manifest = tmp_path / "set.toml"
+    built = kray.build_shards("tiny", 7, manifest, yields=counted)
+    assert built["yields"] is counted
+    assert_same_library(kinatlas.shard_set_files(manifest), tiny_file)
+
+
 def test_bad_shard_counts_raise(runtime, tmp_path):
     for n in (0, -1, 1.5, True):
         with pytest.raises(kinatlas.Error, match="n must be"):
             kray.build_shards("tiny", n, tmp_path / "set.toml")
+        with pytest.raises(kinatlas.Error, match="tasks must be"):
+            kray.count_yields("tiny", n)
 
 
 def test_service_answers_as_the_single_file(ray_set, tiny, tiny_file, cli):

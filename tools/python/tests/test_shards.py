@@ -172,3 +172,56 @@ def test_a_failing_shard_raises_its_message(two_shards):
         kinatlas.Library.from_shards(manifest, [kinatlas.ShardFile.open(files[0])], manifest)
     with pytest.raises(kinatlas.Error, match="info"):
         kinatlas.Library.from_shards(manifest, [type("Bad", (), {"info": lambda self: "{"})()])
+
+
+def whole_yields(preset="tiny"):
+    """Every family of ``preset`` counted whole, merged."""
+    plan = kinatlas.yield_plan(preset)
+    tables = [kinatlas.count_yields(preset, f["family"], threads=1) for f in plan["families"]]
+    return kinatlas.merge_yields(preset, tables)
+
+
+def test_shards_built_with_yields_equal_those_built_without(two_shards, tmp_path):
+    manifest, files = two_shards
+    plan = kinatlas.yield_plan("tiny")
+    assert plan["block"] == 1024
+    assert [f["family"] for f in plan["families"]][-2:] == ["four-bar", "four-bar-portion"]
+    assert plan["families"][-1]["blocks"] is None and plan["families"][-1]["target"] == 20000
+    table = whole_yields()
+    # Counted in parts, in any order, the table is the same.
+    four_bar = [r for r in table["runs"] if r["family"] == "four-bar"][0]["entries"]
+    parts = [kinatlas.count_yields("tiny", "four-bar", (b, b + 1)) for b in range(len(four_bar))]
+    merged = kinatlas.merge_yields("tiny", list(reversed(parts)))
+    assert merged["runs"] == [{"family": "four-bar", "first_block": 0, "entries": four_bar}]
+    out = tmp_path / "part-2.sqlite"
+    summary = kinatlas.build("tiny", out, shard="2/2", threads=1, yields=table)
+    assert summary["shard"]["index"] == 2
+    with_table, without = kinatlas.ShardFile.open(out), kinatlas.ShardFile.open(files[1])
+    for kind in KINDS:
+        assert with_table.vectors(kind) == without.vectors(kind), kind
+    info = json.loads(with_table.info())
+    assert info["shard"] == json.loads(without.info())["shard"]
+    ids = list(range(info["shard"]["first"], info["shard"]["end"]))
+    assert json.loads(with_table.entries(ids)) == json.loads(without.entries(ids))
+
+
+def test_bad_yields_raise(tmp_path):
+    out = tmp_path / "x.sqlite"
+    with pytest.raises(kinatlas.Error, match="is for preset default"):
+        kinatlas.build("tiny", out, shard="2/2", yields=kinatlas.count_yields("default", "circle"))
+    short = kinatlas.merge_yields("tiny", [kinatlas.count_yields("tiny", "four-bar", (0, 2))])
+    with pytest.raises(kinatlas.Error, match="does not reach entry"):
+        kinatlas.build("tiny", out, shard="2/2", yields=short)
+    with pytest.raises(kinatlas.Error, match="yields are for a shard build"):
+        kinatlas.build("tiny", out, yields=short)
+    for bad in ("table", [short], {"format": 1}):
+        with pytest.raises(kinatlas.Error):
+            kinatlas.build("tiny", out, shard="1/2", yields=bad)
+    for blocks in ((3, 3), (0, 10**9), (1,), "0..2", (-1, 2), (0.5, 2)):
+        with pytest.raises(kinatlas.Error, match="blocks"):
+            kinatlas.count_yields("tiny", "four-bar", blocks)
+    with pytest.raises(kinatlas.Error, match="no family `gears`"):
+        kinatlas.count_yields("tiny", "gears")
+    with pytest.raises(kinatlas.Error, match="list of yield tables"):
+        kinatlas.merge_yields("tiny", short)
+    assert not out.exists()
