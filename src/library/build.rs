@@ -333,6 +333,7 @@ fn build_parts(
         .iter()
         .map(|p| p.end)
         .try_fold(0u32, |m, e| e.map(|e| m.max(e)));
+    // With a yield table, each family is generated from where the earliest part needs it.
     let first = files.iter().map(|p| p.first as usize).min().unwrap_or(0);
     let mut total = 0usize;
     for (id, family) in preset.families().into_iter().enumerate() {
@@ -345,7 +346,8 @@ fn build_parts(
             id as i64,
             family,
             &options,
-            (total, limit, from),
+            (total, limit),
+            from,
             progress,
         )?;
     }
@@ -448,17 +450,19 @@ fn check_space(preset: &Preset, out: &Path, share: f64) -> Result<()> {
 /// Generates and describes one family's entries in parallel chunks, numbered on from
 /// `at.0`, and stores in each part the ones of its range, appending their index vectors to
 /// the part's (one list per descriptor kind); stops at `at.1`, past every part's range.
-/// Generation starts at candidate `at.2.0`, the family's `at.2.1` entries before it known
-/// (from a [`YieldTable`]). Returns the family's entries.
+/// Generation starts at candidate `start.0`, with the family's `start.1` entries before it
+/// (known from a [`YieldTable`]). Returns the family's entries.
 fn write_family(
     parts: &mut [Part],
     id: i64,
     family: &dyn Family,
     options: &DescriptorOptions,
-    at: (usize, Option<u32>, (usize, usize)),
+    at: (usize, Option<u32>),
+    start: (usize, usize),
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<usize> {
-    let (before, limit, (mut next, mut count)) = at;
+    let (before, limit) = at;
+    let (mut next, mut count) = start;
     let kind = family.kind();
     let settings = family.settings().to_string();
     for part in parts.iter_mut() {
@@ -481,10 +485,7 @@ fn write_family(
     {
         // Sized for what the target or the parts still need, whichever is nearer.
         let need = limit.map(|l| l as usize - before);
-        let goal = match (target, need) {
-            (Some(t), Some(n)) => Some(t.min(n)),
-            (t, n) => t.or(n),
-        };
+        let goal = [target, need].into_iter().flatten().min();
         let end = next
             .saturating_add(chunk_size(goal, count, next))
             .min(candidates);

@@ -104,7 +104,8 @@ impl YieldCount {
     }
 }
 
-/// Blocks of a family with `candidates` candidates (unbounded for a sampled family).
+/// The blocks of `family`'s candidates (for a family sampled until a target, of its
+/// unbounded candidates: more than any table holds).
 pub fn family_blocks(family: &dyn Family) -> usize {
     family.candidates().div_ceil(YIELD_BLOCK)
 }
@@ -168,7 +169,7 @@ pub fn count_yields(
     }
     progress(BuildEvent::Family {
         name,
-        expected: target,
+        expected: target.filter(|_| what.blocks.is_none()),
     });
     let first = what.blocks.as_ref().map_or(0, |r| r.start);
     let mut entries = Vec::new();
