@@ -39,12 +39,12 @@ pub struct BuildArgs {
     #[arg(long, value_name = "FILE", requires = "shard")]
     yields: Vec<PathBuf>,
     /// Build nothing: count the entries each block of 1,024 candidates of FAMILY yields
-    /// (blocks FIRST..END; all of it without them, up to its target for a sampled family)
-    /// and write the yield table to --out (JSON). Repeatable; the counts of any machines
-    /// merge with --yields.
+    /// (blocks FIRST..END; all of it without them, up to its target for a sampled family;
+    /// `all`: every family whole) and write the yield table to --out (JSON). Repeatable;
+    /// the counts of any machines merge with --yields.
     ///
     /// Example: kinatlas build --preset tiny --count-yields four-bar:0..8 --out part.json
-    #[arg(long, value_name = "FAMILY[:FIRST..END]", conflicts_with_all = ["shard", "shards"])]
+    #[arg(long, value_name = "FAMILY[:FIRST..END]|all", conflicts_with_all = ["shard", "shards"])]
     count_yields: Vec<String>,
     /// Write all N shards (1 to 4096) beside the --out manifest, which lists them (e.g.
     /// --out set.toml writes set.shard-1-of-N.sqlite, ...).
@@ -61,10 +61,15 @@ pub fn run(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
     if let Some(count) = args.shards {
         ShardSpec::new(1, count)?;
     }
+    let names: Vec<&str> = preset.families().iter().map(|f| f.kind().name()).collect();
     let counts = args
         .count_yields
         .iter()
-        .map(|c| YieldCount::parse(c))
+        .flat_map(|c| match c.as_str() {
+            "all" => names.clone(),
+            one => vec![one],
+        })
+        .map(YieldCount::parse)
         .collect::<kinatlas::Result<Vec<_>>>()?;
     let file = match (&args.out, shard.is_some() || args.shards.is_some()) {
         (Some(f), _) => f.clone(),

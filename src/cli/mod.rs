@@ -39,11 +39,14 @@ enum Command {
     /// Example: kinatlas describe library/examples/table6.2-closed.csv --json
     Describe(describe::DescribeArgs),
     /// Build a library from a preset (written atomically: an interrupted build leaves any
-    /// previous library at the destination intact), one shard of it, or a shard set.
+    /// previous library at the destination intact), one shard of it, or a shard set; or
+    /// count the yield table that lets a shard generate only its own range.
     ///
     /// Example: kinatlas build --preset tiny --out tiny.sqlite
     ///
     /// Example: kinatlas build --preset tiny --shards 4 --out tiny-set.toml
+    ///
+    /// Example: kinatlas build --preset tiny --count-yields all --out tiny.yields.json
     Build(build::BuildArgs),
     /// Shard sets: write a manifest of shard files built one by one.
     #[command(subcommand)]

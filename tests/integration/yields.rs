@@ -302,6 +302,32 @@ fn the_command_line_counts_yields_and_builds_a_shard_with_them() {
     );
     let (ok, text) = run(&["build", "--preset", "tiny", "--count-yields", "circle"]);
     assert!(!ok && text.contains("--count-yields needs --out"), "{text}");
+    // `all` counts every family whole: enough for any shard.
+    let (ok, text) = run(&[
+        "build",
+        "--preset",
+        "tiny",
+        "--count-yields",
+        "all",
+        "--out",
+        "all.json",
+    ]);
+    assert!(
+        ok && text.contains("four-bar-portion") && text.contains("hyperbola"),
+        "{text}"
+    );
+    let (ok, text) = run(&[
+        "build",
+        "--preset",
+        "tiny",
+        "--shard",
+        "4/4",
+        "--yields",
+        "all.json",
+        "--out",
+        "s4.sqlite",
+    ]);
+    assert!(ok && text.contains("shard 4 of 4"), "{text}");
     let (ok, text) = run(&[
         "build", "--preset", "tiny", "--yields", "a.json", "--out", "x",
     ]);
