@@ -195,21 +195,29 @@ pub fn count_yields(
         total = total.saturating_add(yields);
         progress(BuildEvent::Entries(total));
     }
-    Ok(YieldTable {
-        format: YIELDS_FORMAT.into(),
-        preset: preset.name.clone(),
-        preset_hash: preset_hash(preset),
-        kinatlas_version: env!("CARGO_PKG_VERSION").into(),
-        block: YIELD_BLOCK,
-        runs: vec![YieldRun {
+    Ok(YieldTable::new(
+        preset,
+        vec![YieldRun {
             family: name.into(),
             first_block: first,
             entries,
         }],
-    })
+    ))
 }
 
 impl YieldTable {
+    /// A table of `preset` holding `runs`, counted by this version.
+    fn new(preset: &Preset, runs: Vec<YieldRun>) -> YieldTable {
+        YieldTable {
+            format: YIELDS_FORMAT.into(),
+            preset: preset.name.clone(),
+            preset_hash: preset_hash(preset),
+            kinatlas_version: env!("CARGO_PKG_VERSION").into(),
+            block: YIELD_BLOCK,
+            runs,
+        }
+    }
+
     /// Parses a table's JSON text; `source` names it in errors.
     pub fn from_json(text: &str, source: &str) -> Result<YieldTable> {
         serde_json::from_str(text).map_err(|e| Error::Input {
@@ -295,14 +303,7 @@ impl YieldTable {
                 _ => merged.push(run),
             }
         }
-        Ok(YieldTable {
-            format: YIELDS_FORMAT.into(),
-            preset: preset.name.clone(),
-            preset_hash: preset_hash(preset),
-            kinatlas_version: env!("CARGO_PKG_VERSION").into(),
-            block: YIELD_BLOCK,
-            runs: merged,
-        })
+        Ok(YieldTable::new(preset, merged))
     }
 
     /// The yields of `family`'s blocks from block 0 on, as far as they run without a gap.
