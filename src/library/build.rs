@@ -141,7 +141,7 @@ pub fn vector_range(kind: DescriptorKind) -> std::ops::Range<usize> {
     start..start + dims(kind)
 }
 
-struct Described {
+pub(crate) struct Described {
     params: Vec<f64>,
     class: Option<&'static str>,
     vectors: [f32; VECTOR_LEN],
@@ -543,7 +543,7 @@ fn chunk_size(target: Option<usize>, count: usize, next: usize) -> usize {
 
 /// The entries a range of a family's candidates generate, described, in candidate order
 /// (curves whose descriptors are not finite left out).
-fn describe_candidates(
+pub(crate) fn describe_candidates(
     family: &dyn Family,
     range: std::ops::Range<usize>,
     options: &DescriptorOptions,

@@ -14,11 +14,10 @@
 
 use std::ops::Range;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::library::build::{index_vectors, BuildEvent};
+use crate::library::build::{describe_candidates, BuildEvent};
 use crate::library::family::Family;
 use crate::library::preset::Preset;
 use crate::library::shard::preset_hash;
@@ -125,20 +124,10 @@ fn find_family<'a>(preset: &'a Preset, name: &str) -> Result<&'a dyn Family> {
         })
 }
 
-/// The entries candidates `range` of `family` yield, generated and described as a build
-/// does (curves whose descriptors are not finite left out), in parallel; nothing is kept.
+/// The entries candidates `range` of `family` yield: those the build keeps
+/// ([`describe_candidates`]), counted; nothing is kept.
 fn count_candidates(family: &dyn Family, range: Range<usize>, preset: &Preset) -> usize {
-    let options = preset.descriptor_options();
-    range
-        .into_par_iter()
-        .map(|i| {
-            family
-                .generate(i)
-                .iter()
-                .filter(|g| index_vectors(g, &options).is_some())
-                .count()
-        })
-        .sum()
+    describe_candidates(family, range, &preset.descriptor_options()).len()
 }
 
 /// Counts the yields `what` asks for, on the current rayon thread pool: a table of one run.
