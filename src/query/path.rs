@@ -13,6 +13,7 @@
 //! 4. The best distinct candidates are refined on the true point-to-curve fit
 //!    ([`crate::query::fit::refine`]) and ranked by it; near-duplicates are merged.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use num_complex::Complex64;
@@ -24,6 +25,7 @@ use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::library::atlas::{Atlas, Directions, Entry};
 use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
+use crate::numeric::fourier::Spectrum;
 use crate::query::bounds::{figures, DesignBounds, DesignFigures};
 use crate::query::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 use crate::query::mechanism::Mechanism;
@@ -206,14 +208,31 @@ fn is_straight(points: &[Point]) -> bool {
 }
 
 struct Candidate {
-    entry: u32,
-    family: FamilyKind,
+    entry: Entry,
+    /// The spectrum, at the library's resolution, of the curve it was aligned to.
+    described: Arc<Spectrum>,
     shape_error: f64,
     /// What candidates are ordered by: the shape error, or for a sparse path the RMS
     /// distance of its points to the candidate's curve placed on them.
     order: f64,
     mechanism: Mechanism,
 }
+
+/// The resolution of a candidate's alignment: arc-length samples of both curves, and the
+/// input positions a four-bar's circuit is traced at (`None`: as the library stores it).
+#[derive(Clone, Copy)]
+struct Resolution {
+    samples: usize,
+    trace: Option<usize>,
+}
+
+/// Every candidate is ordered by an alignment at this resolution, and the ones chosen for
+/// refinement aligned again at the library's own: an order needs the curves' shapes, not
+/// their finest detail, and costs a quarter of the full alignment.
+const ORDERING: Resolution = Resolution {
+    samples: 64,
+    trace: Some(128),
+};
 
 /// Answers a path query against an opened library.
 pub fn query_path(
@@ -268,12 +287,13 @@ pub fn query_path(
     };
     let factor = if sparse { SPARSE_REFINEMENT_FACTOR } else { 1 };
     let wanted = factor * options.refined.max(options.results);
-    let choose = |candidates| within.chosen(candidates, wanted);
+    let samples = atlas.info().samples;
+    let choose = |candidates| realigned(&task, within.chosen(candidates, wanted), samples);
     let mut refined = refine_in_two_rounds(&within, choose(&candidates), factor * FULLY_REFINED);
     // A sparse loop's spline guesses the curve across its gaps; the best four-bars found
     // trace curves through its points that are better guesses, and the library is asked
     // again with them, twice.
-    let redescribe = |refined: &[(&Candidate, Mechanism, f64)], previous: f64| {
+    let redescribe = |refined: &[(Candidate, Mechanism, f64)], previous: f64| {
         if sparse && closure.closed {
             redescribed(atlas, &task, refined, previous, options)
         } else {
@@ -402,9 +422,9 @@ fn slider_answer(
 }
 
 /// The k-d tree's candidates for the task described by `curve` (and every simple family's
-/// nearest), each regenerated, aligned exactly to the curve and placed on the task; best
-/// alignment (for a sparse task: best fit to its points) first, and how many could not be
-/// used.
+/// nearest), each regenerated, aligned exactly to the curve at the [`ORDERING`] resolution
+/// and placed on the task; best alignment (for a sparse task: best fit to its points)
+/// first, and how many could not be used.
 fn aligned_candidates(
     atlas: &Atlas,
     task: &Normalized,
@@ -412,7 +432,6 @@ fn aligned_candidates(
     options: &PathQueryOptions,
 ) -> Result<(Vec<Candidate>, usize)> {
     let info = atlas.info();
-    let sparse = task.points.len() < SPARSE_PATH_POINTS;
     let samples = info.samples;
     let descriptor_options = crate::shape::descriptor::DescriptorOptions {
         samples,
@@ -428,37 +447,24 @@ fn aligned_candidates(
         SIMPLE_PER_FAMILY,
         None,
     )?;
-    let task_spectrum = curve_spectrum(curve, samples)?;
+    let described = Arc::new(curve_spectrum(curve, samples)?);
+    let ordering = Resolution {
+        samples: ORDERING.samples.min(samples),
+        ..ORDERING
+    };
+    let coarse = curve_spectrum(curve, ordering.samples)?;
     let entries = atlas.entries(&ids);
     let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
     let unwanted = entries.iter().filter(|e| !wanted(e)).count();
-    let entries: Vec<_> = entries.into_iter().filter(wanted).collect();
     let mut candidates: Vec<Candidate> = entries
-        .par_iter()
+        .into_par_iter()
+        .filter(wanted)
         .filter_map(|entry| {
-            let c = entry.curve().ok()?;
-            let ranking = AlignOptions {
-                subsample: false,
-                ..AlignOptions::default()
-            };
-            let alignment =
-                align(&task_spectrum, &curve_spectrum(&c, samples).ok()?, &ranking).ok()?;
-            // A sparse path's points, not its spline, decide where the curve goes.
-            let (transform, order) = if sparse {
-                fit_to_points(
-                    &task.points,
-                    &c,
-                    &alignment.transform,
-                    SPARSE_PLACEMENT_STEPS,
-                )
-            } else {
-                (alignment.transform, alignment.error)
-            };
-            let mechanism = Mechanism::place(entry.family, &entry.params, &transform).ok()?;
+            let (shape_error, order, mechanism) = aligned(&entry, task, &coarse, ordering)?;
             Some(Candidate {
-                entry: entry.id,
-                family: entry.family,
-                shape_error: alignment.error,
+                entry,
+                described: described.clone(),
+                shape_error,
                 order,
                 mechanism,
             })
@@ -469,17 +475,75 @@ fn aligned_candidates(
     Ok((candidates, unusable))
 }
 
+/// An entry's curve regenerated and aligned at `resolution` to the curve of spectrum
+/// `described`, and placed on the task: its shape error, its order (for a sparse path, the
+/// fit to the task's points, not to their spline) and its mechanism.
+fn aligned(
+    entry: &Entry,
+    task: &Normalized,
+    described: &Spectrum,
+    resolution: Resolution,
+) -> Option<(f64, f64, Mechanism)> {
+    let c = match resolution.trace {
+        Some(trace) => entry.family.curve_traced(&entry.params, trace),
+        None => entry.curve(),
+    }
+    .ok()?;
+    let exact_shifts = AlignOptions {
+        subsample: false,
+        ..AlignOptions::default()
+    };
+    let samples = resolution.samples;
+    let alignment = align(described, &curve_spectrum(&c, samples).ok()?, &exact_shifts).ok()?;
+    let (transform, order) = if task.points.len() < SPARSE_PATH_POINTS {
+        fit_to_points(
+            &task.points,
+            &c,
+            &alignment.transform,
+            SPARSE_PLACEMENT_STEPS,
+        )
+    } else {
+        (alignment.transform, alignment.error)
+    };
+    let mechanism = Mechanism::place(entry.family, &entry.params, &transform).ok()?;
+    Some((alignment.error, order, mechanism))
+}
+
+/// The chosen candidates aligned again at the library's own resolution (leaving out any
+/// that no longer align or place), in their new order.
+fn realigned(task: &Normalized, chosen: Vec<&Candidate>, samples: usize) -> Vec<Candidate> {
+    let full = Resolution {
+        samples,
+        trace: None,
+    };
+    let mut candidates: Vec<Candidate> = chosen
+        .into_par_iter()
+        .filter_map(|c| {
+            let (shape_error, order, mechanism) = aligned(&c.entry, task, &c.described, full)?;
+            Some(Candidate {
+                entry: c.entry.clone(),
+                described: c.described.clone(),
+                shape_error,
+                order,
+                mechanism,
+            })
+        })
+        .collect();
+    candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
+    candidates
+}
+
 /// The candidates for the task described anew by the curves of the two best distinct
 /// four-bars refined so far, how many could not be used, and the best one's fit; none when
 /// it does not improve on `previous` by 1%.
 fn redescribed(
     atlas: &Atlas,
     task: &Normalized,
-    refined: &[(&Candidate, Mechanism, f64)],
+    refined: &[(Candidate, Mechanism, f64)],
     previous: f64,
     options: &PathQueryOptions,
 ) -> (Vec<Candidate>, usize, f64) {
-    let mut four_bars: Vec<&(&Candidate, Mechanism, f64)> = refined
+    let mut four_bars: Vec<&(Candidate, Mechanism, f64)> = refined
         .iter()
         .filter(|(_, m, e)| e.is_finite() && matches!(m, Mechanism::FourBar { .. }))
         .collect();
@@ -523,7 +587,7 @@ fn distinct_candidates<'a>(
 ) -> Vec<&'a Candidate> {
     let mut chosen: Vec<&Candidate> = Vec::new();
     for c in candidates {
-        let new_type = !chosen.iter().any(|k| k.family == c.family);
+        let new_type = !chosen.iter().any(|k| k.entry.family == c.entry.family);
         let distinct = !chosen
             .iter()
             .any(|k| same_solution(&k.mechanism, &c.mechanism, 0.03));
@@ -536,18 +600,24 @@ fn distinct_candidates<'a>(
 
 /// A few iterations for every choice, then the full refinement for the best `fully`
 /// overall and the best of each other family; best quick fit first within each round.
-fn refine_in_two_rounds<'a>(
+fn refine_in_two_rounds(
     within: &Within<'_>,
-    chosen: Vec<&'a Candidate>,
+    chosen: Vec<Candidate>,
     fully: usize,
-) -> Vec<(&'a Candidate, Mechanism, f64)> {
+) -> Vec<(Candidate, Mechanism, f64)> {
     let first = RefineOptions {
         iterations: 6,
         ..RefineOptions::default()
     };
     let refined = refine_all(
         within,
-        chosen.iter().map(|c| (*c, c.mechanism.clone())).collect(),
+        chosen
+            .into_iter()
+            .map(|c| {
+                let m = c.mechanism.clone();
+                (c, m)
+            })
+            .collect(),
         first,
     );
     let mut best = Vec::new();
@@ -558,7 +628,7 @@ fn refine_in_two_rounds<'a>(
         let first_of_family = e < 10.0 * leader
             && !best
                 .iter()
-                .any(|(k, _, _): &(&Candidate, Mechanism, f64)| k.family == c.family);
+                .any(|(k, _, _): &(Candidate, Mechanism, f64)| k.entry.family == c.entry.family);
         if i < fully || first_of_family {
             best.push((c, m, e));
         } else {
@@ -581,15 +651,15 @@ fn ranking_error(m: &Mechanism, error: f64, closed: bool) -> f64 {
 }
 
 /// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
-fn best_distinct<'a>(
-    refined: Vec<(&'a Candidate, Mechanism, f64)>,
+fn best_distinct(
+    refined: Vec<(Candidate, Mechanism, f64)>,
     results: usize,
     ranking: &impl Fn(&Mechanism, f64) -> f64,
-) -> Vec<(&'a Candidate, Mechanism)> {
-    let mut ranked: Vec<(&Candidate, Mechanism, f64)> =
+) -> Vec<(Candidate, Mechanism)> {
+    let mut ranked: Vec<(Candidate, Mechanism, f64)> =
         refined.into_iter().filter(|r| r.2.is_finite()).collect();
     ranked.sort_by(|a, b| ranking(&a.1, a.2).total_cmp(&ranking(&b.1, b.2)));
-    let mut kept: Vec<(&Candidate, Mechanism)> = Vec::new();
+    let mut kept: Vec<(Candidate, Mechanism)> = Vec::new();
     for (candidate, mechanism, _) in ranked {
         if kept.len() == results {
             break;
@@ -609,7 +679,7 @@ fn best_distinct<'a>(
 fn placed_results(
     points: &[Point],
     task: &Normalized,
-    kept: Vec<(&Candidate, Mechanism)>,
+    kept: Vec<(Candidate, Mechanism)>,
     ranking: &impl Fn(&Mechanism, f64) -> f64,
     bounds: &DesignBounds,
     closed: bool,
@@ -628,7 +698,7 @@ fn placed_results(
             fit_error.is_finite().then(|| PathResult {
                 design,
                 rank: 0,
-                family: candidate.family.name(),
+                family: candidate.entry.family.name(),
                 shape_error: candidate.shape_error,
                 fit_error,
                 // A cognate traces the same curve with other links: listed if it too is
@@ -641,7 +711,7 @@ fn placed_results(
                     .filter(|c| bounds.admits(c.type_name(), &figures(c, points, closed)))
                     .collect(),
                 mechanism: placed,
-                library_entry: candidate.entry,
+                library_entry: candidate.entry.id,
             })
         })
         .collect();
@@ -660,13 +730,13 @@ fn is_zero(n: &usize) -> bool {
 }
 
 /// Refines each chosen candidate's mechanism by `options`; best fit first.
-fn refine_all<'a>(
+fn refine_all(
     within: &Within<'_>,
-    chosen: Vec<(&'a Candidate, Mechanism)>,
+    chosen: Vec<(Candidate, Mechanism)>,
     options: RefineOptions,
-) -> Vec<(&'a Candidate, Mechanism, f64)> {
+) -> Vec<(Candidate, Mechanism, f64)> {
     let points = within.task;
-    let out: Vec<(&Candidate, Mechanism, f64)> = chosen
+    let out: Vec<(Candidate, Mechanism, f64)> = chosen
         .into_par_iter()
         .map(|(c, m)| {
             let m = within.refine(&m, &options);

@@ -59,33 +59,13 @@ fn feet(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<Foo
     }
     let window = (m / 16).max(4);
     let runs = Runs::new(curve);
-    let nearest_in = |p: Point, range: &mut dyn Iterator<Item = usize>| {
-        range
-            .map(|i| (i, (p - curve[i]).norm_squared()))
-            .fold(
-                (0, f64::INFINITY),
-                |best, x| if x.1 < best.1 { x } else { best },
-            )
-    };
     let mut previous: Option<usize> = None;
     points
         .iter()
         .map(|&p| {
-            let local = previous.filter(|_| along).and_then(|j| {
-                let lo = j as isize - window as isize;
-                let idx = |k: isize| {
-                    if closed {
-                        k.rem_euclid(m as isize) as usize
-                    } else {
-                        k.clamp(0, m as isize - 1) as usize
-                    }
-                };
-                let (i, _) = nearest_in(p, &mut (0..=2 * window as isize).map(|k| idx(lo + k)));
-                // Accept only a minimum strictly inside the window.
-                let edge = |k: isize| idx(lo + k) == i;
-                (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == m - 1)))
-                    .then_some(i)
-            });
+            let local = previous
+                .filter(|_| along)
+                .and_then(|j| local_nearest(p, curve, closed, j, window));
             let i = local.unwrap_or_else(|| runs.nearest(p, previous.unwrap_or(0)));
             previous = Some(i);
             let prev = if i > 0 {
@@ -125,6 +105,44 @@ fn feet(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<Foo
             foot
         })
         .collect()
+}
+
+/// The vertex nearest to `p` among the `window` vertices on either side of vertex `j`
+/// (clamped at an open polyline's ends, wrapping round a closed one), the first of equally
+/// near ones in the window's order; `None` unless the minimum is strictly inside the
+/// window (or at an open polyline's end), where it may be only a local one.
+fn local_nearest(
+    p: Point,
+    curve: &[Point],
+    closed: bool,
+    j: usize,
+    window: usize,
+) -> Option<usize> {
+    let m = curve.len();
+    let (lo, hi) = (j as isize - window as isize, j as isize + window as isize);
+    // The window's vertices as at most two contiguous runs, in its order.
+    let (first, last, runs) = if closed {
+        let start = lo.rem_euclid(m as isize) as usize;
+        let count = (2 * window + 1).min(m);
+        let end = start + count;
+        let runs = [start..end.min(m), 0..end.saturating_sub(m)];
+        (start, hi.rem_euclid(m as isize) as usize, runs)
+    } else {
+        let (start, end) = (lo.max(0) as usize, hi.min(m as isize - 1) as usize);
+        (start, end, [start..end + 1, 0..0])
+    };
+    let mut best = (0, f64::INFINITY);
+    for run in runs {
+        let offset = run.start;
+        for (k, v) in curve[run].iter().enumerate() {
+            let d = (p - v).norm_squared();
+            if d < best.1 {
+                best = (offset + k, d);
+            }
+        }
+    }
+    let i = best.0;
+    (i != first && i != last || (!closed && (i == 0 || i == m - 1))).then_some(i)
 }
 
 /// Vertices of a polyline in runs of [`RUN`] with their bounding boxes, for finding the
@@ -235,6 +253,59 @@ mod tests {
         let nan = Point::new(f64::NAN, 0.0);
         let curve = [Point::new(1.0, 1.0), Point::new(0.0, 0.0)];
         assert_eq!(Runs::new(&curve).nearest(nan, 1), scanned(nan, &curve));
+    }
+
+    /// The window search vertex by vertex, each index reduced on its own: what
+    /// [`local_nearest`]'s two contiguous runs must equal.
+    fn windowed(p: Point, curve: &[Point], closed: bool, j: usize, window: usize) -> Option<usize> {
+        let m = curve.len() as isize;
+        let idx = |k: isize| {
+            if closed {
+                k.rem_euclid(m) as usize
+            } else {
+                k.clamp(0, m - 1) as usize
+            }
+        };
+        let lo = j as isize - window as isize;
+        let (i, _) = (0..=2 * window as isize)
+            .map(|k| idx(lo + k))
+            .map(|i| (i, (p - curve[i]).norm_squared()))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+        let edge = |k: isize| idx(lo + k) == i;
+        let end = curve.len() - 1;
+        (!edge(0) && !edge(2 * window as isize) || (!closed && (i == 0 || i == end))).then_some(i)
+    }
+
+    #[test]
+    fn the_local_search_is_the_vertex_by_vertex_window() {
+        let mut rng = crate::numeric::rng::SplitMix64::new(11);
+        for case in 0..600 {
+            let m = 1 + (rng.next_u64() % 80) as usize;
+            let coarse = case % 3 == 0;
+            let mut c = |rng: &mut crate::numeric::rng::SplitMix64| {
+                let u = rng.range(-2.0, 2.0);
+                if coarse {
+                    u.round()
+                } else {
+                    u
+                }
+            };
+            let curve: Vec<Point> = (0..m)
+                .map(|_| Point::new(c(&mut rng), c(&mut rng)))
+                .collect();
+            for _ in 0..20 {
+                let p = Point::new(c(&mut rng), c(&mut rng));
+                let j = (rng.next_u64() % m as u64) as usize;
+                let window = 1 + (rng.next_u64() % 12) as usize;
+                for closed in [false, true] {
+                    assert_eq!(
+                        local_nearest(p, &curve, closed, j, window),
+                        windowed(p, &curve, closed, j, window),
+                        "case {case}, m {m}, j {j}, window {window}, closed {closed}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -157,20 +157,22 @@ pub fn linkage_of(params: &[f64]) -> Result<FourBar> {
     )
 }
 
-/// Regenerates a stored coupler curve.
-pub(super) fn curve(params: &[f64]) -> Result<Curve> {
+/// Regenerates a stored coupler curve, traced at `samples` input positions (the library's
+/// own curves at [`COUPLER_SAMPLES`]).
+pub(super) fn curve(params: &[f64], samples: usize) -> Result<Curve> {
     let linkage = linkage_of(params)?;
     let circuit = params[5] as usize;
     linkage
-        .circuit(circuit, COUPLER_SAMPLES)
+        .circuit(circuit, samples)
         .ok_or_else(|| Error::InvalidOption(format!("the linkage has no circuit {circuit}")))
         .and_then(|c| Curve::closed(c.points))
 }
 
 /// Regenerates a stored portion: `[.., circuit, start, fraction]`, the part of the circuit
-/// from arc-length fraction `start` over `fraction` of its length.
-pub(super) fn portion(params: &[f64]) -> Result<Curve> {
-    curve(&params[..PARAMS])?.portion(params[PARAMS], params[PARAMS + 1], PORTION_POINTS)
+/// from arc-length fraction `start` over `fraction` of its length, its circuit traced at
+/// `samples` input positions.
+pub(super) fn portion(params: &[f64], samples: usize) -> Result<Curve> {
+    curve(&params[..PARAMS], samples)?.portion(params[PARAMS], params[PARAMS + 1], PORTION_POINTS)
 }
 
 /// Open portions of four-bar coupler curves: every circuit of the Halton linkages cut at
@@ -313,7 +315,7 @@ mod tests {
         let generated: Vec<Generated> = (0..60).flat_map(|i| f.generate(i)).collect();
         assert!(generated.len() > 20);
         for g in &generated {
-            let again = curve(&g.params).unwrap();
+            let again = curve(&g.params, COUPLER_SAMPLES).unwrap();
             assert_eq!(again.points(), g.curve.points());
         }
     }
@@ -331,7 +333,10 @@ mod tests {
         assert!(generated.len() >= 6 && generated.len().is_multiple_of(6));
         for g in &generated {
             assert!(!g.curve.is_closed());
-            assert_eq!(portion(&g.params).unwrap().points(), g.curve.points());
+            assert_eq!(
+                portion(&g.params, COUPLER_SAMPLES).unwrap().points(),
+                g.curve.points()
+            );
         }
     }
 

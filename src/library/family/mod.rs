@@ -102,6 +102,12 @@ impl FamilyKind {
 
     /// Regenerates an entry's curve from its stored parameters.
     pub fn curve(self, params: &[f64]) -> Result<Curve> {
+        self.curve_traced(params, four_bar::COUPLER_SAMPLES)
+    }
+
+    /// [`FamilyKind::curve`] with a four-bar's circuit traced at `samples` input positions
+    /// (other families are regenerated as stored).
+    pub fn curve_traced(self, params: &[f64], samples: usize) -> Result<Curve> {
         let want = match self {
             FamilyKind::Circle | FamilyKind::Line => 0,
             FamilyKind::Arc | FamilyKind::Ellipse => 1,
@@ -123,8 +129,8 @@ impl FamilyKind {
             FamilyKind::Ellipse => simple::ellipse(params[0]),
             FamilyKind::Parabola => conic::parabola(params[0], params[1]),
             FamilyKind::Hyperbola => conic::hyperbola(params[0], params[1], params[2]),
-            FamilyKind::FourBar => four_bar::curve(params),
-            FamilyKind::FourBarPortion => four_bar::portion(params),
+            FamilyKind::FourBar => four_bar::curve(params, samples),
+            FamilyKind::FourBarPortion => four_bar::portion(params, samples),
         }
     }
 }
