@@ -282,7 +282,7 @@ mod tests {
         for case in 0..600 {
             let m = 1 + (rng.next_u64() % 80) as usize;
             let coarse = case % 3 == 0;
-            let mut c = |rng: &mut crate::numeric::rng::SplitMix64| {
+            let c = |rng: &mut crate::numeric::rng::SplitMix64| {
                 let u = rng.range(-2.0, 2.0);
                 if coarse {
                     u.round()
