@@ -421,10 +421,11 @@ impl FourBar {
     /// back onto the other root at a toggle).
     fn trace(&self, samples: impl Iterator<Item = (f64, Branch)>, full_rotation: bool) -> Circuit {
         let follow = self.grashof() == Grashof::ChangePoint;
+        let capacity = samples.size_hint().1.unwrap_or(0);
         let mut circuit = Circuit {
-            points: Vec::new(),
-            input_angles: Vec::new(),
-            branches: Vec::new(),
+            points: Vec::with_capacity(capacity),
+            input_angles: Vec::with_capacity(capacity),
+            branches: Vec::with_capacity(capacity),
             full_rotation,
         };
         let (a0, e1) = self.ground_frame();
