@@ -258,6 +258,9 @@ pub struct RefineOptions {
     pub iterations: usize,
     /// Polyline samples of the mechanism's curve while iterating. Default 256.
     pub samples: usize,
+    /// The iterations stop at a step lowering the squared residuals by less than this
+    /// fraction of them. Default 1e-7.
+    pub stop_gain: f64,
 }
 
 impl Default for RefineOptions {
@@ -265,6 +268,7 @@ impl Default for RefineOptions {
         Self {
             iterations: 40,
             samples: 256,
+            stop_gain: 1e-7,
         }
     }
 }
@@ -329,7 +333,7 @@ pub fn refine_penalized(
                     traced = tq;
                     c = cost(&r);
                     mu = (mu / 3.0).max(1e-12);
-                    improved = gain > 1e-7;
+                    improved = gain > options.stop_gain;
                     break;
                 }
                 _ => mu *= 4.0,

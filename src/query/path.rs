@@ -160,6 +160,16 @@ const SPARSE_REFINEMENT_FACTOR: usize = 3;
 const SPARSE_FULL_REFINEMENT: RefineOptions = RefineOptions {
     iterations: 120,
     samples: 512,
+    ..FULL_REFINEMENT
+};
+
+/// The full refinement of a path's candidates. It stops once a step gains less than 1e-5
+/// of the squared distances, a change of 5e-6 in the RMS fit: far below the fit errors
+/// reported.
+const FULL_REFINEMENT: RefineOptions = RefineOptions {
+    iterations: 40,
+    samples: 256,
+    stop_gain: 1e-5,
 };
 
 /// How many of the best distinct four-bars describe a sparse loop anew.
@@ -282,7 +292,7 @@ pub fn query_path(
         full: if sparse {
             SPARSE_FULL_REFINEMENT
         } else {
-            RefineOptions::default()
+            FULL_REFINEMENT
         },
     };
     let factor = if sparse { SPARSE_REFINEMENT_FACTOR } else { 1 };
@@ -607,7 +617,7 @@ fn refine_in_two_rounds(
 ) -> Vec<(Candidate, Mechanism, f64)> {
     let first = RefineOptions {
         iterations: 6,
-        ..RefineOptions::default()
+        ..FULL_REFINEMENT
     };
     let refined = refine_all(
         within,
