@@ -15,6 +15,7 @@ pub mod lines;
 pub mod mechanism;
 mod motion;
 mod path;
+mod pose_fit;
 
 pub use motion::*;
 pub use path::*;

@@ -42,6 +42,7 @@ use crate::query::identify::{
 use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
 use crate::query::mechanism::Mechanism;
+use crate::query::pose_fit::refine_slider_crank;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::{Closure, Curve};
 use crate::shape::descriptor::index_vector;
@@ -864,6 +865,32 @@ fn mechanisms(
             .then(ka.1.total_cmp(&kb.1))
             .then(gap(a).total_cmp(&gap(b)))
     });
+    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
+    // their motion to the poses (`pose_fit`), in their ranks: the pair is chosen on the
+    // evidence of its constraints fitted separately, and a refined constraint fits its own
+    // pin's trajectory a little worse than that optimum, so ranking refined slider-cranks by
+    // their constraints would put them below unrefined rivals. A refinement is kept only
+    // when its defects are no worse. An exact task's constraints are exact already.
+    if noise.is_some_and(|n| n > NOISY) {
+        let flaws = |a: &Assembly| {
+            a.defects
+                .as_ref()
+                .map(|d| (d.order_defect, d.branch_defect))
+        };
+        assemblies.par_iter_mut().for_each(|a| {
+            if let Some(mut refined) = refine_slider_crank(motion, a) {
+                refined.defects = defects(motion, &refined);
+                let no_worse = match (flaws(&refined), flaws(a)) {
+                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
+                    (None, None) => true,
+                    _ => false,
+                };
+                if no_worse {
+                    *a = refined;
+                }
+            }
+        });
+    }
     assemblies
 }
 

@@ -159,7 +159,7 @@ pub fn line_points(motion: &Motion, count: usize) -> Result<Vec<PointConstraint>
 
 /// The line constraint of body point `p` on the line `n · q = h`, `n = (cos γ, sin γ)`:
 /// the line given by its point nearest the trajectory's centroid.
-fn line_constraint(motion: &Motion, p: Point, gamma: f64, h: f64) -> PointConstraint {
+pub(crate) fn line_constraint(motion: &Motion, p: Point, gamma: f64, h: f64) -> PointConstraint {
     let normal = Point::new(gamma.cos(), gamma.sin());
     let path = motion.trajectory(p);
     let centroid = path.iter().fold(Point::origin(), |s, q| s + q.coords) / path.len() as f64;
