@@ -9,7 +9,8 @@
 //!    in both traversal directions: reversal swaps its harmonics `n` and `-n`).
 //! 3. Each candidate's curve is regenerated and aligned exactly to the task on the complex
 //!    coefficients ([`crate::shape::align`]): the alignment error ranks them, and the alignment
-//!    places the candidate's mechanism on the task.
+//!    places the candidate's mechanism on the task. All are ordered at a coarse resolution;
+//!    the ones chosen for refinement are aligned again at the library's own.
 //! 4. The best distinct candidates are refined on the true point-to-curve fit
 //!    ([`crate::query::fit::refine`]) and ranked by it; near-duplicates are merged.
 
@@ -238,7 +239,7 @@ struct Resolution {
 
 /// Every candidate is ordered by an alignment at this resolution, and the ones chosen for
 /// refinement aligned again at the library's own: an order needs the curves' shapes, not
-/// their finest detail, and costs a quarter of the full alignment.
+/// their finest detail.
 const ORDERING: Resolution = Resolution {
     samples: 64,
     trace: Some(128),
