@@ -6,7 +6,8 @@ use nalgebra::{DMatrix, DVector};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBar;
 use crate::query::mechanism::Mechanism;
-use crate::shape::distance::{feet_along, rms_distance, Foot};
+use crate::shape::distance::{feet_along, nearest_feet, rms_distance, Foot};
+use crate::shape::spline::SPARSE_PATH_POINTS;
 
 /// DESIGN `fit_error`: the RMS distance from the task points to the mechanism's own curve
 /// ([`Mechanism::fit_curve`]), over the RMS radius of the task points about their
@@ -183,7 +184,14 @@ fn residuals(
         )),
         _ => {
             let (curve, closed) = m.curve(samples)?;
-            let feet = feet_along(points, &curve, closed);
+            // The search along the curve holds while consecutive points are near each
+            // other on it; a sparse path's are not, and a point could settle on another
+            // strand's local minimum there.
+            let feet = if points.len() < SPARSE_PATH_POINTS {
+                nearest_feet(points, &curve, closed)
+            } else {
+                feet_along(points, &curve, closed)
+            };
             let r = feet.iter().map(|f| f.distance).collect();
             Some((r, Some(Traced { curve, feet })))
         }
@@ -444,6 +452,49 @@ fn envelope_jacobian(
 mod tests {
     use super::*;
     use std::f64::consts::TAU;
+
+    /// A sparse path's residuals are its points' exact distances to the traced curve: the
+    /// search along the curve, which assumes consecutive points near each other on it,
+    /// would find another strand's local minimum for some of them.
+    #[test]
+    fn sparse_residuals_are_the_exact_distances() {
+        let mut rng = crate::numeric::rng::SplitMix64::new(3);
+        let samples = RefineOptions::default().samples;
+        let mut cases = 0;
+        while cases < 200 {
+            let mut x = || rng.range(0.3, 2.5);
+            let (l1, l2, l3, l4) = (x(), x(), x(), x());
+            let coupler_point = [x() - 1.4, x() - 1.4];
+            let ground = [Point::new(0.0, 0.0), Point::new(l1, 0.0)];
+            let Ok(linkage) = FourBar::new(ground, l2, l3, l4, coupler_point) else {
+                continue;
+            };
+            let Some(c) = linkage.circuit(0, 400) else {
+                continue;
+            };
+            let m = Mechanism::FourBar {
+                grashof: linkage.grashof(),
+                linkage,
+                circuit: 0,
+            };
+            let Some((curve, closed)) = m.curve(samples) else {
+                continue;
+            };
+            // Points in order at uneven places along the circuit, a little off it.
+            let mut places: Vec<usize> = (0..15)
+                .map(|_| (rng.next_u64() % c.points.len() as u64) as usize)
+                .collect();
+            places.sort_unstable();
+            let points: Vec<Point> = places
+                .iter()
+                .map(|&i| c.points[i] + nalgebra::Vector2::new(rng.range(-0.05, 0.05), 0.0))
+                .collect();
+            let (r, _) = residuals(&points, &m, samples).expect("a traced curve");
+            let exact = crate::shape::distance::distances(&points, &curve, closed);
+            assert_eq!(r, exact, "case {cases}");
+            cases += 1;
+        }
+    }
 
     /// The envelope Jacobian against the difference Jacobian of the traced distances it
     /// replaces, on noisy points of random four-bars of every rocking and turning kind.

@@ -45,6 +45,11 @@ pub(crate) fn feet_along(points: &[Point], curve: &[Point], closed: bool) -> Vec
     feet(points, curve, closed, true)
 }
 
+/// The feet of [`distances`]: each point's nearest vertex found among all of them.
+pub(crate) fn nearest_feet(points: &[Point], curve: &[Point], closed: bool) -> Vec<Foot> {
+    feet(points, curve, closed, false)
+}
+
 fn feet(points: &[Point], curve: &[Point], closed: bool, along: bool) -> Vec<Foot> {
     let m = curve.len();
     if m == 0 {
