@@ -470,16 +470,7 @@ fn aligned_candidates(
     let mut candidates: Vec<Candidate> = entries
         .into_par_iter()
         .filter(wanted)
-        .filter_map(|entry| {
-            let (shape_error, order, mechanism) = aligned(&entry, task, &coarse, ordering)?;
-            Some(Candidate {
-                entry,
-                described: described.clone(),
-                shape_error,
-                order,
-                mechanism,
-            })
-        })
+        .filter_map(|entry| aligned(entry, described.clone(), &coarse, task, ordering))
         .collect();
     candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
     let unusable = ids.len() - unwanted - candidates.len();
@@ -487,14 +478,16 @@ fn aligned_candidates(
 }
 
 /// An entry's curve regenerated and aligned at `resolution` to the curve of spectrum
-/// `described`, and placed on the task: its shape error, its order (for a sparse path, the
-/// fit to the task's points, not to their spline) and its mechanism.
+/// `spectrum` (at that resolution; `described` at the library's), and placed on the task:
+/// ordered by its shape error, or for a sparse path by its fit to the task's points, not
+/// to their spline.
 fn aligned(
-    entry: &Entry,
+    entry: Entry,
+    described: Arc<Spectrum>,
+    spectrum: &Spectrum,
     task: &Normalized,
-    described: &Spectrum,
     resolution: Resolution,
-) -> Option<(f64, f64, Mechanism)> {
+) -> Option<Candidate> {
     let c = match resolution.trace {
         Some(trace) => entry.family.curve_traced(&entry.params, trace),
         None => entry.curve(),
@@ -505,7 +498,7 @@ fn aligned(
         ..AlignOptions::default()
     };
     let samples = resolution.samples;
-    let alignment = align(described, &curve_spectrum(&c, samples).ok()?, &exact_shifts).ok()?;
+    let alignment = align(spectrum, &curve_spectrum(&c, samples).ok()?, &exact_shifts).ok()?;
     let (transform, order) = if task.points.len() < SPARSE_PATH_POINTS {
         fit_to_points(
             &task.points,
@@ -517,7 +510,13 @@ fn aligned(
         (alignment.transform, alignment.error)
     };
     let mechanism = Mechanism::place(entry.family, &entry.params, &transform).ok()?;
-    Some((alignment.error, order, mechanism))
+    Some(Candidate {
+        entry,
+        described,
+        shape_error: alignment.error,
+        order,
+        mechanism,
+    })
 }
 
 /// The chosen candidates aligned again at the library's own resolution (leaving out any
@@ -530,14 +529,13 @@ fn realigned(task: &Normalized, chosen: Vec<&Candidate>, samples: usize) -> Vec<
     let mut candidates: Vec<Candidate> = chosen
         .into_par_iter()
         .filter_map(|c| {
-            let (shape_error, order, mechanism) = aligned(&c.entry, task, &c.described, full)?;
-            Some(Candidate {
-                entry: c.entry.clone(),
-                described: c.described.clone(),
-                shape_error,
-                order,
-                mechanism,
-            })
+            aligned(
+                c.entry.clone(),
+                c.described.clone(),
+                &c.described,
+                task,
+                full,
+            )
         })
         .collect();
     candidates.sort_by(|a, b| a.order.total_cmp(&b.order));

@@ -218,6 +218,21 @@ pub fn rms_distance(points: &[Point], curve: &[Point], closed: bool) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::numeric::rng::SplitMix64;
+
+    /// A point in the square of side 4 about the origin; with `coarse`, at integer
+    /// coordinates, which make ties and repeated vertices common.
+    fn random_point(rng: &mut SplitMix64, coarse: bool) -> Point {
+        let mut c = || {
+            let u = rng.range(-2.0, 2.0);
+            if coarse {
+                u.round()
+            } else {
+                u
+            }
+        };
+        Point::new(c(), c())
+    }
 
     /// The first vertex of least squared distance, by a scan of every vertex.
     fn scanned(p: Point, curve: &[Point]) -> usize {
@@ -231,22 +246,12 @@ mod tests {
 
     #[test]
     fn runs_find_the_vertex_a_full_scan_finds() {
-        let mut rng = crate::numeric::rng::SplitMix64::new(7);
+        let mut rng = SplitMix64::new(7);
         for case in 0..400 {
             let m = 1 + (rng.next_u64() % 300) as usize;
             // Coarse coordinates make ties and repeated vertices common.
             let coarse = case % 2 == 0;
-            let point = |rng: &mut crate::numeric::rng::SplitMix64| {
-                let mut c = || {
-                    let u = rng.range(-2.0, 2.0);
-                    if coarse {
-                        u.round()
-                    } else {
-                        u
-                    }
-                };
-                Point::new(c(), c())
-            };
+            let point = |rng: &mut SplitMix64| random_point(rng, coarse);
             let curve: Vec<Point> = (0..m).map(|_| point(&mut rng)).collect();
             let runs = Runs::new(&curve);
             for _ in 0..20 {
@@ -283,23 +288,13 @@ mod tests {
 
     #[test]
     fn the_local_search_is_the_vertex_by_vertex_window() {
-        let mut rng = crate::numeric::rng::SplitMix64::new(11);
+        let mut rng = SplitMix64::new(11);
         for case in 0..600 {
             let m = 1 + (rng.next_u64() % 80) as usize;
             let coarse = case % 3 == 0;
-            let c = |rng: &mut crate::numeric::rng::SplitMix64| {
-                let u = rng.range(-2.0, 2.0);
-                if coarse {
-                    u.round()
-                } else {
-                    u
-                }
-            };
-            let curve: Vec<Point> = (0..m)
-                .map(|_| Point::new(c(&mut rng), c(&mut rng)))
-                .collect();
+            let curve: Vec<Point> = (0..m).map(|_| random_point(&mut rng, coarse)).collect();
             for _ in 0..20 {
-                let p = Point::new(c(&mut rng), c(&mut rng));
+                let p = random_point(&mut rng, coarse);
                 let j = (rng.next_u64() % m as u64) as usize;
                 let window = 1 + (rng.next_u64() % 12) as usize;
                 for closed in [false, true] {
