@@ -242,7 +242,7 @@ struct Resolution {
 /// their finest detail.
 const ORDERING: Resolution = Resolution {
     samples: 64,
-    trace: Some(128),
+    trace: Some(64),
 };
 
 /// Answers a path query against an opened library.
@@ -717,7 +717,10 @@ fn placed_results(
                     .map(Vec::from)
                     .unwrap_or_default()
                     .into_iter()
-                    .filter(|c| bounds.admits(c.type_name(), &figures(c, points, closed)))
+                    .filter(|c| {
+                        bounds.is_empty()
+                            || bounds.admits(c.type_name(), &figures(c, points, closed))
+                    })
                     .collect(),
                 mechanism: placed,
                 library_entry: candidate.entry.id,

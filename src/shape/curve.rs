@@ -71,7 +71,8 @@ impl Curve {
             )));
         }
         let curve = Self { points, closed };
-        if curve.length() <= f64::EPSILON * curve.extent() || curve.length() == 0.0 {
+        let length = curve.length();
+        if length <= f64::EPSILON * curve.extent() || length == 0.0 {
             return Err(Error::Degenerate(
                 "all points are equal: the curve has zero length".into(),
             ));

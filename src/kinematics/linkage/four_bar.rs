@@ -405,7 +405,8 @@ impl FourBar {
         let mut circuits: Vec<Circuit> = (0..count)
             .filter(|i| only.is_none_or(|o| o == *i))
             .map(|i| {
-                let at = (0..samples).filter_map(|k| circuit_sample(&ranges, i, samples, k as f64));
+                let table = SampleTable::of(samples);
+                let at = (0..samples).filter_map(|k| table.sample(&ranges, i, k));
                 self.trace(at, matches!(ranges, Ranges::Full))
             })
             .collect();
@@ -419,7 +420,11 @@ impl FourBar {
     /// extrapolated from the previous two, so the trace runs smoothly through the
     /// singular positions where the roots cross (and, as for other linkages, turns
     /// back onto the other root at a toggle).
-    fn trace(&self, samples: impl Iterator<Item = (f64, Branch)>, full_rotation: bool) -> Circuit {
+    fn trace(
+        &self,
+        samples: impl Iterator<Item = (f64, Complex64, Branch)>,
+        full_rotation: bool,
+    ) -> Circuit {
         let follow = self.grashof() == Grashof::ChangePoint;
         let capacity = samples.size_hint().1.unwrap_or(0);
         let mut circuit = Circuit {
@@ -433,8 +438,8 @@ impl FourBar {
         let lengths = self.lengths();
         // The last two accepted (sample index, e^{jλ}).
         let mut last: [Option<(usize, Complex64)>; 2] = [None, None];
-        for (i, (phi, nominal)) in samples.enumerate() {
-            let crank = Complex64::from_polar(self.crank, phi);
+        for (i, (phi, turn, nominal)) in samples.enumerate() {
+            let crank = turn * self.crank;
             let branch = match last {
                 [Some((i0, e0)), Some((i1, e1))] if follow => {
                     let k = (i - i1) as f64 / (i1 - i0) as f64;
@@ -664,13 +669,92 @@ fn circuit_sample(ranges: &Ranges, index: usize, samples: usize, s: f64) -> Opti
             let n_plus = samples.div_ceil(2) as f64;
             let n_minus = samples as f64 - n_plus;
             let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-            let at = |t: f64| mid - half * (PI * t).cos();
-            Some(if s < n_plus {
-                (at(s / n_plus), Branch::Plus)
-            } else {
-                (at(1.0 - (s - n_plus) / n_minus), Branch::Minus)
-            })
+            let phi = mid - half * (PI * rocking_t(s, n_plus, n_minus)).cos();
+            Some((
+                phi,
+                if s < n_plus {
+                    Branch::Plus
+                } else {
+                    Branch::Minus
+                },
+            ))
         }
+    }
+}
+
+/// The trigonometry of a circuit's integer samples ([`circuit_sample`]) for one sample
+/// count, computed once per thread: `e^{jφ}` of a full rotation's, and `cos(πt)` of a
+/// rocking circuit's. The samples drawn from it equal [`circuit_sample`]'s to the bit.
+struct SampleTable {
+    samples: usize,
+    turns: Vec<Complex64>,
+    rocking: Vec<f64>,
+}
+
+/// Sample counts whose tables a thread keeps.
+const SAMPLE_TABLES: usize = 8;
+
+thread_local! {
+    static SAMPLE_TABLES_KEPT: std::cell::RefCell<Vec<std::rc::Rc<SampleTable>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl SampleTable {
+    /// The table for `samples`, from the thread's cache (the oldest dropped when full).
+    fn of(samples: usize) -> std::rc::Rc<SampleTable> {
+        SAMPLE_TABLES_KEPT.with_borrow_mut(|kept| {
+            if let Some(t) = kept.iter().find(|t| t.samples == samples) {
+                return t.clone();
+            }
+            let n_plus = samples.div_ceil(2) as f64;
+            let n_minus = samples as f64 - n_plus;
+            let table = std::rc::Rc::new(SampleTable {
+                samples,
+                turns: (0..samples)
+                    .map(|k| Complex64::from_polar(1.0, TAU * k as f64 / samples as f64))
+                    .collect(),
+                rocking: (0..samples)
+                    .map(|k| (PI * rocking_t(k as f64, n_plus, n_minus)).cos())
+                    .collect(),
+            });
+            if kept.len() == SAMPLE_TABLES {
+                kept.remove(0);
+            }
+            kept.push(table.clone());
+            table
+        })
+    }
+
+    /// Sample `k` of circuit `index`: its input angle `φ`, `e^{jφ}` and branch.
+    fn sample(&self, ranges: &Ranges, index: usize, k: usize) -> Option<(f64, Complex64, Branch)> {
+        match ranges {
+            Ranges::Empty => None,
+            Ranges::Full => {
+                let branch = [Branch::Plus, Branch::Minus].get(index)?;
+                Some((TAU * k as f64 / self.samples as f64, self.turns[k], *branch))
+            }
+            Ranges::Rocking(intervals) => {
+                let &(lo, hi) = intervals.get(index)?;
+                let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+                let phi = mid - half * self.rocking[k];
+                let branch = if k < self.samples.div_ceil(2) {
+                    Branch::Plus
+                } else {
+                    Branch::Minus
+                };
+                Some((phi, Complex64::from_polar(1.0, phi), branch))
+            }
+        }
+    }
+}
+
+/// The parameter `t` in `[0, 1]` of a rocking circuit's sample `s`: rising over the `Plus`
+/// branch's `n_plus` samples, falling over the `Minus` branch's `n_minus`.
+fn rocking_t(s: f64, n_plus: f64, n_minus: f64) -> f64 {
+    if s < n_plus {
+        s / n_plus
+    } else {
+        1.0 - (s - n_plus) / n_minus
     }
 }
 
@@ -681,6 +765,28 @@ mod tests {
     use approx::assert_relative_eq;
     use proptest::prelude::*;
     use proptest::test_runner::{Config, RngSeed};
+
+    #[test]
+    fn tabled_samples_are_the_circuit_samples_to_the_bit() {
+        let rocking = Ranges::Rocking(vec![(0.3, 2.1), (-2.1, -0.3)]);
+        for samples in [3, 7, 64, 255, 256] {
+            let table = SampleTable::of(samples);
+            for ranges in [&Ranges::Full, &rocking] {
+                for index in 0..2 {
+                    for k in 0..samples {
+                        let (phi, turn, branch) = table.sample(ranges, index, k).unwrap();
+                        let (want, want_branch) =
+                            circuit_sample(ranges, index, samples, k as f64).unwrap();
+                        assert_eq!(phi.to_bits(), want.to_bits(), "{samples} {index} {k}");
+                        assert_eq!(branch, want_branch);
+                        let polar = Complex64::from_polar(1.0, want);
+                        assert_eq!(turn.re.to_bits(), polar.re.to_bits());
+                        assert_eq!(turn.im.to_bits(), polar.im.to_bits());
+                    }
+                }
+            }
+        }
+    }
 
     fn fb(l1: f64, l2: f64, l3: f64, l4: f64, u: f64, v: f64) -> FourBar {
         let linkage = FourBar::new(

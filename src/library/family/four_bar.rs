@@ -170,9 +170,11 @@ pub(super) fn curve(params: &[f64], samples: usize) -> Result<Curve> {
 
 /// Regenerates a stored portion: `[.., circuit, start, fraction]`, the part of the circuit
 /// from arc-length fraction `start` over `fraction` of its length, its circuit traced at
-/// `samples` input positions.
+/// `samples` input positions and the portion resampled as finely (the library's own at
+/// [`PORTION_POINTS`]).
 pub(super) fn portion(params: &[f64], samples: usize) -> Result<Curve> {
-    curve(&params[..PARAMS], samples)?.portion(params[PARAMS], params[PARAMS + 1], PORTION_POINTS)
+    let points = ((PORTION_POINTS - 1) * samples / COUPLER_SAMPLES + 1).max(3);
+    curve(&params[..PARAMS], samples)?.portion(params[PARAMS], params[PARAMS + 1], points)
 }
 
 /// Open portions of four-bar coupler curves: every circuit of the Halton linkages cut at
