@@ -691,8 +691,10 @@ struct SampleTable {
     rocking: Vec<f64>,
 }
 
-/// Sample counts whose tables a thread keeps.
+/// Sample counts whose tables a thread keeps, and the largest count kept (a larger table is
+/// made for its trace alone): at most 8 × 16,384 × 24 bytes, 3 MiB, a thread.
 const SAMPLE_TABLES: usize = 8;
+const KEPT_SAMPLES: usize = 1 << 14;
 
 thread_local! {
     static SAMPLE_TABLES_KEPT: std::cell::RefCell<Vec<std::rc::Rc<SampleTable>>> =
@@ -717,10 +719,12 @@ impl SampleTable {
                     .map(|k| (PI * rocking_t(k as f64, n_plus, n_minus)).cos())
                     .collect(),
             });
-            if kept.len() == SAMPLE_TABLES {
-                kept.remove(0);
+            if samples <= KEPT_SAMPLES {
+                if kept.len() == SAMPLE_TABLES {
+                    kept.remove(0);
+                }
+                kept.push(table.clone());
             }
-            kept.push(table.clone());
             table
         })
     }
@@ -769,7 +773,7 @@ mod tests {
     #[test]
     fn tabled_samples_are_the_circuit_samples_to_the_bit() {
         let rocking = Ranges::Rocking(vec![(0.3, 2.1), (-2.1, -0.3)]);
-        for samples in [3, 7, 64, 255, 256] {
+        for samples in [3, 7, 64, 255, 256, KEPT_SAMPLES + 1] {
             let table = SampleTable::of(samples);
             for ranges in [&Ranges::Full, &rocking] {
                 for index in 0..2 {
