@@ -170,11 +170,9 @@ pub(super) fn curve(params: &[f64], samples: usize) -> Result<Curve> {
 
 /// Regenerates a stored portion: `[.., circuit, start, fraction]`, the part of the circuit
 /// from arc-length fraction `start` over `fraction` of its length, its circuit traced at
-/// `samples` input positions and the portion resampled as finely (the library's own at
-/// [`PORTION_POINTS`]).
+/// `samples` input positions.
 pub(super) fn portion(params: &[f64], samples: usize) -> Result<Curve> {
-    let points = ((PORTION_POINTS - 1) * samples / COUPLER_SAMPLES + 1).max(3);
-    curve(&params[..PARAMS], samples)?.portion(params[PARAMS], params[PARAMS + 1], points)
+    curve(&params[..PARAMS], samples)?.portion(params[PARAMS], params[PARAMS + 1], PORTION_POINTS)
 }
 
 /// Open portions of four-bar coupler curves: every circuit of the Halton linkages cut at
