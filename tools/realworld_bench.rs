@@ -34,6 +34,8 @@
 
 #[path = "common.rs"]
 mod common;
+#[path = "cramer_rao.rs"]
+mod cramer_rao;
 #[path = "resimulate.rs"]
 mod resimulate;
 
@@ -41,9 +43,10 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use common::{median, noisy_path, random_four_bar, Rng};
+use cramer_rao::{form_spread, four_bar_input, point_spread, slider_crank_input, Distance, Model};
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
-use kinatlas::kinematics::motion::Motion;
+use kinatlas::kinematics::motion::{angle_difference, Motion};
 use kinatlas::library::atlas::Atlas;
 use kinatlas::query::bounds::DesignBounds;
 use kinatlas::query::identify::motion_scale;
@@ -52,6 +55,7 @@ use kinatlas::query::{
     default_region, query_motion, query_path, MotionQueryOptions, PathQueryOptions,
 };
 use nalgebra::Vector2;
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use resimulate::resimulated_fit;
 use serde_json::Value;
@@ -67,10 +71,14 @@ fn arg(args: &[String], name: &str) -> Option<String> {
 enum Truth {
     FourBar {
         pivots: [Point; 2],
+        /// The pins in the body frame, crank's first.
+        pins: [Point; 2],
     },
     SliderCrank {
         pivot: Point,
         line: (Point, Vector2<f64>),
+        /// The pins in the body frame, crank's first.
+        pins: [Point; 2],
     },
     Trammel {
         center: Point,
@@ -118,16 +126,16 @@ fn random_frames(rng: &mut Rng, link: f64) -> (Pose, Pose) {
     (body, place)
 }
 
-/// The motion of body frame `body` whose coupler frames are `couplers`, placed by `place`;
-/// `None` when a pin (coupler-frame points `pins`) is outside the default region of the
-/// motion or the pins are too close.
+/// The motion of body frame `body` whose coupler frames are `couplers`, placed by `place`,
+/// and the pins (coupler-frame points `pins`) in the body frame; `None` when a pin is
+/// outside the default region of the motion or the pins are too close.
 fn finish(
     couplers: &[Pose],
     body: Pose,
     place: Pose,
     pins: [Point; 2],
     closed: bool,
-) -> Option<Motion> {
+) -> Option<(Motion, [Point; 2])> {
     let poses = couplers
         .iter()
         .map(|c| place.compose(&c.compose(&body)))
@@ -139,7 +147,8 @@ fn finish(
     let [a, b] = pins.map(|q| inv.apply(q));
     let inside =
         |q: Point| (region[0]..=region[2]).contains(&q.x) && (region[1]..=region[3]).contains(&q.y);
-    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale).then_some(motion)
+    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale)
+        .then_some((motion, [a, b]))
 }
 
 /// A random crank-rocker (ground 1, links within a factor 4, transmission angle within
@@ -191,9 +200,9 @@ fn four_bar_motion(
         let l3 = linkage.coupler;
         let (body, place) = random_frames(rng, l3);
         let pins = [Point::origin(), Point::new(l3, 0.0)];
-        if let Some(motion) = couplers.and_then(|c| finish(&c, body, place, pins, closed)) {
+        if let Some((motion, pins)) = couplers.and_then(|c| finish(&c, body, place, pins, closed)) {
             let pivots = linkage.ground.map(|g| place.apply(g));
-            return (motion, Truth::FourBar { pivots });
+            return (motion, Truth::FourBar { pivots, pins });
         }
     }
 }
@@ -214,13 +223,13 @@ fn slider_crank_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, 
             .collect();
         let (body, place) = random_frames(rng, l);
         let pins = [Point::origin(), Point::new(l, 0.0)];
-        if let Some(motion) = finish(&couplers, body, place, pins, closed) {
+        if let Some((motion, pins)) = finish(&couplers, body, place, pins, closed) {
             let line = (
                 place.apply(Point::new(0.0, e)),
                 place.apply_vector(unit(0.0)),
             );
             let pivot = place.apply(Point::origin());
-            return (motion, Truth::SliderCrank { pivot, line });
+            return (motion, Truth::SliderCrank { pivot, line, pins });
         }
     }
 }
@@ -240,7 +249,7 @@ fn trammel_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, Truth
             .collect();
         let (body, place) = random_frames(rng, 1.0);
         let pins = [Point::origin(), Point::new(1.0, 0.0)];
-        if let Some(motion) = finish(&couplers, body, place, pins, closed) {
+        if let Some((motion, _)) = finish(&couplers, body, place, pins, closed) {
             let center = place.apply(Point::origin());
             return (motion, Truth::Trammel { center });
         }
@@ -271,13 +280,13 @@ fn noisy(rng: &mut Rng, motion: &Motion, level: f64) -> Motion {
 fn pivot_distance(truth: &Truth, m: &Value, scale: f64) -> f64 {
     let d = || -> Option<f64> {
         Some(match (truth, m["type"].as_str()?) {
-            (Truth::FourBar { pivots: [a, b] }, "four-bar") => {
+            (Truth::FourBar { pivots: [a, b], .. }, "four-bar") => {
                 let (c, d) = (xy(&m["ground"][0])?, xy(&m["ground"][1])?);
                 let same = (a - c).norm().max((b - d).norm());
                 let swapped = (a - d).norm().max((b - c).norm());
                 same.min(swapped)
             }
-            (Truth::SliderCrank { pivot, line }, "slider-crank") => {
+            (Truth::SliderCrank { pivot, line, .. }, "slider-crank") => {
                 let dir = xy(&m["slider_direction"])?.coords.normalize();
                 let parallel = cross(dir, line.1).abs() * scale;
                 let offset = cross(xy(&m["slider_point"])? - line.0, line.1).abs();
@@ -299,6 +308,142 @@ fn pivot_distance(truth: &Truth, m: &Value, scale: f64) -> f64 {
         })
     };
     d().unwrap_or(f64::INFINITY) / scale
+}
+
+/// The largest spread of a bound's covariance, in the task's units.
+type Spread = Box<dyn Fn(&DMatrix<f64>) -> f64>;
+
+/// The rate at which an efficient unbiased estimate from the poses of `clean` with the
+/// noise `noisy` adds at `level` would put the generating pivots (guides) within
+/// `tolerance` of the motion size, as `pivot_distance` measures it: the Gaussian of the
+/// Cramér–Rao bound, sampled; and the bound's largest spread of a pivot (or of the slider
+/// line's offset at the slider point, or its direction times the motion size), over the
+/// motion size. `None` for a trammel, or where the information is singular.
+fn attainable(
+    truth: &Truth,
+    clean: &Motion,
+    level: f64,
+    tolerance: f64,
+    rng: &mut Rng,
+) -> Option<(f64, f64)> {
+    let s = motion_scale(clean);
+    let poses = clean.poses();
+    let (model, x, inputs, distance, spread): (Model, Vec<f64>, Vec<(f64, f64)>, Distance, Spread) =
+        match *truth {
+            Truth::FourBar {
+                pivots: [a0, b0],
+                pins: [pa, pb],
+            } => {
+                let (a, b) = (poses[0].apply(pa), poses[0].apply(pb));
+                let x = vec![
+                    a0.x,
+                    a0.y,
+                    b0.x,
+                    b0.y,
+                    (a - a0).norm(),
+                    (b - b0).norm(),
+                    pa.x,
+                    pa.y,
+                    pb.x,
+                    pb.y,
+                ];
+                let inputs = poses
+                    .iter()
+                    .map(|p| four_bar_input(&x, p.apply(pa), p.apply(pb)))
+                    .collect();
+                let distance = |x: &[f64], y: &[f64]| {
+                    let d = |i: usize| (x[i] - y[i]).hypot(x[i + 1] - y[i + 1]);
+                    d(0).max(d(2))
+                };
+                let spread = |c: &DMatrix<f64>| point_spread(c, 0).max(point_spread(c, 2));
+                (
+                    Model::FourBar,
+                    x,
+                    inputs,
+                    Box::new(distance),
+                    Box::new(spread),
+                )
+            }
+            Truth::SliderCrank {
+                pivot,
+                line: (on, dir),
+                pins: [pa, pb],
+            } => {
+                let n = Vector2::new(-dir.y, dir.x);
+                let x = vec![
+                    pivot.x,
+                    pivot.y,
+                    (poses[0].apply(pa) - pivot).norm(),
+                    n.y.atan2(n.x),
+                    n.dot(&on.coords),
+                    pa.x,
+                    pa.y,
+                    pb.x,
+                    pb.y,
+                ];
+                let inputs = poses
+                    .iter()
+                    .map(|p| slider_crank_input(&x, p.apply(pa), p.apply(pb)))
+                    .collect();
+                // The reported slider point is the slider pin's centroid on the line.
+                let centroid = poses
+                    .iter()
+                    .fold(Vector2::zeros(), |c, p| c + p.apply(pb).coords)
+                    / poses.len() as f64;
+                let distance = move |x: &[f64], y: &[f64]| {
+                    let (n, m) = (unit(x[3]), unit(y[3]));
+                    let on = centroid + m * (y[4] - m.dot(&centroid));
+                    let offset = (n.dot(&on) - x[4]).abs();
+                    let parallel = cross(n, m).abs() * s;
+                    (x[0] - y[0]).hypot(x[1] - y[1]).max(parallel).max(offset)
+                };
+                // The offset at the centroid `c` moves by `δh − δγ n'(γ)·c`.
+                let mut w = DVector::zeros(9);
+                w[3] = -Vector2::new(-x[3].sin(), x[3].cos()).dot(&centroid);
+                w[4] = 1.0;
+                let spread = move |c: &DMatrix<f64>| {
+                    point_spread(c, 0)
+                        .max(form_spread(c, &w))
+                        .max(c[(3, 3)].sqrt() * s)
+                };
+                (
+                    Model::SliderCrank,
+                    x,
+                    inputs,
+                    Box::new(distance),
+                    Box::new(spread),
+                )
+            }
+            Truth::Trammel { .. } => return None,
+        };
+    // The model must take the generating poses at their inputs.
+    for (pose, &(phi, sign)) in poses.iter().zip(&inputs) {
+        let at = model
+            .pose(&x, phi, sign)
+            .expect("the generating mechanism closes");
+        let miss =
+            (at.x - pose.x).hypot(at.y - pose.y) / s + angle_difference(at.theta, pose.theta).abs();
+        assert!(
+            miss < 1e-9,
+            "the bound's model misses a generating pose by {miss:e}"
+        );
+    }
+    let cov = model.covariance(&x, &inputs, level * s, level)?;
+    Some((
+        model.attainable(&x, &cov, tolerance * s, 4000, rng, &*distance),
+        spread(&cov) / s,
+    ))
+}
+
+/// A result's reported largest spread (`spread`) over the motion size `scale`, as
+/// `attainable` measures the bound's.
+fn reported_spread(result: &Value, scale: f64) -> Option<f64> {
+    let spread = &result["spread"];
+    if let Some(ground) = spread["ground"].as_array() {
+        return Some(ground.iter().filter_map(num).fold(0.0, f64::max) / scale);
+    }
+    let length = num(&spread["crank_pivot"])?.max(num(&spread["slider_point"])?);
+    Some((length / scale).max(num(&spread["slider_direction"])?))
 }
 
 /// The pins' fixed curves from a result's constraints: body point, and a circle
@@ -445,6 +590,11 @@ struct Row {
     right: usize,
     times: Vec<f64>,
     failures: Vec<String>,
+    /// Per case, the rate an efficient unbiased estimate would be right at (noisy rows).
+    attainable: Vec<f64>,
+    /// Per case of a top result of the generating type: its reported largest spread over
+    /// the bound's at the generator, and its pivot distance over its reported spread.
+    spreads: Vec<(f64, f64)>,
 }
 
 impl Row {
@@ -455,6 +605,8 @@ impl Row {
             right: 0,
             times: Vec::new(),
             failures: Vec::new(),
+            attainable: Vec::new(),
+            spreads: Vec::new(),
         }
     }
 }
@@ -598,7 +750,7 @@ fn main() -> anyhow::Result<()> {
                 }
                 lines.push(centers);
             }
-            let Truth::FourBar { pivots } = truth else {
+            let Truth::FourBar { pivots, .. } = truth else {
                 unreachable!()
             };
             let worst = pivots
@@ -644,6 +796,7 @@ fn main() -> anyhow::Result<()> {
     };
     if wanted.contains(&"noise") {
         let mut rng = Rng::new(seed + 2);
+        let mut draws = Rng::new(seed + 12);
         for kind in ["four-bar", "slider-crank", "elliptical-trammel"] {
             let mut row = Row::new(&format!("100 poses, 0.3% noise: {kind}"));
             for case in 0..cases {
@@ -654,12 +807,19 @@ fn main() -> anyhow::Result<()> {
                     _ => trammel_motion(&mut rng, &full, true),
                 };
                 let motion = noisy(&mut rng, &clean, 0.003);
+                let bound = attainable(&truth, &clean, 0.003, 0.03, &mut draws);
+                row.attainable.extend(bound.map(|b| b.0));
                 let (json, ms) = query(&motion)?;
                 row.times.push(ms);
                 row.cases += 1;
                 let scale = motion_scale(&motion);
                 let top = &json["results"][0];
                 let d = pivot_distance(&truth, &top["mechanism"], scale);
+                if let (Some(reported), Some((_, bound))) = (reported_spread(top, scale), bound) {
+                    if top["type"] == truth.type_name() {
+                        row.spreads.push((reported / bound, d / reported));
+                    }
+                }
                 if top["type"] == truth.type_name() && d <= 0.03 {
                     row.right += 1;
                 } else {
@@ -689,12 +849,14 @@ fn main() -> anyhow::Result<()> {
                         }
                     }
                     row.failures.push(format!(
-                        "case {case}: top {} ({} + {}) error {:.2e}, pivots {:.2}%; {kind} {own}",
+                        "case {case}: top {} ({} + {}) error {:.2e}, pivots {:.2}%; {kind} {own}; \
+                         attainable {}",
                         top["type"],
                         top["constraints"][0]["family"],
                         top["constraints"][1]["family"],
                         num(&top["error"]).unwrap_or(f64::NAN),
-                        100.0 * d
+                        100.0 * d,
+                        bound.map_or("-".into(), |b| format!("{:.0}%", 100.0 * b.0))
                     ));
                 }
             }
@@ -757,20 +919,46 @@ fn main() -> anyhow::Result<()> {
     }
 
     println!(
-        "{:<46} {:>5} {:>7} {:>9} {:>9}",
-        "task kind", "cases", "right", "med ms", "max ms"
+        "{:<46} {:>5} {:>7} {:>10} {:>9} {:>9}",
+        "task kind", "cases", "right", "attainable", "med ms", "max ms"
     );
     for r in &rows {
+        let attainable = if r.attainable.is_empty() {
+            "-".to_string()
+        } else {
+            let mean = r.attainable.iter().sum::<f64>() / r.attainable.len() as f64;
+            format!("{:.0}%", 100.0 * mean)
+        };
         println!(
-            "{:<46} {:>5} {:>6.0}% {:>9.0} {:>9.0}",
+            "{:<46} {:>5} {:>6.0}% {:>10} {:>9.0} {:>9.0}",
             r.label,
             r.cases,
             100.0 * r.right as f64 / r.cases.max(1) as f64,
+            attainable,
             median(&mut r.times.clone()),
             r.times.iter().cloned().fold(0.0, f64::max)
         );
     }
-    println!("(target: >= 95% per row; 100% for portions of a loop)");
+    println!(
+        "(target: >= 95% per row; 100% for portions of a loop. attainable: the mean rate an \
+         efficient unbiased estimate would reach, by the Cramér–Rao bound)"
+    );
+    for r in rows.iter().filter(|r| !r.spreads.is_empty()) {
+        let mut ratio: Vec<f64> = r.spreads.iter().map(|s| s.0).collect();
+        let within = |k: f64| r.spreads.iter().filter(|s| s.1 <= k).count();
+        println!(
+            "{}: reported spread / the bound's at the generator: median {:.2}, {:.2}-{:.2}; \
+             pivots within 1, 2, 3 reported spreads: {}, {}, {} of {}",
+            r.label,
+            median(&mut ratio),
+            ratio.iter().cloned().fold(f64::INFINITY, f64::min),
+            ratio.iter().cloned().fold(0.0, f64::max),
+            within(1.0),
+            within(2.0),
+            within(3.0),
+            r.spreads.len()
+        );
+    }
     for r in &rows {
         if r.failures.is_empty() {
             continue;

@@ -327,6 +327,46 @@ pub struct Defects {
     pub input_sweep: f64,
 }
 
+/// How closely the task poses fix a four-bar's or slider-crank's pivots and slider line:
+/// the Cramér–Rao standard deviations (Kay 1993, "Fundamentals of Statistical Signal
+/// Processing: Estimation Theory", ch. 3) of its dimensions fitted to the poses, at the
+/// noise its own pose residuals give ([`crate::query::pose_fit`]). In the task's units, the slider's direction in
+/// radians; a pivot's is the RMS length of its deviation (`sqrt(tr Σ)`), the slider
+/// point's that of its offset across the line.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Spread {
+    /// A four-bar's.
+    FourBar {
+        /// The two fixed pivots', the driver's first.
+        ground: [f64; 2],
+    },
+    /// A slider-crank's.
+    SliderCrank {
+        /// The crank pivot's.
+        crank_pivot: f64,
+        /// The slider line's offset at the slider point.
+        slider_point: f64,
+        /// The slider line's direction, in radians.
+        slider_direction: f64,
+    },
+}
+
+impl Spread {
+    /// The largest spread over the motion size `scale`, the direction's counted as its
+    /// angle times `scale`.
+    pub fn largest(&self, scale: f64) -> f64 {
+        match *self {
+            Spread::FourBar { ground: [a, b] } => a.max(b) / scale,
+            Spread::SliderCrank {
+                crank_pivot,
+                slider_point,
+                slider_direction,
+            } => (crank_pivot.max(slider_point) / scale).max(slider_direction),
+        }
+    }
+}
+
 /// A mechanism made of two constraints, verified on the task.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Assembly {
@@ -345,6 +385,10 @@ pub struct Assembly {
     /// slider-cranks; [`crate::query::defects`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub defects: Option<Defects>,
+    /// How closely noisy task poses fix its pivots (four-bars and slider-cranks on a noisy
+    /// task; [`Spread`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread: Option<Spread>,
     /// Whether a constraint of it is undetermined by the task (too few poses for its
     /// family's parameters): such a mechanism is no evidence, and ranks after every
     /// determined one. Serialized only when true.
@@ -391,6 +435,7 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         constraints: [Constraint::Point(p.clone()), Constraint::Point(q.clone())],
         mechanism,
         defects: None,
+        spread: None,
         undetermined: p.undetermined || q.undetermined,
     };
     Some(assembly)
@@ -686,6 +731,7 @@ pub fn assemble_inverted(
         constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
         mechanism,
         defects: None,
+        spread: None,
         undetermined: p.undetermined,
     })
 }
@@ -847,6 +893,7 @@ pub fn assemble_crank_conic(
         constraints: [Constraint::Point(p.clone()), Constraint::Line(l.clone())],
         mechanism,
         defects: None,
+        spread: None,
         undetermined: p.undetermined || motion.poses().len() <= parameters(l.family),
     })
 }
@@ -968,6 +1015,7 @@ pub fn assemble_conic_swivel(
         constraints: [Constraint::Line(e.clone()), Constraint::Line(s.clone())],
         mechanism,
         defects: None,
+        spread: None,
         undetermined: poses <= parameters(e.family) || poses <= parameters(s.family),
     })
 }

@@ -28,7 +28,7 @@ use crate::library::family::FamilyKind;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::query::assembly::{
     assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
-    Constraint,
+    Constraint, Spread,
 };
 use crate::query::burmester::{burmester, BurmesterReport};
 use crate::query::defects::defects;
@@ -42,7 +42,7 @@ use crate::query::identify::{
 use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
 use crate::query::lines::LineConstraint;
 use crate::query::mechanism::Mechanism;
-use crate::query::pose_fit::refine_slider_crank;
+use crate::query::pose_fit::{refine_slider_crank, spread};
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::{Closure, Curve};
 use crate::shape::descriptor::index_vector;
@@ -216,6 +216,9 @@ const BROKEN: f64 = 10.0;
 /// A best mechanism whose error exceeds this (1% of the motion size) gets a note: it follows
 /// the task only roughly, several times the 0.1–0.5% noise of measured poses.
 pub const LARGE_ERROR: f64 = 0.01;
+/// A best mechanism whose pivots' spread on a noisy task exceeds this (1% of the motion
+/// size) gets a note: the poses fix them only to a few percent (three spreads).
+pub const LOOSE_PIVOTS: f64 = 0.01;
 /// A task whose estimated noise exceeds this (of the motion size) is noisy.
 const NOISY: f64 = 1e-4;
 /// On a noisy task, one pose in this many may be out of a mechanism's reach.
@@ -333,7 +336,7 @@ pub fn query_motion(
         .collect();
 
     let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
-    let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref());
+    let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
     let results: Vec<MotionResult> = assemblies
         .into_iter()
         .map(|assembly| (assembly_figures(&assembly), assembly))
@@ -399,6 +402,7 @@ fn notes(
     constraints: &[PointConstraint],
     assemblies: &[Assembly],
     burmester: Option<&BurmesterReport>,
+    scale: f64,
 ) -> Vec<String> {
     let mut out = Vec::new();
     let mut loose: Vec<&str> = constraints
@@ -436,6 +440,15 @@ fn notes(
                  the {:.0}% counted as large: it follows the task only roughly",
                 100.0 * best.error,
                 100.0 * LARGE_ERROR
+            ));
+        }
+        let loose = best.spread.as_ref().map_or(0.0, |s| s.largest(scale));
+        if loose > LOOSE_PIVOTS {
+            out.push(format!(
+                "the poses fix the best mechanism's pivots only to {:.1}% of the motion size \
+                 (one standard deviation, the Cramér–Rao bound at the estimated noise; \
+                 `spread`): more poses, or poses over more of its motion, fix them closer",
+                100.0 * loose
             ));
         }
     }
@@ -530,6 +543,9 @@ impl MotionReport {
                     fixed,
                     c.error()
                 );
+            }
+            if let Some(spread) = &a.spread {
+                let _ = writeln!(s, "      spread   {}", describe_spread(spread));
             }
         }
         if let Some(lines) = &self.lines {
@@ -805,23 +821,16 @@ fn mechanisms(
         a.defects = defects(motion, a);
     }
     let poses = motion.poses().len();
+    let noisy = noise.is_some_and(|n| n > NOISY);
     // Ranked by the information criterion of the pair (`penalized_error`); each step of
     // complexity doubles it, and a mechanism that cannot follow the whole task on one branch
     // or through the poses in order counts ten times worse. Undetermined ones come last.
     let key = |a: &Assembly| {
-        // With its defects known (four-bars, slider-cranks), a mechanism follows the task
-        // when some input takes it through the poses in order on one branch: the branch
-        // changes `verify` counts with the crank driving are toggles when the rocker drives.
-        let v = &a.verification;
-        // On a noisy task a pose near a dead centre may lie just beyond the mechanism's
-        // reach: a few such poses are noise, not a broken mechanism.
-        let noisy = noise.is_some_and(|n| n > NOISY);
-        let assembles = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
-        let follows = match &a.defects {
-            Some(d) => assembles && !v.change_point && !d.order_defect,
-            None => assembles && v.branch_changes == 0 && !v.change_point,
+        let broken = if follows(a, noisy, poses) {
+            1.0
+        } else {
+            BROKEN
         };
-        let broken = if follows { 1.0 } else { BROKEN };
         // Each constraint's curve parameters and its body point's two.
         let fitted = |c: &Constraint| (c.error(), parameters(c.family()) + 2);
         let criterion = penalized_error(
@@ -870,8 +879,9 @@ fn mechanisms(
     // evidence of its constraints fitted separately, and a refined constraint fits its own
     // pin's trajectory a little worse than that optimum, so ranking refined slider-cranks by
     // their constraints would put them below unrefined rivals. A refinement is kept only
-    // when its defects are no worse. An exact task's constraints are exact already.
-    if noise.is_some_and(|n| n > NOISY) {
+    // when its defects are no worse. An exact task's constraints are exact already. Each
+    // four-bar and slider-crank then reports how closely the poses fix its pivots.
+    if noisy {
         let flaws = |a: &Assembly| {
             a.defects
                 .as_ref()
@@ -889,9 +899,44 @@ fn mechanisms(
                     *a = refined;
                 }
             }
+            if follows(a, noisy, poses) {
+                a.spread = spread(motion, a);
+            }
         });
     }
     assemblies
+}
+
+/// How closely the poses fix a mechanism's pivots, for the table.
+fn describe_spread(spread: &Spread) -> String {
+    match spread {
+        Spread::FourBar { ground: [a, b] } => {
+            format!("pivots ±{a:.3e}, ±{b:.3e} (one standard deviation)")
+        }
+        Spread::SliderCrank {
+            crank_pivot,
+            slider_point,
+            slider_direction,
+        } => format!(
+            "crank pivot ±{crank_pivot:.3e}, slider line ±{slider_point:.3e} across, \
+             ±{:.3}° in direction (one standard deviation)",
+            slider_direction.to_degrees()
+        ),
+    }
+}
+
+/// Whether the mechanism `a` follows the task of `poses` poses (`noisy` or not). With its
+/// defects known (four-bars, slider-cranks), it does when some input takes it through the
+/// poses in order on one branch: the branch changes `verify` counts with the crank driving
+/// are toggles when the rocker drives. On a noisy task a pose near a dead centre may lie
+/// just beyond the mechanism's reach: a few such poses are noise, not a broken mechanism.
+fn follows(a: &Assembly, noisy: bool, poses: usize) -> bool {
+    let v = &a.verification;
+    let assembles = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
+    match &a.defects {
+        Some(d) => assembles && !v.change_point && !d.order_defect,
+        None => assembles && v.branch_changes == 0 && !v.change_point,
+    }
 }
 
 /// The error a pair of constraints is ranked by: each constraint's RMS error `e` (over the

@@ -31,11 +31,11 @@
 //! Cramér–Rao spread of a long rocker's pivot reaches 4% of the motion size), so it is left
 //! until measured over repeated noise.
 
-use nalgebra::{SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::{angle_difference, Motion};
-use crate::query::assembly::{assemble, Assembled, Assembly, Constraint};
+use crate::query::assembly::{assemble, Assembled, Assembly, Constraint, Spread};
 use crate::query::identify::least_squares::{levenberg_marquardt, line_constraint};
 use crate::query::identify::{circle_or_arc, motion_scale, FixedCurve};
 
@@ -84,18 +84,41 @@ impl Normalized {
     }
 }
 
-/// The body pose the slider-crank `x` (`[a0x, a0y, r, bpx, bpy, bqx, bqy, γ, h]`: crank
-/// pivot, crank, the pins in the body, the slider line `(cos γ, sin γ)·X = h`) takes at
-/// input `phi` on the branch `sigma` (±1). The slider is clamped at its dead centre where
-/// the input puts it out of reach.
-fn placed(x: &[f64], phi: f64, sigma: f64) -> Pose {
+/// The 1-dof mechanisms fitted to poses. Their dimensions `x` share the crank's layout:
+/// `[a0x, a0y, r, bpx, bpy, bqx, bqy, ..]`, the crank pivot, the crank and the two pins in
+/// the body, then the follower's guide.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// `.., γ, h]`: the slider line `(cos γ, sin γ)·X = h`.
+    SliderCrank,
+    /// `.., b0x, b0y, r4]`: the rocker's pivot and length.
+    FourBar,
+}
+
+/// The body pose the mechanism `x` takes at input `phi` on the branch `sigma` (±1): the
+/// side of the coupler `P Q` from the slider line's normal, or from the line `P B0`. The
+/// follower is clamped at its dead centre where the input puts it out of reach.
+fn placed(kind: Kind, x: &[f64], phi: f64, sigma: f64) -> Pose {
     let p = Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin());
     let (bp, bq) = (Vector2::new(x[3], x[4]), Vector2::new(x[5], x[6]));
     let pq = bq - bp;
     let l = pq.norm();
-    // The coupler's direction α from P toward Q.
-    let (g, h) = (x[7], x[8]);
-    let c = (h - (g.cos() * p.x + g.sin() * p.y)) / l;
+    // The coupler's direction α from P toward Q: at the angle whose cosine is `c` from the
+    // slider's normal `g`, or from the direction `g` toward the rocker's pivot.
+    let (g, c) = match kind {
+        Kind::SliderCrank => {
+            let (g, h) = (x[7], x[8]);
+            (g, (h - (g.cos() * p.x + g.sin() * p.y)) / l)
+        }
+        Kind::FourBar => {
+            let d = Vector2::new(x[7], x[8]) - p;
+            let dd = d.norm();
+            (
+                d.y.atan2(d.x),
+                (l * l - x[9] * x[9] + dd * dd) / (2.0 * l * dd),
+            )
+        }
+    };
     let alpha = g + sigma * c.clamp(-1.0, 1.0).acos();
     let theta = alpha - pq.y.atan2(pq.x);
     let (s, c) = theta.sin_cos();
@@ -107,8 +130,8 @@ fn placed(x: &[f64], phi: f64, sigma: f64) -> Pose {
 }
 
 /// The weighted pose error of the mechanism `x` at input `phi` against `target`.
-fn pose_error(x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vector3<f64> {
-    let at = placed(x, phi, sigma);
+fn pose_error(kind: Kind, x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vector3<f64> {
+    let at = placed(kind, x, phi, sigma);
     Vector3::new(
         at.x - target.x,
         at.y - target.y,
@@ -118,10 +141,10 @@ fn pose_error(x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vector3<f64> {
 
 /// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from the crank angle
 /// of the target's own crank pin, each step halved until it lowers the error.
-fn nearest_input(x: &[f64], sigma: f64, target: &Pose) -> f64 {
+fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose) -> f64 {
     let pin = target.apply(Point::new(x[3], x[4]));
     let mut phi = (pin.y - x[1]).atan2(pin.x - x[0]);
-    let error = |phi: f64| pose_error(x, phi, sigma, target);
+    let error = |phi: f64| pose_error(kind, x, phi, sigma, target);
     let mut r = error(phi);
     for _ in 0..INPUT_STEPS {
         let g = (error(phi + STEP) - error(phi - STEP)) / (2.0 * STEP);
@@ -149,6 +172,7 @@ fn nearest_input(x: &[f64], sigma: f64, target: &Pose) -> f64 {
 /// Each pose's residuals `r_i` at its nearest input, with the gradients of the projected
 /// Jacobian.
 fn residuals<const N: usize>(
+    kind: Kind,
     x: &SVector<f64, N>,
     task: &[(Pose, f64)],
 ) -> (Vec<f64>, Vec<SVector<f64, N>>) {
@@ -159,19 +183,19 @@ fn residuals<const N: usize>(
     );
     let mut shifted = xs.to_vec();
     for (target, sigma) in task {
-        let phi = nearest_input(xs, *sigma, target);
-        let r = pose_error(xs, phi, *sigma, target);
-        let g = (pose_error(xs, phi + STEP, *sigma, target)
-            - pose_error(xs, phi - STEP, *sigma, target))
+        let phi = nearest_input(kind, xs, *sigma, target);
+        let r = pose_error(kind, xs, phi, *sigma, target);
+        let g = (pose_error(kind, xs, phi + STEP, *sigma, target)
+            - pose_error(kind, xs, phi - STEP, *sigma, target))
             / (2.0 * STEP);
         let gg = g.norm_squared();
         let mut jacobian = [SVector::<f64, N>::zeros(); 3];
         for k in 0..N {
             let h = STEP * (1.0 + xs[k].abs());
             shifted[k] = xs[k] + h;
-            let up = pose_error(&shifted, phi, *sigma, target);
+            let up = pose_error(kind, &shifted, phi, *sigma, target);
             shifted[k] = xs[k] - h;
-            let down = pose_error(&shifted, phi, *sigma, target);
+            let down = pose_error(kind, &shifted, phi, *sigma, target);
             shifted[k] = xs[k];
             let mut column = (up - down) / (2.0 * h);
             if gg > 1e-300 {
@@ -191,28 +215,148 @@ fn residuals<const N: usize>(
 
 /// The sum of squared weighted pose errors of the mechanism `x` (each pose at its nearest
 /// input).
-fn cost(x: &[f64], task: &[(Pose, f64)]) -> f64 {
+fn cost(kind: Kind, x: &[f64], task: &[(Pose, f64)]) -> f64 {
     task.iter()
         .map(|(target, sigma)| {
-            let phi = nearest_input(x, *sigma, target);
-            pose_error(x, phi, *sigma, target).norm_squared()
+            let phi = nearest_input(kind, x, *sigma, target);
+            pose_error(kind, x, phi, *sigma, target).norm_squared()
         })
         .sum()
 }
 
-/// The branch the slider-crank `x` puts the task pose `target` on: the side of the
-/// coupler `P Q` from the slider line's normal.
-fn branch(x: &[f64], target: &Pose) -> f64 {
+/// The branch the mechanism `x` puts the task pose `target` on (see [`placed`]).
+fn branch(kind: Kind, x: &[f64], target: &Pose) -> f64 {
     let (p, q) = (
         target.apply(Point::new(x[3], x[4])),
         target.apply(Point::new(x[5], x[6])),
     );
     let alpha = (q.y - p.y).atan2(q.x - p.x);
-    if angle_difference(alpha, x[7]) < 0.0 {
+    let g = match kind {
+        Kind::SliderCrank => x[7],
+        Kind::FourBar => (x[8] - p.y).atan2(x[7] - p.x),
+    };
+    if angle_difference(alpha, g) < 0.0 {
         -1.0
     } else {
         1.0
     }
+}
+
+/// A mechanism's dimensions in the layout of [`Kind`], in the task's normalized units.
+enum Dimensions {
+    SliderCrank(SVector<f64, 9>),
+    FourBar(SVector<f64, 10>),
+}
+
+/// The dimensions of a four-bar's or slider-crank's `assembly`; `None` for another type.
+fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
+    let [Constraint::Point(p), Constraint::Point(q)] = &assembly.constraints else {
+        return None;
+    };
+    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = &p.fixed
+    else {
+        return None;
+    };
+    let a0 = task.fixed(*center);
+    let (bp, bq) = (
+        Vector2::from(p.body_point) / task.scale,
+        Vector2::from(q.body_point) / task.scale,
+    );
+    let crank = [a0.x, a0.y, radius / task.scale, bp.x, bp.y, bq.x, bq.y];
+    let with = |guide: [f64; 3]| {
+        let mut x = [0.0; 10];
+        x[..7].copy_from_slice(&crank);
+        x[7..].copy_from_slice(&guide);
+        x
+    };
+    Some(match (&assembly.mechanism, &q.fixed) {
+        (Assembled::SliderCrank { .. }, FixedCurve::Line { point, direction }) => {
+            let gamma = direction[1].atan2(direction[0]) + std::f64::consts::FRAC_PI_2;
+            let h = Vector2::new(gamma.cos(), gamma.sin()).dot(&task.fixed(*point));
+            Dimensions::SliderCrank(SVector::from_column_slice(&with([gamma, h, 0.0])[..9]))
+        }
+        (
+            Assembled::FourBar { .. },
+            FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
+        ) => {
+            let b0 = task.fixed(*center);
+            Dimensions::FourBar(SVector::from(with([b0.x, b0.y, radius / task.scale])))
+        }
+        _ => return None,
+    })
+}
+
+/// The [`Spread`] of a four-bar's or slider-crank's `assembly` on the task `motion`; `None`
+/// for another type, or when the poses do not determine its dimensions.
+///
+/// The pose residuals `r` (3 per pose, each pose at its nearest input) and their Jacobian
+/// `J`, the inputs projected out as in the fit, give the information `JᵀJ / σ²`; with
+/// `σ² = |r|² / (2n − N)` for `n` poses (one input each) and `N` dimensions, the bound is
+/// `Σ = σ² (JᵀJ)⁻¹`, in the task's units times its motion size.
+pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
+    let task = Normalized::of(motion)?;
+    let s = task.scale;
+    // A pivot at dimensions `i, i + 1`.
+    let pivot = |cov: &[f64], n: usize, i: usize| {
+        (cov[i * (n + 1)] + cov[(i + 1) * (n + 1)]).max(0.0).sqrt() * s
+    };
+    let spread = match dimensions(&task, assembly)? {
+        Dimensions::FourBar(x) => {
+            let cov = covariance(Kind::FourBar, &x, &task)?;
+            Spread::FourBar {
+                ground: [pivot(cov.as_slice(), 10, 0), pivot(cov.as_slice(), 10, 7)],
+            }
+        }
+        Dimensions::SliderCrank(x) => {
+            let cov = covariance(Kind::SliderCrank, &x, &task)?;
+            // The offset at the slider pin's centroid `c` on the line `n(γ)·X = h` moves by
+            // `δh − δγ · n'(γ)·c`.
+            let centroid = task.poses.iter().fold(Vector2::zeros(), |c, p| {
+                c + p.apply(Point::new(x[5], x[6])).coords
+            }) / task.poses.len() as f64;
+            let w = Vector2::new(-Vector2::new(-x[7].sin(), x[7].cos()).dot(&centroid), 1.0);
+            let block = Matrix2::new(cov[(7, 7)], cov[(7, 8)], cov[(8, 7)], cov[(8, 8)]);
+            Spread::SliderCrank {
+                crank_pivot: pivot(cov.as_slice(), 9, 0),
+                slider_point: w.dot(&(block * w)).max(0.0).sqrt() * s,
+                slider_direction: cov[(7, 7)].max(0.0).sqrt(),
+            }
+        }
+    };
+    let finite = match &spread {
+        Spread::FourBar { ground } => ground.iter().all(|v| v.is_finite()),
+        Spread::SliderCrank {
+            crank_pivot,
+            slider_point,
+            slider_direction,
+        } => [crank_pivot, slider_point, slider_direction]
+            .iter()
+            .all(|v| v.is_finite()),
+    };
+    finite.then_some(spread)
+}
+
+/// The Cramér–Rao covariance `σ² (JᵀJ)⁻¹` of the dimensions `x` of a `kind` fitted to the
+/// poses of `task` (see [`spread`]); `None` when it is singular or the poses are too few.
+fn covariance<const N: usize>(
+    kind: Kind,
+    x: &SVector<f64, N>,
+    task: &Normalized,
+) -> Option<SMatrix<f64, N, N>> {
+    let n = task.poses.len();
+    let freedom = (2 * n).checked_sub(N).filter(|f| *f > 0)?;
+    let sides: Vec<(Pose, f64)> = task
+        .poses
+        .iter()
+        .map(|pose| (*pose, branch(kind, x.as_slice(), pose)))
+        .collect();
+    let (r, rows) = residuals(kind, x, &sides);
+    let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / freedom as f64;
+    let info = rows
+        .iter()
+        .fold(SMatrix::<f64, N, N>::zeros(), |m, g| m + g * g.transpose());
+    let cov = info.try_inverse()? * sigma2;
+    cov.iter().all(|v| v.is_finite()).then_some(cov)
 }
 
 /// The slider-crank `assembly` with its dimensions refined by the maximum-likelihood fit
@@ -220,36 +364,10 @@ fn branch(x: &[f64], target: &Pose) -> f64 {
 /// when the fit degenerates or does not lower the pose errors, or when the refined
 /// mechanism does not assemble on the task as well as the given one.
 pub(crate) fn refine_slider_crank(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
-    let [Constraint::Point(p), Constraint::Point(q)] = &assembly.constraints else {
-        return None;
-    };
-    let (
-        Assembled::SliderCrank { .. },
-        FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
-        FixedCurve::Line { point, direction },
-    ) = (&assembly.mechanism, &p.fixed, &q.fixed)
-    else {
-        return None;
-    };
     let task = Normalized::of(motion)?;
-    let a0 = task.fixed(*center);
-    let (bp, bq) = (
-        Vector2::from(p.body_point) / task.scale,
-        Vector2::from(q.body_point) / task.scale,
-    );
-    let gamma = direction[1].atan2(direction[0]) + std::f64::consts::FRAC_PI_2;
-    let h = Vector2::new(gamma.cos(), gamma.sin()).dot(&task.fixed(*point));
-    let x0 = SVector::<f64, 9>::from([
-        a0.x,
-        a0.y,
-        radius / task.scale,
-        bp.x,
-        bp.y,
-        bq.x,
-        bq.y,
-        gamma,
-        h,
-    ]);
+    let Some(Dimensions::SliderCrank(x0)) = dimensions(&task, assembly) else {
+        return None;
+    };
     let x = fit(x0, &task)?;
     let scale = task.scale;
     let offset = x[8] * scale + Vector2::new(x[7].cos(), x[7].sin()).dot(&task.center);
@@ -261,8 +379,9 @@ pub(crate) fn refine_slider_crank(motion: &Motion, assembly: &Assembly) -> Optio
         x[2] * scale,
     );
     let mut slider = line_constraint(motion, pin(5), x[7], offset);
-    driver.undetermined = p.undetermined;
-    slider.undetermined = q.undetermined;
+    let undetermined = |c: &Constraint| matches!(c, Constraint::Point(p) if p.undetermined);
+    driver.undetermined = undetermined(&assembly.constraints[0]);
+    slider.undetermined = undetermined(&assembly.constraints[1]);
     if !(driver.error.is_finite() && slider.error.is_finite()) {
         return None;
     }
@@ -281,10 +400,10 @@ fn fit(x0: SVector<f64, 9>, task: &Normalized) -> Option<SVector<f64, 9>> {
     let sides: Vec<(Pose, f64)> = task
         .poses
         .iter()
-        .map(|pose| (*pose, branch(x0.as_slice(), pose)))
+        .map(|pose| (*pose, branch(Kind::SliderCrank, x0.as_slice(), pose)))
         .collect();
-    let before = cost(x0.as_slice(), &sides);
-    let (x, after) = levenberg_marquardt(x0, |x| residuals(x, &sides));
+    let before = cost(Kind::SliderCrank, x0.as_slice(), &sides);
+    let (x, after) = levenberg_marquardt(x0, |x| residuals(Kind::SliderCrank, x, &sides));
     let links = x[2] > 0.0 && (Vector2::new(x[5], x[6]) - Vector2::new(x[3], x[4])).norm() > 0.0;
     (x.iter().all(|v| v.is_finite()) && links && after < before).then_some(x)
 }
@@ -316,6 +435,136 @@ mod tests {
         )
     }
 
+    /// The poses with the benchmark's noise: 0.3% of the motion size `s` on each origin
+    /// coordinate, 0.003 rad on each angle.
+    fn noisy(clean: &[Pose], s: f64, rng: &mut SplitMix64) -> Motion {
+        let poses = clean
+            .iter()
+            .map(|p| {
+                Pose::new(
+                    p.x + 0.003 * s * rng.normal(),
+                    p.y + 0.003 * s * rng.normal(),
+                    p.theta + 0.003 * rng.normal(),
+                )
+            })
+            .collect();
+        Motion::new(poses, true).unwrap()
+    }
+
+    /// The chapter 7.6 crank-rocker (pivots `(0, 0)`, `(3.8, 0)`; pins `(0, 0)`, `(5, 0)`
+    /// in the body) assembled from its two pins' circles fitted to `motion`, scaled by `k`.
+    fn fitted_crank_rocker(motion: &Motion, k: f64) -> Assembly {
+        let crank = circle_point_from(motion, Point::new(0.0, 0.0)).unwrap();
+        let rocker = circle_point_from(motion, Point::new(5.0 * k, 0.0)).unwrap();
+        assemble(motion, &crank, &rocker).unwrap()
+    }
+
+    fn ground(a: &Assembly) -> [Point; 2] {
+        let Assembled::FourBar { linkage, .. } = &a.mechanism else {
+            panic!("not a four-bar: {}", a.type_name);
+        };
+        linkage.ground
+    }
+
+    /// Over repeated noise, the RMS deviation of the fitted pivots from the generating ones
+    /// is the spread each fit reports (12 draws measure an RMS to about 15%).
+    #[test]
+    fn the_spread_is_the_pivots_deviation_over_repeated_noise() {
+        let clean = crate::query::identify::testing::crank_rocker().1;
+        let s = motion_scale(&clean);
+        let truth = [Point::new(0.0, 0.0), Point::new(3.8, 0.0)];
+        let mut rng = SplitMix64::new(7);
+        let (mut squares, mut spreads) = ([0.0; 2], Vec::new());
+        for _ in 0..12 {
+            let motion = noisy(clean.poses(), s, &mut rng);
+            let assembly = fitted_crank_rocker(&motion, 1.0);
+            let Some(Spread::FourBar { ground: spread }) = spread(&motion, &assembly) else {
+                panic!("no four-bar spread");
+            };
+            for (k, (g, t)) in ground(&assembly).iter().zip(truth).enumerate() {
+                squares[k] += (g - t).norm_squared() / 12.0;
+            }
+            spreads.push(spread);
+        }
+        for k in 0..2 {
+            let mut reported: Vec<f64> = spreads.iter().map(|g| g[k]).collect();
+            reported.sort_by(f64::total_cmp);
+            let ratio = squares[k].sqrt() / reported[6];
+            assert!(
+                (0.6..1.6).contains(&ratio),
+                "pivot {k}: {ratio} {reported:?}"
+            );
+        }
+
+        let (clean, [bp, bq]) = far_frame_slider_crank();
+        let s = motion_scale(&Motion::new(clean.clone(), true).unwrap());
+        let (mut square, mut reported) = (0.0, Vec::new());
+        for _ in 0..12 {
+            let motion = noisy(&clean, s, &mut rng);
+            let crank = circle_point_from(&motion, bp).unwrap();
+            let slider = line_point_from(&motion, bq).unwrap();
+            let refined =
+                refine_slider_crank(&motion, &assemble(&motion, &crank, &slider).unwrap()).unwrap();
+            let (
+                Assembled::SliderCrank { crank_pivot, .. },
+                Some(Spread::SliderCrank {
+                    crank_pivot: spread,
+                    ..
+                }),
+            ) = (&refined.mechanism, spread(&motion, &refined))
+            else {
+                panic!("no slider-crank spread");
+            };
+            square += (crank_pivot[0].powi(2) + crank_pivot[1].powi(2)) / 12.0;
+            reported.push(spread);
+        }
+        reported.sort_by(f64::total_cmp);
+        let ratio = square.sqrt() / reported[6];
+        assert!(
+            (0.6..1.6).contains(&ratio),
+            "crank pivot: {ratio} {reported:?}"
+        );
+    }
+
+    /// The spread is in the task's units: a similarity of the task moves its length scale
+    /// and nothing else.
+    #[test]
+    fn the_spread_follows_a_similarity_of_the_task() {
+        let clean = crate::query::identify::testing::crank_rocker().1;
+        let s = motion_scale(&clean);
+        let mut rng = SplitMix64::new(3);
+        let motion = noisy(clean.poses(), s, &mut rng);
+        let spread_of =
+            |motion: &Motion, k: f64| match spread(motion, &fitted_crank_rocker(motion, k)) {
+                Some(Spread::FourBar { ground }) => ground,
+                other => panic!("{other:?}"),
+            };
+        let base = spread_of(&motion, 1.0);
+        assert!(
+            base.iter().all(|g| *g > 1e-4 * s && *g < 0.1 * s),
+            "{base:?}"
+        );
+        for k in [1e-12, 1e-3, 7.0, 1e12] {
+            let place = Pose::new(
+                rng.range(-5.0, 5.0) * k,
+                rng.range(-5.0, 5.0) * k,
+                rng.range(0.0, 6.0),
+            );
+            let moved = motion
+                .poses()
+                .iter()
+                .map(|p| place.compose(&Pose::new(p.x * k, p.y * k, p.theta)))
+                .collect();
+            let got = spread_of(&Motion::new(moved, true).unwrap(), k);
+            for (g, b) in got.iter().zip(base) {
+                assert!(
+                    (g / (b * k) - 1.0).abs() < 1e-6,
+                    "scale {k}: {got:?} against {base:?}"
+                );
+            }
+        }
+    }
+
     /// The benchmark's distance of a slider-crank from the generating one over the motion
     /// size `s`: crank pivot, slider direction (times `s`) and the slider point's offset
     /// from the line `y = 0.5`, the largest.
@@ -343,17 +592,7 @@ mod tests {
         let mut rng = SplitMix64::new(15);
         let (mut separate, mut fitted) = (Vec::new(), Vec::new());
         for _ in 0..12 {
-            let noisy = clean
-                .iter()
-                .map(|p| {
-                    Pose::new(
-                        p.x + 0.003 * s * rng.normal(),
-                        p.y + 0.003 * s * rng.normal(),
-                        p.theta + 0.003 * rng.normal(),
-                    )
-                })
-                .collect();
-            let motion = Motion::new(noisy, true).unwrap();
+            let motion = noisy(&clean, s, &mut rng);
             let crank = circle_point_from(&motion, bp).unwrap();
             let slider = line_point_from(&motion, bq).unwrap();
             let assembly = assemble(&motion, &crank, &slider).unwrap();

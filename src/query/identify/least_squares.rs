@@ -376,7 +376,8 @@ pub(crate) fn levenberg_marquardt<const N: usize>(
         let (r2, j2) = f(&trial);
         let c2 = sum_sq(&r2);
         if c2.is_finite() && c2 < cost {
-            let small = step.norm() <= 1e-13 * (1.0 + x.norm());
+            // Relative to the solution, so that a task at any length scale converges alike.
+            let small = step.norm() <= 1e-13 * x.norm();
             (x, res, jac, cost) = (trial, r2, j2, c2);
             lambda = (lambda / 3.0).max(1e-12);
             if small {

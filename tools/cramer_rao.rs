@@ -1,0 +1,196 @@
+//! What noisy poses can tell of a mechanism at best: the Cramér–Rao bound of a 1-dof
+//! mechanism's dimensions fitted to its poses (Kay 1993, "Fundamentals of Statistical Signal
+//! Processing: Estimation Theory", ch. 3), by code of its own, and the rate at which an
+//! efficient unbiased estimate would put the pivots within a tolerance.
+//!
+//! Each pose `i` is the mechanism's pose at an unknown input `φ_i` plus Gaussian noise
+//! (`σ_x` on each origin coordinate, `σ_θ` on the angle). With residuals weighted to unit
+//! variance, `J` the Jacobian in the dimensions and `g_i` that in `φ_i`, the Fisher
+//! information of the dimensions, the inputs eliminated, is
+//! `F = Σ_i J_iᵀ (I − g_i g_iᵀ / g_iᵀ g_i) J_i`; any unbiased estimate has covariance at
+//! least `F⁻¹`, and the maximum-likelihood estimate reaches it as the noise gets small.
+#![allow(dead_code)]
+
+use kinatlas::kinematics::geom::{Point, Pose};
+use kinatlas::kinematics::motion::angle_difference;
+use nalgebra::{DMatrix, DVector, Vector2};
+
+use crate::common::Rng;
+
+/// How far an estimate's pivots are from the true dimensions'.
+pub type Distance = Box<dyn Fn(&[f64], &[f64]) -> f64>;
+
+/// A 1-dof mechanism whose body poses are a function of its dimensions and its input.
+#[derive(Clone, Copy)]
+pub enum Model {
+    /// `[a0x, a0y, b0x, b0y, crank, rocker, pax, pay, pbx, pby]`: the pivots, the two
+    /// links and the two pins in the body frame.
+    FourBar,
+    /// `[a0x, a0y, crank, γ, h, pax, pay, pbx, pby]`: the crank pivot, the crank, the
+    /// slider line `(cos γ, sin γ)·X = h` and the two pins in the body frame.
+    SliderCrank,
+}
+
+fn unit(angle: f64) -> Vector2<f64> {
+    Vector2::new(angle.cos(), angle.sin())
+}
+
+fn perp(v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-v.y, v.x)
+}
+
+/// The body pose with pins `pa`, `pb` (body frame) at `a`, `b` (fixed frame).
+fn pose_through(pa: Vector2<f64>, pb: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> Pose {
+    let (body, fixed) = (pb - pa, b - a);
+    let theta = fixed.y.atan2(fixed.x) - body.y.atan2(body.x);
+    let (s, c) = theta.sin_cos();
+    let origin = a - Vector2::new(c * pa.x - s * pa.y, s * pa.x + c * pa.y);
+    Pose::new(origin.x, origin.y, theta)
+}
+
+impl Model {
+    pub fn dimensions(self) -> usize {
+        match self {
+            Model::FourBar => 10,
+            Model::SliderCrank => 9,
+        }
+    }
+
+    /// The body pose at input `phi` on branch `sign` (±1), `None` where it does not close.
+    pub fn pose(self, x: &[f64], phi: f64, sign: f64) -> Option<Pose> {
+        let v = |i: usize| Vector2::new(x[i], x[i + 1]);
+        match self {
+            Model::FourBar => {
+                let (pa, pb) = (v(6), v(8));
+                let a = v(0) + unit(phi) * x[4];
+                let (l3, l4) = ((pb - pa).norm(), x[5]);
+                let d = v(2) - a;
+                let dd = d.norm();
+                let along = (l3 * l3 - l4 * l4 + dd * dd) / (2.0 * dd);
+                let h2 = l3 * l3 - along * along;
+                (dd > 0.0 && h2 >= 0.0).then(|| {
+                    let b = a + (d * along + perp(d) * (sign * h2.sqrt())) / dd;
+                    pose_through(pa, pb, a, b)
+                })
+            }
+            Model::SliderCrank => {
+                let (pa, pb) = (v(5), v(7));
+                let a = v(0) + unit(phi) * x[2];
+                let n = unit(x[3]);
+                let l3 = (pb - pa).norm();
+                let off = x[4] - n.dot(&a);
+                let h2 = l3 * l3 - off * off;
+                (h2 >= 0.0).then(|| {
+                    let b = a + n * off + perp(n) * (sign * h2.sqrt());
+                    pose_through(pa, pb, a, b)
+                })
+            }
+        }
+    }
+
+    /// The covariance bound `F⁻¹` of the dimensions `x` from the poses it takes at
+    /// `inputs` (`(φ_i, branch)`), noise `sigma_x` and `sigma_theta`; `None` when the
+    /// information is singular.
+    pub fn covariance(
+        self,
+        x: &[f64],
+        inputs: &[(f64, f64)],
+        sigma_x: f64,
+        sigma_theta: f64,
+    ) -> Option<DMatrix<f64>> {
+        let p = self.dimensions();
+        // The weighted difference of two poses, angles wrapped.
+        let difference = |a: Option<Pose>, b: Option<Pose>| -> Option<DVector<f64>> {
+            let (a, b) = (a?, b?);
+            Some(DVector::from_vec(vec![
+                (a.x - b.x) / sigma_x,
+                (a.y - b.y) / sigma_x,
+                angle_difference(a.theta, b.theta) / sigma_theta,
+            ]))
+        };
+        let mut info = DMatrix::<f64>::zeros(p, p);
+        let mut shifted = x.to_vec();
+        for &(phi, sign) in inputs {
+            let h = 1e-6;
+            let g =
+                difference(self.pose(x, phi + h, sign), self.pose(x, phi - h, sign))? / (2.0 * h);
+            let mut jacobian = DMatrix::<f64>::zeros(3, p);
+            for k in 0..p {
+                let step = 1e-6 * (1.0 + x[k].abs());
+                shifted[k] = x[k] + step;
+                let up = self.pose(&shifted, phi, sign);
+                shifted[k] = x[k] - step;
+                let down = self.pose(&shifted, phi, sign);
+                shifted[k] = x[k];
+                jacobian.set_column(k, &(difference(up, down)? / (2.0 * step)));
+            }
+            let projector = DMatrix::<f64>::identity(3, 3) - &g * g.transpose() / g.norm_squared();
+            info += jacobian.transpose() * projector * &jacobian;
+        }
+        info.try_inverse()
+    }
+
+    /// The fraction of `draws` Gaussian estimates about `x` with covariance `cov` whose
+    /// pivots are within `tolerance` by `distance(x, estimate)`.
+    pub fn attainable(
+        self,
+        x: &[f64],
+        cov: &DMatrix<f64>,
+        tolerance: f64,
+        draws: usize,
+        rng: &mut Rng,
+        distance: &dyn Fn(&[f64], &[f64]) -> f64,
+    ) -> f64 {
+        let p = self.dimensions();
+        let Some(cholesky) = cov.clone().cholesky() else {
+            return 0.0;
+        };
+        let l = cholesky.l();
+        let truth = DVector::from_column_slice(x);
+        let within = (0..draws)
+            .filter(|_| {
+                let z = DVector::from_fn(p, |_, _| rng.normal());
+                let estimate = &truth + &l * z;
+                distance(x, estimate.as_slice()) <= tolerance
+            })
+            .count();
+        within as f64 / draws.max(1) as f64
+    }
+}
+
+/// The RMS length of the deviation of the point at dimensions `i, i + 1` (`sqrt(tr Σ)`).
+pub fn point_spread(cov: &DMatrix<f64>, i: usize) -> f64 {
+    (cov[(i, i)] + cov[(i + 1, i + 1)]).sqrt()
+}
+
+/// The standard deviation of the linear form `w` of the dimensions.
+pub fn form_spread(cov: &DMatrix<f64>, w: &DVector<f64>) -> f64 {
+    w.dot(&(cov * w)).sqrt()
+}
+
+/// The input and branch at which the four-bar `x` takes the pose with pins at `a`, `b`.
+pub fn four_bar_input(x: &[f64], a: Point, b: Point) -> (f64, f64) {
+    let phi = (a.y - x[1]).atan2(a.x - x[0]);
+    (phi, branch_nearest(Model::FourBar, x, phi, b, 8))
+}
+
+/// The input and branch at which the slider-crank `x` takes the pose with pins at `a`, `b`.
+pub fn slider_crank_input(x: &[f64], a: Point, b: Point) -> (f64, f64) {
+    let phi = (a.y - x[1]).atan2(a.x - x[0]);
+    (phi, branch_nearest(Model::SliderCrank, x, phi, b, 7))
+}
+
+/// The branch putting the second pin (`x[pin..pin + 2]` in the body) nearest `b`.
+fn branch_nearest(model: Model, x: &[f64], phi: f64, b: Point, pin: usize) -> f64 {
+    let q = Point::new(x[pin], x[pin + 1]);
+    let miss = |sign: f64| {
+        model
+            .pose(x, phi, sign)
+            .map_or(f64::INFINITY, |p| (p.apply(q) - b).norm())
+    };
+    if miss(1.0) <= miss(-1.0) {
+        1.0
+    } else {
+        -1.0
+    }
+}
