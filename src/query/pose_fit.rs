@@ -540,6 +540,11 @@ mod tests {
                 other => panic!("{other:?}"),
             };
         let base = spread_of(&motion, 1.0);
+        // The JSON field names are the mechanism's own.
+        assert_eq!(
+            serde_json::to_value(Spread::FourBar { ground: base }).unwrap(),
+            serde_json::json!({ "ground": base })
+        );
         assert!(
             base.iter().all(|g| *g > 1e-4 * s && *g < 0.1 * s),
             "{base:?}"

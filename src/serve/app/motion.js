@@ -430,6 +430,13 @@ export function initMotion() {
     });
   }
 
+  /** How closely noisy poses fix the pivots: one Cramér–Rao standard deviation. */
+  function spreadText(s) {
+    const pm = (x) => `±${num(x, 3)}`;
+    if (s.ground) return `pivots ${s.ground.map(pm).join(', ')} (one standard deviation)`;
+    return `crank pivot ${pm(s.crank_pivot)}, slider line ${pm(s.slider_point)} across, ${pm(deg(s.slider_direction))}° (one standard deviation)`;
+  }
+
   function showVerification(a) {
     $('#motion-mechanism').hidden = false;
     $('#motion-mechanism').dataset.type = a.type;
@@ -444,6 +451,7 @@ export function initMotion() {
         ['unassembled poses', v.unassembled], ['branch changes', v.branch_changes],
         ['change point', v.change_point ? 'yes' : 'no']);
     }
+    if (a.spread) rows.push(['pivot spread', spreadText(a.spread)]);
     rows.push(['drawn', a.note]);
     for (const [k, val] of rows) dl.append(h('dt', {}, k), h('dd', { 'data-key': k }, String(val)));
   }
@@ -613,6 +621,7 @@ export function initMotion() {
         animate({
           constraints: r.constraints, frames: state.poses, title: `rank ${r.rank} · ${r.type}`,
           verification: v, error: r.error, type: r.type, source: 'result', note: 'body at the task poses',
+          spread: r.spread,
         });
       };
       tr.addEventListener('click', pick);
