@@ -897,6 +897,18 @@ fn main() -> anyhow::Result<()> {
                         exact,
                         100.0 * d
                     ));
+                    if let Some(dir) = std::env::var_os("REALWORLD_DUMP") {
+                        let file =
+                            std::path::Path::new(&dir).join(format!("partial-{kind}-{case}.csv"));
+                        let mut csv = String::from("x,y,theta\n");
+                        for p in motion.poses() {
+                            csv += &format!("{},{},{}\n", p.x, p.y, p.theta);
+                        }
+                        std::fs::write(file, csv)?;
+                        if let Truth::FourBar { pivots, pins } = truth {
+                            println!("case {case}: pivots {pivots:?}, pins {pins:?}");
+                        }
+                    }
                 }
             }
             rows.push(row);

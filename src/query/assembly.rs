@@ -330,9 +330,9 @@ pub struct Defects {
 /// How closely the task poses fix a four-bar's or slider-crank's pivots and slider line:
 /// the Cramér–Rao standard deviations (Kay 1993, "Fundamentals of Statistical Signal
 /// Processing: Estimation Theory", ch. 3) of its dimensions fitted to the poses, at the
-/// noise its own pose residuals give ([`crate::query::pose_fit`]). In the task's units, the slider's direction in
-/// radians; a pivot's is the RMS length of its deviation (`sqrt(tr Σ)`), the slider
-/// point's that of its offset across the line.
+/// noise its own pose residuals give (`src/query/pose_fit.rs`). In the task's units, the
+/// slider's direction in radians; a pivot's is the RMS length of its deviation
+/// (`sqrt(tr Σ)`), the slider point's that of its offset across the line.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Spread {

@@ -63,7 +63,8 @@ pub struct MotionQueryOptions {
     /// Nearest library entries aligned per grid point (for the position descriptor, by the
     /// nearer traversal direction). Default 2.
     pub candidates: usize,
-    /// Map minima refined per family. Default 3.
+    /// Map minima refined per family (circles and arcs: at least 8 on an open motion).
+    /// Default 3.
     pub minima: usize,
     /// Also identify line constraints (chapter 10) and pair them with cranks. Default off.
     pub lines: bool,
@@ -190,6 +191,8 @@ pub struct MotionReport {
     pub map: ErrorMap,
 }
 
+/// Circle and arc minima refined on an open motion, at least.
+const OPEN_ARC_MINIMA: usize = 8;
 /// Map minima closer than this fraction of the region's diagonal are one.
 const MINIMA_SEPARATION: f64 = 0.05;
 /// Constraints whose body points are closer than this fraction of the motion size are one.
@@ -678,10 +681,21 @@ fn constraints(
 ) -> (Vec<PointConstraint>, Vec<PointConstraint>) {
     let scale = motion_scale(motion);
     let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
-    let seeds = |family: &str| minima(map, family, options.minima, MINIMA_SEPARATION * diagonal);
+    let separation = MINIMA_SEPARATION * diagonal;
+    let seeds = |family: &str| minima(map, family, options.minima, separation);
 
-    // Constraints refined from the map's minima, each family in parallel.
-    let circle_seeds: Vec<Point> = seeds("circle").into_iter().chain(seeds("arc")).collect();
+    // Constraints refined from the map's minima, each family in parallel. On an open motion
+    // a rocker that swings little has a long, flat valley of near-arcs in its map, whose
+    // grid minima are many: more of them seed the circle and arc fits.
+    let arcs = if motion.is_closed() {
+        options.minima
+    } else {
+        options.minima.max(OPEN_ARC_MINIMA)
+    };
+    let circle_seeds: Vec<Point> = minima(map, "circle", arcs, separation)
+        .into_iter()
+        .chain(minima(map, "arc", arcs, separation))
+        .collect();
     let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
     let refine_from_map = || -> Vec<PointConstraint> {
         let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![

@@ -8,7 +8,7 @@ use kinatlas::numeric::rng::SplitMix64;
 use serde_json::Value;
 
 use crate::common::write;
-use crate::motion::{query, xy};
+use crate::motion::{example, query, xy};
 
 /// The chapter 7.6 crank-rocker (`A0 = (0, 0)`, `B0 = (3.8, 0)`, crank 2.4, coupler 5,
 /// rocker 4.6): its coupler frame (origin at `A`, x toward `B`, so the pins are the body
@@ -192,6 +192,37 @@ fn a_noisy_slider_crank_ranks_as_a_slider_crank() {
     );
     let noise = report["noise"].as_f64().unwrap();
     assert!(noise > 0.0005 && noise < 0.02, "{noise}");
+    // The reported spread is the pivot's uncertainty: positive, and the crank pivot within
+    // three of it.
+    let spread = top["spread"]["crank_pivot"].as_f64().unwrap();
+    let off = xy(&m["crank_pivot"])[0].hypot(xy(&m["crank_pivot"])[1]);
+    assert!(spread > 0.0 && off <= 3.0 * spread, "{off} {spread}");
+}
+
+#[test]
+fn an_open_motion_whose_rocker_swings_little_gives_its_four_bar() {
+    // 40% of a crank-rocker's cycle whose rocker swings little: the arc map's valley of
+    // near-arcs is long and flat, and the rocker pin is one of many grid minima.
+    let file = example("tests/data/partial-four-bar.csv");
+    let dir = tempfile::tempdir().unwrap();
+    let report = query(dir.path(), &[file.to_str().unwrap(), "--open"]);
+    let top = &report["results"][0];
+    assert_eq!(top["type"], "four-bar", "{top:#}");
+    assert!(top["error"].as_f64().unwrap() < 1e-9, "{top:#}");
+    let ground = [
+        xy(&top["mechanism"]["ground"][0]),
+        xy(&top["mechanism"]["ground"][1]),
+    ];
+    let pivots = [
+        [-2.699392244582677, 0.7688583714317119],
+        [-2.57170224186217, -0.22295575591536165],
+    ];
+    let s = report["query"]["scale"].as_f64().unwrap();
+    let on = |g: [f64; 2]| pivots.iter().any(|p| close(g, *p, 0.005 * s));
+    assert!(
+        on(ground[0]) && on(ground[1]),
+        "{ground:?} against {pivots:?}"
+    );
 }
 
 #[test]
