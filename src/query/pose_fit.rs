@@ -1,5 +1,7 @@
 //! The maximum-likelihood slider-crank of a noisy motion: the mechanism's dimensions fitted
-//! to the task poses themselves, not to its pins' trajectories one at a time.
+//! to the task poses themselves, not to its pins' trajectories one at a time; and for
+//! four-bars and slider-cranks alike, how closely the poses fix those dimensions (their
+//! Cramér–Rao spread, [`spread`]).
 //!
 //! Each constraint of a pair is its own least-squares optimum over its body point's
 //! positions (chapter 7.5), but those positions are not the measurements: the poses are,
@@ -296,15 +298,11 @@ fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
 pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
     let task = Normalized::of(motion)?;
     let s = task.scale;
-    // A pivot at dimensions `i, i + 1`.
-    let pivot = |cov: &[f64], n: usize, i: usize| {
-        (cov[i * (n + 1)] + cov[(i + 1) * (n + 1)]).max(0.0).sqrt() * s
-    };
     let spread = match dimensions(&task, assembly)? {
         Dimensions::FourBar(x) => {
             let cov = covariance(Kind::FourBar, &x, &task)?;
             Spread::FourBar {
-                ground: [pivot(cov.as_slice(), 10, 0), pivot(cov.as_slice(), 10, 7)],
+                ground: [point_spread(&cov, 0) * s, point_spread(&cov, 7) * s],
             }
         }
         Dimensions::SliderCrank(x) => {
@@ -317,27 +315,23 @@ pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
             let w = Vector2::new(-Vector2::new(-x[7].sin(), x[7].cos()).dot(&centroid), 1.0);
             let block = Matrix2::new(cov[(7, 7)], cov[(7, 8)], cov[(8, 7)], cov[(8, 8)]);
             Spread::SliderCrank {
-                crank_pivot: pivot(cov.as_slice(), 9, 0),
+                crank_pivot: point_spread(&cov, 0) * s,
                 slider_point: w.dot(&(block * w)).max(0.0).sqrt() * s,
                 slider_direction: cov[(7, 7)].max(0.0).sqrt(),
             }
         }
     };
-    let finite = match &spread {
-        Spread::FourBar { ground } => ground.iter().all(|v| v.is_finite()),
-        Spread::SliderCrank {
-            crank_pivot,
-            slider_point,
-            slider_direction,
-        } => [crank_pivot, slider_point, slider_direction]
-            .iter()
-            .all(|v| v.is_finite()),
-    };
-    finite.then_some(spread)
+    Some(spread)
+}
+
+/// The RMS length of the deviation of the point at dimensions `i, i + 1` (`sqrt(tr Σ)`).
+fn point_spread<const N: usize>(cov: &SMatrix<f64, N, N>, i: usize) -> f64 {
+    (cov[(i, i)] + cov[(i + 1, i + 1)]).max(0.0).sqrt()
 }
 
 /// The Cramér–Rao covariance `σ² (JᵀJ)⁻¹` of the dimensions `x` of a `kind` fitted to the
-/// poses of `task` (see [`spread`]); `None` when it is singular or the poses are too few.
+/// poses of `task` (see [`spread`]); `None` when it is singular, not finite, or the poses
+/// are too few.
 fn covariance<const N: usize>(
     kind: Kind,
     x: &SVector<f64, N>,
