@@ -168,29 +168,26 @@ pub fn form_spread(cov: &DMatrix<f64>, w: &DVector<f64>) -> f64 {
     w.dot(&(cov * w)).sqrt()
 }
 
-/// The input and branch at which the four-bar `x` takes the pose with pins at `a`, `b`.
-pub fn four_bar_input(x: &[f64], a: Point, b: Point) -> (f64, f64) {
-    let phi = (a.y - x[1]).atan2(a.x - x[0]);
-    (phi, branch_nearest(Model::FourBar, x, phi, b, 8))
-}
+impl Model {
+    /// Where the pins lie in the body: the dimensions' indices of the crank pin's `x`.
+    fn pins(self) -> [usize; 2] {
+        match self {
+            Model::FourBar => [6, 8],
+            Model::SliderCrank => [5, 7],
+        }
+    }
 
-/// The input and branch at which the slider-crank `x` takes the pose with pins at `a`, `b`.
-pub fn slider_crank_input(x: &[f64], a: Point, b: Point) -> (f64, f64) {
-    let phi = (a.y - x[1]).atan2(a.x - x[0]);
-    (phi, branch_nearest(Model::SliderCrank, x, phi, b, 7))
-}
-
-/// The branch putting the second pin (`x[pin..pin + 2]` in the body) nearest `b`.
-fn branch_nearest(model: Model, x: &[f64], phi: f64, b: Point, pin: usize) -> f64 {
-    let q = Point::new(x[pin], x[pin + 1]);
-    let miss = |sign: f64| {
-        model
-            .pose(x, phi, sign)
-            .map_or(f64::INFINITY, |p| (p.apply(q) - b).norm())
-    };
-    if miss(1.0) <= miss(-1.0) {
-        1.0
-    } else {
-        -1.0
+    /// The input and branch at which the mechanism `x` takes the body pose `pose`: the
+    /// crank pin's angle about the crank pivot, and the branch putting the other pin
+    /// nearest its place.
+    pub fn input(self, x: &[f64], pose: &Pose) -> (f64, f64) {
+        let [i, j] = self.pins().map(|k| Point::new(x[k], x[k + 1]));
+        let (a, b) = (pose.apply(i), pose.apply(j));
+        let phi = (a.y - x[1]).atan2(a.x - x[0]);
+        let miss = |sign: f64| {
+            self.pose(x, phi, sign)
+                .map_or(f64::INFINITY, |p| (p.apply(j) - b).norm())
+        };
+        (phi, if miss(1.0) <= miss(-1.0) { 1.0 } else { -1.0 })
     }
 }

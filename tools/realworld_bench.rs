@@ -43,7 +43,7 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use common::{median, noisy_path, random_four_bar, Rng};
-use cramer_rao::{form_spread, four_bar_input, point_spread, slider_crank_input, Distance, Model};
+use cramer_rao::{form_spread, point_spread, Distance, Model};
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::{angle_difference, Motion};
@@ -328,94 +328,74 @@ fn attainable(
 ) -> Option<(f64, f64)> {
     let s = motion_scale(clean);
     let poses = clean.poses();
-    let (model, x, inputs, distance, spread): (Model, Vec<f64>, Vec<(f64, f64)>, Distance, Spread) =
-        match *truth {
-            Truth::FourBar {
-                pivots: [a0, b0],
-                pins: [pa, pb],
-            } => {
-                let (a, b) = (poses[0].apply(pa), poses[0].apply(pb));
-                let x = vec![
-                    a0.x,
-                    a0.y,
-                    b0.x,
-                    b0.y,
-                    (a - a0).norm(),
-                    (b - b0).norm(),
-                    pa.x,
-                    pa.y,
-                    pb.x,
-                    pb.y,
-                ];
-                let inputs = poses
-                    .iter()
-                    .map(|p| four_bar_input(&x, p.apply(pa), p.apply(pb)))
-                    .collect();
-                let distance = |x: &[f64], y: &[f64]| {
-                    let d = |i: usize| (x[i] - y[i]).hypot(x[i + 1] - y[i + 1]);
-                    d(0).max(d(2))
-                };
-                let spread = |c: &DMatrix<f64>| point_spread(c, 0).max(point_spread(c, 2));
-                (
-                    Model::FourBar,
-                    x,
-                    inputs,
-                    Box::new(distance),
-                    Box::new(spread),
-                )
-            }
-            Truth::SliderCrank {
-                pivot,
-                line: (on, dir),
-                pins: [pa, pb],
-            } => {
-                let n = Vector2::new(-dir.y, dir.x);
-                let x = vec![
-                    pivot.x,
-                    pivot.y,
-                    (poses[0].apply(pa) - pivot).norm(),
-                    n.y.atan2(n.x),
-                    n.dot(&on.coords),
-                    pa.x,
-                    pa.y,
-                    pb.x,
-                    pb.y,
-                ];
-                let inputs = poses
-                    .iter()
-                    .map(|p| slider_crank_input(&x, p.apply(pa), p.apply(pb)))
-                    .collect();
-                // The reported slider point is the slider pin's centroid on the line.
-                let centroid = poses
-                    .iter()
-                    .fold(Vector2::zeros(), |c, p| c + p.apply(pb).coords)
-                    / poses.len() as f64;
-                let distance = move |x: &[f64], y: &[f64]| {
-                    let (n, m) = (unit(x[3]), unit(y[3]));
-                    let on = centroid + m * (y[4] - m.dot(&centroid));
-                    let offset = (n.dot(&on) - x[4]).abs();
-                    let parallel = cross(n, m).abs() * s;
-                    (x[0] - y[0]).hypot(x[1] - y[1]).max(parallel).max(offset)
-                };
-                // The offset at the centroid `c` moves by `δh − δγ n'(γ)·c`.
-                let mut w = DVector::zeros(9);
-                w[3] = -Vector2::new(-x[3].sin(), x[3].cos()).dot(&centroid);
-                w[4] = 1.0;
-                let spread = move |c: &DMatrix<f64>| {
-                    point_spread(c, 0)
-                        .max(form_spread(c, &w))
-                        .max(c[(3, 3)].sqrt() * s)
-                };
-                (
-                    Model::SliderCrank,
-                    x,
-                    inputs,
-                    Box::new(distance),
-                    Box::new(spread),
-                )
-            }
-            Truth::Trammel { .. } => return None,
-        };
+    let (model, x, distance, spread): (Model, Vec<f64>, Distance, Spread) = match *truth {
+        Truth::FourBar {
+            pivots: [a0, b0],
+            pins: [pa, pb],
+        } => {
+            let (a, b) = (poses[0].apply(pa), poses[0].apply(pb));
+            let x = vec![
+                a0.x,
+                a0.y,
+                b0.x,
+                b0.y,
+                (a - a0).norm(),
+                (b - b0).norm(),
+                pa.x,
+                pa.y,
+                pb.x,
+                pb.y,
+            ];
+            let distance = |x: &[f64], y: &[f64]| {
+                let d = |i: usize| (x[i] - y[i]).hypot(x[i + 1] - y[i + 1]);
+                d(0).max(d(2))
+            };
+            let spread = |c: &DMatrix<f64>| point_spread(c, 0).max(point_spread(c, 2));
+            (Model::FourBar, x, Box::new(distance), Box::new(spread))
+        }
+        Truth::SliderCrank {
+            pivot,
+            line: (on, dir),
+            pins: [pa, pb],
+        } => {
+            let n = Vector2::new(-dir.y, dir.x);
+            let x = vec![
+                pivot.x,
+                pivot.y,
+                (poses[0].apply(pa) - pivot).norm(),
+                n.y.atan2(n.x),
+                n.dot(&on.coords),
+                pa.x,
+                pa.y,
+                pb.x,
+                pb.y,
+            ];
+            // The reported slider point is the slider pin's centroid on the line.
+            let centroid = poses
+                .iter()
+                .fold(Vector2::zeros(), |c, p| c + p.apply(pb).coords)
+                / poses.len() as f64;
+            let distance = move |x: &[f64], y: &[f64]| {
+                let (n, m) = (unit(x[3]), unit(y[3]));
+                let on = centroid + m * (y[4] - m.dot(&centroid));
+                let offset = (n.dot(&on) - x[4]).abs();
+                let parallel = cross(n, m).abs() * s;
+                (x[0] - y[0]).hypot(x[1] - y[1]).max(parallel).max(offset)
+            };
+            // The offset at the centroid `c` moves by `δh − δγ n'(γ)·c`.
+            let mut w = DVector::zeros(9);
+            w[3] = -Vector2::new(-x[3].sin(), x[3].cos()).dot(&centroid);
+            w[4] = 1.0;
+            let spread = move |c: &DMatrix<f64>| {
+                point_spread(c, 0)
+                    .max(form_spread(c, &w))
+                    .max(c[(3, 3)].sqrt() * s)
+            };
+            (Model::SliderCrank, x, Box::new(distance), Box::new(spread))
+        }
+        Truth::Trammel { .. } => return None,
+    };
+    let inputs: Vec<(f64, f64)> = poses.iter().map(|p| model.input(&x, p)).collect();
     // The model must take the generating poses at their inputs.
     for (pose, &(phi, sign)) in poses.iter().zip(&inputs) {
         let at = model
