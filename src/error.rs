@@ -25,9 +25,21 @@ pub enum Error {
     /// A mechanism's dimensions are invalid (non-positive or non-finite lengths).
     #[error("invalid mechanism: {0}")]
     InvalidMechanism(String),
-    /// An option is out of its documented range.
+    /// An option is out of its documented range (a condition between options, or one not
+    /// named by a front end).
     #[error("invalid option: {0}")]
     InvalidOption(String),
+    /// A user's option has a value it cannot take: check the named option. Displayed with
+    /// the command line's flag (`-k`, `--max-link-ratio`); [`Error::worded`] names the key
+    /// an HTTP body or a Python call gives instead (`k`, `max_link_ratio`).
+    #[error("invalid option: {} {problem}", Wording::Flags.name(key))]
+    Option {
+        /// The option's key: the long option name with `-` written `_`.
+        key: String,
+        /// What is wrong, phrased to follow the option's name ("must be between 1 and 1000,
+        /// got 0").
+        problem: String,
+    },
     /// A task or a requested size exceeds a documented limit (the message names it).
     #[error("too large: {0}")]
     TooLarge(String),
@@ -87,6 +99,49 @@ pub enum StoreError {
         /// What is wrong.
         detail: String,
     },
+}
+
+/// How a front end names options in messages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wording {
+    /// The command line's flags: `-k`, `--grid`, `--max-link-ratio`.
+    Flags,
+    /// The keys of an HTTP body's `options` and Python's keyword arguments: `k`, `grid`,
+    /// `max_link_ratio`.
+    Keys,
+}
+
+impl Wording {
+    /// The option `key` (`max_link_ratio`) as this front end writes it.
+    pub fn name(self, key: &str) -> String {
+        match self {
+            Wording::Keys => key.to_string(),
+            Wording::Flags if key.len() == 1 => format!("-{key}"),
+            Wording::Flags => format!("--{}", key.replace('_', "-")),
+        }
+    }
+}
+
+impl Error {
+    /// An [`Error::Option`]: `option` is the key (`max_link_ratio`) or the flag
+    /// (`--max-link-ratio`, `-k`) of the option `problem` is about.
+    pub fn option(option: &str, problem: impl Into<String>) -> Error {
+        Error::Option {
+            key: option.trim_start_matches('-').replace('-', "_"),
+            problem: problem.into(),
+        }
+    }
+
+    /// The message in the words of a front end: as displayed, but with an option named as
+    /// `wording` names it.
+    pub fn worded(&self, wording: Wording) -> String {
+        match self {
+            Error::Option { key, problem } => {
+                format!("invalid option: {} {problem}", wording.name(key))
+            }
+            e => e.to_string(),
+        }
+    }
 }
 
 impl From<StoreError> for Error {

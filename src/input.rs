@@ -59,6 +59,79 @@ pub fn read_poses(file: &Path) -> Result<Vec<Pose>> {
     parse_poses(&read_text(file)?, file)
 }
 
+/// Which task a file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskKind {
+    /// Ordered points a mechanism's point traces.
+    Path,
+    /// Ordered poses a body follows.
+    Motion,
+}
+
+impl std::str::FromStr for TaskKind {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<Self> {
+        match text {
+            "path" => Ok(TaskKind::Path),
+            "motion" => Ok(TaskKind::Motion),
+            other => Err(Error::InvalidOption(format!(
+                "a task is a `path` or a `motion`, got `{other}`"
+            ))),
+        }
+    }
+}
+
+/// A task file's content: its points or its poses (angles in radians).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskFile {
+    /// A path's points.
+    Path(Vec<Point>),
+    /// A motion's poses.
+    Motion(Vec<Pose>),
+}
+
+impl TaskFile {
+    /// Points or poses held.
+    pub fn len(&self) -> usize {
+        match self {
+            TaskFile::Path(p) => p.len(),
+            TaskFile::Motion(p) => p.len(),
+        }
+    }
+
+    /// Whether it holds nothing (a task read from a file never does).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Reads a task file of the given kind, or of the kind it holds (a motion when it reads as
+/// poses: a third column or `theta`/`theta_deg`, a JSON `"poses"`; else a path).
+pub fn read_task(file: &Path, kind: Option<TaskKind>) -> Result<TaskFile> {
+    parse_task(&read_text(file)?, file, kind)
+}
+
+/// Parses a task of the given kind, or of the kind it holds ([`read_task`]).
+pub fn parse_task(text: &str, file: &Path, kind: Option<TaskKind>) -> Result<TaskFile> {
+    match kind {
+        Some(TaskKind::Path) => parse_path(text, file).map(TaskFile::Path),
+        Some(TaskKind::Motion) => parse_poses(text, file).map(TaskFile::Motion),
+        None => match parse_poses(text, file) {
+            Ok(poses) => Ok(TaskFile::Motion(poses)),
+            Err(as_motion) => parse_path(text, file)
+                .map(TaskFile::Path)
+                .map_err(|as_path| {
+                    let lower = text.to_ascii_lowercase();
+                    if lower.contains("theta") || lower.contains("\"poses\"") {
+                        as_motion
+                    } else {
+                        as_path
+                    }
+                }),
+        },
+    }
+}
+
 /// Parses a path; `file` names the source in errors.
 pub fn parse_path(text: &str, file: &Path) -> Result<Vec<Point>> {
     let rows = parse_rows(text, file, Kind::Path)?;

@@ -131,6 +131,7 @@ pub mod report;
 pub mod serve;
 pub mod shape;
 pub mod synth;
+pub mod task;
 
 pub use error::{Error, Result, StoreError};
 pub use kinematics::geom::{Point, Pose};

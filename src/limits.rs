@@ -37,21 +37,27 @@ pub fn resolves(extent: f64, magnitude: f64) -> bool {
     extent >= MIN_EXTENT.max(MIN_RELATIVE_EXTENT * magnitude)
 }
 
-/// `value` when inside `range`, else an [`Error::InvalidOption`] naming `name` and the range.
+/// `value` when inside `range`, else an error naming `name` and the range: an
+/// [`Error::Option`] when `name` is a user's option (a key such as `grid` or a flag such as
+/// `--grid`), an [`Error::InvalidOption`] for an internal size named in words.
 pub fn within<T: PartialOrd + Display + Copy>(
     name: &str,
     value: T,
     range: RangeInclusive<T>,
 ) -> Result<T> {
     if range.contains(&value) {
-        Ok(value)
-    } else {
-        Err(Error::InvalidOption(format!(
-            "{name} must be between {} and {}, got {value}",
-            range.start(),
-            range.end()
-        )))
+        return Ok(value);
     }
+    let problem = format!(
+        "must be between {} and {}, got {value}",
+        range.start(),
+        range.end()
+    );
+    Err(if name.contains(' ') {
+        Error::InvalidOption(format!("{name} {problem}"))
+    } else {
+        Error::option(name, problem)
+    })
 }
 
 /// Refuses a task of fewer than `fewest` or more than [`MAX_TASK_POINTS`] `items`.

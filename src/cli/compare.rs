@@ -8,11 +8,11 @@ use clap::Args;
 use kinatlas::input::read_poses;
 use kinatlas::kinematics::motion::BSplineMotion;
 use kinatlas::library::atlas::Atlas;
-use kinatlas::report::compare::{
-    compare, descriptor_maps, maps_table, write_maps_png, CompareOptions,
-};
+use kinatlas::report::compare::{compare, descriptor_maps, maps_table, write_maps_png};
+use kinatlas::task::compare::CompareRequest;
+use kinatlas::task::{Corners, Limits};
 
-use super::output::{parse_list, print, region};
+use super::output::print;
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -20,21 +20,8 @@ pub struct CompareArgs {
     /// Also measure retrieval through this library's k-d trees (at its harmonic count).
     #[arg(long, value_name = "FILE")]
     library: Option<PathBuf>,
-    /// Benchmark cases per family and noise level, 1 to 10000.
-    #[arg(long, value_name = "N", default_value_t = CompareOptions::default().cases)]
-    cases: usize,
-    /// Seed of the benchmark and the reference set; the same seed gives the same numbers.
-    #[arg(long, value_name = "S", default_value_t = CompareOptions::default().seed)]
-    seed: u64,
-    /// Harmonic counts to measure, comma separated.
-    #[arg(long, value_name = "LIST", default_value = "3,5,8")]
-    harmonics: String,
-    /// Reference entries per family (circle and line have one), 1 to 100000.
-    #[arg(long, value_name = "N", default_value_t = CompareOptions::default().references)]
-    references: usize,
-    /// Noise levels, percent of the RMS radius (0 to 100), comma separated.
-    #[arg(long, value_name = "LIST", default_value = "0,0.5,1,2,5")]
-    noise: String,
+    #[command(flatten)]
+    request: CompareRequest,
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
@@ -57,11 +44,10 @@ pub struct CompareArgs {
     #[arg(
         long,
         value_name = "X0,Y0,X1,Y1",
-        value_delimiter = ',',
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         default_value = "-6,-3,6,3"
     )]
-    region: Vec<f64>,
+    region: Corners,
     /// Grid points per side of the maps.
     #[arg(long, default_value_t = 100)]
     grid: usize,
@@ -71,24 +57,8 @@ pub struct CompareArgs {
 }
 
 pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
-    let harmonics: Vec<usize> = parse_list(&args.harmonics, "--harmonics")?;
-    if let Some(h) = harmonics.iter().find(|h| **h == 0) {
-        anyhow::bail!("--harmonics: every harmonic count is at least 1, got {h}");
-    }
-    let noise: Vec<f64> = parse_list::<f64>(&args.noise, "--noise")?
-        .into_iter()
-        .map(|p| p / 100.0)
-        .collect();
-    let options = CompareOptions {
-        cases: args.cases,
-        seed: args.seed,
-        harmonics,
-        references: args.references,
-        noise,
-        ..Default::default()
-    };
-    options.validate()?;
-    let region = region(&args.region)?;
+    let options = args.request.options(&Limits::cli())?;
+    let region = args.region.0;
     let atlas = args
         .library
         .as_ref()

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use kinatlas::convexity::{hull_of_poses, HullMethod, ImageSpace};
 use kinatlas::input::read_poses;
+use kinatlas::task::convexity::HullRequest;
 
 use super::output::print;
 
@@ -16,13 +16,8 @@ pub struct HullArgs {
     /// {"poses": [[x, y, theta], ...]}; `-` reads stdin. The angles as given set each
     /// displacement's sense.
     file: PathBuf,
-    /// Algorithm: the chapter's naive one, quickhull, or auto (naive up to 16 poses).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "naive", "quickhull"])]
-    method: String,
-    /// Characteristic length R of the image space [default: the largest distance of a
-    /// pose from the origin].
-    #[arg(long, value_name = "R", allow_hyphen_values = true)]
-    length: Option<f64>,
+    #[command(flatten)]
+    request: HullRequest,
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
@@ -30,16 +25,9 @@ pub struct HullArgs {
 
 pub fn run(args: &HullArgs, out: &mut impl Write) -> Result<()> {
     let poses = read_poses(&args.file)?;
-    let space = match args.length {
-        Some(r) => ImageSpace::new(r)?,
-        None => ImageSpace::for_poses(&poses),
-    };
-    let method = match args.method.as_str() {
-        "naive" => Some(HullMethod::Naive),
-        "quickhull" => Some(HullMethod::Quickhull),
-        _ => None,
-    };
-    let hull = hull_of_poses(&poses, space, method)
+    let hull = args
+        .request
+        .hull(&poses)
         .with_context(|| format!("cannot hull {}", args.file.display()))?;
     print(out, args.json, &hull, || hull.to_table())
 }

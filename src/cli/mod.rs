@@ -1,7 +1,6 @@
 //! The command line: clap structs holding the raw arguments, one file per command turning
 //! them into the library's options, making one library call and printing its answer.
 
-mod bounds;
 mod build;
 mod compare;
 mod describe;

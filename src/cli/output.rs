@@ -35,32 +35,3 @@ pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
     write().with_context(|| format!("cannot write {}", file.display()))
 }
 
-/// `Some(false)` for `--open`, `Some(true)` for `--closed`, `None` to detect it.
-pub fn closure_flag(open: bool, closed: bool) -> Option<bool> {
-    match (open, closed) {
-        (true, _) => Some(false),
-        (_, true) => Some(true),
-        _ => None,
-    }
-}
-
-/// A comma-separated list of numbers, e.g. `3,5,8`.
-pub fn parse_list<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>> {
-    text.split(',')
-        .map(|t| {
-            t.trim().parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{what}: `{t}` is not a number (expected a list such as {text:?} without it)"
-                )
-            })
-        })
-        .collect()
-}
-
-/// `--region X0,Y0,X1,Y1` as an array.
-pub fn region(values: &[f64]) -> Result<[f64; 4]> {
-    match values {
-        &[x0, y0, x1, y1] => Ok([x0, y0, x1, y1]),
-        r => anyhow::bail!("--region takes four numbers X0,Y0,X1,Y1, got {}", r.len()),
-    }
-}

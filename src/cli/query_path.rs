@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
-use kinatlas::query::bounds::PATH_TYPES;
-use kinatlas::query::{query_path, PathQueryOptions};
+use kinatlas::query::query_path;
 use kinatlas::report::svg::path_query_svg;
+use kinatlas::task::path::PathRequest;
+use kinatlas::task::Limits;
 
-use super::bounds::DesignArgs;
 use super::library::open_library;
-use super::output::{closure_flag, print, write_dxf};
+use super::output::{print, write_dxf};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -22,18 +22,8 @@ pub struct QueryPathArgs {
     /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
     #[arg(long)]
     library: Option<PathBuf>,
-    /// Treat the path as open (a portion to follow), overriding detection.
-    #[arg(long, conflicts_with = "closed")]
-    open: bool,
-    /// Treat the path as closed, overriding detection.
-    #[arg(long)]
-    closed: bool,
-    /// Descriptor whose k-d tree gives the candidates.
-    #[arg(long, default_value = "position", value_parser = ["position", "centroid-distance", "curvature", "cumulative-angle"])]
-    descriptor: String,
-    /// Number of results, 1 to 1000.
-    #[arg(short = 'k', default_value_t = 5)]
-    k: usize,
+    #[command(flatten)]
+    request: PathRequest,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
@@ -44,19 +34,10 @@ pub struct QueryPathArgs {
     /// with its plate outline, a hole at every joint, and the traced curve.
     #[arg(long, value_name = "OUT")]
     dxf: Option<PathBuf>,
-    #[command(flatten)]
-    design: DesignArgs,
 }
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
-    let options = PathQueryOptions {
-        closed: closure_flag(args.open, args.closed),
-        descriptor: args.descriptor.parse()?,
-        results: args.k,
-        bounds: args.design.bounds(&PATH_TYPES)?,
-        ..Default::default()
-    };
-    options.validate()?;
+    let options = args.request.options(&Limits::cli())?;
     let points = read_path(&args.file)?;
     let atlas = open_library(&args.library)?;
     let report = query_path(&atlas, &points, &options)

@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use kinatlas::serve::{serve, Limits};
+use kinatlas::serve::serve;
+use kinatlas::task::Limits;
 
 use super::library::open_library;
 
@@ -25,11 +26,11 @@ pub struct ServeArgs {
     #[arg(long)]
     open: bool,
     /// Longest a request may compute, seconds (longer: answered 503).
-    #[arg(long, value_name = "S", default_value_t = Limits::default().timeout.as_secs(),
+    #[arg(long, value_name = "S", default_value_t = Limits::server().timeout.as_secs(),
           value_parser = clap::value_parser!(u64).range(1..=3600))]
     timeout: u64,
     /// Most points or poses in a task (and B-spline samples); larger tasks are answered 413.
-    #[arg(long, value_name = "N", default_value_t = Limits::default().max_points,
+    #[arg(long, value_name = "N", default_value_t = Limits::server().max_points,
           value_parser = parse_max_points)]
     max_points: usize,
 }
@@ -54,7 +55,7 @@ pub fn run(args: &ServeArgs, out: &mut impl Write) -> Result<()> {
     let limits = Limits {
         timeout: Duration::from_secs(args.timeout),
         max_points: args.max_points,
-        ..Limits::default()
+        ..Limits::server()
     };
     let mut announced = Ok(());
     serve(atlas, args.addr, limits, |addr| {

@@ -7,13 +7,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::{display_name, read_timed_poses};
-use kinatlas::manifold::{
-    synthesize_6r, ImageCurve, InterpolatingSpline, SixROptions, ThreeRChain,
-};
+use kinatlas::manifold::{synthesize_6r, ImageCurve, InterpolatingSpline};
 use kinatlas::query::task_motion;
 use kinatlas::report::manifold::write_6r_plots;
+use kinatlas::task::six_r::SixRRequest;
+use kinatlas::task::Limits;
 
-use super::output::{print, region};
+use super::output::print;
 
 /// Samples of an interpolating spline without `--bspline`.
 const DEFAULT_SAMPLES: usize = 200;
@@ -26,31 +26,8 @@ pub struct SixRArgs {
     /// cubic C2 B-spline that passes through each position at its `u`; without, the poses
     /// as given (or, with --bspline, the control positions of a uniform B-spline motion).
     file: PathBuf,
-    /// Sample the B-spline motion at N poses, 3 to 100000 (default 200 with `u`).
-    #[arg(long, value_name = "N")]
-    bspline: Option<usize>,
-    /// Number of 6R solutions, 1 to 1000.
-    #[arg(short = 'k', value_name = "N", default_value_t = SixROptions::default().results)]
-    k: usize,
-    /// Body region searched for the chains' end pivots, moving frame [default: a square of
-    /// half-side 2 x the motion size about the frame origin].
-    #[arg(
-        long,
-        value_name = "X0,Y0,X1,Y1",
-        value_delimiter = ',',
-        allow_hyphen_values = true
-    )]
-    region: Option<Vec<f64>>,
-    /// Grid points per side of the region, 2 to 1000.
-    #[arg(long, default_value_t = SixROptions::default().grid)]
-    grid: usize,
-    /// Room between the image curve and each bound, as a fraction of the motion size, 0 to 1.
-    #[arg(long, default_value_t = SixROptions::default().clearance)]
-    clearance: f64,
-    /// Also test a given chain on the motion: the reference's x,y,h,alpha (degrees),a,b
-    /// (Table 5.3); repeatable.
-    #[arg(long, value_name = "X,Y,H,ALPHA_DEG,A,B", value_delimiter = ',', allow_hyphen_values = true, action = clap::ArgAction::Append)]
-    check: Vec<f64>,
+    #[command(flatten)]
+    request: SixRRequest,
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
@@ -61,33 +38,15 @@ pub struct SixRArgs {
 }
 
 pub fn run(args: &SixRArgs, out: &mut impl Write) -> Result<()> {
-    let options = SixROptions {
-        region: args.region.as_deref().map(region).transpose()?,
-        grid: args.grid,
-        results: args.k,
-        clearance: args.clearance,
-        ..SixROptions::default()
-    };
-    options.validate()?;
-    if !args.check.len().is_multiple_of(6) {
-        anyhow::bail!(
-            "--check takes six numbers X,Y,H,ALPHA_DEG,A,B per chain, got {}",
-            args.check.len()
-        );
-    }
-    let checked = args
-        .check
-        .chunks(6)
-        .map(|c| ThreeRChain::from_reference(c[0], c[1], c[2], c[3].to_radians(), c[4], c[5]))
-        .collect::<kinatlas::Result<Vec<_>>>()
-        .context("--check")?;
+    let options = args.request.options(&Limits::cli())?;
+    let checked = args.request.checked_chains().context("--check")?;
     let name = display_name(&args.file);
     let (poses, times) = read_timed_poses(&args.file)?;
     let curve = match times {
         Some(u) => InterpolatingSpline::new(&poses, &u)
-            .and_then(|s| s.image_curve(args.bspline.unwrap_or(DEFAULT_SAMPLES))),
+            .and_then(|s| s.image_curve(args.request.bspline.unwrap_or(DEFAULT_SAMPLES))),
         None => {
-            task_motion(poses, None, args.bspline).and_then(|m| ImageCurve::from_poses(m.poses()))
+            task_motion(poses, None, args.request.bspline).and_then(|m| ImageCurve::from_poses(m.poses()))
         }
     }
     .with_context(|| format!("{}: not a motion", name.display()))?;

@@ -92,6 +92,16 @@ const FILES: &[(&str, &str, &str)] = &[
         "text/csv; charset=utf-8",
         include_str!("../../library/examples/ch10.6-tangent-lines-motion.csv"),
     ),
+    (
+        "ex-ch5-table5.2-positions.csv",
+        "text/csv; charset=utf-8",
+        include_str!("../../library/examples/ch5-table5.2-positions.csv"),
+    ),
+    (
+        "ex-ch4.4-bezier-gripper.csv",
+        "text/csv; charset=utf-8",
+        include_str!("../../library/examples/ch4.4-bezier-gripper.csv"),
+    ),
 ];
 
 pub async fn index() -> Response {

@@ -3,11 +3,9 @@
 //! run in parallel on blocking threads, each bounded in body size, task size and time.
 
 mod app;
-pub mod tasks;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::Duration;
 
 use axum::extract::{Request, State};
 use axum::http::{header, Method, StatusCode, Uri};
@@ -17,60 +15,9 @@ use axum::{Json, Router};
 use serde_json::{json, Value};
 use tokio::sync::Semaphore;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Wording};
 use crate::library::atlas::Atlas;
-
-/// The bounds every request is held to; each is answered with a JSON error when exceeded.
-#[derive(Clone, Debug)]
-pub struct Limits {
-    /// Largest request body, bytes (413 beyond). Default 8 MiB.
-    pub max_body_bytes: usize,
-    /// Most points or poses in a task, and B-spline samples (413 beyond). Default 20,000.
-    pub max_points: usize,
-    /// Largest error-map grid per side. Default 200.
-    pub max_grid: usize,
-    /// Most results (`k`). Default 100.
-    pub max_results: usize,
-    /// Most arc-length samples of `describe`. Default 65,536.
-    pub max_samples: usize,
-    /// Most comparison cases per family and noise level. Default 100.
-    pub max_cases: usize,
-    /// Most comparison reference entries per family. Default 2,000.
-    pub max_references: usize,
-    /// Longest a request may compute (503 beyond). Default 120 s.
-    pub timeout: Duration,
-    /// Requests admitted at once, computing (one per core) or queued (503 beyond). Default 32.
-    pub max_concurrent: usize,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            max_body_bytes: 8 << 20,
-            max_points: 20_000,
-            max_grid: 200,
-            max_results: 100,
-            max_samples: 65_536,
-            max_cases: 100,
-            max_references: 2_000,
-            timeout: Duration::from_secs(120),
-            max_concurrent: 32,
-        }
-    }
-}
-
-impl Limits {
-    /// [`Error::TooLarge`] for a task of more than [`Limits::max_points`] points or poses.
-    pub fn check_points(&self, n: usize) -> Result<()> {
-        if n > self.max_points {
-            return Err(Error::TooLarge(format!(
-                "{n} points or poses; the server takes at most {}",
-                self.max_points
-            )));
-        }
-        Ok(())
-    }
-}
+use crate::task::{compare, describe, explore, motion, path, synth, Limits};
 
 struct Server {
     atlas: Atlas,
@@ -125,47 +72,46 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
         .route("/api/library", get(library))
         .route(
             "/api/query/path",
-            post(|s: State<Shared>, b| answer(s, b, tasks::path_query)),
+            post(|s: State<Shared>, b| answer(s, b, path::answer)),
         )
         .route(
             "/api/query/motion",
-            post(|s: State<Shared>, b| answer(s, b, tasks::motion_query)),
+            post(|s: State<Shared>, b| answer(s, b, motion::answer)),
         )
         .route(
             "/api/synth/fourbar",
-            post(|s: State<Shared>, b| answer(s, b, synth_fourbar)),
+            post(|s: State<Shared>, b| answer(s, b, |a, b, l| synth::answer(Some(a), b, l))),
         )
         .route(
             "/api/describe",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::describe_path(b, l))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| describe::answer(b, l))),
         )
         .route(
             "/api/compare",
-            post(|s: State<Shared>, b| answer(s, b, tasks::compare_descriptors)),
+            post(|s: State<Shared>, b| answer(s, b, compare::answer)),
+        )
+        .route(
+            "/api/task/read",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::read(b, l))),
         )
         .route(
             "/api/motion/point",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::motion_point(b, l))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::motion_point(b, l))),
         )
         .route(
             "/api/motion/assemble",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, l| tasks::motion_assemble(b, l))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::motion_assemble(b, l))),
         )
         .route(
             "/api/mechanism/frames",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_frames(b))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_frames(b))),
         )
         .route(
             "/api/export/dxf",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, _| tasks::mechanism_dxf(b))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_dxf(b))),
         )
         .fallback(no_route)
         .with_state(state)
-}
-
-/// `POST /api/synth/fourbar`, seeded from the served library with `"method": "library"`.
-fn synth_fourbar(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
-    tasks::synth_fourbar(Some(atlas), body, limits)
 }
 
 /// `{"error": message}` with `status`.
@@ -179,7 +125,8 @@ fn status_of(e: &Error) -> StatusCode {
         Error::Input { .. }
         | Error::Degenerate(_)
         | Error::InvalidMechanism(_)
-        | Error::InvalidOption(_) => StatusCode::BAD_REQUEST,
+        | Error::InvalidOption(_)
+        | Error::Option { .. } => StatusCode::BAD_REQUEST,
         Error::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
         Error::Store(_) | Error::Plot(_) | Error::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
     }
@@ -251,7 +198,7 @@ async fn answer(
     };
     match tokio::time::timeout(timeout, job).await {
         Ok(Ok(Ok(doc))) => Json(doc).into_response(),
-        Ok(Ok(Err(e))) => error(status_of(&e), e),
+        Ok(Ok(Err(e))) => error(status_of(&e), e.worded(Wording::Keys)),
         Ok(Err(e)) => error(
             StatusCode::INTERNAL_SERVER_ERROR,
             format!("the request failed: {e}"),

@@ -164,10 +164,10 @@ impl FromStr for DescriptorKind {
     fn from_str(s: &str) -> Result<Self> {
         Self::from_name(s).ok_or_else(|| {
             let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
-            Error::InvalidOption(format!(
-                "unknown descriptor `{s}`: expected one of {}",
-                names.join(", ")
-            ))
+            Error::option(
+                "descriptor",
+                format!("must be one of {}, got `{s}`", names.join(", ")),
+            )
         })
     }
 }

@@ -8,6 +8,7 @@ mod compare;
 mod convexity;
 mod describe;
 mod examples;
+mod front_ends;
 mod fuzz;
 mod library;
 mod lines;

@@ -4,7 +4,7 @@
 
 import { $, h, s, clear, num, deg, pointText, call, showError, clearMessage, closureOption, numberValue } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
-import { parseTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
+import { readTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
 import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
 import { framesOf } from './design.js';
 
@@ -170,7 +170,7 @@ export function initMotion() {
   async function load(text, name, example) {
     let rows;
     try {
-      rows = parseTask(text, 3);
+      rows = await readTask(text, name, 'motion');
     } catch (e) {
       return showError(`${name}: ${e.message}`);
     }

@@ -1,7 +1,7 @@
 // The Path page: a path a point must trace → ranked mechanisms, drawn and animated.
 
 import { $, h, clear, num, pct, call, showError, clearMessage, closureOption, numberValue, pool } from './util.js';
-import { TaskEditor, parseTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
+import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 
@@ -120,7 +120,7 @@ export function initPath(app) {
 
   async function load(text, name) {
     try {
-      const points = parseTask(text, 2);
+      const points = await readTask(text, name, 'path');
       editor.setPoints(points);
       await run();
     } catch (e) {

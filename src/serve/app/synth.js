@@ -2,7 +2,7 @@
 // ranked by structural error, the selected one drawn and animated.
 
 import { $, h, clear, num, pct, deg, call, showError, clearMessage, closureOption, numberValue } from './util.js';
-import { TaskEditor, parseTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
+import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
@@ -140,7 +140,7 @@ export function initSynth(app) {
 
   async function load(text, name) {
     try {
-      editor.setPoints(parseTask(text, 2));
+      editor.setPoints(await readTask(text, name, 'path'));
       await run();
     } catch (e) {
       showError(`${name}: ${e.message}`);

@@ -1,64 +1,16 @@
 // Task input: reading task files (CSV or JSON) and drawing a path with the mouse.
 
-import { s, clear, num, h } from './util.js';
+import { s, clear, num, h, api } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
 
 /**
- * The rows of a task file: `columns` numbers per row (2: x, y; 3: x, y, theta). CSV with an
- * optional header and `#` comments, or JSON {"points": [...]}, {"poses": [...]} or a bare array.
+ * The rows of a task file, read by the engine's task-file reader (the command line's):
+ * `[x, y]` points for a `path`, `[x, y, theta]` poses for a `motion`, angles in radians
+ * (a `theta_deg` column converted). Errors name the file and line.
  */
-export function parseTask(text, columns) {
-  const trimmed = text.trim();
-  if (trimmed.startsWith('{') || trimmed.startsWith('[')) return parseJson(trimmed, columns);
-  return parseCsv(text, columns);
-}
-
-function parseJson(text, columns) {
-  let doc;
-  try {
-    doc = JSON.parse(text);
-  } catch (e) {
-    throw new Error(`not valid JSON: ${e.message}`);
-  }
-  const rows = Array.isArray(doc) ? doc : doc.points || doc.poses;
-  if (!Array.isArray(rows)) throw new Error('a JSON task needs a "points" (or "poses") array');
-  return rows.map((r, i) => {
-    const row = Array.isArray(r) ? r : [r.x, r.y, r.theta];
-    const v = row.slice(0, columns).map(Number);
-    if (v.length < columns || v.some((x) => !Number.isFinite(x))) {
-      throw new Error(`entry ${i + 1}: expected ${columns} numbers`);
-    }
-    return v;
-  });
-}
-
-function parseCsv(text, columns) {
-  const rows = [];
-  let index = null;
-  const lines = text.split(/\r?\n/);
-  for (let n = 0; n < lines.length; n++) {
-    const line = lines[n].replace(/#.*$/, '').trim();
-    if (!line) continue;
-    const fields = line.split(/\s*[,;\t ]\s*/).filter((f) => f !== '');
-    const values = fields.map(Number);
-    if (values.some((v) => !Number.isFinite(v))) {
-      if (rows.length === 0 && index === null) {
-        // A header: take the named columns if it names them.
-        const names = fields.map((f) => f.toLowerCase());
-        const want = ['x', 'y', 'theta'].slice(0, columns);
-        index = want.every((w) => names.includes(w)) ? want.map((w) => names.indexOf(w)) : [...Array(columns).keys()];
-        continue;
-      }
-      throw new Error(`line ${n + 1}: not a row of numbers: "${lines[n].trim()}"`);
-    }
-    const pick = index || [...Array(columns).keys()];
-    if (pick.some((i) => i >= values.length)) {
-      throw new Error(`line ${n + 1}: expected ${columns} numbers, found ${values.length}`);
-    }
-    rows.push(pick.map((i) => values[i]));
-  }
-  if (rows.length === 0) throw new Error('the file has no rows of numbers');
-  return rows;
+export async function readTask(text, name, kind) {
+  const doc = await api('/api/task/read', { text, name, kind });
+  return kind === 'path' ? doc.points : doc.poses;
 }
 
 /** Reads a file input's file as text. */
@@ -84,6 +36,8 @@ export const MOTION_EXAMPLES = [
   { file: 'table8.2-control-positions.csv', label: 'Table 8.2 B-spline control positions', bspline: 100 },
   { file: 'table9.1-control-positions.csv', label: 'Table 9.1 B-spline control positions', bspline: 100 },
   { file: 'ch10.6-tangent-lines-motion.csv', label: 'Ch. 10.6 tangent-line motion', lines: true },
+  { file: 'ch5-table5.2-positions.csv', label: 'Table 5.2 positions (degrees)' },
+  { file: 'ch4.4-bezier-gripper.csv', label: 'Ch. 4.4 gripper Bézier positions (degrees)' },
 ];
 
 export async function fetchExample(file) {

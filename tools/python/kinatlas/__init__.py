@@ -13,9 +13,14 @@ line make, and answers the document ``kinatlas ... --json`` prints, as a dict::
 
 Options are the command line's long option names with ``-`` written ``_`` (``closed=True``,
 ``k=5``, ``descriptor="curvature"``, ``bspline=100``, ``grid=50``,
-``region=(-3, -3, 3, 3)``, ``lines=True``). Queries release the GIL, so threads sharing one
+``region=(-3, -3, 3, 3)``, ``lines=True``), checked by the engine's task layer as the
+command line's options are. Queries release the GIL, so threads sharing one
 :class:`Library` run in parallel. Every refusal raises :class:`Error` with the command
-line's message.
+line's message, naming the keyword (``k must be between 1 and 1000, got 0``).
+
+Task files are read by the engine's reader, as the command line reads them::
+
+    poses = kinatlas.read_task("library/examples/ch5-table5.2-positions.csv")  # theta_deg → rad
 """
 
 import json
@@ -34,6 +39,7 @@ __all__ = [
     "default_library",
     "describe",
     "merge_yields",
+    "read_task",
     "shard_set_files",
     "synth_fourbar",
     "write_shard_set",
@@ -161,6 +167,22 @@ class Library:
 
     def __repr__(self):
         return repr(self._native)
+
+
+def read_task(path, kind=None):
+    """The task file ``path`` (CSV ``x,y`` or ``x,y,theta``/``theta_deg``, or JSON
+    ``{"points"}``/``{"poses"}``) read by the engine's task-file reader: an n × 2 array of
+    points, or an n × 3 array of poses with angles in radians. ``kind`` (``"path"`` or
+    ``"motion"``) says which the file must hold; by default it is told from the file."""
+    try:
+        path = os.fspath(path)
+    except TypeError:
+        raise Error(f"path must be a task file path, got {path!r}") from None
+    if kind is not None and kind not in ("path", "motion"):
+        raise Error(f"kind must be 'path' or 'motion', got {kind!r}")
+    task = json.loads(_native.read_task(path, kind))
+    rows = task["points"] if task["kind"] == "path" else task["poses"]
+    return np.asarray(rows, dtype=np.float64)
 
 
 def describe(points, **options):

@@ -1,7 +1,7 @@
 //! `kinatlas._native`: the engine's front-end calls for Python. Each function takes the
 //! HTTP API's request document (`{"points": ..., "options": {...}}`) as JSON text, makes
-//! the same call the server makes (`kinatlas::serve::tasks`), and answers the CLI's `--json`
-//! document as JSON text; `kinatlas/__init__.py` turns arrays and keyword options into the
+//! the same call the server makes (the task layer, `kinatlas::task`), and answers the CLI's
+//! `--json` document as JSON text; `kinatlas/__init__.py` turns arrays and keyword options into the
 //! request and the answer into a dict. The GIL is released while the engine computes.
 
 use std::path::{Path, PathBuf};
@@ -17,8 +17,10 @@ use kinatlas::library::shard_set::{write_manifest, Manifest};
 use kinatlas::library::yields::{
     count_yields as count_family_yields, family_blocks, YieldCount, YieldTable, YIELD_BLOCK,
 };
-use kinatlas::limits::{within, GRID, MAX_TASK_POINTS, RESULTS, SAMPLES, THREADS};
-use kinatlas::serve::{tasks, Limits};
+use kinatlas::error::Wording;
+use kinatlas::input::{read_task as read_task_file, TaskKind};
+use kinatlas::limits::{within, THREADS};
+use kinatlas::task::{describe as describe_task, explore, motion, path, synth, Limits};
 use kinatlas::shape::descriptor::DescriptorKind;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
@@ -32,21 +34,9 @@ create_exception!(
     "A task, option or library kinatlas refuses; the message is the command line's."
 );
 
-/// The engine's error as a Python [`Error`] with its message.
+/// The engine's error as a Python [`Error`], naming options by their keywords.
 fn raise(e: kinatlas::Error) -> PyErr {
-    Error::new_err(e.to_string())
-}
-
-/// The bounds of the command line (not the server's tighter ones): a script asks what the
-/// CLI may ask.
-fn limits() -> Limits {
-    Limits {
-        max_points: MAX_TASK_POINTS,
-        max_grid: *GRID.end(),
-        max_results: *RESULTS.end(),
-        max_samples: *SAMPLES.end(),
-        ..Limits::default()
-    }
+    Error::new_err(e.worded(Wording::Keys))
 }
 
 /// A request document: a JSON object.
@@ -65,7 +55,7 @@ fn answer(
     task: impl FnOnce(&Value, &Limits) -> kinatlas::Result<Value> + Send,
 ) -> PyResult<String> {
     let body = request(body)?;
-    py.detach(|| task(&body, &limits()).map(|doc| doc.to_string()))
+    py.detach(|| task(&body, &Limits::cli()).map(|doc| doc.to_string()))
         .map_err(raise)
 }
 
@@ -119,20 +109,18 @@ impl Library {
 
     /// `query path --json` for the request `body`.
     fn query_path(&self, py: Python<'_>, body: &str) -> PyResult<String> {
-        answer(py, body, |b, l| tasks::path_query(&self.atlas, b, l))
+        answer(py, body, |b, l| path::answer(&self.atlas, b, l))
     }
 
     /// `query motion --json` for the request `body`.
     fn query_motion(&self, py: Python<'_>, body: &str) -> PyResult<String> {
-        answer(py, body, |b, l| tasks::motion_query(&self.atlas, b, l))
+        answer(py, body, |b, l| motion::answer(&self.atlas, b, l))
     }
 
     /// `synth fourbar --json` for the request `body`, seeded from this library with
     /// `"method": "library"`.
     fn synth_fourbar(&self, py: Python<'_>, body: &str) -> PyResult<String> {
-        answer(py, body, |b, l| {
-            tasks::synth_fourbar(Some(&self.atlas), b, l)
-        })
+        answer(py, body, |b, l| synth::answer(Some(&self.atlas), b, l))
     }
 
     /// A library over `shards`: Python objects answering the [`Shard`] calls (as
@@ -486,13 +474,26 @@ fn shard_set_files(py: Python<'_>, manifest: PathBuf) -> PyResult<Vec<PathBuf>> 
 /// `describe --json` for the request `body`.
 #[pyfunction]
 fn describe(py: Python<'_>, body: &str) -> PyResult<String> {
-    answer(py, body, tasks::describe_path)
+    answer(py, body, describe_task::answer)
 }
 
 /// `synth fourbar --json` for the request `body`, with no library (methods `anneal`, `grid`).
 #[pyfunction]
 fn synth_fourbar(py: Python<'_>, body: &str) -> PyResult<String> {
-    answer(py, body, |b, l| tasks::synth_fourbar(None, b, l))
+    answer(py, body, |b, l| synth::answer(None, b, l))
+}
+
+/// The task file `path` read by the engine's task-file reader: `{"kind": "path", "points"}`
+/// or `{"kind": "motion", "poses"}` (angles in radians) as JSON text; `kind` (`"path"` or
+/// `"motion"`) says which the file must hold, else it is told from the file.
+#[pyfunction]
+#[pyo3(signature = (path, kind=None))]
+fn read_task(py: Python<'_>, path: PathBuf, kind: Option<&str>) -> PyResult<String> {
+    let kind: Option<TaskKind> = kind.map(str::parse).transpose().map_err(raise)?;
+    let task = py
+        .detach(|| read_task_file(&path, kind))
+        .map_err(raise)?;
+    Ok(explore::task_document(&task).to_string())
 }
 
 /// Builds `preset` (or its shard `shard`, `I/N`, starting where the yield table `yields`,
@@ -624,6 +625,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_shard_set, m)?)?;
     m.add_function(wrap_pyfunction!(shard_set_files, m)?)?;
     m.add_function(wrap_pyfunction!(describe, m)?)?;
+    m.add_function(wrap_pyfunction!(read_task, m)?)?;
     m.add_function(wrap_pyfunction!(synth_fourbar, m)?)?;
     m.add_function(wrap_pyfunction!(build, m)?)?;
     m.add_function(wrap_pyfunction!(count_yields, m)?)?;

@@ -184,23 +184,40 @@ def test_degenerate_tasks_carry_the_cli_message(tiny, tiny_file, cli, tmp_path):
 
 
 def test_bad_options_raise(tiny):
+    """Refusals name the keyword, never a command-line flag or a Rust type."""
     points = read_task("table6.2-closed.csv")
-    assert "unknown field `nonsense`" in message(lambda: tiny.query_path(points, nonsense=1))
-    assert "-k must be at least 1" in message(lambda: tiny.query_path(points, k=0))
-    assert "-k must be at most 1000" in message(lambda: tiny.query_path(points, k=10**6))
-    assert "expected usize" in message(lambda: tiny.query_path(points, k=-1))
-    assert "expected usize" in message(lambda: tiny.query_path(points, k="five"))
-    assert "unknown descriptor `fourier`" in message(
+    assert "unknown option `nonsense`" in message(lambda: tiny.query_path(points, nonsense=1))
+    assert "k must be between 1 and 1000, got 0" in message(lambda: tiny.query_path(points, k=0))
+    assert "k must be between 1 and 1000, got 1000000" in message(
+        lambda: tiny.query_path(points, k=10**6)
+    )
+    assert "k must be a whole number, at least 0, got -1" in message(
+        lambda: tiny.query_path(points, k=-1)
+    )
+    assert 'k must be a whole number, at least 0, got "five"' in message(
+        lambda: tiny.query_path(points, k="five")
+    )
+    assert "descriptor must be one of position" in message(
         lambda: tiny.query_path(points, descriptor="fourier")
     )
     assert "contradict" in message(lambda: tiny.query_path(points, open=True, closed=True))
     assert "not a JSON value" in message(lambda: tiny.query_path(points, closed=object()))
     assert "options" in message(lambda: tiny.query_path(points, k=math.nan))
     motion = read_task("ch7.6-crank-rocker-motion.csv")
-    assert "--region takes four numbers" in message(lambda: tiny.query_motion(motion, region=(1, 2)))
-    assert "--grid must be between 2" in message(lambda: tiny.query_motion(motion, grid=1))
-    assert "--samples must be between 8" in message(lambda: kinatlas.describe(points, samples=2))
-    assert "--method: `guess`" in message(lambda: kinatlas.synth_fourbar(points, method="guess"))
+    assert "region takes four numbers X0,Y0,X1,Y1, got 2" in message(
+        lambda: tiny.query_motion(motion, region=(1, 2))
+    )
+    assert "grid must be between 2" in message(lambda: tiny.query_motion(motion, grid=1))
+    assert "samples must be between 8" in message(lambda: kinatlas.describe(points, samples=2))
+    assert "method must be one of anneal, grid, library, got `guess`" in message(
+        lambda: kinatlas.synth_fourbar(points, method="guess")
+    )
+    for m in (
+        message(lambda: tiny.query_path(points, k=0)),
+        message(lambda: tiny.query_motion(motion, grid=1)),
+        message(lambda: kinatlas.describe(points, samples=2)),
+    ):
+        assert "--" not in m and "usize" not in m, m
     assert "library must be" in message(lambda: kinatlas.synth_fourbar(points, library=3))
     assert "library path" in message(
         lambda: kinatlas.synth_fourbar(points, method="library", library=3)

@@ -1,0 +1,191 @@
+//! What the explorer adds to the queries: a task file read by the engine, one body point's
+//! trajectory and constraints, two pins assembled into a mechanism, and any answer's
+//! mechanism moving or drawn for CAD (`POST /api/task/read`, `/api/motion/point`,
+//! `/api/motion/assemble`, `/api/mechanism/frames`, `/api/export/dxf`).
+
+use std::path::Path;
+
+use serde_json::{json, Value};
+
+use super::motion::MotionRequest;
+use super::{invalid, to_value, Body, Limits};
+use crate::error::{Error, Result};
+use crate::input::{parse_task, TaskFile};
+use crate::kinematics::geom::Point;
+use crate::kinematics::motion::Motion;
+use crate::query::assembly::{assemble, reassembled, Assembly};
+use crate::query::frames::frames;
+use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
+use crate::query::mechanism::Mechanism;
+use crate::shape::align::curve_spectrum;
+use crate::shape::curve::Curve;
+
+/// Most frames of a mechanism's animation.
+const MAX_FRAMES: usize = 2_000;
+
+/// `POST /api/task/read` (`{"text", "name", "kind"}`): a task file's text read by the one
+/// task-file reader, `{"kind": "path", "points"}` or `{"kind": "motion", "poses"}` with
+/// angles in radians; `kind` (`path` or `motion`) says which the file must be.
+pub fn read(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["text", "name", "kind"])?;
+    let text = body
+        .get("text")
+        .and_then(Value::as_str)
+        .ok_or_else(|| invalid("text must be the task file's text"))?;
+    let name = match body.get("name") {
+        None => "task",
+        Some(v) => v
+            .as_str()
+            .ok_or_else(|| invalid("name must be the task file's name"))?,
+    };
+    let kind = match body.get("kind") {
+        None => None,
+        Some(v) => Some(v.as_str().and_then(|k| k.parse().ok()).ok_or_else(|| {
+            invalid("kind must be `path` or `motion`")
+        })?),
+    };
+    let task = parse_task(text, Path::new(name), kind)?;
+    limits.check_points(task.len())?;
+    Ok(task_document(&task))
+}
+
+/// A task as the JSON document the API takes: `{"kind", "points"}` or `{"kind", "poses"}`.
+pub fn task_document(task: &TaskFile) -> Value {
+    match task {
+        TaskFile::Path(points) => json!({
+            "kind": "path",
+            "points": points.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
+        }),
+        TaskFile::Motion(poses) => json!({
+            "kind": "motion",
+            "poses": poses.iter().map(|p| [p.x, p.y, p.theta]).collect::<Vec<_>>(),
+        }),
+    }
+}
+
+/// The task motion of a body `{"poses", "options": {bspline, open, closed}, ...}`.
+fn body_motion(body: &Body<'_>, limits: &Limits) -> Result<Motion> {
+    let request: MotionRequest = body.options()?;
+    request.motion(body.poses(limits)?, limits)
+}
+
+/// A body point `[x, y]` of the request.
+fn body_point(value: Option<&Value>, what: &str) -> Result<Point> {
+    let xy: [f64; 2] = value
+        .and_then(|v| serde_json::from_value(v.clone()).ok())
+        .filter(|p: &[f64; 2]| p.iter().all(|c| c.is_finite()))
+        .ok_or_else(|| invalid(format!("{what} must be [x, y] of finite numbers")))?;
+    Ok(Point::new(xy[0], xy[1]))
+}
+
+/// The constraints found from a body point (chapter 7.5): circle or arc, line and ellipse,
+/// each refined by least squares from it; those that do not converge are left out.
+fn constraints_near(motion: &Motion, seed: Point) -> Vec<PointConstraint> {
+    let ellipse = ellipse_points(motion, &[seed])
+        .ok()
+        .and_then(|e| e.into_iter().next());
+    [
+        circle_point_from(motion, seed).ok(),
+        line_point_from(motion, seed).ok(),
+        ellipse,
+    ]
+    .into_iter()
+    .flatten()
+    .filter(|c| c.error.is_finite())
+    .collect()
+}
+
+/// `POST /api/motion/point` (`{"poses", "point": [x, y], "options"}`): what chapter 8's
+/// designer sees of one body point — its trajectory, its position spectrum (harmonics
+/// −8..8) and its best constraint of each family.
+pub fn motion_point(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["poses", "point", "options"])?;
+    let motion = body_motion(&body, limits)?;
+    let p = body_point(body.get("point"), "point")?;
+    let trajectory = motion.trajectory(p);
+    let spectrum: Vec<f64> = Curve::new(trajectory.clone(), motion.is_closed())
+        .and_then(|c| curve_spectrum(&c, 64))
+        .map(|s| (-8..=8).map(|n| s.get(n).norm()).collect())
+        .unwrap_or_default();
+    Ok(json!({
+        "body_point": [p.x, p.y],
+        "trajectory": trajectory.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>(),
+        "spectrum": {"harmonics": [-8, 8], "amplitudes": spectrum},
+        "constraints": to_value(&constraints_near(&motion, p))?,
+    }))
+}
+
+/// `POST /api/motion/assemble` (`{"poses", "points": [[x, y], [x, y]], "options"}`): the
+/// best constraint found from each point, the mechanism of the catalogue they make,
+/// verified, and its body pose re-assembled at every task pose (`null` where it does not
+/// assemble).
+pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["poses", "points", "options"])?;
+    let motion = body_motion(&body, limits)?;
+    let pins = body
+        .get("points")
+        .and_then(|v| v.as_array())
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| invalid("points must be two body points [[x, y], [x, y]]"))?;
+    let best = |i: usize| -> Result<PointConstraint> {
+        let p = body_point(pins.get(i), &format!("points[{i}]"))?;
+        constraints_near(&motion, p)
+            .into_iter()
+            .min_by(|a, b| a.error.total_cmp(&b.error))
+            .ok_or_else(|| {
+                Error::Degenerate(format!("no constraint fits the trajectory of points[{i}]"))
+            })
+    };
+    let (a, b) = (best(0)?, best(1)?);
+    let assembly: Assembly = assemble(&motion, &a, &b).ok_or_else(|| {
+        Error::Degenerate(format!(
+            "a {} pin and a {} pin make no mechanism of the catalogue (or the pins coincide)",
+            a.family, b.family
+        ))
+    })?;
+    let frames: Vec<Option<[f64; 3]>> = reassembled(&motion, &assembly)
+        .into_iter()
+        .map(|pose| pose.map(|p| [p.x, p.y, p.theta]))
+        .collect();
+    let mut doc = to_value(&assembly)?;
+    doc["poses"] = json!(motion
+        .poses()
+        .iter()
+        .map(|p| [p.x, p.y, p.theta])
+        .collect::<Vec<_>>());
+    doc["frames"] = json!(frames);
+    Ok(doc)
+}
+
+/// The request's `mechanism`: a path answer's mechanism document, checked.
+fn mechanism(body: &Body<'_>) -> Result<Mechanism> {
+    let mechanism: Mechanism = body
+        .get("mechanism")
+        .and_then(|m| serde_json::from_value(m.clone()).ok())
+        .ok_or_else(|| invalid("mechanism must be a mechanism document of a path answer"))?;
+    mechanism.validated()
+}
+
+/// `POST /api/mechanism/frames` (`{"mechanism": ..., "frames": N}`): a path answer's
+/// mechanism moving along its curve, for drawing and animating it.
+pub fn mechanism_frames(body: &Value) -> Result<Value> {
+    let body = Body::new(body, &["mechanism", "frames"])?;
+    let mechanism = mechanism(&body)?;
+    let count = match body.get("frames") {
+        None => 120,
+        Some(v) => v
+            .as_u64()
+            .filter(|n| (2..=MAX_FRAMES as u64).contains(n))
+            .ok_or_else(|| {
+                invalid(format!("frames must be an integer between 2 and {MAX_FRAMES}"))
+            })? as usize,
+    };
+    to_value(&frames(&mechanism, count)?)
+}
+
+/// `POST /api/export/dxf` (`{"mechanism": ...}`): `{"dxf": text}`, the mechanism as
+/// `--dxf` writes it (link plates with pivot holes, one layer per link, the curve).
+pub fn mechanism_dxf(body: &Value) -> Result<Value> {
+    let body = Body::new(body, &["mechanism"])?;
+    Ok(json!({ "dxf": crate::report::dxf::mechanism_dxf(&mechanism(&body)?)? }))
+}

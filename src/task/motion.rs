@@ -1,0 +1,137 @@
+//! Motion queries (`kinatlas query motion`, `POST /api/query/motion`,
+//! `Library.query_motion`), and the motion every motion task is made of.
+
+use clap::Args;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+
+use super::options::Corners;
+use super::{to_value, Body, ClosureFlags, DesignRequest, Limits};
+use crate::error::Result;
+use crate::kinematics::geom::Pose;
+use crate::kinematics::motion::Motion;
+use crate::library::atlas::Atlas;
+use crate::limits::within;
+use crate::query::bounds::MOTION_TYPES;
+use crate::query::{query_motion, task_motion, MotionQueryOptions};
+use crate::shape::descriptor::DescriptorKind;
+
+/// How poses become the task motion: as given, or as the control positions of a B-spline
+/// motion.
+#[derive(Args, Clone, Copy, Debug, Default, Deserialize, Serialize)]
+#[serde(default)]
+pub struct MotionRequest {
+    /// Treat the poses as control positions of a uniform rational cubic B-spline motion
+    /// (chapter 2.4; periodic unless --open) sampled at N poses, 3 to 100000.
+    #[arg(long, value_name = "N")]
+    pub bspline: Option<usize>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub closure: ClosureFlags,
+}
+
+impl MotionRequest {
+    /// The task motion of `poses`, its B-spline samples bounded by `limits`.
+    pub fn motion(&self, poses: Vec<Pose>, limits: &Limits) -> Result<Motion> {
+        if let Some(n) = self.bspline {
+            limits.check_points(n)?;
+        }
+        task_motion(poses, self.closure.closed()?, self.bspline)
+    }
+}
+
+/// What a motion query asks besides its poses.
+#[derive(Args, Clone, Debug, Deserialize, Serialize)]
+#[serde(default)]
+pub struct MotionQueryRequest {
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub motion: MotionRequest,
+    /// Body region of the error maps, moving frame [default: a square of half-side 3 x
+    /// the motion size about the frame origin].
+    #[arg(long, value_name = "X0,Y0,X1,Y1", allow_hyphen_values = true)]
+    pub region: Option<Corners>,
+    /// Grid points per side of the error maps, 2 to 1000.
+    #[arg(long, default_value_t = MotionQueryRequest::default().grid)]
+    pub grid: usize,
+    /// Descriptor whose k-d tree gives each body point's candidates: position,
+    /// centroid-distance, curvature or cumulative-angle.
+    #[arg(long, default_value_t = MotionQueryRequest::default().descriptor)]
+    pub descriptor: DescriptorKind,
+    /// Number of mechanisms, 1 to 1000.
+    #[arg(short = 'k', default_value_t = MotionQueryRequest::default().k)]
+    pub k: usize,
+    /// Also identify line constraints: body lines tangent to circles or ellipses, or
+    /// through fixed points, by error map, explicit and implicit least squares.
+    #[arg(long)]
+    pub lines: bool,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub design: DesignRequest,
+}
+
+impl Default for MotionQueryRequest {
+    fn default() -> Self {
+        MotionQueryRequest {
+            motion: MotionRequest::default(),
+            region: None,
+            grid: 100,
+            descriptor: DescriptorKind::Position,
+            k: 10,
+            lines: false,
+            design: DesignRequest::default(),
+        }
+    }
+}
+
+impl MotionQueryRequest {
+    /// The engine's options, checked against `limits`.
+    pub fn options(&self, limits: &Limits) -> Result<MotionQueryOptions> {
+        let options = MotionQueryOptions {
+            region: self.region.map(|c| c.0),
+            grid: within("grid", self.grid, 2..=limits.max_grid)?,
+            descriptor: self.descriptor,
+            results: within("k", self.k, 1..=limits.max_results)?,
+            lines: self.lines,
+            bounds: self.design.bounds(&MOTION_TYPES)?,
+            ..Default::default()
+        };
+        options.validate()?;
+        Ok(options)
+    }
+}
+
+/// A motion query's body options: the request and `maps`, which adds the error maps as
+/// numeric grids.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(default)]
+struct MotionQueryBody {
+    #[serde(flatten)]
+    request: MotionQueryRequest,
+    maps: bool,
+}
+
+/// The `query motion --json` document for a request body `{"poses", "options"}`; with
+/// `"maps": true` also `maps`, the error maps as numeric grids.
+pub fn answer(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["poses", "options"])?;
+    let given: MotionQueryBody = body.options()?;
+    let options = given.request.options(limits)?;
+    let motion = given.request.motion.motion(body.poses(limits)?, limits)?;
+    let report = query_motion(atlas, &motion, &options)?;
+    let mut doc = to_value(&report)?;
+    if given.maps {
+        let map = &report.map;
+        doc["maps"] = json!({
+            "region": map.region,
+            "grid": map.grid,
+            "descriptor": report.descriptor,
+            "errors": map.errors,
+            "degenerate": map.degenerate,
+        });
+    }
+    Ok(doc)
+}
