@@ -1,6 +1,6 @@
 //! The documented bounds of every size a caller chooses: task sizes, coordinates, option
 //! values. Each is checked where it enters, before any work, so no request can ask for
-//! unbounded time or memory (README, "Limits").
+//! unbounded time or memory (library/guide/reference.md, "Limits").
 
 use std::fmt::Display;
 use std::ops::RangeInclusive;

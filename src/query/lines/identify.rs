@@ -79,7 +79,7 @@ pub struct FoundLine {
     pub constraint: LineConstraint,
 }
 
-/// The single dyad that keeps a body line on its constraint (Fig. 10.1; README names).
+/// The single dyad that keeps a body line on its constraint (Fig. 10.1; named as in library/guide/lines.md).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case")]
 pub enum Generator {
