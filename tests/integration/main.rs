@@ -14,6 +14,7 @@ mod lines;
 mod motion;
 mod path;
 mod poses;
+mod readme;
 mod serve;
 mod sixr;
 mod synth;
