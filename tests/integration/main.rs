@@ -15,6 +15,7 @@ mod lines;
 mod motion;
 mod path;
 mod poses;
+mod readme;
 mod serve;
 mod sixr;
 mod synth;
