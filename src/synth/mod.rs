@@ -172,23 +172,24 @@ impl SynthOptions {
             within("--harmonics", p, 2..=20)?;
         }
         if !(self.kmax.is_finite() && self.kmax > 1.0) {
-            return Err(Error::InvalidOption(format!(
-                "the maximum link ratio must be finite and above 1, got {}",
-                self.kmax
-            )));
+            return Err(Error::option(
+                "kmax",
+                format!("(the largest link ratio) must be above 1, got {}", self.kmax),
+            ));
         }
         within("-k", self.results, RESULTS)?;
         if self.kmax > 1e6 {
-            return Err(Error::InvalidOption(format!(
-                "the maximum link ratio must be at most 1e6, got {}",
-                self.kmax
-            )));
+            return Err(Error::option(
+                "kmax",
+                format!("(the largest link ratio) must be at most 1e6, got {}", self.kmax),
+            ));
         }
         if let Some(range) = self.input_range {
             if !(range > 0.0 && range <= TAU + 1e-12) {
-                return Err(Error::InvalidOption(format!(
-                    "the input range must be in (0, 2π], got {range}"
-                )));
+                return Err(Error::option(
+                    "range",
+                    format!("(the input range) must be in (0, 2π], got {range}"),
+                ));
             }
         }
         Ok(())
@@ -198,7 +199,7 @@ impl SynthOptions {
 /// Synthesizes four-bars whose coupler point follows the time-prescribed path `points`
 /// (chapter 6.2.3), ranked by structural error.
 ///
-/// Errors with [`Error::InvalidOption`] for options out of range, [`Error::Degenerate`]
+/// Errors with [`Error::Option`] for options out of range, [`Error::Degenerate`]
 /// for a path of zero length or too few points for the harmonics, and
 /// [`Error::Degenerate`] when no feasible design is found.
 pub fn synthesize(points: &[Point], options: &SynthOptions) -> Result<Synthesis> {
@@ -344,8 +345,9 @@ fn timed_task(points: &[Point], closed: bool, options: &SynthOptions) -> Result<
     }
     let range = match (closed, options.input_range) {
         (true, Some(r)) if (r - TAU).abs() > 1e-9 => {
-            return Err(Error::InvalidOption(format!(
-                "a closed path spans the full input range 2π; --range {r} applies to open paths"
+            return Err(Error::option(
+                "range",
+                format!("{r} applies to open paths; a closed path spans the full input range 2π"
             )))
         }
         (true, _) => TAU,
@@ -697,7 +699,7 @@ mod tests {
         ];
         for (i, options) in bad.iter().enumerate() {
             assert!(
-                matches!(synthesize(&path, options), Err(Error::InvalidOption(_))),
+                matches!(synthesize(&path, options), Err(Error::Option { .. })),
                 "case {i}"
             );
         }
