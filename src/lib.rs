@@ -120,11 +120,14 @@
 
 pub mod convexity;
 pub mod error;
+pub mod identify;
 pub mod input;
 pub mod kinematics;
 pub mod library;
 pub mod limits;
+pub mod lines;
 pub mod manifold;
+pub mod mechanism;
 pub mod numeric;
 pub mod query;
 pub mod report;
@@ -137,8 +140,8 @@ pub use kinematics::geom::{Point, Pose};
 pub use kinematics::linkage::FourBar;
 pub use kinematics::motion::{BSplineMotion, Motion};
 pub use library::atlas::Atlas;
+pub use library::mechanism::Mechanism;
 pub use library::preset::Preset;
-pub use query::mechanism::Mechanism;
 pub use query::{query_motion, query_path, MotionQueryOptions, PathQueryOptions};
 pub use shape::curve::Curve;
 pub use shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};

@@ -9,10 +9,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use kinatlas::identify::constraint_error;
 use kinatlas::input::{parse_path, parse_poses};
+use kinatlas::mechanism::fit::fit_error;
 use kinatlas::numeric::rng::SplitMix64;
-use kinatlas::query::fit::fit_error;
-use kinatlas::query::identify::constraint_error;
 use kinatlas::query::{
     query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions,
 };

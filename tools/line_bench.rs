@@ -18,13 +18,13 @@ use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
 use common::{median, Rng};
+use kinatlas::identify::motion_scale;
 use kinatlas::kinematics::geom::{Line, Point, Pose};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
-use kinatlas::query::identify::motion_scale;
-use kinatlas::query::lines::identify::{identify_lines, LineOptions};
-use kinatlas::query::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
-use kinatlas::query::lines::{LineConstraint, TangentCurve};
+use kinatlas::lines::identify::{identify_lines, LineOptions};
+use kinatlas::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
+use kinatlas::lines::{LineConstraint, TangentCurve};
 use kinatlas::query::{query_motion, MotionQueryOptions};
 
 const POSES: usize = 100;

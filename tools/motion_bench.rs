@@ -15,12 +15,12 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use common::{median, Rng};
+use kinatlas::identify::{error_map, motion_scale, FixedCurve};
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
-use kinatlas::query::assembly::{Assembled, Constraint};
-use kinatlas::query::identify::{error_map, motion_scale, FixedCurve};
+use kinatlas::mechanism::assembly::{Assembled, Constraint};
 use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
 use kinatlas::shape::descriptor::DescriptorKind;
 use nalgebra::Vector2;

@@ -44,13 +44,13 @@ use std::time::Instant;
 
 use common::{median, noisy_path, random_four_bar, Rng};
 use cramer_rao::{form_spread, point_spread, Distance, Model};
+use kinatlas::identify::motion_scale;
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::{angle_difference, Motion};
 use kinatlas::library::atlas::Atlas;
-use kinatlas::query::bounds::DesignBounds;
-use kinatlas::query::identify::motion_scale;
-use kinatlas::query::mechanism::Mechanism;
+use kinatlas::library::mechanism::Mechanism;
+use kinatlas::mechanism::bounds::DesignBounds;
 use kinatlas::query::{
     default_region, query_motion, query_path, MotionQueryOptions, PathQueryOptions,
 };

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use kinatlas::query::bounds::DesignBounds;
+use kinatlas::mechanism::bounds::DesignBounds;
 
 #[derive(Args)]
 #[command(next_help_heading = "Design constraints")]

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use kinatlas::query::mechanism::Mechanism;
+use kinatlas::library::mechanism::Mechanism;
 use kinatlas::report::dxf::mechanism_dxf;
 use serde::Serialize;
 

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::{display_name, read_poses};
-use kinatlas::query::bounds::MOTION_TYPES;
+use kinatlas::mechanism::bounds::MOTION_TYPES;
 use kinatlas::query::{query_motion, task_motion, MotionQueryOptions};
 use kinatlas::report::maps::write_maps;
 

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
-use kinatlas::query::bounds::PATH_TYPES;
+use kinatlas::mechanism::bounds::PATH_TYPES;
 use kinatlas::query::{query_path, PathQueryOptions};
 use kinatlas::report::svg::path_query_svg;
 

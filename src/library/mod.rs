@@ -3,7 +3,9 @@
 //! tree per descriptor kind ([`index`]) or into the [`shard`]s of a set ([`shard_set`]), each
 //! shard started at its own range by a table of the families' [`yields`], and
 //! the opened [`atlas::Atlas`] answering k-NN queries over a [`file::LibraryFile`] or a
-//! shard set, checked in full by [`verify`]. It hands candidate entries to [`crate::query`].
+//! shard set, checked in full by [`verify`]; an entry placed in a task's coordinates is a
+//! [`mechanism::Mechanism`]. It hands candidate entries to [`crate::identify`] and
+//! [`crate::query`].
 
 pub mod atlas;
 pub mod build;
@@ -11,6 +13,7 @@ pub mod family;
 pub mod file;
 pub mod index;
 pub mod info;
+pub mod mechanism;
 pub mod preset;
 pub mod shard;
 pub mod shard_set;

@@ -1,21 +1,13 @@
-//! Queries, the fourth stage: a task path answered by placed [`mechanism::Mechanism`]s,
-//! refined on the true point-to-curve [`fit`] ([`query_path`]), and a task motion analysed
-//! body point by body point ([`identify`]) and body line by body line ([`lines`]), its
-//! constraints paired into 1-dof mechanisms by [`assembly`] ([`query_motion`]). It hands
-//! ranked reports to [`crate::report`] and mechanisms to [`crate::synth`].
+//! Queries, the last engine stage: a task path answered by placed
+//! [`Mechanism`](crate::library::mechanism::Mechanism)s, refined on the true point-to-curve
+//! [fit](crate::mechanism::fit) ([`query_path`]), and a task motion analysed body point by
+//! body point ([`crate::identify`]) and body line by body line ([`crate::lines`]), its
+//! constraints paired into 1-dof mechanisms by [`crate::mechanism::assembly`]
+//! ([`query_motion`]). It hands ranked reports to [`crate::report`] and mechanisms to
+//! [`crate::synth`].
 
-pub mod assembly;
-pub mod bounds;
-pub mod burmester;
-pub mod defects;
-pub mod fit;
-pub mod frames;
-pub mod identify;
-pub mod lines;
-pub mod mechanism;
 mod motion;
 mod path;
-mod pose_fit;
 
 pub use motion::*;
 pub use path::*;

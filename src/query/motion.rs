@@ -1,18 +1,18 @@
 //! Motion queries (chapters 7 and 8): which body points of a task motion follow
 //! mechanically realizable constraint curves, and which pairs of them make 1-dof mechanisms.
 //!
-//! 1. An [error map](crate::query::identify::error_map) over a body region matches every grid
+//! 1. An [error map](crate::identify::error_map) over a body region matches every grid
 //!    point's trajectory against every library family.
 //! 2. Each family's best separated minima of the map seed least-squares fits of the exact
 //!    constraint (chapter 7.5): circle or arc, line, ellipse, or a placed and refined
 //!    four-bar coupler curve. The region-wide least-squares searches of
-//!    [`crate::query::identify`] (circle, line, ellipse, and the map's best coupler curve) run
+//!    [`crate::identify`] (circle, line, ellipse, and the map's best coupler curve) run
 //!    too, without the map's grid, and both are reported.
 //! 3. Pairs of distinct, separated constraints become mechanisms of the
-//!    [catalogue](crate::query::assembly), verified by assembling them at every task pose, and are
+//!    [catalogue](crate::mechanism::assembly), verified by assembling them at every task pose, and are
 //!    ranked by their constraint errors (simpler mechanisms win near-ties).
 
-use crate::query::bounds::{assembly_figures, DesignBounds, DesignFigures};
+use crate::mechanism::bounds::{assembly_figures, DesignBounds, DesignFigures};
 use std::time::Instant;
 
 use num_complex::Complex64;
@@ -21,28 +21,28 @@ use serde::Serialize;
 
 use super::path::{normalize, LibrarySummary};
 use crate::error::{Error, Result};
-use crate::kinematics::geom::{Equiform, Point, Pose};
-use crate::kinematics::motion::{BSplineMotion, Motion};
-use crate::library::atlas::{Atlas, Directions};
-use crate::library::family::FamilyKind;
-use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
-use crate::query::assembly::{
-    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
-    Constraint, Spread,
-};
-use crate::query::burmester::{burmester, BurmesterReport};
-use crate::query::defects::defects;
-use crate::query::fit::{refine, RefineOptions};
-use crate::query::identify::least_squares::{check_region, check_scale};
-use crate::query::identify::{
+use crate::identify::burmester::{burmester, BurmesterReport};
+use crate::identify::least_squares::{check_region, check_scale};
+use crate::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, circle_point_from, constraint_error,
     ellipse_points, error_map, line_point_from, line_points, motion_scale, parameters, ErrorMap,
     FixedCurve, PointConstraint,
 };
-use crate::query::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
-use crate::query::lines::LineConstraint;
-use crate::query::mechanism::Mechanism;
-use crate::query::pose_fit::{refine_slider_crank, spread};
+use crate::kinematics::geom::{Equiform, Point, Pose};
+use crate::kinematics::motion::{BSplineMotion, Motion};
+use crate::library::atlas::{Atlas, Directions};
+use crate::library::family::FamilyKind;
+use crate::library::mechanism::Mechanism;
+use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
+use crate::lines::identify::{identify_lines, Generator, LineOptions, LineReport};
+use crate::lines::LineConstraint;
+use crate::mechanism::assembly::{
+    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
+    Constraint, Spread,
+};
+use crate::mechanism::defects::defects;
+use crate::mechanism::fit::{refine, RefineOptions};
+use crate::mechanism::pose_fit::{refine_slider_crank, spread};
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::{Closure, Curve};
 use crate::shape::descriptor::index_vector;
@@ -174,7 +174,7 @@ pub struct MotionReport {
     /// Line constraints, with `--lines`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lines: Option<LineReport>,
-    /// Precision poses (4 or 5): the Burmester curves or points ([`crate::query::burmester`]).
+    /// Precision poses (4 or 5): the Burmester curves or points ([`crate::identify::burmester`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub burmester: Option<BurmesterReport>,
     /// The noise of the task estimated from the residuals: the smallest RMS constraint error
@@ -585,8 +585,8 @@ fn line(l: [f64; 3]) -> String {
 }
 
 /// A line constraint's fixed curve in words.
-fn describe_tangent(fixed: &crate::query::lines::TangentCurve) -> String {
-    use crate::query::lines::TangentCurve;
+fn describe_tangent(fixed: &crate::lines::TangentCurve) -> String {
+    use crate::lines::TangentCurve;
     let p = |a: &[f64; 2]| format!("({:.4}, {:.4})", a[0], a[1]);
     match fixed {
         TangentCurve::Point { point } => format!("through {}", p(point)),
@@ -879,7 +879,7 @@ fn mechanisms(
             },
         ) => -(crank_pivot[0] - c[0]).hypot(crank_pivot[1] - c[1]),
         // Two line constraints keep the lines' order: exact ties go to the line nearest
-        // the frame origin (see `query::lines::identify`).
+        // the frame origin (see `lines::identify`).
         _ => 0.0,
     };
     assemblies.sort_by(|a, b| {

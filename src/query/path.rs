@@ -12,7 +12,7 @@
 //!    places the candidate's mechanism on the task. All are ordered at a coarse resolution;
 //!    the ones chosen for refinement are aligned again at the library's own.
 //! 4. The best distinct candidates are refined on the true point-to-curve fit
-//!    ([`crate::query::fit::refine`]) and ranked by it; near-duplicates are merged.
+//!    ([`crate::mechanism::fit::refine`]) and ranked by it; near-duplicates are merged.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -25,11 +25,11 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::library::atlas::{Atlas, Directions, Entry};
 use crate::library::family::FamilyKind;
+use crate::library::mechanism::Mechanism;
 use crate::limits::{task_size, within, MIN_PATH_POINTS, RESULTS};
+use crate::mechanism::bounds::{figures, DesignBounds, DesignFigures};
+use crate::mechanism::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 use crate::numeric::fourier::Spectrum;
-use crate::query::bounds::{figures, DesignBounds, DesignFigures};
-use crate::query::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
-use crate::query::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, fit_to_points, AlignOptions};
 use crate::shape::curve::Closure;
 use crate::shape::curve::{rms_radius, Curve};
@@ -782,7 +782,10 @@ fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
             .iter()
             .any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
     }
-    let (pa, pb) = (crate::query::fit::params(a), crate::query::fit::params(b));
+    let (pa, pb) = (
+        crate::mechanism::fit::params(a),
+        crate::mechanism::fit::params(b),
+    );
     pa.len() == pb.len() && pa.iter().zip(&pb).all(|(x, y)| (x - y).abs() <= tol)
 }
 
@@ -931,10 +934,10 @@ pub fn describe_mechanism(m: &Mechanism) -> String {
             scale,
         } => {
             let arc = match conic {
-                crate::query::mechanism::Conic::Parabola { range } => {
+                crate::library::mechanism::Conic::Parabola { range } => {
                     format!("parabola y = x^2, x in [{:.4}, {:.4}]", range[0], range[1])
                 }
-                crate::query::mechanism::Conic::Hyperbola { beta, range } => format!(
+                crate::library::mechanism::Conic::Hyperbola { beta, range } => format!(
                     "hyperbola (cosh t, {beta:.4} sinh t), t in [{:.4}, {:.4}]",
                     range[0], range[1]
                 ),

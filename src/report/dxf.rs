@@ -32,7 +32,7 @@ use nalgebra::Vector2;
 use super::svg::Pose;
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
-use crate::query::mechanism::{Conic, Mechanism};
+use crate::library::mechanism::{Conic, Mechanism};
 
 /// Hole radius, as a fraction of the mechanism's size.
 const HOLE: f64 = 0.02;
@@ -615,7 +615,7 @@ mod tests {
         assert_eq!(curve.len(), 1);
         assert!(curve[0].is_closed());
         let points = vertices(curve[0]);
-        assert!(points.len() >= crate::query::mechanism::FIT_SAMPLES);
+        assert!(points.len() >= crate::library::mechanism::FIT_SAMPLES);
         assert!(
             near(points[0], p.coupler_point),
             "the curve starts at the pose"

@@ -10,11 +10,11 @@ use nalgebra::Vector2;
 use crate::error::Result;
 use crate::kinematics::geom::{Line, Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::query::assembly::{
+use crate::lines::identify::Generator;
+use crate::lines::TangentCurve;
+use crate::mechanism::assembly::{
     generator_pin, meeting_point, reassembled, Assembled, Assembly, Constraint,
 };
-use crate::query::lines::identify::Generator;
-use crate::query::lines::TangentCurve;
 use crate::query::MotionResult;
 use crate::report::dxf::bounds;
 use crate::report::plot::{sized_drawings_png, DrawingPanel, Stroke};
@@ -702,12 +702,14 @@ fn pt(a: [f64; 2]) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::query::assembly::{assemble_conic_swivel, assemble_crank_conic, assemble_inverted};
-    use crate::query::identify::{FixedCurve, PointConstraint};
-    use crate::query::lines::synthetic::{
+    use crate::identify::{FixedCurve, PointConstraint};
+    use crate::lines::synthetic::{
         ch10_6, ch10_6_constraints, crank_and_tangent, slider_and_swivel,
     };
-    use crate::query::lines::LineConstraint;
+    use crate::lines::LineConstraint;
+    use crate::mechanism::assembly::{
+        assemble_conic_swivel, assemble_crank_conic, assemble_inverted,
+    };
 
     /// Width, height and RGB pixels of a PNG.
     fn decode(path: &Path) -> (u32, u32, Vec<u8>) {

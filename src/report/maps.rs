@@ -4,11 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
+use crate::identify::burmester::BurmesterReport;
+use crate::identify::FixedCurve;
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
-use crate::query::burmester::BurmesterReport;
-use crate::query::identify::FixedCurve;
-use crate::query::lines::identify::LineReport;
+use crate::lines::identify::LineReport;
 use crate::query::MotionReport;
 use crate::report::line_mechanism::{best_line_mechanism, line_mechanism_png};
 use crate::report::plot::{

@@ -12,7 +12,7 @@ use nalgebra::Vector2;
 
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBarPosition;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::query::PathReport;
 use crate::synth::Synthesis;
 
@@ -714,7 +714,7 @@ fn escape(text: &str) -> String {
 mod tests {
     use super::*;
     use crate::kinematics::linkage::FourBar;
-    use crate::query::mechanism::Conic;
+    use crate::library::mechanism::Conic;
 
     fn four_bar() -> Mechanism {
         let linkage =

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBar;
 use crate::library::atlas::Atlas;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::query::{query_path, PathQueryOptions};
 use crate::shape::distance::rms_distance;
 

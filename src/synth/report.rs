@@ -11,7 +11,7 @@ use super::fourier_synthesis::{ReferenceParameters, SynthesizedDesign, TimedTask
 use super::{SynthOptions, Timing};
 use crate::kinematics::geom::{to_complex, Point};
 use crate::kinematics::linkage::{Branch, FourBar};
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::shape::curve::rms_radius;
 use crate::shape::curve::Closure;
 
@@ -272,12 +272,12 @@ fn placed(m: &FourBar, phi: f64, branch: Branch) -> Option<Mechanism> {
     })
 }
 
-/// DESIGN `fit_error` ([`crate::query::fit::fit_error`]) of the linkage on its own circuit, the
+/// DESIGN `fit_error` ([`crate::mechanism::fit::fit_error`]) of the linkage on its own circuit, the
 /// one through its position at input `phi` on `branch`. Infinite when the linkage cannot
 /// be assembled there.
 pub fn fit_error(m: &FourBar, phi: f64, branch: Branch, task: &[Point]) -> f64 {
     placed(m, phi, branch).map_or(f64::INFINITY, |mechanism| {
-        crate::query::fit::fit_error(task, &mechanism)
+        crate::mechanism::fit::fit_error(task, &mechanism)
     })
 }
 

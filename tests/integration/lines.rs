@@ -328,11 +328,9 @@ fn write_motion(
 #[test]
 fn generated_line_mechanisms_are_recovered() {
     use kinatlas::kinematics::geom::{Line, Point, Pose};
+    use kinatlas::lines::synthetic::{crank_and_tangent, rebased, slider_and_swivel, tangent_pair};
+    use kinatlas::lines::TangentCurve;
     use kinatlas::numeric::rng::SplitMix64;
-    use kinatlas::query::lines::synthetic::{
-        crank_and_tangent, rebased, slider_and_swivel, tangent_pair,
-    };
-    use kinatlas::query::lines::TangentCurve;
     let dir = tempfile::tempdir().unwrap();
     let mut rng = SplitMix64::new(1017);
     let close = |a: [f64; 2], b: [f64; 2], tol: f64| (a[0] - b[0]).hypot(a[1] - b[1]) < tol;
@@ -452,9 +450,9 @@ fn generated_line_mechanisms_are_recovered() {
 /// conic-generator-swivel that re-assembles the task.
 #[test]
 fn hyperbola_and_parabola_lines_are_identified_and_assembled() {
+    use kinatlas::lines::synthetic::tangent_pair;
+    use kinatlas::lines::TangentCurve;
     use kinatlas::numeric::rng::SplitMix64;
-    use kinatlas::query::lines::synthetic::tangent_pair;
-    use kinatlas::query::lines::TangentCurve;
     let dir = tempfile::tempdir().unwrap();
     let mut rng = SplitMix64::new(2026);
     let cases = [

@@ -7,9 +7,9 @@ use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::linkage::{Branch, FourBar};
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::build::build;
+use kinatlas::library::mechanism::Mechanism;
 use kinatlas::library::preset::Preset;
-use kinatlas::query::fit::fit_error;
-use kinatlas::query::mechanism::Mechanism;
+use kinatlas::mechanism::fit::fit_error;
 use kinatlas::query::{query_path, PathQueryOptions};
 use serde_json::Value;
 

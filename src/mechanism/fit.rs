@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::FourBar;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::shape::distance::{feet_along, nearest_feet, rms_distance, Foot};
 use crate::shape::spline::SPARSE_PATH_POINTS;
 
@@ -69,8 +69,8 @@ pub(crate) fn params(m: &Mechanism) -> Vec<f64> {
         } => {
             let mut p = vec![origin[0], origin[1], *angle, scale.ln()];
             match conic {
-                crate::query::mechanism::Conic::Parabola { range } => p.extend(range),
-                crate::query::mechanism::Conic::Hyperbola { beta, range } => {
+                crate::library::mechanism::Conic::Parabola { range } => p.extend(range),
+                crate::library::mechanism::Conic::Hyperbola { beta, range } => {
                     p.push(beta.ln());
                     p.extend(range);
                 }
@@ -129,13 +129,13 @@ fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
         }
         Mechanism::ConicGenerator { conic, .. } => {
             let conic = match conic {
-                crate::query::mechanism::Conic::Parabola { .. } => {
-                    crate::query::mechanism::Conic::Parabola {
+                crate::library::mechanism::Conic::Parabola { .. } => {
+                    crate::library::mechanism::Conic::Parabola {
                         range: [p[4], p[5]],
                     }
                 }
-                crate::query::mechanism::Conic::Hyperbola { .. } => {
-                    crate::query::mechanism::Conic::Hyperbola {
+                crate::library::mechanism::Conic::Hyperbola { .. } => {
+                    crate::library::mechanism::Conic::Hyperbola {
                         beta: p[4].exp(),
                         range: [p[5], p[6]],
                     }
@@ -290,7 +290,7 @@ pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) 
 }
 
 /// [`refine`] with `penalties(m)` appended to the residuals: the design bounds of
-/// [`crate::query::bounds`], zero where they hold.
+/// [`crate::mechanism::bounds`], zero where they hold.
 pub fn refine_penalized(
     points: &[Point],
     mechanism: &Mechanism,

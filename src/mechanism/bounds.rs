@@ -10,11 +10,11 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::identify::FixedCurve;
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::{Circuit, FourBar, Grashof};
-use crate::query::assembly::{Assembled, Assembly};
-use crate::query::identify::FixedCurve;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
+use crate::mechanism::assembly::{Assembled, Assembly};
 
 /// The Grashof class names a bound may list.
 pub const GRASHOF_CLASSES: [&str; 6] = [
@@ -360,7 +360,7 @@ fn figures_on(m: &Mechanism, portion: Option<&[Point]>, transmission: bool) -> D
 /// The figures of a mechanism assembled for a motion: its links (the ground link is the
 /// distance between two fixed pivots), its fixed pivots, a four-bar's Grashof class and,
 /// for four-bars and slider-cranks, the transmission angle over the task (from its
-/// [`crate::query::defects`]).
+/// [`crate::mechanism::defects`]).
 pub fn assembly_figures(a: &Assembly) -> DesignFigures {
     let ratio = |links: &[f64]| {
         let longest = links.iter().cloned().fold(0.0, f64::max);

@@ -37,14 +37,14 @@
 
 use serde::Serialize;
 
+use crate::identify::{ellipse, motion_scale, parameters, FixedCurve, PointConstraint};
 use crate::kinematics::geom::Line;
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::linkage::{FourBar, Grashof};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::{ellipse, motion_scale, parameters, FixedCurve, PointConstraint};
-use crate::query::lines::identify::Generator;
-use crate::query::lines::{LineConstraint, TangentCurve};
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
+use crate::lines::identify::Generator;
+use crate::lines::{LineConstraint, TangentCurve};
 
 /// A mechanism assembled from two constraints (DESIGN mechanism names). Every variant
 /// carries the body (coupler) link: `coupler = |P Q|` and `coupler_point`, the moving-frame
@@ -382,7 +382,7 @@ pub struct Assembly {
     /// Its re-assembly through the task.
     pub verification: Verification,
     /// Its order and branch defects and transmission angle over the task (four-bars and
-    /// slider-cranks; [`crate::query::defects`]).
+    /// slider-cranks; [`crate::mechanism::defects`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub defects: Option<Defects>,
     /// How closely noisy task poses fix its pivots (four-bars and slider-cranks on a noisy
@@ -1227,9 +1227,9 @@ fn follower_position(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::testing::{crank_rocker, slider_crank};
+    use crate::identify::{circle_or_arc, constraint_error};
     use crate::kinematics::geom::Line;
-    use crate::query::identify::testing::{crank_rocker, slider_crank};
-    use crate::query::identify::{circle_or_arc, constraint_error};
 
     fn line(
         body: [f64; 2],
@@ -1338,7 +1338,7 @@ mod tests {
     /// The chapter 10.6 line constraints: the x-axis on the ellipse, and the circle's line
     /// as its parallel through the centre (a swivel block there).
     fn ch10_6_lines(motion: &Motion) -> (LineConstraint, LineConstraint) {
-        use crate::query::lines::synthetic::ch10_6_constraints;
+        use crate::lines::synthetic::ch10_6_constraints;
         let [(x_axis, ellipse), (line, circle)] = ch10_6_constraints();
         let tangent = LineConstraint::new(motion, x_axis, ellipse);
         let circle = LineConstraint::new(motion, line, circle);
@@ -1354,7 +1354,7 @@ mod tests {
 
     #[test]
     fn ch10_6_conic_generator_and_swivel_reassemble_exactly() {
-        let motion = crate::query::lines::synthetic::ch10_6().unwrap();
+        let motion = crate::lines::synthetic::ch10_6().unwrap();
         let (tangent, swivel) = ch10_6_lines(&motion);
         assert!(tangent.error < 1e-12 && swivel.error < 1e-12);
         // Either order: the conic line drives.
@@ -1408,7 +1408,7 @@ mod tests {
 
     #[test]
     fn crank_conic_generator_reassembles_exactly() {
-        use crate::query::lines::synthetic::crank_and_tangent;
+        use crate::lines::synthetic::crank_and_tangent;
         for (line, ellipse) in [
             (
                 Line::new(1.2, 0.3),
@@ -1471,7 +1471,7 @@ mod tests {
 
     #[test]
     fn slider_swivel_reassembles_exactly() {
-        use crate::query::lines::synthetic::slider_and_swivel;
+        use crate::lines::synthetic::slider_and_swivel;
         let (point, direction) = (Point::new(-1.0, 0.5), nalgebra::Vector2::new(0.8, 0.6));
         let (line, pivot) = (Line::new(0.7, 0.3), Point::new(1.0, 3.0));
         let motion =
@@ -1506,7 +1506,7 @@ mod tests {
 
     #[test]
     fn inverted_slider_crank_reassembles_on_both_kinds_of_guide() {
-        use crate::query::lines::synthetic::crank_and_tangent;
+        use crate::lines::synthetic::crank_and_tangent;
         // Pivot inside the crank circle (the guide turns round) and outside (it rocks).
         for (pivot, line) in [
             ([0.3, 0.2], Line::new(0.4, 0.1)),
@@ -1547,7 +1547,7 @@ mod tests {
             assert!(v.orientation_deviation > 1e-2 || v.unassembled > 0, "{v:?}");
         }
         // Not a crank with a point line: no inverted slider-crank.
-        let motion = crate::query::identify::testing::crank_rocker().1;
+        let motion = crate::identify::testing::crank_rocker().1;
         let crank = circle_or_arc(&motion, Point::origin(), Point::origin(), 2.4);
         let ellipse = LineConstraint::new(
             &motion,

@@ -45,10 +45,10 @@ use nalgebra::{Matrix2, Matrix4, Matrix4x2, SVector, Vector2, Vector4};
 
 use super::{LineConstraint, TangentCurve};
 use crate::error::{Error, Result};
+use crate::identify::least_squares::levenberg_marquardt;
+use crate::identify::motion_scale;
 use crate::kinematics::geom::{Line, Pose};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::least_squares::levenberg_marquardt;
-use crate::query::identify::motion_scale;
 
 /// Fewest poses a fit accepts: the closed form has four linear unknowns besides `β`.
 const MIN_POSES: usize = 3;

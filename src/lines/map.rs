@@ -20,12 +20,12 @@ use rayon::prelude::*;
 
 use super::TangentCurve;
 use crate::error::{Error, Result};
+use crate::identify::error_map::{chunks, path_length, Matcher};
+use crate::identify::motion_scale;
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::limits::GRID;
-use crate::query::identify::error_map::{chunks, path_length, Matcher};
-use crate::query::identify::motion_scale;
 use crate::shape::curve::Curve;
 use crate::shape::descriptor::DescriptorKind;
 
@@ -174,7 +174,7 @@ pub fn line_map(
             "line offsets are [l0, l1] with finite l0 < l1, got {offsets:?}"
         )));
     }
-    crate::query::identify::least_squares::check_scale(motion)?;
+    crate::identify::least_squares::check_scale(motion)?;
     let scale = motion_scale(motion);
     let matcher = Matcher::new(atlas, kind, NEAREST, true, Some(ENVELOPE_FAMILIES))?;
     let closed = motion.is_closed();

@@ -10,11 +10,16 @@
 //! - [`mod@error_map`] samples a region of the moving body and, for every point, aligns its
 //!   trajectory with its nearest library curves, keeping the best error per family
 //!   (chapter 8.5: the error map).
+//! - [`coupler`] finds the body point whose trajectory is a similar copy of a given
+//!   four-bar's coupler curve (chapter 7.5).
+//! - [`burmester`] answers four or five precision poses with their circle and centre points
+//!   (Burmester theory).
 //!
 //! Every constraint carries the DESIGN `error`: the RMS over the poses of the distance from
 //! the body point to its fixed curve, divided by the RMS radius of the moving-frame
 //! origin's trajectory ([`constraint_error`]).
 
+pub mod burmester;
 pub mod coupler;
 pub mod ellipse;
 pub mod error_map;
@@ -31,7 +36,7 @@ use std::f64::consts::TAU;
 
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::shape::curve::rms_radius;
 
 /// The fixed curve a body point stays on (DESIGN constraint fields).

@@ -21,9 +21,9 @@ pub mod least_squares;
 pub mod map;
 pub mod synthetic;
 
+use crate::identify::motion_scale;
 use crate::kinematics::geom::{Line, Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::motion_scale;
 
 /// The fixed curve a body line stays tangent to (DESIGN constraint fields).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

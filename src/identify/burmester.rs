@@ -26,9 +26,9 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::identify::{circle_or_arc, constraint_error, FixedCurve, PointConstraint};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::{circle_or_arc, constraint_error, FixedCurve, PointConstraint};
 use crate::shape::curve::rms_radius;
 
 /// Grid points per side on which each curve is contoured.

@@ -17,11 +17,11 @@
 
 use std::f64::consts::TAU;
 
+use crate::identify::{FixedCurve, PointConstraint};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
-pub use crate::query::assembly::Defects;
-use crate::query::assembly::{Assembled, Assembly, Constraint};
-use crate::query::identify::{FixedCurve, PointConstraint};
+pub use crate::mechanism::assembly::Defects;
+use crate::mechanism::assembly::{Assembled, Assembly, Constraint};
 
 /// Largest input step of the sweep, radians (half a degree).
 pub const STEP: f64 = std::f64::consts::PI / 360.0;
@@ -208,10 +208,10 @@ fn sweep(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::circle_or_arc;
     use crate::kinematics::geom::Pose;
     use crate::kinematics::linkage::{Branch, FourBar};
-    use crate::query::assembly::assemble;
-    use crate::query::identify::circle_or_arc;
+    use crate::mechanism::assembly::assemble;
 
     fn motion_at(linkage: &FourBar, angles: &[f64], branch: Branch) -> Motion {
         let poses = angles

@@ -34,10 +34,10 @@ use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, ta
 use super::map::{envelope, line_map, BestLine, LineMap};
 use super::{LineConstraint, TangentCurve};
 use crate::error::Result;
+use crate::identify::ellipse::algebraic_ellipse;
+use crate::identify::motion_scale;
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
-use crate::query::identify::ellipse::algebraic_ellipse;
-use crate::query::identify::motion_scale;
 use crate::shape::descriptor::DescriptorKind;
 
 /// Ellipses whose axes differ by less than this fraction are circles.

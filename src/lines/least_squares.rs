@@ -5,12 +5,12 @@ use nalgebra::{SVector, Vector2, Vector3};
 
 use super::{LineConstraint, TangentCurve};
 use crate::error::Result;
-use crate::kinematics::geom::Line;
-use crate::kinematics::motion::Motion;
-use crate::query::identify::ellipse::algebraic_ellipse;
-use crate::query::identify::least_squares::{
+use crate::identify::ellipse::algebraic_ellipse;
+use crate::identify::least_squares::{
     check_scale, golden_section, levenberg_marquardt, linear_least_squares,
 };
+use crate::kinematics::geom::Line;
+use crate::kinematics::motion::Motion;
 
 /// Most restarts of the tangent refinement.
 const RESTARTS: usize = 50;

@@ -35,11 +35,11 @@
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
+use crate::identify::least_squares::{levenberg_marquardt, line_constraint};
+use crate::identify::{circle_or_arc, motion_scale, FixedCurve};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::{angle_difference, Motion};
-use crate::query::assembly::{assemble, Assembled, Assembly, Constraint, Spread};
-use crate::query::identify::least_squares::{levenberg_marquardt, line_constraint};
-use crate::query::identify::{circle_or_arc, motion_scale, FixedCurve};
+use crate::mechanism::assembly::{assemble, Assembled, Assembly, Constraint, Spread};
 
 /// Steps of the 1-D search for each pose's input.
 const INPUT_STEPS: usize = 12;
@@ -405,8 +405,8 @@ fn fit(x0: SVector<f64, 9>, task: &Normalized) -> Option<SVector<f64, 9>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::{circle_point_from, line_point_from};
     use crate::numeric::rng::SplitMix64;
-    use crate::query::identify::{circle_point_from, line_point_from};
 
     /// A slider-crank's motion (crank 1 about the origin, coupler 3, the slider on the line
     /// `y = 0.5`) with its body frame far from both pins: the pose angles' noise then moves
@@ -464,7 +464,7 @@ mod tests {
     /// is the spread each fit reports (12 draws measure an RMS to about 15%).
     #[test]
     fn the_spread_is_the_pivots_deviation_over_repeated_noise() {
-        let clean = crate::query::identify::testing::crank_rocker().1;
+        let clean = crate::identify::testing::crank_rocker().1;
         let s = motion_scale(&clean);
         let truth = [Point::new(0.0, 0.0), Point::new(3.8, 0.0)];
         let mut rng = SplitMix64::new(7);
@@ -524,7 +524,7 @@ mod tests {
     /// and nothing else.
     #[test]
     fn the_spread_follows_a_similarity_of_the_task() {
-        let clean = crate::query::identify::testing::crank_rocker().1;
+        let clean = crate::identify::testing::crank_rocker().1;
         let s = motion_scale(&clean);
         let mut rng = SplitMix64::new(3);
         let motion = noisy(clean.poses(), s, &mut rng);

@@ -50,11 +50,11 @@ use rayon::prelude::*;
 
 use super::{LineConstraint, TangentCurve};
 use crate::error::{Error, Result};
+use crate::identify::least_squares::{check_scale, levenberg_marquardt};
+use crate::identify::motion_scale;
 use crate::kinematics::geom::{Line, Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::numeric::rng::SplitMix64;
-use crate::query::identify::least_squares::{check_scale, levenberg_marquardt};
-use crate::query::identify::motion_scale;
 
 /// Options of [`implicit_constraints`].
 #[derive(Clone, Copy, Debug, PartialEq)]

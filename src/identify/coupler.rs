@@ -17,7 +17,7 @@ use super::{constraint_error, motion_scale, FixedCurve, PointConstraint};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::kinematics::motion::Motion;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 use crate::shape::align::{align, curve_spectrum, AlignOptions};
 use crate::shape::curve::Curve;
 use crate::shape::distance::distances;

@@ -23,9 +23,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, SymmetricEigen, Vector2};
 
 use super::least_squares::minimize_restarted;
 use super::{LineConstraint, TangentCurve};
+use crate::identify::motion_scale;
 use crate::kinematics::geom::{Line, Point};
 use crate::kinematics::motion::Motion;
-use crate::query::identify::motion_scale;
 
 /// Smallest `|det C*| / |C*|³` (normalized coordinates) of a fit that is a conic, not a
 /// point or a pair of points.

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
-use crate::query::mechanism::Mechanism;
+use crate::library::mechanism::Mechanism;
 
 /// One position: the input and the joints' fixed-frame positions by name (`A0`, `A`, `B`,
 /// `B0`, `P` for a four-bar; `O` and `P` for a crank or rocker; `P` otherwise).
