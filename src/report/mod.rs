@@ -3,7 +3,7 @@
 //! drawing for CAD ([`dxf`]), PNG error maps and spectra ([`plot`], [`maps`]) and the
 //! picture of a line-constraint mechanism ([`line_mechanism`]), and the measured comparison
 //! of the descriptor kinds ([`compare`], chapter 9); the picture of a kinematic separation
-//! ([`separation`], chapter 4).
+//! ([`separation`], chapter 4); the plain-text tables of the query answers ([`table`]).
 
 pub mod compare;
 pub mod describe;
@@ -14,3 +14,4 @@ pub mod maps;
 pub mod plot;
 pub mod separation;
 pub mod svg;
+pub mod table;

@@ -48,6 +48,8 @@ pub use crank_conic::{assemble_crank_conic, verify_crank_conic};
 pub use inverted::{assemble_inverted, verify_inverted};
 pub use pair::verify;
 
+use serde::Serialize;
+
 use crate::identify::{ellipse, motion_scale, FixedCurve, PointConstraint};
 use crate::kinematics::geom::Line;
 use crate::kinematics::geom::{Point, Pose};
@@ -56,11 +58,11 @@ use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
 use crate::lines::identify::Generator;
 use crate::lines::LineConstraint;
+
 use conic_swivel::conic_swivel_placer;
 use crank_conic::crank_conic_placer;
 use inverted::inverted_placer;
 use pair::{catalogue_entry, coupler_link, driver_and_follower, pair_placer};
-use serde::Serialize;
 
 /// A mechanism assembled from two constraints (DESIGN mechanism names). Every variant
 /// carries the body (coupler) link: `coupler = |P Q|` and `coupler_point`, the moving-frame

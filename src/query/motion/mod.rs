@@ -1,0 +1,422 @@
+//! Motion queries (chapters 7 and 8): which body points of a task motion follow
+//! mechanically realizable constraint curves, and which pairs of them make 1-dof mechanisms.
+//!
+//! 1. An [error map](crate::identify::error_map) over a body region matches every grid
+//!    point's trajectory against every library family.
+//! 2. Each family's best separated minima of the map seed least-squares fits of the exact
+//!    constraint (chapter 7.5): circle or arc, line, ellipse, or a placed and refined
+//!    four-bar coupler curve. The region-wide least-squares searches of
+//!    [`crate::identify`] (circle, line, ellipse, and the map's best coupler curve) run
+//!    too, without the map's grid, and both are reported.
+//! 3. Pairs of distinct, separated constraints become mechanisms of the
+//!    [catalogue](crate::mechanism::assembly), verified by assembling them at every task pose, and are
+//!    ranked by their constraint errors (simpler mechanisms win near-ties).
+
+mod gather;
+mod rank;
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::identify::burmester::{burmester, BurmesterReport};
+use crate::identify::least_squares::{check_region, check_scale};
+use crate::identify::{error_map, motion_scale, parameters, ErrorMap, PointConstraint};
+use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::motion::{BSplineMotion, Motion};
+use crate::library::atlas::Atlas;
+use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
+use crate::lines::identify::{identify_lines, LineOptions, LineReport};
+use crate::lines::LineConstraint;
+use crate::mechanism::assembly::Assembly;
+use crate::mechanism::bounds::{assembly_figures, DesignBounds, DesignFigures};
+use crate::shape::curve::Closure;
+use crate::shape::descriptor::DescriptorKind;
+
+use super::path::LibrarySummary;
+use gather::{constraints, identify_report, same_constraint, SAME_POINT};
+use rank::mechanisms;
+
+/// Options of a motion query.
+#[derive(Clone, Debug)]
+pub struct MotionQueryOptions {
+    /// Body region `[x0, y0, x1, y1]` (moving frame) the maps cover; by default the square
+    /// of half-side 3 × the motion size about the moving-frame origin.
+    pub region: Option<[f64; 4]>,
+    /// Grid points per side of the maps. Default 100 (the reference's).
+    pub grid: usize,
+    /// Descriptor whose tree gives each point's candidates. Default position.
+    pub descriptor: DescriptorKind,
+    /// Mechanisms wanted. Default 10.
+    pub results: usize,
+    /// Nearest library entries aligned per grid point (for the position descriptor, by the
+    /// nearer traversal direction). Default 2.
+    pub candidates: usize,
+    /// Map minima refined per family (circles and arcs: at least 8 on an open motion).
+    /// Default 3.
+    pub minima: usize,
+    /// Also identify line constraints (chapter 10) and pair them with cranks. Default off.
+    pub lines: bool,
+    /// Design constraints every mechanism answered must satisfy.
+    pub bounds: DesignBounds,
+}
+
+impl MotionQueryOptions {
+    /// Checks the documented ranges ([`crate::limits`]).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(region) = self.region {
+            check_region(region)?;
+        }
+        within("--grid", self.grid, GRID)?;
+        within("-k", self.results, RESULTS)?;
+        within("candidates", self.candidates, 1..=1_000)?;
+        within("minima", self.minima, 1..=100)?;
+        self.bounds.validate()
+    }
+}
+
+impl Default for MotionQueryOptions {
+    fn default() -> Self {
+        Self {
+            region: None,
+            grid: 100,
+            descriptor: DescriptorKind::Position,
+            results: 10,
+            candidates: 2,
+            minima: 3,
+            lines: false,
+            bounds: DesignBounds::default(),
+        }
+    }
+}
+
+/// The task motion as the report describes it.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionSummary {
+    /// Always `motion`.
+    pub kind: &'static str,
+    /// Poses.
+    pub poses: usize,
+    /// Whether the motion is periodic.
+    pub closed: bool,
+    /// The size constraint errors are divided by: the RMS radius of the moving-frame
+    /// origin's trajectory.
+    pub scale: f64,
+}
+
+/// A map's best point of one family.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapBest {
+    /// The body point (a grid point).
+    pub body_point: [f64; 2],
+    /// Its alignment error with the family's best library entry.
+    pub alignment_error: f64,
+}
+
+/// One family's best point found two ways: from the error map (then refined), and by the
+/// region-wide least-squares search without a grid (chapter 7.5).
+#[derive(Clone, Debug, Serialize)]
+pub struct Identified {
+    /// Constraint family.
+    pub family: &'static str,
+    /// The map's best grid point of the family.
+    pub map: Option<MapBest>,
+    /// The best constraint refined from the map's minima.
+    pub refined: Option<PointConstraint>,
+    /// The least-squares search's constraint.
+    pub least_squares: Option<PointConstraint>,
+    /// Distance between the two methods' body points over the motion size.
+    pub agreement: Option<f64>,
+}
+
+/// One ranked mechanism.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionResult {
+    /// 1-based rank.
+    pub rank: usize,
+    /// The mechanism, its constraints and their verification.
+    #[serde(flatten)]
+    pub assembly: Assembly,
+    /// Its figures against the design bounds (whether or not any were given).
+    pub design: DesignFigures,
+}
+
+/// A motion query's answer (DESIGN JSON contract).
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionReport {
+    /// The task.
+    pub query: MotionSummary,
+    /// Body region of the maps.
+    pub region: [f64; 4],
+    /// Grid points per side.
+    pub grid: usize,
+    /// Descriptor of the maps.
+    pub descriptor: &'static str,
+    /// The library.
+    pub library: LibrarySummary,
+    /// Wall time (library open), milliseconds.
+    pub elapsed_ms: f64,
+    /// Each family's best point, by map and by least squares.
+    pub identified: Vec<Identified>,
+    /// Ranked mechanisms.
+    pub results: Vec<MotionResult>,
+    /// Line constraints, with `--lines`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lines: Option<LineReport>,
+    /// Precision poses (4 or 5): the Burmester curves or points ([`crate::identify::burmester`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub burmester: Option<BurmesterReport>,
+    /// The noise of the task estimated from the residuals: the smallest RMS constraint error
+    /// of a determined constraint, corrected for its fitted parameters (see [`noise_estimate`]);
+    /// over the motion size. Absent when no constraint is determined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise: Option<f64>,
+    /// Remarks on the answer: undetermined constraints, precision poses, a best mechanism
+    /// whose error is large ([`LARGE_ERROR`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+    /// The error map.
+    #[serde(skip)]
+    pub map: ErrorMap,
+}
+
+/// A best mechanism whose error exceeds this (1% of the motion size) gets a note: it follows
+/// the task only roughly, several times the 0.1–0.5% noise of measured poses.
+pub const LARGE_ERROR: f64 = 0.01;
+
+/// A best mechanism whose pivots' spread on a noisy task exceeds this (1% of the motion
+/// size) gets a note: the poses fix them only to a few percent (three spreads).
+pub const LOOSE_PIVOTS: f64 = 0.01;
+
+/// Tasks of at most this many poses are precision poses: open unless said otherwise.
+pub const PRECISION_POSES: usize = 5;
+
+/// The task motion from its poses: as given (closed when `closed` says so, else as the
+/// frame origin's path looks), or with `bspline = Some(n)` the uniform rational cubic
+/// B-spline motion they control (chapter 2.4; periodic unless `closed == Some(false)`)
+/// sampled at `n` poses.
+pub fn task_motion(
+    poses: Vec<Pose>,
+    closed: Option<bool>,
+    bspline: Option<usize>,
+) -> Result<Motion> {
+    match bspline {
+        Some(n) => {
+            within("--bspline", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
+            let spline = if closed.unwrap_or(true) {
+                BSplineMotion::periodic(&poses)
+            } else {
+                BSplineMotion::open(&poses)
+            };
+            spline
+                .map_err(|e| {
+                    Error::Degenerate(format!(
+                        "not the control positions of a B-spline motion: {e}"
+                    ))
+                })?
+                .sample(n)
+        }
+        // A handful of precision poses is a sequence, not a cycle: open unless told.
+        None if poses.len() <= PRECISION_POSES => {
+            let closed = closed.unwrap_or(false);
+            Motion::new(poses, closed)
+        }
+        None => {
+            let origins: Vec<Point> = poses.iter().map(|p| Point::new(p.x, p.y)).collect();
+            Motion::new(poses, Closure::of(&origins, closed).closed)
+        }
+    }
+}
+
+/// The default body region: the square of half-side 3 × `scale` about the origin.
+pub fn default_region(scale: f64) -> [f64; 4] {
+    let h = 3.0 * scale;
+    [-h, -h, h, h]
+}
+
+/// Answers a task motion with ranked mechanisms (see the module docs).
+///
+/// [`crate::error::Error::Degenerate`] when the moving-frame origin does not move (constraint errors
+/// are divided by its RMS radius); [`crate::error::Error::InvalidOption`] for a bad region or grid.
+pub fn query_motion(
+    atlas: &Atlas,
+    motion: &Motion,
+    options: &MotionQueryOptions,
+) -> Result<MotionReport> {
+    let start = Instant::now();
+    options.validate()?;
+    task_size("poses", motion.poses().len(), MIN_MOTION_POSES)?;
+    check_scale(motion)?;
+    let scale = motion_scale(motion);
+    let region = options.region.unwrap_or_else(|| default_region(scale));
+    let map = error_map(
+        atlas,
+        motion,
+        region,
+        options.grid,
+        options.descriptor,
+        options.candidates,
+    )?;
+    let (mut distinct, mut least_squares) = constraints(atlas, motion, &map, region, options);
+    let burmester = burmester(motion, region)?;
+    if let Some(b) = &burmester {
+        // Five poses: the Burmester points are the exact circle points; searches may find
+        // them too.
+        let mut exact = b.points.clone();
+        exact.retain(|c| c.error.is_finite());
+        distinct.retain(|c| {
+            !exact
+                .iter()
+                .any(|e| same_constraint(e, c, SAME_POINT * scale))
+        });
+        exact.append(&mut distinct);
+        distinct = exact;
+    }
+    let poses = motion.poses().len();
+    for c in distinct.iter_mut().chain(least_squares.iter_mut()) {
+        c.undetermined = poses <= parameters(c.family);
+    }
+    // Determined constraints first, each group by error.
+    distinct.sort_by(|a, b| {
+        a.undetermined
+            .cmp(&b.undetermined)
+            .then(a.error.total_cmp(&b.error))
+    });
+    let noise = noise_estimate(&distinct, poses);
+    let identified = identify_report(&map, &distinct, &least_squares, scale);
+    let lines = if options.lines {
+        let line_options = LineOptions {
+            grid: options.grid,
+            descriptor: options.descriptor,
+            minima: options.minima,
+            ..LineOptions::default()
+        };
+        Some(identify_lines(atlas, motion, &line_options)?)
+    } else {
+        None
+    };
+    let line_constraints: Vec<LineConstraint> = lines
+        .iter()
+        .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
+        .collect();
+
+    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
+    let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
+    let results: Vec<MotionResult> = assemblies
+        .into_iter()
+        .map(|assembly| (assembly_figures(&assembly), assembly))
+        .filter(|(design, a)| options.bounds.admits(a.type_name, design))
+        .take(options.results)
+        .enumerate()
+        .map(|(i, (design, assembly))| MotionResult {
+            rank: i + 1,
+            assembly,
+            design,
+        })
+        .collect();
+    if !options.bounds.is_empty() && results.len() < options.results {
+        notes.push(format!(
+            "{} mechanisms assembled from the task's constraints are within the design bounds",
+            results.len()
+        ));
+    }
+
+    Ok(MotionReport {
+        query: MotionSummary {
+            kind: "motion",
+            poses: motion.poses().len(),
+            closed: motion.is_closed(),
+            scale,
+        },
+        region,
+        grid: options.grid,
+        descriptor: options.descriptor.name(),
+        library: LibrarySummary {
+            file: atlas.path().display().to_string(),
+            entries: atlas.info().entries,
+        },
+        elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
+        identified,
+        results,
+        lines,
+        burmester,
+        noise,
+        notes,
+        map,
+    })
+}
+
+/// The noise of the task from the residuals: the best determined constraint's RMS error
+/// `e` with `p` curve parameters and the body point's two, `e √(n / (n − p − 2))` — the
+/// unbiased estimate of the residual standard deviation (each fitted parameter takes one
+/// degree of freedom). `None` when no determined constraint has spare poses.
+pub fn noise_estimate(constraints: &[PointConstraint], poses: usize) -> Option<f64> {
+    constraints
+        .iter()
+        .filter(|c| !c.undetermined && c.error.is_finite())
+        .filter_map(|c| {
+            let k = parameters(c.family) + 2;
+            (poses > k).then(|| c.error * (poses as f64 / (poses - k) as f64).sqrt())
+        })
+        .min_by(f64::total_cmp)
+}
+
+/// The report's notes.
+fn notes(
+    poses: usize,
+    constraints: &[PointConstraint],
+    assemblies: &[Assembly],
+    burmester: Option<&BurmesterReport>,
+    scale: f64,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut loose: Vec<&str> = constraints
+        .iter()
+        .filter(|c| c.undetermined)
+        .map(|c| c.family)
+        .collect();
+    loose.sort_unstable();
+    loose.dedup();
+    if !loose.is_empty() {
+        out.push(format!(
+            "{poses} poses do not determine {} constraints (a family of p parameters needs \
+             more than p poses): they are marked undetermined and rank after the others",
+            loose.join(", ")
+        ));
+    }
+    if let Some(b) = burmester {
+        if b.poses == 4 {
+            out.push(
+                "4 precision poses: every circle point of `burmester.circle_point_curve` is \
+                 exact with its centre; any two make a four-bar through the poses"
+                    .into(),
+            );
+        } else {
+            out.push(format!(
+                "5 precision poses: {} real Burmester points",
+                b.points.len()
+            ));
+        }
+    }
+    if let Some(best) = assemblies.first() {
+        if best.error > LARGE_ERROR {
+            out.push(format!(
+                "the best mechanism's constraint error is {:.2}% of the motion size, above \
+                 the {:.0}% counted as large: it follows the task only roughly",
+                100.0 * best.error,
+                100.0 * LARGE_ERROR
+            ));
+        }
+        let loose = best.spread.as_ref().map_or(0.0, |s| s.largest(scale));
+        if loose > LOOSE_PIVOTS {
+            out.push(format!(
+                "the poses fix the best mechanism's pivots only to {:.1}% of the motion size \
+                 (one standard deviation, the Cramér–Rao bound at the estimated noise; \
+                 `spread`): more poses, or poses over more of its motion, fix them closer",
+                100.0 * loose
+            ));
+        }
+    }
+    out
+}

@@ -1,0 +1,279 @@
+//! A path query's refinement: the best distinct candidates refined on the true
+//! point-to-curve fit, in two rounds, ranked by it and near-duplicates merged (step 4 of
+//! [`super`]).
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use crate::kinematics::geom::{to_complex, Point};
+use crate::library::mechanism::Mechanism;
+use crate::mechanism::bounds::{figures, DesignBounds};
+use crate::mechanism::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
+
+use super::candidates::{distinct_candidates, Candidate};
+use super::{denormalize, Normalized, PathResult};
+
+/// How many of the refined candidates get the full refinement (the rest get a few steps).
+pub(super) const FULLY_REFINED: usize = 3;
+
+/// A sparse path's spline only approximates the curve between its points, so the retrieved
+/// shapes are less sure: this many times the candidates are refined, and fully refined.
+pub(super) const SPARSE_REFINEMENT_FACTOR: usize = 3;
+
+/// The full refinement of a sparse path's best candidates: with few points each one's
+/// residual weighs more, and the curve is followed more finely (the chord error of 256
+/// samples is near the noise at a coupler curve's sharp turns) and for longer.
+pub(super) const SPARSE_FULL_REFINEMENT: RefineOptions = RefineOptions {
+    iterations: 120,
+    samples: 512,
+    ..FULL_REFINEMENT
+};
+
+/// The full refinement of a path's candidates. It stops once a step gains less than 1e-5
+/// of the squared distances, a change of 5e-6 in the RMS fit: far below the fit errors
+/// reported.
+pub(super) const FULL_REFINEMENT: RefineOptions = RefineOptions {
+    iterations: 40,
+    samples: 256,
+    stop_gain: 1e-5,
+};
+
+/// The design bounds in the normalized task's coordinates, and the task they apply over.
+pub(super) struct Within<'a> {
+    pub(super) bounds: DesignBounds,
+    pub(super) task: &'a [Point],
+    pub(super) closed: bool,
+    /// The full refinement's options.
+    pub(super) full: RefineOptions,
+}
+
+impl Within<'_> {
+    /// The `wanted` best distinct candidates to refine; with bounds, those within them
+    /// first, then the best of the rest, which the penalized refinement may bring inside.
+    pub(super) fn chosen<'a>(
+        &self,
+        candidates: &'a [Candidate],
+        wanted: usize,
+    ) -> Vec<&'a Candidate> {
+        if self.bounds.is_empty() {
+            return distinct_candidates(candidates, wanted);
+        }
+        let (inside, outside): (Vec<&Candidate>, Vec<&Candidate>) =
+            candidates.iter().partition(|c| self.admits(&c.mechanism));
+        let mut chosen = distinct_candidates(inside, wanted);
+        chosen.extend(distinct_candidates(outside, wanted / 2));
+        chosen
+    }
+
+    pub(super) fn admits(&self, m: &Mechanism) -> bool {
+        self.bounds.is_empty()
+            || self
+                .bounds
+                .admits(m.type_name(), &figures(m, self.task, self.closed))
+    }
+
+    /// Refines `m` under the bounds' penalties, their weight raised tenfold per round.
+    fn refine(&self, m: &Mechanism, options: &RefineOptions) -> Mechanism {
+        if self.bounds.is_empty() {
+            return refine(self.task, m, options);
+        }
+        let round = RefineOptions {
+            iterations: options.iterations.div_ceil(3),
+            ..*options
+        };
+        [1.0, 10.0, 100.0].iter().fold(m.clone(), |m, &weight| {
+            let penalties =
+                |m: &Mechanism| self.bounds.penalties(m, self.task, self.closed, weight);
+            refine_penalized(self.task, &m, &round, &penalties)
+        })
+    }
+}
+
+/// A few iterations for every choice, then the full refinement for the best `fully`
+/// overall and the best of each other family; best quick fit first within each round.
+pub(super) fn refine_in_two_rounds(
+    within: &Within<'_>,
+    chosen: Vec<Candidate>,
+    fully: usize,
+) -> Vec<(Candidate, Mechanism, f64)> {
+    let first = RefineOptions {
+        iterations: 6,
+        ..FULL_REFINEMENT
+    };
+    let refined = refine_all(
+        within,
+        chosen
+            .into_iter()
+            .map(|c| {
+                let m = c.mechanism.clone();
+                (c, m)
+            })
+            .collect(),
+        first,
+    );
+    let mut best = Vec::new();
+    let mut rest = Vec::new();
+    let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
+    for (i, (c, m, e)) in refined.into_iter().enumerate() {
+        // Families far behind after the first steps are not worth the full refinement.
+        let first_of_family = e < 10.0 * leader
+            && !best
+                .iter()
+                .any(|(k, _, _): &(Candidate, Mechanism, f64)| k.entry.family == c.entry.family);
+        if i < fully || first_of_family {
+            best.push((c, m, e));
+        } else {
+            rest.push((c, m, e));
+        }
+    }
+    let mut refined = rest;
+    let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
+    refined.extend(refine_all(within, best, within.full));
+    refined
+}
+
+/// The fit error a mechanism is ranked by: simpler mechanisms win near-ties, each step of
+/// complexity costing 20% of fit error. A closed path is best traced by a mechanism that
+/// goes round: a rocker, slider or conic arc (an open curve) counts as one step more there.
+pub(super) fn ranking_error(m: &Mechanism, error: f64, closed: bool) -> f64 {
+    let open = matches!(m.curve(3), Some((_, false)));
+    let steps = m.complexity() + usize::from(closed && open);
+    error * (1.0 + 0.2 * steps as f64)
+}
+
+/// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
+pub(super) fn best_distinct(
+    refined: Vec<(Candidate, Mechanism, f64)>,
+    results: usize,
+    ranking: &impl Fn(&Mechanism, f64) -> f64,
+) -> Vec<(Candidate, Mechanism)> {
+    let mut ranked: Vec<(Candidate, Mechanism, f64)> =
+        refined.into_iter().filter(|r| r.2.is_finite()).collect();
+    ranked.sort_by(|a, b| ranking(&a.1, a.2).total_cmp(&ranking(&b.1, b.2)));
+    let mut kept: Vec<(Candidate, Mechanism)> = Vec::new();
+    for (candidate, mechanism, _) in ranked {
+        if kept.len() == results {
+            break;
+        }
+        if !kept
+            .iter()
+            .any(|(_, k)| same_solution(k, &mechanism, 0.005))
+        {
+            kept.push((candidate, mechanism));
+        }
+    }
+    kept
+}
+
+/// The kept mechanisms in the task's own coordinates, ranked by their honest fit there, and
+/// how many could not be placed there.
+pub(super) fn placed_results(
+    points: &[Point],
+    task: &Normalized,
+    kept: Vec<(Candidate, Mechanism)>,
+    ranking: &impl Fn(&Mechanism, f64) -> f64,
+    bounds: &DesignBounds,
+    closed: bool,
+) -> (Vec<PathResult>, usize) {
+    let wanted = kept.len();
+    let mut results: Vec<PathResult> = kept
+        .into_par_iter()
+        .filter_map(|(candidate, mechanism)| {
+            let placed = denormalize(task, &mechanism).ok()?;
+            let fit_error = fit_error(points, &placed);
+            let design = figures(&placed, points, closed);
+            // Checked again where the designer stated them.
+            if !bounds.admits(placed.type_name(), &design) {
+                return None;
+            }
+            fit_error.is_finite().then(|| PathResult {
+                design,
+                rank: 0,
+                family: candidate.entry.family.name(),
+                shape_error: candidate.shape_error,
+                fit_error,
+                // A cognate traces the same curve with other links: listed if it too is
+                // within the bounds.
+                cognates: placed
+                    .cognates()
+                    .map(Vec::from)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .filter(|c| {
+                        bounds.is_empty()
+                            || bounds.admits(c.type_name(), &figures(c, points, closed))
+                    })
+                    .collect(),
+                mechanism: placed,
+                library_entry: candidate.entry.id,
+            })
+        })
+        .collect();
+    let unplaced = wanted - results.len();
+    results.sort_by(|a, b| {
+        ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
+    });
+    for (i, r) in results.iter_mut().enumerate() {
+        r.rank = i + 1;
+    }
+    (results, unplaced)
+}
+
+/// Refines each chosen candidate's mechanism by `options`; best fit first.
+fn refine_all(
+    within: &Within<'_>,
+    chosen: Vec<(Candidate, Mechanism)>,
+    options: RefineOptions,
+) -> Vec<(Candidate, Mechanism, f64)> {
+    let points = within.task;
+    let out: Vec<(Candidate, Mechanism, f64)> = chosen
+        .into_par_iter()
+        .map(|(c, m)| {
+            let m = within.refine(&m, &options);
+            let e = quick_fit_error(points, &m, 512);
+            (c, m, e)
+        })
+        .collect();
+    // Within the bounds first: the full refinement goes to what can be answered.
+    let mut keyed: Vec<_> = out.into_iter().map(|r| (!within.admits(&r.1), r)).collect();
+    keyed.sort_by(|(a, ra), (b, rb)| a.cmp(b).then(ra.2.total_cmp(&rb.2)));
+    keyed.into_iter().map(|(_, r)| r).collect()
+}
+
+/// Whether two mechanisms (of a unit-size task) are the same solution to within `tol`:
+/// equal dimensions, and for four-bars the same fixed-pivot triangle `A0, B0, C0`, which a
+/// linkage shares with its cognates and with itself driven from the other pivot.
+pub(super) fn same_solution(a: &Mechanism, b: &Mechanism, tol: f64) -> bool {
+    if a.type_name() != b.type_name() {
+        return false;
+    }
+    if let (Some(ta), Some(tb)) = (pivot_triangle(a), pivot_triangle(b)) {
+        const ORDERS: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        return ORDERS
+            .iter()
+            .any(|o| (0..3).all(|i| (ta[i] - tb[o[i]]).norm() <= tol));
+    }
+    let (pa, pb) = (
+        crate::mechanism::fit::params(a),
+        crate::mechanism::fit::params(b),
+    );
+    pa.len() == pb.len() && pa.iter().zip(&pb).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+/// A four-bar's fixed pivots `A0`, `B0` and its cognates' third pivot
+/// `C0 = A0 + zeta (B0 - A0)`, `zeta = (u + jv) / coupler`.
+fn pivot_triangle(m: &Mechanism) -> Option<[Complex64; 3]> {
+    let Mechanism::FourBar { linkage: l, .. } = m else {
+        return None;
+    };
+    let (a0, b0) = (to_complex(l.ground[0]), to_complex(l.ground[1]));
+    let zeta = Complex64::new(l.coupler_point[0], l.coupler_point[1]) / l.coupler;
+    Some([a0, b0, a0 + zeta * (b0 - a0)])
+}
