@@ -66,14 +66,14 @@ pub fn parse_path(text: &str, file: &Path) -> Result<Vec<Point>> {
         .iter()
         .map(|r| Point::new(r.values[0], r.values[1]))
         .collect();
-    let spread = Spread::of(points.iter().copied());
-    if spread.is_point() {
+    let scatter = Scatter::of(points.iter().copied());
+    if scatter.is_point() {
         return Err(error(
             file,
             None,
             format!(
                 "all points are equal{}: there is no path to match",
-                spread.within()
+                scatter.within()
             ),
         ));
     }
@@ -82,20 +82,20 @@ pub fn parse_path(text: &str, file: &Path) -> Result<Vec<Point>> {
 
 /// How far a task's points (or a motion's frame origins) spread against the magnitude of
 /// their coordinates: degeneracy is judged relative to both, never by exact zero.
-struct Spread {
+struct Scatter {
     /// Largest distance from the first point.
     extent: f64,
     /// Largest coordinate magnitude.
     magnitude: f64,
 }
 
-impl Spread {
-    fn of(points: impl Iterator<Item = Point> + Clone) -> Spread {
+impl Scatter {
+    fn of(points: impl Iterator<Item = Point> + Clone) -> Scatter {
         let first = points.clone().next().unwrap_or(Point::new(0.0, 0.0));
         let (extent, magnitude) = points.fold((0.0, 0.0), |(e, m): (f64, f64), p| {
             (e.max((p - first).norm()), m.max(p.x.abs()).max(p.y.abs()))
         });
-        Spread { extent, magnitude }
+        Scatter { extent, magnitude }
     }
 
     /// Whether the points are one point to the resolution of their coordinates.
@@ -128,7 +128,7 @@ pub fn parse_poses(text: &str, file: &Path) -> Result<Vec<Pose>> {
     let turns = poses
         .iter()
         .any(|p| (p.theta - poses[0].theta).abs() > MIN_RELATIVE_EXTENT);
-    if !turns && Spread::of(poses.iter().map(|p| Point::new(p.x, p.y))).is_point() {
+    if !turns && Scatter::of(poses.iter().map(|p| Point::new(p.x, p.y))).is_point() {
         return Err(error(
             file,
             None,

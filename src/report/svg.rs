@@ -2,7 +2,7 @@
 //! result's traced curve in its own colour with a legend, and each mechanism drawn at one
 //! pose, so a designer can see at a glance what fits.
 //!
-//! The drawing is in pixels: [`Frame`] maps task coordinates (y up) onto a fixed-width
+//! The drawing is in pixels: [`Viewport`] maps task coordinates (y up) onto a fixed-width
 //! plot (y down) with equal aspect, so line widths, dots and text look the same whatever
 //! the task's units. Non-finite points are left out.
 
@@ -40,7 +40,7 @@ const MARGIN: f64 = 0.06;
 /// The transform from task coordinates (y up) to the drawing's pixels (y down): a
 /// uniform scale, so the aspect is equal, fitted to a set of points with a margin.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Frame {
+pub struct Viewport {
     /// Pixels per task unit.
     scale: f64,
     /// Task coordinates of the plot's top-left corner (least `x`, greatest `y`).
@@ -51,7 +51,7 @@ pub struct Frame {
     size: [f64; 2],
 }
 
-impl Frame {
+impl Viewport {
     /// The frame fitting the finite `points` (with a margin) into a plot at most
     /// `max_size` pixels, its top-left corner at pixel `offset`; centred horizontally
     /// when the points are taller than wide. No finite points: the square `[-1, 1]²`.
@@ -59,7 +59,7 @@ impl Frame {
         points: impl IntoIterator<Item = Point>,
         offset: [f64; 2],
         max_size: [f64; 2],
-    ) -> Frame {
+    ) -> Viewport {
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for p in points.into_iter().filter(finite) {
             lo = [lo[0].min(p.x), lo[1].min(p.y)];
@@ -74,7 +74,7 @@ impl Frame {
         let (w, h) = (hi[0] - lo[0] + 2.0 * m, hi[1] - lo[1] + 2.0 * m);
         let scale = (max_size[0] / w).min(max_size[1] / h);
         let size = [w * scale, h * scale];
-        Frame {
+        Viewport {
             scale,
             corner: [lo[0] - m, hi[1] + m],
             offset: [offset[0] + 0.5 * (max_size[0] - size[0]), offset[1]],
@@ -332,7 +332,7 @@ struct Drawn<'a> {
 }
 
 /// The results that have a curve, and the frame fitted to them and the task.
-fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<'a>>, Frame) {
+fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<'a>>, Viewport) {
     let drawn: Vec<Drawn> = results
         .iter()
         .enumerate()
@@ -354,7 +354,7 @@ fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<
             .copied()
             .chain(d.shapes.iter().flat_map(Shape::points))
     }));
-    let frame = Frame::fit(
+    let frame = Viewport::fit(
         points,
         [PAD, PAD + TITLE_HEIGHT],
         [PLOT_WIDTH, PLOT_MAX_HEIGHT],
@@ -363,7 +363,7 @@ fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<
 }
 
 /// The frame [`path_svg`] draws `task` and `results` in.
-pub fn path_frame(task: &[Point], results: &[(String, Mechanism)]) -> Frame {
+pub fn path_frame(task: &[Point], results: &[(String, Mechanism)]) -> Viewport {
     layout(task, results).1
 }
 
@@ -499,7 +499,7 @@ pub fn synthesis_svg(synthesis: &Synthesis) -> String {
 }
 
 /// A light grid at a round step in task units, and a scale bar of one step.
-fn grid(out: &mut String, frame: &Frame) {
+fn grid(out: &mut String, frame: &Viewport) {
     let [w, h] = frame.size();
     let step = nice_step(w.max(h) / frame.scale() / 8.0);
     let top_left = frame.unmap([frame.offset[0], frame.offset[1]]);
@@ -570,7 +570,7 @@ fn format_step(step: f64) -> String {
 }
 
 /// Pixel coordinates `x,y x,y ...` for a `points` attribute.
-fn polyline(frame: &Frame, points: &[Point]) -> String {
+fn polyline(frame: &Viewport, points: &[Point]) -> String {
     let mut s = String::new();
     for (i, p) in points.iter().enumerate() {
         let [x, y] = frame.map(*p);
@@ -580,7 +580,7 @@ fn polyline(frame: &Frame, points: &[Point]) -> String {
 }
 
 /// Path data through `points`, closed with `Z` if `closed`.
-fn path_data(frame: &Frame, points: &[Point], closed: bool) -> String {
+fn path_data(frame: &Viewport, points: &[Point], closed: bool) -> String {
     let mut s = String::new();
     for (i, p) in points.iter().enumerate() {
         let [x, y] = frame.map(*p);
@@ -593,7 +593,7 @@ fn path_data(frame: &Frame, points: &[Point], closed: bool) -> String {
 }
 
 /// One shape, in `colour` (the enclosing group's stroke).
-fn draw(out: &mut String, frame: &Frame, shape: &Shape, colour: &str) {
+fn draw(out: &mut String, frame: &Viewport, shape: &Shape, colour: &str) {
     let line = |out: &mut String, a: [f64; 2], b: [f64; 2], attrs: &str| {
         let _ = writeln!(
             out,
@@ -867,7 +867,7 @@ mod tests {
     #[test]
     fn svg_frame_flips_y_and_keeps_the_aspect() {
         let points = [Point::new(0.0, 0.0), Point::new(4.0, 2.0)];
-        let frame = Frame::fit(points, [10.0, 20.0], [400.0, 400.0]);
+        let frame = Viewport::fit(points, [10.0, 20.0], [400.0, 400.0]);
         let ([x0, y0], [x1, y1]) = (frame.map(points[0]), frame.map(points[1]));
         assert!(x1 > x0 && y1 < y0, "y is up");
         assert!(((x1 - x0) / (y0 - y1) - 2.0).abs() < 1e-12, "equal aspect");

@@ -93,7 +93,7 @@ impl Default for MotionQueryOptions {
 
 /// The task motion as the report describes it.
 #[derive(Clone, Debug, Serialize)]
-pub struct MotionSummary {
+pub struct MotionTaskSummary {
     /// Always `motion`.
     pub kind: &'static str,
     /// Poses.
@@ -146,7 +146,7 @@ pub struct MotionResult {
 #[derive(Clone, Debug, Serialize)]
 pub struct MotionReport {
     /// The task.
-    pub query: MotionSummary,
+    pub query: MotionTaskSummary,
     /// Body region of the maps.
     pub region: [f64; 4],
     /// Grid points per side.
@@ -323,7 +323,7 @@ pub fn query_motion(
     }
 
     Ok(MotionReport {
-        query: MotionSummary {
+        query: MotionTaskSummary {
             kind: "motion",
             poses: motion.poses().len(),
             closed: motion.is_closed(),
