@@ -145,12 +145,12 @@ pub const FIT_SAMPLES: usize = 2048;
 impl Mechanism {
     /// The mechanism checked as a document read from outside must be: every number finite,
     /// every length positive, a slider's direction a unit vector, and a four-bar's Grashof
-    /// class recomputed from its links.
+    /// class recomputed from its links. The one check of a mechanism from outside: the
+    /// server's routes and the DXF drawing go through it. The error names the number at
+    /// fault.
     pub fn validated(self) -> Result<Mechanism> {
-        let bad = |what: &str| Err(Error::InvalidMechanism(what.to_string()));
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let positive = |v: f64| v > 0.0 && v.is_finite();
-        match self {
+        self.check()?;
+        Ok(match self {
             Mechanism::FourBar {
                 linkage, circuit, ..
             } => {
@@ -161,48 +161,100 @@ impl Mechanism {
                     linkage.rocker,
                     linkage.coupler_point,
                 )?;
-                Ok(Mechanism::FourBar {
+                Mechanism::FourBar {
                     grashof: l.grashof(),
                     linkage: l,
                     circuit,
-                })
+                }
             }
-            Mechanism::Crank { center, radius } if finite(&center) && positive(radius) => Ok(self),
-            Mechanism::Rocker {
-                center,
-                radius,
-                angles,
-            } if finite(&center) && positive(radius) && finite(&angles) => Ok(self),
             Mechanism::Slider {
                 point,
                 direction,
                 extent,
-            } if finite(&point) && finite(&extent) && positive(pt(direction).coords.norm()) => {
+            } => {
                 let d = pt(direction).coords.normalize();
-                Ok(Mechanism::Slider {
+                Mechanism::Slider {
                     point,
                     direction: [d.x, d.y],
                     extent,
-                })
+                }
+            }
+            other => other,
+        })
+    }
+
+    /// Errors unless every number is finite and every length positive (a slider's direction
+    /// counting as a length), naming the number at fault.
+    fn check(&self) -> Result<()> {
+        let finite = |name: &str, values: &[f64]| {
+            if values.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err(Error::InvalidMechanism(format!(
+                    "{name} {values:?} must be finite"
+                )))
+            }
+        };
+        let positive = |name: &str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidMechanism(format!(
+                    "{name} {value} must be positive and finite"
+                )))
+            }
+        };
+        match self {
+            Mechanism::FourBar { linkage, .. } => linkage.validate(),
+            Mechanism::Crank { center, radius } => {
+                finite("centre", center)?;
+                positive("radius", *radius)
+            }
+            Mechanism::Rocker {
+                center,
+                radius,
+                angles,
+            } => {
+                finite("centre", center)?;
+                finite("angles", angles)?;
+                positive("radius", *radius)
+            }
+            Mechanism::Slider {
+                point,
+                direction,
+                extent,
+            } => {
+                finite("point", point)?;
+                finite("extent", extent)?;
+                positive("direction length", direction[0].hypot(direction[1]))
             }
             Mechanism::Trammel {
                 center,
                 semi_axes,
                 angle,
-            } if finite(&center) && semi_axes.iter().all(|a| positive(*a)) && angle.is_finite() => {
-                Ok(self)
+            } => {
+                finite("centre", center)?;
+                finite("angle", &[*angle])?;
+                positive("semi-axis a", semi_axes[0])?;
+                positive("semi-axis b", semi_axes[1])
             }
             Mechanism::ConicGenerator {
                 conic,
                 origin,
                 angle,
                 scale,
-            } if finite(&origin) && angle.is_finite() && positive(scale) => match conic {
-                Conic::Parabola { range } if finite(&range) => Ok(self),
-                Conic::Hyperbola { beta, range } if positive(beta) && finite(&range) => Ok(self),
-                _ => bad("a conic's range and shape must be finite"),
-            },
-            _ => bad("every coordinate must be finite and every length positive"),
+            } => {
+                finite("origin", origin)?;
+                finite("angle", &[*angle])?;
+                positive("scale", *scale)?;
+                match *conic {
+                    Conic::Parabola { range } => finite("range", &range),
+                    Conic::Hyperbola { beta, range } => {
+                        finite("range", &range)?;
+                        positive("asymptote slope beta", beta)
+                    }
+                }
+            }
         }
     }
 

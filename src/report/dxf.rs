@@ -261,84 +261,27 @@ fn items(mechanism: &Mechanism) -> Result<Vec<(&'static str, Item)>> {
     Ok(items)
 }
 
-/// Errors unless every number of `mechanism` is finite and every length positive.
+/// Errors unless `mechanism` is valid ([`Mechanism::validated`]) and has something to
+/// draw: a slider's stroke and a conic's arc of positive length.
 fn check(mechanism: &Mechanism) -> Result<()> {
-    let finite = |name: &str, values: &[f64]| {
-        if values.iter().all(|x| x.is_finite()) {
-            Ok(())
-        } else {
-            Err(invalid(
-                mechanism,
-                &format!("{name} {values:?} must be finite"),
-            ))
-        }
-    };
-    let positive = |name: &str, value: f64| {
-        if value.is_finite() && value > 0.0 {
-            Ok(())
-        } else {
-            Err(invalid(
-                mechanism,
-                &format!("{name} {value} must be positive and finite"),
-            ))
-        }
-    };
-    match mechanism {
-        Mechanism::FourBar { linkage, .. } => linkage.validate().map_err(|e| match e {
-            Error::InvalidMechanism(problem) => invalid(mechanism, &problem),
-            e => e,
-        }),
-        Mechanism::Crank { center, radius } => {
-            finite("centre", center)?;
-            positive("radius", *radius)
-        }
-        Mechanism::Rocker {
-            center,
-            radius,
-            angles,
-        } => {
-            finite("centre", center)?;
-            finite("angles", angles)?;
-            positive("radius", *radius)
-        }
-        Mechanism::Slider {
-            point,
-            direction,
-            extent,
-        } => {
-            finite("point", point)?;
-            finite("direction", direction)?;
-            finite("extent", extent)?;
-            positive("direction length", direction[0].hypot(direction[1]))?;
-            positive("stroke", (extent[1] - extent[0]).abs())
-        }
-        Mechanism::Trammel {
-            center,
-            semi_axes,
-            angle,
-        } => {
-            finite("centre", center)?;
-            finite("angle", &[*angle])?;
-            positive("semi-axis a", semi_axes[0])?;
-            positive("semi-axis b", semi_axes[1])
-        }
+    mechanism.clone().validated().map_err(|e| match e {
+        Error::InvalidMechanism(problem) => invalid(mechanism, &problem),
+        e => e,
+    })?;
+    let width = match mechanism {
+        Mechanism::Slider { extent, .. } => ("stroke", extent),
         Mechanism::ConicGenerator {
-            conic,
-            origin,
-            angle,
-            scale,
-        } => {
-            finite("origin", origin)?;
-            finite("angle", &[*angle])?;
-            positive("scale", *scale)?;
-            let (range, beta) = match *conic {
-                Conic::Parabola { range } => (range, 1.0),
-                Conic::Hyperbola { beta, range } => (range, beta),
-            };
-            finite("range", &range)?;
-            finite("beta", &[beta])?;
-            positive("range width", (range[1] - range[0]).abs())
-        }
+            conic: Conic::Parabola { range } | Conic::Hyperbola { range, .. },
+            ..
+        } => ("range width", range),
+        _ => return Ok(()),
+    };
+    match (width.1[1] - width.1[0]).abs() {
+        w if w > 0.0 && w.is_finite() => Ok(()),
+        w => Err(invalid(
+            mechanism,
+            &format!("{} {w} must be positive and finite", width.0),
+        )),
     }
 }
 
