@@ -102,20 +102,27 @@
 //! 4. [`library`]: [`library::family`] generates the constraint curves, [`Preset`] says
 //!    which and how densely, [`library::build::build`] describes and stores them in one
 //!    SQLite file ([`library::store`]) with a k-d tree per descriptor kind
-//!    ([`library::index`]); [`Atlas`] opens it.
-//! 5. [`query`]: [`query_path`] answers a path with ranked [`Mechanism`]s placed in the
-//!    path's coordinates, refined on the true fit ([`query::fit`]); [`query::identify`] finds
-//!    the body points of a motion that follow circles, lines and ellipses (chapter 7.5) and
-//!    maps each body point's match against the library's families (chapter 8.5),
-//!    [`query::lines`] does the same for body lines (chapter 10), and [`query_motion`] pairs
-//!    them into mechanisms of the [`query::assembly`] catalogue, verified by re-assembly
-//!    through the motion.
-//! 6. [`synth`] is the chapter 6 Fourier synthesis of four-bars; [`manifold`] the
+//!    ([`library::index`]); [`Atlas`] opens it. A library entry placed in a task's
+//!    coordinates is a [`Mechanism`], tracing its own curve.
+//! 5. [`identify`] finds the body points of a motion that follow circles, lines and ellipses
+//!    (chapter 7.5), maps each body point's match against the library's families
+//!    (chapter 8.5) and answers precision poses with Burmester theory
+//!    ([`identify::burmester`]); [`lines`] does the same for body lines (chapter 10).
+//! 6. [`mechanism`] is the model of what the constraints make: the
+//!    [`mechanism::assembly`] catalogue pairs them into 1-dof mechanisms verified by
+//!    re-assembly through the motion, [`mechanism::fit`] measures and refines a mechanism on
+//!    the true fit to task points, with [`mechanism::bounds`], [`mechanism::defects`] and
+//!    [`mechanism::frames`] beside them.
+//! 7. [`query`]: [`query_path`] answers a path with ranked [`Mechanism`]s placed in the
+//!    path's coordinates and refined; [`query_motion`] gathers a motion's point and line
+//!    constraints and ranks the mechanisms they assemble into.
+//! 8. [`synth`] is the chapter 6 Fourier synthesis of four-bars; [`manifold`] the
 //!    chapter 5 synthesis of planar 6R closed chains by constraint manifolds.
-//! 7. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
-//!    [`report::svg`] and [`report::plot`] (drawings, error maps), and [`report::compare`],
-//!    which measures the four descriptor kinds against each other on a labelled, seeded
-//!    benchmark and draws the descriptor error maps of chapter 9.7.
+//! 9. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
+//!    [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::table`] (the
+//!    query answers as text), and [`report::compare`], which measures the four descriptor
+//!    kinds against each other on a labelled, seeded benchmark and draws the descriptor
+//!    error maps of chapter 9.7. [`serve`] answers the same tasks over HTTP.
 #![warn(missing_docs)]
 
 pub mod convexity;
