@@ -11,7 +11,8 @@ use std::time::Instant;
 
 use common::{noisy_path, quantile, Rng};
 use kinatlas::library::atlas::{default_library_path, Atlas};
-use kinatlas::serve::{serve, Limits};
+use kinatlas::serve::serve;
+use kinatlas::task::Limits;
 use serde_json::{json, Value};
 
 fn arg(args: &[String], name: &str) -> Option<String> {

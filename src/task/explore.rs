@@ -13,10 +13,10 @@ use crate::error::{Error, Result};
 use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
-use crate::query::assembly::{assemble, reassembled, Assembly};
-use crate::query::frames::frames;
-use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
-use crate::query::mechanism::Mechanism;
+use crate::mechanism::assembly::{assemble, reassembled, Assembly};
+use crate::mechanism::frames::frames;
+use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
+use crate::library::mechanism::Mechanism;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 

@@ -12,7 +12,7 @@ use crate::kinematics::geom::Pose;
 use crate::kinematics::motion::Motion;
 use crate::library::atlas::Atlas;
 use crate::limits::within;
-use crate::query::bounds::MOTION_TYPES;
+use crate::mechanism::bounds::MOTION_TYPES;
 use crate::query::{query_motion, task_motion, MotionQueryOptions};
 use crate::shape::descriptor::DescriptorKind;
 

@@ -9,7 +9,7 @@ use clap::Args;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::{Error, Result};
-use crate::query::bounds::DesignBounds;
+use crate::mechanism::bounds::DesignBounds;
 use crate::shape::descriptor::DescriptorKind;
 use crate::synth::Timing;
 

@@ -8,7 +8,7 @@ use super::{to_value, Body, ClosureFlags, DesignRequest, Limits};
 use crate::error::Result;
 use crate::library::atlas::Atlas;
 use crate::limits::within;
-use crate::query::bounds::PATH_TYPES;
+use crate::mechanism::bounds::PATH_TYPES;
 use crate::query::{query_path, PathQueryOptions};
 use crate::shape::descriptor::DescriptorKind;
 
