@@ -112,12 +112,14 @@
 //!    through the motion.
 //! 6. [`synth`] is the chapter 6 Fourier synthesis of four-bars; [`manifold`] the
 //!    chapter 5 synthesis of planar 6R closed chains by constraint manifolds.
-//! 7. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
-//!    [`report::svg`] and [`report::plot`] (drawings, error maps), and [`report::compare`],
-//!    which measures the four descriptor kinds against each other on a labelled, seeded
-//!    benchmark and draws the descriptor error maps of chapter 9.7.
+//! 7. [`compare`] measures the four descriptor kinds against each other on a labelled,
+//!    seeded benchmark and computes the descriptor error maps of chapter 9.7.
+//! 8. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
+//!    [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::compare`] (the
+//!    comparison's tables and pictures) and [`report::table`] (the other stages' tables).
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod convexity;
 pub mod error;
 pub mod input;

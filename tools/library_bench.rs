@@ -14,7 +14,8 @@ use std::time::Instant;
 
 use common::{median, random_four_bar, Rng};
 use kinatlas::library::atlas::Atlas;
-use kinatlas::library::build::{build, index_vectors, vector_range};
+use kinatlas::library::build::build;
+use kinatlas::library::candidates::{index_vectors, vector_range};
 use kinatlas::library::family::Generated;
 use kinatlas::library::index::linear_scan;
 use kinatlas::library::preset::Preset;

@@ -9,7 +9,7 @@
 mod common;
 
 use common::{median, quantile, random_four_bar, Rng};
-use kinatlas::library::build::{index_vectors, vector_range, VECTOR_LEN};
+use kinatlas::library::candidates::{index_vectors, vector_range, VECTOR_LEN};
 use kinatlas::library::family::{Family, FourBarFamily, Generated, Sampling};
 use kinatlas::library::index::KdIndex;
 use kinatlas::shape::curve::Curve;

@@ -1,16 +1,14 @@
 //! `kinatlas compare`: the four descriptor kinds measured against each other (chapter 9).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use kinatlas::compare::{compare_document, CompareOptions, MapsOptions};
 use kinatlas::input::read_poses;
-use kinatlas::kinematics::motion::BSplineMotion;
+use kinatlas::kinematics::motion::{BSplineMotion, Motion};
 use kinatlas::library::atlas::Atlas;
-use kinatlas::report::compare::{
-    compare, descriptor_maps, maps_table, write_maps_png, CompareOptions,
-};
 
 use super::output::{parse_list, print, region};
 
@@ -94,32 +92,46 @@ pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
         .as_ref()
         .map(|f| Atlas::open(f).with_context(|| format!("cannot open {}", f.display())))
         .transpose()?;
-    let report = compare(&options, atlas.as_ref())?;
+    let motion = match (&args.maps, &args.motion) {
+        (Some(_), Some(file)) => Some(maps_motion(file, args.bspline)?),
+        _ => None,
+    };
+    let maps = MapsOptions {
+        region,
+        grid: args.grid,
+        harmonics: args.map_harmonics,
+    };
+    let doc = compare_document(&options, atlas.as_ref(), motion.as_ref().map(|m| (m, maps)))?;
     if let Some(plot) = &args.plot {
-        std::fs::write(plot, report.plot_svg())
+        std::fs::write(plot, doc.report.plot_svg())
             .with_context(|| format!("cannot write {}", plot.display()))?;
     }
-    let mut doc = serde_json::to_value(&report)?;
-    let mut maps_text = String::new();
-    if let (Some(dir), Some(file)) = (&args.maps, &args.motion) {
-        let poses = read_poses(file)?;
-        let motion = BSplineMotion::periodic(&poses)
-            .with_context(|| {
-                format!(
-                    "{}: not the control positions of a B-spline motion",
-                    file.display()
-                )
-            })?
-            .sample(args.bspline)
-            .with_context(|| format!("{}: cannot sample {} poses", file.display(), args.bspline))?;
-        let maps = descriptor_maps(&motion, region, args.grid, args.map_harmonics)?;
+    if let (Some(dir), Some(maps)) = (&args.maps, &doc.maps) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let png = dir.join("descriptor-maps.png");
-        write_maps_png(&png, &maps, region, args.grid)
+        maps.write_png(&png)
             .with_context(|| format!("cannot write {}", png.display()))?;
         eprintln!("kinatlas: wrote {}", png.display());
-        doc["maps"] = serde_json::to_value(&maps)?;
-        maps_text = maps_table(&maps, &file.display().to_string(), args.map_harmonics);
     }
-    print(out, args.json, &doc, || report.to_table() + &maps_text)
+    let name = args.motion.as_ref().map(|f| f.display().to_string());
+    // As a `Value`, with the key order `serve` answers.
+    let json = serde_json::to_value(&doc)?;
+    print(out, args.json, &json, || {
+        doc.to_table(name.as_deref().unwrap_or_default())
+    })
+}
+
+/// The motion of the maps: the periodic B-spline motion `file`'s poses control, sampled at
+/// `samples` poses.
+fn maps_motion(file: &Path, samples: usize) -> Result<Motion> {
+    let poses = read_poses(file)?;
+    BSplineMotion::periodic(&poses)
+        .with_context(|| {
+            format!(
+                "{}: not the control positions of a B-spline motion",
+                file.display()
+            )
+        })?
+        .sample(samples)
+        .with_context(|| format!("{}: cannot sample {samples} poses", file.display()))
 }

@@ -7,9 +7,10 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use kinatlas::library::atlas::{default_library_path, Atlas};
 use kinatlas::library::build::{
-    build, build_shard, build_shard_set, BuildEvent, BuildSummary, ShardSetSummary,
+    build, build_shard, build_shard_set, BuildSummary, ShardSetSummary,
 };
 use kinatlas::library::preset::Preset;
+use kinatlas::library::progress::BuildEvent;
 use kinatlas::library::shard::ShardSpec;
 use kinatlas::library::yields::{count_yields, YieldCount, YieldTable};
 use kinatlas::limits::{within, THREADS};

@@ -139,29 +139,6 @@ pub struct PoseHull {
     pub interior: Vec<usize>,
 }
 
-impl PoseHull {
-    /// A readable summary.
-    pub fn to_table(&self) -> String {
-        let mut out = format!(
-            "{} of {} displacements are extreme (hull of dimension {}, {:?}, characteristic length {:.4})\n\
-             index  x           y           theta\n",
-            self.extreme.len(),
-            self.poses,
-            self.dimension,
-            self.method,
-            self.length
-        );
-        for e in &self.extreme {
-            let [x, y, t] = e.pose;
-            out.push_str(&format!(
-                "{:>5}  {x:<10.4}  {y:<10.4}  {t:<10.4}\n",
-                e.index
-            ));
-        }
-        out
-    }
-}
-
 /// The extreme displacements of `poses` in `space`, their angles taken as given for the
 /// sense (see [`ImageSpace::dimensionless`]), by `method` (`None`: [`extreme`]'s choice).
 /// Errors as [`extreme_quickhull`], and [`Error::TooLarge`] for the naive algorithm on

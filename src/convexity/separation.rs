@@ -99,28 +99,6 @@ pub struct Separation {
     pub hulls: Vec<Vec<Vec<ImagePoint>>>,
 }
 
-impl Separation {
-    /// A readable summary.
-    pub fn to_table(&self) -> String {
-        let [x, y, theta] = self.nearest.pose;
-        let mut out = format!(
-            "distance {:.6} (characteristic length {:.4}) at t = {:.6}: pose x {:.4}, y {:.4}, theta {:.4}\n\
-             level  estimate    hulls\n",
-            self.distance, self.length, self.nearest.t, x, y, theta
-        );
-        for (level, (d, n)) in self.levels.iter().zip(&self.pieces).enumerate() {
-            out.push_str(&format!("{level:>5}  {d:<10.6}  {n:>5}\n"));
-        }
-        if let Some(s) = &self.sampled {
-            out.push_str(&format!(
-                "check: best of {} evenly spaced poses {:.6} at t = {:.6}\n",
-                s.samples, s.distance, s.t
-            ));
-        }
-        out
-    }
-}
-
 /// The point of the spherical simplex spanned by some vertices that is nearest to a point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimplexNearest {

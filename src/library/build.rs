@@ -5,39 +5,22 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::library::family::{Family, Generated};
+use crate::library::candidates::{describe_candidates, vector_range, Described};
+use crate::library::family::Family;
 use crate::library::index::{dims, KdIndex};
 use crate::library::preset::Preset;
+use crate::library::progress::BuildEvent;
 use crate::library::shard::{preset_hash, ShardPart, ShardSpec};
 use crate::library::shard_set::{Manifest, MANIFEST_FORMAT};
 use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
 use crate::library::yields::YieldTable;
-use crate::numeric::fourier::Spectrum;
-use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
-use crate::shape::signature::Signature;
+use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 
 /// Candidates generated per parallel step.
 const CHUNK: usize = 16_384;
-
-/// What a build reports while it runs.
-#[derive(Clone, Copy, Debug)]
-pub enum BuildEvent<'a> {
-    /// A family starts; `expected` entries when known.
-    Family {
-        /// Family name.
-        name: &'a str,
-        /// Entries expected.
-        expected: Option<usize>,
-    },
-    /// The current family has this many entries so far.
-    Entries(usize),
-    /// Building and storing the tree of one descriptor kind.
-    Indexing(DescriptorKind),
-}
 
 /// What a finished build made.
 #[derive(Clone, Debug, Serialize)]
@@ -61,35 +44,6 @@ pub struct BuildSummary {
     pub shard: Option<ShardPart>,
 }
 
-impl BuildSummary {
-    /// The summary as `kinatlas build` prints it.
-    pub fn to_table(&self) -> String {
-        use std::fmt::Write;
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "built {} (preset {}) in {:.1} s on {} threads: {} entries, {:.1} MB",
-            self.file.display(),
-            self.preset,
-            self.seconds,
-            self.threads,
-            self.entries,
-            self.bytes as f64 / 1e6
-        );
-        if let Some(s) = &self.shard {
-            let _ = writeln!(
-                out,
-                "  shard {} of {}: entries {}..{}",
-                s.index, s.count, s.first, s.end
-            );
-        }
-        for f in &self.families {
-            let _ = writeln!(out, "  {:<12} {:>10}", f.name, f.entries);
-        }
-        out
-    }
-}
-
 /// A family's entry count.
 #[derive(Clone, Debug, Serialize)]
 pub struct FamilyCount {
@@ -97,54 +51,6 @@ pub struct FamilyCount {
     pub name: String,
     /// Entries.
     pub entries: usize,
-}
-
-/// Index vectors of all four kinds, end to end in [`DescriptorKind::ALL`] order.
-pub const VECTOR_LEN: usize = dims(DescriptorKind::Position)
-    + dims(DescriptorKind::CentroidDistance)
-    + dims(DescriptorKind::Curvature)
-    + dims(DescriptorKind::CumulativeAngle);
-
-/// The index vectors of all four kinds for a curve, end to end (`None` if any is not finite).
-pub fn index_vectors(
-    generated: &Generated,
-    options: &DescriptorOptions,
-) -> Option<[f32; VECTOR_LEN]> {
-    let samples = generated.curve.closed_samples(options.samples).ok()?;
-    let mut out = [0f32; VECTOR_LEN];
-    let mut at = 0;
-    let signatures = Signature::all_uniform(
-        &DescriptorKind::ALL.map(|k| k.descriptor().signature()),
-        &samples,
-    );
-    for (kind, signature) in DescriptorKind::ALL.into_iter().zip(&signatures) {
-        let spectrum = Spectrum::of(&signature.values);
-        let v = Descriptor::from_spectrum(kind, &spectrum, options.harmonics).index_vector();
-        for x in v {
-            if !x.is_finite() {
-                return None;
-            }
-            out[at] = x as f32;
-            at += 1;
-        }
-    }
-    Some(out)
-}
-
-/// Offsets of each kind's vector within [`index_vectors`]' output.
-pub fn vector_range(kind: DescriptorKind) -> std::ops::Range<usize> {
-    let start: usize = DescriptorKind::ALL
-        .iter()
-        .take_while(|k| **k != kind)
-        .map(|k| dims(*k))
-        .sum();
-    start..start + dims(kind)
-}
-
-pub(crate) struct Described {
-    params: Vec<f64>,
-    class: Option<&'static str>,
-    vectors: [f32; VECTOR_LEN],
 }
 
 /// Builds the library `preset` describes into `out` (atomically: see [`StoreWriter`]), on
@@ -192,36 +98,6 @@ pub struct ShardSetSummary {
     pub shards: Vec<BuildSummary>,
     /// Wall time, seconds.
     pub seconds: f64,
-}
-
-impl ShardSetSummary {
-    /// The summary as `kinatlas build --shards` prints it.
-    pub fn to_table(&self) -> String {
-        use std::fmt::Write;
-        let mut out = String::new();
-        let entries: usize = self.shards.iter().map(|s| s.entries).sum();
-        let _ = writeln!(
-            out,
-            "built shard set {} in {:.1} s: {} shards, {entries} entries",
-            self.manifest.display(),
-            self.seconds,
-            self.shards.len()
-        );
-        for s in &self.shards {
-            let range = s
-                .shard
-                .as_ref()
-                .map(|p| format!("{}/{} entries {}..{}", p.index, p.count, p.first, p.end))
-                .unwrap_or_default();
-            let _ = writeln!(
-                out,
-                "  {:<40} {range}, {:.1} MB",
-                s.file.display(),
-                s.bytes as f64 / 1e6
-            );
-        }
-        out
-    }
 }
 
 /// The file of shard `index` of `count` of a set whose manifest is `manifest`: beside it,
@@ -539,33 +415,6 @@ fn chunk_size(target: Option<usize>, count: usize, next: usize) -> usize {
         Some(t) => t.clamp(64, 1024),
         None => CHUNK,
     }
-}
-
-/// The entries a range of a family's candidates generate, described, in candidate order
-/// (curves whose descriptors are not finite left out).
-pub(crate) fn describe_candidates(
-    family: &dyn Family,
-    range: std::ops::Range<usize>,
-    options: &DescriptorOptions,
-) -> Vec<Described> {
-    let chunk: Vec<Vec<Described>> = range
-        .into_par_iter()
-        .map(|i| {
-            family
-                .generate(i)
-                .into_iter()
-                .filter_map(|g| {
-                    let vectors = index_vectors(&g, options)?;
-                    Some(Described {
-                        params: g.params,
-                        class: g.class,
-                        vectors,
-                    })
-                })
-                .collect()
-        })
-        .collect();
-    chunk.into_iter().flatten().collect()
 }
 
 /// Indexes each kind: one tree over every entry, and one per family with its own

@@ -73,67 +73,6 @@ pub struct LibraryInfo {
     pub shards: Vec<PathBuf>,
 }
 
-impl LibraryInfo {
-    /// The summary as `kinatlas info` prints it.
-    pub fn to_table(&self) -> String {
-        use std::fmt::Write;
-        let preset = self.preset["name"].as_str().unwrap_or("?");
-        let mut out = String::new();
-        let verified = if self.verified {
-            "verified"
-        } else {
-            "not verified: run `kinatlas verify`"
-        };
-        let _ = writeln!(out, "library      {} ({verified})", self.file.display());
-        let _ = writeln!(
-            out,
-            "format       v{} (kinatlas {})",
-            self.format_version, self.kinatlas_version
-        );
-        let _ = writeln!(
-            out,
-            "size         {:.1} MB, built in {:.1} s",
-            self.bytes as f64 / 1e6,
-            self.build_seconds
-        );
-        let _ = writeln!(
-            out,
-            "preset       {preset}: {}",
-            self.preset["description"].as_str().unwrap_or("")
-        );
-        let _ = writeln!(
-            out,
-            "descriptors  {} samples, {} harmonics:",
-            self.samples, self.harmonics
-        );
-        for d in &self.descriptors {
-            let _ = writeln!(out, "  {:<18} v{}  {} dims", d.name, d.version, d.dims);
-        }
-        if let Some(s) = &self.shard {
-            let _ = writeln!(
-                out,
-                "shard        {} of {}: entries {}..{}",
-                s.index, s.count, s.first, s.end
-            );
-        }
-        if !self.shards.is_empty() {
-            let _ = writeln!(out, "shard set    {} shards:", self.shards.len());
-            for f in &self.shards {
-                let _ = writeln!(out, "  {}", f.display());
-            }
-        }
-        let _ = writeln!(out, "entries      {}", self.entries);
-        for f in &self.families {
-            let _ = writeln!(
-                out,
-                "  {:<12} {:>10}  {} v{}",
-                f.name, f.entries, f.mechanism, f.version
-            );
-        }
-        out
-    }
-}
-
 /// A library entry.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Entry {

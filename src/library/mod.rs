@@ -1,5 +1,6 @@
 //! The library, the third stage: constraint [`family`] generators, [`preset`]s saying which
-//! curves and how densely, the offline [`build`] into one SQLite file ([`store`]) with a k-d
+//! curves and how densely, the offline [`build`] of their described [`candidates`] (reporting
+//! its [`progress`]) into one SQLite file ([`store`]) with a k-d
 //! tree per descriptor kind ([`index`]) or into the [`shard`]s of a set ([`shard_set`]), each
 //! shard started at its own range by a table of the families' [`yields`], and
 //! the opened [`atlas::Atlas`] answering k-NN queries over a [`file::LibraryFile`] or a
@@ -7,11 +8,13 @@
 
 pub mod atlas;
 pub mod build;
+pub mod candidates;
 pub mod family;
 pub mod file;
 pub mod index;
 pub mod info;
 pub mod preset;
+pub mod progress;
 pub mod shard;
 pub mod shard_set;
 pub mod store;

@@ -11,7 +11,7 @@ use rusqlite::Connection;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::library::build::{index_vectors, vector_range};
+use crate::library::candidates::{index_vectors, vector_range};
 use crate::library::family::Generated;
 use crate::library::file::LibraryFile;
 use crate::library::index::dims;
@@ -55,27 +55,6 @@ pub struct VerifyReport {
     pub sampled: usize,
     /// Wall time, seconds.
     pub seconds: f64,
-}
-
-impl VerifyReport {
-    /// The report as `kinatlas verify` prints it.
-    pub fn to_table(&self) -> String {
-        use std::fmt::Write;
-        let mut out = String::new();
-        for c in &self.checks {
-            let mark = if c.ok { "ok    " } else { "FAILED" };
-            let _ = writeln!(out, "{mark}  {:<22} {}", c.name, c.detail);
-        }
-        let verdict = if self.ok { "verified" } else { "damaged" };
-        let _ = writeln!(
-            out,
-            "{}: {verdict} ({} entries re-described, {:.1} s)",
-            self.file.display(),
-            self.sampled,
-            self.seconds
-        );
-        out
-    }
 }
 
 /// Checks the library at `path` fully, re-describing `sample` seeded random entries

@@ -17,9 +17,10 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::library::build::{describe_candidates, BuildEvent};
+use crate::library::candidates::describe_candidates;
 use crate::library::family::Family;
 use crate::library::preset::Preset;
+use crate::library::progress::BuildEvent;
 use crate::library::shard::preset_hash;
 
 /// Candidates per block of a yield table: a shard generates at most this many candidates

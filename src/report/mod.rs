@@ -1,9 +1,9 @@
 //! Reports, the last stage: what a designer reads and looks at — a path's descriptors and
 //! spectra ([`describe`]), drawings of tasks and mechanisms ([`svg`]), a mechanism's DXF
 //! drawing for CAD ([`dxf`]), PNG error maps and spectra ([`plot`], [`maps`]) and the
-//! picture of a line-constraint mechanism ([`line_mechanism`]), and the measured comparison
-//! of the descriptor kinds ([`compare`], chapter 9); the picture of a kinematic separation
-//! ([`separation`], chapter 4).
+//! picture of a line-constraint mechanism ([`line_mechanism`]), the tables and pictures of
+//! the descriptor comparison ([`compare`], chapter 9), the picture of a kinematic separation
+//! ([`separation`], chapter 4), and the text tables of the other stages ([`table`]).
 
 pub mod compare;
 pub mod describe;
@@ -14,3 +14,4 @@ pub mod maps;
 pub mod plot;
 pub mod separation;
 pub mod svg;
+pub mod table;

@@ -6,6 +6,7 @@ use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
+use crate::compare::{compare_document, CompareOptions};
 use crate::error::{Error, Result};
 use crate::input::{parse_path, parse_poses};
 use crate::kinematics::geom::{Point, Pose};
@@ -17,7 +18,6 @@ use crate::query::frames::frames;
 use crate::query::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::query::mechanism::Mechanism;
 use crate::query::{query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions};
-use crate::report::compare::{compare, CompareOptions};
 use crate::report::describe::describe;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::{Closure, Curve};
@@ -468,7 +468,7 @@ pub fn compare_descriptors(atlas: &Atlas, body: &Value, limits: &Limits) -> Resu
     };
     options.validate()?;
     let library = o.library.unwrap_or(false).then_some(atlas);
-    to_value(&compare(&options, library)?)
+    to_value(&compare_document(&options, library, None)?)
 }
 
 /// The request's `mechanism`: a path answer's mechanism document, checked.

@@ -39,7 +39,7 @@ pub struct Position;
 /// An open curve symmetric about its midpoint (a circular arc, a parabola arc about its
 /// vertex) has a double-traced centroid distance that repeats every half perimeter, as a
 /// centrally symmetric closed curve's does: only even harmonics, so an arc and an ellipse can
-/// share this descriptor (see [`crate::report::compare`]).
+/// share this descriptor (see [`crate::compare`]).
 pub struct CentroidDistance;
 /// Curvature: a real signal; `n = 0..h` (`alpha_0` is the mean curvature).
 pub struct Curvature;
@@ -318,8 +318,8 @@ impl SignatureSpectrum {
     }
 }
 
-/// The `kind` index vector of one curve alone (what [`crate::library::build::index_vectors`] holds
-/// at [`crate::library::build::vector_range`]`(kind)`), `None` if it is not finite.
+/// The `kind` index vector of one curve alone (what [`crate::library::candidates::index_vectors`] holds
+/// at [`crate::library::candidates::vector_range`]`(kind)`), `None` if it is not finite.
 pub fn index_vector(
     curve: &Curve,
     kind: DescriptorKind,

@@ -125,8 +125,8 @@ fn entries_regenerate_their_indexed_descriptors() {
             class: None,
             curve: entry.curve().unwrap(),
         };
-        let v = kinatlas::library::build::index_vectors(&generated, &options).unwrap();
-        let range = kinatlas::library::build::vector_range(DescriptorKind::Position);
+        let v = kinatlas::library::candidates::index_vectors(&generated, &options).unwrap();
+        let range = kinatlas::library::candidates::vector_range(DescriptorKind::Position);
         assert_eq!(
             &v[range],
             &all[id as usize * d..(id as usize + 1) * d],

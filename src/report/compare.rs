@@ -1,11 +1,17 @@
-//! The comparison as plain-text tables and as one SVG picture: top-1 accuracy against noise
-//! under both protocols, and the per-family confusion matrices.
+//! The descriptor comparison ([`crate::compare`]) as plain-text tables and as one SVG
+//! picture (top-1 accuracy against noise under both protocols, and the per-family confusion
+//! matrices), and a motion's descriptor maps as a table and one PNG.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
+use std::path::Path;
 
-use super::{CompareReport, Confusion, KindReport, LibraryKindReport, Protocol};
+use crate::compare::{
+    CompareDocument, CompareReport, Confusion, KindReport, LibraryKindReport, MotionMaps, Protocol,
+};
+use crate::error::Result;
 use crate::library::family::FamilyKind;
+use crate::report::plot::{heatmap_grid_png, Heatmap, Marker};
 use crate::shape::descriptor::DescriptorKind;
 
 /// The families whose parameter error the comparison reports.
@@ -474,4 +480,77 @@ fn confusion_cells(confusion: &Confusion, x0: f64, y0: f64, cell: f64) -> String
         }
     }
     s
+}
+
+impl CompareDocument {
+    /// The document as `kinatlas compare` prints it: the measurements, then the maps of
+    /// the motion named `motion` when there are any.
+    pub fn to_table(&self, motion: &str) -> String {
+        let mut out = self.report.to_table();
+        if let Some(maps) = &self.maps {
+            out.push_str(&maps.to_table(motion));
+        }
+        out
+    }
+}
+
+impl MotionMaps {
+    /// The maps as `kinatlas compare --maps` prints them: per constraint and descriptor the
+    /// best point, its distance, the median distance and the contrast.
+    pub fn to_table(&self, motion: &str) -> String {
+        let harmonics = self.options.harmonics;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "\ndescriptor maps of {motion} ({harmonics} harmonics): best point, its distance, the median distance\nand the contrast (median - best) / (median + best)",
+        );
+        for m in &self.maps {
+            let _ = match m.best {
+                Some((p, d)) => writeln!(
+                    out,
+                    "  {:<8} {:<18} ({:>6.2}, {:>6.2})  {:.4}  {:.4}  {:.3}",
+                    m.constraint.name(),
+                    m.descriptor.name(),
+                    p[0],
+                    p[1],
+                    d,
+                    m.median.unwrap_or(f64::NAN),
+                    m.contrast.unwrap_or(f64::NAN)
+                ),
+                None => writeln!(
+                    out,
+                    "  {:<8} {:<18} -",
+                    m.constraint.name(),
+                    m.descriptor.name()
+                ),
+            };
+        }
+        out
+    }
+
+    /// Writes the maps as one picture, constraints by rows and kinds by columns, each
+    /// panel's best point marked.
+    pub fn write_png(&self, path: &Path) -> Result<()> {
+        let (region, grid) = (self.options.region, self.options.grid);
+        let panels: Vec<Heatmap> = self
+            .maps
+            .iter()
+            .map(|m| Heatmap {
+                axes: None,
+                title: format!("{} — {}", m.constraint.name(), m.descriptor.name()),
+                region,
+                grid,
+                values: &m.values,
+                markers: m
+                    .best
+                    .iter()
+                    .map(|(p, _)| Marker {
+                        at: *p,
+                        label: format!("({:.2}, {:.2})", p[0], p[1]),
+                    })
+                    .collect(),
+            })
+            .collect();
+        heatmap_grid_png(path, &panels, 4)
+    }
 }

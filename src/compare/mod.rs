@@ -1,6 +1,7 @@
 //! Comparing the four descriptor kinds by measurement (chapter 9; the signatures of eqs.
 //! 9.2–9.7): a labelled benchmark of perturbed constraint curves matched against a reference
-//! set, and the error maps of Figs. 9.9–9.12 ([`descriptor_maps`]).
+//! set, and the error maps of Figs. 9.9–9.12 ([`descriptor_maps`]); [`compare_document`] is
+//! what `kinatlas compare` answers. Its tables and pictures are [`crate::report::compare`]'s.
 //!
 //! The benchmark ([`benchmark`]) draws curves of every family with known parameters (from the
 //! default preset's parameter ranges), perturbs them as a task would — similarity transform,
@@ -41,13 +42,14 @@ use crate::shape::curve::Closure;
 use crate::shape::descriptor::{Descriptor, DescriptorKind, DescriptorOptions};
 
 mod benchmark;
+mod document;
 mod library;
 mod maps;
-mod render;
 
 pub use benchmark::{benchmark, reference_set, Case, Perturbation, Reference};
+pub use document::{compare_document, CompareDocument, MapsOptions, MotionMaps};
 pub use library::{measure_library, LibraryKindReport, LibraryReport};
-pub use maps::{chapter_9_constraints, descriptor_maps, maps_table, write_maps_png, DescriptorMap};
+pub use maps::{chapter_9_constraints, descriptor_maps, DescriptorMap};
 
 /// How the benchmark is drawn and measured.
 #[derive(Clone, Debug, PartialEq)]
