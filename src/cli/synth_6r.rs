@@ -7,16 +7,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::{display_name, read_timed_poses};
-use kinatlas::manifold::{
-    synthesize_6r, ImageCurve, InterpolatingSpline, SixROptions, ThreeRChain,
-};
-use kinatlas::query::task_motion;
+use kinatlas::manifold::{synthesize_6r, task_image_curve, SixROptions, ThreeRChain};
 use kinatlas::report::manifold::write_6r_plots;
 
 use super::output::{print, region};
-
-/// Samples of an interpolating spline without `--bspline`.
-const DEFAULT_SAMPLES: usize = 200;
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -83,14 +77,8 @@ pub fn run(args: &SixRArgs, out: &mut impl Write) -> Result<()> {
         .context("--check")?;
     let name = display_name(&args.file);
     let (poses, times) = read_timed_poses(&args.file)?;
-    let curve = match times {
-        Some(u) => InterpolatingSpline::new(&poses, &u)
-            .and_then(|s| s.image_curve(args.bspline.unwrap_or(DEFAULT_SAMPLES))),
-        None => {
-            task_motion(poses, None, args.bspline).and_then(|m| ImageCurve::from_poses(m.poses()))
-        }
-    }
-    .with_context(|| format!("{}: not a motion", name.display()))?;
+    let curve = task_image_curve(poses, times.as_deref(), args.bspline)
+        .with_context(|| format!("{}: not a motion", name.display()))?;
     let report = synthesize_6r(&curve, &options, &checked)
         .with_context(|| format!("cannot synthesize a 6R chain for {}", name.display()))?;
     if let Some(dir) = &args.plot {

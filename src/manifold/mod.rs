@@ -5,7 +5,8 @@
 //!
 //! [`ThreeRChain`] is one open chain and [`ConstraintManifold`] its manifold (eqs. 5.1–5.9,
 //! Table 5.1); [`InterpolatingSpline`] is the cubic C2 B-spline motion through given
-//! positions at their time parameters (chapter 5.2) and [`ImageCurve`] its samples;
+//! positions at their time parameters (chapter 5.2) and [`ImageCurve`] its samples, the
+//! curve of a task motion as [`task_image_curve`] chooses it;
 //! [`containment`] reports where a curve leaves a manifold; [`synthesize_6r`] searches.
 //!
 //! ```
@@ -39,4 +40,7 @@ pub use synthesis::{
     chain_report, containment, follow, synthesize_6r, ChainMotion, ChainReport, Containment,
     Excursion, MotionSummary, SixROptions, SixRReport, SixRSolution,
 };
-pub use task::{ImageCurve, InterpolatingSpline, MAX_INTERPOLATED_POSITIONS};
+pub use task::{
+    task_image_curve, ImageCurve, InterpolatingSpline, INTERPOLATED_SAMPLES,
+    MAX_INTERPOLATED_POSITIONS,
+};

@@ -7,11 +7,31 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{PlanarQuaternion, Pose};
 use crate::limits::{within, MAX_TASK_POINTS, MIN_MOTION_POSES};
+use crate::query::task_motion;
 
 const DEGREE: usize = 3;
 
 /// Most positions an interpolating spline takes: its control points solve a dense system.
 pub const MAX_INTERPOLATED_POSITIONS: usize = 1_000;
+
+/// Samples of an interpolating spline when no count is given.
+pub const INTERPOLATED_SAMPLES: usize = 200;
+
+/// A task motion's image curve. With time parameters `times`, the cubic C2 B-spline
+/// through the poses at them ([`InterpolatingSpline`]) sampled at `samples` (default
+/// [`INTERPOLATED_SAMPLES`]); without, the poses as given or, with `samples`, the uniform
+/// B-spline motion they control ([`task_motion`]).
+pub fn task_image_curve(
+    poses: Vec<Pose>,
+    times: Option<&[f64]>,
+    samples: Option<usize>,
+) -> Result<ImageCurve> {
+    match times {
+        Some(u) => InterpolatingSpline::new(&poses, u)?
+            .image_curve(samples.unwrap_or(INTERPOLATED_SAMPLES)),
+        None => ImageCurve::from_poses(task_motion(poses, None, samples)?.poses()),
+    }
+}
 
 /// A non-uniform cubic C2 B-spline curve `Z(u)` in planar-quaternion space (eq. 2.14)
 /// passing through the unit quaternions of given positions at their parameters `u_i`: the
