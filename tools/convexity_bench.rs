@@ -16,24 +16,18 @@ mod common;
 
 use std::time::Instant;
 
-use common::{median, Rng};
+use clap::Parser;
+use common::median;
 use kinatlas::convexity::hull::{extreme_naive, extreme_quickhull};
 use kinatlas::convexity::separation::MAX_LEVELS;
 use kinatlas::convexity::{
     separation, ImageMotion, ImagePoint, ImageSpace, SeparationOptions, Stop,
 };
 use kinatlas::kinematics::motion::BSplineMotion;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::Pose;
 
-fn arg(args: &[String], name: &str, default: u64) -> u64 {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
-fn random_controls(rng: &mut Rng, n: usize, periodic: bool) -> Vec<Pose> {
+fn random_controls(rng: &mut SplitMix64, n: usize, periodic: bool) -> Vec<Pose> {
     (0..n)
         .map(|i| {
             let (x, y) = if periodic {
@@ -80,10 +74,20 @@ fn first_level(values: &[f64], truth: f64, tolerance: f64) -> Option<usize> {
         .position(|v| (v - truth).abs() <= tolerance * truth)
 }
 
+/// Kinematic convexity benchmark (chapter 4): separations and hulls.
+#[derive(Parser)]
+struct Args {
+    /// Cases per kind.
+    #[arg(long, default_value_t = 40)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+}
+
 fn main() -> kinatlas::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let cases = arg(&args, "--cases", 40) as usize;
-    let mut rng = Rng::new(arg(&args, "--seed", 11));
+    let Args { cases, seed } = Args::parse();
+    let mut rng = SplitMix64::new(seed);
 
     println!("separation: {cases} seeded motions and obstacles");
     let (mut lower3, mut lower6, mut pose3, mut times, mut default_levels) =
@@ -164,7 +168,7 @@ fn main() -> kinatlas::Result<()> {
 
     println!("hull: naive (chapter 4.2) against quickhull");
     let space = ImageSpace::new(2.0)?;
-    let random_set = |rng: &mut Rng, n: usize| -> Vec<ImagePoint> {
+    let random_set = |rng: &mut SplitMix64, n: usize| -> Vec<ImagePoint> {
         (0..n)
             .map(|_| {
                 space.image(&Pose::new(

@@ -15,7 +15,7 @@ use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::motion::angle_difference;
 use nalgebra::{DMatrix, DVector, Vector2};
 
-use crate::common::Rng;
+use kinatlas::numeric::rng::SplitMix64;
 
 /// How far an estimate's pivots are from the true dimensions'.
 pub type Distance = Box<dyn Fn(&[f64], &[f64]) -> f64>;
@@ -138,7 +138,7 @@ impl Model {
         cov: &DMatrix<f64>,
         tolerance: f64,
         draws: usize,
-        rng: &mut Rng,
+        rng: &mut SplitMix64,
         distance: &dyn Fn(&[f64], &[f64]) -> f64,
     ) -> f64 {
         let p = self.dimensions();

@@ -7,10 +7,21 @@ mod fuzz_cases;
 
 use std::time::Instant;
 
+use clap::Parser;
+
+/// Structured fuzzing against a tiny library.
+#[derive(Parser)]
+struct Args {
+    /// Cases to run.
+    #[arg(default_value_t = 1_000_000)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(default_value_t = 1)]
+    seed: u64,
+}
+
 fn main() -> anyhow::Result<()> {
-    let mut args = std::env::args().skip(1);
-    let cases: usize = args.next().map_or(Ok(1_000_000), |a| a.parse())?;
-    let seed: u64 = args.next().map_or(Ok(1), |a| a.parse())?;
+    let Args { cases, seed } = Args::parse();
     let dir = tempfile::tempdir()?;
     let library = dir.path().join("tiny.sqlite");
     kinatlas::library::build::build(&kinatlas::Preset::named("tiny")?, &library, &|_| {})?;

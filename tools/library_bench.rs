@@ -12,34 +12,52 @@ mod common;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, random_four_bar, Rng};
+use clap::Parser;
+use common::{median, random_four_bar};
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::build::build;
 use kinatlas::library::candidates::{index_vectors, vector_range};
 use kinatlas::library::family::Generated;
 use kinatlas::library::index::linear_scan;
 use kinatlas::library::preset::Preset;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::shape::curve::Curve;
 use kinatlas::shape::descriptor::DescriptorKind;
 
 /// The closest public peer's build rate on this machine (DESIGN performance notes).
 const PEER_CURVES_PER_SECOND: f64 = 4300.0;
 
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
+/// Library build, open, load and k-NN benchmark.
+#[derive(Parser)]
+struct Args {
+    /// The preset built.
+    #[arg(long, default_value = "default")]
+    preset: String,
+    /// k-NN queries per tree.
+    #[arg(long, default_value_t = 2000)]
+    queries: usize,
+    /// Queries of the linear scan each tree is compared with.
+    #[arg(long, default_value_t = 40)]
+    scan_queries: usize,
+    /// Reuse this library and skip the build.
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// Seed of the queries.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let preset_name = arg(&args, "--preset").unwrap_or_else(|| "default".into());
-    let queries: usize = arg(&args, "--queries").map_or(Ok(2000), |s| s.parse())?;
-    let scan_queries: usize = arg(&args, "--scan-queries").map_or(Ok(40), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(1), |s| s.parse())?;
+    let Args {
+        preset: preset_name,
+        queries,
+        scan_queries,
+        library,
+        seed,
+    } = Args::parse();
     let dir = tempfile::tempdir()?;
-    let file = match arg(&args, "--library") {
-        Some(f) => PathBuf::from(f),
+    let file = match library {
+        Some(f) => f,
         None => {
             let file = dir.path().join(format!("{preset_name}.sqlite"));
             let preset = Preset::named(&preset_name)?;
@@ -82,7 +100,7 @@ fn main() -> anyhow::Result<()> {
         harmonics: atlas.info().harmonics,
     };
     // Queries: coupler curves of random four-bars (not library entries).
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut query_vectors = Vec::with_capacity(queries);
     while query_vectors.len() < queries {
         let m = random_four_bar(&mut rng, 5.0);

@@ -15,12 +15,15 @@
 mod common;
 
 use std::f64::consts::{PI, TAU};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, Rng};
+use clap::Parser;
+use common::median;
 use kinatlas::kinematics::geom::{Line, Point, Pose};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::identify::motion_scale;
 use kinatlas::query::lines::identify::{identify_lines, LineOptions};
 use kinatlas::query::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
@@ -30,12 +33,6 @@ use kinatlas::query::{query_motion, MotionQueryOptions};
 const POSES: usize = 100;
 /// Curves and lines must be found within this fraction of the motion size.
 const TOLERANCE: f64 = 0.005;
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
 
 struct Case {
     motion: Motion,
@@ -47,7 +44,10 @@ struct Case {
 /// A crank of radius 1 about a random centre turns the body point `pin`; `fixed` is made
 /// relative to that centre by `make`, and the body line is random with offset from `pin`
 /// within `reach`. Retried until the mechanism assembles over the whole turn.
-fn crank_case(rng: &mut Rng, make: fn(&mut Rng, Point) -> (TangentCurve, f64)) -> Case {
+fn crank_case(
+    rng: &mut SplitMix64,
+    make: fn(&mut SplitMix64, Point) -> (TangentCurve, f64),
+) -> Case {
     loop {
         let centre = Point::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
         let (fixed, reach) = make(rng, centre);
@@ -74,7 +74,7 @@ fn crank_case(rng: &mut Rng, make: fn(&mut Rng, Point) -> (TangentCurve, f64)) -
 }
 
 /// A pivot at 0.3–0.8 (the body turns round) or 1.5–3.5 crank lengths (it rocks).
-fn pivot_offset(rng: &mut Rng, centre: Point) -> (Point, f64) {
+fn pivot_offset(rng: &mut SplitMix64, centre: Point) -> (Point, f64) {
     let d = if rng.uniform() < 0.5 {
         rng.range(0.3, 0.8)
     } else {
@@ -87,12 +87,12 @@ fn pivot_offset(rng: &mut Rng, centre: Point) -> (Point, f64) {
     )
 }
 
-fn inverted(rng: &mut Rng, centre: Point) -> (TangentCurve, f64) {
+fn inverted(rng: &mut SplitMix64, centre: Point) -> (TangentCurve, f64) {
     let (p, reach) = pivot_offset(rng, centre);
     (TangentCurve::Point { point: [p.x, p.y] }, reach)
 }
 
-fn circle(rng: &mut Rng, centre: Point) -> (TangentCurve, f64) {
+fn circle(rng: &mut SplitMix64, centre: Point) -> (TangentCurve, f64) {
     let (p, reach) = pivot_offset(rng, centre);
     let radius = rng.range(0.2, 1.0) * reach;
     (
@@ -104,7 +104,7 @@ fn circle(rng: &mut Rng, centre: Point) -> (TangentCurve, f64) {
     )
 }
 
-fn ellipse(rng: &mut Rng, centre: Point) -> (TangentCurve, f64) {
+fn ellipse(rng: &mut SplitMix64, centre: Point) -> (TangentCurve, f64) {
     let a = rng.range(0.4, 1.0);
     let d = rng.range(2.5, 4.0);
     let at = rng.range(0.0, TAU);
@@ -239,18 +239,39 @@ fn recomputed_error(motion: &Motion, c: &LineConstraint) -> f64 {
     (gaps.iter().map(|g| g * g).sum::<f64>() / n).sqrt() / rms_radius
 }
 
-type Make = fn(&mut Rng, Point) -> (TangentCurve, f64);
+type Make = fn(&mut SplitMix64, Point) -> (TangentCurve, f64);
+
+/// Line-constraint benchmark (chapter 10) on cranks carrying a line.
+#[derive(Parser)]
+struct Args {
+    /// The library queried.
+    #[arg(long, value_name = "FILE")]
+    library: PathBuf,
+    /// Cases per kind.
+    #[arg(long, default_value_t = 20)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// Grid points per side of the queries' maps.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+    /// Only the kinds whose label contains this (ellipse, circle, inverted).
+    #[arg(long)]
+    only: Option<String>,
+}
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
-    let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
-    let only = arg(&args, "--only");
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(7), |s| s.parse())?;
-    let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
+    let Args {
+        library: file,
+        cases,
+        seed,
+        grid,
+        only,
+    } = Args::parse();
 
     let t = Instant::now();
-    let atlas = Atlas::open(std::path::Path::new(&file))?;
+    let atlas = Atlas::open(&file)?;
     atlas.load_indexes()?;
     println!(
         "library {} entries, loaded in {:.2} s; {cases} cases per type, seed {seed}, grid {grid}\n",
@@ -267,7 +288,7 @@ fn main() -> anyhow::Result<()> {
         ..LineOptions::default()
     };
 
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let kinds: [(&str, Make, &str); 3] = [
         ("inverted slider-crank", inverted, "inverted-slider-crank"),
         ("tangent to a circle", circle, "inverted-slider-crank"),

@@ -11,14 +11,15 @@
 #[path = "common.rs"]
 mod common;
 
-use std::f64::consts::TAU;
+use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, Rng};
-use kinatlas::kinematics::geom::{Point, Pose};
-use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
+use clap::Parser;
+use common::{cross, cycle, four_bar_motion, median, slider_crank_motion, trammel_motion, Truth};
+use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::assembly::{Assembled, Constraint};
 use kinatlas::query::identify::{error_map, motion_scale, FixedCurve};
 use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
@@ -31,53 +32,33 @@ const PIVOT_TOLERANCE: f64 = 0.005;
 /// The top result's error must not exceed this.
 const ERROR_TOLERANCE: f64 = 1e-3;
 
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-/// What generated a motion: fixed-frame pivots, guide lines as (point, unit direction).
-enum Truth {
-    FourBar {
-        pivots: [Point; 2],
-    },
-    SliderCrank {
-        pivot: Point,
-        line: (Point, Vector2<f64>),
-    },
-    Trammel {
-        center: Point,
-    },
-}
-
-impl Truth {
-    fn type_name(&self) -> &'static str {
-        match self {
-            Truth::FourBar { .. } => "four-bar",
-            Truth::SliderCrank { .. } => "slider-crank",
-            Truth::Trammel { .. } => "elliptical-trammel",
-        }
-    }
-}
-
-type Generator = fn(&mut Rng) -> Case;
+type Generator = fn(&mut SplitMix64) -> Case;
 
 struct Case {
     motion: Motion,
     truth: Truth,
 }
 
+/// A random crank-rocker driven through a full crank turn ([`four_bar_motion`]).
+fn four_bar_case(rng: &mut SplitMix64) -> Case {
+    let (motion, truth) = four_bar_motion(rng, &|_| cycle(POSES, 1.0, 0.0), true);
+    Case { motion, truth }
+}
+
+/// A random slider-crank driven through a full crank turn ([`slider_crank_motion`]).
+fn slider_crank_case(rng: &mut SplitMix64) -> Case {
+    let (motion, truth) = slider_crank_motion(rng, &cycle(POSES, 1.0, 0.0), true);
+    Case { motion, truth }
+}
+
+/// A random elliptical trammel over a full turn ([`trammel_motion`]).
+fn trammel_case(rng: &mut SplitMix64) -> Case {
+    let (motion, truth) = trammel_motion(rng, &cycle(POSES, 1.0, 0.0), true);
+    Case { motion, truth }
+}
+
 fn p(a: [f64; 2]) -> Point {
     Point::new(a[0], a[1])
-}
-
-fn unit(angle: f64) -> Vector2<f64> {
-    Vector2::new(angle.cos(), angle.sin())
-}
-
-fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
 }
 
 /// Distance of `q` from the line through `a` along the unit `d`.
@@ -85,163 +66,18 @@ fn line_distance(q: Point, a: Point, d: Vector2<f64>) -> f64 {
     cross(q - a, d).abs()
 }
 
-/// A random body frame carried by the coupler link of length `link` (coupler frame: origin
-/// at the first pin, x-axis toward the second), and a random placement in the plane.
-fn random_frames(rng: &mut Rng, link: f64) -> (Pose, Pose) {
-    let body = Pose::new(
-        link * rng.range(-0.5, 1.5),
-        link * rng.range(-1.0, 1.0),
-        rng.range(0.0, TAU),
-    );
-    let place = Pose::new(
-        rng.range(-5.0, 5.0),
-        rng.range(-5.0, 5.0),
-        rng.range(0.0, TAU),
-    );
-    (body, place)
-}
-
-/// The motion of the body frame `body` (in the coupler frame) whose coupler frame is at
-/// `couplers` (local frame), placed by `place`; `None` when a pin (local coupler-frame
-/// points `pins`) lies outside the default region or the pins are too close.
-fn finish(couplers: &[Pose], body: Pose, place: Pose, pins: [Point; 2]) -> Option<Motion> {
-    let poses = couplers
-        .iter()
-        .map(|c| place.compose(&c.compose(&body)))
-        .collect();
-    let motion = Motion::new(poses, true).ok()?;
-    let scale = motion_scale(&motion);
-    let region = default_region(scale);
-    let inv = body.inverse();
-    let [a, b] = pins.map(|q| inv.apply(q));
-    let inside =
-        |q: Point| (region[0]..=region[2]).contains(&q.x) && (region[1]..=region[3]).contains(&q.y);
-    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale).then_some(motion)
-}
-
-/// A random crank-rocker (ground 1, links within a factor 4 of each other, transmission
-/// angle within [20°, 160°]) driven through a full crank turn on one branch.
-fn four_bar_case(rng: &mut Rng) -> Case {
-    loop {
-        let len = |rng: &mut Rng| 4f64.powf(rng.range(-1.0, 1.0));
-        let (l2, l3, l4) = (len(rng), len(rng), len(rng));
-        let links = [1.0, l2, l3, l4];
-        let hi = links.iter().cloned().fold(0.0, f64::max);
-        let lo = links.iter().cloned().fold(f64::MAX, f64::min);
-        // The transmission angle at B over the turn: |A B0| runs over [1 - l2, 1 + l2].
-        let mu = |d: f64| ((l3 * l3 + l4 * l4 - d * d) / (2.0 * l3 * l4)).acos();
-        let (mu_lo, mu_hi) = (mu(1.0 - l2), mu(1.0 + l2));
-        let good = 20f64.to_radians()..=160f64.to_radians();
-        if hi / lo > 4.0 || !good.contains(&mu_lo) || !good.contains(&mu_hi) {
-            continue;
-        }
-        let ground = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
-        let Ok(linkage) = FourBar::new(ground, l2, l3, l4, [0.0, 0.0]) else {
-            continue;
-        };
-        if linkage.grashof() != Grashof::CrankRocker {
-            continue;
-        }
-        let branch = if rng.uniform() < 0.5 {
-            Branch::Plus
-        } else {
-            Branch::Minus
-        };
-        let couplers: Option<Vec<Pose>> = (0..POSES)
-            .map(|i| {
-                let at = linkage.position(TAU * i as f64 / POSES as f64, branch)?;
-                let ab = at.b - at.a;
-                Some(Pose::new(at.a.x, at.a.y, ab.y.atan2(ab.x)))
-            })
-            .collect();
-        let (body, place) = random_frames(rng, l3);
-        let pins = [Point::origin(), Point::new(l3, 0.0)];
-        if let Some(motion) = couplers.and_then(|c| finish(&c, body, place, pins)) {
-            let pivots = ground.map(|g| place.apply(g));
-            return Case {
-                motion,
-                truth: Truth::FourBar { pivots },
-            };
-        }
-    }
-}
-
-/// A random slider-crank: crank 1 about the origin, the slider on the line `y = e`,
-/// coupler longer than `1 + |e|`, either assembly branch, driven through a full crank turn.
-fn slider_crank_case(rng: &mut Rng) -> Case {
-    loop {
-        let e = rng.range(-0.8, 0.8);
-        let l = (1.0 + e.abs()) * rng.range(1.2, 3.0);
-        let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
-        let couplers: Vec<Pose> = (0..POSES)
-            .map(|i| {
-                let a = unit(TAU * i as f64 / POSES as f64);
-                let bx = a.x + side * (l * l - (e - a.y).powi(2)).sqrt();
-                Pose::new(a.x, a.y, (e - a.y).atan2(bx - a.x))
-            })
-            .collect();
-        let (body, place) = random_frames(rng, l);
-        let pins = [Point::origin(), Point::new(l, 0.0)];
-        if let Some(motion) = finish(&couplers, body, place, pins) {
-            let line = (
-                place.apply(Point::new(0.0, e)),
-                place.apply_vector(unit(0.0)),
-            );
-            return Case {
-                motion,
-                truth: Truth::SliderCrank {
-                    pivot: place.apply(Point::origin()),
-                    line,
-                },
-            };
-        }
-    }
-}
-
-/// A random elliptical trammel: guides through the origin along `u1 = (1, 0)` and `u2` at
-/// 30°..90° to it, pins `P = s u1`, `Q = t u2` a distance `L` apart with
-/// `s = L sin ψ / sin γ`, `t = L sin(ψ + γ) / sin γ` (the sine rule), `ψ` over a full turn.
-fn trammel_case(rng: &mut Rng) -> Case {
-    loop {
-        let gamma = rng.range(30f64.to_radians(), 90f64.to_radians());
-        let l = 1.0;
-        let u2 = unit(gamma);
-        let couplers: Vec<Pose> = (0..POSES)
-            .map(|i| {
-                let psi = TAU * i as f64 / POSES as f64;
-                let (s, t) = (
-                    l * psi.sin() / gamma.sin(),
-                    l * (psi + gamma).sin() / gamma.sin(),
-                );
-                let pq = u2 * t - Vector2::new(s, 0.0);
-                Pose::new(s, 0.0, pq.y.atan2(pq.x))
-            })
-            .collect();
-        let (body, place) = random_frames(rng, l);
-        let pins = [Point::origin(), Point::new(l, 0.0)];
-        if let Some(motion) = finish(&couplers, body, place, pins) {
-            return Case {
-                motion,
-                truth: Truth::Trammel {
-                    center: place.apply(Point::origin()),
-                },
-            };
-        }
-    }
-}
-
 /// The largest distance, over the motion size, between the found and the generating
 /// pivots (guides); infinite when the top mechanism is of another type.
 fn pivot_distance(truth: &Truth, found: &Assembled, scale: f64) -> f64 {
     let d = match (truth, found) {
-        (Truth::FourBar { pivots: [a, b] }, Assembled::FourBar { linkage, .. }) => {
+        (Truth::FourBar { pivots: [a, b], .. }, Assembled::FourBar { linkage, .. }) => {
             let [c, d] = linkage.ground;
             let same = (a - c).norm().max((b - d).norm());
             let swapped = (a - d).norm().max((b - c).norm());
             same.min(swapped)
         }
         (
-            Truth::SliderCrank { pivot, line },
+            Truth::SliderCrank { pivot, line, .. },
             Assembled::SliderCrank {
                 crank_pivot,
                 slider_point,
@@ -334,14 +170,34 @@ fn recomputed_error(motion: &Motion, body_point: [f64; 2], fixed: &FixedCurve) -
     Some(rms(&d) / rms(&radii))
 }
 
+/// Motion-query benchmark on random four-bars, slider-cranks and elliptical trammels.
+#[derive(Parser)]
+struct Args {
+    /// The library queried.
+    #[arg(long, value_name = "FILE")]
+    library: PathBuf,
+    /// Cases per mechanism type.
+    #[arg(long, default_value_t = 20)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// Descriptor of the queries.
+    #[arg(long, default_value = "position")]
+    descriptor: DescriptorKind,
+    /// Grid points per side of the queries' maps.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+}
+
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
-    let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(7), |s| s.parse())?;
-    let descriptor: DescriptorKind =
-        arg(&args, "--descriptor").map_or(Ok(DescriptorKind::Position), |s| s.parse())?;
-    let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
+    let Args {
+        library: file,
+        cases,
+        seed,
+        descriptor,
+        grid,
+    } = Args::parse();
     let options = MotionQueryOptions {
         descriptor,
         grid,
@@ -349,7 +205,7 @@ fn main() -> anyhow::Result<()> {
     };
 
     let t = Instant::now();
-    let atlas = Atlas::open(std::path::Path::new(&file))?;
+    let atlas = Atlas::open(&file)?;
     atlas.load_indexes()?;
     println!(
         "library {} entries, loaded in {:.2} s; {cases} cases per type, seed {seed}, descriptor {}, grid {grid}\n",
@@ -358,7 +214,7 @@ fn main() -> anyhow::Result<()> {
         descriptor.name()
     );
 
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let generators: [(&str, Generator); 3] = [
         ("four-bar", four_bar_case),
         ("slider-crank", slider_crank_case),

@@ -14,25 +14,40 @@ mod resimulate;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, noisy_path, Rng};
+use clap::Parser;
+use common::{median, noisy_path};
 use kinatlas::library::atlas::Atlas;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{query_path, PathQueryOptions};
 use resimulate::resimulated_fit;
 
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
+/// Path-query benchmark on noisy coupler paths of random four-bars.
+#[derive(Parser)]
+struct Args {
+    /// The library queried [default: the default preset, built into a temporary folder].
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// Cases per kind (closed, open).
+    #[arg(long, default_value_t = 30)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+    /// Print only the summary lines.
+    #[arg(long)]
+    quiet: bool,
 }
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let cases: usize = arg(&args, "--cases").map_or(Ok(30), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(11), |s| s.parse())?;
-    let quiet = args.iter().any(|a| a == "--quiet");
+    let Args {
+        library,
+        cases,
+        seed,
+        quiet,
+    } = Args::parse();
     let dir = tempfile::tempdir()?;
-    let file = match arg(&args, "--library") {
-        Some(f) => PathBuf::from(f),
+    let file = match library {
+        Some(f) => f,
         None => {
             let file = dir.path().join("default.sqlite");
             kinatlas::library::build::build(
@@ -51,7 +66,7 @@ fn main() -> anyhow::Result<()> {
         atlas.info().entries,
         t.elapsed().as_secs_f64()
     );
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     for (label, closed) in [("closed", true), ("open 40%", false)] {
         let (mut fits, mut times, mut within) = (Vec::new(), Vec::new(), 0);
         let mut agree = 0.0f64;

@@ -10,11 +10,16 @@
 //!
 //! TASKS.json: `[{"points": [[x, y], ...], "closed": true}, ...]`.
 
+#[path = "common.rs"]
+mod common;
+
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
+use clap::Parser;
+use common::median;
 use kinatlas::kinematics::geom::Point;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::query::{query_path, PathQueryOptions};
@@ -27,34 +32,37 @@ struct Task {
     closed: Option<bool>,
 }
 
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    match values.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => values[n / 2],
-        n => 0.5 * (values[n / 2 - 1] + values[n / 2]),
-    }
+/// In-process path-query throughput over a task list.
+#[derive(Parser)]
+struct Args {
+    /// The library queried.
+    #[arg(long, value_name = "FILE")]
+    library: PathBuf,
+    /// The task list: `[{"points": [[x, y], ...], "closed": true}, ...]`.
+    #[arg(long, value_name = "TASKS.json")]
+    tasks: PathBuf,
+    /// Threads sharing the one opened library.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Rounds of every task per thread.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
 }
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let library = PathBuf::from(arg(&args, "--library").context("--library FILE is needed")?);
-    let tasks_file = arg(&args, "--tasks").context("--tasks FILE is needed")?;
-    let threads: usize = arg(&args, "--threads").map_or(Ok(1), |s| s.parse())?;
-    let rounds: usize = arg(&args, "--rounds").map_or(Ok(3), |s| s.parse())?;
+    let Args {
+        library,
+        tasks: tasks_file,
+        threads,
+        rounds,
+    } = Args::parse();
     if threads == 0 || rounds == 0 {
         bail!("--threads and --rounds must be at least 1");
     }
     let text = std::fs::read_to_string(&tasks_file)
-        .with_context(|| format!("cannot read {tasks_file}"))?;
+        .with_context(|| format!("cannot read {}", tasks_file.display()))?;
     let tasks: Vec<(Vec<Point>, PathQueryOptions)> = serde_json::from_str::<Vec<Task>>(&text)
-        .with_context(|| format!("{tasks_file}: not a task list"))?
+        .with_context(|| format!("{}: not a task list", tasks_file.display()))?
         .into_iter()
         .map(|t| {
             let points = t.points.iter().map(|p| Point::new(p[0], p[1])).collect();

@@ -40,68 +40,28 @@ mod cramer_rao;
 mod resimulate;
 
 use std::f64::consts::TAU;
+use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{median, noisy_path, random_four_bar, Rng};
+use clap::Parser;
+use common::{
+    cross, cycle, four_bar_motion, median, noisy_path, random_four_bar, slider_crank_motion,
+    trammel_motion, unit, Truth,
+};
 use cramer_rao::{form_spread, point_spread, Distance, Model};
 use kinatlas::kinematics::geom::{Point, Pose};
-use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::{angle_difference, Motion};
 use kinatlas::library::atlas::Atlas;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::bounds::DesignBounds;
 use kinatlas::query::identify::motion_scale;
 use kinatlas::query::mechanism::Mechanism;
-use kinatlas::query::{
-    default_region, query_motion, query_path, MotionQueryOptions, PathQueryOptions,
-};
+use kinatlas::query::{query_motion, query_path, MotionQueryOptions, PathQueryOptions};
 use nalgebra::Vector2;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use resimulate::resimulated_fit;
 use serde_json::Value;
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
-
-/// What generated a motion, in the fixed frame.
-#[derive(Clone, Copy)]
-enum Truth {
-    FourBar {
-        pivots: [Point; 2],
-        /// The pins in the body frame, crank's first.
-        pins: [Point; 2],
-    },
-    SliderCrank {
-        pivot: Point,
-        line: (Point, Vector2<f64>),
-        /// The pins in the body frame, crank's first.
-        pins: [Point; 2],
-    },
-    Trammel {
-        center: Point,
-    },
-}
-
-impl Truth {
-    fn type_name(&self) -> &'static str {
-        match self {
-            Truth::FourBar { .. } => "four-bar",
-            Truth::SliderCrank { .. } => "slider-crank",
-            Truth::Trammel { .. } => "elliptical-trammel",
-        }
-    }
-}
-
-fn unit(angle: f64) -> Vector2<f64> {
-    Vector2::new(angle.cos(), angle.sin())
-}
-
-fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
-}
 
 fn xy(v: &Value) -> Option<Point> {
     Some(Point::new(v[0].as_f64()?, v[1].as_f64()?))
@@ -111,154 +71,9 @@ fn num(v: &Value) -> Option<f64> {
     v.as_f64()
 }
 
-/// A random body frame on the coupler link of length `link` and a random placement.
-fn random_frames(rng: &mut Rng, link: f64) -> (Pose, Pose) {
-    let body = Pose::new(
-        link * rng.range(-0.5, 1.5),
-        link * rng.range(-1.0, 1.0),
-        rng.range(0.0, TAU),
-    );
-    let place = Pose::new(
-        rng.range(-5.0, 5.0),
-        rng.range(-5.0, 5.0),
-        rng.range(0.0, TAU),
-    );
-    (body, place)
-}
-
-/// The motion of body frame `body` whose coupler frames are `couplers`, placed by `place`,
-/// and the pins (coupler-frame points `pins`) in the body frame; `None` when a pin is
-/// outside the default region of the motion or the pins are too close.
-fn finish(
-    couplers: &[Pose],
-    body: Pose,
-    place: Pose,
-    pins: [Point; 2],
-    closed: bool,
-) -> Option<(Motion, [Point; 2])> {
-    let poses = couplers
-        .iter()
-        .map(|c| place.compose(&c.compose(&body)))
-        .collect();
-    let motion = Motion::new(poses, closed).ok()?;
-    let scale = motion_scale(&motion);
-    let region = default_region(scale);
-    let inv = body.inverse();
-    let [a, b] = pins.map(|q| inv.apply(q));
-    let inside =
-        |q: Point| (region[0]..=region[2]).contains(&q.x) && (region[1]..=region[3]).contains(&q.y);
-    (scale > 0.0 && inside(a) && inside(b) && (a - b).norm() >= 0.1 * scale)
-        .then_some((motion, [a, b]))
-}
-
-/// A random crank-rocker (ground 1, links within a factor 4, transmission angle within
-/// [20°, 160°]) and a branch.
-fn crank_rocker(rng: &mut Rng) -> (FourBar, Branch) {
-    loop {
-        let len = |rng: &mut Rng| 4f64.powf(rng.range(-1.0, 1.0));
-        let (l2, l3, l4) = (len(rng), len(rng), len(rng));
-        let links = [1.0, l2, l3, l4];
-        let hi = links.iter().cloned().fold(0.0, f64::max);
-        let lo = links.iter().cloned().fold(f64::MAX, f64::min);
-        let mu = |d: f64| ((l3 * l3 + l4 * l4 - d * d) / (2.0 * l3 * l4)).acos();
-        let good = 20f64.to_radians()..=160f64.to_radians();
-        if hi / lo > 4.0 || !good.contains(&mu(1.0 - l2)) || !good.contains(&mu(1.0 + l2)) {
-            continue;
-        }
-        let ground = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
-        let Ok(linkage) = FourBar::new(ground, l2, l3, l4, [0.0, 0.0]) else {
-            continue;
-        };
-        if linkage.grashof() == Grashof::CrankRocker {
-            let branch = if rng.uniform() < 0.5 {
-                Branch::Plus
-            } else {
-                Branch::Minus
-            };
-            return (linkage, branch);
-        }
-    }
-}
-
-/// A crank-rocker's motion at crank angles `angles`.
-fn four_bar_motion(
-    rng: &mut Rng,
-    angles: &dyn Fn(&mut Rng) -> Vec<f64>,
-    closed: bool,
-) -> (Motion, Truth) {
-    loop {
-        let (linkage, branch) = crank_rocker(rng);
-        let phis = angles(rng);
-        let couplers: Option<Vec<Pose>> = phis
-            .iter()
-            .map(|&phi| {
-                let at = linkage.position(phi, branch)?;
-                let ab = at.b - at.a;
-                Some(Pose::new(at.a.x, at.a.y, ab.y.atan2(ab.x)))
-            })
-            .collect();
-        let l3 = linkage.coupler;
-        let (body, place) = random_frames(rng, l3);
-        let pins = [Point::origin(), Point::new(l3, 0.0)];
-        if let Some((motion, pins)) = couplers.and_then(|c| finish(&c, body, place, pins, closed)) {
-            let pivots = linkage.ground.map(|g| place.apply(g));
-            return (motion, Truth::FourBar { pivots, pins });
-        }
-    }
-}
-
-/// A random slider-crank's motion at crank angles `angles`.
-fn slider_crank_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, Truth) {
-    loop {
-        let e = rng.range(-0.8, 0.8);
-        let l = (1.0 + e.abs()) * rng.range(1.2, 3.0);
-        let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
-        let couplers: Vec<Pose> = angles
-            .iter()
-            .map(|&phi| {
-                let a = unit(phi);
-                let bx = a.x + side * (l * l - (e - a.y).powi(2)).sqrt();
-                Pose::new(a.x, a.y, (e - a.y).atan2(bx - a.x))
-            })
-            .collect();
-        let (body, place) = random_frames(rng, l);
-        let pins = [Point::origin(), Point::new(l, 0.0)];
-        if let Some((motion, pins)) = finish(&couplers, body, place, pins, closed) {
-            let line = (
-                place.apply(Point::new(0.0, e)),
-                place.apply_vector(unit(0.0)),
-            );
-            let pivot = place.apply(Point::origin());
-            return (motion, Truth::SliderCrank { pivot, line, pins });
-        }
-    }
-}
-
-/// A random elliptical trammel's motion at angles `angles` (guides at 30°–90°).
-fn trammel_motion(rng: &mut Rng, angles: &[f64], closed: bool) -> (Motion, Truth) {
-    loop {
-        let gamma = rng.range(30f64.to_radians(), 90f64.to_radians());
-        let u2 = unit(gamma);
-        let couplers: Vec<Pose> = angles
-            .iter()
-            .map(|&psi| {
-                let (s, t) = (psi.sin() / gamma.sin(), (psi + gamma).sin() / gamma.sin());
-                let pq = u2 * t - Vector2::new(s, 0.0);
-                Pose::new(s, 0.0, pq.y.atan2(pq.x))
-            })
-            .collect();
-        let (body, place) = random_frames(rng, 1.0);
-        let pins = [Point::origin(), Point::new(1.0, 0.0)];
-        if let Some((motion, _)) = finish(&couplers, body, place, pins, closed) {
-            let center = place.apply(Point::origin());
-            return (motion, Truth::Trammel { center });
-        }
-    }
-}
-
 /// The motion with Gaussian noise: `level` of the motion size on each origin coordinate,
 /// `level` radians on each angle.
-fn noisy(rng: &mut Rng, motion: &Motion, level: f64) -> Motion {
+fn noisy(rng: &mut SplitMix64, motion: &Motion, level: f64) -> Motion {
     let s = motion_scale(motion);
     let poses = motion
         .poses()
@@ -324,7 +139,7 @@ fn attainable(
     clean: &Motion,
     level: f64,
     tolerance: f64,
-    rng: &mut Rng,
+    rng: &mut SplitMix64,
 ) -> Option<(f64, f64)> {
     let s = motion_scale(clean);
     let poses = clean.poses();
@@ -591,21 +406,44 @@ impl Row {
     }
 }
 
+/// Real-world motion tasks: few precision poses, noisy poses, partial cycles.
+#[derive(Parser)]
+struct Args {
+    /// The library queried.
+    #[arg(long, value_name = "FILE")]
+    library: PathBuf,
+    /// Cases per row.
+    #[arg(long, default_value_t = 20)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 15)]
+    seed: u64,
+    /// Grid points per side of the motion queries' maps.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+    /// Points of each sparse path.
+    #[arg(long, default_value_t = 15)]
+    sparse_points: usize,
+    /// The rows to run, comma separated.
+    #[arg(long, default_value = "5,4,noise,partial,bounds,sparse")]
+    rows: String,
+}
+
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let file = arg(&args, "--library").ok_or_else(|| anyhow::anyhow!("--library FILE"))?;
-    let cases: usize = arg(&args, "--cases").map_or(Ok(20), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(15), |s| s.parse())?;
-    let grid: usize = arg(&args, "--grid").map_or(Ok(100), |s| s.parse())?;
-    let sparse_points: usize = arg(&args, "--sparse-points").map_or(Ok(15), |s| s.parse())?;
-    let rows_wanted =
-        arg(&args, "--rows").unwrap_or_else(|| "5,4,noise,partial,bounds,sparse".into());
+    let Args {
+        library: file,
+        cases,
+        seed,
+        grid,
+        sparse_points,
+        rows: rows_wanted,
+    } = Args::parse();
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
         grid,
         ..MotionQueryOptions::default()
     };
-    let atlas = Atlas::open(std::path::Path::new(&file))?;
+    let atlas = Atlas::open(&file)?;
     atlas.load_indexes()?;
     println!(
         "library {} entries; {cases} cases per row, seed {seed}, grid {grid}\n",
@@ -620,10 +458,10 @@ fn main() -> anyhow::Result<()> {
     let mut rows: Vec<Row> = Vec::new();
 
     if wanted.contains(&"5") {
-        let mut rng = Rng::new(seed);
+        let mut rng = SplitMix64::new(seed);
         let mut row = Row::new("5 poses of random four-bars");
         // Five increasing crank angles spread over 40°–330°.
-        let angles = |rng: &mut Rng| {
+        let angles = |rng: &mut SplitMix64| {
             let start = rng.range(0.0, TAU);
             let spread = rng.range(40f64.to_radians(), 330f64.to_radians());
             let mut t: Vec<f64> = (0..3).map(|_| rng.uniform()).collect();
@@ -678,9 +516,9 @@ fn main() -> anyhow::Result<()> {
     }
 
     if wanted.contains(&"4") {
-        let mut rng = Rng::new(seed + 1);
+        let mut rng = SplitMix64::new(seed + 1);
         let mut row = Row::new("4 poses: pivots on the centre-point curve");
-        let angles = |rng: &mut Rng| {
+        let angles = |rng: &mut SplitMix64| {
             let start = rng.range(0.0, TAU);
             let spread = rng.range(40f64.to_radians(), 330f64.to_radians());
             let (a, b) = (rng.uniform(), rng.uniform());
@@ -761,22 +599,9 @@ fn main() -> anyhow::Result<()> {
         rows.push(row);
     }
 
-    let cycle = |n: usize, fraction: f64, start: f64| -> Vec<f64> {
-        (0..n)
-            .map(|i| {
-                start
-                    + TAU * fraction * i as f64
-                        / if fraction < 1.0 {
-                            (n - 1) as f64
-                        } else {
-                            n as f64
-                        }
-            })
-            .collect()
-    };
     if wanted.contains(&"noise") {
-        let mut rng = Rng::new(seed + 2);
-        let mut draws = Rng::new(seed + 12);
+        let mut rng = SplitMix64::new(seed + 2);
+        let mut draws = SplitMix64::new(seed + 12);
         for kind in ["four-bar", "slider-crank", "elliptical-trammel"] {
             let mut row = Row::new(&format!("100 poses, 0.3% noise: {kind}"));
             for case in 0..cases {
@@ -845,7 +670,7 @@ fn main() -> anyhow::Result<()> {
     }
 
     if wanted.contains(&"partial") {
-        let mut rng = Rng::new(seed + 3);
+        let mut rng = SplitMix64::new(seed + 3);
         for kind in ["four-bar", "slider-crank", "elliptical-trammel"] {
             let mut row = Row::new(&format!("40% of a cycle: {kind}"));
             for case in 0..cases {
@@ -1041,7 +866,7 @@ fn broken_bounds(result: &Value, task: &[Point], bounds: &DesignBounds) -> Vec<S
 
 /// Noisy coupler paths under random design bounds: every result must be within them.
 fn bounds_row(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<Row> {
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut row = Row::new("design bounds: every result within");
     let (mut answered, mut fits) = (0, Vec::new());
     for case in 0..cases {
@@ -1111,7 +936,7 @@ fn bounds_row(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<Row> {
 /// fraction `f` of it, its ends included), moved by a random similarity, with Gaussian
 /// noise of 0.2% of the points' RMS radius; and the generating four-bar, placed with them,
 /// as DESIGN JSON.
-fn sparse_path(rng: &mut Rng, n: usize, portion: Option<f64>) -> (Vec<Point>, Value) {
+fn sparse_path(rng: &mut SplitMix64, n: usize, portion: Option<f64>) -> (Vec<Point>, Value) {
     loop {
         let m = random_four_bar(rng, 5.0);
         let circuits = m.circuits(4096);
@@ -1188,7 +1013,7 @@ fn sparse_row(
     n: usize,
     portion: Option<f64>,
 ) -> anyhow::Result<Row> {
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let label = match portion {
         None => format!("{n} uneven points of a loop, 0.2% noise"),
         Some(f) => format!("{n} uneven points of {:.0}% of a loop", 100.0 * f),

@@ -8,19 +8,15 @@
 #[path = "common.rs"]
 mod common;
 
-use common::{median, quantile, random_four_bar, Rng};
+use clap::Parser;
+use common::{median, quantile, random_four_bar};
 use kinatlas::library::candidates::{index_vectors, vector_range, VECTOR_LEN};
 use kinatlas::library::family::{Family, FourBarFamily, Generated, Sampling};
 use kinatlas::library::index::KdIndex;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::shape::curve::Curve;
 use kinatlas::shape::descriptor::{DescriptorKind, DescriptorOptions};
 use rayon::prelude::*;
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
 
 fn vectors(
     family: &FourBarFamily,
@@ -40,11 +36,26 @@ fn vectors(
     per.into_iter().flatten().collect()
 }
 
+/// Halton against grid sampling of coupler-curve shape space.
+#[derive(Parser)]
+struct Args {
+    /// Grid points per axis of the five parameters (`grid^5` candidates in each set).
+    #[arg(long, default_value_t = 10)]
+    grid: usize,
+    /// Random coupler curves looked up.
+    #[arg(long, default_value_t = 2000)]
+    queries: usize,
+    /// Seed of the curves.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+}
+
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let per_axis: usize = arg(&args, "--grid").map_or(Ok(10), |s| s.parse())?;
-    let queries: usize = arg(&args, "--queries").map_or(Ok(2000), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(7), |s| s.parse())?;
+    let Args {
+        grid: per_axis,
+        queries,
+        seed,
+    } = Args::parse();
     let options = DescriptorOptions {
         samples: 256,
         harmonics: 5,
@@ -66,7 +77,7 @@ fn main() -> anyhow::Result<()> {
             vectors(&family(Sampling::Grid(per_axis)), candidates, &options),
         ),
     ];
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut query_vectors = Vec::new();
     while query_vectors.len() < queries {
         let m = random_four_bar(&mut rng, 5.0);

@@ -9,16 +9,12 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use common::{noisy_path, quantile, Rng};
+use clap::Parser;
+use common::{noisy_path, quantile};
 use kinatlas::library::atlas::{default_library_path, Atlas};
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::serve::{serve, Limits};
 use serde_json::{json, Value};
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
 
 /// Milliseconds of each `POST route` of `bodies`, all answered 200.
 fn timed(agent: &ureq::Agent, url: &str, bodies: &[Value]) -> anyhow::Result<Vec<f64>> {
@@ -47,10 +43,20 @@ fn report(label: &str, ms: &mut [f64]) {
     );
 }
 
+/// Warm API latency of `kinatlas serve`.
+#[derive(Parser)]
+struct Args {
+    /// The library served [default: the default library].
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// Path and motion tasks sent.
+    #[arg(long, default_value_t = 40)]
+    requests: usize,
+}
+
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let requests: usize = arg(&args, "--requests").map_or(Ok(40), |s| s.parse())?;
-    let file = arg(&args, "--library").map_or_else(default_library_path, PathBuf::from);
+    let Args { library, requests } = Args::parse();
+    let file = library.unwrap_or_else(default_library_path);
     let atlas = Atlas::open(&file)?;
     println!(
         "library {} ({} entries)",
@@ -67,7 +73,7 @@ fn main() -> anyhow::Result<()> {
     let base = format!("http://{}", rx.recv()?);
     let agent: ureq::Agent = ureq::Agent::config_builder().build().into();
 
-    let mut rng = Rng::new(5);
+    let mut rng = SplitMix64::new(5);
     let paths: Vec<Value> = (0..requests)
         .map(|i| {
             let points = noisy_path(&mut rng, i % 2 == 0);

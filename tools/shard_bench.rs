@@ -15,20 +15,16 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use common::{median, noisy_path, Rng};
+use clap::Parser;
+use common::{median, noisy_path};
 use kinatlas::input::read_poses;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::build::{build, build_shard_set};
 use kinatlas::library::preset::Preset;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{
     query_motion, query_path, task_motion, MotionQueryOptions, PathQueryOptions,
 };
-
-fn arg(args: &[String], name: &str) -> Option<String> {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-}
 
 /// Opens `file`, loading its trees, and says how long that took.
 fn open(file: &Path) -> anyhow::Result<Atlas> {
@@ -78,17 +74,41 @@ fn time_both(
     Ok((median(&mut a), median(&mut b)))
 }
 
+/// Sharded against single-file query latency.
+#[derive(Parser)]
+struct Args {
+    /// The preset built when no library or set is given.
+    #[arg(long, default_value = "default")]
+    preset: String,
+    /// The single-file library [default: the preset, built into DIR].
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// The shard set's manifest [default: DIR/set.toml, built unless it exists].
+    #[arg(long, value_name = "MANIFEST")]
+    set: Option<PathBuf>,
+    /// Shards of a built set.
+    #[arg(long, default_value_t = 4)]
+    shards: u32,
+    /// Folder of the built files [default: a temporary folder].
+    #[arg(long, value_name = "DIR")]
+    dir: Option<PathBuf>,
+    /// Cases per kind.
+    #[arg(long, default_value_t = 30)]
+    cases: usize,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+}
+
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let preset = Preset::named(&arg(&args, "--preset").unwrap_or_else(|| "default".into()))?;
-    let cases: usize = arg(&args, "--cases").map_or(Ok(30), |s| s.parse())?;
-    let seed: u64 = arg(&args, "--seed").map_or(Ok(11), |s| s.parse())?;
-    let count: u32 = arg(&args, "--shards").map_or(Ok(4), |s| s.parse())?;
+    let args = Args::parse();
+    let preset = Preset::named(&args.preset)?;
+    let (cases, seed, count) = (args.cases, args.seed, args.shards);
     let temp = tempfile::tempdir()?;
-    let dir = arg(&args, "--dir").map_or_else(|| temp.path().to_path_buf(), PathBuf::from);
+    let dir = args.dir.unwrap_or_else(|| temp.path().to_path_buf());
     std::fs::create_dir_all(&dir)?;
-    let file = match arg(&args, "--library") {
-        Some(f) => PathBuf::from(f),
+    let file = match args.library {
+        Some(f) => f,
         None => {
             let file = dir.join(format!("{}.sqlite", preset.name));
             let t = Instant::now();
@@ -101,8 +121,8 @@ fn main() -> anyhow::Result<()> {
             file
         }
     };
-    let manifest = match arg(&args, "--set") {
-        Some(f) => PathBuf::from(f),
+    let manifest = match args.set {
+        Some(f) => f,
         None => {
             let manifest = dir.join("set.toml");
             if !manifest.exists() {
@@ -126,7 +146,7 @@ fn main() -> anyhow::Result<()> {
         single.info().entries
     );
 
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let paths: Vec<_> = (0..cases)
         .map(|i| noisy_path(&mut rng, i.is_multiple_of(2)))
         .collect();

@@ -10,32 +10,21 @@
 //! time includes its path query; opening the library and loading its index is reported
 //! apart.
 
+#[path = "common.rs"]
+mod common;
+
 use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
 use std::time::Instant;
 
+use clap::Parser;
+use common::median;
 use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::linkage::{Branch, FourBar};
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::preset::Preset;
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::synth::{library_seeds, synthesize, Start, SynthOptions, LIBRARY_RESULTS};
-
-/// SplitMix64: the task generator's seeded source.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
 
 /// A task: its points, closed or open, and its input range.
 struct Task {
@@ -45,7 +34,7 @@ struct Task {
 }
 
 /// A random four-bar with all link ratios within 4 (inside K_max = 5), placed anywhere, and a timed task on it.
-fn random_task(rng: &mut Rng, closed: bool) -> Task {
+fn random_task(rng: &mut SplitMix64, closed: bool) -> Task {
     loop {
         let l1 = 1.0;
         let [l2, l3, l4] = [0; 3].map(|_| (rng.range(-4f64.ln(), 4f64.ln())).exp());
@@ -102,19 +91,6 @@ fn random_task(rng: &mut Rng, closed: bool) -> Task {
                 range,
             };
         }
-    }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if !n.is_multiple_of(2) {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }
 
@@ -179,9 +155,9 @@ fn run(tasks: &[Task], method: &Method) -> Row {
     }
     let solved = fits.iter().filter(|&&f| f < 1e-3).count() as f64 / tasks.len() as f64;
     Row {
-        error: median(errors),
-        fit: median(fits),
-        ms: median(times),
+        error: median(&mut errors),
+        fit: median(&mut fits),
+        ms: median(&mut times),
         solved,
     }
 }
@@ -271,19 +247,13 @@ fn reference_problems() -> Vec<(&'static str, Task, usize, &'static str)> {
     ]
 }
 
-/// The library to seed from: `--library FILE`, else the `--preset` (default `tiny`) built
-/// into `dir`.
-fn library(args: &[String], dir: &std::path::Path) -> PathBuf {
-    let value = |flag: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-    };
-    if let Some(file) = value("--library") {
-        println!("library: {file}");
-        return PathBuf::from(file);
+/// The library to seed from: `--library FILE`, else the `--preset` built into `dir`.
+fn library(args: &Args, dir: &std::path::Path) -> PathBuf {
+    if let Some(file) = &args.library {
+        println!("library: {}", file.display());
+        return file.clone();
     }
-    let name = value("--preset").map_or("tiny", |s| s.as_str());
+    let name = args.preset.as_str();
     let file = dir.join(format!("{name}.sqlite"));
     let t = Instant::now();
     let preset = Preset::named(name).expect("a known preset");
@@ -297,9 +267,23 @@ fn library(args: &[String], dir: &std::path::Path) -> PathBuf {
     file
 }
 
+/// Four-bar synthesis benchmark: grid, annealing and library-seeded starts side by side.
+#[derive(Parser)]
+struct Args {
+    /// Tasks per kind (closed, open).
+    #[arg(default_value_t = 12)]
+    tasks_per_kind: usize,
+    /// The library the library start seeds from.
+    #[arg(long, value_name = "FILE")]
+    library: Option<PathBuf>,
+    /// The preset built into a temporary folder when no library is given.
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let per_kind: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(12);
+    let args = Args::parse();
+    let per_kind = args.tasks_per_kind;
     let dir = tempfile::tempdir().expect("a temporary directory");
     let file = library(&args, dir.path());
     let t = Instant::now();
@@ -317,7 +301,7 @@ fn main() {
         Method::Own(Start::Anneal),
         Method::Library(&atlas),
     ];
-    let mut rng = Rng(0x6b17);
+    let mut rng = SplitMix64::new(0x6b17);
     println!(
         "\nfour-bar synthesis (chapter 6), {per_kind} generated time-prescribed tasks per kind, \
          3 harmonics, K_max 5"
