@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use std::f64::consts::TAU;
+use std::path::PathBuf;
 
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
@@ -12,6 +13,20 @@ use kinatlas::query::default_region;
 use kinatlas::query::identify::motion_scale;
 use kinatlas::shape::curve::Curve;
 use nalgebra::Vector2;
+
+/// The flags of the motion benchmarks: the library queried, the cases and the maps' grid.
+#[derive(clap::Args)]
+pub struct MotionBenchArgs {
+    /// The library queried.
+    #[arg(long, value_name = "FILE")]
+    pub library: PathBuf,
+    /// Cases per kind.
+    #[arg(long, default_value_t = 20)]
+    pub cases: usize,
+    /// Grid points per side of the queries' maps.
+    #[arg(long, default_value_t = 100)]
+    pub grid: usize,
+}
 
 /// A random four-bar with ground length 1 and every link ratio within `k` (eq. 6.32),
 /// coupler point in `[-1, 2] x [-1.5, 1.5]` coupler lengths, that assembles.

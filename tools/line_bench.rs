@@ -15,11 +15,10 @@
 mod common;
 
 use std::f64::consts::{PI, TAU};
-use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use common::median;
+use common::{median, MotionBenchArgs};
 use kinatlas::kinematics::geom::{Line, Point, Pose};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
@@ -244,18 +243,11 @@ type Make = fn(&mut SplitMix64, Point) -> (TangentCurve, f64);
 /// Line-constraint benchmark (chapter 10) on cranks carrying a line.
 #[derive(Parser)]
 struct Args {
-    /// The library queried.
-    #[arg(long, value_name = "FILE")]
-    library: PathBuf,
-    /// Cases per kind.
-    #[arg(long, default_value_t = 20)]
-    cases: usize,
+    #[command(flatten)]
+    common: MotionBenchArgs,
     /// Seed of the cases.
     #[arg(long, default_value_t = 7)]
     seed: u64,
-    /// Grid points per side of the queries' maps.
-    #[arg(long, default_value_t = 100)]
-    grid: usize,
     /// Only the kinds whose label contains this (ellipse, circle, inverted).
     #[arg(long)]
     only: Option<String>,
@@ -263,10 +255,13 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let Args {
-        library: file,
-        cases,
+        common:
+            MotionBenchArgs {
+                library: file,
+                cases,
+                grid,
+            },
         seed,
-        grid,
         only,
     } = Args::parse();
 

@@ -11,11 +11,13 @@
 #[path = "common.rs"]
 mod common;
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use common::{cross, cycle, four_bar_motion, median, slider_crank_motion, trammel_motion, Truth};
+use common::{
+    cross, cycle, four_bar_motion, median, slider_crank_motion, trammel_motion, MotionBenchArgs,
+    Truth,
+};
 use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
@@ -173,30 +175,26 @@ fn recomputed_error(motion: &Motion, body_point: [f64; 2], fixed: &FixedCurve) -
 /// Motion-query benchmark on random four-bars, slider-cranks and elliptical trammels.
 #[derive(Parser)]
 struct Args {
-    /// The library queried.
-    #[arg(long, value_name = "FILE")]
-    library: PathBuf,
-    /// Cases per mechanism type.
-    #[arg(long, default_value_t = 20)]
-    cases: usize,
+    #[command(flatten)]
+    common: MotionBenchArgs,
     /// Seed of the cases.
     #[arg(long, default_value_t = 7)]
     seed: u64,
     /// Descriptor of the queries.
     #[arg(long, default_value = "position")]
     descriptor: DescriptorKind,
-    /// Grid points per side of the queries' maps.
-    #[arg(long, default_value_t = 100)]
-    grid: usize,
 }
 
 fn main() -> anyhow::Result<()> {
     let Args {
-        library: file,
-        cases,
+        common:
+            MotionBenchArgs {
+                library: file,
+                cases,
+                grid,
+            },
         seed,
         descriptor,
-        grid,
     } = Args::parse();
     let options = MotionQueryOptions {
         descriptor,

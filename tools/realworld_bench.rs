@@ -40,13 +40,12 @@ mod cramer_rao;
 mod resimulate;
 
 use std::f64::consts::TAU;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
 use common::{
     cross, cycle, four_bar_motion, median, noisy_path, random_four_bar, slider_crank_motion,
-    trammel_motion, unit, Truth,
+    trammel_motion, unit, MotionBenchArgs, Truth,
 };
 use cramer_rao::{form_spread, point_spread, Distance, Model};
 use kinatlas::kinematics::geom::{Point, Pose};
@@ -409,18 +408,11 @@ impl Row {
 /// Real-world motion tasks: few precision poses, noisy poses, partial cycles.
 #[derive(Parser)]
 struct Args {
-    /// The library queried.
-    #[arg(long, value_name = "FILE")]
-    library: PathBuf,
-    /// Cases per row.
-    #[arg(long, default_value_t = 20)]
-    cases: usize,
+    #[command(flatten)]
+    common: MotionBenchArgs,
     /// Seed of the cases.
     #[arg(long, default_value_t = 15)]
     seed: u64,
-    /// Grid points per side of the motion queries' maps.
-    #[arg(long, default_value_t = 100)]
-    grid: usize,
     /// Points of each sparse path.
     #[arg(long, default_value_t = 15)]
     sparse_points: usize,
@@ -431,10 +423,13 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let Args {
-        library: file,
-        cases,
+        common:
+            MotionBenchArgs {
+                library: file,
+                cases,
+                grid,
+            },
         seed,
-        grid,
         sparse_points,
         rows: rows_wanted,
     } = Args::parse();
