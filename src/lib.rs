@@ -118,13 +118,18 @@
 //!    constraints and ranks the mechanisms they assemble into.
 //! 8. [`synth`] is the chapter 6 Fourier synthesis of four-bars; [`manifold`] the
 //!    chapter 5 synthesis of planar 6R closed chains by constraint manifolds.
-//! 9. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
-//!    [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::table`] (the
-//!    query answers as text), and [`report::compare`], which measures the four descriptor
-//!    kinds against each other on a labelled, seeded benchmark and draws the descriptor
-//!    error maps of chapter 9.7. [`serve`] answers the same tasks over HTTP.
+//! 9. [`compare`] measures the four descriptor kinds against each other on a labelled,
+//!    seeded benchmark and computes the descriptor error maps of chapter 9.7.
+//! 10. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
+//!    [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::compare`] (the
+//!    comparison's tables and pictures) and [`report::table`] (every other stage's answer as
+//!    text).
+//! 11. [`task`] is the one task layer under every front end: a request type per task kind,
+//!    filled alike by the command line, an HTTP body and Python's keywords, with its
+//!    defaults and its validation in one place; [`serve`] answers those tasks over HTTP.
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod convexity;
 pub mod error;
 pub mod identify;
