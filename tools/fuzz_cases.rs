@@ -395,7 +395,7 @@ fn options_case(rng: &mut SplitMix64, tally: &mut Tally) -> Outcome {
     for check in checks {
         match check {
             Ok(()) => {}
-            Err(e @ Error::InvalidOption(_)) => refused(&e, tally)?,
+            Err(e @ (Error::InvalidOption(_) | Error::Option { .. })) => refused(&e, tally)?,
             Err(e) => return Err(format!("an option check failed oddly: {e}")),
         }
     }

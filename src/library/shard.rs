@@ -146,9 +146,10 @@ impl ShardSpec {
     /// Parses `I/N`.
     pub fn parse(text: &str) -> Result<ShardSpec> {
         let bad = || {
-            Error::InvalidOption(format!(
-                "--shard `{text}`: expected I/N, shard I of N (e.g. 2/4)"
-            ))
+            Error::option(
+                "shard",
+                format!("must be I/N, shard I of N (e.g. 2/4), got `{text}`"),
+            )
         };
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let number = |s: &str| s.trim().parse::<u32>().map_err(|_| bad());

@@ -69,10 +69,12 @@ impl SixROptions {
                 .iter()
                 .all(|v| v.is_finite() && v.abs() <= 1e50);
             if !(finite && x0 < x1 && y0 < y1) {
-                return Err(Error::InvalidOption(format!(
-                    "--region X0,Y0,X1,Y1 needs X0 < X1 and Y0 < Y1, finite, got \
-                     {x0},{y0},{x1},{y1}"
-                )));
+                return Err(Error::option(
+                    "region",
+                    format!(
+                        "needs X0 < X1 and Y0 < Y1, finite, got {x0},{y0},{x1},{y1} (X0,Y0,X1,Y1)"
+                    ),
+                ));
             }
         }
         Ok(())

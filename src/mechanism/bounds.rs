@@ -103,10 +103,10 @@ fn names(list: &str, what: &str, allowed: &[&str]) -> Result<Vec<String>> {
             if allowed.contains(&name) {
                 Ok(name.to_string())
             } else {
-                Err(Error::InvalidOption(format!(
-                    "{what}: unknown `{name}`, expected one of {}",
-                    allowed.join(", ")
-                )))
+                Err(Error::option(
+                    what,
+                    format!("must list names of {}, got `{name}`", allowed.join(", ")),
+                ))
             }
         })
         .collect()
@@ -125,27 +125,31 @@ impl DesignBounds {
 
     /// Checks every bound is meaningful.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::InvalidOption(m));
+        let bad = |key: &str, problem: String| Err(Error::option(key, problem));
         if let Some(k) = self.max_link_ratio {
             if !(k.is_finite() && (1.0..=1e6).contains(&k)) {
-                return bad(format!(
-                    "--max-link-ratio must be between 1 and 1e6, got {k}"
-                ));
+                return bad(
+                    "max_link_ratio",
+                    format!("must be between 1 and 1e6, got {k}"),
+                );
             }
         }
         if let Some([x0, y0, x1, y1]) = self.pivots_in {
             if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) || x0 >= x1 || y0 >= y1 {
-                return bad(format!(
-                    "--pivots-in must be X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, got \
-                     {x0},{y0},{x1},{y1}"
-                ));
+                return bad(
+                    "pivots_in",
+                    format!(
+                        "must be X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, got {x0},{y0},{x1},{y1}"
+                    ),
+                );
             }
         }
         if let Some(d) = self.min_transmission_deg {
             if !(d.is_finite() && (0.0..=90.0).contains(&d)) {
-                return bad(format!(
-                    "--min-transmission must be between 0 and 90 degrees, got {d}"
-                ));
+                return bad(
+                    "min_transmission",
+                    format!("must be between 0 and 90 degrees, got {d}"),
+                );
             }
         }
         if let Some(g) = self
@@ -153,7 +157,7 @@ impl DesignBounds {
             .iter()
             .find(|g| !GRASHOF_CLASSES.contains(&g.as_str()))
         {
-            return bad(format!("--grashof: unknown class `{g}`"));
+            return bad("grashof", format!("unknown class `{g}`"));
         }
         Ok(())
     }

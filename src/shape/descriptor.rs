@@ -196,18 +196,21 @@ impl DescriptorOptions {
     pub fn validate(&self) -> Result<()> {
         within("samples", self.samples, SAMPLES)?;
         if !self.samples.is_multiple_of(2) {
-            return Err(Error::InvalidOption(format!(
-                "samples must be even, got {}",
-                self.samples
-            )));
+            return Err(Error::option(
+                "samples",
+                format!("must be even, got {}", self.samples),
+            ));
         }
         if self.harmonics == 0 || self.harmonics >= self.samples / 2 {
-            return Err(Error::InvalidOption(format!(
-                "harmonics must be between 1 and {} for {} samples, got {}",
-                self.samples / 2 - 1,
-                self.samples,
-                self.harmonics
-            )));
+            return Err(Error::option(
+                "harmonics",
+                format!(
+                    "must be between 1 and {} for {} samples, got {}",
+                    self.samples / 2 - 1,
+                    self.samples,
+                    self.harmonics
+                ),
+            ));
         }
         Ok(())
     }

@@ -15,9 +15,9 @@ use crate::shape::descriptor::DescriptorOptions;
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct DescribeRequest {
+    /// Whether the task closes, when not detected.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub closure: ClosureFlags,
     /// Arc-length samples of the closed curve (even, 8 to 1048576).
     #[arg(long, default_value_t = DescribeRequest::default().samples)]
@@ -57,5 +57,7 @@ pub fn answer(body: &Value, limits: &Limits) -> Result<Value> {
     let options = request.options(limits)?;
     let points = body.points(limits)?;
     let closure = Closure::of(&points, request.closure.closed()?);
-    to_value(&crate::report::describe::describe(&points, closure, &options)?)
+    to_value(&crate::report::describe::describe(
+        &points, closure, &options,
+    )?)
 }

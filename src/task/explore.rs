@@ -10,13 +10,13 @@ use serde_json::{json, Value};
 use super::motion::MotionRequest;
 use super::{invalid, to_value, Body, Limits};
 use crate::error::{Error, Result};
+use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
+use crate::library::mechanism::Mechanism;
 use crate::mechanism::assembly::{assemble, reassembled, Assembly};
 use crate::mechanism::frames::frames;
-use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
-use crate::library::mechanism::Mechanism;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -40,9 +40,11 @@ pub fn read(body: &Value, limits: &Limits) -> Result<Value> {
     };
     let kind = match body.get("kind") {
         None => None,
-        Some(v) => Some(v.as_str().and_then(|k| k.parse().ok()).ok_or_else(|| {
-            invalid("kind must be `path` or `motion`")
-        })?),
+        Some(v) => Some(
+            v.as_str()
+                .and_then(|k| k.parse().ok())
+                .ok_or_else(|| invalid("kind must be `path` or `motion`"))?,
+        ),
     };
     let task = parse_task(text, Path::new(name), kind)?;
     limits.check_points(task.len())?;
@@ -177,7 +179,9 @@ pub fn mechanism_frames(body: &Value) -> Result<Value> {
             .as_u64()
             .filter(|n| (2..=MAX_FRAMES as u64).contains(n))
             .ok_or_else(|| {
-                invalid(format!("frames must be an integer between 2 and {MAX_FRAMES}"))
+                invalid(format!(
+                    "frames must be an integer between 2 and {MAX_FRAMES}"
+                ))
             })? as usize,
     };
     to_value(&frames(&mechanism, count)?)

@@ -25,9 +25,9 @@ pub struct MotionRequest {
     /// (chapter 2.4; periodic unless --open) sampled at N poses, 3 to 100000.
     #[arg(long, value_name = "N")]
     pub bspline: Option<usize>,
+    /// Whether the task closes, when not detected.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub closure: ClosureFlags,
 }
 
@@ -45,9 +45,9 @@ impl MotionRequest {
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct MotionQueryRequest {
+    /// How the poses become the task motion.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub motion: MotionRequest,
     /// Body region of the error maps, moving frame [default: a square of half-side 3 x
     /// the motion size about the frame origin].
@@ -67,9 +67,9 @@ pub struct MotionQueryRequest {
     /// through fixed points, by error map, explicit and implicit least squares.
     #[arg(long)]
     pub lines: bool,
+    /// The design constraints.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub design: DesignRequest,
 }
 

@@ -16,9 +16,9 @@ use crate::shape::descriptor::DescriptorKind;
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct PathRequest {
+    /// Whether the task closes, when not detected.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub closure: ClosureFlags,
     /// Descriptor whose k-d tree gives the candidates: position, centroid-distance,
     /// curvature or cumulative-angle.
@@ -27,9 +27,9 @@ pub struct PathRequest {
     /// Number of results, 1 to 1000.
     #[arg(short = 'k', default_value_t = PathRequest::default().k)]
     pub k: usize,
+    /// The design constraints.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub design: DesignRequest,
 }
 

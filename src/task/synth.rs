@@ -11,16 +11,16 @@ use crate::kinematics::geom::Point;
 use crate::library::atlas::Atlas;
 use crate::limits::within;
 use crate::shape::curve::Closure;
-use crate::synth::{library_seeds, synthesize, Start, SynthOptions, Synthesis, Timing};
 use crate::synth::LIBRARY_RESULTS;
+use crate::synth::{library_seeds, synthesize, Start, SynthOptions, Synthesis, Timing};
 
 /// What a four-bar synthesis asks besides its points.
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct SynthRequest {
+    /// Whether the task closes, when not detected.
     #[command(flatten)]
     #[serde(flatten)]
-    #[allow(missing_docs)]
     pub closure: ClosureFlags,
     /// How the points are timed: input-angle (at equal input-angle steps, as given) or
     /// arc-length (re-spaced at equal arc-length steps, when the timing is unknown).

@@ -129,7 +129,7 @@ fn compare_refuses_bad_lists_clearly() {
     let dir = tempfile::tempdir().unwrap();
     for (args, message) in [
         (&["--harmonics", "0"][..], "at least 1"),
-        (&["--harmonics", "3,x"][..], "not a number"),
+        (&["--harmonics", "3,x"][..], "`x` in `3,x`"),
         (&["--noise=-1"][..], "between 0 and 100%"),
         (&["--cases", "0"][..], "--cases must be between 1 and 10000"),
     ] {

@@ -365,7 +365,7 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         ("/api/query/path", json!({"points": good["points"], "option": {"k": 2}}).to_string(), 400, "unknown key `option`"),
         ("/api/query/path", "{\"options\": {}}".into(), 400, "\"points\""),
         ("/api/query/path", json!({"points": good["points"], "options": {"k": 0}}).to_string(), 400, "k must be between 1 and 100, got 0"),
-        ("/api/query/path", json!({"points": good["points"], "options": {"k": 1000}}).to_string(), 400, "at most"),
+        ("/api/query/path", json!({"points": good["points"], "options": {"k": 1000}}).to_string(), 400, "k must be between 1 and 100, got 1000"),
         ("/api/query/path", json!({"points": good["points"], "options": {"descriptor": "colour"}}).to_string(), 400, "colour"),
         ("/api/query/path", json!({"points": good["points"], "options": {"samples": 3}}).to_string(), 400, "unknown option `samples`"),
         ("/api/query/path", json!({"points": many}).to_string(), 413, "at most 1000"),
