@@ -121,12 +121,12 @@
 //! 9. [`compare`] measures the four descriptor kinds against each other on a labelled,
 //!    seeded benchmark and computes the descriptor error maps of chapter 9.7.
 //! 10. [`report`] draws and tells: [`report::describe`] (a path's descriptors and spectra),
-//!    [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::compare`] (the
-//!    comparison's tables and pictures) and [`report::table`] (every other stage's answer as
-//!    text).
+//!     [`report::svg`] and [`report::plot`] (drawings, error maps), [`report::compare`] (the
+//!     comparison's tables and pictures) and [`report::table`] (every other stage's answer as
+//!     text).
 //! 11. [`task`] is the one task layer under every front end: a request type per task kind,
-//!    filled alike by the command line, an HTTP body and Python's keywords, with its
-//!    defaults and its validation in one place; [`serve`] answers those tasks over HTTP.
+//!     filled alike by the command line, an HTTP body and Python's keywords, with its
+//!     defaults and its validation in one place; [`serve`] answers those tasks over HTTP.
 #![warn(missing_docs)]
 
 pub mod compare;

@@ -5,12 +5,12 @@
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 
+use kinatlas::identify::motion_scale;
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::default_region;
-use kinatlas::identify::motion_scale;
 use kinatlas::shape::curve::Curve;
 use nalgebra::Vector2;
 

@@ -19,14 +19,14 @@ use std::time::Instant;
 
 use clap::Parser;
 use common::{median, MotionBenchArgs};
+use kinatlas::identify::motion_scale;
 use kinatlas::kinematics::geom::{Line, Point, Pose};
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
-use kinatlas::numeric::rng::SplitMix64;
-use kinatlas::identify::motion_scale;
 use kinatlas::lines::identify::{identify_lines, LineOptions};
 use kinatlas::lines::synthetic::{crank_and_tangent, rebased, rebased_line};
 use kinatlas::lines::{LineConstraint, TangentCurve};
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{query_motion, MotionQueryOptions};
 
 const POSES: usize = 100;

@@ -18,12 +18,12 @@ use common::{
     cross, cycle, four_bar_motion, median, slider_crank_motion, trammel_motion, MotionBenchArgs,
     Truth,
 };
+use kinatlas::identify::{error_map, motion_scale, FixedCurve};
 use kinatlas::kinematics::geom::Point;
 use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
-use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::mechanism::assembly::{Assembled, Constraint};
-use kinatlas::identify::{error_map, motion_scale, FixedCurve};
+use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{default_region, query_motion, MotionQueryOptions};
 use kinatlas::shape::descriptor::DescriptorKind;
 use nalgebra::Vector2;

@@ -34,4 +34,3 @@ pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
     };
     write().with_context(|| format!("cannot write {}", file.display()))
 }
-

@@ -174,14 +174,20 @@ impl SynthOptions {
         if !(self.kmax.is_finite() && self.kmax > 1.0) {
             return Err(Error::option(
                 "kmax",
-                format!("(the largest link ratio) must be above 1, got {}", self.kmax),
+                format!(
+                    "(the largest link ratio) must be above 1, got {}",
+                    self.kmax
+                ),
             ));
         }
         within("-k", self.results, RESULTS)?;
         if self.kmax > 1e6 {
             return Err(Error::option(
                 "kmax",
-                format!("(the largest link ratio) must be at most 1e6, got {}", self.kmax),
+                format!(
+                    "(the largest link ratio) must be at most 1e6, got {}",
+                    self.kmax
+                ),
             ));
         }
         if let Some(range) = self.input_range {
@@ -347,8 +353,8 @@ fn timed_task(points: &[Point], closed: bool, options: &SynthOptions) -> Result<
         (true, Some(r)) if (r - TAU).abs() > 1e-9 => {
             return Err(Error::option(
                 "range",
-                format!("{r} applies to open paths; a closed path spans the full input range 2π"
-            )))
+                format!("{r} applies to open paths; a closed path spans the full input range 2π"),
+            ))
         }
         (true, _) => TAU,
         (false, r) => r.unwrap_or(DEFAULT_OPEN_RANGE),

@@ -5,10 +5,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::{to_value, Body, Limits, List};
+use crate::compare::{compare_document, CompareOptions};
 use crate::error::{Error, Result};
 use crate::library::atlas::Atlas;
 use crate::limits::within;
-use crate::compare::{compare_document, CompareOptions};
 
 /// What the benchmark measures.
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]
@@ -81,5 +81,9 @@ pub fn answer(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
     let body = Body::new(body, &["options"])?;
     let given: CompareBody = body.options()?;
     let options = given.request.options(limits)?;
-    to_value(&compare_document(&options, given.library.then_some(atlas), None)?)
+    to_value(&compare_document(
+        &options,
+        given.library.then_some(atlas),
+        None,
+    )?)
 }

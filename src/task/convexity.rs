@@ -67,7 +67,12 @@ impl HullRequest {
 #[serde(default)]
 pub struct SeparationRequest {
     /// The fixed displacement (the obstacle's pose), theta in radians.
-    #[arg(long, value_name = "X,Y,THETA", allow_hyphen_values = true, required = true)]
+    #[arg(
+        long,
+        value_name = "X,Y,THETA",
+        allow_hyphen_values = true,
+        required = true
+    )]
     pub obstacle: List<f64>,
     /// The poses are the Bézier displacements of one rational Bézier motion (the default).
     #[arg(long, conflicts_with = "bspline")]
@@ -112,7 +117,10 @@ impl SeparationRequest {
             [x, y, theta] => Ok(Pose::new(x, y, theta)),
             _ => Err(Error::option(
                 "obstacle",
-                format!("takes three numbers X,Y,THETA, got {}", self.obstacle.0.len()),
+                format!(
+                    "takes three numbers X,Y,THETA, got {}",
+                    self.obstacle.0.len()
+                ),
             )),
         }
     }
@@ -148,9 +156,7 @@ impl SeparationRequest {
                 Some(n) => Stop::Levels(n),
                 None => Stop::Tolerance(self.tolerance),
             },
-            samples: self
-                .bspline
-                .unwrap_or(SeparationOptions::default().samples),
+            samples: self.bspline.unwrap_or(SeparationOptions::default().samples),
         };
         separation(motion, obstacle, &options)
     }

@@ -57,5 +57,7 @@ pub fn answer(body: &Value, limits: &Limits) -> Result<Value> {
     let options = request.options(limits)?;
     let points = body.points(limits)?;
     let closure = Closure::of(&points, request.closure.closed()?);
-    to_value(&crate::report::describe::describe(&points, closure, &options)?)
+    to_value(&crate::report::describe::describe(
+        &points, closure, &options,
+    )?)
 }

@@ -251,7 +251,10 @@ mod tests {
             "invalid option: open must be true or false, got 3"
         );
         let m = bad(json!({"option": {"k": 1}}));
-        assert!(m.contains("unknown option `option`") && m.contains("descriptor"), "{m}");
+        assert!(
+            m.contains("unknown option `option`") && m.contains("descriptor"),
+            "{m}"
+        );
         let m = bad(json!({"descriptor": "shape"}));
         assert!(m.starts_with("invalid option: descriptor "), "{m}");
         assert!(m.contains("cumulative-angle"), "{m}");

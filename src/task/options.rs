@@ -20,7 +20,12 @@ use crate::synth::Timing;
 pub struct ClosureFlags {
     /// Treat the task as open (a portion to follow; a B-spline motion not periodic),
     /// overriding detection.
-    #[arg(long, num_args = 0, default_missing_value = "true", conflicts_with = "closed")]
+    #[arg(
+        long,
+        num_args = 0,
+        default_missing_value = "true",
+        conflicts_with = "closed"
+    )]
     pub open: Option<bool>,
     /// Treat the task as closed (periodic), overriding detection.
     #[arg(long, num_args = 0, default_missing_value = "true")]
@@ -267,8 +272,13 @@ mod tests {
         assert_eq!(c, serde_json::from_str("[-6, -3, 6, 3]").unwrap());
         assert!("1,2,3".parse::<Corners>().unwrap_err().contains("got 3"));
         assert_eq!("arc-length".parse::<Timing>().unwrap(), Timing::ArcLength);
-        let e = serde_json::from_str::<Method>("\"walk\"").unwrap_err().to_string();
-        assert!(e.contains("must be one of anneal, grid, library, got `walk`"), "{e}");
+        let e = serde_json::from_str::<Method>("\"walk\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("must be one of anneal, grid, library, got `walk`"),
+            "{e}"
+        );
         assert_eq!(Method::Library.to_string(), "library");
     }
 

@@ -4,7 +4,7 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 
 use super::options::Corners;
-use super::{List, Limits};
+use super::{Limits, List};
 use crate::error::{Error, Result};
 use crate::limits::within;
 use crate::manifold::{SixROptions, ThreeRChain};

@@ -11,8 +11,8 @@ use crate::kinematics::geom::Point;
 use crate::library::atlas::Atlas;
 use crate::limits::within;
 use crate::shape::curve::Closure;
-use crate::synth::{library_seeds, synthesize, Start, SynthOptions, Synthesis, Timing};
 use crate::synth::LIBRARY_RESULTS;
+use crate::synth::{library_seeds, synthesize, Start, SynthOptions, Synthesis, Timing};
 
 /// What a four-bar synthesis asks besides its points.
 #[derive(Args, Clone, Debug, Deserialize, Serialize)]

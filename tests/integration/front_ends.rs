@@ -112,7 +112,10 @@ fn every_example_gets_one_answer_from_the_cli_and_the_api() {
         let file = example(case["example"].as_str().unwrap());
         let options = &case["options"];
         let what = format!("{task} {} {options}", file.display());
-        match (cli(task, &file, options), http(&served, task, &file, options)) {
+        match (
+            cli(task, &file, options),
+            http(&served, task, &file, options),
+        ) {
             (Ok(mut a), Ok(mut b)) => {
                 without_keys(&mut a, &VOLATILE);
                 without_keys(&mut b, &VOLATILE);
@@ -142,7 +145,11 @@ fn the_theta_deg_examples_read_as_radians_through_the_api() {
         assert_eq!(given.len(), poses.len());
         for (p, q) in poses.iter().zip(given) {
             let theta = q[2].as_f64().unwrap();
-            assert!((p.theta - theta).abs() < 1e-15, "{name}: {theta} vs {}", p.theta);
+            assert!(
+                (p.theta - theta).abs() < 1e-15,
+                "{name}: {theta} vs {}",
+                p.theta
+            );
         }
         // The file says degrees: a pose of 30 degrees is 0.5236 rad, not 30.
         assert!(given.iter().all(|q| q[2].as_f64().unwrap().abs() < 7.0));
@@ -170,7 +177,10 @@ fn a_bad_option_is_refused_in_the_same_words_naming_it_each_way() {
         };
         let by_cli = cli(task, &file, &options).expect_err(&format!("{task} {options}"));
         assert!(by_cli.contains(says), "CLI, {options}: {by_cli}");
-        assert!(by_cli.contains(&flag), "CLI, {options}, names {flag}: {by_cli}");
+        assert!(
+            by_cli.contains(&flag),
+            "CLI, {options}, names {flag}: {by_cli}"
+        );
         let by_api = http(&served, task, &file, &options).expect_err(&format!("{options}"));
         assert!(by_api.contains(says), "API, {options}: {by_api}");
         assert!(
