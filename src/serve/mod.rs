@@ -103,6 +103,10 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
             post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::motion_assemble(b, l))),
         )
         .route(
+            "/api/motion/frames",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::motion_frames(b, l))),
+        )
+        .route(
             "/api/mechanism/frames",
             post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_frames(b))),
         )

@@ -1,7 +1,8 @@
 //! What the explorer adds to the queries: a task file read by the engine, one body point's
-//! trajectory and constraints, two pins assembled into a mechanism, and any answer's
-//! mechanism moving or drawn for CAD (`POST /api/task/read`, `/api/motion/point`,
-//! `/api/motion/assemble`, `/api/mechanism/frames`, `/api/export/dxf`).
+//! trajectory and constraints, two pins assembled into a mechanism, a motion answer's
+//! mechanism moving through its task, and any path answer's mechanism moving or drawn for
+//! CAD (`POST /api/task/read`, `/api/motion/point`, `/api/motion/assemble`,
+//! `/api/motion/frames`, `/api/mechanism/frames`, `/api/export/dxf`).
 
 use std::path::Path;
 
@@ -10,13 +11,13 @@ use serde_json::{json, Value};
 use super::motion::MotionRequest;
 use super::{invalid, to_value, Body, Limits};
 use crate::error::{Error, Result};
+use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
-use crate::mechanism::assembly::{assemble, reassembled, Assembly};
-use crate::mechanism::frames::frames;
-use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
 use crate::library::mechanism::Mechanism;
+use crate::mechanism::assembly::{assemble, assembled_from, constraints_of, reassembled, Assembly};
+use crate::mechanism::frames::frames;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -40,9 +41,11 @@ pub fn read(body: &Value, limits: &Limits) -> Result<Value> {
     };
     let kind = match body.get("kind") {
         None => None,
-        Some(v) => Some(v.as_str().and_then(|k| k.parse().ok()).ok_or_else(|| {
-            invalid("kind must be `path` or `motion`")
-        })?),
+        Some(v) => Some(
+            v.as_str()
+                .and_then(|k| k.parse().ok())
+                .ok_or_else(|| invalid("kind must be `path` or `motion`"))?,
+        ),
     };
     let task = parse_task(text, Path::new(name), kind)?;
     limits.check_points(task.len())?;
@@ -157,6 +160,21 @@ pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
     Ok(doc)
 }
 
+/// `POST /api/motion/frames` (`{"poses", "options", "result"}`): the mechanism of a motion
+/// answer (`result`: a result of `query motion` or the answer of `/api/motion/assemble`,
+/// read by its two constraints) at every task pose, every joint placed by the engine and
+/// its links named, `{"type", "links", "frames"}` with `null` frames where it does not
+/// assemble.
+pub fn motion_frames(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["poses", "options", "result"])?;
+    let motion = body_motion(&body, limits)?;
+    let result = body
+        .get("result")
+        .ok_or_else(|| invalid("result must be a motion answer's result document"))?;
+    let assembly = assembled_from(&motion, &constraints_of(result)?)?;
+    to_value(&crate::mechanism::frames::motion_frames(&motion, &assembly))
+}
+
 /// The request's `mechanism`: a path answer's mechanism document, checked.
 fn mechanism(body: &Body<'_>) -> Result<Mechanism> {
     let mechanism: Mechanism = body
@@ -177,7 +195,9 @@ pub fn mechanism_frames(body: &Value) -> Result<Value> {
             .as_u64()
             .filter(|n| (2..=MAX_FRAMES as u64).contains(n))
             .ok_or_else(|| {
-                invalid(format!("frames must be an integer between 2 and {MAX_FRAMES}"))
+                invalid(format!(
+                    "frames must be an integer between 2 and {MAX_FRAMES}"
+                ))
             })? as usize,
     };
     to_value(&frames(&mechanism, count)?)

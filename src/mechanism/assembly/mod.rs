@@ -38,6 +38,7 @@
 mod conic_drive;
 mod conic_swivel;
 mod crank_conic;
+mod document;
 mod inverted;
 mod pair;
 
@@ -45,6 +46,7 @@ pub use conic_drive::generator_pin;
 pub(crate) use conic_swivel::meeting_point;
 pub use conic_swivel::{assemble_conic_swivel, verify_conic_swivel};
 pub use crank_conic::{assemble_crank_conic, verify_crank_conic};
+pub use document::{assembled_from, constraints_of};
 pub use inverted::{assemble_inverted, verify_inverted};
 pub use pair::verify;
 
