@@ -19,7 +19,8 @@ use crate::lines::LineConstraint;
 use crate::mechanism::assembly::{generator_pin, reassembled, Assembly, Constraint};
 
 /// One position: the input and the joints' fixed-frame positions by name (`A0`, `A`, `B`,
-/// `B0`, `P` for a four-bar; `O` and `P` for a crank or rocker; `P` otherwise).
+/// `B0`, `P` for a four-bar; `O` and `P` for a crank or rocker; the blocks `A` (on the
+/// ellipse's `a` axis) and `B` (on its `b` axis) and `P` for a trammel; `P` otherwise).
 #[derive(Clone, Debug, Serialize)]
 pub struct Frame {
     /// The input: a four-bar's crank angle `φ` relative to the ground line, radians; for
@@ -100,6 +101,22 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
                     let mut joints = BTreeMap::from([("P", xy(*p))]);
                     if let Some(o) = centre {
                         joints.insert("O", o);
+                    }
+                    if let Mechanism::Trammel {
+                        center,
+                        semi_axes: [a, b],
+                        angle,
+                    } = mechanism
+                    {
+                        // The trammel's blocks: `A` on the `a` axis, `b` from the point,
+                        // and `B` on the `b` axis, `a` from it.
+                        let frame = Pose::new(center[0], center[1], *angle);
+                        let local = frame.inverse().apply(*p);
+                        let t = (local.y / b).atan2(local.x / a);
+                        let along = Point::new((a - b) * t.cos(), 0.0);
+                        let across = Point::new(0.0, -(a - b) * t.sin());
+                        joints.insert("A", xy(frame.apply(along)));
+                        joints.insert("B", xy(frame.apply(across)));
                     }
                     let t = if closed {
                         i as f64 / n as f64
@@ -443,8 +460,27 @@ fn constraint_links(k: usize, c: &Constraint, links: &mut Vec<Link>) {
 /// crank, or a slider block for a parabola's) and focus block `Fk`. The body frame's origin
 /// is `origin`.
 pub fn motion_frames(motion: &Motion, assembly: &Assembly) -> MotionFrames {
-    let couplers: Vec<Option<CouplerDrive>> = assembly
-        .constraints
+    placed(
+        assembly.type_name,
+        &assembly.constraints,
+        reassembled(motion, assembly),
+    )
+}
+
+/// One constraint's joints, named as by [`motion_frames`] (`k` = 1), with the body at each
+/// task pose of `motion`: what a constraint alone (no mechanism) shows of the motion.
+pub fn constraint_frames(motion: &Motion, constraint: &Constraint) -> MotionFrames {
+    let poses = motion.poses().iter().map(|p| Some(*p)).collect();
+    placed("constraint", std::slice::from_ref(constraint), poses)
+}
+
+/// The joints of `constraints` (driver first) with the body at `poses`.
+fn placed(
+    type_name: &'static str,
+    constraints: &[Constraint],
+    poses: Vec<Option<Pose>>,
+) -> MotionFrames {
+    let couplers: Vec<Option<CouplerDrive>> = constraints
         .iter()
         .map(|c| match c {
             Constraint::Point(PointConstraint {
@@ -455,11 +491,11 @@ pub fn motion_frames(motion: &Motion, assembly: &Assembly) -> MotionFrames {
         })
         .collect();
     let mut links = Vec::new();
-    for (k, c) in assembly.constraints.iter().enumerate() {
+    for (k, c) in constraints.iter().enumerate() {
         constraint_links(k, c, &mut links);
     }
     // The body plate: its pins, and its origin unless that is a pin.
-    let pins: Vec<(String, Point)> = (assembly.constraints.iter().enumerate())
+    let pins: Vec<(String, Point)> = (constraints.iter().enumerate())
         .filter_map(|(k, c)| match c {
             Constraint::Point(p) => Some((format!("P{}", k + 1), pt(p.body_point))),
             Constraint::Line(_) => None,
@@ -479,12 +515,12 @@ pub fn motion_frames(motion: &Motion, assembly: &Assembly) -> MotionFrames {
             joints: body,
         });
     }
-    let frames = reassembled(motion, assembly)
+    let frames = poses
         .into_iter()
         .map(|pose| {
             let pose = pose?;
             let mut joints = Joints { joints: Vec::new() };
-            for (k, c) in assembly.constraints.iter().enumerate() {
+            for (k, c) in constraints.iter().enumerate() {
                 match c {
                     Constraint::Point(p) => joints.point(k, p, &pose, couplers[k].as_ref())?,
                     Constraint::Line(l) => joints.line(k, l, &pose)?,
@@ -504,7 +540,7 @@ pub fn motion_frames(motion: &Motion, assembly: &Assembly) -> MotionFrames {
         })
         .collect();
     MotionFrames {
-        type_name: assembly.type_name,
+        type_name,
         links,
         frames,
     }
@@ -878,6 +914,24 @@ mod tests {
         }
         let [lo, hi] = f.transmission_angle.unwrap();
         assert!(0.0 < lo && lo <= hi && hi < std::f64::consts::PI);
+    }
+
+    #[test]
+    fn a_trammels_blocks_ride_the_axes_at_the_semi_axes_from_its_point() {
+        let m = Mechanism::Trammel {
+            center: [1.0, -2.0],
+            semi_axes: [3.0, 1.0],
+            angle: 0.7,
+        };
+        let f = frames(&m, 40).unwrap();
+        let frame = Pose::new(1.0, -2.0, 0.7).inverse();
+        for fr in &f.frames {
+            let j = |name: &str| pt(fr.joints[name]);
+            let (a, b) = (frame.apply(j("A")), frame.apply(j("B")));
+            assert!(a.y.abs() < 1e-12 && b.x.abs() < 1e-12, "{a} {b}");
+            assert!(((j("P") - j("A")).norm() - 1.0).abs() < 1e-12);
+            assert!(((j("P") - j("B")).norm() - 3.0).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -16,8 +16,10 @@ use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
-use crate::mechanism::assembly::{assemble, assembled_from, constraints_of, reassembled, Assembly};
-use crate::mechanism::frames::frames;
+use crate::mechanism::assembly::{
+    assemble, assembled_from, constraints_of, reassembled, Assembly, Constraint,
+};
+use crate::mechanism::frames::{constraint_frames, frames, motion_frames as mechanism_moving};
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -164,15 +166,19 @@ pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
 /// answer (`result`: a result of `query motion` or the answer of `/api/motion/assemble`,
 /// read by its two constraints) at every task pose, every joint placed by the engine and
 /// its links named, `{"type", "links", "frames"}` with `null` frames where it does not
-/// assemble.
+/// assemble. A result of one constraint (a line constraint of the query) is its joints with
+/// the body at the task poses.
 pub fn motion_frames(body: &Value, limits: &Limits) -> Result<Value> {
     let body = Body::new(body, &["poses", "options", "result"])?;
     let motion = body_motion(&body, limits)?;
     let result = body
         .get("result")
         .ok_or_else(|| invalid("result must be a motion answer's result document"))?;
-    let assembly = assembled_from(&motion, &constraints_of(result)?)?;
-    to_value(&crate::mechanism::frames::motion_frames(&motion, &assembly))
+    let moving = match <[Constraint; 2]>::try_from(constraints_of(result)?) {
+        Ok(pair) => mechanism_moving(&motion, &assembled_from(&motion, &pair)?),
+        Err(alone) => constraint_frames(&motion, &alone[0]),
+    };
+    to_value(&moving)
 }
 
 /// The request's `mechanism`: a path answer's mechanism document, checked.

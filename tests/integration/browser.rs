@@ -688,3 +688,161 @@ fn the_synthesis_and_library_pages_show_their_answers() {
         app.screenshot("library").await
     });
 }
+
+/// Records the bodies the page posts to `/api/motion/frames`, newest last.
+const FRAMES_HOOK: &str = r#"
+if (!window.__framesPosts) {
+  window.__framesPosts = [];
+  const fetch0 = window.fetch.bind(window);
+  window.fetch = (url, init) => {
+    if (String(url).endsWith('/api/motion/frames') && init && init.body) window.__framesPosts.push(JSON.parse(init.body));
+    return fetch0(url, init);
+  };
+}
+"#;
+
+/// Selects the first ranked mechanism of type `kind`, then, at three of its frames, checks
+/// that the joints the page drew are the engine's: the route's answer to the page's own
+/// request, every joint at its world position to 1e-9 relative.
+async fn drawn_joints_are_the_engines(app: &App, kind: &str) -> WebDriverResult<()> {
+    let row = format!("#motion-results tr[data-type=\"{kind}\"]");
+    let types = app
+        .js("return [...document.querySelectorAll('#motion-results tr[data-type]')].map((r) => r.dataset.type);")
+        .await?;
+    let Some(found) = app.driver.find_all(By::Css(&row)).await?.into_iter().next() else {
+        panic!("no {kind} among the answers {types}");
+    };
+    let posted = app.js("return window.__framesPosts.length;").await?;
+    found.click().await?;
+    app.wait_for(
+        &format!(
+            "window.__framesPosts.length > {posted} && document.querySelector('#motion-mechanism[data-type=\"{kind}\"]') && document.querySelector('#motion-body[data-assembled=\"true\"]')"
+        ),
+        &format!("the {kind} animated"),
+    )
+    .await?;
+    let request = app
+        .js("return window.__framesPosts[window.__framesPosts.length - 1];")
+        .await?;
+    assert_eq!(request["result"]["type"], kind);
+    let (status, answer) = app._processes._server.post("/api/motion/frames", &request);
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(answer["type"], kind);
+    let frames = answer["frames"].as_array().expect("frames");
+    let assembled: Vec<usize> = (0..frames.len())
+        .filter(|&i| !frames[i].is_null())
+        .collect();
+    assert!(
+        assembled.len() >= 3,
+        "{kind}: {} frames assemble",
+        assembled.len()
+    );
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    for i in [
+        assembled[0],
+        assembled[assembled.len() / 3],
+        assembled[2 * assembled.len() / 3],
+    ] {
+        let drawn = app
+            .js(&format!(
+                "const s = document.querySelector('#motion-slider'); s.value = {i}; s.dispatchEvent(new Event('input'));
+                 const b = document.querySelector('#motion-body');
+                 return {{ frame: Number(b.dataset.frame), pose: [b.dataset.x, b.dataset.y, b.dataset.theta].map(Number),
+                   joints: [...document.querySelectorAll('#motion-canvas [data-joint]')].map((e) => [e.dataset.joint, Number(e.dataset.x), Number(e.dataset.y)]) }};"
+            ))
+            .await?;
+        assert_eq!(drawn["frame"], i);
+        let frame = &frames[i];
+        for k in 0..3 {
+            let (got, want) = (
+                drawn["pose"][k].as_f64().unwrap(),
+                frame["pose"][k].as_f64().unwrap(),
+            );
+            assert!(
+                close(got, want),
+                "{kind} frame {i}: body pose {k} {got} against {want}"
+            );
+        }
+        let drawn_joints = drawn["joints"].as_array().unwrap();
+        let mut names: Vec<&str> = drawn_joints
+            .iter()
+            .map(|j| j[0].as_str().unwrap())
+            .collect();
+        names.sort_unstable();
+        let mut wanted: Vec<&str> = frame["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|j| j["kind"] != "origin")
+            .map(|j| j["name"].as_str().unwrap())
+            .collect();
+        wanted.sort_unstable();
+        assert_eq!(names, wanted, "{kind} frame {i}: the joints drawn");
+        for j in frame["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|j| j["kind"] != "origin")
+        {
+            let name = j["name"].as_str().unwrap();
+            let d = drawn_joints.iter().find(|d| d[0] == name).unwrap();
+            for k in 0..2 {
+                let (got, want) = (d[k + 1].as_f64().unwrap(), j["at"][k].as_f64().unwrap());
+                assert!(
+                    close(got, want),
+                    "{kind} frame {i}: {name}[{k}] drawn at {got}, the engine's {want}"
+                );
+            }
+        }
+    }
+    app.step(&format!("{kind} drawn as answered"));
+    app.screenshot(kind).await
+}
+
+/// The elliptical trammel's motion: `A` on the x-axis, `B` on the y-axis, `|A B| = 2`, the
+/// body frame at `A` with its x-axis toward `B`.
+fn trammel_motion_csv(dir: &Path) -> PathBuf {
+    let mut text = String::from("x,y,theta\n");
+    for i in 0..72 {
+        let t = std::f64::consts::TAU * (i as f64 + 0.3) / 72.0;
+        let (a, b) = ((2.0 * t.cos(), 0.0), (0.0, 2.0 * t.sin()));
+        let theta = (b.1 - a.1).atan2(b.0 - a.0);
+        text.push_str(&format!("{},{},{}\n", a.0, a.1, theta));
+    }
+    let file = dir.join("trammel-motion.csv");
+    std::fs::write(&file, text).expect("the trammel motion");
+    file
+}
+
+#[test]
+fn the_motion_page_draws_the_joints_the_engine_answers() {
+    browser_test("motion-joints", async |app| {
+        app.open("motion").await?;
+        app.js(FRAMES_HOOK).await?;
+        let select = app.find("#motion-example").await?;
+        thirtyfour::components::SelectElement::new(&select)
+            .await?
+            .select_by_value("ch7.6-crank-rocker-motion.csv")
+            .await?;
+        app.wait_for(
+            "document.querySelector('#motion-results tr[data-rank=\"1\"]')",
+            "the ch. 7.6 answers",
+        )
+        .await?;
+        for kind in ["four-bar", "six-bar", "geared-2r"] {
+            drawn_joints_are_the_engines(app, kind).await?;
+        }
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let file = trammel_motion_csv(dir.path());
+        app.find("#motion-file")
+            .await?
+            .send_keys(file.to_string_lossy())
+            .await?;
+        app.wait_for(
+            "document.querySelector('#motion-summary').textContent.includes('· 72 poses') && document.querySelector('#motion-results tr[data-rank=\"1\"]')",
+            "the trammel motion's answers",
+        )
+        .await?;
+        drawn_joints_are_the_engines(app, "elliptical-trammel").await
+    });
+}

@@ -233,16 +233,17 @@ fn line_constraint(what: &str, doc: LineDocument) -> Result<LineConstraint> {
     })
 }
 
-/// The two constraints of a motion answer's document (`{"constraints": [driver,
-/// follower], ...}`, a result of `query motion` or the answer of assembling two pins).
-pub fn constraints_of(document: &Value) -> Result<[Constraint; 2]> {
+/// The constraints of a motion answer's document (`{"constraints": [...], ...}`): the
+/// driver and follower of a result of `query motion` or of the answer of assembling two
+/// pins, or a constraint alone (a line constraint the query found).
+pub fn constraints_of(document: &Value) -> Result<Vec<Constraint>> {
     let listed = document
         .get("constraints")
         .and_then(Value::as_array)
-        .filter(|c| c.len() == 2)
+        .filter(|c| matches!(c.len(), 1 | 2))
         .ok_or_else(|| {
             Error::InvalidMechanism(
-                "a motion answer has `constraints`, a list of two constraints".into(),
+                "a motion answer has `constraints`, a list of one or two constraints".into(),
             )
         })?;
     let read = |i: usize| -> Result<Constraint> {
@@ -251,7 +252,7 @@ pub fn constraints_of(document: &Value) -> Result<[Constraint; 2]> {
             invalid(
                 &what,
                 "not a point constraint (family, body_point, its curve) or a line \
-                     constraint (family, body_line, its curve)",
+                 constraint (family, body_line, its curve)",
             )
         })?;
         Ok(match doc {
@@ -259,7 +260,7 @@ pub fn constraints_of(document: &Value) -> Result<[Constraint; 2]> {
             ConstraintDocument::Line(l) => Constraint::Line(line_constraint(&what, l)?),
         })
     };
-    Ok([read(0)?, read(1)?])
+    (0..listed.len()).map(read).collect()
 }
 
 /// The mechanism of the catalogue that `constraints` (driver first) make, verified on
@@ -297,7 +298,8 @@ mod tests {
         let b = circle_or_arc(&motion, Point::new(5.0, 0.0), Point::new(3.8, 0.0), 4.6);
         let found = assemble(&motion, &a, &b).unwrap();
         let document = serde_json::to_value(&found).unwrap();
-        let read = assembled_from(&motion, &constraints_of(&document).unwrap()).unwrap();
+        let [p, q]: [Constraint; 2] = constraints_of(&document).unwrap().try_into().unwrap();
+        let read = assembled_from(&motion, &[p, q]).unwrap();
         assert_eq!(read, found);
     }
 
@@ -308,13 +310,20 @@ mod tests {
             "family": "circle", "body_point": [0.0, 0.0], "center": [0.0, 0.0],
             "radius": 2.4, "error": 0.0,
         });
-        assert!(constraints_of(&serde_json::json!({ "constraints": [circle] })).is_err());
+        assert!(constraints_of(&serde_json::json!({ "constraints": [] })).is_err());
+        assert_eq!(
+            constraints_of(&serde_json::json!({ "constraints": [circle] }))
+                .unwrap()
+                .len(),
+            1
+        );
         let mut flat = circle.clone();
         flat["radius"] = serde_json::json!(0.0);
         let e = constraints_of(&serde_json::json!({ "constraints": [circle, flat] }));
         assert!(e.unwrap_err().to_string().contains("constraints[1]"));
         // Two pins at one body point make no mechanism.
         let same = constraints_of(&serde_json::json!({ "constraints": [circle, circle] }));
-        assert!(assembled_from(&motion, &same.unwrap()).is_err());
+        let [p, q]: [Constraint; 2] = same.unwrap().try_into().unwrap();
+        assert!(assembled_from(&motion, &[p, q]).is_err());
     }
 }

@@ -64,7 +64,6 @@ export class Player {
 }
 
 const add = (p, q) => [p[0] + q[0], p[1] + q[1]];
-const sub = (p, q) => [p[0] - q[0], p[1] - q[1]];
 const mul = (p, k) => [p[0] * k, p[1] * k];
 const rot = (p, a) => [p[0] * Math.cos(a) - p[1] * Math.sin(a), p[0] * Math.sin(a) + p[1] * Math.cos(a)];
 
@@ -214,17 +213,13 @@ export class MechanismView {
     } else if (d.type === 'slider') {
       block(plot, g, j.P, d.direction);
     } else if (d.type === 'trammel') {
-      const [a, b] = d.semi_axes;
-      const q = rot(sub(j.P, d.center), -d.angle);
-      const t = Math.atan2(q[1] / b, q[0] / a);
+      // The blocks ride the ellipse's axes.
       const u = rot([1, 0], d.angle), v = rot([0, 1], d.angle);
-      const A = add(d.center, mul(u, (a - b) * Math.cos(t)));
-      const B = add(d.center, mul(v, -(a - b) * Math.sin(t)));
-      link(plot, g, B, j.P, 'bar');
-      block(plot, g, A, u);
-      block(plot, g, B, v);
-      joint(plot, g, A, 3.5);
-      joint(plot, g, B, 3.5);
+      link(plot, g, j.B, j.P, 'bar');
+      block(plot, g, j.A, u, { 'data-joint': 'A', 'data-x': j.A[0], 'data-y': j.A[1] });
+      block(plot, g, j.B, v, { 'data-joint': 'B', 'data-x': j.B[0], 'data-y': j.B[1] });
+      joint(plot, g, j.A, 3.5);
+      joint(plot, g, j.B, 3.5);
     }
     const p = joint(plot, g, j.P, 5.5, 'coupler-point', { id: `${this.prefix}coupler-point` });
     p.dataset.x = String(j.P[0]);

@@ -30,8 +30,8 @@ export function colour(t) {
 const DEGENERATE = [160, 166, 173];
 const UNDEFINED = [206, 212, 218];
 
-/** A body point of pose `p` [x, y, theta] in the fixed frame. */
-export function place(p, q) {
+/** A point of the body glyph's outline `q` drawn at pose `p` [x, y, theta]. */
+function place(p, q) {
   const c = Math.cos(p[2]), sn = Math.sin(p[2]);
   return [p[0] + c * q[0] - sn * q[1], p[1] + sn * q[0] + c * q[1]];
 }
@@ -422,11 +422,9 @@ export function initMotion() {
     const doc = await call('/api/motion/assemble', { poses: state.input, options: state.options, points: state.pins });
     if (!doc) return;
     for (const tr of document.querySelectorAll('#motion-results tr')) tr.classList.remove('selected');
-    const missing = doc.frames.filter((f) => f === null).length;
     animate({
-      constraints: doc.constraints, frames: doc.frames, title: `${doc.type} from the pins`,
+      constraints: doc.constraints, result: doc, title: `${doc.type} from the pins`,
       verification: doc.verification, error: doc.error, type: doc.type, source: 'assembled',
-      note: missing ? `${missing} poses do not assemble` : 'reassembled at every pose',
     });
   }
 
@@ -465,14 +463,20 @@ export function initMotion() {
     $('#motion-view-title').textContent = 'Task';
   }
 
+  /** Shows the engine's frames of the answer `a.result` (its mechanism through the task). */
   async function animate(a) {
     player.pause();
+    const moving = await call('/api/motion/frames', { poses: state.input, options: state.options, result: a.result });
+    if (!moving) return;
+    a.moving = moving;
+    const missing = moving.frames.filter((f) => f === null).length;
+    if (!a.note) a.note = missing ? `${missing} poses do not assemble` : 'reassembled at every pose';
     a.fourBars = await Promise.all(a.constraints.map((c) => (c.family === 'four-bar' && c.mechanism ? framesOf(c.mechanism, { quiet: true }) : null)));
     a.fixedPoints = [];
-    for (const c of a.constraints) {
-      if (c.center) a.fixedPoints.push(c.center);
-      if (c.point) a.fixedPoints.push(c.point);
-      if (c.mechanism && c.mechanism.ground) a.fixedPoints.push(...c.mechanism.ground);
+    for (const f of moving.frames) {
+      if (!f) continue;
+      for (const j of f.joints) if (j.kind === 'pivot' || j.kind === 'swivel') a.fixedPoints.push(j.at);
+      break;
     }
     state.anim = a;
     $('#motion-view-title').textContent = a.title;
@@ -481,7 +485,7 @@ export function initMotion() {
     fitView();
     plot.svg.scrollIntoView({ block: 'nearest' });
     player.frame = 0;
-    player.setCount(a.frames.length);
+    player.setCount(moving.frames.length);
     player.set(0);
     player.play();
   }
@@ -490,92 +494,70 @@ export function initMotion() {
     const g = clear(plot.layer('under'));
     const a = state.anim;
     a.constraints.forEach((c, k) => drawFixed(plot, g, c, a.fourBars[k]));
-    // Each pin's path through the frames.
-    a.constraints.forEach((c) => {
-      if (!c.body_point) return;
-      const path = a.frames.map((f) => (f ? place(f, c.body_point) : null));
+    // Each body pin's path through the frames.
+    const first = a.moving.frames.find((f) => f);
+    for (const pin of first ? first.joints.filter((j) => j.kind === 'pin') : []) {
+      const path = a.moving.frames.map((f) => f && f.joints.find((j) => j.name === pin.name).at);
       s('polyline', { points: plot.points(path), class: 'trajectory', 'stroke-opacity': 0.35 }, g);
-    });
+    }
   }
+
+  /** The drawing class of each part of a mechanism the engine names. */
+  const LINK_CLASS = {
+    crank: 'crank', rocker: 'rocker', dyad: 'crank thin', generator: 'crank thin', guide: 'bar thin',
+    'four-bar-crank': 'crank thin', 'four-bar-rocker': 'rocker thin',
+  };
+
+  /** A joint's world position as data attributes. */
+  const where = (j) => ({ 'data-joint': j.name, 'data-kind': j.kind, 'data-x': j.at[0], 'data-y': j.at[1] });
 
   function drawFrame(i) {
     const g = clear(plot.layer('mech'));
     const a = state.anim;
     if (!a) return;
-    const pose = a.frames[i];
+    const frame = a.moving.frames[i];
     const task = state.poses && state.poses[i];
-    if (!pose) {
+    if (!frame) {
       if (task) glyph(g, task, 'body missing', { id: 'motion-body', 'data-frame': i, 'data-assembled': 'false' });
       const [x, y] = task ? plot.P([task[0], task[1]]) : [20, 20];
       s('text', { x: x + 10, y: y - 10, class: 'label warn', text: 'does not assemble here' }, g);
       return;
     }
+    const at = Object.fromEntries(frame.joints.map((j) => [j.name, j.at]));
+    for (const l of a.moving.links) {
+      const pts = l.joints.map((n) => at[n]);
+      if (l.part === 'body') s(pts.length === 2 ? 'polyline' : 'polygon', { points: plot.points(pts), class: 'plate', id: 'motion-plate', 'data-link': l.part }, g);
+      else if (l.part === 'four-bar-coupler') s('polygon', { points: plot.points(pts), class: 'plate', 'fill-opacity': 0.1, 'data-link': l.part }, g);
+      else link(plot, g, pts[0], pts[1], LINK_CLASS[l.part] || 'bar', { 'data-link': l.part });
+    }
     const pins = [];
-    a.constraints.forEach((c, k) => {
-      const cls = k === 0 ? 'crank' : 'rocker';
-      if (c.body_point) {
-        const pin = place(pose, c.body_point);
-        pins.push(pin);
-        if (c.family === 'circle' || c.family === 'arc') {
-          link(plot, g, c.center, pin, cls);
-          ground(plot, g, c.center);
-          joint(plot, g, c.center, 4.5);
-        } else if (c.family === 'line') {
-          block(plot, g, pin, c.direction);
-        } else if (c.family === 'ellipse') {
-          // The geared 2R dyad: links (a + b)/2 and (a − b)/2 turning at opposite rates.
-          const [ea, eb] = c.semi_axes;
-          const q = [pin[0] - c.center[0], pin[1] - c.center[1]];
-          const ca = Math.cos(-c.angle), sa = Math.sin(-c.angle);
-          const local = [ca * q[0] - sa * q[1], sa * q[0] + ca * q[1]];
-          const phi = Math.atan2(local[1] / eb, local[0] / ea);
-          const elbow = place([c.center[0], c.center[1], c.angle], [((ea + eb) / 2) * Math.cos(phi), ((ea + eb) / 2) * Math.sin(phi)]);
-          link(plot, g, c.center, elbow, cls);
-          link(plot, g, elbow, pin, `${cls} thin`);
-          ground(plot, g, c.center);
-          joint(plot, g, c.center, 4.5);
-          joint(plot, g, elbow, 3.5);
-        } else if (c.family === 'four-bar' && a.fourBars[k]) {
-          const fr = a.fourBars[k].frames;
-          let bestF = fr[0], bestD = Infinity;
-          for (const f of fr) {
-            const dd = Math.hypot(f.joints.P[0] - pin[0], f.joints.P[1] - pin[1]);
-            if (dd < bestD) { bestD = dd; bestF = f; }
-          }
-          const j = bestF.joints;
-          link(plot, g, j.A0, j.A, 'crank thin');
-          link(plot, g, j.B0, j.B, 'rocker thin');
-          s('polygon', { points: plot.points([j.A, j.B, j.P]), class: 'plate', 'fill-opacity': 0.1 }, g);
-          ground(plot, g, j.A0);
-          ground(plot, g, j.B0);
-          for (const q of [j.A0, j.B0, j.A, j.B]) joint(plot, g, q, 3.5);
-        }
-      } else if (c.body_line) {
-        const [cb, sb, l] = c.body_line;
-        const foot = place(pose, [l * cb, l * sb]);
-        const th = pose[2];
-        const dir = [Math.cos(th) * -sb - Math.sin(th) * cb, Math.sin(th) * -sb + Math.cos(th) * cb];
-        // The body line around its foot, reaching past the block it slides through.
+    for (const j of frame.joints) {
+      if (j.kind === 'pivot') {
+        ground(plot, g, j.at);
+        joint(plot, g, j.at, 4.5, 'joint', where(j));
+      } else if (j.kind === 'hinge') joint(plot, g, j.at, 3.5, 'joint', where(j));
+      else if (j.kind === 'slider') block(plot, g, j.at, j.direction, where(j));
+      else if (j.kind === 'swivel') {
+        ground(plot, g, j.at);
+        block(plot, g, j.at, j.direction, where(j));
+        joint(plot, g, j.at, 3.5);
+      } else if (j.kind === 'line') {
+        // The body line around its foot, reaching past the blocks and pins it passes through.
         const L = 1.5 * (state.answer ? state.answer.query.scale : 1);
-        const tp = c.point ? (c.point[0] - foot[0]) * dir[0] + (c.point[1] - foot[1]) * dir[1] : 0;
-        const t0 = Math.min(-L, tp - 0.3 * L), t1 = Math.max(L, tp + 0.3 * L);
-        link(plot, g, [foot[0] + dir[0] * t0, foot[1] + dir[1] * t0], [foot[0] + dir[0] * t1, foot[1] + dir[1] * t1], 'bar thin', { 'data-body-line': k });
-        if (c.family === 'point') {
-          ground(plot, g, c.point);
-          block(plot, g, c.point, dir);
-          joint(plot, g, c.point, 3.5);
-        }
-      }
-    });
-    const origin = [pose[0], pose[1]];
-    const plate = [...pins];
-    if (pins.every((p) => Math.hypot(p[0] - origin[0], p[1] - origin[1]) > 1e-6 * (1 + Math.abs(origin[0]) + Math.abs(origin[1])))) plate.push(origin);
-    if (plate.length >= 2) s(plate.length === 2 ? 'polyline' : 'polygon', { points: plot.points(plate), class: 'plate', id: 'motion-plate' }, g);
+        const d = j.direction;
+        const ts = frame.joints.filter((q) => q.constraint === j.constraint && q !== j && q.kind !== 'pivot')
+          .map((q) => (q.at[0] - j.at[0]) * d[0] + (q.at[1] - j.at[1]) * d[1]);
+        const t0 = Math.min(-L, ...ts.map((t) => t - 0.3 * L)), t1 = Math.max(L, ...ts.map((t) => t + 0.3 * L));
+        link(plot, g, [j.at[0] + d[0] * t0, j.at[1] + d[1] * t0], [j.at[0] + d[0] * t1, j.at[1] + d[1] * t1], 'bar thin',
+          { 'data-body-line': j.constraint, ...where(j), 'data-dx': d[0], 'data-dy': d[1] });
+      } else if (j.kind === 'pin') pins.push(j);
+    }
+    const pose = frame.pose;
     const body = glyph(g, pose, 'body current', { id: 'motion-body', 'data-frame': i, 'data-assembled': 'true' });
     body.dataset.x = pose[0];
     body.dataset.y = pose[1];
     body.dataset.theta = pose[2];
-    pins.forEach((p, k) => joint(plot, g, p, 4.5, 'pin', { 'data-pin': k + 1 }));
+    for (const j of pins) joint(plot, g, j.at, 4.5, 'pin', { ...where(j), 'data-pin': j.constraint + 1 });
   }
 
   // ---- the query's answers ----
@@ -619,9 +601,8 @@ export function initMotion() {
       const pick = () => {
         for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
         animate({
-          constraints: r.constraints, frames: state.poses, title: `rank ${r.rank} · ${r.type}`,
-          verification: v, error: r.error, type: r.type, source: 'result', note: 'body at the task poses',
-          spread: r.spread,
+          constraints: r.constraints, result: r, title: `rank ${r.rank} · ${r.type}`,
+          verification: v, error: r.error, type: r.type, source: 'result', spread: r.spread,
         });
       };
       tr.addEventListener('click', pick);
@@ -647,7 +628,7 @@ export function initMotion() {
       tr.addEventListener('click', () => {
         for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
         animate({
-          constraints: [c], frames: state.poses, title: `line constraint ${c.rank || i + 1} · ${c.family}`,
+          constraints: [c], result: { constraints: [c] }, title: `line constraint ${c.rank || i + 1} · ${c.family}`,
           verification: null,
           error: c.error, type: 'line-constraint', source: 'line', note: 'body line at the task poses',
         });
