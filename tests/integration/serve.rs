@@ -357,6 +357,9 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         .collect();
     let cases: Vec<(&str, String, u16, &str)> = vec![
         ("/api/query/path", "{\"points\": [[0, 0], [1".into(), 400, "invalid JSON"),
+        ("/api/motion/frames", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "result": {}, "mechanism": {}}).to_string(), 400, "unknown key `mechanism`"),
+        ("/api/motion/frames", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv")}).to_string(), 400, "result must be"),
+        ("/api/motion/frames", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "result": {"constraints": [{"family": "circle", "body_point": [0, 0], "center": [0, 0], "radius": 0, "error": 0}]}}).to_string(), 400, "positive"),
         ("/api/query/path", "[1, 2]".into(), 400, "JSON object"),
         ("/api/query/path", "{\"points\": [[0, 0], [1, 1e999], [2, 0], [3, 1], [4, 0]]}".into(), 400, "invalid JSON"),
         ("/api/query/path", "{\"points\": [[0, 0], [1, null], [2, 0], [3, 1], [4, 0]]}".into(), 400, "points[1]"),
