@@ -222,6 +222,23 @@ pub fn circle_or_arc(motion: &Motion, p: Point, center: Point, radius: f64) -> P
     constraint
 }
 
+/// The constraints found from a body point (chapter 7.5): circle or arc, line and ellipse,
+/// each refined by least squares from it; those that do not converge are left out.
+pub fn constraints_near(motion: &Motion, seed: Point) -> Vec<PointConstraint> {
+    let ellipse = ellipse_points(motion, &[seed])
+        .ok()
+        .and_then(|e| e.into_iter().next());
+    [
+        circle_point_from(motion, seed).ok(),
+        line_point_from(motion, seed).ok(),
+        ellipse,
+    ]
+    .into_iter()
+    .flatten()
+    .filter(|c| c.error.is_finite())
+    .collect()
+}
+
 /// The size every constraint error is divided by: the RMS radius of the moving-frame
 /// origin's trajectory about its centroid. Zero when the origin does not move.
 pub fn motion_scale(motion: &Motion) -> f64 {

@@ -1,7 +1,8 @@
 //! What the explorer adds to the queries: a task file read by the engine, one body point's
-//! trajectory and constraints, two pins assembled into a mechanism, and any answer's
-//! mechanism moving or drawn for CAD (`POST /api/task/read`, `/api/motion/point`,
-//! `/api/motion/assemble`, `/api/mechanism/frames`, `/api/export/dxf`).
+//! trajectory and constraints, two pins assembled into a mechanism, a motion answer's
+//! mechanism moving through its task, and any path answer's mechanism moving or drawn for
+//! CAD (`POST /api/task/read`, `/api/motion/point`, `/api/motion/assemble`,
+//! `/api/motion/frames`, `/api/mechanism/frames`, `/api/export/dxf`).
 
 use std::path::Path;
 
@@ -9,14 +10,15 @@ use serde_json::{json, Value};
 
 use super::motion::MotionRequest;
 use super::{invalid, to_value, Body, Limits};
-use crate::error::{Error, Result};
-use crate::identify::{circle_point_from, ellipse_points, line_point_from, PointConstraint};
+use crate::error::Result;
+use crate::identify::constraints_near;
 use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
-use crate::mechanism::assembly::{assemble, reassembled, Assembly};
-use crate::mechanism::frames::frames;
+use crate::mechanism::assembly::{assembled_from, constraints_of, reassembled, Constraint};
+use crate::mechanism::frames::{constraint_frames, frames, motion_frames as mechanism_moving};
+use crate::query::assemble_pins;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -80,23 +82,6 @@ fn body_point(value: Option<&Value>, what: &str) -> Result<Point> {
     Ok(Point::new(xy[0], xy[1]))
 }
 
-/// The constraints found from a body point (chapter 7.5): circle or arc, line and ellipse,
-/// each refined by least squares from it; those that do not converge are left out.
-fn constraints_near(motion: &Motion, seed: Point) -> Vec<PointConstraint> {
-    let ellipse = ellipse_points(motion, &[seed])
-        .ok()
-        .and_then(|e| e.into_iter().next());
-    [
-        circle_point_from(motion, seed).ok(),
-        line_point_from(motion, seed).ok(),
-        ellipse,
-    ]
-    .into_iter()
-    .flatten()
-    .filter(|c| c.error.is_finite())
-    .collect()
-}
-
 /// `POST /api/motion/point` (`{"poses", "point": [x, y], "options"}`): what chapter 8's
 /// designer sees of one body point — its trajectory, its position spectrum (harmonics
 /// −8..8) and its best constraint of each family.
@@ -129,22 +114,8 @@ pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
         .and_then(|v| v.as_array())
         .filter(|a| a.len() == 2)
         .ok_or_else(|| invalid("points must be two body points [[x, y], [x, y]]"))?;
-    let best = |i: usize| -> Result<PointConstraint> {
-        let p = body_point(pins.get(i), &format!("points[{i}]"))?;
-        constraints_near(&motion, p)
-            .into_iter()
-            .min_by(|a, b| a.error.total_cmp(&b.error))
-            .ok_or_else(|| {
-                Error::Degenerate(format!("no constraint fits the trajectory of points[{i}]"))
-            })
-    };
-    let (a, b) = (best(0)?, best(1)?);
-    let assembly: Assembly = assemble(&motion, &a, &b).ok_or_else(|| {
-        Error::Degenerate(format!(
-            "a {} pin and a {} pin make no mechanism of the catalogue (or the pins coincide)",
-            a.family, b.family
-        ))
-    })?;
+    let pin = |i: usize| body_point(pins.get(i), &format!("points[{i}]"));
+    let assembly = assemble_pins(&motion, [pin(0)?, pin(1)?])?;
     let frames: Vec<Option<[f64; 3]>> = reassembled(&motion, &assembly)
         .into_iter()
         .map(|pose| pose.map(|p| [p.x, p.y, p.theta]))
@@ -157,6 +128,25 @@ pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
         .collect::<Vec<_>>());
     doc["frames"] = json!(frames);
     Ok(doc)
+}
+
+/// `POST /api/motion/frames` (`{"poses", "options", "result"}`): the mechanism of a motion
+/// answer (`result`: a result of `query motion` or the answer of `/api/motion/assemble`,
+/// read by its two constraints) at every task pose, every joint placed by the engine and
+/// its links named, `{"type", "links", "frames"}` with `null` frames where it does not
+/// assemble. A result of one constraint (a line constraint of the query) is its joints with
+/// the body at the task poses.
+pub fn motion_frames(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["poses", "options", "result"])?;
+    let motion = body_motion(&body, limits)?;
+    let result = body
+        .get("result")
+        .ok_or_else(|| invalid("result must be a motion answer's result document"))?;
+    let moving = match <[Constraint; 2]>::try_from(constraints_of(result)?) {
+        Ok(pair) => mechanism_moving(&motion, &assembled_from(&motion, &pair)?),
+        Err(alone) => constraint_frames(&motion, &alone[0]),
+    };
+    to_value(&moving)
 }
 
 /// The request's `mechanism`: a path answer's mechanism document, checked.

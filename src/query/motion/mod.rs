@@ -22,14 +22,16 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::identify::burmester::{burmester, BurmesterReport};
 use crate::identify::least_squares::{check_region, check_scale};
-use crate::identify::{error_map, motion_scale, parameters, ErrorMap, PointConstraint};
+use crate::identify::{
+    constraints_near, error_map, motion_scale, parameters, ErrorMap, PointConstraint,
+};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::{BSplineMotion, Motion};
 use crate::library::atlas::Atlas;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
 use crate::lines::identify::{identify_lines, LineOptions, LineReport};
 use crate::lines::LineConstraint;
-use crate::mechanism::assembly::Assembly;
+use crate::mechanism::assembly::{assemble, Assembly};
 use crate::mechanism::bounds::{assembly_figures, DesignBounds, DesignFigures};
 use crate::shape::curve::Closure;
 use crate::shape::descriptor::DescriptorKind;
@@ -419,4 +421,24 @@ fn notes(
         }
     }
     out
+}
+
+/// The mechanism two body points make (the explorer's two pins): each point's best
+/// constraint ([`constraints_near`]), paired by the catalogue and verified.
+pub fn assemble_pins(motion: &Motion, pins: [Point; 2]) -> Result<Assembly> {
+    let best = |i: usize| -> Result<PointConstraint> {
+        constraints_near(motion, pins[i])
+            .into_iter()
+            .min_by(|a, b| a.error.total_cmp(&b.error))
+            .ok_or_else(|| {
+                Error::Degenerate(format!("no constraint fits the trajectory of points[{i}]"))
+            })
+    };
+    let (a, b) = (best(0)?, best(1)?);
+    assemble(motion, &a, &b).ok_or_else(|| {
+        Error::Degenerate(format!(
+            "a {} pin and a {} pin make no mechanism of the catalogue (or the pins coincide)",
+            a.family, b.family
+        ))
+    })
 }
