@@ -23,8 +23,6 @@ pub struct QueryMotionArgs {
     /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
     #[arg(long)]
     library: Option<PathBuf>,
-    #[command(flatten)]
-    request: MotionQueryRequest,
     /// Print one JSON document instead of tables.
     #[arg(long)]
     json: bool,
@@ -32,6 +30,8 @@ pub struct QueryMotionArgs {
     /// trajectories and spectra into this folder (with --lines, the line maps too).
     #[arg(long, value_name = "DIR")]
     maps: Option<PathBuf>,
+    #[command(flatten)]
+    request: MotionQueryRequest,
 }
 
 pub fn run(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {

@@ -22,8 +22,6 @@ pub struct QueryPathArgs {
     /// Library file [default: $KINATLAS_LIBRARY or the default library path, built on first use].
     #[arg(long)]
     library: Option<PathBuf>,
-    #[command(flatten)]
-    request: PathRequest,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     json: bool,
@@ -34,6 +32,8 @@ pub struct QueryPathArgs {
     /// with its plate outline, a hole at every joint, and the traced curve.
     #[arg(long, value_name = "OUT")]
     dxf: Option<PathBuf>,
+    #[command(flatten)]
+    request: PathRequest,
 }
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
