@@ -846,3 +846,49 @@ fn the_motion_page_draws_the_joints_the_engine_answers() {
         drawn_joints_are_the_engines(app, "elliptical-trammel").await
     });
 }
+
+#[test]
+fn the_theta_deg_examples_load_in_the_page_as_the_cli_reads_them() {
+    browser_test("degrees", async |app| {
+        app.open("motion").await?;
+        for name in ["ch5-table5.2-positions.csv", "ch4.4-bezier-gripper.csv"] {
+            let select = app.find("#motion-example").await?;
+            thirtyfour::components::SelectElement::new(&select)
+                .await?
+                .select_by_value(name)
+                .await?;
+            let expected = kinatlas::input::read_poses(
+                &Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("library/examples")
+                    .join(name),
+            )
+            .expect("the example reads");
+            let count = expected.len();
+            app.wait_for(
+                &format!(
+                    "document.querySelectorAll('#motion-canvas polygon[data-pose]').length === {count} \
+                     && document.querySelector('#motion-count').textContent.includes('{name}')"
+                ),
+                "the example's poses drawn",
+            )
+            .await?;
+            let drawn = app
+                .js(
+                    "return Array.from(document.querySelectorAll('#motion-canvas polygon[data-pose]'))\
+                     .map((e) => [+e.dataset.x, +e.dataset.y, +e.dataset.theta]);",
+                )
+                .await?;
+            let drawn: Vec<[f64; 3]> = serde_json::from_value(drawn).expect("numbers");
+            assert_eq!(drawn.len(), count, "{name}");
+            for (p, q) in expected.iter().zip(&drawn) {
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+                assert!(
+                    close(p.x, q[0]) && close(p.y, q[1]) && close(p.theta, q[2]),
+                    "{name}: the page drew {q:?} where the CLI reads {p:?}"
+                );
+            }
+            app.step(name);
+        }
+        app.screenshot("degrees").await
+    });
+}

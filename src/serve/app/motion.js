@@ -163,7 +163,10 @@ export function initMotion() {
     const poses = state.poses || [];
     if (poses.length > 1) s('polyline', { points: plot.points(poses.map((p) => [p[0], p[1]])), class: 'origin-path' }, g);
     const step = Math.max(1, Math.ceil(poses.length / 40));
-    for (let i = 0; i < poses.length; i += step) glyph(g, poses[i], 'body', { 'data-pose': i });
+    for (let i = 0; i < poses.length; i += step) {
+      const [x, y, theta] = poses[i];
+      glyph(g, poses[i], 'body', { 'data-pose': i, 'data-x': x, 'data-y': y, 'data-theta': theta });
+    }
     for (const p of state.controls || []) glyph(g, p, 'body control');
   }
 
