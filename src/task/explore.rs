@@ -84,7 +84,8 @@ fn body_point(value: Option<&Value>, what: &str) -> Result<Point> {
 
 /// `POST /api/motion/point` (`{"poses", "point": [x, y], "options"}`): what chapter 8's
 /// designer sees of one body point — its trajectory, its position spectrum (harmonics
-/// −8..8) and its best constraint of each family.
+/// −8..8) and its best constraint of each family — and the task motion's `poses` as the
+/// engine samples them.
 pub fn motion_point(body: &Value, limits: &Limits) -> Result<Value> {
     let body = Body::new(body, &["poses", "point", "options"])?;
     let motion = body_motion(&body, limits)?;
@@ -96,6 +97,7 @@ pub fn motion_point(body: &Value, limits: &Limits) -> Result<Value> {
         .unwrap_or_default();
     Ok(json!({
         "body_point": [p.x, p.y],
+        "poses": motion.poses().iter().map(|q| [q.x, q.y, q.theta]).collect::<Vec<_>>(),
         "trajectory": trajectory.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>(),
         "spectrum": {"harmonics": [-8, 8], "amplitudes": spectrum},
         "constraints": to_value(&constraints_near(&motion, p))?,

@@ -189,3 +189,22 @@ fn a_bad_option_is_refused_in_the_same_words_naming_it_each_way() {
         );
     }
 }
+
+#[test]
+fn the_explorer_draws_the_motion_the_engine_samples() {
+    let served = Served::start(tiny_library(), &[]);
+    let file = example("table8.2-control-positions.csv");
+    let controls = kinatlas::input::read_poses(&file).unwrap();
+    let rows: Vec<[f64; 3]> = controls.iter().map(|p| [p.x, p.y, p.theta]).collect();
+    let (status, doc) = served.post(
+        "/api/motion/point",
+        &json!({"poses": rows, "point": [0, 0], "options": {"bspline": 40}}),
+    );
+    assert_eq!(status, 200, "{doc}");
+    let motion = kinatlas::query::task_motion(controls, None, Some(40)).unwrap();
+    let drawn: Vec<[f64; 3]> = serde_json::from_value(doc["poses"].clone()).unwrap();
+    assert_eq!(drawn.len(), 40);
+    for (p, q) in motion.poses().iter().zip(&drawn) {
+        assert_eq!([p.x, p.y, p.theta], *q);
+    }
+}

@@ -212,13 +212,13 @@ export function initMotion() {
     state.pins = [null, null];
     state.point = null;
     stopAnimation();
-    // The motion as the engine samples it: a B-spline's poses from two body points' paths.
+    // The motion as the engine samples it (a B-spline's poses).
     state.controls = null;
     state.poses = state.input;
     if (mo.bspline) {
-      const [o, x] = await Promise.all([[0, 0], [1, 0]].map((p) => call('/api/motion/point', { poses: state.input, options: mo, point: p })));
-      if (o && x) {
-        state.poses = o.trajectory.map((p, i) => [p[0], p[1], Math.atan2(x.trajectory[i][1] - p[1], x.trajectory[i][0] - p[0])]);
+      const o = await call('/api/motion/point', { poses: state.input, options: mo, point: [0, 0] });
+      if (o) {
+        state.poses = o.poses;
         state.controls = state.input;
       }
     }
