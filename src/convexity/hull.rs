@@ -182,7 +182,7 @@ pub fn hull_of_poses(
                 let p = poses[index];
                 ExtremePose {
                     index,
-                    pose: [p.x, p.y, p.theta],
+                    pose: p.to_array(),
                 }
             })
             .collect(),

@@ -259,7 +259,7 @@ pub fn containment(manifold: &ConstraintManifold, curve: &ImageCurve) -> Contain
                     bound,
                     from: crossing(i),
                     to: u[i],
-                    worst_pose: pose_array(&curve.poses[i]),
+                    worst_pose: curve.poses[i].to_array(),
                     distance: -r,
                 });
             }
@@ -267,7 +267,7 @@ pub fn containment(manifold: &ConstraintManifold, curve: &ImageCurve) -> Contain
                 e.to = u[i];
                 if -r > e.distance {
                     e.distance = -r;
-                    e.worst_pose = pose_array(&curve.poses[i]);
+                    e.worst_pose = curve.poses[i].to_array();
                 }
             }
             (Some(_), false) => {
@@ -297,10 +297,6 @@ pub fn containment(manifold: &ConstraintManifold, curve: &ImageCurve) -> Contain
         clearance,
         excursions,
     }
-}
-
-fn pose_array(p: &Pose) -> [f64; 3] {
-    [p.x, p.y, p.theta]
 }
 
 /// The inverse-kinematics check of `chain` through `curve`'s poses on the better branch.

@@ -132,19 +132,7 @@ impl SeparationRequest {
             None => ImageSpace::for_poses(&[poses, &[*obstacle]].concat()),
         };
         match self.bspline {
-            Some(_) => {
-                let spline = if self.open {
-                    BSplineMotion::open(poses)
-                } else {
-                    BSplineMotion::periodic(poses)
-                };
-                let spline = spline.map_err(|e| {
-                    Error::Degenerate(format!(
-                        "not the control positions of a B-spline motion: {e}"
-                    ))
-                })?;
-                ImageMotion::bspline(&spline, space)
-            }
+            Some(_) => ImageMotion::bspline(&BSplineMotion::of_controls(poses, !self.open)?, space),
             None => ImageMotion::bezier(poses, space),
         }
     }

@@ -13,7 +13,7 @@ use super::{invalid, to_value, Body, Limits};
 use crate::error::Result;
 use crate::identify::constraints_near;
 use crate::input::{parse_task, TaskFile};
-use crate::kinematics::geom::Point;
+use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
 use crate::mechanism::assembly::{assembled_from, constraints_of, reassembled, Constraint};
@@ -62,7 +62,7 @@ pub fn task_document(task: &TaskFile) -> Value {
         }),
         TaskFile::Motion(poses) => json!({
             "kind": "motion",
-            "poses": poses.iter().map(|p| [p.x, p.y, p.theta]).collect::<Vec<_>>(),
+            "poses": poses.iter().map(Pose::to_array).collect::<Vec<_>>(),
         }),
     }
 }
@@ -97,7 +97,7 @@ pub fn motion_point(body: &Value, limits: &Limits) -> Result<Value> {
         .unwrap_or_default();
     Ok(json!({
         "body_point": [p.x, p.y],
-        "poses": motion.poses().iter().map(|q| [q.x, q.y, q.theta]).collect::<Vec<_>>(),
+        "poses": motion.poses().iter().map(Pose::to_array).collect::<Vec<_>>(),
         "trajectory": trajectory.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>(),
         "spectrum": {"harmonics": [-8, 8], "amplitudes": spectrum},
         "constraints": to_value(&constraints_near(&motion, p))?,
@@ -120,13 +120,13 @@ pub fn motion_assemble(body: &Value, limits: &Limits) -> Result<Value> {
     let assembly = assemble_pins(&motion, [pin(0)?, pin(1)?])?;
     let frames: Vec<Option<[f64; 3]>> = reassembled(&motion, &assembly)
         .into_iter()
-        .map(|pose| pose.map(|p| [p.x, p.y, p.theta]))
+        .map(|pose| pose.map(|p| p.to_array()))
         .collect();
     let mut doc = to_value(&assembly)?;
     doc["poses"] = json!(motion
         .poses()
         .iter()
-        .map(|p| [p.x, p.y, p.theta])
+        .map(Pose::to_array)
         .collect::<Vec<_>>());
     doc["frames"] = json!(frames);
     Ok(doc)

@@ -70,6 +70,11 @@ impl Pose {
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
+
+    /// `[x, y, theta]`, as task files and answers write a pose.
+    pub fn to_array(&self) -> [f64; 3] {
+        [self.x, self.y, self.theta]
+    }
 }
 
 #[cfg(test)]

@@ -107,6 +107,21 @@ impl BSplineMotion {
         Self::build(zs, true, wrap_sign, points, knots)
     }
 
+    /// The periodic or the open spline of `controls`, a refusal saying they are not the
+    /// control positions of a B-spline motion.
+    pub fn of_controls(controls: &[Pose], periodic: bool) -> Result<Self> {
+        let spline = if periodic {
+            Self::periodic(controls)
+        } else {
+            Self::open(controls)
+        };
+        spline.map_err(|e| {
+            Error::Degenerate(format!(
+                "not the control positions of a B-spline motion: {e}"
+            ))
+        })
+    }
+
     /// The open spline of at least 4 control positions, interpolating the first and last
     /// (see the type's docs). Errors as [`periodic`](Self::periodic).
     pub fn open(controls: &[Pose]) -> Result<Self> {

@@ -206,18 +206,7 @@ pub fn task_motion(
     match bspline {
         Some(n) => {
             within("--bspline", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
-            let spline = if closed.unwrap_or(true) {
-                BSplineMotion::periodic(&poses)
-            } else {
-                BSplineMotion::open(&poses)
-            };
-            spline
-                .map_err(|e| {
-                    Error::Degenerate(format!(
-                        "not the control positions of a B-spline motion: {e}"
-                    ))
-                })?
-                .sample(n)
+            BSplineMotion::of_controls(&poses, closed.unwrap_or(true))?.sample(n)
         }
         // A handful of precision poses is a sequence, not a cycle: open unless told.
         None if poses.len() <= PRECISION_POSES => {
