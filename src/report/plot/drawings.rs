@@ -54,11 +54,10 @@ pub fn sized_drawings_png(
         side(columns, size.0, "columns")?,
         side(rows, size.1, "rows")?,
     );
-    let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
     let all: Vec<(f64, f64)> = panels
         .iter()
         .flat_map(|panel| panel.strokes.iter().flat_map(|s| s.points.iter()))
-        .filter(finite)
+        .filter(drawable)
         .map(|p| (p.x, p.y))
         .collect();
     let pw = size.0 as f64 - (2 * MARGIN + Y_LABELS) as f64;
@@ -69,29 +68,8 @@ pub fn sized_drawings_png(
             let body = area
                 .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
                 .map_err(plot_err)?;
-            let mut chart = xy_chart(&body, MARGIN, xr, yr)?;
-            for stroke in &panel.strokes {
-                let colour = rgb(stroke.colour);
-                chart
-                    .draw_series(LineSeries::new(
-                        stroke.points.iter().filter(finite).map(|p| (p.x, p.y)),
-                        colour.stroke_width(stroke.width),
-                    ))
-                    .map_err(plot_err)?;
-            }
-            for (label, colour) in &panel.legend {
-                let colour = rgb(*colour);
-                chart
-                    .draw_series(LineSeries::new(std::iter::empty(), colour.stroke_width(2)))
-                    .map_err(plot_err)?
-                    .label(label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
-            }
-            if !panel.legend.is_empty() {
-                draw_legend(&mut chart)?;
-            }
+            let mut chart = xy_chart(&body, MARGIN, xr, yr, ["x", "y"])?;
+            draw_panel(&mut chart, panel)?;
         }
         Ok(())
     })
@@ -118,7 +96,6 @@ pub fn projections_png(
         side(columns, DRAWING_SIZE.0, "columns")?,
         side(rows, DRAWING_SIZE.1, "rows")?,
     );
-    let finite = |p: &&Point| p.x.abs() <= HUGE && p.y.abs() <= HUGE;
     write_png(path, size, |root| {
         for ((area, panel), [xname, yname]) in root
             .split_evenly((rows, columns))
@@ -131,7 +108,7 @@ pub fn projections_png(
                     .strokes
                     .iter()
                     .flat_map(|s| s.points.iter())
-                    .filter(finite)
+                    .filter(drawable)
                     .map(f)
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                         (a.min(v), b.max(v))
@@ -149,45 +126,41 @@ pub fn projections_png(
             let body = area
                 .titled(&panel.title, (FONT, 17).into_font().color(&BLACK))
                 .map_err(plot_err)?;
-            let mut chart = ChartBuilder::on(&body)
-                .margin(MARGIN)
-                .x_label_area_size(X_LABELS)
-                .y_label_area_size(Y_LABELS)
-                .build_cartesian_2d(xr[0]..xr[1], yr[0]..yr[1])
-                .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .light_line_style(WHITE)
-                .bold_line_style(RGBColor(225, 225, 225))
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
-                .x_desc(*xname)
-                .y_desc(*yname)
-                .draw()
-                .map_err(plot_err)?;
-            for stroke in &panel.strokes {
-                let colour = rgb(stroke.colour);
-                chart
-                    .draw_series(LineSeries::new(
-                        stroke.points.iter().filter(finite).map(|p| (p.x, p.y)),
-                        colour.stroke_width(stroke.width),
-                    ))
-                    .map_err(plot_err)?;
-            }
-            for (label, colour) in &panel.legend {
-                let colour = rgb(*colour);
-                chart
-                    .draw_series(LineSeries::new(std::iter::empty(), colour.stroke_width(2)))
-                    .map_err(plot_err)?
-                    .label(label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
-            }
-            if !panel.legend.is_empty() {
-                draw_legend(&mut chart)?;
-            }
+            let mut chart = xy_chart(&body, MARGIN, xr, yr, [xname, yname])?;
+            draw_panel(&mut chart, panel)?;
         }
         Ok(())
     })
+}
+
+/// Draws `panel`'s strokes (their non-finite or huge points left out) and its legend.
+fn draw_panel<'a, 'b: 'a>(chart: &mut XyChart<'a, 'b>, panel: &DrawingPanel) -> Result<()> {
+    for stroke in &panel.strokes {
+        let colour = rgb(stroke.colour);
+        chart
+            .draw_series(LineSeries::new(
+                stroke.points.iter().filter(drawable).map(|p| (p.x, p.y)),
+                colour.stroke_width(stroke.width),
+            ))
+            .map_err(plot_err)?;
+    }
+    for (label, colour) in &panel.legend {
+        let colour = rgb(*colour);
+        chart
+            .draw_series(LineSeries::new(std::iter::empty(), colour.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    if !panel.legend.is_empty() {
+        draw_legend(chart)?;
+    }
+    Ok(())
+}
+
+/// Whether a stroke's point is drawn: not beyond the plotting range.
+fn drawable(p: &&Point) -> bool {
+    p.x.abs() <= HUGE && p.y.abs() <= HUGE
 }

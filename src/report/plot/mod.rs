@@ -175,12 +175,13 @@ fn equal_ranges(points: &[(f64, f64)], pw: f64, ph: f64) -> ([f64; 2], [f64; 2])
     ([cx - hx, cx + hx], [cy - hy, cy + hy])
 }
 
-/// An x-y chart over `xr` x `yr` on `area` with its light mesh and axis titles.
+/// An x-y chart over `xr` x `yr` on `area` with its light mesh and the axis titles `names`.
 fn xy_chart<'a, 'b>(
     area: &'a Area<'b>,
     margin: i32,
     xr: [f64; 2],
     yr: [f64; 2],
+    [xname, yname]: [&str; 2],
 ) -> Result<XyChart<'a, 'b>> {
     let mut chart = ChartBuilder::on(area)
         .margin(margin)
@@ -194,8 +195,8 @@ fn xy_chart<'a, 'b>(
         .bold_line_style(RGBColor(225, 225, 225))
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
-        .x_desc("x")
-        .y_desc("y")
+        .x_desc(xname)
+        .y_desc(yname)
         .draw()
         .map_err(plot_err)?;
     Ok(chart)

@@ -73,7 +73,7 @@ fn draw_traces(area: &Area, traces: &[Trace]) -> Result<()> {
     let pw = w as f64 - (2 * MARGIN + Y_LABELS) as f64;
     let ph = h as f64 - (2 * MARGIN + X_LABELS) as f64;
     let (xr, yr) = equal_ranges(&all, pw, ph);
-    let mut chart = xy_chart(area, MARGIN, xr, yr)?;
+    let mut chart = xy_chart(area, MARGIN, xr, yr, ["x", "y"])?;
     let mut labelled = false;
     for (i, (trace, points)) in traces.iter().zip(&curves).enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
