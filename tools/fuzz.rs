@@ -1,5 +1,7 @@
-//! Structured fuzzing of task files, option values and damaged libraries (see
-//! `fuzz_cases.rs`), against a tiny library built once into a temporary folder.
+//! Structured fuzzing of task files, option values, convexity and 6R requests, damaged
+//! libraries and shard sets, and HTTP requests to a live server (see `fuzz_cases.rs`),
+//! against a tiny library built once into a temporary folder. Prints the process's peak
+//! memory, which bounds every case's.
 //!
 //! cargo run --release --example fuzz -- [CASES] [SEED]   (default 1000000 cases, seed 1)
 
@@ -38,21 +40,37 @@ fn main() -> anyhow::Result<()> {
     eprintln!();
     println!(
         "{} cases in {:.0} s (seed {seed}): {} task files parsed, {} paths described, \
-         {} queries answered, {} damaged libraries, {} clear errors; slowest {:.2} s ({})",
+         {} queries answered, {} damaged libraries, {} convexity and 6R cases, {} shard sets, \
+         {} HTTP requests, {} clear errors; slowest {:.2} s ({}); peak memory {}",
         tally.cases,
         start.elapsed().as_secs_f64(),
         tally.parsed,
         tally.described,
         tally.answered,
         tally.libraries,
+        tally.convexity,
+        tally.shard_sets,
+        tally.requests,
         tally.errors,
         tally.slowest.0.as_secs_f64(),
-        tally.slowest.1
+        tally.slowest.1,
+        peak_memory()
     );
     println!("{} failures", tally.failures.len());
-    for f in tally.failures.iter().take(20) {
+    for f in tally.failures.iter().take(200) {
         println!("  {f}");
     }
     anyhow::ensure!(tally.failures.is_empty(), "fuzzing found failures");
     Ok(())
+}
+
+/// The process's peak resident memory as `/proc` reports it (`VmHWM`).
+fn peak_memory() -> String {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+            Some(line.trim_start_matches("VmHWM:").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
 }

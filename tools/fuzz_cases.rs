@@ -1,16 +1,23 @@
 //! Seeded structured fuzzing of everything a user hands kinatlas: task files (CSV and JSON,
-//! paths and motions, from well-formed to hostile), option values, and damaged libraries.
+//! paths and motions, from well-formed to hostile), option values, hulls, separations and
+//! 6R syntheses, damaged libraries, shard sets and manifests, and HTTP requests to a live
+//! server (bodies and headers).
 //! Each case must end in a clear error or in an answer whose numbers are finite and whose
 //! errors re-check; a panic, a non-finite number or a slow case is a failure. Shared by
 //! `tools/fuzz.rs` (millions of cases) and the integration tests (a few thousand).
 #![allow(dead_code)]
 
+use std::net::SocketAddr;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use kinatlas::identify::constraint_error;
 use kinatlas::input::{parse_path, parse_poses};
+use kinatlas::library::build::build_shard_set;
+use kinatlas::library::shard_set::write_manifest;
+use kinatlas::library::verify::verify;
+use kinatlas::manifold::{synthesize_6r, task_image_curve};
 use kinatlas::mechanism::fit::fit_error;
 use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{
@@ -18,7 +25,10 @@ use kinatlas::query::{
 };
 use kinatlas::report::describe::describe;
 use kinatlas::shape::curve::Closure;
-use kinatlas::{Atlas, DescriptorOptions, Error};
+use kinatlas::task::convexity::{HullRequest, SeparationRequest};
+use kinatlas::task::six_r::SixRRequest;
+use kinatlas::task::Limits;
+use kinatlas::{Atlas, DescriptorOptions, Error, Pose};
 
 /// What a run found.
 #[derive(Debug, Default)]
@@ -33,6 +43,12 @@ pub struct Tally {
     pub answered: usize,
     /// Damaged libraries tried.
     pub libraries: usize,
+    /// Hulls, separations and 6R syntheses tried.
+    pub convexity: usize,
+    /// Shard sets and manifests tried.
+    pub shard_sets: usize,
+    /// HTTP requests sent to the live server.
+    pub requests: usize,
     /// Clear errors (the expected outcome of most cases).
     pub errors: usize,
     /// Failures: panics, non-finite numbers, errors that do not re-check.
@@ -60,6 +76,8 @@ pub fn run(
 ) -> Tally {
     let atlas = Atlas::open(library).expect("the fuzzing library opens");
     let bytes = small_library(scratch);
+    let set = small_shard_set(scratch);
+    let server = live_server(library);
     let mut tally = Tally::default();
     std::panic::set_hook(Box::new(|info| {
         *LAST_PANIC.lock().unwrap_or_else(|e| e.into_inner()) = info.to_string();
@@ -70,10 +88,13 @@ pub fn run(
         let query = query_every > 0 && (rng.next_u64() as usize).is_multiple_of(query_every);
         let (what, started) = (format!("case {i} (seed {seed})"), Instant::now());
         let outcome = catch_unwind(AssertUnwindSafe(|| match kind {
-            0..=59 => path_case(&mut rng, &atlas, query, &mut tally),
-            60..=89 => motion_case(&mut rng, &atlas, query, &mut tally),
-            90..=94 => options_case(&mut rng, &mut tally),
-            _ => library_case(&mut rng, &bytes, scratch, query, &mut tally),
+            0..=49 => path_case(&mut rng, &atlas, query, &mut tally),
+            50..=74 => motion_case(&mut rng, &atlas, query, &mut tally),
+            75..=78 => options_case(&mut rng, &mut tally),
+            79..=82 => library_case(&mut rng, &bytes, scratch, query, &mut tally),
+            83..=88 => convexity_case(&mut rng, query, &mut tally),
+            89..=91 => shard_set_case(&mut rng, &set, scratch, query, &mut tally),
+            _ => http_case(&mut rng, server, query, &mut tally),
         }));
         let took = started.elapsed();
         match outcome {
@@ -463,4 +484,464 @@ fn library_case(
         }
         Err(e) => refused(&e, tally),
     }
+}
+
+/// A number for a JSON request, from ordinary to hostile (JSON has no NaN: a non-finite
+/// value becomes `null`).
+fn json_number(rng: &mut SplitMix64) -> serde_json::Value {
+    let values = [
+        0.0, -0.0, 1e-300, 1e-12, 0.5, 1.0, -1.0, 3.5, 7.0, 1e3, 1e12, 1e50, 1e60, 1e300, -1e300,
+    ];
+    serde_json::json!(values[(rng.next_u64() % values.len() as u64) as usize])
+}
+
+/// A count for a JSON request, from ordinary to hostile.
+fn json_count(rng: &mut SplitMix64) -> serde_json::Value {
+    let counts: [serde_json::Value; 11] = [
+        0.into(),
+        1.into(),
+        2.into(),
+        3.into(),
+        5.into(),
+        12.into(),
+        64.into(),
+        1000.into(),
+        (1u64 << 40).into(),
+        u64::MAX.into(),
+        (-1).into(),
+    ];
+    counts[(rng.next_u64() % counts.len() as u64) as usize].clone()
+}
+
+/// Parses a random task file's poses; `None` (counted) when it is refused.
+fn fuzz_poses(rng: &mut SplitMix64, tally: &mut Tally) -> Result<Option<Vec<Pose>>, String> {
+    match parse_poses(&task_text(rng, 3), Path::new("fuzz.csv")) {
+        Ok(p) => {
+            tally.parsed += 1;
+            Ok(Some(p))
+        }
+        Err(e) => refused(&e, tally).map(|()| None),
+    }
+}
+
+/// Requests of a kind from hostile JSON options: refused clearly, or accepted.
+fn request<R: serde::de::DeserializeOwned + serde::Serialize + Default>(
+    options: serde_json::Value,
+    tally: &mut Tally,
+) -> Result<Option<R>, String> {
+    match kinatlas::task::options::<R>(Some(&options)) {
+        Ok(r) => Ok(Some(r)),
+        Err(e) => refused(&e, tally).map(|()| None),
+    }
+}
+
+/// A hull, a separation or a 6R synthesis of a random motion with hostile options.
+fn convexity_case(rng: &mut SplitMix64, query: bool, tally: &mut Tally) -> Outcome {
+    tally.convexity += 1;
+    let Some(poses) = fuzz_poses(rng, tally)? else {
+        return Ok(());
+    };
+    let maybe = |rng: &mut SplitMix64, v: serde_json::Value| {
+        if rng.next_u64().is_multiple_of(2) {
+            v
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    match rng.next_u64() % 3 {
+        0 => {
+            let method = ["auto", "naive", "quickhull", "bogus"][(rng.next_u64() % 4) as usize];
+            let length = json_number(rng);
+            let options = serde_json::json!({ "method": method, "length": maybe(rng, length) });
+            let Some(r) = request::<HullRequest>(options, tally)? else {
+                return Ok(());
+            };
+            match r.hull(&poses) {
+                Ok(hull) => finite(&hull, &[]),
+                Err(e) => refused(&e, tally),
+            }
+        }
+        1 => {
+            let arity = [3, 3, 3, 2, 4][(rng.next_u64() % 5) as usize];
+            let obstacle: Vec<_> = (0..arity).map(|_| json_number(rng)).collect();
+            let (bspline, levels, length) = (json_count(rng), json_count(rng), json_number(rng));
+            let tolerance = [1e-4, 1e-2, 0.0, -1.0, 1e-300][(rng.next_u64() % 5) as usize];
+            let options = serde_json::json!({
+                "obstacle": obstacle,
+                "bezier": rng.next_u64().is_multiple_of(2),
+                "bspline": maybe(rng, bspline),
+                "open": rng.next_u64().is_multiple_of(2),
+                "levels": maybe(rng, levels),
+                "tolerance": tolerance,
+                "length": maybe(rng, length),
+            });
+            let Some(r) = request::<SeparationRequest>(options, tally)? else {
+                return Ok(());
+            };
+            let found = r
+                .obstacle()
+                .and_then(|o| Ok((r.motion(&poses, &o)?, o)))
+                .and_then(|(m, o)| r.separation(&m, &o));
+            match found {
+                Ok(found) => finite(&found, &[]),
+                Err(e) => refused(&e, tally),
+            }
+        }
+        _ => {
+            let (bspline, grid, k) = (json_count(rng), json_count(rng), json_count(rng));
+            let check: Vec<Vec<_>> = (0..rng.next_u64() % 2)
+                .map(|_| (0..[6, 6, 5][(rng.next_u64() % 3) as usize]).map(|_| json_number(rng)).collect())
+                .collect();
+            let options = serde_json::json!({
+                "bspline": maybe(rng, bspline),
+                // The synthesis costs its grid squared: large grids only now and then.
+                "grid": if query { grid } else { 3.into() },
+                "k": k,
+                "clearance": json_number(rng),
+                "check": check,
+            });
+            let Some(r) = request::<SixRRequest>(options, tally)? else {
+                return Ok(());
+            };
+            let report = r
+                .options(&Limits::cli())
+                .and_then(|o| Ok((o, r.checked_chains()?)))
+                .and_then(|(o, checked)| {
+                    let curve = task_image_curve(poses, None, r.bspline)?;
+                    synthesize_6r(&curve, &o, &checked)
+                });
+            match report {
+                Ok(report) => finite(&report, &["spread"]),
+                Err(e) => refused(&e, tally),
+            }
+        }
+    }
+}
+
+/// A shard set of [`SMALL_PRESET`] built under `scratch`: its manifest's text and each
+/// shard's name and bytes.
+pub struct SmallSet {
+    manifest: String,
+    shards: Vec<(String, Vec<u8>)>,
+}
+
+fn small_shard_set(scratch: &Path) -> SmallSet {
+    let dir = scratch.join("set");
+    std::fs::create_dir_all(&dir).expect("the set's folder");
+    let preset = kinatlas::Preset::from_toml(SMALL_PRESET, "fuzz").expect("the preset parses");
+    let manifest = dir.join("set.toml");
+    let built = build_shard_set(&preset, 3, &manifest, &|_| {}).expect("the small set builds");
+    SmallSet {
+        manifest: std::fs::read_to_string(&manifest).expect("the manifest reads"),
+        shards: built
+            .shards
+            .iter()
+            .map(|s| {
+                let name = s.file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                (name, std::fs::read(&s.file).expect("a shard reads"))
+            })
+            .collect(),
+    }
+}
+
+/// A copy of the shard set, its shards dropped, swapped or damaged and its manifest edited,
+/// then opened, queried, verified or listed anew: each refused clearly or answered finitely;
+/// an input shard is never overwritten.
+fn shard_set_case(
+    rng: &mut SplitMix64,
+    set: &SmallSet,
+    scratch: &Path,
+    query: bool,
+    tally: &mut Tally,
+) -> Outcome {
+    tally.shard_sets += 1;
+    let dir = scratch.join("case-set");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("scratch: {e}"))?;
+    let n = set.shards.len();
+    let mut files = Vec::new();
+    for (i, (name, bytes)) in set.shards.iter().enumerate() {
+        let mut bytes = bytes.clone();
+        match rng.next_u64() % 12 {
+            0 => continue,
+            1 => bytes = set.shards[(i + 1) % n].1.clone(),
+            2 | 3 => {
+                for _ in 0..1 + rng.next_u64() % 4 {
+                    let at = (rng.next_u64() as usize) % bytes.len();
+                    bytes[at] ^= 1 << (rng.next_u64() % 8);
+                }
+            }
+            _ => {}
+        }
+        let file = dir.join(name);
+        std::fs::write(&file, &bytes).map_err(|e| format!("scratch: {e}"))?;
+        files.push(file);
+    }
+    let mut manifest = set.manifest.clone();
+    match rng.next_u64() % 10 {
+        0 => manifest = manifest.replace("preset = \"fuzz\"", "preset = \"bogus\""),
+        1 => manifest = manifest.replace(".sqlite\"", ".sqlite\", \"/etc/passwd\""),
+        2 => manifest = manifest.replace(".sqlite\"", ".sqlite\", \"set.toml\""),
+        3 => manifest = manifest.replace(".sqlite\"", ".sqlite\", \"missing.sqlite\""),
+        4 => manifest = manifest.replace("shard-1", "shard-2"),
+        5 => manifest.push_str("\nextra = 1\n"),
+        6 => {
+            let mut bytes = manifest.into_bytes();
+            let at = (rng.next_u64() as usize) % bytes.len();
+            bytes[at] = (rng.next_u64() % 128) as u8;
+            manifest = String::from_utf8_lossy(&bytes).into_owned();
+        }
+        _ => {}
+    }
+    let path = dir.join("set.toml");
+    std::fs::write(&path, &manifest).map_err(|e| format!("scratch: {e}"))?;
+    match rng.next_u64() % 3 {
+        0 => match Atlas::open(&path) {
+            Ok(atlas) if query => match query_path(&atlas, &ellipse(), &PathQueryOptions::default()) {
+                Ok(report) => {
+                    tally.answered += 1;
+                    finite(&report, &[])
+                }
+                Err(e) => refused(&e, tally),
+            },
+            Ok(_) => Ok(()),
+            Err(e) => refused(&e, tally),
+        },
+        1 => {
+            // Listed anew, now and then over one of its own inputs.
+            let out = match files.first() {
+                Some(first) if rng.next_u64().is_multiple_of(4) => first.clone(),
+                _ => dir.join("out.toml"),
+            };
+            let before = std::fs::read(&out).ok();
+            match write_manifest(&out, &files) {
+                Ok(_) if before.is_some() => Err(format!(
+                    "shards write replaced its own input {}",
+                    out.display()
+                )),
+                Ok(_) => Ok(()),
+                Err(e) => {
+                    if before.is_some() && std::fs::read(&out).ok() != before {
+                        return Err(format!("a refused write changed {}", out.display()));
+                    }
+                    refused(&e, tally)
+                }
+            }
+        }
+        _ => {
+            let target = match files.first() {
+                Some(first) if rng.next_u64().is_multiple_of(2) => first.clone(),
+                _ => path,
+            };
+            match verify(&target, 3, rng.next_u64()) {
+                Ok(report) => finite(&report, &[]),
+                Err(e) => refused(&e, tally),
+            }
+        }
+    }
+}
+
+/// 40 points of a smooth closed curve.
+fn ellipse() -> Vec<kinatlas::Point> {
+    (0..40)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / 40.0;
+            kinatlas::Point::new(3.0 * t.cos(), 2.0 * t.sin() + 0.4 * (2.0 * t).cos())
+        })
+        .collect()
+}
+
+/// A `kinatlas serve` of `library` on a free local port, started once per process.
+fn live_server(library: &Path) -> SocketAddr {
+    static SERVER: std::sync::OnceLock<SocketAddr> = std::sync::OnceLock::new();
+    *SERVER.get_or_init(|| {
+        let atlas = Atlas::open(library).expect("the served library opens");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let limits = Limits {
+                timeout: Duration::from_secs(30),
+                ..Limits::server()
+            };
+            let addr = SocketAddr::from(([127, 0, 0, 1], 0));
+            let _ = kinatlas::serve::serve(atlas, addr, limits, |a| {
+                let _ = tx.send(a);
+            });
+        });
+        rx.recv_timeout(Duration::from_secs(120))
+            .expect("the server starts")
+    })
+}
+
+/// Routes the page and outside tools call, and some no server has.
+const ROUTES: [&str; 16] = [
+    "/api/query/path",
+    "/api/query/motion",
+    "/api/synth/fourbar",
+    "/api/describe",
+    "/api/compare",
+    "/api/task/read",
+    "/api/motion/point",
+    "/api/motion/assemble",
+    "/api/motion/frames",
+    "/api/mechanism/frames",
+    "/api/export/dxf",
+    "/api/library",
+    "/api/nope",
+    "/",
+    "/app/../../etc/passwd",
+    "/app/app.js",
+];
+
+/// Routes whose valid requests answer in microseconds to milliseconds.
+const CHEAP: [&str; 6] = [
+    "/api/describe",
+    "/api/task/read",
+    "/api/motion/point",
+    "/api/mechanism/frames",
+    "/api/export/dxf",
+    "/api/library",
+];
+
+/// A random JSON body for `route`: a valid request of a random task, then a few of its
+/// values replaced by hostile ones, keys added, or its text cut or flipped.
+fn http_body(rng: &mut SplitMix64, route: &str) -> Vec<u8> {
+    use serde_json::{json, Value};
+    let n = [3, 5, 12, 40, 200][(rng.next_u64() % 5) as usize];
+    let rows = curve_values(rng, n, 3);
+    let points: Vec<Value> = rows.iter().map(|r| json!([r[0], r[1]])).collect();
+    let poses: Vec<Value> = rows.iter().map(|r| json!(r)).collect();
+    let mechanism = json!({"type": "four_bar", "ground_pivot_a": [0.0, 0.0],
+        "ground_pivot_b": [3.0, 0.0], "crank": 1.0, "coupler": 3.0, "rocker": 3.0,
+        "point": [0.5, 1.0]});
+    let mut body = match route {
+        "/api/query/motion" => json!({"poses": poses, "options": {"grid": 4, "k": 3}}),
+        "/api/motion/point" | "/api/motion/assemble" | "/api/motion/frames" => json!({
+            "poses": poses, "point": [0.3, 0.2], "points": [[0.3, 0.2], [-0.4, 0.1]],
+            "result": {"constraints": [{"kind": "line", "point": [0.0, 0.0], "direction": [1.0, 0.0]}]}}),
+        "/api/task/read" => json!({"text": "x,y\n0,0\n1,0\n1,1\n0,1\n0.5,1.5\n", "name": "t.csv"}),
+        "/api/mechanism/frames" | "/api/export/dxf" => json!({"mechanism": mechanism}),
+        "/api/compare" => json!({"options": {"cases": 1, "references": 5}}),
+        "/api/describe" => json!({"points": points, "options": {"samples": 64}}),
+        _ => json!({"points": points, "options": {"k": 3}}),
+    };
+    let option_keys = [
+        "k", "grid", "bspline", "samples", "harmonics", "frames", "cases", "references",
+        "closed", "open", "descriptor", "region", "maps", "lines", "noise", "kmax", "range",
+    ];
+    for _ in 0..rng.next_u64() % 4 {
+        let hostile = match rng.next_u64() % 7 {
+            0 => json_count(rng),
+            1 => json_number(rng),
+            2 => json!("bogus"),
+            3 => json!([json_number(rng), json_number(rng), json_number(rng), json_number(rng)]),
+            4 => json!(true),
+            5 => json!({"deep": [[[[1]]]]}),
+            _ => Value::Null,
+        };
+        let key = option_keys[(rng.next_u64() % option_keys.len() as u64) as usize];
+        match rng.next_u64() % 4 {
+            0 => body[key] = hostile,
+            1 if body.get("points").is_some() => body["points"] = hostile,
+            _ => {
+                if !body.get("options").is_some_and(Value::is_object) {
+                    body["options"] = json!({});
+                }
+                body["options"][key] = hostile;
+            }
+        }
+    }
+    let mut bytes = serde_json::to_vec(&body).unwrap_or_default();
+    match rng.next_u64() % 12 {
+        0 => bytes.truncate((rng.next_u64() as usize) % bytes.len().max(1)),
+        1 => {
+            let at = (rng.next_u64() as usize) % bytes.len().max(1);
+            if let Some(b) = bytes.get_mut(at) {
+                *b = rng.next_u64() as u8;
+            }
+        }
+        2 => bytes = format!("[{}]", String::from_utf8_lossy(&bytes)).into_bytes(),
+        3 => bytes = "[".repeat(10_000).into_bytes(),
+        _ => {}
+    }
+    bytes
+}
+
+/// One HTTP request of hostile method, route, headers and body to the live server: the
+/// answer must be a well-formed response, JSON under `/api/`, never an internal error.
+fn http_case(rng: &mut SplitMix64, server: SocketAddr, query: bool, tally: &mut Tally) -> Outcome {
+    use std::io::{Read, Write};
+    tally.requests += 1;
+    let route = if query {
+        ROUTES[(rng.next_u64() % ROUTES.len() as u64) as usize]
+    } else {
+        CHEAP[(rng.next_u64() % CHEAP.len() as u64) as usize]
+    };
+    let method = ["POST", "POST", "POST", "POST", "GET", "PUT", "DELETE", "OPTIONS"]
+        [(rng.next_u64() % 8) as usize];
+    let method = if route == "/api/library" || route == "/" || route.starts_with("/app/") {
+        ["GET", "GET", "POST"][(rng.next_u64() % 3) as usize]
+    } else {
+        method
+    };
+    let mut body = http_body(rng, route);
+    if !query && route != "/api/task/read" && route != "/api/library" {
+        // Queries cost milliseconds; most cases only need to reach the checks before them.
+        body.truncate(body.len() / 2);
+    }
+    let port = server.port();
+    let host = match rng.next_u64() % 10 {
+        0 => "evil.example".to_string(),
+        1 => format!("localhost:{port}"),
+        _ => format!("127.0.0.1:{port}"),
+    };
+    let mut head = format!("{method} {route} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n");
+    head += match rng.next_u64() % 10 {
+        0 => "Content-Type: text/plain\r\n",
+        1 => "",
+        2 => "Content-Type: application/json; charset=utf-8\r\n",
+        _ => "Content-Type: application/json\r\n",
+    };
+    head += &match rng.next_u64() % 10 {
+        0 => "Origin: http://evil.example\r\n".to_string(),
+        1 => "Origin: null\r\n".to_string(),
+        2 => format!("Origin: http://127.0.0.1:{port}\r\n"),
+        _ => String::new(),
+    };
+    head += &format!("Content-Length: {}\r\n\r\n", body.len());
+    let mut stream =
+        std::net::TcpStream::connect(server).map_err(|e| format!("cannot connect: {e}"))?;
+    stream
+        .set_read_timeout(Some(SLOW))
+        .map_err(|e| format!("socket: {e}"))?;
+    let mut request = head.into_bytes();
+    request.extend_from_slice(&body);
+    // The server may answer (413, 415) and close before it has read the whole body.
+    let _ = stream.write_all(&request);
+    let mut response = Vec::new();
+    if let Err(e) = stream.read_to_end(&mut response) {
+        if response.is_empty() {
+            return Err(format!("{method} {route}: no answer: {e}"));
+        }
+    }
+    let text = String::from_utf8_lossy(&response);
+    let status: u16 = text
+        .strip_prefix("HTTP/1.1 ")
+        .and_then(|t| t.get(..3))
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| format!("{method} {route}: not an HTTP answer: {:.80}", text))?;
+    let content = text.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    if status >= 500 && !(status == 503 && content.contains("busy")) {
+        return Err(format!("{method} {route}: {status} {content:.200}"));
+    }
+    if route.starts_with("/api/") && method != "OPTIONS" {
+        serde_json::from_str::<serde_json::Value>(content).map_err(|e| {
+            format!("{method} {route}: {status} with a body that is not JSON ({e}): {content:.80}")
+        })?;
+    }
+    if status == 200 {
+        tally.answered += 1;
+    } else {
+        tally.errors += 1;
+    }
+    Ok(())
 }
