@@ -3,7 +3,9 @@
 //! against a tiny library built once into a temporary folder. Prints the process's peak
 //! memory, which bounds every case's.
 //!
-//! cargo run --release --example fuzz -- [CASES] [SEED]   (default 1000000 cases, seed 1)
+//! cargo run --release --example fuzz -- [CASES] [SEED] [--from N] [--trace]
+//! (default 1000000 cases from case 0, seed 1; `--trace` names each case before it runs, so
+//! one that aborts the process — an allocation failure — is named)
 
 mod fuzz_cases;
 
@@ -20,23 +22,45 @@ struct Args {
     /// Seed of the cases.
     #[arg(default_value_t = 1)]
     seed: u64,
+    /// Number of the first case (`1 SEED --from N` reruns case N alone).
+    #[arg(long, default_value_t = 0)]
+    from: usize,
+    /// Name each case on stderr before it runs.
+    #[arg(long)]
+    trace: bool,
 }
 
 fn main() -> anyhow::Result<()> {
-    let Args { cases, seed } = Args::parse();
+    let Args {
+        cases,
+        seed,
+        from,
+        trace,
+    } = Args::parse();
     let dir = tempfile::tempdir()?;
     let library = dir.path().join("tiny.sqlite");
     kinatlas::library::build::build(&kinatlas::Preset::named("tiny")?, &library, &|_| {})?;
     let start = Instant::now();
-    let progress = |t: &fuzz_cases::Tally| {
-        eprint!(
-            "\r{:>9} cases, {} failures, {:.0} s",
-            t.cases,
-            t.failures.len(),
-            start.elapsed().as_secs_f64()
-        );
+    let progress = |i: usize, t: &fuzz_cases::Tally| {
+        if trace {
+            eprintln!("case {i}");
+        } else if i % 10_000 == 0 {
+            eprint!(
+                "\r{:>9} cases, {} failures, {:.0} s",
+                t.cases,
+                t.failures.len(),
+                start.elapsed().as_secs_f64()
+            );
+        }
     };
-    let tally = fuzz_cases::run(cases, seed, &library, dir.path(), 200, &progress);
+    let tally = fuzz_cases::run(
+        from..from + cases,
+        seed,
+        &library,
+        dir.path(),
+        200,
+        &progress,
+    );
     eprintln!();
     println!(
         "{} cases in {:.0} s (seed {seed}): {} task files parsed, {} paths described, \

@@ -63,16 +63,18 @@ static LAST_PANIC: std::sync::Mutex<String> = std::sync::Mutex::new(String::new(
 /// Longest a single case may take.
 pub const SLOW: Duration = Duration::from_secs(60);
 
-/// Runs `cases` seeded cases against `library` (a small, intact library: the damaged ones
-/// are copies of it, written under `scratch`); `query_every` sets how often a parsed task is
-/// also queried (queries cost milliseconds, parsing microseconds).
+/// Runs the seeded cases numbered `cases` against `library` (a small, intact library: the
+/// damaged ones are copies of it, written under `scratch`); `query_every` sets how often a
+/// parsed task is also queried (queries cost milliseconds, parsing microseconds).
+/// `progress` is called before every case with its number (a case is reproduced alone by
+/// its number and the seed).
 pub fn run(
-    cases: usize,
+    cases: std::ops::Range<usize>,
     seed: u64,
     library: &Path,
     scratch: &Path,
     query_every: usize,
-    progress: &dyn Fn(&Tally),
+    progress: &dyn Fn(usize, &Tally),
 ) -> Tally {
     let atlas = Atlas::open(library).expect("the fuzzing library opens");
     let bytes = small_library(scratch);
@@ -82,7 +84,8 @@ pub fn run(
     std::panic::set_hook(Box::new(|info| {
         *LAST_PANIC.lock().unwrap_or_else(|e| e.into_inner()) = info.to_string();
     }));
-    for i in 0..cases {
+    for i in cases {
+        progress(i, &tally);
         let mut rng = SplitMix64::stream(seed, i as u64);
         let kind = rng.next_u64() % 100;
         let query = query_every > 0 && (rng.next_u64() as usize).is_multiple_of(query_every);
@@ -112,9 +115,6 @@ pub fn run(
             tally.failures.push(format!("{what}: took {took:?}"));
         }
         tally.cases += 1;
-        if i % 10_000 == 0 {
-            progress(&tally);
-        }
     }
     let _ = std::panic::take_hook();
     tally
@@ -590,7 +590,11 @@ fn convexity_case(rng: &mut SplitMix64, query: bool, tally: &mut Tally) -> Outco
         _ => {
             let (bspline, grid, k) = (json_count(rng), json_count(rng), json_count(rng));
             let check: Vec<Vec<_>> = (0..rng.next_u64() % 2)
-                .map(|_| (0..[6, 6, 5][(rng.next_u64() % 3) as usize]).map(|_| json_number(rng)).collect())
+                .map(|_| {
+                    (0..[6, 6, 5][(rng.next_u64() % 3) as usize])
+                        .map(|_| json_number(rng))
+                        .collect()
+                })
                 .collect();
             let options = serde_json::json!({
                 "bspline": maybe(rng, bspline),
@@ -637,7 +641,12 @@ fn small_shard_set(scratch: &Path) -> SmallSet {
             .shards
             .iter()
             .map(|s| {
-                let name = s.file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                let name = s
+                    .file
+                    .file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned();
                 (name, std::fs::read(&s.file).expect("a shard reads"))
             })
             .collect(),
@@ -697,13 +706,15 @@ fn shard_set_case(
     std::fs::write(&path, &manifest).map_err(|e| format!("scratch: {e}"))?;
     match rng.next_u64() % 3 {
         0 => match Atlas::open(&path) {
-            Ok(atlas) if query => match query_path(&atlas, &ellipse(), &PathQueryOptions::default()) {
-                Ok(report) => {
-                    tally.answered += 1;
-                    finite(&report, &[])
+            Ok(atlas) if query => {
+                match query_path(&atlas, &ellipse(), &PathQueryOptions::default()) {
+                    Ok(report) => {
+                        tally.answered += 1;
+                        finite(&report, &[])
+                    }
+                    Err(e) => refused(&e, tally),
                 }
-                Err(e) => refused(&e, tally),
-            },
+            }
             Ok(_) => Ok(()),
             Err(e) => refused(&e, tally),
         },
@@ -825,15 +836,35 @@ fn http_body(rng: &mut SplitMix64, route: &str) -> Vec<u8> {
         _ => json!({"points": points, "options": {"k": 3}}),
     };
     let option_keys = [
-        "k", "grid", "bspline", "samples", "harmonics", "frames", "cases", "references",
-        "closed", "open", "descriptor", "region", "maps", "lines", "noise", "kmax", "range",
+        "k",
+        "grid",
+        "bspline",
+        "samples",
+        "harmonics",
+        "frames",
+        "cases",
+        "references",
+        "closed",
+        "open",
+        "descriptor",
+        "region",
+        "maps",
+        "lines",
+        "noise",
+        "kmax",
+        "range",
     ];
     for _ in 0..rng.next_u64() % 4 {
         let hostile = match rng.next_u64() % 7 {
             0 => json_count(rng),
             1 => json_number(rng),
             2 => json!("bogus"),
-            3 => json!([json_number(rng), json_number(rng), json_number(rng), json_number(rng)]),
+            3 => json!([
+                json_number(rng),
+                json_number(rng),
+                json_number(rng),
+                json_number(rng)
+            ]),
             4 => json!(true),
             5 => json!({"deep": [[[[1]]]]}),
             _ => Value::Null,
@@ -876,8 +907,9 @@ fn http_case(rng: &mut SplitMix64, server: SocketAddr, query: bool, tally: &mut 
     } else {
         CHEAP[(rng.next_u64() % CHEAP.len() as u64) as usize]
     };
-    let method = ["POST", "POST", "POST", "POST", "GET", "PUT", "DELETE", "OPTIONS"]
-        [(rng.next_u64() % 8) as usize];
+    let method = [
+        "POST", "POST", "POST", "POST", "GET", "PUT", "DELETE", "OPTIONS",
+    ][(rng.next_u64() % 8) as usize];
     let method = if route == "/api/library" || route == "/" || route.starts_with("/app/") {
         ["GET", "GET", "POST"][(rng.next_u64() % 3) as usize]
     } else {

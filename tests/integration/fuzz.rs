@@ -10,7 +10,7 @@ use crate::common::tiny_library;
 #[test]
 fn hostile_inputs_end_in_clear_errors_or_finite_answers() {
     let scratch = tempfile::tempdir().unwrap();
-    let tally = fuzz_cases::run(3_000, 7, tiny_library(), scratch.path(), 60, &|_| {});
+    let tally = fuzz_cases::run(0..3_000, 7, tiny_library(), scratch.path(), 60, &|_, _| {});
     assert!(tally.failures.is_empty(), "{:#?}", tally.failures);
     // The generator reaches every stage.
     assert!(tally.parsed > 300 && tally.described > 100, "{tally:?}");
