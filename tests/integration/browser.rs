@@ -892,3 +892,314 @@ fn the_theta_deg_examples_load_in_the_page_as_the_cli_reads_them() {
         app.screenshot("degrees").await
     });
 }
+
+/// Records every request the page makes and how it ended: `pending`, `answered` (with its
+/// status), `aborted` or `failed`; the posted body's task size, grid and the body itself.
+const REQUESTS_HOOK: &str = r#"
+if (!window.__requests) {
+  window.__requests = [];
+  const fetch0 = window.fetch.bind(window);
+  window.fetch = (url, init) => {
+    const body = init && init.body ? JSON.parse(init.body) : null;
+    const task = body && (body.points || body.poses);
+    const r = { route: String(url), state: 'pending', size: task ? task.length : null, body };
+    window.__requests.push(r);
+    return fetch0(url, init).then(
+      (response) => { r.state = 'answered'; r.status = response.status; return response; },
+      (e) => { r.state = e && e.name === 'AbortError' ? 'aborted' : 'failed'; throw e; });
+  };
+}
+"#;
+
+/// Whether every request the page made has ended.
+const ALL_SETTLED: &str = "window.__requests.every((r) => r.state !== 'pending')";
+
+/// The states of the recorded requests to `route` (ending with it) of task size `size`.
+async fn request_states(app: &App, route: &str, size: usize) -> WebDriverResult<Vec<String>> {
+    let v = app
+        .driver
+        .execute(
+            "return window.__requests.filter((r) => r.route.endsWith(arguments[0]) && r.size === arguments[1]).map((r) => r.state);",
+            vec![json!(route), json!(size)],
+        )
+        .await?;
+    Ok(serde_json::from_value(v.json().clone()).unwrap_or_default())
+}
+
+async fn pick_example(app: &App, select: &str, file: &str) -> WebDriverResult<()> {
+    let select = app.find(select).await?;
+    thirtyfour::components::SelectElement::new(&select)
+        .await?
+        .select_by_value(file)
+        .await
+}
+
+/// Picks example `file` in `select` in one script (WebDriver's select takes longer than a
+/// user's pick); the state, at that moment, of the first recorded request to `route`.
+async fn pick_example_at_once(
+    app: &App,
+    select: &str,
+    file: &str,
+    route: &str,
+) -> WebDriverResult<String> {
+    let v = app
+        .driver
+        .execute(
+            "const first = window.__requests.find((r) => r.route.endsWith(arguments[2]));
+             const s = document.querySelector(arguments[0]); s.value = arguments[1];
+             s.dispatchEvent(new Event('change'));
+             return first ? first.state : 'not sent';",
+            vec![json!(select), json!(file), json!(route)],
+        )
+        .await?;
+    Ok(v.json().as_str().unwrap_or_default().to_string())
+}
+
+#[test]
+fn a_big_paths_late_answer_does_not_overwrite_the_example_picked_after_it() {
+    browser_test("stale-path", async |app| {
+        app.open("path").await?;
+        app.js(REQUESTS_HOOK).await?;
+        // A 19,000-point path: its query takes a while (over a second on a debug build).
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let n = 19_000;
+        let mut text = String::from("x,y\n");
+        for i in 0..n {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let (x, y) = (3.0 + 2.0 * t.cos() + 0.3 * (3.0 * t).cos(), -1.0 + t.sin());
+            text.push_str(&format!("{x},{y}\n"));
+        }
+        let big = dir.path().join("big-path.csv");
+        std::fs::write(&big, text).expect("the big path");
+        app.find("#path-file")
+            .await?
+            .send_keys(big.to_string_lossy())
+            .await?;
+        app.wait_for(
+            "window.__requests.some((r) => r.route.endsWith('/api/query/path') && r.size === 19000)",
+            "the big path's query sent",
+        )
+        .await?;
+        app.step("big query sent");
+        // The user picks an example while the big path is being answered.
+        assert_eq!(
+            pick_example_at_once(
+                app,
+                "#path-example",
+                "table6.2-closed.csv",
+                "/api/query/path"
+            )
+            .await?,
+            "pending",
+            "the example is picked while the big path is queried"
+        );
+        app.wait_for(
+            &format!(
+                "{ALL_SETTLED} && document.querySelector('#path-results').dataset.points === '100' \
+                 && document.querySelector('#coupler-point')"
+            ),
+            "both requests settled and the example answered",
+        )
+        .await?;
+        app.step("settled");
+        // Long enough for a late answer to have been drawn, were it drawn.
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        assert_eq!(
+            request_states(app, "/api/query/path", n).await?,
+            ["aborted"],
+            "the big path's query is dropped when the example replaces it"
+        );
+        assert_eq!(
+            request_states(app, "/api/query/path", 100).await?,
+            ["answered"]
+        );
+        assert_eq!(
+            app.attr("#path-results", "data-points").await?.as_deref(),
+            Some("100"),
+            "the answer shown is the example's"
+        );
+        assert_eq!(app.find("#path-count").await?.text().await?, "100 points");
+        let task_points = app
+            .driver
+            .find_all(By::Css("#path-canvas-task circle"))
+            .await?;
+        assert_eq!(task_points.len(), 100, "the task drawn is the example's");
+        let fit = app
+            .attr_f64("#path-results tr[data-rank=\"1\"]", "data-fit")
+            .await?;
+        assert!(
+            fit * 100.0 < 0.1,
+            "rank 1 fits the example to {} %",
+            fit * 100.0
+        );
+        assert_eq!(
+            app.attr("#path-progress", "data-state").await?.as_deref(),
+            Some("idle")
+        );
+        app.screenshot("example").await
+    });
+}
+
+#[test]
+fn two_motion_examples_picked_in_quick_succession_show_the_second_ones_poses_and_maps() {
+    browser_test("stale-motion", async |app| {
+        app.open("motion").await?;
+        app.js(REQUESTS_HOOK).await?;
+        // Table 9.1's B-spline motion is queried for about a second; Table 5.2's five poses
+        // in a fraction of it: the first answer would arrive last.
+        pick_example(app, "#motion-example", "table9.1-control-positions.csv").await?;
+        let first = app
+            .wait_for(
+                "window.__requests.find((r) => r.route.endsWith('/api/query/motion'))",
+                "the first example's query sent",
+            )
+            .await?;
+        let second = "ch5-table5.2-positions.csv";
+        assert_eq!(
+            pick_example_at_once(app, "#motion-example", second, "/api/query/motion").await?,
+            "pending",
+            "the second example is picked while the first is queried"
+        );
+        let expected = kinatlas::input::read_poses(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("library/examples")
+                .join(second),
+        )
+        .expect("the example reads");
+        let count = expected.len();
+        app.wait_for(
+            &format!(
+                "{ALL_SETTLED} && document.querySelector('#motion-maps').dataset.poses === '{count}' \
+                 && document.querySelector('#map-circle')"
+            ),
+            "both queries settled and the second answered",
+        )
+        .await?;
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        app.step("settled");
+        let first_size = first["size"].as_u64().expect("the first task's size") as usize;
+        assert_ne!(first_size, count);
+        assert_eq!(
+            request_states(app, "/api/query/motion", first_size).await?,
+            ["aborted"],
+            "the first example's query is dropped"
+        );
+        // The poses drawn are the second example's...
+        let drawn = app
+            .js(
+                "return Array.from(document.querySelectorAll('#motion-canvas polygon[data-pose]'))\
+                 .map((e) => [+e.dataset.x, +e.dataset.y, +e.dataset.theta]);",
+            )
+            .await?;
+        let drawn: Vec<[f64; 3]> = serde_json::from_value(drawn).expect("numbers");
+        assert_eq!(drawn.len(), count, "the poses drawn");
+        for (p, q) in expected.iter().zip(&drawn) {
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+            assert!(
+                close(p.x, q[0]) && close(p.y, q[1]) && close(p.theta, q[2]),
+                "the page drew {q:?} where {second} has {p:?}"
+            );
+        }
+        assert!(app
+            .find("#motion-count")
+            .await?
+            .text()
+            .await?
+            .contains(second));
+        // ...and so are the maps: the engine's answer to the second example's request.
+        let request = app
+            .js("return window.__requests.filter((r) => r.route.endsWith('/api/query/motion')).pop().body;")
+            .await?;
+        assert_eq!(request["poses"].as_array().map(Vec::len), Some(count));
+        let (status, answer) = app._processes._server.post("/api/query/motion", &request);
+        assert_eq!(status, 200, "{answer}");
+        let region: Vec<f64> = app
+            .attr("#motion-maps", "data-region")
+            .await?
+            .unwrap_or_default()
+            .split(' ')
+            .map(|x| x.parse().expect("a number"))
+            .collect();
+        let want: Vec<f64> =
+            serde_json::from_value(answer["maps"]["region"].clone()).expect("a region");
+        assert_eq!(region, want, "the maps' region");
+        let summary = app.find("#motion-summary").await?.text().await?;
+        assert!(summary.contains(&format!("· {count} poses")), "{summary}");
+        app.screenshot("second").await
+    });
+}
+
+#[test]
+fn a_slow_query_shows_its_progress_and_cancel_returns_the_page_to_idle() {
+    browser_test("cancel", async |app| {
+        app.open("motion").await?;
+        app.js(REQUESTS_HOOK).await?;
+        // A 200 × 200 grid of error maps: seconds of work.
+        let grid = app.find("#motion-grid").await?;
+        grid.clear().await?;
+        grid.send_keys("200").await?;
+        pick_example(app, "#motion-example", "ch7.6-crank-rocker-motion.csv").await?;
+        let line = "document.querySelector('#motion-progress')";
+        let text = app
+            .wait_for(
+                &format!(
+                    "{line}.dataset.state === 'working' && !{line}.hidden \
+                     && {line}.querySelector('.progress-text').textContent"
+                ),
+                "the progress line",
+            )
+            .await?;
+        app.step("working");
+        let seconds = |text: &str| -> f64 {
+            let tail = text.rsplit("… ").next().unwrap_or_default();
+            tail.trim_end_matches(" s")
+                .parse()
+                .unwrap_or_else(|_| panic!("no elapsed seconds in {text:?}"))
+        };
+        let text = text.as_str().unwrap_or_default().to_string();
+        assert!(
+            text.starts_with("computing the 200 × 200 error maps"),
+            "the progress line says {text:?}"
+        );
+        let before = seconds(&text);
+        assert!(before >= 0.3, "shown after {before} s");
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let later = app
+            .find("#motion-progress .progress-text")
+            .await?
+            .text()
+            .await?;
+        assert!(seconds(&later) > before, "{later:?} after {text:?}");
+        let cancel = app.find("#motion-cancel").await?;
+        assert!(cancel.is_displayed().await?, "the Cancel button is shown");
+        app.screenshot("working").await?;
+        cancel.click().await?;
+        app.wait_for(
+            &format!("{ALL_SETTLED} && {line}.dataset.state === 'idle'"),
+            "the page idle again",
+        )
+        .await?;
+        app.step("cancelled");
+        assert_eq!(
+            app.attr("#motion-progress", "data-note").await?.as_deref(),
+            Some("cancelled")
+        );
+        assert_eq!(
+            app.find("#motion-progress .progress-text")
+                .await?
+                .text()
+                .await?,
+            "cancelled"
+        );
+        assert!(!app.find("#motion-cancel").await?.is_displayed().await?);
+        assert_eq!(
+            request_states(app, "/api/query/motion", 100).await?,
+            ["aborted"]
+        );
+        // Nothing of the cancelled query is drawn, and no error is shown (browser_test checks).
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let maps = app.driver.find_all(By::Css("#motion-maps canvas")).await?;
+        assert!(maps.is_empty(), "{} maps drawn", maps.len());
+        app.screenshot("cancelled").await
+    });
+}

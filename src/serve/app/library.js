@@ -1,7 +1,7 @@
 // The Library page: what the served library holds, and the descriptor comparison drawn as
 // top-1 accuracy against noise.
 
-import { $, h, s, clear, num, call, showError, clearMessage, numberValue } from './util.js';
+import { $, h, s, clear, num, showError, clearMessage, numberValue, Requests } from './util.js';
 
 const COLOURS = ['#1971c2', '#e8590c', '#2f9e44', '#ae3ec9', '#c92a2a', '#0c8599', '#5c940d', '#862e9c'];
 
@@ -71,6 +71,7 @@ function drawChart(answer) {
 const pct = (x) => `${Math.round(x * 1000) / 10}%`;
 
 export function initLibrary() {
+  const requests = new Requests($('#compare-progress'));
   $('#compare-run').addEventListener('click', async () => {
     const noise = $('#compare-noise').value.split(/[\s,;]+/).filter(Boolean).map(Number);
     if (!noise.length || noise.some((x) => !Number.isFinite(x) || x < 0)) return showError('Noise levels: a list of percentages, e.g. 0, 1, 2, 5.');
@@ -84,7 +85,8 @@ export function initLibrary() {
     };
     const button = $('#compare-run');
     button.disabled = true;
-    const answer = await call('/api/compare', { options });
+    requests.newTask();
+    const answer = await requests.call('/api/compare', { options }, { what: 'comparing the descriptors' });
     button.disabled = false;
     if (!answer) return;
     clearMessage();

@@ -2,7 +2,7 @@
 // family, a body point's trajectory, spectrum and constraints, two pins assembled into a
 // mechanism and animated through the motion, and the ranked mechanisms of the query.
 
-import { $, h, s, clear, num, deg, pointText, call, showError, clearMessage, closureOption, numberValue } from './util.js';
+import { $, h, s, clear, num, deg, pointText, showError, clearMessage, closureOption, numberValue, Requests, isDropped } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
 import { readTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
 import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
@@ -87,6 +87,9 @@ export function initMotion() {
     input: null, options: null, answer: null, poses: null, controls: null,
     pins: [null, null], point: null, anim: null,
   };
+  // The page's task: a new file, example or query drops the answers still on their way.
+  const requests = new Requests($('#motion-progress'));
+  let animations = 0;
   const plot = new Plot($('#motion-canvas'));
   for (const name of ['grid', 'region', 'poses', 'under', 'trajectory', 'mech', 'over']) plot.layer(name);
   plot.fit({ x0: -5, y0: -3, x1: 5, y1: 3 }, 0);
@@ -170,12 +173,15 @@ export function initMotion() {
     for (const p of state.controls || []) glyph(g, p, 'body control');
   }
 
-  async function load(text, name, example) {
+  /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
+  async function load(text, name, example, g) {
+    if (!requests.live(g)) return;
     let rows;
     try {
-      rows = await readTask(text, name, 'motion');
+      rows = await readTask(text, name, 'motion', requests);
     } catch (e) {
-      return showError(`${name}: ${e.message}`);
+      if (!isDropped(e)) showError(`${name}: ${e.message}`);
+      return;
     }
     if (example) {
       $('#motion-bspline').checked = Boolean(example.bspline);
@@ -184,7 +190,33 @@ export function initMotion() {
     }
     state.input = rows;
     $('#motion-count').textContent = `${rows.length} ${$('#motion-bspline').checked ? 'control positions' : 'poses'} · ${name}`;
+    clearAnswer();
     await run();
+  }
+
+  /** A new task: the old answer's maps, tables and mechanism go; the new task is drawn. */
+  function clearAnswer() {
+    state.answer = null;
+    state.options = null;
+    state.point = null;
+    state.pins = [null, null];
+    state.mapInfo = null;
+    stopAnimation();
+    const controls = $('#motion-bspline').checked;
+    state.poses = controls ? null : state.input;
+    state.controls = controls ? state.input : null;
+    $('#motion-point').hidden = true;
+    $('#motion-mechanism').hidden = true;
+    updatePins();
+    const maps = clear($('#motion-maps'));
+    for (const key of ['poses', 'region', 'grid']) delete maps.dataset[key];
+    $('#maps-info').textContent = '';
+    const changed = 'The task changed: press Find mechanisms.';
+    clear($('#motion-identified tbody')).append(h('tr', { class: 'empty' }, h('td', { colspan: 6 }, changed)));
+    clear($('#motion-results tbody')).append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, changed)));
+    $('#motion-summary').textContent = '';
+    $('#motion-lines-card').hidden = true;
+    fitView();
   }
 
   async function run() {
@@ -204,24 +236,32 @@ export function initMotion() {
       if (r.length !== 4 || r.some((x) => !Number.isFinite(x))) return showError('The region takes four numbers: x0, y0, x1, y1.');
       options.region = r;
     }
-    const answer = await call('/api/query/motion', { poses: state.input, options });
+    const input = state.input;
+    requests.newTask();
+    const answer = await requests.call('/api/query/motion', { poses: input, options }, {
+      what: `computing the ${options.grid} × ${options.grid} error maps and querying the library`,
+    });
     if (!answer) return;
+    // The motion as the engine samples it (a B-spline's poses).
+    let sampled = null;
+    if (mo.bspline) {
+      try {
+        sampled = await requests.api('/api/motion/point', { poses: input, options: mo, point: [0, 0] }, {
+          what: 'sampling the B-spline motion',
+        });
+      } catch (e) {
+        if (isDropped(e)) return;
+        showError(e.message, '/api/motion/point');
+      }
+    }
     clearMessage();
     state.answer = answer;
     state.options = mo;
     state.pins = [null, null];
     state.point = null;
     stopAnimation();
-    // The motion as the engine samples it (a B-spline's poses).
-    state.controls = null;
-    state.poses = state.input;
-    if (mo.bspline) {
-      const o = await call('/api/motion/point', { poses: state.input, options: mo, point: [0, 0] });
-      if (o) {
-        state.poses = o.poses;
-        state.controls = state.input;
-      }
-    }
+    state.controls = sampled ? input : null;
+    state.poses = sampled ? sampled.poses : input;
     $('#motion-point').hidden = true;
     $('#motion-mechanism').hidden = true;
     updatePins();
@@ -246,6 +286,10 @@ export function initMotion() {
     const L0 = Math.log10(lo), L1 = Math.log10(hi);
     const t = (v) => (Math.log10(Math.max(v, lo)) - L0) / (L1 - L0);
     $('#maps-info').textContent = `${n} × ${n} · ${maps.descriptor} · log scale`;
+    // Which task the maps answer, for whoever reads the page.
+    box.dataset.poses = answer.query.poses;
+    box.dataset.region = maps.region.join(' ');
+    box.dataset.grid = n;
     const best = {};
     for (const id of answer.identified) best[id.family] = id;
     state.mapInfo = { x0, y0, x1, y1, n, families };
@@ -353,9 +397,12 @@ export function initMotion() {
   // ---- one body point ----
 
   async function inspect(p, asPin) {
-    if (!state.answer) return;
-    const doc = await call('/api/motion/point', { poses: state.input, options: state.options, point: p });
-    if (!doc) return;
+    const answer = state.answer;
+    if (!answer) return;
+    const doc = await requests.call('/api/motion/point', { poses: state.input, options: state.options, point: p }, {
+      what: 'inspecting the body point', slot: 'point',
+    });
+    if (!doc || state.answer !== answer) return;
     state.point = doc;
     $('#motion-point').hidden = false;
     $('#point-coords').textContent = pointText(doc.body_point);
@@ -422,8 +469,11 @@ export function initMotion() {
   });
 
   async function assemble() {
-    const doc = await call('/api/motion/assemble', { poses: state.input, options: state.options, points: state.pins });
-    if (!doc) return;
+    const answer = state.answer;
+    const doc = await requests.call('/api/motion/assemble', { poses: state.input, options: state.options, points: state.pins }, {
+      what: 'assembling the pins', slot: 'assemble',
+    });
+    if (!doc || state.answer !== answer) return;
     for (const tr of document.querySelectorAll('#motion-results tr')) tr.classList.remove('selected');
     animate({
       constraints: doc.constraints, result: doc, title: `${doc.type} from the pins`,
@@ -469,12 +519,18 @@ export function initMotion() {
   /** Shows the engine's frames of the answer `a.result` (its mechanism through the task). */
   async function animate(a) {
     player.pause();
-    const moving = await call('/api/motion/frames', { poses: state.input, options: state.options, result: a.result });
-    if (!moving) return;
+    const answer = state.answer;
+    const mine = ++animations;
+    const current = () => state.answer === answer && animations === mine;
+    const moving = await requests.call('/api/motion/frames', { poses: state.input, options: state.options, result: a.result }, {
+      what: 'assembling the mechanism at every pose', slot: 'frames',
+    });
+    if (!moving || !current()) return;
     a.moving = moving;
     const missing = moving.frames.filter((f) => f === null).length;
     if (!a.note) a.note = missing ? `${missing} poses do not assemble` : 'reassembled at every pose';
     a.fourBars = await Promise.all(a.constraints.map((c) => (c.family === 'four-bar' && c.mechanism ? framesOf(c.mechanism, { quiet: true }) : null)));
+    if (!current()) return;
     a.fixedPoints = [];
     for (const f of moving.frames) {
       if (!f) continue;
@@ -646,18 +702,20 @@ export function initMotion() {
   $('#motion-example').addEventListener('change', async (e) => {
     const ex = MOTION_EXAMPLES.find((x) => x.file === e.target.value);
     if (!ex) return;
+    const g = requests.newTask();
     try {
-      await load(await fetchExample(ex.file), ex.file, ex);
+      await load(await fetchExample(ex.file), ex.file, ex, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
   });
   $('#motion-file').addEventListener('change', async (e) => {
+    const g = requests.newTask();
     try {
       const { name, text } = await readFile(e.target);
-      await load(text, name, null);
+      await load(text, name, null, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
     e.target.value = '';
   });

@@ -1,6 +1,6 @@
 // The Path page: a path a point must trace → ranked mechanisms, drawn and animated.
 
-import { $, h, clear, num, pct, call, showError, clearMessage, closureOption, numberValue, pool } from './util.js';
+import { $, h, clear, num, pct, showError, clearMessage, closureOption, numberValue, pool, Requests, isDropped } from './util.js';
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
@@ -16,6 +16,8 @@ export function closureBadge(badge, closed, detected) {
 export function initPath(app) {
   const state = { answer: null, selected: -1, doc: null, frames: null, stale: false };
   const table = $('#path-results tbody');
+  // The page's task: a new file, example, drawing or query drops the answers still on their way.
+  const requests = new Requests($('#path-progress'));
 
   const editor = new TaskEditor({
     svg: $('#path-canvas'), drawButton: $('#path-draw'), clearButton: $('#path-clear'),
@@ -35,10 +37,12 @@ export function initPath(app) {
   app.pathTask = () => editor.points;
 
   function invalidate() {
+    requests.newTask();
     if (!state.answer) return;
     state.answer = null;
     state.doc = null;
     view.hide();
+    delete $('#path-results').dataset.points;
     $('#path-details').hidden = true;
     $('#path-closure-info').hidden = true;
     $('#path-summary').textContent = '';
@@ -49,7 +53,11 @@ export function initPath(app) {
     if (editor.points.length < 3) return showError('Give at least a few points: click on the canvas, or load a file or an example.');
     const k = Math.round(numberValue($('#path-k'), 5));
     const options = { ...closureOption($('#path-closure')), descriptor: $('#path-descriptor').value, k };
-    const answer = await call('/api/query/path', { points: editor.points, options });
+    requests.newTask();
+    const n = editor.points.length;
+    const answer = await requests.call('/api/query/path', { points: editor.points, options }, {
+      what: `querying the library for ${n.toLocaleString('en')} points`,
+    });
     if (!answer) return;
     clearMessage();
     state.answer = answer;
@@ -65,6 +73,7 @@ export function initPath(app) {
 
   function render(answer) {
     const q = answer.query;
+    $('#path-results').dataset.points = q.points;
     closureBadge($('#path-closure-info'), q.closed, q.closure_detected);
     $('#path-summary').textContent = `${answer.results.length} of ${answer.library.entries.toLocaleString('en')} entries · ${answer.descriptor} · ${num(answer.elapsed_ms, 3)} ms`;
     clear(table);
@@ -118,32 +127,38 @@ export function initPath(app) {
     downloads.update(state.answer, doc, frames);
   }
 
-  async function load(text, name) {
+  /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
+  async function load(text, name, g) {
+    if (!requests.live(g)) return;
+    let points;
     try {
-      const points = await readTask(text, name, 'path');
-      editor.setPoints(points);
-      await run();
+      points = await readTask(text, name, 'path', requests);
     } catch (e) {
-      showError(`${name}: ${e.message}`);
+      if (!isDropped(e)) showError(`${name}: ${e.message}`);
+      return;
     }
+    editor.setPoints(points);
+    await run();
   }
 
   fillExamples($('#path-example'), PATH_EXAMPLES);
   $('#path-example').addEventListener('change', async (e) => {
     const file = e.target.value;
     if (!file) return;
+    const g = requests.newTask();
     try {
-      await load(await fetchExample(file), file);
+      await load(await fetchExample(file), file, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
   });
   $('#path-file').addEventListener('change', async (e) => {
+    const g = requests.newTask();
     try {
       const { name, text } = await readFile(e.target);
-      await load(text, name);
+      await load(text, name, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
     e.target.value = '';
   });

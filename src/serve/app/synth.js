@@ -1,7 +1,7 @@
 // The Synthesis page: chapter 6's four-bar synthesis by Fourier coefficients, its designs
 // ranked by structural error, the selected one drawn and animated.
 
-import { $, h, clear, num, pct, deg, call, showError, clearMessage, closureOption, numberValue } from './util.js';
+import { $, h, clear, num, pct, deg, showError, clearMessage, closureOption, numberValue, Requests, isDropped } from './util.js';
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
@@ -41,6 +41,8 @@ async function designFrames(r) {
 export function initSynth(app) {
   const state = { answer: null, doc: null, selected: -1 };
   const table = $('#synth-results tbody');
+  // The page's task: a new file, example, drawing or synthesis drops the answers on their way.
+  const requests = new Requests($('#synth-progress'));
   const editor = new TaskEditor({
     svg: $('#synth-canvas'), drawButton: $('#synth-draw'), clearButton: $('#synth-clear'),
     fitButton: $('#synth-fit'), count: $('#synth-count'), cursor: $('#synth-cursor'),
@@ -58,6 +60,7 @@ export function initSynth(app) {
   }, () => ({ doc: state.doc, plot: editor.plot }));
 
   function invalidate() {
+    requests.newTask();
     if (!state.answer) return;
     state.answer = null;
     state.doc = null;
@@ -81,7 +84,10 @@ export function initSynth(app) {
     };
     const range = numberValue($('#synth-range'), null);
     if (range !== null) options.range = range;
-    const answer = await call('/api/synth/fourbar', { points: editor.points, options });
+    requests.newTask();
+    const answer = await requests.call('/api/synth/fourbar', { points: editor.points, options }, {
+      what: `synthesizing (${options.method})`,
+    });
     if (!answer) return;
     clearMessage();
     state.answer = answer;
@@ -113,12 +119,13 @@ export function initSynth(app) {
   }
 
   async function select(i) {
-    const r = state.answer && state.answer.results[i];
+    const answer = state.answer;
+    const r = answer && answer.results[i];
     if (!r) return;
     state.selected = i;
     for (const tr of table.querySelectorAll('tr')) tr.classList.toggle('selected', tr.dataset.index === String(i));
     const { doc, frames } = await designFrames(r);
-    if (state.answer === null || state.selected !== i) return;
+    if (state.answer !== answer || state.selected !== i) return;
     state.doc = doc;
     if (!frames) {
       view.hide();
@@ -138,30 +145,38 @@ export function initSynth(app) {
     downloads.update(state.answer, doc, frames);
   }
 
-  async function load(text, name) {
+  /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
+  async function load(text, name, g) {
+    if (!requests.live(g)) return;
+    let points;
     try {
-      editor.setPoints(await readTask(text, name, 'path'));
-      await run();
+      points = await readTask(text, name, 'path', requests);
     } catch (e) {
-      showError(`${name}: ${e.message}`);
+      if (!isDropped(e)) showError(`${name}: ${e.message}`);
+      return;
     }
+    editor.setPoints(points);
+    await run();
   }
 
   fillExamples($('#synth-example'), PATH_EXAMPLES);
   $('#synth-example').addEventListener('change', async (e) => {
-    if (!e.target.value) return;
+    const file = e.target.value;
+    if (!file) return;
+    const g = requests.newTask();
     try {
-      await load(await fetchExample(e.target.value), e.target.value);
+      await load(await fetchExample(file), file, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
   });
   $('#synth-file').addEventListener('change', async (e) => {
+    const g = requests.newTask();
     try {
       const { name, text } = await readFile(e.target);
-      await load(text, name);
+      await load(text, name, g);
     } catch (err) {
-      showError(err.message);
+      if (requests.live(g)) showError(err.message);
     }
     e.target.value = '';
   });

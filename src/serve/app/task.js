@@ -1,15 +1,16 @@
 // Task input: reading task files (CSV or JSON) and drawing a path with the mouse.
 
-import { s, clear, num, h, api } from './util.js';
+import { s, clear, num, h } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
 
 /**
  * The rows of a task file, read by the engine's task-file reader (the command line's):
  * `[x, y]` points for a `path`, `[x, y, theta]` poses for a `motion`, angles in radians
- * (a `theta_deg` column converted). Errors name the file and line.
+ * (a `theta_deg` column converted). Errors name the file and line. Asked as a request of the
+ * view's task (`requests`, a Requests): a Dropped once that task has changed.
  */
-export async function readTask(text, name, kind) {
-  const doc = await api('/api/task/read', { text, name, kind });
+export async function readTask(text, name, kind, requests) {
+  const doc = await requests.api('/api/task/read', { text, name, kind }, { what: `reading ${name}` });
   return kind === 'path' ? doc.points : doc.poses;
 }
 

@@ -80,24 +80,43 @@ function setBusy(delta) {
   if (b) b.hidden = pending <= 0;
 }
 
-/** GET (no body) or POST `body` to `route`; the answer's JSON, or an ApiError. */
-export async function api(route, body) {
+/**
+ * An answer that is not wanted any more: its task changed, a newer request took its place or
+ * it was cancelled, so its fetch was aborted (the server stops its work). Never shown.
+ */
+export class Dropped extends Error {
+  constructor(route) {
+    super(`${route}: dropped`);
+    this.route = route;
+  }
+}
+
+export const isDropped = (e) => e instanceof Dropped;
+
+/**
+ * GET (no body) or POST `body` to `route`; the answer's JSON, or an ApiError (a Dropped if
+ * `signal` aborted it).
+ */
+export async function api(route, body, signal) {
   setBusy(1);
   try {
     let response;
     try {
-      response = await fetch(route, body === undefined ? {} : {
+      response = await fetch(route, body === undefined ? { signal } : {
         method: 'POST',
         headers: { 'Content-Type': 'application/json' },
         body: JSON.stringify(body),
+        signal,
       });
     } catch (e) {
+      if (signal && signal.aborted) throw new Dropped(route);
       throw new ApiError(`cannot reach the server (${e.message})`, 0);
     }
     let doc;
     try {
       doc = await response.json();
     } catch (e) {
+      if (signal && signal.aborted) throw new Dropped(route);
       throw new ApiError(`${route}: the server's answer is not JSON (status ${response.status})`, response.status);
     }
     if (!response.ok) {
@@ -114,8 +133,125 @@ export async function call(route, body) {
   try {
     return await api(route, body);
   } catch (e) {
-    showError(e.message, route);
+    if (!isDropped(e)) showError(e.message, route);
     return null;
+  }
+}
+
+/** How long a request runs before its view shows that it is working. */
+const SHOW_AFTER_MS = 300;
+
+/**
+ * The requests of one view (a page of the app). The view's task has a generation, bumped by
+ * `newTask()` whenever the task changes (a file, an example, a drawing, a new query): every
+ * request carries the generation it was made in, and one whose generation is no longer
+ * current is dropped — its fetch aborted, so the server can stop, and its answer never
+ * rendered. A request in a `slot` (one body point inspected, one mechanism animated) also
+ * drops the slot's earlier request of the same task.
+ *
+ * While a request has run longer than 300 ms, the view's progress line (`line`, with a
+ * `.progress-text` and a `.cancel` button) says what is computed and for how long; Cancel
+ * drops every request of the view and returns it to idle with the note "cancelled". The
+ * line's `data-state` is `working` or `idle`, its `data-note` the note.
+ */
+export class Requests {
+  constructor(line) {
+    this.generation = 0;
+    this.running = new Set();
+    this.slots = new Map();
+    this.line = line;
+    this.timer = null;
+    if (line) $('.cancel', line).addEventListener('click', () => this.cancel());
+    this.show();
+  }
+
+  /** Starts a new task: drops every request of the old one; the new generation. */
+  newTask() {
+    this.generation += 1;
+    this.note = null;
+    for (const r of this.running) r.controller.abort();
+    this.show();
+    return this.generation;
+  }
+
+  /** Whether generation `g` is still the view's task. */
+  live(g) {
+    return g === this.generation;
+  }
+
+  /** Drops what the view is computing and says so. */
+  cancel() {
+    const working = this.running.size > 0;
+    this.newTask();
+    if (working) this.note = 'cancelled';
+    this.show();
+  }
+
+  /** `api` for this view's current task: a Dropped when the answer is not wanted any more. */
+  async api(route, body, { what = 'computing', slot = null } = {}) {
+    const g = this.generation;
+    let serial = 0;
+    if (slot) {
+      serial = (this.slots.get(slot) || 0) + 1;
+      this.slots.set(slot, serial);
+      for (const r of this.running) if (r.slot === slot) r.controller.abort();
+    }
+    const r = { controller: new AbortController(), what, slot, started: performance.now() };
+    this.note = null;
+    this.running.add(r);
+    this.show();
+    try {
+      const doc = await api(route, body, r.controller.signal);
+      if (!this.live(g) || (slot && this.slots.get(slot) !== serial)) throw new Dropped(route);
+      return doc;
+    } catch (e) {
+      if (!isDropped(e) && !this.live(g)) throw new Dropped(route);
+      throw e;
+    } finally {
+      this.running.delete(r);
+      this.show();
+    }
+  }
+
+  /** Like `api`, but shows a (real) error in the message box; null unless answered. */
+  async call(route, body, options) {
+    try {
+      return await this.api(route, body, options);
+    } catch (e) {
+      if (!isDropped(e)) showError(e.message, route);
+      return null;
+    }
+  }
+
+  /** Updates the progress line: the oldest running request's work and time, or the note. */
+  show() {
+    const line = this.line;
+    if (!line) return;
+    const oldest = [...this.running].sort((a, b) => a.started - b.started)[0];
+    const elapsed = oldest ? performance.now() - oldest.started : 0;
+    const text = $('.progress-text', line);
+    const cancel = $('.cancel', line);
+    if (oldest && elapsed >= SHOW_AFTER_MS) {
+      line.dataset.state = 'working';
+      line.dataset.what = oldest.what;
+      delete line.dataset.note;
+      text.textContent = `${oldest.what}… ${(elapsed / 1000).toFixed(1)} s`;
+      cancel.hidden = false;
+      line.hidden = false;
+    } else {
+      line.dataset.state = 'idle';
+      if (this.note) line.dataset.note = this.note;
+      else delete line.dataset.note;
+      delete line.dataset.what;
+      text.textContent = this.note || '';
+      cancel.hidden = true;
+      line.hidden = !this.note;
+    }
+    if (oldest && !this.timer) this.timer = setInterval(() => this.show(), 100);
+    if (!oldest && this.timer) {
+      clearInterval(this.timer);
+      this.timer = null;
+    }
   }
 }
 
