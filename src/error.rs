@@ -91,6 +91,15 @@ pub enum StoreError {
         /// What is wrong, naming the shard file.
         detail: String,
     },
+    /// The file is there but cannot be read: check the reason (its permissions, a lock
+    /// another program holds, a rollback journal beside it). Nothing says it is damaged.
+    #[error("{path}: cannot read the library: {reason}")]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// What stops the read, and what to do.
+        reason: String,
+    },
     /// The file is damaged (truncated, overwritten, or a checksum does not match): rebuild it.
     #[error("{path}: the library is damaged ({detail}); rebuild it with `kinatlas build`")]
     Corrupt {

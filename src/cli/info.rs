@@ -22,7 +22,8 @@ pub struct InfoArgs {
 
 pub fn run(args: &InfoArgs, out: &mut impl Write) -> Result<()> {
     let file = args.library.clone().unwrap_or_else(default_library_path);
-    let atlas = Atlas::open(&file)?;
+    let mut atlas = Atlas::open(&file)?;
+    atlas.check_verified();
     let info = atlas.info();
     print(out, args.json, info, || info.to_table())
 }

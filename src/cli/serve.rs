@@ -45,7 +45,9 @@ fn parse_max_points(text: &str) -> std::result::Result<usize, String> {
 }
 
 pub fn run(args: &ServeArgs, out: &mut impl Write) -> Result<()> {
-    let atlas = open_library(&args.library)?;
+    let mut atlas = open_library(&args.library)?;
+    // `/api/info` says whether the library is verified: read once, at start.
+    atlas.check_verified();
     if !args.addr.ip().is_loopback() {
         eprintln!(
             "kinatlas: warning: serving {} to the network without authentication",

@@ -68,6 +68,9 @@ pub struct ErrorMap {
     pub degenerate: Vec<bool>,
     /// Family name → its best grid point (absent if the family never had a finite error).
     pub best: BTreeMap<String, BestPoint>,
+    /// Candidate entries that could not be read or regenerated from their stored
+    /// parameters and were left out: none in an intact library.
+    pub unusable: usize,
 }
 
 impl ErrorMap {
@@ -195,6 +198,7 @@ pub fn error_map(
         errors,
         degenerate,
         best,
+        unusable: matcher.unusable(),
     })
 }
 
@@ -212,6 +216,8 @@ pub(crate) struct Matcher<'a> {
     excluded: Vec<std::ops::Range<u32>>,
     /// When given, the only families matched.
     families: Option<&'static [&'static str]>,
+    /// Entries that could not be read or regenerated.
+    unusable: std::sync::atomic::AtomicUsize,
 }
 
 impl<'a> Matcher<'a> {
@@ -245,7 +251,13 @@ impl<'a> Matcher<'a> {
             spectra: RwLock::new(HashMap::new()),
             excluded,
             families,
+            unusable: Default::default(),
         })
+    }
+
+    /// The candidate entries that could not be read or regenerated so far.
+    pub(crate) fn unusable(&self) -> usize {
+        self.unusable.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Each family's best `(error, entry, alignment)` for each of `curves`; `None` for a
@@ -300,13 +312,21 @@ impl<'a> Matcher<'a> {
             return;
         }
         let entries = self.atlas.entries(&missing);
+        let unreadable = missing.len() - entries.len();
         let made: Vec<(u32, Candidate)> = entries
             .into_par_iter()
             .filter_map(|entry| {
-                let spectrum = curve_spectrum(&entry.curve().ok()?, ALIGN_SAMPLES).ok()?;
+                let Ok(curve) = entry.curve() else {
+                    self.unusable
+                        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    return None;
+                };
+                let spectrum = curve_spectrum(&curve, ALIGN_SAMPLES).ok()?;
                 Some((entry.id, Arc::new((entry.family.name(), spectrum))))
             })
             .collect();
+        self.unusable
+            .fetch_add(unreadable, std::sync::atomic::Ordering::Relaxed);
         let mut spectra = self.spectra.write().unwrap_or_else(|e| e.into_inner());
         spectra.extend(missing.iter().map(|&id| (id, None)));
         spectra.extend(made.into_iter().map(|(id, c)| (id, Some(c))));

@@ -20,7 +20,7 @@ use crate::shape::descriptor::DescriptorKind;
 pub const LIBRARY_ENV: &str = "KINATLAS_LIBRARY";
 
 /// Where the default library lives: `$KINATLAS_LIBRARY` if set, else
-/// `$XDG_DATA_HOME/kinatlas/default-v3.sqlite` (`~/.local/share/kinatlas/...` without
+/// `$XDG_DATA_HOME/kinatlas/default-v4.sqlite` (the format version in its name) (`~/.local/share/kinatlas/...` without
 /// `XDG_DATA_HOME`).
 pub fn default_library_path() -> PathBuf {
     if let Some(p) = std::env::var_os(LIBRARY_ENV).filter(|p| !p.is_empty()) {
@@ -83,16 +83,7 @@ impl Atlas {
         let shards = manifest
             .files(path)
             .iter()
-            .map(|f| {
-                LibraryFile::open(f)
-                    .map(|s| Box::new(s) as Box<dyn Shard>)
-                    .map_err(|e| {
-                        Error::from(StoreError::ShardSet {
-                            manifest: path.to_path_buf(),
-                            detail: e.to_string(),
-                        })
-                    })
-            })
+            .map(|f| shard_set::open_shard(path, f).map(|s| Box::new(s) as Box<dyn Shard>))
             .collect::<Result<Vec<_>>>()?;
         Atlas::from_shards(path, Some(&manifest), shards)
     }
@@ -105,7 +96,8 @@ impl Atlas {
         manifest: Option<&Manifest>,
         shards: Vec<Box<dyn Shard>>,
     ) -> Result<Atlas> {
-        let whole = shards.len() == 1 && shards[0].info().shard.is_none();
+        // A manifest lists shards: a whole library in one is refused by `combine`.
+        let whole = manifest.is_none() && shards.len() == 1 && shards[0].info().shard.is_none();
         let (shards, info) = if whole {
             let info = shards[0].info().clone();
             (shards, info)
@@ -131,6 +123,19 @@ impl Atlas {
     /// What the library holds (a set's: its shards' summed).
     pub fn info(&self) -> &LibraryInfo {
         &self.info
+    }
+
+    /// Whether every file of the library passed `kinatlas verify` and its content is
+    /// unchanged since ([`store::is_verified`], which reads each file whole), recorded in
+    /// [`LibraryInfo::verified`] (`false` until this is called).
+    pub fn check_verified(&mut self) -> bool {
+        let files = if self.info.shards.is_empty() {
+            vec![self.path.clone()]
+        } else {
+            self.info.shards.clone()
+        };
+        self.info.verified = !files.is_empty() && files.iter().all(|f| store::is_verified(f));
+        self.info.verified
     }
 
     /// The file (a set's manifest).

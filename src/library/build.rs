@@ -15,7 +15,9 @@ use crate::library::preset::Preset;
 use crate::library::progress::BuildEvent;
 use crate::library::shard::{preset_hash, ShardPart, ShardSpec};
 use crate::library::shard_set::{Manifest, MANIFEST_FORMAT};
-use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
+use crate::library::store::{
+    entry_checksum, own_tree, EntryChecksum, EntryRow, StoreWriter, ALL, FORMAT_VERSION,
+};
 use crate::library::yields::YieldTable;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
 
@@ -163,6 +165,12 @@ struct Part {
     end: Option<u32>,
     vectors: [Vec<f32>; 4],
     families: Vec<FamilyCount>,
+    /// The checksum of its entries so far.
+    checksum: EntryChecksum,
+    /// The checksum of the entry just before its range, once generated.
+    previous: Option<String>,
+    /// The checksum of its last entry so far.
+    last: Option<String>,
 }
 
 impl Part {
@@ -202,6 +210,9 @@ fn build_parts(
             end,
             vectors: Default::default(),
             families: Vec::new(),
+            checksum: EntryChecksum::default(),
+            previous: None,
+            last: None,
         });
     }
     // Generation stops once every part is full.
@@ -209,8 +220,13 @@ fn build_parts(
         .iter()
         .map(|p| p.end)
         .try_fold(0u32, |m, e| e.map(|e| m.max(e)));
-    // With a yield table, each family is generated from where the earliest part needs it.
-    let first = files.iter().map(|p| p.first as usize).min().unwrap_or(0);
+    // With a yield table, each family is generated from where the earliest part needs it:
+    // from the entry before its range, whose checksum the shard records.
+    let first = files
+        .iter()
+        .map(|p| (p.first as usize).saturating_sub(1))
+        .min()
+        .unwrap_or(0);
     let mut total = 0usize;
     for (id, family) in preset.families().into_iter().enumerate() {
         let from = match yields {
@@ -247,8 +263,20 @@ fn build_parts(
                 end: part.first + entries as u32,
                 preset: preset.name.clone(),
                 preset_hash: preset_hash(preset),
+                previous: match part.first {
+                    0 => None,
+                    first => Some(part.previous.clone().ok_or_else(|| {
+                        Error::InvalidOption(format!(
+                            "shard {spec}: entry {} before its range was never generated",
+                            first - 1
+                        ))
+                    })?),
+                },
+                last: part.last.clone().unwrap_or_default(),
             }),
         };
+        let checksum = std::mem::take(&mut part.checksum).hex();
+        part.writer.meta("entries_checksum", &checksum)?;
         write_indexes(&mut part.writer, &part.vectors, &part.families, progress)?;
         write_meta(
             &mut part.writer,
@@ -371,28 +399,41 @@ fn write_family(
         }
         for part in parts.iter_mut() {
             let first = before + count;
-            let taken: Vec<&Described> = described
+            if let Some(at) = (part.first as usize)
+                .checked_sub(1)
+                .and_then(|p| p.checked_sub(first))
+                .filter(|&at| at < described.len())
+            {
+                let d = &described[at];
+                part.previous = Some(entry_checksum((first + at) as u32, &d.params, d.class));
+            }
+            let taken: Vec<(usize, &Described)> = described
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| part.takes(first + j))
-                .map(|(_, d)| d)
                 .collect();
-            if taken.is_empty() {
+            let Some(&(last, last_entry)) = taken.last() else {
                 continue;
-            }
+            };
             let rows: Vec<EntryRow<'_>> = taken
                 .iter()
-                .map(|d| EntryRow {
+                .map(|(_, d)| EntryRow {
                     params: &d.params,
                     class: d.class,
                 })
                 .collect();
             part.writer.entries(id, &rows)?;
-            for d in &taken {
+            for (j, d) in &taken {
+                part.checksum.add((first + j) as u32, &d.params, d.class);
                 for (k, kind) in DescriptorKind::ALL.iter().enumerate() {
                     part.vectors[k].extend_from_slice(&d.vectors[vector_range(*kind)]);
                 }
             }
+            part.last = Some(entry_checksum(
+                (first + last) as u32,
+                &last_entry.params,
+                last_entry.class,
+            ));
             if let Some(f) = part.families.last_mut() {
                 f.entries += taken.len();
             }

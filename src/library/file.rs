@@ -25,6 +25,8 @@ pub struct LibraryFile {
     info: LibraryInfo,
     /// Class labels by id.
     classes: Vec<String>,
+    /// `meta`'s checksum of the entries ([`store::EntryChecksum`]).
+    entries_checksum: String,
     /// Each kind's tree over every entry.
     indexes: [OnceLock<KdIndex>; 4],
     /// Each kind's trees of the families with their own ([`store::own_tree`]), in family
@@ -48,18 +50,72 @@ impl LibraryFile {
         trees.extend(own_trees(&info).map(|f| (f.name.as_str(), f.entries)));
         store::check_tables(&conn, path, first_id(&info), info.entries, &trees)?;
         let classes = read_classes(&conn, path)?;
+        let entries_checksum = store::meta_value(&conn, path, "entries_checksum")?;
         // Entries are read at random by queries: map the file rather than copy its pages.
         conn.pragma_update(None, "mmap_size", 1i64 << 31)
             .map_err(read_error(path))?;
-        Ok(LibraryFile {
+        let file = LibraryFile {
             first: first_id(&info),
             path: path.to_path_buf(),
             conn: Mutex::new(conn),
             info,
             classes,
+            entries_checksum,
             indexes: Default::default(),
             family_trees: Default::default(),
-        })
+        };
+        // A shard's last entry is the one its meta names (one row: cheap).
+        if let Some(part) = &file.info.shard {
+            let last = file.entry(part.end.saturating_sub(1))?;
+            let found = store::entry_checksum(last.id, &last.params, last.class.as_deref());
+            if found != part.last {
+                return Err(store::corrupt(
+                    path,
+                    format!(
+                        "its last entry {} is not the one its meta records (checksum {found}, \
+                         not {})",
+                        last.id, part.last
+                    ),
+                ));
+            }
+        }
+        Ok(file)
+    }
+
+    /// The checksum of the entries its `meta` records ([`store::EntryChecksum`]).
+    pub fn recorded_checksum(&self) -> &str {
+        &self.entries_checksum
+    }
+
+    /// The checksum of the entries as the `entries` table holds them now: every row read
+    /// (a scan of the table).
+    pub fn entries_checksum(&self) -> Result<String> {
+        let conn = self.conn();
+        let mut stmt = conn
+            .prepare("SELECT id, params, class FROM entries ORDER BY id")
+            .map_err(read_error(&self.path))?;
+        let mut rows = stmt.query([]).map_err(read_error(&self.path))?;
+        let mut checksum = store::EntryChecksum::default();
+        let corrupt = |detail: String| store::corrupt(&self.path, detail);
+        while let Some(row) = rows.next().map_err(read_error(&self.path))? {
+            let read = || -> rusqlite::Result<(i64, Vec<u8>, Option<i64>)> {
+                Ok((row.get(0)?, row.get(1)?, row.get(2)?))
+            };
+            let (id, params, class) = read().map_err(read_error(&self.path))?;
+            let id = u32::try_from(id).map_err(|_| corrupt(format!("an entry id {id}")))?;
+            let params = store::f64s(&params)
+                .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
+            let class = class
+                .map(|c| {
+                    usize::try_from(c)
+                        .ok()
+                        .and_then(|c| self.classes.get(c))
+                        .ok_or_else(|| corrupt(format!("entry {id} has an unknown class {c}")))
+                })
+                .transpose()?;
+            checksum.add(id, &params, class.map(String::as_str));
+        }
+        Ok(checksum.hex())
     }
 
     /// What the library holds.
@@ -87,7 +143,7 @@ impl LibraryFile {
         if let Some(index) = cell.get() {
             return Ok(index);
         }
-        let index = store::read_tree(&conn, &self.path, kind, store::ALL)?;
+        let index = store::read_tree(&conn, &self.path, kind, store::ALL, self.info.entries)?;
         self.check_len(&index, store::ALL, self.info.entries)?;
         Ok(cell.get_or_init(|| index))
     }
@@ -119,7 +175,7 @@ impl LibraryFile {
         }
         let trees = own_trees(&self.info)
             .map(|f| {
-                let tree = store::read_tree(&conn, &self.path, kind, &f.name)?;
+                let tree = store::read_tree(&conn, &self.path, kind, &f.name, f.entries)?;
                 self.check_len(&tree, &f.name, f.entries)?;
                 Ok((f.first_entry, tree))
             })
@@ -396,13 +452,29 @@ fn read_info(conn: &Connection, path: &Path) -> Result<LibraryInfo> {
             .parse()
             .map_err(|_| corrupt("build_seconds"))?,
         preset: json("preset")?,
-        verified: store::is_verified(path),
+        // Reading every byte is for `info` alone ([`crate::library::atlas::Atlas::check_verified`]).
+        verified: false,
         shard: store::meta_option(conn, path, "shard")?
             .map(|text| serde_json::from_str::<ShardPart>(&text).map_err(|_| corrupt("shard")))
             .transpose()?,
         shards: Vec::new(),
     };
     check_info(&info).map_err(|e| store::corrupt(path, e))?;
+    // A shard names the preset its meta holds, by name and by the hash of its settings.
+    if let Some(part) = &info.shard {
+        let hash = format!("{:08x}", crc32fast::hash(get("preset")?.as_bytes()));
+        let name = info.preset["name"].as_str().unwrap_or_default();
+        if part.preset_hash != hash || part.preset != name {
+            return Err(store::corrupt(
+                path,
+                format!(
+                    "meta shard names preset `{}` ({}), but the file was built from `{name}` \
+                     ({hash})",
+                    part.preset, part.preset_hash
+                ),
+            ));
+        }
+    }
     Ok(info)
 }
 

@@ -62,8 +62,11 @@ pub struct LibraryInfo {
     pub build_seconds: f64,
     /// The preset it was built from.
     pub preset: serde_json::Value,
-    /// Whether `kinatlas verify` passed it and it has not changed since (for a shard set,
-    /// every shard).
+    /// Whether `kinatlas verify` passed it and its content has not changed since (for a
+    /// shard set, every shard); found by [`Atlas::check_verified`], which reads every byte,
+    /// and `false` until it is called.
+    ///
+    /// [`Atlas::check_verified`]: crate::library::atlas::Atlas::check_verified
     pub verified: bool,
     /// A shard's place in its set; `None` for a whole library or a shard set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -108,4 +111,12 @@ pub struct ShardPart {
     pub preset: String,
     /// [`preset_hash`](crate::library::shard::preset_hash) of the preset.
     pub preset_hash: String,
+    /// The [`entry_checksum`](crate::library::store::entry_checksum) of the entry just
+    /// before the range (id `first - 1`) as the build generated it: it must be the previous
+    /// shard's `last`, which proves the shard's entries numbered as the whole library's
+    /// (a shard built from a wrong yield table holds shifted entries). `None` from id 0.
+    pub previous: Option<String>,
+    /// The [`entry_checksum`](crate::library::store::entry_checksum) of its last entry
+    /// (id `end - 1`), checked against that row on every open.
+    pub last: String,
 }

@@ -45,25 +45,69 @@ fn set_error(manifest: &Path, detail: impl std::fmt::Display) -> Error {
     .into()
 }
 
-/// Whether `path` is a shard-set manifest rather than a library file: a small file that
-/// is not SQLite and names the manifest format.
+/// The first bytes of `path`, at most `limit` (one more than that shows it is larger).
+fn head(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit)
+        .read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Whether `path` is a shard-set manifest rather than a library file: a regular file that
+/// is not SQLite and names the manifest format in its first [`MAX_MANIFEST_BYTES`] (a
+/// larger one is a manifest too, which [`Manifest::read`] refuses as too large). Only a
+/// regular file is read: a FIFO or a device is never opened.
 pub fn is_manifest(path: &Path) -> bool {
-    let small = std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= MAX_MANIFEST_BYTES);
-    small
-        && std::fs::read(path).is_ok_and(|bytes| {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
+        && head(path, MAX_MANIFEST_BYTES).is_ok_and(|bytes| {
             !bytes.starts_with(b"SQLite format 3\0")
                 && String::from_utf8_lossy(&bytes).contains("kinatlas-shard-set")
         })
 }
 
+/// Opens shard file `file` of the manifest `manifest`, refusing another manifest and
+/// naming the manifest in every error.
+pub fn open_shard(manifest: &Path, file: &Path) -> Result<crate::library::file::LibraryFile> {
+    if is_manifest(file) {
+        return Err(set_error(
+            manifest,
+            format!(
+                "{} is a shard-set manifest itself: a manifest lists shard files, not manifests",
+                file.display()
+            ),
+        ));
+    }
+    crate::library::file::LibraryFile::open(file).map_err(|e| set_error(manifest, e))
+}
+
 impl Manifest {
     /// Reads and checks a manifest: its format, and 1 to [`MAX_SHARDS`] distinct files.
     pub fn read(path: &Path) -> Result<Manifest> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let io = |e: std::io::Error| {
             Error::Io(std::io::Error::new(
                 e.kind(),
                 format!("{}: {e}", path.display()),
             ))
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() {
+            return Err(set_error(path, "not a regular file, so not a manifest"));
+        }
+        let bytes = head(path, MAX_MANIFEST_BYTES + 1).map_err(io)?;
+        if bytes.len() as u64 > MAX_MANIFEST_BYTES {
+            return Err(Error::TooLarge(format!(
+                "{}: a shard-set manifest of {} bytes; a manifest is at most \
+                 {MAX_MANIFEST_BYTES} bytes (1 MiB)",
+                path.display(),
+                meta.len().max(bytes.len() as u64)
+            )));
+        }
+        let text = String::from_utf8(bytes).map_err(|_| Error::Input {
+            file: path.to_path_buf(),
+            line: None,
+            problem: "not a shard-set manifest: not UTF-8 text".into(),
         })?;
         let manifest: Manifest = toml::from_str(&text).map_err(|e| Error::Input {
             file: path.to_path_buf(),
@@ -216,6 +260,25 @@ pub fn combine(
     let mut previous: Option<usize> = None;
     for &i in &order {
         let p = parts[i];
+        let follows = match previous {
+            None => p.previous.is_none(),
+            Some(j) => p.previous.as_ref() == Some(&parts[j].last),
+        };
+        if p.first == next && !follows {
+            let before = previous.map_or("the start".to_string(), |j| {
+                format!("the last entry of {} ({})", name(shards[j]), parts[j].last)
+            });
+            return Err(err(format!(
+                "{} (shard {} of {count}, entries {}..{}) does not follow on from {before}: the \
+                 entry before its range was {}, so its entries are numbered otherwise than the \
+                 whole library's (as a shard built from a wrong yield table would be); rebuild it",
+                name(shards[i]),
+                p.index,
+                p.first,
+                p.end,
+                p.previous.as_deref().unwrap_or("none")
+            )));
+        }
         if p.first != next {
             let detail = match previous {
                 Some(j) if p.first < next => format!(
@@ -295,8 +358,23 @@ fn same_families(a: &[FamilyInfo], b: &[FamilyInfo]) -> bool {
 pub fn write_manifest(path: &Path, files: &[PathBuf]) -> Result<Manifest> {
     let opened = files
         .iter()
-        .map(|f| crate::library::file::LibraryFile::open(f))
+        .map(|f| open_shard(path, f))
         .collect::<Result<Vec<_>>>()?;
+    // Each shard holds the entries its meta records (a scan of each file's entries).
+    for f in &opened {
+        let found = f.entries_checksum()?;
+        if found != f.recorded_checksum() {
+            return Err(set_error(
+                path,
+                format!(
+                    "{}: its entries are not the ones its build recorded (checksum {found}, \
+                     not {}): they were edited since; rebuild it",
+                    f.path().display(),
+                    f.recorded_checksum()
+                ),
+            ));
+        }
+    }
     let infos: Vec<&LibraryInfo> = opened.iter().map(|f| f.info()).collect();
     let (order, _) = combine(path, None, &infos)?;
     let part = infos

@@ -6,8 +6,15 @@
 //! classes     (id, name)                         class labels within families
 //! entries     (id, params, class)                params: f64 little-endian, regenerate the curve
 //! indexes     (kind, scope, version, dims, entries, checksum, tree)
-//!                                                k-d trees as rkyv archives, CRC-32 checked
+//!                                                k-d trees: a header, then an rkyv archive;
+//!                                                CRC-32 checked
 //! ```
+//!
+//! A tree's blob opens with a [`TREE_HEADER`]-byte header naming its kind, scope, dimension
+//! and entry count, inside what its checksum covers: a tree moved to another kind's or
+//! scope's row, or of another dimension, is refused on load even with its checksum fixed.
+//! `meta` holds `entries_checksum`, the CRC-32 of every entry's id, parameters and class
+//! name ([`EntryChecksum`]), which `verify` and `shards write` compare with the rows.
 //!
 //! An entry's family follows from its id (families number their entries consecutively) and
 //! its descriptors live only in the trees, which hold every index vector: `scope` is `all`
@@ -19,7 +26,6 @@
 //! file beside its destination and renamed into place only once complete.
 
 use std::path::{Path, PathBuf};
-use std::time::UNIX_EPOCH;
 
 use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
 use serde::{Deserialize, Serialize};
@@ -31,7 +37,7 @@ use crate::library::index::{self, KdIndex};
 use crate::shape::descriptor::DescriptorKind;
 
 /// The schema version this kinatlas reads and writes.
-pub const FORMAT_VERSION: i64 = 3;
+pub const FORMAT_VERSION: i64 = 4;
 /// `PRAGMA application_id` of kinatlas libraries ("KATL").
 pub const APPLICATION_ID: i64 = 0x4b41_544c;
 
@@ -282,9 +288,22 @@ impl StoreWriter {
         Ok(())
     }
 
-    /// Stores a tree of `scope` ([`ALL`] or a family name), checksummed.
+    /// Stores a tree of `scope` ([`ALL`] or a family name): its [`tree_header`] and
+    /// archive, checksummed together.
     pub fn index(&mut self, scope: &str, version: u32, tree: &KdIndex) -> Result<()> {
         let kind = tree.kind();
+        let header = tree_header(kind, scope, tree.len())?;
+        let archive = tree.as_bytes();
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&header);
+        crc.update(archive);
+        let temp = &self.temp.0;
+        let len = i32::try_from(header.len() + archive.len()).map_err(|_| {
+            Error::TooLarge(format!(
+                "the {kind} tree of `{scope}` is {} bytes, more than a library row holds",
+                archive.len()
+            ))
+        })?;
         self.conn
             .execute(
                 "INSERT INTO indexes (kind, scope, version, dims, entries, checksum, tree)
@@ -295,11 +314,19 @@ impl StoreWriter {
                     version,
                     index::dims(kind) as i64,
                     tree.len() as i64,
-                    crc32fast::hash(tree.as_bytes()) as i64,
-                    tree.as_bytes()
+                    crc.finalize() as i64,
+                    rusqlite::blob::ZeroBlob(len)
                 ],
             )
-            .map_err(write_error(&self.temp.0))?;
+            .map_err(write_error(temp))?;
+        let row = self.conn.last_insert_rowid();
+        let mut blob = self
+            .conn
+            .blob_open("main", "indexes", "tree", row, false)
+            .map_err(write_error(temp))?;
+        blob.write_all_at(&header, 0).map_err(write_error(temp))?;
+        blob.write_all_at(archive, header.len())
+            .map_err(write_error(temp))?;
         Ok(())
     }
 
@@ -334,12 +361,75 @@ impl Drop for Partial {
     }
 }
 
-/// Opens a library read-only and checks that it is a kinatlas library of this format version.
-pub(crate) fn open(path: &Path) -> Result<Connection> {
-    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+/// The journal SQLite would roll back before reading `path`: `PATH-journal`.
+pub fn journal_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_os_string();
+    name.push("-journal");
+    PathBuf::from(name)
+}
+
+/// The error of a library at `path` that exists but cannot be read, saying why.
+fn unreadable(path: &Path, reason: impl std::fmt::Display) -> Error {
+    StoreError::Unreadable {
+        path: path.to_path_buf(),
+        reason: reason.to_string(),
+    }
+    .into()
+}
+
+/// An I/O error opening `path`: a missing file, one this user may not read, or another.
+fn open_io_error(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |e| match e.kind() {
         std::io::ErrorKind::NotFound => StoreError::Missing(path.to_path_buf()).into(),
+        std::io::ErrorKind::PermissionDenied => {
+            unreadable(path, "permission denied: this user may not read it")
+        }
         _ => io_error(path)(e),
-    })?;
+    }
+}
+
+/// An SQLite error while opening `path` or reading its first page: damage only when SQLite
+/// says so; otherwise what stops the read (permissions, locks, a journal to roll back).
+fn open_failure(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
+    move |e| {
+        use rusqlite::ErrorCode as C;
+        match e.sqlite_error_code() {
+            Some(C::NotADatabase | C::DatabaseCorrupt) | None => corrupt(path, e),
+            Some(C::CannotOpen | C::PermissionDenied | C::ReadOnly | C::AuthorizationForStatementDenied) => {
+                unreadable(path, format!("SQLite cannot open it: {e}"))
+            }
+            Some(C::DatabaseBusy | C::DatabaseLocked) => unreadable(
+                path,
+                format!("another program holds it locked ({e}); try again when it is done"),
+            ),
+            Some(_) => unreadable(path, e),
+        }
+    }
+}
+
+/// `path` as an SQLite URI opening it immutable: a library is never written in place
+/// (builds write a new file and rename it), so SQLite takes no locks and needs no write
+/// access, to the file or its folder.
+fn immutable_uri(path: &Path) -> String {
+    let bytes = path.as_os_str().as_encoded_bytes();
+    let mut uri = String::from("file:");
+    for &b in bytes {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri.push_str("?immutable=1");
+    uri
+}
+
+/// Opens a library read-only and checks that it is a kinatlas library of this format
+/// version. Nothing is written, locked or rolled back: a read-only library (or one in a
+/// read-only folder) opens as any other, and a journal beside it that SQLite would have to
+/// roll back first is refused, naming it, rather than ignored.
+pub(crate) fn open(path: &Path) -> Result<Connection> {
+    let meta = std::fs::metadata(path).map_err(open_io_error(path))?;
     let foreign = |reason: &str| -> Error {
         StoreError::Foreign {
             path: path.to_path_buf(),
@@ -347,6 +437,10 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
         }
         .into()
     };
+    // Checked before any open: opening a FIFO or a device could block or read forever.
+    if meta.is_dir() {
+        return Err(foreign("a directory"));
+    }
     if !meta.is_file() {
         return Err(foreign("not a regular file"));
     }
@@ -354,9 +448,13 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     let mut header = [0u8; 100];
     {
         use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(io_error(path))?;
+        let mut f = std::fs::File::open(path).map_err(open_io_error(path))?;
         if f.read_exact(&mut header).is_err() || &header[..16] != b"SQLite format 3\0" {
-            return Err(foreign("not an SQLite database"));
+            return Err(foreign(if crate::library::shard_set::is_manifest(path) {
+                "a shard-set manifest"
+            } else {
+                "not an SQLite database"
+            }));
         }
     }
     let page_size = match u16::from_be_bytes([header[16], header[17]]) {
@@ -372,14 +470,36 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
             format!("truncated: {} of {} bytes", meta.len(), page_size * pages),
         ));
     }
+    // SQLite's test of a hot journal: one that exists and does not start with a zero byte.
+    let journal = journal_path(path);
+    if let Ok(j) = std::fs::metadata(&journal) {
+        let mut first = [0u8; 1];
+        let hot = j.is_file()
+            && j.len() > 0
+            && std::fs::File::open(&journal)
+                .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut first))
+                .is_ok_and(|_| first[0] != 0);
+        if hot || !j.is_file() {
+            return Err(unreadable(
+                path,
+                format!(
+                    "{} lies beside it, a rollback journal SQLite would have to apply before \
+                     reading it; kinatlas never writes a library in place, so another program \
+                     left it: if no program is writing the library, move the journal away and \
+                     run `kinatlas verify`",
+                    journal.display()
+                ),
+            ));
+        }
+    }
     let conn = Connection::open_with_flags(
-        path,
-        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        immutable_uri(path),
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI,
     )
-    .map_err(read_error(path))?;
+    .map_err(open_failure(path))?;
     let pragma = |name: &str| -> Result<i64> {
         conn.query_row(&format!("PRAGMA {name}"), [], |r| r.get(0))
-            .map_err(read_error(path))
+            .map_err(open_failure(path))
     };
     if pragma("application_id")? != APPLICATION_ID {
         return Err(foreign("an SQLite database of another application"));
@@ -463,43 +583,113 @@ pub(crate) fn meta_value(conn: &Connection, path: &Path, key: &str) -> Result<St
 /// Bytes of a tree read from its blob at a time, checksummed while in cache.
 const TREE_CHUNK: usize = 1 << 20;
 
-/// The `kind` tree of `scope`, read straight from its blob into aligned memory, its CRC-32
-/// compared chunk by chunk as it is read and its archive validated: nothing is decoded.
-/// (A blob spans SQLite's overflow pages, so it cannot be queried where the file maps it;
-/// this one copy is the whole cost of a load.)
+/// Bytes of the header opening every tree's blob.
+pub const TREE_HEADER: usize = 128;
+
+/// The first bytes of a tree's header.
+const TREE_MAGIC: &[u8; 8] = b"kdtree\0\x01";
+
+/// Header fields' places: magic, dimension (`u32`), entries (`u64`), kind name, scope name
+/// (both zero-padded UTF-8).
+const DIMS_AT: usize = 8;
+const ENTRIES_AT: usize = 12;
+const KIND_AT: usize = 20;
+const SCOPE_AT: usize = 52;
+
+/// The header of the `kind` tree of `scope` over `entries` entries: what it is, recorded
+/// where its checksum covers it.
+pub fn tree_header(kind: DescriptorKind, scope: &str, entries: usize) -> Result<[u8; TREE_HEADER]> {
+    let mut h = [0u8; TREE_HEADER];
+    h[..8].copy_from_slice(TREE_MAGIC);
+    h[DIMS_AT..ENTRIES_AT].copy_from_slice(&(index::dims(kind) as u32).to_le_bytes());
+    h[ENTRIES_AT..KIND_AT].copy_from_slice(&(entries as u64).to_le_bytes());
+    let (name, scope_bytes) = (kind.name().as_bytes(), scope.as_bytes());
+    if name.len() > SCOPE_AT - KIND_AT || scope_bytes.len() > TREE_HEADER - SCOPE_AT {
+        return Err(Error::InvalidOption(format!(
+            "a tree's kind and scope names are at most {} and {} bytes: `{kind}`, `{scope}`",
+            SCOPE_AT - KIND_AT,
+            TREE_HEADER - SCOPE_AT
+        )));
+    }
+    h[KIND_AT..KIND_AT + name.len()].copy_from_slice(name);
+    h[SCOPE_AT..SCOPE_AT + scope_bytes.len()].copy_from_slice(scope_bytes);
+    Ok(h)
+}
+
+/// What a tree's header says it is: kind name, scope, dimension and entry count; `None`
+/// when it is not a tree header.
+fn parse_tree_header(h: &[u8; TREE_HEADER]) -> Option<(String, String, u32, u64)> {
+    if &h[..8] != TREE_MAGIC {
+        return None;
+    }
+    let text = |b: &[u8]| {
+        let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
+        String::from_utf8_lossy(&b[..end]).into_owned()
+    };
+    let dims = u32::from_le_bytes(h[DIMS_AT..ENTRIES_AT].try_into().ok()?);
+    let entries = u64::from_le_bytes(h[ENTRIES_AT..KIND_AT].try_into().ok()?);
+    Some((text(&h[KIND_AT..SCOPE_AT]), text(&h[SCOPE_AT..]), dims, entries))
+}
+
+/// The `kind` tree of `scope` over `entries` entries, read straight from its blob into
+/// aligned memory, its CRC-32 compared chunk by chunk as it is read and its archive
+/// validated: nothing is decoded. (A blob spans SQLite's overflow pages, so it cannot be
+/// queried where the file maps it; this one copy is the whole cost of a load.) Its row's
+/// and its header's kind, scope, dimension and entry count must be the ones asked for: a
+/// tree of another kind, scope or size is refused, whatever its checksum.
 pub(crate) fn read_tree(
     conn: &Connection,
     path: &Path,
     kind: DescriptorKind,
     scope: &str,
+    entries: usize,
 ) -> Result<KdIndex> {
-    let (row, stored, len, dims): (i64, i64, i64, i64) = conn
+    let (row, stored, len, dims, count): (i64, i64, i64, i64, i64) = conn
         .query_row(
-            "SELECT rowid, checksum, length(tree), dims FROM indexes WHERE kind = ?1 AND scope = ?2",
+            "SELECT rowid, checksum, length(tree), dims, entries FROM indexes
+             WHERE kind = ?1 AND scope = ?2",
             [kind.name(), scope],
-            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)),
+            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?)),
         )
         .optional()
         .map_err(read_error(path))?
         .ok_or_else(|| corrupt(path, format!("no {kind} index of `{scope}`")))?;
-    // The archive does not record its dimension: a tree of another is refused here.
-    if dims != index::dims(kind) as i64 {
-        return Err(corrupt(
-            path,
-            format!(
-                "the {kind} index of `{scope}` has {dims} dimensions, not {}",
-                index::dims(kind)
-            ),
-        ));
+    let want = index::dims(kind);
+    let damaged = |detail: String| corrupt(path, format!("the {kind} index of `{scope}` {detail}"));
+    if dims != want as i64 {
+        return Err(damaged(format!("has {dims} dimensions, not {want}")));
     }
-    let len = usize::try_from(len).map_err(|_| corrupt(path, "a tree of negative length"))?;
+    if count != entries as i64 {
+        return Err(damaged(format!("has {count} of {entries} entries")));
+    }
+    let len = usize::try_from(len)
+        .ok()
+        .and_then(|l| l.checked_sub(TREE_HEADER))
+        .ok_or_else(|| damaged("is shorter than its header".into()))?;
     let blob = conn
         .blob_open("main", "indexes", "tree", row, true)
         .map_err(read_error(path))?;
+    let mut header = [0u8; TREE_HEADER];
+    blob.read_at_exact(&mut header, 0)
+        .map_err(read_error(path))?;
+    let Some((held_kind, held_scope, held_dims, held_entries)) = parse_tree_header(&header) else {
+        return Err(damaged("has no tree header (its bytes are damaged)".into()));
+    };
+    if held_kind != kind.name()
+        || held_scope != scope
+        || held_dims as usize != want
+        || held_entries != entries as u64
+    {
+        return Err(damaged(format!(
+            "holds the {held_kind} tree of `{held_scope}` ({held_dims} dimensions, \
+             {held_entries} entries), not its own ({want} dimensions, {entries} entries)"
+        )));
+    }
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&header);
     KdIndex::from_archive(kind, len, |buffer| {
-        let mut crc = crc32fast::Hasher::new();
         for (i, chunk) in buffer.chunks_mut(TREE_CHUNK).enumerate() {
-            blob.read_at_exact(chunk, i * TREE_CHUNK)
+            blob.read_at_exact(chunk, TREE_HEADER + i * TREE_CHUNK)
                 .map_err(read_error(path))?;
             crc.update(chunk);
         }
@@ -516,12 +706,70 @@ pub(crate) fn read_tree(
     })
 }
 
-/// What a verified library's record (a small file beside it) holds: the file's size and modification time when it
-/// passed, so any later change makes the record stale.
+/// The CRC-32 of a run of entries, in id order: each one's id, parameters and class name
+/// (what a build wrote, so that any edit of a row shows).
+pub struct EntryChecksum(crc32fast::Hasher);
+
+impl Default for EntryChecksum {
+    fn default() -> Self {
+        EntryChecksum(crc32fast::Hasher::new())
+    }
+}
+
+impl EntryChecksum {
+    /// Adds entry `id`.
+    pub fn add(&mut self, id: u32, params: &[f64], class: Option<&str>) {
+        let h = &mut self.0;
+        h.update(&id.to_le_bytes());
+        h.update(&(params.len() as u32).to_le_bytes());
+        for p in params {
+            h.update(&p.to_le_bytes());
+        }
+        match class {
+            None => h.update(&[0]),
+            Some(c) => {
+                h.update(&[1]);
+                h.update(&(c.len() as u32).to_le_bytes());
+                h.update(c.as_bytes());
+            }
+        }
+    }
+
+    /// The checksum, as 8 hex digits.
+    pub fn hex(self) -> String {
+        format!("{:08x}", self.0.finalize())
+    }
+}
+
+/// [`EntryChecksum`] of one entry.
+pub fn entry_checksum(id: u32, params: &[f64], class: Option<&str>) -> String {
+    let mut c = EntryChecksum::default();
+    c.add(id, params, class);
+    c.hex()
+}
+
+/// The CRC-32 of the file at `path`, read in 1 MB steps.
+pub fn file_checksum(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path)?;
+    let mut crc = crc32fast::Hasher::new();
+    let mut buffer = vec![0u8; TREE_CHUNK];
+    loop {
+        let n = f.read(&mut buffer)?;
+        if n == 0 {
+            return Ok(format!("{:08x}", crc.finalize()));
+        }
+        crc.update(&buffer[..n]);
+    }
+}
+
+/// What a verified library's record (a small file beside it) holds: the file's size and
+/// the CRC-32 of its every byte when it passed, so that any later change to its content
+/// (even one that keeps its size and modification time) makes the record stale.
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
 struct Record {
     bytes: u64,
-    modified_ns: u128,
+    checksum: String,
     kinatlas_version: String,
 }
 
@@ -536,12 +784,7 @@ fn current_record(library: &Path) -> Option<Record> {
     let meta = std::fs::metadata(library).ok()?;
     Some(Record {
         bytes: meta.len(),
-        modified_ns: meta
-            .modified()
-            .ok()?
-            .duration_since(UNIX_EPOCH)
-            .ok()?
-            .as_nanos(),
+        checksum: file_checksum(library).ok()?,
         kinatlas_version: env!("CARGO_PKG_VERSION").into(),
     })
 }
@@ -555,10 +798,16 @@ pub(crate) fn record_verified(library: &Path) {
     }
 }
 
-/// Whether `library` passed `verify` and has not changed since.
+/// Whether `library` passed `verify` and its content has not changed since: its size and
+/// the checksum of its every byte are the recorded ones (this reads the whole file).
 pub fn is_verified(library: &Path) -> bool {
     let recorded = std::fs::read_to_string(record_path(library))
         .ok()
         .and_then(|t| serde_json::from_str::<Record>(&t).ok());
-    recorded.is_some() && recorded == current_record(library)
+    let Some(recorded) = recorded else {
+        return false;
+    };
+    // The size first: a changed size needs no read.
+    std::fs::metadata(library).is_ok_and(|m| m.len() == recorded.bytes)
+        && current_record(library).is_some_and(|now| now == recorded)
 }

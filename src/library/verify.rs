@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::library::candidates::{index_vectors, vector_range};
-use crate::library::family::Generated;
+use crate::library::family::{four_bar_linkage, FamilyKind, Generated};
 use crate::library::file::LibraryFile;
 use crate::library::index::dims;
 use crate::library::shard::Shard;
@@ -83,7 +83,7 @@ pub fn verify(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
             }
             Err(e) => checks.push(failed("shard file", e.to_string())),
         }
-        if let Ok(f) = LibraryFile::open(&file) {
+        if let Ok(f) = shard_set::open_shard(path, &file) {
             infos.push(f.info().clone());
         }
     }
@@ -151,6 +151,7 @@ fn verify_file(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
                 ),
             ));
             checks.push(family_counts(&conn, path, &atlas));
+            checks.push(entries_checksum(&atlas));
             checks.push(trees(&atlas));
             let ids = sample_ids(&atlas, sample, seed);
             sampled = ids.len();
@@ -278,6 +279,26 @@ fn family_counts(conn: &Connection, path: &Path, atlas: &LibraryFile) -> Check {
     }
 }
 
+/// Every entry row read and checksummed: the entries the build recorded, none edited since
+/// (parameters, classes), which no sample can promise.
+fn entries_checksum(atlas: &LibraryFile) -> Check {
+    match atlas.entries_checksum() {
+        Ok(found) if found == atlas.recorded_checksum() => passed(
+            "entries checksum",
+            format!("{} entries as built ({found})", atlas.info().entries),
+        ),
+        Ok(found) => failed(
+            "entries checksum",
+            format!(
+                "the entries' checksum is {found}, the build recorded {}: entries (parameters \
+                 or classes) were edited since",
+                atlas.recorded_checksum()
+            ),
+        ),
+        Err(e) => failed("entries checksum", e.to_string()),
+    }
+}
+
 /// Every tree: its checksum, its archive and its entry count; and the trees of the
 /// families with their own hold the very vectors of the whole library's tree.
 fn trees(atlas: &LibraryFile) -> Check {
@@ -354,6 +375,17 @@ fn entries(atlas: &LibraryFile, ids: &[u32]) -> Check {
         let curve = entry
             .curve()
             .map_err(|e| format!("entry {id} does not regenerate: {e}"))?;
+        if matches!(entry.family, FamilyKind::FourBar | FamilyKind::FourBarPortion) {
+            let class = four_bar_linkage(&entry.params)
+                .map(|l| l.grashof().name())
+                .map_err(|e| format!("entry {id} is no linkage: {e}"))?;
+            if entry.class.as_deref() != Some(class) {
+                return Err(format!(
+                    "entry {id}: its class {:?} is not its linkage's Grashof class `{class}`",
+                    entry.class.as_deref().unwrap_or("(none)")
+                ));
+            }
+        }
         let generated = Generated {
             params: entry.params.clone(),
             class: None,

@@ -11,3 +11,16 @@ mod path;
 
 pub use motion::*;
 pub use path::*;
+
+/// The note of a query that left out `n` candidate entries it could not read or regenerate
+/// from their stored parameters: an intact library has none.
+pub(crate) fn damaged_note(n: usize) -> String {
+    format!(
+        "{n} library entries among the candidates could not be read or regenerated from their \
+         stored parameters and were left out: the library looks damaged; run `kinatlas verify`"
+    )
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}

@@ -245,7 +245,7 @@ fn build_and_info_commands_report_families_and_counts() {
     let text =
         String::from_utf8(kinatlas(dir.path(), &["info", "--library", "t.sqlite"]).stdout).unwrap();
     assert!(
-        text.contains("four-bar") && text.contains("format       v3"),
+        text.contains("four-bar") && text.contains("format       v4"),
         "{text}"
     );
     let bad = kinatlas(
@@ -834,5 +834,450 @@ fn the_cli_builds_writes_and_opens_shard_sets() {
     assert!(
         !out.status.success() && err.contains("shard 2 of 2 is missing"),
         "{err}"
+    );
+}
+
+/// The error opening `path` and loading every tree, as text.
+fn open_error(path: &Path) -> String {
+    match Atlas::open(path).and_then(|a| a.load_indexes().map(|_| a)) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("{} opened", path.display()),
+    }
+}
+
+#[test]
+fn trees_in_another_kinds_slot_are_refused_even_with_their_checksums() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two kinds of one dimension swapped, each with its own checksum.
+    let swapped = damaged(
+        dir.path(),
+        "CREATE TEMP TABLE t AS SELECT kind, tree, checksum FROM indexes WHERE scope = 'all';
+         UPDATE indexes SET
+           tree = (SELECT tree FROM t WHERE kind = 'curvature'),
+           checksum = (SELECT checksum FROM t WHERE kind = 'curvature')
+         WHERE kind = 'centroid-distance' AND scope = 'all';
+         UPDATE indexes SET
+           tree = (SELECT tree FROM t WHERE kind = 'centroid-distance'),
+           checksum = (SELECT checksum FROM t WHERE kind = 'centroid-distance')
+         WHERE kind = 'curvature' AND scope = 'all';",
+    );
+    let e = open_error(&swapped);
+    assert!(
+        e.contains("the centroid-distance index of `all` holds the curvature tree of `all`")
+            && e.contains("the library is damaged"),
+        "{e}"
+    );
+    // A tree of another dimension in the cumulative-angle slot, its row's dimension and
+    // checksum made to match.
+    let dims = damaged(
+        dir.path(),
+        "UPDATE indexes SET
+           tree = (SELECT tree FROM indexes WHERE kind = 'position' AND scope = 'all'),
+           checksum = (SELECT checksum FROM indexes WHERE kind = 'position' AND scope = 'all')
+         WHERE kind = 'cumulative-angle' AND scope = 'all';",
+    );
+    let e = open_error(&dims);
+    assert!(
+        e.contains("the cumulative-angle index of `all` holds the position tree of `all` (10 dimensions"),
+        "{e}"
+    );
+    // A family's own tree in the whole library's slot.
+    let scope = damaged(
+        dir.path(),
+        "UPDATE indexes SET
+           tree = (SELECT tree FROM indexes WHERE kind = 'position' AND scope = 'ellipse'),
+           checksum = (SELECT checksum FROM indexes WHERE kind = 'position' AND scope = 'ellipse')
+         WHERE kind = 'position' AND scope = 'all';",
+    );
+    let e = open_error(&scope);
+    assert!(e.contains("holds the position tree of `ellipse`"), "{e}");
+    // A query is refused, never answered from the wrong tree.
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/library/examples/table6.2-closed.csv"),
+            "--library",
+            scope.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() == Some(1) && stderr.contains("holds the position tree of `ellipse`"),
+        "{stderr}"
+    );
+}
+
+/// The yield table of every family of `preset`, merged.
+fn yields_of(preset: &Preset) -> kinatlas::library::yields::YieldTable {
+    use kinatlas::library::yields::{count_yields, YieldCount, YieldTable};
+    let tables = preset
+        .families()
+        .iter()
+        .map(|f| {
+            count_yields(preset, &YieldCount::parse(f.kind().name()).unwrap(), &|_| {}).unwrap()
+        })
+        .collect();
+    YieldTable::merge(preset, tables).unwrap()
+}
+
+#[test]
+fn a_shard_built_from_a_doctored_yield_table_is_refused() {
+    let preset = Preset::named("tiny").unwrap();
+    let set = tiny_set();
+    let files: Vec<std::path::PathBuf> = (1..=4)
+        .map(|i| set.with_file_name(format!("tiny-set.shard-{i}-of-4.sqlite")))
+        .collect();
+    let mut table = yields_of(&preset);
+    // One count changed, in a block before shard 4's first entry.
+    let run = table
+        .runs
+        .iter_mut()
+        .find(|r| r.family == "four-bar-portion")
+        .unwrap();
+    run.entries[0] += 1;
+    let dir = tempfile::tempdir().unwrap();
+    let doctored = dir.path().join("doctored-4.sqlite");
+    build_shard(
+        &preset,
+        ShardSpec::new(4, 4).unwrap(),
+        Some(&table),
+        &doctored,
+        &|_| {},
+    )
+    .unwrap();
+    // Its entries are shifted: its first id holds another entry than the set's shard 4.
+    let (good, bad) = (
+        LibraryFile::open(&files[3]).unwrap(),
+        LibraryFile::open(&doctored).unwrap(),
+    );
+    let first = good.info().shard.as_ref().unwrap().first;
+    assert_ne!(
+        good.entry(first).unwrap().params,
+        bad.entry(first).unwrap().params
+    );
+    let listed = [
+        files[0].clone(),
+        files[1].clone(),
+        files[2].clone(),
+        doctored.clone(),
+    ];
+    let manifest = dir.path().join("doctored.toml");
+    let e = kinatlas::library::shard_set::write_manifest(&manifest, &listed)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        e.contains("doctored-4.sqlite") && e.contains("does not follow on from"),
+        "{e}"
+    );
+    assert!(!manifest.exists());
+    // The CLI refuses it; a manifest written by hand is refused on open and by `verify`.
+    let args: Vec<&str> = ["shards", "write", "--out", "cli.toml"]
+        .into_iter()
+        .chain(listed.iter().map(|p| p.to_str().unwrap()))
+        .collect();
+    let out = kinatlas(dir.path(), &args);
+    assert!(
+        out.status.code() == Some(1)
+            && String::from_utf8_lossy(&out.stderr).contains("does not follow on from"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(set)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("shards"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let list: Vec<String> = listed
+        .iter()
+        .map(|p| format!("{:?}", p.to_str().unwrap()))
+        .collect();
+    std::fs::write(
+        &manifest,
+        format!("{text}\nshards = [{}]\n", list.join(", ")),
+    )
+    .unwrap();
+    assert!(open_error(&manifest).contains("does not follow on from"));
+    let out = kinatlas(
+        dir.path(),
+        &["verify", "--library", manifest.to_str().unwrap(), "--sample", "5"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.code() == Some(1) && stdout.contains("does not follow on from"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn a_manifest_of_an_unknown_preset_listing_a_whole_library_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join("bogus.toml");
+    std::fs::write(
+        &manifest,
+        format!(
+            "format = \"kinatlas-shard-set-1\"\npreset = \"bogus\"\npreset_hash = \"00000000\"\n\
+             shards = [{:?}]\n",
+            tiny().to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let e = open_error(&manifest);
+    assert!(e.contains("is a whole library, not a shard"), "{e}");
+    let out = kinatlas(
+        dir.path(),
+        &["verify", "--library", manifest.to_str().unwrap(), "--sample", "0"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn zeroed_parameters_unverify_the_library_and_queries_say_it_looks_damaged() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("zeroed.sqlite");
+    std::fs::copy(tiny(), &file).unwrap();
+    let path = file.to_str().unwrap();
+    let verified = || {
+        let out = kinatlas(dir.path(), &["info", "--json", "--library", path]);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["verified"].clone()
+    };
+    assert!(kinatlas(dir.path(), &["verify", "--library", path])
+        .status
+        .success());
+    assert_eq!(verified(), true);
+    // Every four-bar's parameters zeroed in place, the file's size and times kept.
+    let before = std::fs::metadata(&file).unwrap();
+    let four_bar = LibraryFile::open(&file)
+        .unwrap()
+        .info()
+        .families
+        .iter()
+        .find(|f| f.name == "four-bar")
+        .map(|f| (f.first_entry, f.first_entry + f.entries as u32))
+        .unwrap();
+    rusqlite::Connection::open(&file)
+        .unwrap()
+        .execute(
+            "UPDATE entries SET params = zeroblob(length(params)) WHERE id >= ?1 AND id < ?2",
+            [four_bar.0, four_bar.1],
+        )
+        .unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&file)
+        .unwrap()
+        .set_times(
+            std::fs::FileTimes::new()
+                .set_modified(before.modified().unwrap())
+                .set_accessed(before.accessed().unwrap()),
+        )
+        .unwrap();
+    let after = std::fs::metadata(&file).unwrap();
+    assert_eq!(
+        (after.len(), after.modified().unwrap()),
+        (before.len(), before.modified().unwrap())
+    );
+    assert_eq!(verified(), false);
+    let example = |name: &str| format!("{}/library/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            &example("table6.2-closed.csv"),
+            "--library",
+            path,
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(report["damaged"].as_u64().unwrap_or(0) > 0, "{report}");
+    let note = report["note"].as_str().unwrap_or_default();
+    assert!(
+        note.contains("the library looks damaged; run `kinatlas verify`"),
+        "{note}"
+    );
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "motion",
+            &example("ch7.6-crank-rocker-motion.csv"),
+            "--library",
+            path,
+            "--grid",
+            "10",
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(report["damaged"].as_u64().unwrap_or(0) > 0, "{report}");
+    let notes = report["notes"].to_string();
+    assert!(notes.contains("the library looks damaged; run `kinatlas verify`"), "{notes}");
+    // The intact library's answers count nothing damaged.
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            &example("table6.2-closed.csv"),
+            "--library",
+            tiny().to_str().unwrap(),
+            "--json",
+        ],
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(report.get("damaged").is_none(), "{report}");
+}
+
+#[test]
+fn an_edited_grashof_class_fails_verify() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = LibraryFile::open(tiny())
+        .unwrap()
+        .info()
+        .families
+        .iter()
+        .find(|f| f.name == "four-bar")
+        .unwrap()
+        .first_entry;
+    let file = damaged(
+        dir.path(),
+        &format!(
+            "UPDATE entries SET class = (SELECT id FROM classes WHERE id != \
+             (SELECT class FROM entries WHERE id = {first}) LIMIT 1) WHERE id = {first}"
+        ),
+    );
+    let out = kinatlas(
+        dir.path(),
+        &["verify", "--json", "--library", file.to_str().unwrap(), "--sample", "0"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let check = |name: &str| {
+        report["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name)
+            .cloned()
+            .unwrap()
+    };
+    assert_eq!(check("entries checksum")["ok"], false);
+    let described = check("entries re-described");
+    assert!(
+        described["ok"] == false
+            && described["detail"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("entry {first}: its class")),
+        "{described}"
+    );
+}
+
+#[test]
+fn read_only_libraries_open_and_unreadable_ones_say_why() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("ro");
+    std::fs::create_dir(&folder).unwrap();
+    let file = folder.join("lib.sqlite");
+    std::fs::copy(tiny(), &file).unwrap();
+    let set = |p: &Path, mode: u32| {
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap()
+    };
+    set(&file, 0o444);
+    set(&folder, 0o555);
+    let atlas = Atlas::open(&file).unwrap();
+    assert!(atlas.load_indexes().unwrap() > 4);
+    let out = kinatlas(dir.path(), &["info", "--library", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // No read permission (a test run as root reads anyway).
+    set(&file, 0o000);
+    if std::fs::File::open(&file).is_err() {
+        let e = open_error(&file);
+        assert!(
+            e.contains("cannot read the library: permission denied") && !e.contains("damaged"),
+            "{e}"
+        );
+    }
+    set(&file, 0o644);
+    set(&folder, 0o755);
+}
+
+#[test]
+fn a_journal_beside_a_library_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("lib.sqlite");
+    std::fs::copy(tiny(), &file).unwrap();
+    let journal = dir.path().join("lib.sqlite-journal");
+    // A journal whose header was zeroed is no hot journal: SQLite would ignore it.
+    std::fs::write(&journal, vec![0u8; 4096]).unwrap();
+    assert!(Atlas::open(&file).is_ok());
+    std::fs::write(&journal, b"garbage, not a journal at all".repeat(100)).unwrap();
+    match Atlas::open(&file) {
+        Err(Error::Store(e)) => {
+            let text = e.to_string();
+            assert!(
+                matches!(*e, StoreError::Unreadable { .. })
+                    && text.contains("lib.sqlite-journal")
+                    && text.contains("rollback journal")
+                    && !text.contains("damaged"),
+                "{text}"
+            );
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("opened beside a hot journal"),
+    }
+}
+
+#[test]
+fn manifests_naming_what_is_not_a_shard_say_what_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = |name: &str, shard: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(
+            &path,
+            format!(
+                "format = \"kinatlas-shard-set-1\"\npreset = \"tiny\"\npreset_hash = \"00000000\"\n\
+                 shards = [{shard:?}]\n"
+            ),
+        )
+        .unwrap();
+        path
+    };
+    let fifo = dir.path().join("fifo");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let inner = manifest("inner.toml", "absent.sqlite");
+    for (name, shard, expected) in [
+        ("passwd.toml", "/etc/passwd", "/etc/passwd: not a kinatlas library (not an SQLite database)"),
+        ("fifo.toml", fifo.to_str().unwrap(), "not a regular file"),
+        ("missing.toml", "absent.sqlite", "absent.sqlite: no library there"),
+        ("outer.toml", inner.to_str().unwrap(), "is a shard-set manifest itself"),
+    ] {
+        let e = open_error(&manifest(name, shard));
+        assert!(e.contains(expected) && !e.contains("damaged"), "{name}: {e}");
+    }
+    // A FIFO named as the library itself is refused without being opened.
+    let e = open_error(&fifo);
+    assert!(e.contains("not a regular file"), "{e}");
+    // A manifest past the 1 MiB limit is called too large.
+    let big = dir.path().join("big.toml");
+    let mut text = std::fs::read_to_string(&inner).unwrap();
+    text.push_str(&"# padding\n".repeat(110_000));
+    std::fs::write(&big, text).unwrap();
+    let e = open_error(&big);
+    assert!(
+        e.contains("big.toml") && e.contains("a manifest is at most 1048576 bytes"),
+        "{e}"
     );
 }

@@ -2,7 +2,10 @@
 //! of the error map seed exact least-squares fits, beside the region-wide searches; repeats
 //! are merged.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use num_complex::Complex64;
+
 use rayon::prelude::*;
 
 use crate::error::Result;
@@ -54,6 +57,7 @@ pub(super) fn constraints(
     map: &ErrorMap,
     region: [f64; 4],
     options: &MotionQueryOptions,
+    unusable: &AtomicUsize,
 ) -> (Vec<PointConstraint>, Vec<PointConstraint>) {
     let scale = motion_scale(motion);
     let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
@@ -91,7 +95,11 @@ pub(super) fn constraints(
             Box::new(|| {
                 four_bar_seeds
                     .par_iter()
-                    .filter_map(|p| four_bar_point(atlas, motion, *p, options).ok().flatten())
+                    .filter_map(|p| {
+                        four_bar_point(atlas, motion, *p, options, unusable)
+                            .ok()
+                            .flatten()
+                    })
                     .collect()
             }),
         ];
@@ -103,6 +111,9 @@ pub(super) fn constraints(
         let coupler = || {
             let entry = atlas
                 .entry(map.best.get(FamilyKind::FourBar.name())?.entry)
+                .inspect_err(|_| {
+                    unusable.fetch_add(1, Ordering::Relaxed);
+                })
                 .ok()?;
             let curve =
                 Mechanism::place(entry.family, &entry.params, &Equiform::identity()).ok()?;
@@ -200,6 +211,7 @@ fn four_bar_point(
     motion: &Motion,
     p: Point,
     options: &MotionQueryOptions,
+    unusable: &AtomicUsize,
 ) -> Result<Option<PointConstraint>> {
     let path = motion.trajectory(p);
     let task = normalize(&path);
@@ -216,14 +228,17 @@ fn four_bar_point(
     let mut best: Option<(f64, Mechanism)> = None;
     for id in atlas.candidates(options.descriptor, &query, 8, Directions::Each, 0, None)? {
         let Ok(entry) = atlas.entry(id) else {
+            unusable.fetch_add(1, Ordering::Relaxed);
             continue;
         };
         if entry.family != FamilyKind::FourBar {
             continue;
         }
-        let Ok(found) = entry
-            .curve()
-            .and_then(|c| curve_spectrum(&c, info.samples))
+        let Ok(curve) = entry.curve() else {
+            unusable.fetch_add(1, Ordering::Relaxed);
+            continue;
+        };
+        let Ok(found) = curve_spectrum(&curve, info.samples)
             .and_then(|s| align(&target, &s, &AlignOptions::default()))
         else {
             continue;

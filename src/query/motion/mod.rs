@@ -37,6 +37,7 @@ use crate::shape::curve::Closure;
 use crate::shape::descriptor::DescriptorKind;
 
 use super::path::LibrarySummary;
+use super::{damaged_note, is_zero};
 use gather::{constraints, identify_report, same_constraint, SAME_POINT};
 use rank::mechanisms;
 
@@ -178,6 +179,11 @@ pub struct MotionReport {
     /// whose error is large ([`LARGE_ERROR`]).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Candidate library entries that could not be read or regenerated from their stored
+    /// parameters and were left out (the library looks damaged: a note says to run
+    /// `kinatlas verify`). Omitted when none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub damaged: usize,
     /// The error map.
     #[serde(skip)]
     pub map: ErrorMap,
@@ -249,7 +255,10 @@ pub fn query_motion(
         options.descriptor,
         options.candidates,
     )?;
-    let (mut distinct, mut least_squares) = constraints(atlas, motion, &map, region, options);
+    let unusable = std::sync::atomic::AtomicUsize::new(map.unusable);
+    let (mut distinct, mut least_squares) =
+        constraints(atlas, motion, &map, region, options, &unusable);
+    let damaged = unusable.into_inner();
     let burmester = burmester(motion, region)?;
     if let Some(b) = &burmester {
         // Five poses: the Burmester points are the exact circle points; searches may find
@@ -312,6 +321,9 @@ pub fn query_motion(
             results.len()
         ));
     }
+    if damaged > 0 {
+        notes.push(damaged_note(damaged));
+    }
 
     Ok(MotionReport {
         query: MotionTaskSummary {
@@ -334,6 +346,7 @@ pub fn query_motion(
         burmester,
         noise,
         notes,
+        damaged,
         map,
     })
 }

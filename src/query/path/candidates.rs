@@ -57,13 +57,14 @@ const ORDERING: Resolution = Resolution {
 /// The k-d tree's candidates for the task described by `curve` (and every simple family's
 /// nearest), each regenerated, aligned exactly to the curve at the [`ORDERING`] resolution
 /// and placed on the task; best alignment (for a sparse task: best fit to its points)
-/// first, and how many could not be used.
+/// first, how many could not be used, and how many of those because their entry could
+/// not be read or regenerated (a damaged library).
 pub(super) fn aligned_candidates(
     atlas: &Atlas,
     task: &Normalized,
     curve: &Curve,
     options: &PathQueryOptions,
-) -> Result<(Vec<Candidate>, usize)> {
+) -> Result<(Vec<Candidate>, usize, usize)> {
     let info = atlas.info();
     let samples = info.samples;
     let descriptor_options = crate::shape::descriptor::DescriptorOptions {
@@ -87,16 +88,28 @@ pub(super) fn aligned_candidates(
     };
     let coarse = curve_spectrum(curve, ordering.samples)?;
     let entries = atlas.entries(&ids);
+    let unreadable = ids.len() - entries.len();
     let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
     let unwanted = entries.iter().filter(|e| !wanted(e)).count();
-    let mut candidates: Vec<Candidate> = entries
+    let tried: Vec<std::result::Result<Option<Candidate>, ()>> = entries
         .into_par_iter()
         .filter(wanted)
-        .filter_map(|entry| aligned(entry, described.clone(), &coarse, task, ordering))
+        .map(|entry| {
+            let (family, params) = (entry.family, entry.params.clone());
+            match aligned(entry, described.clone(), &coarse, task, ordering) {
+                Some(c) => Ok(Some(c)),
+                // An entry the build described always regenerates: one that does not is
+                // damaged.
+                None if family.curve(&params).is_err() => Err(()),
+                None => Ok(None),
+            }
+        })
         .collect();
+    let damaged = unreadable + tried.iter().filter(|t| t.is_err()).count();
+    let mut candidates: Vec<Candidate> = tried.into_iter().flatten().flatten().collect();
     candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
     let unusable = ids.len() - unwanted - candidates.len();
-    Ok((candidates, unusable))
+    Ok((candidates, unusable, damaged))
 }
 
 /// An entry's curve regenerated and aligned at `resolution` to the curve of spectrum
@@ -169,15 +182,16 @@ pub(super) fn realigned(
 }
 
 /// The candidates for the task described anew by the curves of the two best distinct
-/// four-bars refined so far, how many could not be used, and the best one's fit; none when
-/// it does not improve on `previous` by 1%.
+/// four-bars refined so far, how many could not be used (and of those, how many were
+/// damaged entries), and the best one's fit; none when it does not improve on `previous`
+/// by 1%.
 pub(super) fn redescribed(
     atlas: &Atlas,
     task: &Normalized,
     refined: &[(Candidate, Mechanism, f64)],
     previous: f64,
     options: &PathQueryOptions,
-) -> (Vec<Candidate>, usize, f64) {
+) -> (Vec<Candidate>, usize, usize, f64) {
     let mut four_bars: Vec<&(Candidate, Mechanism, f64)> = refined
         .iter()
         .filter(|(_, m, e)| e.is_finite() && matches!(m, Mechanism::FourBar { .. }))
@@ -188,7 +202,7 @@ pub(super) fn redescribed(
         .map(|b| b.2)
         .filter(|&f| f < 0.99 * previous)
     else {
-        return (Vec::new(), 0, previous);
+        return (Vec::new(), 0, 0, previous);
     };
     let mut seeds: Vec<&Mechanism> = Vec::new();
     for (_, m, _) in four_bars {
@@ -199,19 +213,20 @@ pub(super) fn redescribed(
             seeds.push(m);
         }
     }
-    let (mut candidates, mut skipped) = (Vec::new(), 0);
+    let (mut candidates, mut skipped, mut damaged) = (Vec::new(), 0, 0);
     for m in seeds {
         let found = m
             .curve(atlas.info().samples)
             .and_then(|(points, closed)| Curve::new(points, closed).ok())
             .and_then(|curve| aligned_candidates(atlas, task, &curve, options).ok());
-        if let Some((c, k)) = found {
+        if let Some((c, k, d)) = found {
             candidates.extend(c);
             skipped += k;
+            damaged += d;
         }
     }
     candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
-    (candidates, skipped, fit)
+    (candidates, skipped, damaged, fit)
 }
 
 /// The best `wanted` distinct candidates (cognates count as one: they share their fixed

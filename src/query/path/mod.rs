@@ -22,6 +22,7 @@ use std::time::Instant;
 use num_complex::Complex64;
 use serde::Serialize;
 
+use super::{damaged_note, is_zero};
 use crate::error::Result;
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::library::atlas::Atlas;
@@ -145,6 +146,11 @@ pub struct PathReport {
     /// (e.g. pivots that coincide at the task's coordinates). Omitted when none.
     #[serde(skip_serializing_if = "is_zero")]
     pub skipped: usize,
+    /// Of the `skipped`, the candidates whose library entry could not be read or
+    /// regenerated from its stored parameters: the library looks damaged, and a note says
+    /// to run `kinatlas verify`. Omitted when none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub damaged: usize,
     /// Ranked answers.
     pub results: Vec<PathResult>,
 }
@@ -200,7 +206,7 @@ pub fn query_path(
     let closure = Closure::of(points, options.closed);
     Curve::new(points.to_vec(), closure.closed)?;
     let task = normalize(points);
-    let report = |results, note, skipped| PathReport {
+    let report = |results, note: Option<String>, skipped, damaged| PathReport {
         query: TaskSummary {
             kind: "path",
             points: points.len(),
@@ -213,8 +219,13 @@ pub fn query_path(
             entries: atlas.info().entries,
         },
         elapsed_ms: start.elapsed().as_secs_f64() * 1e3,
-        note,
+        note: match (note, damaged) {
+            (note, 0) => note,
+            (None, n) => Some(damaged_note(n)),
+            (Some(note), n) => Some(format!("{note}; {}", damaged_note(n))),
+        },
         skipped,
+        damaged,
         results,
     };
     let bounds = &options.bounds;
@@ -224,11 +235,13 @@ pub fn query_path(
             vec![slider_answer(atlas, points, &task, closure.closed)?],
             Some(note.to_string()),
             0,
+            0,
         ));
     }
     let sparse = points.len() < SPARSE_PATH_POINTS;
     let description = described_curve(&task.points, closure.closed)?;
-    let (candidates, mut unusable) = aligned_candidates(atlas, &task, &description, options)?;
+    let (candidates, mut unusable, mut damaged) =
+        aligned_candidates(atlas, &task, &description, options)?;
     let within = Within {
         bounds: bounds.normalized(from_complex(task.center), task.scale),
         task: &task.points,
@@ -251,18 +264,20 @@ pub fn query_path(
         if sparse && closure.closed {
             redescribed(atlas, &task, refined, previous, options)
         } else {
-            (Vec::new(), 0, previous)
+            (Vec::new(), 0, 0, previous)
         }
     };
-    let (again, skipped, fit) = redescribe(&refined, f64::INFINITY);
+    let (again, skipped, bad, fit) = redescribe(&refined, f64::INFINITY);
     unusable += skipped;
+    damaged += bad;
     refined.extend(refine_in_two_rounds(
         &within,
         choose(&again),
         factor * FULLY_REFINED,
     ));
-    let (third, skipped, _) = redescribe(&refined, fit);
+    let (third, skipped, bad, _) = redescribe(&refined, fit);
     unusable += skipped;
+    damaged += bad;
     refined.extend(refine_in_two_rounds(
         &within,
         choose(&third),
@@ -287,7 +302,7 @@ pub fn query_path(
             0 => "no mechanism found within the design bounds".to_string(),
             n => format!("only {n} mechanisms found within the design bounds"),
         });
-    Ok(report(results, note, unusable + unplaced))
+    Ok(report(results, note, unusable + unplaced, damaged))
 }
 
 /// The normalized task's mechanism placed back in the task's coordinates.
@@ -326,8 +341,4 @@ fn slider_answer(
             .find(|f| f.name == "line")
             .map_or(0, |f| f.first_entry),
     })
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
