@@ -395,9 +395,12 @@ fn open_failure(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
         use rusqlite::ErrorCode as C;
         match e.sqlite_error_code() {
             Some(C::NotADatabase | C::DatabaseCorrupt) | None => corrupt(path, e),
-            Some(C::CannotOpen | C::PermissionDenied | C::ReadOnly | C::AuthorizationForStatementDenied) => {
-                unreadable(path, format!("SQLite cannot open it: {e}"))
-            }
+            Some(
+                C::CannotOpen
+                | C::PermissionDenied
+                | C::ReadOnly
+                | C::AuthorizationForStatementDenied,
+            ) => unreadable(path, format!("SQLite cannot open it: {e}")),
             Some(C::DatabaseBusy | C::DatabaseLocked) => unreadable(
                 path,
                 format!("another program holds it locked ({e}); try again when it is done"),
@@ -494,7 +497,9 @@ pub(crate) fn open(path: &Path) -> Result<Connection> {
     }
     let conn = Connection::open_with_flags(
         immutable_uri(path),
-        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX | OpenFlags::SQLITE_OPEN_URI,
+        OpenFlags::SQLITE_OPEN_READ_ONLY
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX
+            | OpenFlags::SQLITE_OPEN_URI,
     )
     .map_err(open_failure(path))?;
     let pragma = |name: &str| -> Result<i64> {
@@ -628,7 +633,12 @@ fn parse_tree_header(h: &[u8; TREE_HEADER]) -> Option<(String, String, u32, u64)
     };
     let dims = u32::from_le_bytes(h[DIMS_AT..ENTRIES_AT].try_into().ok()?);
     let entries = u64::from_le_bytes(h[ENTRIES_AT..KIND_AT].try_into().ok()?);
-    Some((text(&h[KIND_AT..SCOPE_AT]), text(&h[SCOPE_AT..]), dims, entries))
+    Some((
+        text(&h[KIND_AT..SCOPE_AT]),
+        text(&h[SCOPE_AT..]),
+        dims,
+        entries,
+    ))
 }
 
 /// The `kind` tree of `scope` over `entries` entries, read straight from its blob into
@@ -810,4 +820,52 @@ pub fn is_verified(library: &Path) -> bool {
     // The size first: a changed size needs no read.
     std::fs::metadata(library).is_ok_and(|m| m.len() == recorded.bytes)
         && current_record(library).is_some_and(|now| now == recorded)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tree_header_says_what_its_tree_is() {
+        for kind in DescriptorKind::ALL {
+            let h = tree_header(kind, "four-bar-portion", 26_071).unwrap();
+            assert_eq!(
+                parse_tree_header(&h),
+                Some((
+                    kind.name().to_string(),
+                    "four-bar-portion".to_string(),
+                    index::dims(kind) as u32,
+                    26_071
+                ))
+            );
+        }
+        let mut h = tree_header(DescriptorKind::Position, ALL, 5).unwrap();
+        h[0] ^= 1;
+        assert_eq!(parse_tree_header(&h), None);
+        assert!(tree_header(DescriptorKind::Position, &"x".repeat(77), 5).is_err());
+    }
+
+    #[test]
+    fn entry_checksums_see_every_field() {
+        let base = entry_checksum(7, &[1.0, 2.0], Some("crank-rocker"));
+        for other in [
+            entry_checksum(8, &[1.0, 2.0], Some("crank-rocker")),
+            entry_checksum(7, &[1.0, 0.0], Some("crank-rocker")),
+            entry_checksum(7, &[1.0, 2.0, 0.0], Some("crank-rocker")),
+            entry_checksum(7, &[1.0, 2.0], Some("double-crank")),
+            entry_checksum(7, &[1.0, 2.0], None),
+        ] {
+            assert_ne!(base, other);
+        }
+        assert_eq!(base, entry_checksum(7, &[1.0, 2.0], Some("crank-rocker")));
+    }
+
+    #[test]
+    fn paths_become_immutable_uris_with_their_bytes_escaped() {
+        assert_eq!(
+            immutable_uri(Path::new("/tmp/a b/lib?#%.sqlite")),
+            "file:/tmp/a%20b/lib%3F%23%25.sqlite?immutable=1"
+        );
+    }
 }

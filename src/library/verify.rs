@@ -375,7 +375,10 @@ fn entries(atlas: &LibraryFile, ids: &[u32]) -> Check {
         let curve = entry
             .curve()
             .map_err(|e| format!("entry {id} does not regenerate: {e}"))?;
-        if matches!(entry.family, FamilyKind::FourBar | FamilyKind::FourBarPortion) {
+        if matches!(
+            entry.family,
+            FamilyKind::FourBar | FamilyKind::FourBarPortion
+        ) {
             let class = four_bar_linkage(&entry.params)
                 .map(|l| l.grashof().name())
                 .map_err(|e| format!("entry {id} is no linkage: {e}"))?;

@@ -878,7 +878,9 @@ fn trees_in_another_kinds_slot_are_refused_even_with_their_checksums() {
     );
     let e = open_error(&dims);
     assert!(
-        e.contains("the cumulative-angle index of `all` holds the position tree of `all` (10 dimensions"),
+        e.contains(
+            "the cumulative-angle index of `all` holds the position tree of `all` (10 dimensions"
+        ),
         "{e}"
     );
     // A family's own tree in the whole library's slot.
@@ -897,7 +899,10 @@ fn trees_in_another_kinds_slot_are_refused_even_with_their_checksums() {
         &[
             "query",
             "path",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/library/examples/table6.2-closed.csv"),
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/library/examples/table6.2-closed.csv"
+            ),
             "--library",
             scope.to_str().unwrap(),
         ],
@@ -916,7 +921,12 @@ fn yields_of(preset: &Preset) -> kinatlas::library::yields::YieldTable {
         .families()
         .iter()
         .map(|f| {
-            count_yields(preset, &YieldCount::parse(f.kind().name()).unwrap(), &|_| {}).unwrap()
+            count_yields(
+                preset,
+                &YieldCount::parse(f.kind().name()).unwrap(),
+                &|_| {},
+            )
+            .unwrap()
         })
         .collect();
     YieldTable::merge(preset, tables).unwrap()
@@ -1003,7 +1013,13 @@ fn a_shard_built_from_a_doctored_yield_table_is_refused() {
     assert!(open_error(&manifest).contains("does not follow on from"));
     let out = kinatlas(
         dir.path(),
-        &["verify", "--library", manifest.to_str().unwrap(), "--sample", "5"],
+        &[
+            "verify",
+            "--library",
+            manifest.to_str().unwrap(),
+            "--sample",
+            "5",
+        ],
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -1029,7 +1045,13 @@ fn a_manifest_of_an_unknown_preset_listing_a_whole_library_is_refused() {
     assert!(e.contains("is a whole library, not a shard"), "{e}");
     let out = kinatlas(
         dir.path(),
-        &["verify", "--library", manifest.to_str().unwrap(), "--sample", "0"],
+        &[
+            "verify",
+            "--library",
+            manifest.to_str().unwrap(),
+            "--sample",
+            "0",
+        ],
     );
     assert_eq!(out.status.code(), Some(1));
 }
@@ -1093,7 +1115,11 @@ fn zeroed_parameters_unverify_the_library_and_queries_say_it_looks_damaged() {
             "--json",
         ],
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(report["damaged"].as_u64().unwrap_or(0) > 0, "{report}");
     let note = report["note"].as_str().unwrap_or_default();
@@ -1114,11 +1140,18 @@ fn zeroed_parameters_unverify_the_library_and_queries_say_it_looks_damaged() {
             "--json",
         ],
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(report["damaged"].as_u64().unwrap_or(0) > 0, "{report}");
     let notes = report["notes"].to_string();
-    assert!(notes.contains("the library looks damaged; run `kinatlas verify`"), "{notes}");
+    assert!(
+        notes.contains("the library looks damaged; run `kinatlas verify`"),
+        "{notes}"
+    );
     // The intact library's answers count nothing damaged.
     let out = kinatlas(
         dir.path(),
@@ -1155,7 +1188,14 @@ fn an_edited_grashof_class_fails_verify() {
     );
     let out = kinatlas(
         dir.path(),
-        &["verify", "--json", "--library", file.to_str().unwrap(), "--sample", "0"],
+        &[
+            "verify",
+            "--json",
+            "--library",
+            file.to_str().unwrap(),
+            "--sample",
+            "0",
+        ],
     );
     assert_eq!(out.status.code(), Some(1));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -1196,7 +1236,11 @@ fn read_only_libraries_open_and_unreadable_ones_say_why() {
     let atlas = Atlas::open(&file).unwrap();
     assert!(atlas.load_indexes().unwrap() > 4);
     let out = kinatlas(dir.path(), &["info", "--library", file.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // No read permission (a test run as root reads anyway).
     set(&file, 0o000);
     if std::fs::File::open(&file).is_err() {
@@ -1259,13 +1303,28 @@ fn manifests_naming_what_is_not_a_shard_say_what_it_is() {
         .success());
     let inner = manifest("inner.toml", "absent.sqlite");
     for (name, shard, expected) in [
-        ("passwd.toml", "/etc/passwd", "/etc/passwd: not a kinatlas library (not an SQLite database)"),
+        (
+            "passwd.toml",
+            "/etc/passwd",
+            "/etc/passwd: not a kinatlas library (not an SQLite database)",
+        ),
         ("fifo.toml", fifo.to_str().unwrap(), "not a regular file"),
-        ("missing.toml", "absent.sqlite", "absent.sqlite: no library there"),
-        ("outer.toml", inner.to_str().unwrap(), "is a shard-set manifest itself"),
+        (
+            "missing.toml",
+            "absent.sqlite",
+            "absent.sqlite: no library there",
+        ),
+        (
+            "outer.toml",
+            inner.to_str().unwrap(),
+            "is a shard-set manifest itself",
+        ),
     ] {
         let e = open_error(&manifest(name, shard));
-        assert!(e.contains(expected) && !e.contains("damaged"), "{name}: {e}");
+        assert!(
+            e.contains(expected) && !e.contains("damaged"),
+            "{name}: {e}"
+        );
     }
     // A FIFO named as the library itself is refused without being opened.
     let e = open_error(&fifo);
