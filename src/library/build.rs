@@ -74,8 +74,9 @@ pub fn build(
 ///
 /// Without `yields` the entries before the range are generated too, to number them, but
 /// not stored. With a [`YieldTable`] of the preset the shard skips the families before its
-/// range and starts generating at the block that holds its first id, so it generates
-/// about its own share; the file is the same. A table that does not reach the range's
+/// range and starts generating at the block that holds the entry just before its first id
+/// (whose checksum it records, [`ShardPart::previous`]), so it generates about its own
+/// share; the file is the same. A table that does not reach the range's
 /// start is an error naming the blocks to count.
 pub fn build_shard(
     preset: &Preset,

@@ -4,9 +4,10 @@
 //! Entry ids are dense (the count of entries generated before), and a candidate yields
 //! none or several entries, so without a table shard `I` must generate every entry before
 //! its range to number them. With the yields of the blocks before it, it knows where each
-//! family starts and which block holds its first id, and generates from there. Counting is
-//! as costly as generating, but any machine counts any blocks, so the count splits over
-//! workers as the shards do (`kinatlas.ray.build_shards` does both phases on Ray).
+//! family starts and which block holds the entry before its first id, and generates from
+//! there. Counting is as costly as generating, but any machine counts any blocks, so the
+//! count splits over workers as the shards do (`kinatlas.ray.build_shards` does both
+//! phases on Ray).
 //!
 //! A table is JSON: the preset's name and [`preset_hash`], the kinatlas version (generators
 //! and descriptors may change between versions), the block size, and runs of consecutive
