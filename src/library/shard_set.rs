@@ -56,9 +56,9 @@ fn head(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
 }
 
 /// Whether `path` is a shard-set manifest rather than a library file: a regular file that
-/// is not SQLite and names the manifest format in its first [`MAX_MANIFEST_BYTES`] (a
-/// larger one is a manifest too, which [`Manifest::read`] refuses as too large). Only a
-/// regular file is read: a FIFO or a device is never opened.
+/// is not SQLite and names the manifest format in its first MiB (a larger one is a
+/// manifest too, which [`Manifest::read`] refuses as too large). Only a regular file is
+/// read: a FIFO or a device is never opened.
 pub fn is_manifest(path: &Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| m.is_file())
         && head(path, MAX_MANIFEST_BYTES).is_ok_and(|bytes| {
