@@ -415,7 +415,13 @@ fn open_failure(path: &Path) -> impl Fn(rusqlite::Error) -> Error + '_ {
 /// access, to the file or its folder.
 fn immutable_uri(path: &Path) -> String {
     let bytes = path.as_os_str().as_encoded_bytes();
-    let mut uri = String::from("file:");
+    // An absolute path after an empty authority (`file:///tmp/x`), so that one starting
+    // with `//` is never read as a host.
+    let mut uri = String::from(if bytes.starts_with(b"/") {
+        "file://"
+    } else {
+        "file:"
+    });
     for &b in bytes {
         if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
             uri.push(b as char);
@@ -865,7 +871,32 @@ mod tests {
     fn paths_become_immutable_uris_with_their_bytes_escaped() {
         assert_eq!(
             immutable_uri(Path::new("/tmp/a b/lib?#%.sqlite")),
-            "file:/tmp/a%20b/lib%3F%23%25.sqlite?immutable=1"
+            "file:///tmp/a%20b/lib%3F%23%25.sqlite?immutable=1"
         );
+        assert_eq!(
+            immutable_uri(Path::new("//srv/lib.sqlite")),
+            "file:////srv/lib.sqlite?immutable=1"
+        );
+        assert_eq!(
+            immutable_uri(Path::new("lib.sqlite")),
+            "file:lib.sqlite?immutable=1"
+        );
+        // Such URIs open the files they name.
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a b?#%.sqlite");
+        Connection::open(&file)
+            .unwrap()
+            .execute_batch("CREATE TABLE t (x); INSERT INTO t VALUES (42);")
+            .unwrap();
+        let doubled = format!("/{}", file.display());
+        for path in [file.clone(), PathBuf::from(doubled)] {
+            let conn = Connection::open_with_flags(
+                immutable_uri(&path),
+                OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI,
+            )
+            .unwrap();
+            let x: i64 = conn.query_row("SELECT x FROM t", [], |r| r.get(0)).unwrap();
+            assert_eq!(x, 42, "{}", path.display());
+        }
     }
 }
