@@ -50,6 +50,16 @@ pub enum Error {
     /// encoder failure (the picture's size and the data drawn are the things to check).
     #[error("plot: {0}")]
     Plot(String),
+    /// A path to write names something kinatlas must not replace: a symbolic link, a
+    /// directory, a device, a FIFO, a file of another kind, or one of the command's inputs
+    /// (see [`crate::library::output`]): name a new file or one of the same kind.
+    #[error("refusing to write {}: {problem}", path.display())]
+    Output {
+        /// The path.
+        path: PathBuf,
+        /// What it is, and what to name instead.
+        problem: String,
+    },
     /// An I/O failure outside parsing.
     #[error(transparent)]
     Io(#[from] std::io::Error),

@@ -23,7 +23,74 @@ fn error(file: &Path, line: Option<usize>, problem: impl Into<String>) -> Error 
     }
 }
 
+/// What a file that is not a regular file is, in words.
+pub(crate) fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// The bytes of `file`, a regular file (or a link to one) of at most `limit` bytes, named
+/// `what` in messages ("yield table"): anything else (a FIFO, a device, a directory) is
+/// refused without opening it, a larger file without reading it, and at most `limit` + 1
+/// bytes are read whatever happens to the file meanwhile.
+pub fn read_bounded(file: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(file)
+        .map_err(|e| error(file, None, format!("cannot read the {what}: {e}")))?;
+    if !meta.is_file() {
+        return Err(error(
+            file,
+            None,
+            format!("the {what} is {}, not a regular file", kind_of(&meta)),
+        ));
+    }
+    let too_large = |size: String| {
+        Error::TooLarge(format!(
+            "{}: {size}; a {what} is at most {limit} bytes",
+            file.display()
+        ))
+    };
+    if meta.len() > limit {
+        return Err(too_large(format!("{} bytes", meta.len())));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(file)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(|e| error(file, None, format!("cannot read the {what}: {e}")))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(format!("more than {limit} bytes")));
+    }
+    Ok(bytes)
+}
+
 fn read_text(file: &Path) -> Result<String> {
+    // A regular file too large is refused unread; a pipe is read up to the limit.
+    if let Ok(meta) = std::fs::metadata(file) {
+        if meta.is_dir() {
+            return Err(error(file, None, "cannot read: it is a directory"));
+        }
+        if meta.is_file() && meta.len() > MAX_TASK_BYTES {
+            return Err(error(
+                file,
+                None,
+                format!("larger than {MAX_TASK_BYTES} bytes, the largest task file accepted"),
+            ));
+        }
+    }
     let mut bytes = Vec::new();
     let read = if file == Path::new("-") {
         std::io::stdin()

@@ -8,11 +8,13 @@ use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::library::preset::Preset;
 use kinatlas::library::shard::ShardSpec;
-use kinatlas::library::yields::{YieldCount, YieldTable, YIELD_BLOCK};
+use kinatlas::input::read_bounded;
+use kinatlas::library::output::{write_output, OutputKind};
+use kinatlas::library::yields::{YieldCount, YieldTable, MAX_YIELD_TABLE_BYTES, YIELD_BLOCK};
 use serde::Serialize;
 
 use super::library::{build_with_progress, preset_path, Built, Target};
-use super::output::print;
+use super::output::{check_outputs, print};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -79,6 +81,13 @@ pub fn run(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
         (None, false) => preset_path(&args.preset),
         (None, true) => anyhow::bail!("--shard and --shards need --out: the file to write"),
     };
+    let kind = match (counts.is_empty(), args.shards) {
+        (false, _) => OutputKind::YieldTable,
+        (true, Some(_)) => OutputKind::Manifest,
+        (true, None) => OutputKind::Library,
+    };
+    let inputs: Vec<&Path> = args.yields.iter().map(PathBuf::as_path).collect();
+    check_outputs(&[Some(&file)], kind, &inputs)?;
     let yields = read_yields(&preset, &args.yields)?;
     let target = match (shard, args.shards) {
         _ if !counts.is_empty() => Target::Yields(&counts),
@@ -91,7 +100,7 @@ pub fn run(args: &BuildArgs, out: &mut impl Write) -> Result<()> {
         Built::One(summary) => print(out, args.json, &summary, || summary.to_table()),
         Built::Set(summary) => print(out, args.json, &summary, || summary.to_table()),
         Built::Yields(table) => {
-            std::fs::write(&file, table.to_json())
+            write_output(&file, OutputKind::YieldTable, table.to_json().as_bytes())
                 .with_context(|| format!("cannot write {}", file.display()))?;
             let summary = CountSummary::of(&table, &file, start.elapsed().as_secs_f64());
             print(out, args.json, &summary, || summary.to_table())
@@ -107,8 +116,9 @@ fn read_yields(preset: &Preset, files: &[PathBuf]) -> Result<Option<YieldTable>>
     let tables = files
         .iter()
         .map(|f| {
-            let text = std::fs::read_to_string(f)
-                .with_context(|| format!("cannot read the yield table {}", f.display()))?;
+            let bytes = read_bounded(f, MAX_YIELD_TABLE_BYTES, "yield table")?;
+            let text = String::from_utf8(bytes)
+                .with_context(|| format!("{}: the yield table is not UTF-8 text", f.display()))?;
             Ok(YieldTable::from_json(&text, &f.to_string_lossy())?)
         })
         .collect::<Result<Vec<_>>>()?;

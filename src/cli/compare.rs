@@ -9,10 +9,11 @@ use kinatlas::compare::{compare_document, MapsOptions};
 use kinatlas::input::read_poses;
 use kinatlas::kinematics::motion::{BSplineMotion, Motion};
 use kinatlas::library::atlas::Atlas;
+use kinatlas::library::output::OutputKind;
 use kinatlas::task::compare::CompareRequest;
 use kinatlas::task::{Corners, Limits};
 
-use super::output::print;
+use super::output::{check_folder_output, check_outputs, print, write_drawing};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -58,6 +59,12 @@ pub struct CompareArgs {
 
 pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
     let options = args.request.options(&Limits::cli())?;
+    let inputs: Vec<&Path> = [args.library.as_deref(), args.motion.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    check_outputs(&[args.plot.as_deref()], OutputKind::Drawing, &inputs)?;
+    check_folder_output(args.maps.as_deref())?;
     let atlas = args
         .library
         .as_ref()
@@ -74,8 +81,7 @@ pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
     };
     let doc = compare_document(&options, atlas.as_ref(), motion.as_ref().map(|m| (m, maps)))?;
     if let Some(plot) = &args.plot {
-        std::fs::write(plot, doc.report.plot_svg())
-            .with_context(|| format!("cannot write {}", plot.display()))?;
+        write_drawing(plot, &doc.report.plot_svg())?;
     }
     if let (Some(dir), Some(maps)) = (&args.maps, &doc.maps) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;

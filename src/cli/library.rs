@@ -107,9 +107,14 @@ pub fn build_with_progress(
     Ok(built)
 }
 
+/// The library file a command reads: `given`, else the default one.
+pub fn library_file(given: &Option<PathBuf>) -> PathBuf {
+    given.clone().unwrap_or_else(default_library_path)
+}
+
 /// Opens a library; the default one is built first (with a progress bar) if it does not exist.
 pub fn open_library(given: &Option<PathBuf>) -> Result<Atlas> {
-    let file = given.clone().unwrap_or_else(default_library_path);
+    let file = library_file(given);
     if given.is_none() && !file.exists() {
         eprintln!(
             "kinatlas: no library at {} yet; building the default library once (about a minute)",

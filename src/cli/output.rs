@@ -5,6 +5,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use kinatlas::library::mechanism::Mechanism;
+use kinatlas::library::output::{
+    check_folder, check_not_input, check_output, write_output, OutputKind,
+};
 use kinatlas::report::dxf::mechanism_dxf;
 use serde::Serialize;
 
@@ -24,12 +27,35 @@ pub fn print(
     Ok(())
 }
 
+/// Refuses, before any work, the file outputs `files` (those given) as files of `kind`
+/// unless each is new or of that kind, and none is one of `inputs`
+/// ([`kinatlas::library::output`]).
+pub fn check_outputs(files: &[Option<&Path>], kind: OutputKind, inputs: &[&Path]) -> Result<()> {
+    for file in files.iter().flatten() {
+        check_not_input(file, inputs)?;
+        check_output(file, kind)?;
+    }
+    Ok(())
+}
+
+/// Refuses, before any work, a folder output (`--maps`, `--plot DIR`) that is neither new
+/// nor a folder.
+pub fn check_folder_output(dir: Option<&Path>) -> Result<()> {
+    Ok(dir.map(check_folder).transpose().map(|_| ())?)
+}
+
+/// Writes the drawing `text` to `file` (`--svg`, `--plot`) as every output is written.
+pub fn write_drawing(file: &Path, text: &str) -> Result<()> {
+    write_output(file, OutputKind::Drawing, text.as_bytes())
+        .with_context(|| format!("cannot write {}", file.display()))
+}
+
 /// Writes `mechanism`'s DXF drawing to `file` (`--dxf`); an error naming the file when
 /// there is no mechanism or it cannot be drawn.
 pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
     let write = || -> Result<()> {
         let mechanism = mechanism.context("there is no mechanism to draw")?;
-        std::fs::write(file, mechanism_dxf(mechanism)?)?;
+        write_output(file, OutputKind::Drawing, mechanism_dxf(mechanism)?.as_bytes())?;
         Ok(())
     };
     write().with_context(|| format!("cannot write {}", file.display()))

@@ -12,7 +12,7 @@ use kinatlas::task::motion::MotionQueryRequest;
 use kinatlas::task::Limits;
 
 use super::library::open_library;
-use super::output::print;
+use super::output::{check_folder_output, print};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -37,6 +37,7 @@ pub struct QueryMotionArgs {
 pub fn run(args: &QueryMotionArgs, out: &mut impl Write) -> Result<()> {
     let limits = Limits::cli();
     let options = args.request.options(&limits)?;
+    check_folder_output(args.maps.as_deref())?;
     let poses = read_poses(&args.file)?;
     let motion = args
         .request

@@ -6,13 +6,14 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
+use kinatlas::library::output::OutputKind;
 use kinatlas::query::query_path;
 use kinatlas::report::svg::path_query_svg;
 use kinatlas::task::path::PathRequest;
 use kinatlas::task::Limits;
 
-use super::library::open_library;
-use super::output::{print, write_dxf};
+use super::library::{library_file, open_library};
+use super::output::{check_outputs, print, write_drawing, write_dxf};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -38,13 +39,18 @@ pub struct QueryPathArgs {
 
 pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
     let options = args.request.options(&Limits::cli())?;
+    let library = library_file(&args.library);
+    check_outputs(
+        &[args.svg.as_deref(), args.dxf.as_deref()],
+        OutputKind::Drawing,
+        &[&args.file, &library],
+    )?;
     let points = read_path(&args.file)?;
     let atlas = open_library(&args.library)?;
     let report = query_path(&atlas, &points, &options)
         .with_context(|| format!("cannot query with {}", args.file.display()))?;
     if let Some(svg) = &args.svg {
-        std::fs::write(svg, path_query_svg(&points, &report))
-            .with_context(|| format!("cannot write {}", svg.display()))?;
+        write_drawing(svg, &path_query_svg(&points, &report))?;
     }
     if let Some(dxf) = &args.dxf {
         write_dxf(dxf, report.results.first().map(|r| &r.mechanism))?;

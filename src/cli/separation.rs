@@ -7,10 +7,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_poses;
+use kinatlas::library::output::OutputKind;
 use kinatlas::report::separation::separation_png;
 use kinatlas::task::convexity::SeparationRequest;
 
-use super::output::print;
+use super::output::{check_outputs, print};
 
 #[derive(Args)]
 pub struct SeparationArgs {
@@ -29,6 +30,7 @@ pub struct SeparationArgs {
 
 pub fn run(args: &SeparationArgs, out: &mut impl Write) -> Result<()> {
     let obstacle = args.request.obstacle()?;
+    check_outputs(&[args.plot.as_deref()], OutputKind::Drawing, &[&args.file])?;
     let poses = read_poses(&args.file)?;
     let name = args.file.display();
     let motion = args

@@ -6,12 +6,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
+use kinatlas::library::output::OutputKind;
 use kinatlas::report::svg::synthesis_svg;
 use kinatlas::task::synth::SynthRequest;
 use kinatlas::task::{Limits, Method};
 
-use super::library::open_library;
-use super::output::{print, write_dxf};
+use super::library::{library_file, open_library};
+use super::output::{check_outputs, print, write_drawing, write_dxf};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -38,6 +39,12 @@ pub struct FourbarArgs {
 
 pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
     let options = args.request.options(&Limits::cli())?;
+    let library = library_file(&args.library);
+    check_outputs(
+        &[args.svg.as_deref(), args.dxf.as_deref()],
+        OutputKind::Drawing,
+        &[&args.file, &library],
+    )?;
     let points = read_path(&args.file)?;
     let atlas = match args.request.method {
         Method::Library => Some(open_library(&args.library)?),
@@ -48,8 +55,7 @@ pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
         .synthesize(&points, options, atlas.as_ref())
         .with_context(|| format!("cannot synthesize a four-bar for {}", args.file.display()))?;
     if let Some(svg) = &args.svg {
-        std::fs::write(svg, synthesis_svg(&synthesis))
-            .with_context(|| format!("cannot write {}", svg.display()))?;
+        write_drawing(svg, &synthesis_svg(&synthesis))?;
     }
     if let Some(dxf) = &args.dxf {
         let drawn = synthesis.drawn();

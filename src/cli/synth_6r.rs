@@ -12,7 +12,7 @@ use kinatlas::report::manifold::write_6r_plots;
 use kinatlas::task::six_r::SixRRequest;
 use kinatlas::task::Limits;
 
-use super::output::print;
+use super::output::{check_folder_output, print};
 
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
@@ -36,6 +36,7 @@ pub struct SixRArgs {
 pub fn run(args: &SixRArgs, out: &mut impl Write) -> Result<()> {
     let options = args.request.options(&Limits::cli())?;
     let checked = args.request.checked_chains().context("--check")?;
+    check_folder_output(args.plot.as_deref())?;
     let name = display_name(&args.file);
     let (poses, times) = read_timed_poses(&args.file)?;
     let curve = task_image_curve(poses, times.as_deref(), args.request.bspline)

@@ -15,6 +15,7 @@ use crate::library::preset::Preset;
 use crate::library::progress::BuildEvent;
 use crate::library::shard::{preset_hash, ShardPart, ShardSpec};
 use crate::library::shard_set::{Manifest, MANIFEST_FORMAT};
+use crate::library::output::{check_output, OutputKind};
 use crate::library::store::{own_tree, EntryRow, StoreWriter, ALL, FORMAT_VERSION};
 use crate::library::yields::YieldTable;
 use crate::shape::descriptor::{DescriptorKind, DescriptorOptions};
@@ -112,7 +113,8 @@ pub fn shard_file(manifest: &Path, index: u32, count: u32) -> PathBuf {
 
 /// Builds all `count` shards of the library `preset` describes in one pass (each entry
 /// generated once), beside the manifest `manifest` ([`shard_file`]), and writes the
-/// manifest last. Each shard file is written atomically.
+/// manifest last. Each shard file is written atomically. The manifest and every shard file
+/// must be new or of their kind ([`check_output`]), checked before any work.
 pub fn build_shard_set(
     preset: &Preset,
     count: u32,
@@ -120,13 +122,7 @@ pub fn build_shard_set(
     progress: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> Result<ShardSetSummary> {
     let start = Instant::now();
-    if manifest.is_dir() {
-        return Err(Error::InvalidOption(format!(
-            "{} is a directory: the shard set's manifest is one file, name it (e.g. {})",
-            manifest.display(),
-            manifest.join("library.toml").display()
-        )));
-    }
+    check_output(manifest, OutputKind::Manifest)?;
     let parts = (1..=count)
         .map(|i| {
             Ok((

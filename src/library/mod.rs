@@ -16,6 +16,7 @@ pub mod file;
 pub mod index;
 pub mod info;
 pub mod mechanism;
+pub mod output;
 pub mod preset;
 pub mod progress;
 pub mod shard;

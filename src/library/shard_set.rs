@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, StoreError};
 use crate::library::info::{FamilyInfo, LibraryInfo};
+use crate::library::output::{check_not_input, check_output, write_output, OutputKind};
 use crate::library::shard::{ShardPart, MAX_SHARDS};
 
 /// The `format` of a manifest this kinatlas reads and writes.
@@ -45,26 +46,38 @@ fn set_error(manifest: &Path, detail: impl std::fmt::Display) -> Error {
     .into()
 }
 
-/// Whether `path` is a shard-set manifest rather than a library file: a small file that
-/// is not SQLite and names the manifest format.
+/// Bytes at the start of a file looked at to tell a manifest.
+const MANIFEST_PREFIX: u64 = 64 * 1024;
+
+/// Whether `path` is a shard-set manifest rather than a library file: a regular file that
+/// is not SQLite and names the manifest format near its start (one too large to be a
+/// manifest is still one, refused as such by [`Manifest::read`]).
 pub fn is_manifest(path: &Path) -> bool {
-    let small = std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= MAX_MANIFEST_BYTES);
-    small
-        && std::fs::read(path).is_ok_and(|bytes| {
-            !bytes.starts_with(b"SQLite format 3\0")
-                && String::from_utf8_lossy(&bytes).contains("kinatlas-shard-set")
-        })
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
+        && std::fs::File::open(path)
+            .and_then(|f| f.take(MANIFEST_PREFIX).read_to_end(&mut bytes))
+            .is_ok()
+        && !bytes.starts_with(b"SQLite format 3\0")
+        && String::from_utf8_lossy(&bytes).contains("kinatlas-shard-set")
+}
+
+/// A manifest's text, read bounded by [`MAX_MANIFEST_BYTES`].
+fn manifest_text(path: &Path) -> Result<String> {
+    let bytes = crate::input::read_bounded(path, MAX_MANIFEST_BYTES, "shard-set manifest")?;
+    String::from_utf8(bytes).map_err(|_| Error::Input {
+        file: path.to_path_buf(),
+        line: None,
+        problem: "not a shard-set manifest: not UTF-8 text".into(),
+    })
 }
 
 impl Manifest {
-    /// Reads and checks a manifest: its format, and 1 to [`MAX_SHARDS`] distinct files.
+    /// Reads and checks a manifest: at most [`MAX_MANIFEST_BYTES`], its format, and 1 to
+    /// [`MAX_SHARDS`] distinct files.
     pub fn read(path: &Path) -> Result<Manifest> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::Io(std::io::Error::new(
-                e.kind(),
-                format!("{}: {e}", path.display()),
-            ))
-        })?;
+        let text = manifest_text(path)?;
         let manifest: Manifest = toml::from_str(&text).map_err(|e| Error::Input {
             file: path.to_path_buf(),
             line: e.span().map(|s| text[..s.start].matches('\n').count() + 1),
@@ -103,27 +116,15 @@ impl Manifest {
         self.shards.iter().map(|f| dir.join(f)).collect()
     }
 
-    /// Writes the manifest to `path` atomically (a temporary file renamed into place).
+    /// Writes the manifest to `path` atomically (a temporary file moved into place), where
+    /// `path` is new or a manifest already ([`write_output`]).
     pub fn write(&self, path: &Path) -> Result<()> {
         let text = toml::to_string(self)
             .map_err(|e| Error::InvalidOption(format!("cannot write a manifest: {e}")))?;
         let text = format!(
             "# A kinatlas shard set: the shard files of one library, relative to this file.\n{text}"
         );
-        let mut temp = path.as_os_str().to_os_string();
-        temp.push(".partial");
-        let temp = PathBuf::from(temp);
-        let io = |p: &Path| {
-            let p = p.to_path_buf();
-            move |e: std::io::Error| {
-                Error::Io(std::io::Error::new(
-                    e.kind(),
-                    format!("{}: {e}", p.display()),
-                ))
-            }
-        };
-        std::fs::write(&temp, text).map_err(io(&temp))?;
-        std::fs::rename(&temp, path).map_err(io(path))
+        write_output(path, OutputKind::Manifest, text.as_bytes())
     }
 }
 
@@ -292,7 +293,22 @@ fn same_families(a: &[FamilyInfo], b: &[FamilyInfo]) -> bool {
 /// Writes the manifest `path` of the shard files `files` (any order) after checking that
 /// they make one complete, consistent set; lists them in shard order, relative to the
 /// manifest's folder where they are inside it.
+///
+/// Refused before any file is opened: more than [`MAX_SHARDS`] files, a `path` that is one
+/// of them, or one that is neither new nor a manifest ([`check_output`]).
 pub fn write_manifest(path: &Path, files: &[PathBuf]) -> Result<Manifest> {
+    if files.len() > MAX_SHARDS as usize {
+        return Err(set_error(
+            path,
+            format!(
+                "{} shard files given; a set has 1 to {MAX_SHARDS}",
+                files.len()
+            ),
+        ));
+    }
+    let inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    check_not_input(path, &inputs)?;
+    check_output(path, OutputKind::Manifest)?;
     let opened = files
         .iter()
         .map(|f| crate::library::file::LibraryFile::open(f))

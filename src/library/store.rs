@@ -28,6 +28,7 @@ pub use crate::error::StoreError;
 use crate::error::{Error, Result};
 use crate::library::family::FamilyKind;
 use crate::library::index::{self, KdIndex};
+use crate::library::output::{self, OutputKind};
 use crate::shape::descriptor::DescriptorKind;
 
 /// The schema version this kinatlas reads and writes.
@@ -155,16 +156,14 @@ impl StoreWriter {
         out.with_file_name(name)
     }
 
-    /// Takes `out`'s build lock, refusing a directory and a destination another build holds.
+    /// Takes `out`'s build lock, refusing a destination another build holds.
     fn lock(out: &Path) -> Result<std::fs::File> {
-        if out.is_dir() {
-            return Err(Error::InvalidOption(format!(
-                "{} is a directory: the library is one file, name it (e.g. {})",
-                out.display(),
-                out.join("library.sqlite").display()
-            )));
-        }
         let path = Self::lock_path(out);
+        // The lock file is only opened, never written: any regular file will do, but a
+        // FIFO would block the open and a link would lock what it names.
+        if std::fs::symlink_metadata(&path).is_ok_and(|m| !m.file_type().is_file()) {
+            output::check_output(&path, OutputKind::Drawing)?;
+        }
         let file = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -186,15 +185,16 @@ impl StoreWriter {
     }
 
     /// Starts a library destined for `out`, its entries numbered from `first` (0 but for
-    /// a shard).
+    /// a shard). `out` must be new or a library already ([`output::check_output`]).
     pub fn create(out: &Path, first: u32) -> Result<StoreWriter> {
+        output::check_output(out, OutputKind::Library)?;
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io_error(dir))?;
         }
         let lock = Self::lock(out)?;
         let temp = Self::temp_path(out);
         match std::fs::remove_file(&temp) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e.into()),
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_error(&temp)(e)),
             _ => {}
         }
         let conn = Connection::open(&temp).map_err(write_error(&temp))?;
@@ -303,7 +303,8 @@ impl StoreWriter {
         Ok(())
     }
 
-    /// Commits, syncs and renames the file into place, replacing any previous library.
+    /// Commits, syncs and moves the file into place ([`output::replace`]), replacing any
+    /// previous library; `out` is checked again first.
     pub fn finish(self) -> Result<()> {
         let StoreWriter {
             conn, temp, out, ..
@@ -314,14 +315,7 @@ impl StoreWriter {
         std::fs::File::open(&temp.0)
             .and_then(|f| f.sync_all())
             .map_err(io_error(&temp.0))?;
-        std::fs::rename(&temp.0, &out).map_err(io_error(&out))?;
-        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            // Make the rename durable; not every platform can open a directory.
-            if let Ok(d) = std::fs::File::open(dir) {
-                let _ = d.sync_all();
-            }
-        }
-        Ok(())
+        output::replace(&temp.0, &out, OutputKind::Library)
     }
 }
 
@@ -546,12 +540,25 @@ fn current_record(library: &Path) -> Option<Record> {
     })
 }
 
-/// Records `library` as verified; a library in a read-only folder simply stays unrecorded.
-pub(crate) fn record_verified(library: &Path) {
-    if let Some(record) = current_record(library) {
-        if let Ok(text) = serde_json::to_string(&record) {
-            let _ = std::fs::write(record_path(library), text);
-        }
+/// Refuses, before a verification, a record path that must not be written: not new and
+/// not a record ([`output::check_output`]), or the library itself.
+pub(crate) fn check_record(library: &Path) -> Result<()> {
+    let record = record_path(library);
+    output::check_not_input(&record, &[library])?;
+    output::check_output(&record, OutputKind::Record)
+}
+
+/// Records `library` as verified (written as every output is, never through a link); a
+/// library in a read-only folder simply stays unrecorded, but a record path that must not
+/// be written is an error.
+pub(crate) fn record_verified(library: &Path) -> Result<()> {
+    check_record(library)?;
+    let Some(text) = current_record(library).and_then(|r| serde_json::to_string(&r).ok()) else {
+        return Ok(());
+    };
+    match output::write_output(&record_path(library), OutputKind::Record, text.as_bytes()) {
+        Err(Error::Io(_)) => Ok(()),
+        done => done,
     }
 }
 

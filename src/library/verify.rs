@@ -62,13 +62,19 @@ pub struct VerifyReport {
 /// at least the entry count re-describes every entry); records a passing library as
 /// verified. A shard set's manifest is checked as a set and each shard file as above (with
 /// `sample` entries each), their checks named after the file. Errors only when the file is
-/// not a kinatlas library (or manifest) of this version at all; damage is reported.
+/// not a kinatlas library (or manifest) of this version at all, or when a record
+/// (`FILE.verified`) must not be written (a link, not a record, the library itself:
+/// refused before any check); damage is reported.
 pub fn verify(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
     if !shard_set::is_manifest(path) {
+        store::check_record(path)?;
         return verify_file(path, sample, seed);
     }
     let start = Instant::now();
     let manifest = Manifest::read(path)?;
+    for file in manifest.files(path) {
+        store::check_record(&file)?;
+    }
     let mut checks = Vec::new();
     let mut sampled = 0;
     let mut infos = Vec::new();
@@ -159,7 +165,7 @@ fn verify_file(path: &Path, sample: usize, seed: u64) -> Result<VerifyReport> {
     }
     let ok = checks.iter().all(|c| c.ok);
     if ok {
-        store::record_verified(path);
+        store::record_verified(path)?;
     }
     Ok(VerifyReport {
         file: path.to_path_buf(),

@@ -30,6 +30,10 @@ pub const YIELD_BLOCK: usize = 1024;
 /// The most blocks of one family a table holds (about 4.3 billion candidates).
 pub const MAX_YIELD_BLOCKS: usize = 1 << 22;
 
+/// Largest yield table file read, 64 MiB: a family counted to its [`MAX_YIELD_BLOCKS`]
+/// writes about 20 MB.
+pub const MAX_YIELD_TABLE_BYTES: u64 = 64 << 20;
+
 /// The format tag of a yield table.
 pub const YIELDS_FORMAT: &str = "kinatlas-yields-1";
 

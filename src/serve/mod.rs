@@ -130,7 +130,8 @@ fn status_of(e: &Error) -> StatusCode {
         | Error::Degenerate(_)
         | Error::InvalidMechanism(_)
         | Error::InvalidOption(_)
-        | Error::Option { .. } => StatusCode::BAD_REQUEST,
+        | Error::Option { .. }
+        | Error::Output { .. } => StatusCode::BAD_REQUEST,
         Error::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
         Error::Store(_) | Error::Plot(_) | Error::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
     }

@@ -27,6 +27,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
 use crate::error::{Error, Result};
+use crate::library::output::{write_output, OutputKind};
 use crate::kinematics::geom::Point;
 
 /// Values below this fraction of a map's largest value take the lowest colour.
@@ -122,7 +123,8 @@ fn ensure_font() -> Result<()> {
     }
 }
 
-/// Draws a white `size` picture with `draw` and writes it to `path` as an RGB PNG.
+/// Draws a white `size` picture with `draw` and writes it to `path` as an RGB PNG (as
+/// every output: `path` new or a regular file, see [`write_output`]).
 fn write_png(
     path: &Path,
     (width, height): (u32, u32),
@@ -136,13 +138,14 @@ fn write_png(
         draw(&root)?;
         root.present().map_err(plot_err)?;
     }
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut encoder = png::Encoder::new(file, width, height);
+    let mut encoded = Vec::new();
+    let mut encoder = png::Encoder::new(&mut encoded, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     let mut writer = encoder.write_header().map_err(plot_err)?;
     writer.write_image_data(&pixels).map_err(plot_err)?;
-    writer.finish().map_err(plot_err)
+    writer.finish().map_err(plot_err)?;
+    write_output(path, OutputKind::Drawing, &encoded)
 }
 
 /// An `[r, g, b]` constant as a plotters colour.
