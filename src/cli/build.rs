@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use kinatlas::library::preset::Preset;
-use kinatlas::library::shard::ShardSpec;
 use kinatlas::input::read_bounded;
 use kinatlas::library::output::{write_output, OutputKind};
+use kinatlas::library::preset::Preset;
+use kinatlas::library::shard::ShardSpec;
 use kinatlas::library::yields::{YieldCount, YieldTable, MAX_YIELD_TABLE_BYTES, YIELD_BLOCK};
 use serde::Serialize;
 

@@ -55,7 +55,11 @@ pub fn write_drawing(file: &Path, text: &str) -> Result<()> {
 pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
     let write = || -> Result<()> {
         let mechanism = mechanism.context("there is no mechanism to draw")?;
-        write_output(file, OutputKind::Drawing, mechanism_dxf(mechanism)?.as_bytes())?;
+        write_output(
+            file,
+            OutputKind::Drawing,
+            mechanism_dxf(mechanism)?.as_bytes(),
+        )?;
         Ok(())
     };
     write().with_context(|| format!("cannot write {}", file.display()))

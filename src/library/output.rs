@@ -71,15 +71,23 @@ impl OutputKind {
             // The application id is the header's big-endian 32-bit word at offset 68.
             OutputKind::Library => {
                 sqlite
-                    && prefix
-                        .get(68..72)
-                        .is_some_and(|id| i64::from(u32::from_be_bytes([id[0], id[1], id[2], id[3]])) == APPLICATION_ID)
+                    && prefix.get(68..72).is_some_and(|id| {
+                        i64::from(u32::from_be_bytes([id[0], id[1], id[2], id[3]]))
+                            == APPLICATION_ID
+                    })
             }
-            OutputKind::Manifest => !sqlite && text.contains(MANIFEST_FORMAT.trim_end_matches(|c: char| c.is_ascii_digit())),
-            OutputKind::YieldTable => !sqlite && text.contains(YIELDS_FORMAT.trim_end_matches(|c: char| c.is_ascii_digit())),
+            OutputKind::Manifest => {
+                !sqlite
+                    && text.contains(MANIFEST_FORMAT.trim_end_matches(|c: char| c.is_ascii_digit()))
+            }
+            OutputKind::YieldTable => {
+                !sqlite
+                    && text.contains(YIELDS_FORMAT.trim_end_matches(|c: char| c.is_ascii_digit()))
+            }
             OutputKind::Record => {
                 len <= MAX_RECORD_BYTES
-                    && serde_json::from_slice::<serde_json::Value>(&prefix).is_ok_and(|v| v.is_object())
+                    && serde_json::from_slice::<serde_json::Value>(&prefix)
+                        .is_ok_and(|v| v.is_object())
             }
             // Any file but the data at stake.
             OutputKind::Drawing => {
@@ -106,8 +114,8 @@ fn refused(path: &Path, problem: String) -> Error {
 /// What the non-regular file `meta` describes is, in words.
 fn what_is(path: &Path, meta: &std::fs::Metadata) -> String {
     if meta.file_type().is_symlink() {
-        let target = std::fs::read_link(path)
-            .map_or_else(|_| "?".into(), |t| t.display().to_string());
+        let target =
+            std::fs::read_link(path).map_or_else(|_| "?".into(), |t| t.display().to_string());
         format!("a symbolic link (to {target}), which kinatlas does not write through")
     } else {
         kind_of(meta).into()
@@ -154,8 +162,8 @@ pub fn check_not_input(output: &Path, inputs: &[&Path]) -> Result<()> {
         return Ok(());
     };
     for input in inputs {
-        let same_file = std::fs::metadata(input)
-            .is_ok_and(|m| (m.dev(), m.ino()) == (out.dev(), out.ino()));
+        let same_file =
+            std::fs::metadata(input).is_ok_and(|m| (m.dev(), m.ino()) == (out.dev(), out.ino()));
         let same_path = canonical
             .as_ref()
             .is_ok_and(|c| std::fs::canonicalize(input).is_ok_and(|i| &i == c));
@@ -268,6 +276,7 @@ pub fn write_output(out: &Path, kind: OutputKind, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::os::unix::fs::FileTypeExt;
 
     #[test]
     fn new_paths_and_files_of_the_kind_are_accepted_others_refused() {
@@ -313,6 +322,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("inputs"), "{e}");
+        // What appeared at the destination since the first check is judged again.
+        let temp = dir.path().join("c.partial");
+        std::fs::write(&temp, "three").unwrap();
+        let fifo = dir.path().join("c.svg");
+        assert!(std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let e = replace(&temp, &fifo, OutputKind::Drawing)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("FIFO"), "{e}");
+        assert!(std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo());
         let hard = dir.path().join("b.svg");
         std::fs::hard_link(&out, &hard).unwrap();
         assert!(check_not_input(&hard, &[&out]).is_err());

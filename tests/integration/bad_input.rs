@@ -237,3 +237,280 @@ fn a_motion_that_only_turns_is_refused_by_the_motion_query() {
         "{stderr}"
     );
 }
+
+/// Runs `args` within 20 s, expecting exit 1 with `expected` in the message and nothing on
+/// standard output; returns the message.
+fn refused_at_once(dir: &std::path::Path, args: &[&str], expected: &str) -> String {
+    let out = crate::common::kinatlas_within(dir, args, 20);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+    assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+    stderr
+}
+
+#[test]
+fn outputs_that_are_not_new_or_of_their_kind_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    crate::common::mkfifo(&d.join("fifo"));
+    let victim = write(d, "victim.csv", &crate::common::ellipse_csv(40, true));
+    let before = std::fs::read(&victim).unwrap();
+    std::os::unix::fs::symlink(&victim, d.join("link.sqlite")).unwrap();
+    std::fs::create_dir(d.join("folder")).unwrap();
+    let notes = write(d, "notes.txt", "not to be lost\n");
+    std::os::unix::fs::symlink(&notes, d.join("picture.svg")).unwrap();
+    let library = crate::common::tiny_library().to_str().unwrap().to_string();
+    // Every kind of output, over a FIFO (which would block an open), a symbolic link, a
+    // folder and a file of another kind.
+    let cases: [(&[&str], &str, &str); 13] = [
+        (
+            &["build", "--preset", "tiny", "--out"],
+            "fifo",
+            "it is a FIFO",
+        ),
+        (
+            &["build", "--preset", "tiny", "--out"],
+            "link.sqlite",
+            "it is a symbolic link (to ",
+        ),
+        (
+            &["build", "--preset", "tiny", "--out"],
+            "folder",
+            "it is a directory",
+        ),
+        (
+            &["build", "--preset", "tiny", "--out"],
+            "victim.csv",
+            "not a kinatlas library",
+        ),
+        (
+            &["build", "--preset", "tiny", "--shard", "1/2", "--out"],
+            "link.sqlite",
+            "symbolic link",
+        ),
+        (
+            &["build", "--preset", "tiny", "--shards", "2", "--out"],
+            "victim.csv",
+            "not a shard-set manifest",
+        ),
+        (
+            &["build", "--preset", "tiny", "--shards", "2", "--out"],
+            "fifo",
+            "it is a FIFO",
+        ),
+        (
+            &[
+                "build",
+                "--preset",
+                "tiny",
+                "--count-yields",
+                "all",
+                "--out",
+            ],
+            "victim.csv",
+            "not a yield table",
+        ),
+        (
+            &[
+                "build",
+                "--preset",
+                "tiny",
+                "--count-yields",
+                "all",
+                "--out",
+            ],
+            "link.sqlite",
+            "symbolic link",
+        ),
+        (
+            &[
+                "query",
+                "path",
+                "victim.csv",
+                "--library",
+                &library,
+                "--svg",
+            ],
+            "picture.svg",
+            "symbolic link (to ",
+        ),
+        (
+            &[
+                "query",
+                "path",
+                "victim.csv",
+                "--library",
+                &library,
+                "--svg",
+            ],
+            "link.sqlite",
+            "it is victim.csv, one of the command's inputs",
+        ),
+        (
+            &[
+                "query",
+                "path",
+                "victim.csv",
+                "--library",
+                &library,
+                "--dxf",
+            ],
+            "fifo",
+            "it is a FIFO",
+        ),
+        (
+            &[
+                "query",
+                "path",
+                "victim.csv",
+                "--library",
+                &library,
+                "--svg",
+            ],
+            "victim.csv",
+            "one of the command's inputs",
+        ),
+    ];
+    for (args, out, expected) in cases {
+        let mut all = args.to_vec();
+        all.push(out);
+        let stderr = refused_at_once(d, &all, expected);
+        assert!(
+            stderr.contains(&format!("refusing to write {out}")),
+            "{all:?}: {stderr}"
+        );
+    }
+    // A drawing does not replace a library, even the one queried.
+    refused_at_once(
+        d,
+        &[
+            "query",
+            "path",
+            "victim.csv",
+            "--library",
+            &library,
+            "--svg",
+            &library,
+        ],
+        "one of the command's inputs",
+    );
+    // Nothing was written, through the link or beside the outputs.
+    assert_eq!(std::fs::read(&victim).unwrap(), before);
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "not to be lost\n");
+    assert!(std::fs::symlink_metadata(d.join("link.sqlite"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let mut names: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "fifo",
+            "folder",
+            "link.sqlite",
+            "notes.txt",
+            "picture.svg",
+            "victim.csv"
+        ]
+    );
+    assert_eq!(std::fs::read_dir(d.join("folder")).unwrap().count(), 0);
+    // Picture folders: a file or a FIFO is refused before the query.
+    refused_at_once(
+        d,
+        &["synth", "6r", "victim.csv", "--plot", "fifo"],
+        "not a folder",
+    );
+}
+
+#[test]
+fn yield_tables_that_are_fifos_or_too_large_are_refused_unread() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    crate::common::mkfifo(&d.join("fifo.json"));
+    // Sparse: 64 MiB and one byte, no disk used.
+    let big = std::fs::File::create(d.join("big.json")).unwrap();
+    big.set_len(kinatlas::library::yields::MAX_YIELD_TABLE_BYTES + 1)
+        .unwrap();
+    let build = |yields: &str| -> Vec<String> {
+        [
+            "build", "--preset", "tiny", "--shard", "1/2", "--out", "s.sqlite", "--yields", yields,
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let args = build("fifo.json");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    refused_at_once(
+        d,
+        &args,
+        "fifo.json: the yield table is a FIFO (named pipe), not a regular file",
+    );
+    let args = build("big.json");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    refused_at_once(
+        d,
+        &args,
+        "big.json: 67108865 bytes; a yield table is at most 67108864 bytes",
+    );
+    assert!(!d.join("s.sqlite").exists());
+}
+
+#[test]
+fn shards_write_refuses_more_than_4096_files_before_opening_any() {
+    let dir = tempfile::tempdir().unwrap();
+    // None of them exists: the count must be refused first.
+    let names: Vec<String> = (0..4097).map(|i| format!("s{i}.sqlite")).collect();
+    let mut args = vec!["shards", "write", "--out", "set.toml"];
+    args.extend(names.iter().map(String::as_str));
+    let stderr = refused_at_once(
+        dir.path(),
+        &args,
+        "4097 shard files given; a set has 1 to 4096",
+    );
+    assert!(!stderr.contains("no library there"), "{stderr}");
+    assert!(!dir.path().join("set.toml").exists());
+}
+
+#[test]
+fn a_closed_standard_output_is_an_error_and_a_closed_pipe_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "path.csv",
+        &crate::common::ellipse_csv(40, true),
+    );
+    let bin = env!("CARGO_BIN_EXE_kinatlas");
+    let shell = |script: &str| {
+        std::process::Command::new("sh")
+            .current_dir(dir.path())
+            .args(["-c", script, "sh", bin])
+            .output()
+            .unwrap()
+    };
+    let closed = shell(r#""$1" describe path.csv >&-"#);
+    let stderr = String::from_utf8_lossy(&closed.stderr);
+    assert_eq!(closed.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("standard output is closed"), "{stderr}");
+    // The answer is written whole to a file, and a reader that stops early (`head`) ends
+    // the writer quietly, as for any command line tool.
+    let written = shell(r#""$1" describe path.csv --json > out.json"#);
+    assert!(written.status.success());
+    let doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out.json")).unwrap()).unwrap();
+    assert!(doc.is_object());
+    let piped = shell(
+        r#""$1" describe path.csv --samples 65536 --harmonics 32000 | head -c 1; echo " $?""#,
+    );
+    assert!(piped.status.success());
+    assert!(
+        piped.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&piped.stderr)
+    );
+}

@@ -836,3 +836,194 @@ fn the_cli_builds_writes_and_opens_shard_sets() {
         "{err}"
     );
 }
+
+/// The shard files of the tiny set, copied into `dir`.
+fn copied_shards(dir: &Path) -> Vec<std::path::PathBuf> {
+    let set = tiny_set();
+    let manifest = kinatlas::library::shard_set::Manifest::read(set).unwrap();
+    manifest
+        .files(set)
+        .iter()
+        .map(|f| {
+            let copy = dir.join(f.file_name().unwrap());
+            std::fs::copy(f, &copy).unwrap();
+            copy
+        })
+        .collect()
+}
+
+#[test]
+fn shards_write_never_replaces_its_own_shard_or_what_a_link_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shards = copied_shards(d);
+    let names: Vec<String> = shards
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    let first = std::fs::read(&shards[0]).unwrap();
+    let run = |out: &str| {
+        let mut args = vec!["shards", "write", "--out", out];
+        args.extend(names.iter().map(String::as_str));
+        crate::common::kinatlas_within(d, &args, 60)
+    };
+    // Over one of its inputs, by its name and through a link to it.
+    std::os::unix::fs::symlink(&shards[0], d.join("link.toml")).unwrap();
+    crate::common::mkfifo(&d.join("fifo.toml"));
+    for (out, expected) in [
+        (names[0].as_str(), "one of the command's inputs"),
+        ("link.toml", "one of the command's inputs"),
+        ("fifo.toml", "it is a FIFO"),
+    ] {
+        let done = run(out);
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(1), "{out}: {stderr}");
+        assert!(
+            stderr.contains(&format!("refusing to write {out}")) && stderr.contains(expected),
+            "{out}: {stderr}"
+        );
+    }
+    assert_eq!(std::fs::read(&shards[0]).unwrap(), first);
+    assert!(std::fs::symlink_metadata(d.join("link.toml"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    // A manifest over a manifest is fine; over a library that is not an input, refused.
+    assert!(run("set.toml").status.success());
+    assert!(run("set.toml").status.success());
+    std::fs::copy(tiny(), d.join("other.sqlite")).unwrap();
+    let done = run("other.sqlite");
+    assert!(
+        String::from_utf8_lossy(&done.stderr).contains("not a shard-set manifest"),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    // A drawing does not replace a library either.
+    let task = crate::common::write(d, "path.csv", &crate::common::ellipse_csv(40, true));
+    let done = kinatlas(
+        d,
+        &[
+            "query",
+            "path",
+            task.to_str().unwrap(),
+            "--library",
+            "set.toml",
+            "--svg",
+            "other.sqlite",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(
+        !done.status.success() && stderr.contains("it is a kinatlas library or manifest"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read(d.join("other.sqlite")).unwrap(),
+        std::fs::read(tiny()).unwrap()
+    );
+}
+
+#[test]
+fn verify_never_writes_its_record_through_a_link_or_over_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let library = d.join("lib.sqlite");
+    std::fs::copy(tiny(), &library).unwrap();
+    let original = std::fs::read(&library).unwrap();
+    let victim = crate::common::write(d, "victim.txt", "not a record\n");
+    let record = kinatlas::library::store::record_path(&library);
+    let verify = |lib: &str| kinatlas(d, &["verify", "--library", lib, "--sample", "5"]);
+    // The record a link to another file: refused before any check, the file untouched.
+    std::os::unix::fs::symlink(&victim, &record).unwrap();
+    let done = verify("lib.sqlite");
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("refusing to write") && stderr.contains("lib.sqlite.verified"),
+        "{stderr}"
+    );
+    assert!(done.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "not a record\n");
+    // The record the library itself (a hard link): refused, the library intact.
+    std::fs::remove_file(&record).unwrap();
+    std::fs::hard_link(&library, &record).unwrap();
+    let done = verify("lib.sqlite");
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(stderr.contains("one of the command's inputs"), "{stderr}");
+    std::fs::remove_file(&record).unwrap();
+    assert_eq!(std::fs::read(&library).unwrap(), original);
+    // A library reached through a link verifies, its record a new file beside the link.
+    std::os::unix::fs::symlink(&library, d.join("link.sqlite")).unwrap();
+    let done = verify("link.sqlite");
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let written = std::fs::symlink_metadata(d.join("link.sqlite.verified")).unwrap();
+    assert!(written.file_type().is_file());
+    assert_eq!(std::fs::read(&library).unwrap(), original);
+    assert!(kinatlas::library::store::is_verified(
+        &d.join("link.sqlite")
+    ));
+    assert!(!record.exists());
+}
+
+#[test]
+fn library_writes_refuse_links_fifos_folders_and_other_kinds() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let preset = Preset::named("tiny").unwrap();
+    let victim = crate::common::write(d, "victim.txt", "keep\n");
+    std::os::unix::fs::symlink(&victim, d.join("link.sqlite")).unwrap();
+    crate::common::mkfifo(&d.join("fifo.toml"));
+    let refused = |r: kinatlas::Result<()>, expected: &str| match r {
+        Err(e @ Error::Output { .. }) => {
+            assert!(e.to_string().contains(expected), "{e}");
+        }
+        Err(e) => panic!("expected a refusal, got {e}"),
+        Ok(()) => panic!("written"),
+    };
+    let start = std::time::Instant::now();
+    refused(
+        build(&preset, &d.join("link.sqlite"), &|_| {}).map(|_| ()),
+        "symbolic link (to ",
+    );
+    refused(
+        build(&preset, &victim, &|_| {}).map(|_| ()),
+        "not a kinatlas library",
+    );
+    refused(
+        build_shard_set(&preset, 2, &d.join("fifo.toml"), &|_| {}).map(|_| ()),
+        "FIFO",
+    );
+    refused(
+        build_shard_set(&preset, 2, &victim, &|_| {}).map(|_| ()),
+        "not a shard-set manifest",
+    );
+    // Before any work: no entry was generated.
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    let manifest = kinatlas::library::shard_set::Manifest::read(tiny_set()).unwrap();
+    refused(manifest.write(&victim), "not a shard-set manifest");
+    refused(manifest.write(d), "is a directory");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep\n");
+    let mut names: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["fifo.toml", "link.sqlite", "victim.txt"]);
+}
+
+#[test]
+fn a_manifest_too_large_is_refused_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = std::fs::read_to_string(tiny_set()).unwrap();
+    text.push_str(&"#".repeat(2 << 20));
+    let big = crate::common::write(dir.path(), "big.toml", &text);
+    let e = Atlas::open(&big).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        e.contains("big.toml") && e.contains("a shard-set manifest is at most 1048576 bytes"),
+        "{e}"
+    );
+}

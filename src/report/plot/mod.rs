@@ -27,8 +27,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
 use crate::error::{Error, Result};
-use crate::library::output::{write_output, OutputKind};
 use crate::kinematics::geom::Point;
+use crate::library::output::{write_output, OutputKind};
 
 /// Values below this fraction of a map's largest value take the lowest colour.
 pub const VALUE_FLOOR: f64 = 1e-6;
