@@ -23,8 +23,9 @@ pub struct BuildArgs {
     /// (10,000,000); see library/presets/.
     #[arg(long, default_value = "default")]
     preset: String,
-    /// Library file to write [default: the default library path for `default`, the same
-    /// folder with the preset's name otherwise].
+    /// Library file to write: a new path or a library to replace (never a link, a device
+    /// or another kind of file) [default: the default library path for `default`, the
+    /// same folder with the preset's name otherwise].
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads, 1 to 1024 [default: all cores].

@@ -20,7 +20,8 @@ pub enum ShardsCommand {
 
 #[derive(Args)]
 pub struct WriteArgs {
-    /// The manifest to write (TOML).
+    /// The manifest to write (TOML): a new path or a manifest to replace, not one of the
+    /// shard files.
     #[arg(long)]
     out: PathBuf,
     /// The shard files, in any order.

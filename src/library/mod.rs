@@ -6,7 +6,8 @@
 //! the opened [`atlas::Atlas`] answering k-NN queries over a [`file::LibraryFile`] or a
 //! shard set, checked in full by [`verify`]; an entry placed in a task's coordinates is a
 //! [`mechanism::Mechanism`]. It hands candidate entries to [`crate::identify`] and
-//! [`crate::query`].
+//! [`crate::query`]. Every file kinatlas writes follows the one rule of [`output`]: a new
+//! path or a file of its kind, never a link or an input.
 
 pub mod atlas;
 pub mod build;

@@ -74,7 +74,7 @@ fn manifest_text(path: &Path) -> Result<String> {
 }
 
 impl Manifest {
-    /// Reads and checks a manifest: at most [`MAX_MANIFEST_BYTES`], its format, and 1 to
+    /// Reads and checks a manifest: at most 1 MiB (read no further), its format, and 1 to
     /// [`MAX_SHARDS`] distinct files.
     pub fn read(path: &Path) -> Result<Manifest> {
         let text = manifest_text(path)?;
