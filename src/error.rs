@@ -2,6 +2,18 @@
 
 use std::path::PathBuf;
 
+/// Most characters of a user's text quoted in a message ([`echo`]).
+pub const ECHO_CHARS: usize = 80;
+
+/// A user's text as a message quotes it: at most [`ECHO_CHARS`] characters, longer text cut
+/// there and ended with `…`, so a huge field or option value cannot make a huge message.
+pub fn echo(text: &str) -> String {
+    match text.char_indices().nth(ECHO_CHARS) {
+        Some((end, _)) => format!("{}…", &text[..end]),
+        None => text.to_string(),
+    }
+}
+
 /// Result with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -147,5 +159,20 @@ impl Error {
 impl From<StoreError> for Error {
     fn from(e: StoreError) -> Self {
         Error::Store(Box::new(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn echo_caps_long_text_at_a_character_boundary() {
+        assert_eq!(echo("x,y"), "x,y");
+        let long = "é".repeat(ECHO_CHARS + 5);
+        let shown = echo(&long);
+        assert_eq!(shown.chars().count(), ECHO_CHARS + 1);
+        assert!(shown.ends_with('…') && shown.starts_with("éé"), "{shown}");
+        assert_eq!(echo(&"a".repeat(ECHO_CHARS)), "a".repeat(ECHO_CHARS));
     }
 }

@@ -5,7 +5,7 @@
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use crate::error::{echo, Error, Result};
 use crate::kinematics::geom::{Point, Pose};
 use crate::limits::{
     resolves, task_size, MAX_COORDINATE, MAX_TASK_POINTS, MIN_MOTION_POSES, MIN_PATH_POINTS,
@@ -288,7 +288,7 @@ fn parse_times(text: &str, file: &Path) -> Result<Option<Vec<f64>>> {
                 if field.is_empty() {
                     "column u is missing".to_string()
                 } else {
-                    format!("column u: `{field}` is not a number")
+                    format!("column u: `{}` is not a number", echo(field))
                 },
             )
         })?;
@@ -312,7 +312,7 @@ struct Row {
 
 fn parse_rows(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let rows = if text.trim_start().starts_with('{') {
+    let rows = if text.trim_start().starts_with(['{', '[']) {
         parse_json(text, file, kind)?
     } else {
         parse_csv(text, file, kind)?
@@ -330,16 +330,30 @@ fn parse_json(text: &str, file: &Path, kind: Kind) -> Result<Vec<Row>> {
         Kind::Path => ("points", 2),
         Kind::Motion => ("poses", 3),
     };
-    let doc: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| error(file, Some(e.line()), format!("invalid JSON: {e}")))?;
+    let expected = format!(
+        "a task in JSON is an object {{\"{key}\": [[{}], ...]}} (or CSV with columns {})",
+        columns(kind).join(", "),
+        columns(kind).join(",")
+    );
+    let doc: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        error(
+            file,
+            Some(e.line()),
+            format!("invalid JSON: {}", echo(&e.to_string())),
+        )
+    })?;
+    if doc.is_array() {
+        return Err(error(
+            file,
+            None,
+            format!("the file is a JSON array; {expected}"),
+        ));
+    }
     let items = doc.get(key).and_then(|v| v.as_array()).ok_or_else(|| {
         error(
             file,
             None,
-            format!(
-                "expected a JSON object with an array \"{key}\" of [{}]",
-                columns(kind).join(", ")
-            ),
+            format!("expected a JSON object with an array \"{key}\"; {expected}"),
         )
     })?;
     if items.len() > MAX_TASK_POINTS {
@@ -501,7 +515,7 @@ impl Layout {
                     error(
                         file,
                         line,
-                        format!("column {name}: `{field}` is not a number"),
+                        format!("column {name}: `{}` is not a number", echo(field)),
                     )
                 }
             })?;
@@ -555,6 +569,24 @@ fn header_layout(
     line: Option<usize>,
 ) -> Result<Layout> {
     let names: Vec<String> = record.iter().map(|f| f.to_ascii_lowercase()).collect();
+    let read: &[&str] = match kind {
+        Kind::Path => &["x", "y"],
+        Kind::Motion => &["x", "y", "theta", "theta_deg", "u"],
+    };
+    for (i, name) in names.iter().enumerate() {
+        if read.contains(&name.as_str()) && names[..i].contains(name) {
+            return Err(error(
+                file,
+                line,
+                format!(
+                    "the header names column `{name}` twice (fields {} and {}): which one \
+                     holds the values is ambiguous",
+                    names[..i].iter().position(|n| n == name).unwrap_or(0) + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
     let find = |name: &str| names.iter().position(|n| n == name);
     let mut indexes = Vec::new();
     let mut factor = 1.0;
@@ -580,12 +612,13 @@ fn header_layout(
             let problem = match not_number {
                 // Some fields are numbers: more likely a data row with a typo than a header.
                 Some(field) if record.iter().any(|f| f.parse::<f64>().is_ok()) => format!(
-                    "`{field}` is not a number (were this row a header, it would need the \
-                     columns {want})"
+                    "`{}` is not a number (were this row a header, it would need the \
+                     columns {want})",
+                    echo(field)
                 ),
                 _ => format!(
                     "the header `{}` has no column `{name}` (expected {want})",
-                    names.join(",")
+                    echo(&names.join(","))
                 ),
             };
             error(file, line, problem)

@@ -5,7 +5,7 @@
 use std::fmt::Display;
 use std::ops::RangeInclusive;
 
-use crate::error::{Error, Result};
+use crate::error::{echo, Error, Result};
 
 /// Fewest points of a path.
 pub const MIN_PATH_POINTS: usize = 5;
@@ -22,6 +22,14 @@ pub const MIN_EXTENT: f64 = 1e-50;
 /// Smallest extent of a task relative to its largest coordinate magnitude: below it the
 /// shape is lost in the coordinates' rounding (an `f64` holds about 16 digits).
 pub const MIN_RELATIVE_EXTENT: f64 = 1e-12;
+/// Most control positions of one Bézier motion (`separation --bezier`, degree 15): the
+/// nearest point of a piece's hull solves every face of at most four of its Bézier points,
+/// C(n, 1) + … + C(n, 4) systems (2,516 for 16), so the work grows with the fourth power of
+/// their number; longer motions are B-spline motions (`--bspline`), cubic pieces.
+pub const MAX_BEZIER_CONTROLS: usize = 16;
+/// Most face systems one separation solves over all its subdivision levels (about 1 s):
+/// past it subdivision stops, its bounds still valid (as at the piece limit).
+pub const MAX_SEPARATION_SOLVES: usize = 1 << 22;
 /// Results of one query (`-k`).
 pub const RESULTS: RangeInclusive<usize> = 1..=1_000;
 /// Error-map grid points per side.
@@ -49,9 +57,10 @@ pub fn within<T: PartialOrd + Display + Copy>(
         return Ok(value);
     }
     let problem = format!(
-        "must be between {} and {}, got {value}",
+        "must be between {} and {}, got {}",
         range.start(),
-        range.end()
+        range.end(),
+        echo(&value.to_string())
     );
     Err(if name.contains(' ') {
         Error::InvalidOption(format!("{name} {problem}"))

@@ -120,6 +120,7 @@ fn main() -> kinatlas::Result<()> {
             let options = SeparationOptions {
                 stop: Stop::Levels(levels),
                 samples: 0,
+                ..Default::default()
             };
             let found = separation(&motion, &obstacle, &options)?;
             estimates = found.levels.clone();

@@ -34,8 +34,8 @@ pub struct CompareArgs {
     #[arg(long, value_name = "DIR", requires = "motion")]
     maps: Option<PathBuf>,
     /// Motion of the maps: control positions of a periodic B-spline motion (chapter 9.7
-    /// uses library/examples/table9.1-control-positions.csv).
-    #[arg(long, value_name = "FILE")]
+    /// uses library/examples/table9.1-control-positions.csv); needs --maps.
+    #[arg(long, value_name = "FILE", requires = "maps")]
     motion: Option<PathBuf>,
     /// Poses the B-spline motion is sampled at.
     #[arg(long, value_name = "N", default_value_t = 100)]

@@ -11,6 +11,7 @@ use kinatlas::task::convexity::HullRequest;
 use super::output::print;
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct HullArgs {
     /// Poses file: CSV `x,y,theta` (`theta_deg` in the header for degrees) or JSON
     /// {"poses": [[x, y, theta], ...]}; `-` reads stdin. The angles as given set each
@@ -24,6 +25,7 @@ pub struct HullArgs {
 }
 
 pub fn run(args: &HullArgs, out: &mut impl Write) -> Result<()> {
+    args.request.check()?;
     let poses = read_poses(&args.file)?;
     let hull = args
         .request

@@ -13,6 +13,7 @@ use kinatlas::task::convexity::SeparationRequest;
 use super::output::print;
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SeparationArgs {
     /// Motion file: the control positions, CSV `x,y,theta` (`theta_deg` in the header for
     /// degrees) or JSON {"poses": [[x, y, theta], ...]}; `-` reads stdin.

@@ -39,7 +39,8 @@ fn parse_max_points(text: &str) -> std::result::Result<usize, String> {
     match text.parse::<usize>() {
         Ok(n) if (5..=10_000_000).contains(&n) => Ok(n),
         _ => Err(format!(
-            "must be a whole number between 5 and 10000000, got `{text}`"
+            "must be a whole number between 5 and 10000000, got `{}`",
+            kinatlas::error::echo(text)
         )),
     }
 }

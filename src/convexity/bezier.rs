@@ -8,6 +8,7 @@ use crate::kinematics::geom::{PlanarQuaternion, Pose};
 use crate::kinematics::motion::{
     angle_difference, finite_controls, rotations_in_open_half_plane, BSplineMotion,
 };
+use crate::limits::MAX_BEZIER_CONTROLS;
 
 /// The de Casteljau triangle of eq. 4.4 for the coefficients `(alpha0, alpha1)`:
 /// `b_i^r = alpha0 b_i^{r-1} + alpha1 b_{i+1}^{r-1}`. Returns `b_0^n` and the two halves'
@@ -128,8 +129,17 @@ impl ImageMotion {
     /// B-spline motions do; the full dot `G_i · G_{i-1}` would depend on `R` and on where
     /// the origin is, and could flip a small turn into a long one. [`Error::Degenerate`] for fewer
     /// than two or non-finite controls, or when their rotations turn through a full turn
-    /// or more, where the blended rotation could vanish.
+    /// or more, where the blended rotation could vanish; [`Error::TooLarge`] for more than
+    /// [`MAX_BEZIER_CONTROLS`] controls (a B-spline motion takes any number).
     pub fn bezier(controls: &[Pose], space: ImageSpace) -> Result<Self> {
+        if controls.len() > MAX_BEZIER_CONTROLS {
+            return Err(Error::TooLarge(format!(
+                "{} control positions; a Bézier motion takes at most {MAX_BEZIER_CONTROLS} \
+                 (degree {}) — a longer motion is a B-spline motion of cubic pieces (--bspline N)",
+                controls.len(),
+                MAX_BEZIER_CONTROLS - 1
+            )));
+        }
         finite_controls(controls)?;
         let mut points: Vec<ImagePoint> = Vec::with_capacity(controls.len());
         for p in controls {
@@ -362,6 +372,14 @@ mod tests {
         assert!(matches!(
             ImageMotion::bezier(&turning, space),
             Err(Error::Degenerate(_))
+        ));
+        let long: Vec<Pose> = (0..=MAX_BEZIER_CONTROLS)
+            .map(|i| Pose::new(i as f64, 0.0, 0.01 * i as f64))
+            .collect();
+        assert!(ImageMotion::bezier(&long[..MAX_BEZIER_CONTROLS], space).is_ok());
+        assert!(matches!(
+            ImageMotion::bezier(&long, space),
+            Err(Error::TooLarge(_))
         ));
         assert!(BezierCurve::new(vec![ImagePoint::zeros(); 3], (0.0, 1.0)).is_err());
         assert!(BezierCurve::new(vec![ImagePoint::x(); 3], (1.0, 1.0)).is_err());

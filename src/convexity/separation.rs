@@ -14,6 +14,7 @@ use super::combinations;
 use super::image::{angle_of_cosine, ImagePoint, ImageSpace};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Pose;
+use crate::limits::{MAX_SEPARATION_SOLVES, MAX_TASK_POINTS};
 
 /// Most subdivision levels one separation may take.
 pub const MAX_LEVELS: usize = 30;
@@ -40,8 +41,11 @@ pub struct SeparationOptions {
     /// When to stop subdividing. Default: `Tolerance(1e-4)`.
     pub stop: Stop,
     /// Parameters of the dense-sampling check reported beside the answer
-    /// ([`Separation::sampled`]); 0 leaves it out. Default 1000.
+    /// ([`Separation::sampled`]); 0 leaves it out, at most [`MAX_TASK_POINTS`]. Default 1000.
     pub samples: usize,
+    /// Most face systems solved over all levels ([`face_systems`] per piece); past it
+    /// subdivision stops. At most (and by default) [`MAX_SEPARATION_SOLVES`].
+    pub max_solves: usize,
 }
 
 impl Default for SeparationOptions {
@@ -49,6 +53,7 @@ impl Default for SeparationOptions {
         Self {
             stop: Stop::Tolerance(1e-4),
             samples: 1000,
+            max_solves: MAX_SEPARATION_SOLVES,
         }
     }
 }
@@ -197,8 +202,11 @@ fn nearest_oriented(units: &[ImagePoint], p: &ImagePoint) -> (f64, Vec<(usize, f
 /// The nearest pose of a piece's hull point is at the parameter its coefficients give on
 /// the Greville abscissae `i/n` of the Bézier points (the curve's linear precision), and
 /// the piece's ends are tried too; [`Separation::distance`] is the best of those.
-/// [`Error::InvalidOption`] for a non-finite obstacle, more than [`MAX_LEVELS`] levels or
-/// a tolerance that is not finite and positive.
+/// Subdivision also stops before a level would keep more than `MAX_PIECES` pieces or take
+/// the face systems solved past `options.max_solves` ([`face_systems`] a piece); the
+/// levels reached are reported and their bounds stay valid.
+/// [`Error::InvalidOption`] for a non-finite obstacle, more than [`MAX_LEVELS`] levels, a
+/// tolerance that is not finite and positive, or more than [`MAX_TASK_POINTS`] samples.
 pub fn separation(
     motion: &ImageMotion,
     obstacle: &Pose,
@@ -223,11 +231,18 @@ pub fn separation(
             )))
         }
     };
+    if options.samples > MAX_TASK_POINTS {
+        return Err(Error::InvalidOption(format!(
+            "at most {MAX_TASK_POINTS} sampled poses, got {}",
+            options.samples
+        )));
+    }
     let space = motion.space();
     let p = space.image(obstacle);
     let mut pieces: Vec<BezierCurve> = motion.pieces().to_vec();
     let mut best = (f64::INFINITY, motion.domain().0);
     let (mut levels, mut counts, mut hulls) = (Vec::new(), Vec::new(), Vec::new());
+    let mut solved = 0;
     for level in 0..=max_levels {
         if level > 0 {
             pieces = pieces
@@ -240,6 +255,7 @@ pub fn separation(
         }
         let mut bounds = Vec::with_capacity(pieces.len());
         for piece in &pieces {
+            solved += face_systems(piece.controls().len());
             let near = nearest_on_simplex(piece.controls(), &p)?;
             let (t0, t1) = piece.range();
             let n = piece.degree() as f64;
@@ -278,7 +294,15 @@ pub fn separation(
             Stop::Levels(n) => level == n,
             Stop::Tolerance(t) => best.0 - estimate <= t * best.0,
         };
-        if done || best.0 == 0.0 || pieces.len() * 2 > MAX_PIECES {
+        let next: usize = pieces
+            .iter()
+            .map(|c| 2 * face_systems(c.controls().len()))
+            .sum();
+        if done
+            || best.0 == 0.0
+            || pieces.len() * 2 > MAX_PIECES
+            || solved + next > options.max_solves.min(MAX_SEPARATION_SOLVES)
+        {
             break;
         }
     }
@@ -304,6 +328,14 @@ pub fn separation(
         sampled,
         hulls,
     })
+}
+
+/// The face systems [`nearest_on_simplex`] solves for `n` vertices: one per subset of at
+/// most four, `C(n, 1) + … + C(n, 4)`.
+pub fn face_systems(n: usize) -> usize {
+    (1..=n.min(4))
+        .map(|k| (0..k).fold(1, |c, i| c * (n - i) / (i + 1)))
+        .sum()
 }
 
 /// The slow oracle: the distance at `samples` evenly spaced parameters (ends included),
@@ -502,6 +534,7 @@ mod tests {
             &SeparationOptions {
                 stop: Stop::Levels(12),
                 samples: 0,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -513,6 +546,56 @@ mod tests {
         assert!(found.levels.len() <= 13);
     }
 
+    /// One system per face of at most four vertices; the largest Bézier motion's level-0
+    /// hull fits the work bound many times over, and the bound stops subdivision of a
+    /// motion whose pieces multiply.
+    #[test]
+    fn face_systems_bound_the_work() {
+        assert_eq!(face_systems(1), 1);
+        assert_eq!(face_systems(4), 15);
+        assert_eq!(face_systems(16), 16 + 120 + 560 + 1820);
+        let per_piece = face_systems(crate::limits::MAX_BEZIER_CONTROLS);
+        assert!(MAX_SEPARATION_SOLVES / per_piece >= 1_000);
+        // An obstacle at the centre of a symmetric arc: every piece stays a candidate, so
+        // only the bounds stop the doubling.
+        let controls: Vec<Pose> = (0..16)
+            .map(|i| {
+                let a = std::f64::consts::PI * i as f64 / 15.0;
+                Pose::new(a.cos(), a.sin(), a - std::f64::consts::FRAC_PI_2)
+            })
+            .collect();
+        let motion = ImageMotion::bezier(&controls, ImageSpace::new(1.0).unwrap()).unwrap();
+        let found = separation(
+            &motion,
+            &Pose::new(0.0, 0.0, 0.0),
+            &SeparationOptions {
+                stop: Stop::Levels(MAX_LEVELS),
+                samples: 0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let solved: usize = found.pieces.iter().sum::<usize>() * per_piece;
+        // The bound, not the level count, ends it: the 30th level would pass it.
+        assert!(solved <= MAX_SEPARATION_SOLVES, "{:?}", found.pieces);
+        assert!(found.levels.len() <= MAX_LEVELS, "{:?}", found.pieces);
+        // A smaller bound stops it early, at the level whose doubling would pass it.
+        let bounded = separation(
+            &motion,
+            &Pose::new(0.0, 0.0, 0.0),
+            &SeparationOptions {
+                stop: Stop::Levels(MAX_LEVELS),
+                samples: 0,
+                max_solves: 100 * per_piece,
+            },
+        )
+        .unwrap();
+        let solved: usize = bounded.pieces.iter().sum::<usize>() * per_piece;
+        assert!(solved <= 100 * per_piece, "{:?}", bounded.pieces);
+        assert!(bounded.levels.len() < MAX_LEVELS, "{:?}", bounded.pieces);
+        assert!(*bounded.levels.last().unwrap() <= found.distance + 1e-12);
+    }
+
     #[test]
     fn refuses_bad_options() {
         let controls = [
@@ -522,7 +605,17 @@ mod tests {
         ];
         let motion = ImageMotion::bezier(&controls, ImageSpace::for_poses(&controls)).unwrap();
         let p = Pose::new(1.0, 1.0, 0.0);
-        let run = |stop| separation(&motion, &p, &SeparationOptions { stop, samples: 0 });
+        let run = |stop| {
+            separation(
+                &motion,
+                &p,
+                &SeparationOptions {
+                    stop,
+                    samples: 0,
+                    ..Default::default()
+                },
+            )
+        };
         assert!(matches!(
             run(Stop::Levels(MAX_LEVELS + 1)),
             Err(Error::InvalidOption(_))
@@ -533,6 +626,22 @@ mod tests {
         ));
         assert!(matches!(
             run(Stop::Tolerance(f64::NAN)),
+            Err(Error::InvalidOption(_))
+        ));
+        let samples = |samples| {
+            separation(
+                &motion,
+                &p,
+                &SeparationOptions {
+                    stop: Stop::Levels(2),
+                    samples,
+                    ..Default::default()
+                },
+            )
+        };
+        assert!(samples(MAX_TASK_POINTS).is_ok());
+        assert!(matches!(
+            samples(MAX_TASK_POINTS + 1),
             Err(Error::InvalidOption(_))
         ));
         let bad = Pose::new(f64::INFINITY, 0.0, 0.0);

@@ -65,7 +65,8 @@ impl Preset {
         let (_, text) = SHIPPED.iter().find(|(n, _)| *n == name).ok_or_else(|| {
             let names: Vec<_> = SHIPPED.iter().map(|(n, _)| *n).collect();
             Error::InvalidOption(format!(
-                "unknown preset `{name}`: expected one of {}",
+                "unknown preset `{}`: expected one of {}",
+                crate::error::echo(name),
                 names.join(", ")
             ))
         })?;

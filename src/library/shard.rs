@@ -148,7 +148,10 @@ impl ShardSpec {
         let bad = || {
             Error::option(
                 "shard",
-                format!("must be I/N, shard I of N (e.g. 2/4), got `{text}`"),
+                format!(
+                    "must be I/N, shard I of N (e.g. 2/4), got `{}`",
+                    crate::error::echo(text)
+                ),
             )
         };
         let (i, n) = text.split_once('/').ok_or_else(bad)?;

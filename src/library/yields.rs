@@ -85,8 +85,9 @@ impl YieldCount {
     pub fn parse(text: &str) -> Result<YieldCount> {
         let bad = || {
             Error::InvalidOption(format!(
-                "--count-yields `{text}`: expected FAMILY or FAMILY:FIRST..END, blocks FIRST \
-                 to END-1 (e.g. four-bar:0..8)"
+                "--count-yields `{}`: expected FAMILY or FAMILY:FIRST..END, blocks FIRST \
+                 to END-1 (e.g. four-bar:0..8)",
+                crate::error::echo(text)
             ))
         };
         let Some((family, range)) = text.split_once(':') else {
@@ -118,8 +119,9 @@ fn find_family<'a>(preset: &'a Preset, name: &str) -> Result<&'a dyn Family> {
         .find(|f| f.kind().name() == name)
         .ok_or_else(|| {
             Error::InvalidOption(format!(
-                "the {} preset has no family `{name}`: its families are {}",
+                "the {} preset has no family `{}`: its families are {}",
                 preset.name,
+                crate::error::echo(name),
                 names.join(", ")
             ))
         })

@@ -113,9 +113,18 @@ impl InterpolatingSpline {
                 a[(row, span - DEGREE + j)] = ders[2][j];
             }
         }
-        let solved = a.lu().solve(&rhs).ok_or_else(|| {
-            Error::Degenerate("the interpolation system of the B-spline is singular".into())
-        })?;
+        let solved = a
+            .lu()
+            .solve(&rhs)
+            .filter(|s| s.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                Error::Degenerate(
+                    "no spline passes the positions at their time parameters u: some are too \
+                     close together for their spread (their interpolation system is \
+                     singular); space the values of u more evenly"
+                        .into(),
+                )
+            })?;
         let points = (0..m)
             .map(|i| {
                 PlanarQuaternion::new(

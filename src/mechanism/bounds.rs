@@ -105,7 +105,11 @@ fn names(list: &str, what: &str, allowed: &[&str]) -> Result<Vec<String>> {
             } else {
                 Err(Error::option(
                     what,
-                    format!("must list names of {}, got `{name}`", allowed.join(", ")),
+                    format!(
+                        "must list names of {}, got `{}`",
+                        allowed.join(", "),
+                        crate::error::echo(name)
+                    ),
                 ))
             }
         })
@@ -130,16 +134,27 @@ impl DesignBounds {
             if !(k.is_finite() && (1.0..=1e6).contains(&k)) {
                 return bad(
                     "max_link_ratio",
-                    format!("must be between 1 and 1e6, got {k}"),
+                    format!(
+                        "must be between 1 and 1e6, got {}",
+                        crate::error::echo(&k.to_string())
+                    ),
                 );
             }
         }
         if let Some([x0, y0, x1, y1]) = self.pivots_in {
-            if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) || x0 >= x1 || y0 >= y1 {
+            if ![x0, y0, x1, y1]
+                .iter()
+                .all(|v| v.abs() <= crate::limits::MAX_COORDINATE)
+                || x0 >= x1
+                || y0 >= y1
+            {
                 return bad(
                     "pivots_in",
                     format!(
-                        "must be X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, got {x0},{y0},{x1},{y1}"
+                        "must be X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, each at most {:e} in \
+                         magnitude, got {}",
+                        crate::limits::MAX_COORDINATE,
+                        crate::error::echo(&format!("{x0},{y0},{x1},{y1}"))
                     ),
                 );
             }
@@ -148,7 +163,10 @@ impl DesignBounds {
             if !(d.is_finite() && (0.0..=90.0).contains(&d)) {
                 return bad(
                     "min_transmission",
-                    format!("must be between 0 and 90 degrees, got {d}"),
+                    format!(
+                        "must be between 0 and 90 degrees, got {}",
+                        crate::error::echo(&d.to_string())
+                    ),
                 );
             }
         }
@@ -157,7 +175,10 @@ impl DesignBounds {
             .iter()
             .find(|g| !GRASHOF_CLASSES.contains(&g.as_str()))
         {
-            return bad("grashof", format!("unknown class `{g}`"));
+            return bad(
+                "grashof",
+                format!("unknown class `{}`", crate::error::echo(g)),
+            );
         }
         Ok(())
     }

@@ -166,7 +166,11 @@ impl FromStr for DescriptorKind {
             let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
             Error::option(
                 "descriptor",
-                format!("must be one of {}, got `{s}`", names.join(", ")),
+                format!(
+                    "must be one of {}, got `{}`",
+                    names.join(", "),
+                    crate::error::echo(s)
+                ),
             )
         })
     }

@@ -6,13 +6,30 @@ use serde::{Deserialize, Serialize};
 
 use super::options::text_option;
 use super::List;
+use crate::convexity::separation::MAX_LEVELS;
 use crate::convexity::{
     hull_of_poses, separation, HullMethod, ImageMotion, ImageSpace, PoseHull, Separation,
     SeparationOptions, Stop,
 };
-use crate::error::{Error, Result};
+use crate::error::{echo, Error, Result};
 use crate::kinematics::geom::Pose;
 use crate::kinematics::motion::BSplineMotion;
+use crate::limits::{within, MAX_COORDINATE, MAX_TASK_POINTS, MIN_EXTENT, MIN_MOTION_POSES};
+
+/// A characteristic length given as an option (`--length`): finite, from [`MIN_EXTENT`]
+/// to [`MAX_COORDINATE`] (its square stays a normal number beside a task's coordinates).
+pub fn characteristic_length(length: f64) -> Result<ImageSpace> {
+    if !(MIN_EXTENT..=MAX_COORDINATE).contains(&length) {
+        return Err(Error::option(
+            "length",
+            format!(
+                "must be a characteristic length from {MIN_EXTENT:e} to {MAX_COORDINATE:e}, got {}",
+                echo(&length.to_string())
+            ),
+        ));
+    }
+    ImageSpace::new(length)
+}
 
 /// The hull algorithm (`--method`): `auto` takes the chapter's naive one up to 16 poses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -47,10 +64,18 @@ pub struct HullRequest {
 }
 
 impl HullRequest {
+    /// The options' ranges, before any work: `--length` ([`characteristic_length`]).
+    pub fn check(&self) -> Result<()> {
+        self.length
+            .map(characteristic_length)
+            .transpose()
+            .map(|_| ())
+    }
+
     /// The extreme displacements of `poses`.
     pub fn hull(&self, poses: &[Pose]) -> Result<PoseHull> {
         let space = match self.length {
-            Some(r) => ImageSpace::new(r)?,
+            Some(r) => characteristic_length(r)?,
             None => ImageSpace::for_poses(poses),
         };
         let method = match self.method {
@@ -111,10 +136,21 @@ impl Default for SeparationRequest {
 }
 
 impl SeparationRequest {
-    /// The obstacle's pose.
+    /// The obstacle's pose, with the other options checked ([`Self::check`]).
     pub fn obstacle(&self) -> Result<Pose> {
+        self.check()?;
         match self.obstacle.0[..] {
-            [x, y, theta] => Ok(Pose::new(x, y, theta)),
+            [x, y, theta] if [x, y, theta].iter().all(|v| v.abs() <= MAX_COORDINATE) => {
+                Ok(Pose::new(x, y, theta))
+            }
+            [..] if self.obstacle.0.len() == 3 => Err(Error::option(
+                "obstacle",
+                format!(
+                    "takes finite numbers X,Y,THETA of magnitude at most {MAX_COORDINATE:e}, \
+                     got {}",
+                    echo(&self.obstacle.to_string())
+                ),
+            )),
             _ => Err(Error::option(
                 "obstacle",
                 format!(
@@ -125,10 +161,33 @@ impl SeparationRequest {
         }
     }
 
+    /// The options' ranges, before any work: `--length` ([`characteristic_length`]),
+    /// `--bspline` (3 to [`MAX_TASK_POINTS`] poses checked), `--levels` (at most
+    /// [`MAX_LEVELS`]), `--tolerance` (finite and positive).
+    pub fn check(&self) -> Result<()> {
+        if let Some(n) = self.levels {
+            within("levels", n, 0..=MAX_LEVELS)?;
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(Error::option(
+                "tolerance",
+                format!("must be finite and positive, got {}", self.tolerance),
+            ));
+        }
+        if let Some(r) = self.length {
+            characteristic_length(r)?;
+        }
+        if let Some(n) = self.bspline {
+            within("bspline", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
+        }
+        Ok(())
+    }
+
     /// The motion the poses control, in the image space of the poses and the obstacle.
     pub fn motion(&self, poses: &[Pose], obstacle: &Pose) -> Result<ImageMotion> {
+        self.check()?;
         let space = match self.length {
-            Some(r) => ImageSpace::new(r)?,
+            Some(r) => characteristic_length(r)?,
             None => ImageSpace::for_poses(&[poses, &[*obstacle]].concat()),
         };
         match self.bspline {
@@ -139,12 +198,14 @@ impl SeparationRequest {
 
     /// The pose of `motion` nearest to `obstacle`.
     pub fn separation(&self, motion: &ImageMotion, obstacle: &Pose) -> Result<Separation> {
+        self.check()?;
         let options = SeparationOptions {
             stop: match self.levels {
                 Some(n) => Stop::Levels(n),
                 None => Stop::Tolerance(self.tolerance),
             },
             samples: self.bspline.unwrap_or(SeparationOptions::default().samples),
+            ..SeparationOptions::default()
         };
         separation(motion, obstacle, &options)
     }

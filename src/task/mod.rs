@@ -120,7 +120,8 @@ impl<'a> Body<'a> {
             .ok_or_else(|| invalid("the request body must be a JSON object"))?;
         if let Some(key) = fields.keys().find(|k| !keys.contains(&k.as_str())) {
             return Err(invalid(format!(
-                "the request has an unknown key `{key}`; it takes {}",
+                "the request has an unknown key `{}`; it takes {}",
+                crate::error::echo(key),
                 keys.join(", ")
             )));
         }
@@ -175,7 +176,8 @@ pub fn options<R: DeserializeOwned + Serialize + Default>(given: Option<&Value>)
     let known = known_keys::<R>();
     if let Some(key) = map.keys().find(|k| !known.contains(k)) {
         return Err(invalid(format!(
-            "unknown option `{key}`; the options here are {}",
+            "unknown option `{}`; the options here are {}",
+            crate::error::echo(key),
             known.join(", ")
         )));
     }

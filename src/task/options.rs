@@ -8,7 +8,7 @@ use std::str::FromStr;
 use clap::Args;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::error::{Error, Result};
+use crate::error::{echo, Error, Result};
 use crate::mechanism::bounds::DesignBounds;
 use crate::shape::descriptor::DescriptorKind;
 use crate::synth::Timing;
@@ -61,7 +61,7 @@ where
             .map(|item| {
                 let item = item.trim();
                 item.parse()
-                    .map_err(|e| format!("`{item}` in `{text}`: {e}"))
+                    .map_err(|e| format!("`{}` in `{}`: {e}", echo(item), echo(text)))
             })
             .collect::<std::result::Result<_, _>>()
             .map(List)
@@ -134,7 +134,7 @@ impl<'de> Deserialize<'de> for Corners {
 
 /// The choices of a text option, for messages: "must be one of a, b, got `x`".
 pub(crate) fn one_of(names: &[&str], got: &str) -> String {
-    format!("must be one of {}, got `{got}`", names.join(", "))
+    format!("must be one of {}, got `{}`", names.join(", "), echo(got))
 }
 
 /// Text forms of an option's enum: `FromStr`, `Display`, `Serialize` and `Deserialize` by

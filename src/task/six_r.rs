@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use super::options::Corners;
 use super::{Limits, List};
-use crate::error::{Error, Result};
-use crate::limits::within;
+use crate::error::{echo, Error, Result};
+use crate::limits::{within, MAX_COORDINATE};
 use crate::manifold::{SixROptions, ThreeRChain};
 
 /// What a 6R synthesis asks besides its motion.
@@ -69,6 +69,16 @@ impl SixRRequest {
             .iter()
             .map(|List(c)| match c[..] {
                 [x, y, h, alpha_deg, a, b] => {
+                    if !c.iter().all(|v| v.abs() <= MAX_COORDINATE) {
+                        return Err(Error::option(
+                            "check",
+                            format!(
+                                "takes finite numbers of magnitude at most {MAX_COORDINATE:e}, \
+                                 got {}",
+                                echo(&List(c.clone()).to_string())
+                            ),
+                        ));
+                    }
                     ThreeRChain::from_reference(x, y, h, alpha_deg.to_radians(), a, b)
                 }
                 _ => Err(Error::option(

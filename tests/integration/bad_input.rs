@@ -237,3 +237,135 @@ fn a_motion_that_only_turns_is_refused_by_the_motion_query() {
         "{stderr}"
     );
 }
+
+/// Options that were ignored, misread or blamed on the wrong thing: each refused with a
+/// message naming the option or the file and what is wrong, every echoed value capped.
+#[test]
+fn misleading_messages_name_the_real_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let gripper = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/library/examples/ch4.4-bezier-gripper.csv"
+    );
+    let six_r = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/library/examples/ch5-table5.2-positions.csv"
+    );
+    write(
+        dir.path(),
+        "dup.csv",
+        "x,x,y\n0,0,0\n1,1,0\n2,2,1\n1,1,2\n0,0,1\n",
+    );
+    let array = format!("[{}]", vec!["[0, 0]"; 200_000].join(", "));
+    write(dir.path(), "array.json", &array);
+    let bezier: String = std::iter::once("x,y,theta\n".to_string())
+        .chain((0..1100).map(|i| {
+            format!(
+                "{},{},{}\n",
+                i as f64 * 0.01,
+                (i % 7) as f64 * 0.1,
+                i as f64 * 1e-3
+            )
+        }))
+        .collect();
+    write(dir.path(), "long-bezier.csv", &bezier);
+    let huge = format!("1{}", "0".repeat(300));
+    let obstacle = format!("{huge},0,0");
+    let check = format!("{huge},1,1,30,1,1");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["compare", "--motion", gripper],
+            "--maps <DIR>",
+        ),
+        (
+            vec!["describe", "dup.csv"],
+            "dup.csv, line 1: the header names column `x` twice (fields 1 and 2)",
+        ),
+        (
+            vec!["describe", "array.json"],
+            "array.json: the file is a JSON array; a task in JSON is an object {\"points\": [[x, y], ...]}",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", &obstacle],
+            "--obstacle takes finite numbers X,Y,THETA of magnitude at most 1e50",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", "1,0,0", "--length", &huge],
+            "--length must be a characteristic length from 1e-50 to 1e50",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", "1,0,0", "--length", "-1"],
+            "--length must be a characteristic length from 1e-50 to 1e50, got -1",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", "-1,-2,-0.5", "--levels", "-1"],
+            "invalid value '-1' for '--levels <N>'",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", "1,0,0", "--bspline", "100000000000"],
+            "--bspline must be between 3 and 100000, got 100000000000",
+        ),
+        (
+            vec!["separation", gripper, "--obstacle", "1,0,0", "--bspline", "4611686018427387904"],
+            "--bspline must be between 3 and 100000",
+        ),
+        (
+            vec!["separation", "long-bezier.csv", "--obstacle", "1,0,0"],
+            "1100 control positions; a Bézier motion takes at most 16",
+        ),
+        (vec!["hull", gripper, "--length", &huge], "--length must be a characteristic length"),
+        (
+            vec!["synth", "6r", six_r, "--check", &check],
+            "--check takes finite numbers of magnitude at most 1e50",
+        ),
+    ];
+    for (args, expected) in cases {
+        let (code, stderr) = refused(dir.path(), &args);
+        assert!(matches!(code, Some(1 | 2)), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        // Echoed values are capped: no line carries the 300-digit number or the array.
+        assert!(stderr.lines().all(|l| l.len() < 400), "{args:?}: {stderr}");
+        if args[1] != "long-bezier.csv" {
+            assert!(
+                !stderr.contains("not the control positions"),
+                "{args:?}: {stderr}"
+            );
+        }
+    }
+    // A negative obstacle is a value, not a flag, and is answered.
+    let out = kinatlas(
+        dir.path(),
+        &["separation", gripper, "--obstacle", "-1,-2,-0.5"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A long field in a task file is quoted capped, not whole.
+#[test]
+fn echoed_fields_are_capped() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = "z".repeat(100_000);
+    write(
+        dir.path(),
+        "long.csv",
+        &format!("x,y\n0,0\n1,{long}\n2,1\n1,2\n0,1\n"),
+    );
+    let (code, stderr) = refused(dir.path(), &["describe", "long.csv"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("long.csv, line 3: column y: `zzz"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("z…` is not a number"), "{stderr}");
+    assert!(stderr.len() < 400, "{}", stderr.len());
+    write(dir.path(), "header.csv", &format!("{long},y\n0,0\n"));
+    let (_, stderr) = refused(dir.path(), &["describe", "header.csv"]);
+    assert!(
+        stderr.contains("has no column `x`") && stderr.len() < 400,
+        "{stderr}"
+    );
+}

@@ -259,7 +259,7 @@ fn convexity_commands_refuse_bad_input_clearly() {
                 "--levels",
                 "99",
             ],
-            "at most 30 subdivision levels",
+            "--levels must be between 0 and 30, got 99",
         ),
         (
             &[
