@@ -369,3 +369,47 @@ fn echoed_fields_are_capped() {
         "{stderr}"
     );
 }
+
+/// A motion query of many poses works on at most 1,000 of them, so its time does not grow
+/// with the poses (100,000 took 254 s at `--grid 10` before).
+#[test]
+fn a_long_motion_query_works_on_a_bounded_subset() {
+    let dir = tempfile::tempdir().unwrap();
+    let library = crate::common::tiny_library().to_str().unwrap().to_string();
+    let table = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/library/examples/table8.2-control-positions.csv"
+    );
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "motion",
+            table,
+            "--bspline",
+            "5000",
+            "--grid",
+            "10",
+            "--json",
+            "--library",
+            &library,
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["query"]["poses"], 5000);
+    assert_eq!(doc["query"]["identified_on"], 1000);
+    let notes = doc["notes"].as_array().unwrap();
+    assert!(
+        notes.iter().any(|n| n
+            .as_str()
+            .unwrap()
+            .contains("5000 poses: the constraints were identified")),
+        "{notes:?}"
+    );
+    assert!(!doc["results"].as_array().unwrap().is_empty());
+}

@@ -100,6 +100,9 @@ pub struct MotionTaskSummary {
     pub kind: &'static str,
     /// Poses.
     pub poses: usize,
+    /// The poses the constraints were identified, ranked and verified on: all of them up to
+    /// [`IDENTIFY_POSES`], else that many evenly spaced ([`identification_poses`]).
+    pub identified_on: usize,
     /// Whether the motion is periodic.
     pub closed: bool,
     /// The size constraint errors are divided by: the RMS radius of the moving-frame
@@ -191,6 +194,45 @@ pub const LARGE_ERROR: f64 = 0.01;
 /// size) gets a note: the poses fix them only to a few percent (three spreads).
 pub const LOOSE_PIVOTS: f64 = 0.01;
 
+/// Most poses a motion query works on: a longer motion is identified, ranked and verified on
+/// this many evenly spaced of its poses ([`identification_poses`]). The work of every step
+/// (error-map trajectories, least-squares fits, four-bar refinement, assembly at every
+/// pose) grows with the poses — a query of 100,000 poses took 254 s at `--grid 10` — while
+/// 1,000 poses already sample a smooth motion far finer than its constraints' shapes, and the
+/// error map's trajectories of 4,096 grid points at a time stay within 66 MB.
+pub const IDENTIFY_POSES: usize = 1_000;
+
+/// The indexes of the poses a query of `n` poses works on: all when `n <=`
+/// [`IDENTIFY_POSES`], else that many evenly spaced, the first included (and the last on
+/// an open motion; a closed one is spaced evenly over its cycle).
+pub fn identification_poses(n: usize, closed: bool) -> Vec<usize> {
+    if n <= IDENTIFY_POSES {
+        return (0..n).collect();
+    }
+    let m = IDENTIFY_POSES;
+    if closed {
+        (0..m).map(|i| i * n / m).collect()
+    } else {
+        (0..m).map(|i| i * (n - 1) / (m - 1)).collect()
+    }
+}
+
+/// The motion a query works on ([`identification_poses`]): `motion` itself when short.
+fn identification_motion(motion: &Motion) -> Result<std::borrow::Cow<'_, Motion>> {
+    let all = motion.poses();
+    if all.len() <= IDENTIFY_POSES {
+        return Ok(std::borrow::Cow::Borrowed(motion));
+    }
+    let poses = identification_poses(all.len(), motion.is_closed())
+        .into_iter()
+        .map(|i| all[i])
+        .collect();
+    Ok(std::borrow::Cow::Owned(Motion::new(
+        poses,
+        motion.is_closed(),
+    )?))
+}
+
 /// Tasks of at most this many poses are precision poses: open unless said otherwise.
 pub const PRECISION_POSES: usize = 5;
 
@@ -239,6 +281,8 @@ pub fn query_motion(
     options.validate()?;
     task_size("poses", motion.poses().len(), MIN_MOTION_POSES)?;
     check_scale(motion)?;
+    let given = motion.poses().len();
+    let motion = &*identification_motion(motion)?;
     let scale = motion_scale(motion);
     let region = options.region.unwrap_or_else(|| default_region(scale));
     let map = error_map(
@@ -294,6 +338,12 @@ pub fn query_motion(
 
     let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
     let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
+    if given > poses {
+        notes.push(format!(
+            "{given} poses: the constraints were identified, ranked and verified on {poses} \
+             evenly spaced of them (at most {IDENTIFY_POSES})"
+        ));
+    }
     let results: Vec<MotionResult> = assemblies
         .into_iter()
         .map(|assembly| (assembly_figures(&assembly), assembly))
@@ -316,7 +366,8 @@ pub fn query_motion(
     Ok(MotionReport {
         query: MotionTaskSummary {
             kind: "motion",
-            poses: motion.poses().len(),
+            poses: given,
+            identified_on: poses,
             closed: motion.is_closed(),
             scale,
         },
@@ -430,4 +481,36 @@ pub fn assemble_pins(motion: &Motion, pins: [Point; 2]) -> Result<Assembly> {
             a.family, b.family
         ))
     })
+}
+
+#[cfg(test)]
+mod identification_tests {
+    use super::*;
+
+    /// A long motion is worked on at most [`IDENTIFY_POSES`] evenly spaced poses: the first,
+    /// the last of an open motion, steps that differ by at most one.
+    #[test]
+    fn identification_subset_is_bounded_and_even() {
+        assert_eq!(
+            identification_poses(500, true),
+            (0..500).collect::<Vec<_>>()
+        );
+        for (n, closed) in [
+            (1_001, false),
+            (100_000, true),
+            (100_000, false),
+            (2_345, true),
+        ] {
+            let picked = identification_poses(n, closed);
+            assert_eq!(picked.len(), IDENTIFY_POSES, "{n}");
+            assert_eq!(picked[0], 0);
+            if !closed {
+                assert_eq!(picked[IDENTIFY_POSES - 1], n - 1);
+            }
+            let steps: Vec<usize> = picked.windows(2).map(|w| w[1] - w[0]).collect();
+            let (lo, hi) = (steps.iter().min().unwrap(), steps.iter().max().unwrap());
+            assert!(*lo >= 1 && hi - lo <= 1, "{n}: steps {lo}..{hi}");
+            assert!(*picked.last().unwrap() < n);
+        }
+    }
 }
