@@ -29,6 +29,22 @@ fn main() -> ExitCode {
     }
 }
 
+/// Whether descriptor 1 was closed when the process started. The Rust runtime puts
+/// `/dev/null` in place of a closed standard descriptor before `main`, so it is looked at
+/// earlier, by an ELF constructor (which runs before the runtime's setup).
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[cfg(target_os = "linux")]
+#[used]
+#[link_section = ".init_array"]
+static SEE_STDOUT: extern "C" fn() = {
+    extern "C" fn see_stdout() {
+        let closed = std::fs::symlink_metadata("/proc/self/fd/1").is_err();
+        STDOUT_CLOSED.store(closed, std::sync::atomic::Ordering::Relaxed);
+    }
+    see_stdout
+};
+
 /// Standard output, buffered; writes fail when it was closed (`kinatlas ... >&-`), where
 /// they would otherwise vanish with a success status.
 enum Stdout {
@@ -38,31 +54,11 @@ enum Stdout {
 
 impl Stdout {
     fn new() -> Stdout {
-        let stdout = std::io::stdout();
-        if Stdout::was_closed(&stdout) {
+        if STDOUT_CLOSED.load(std::sync::atomic::Ordering::Relaxed) {
             Stdout::Closed
         } else {
-            Stdout::Open(std::io::BufWriter::new(stdout.lock()))
+            Stdout::Open(std::io::BufWriter::new(std::io::stdout().lock()))
         }
-    }
-
-    /// Whether descriptor 1 was closed when the process started. The Rust runtime opens
-    /// `/dev/null` read-write in place of a closed standard descriptor, while a shell's
-    /// `>/dev/null` opens it write-only: a readable `/dev/null` is a closed output.
-    fn was_closed(stdout: &std::io::Stdout) -> bool {
-        use std::io::Read;
-        use std::os::fd::AsFd;
-        use std::os::unix::fs::{FileTypeExt, MetadataExt};
-        let Ok(fd) = stdout.as_fd().try_clone_to_owned() else {
-            return true;
-        };
-        let mut file = std::fs::File::from(fd);
-        let null = match (file.metadata(), std::fs::metadata("/dev/null")) {
-            (Ok(out), Ok(null)) => out.file_type().is_char_device() && out.rdev() == null.rdev(),
-            _ => false,
-        };
-        // Reading `/dev/null` reads nothing; a write-only descriptor refuses to.
-        null && file.read(&mut [0u8; 1]).is_ok()
     }
 
     fn closed() -> std::io::Error {
