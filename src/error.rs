@@ -43,6 +43,10 @@ pub enum Error {
     /// A task or a requested size exceeds a documented limit (the message names it).
     #[error("too large: {0}")]
     TooLarge(String),
+    /// The work was cancelled before it finished: a server request past its time limit or
+    /// whose client went away ([`crate::cancel`]).
+    #[error("cancelled: the computation was stopped before it finished")]
+    Cancelled,
     /// A library file cannot be used: see [`StoreError`].
     #[error(transparent)]
     Store(Box<StoreError>),

@@ -37,6 +37,10 @@ const ALIGN_SAMPLES: usize = 64;
 /// Grid points matched together: their candidates are asked of the library in one call
 /// per tree and shard.
 const CHUNK: usize = 4096;
+/// Most trajectory points held at once by a run of grid points (each run holds its
+/// trajectories and their curves: about 100 MB), so a map's memory is bounded whatever
+/// the motion's pose count.
+const CHUNK_POINTS: usize = 1 << 22;
 
 /// The best grid point of one family.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,17 +135,18 @@ pub fn error_map(
         .fold(0.0, f64::max);
 
     let mut cells = Vec::with_capacity(grid * grid);
-    for chunk in chunks(grid * grid) {
+    for chunk in chunks(grid * grid, motion.poses().len()) {
         // Each point's trajectory: `None` if it does not move, else its curve if it has one.
         let paths: Vec<Option<Option<Curve>>> = chunk
             .into_par_iter()
             .map(|cell| {
+                crate::cancel::check()?;
                 let p = grid_point(region, grid, cell % grid, cell / grid);
                 let path = motion.trajectory(p);
-                (path_length(&path, closed) > STILL * reference)
-                    .then(|| Curve::new(path, closed).ok())
+                Ok((path_length(&path, closed) > STILL * reference)
+                    .then(|| Curve::new(path, closed).ok()))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let curves: Vec<Curve> = paths.iter().flatten().flatten().cloned().collect();
         let mut matched = matcher.matches_many(&curves)?.into_iter();
         cells.extend(paths.iter().map(|path| match path {
@@ -255,10 +260,11 @@ impl<'a> Matcher<'a> {
         let described: Vec<Option<(Vec<f32>, Spectrum)>> = curves
             .par_iter()
             .map(|curve| {
-                let query = index_vector(curve, self.kind, &self.options)?;
-                Some((query, curve_spectrum(curve, ALIGN_SAMPLES).ok()?))
+                crate::cancel::check()?;
+                Ok(index_vector(curve, self.kind, &self.options)
+                    .and_then(|query| Some((query, curve_spectrum(curve, ALIGN_SAMPLES).ok()?))))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let queries: Vec<Vec<f32>> = described.iter().flatten().map(|d| d.0.clone()).collect();
         let mut candidates = self
             .atlas
@@ -275,21 +281,23 @@ impl<'a> Matcher<'a> {
             .iter()
             .map(|d| d.as_ref().and_then(|_| candidates.next()))
             .collect();
-        self.regenerate(candidates.iter().flatten().flatten());
+        self.regenerate(candidates.iter().flatten().flatten())?;
         let spectra = self.spectra.read().unwrap_or_else(|e| e.into_inner());
-        Ok(described
+        described
             .par_iter()
             .zip(&candidates)
             .map(|(d, ids)| {
-                let ((_, target), ids) = (d.as_ref()?, ids.as_ref()?);
-                Some(self.best_per_family(target, ids, &spectra))
+                crate::cancel::check()?;
+                Ok(d.as_ref()
+                    .zip(ids.as_ref())
+                    .map(|((_, target), ids)| self.best_per_family(target, ids, &spectra)))
             })
-            .collect())
+            .collect()
     }
 
     /// Regenerates the spectra of the entries `ids` not yet held (each once; an entry that
     /// cannot be read or regenerated is held as `None`: one bad entry never fails a map).
-    fn regenerate<'i>(&self, ids: impl Iterator<Item = &'i u32>) {
+    fn regenerate<'i>(&self, ids: impl Iterator<Item = &'i u32>) -> Result<()> {
         let mut missing: Vec<u32> = {
             let held = self.spectra.read().unwrap_or_else(|e| e.into_inner());
             ids.filter(|id| !held.contains_key(id)).copied().collect()
@@ -297,19 +305,23 @@ impl<'a> Matcher<'a> {
         missing.sort_unstable();
         missing.dedup();
         if missing.is_empty() {
-            return;
+            return Ok(());
         }
         let entries = self.atlas.entries(&missing);
-        let made: Vec<(u32, Candidate)> = entries
+        let made: Vec<Option<(u32, Candidate)>> = entries
             .into_par_iter()
-            .filter_map(|entry| {
-                let spectrum = curve_spectrum(&entry.curve().ok()?, ALIGN_SAMPLES).ok()?;
-                Some((entry.id, Arc::new((entry.family.name(), spectrum))))
+            .map(|entry| {
+                crate::cancel::check()?;
+                Ok(entry.curve().ok().and_then(|curve| {
+                    let spectrum = curve_spectrum(&curve, ALIGN_SAMPLES).ok()?;
+                    Some((entry.id, Arc::new((entry.family.name(), spectrum))))
+                }))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let mut spectra = self.spectra.write().unwrap_or_else(|e| e.into_inner());
         spectra.extend(missing.iter().map(|&id| (id, None)));
-        spectra.extend(made.into_iter().map(|(id, c)| (id, Some(c))));
+        spectra.extend(made.into_iter().flatten().map(|(id, c)| (id, Some(c))));
+        Ok(())
     }
 
     /// Each family's best `(error, entry, alignment)` for the spectrum `target` among the
@@ -361,10 +373,12 @@ impl<'a> Matcher<'a> {
     }
 }
 
-/// The cells `0..n` in runs of at most [`CHUNK`]: each run's curves and spectra are held at
-/// once and its candidates asked of the library together.
-pub(crate) fn chunks(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
-    (0..n).step_by(CHUNK).map(move |s| s..(s + CHUNK).min(n))
+/// The cells `0..n` in runs of at most [`CHUNK`], and of at most [`CHUNK_POINTS`] points of
+/// trajectories of `poses` points: each run's curves and spectra are held at once and its
+/// candidates asked of the library together.
+pub(crate) fn chunks(n: usize, poses: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let run = (CHUNK_POINTS / poses.max(1)).clamp(1, CHUNK);
+    (0..n).step_by(run).map(move |s| s..(s + run).min(n))
 }
 
 /// The length of a trajectory, with the closing segment when `closed`.

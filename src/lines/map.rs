@@ -179,12 +179,13 @@ pub fn line_map(
     let matcher = Matcher::new(atlas, kind, NEAREST, true, Some(ENVELOPE_FAMILIES))?;
     let closed = motion.is_closed();
     let mut cells = Vec::with_capacity(grid * grid);
-    for chunk in chunks(grid * grid) {
+    for chunk in chunks(grid * grid, motion.poses().len()) {
         // Each line's point error and envelope: `None` if it shrinks to a point, else its
         // curve if it has one.
         let described: Vec<(f64, Option<Option<Curve>>)> = chunk
             .into_par_iter()
             .map(|cell| {
+                crate::cancel::check()?;
                 let line = grid_line(offsets, grid, cell % grid, cell / grid);
                 let point = point_error(motion, line) / scale;
                 let curve = match envelope(motion, line) {
@@ -192,9 +193,9 @@ pub fn line_map(
                     Some(e) if path_length(&e, closed) <= STILL * scale => None,
                     Some(e) => Some(Curve::new(e, closed).ok()),
                 };
-                (point, curve)
+                Ok((point, curve))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let curves: Vec<Curve> = described
             .iter()
             .filter_map(|d| d.1.clone().flatten())

@@ -3,21 +3,34 @@
 //! run in parallel on blocking threads, each bounded in body size, task size and time.
 
 mod app;
+mod guard;
 
 use std::net::SocketAddr;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use axum::extract::{Request, State};
 use axum::http::{header, Method, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
+use hyper_util::rt::{TokioIo, TokioTimer};
+use hyper_util::service::TowerToHyperService;
 use serde_json::{json, Value};
-use tokio::sync::Semaphore;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
+use crate::cancel::{Cancel, Worker};
 use crate::error::{Error, Result, Wording};
 use crate::library::atlas::Atlas;
 use crate::task::{compare, describe, explore, motion, path, synth, Limits};
+
+/// Longest a connection may take to send a request's head, or wait idle between requests,
+/// before it is closed.
+pub const READ_TIMEOUT: Duration = Duration::from_secs(5);
+/// Longest a request's body may take to arrive (408 beyond).
+pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
+/// Most connections open at once; further ones wait to be accepted.
+pub const MAX_CONNECTIONS: usize = 256;
 
 struct Server {
     atlas: Atlas,
@@ -26,13 +39,73 @@ struct Server {
     permits: Arc<Semaphore>,
     /// Requests computing: one per core, taken in arrival order, so a burst of requests is
     /// answered first come first served instead of all slowing down together.
-    workers: Arc<Semaphore>,
+    workers: Arc<Workers>,
+    /// The addresses requests may name in `Host` and `Origin`.
+    addresses: guard::Addresses,
 }
 
 type Shared = Arc<Server>;
 
+/// The worker pools of the requests computing, each with the threads of one request's
+/// parallel work, so that cancelling a request reaches every thread computing it.
+struct Workers {
+    idle: Mutex<Vec<Worker>>,
+    free: Arc<Semaphore>,
+}
+
+impl Workers {
+    fn new(count: usize) -> Result<Workers> {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Ok(Workers {
+            idle: Mutex::new(
+                (0..count)
+                    .map(|_| Worker::new(threads))
+                    .collect::<Result<_>>()?,
+            ),
+            free: Arc::new(Semaphore::new(count)),
+        })
+    }
+
+    /// An idle worker, once one is free (in arrival order).
+    async fn lease(self: &Arc<Self>) -> Option<Lease> {
+        let permit = self.free.clone().acquire_owned().await.ok()?;
+        let worker = self
+            .idle
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .pop()?;
+        Some(Lease {
+            worker: Some(worker),
+            workers: self.clone(),
+            _permit: permit,
+        })
+    }
+}
+
+/// A worker in use, given back when dropped (even when its work panicked).
+struct Lease {
+    worker: Option<Worker>,
+    workers: Arc<Workers>,
+    _permit: OwnedSemaphorePermit,
+}
+
+impl Drop for Lease {
+    fn drop(&mut self) {
+        if let Some(worker) = self.worker.take() {
+            let mut idle = self
+                .workers
+                .idle
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            idle.push(worker);
+        }
+    }
+}
+
 /// Serves `atlas` on `addr` until interrupted, calling `ready` with the bound address once
 /// it listens (port 0 picks a free one). Every k-d tree is loaded before the first request.
+/// A connection is closed when it sends no request head within [`READ_TIMEOUT`]; at most
+/// [`MAX_CONNECTIONS`] are open at once.
 pub fn serve(
     atlas: Atlas,
     addr: SocketAddr,
@@ -45,28 +118,57 @@ pub fn serve(
         .build()?;
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(addr).await?;
-        ready(listener.local_addr()?);
-        let shutdown = async {
-            let _ = tokio::signal::ctrl_c().await;
-        };
-        axum::serve(listener, router(atlas, limits))
-            .with_graceful_shutdown(shutdown)
-            .await
-    })?;
-    Ok(())
+        let bound = listener.local_addr()?;
+        let app = router(atlas, limits, bound)?;
+        ready(bound);
+        let connections = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+        let mut http = hyper::server::conn::http1::Builder::new();
+        http.timer(TokioTimer::new())
+            .header_read_timeout(READ_TIMEOUT);
+        let shutdown = tokio::signal::ctrl_c();
+        tokio::pin!(shutdown);
+        loop {
+            let permit = tokio::select! {
+                permit = connections.clone().acquire_owned() => permit,
+                _ = &mut shutdown => break,
+            };
+            let Ok(permit) = permit else { break };
+            let stream = tokio::select! {
+                accepted = listener.accept() => accepted,
+                _ = &mut shutdown => break,
+            };
+            let stream = match stream {
+                Ok((stream, _)) => stream,
+                // Out of file descriptors or a connection reset before it was accepted:
+                // nothing to answer; try again shortly.
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(20)).await;
+                    continue;
+                }
+            };
+            let connection =
+                http.serve_connection(TokioIo::new(stream), TowerToHyperService::new(app.clone()));
+            tokio::spawn(async move {
+                let _ = connection.await;
+                drop(permit);
+            });
+        }
+        Ok::<(), Error>(())
+    })
 }
 
-/// The routes: the web app at `/`, the API under `/api/`.
-pub fn router(atlas: Atlas, limits: Limits) -> Router {
+/// The routes: the web app at `/`, the API under `/api/`, for a server bound to `addr`
+/// (requests naming another host or coming from another site's page are refused).
+pub fn router(atlas: Atlas, limits: Limits, addr: SocketAddr) -> Result<Router> {
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
     let state = Arc::new(Server {
         permits: Arc::new(Semaphore::new(limits.max_concurrent)),
-        workers: Arc::new(Semaphore::new(
-            std::thread::available_parallelism().map_or(1, |n| n.get()),
-        )),
+        workers: Arc::new(Workers::new(workers)?),
+        addresses: guard::Addresses::new(addr),
         atlas,
         limits,
     });
-    Router::new()
+    Ok(Router::new()
         .route("/", get(app::index))
         .route("/app/{file}", get(app::file))
         .route("/api/library", get(library))
@@ -115,7 +217,12 @@ pub fn router(atlas: Atlas, limits: Limits) -> Router {
             post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_dxf(b))),
         )
         .fallback(no_route)
-        .with_state(state)
+        .method_not_allowed_fallback(wrong_method)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            guard::same_site_json,
+        ))
+        .with_state(state))
 }
 
 /// `{"error": message}` with `status`.
@@ -132,12 +239,26 @@ fn status_of(e: &Error) -> StatusCode {
         | Error::InvalidOption(_)
         | Error::Option { .. } => StatusCode::BAD_REQUEST,
         Error::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
+        Error::Cancelled => StatusCode::SERVICE_UNAVAILABLE,
         Error::Store(_) | Error::Plot(_) | Error::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
     }
 }
 
 async fn library(State(server): State<Shared>) -> Response {
     Json(server.atlas.info()).into_response()
+}
+
+async fn wrong_method(method: Method, uri: Uri) -> Response {
+    let path = uri.path();
+    let takes = if path.starts_with("/api/") && path != "/api/library" {
+        "POST"
+    } else {
+        "GET"
+    };
+    error(
+        StatusCode::METHOD_NOT_ALLOWED,
+        format!("{method} is not allowed on {path}; it takes {takes}"),
+    )
 }
 
 async fn no_route(method: Method, uri: Uri) -> Response {
@@ -169,9 +290,23 @@ async fn answer(
     if announced.is_some_and(|n| n > limit as u64) {
         return too_large();
     }
-    let body = match axum::body::to_bytes(request.into_body(), limit).await {
-        Ok(b) => b,
-        Err(_) => return too_large(),
+    let body = match tokio::time::timeout(
+        BODY_TIMEOUT,
+        axum::body::to_bytes(request.into_body(), limit),
+    )
+    .await
+    {
+        Ok(Ok(b)) => b,
+        Ok(Err(_)) => return too_large(),
+        Err(_) => {
+            return error(
+                StatusCode::REQUEST_TIMEOUT,
+                format!(
+                    "the request body did not arrive within {} s",
+                    BODY_TIMEOUT.as_secs()
+                ),
+            )
+        }
     };
     let body: Value = match serde_json::from_slice(&body) {
         Ok(v @ Value::Object(_)) => v,
@@ -191,28 +326,37 @@ async fn answer(
         );
     };
     let timeout = server.limits.timeout;
+    // Cancelled at the deadline, and when this handler is dropped: hyper drops it when the
+    // client goes away, and the computation nobody waits for stops at its next check.
+    let token = Cancel::new(Some(Instant::now() + timeout));
+    let _cancel_when_abandoned = token.on_drop();
     let worker = server.clone();
     let job = async move {
-        let slot = worker.workers.clone().acquire_owned().await;
+        let Some(lease) = worker.workers.lease().await else {
+            return Err(Error::Io(std::io::Error::other("no worker is left")));
+        };
         tokio::task::spawn_blocking(move || {
-            let _held = (permit, slot);
-            task(&worker.atlas, &body, &worker.limits)
+            let _held = permit;
+            let Some(threads) = lease.worker.as_ref() else {
+                return Err(Error::Io(std::io::Error::other("no worker is left")));
+            };
+            threads.run(&token, || task(&worker.atlas, &body, &worker.limits))
         })
         .await
+        .map_err(|e| Error::Io(std::io::Error::other(format!("the request failed: {e}"))))?
     };
-    match tokio::time::timeout(timeout, job).await {
-        Ok(Ok(Ok(doc))) => Json(doc).into_response(),
-        Ok(Ok(Err(e))) => error(status_of(&e), e.worded(Wording::Keys)),
-        Ok(Err(e)) => error(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the request failed: {e}"),
-        ),
-        Err(_) => error(
+    let timed_out = || {
+        error(
             StatusCode::SERVICE_UNAVAILABLE,
             format!(
                 "the request took longer than the server's limit of {} s",
                 timeout.as_secs()
             ),
-        ),
+        )
+    };
+    match tokio::time::timeout(timeout, job).await {
+        Ok(Ok(doc)) => Json(doc).into_response(),
+        Ok(Err(Error::Cancelled)) | Err(_) => timed_out(),
+        Ok(Err(e)) => error(status_of(&e), e.worded(Wording::Keys)),
     }
 }

@@ -16,6 +16,7 @@ use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
+use crate::limits::MAX_COORDINATE;
 use crate::mechanism::assembly::{assembled_from, constraints_of, reassembled, Constraint};
 use crate::mechanism::frames::{constraint_frames, frames, motion_frames as mechanism_moving};
 use crate::query::assemble_pins;
@@ -73,12 +74,16 @@ fn body_motion(body: &Body<'_>, limits: &Limits) -> Result<Motion> {
     request.motion(body.poses(limits)?, limits)
 }
 
-/// A body point `[x, y]` of the request.
+/// A body point `[x, y]` of the request, its coordinates bounded as a task's are.
 fn body_point(value: Option<&Value>, what: &str) -> Result<Point> {
     let xy: [f64; 2] = value
         .and_then(|v| serde_json::from_value(v.clone()).ok())
-        .filter(|p: &[f64; 2]| p.iter().all(|c| c.is_finite()))
-        .ok_or_else(|| invalid(format!("{what} must be [x, y] of finite numbers")))?;
+        .filter(|p: &[f64; 2]| p.iter().all(|c| c.abs() <= MAX_COORDINATE))
+        .ok_or_else(|| {
+            invalid(format!(
+                "{what} must be [x, y] of numbers of magnitude at most {MAX_COORDINATE:e}"
+            ))
+        })?;
     Ok(Point::new(xy[0], xy[1]))
 }
 

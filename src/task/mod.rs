@@ -139,23 +139,27 @@ impl<'a> Body<'a> {
 
     /// The path task `points`, read as a task file is and bounded by `limits`.
     pub fn points(&self, limits: &Limits) -> Result<Vec<Point>> {
-        let points = parse_path(&self.task_text("points")?, Path::new(SOURCE))?;
+        let points = parse_path(&self.task_text("points", limits)?, Path::new(SOURCE))?;
         limits.check_points(points.len())?;
         Ok(points)
     }
 
     /// The motion task `poses`, read as a task file is and bounded by `limits`.
     pub fn poses(&self, limits: &Limits) -> Result<Vec<Pose>> {
-        let poses = parse_poses(&self.task_text("poses")?, Path::new(SOURCE))?;
+        let poses = parse_poses(&self.task_text("poses", limits)?, Path::new(SOURCE))?;
         limits.check_points(poses.len())?;
         Ok(poses)
     }
 
-    /// The task under `key` as the task-file JSON the reader takes.
-    fn task_text(&self, key: &str) -> Result<String> {
+    /// The task under `key` as the task-file JSON the reader takes, its item count bounded
+    /// by `limits` before it is read (one limit and one message, however many items).
+    fn task_text(&self, key: &str, limits: &Limits) -> Result<String> {
         let task = self
             .get(key)
             .ok_or_else(|| invalid(format!("the request has no \"{key}\" array")))?;
+        if let Some(items) = task.as_array() {
+            limits.check_points(items.len())?;
+        }
         Ok(json!({ key: task }).to_string())
     }
 }

@@ -119,6 +119,36 @@ impl Served {
         )
     }
 
+    /// The status and JSON answer of a raw request: `head` (the request line and headers
+    /// but `Content-Length` and `Connection`) and `body`, read to the close.
+    pub(crate) fn raw(&self, head: &str, body: &str) -> (u16, Value) {
+        use std::io::{Read, Write};
+        let addr = self.url.trim_start_matches("http://");
+        let mut stream = std::net::TcpStream::connect(addr).unwrap();
+        let head = head.replace("{addr}", addr);
+        write!(
+            stream,
+            "{head}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            body.len()
+        )
+        .unwrap();
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs(60)))
+            .unwrap();
+        let mut answer = String::new();
+        stream.read_to_string(&mut answer).unwrap();
+        let status = answer
+            .split_whitespace()
+            .nth(1)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(0);
+        let (_, body) = answer.split_once("\r\n\r\n").unwrap_or(("", ""));
+        (
+            status,
+            serde_json::from_str(body).unwrap_or_else(|e| panic!("not JSON ({e}): {answer}")),
+        )
+    }
+
     pub(crate) fn post(&self, route: &str, body: &Value) -> (u16, Value) {
         self.post_text(route, &body.to_string())
     }
@@ -372,6 +402,10 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         ("/api/query/path", json!({"points": good["points"], "options": {"descriptor": "colour"}}).to_string(), 400, "colour"),
         ("/api/query/path", json!({"points": good["points"], "options": {"samples": 3}}).to_string(), 400, "unknown option `samples`"),
         ("/api/query/path", json!({"points": many}).to_string(), 413, "at most 1000"),
+        // One limit, one message: beyond the task reader's own bound too.
+        ("/api/query/path", json!({"points": (0..100_001).map(|i| [i, i % 7]).collect::<Vec<_>>()}).to_string(), 413, "100001 points or poses; at most 1000"),
+        ("/api/query/motion", json!({"poses": (0..100_001).map(|i| [i, i % 7, 0]).collect::<Vec<_>>()}).to_string(), 413, "100001 points or poses; at most 1000"),
+        ("/api/motion/point", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "point": [1e200, 0]}).to_string(), 400, "point must be [x, y] of numbers of magnitude at most 1e50"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"grid": 100000}}).to_string(), 400, "grid must be between 2 and 200"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"region": [1, 2]}}).to_string(), 400, "four numbers"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"bspline": 5000}}).to_string(), 413, "at most 1000"),
@@ -407,4 +441,178 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
     assert_eq!(ok, 200, "{doc}");
     let (status, _) = server.get("/api/nowhere");
     assert_eq!(status, 404);
+}
+
+/// The most expensive motion body the server's limits allow: B-spline samples and grid at
+/// their bounds.
+fn expensive_motion() -> String {
+    json!({
+        "poses": poses_of("ch7.6-crank-rocker-motion.csv"),
+        "options": {"bspline": 20000, "grid": 200, "maps": true}
+    })
+    .to_string()
+}
+
+/// Workers of a server on this machine: one per core.
+fn workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Regression test: a request past `--timeout` kept computing and held its worker, so the
+/// cheap requests after it were refused too.
+#[test]
+fn a_request_past_its_time_stops_and_frees_its_worker() {
+    let server = Served::start(tiny_library(), &["--timeout", "1"]);
+    let body = expensive_motion();
+    std::thread::scope(|scope| {
+        let slow: Vec<_> = (0..workers())
+            .map(|_| scope.spawn(|| server.post_text("/api/query/motion", &body)))
+            .collect();
+        for handle in slow {
+            let (status, doc) = handle.join().unwrap();
+            assert_eq!(status, 503, "{doc}");
+            assert!(
+                doc["error"]
+                    .as_str()
+                    .unwrap()
+                    .contains("longer than the server's limit of 1 s"),
+                "{doc}"
+            );
+        }
+    });
+    // Every worker is free again: a path query is answered within its second.
+    let start = std::time::Instant::now();
+    let (status, doc) = server.post(
+        "/api/query/path",
+        &json!({"points": points_of("table6.2-closed.csv")}),
+    );
+    assert_eq!(status, 200, "{doc}");
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+}
+
+/// A client that closes its connection abandons its request: the work stops and the worker
+/// is free for the next one.
+#[test]
+fn a_client_that_goes_away_frees_its_worker() {
+    use std::io::Write;
+    let server = Served::start(tiny_library(), &["--timeout", "600"]);
+    let addr = server.url.trim_start_matches("http://").to_string();
+    let body = expensive_motion();
+    let gone: Vec<std::net::TcpStream> = (0..workers())
+        .map(|_| {
+            let mut stream = std::net::TcpStream::connect(&addr).unwrap();
+            write!(
+                stream,
+                "POST /api/query/motion HTTP/1.1\r\nHost: {addr}\r\n\
+                 Content-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+                body.len()
+            )
+            .unwrap();
+            stream
+        })
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    drop(gone);
+    let start = std::time::Instant::now();
+    let (status, doc) = server.post(
+        "/api/query/path",
+        &json!({"points": points_of("table6.2-closed.csv")}),
+    );
+    assert_eq!(status, 200, "{doc}");
+    assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
+}
+
+#[test]
+fn cross_site_and_non_json_requests_are_refused_with_json_errors() {
+    let server = Served::start(tiny_library(), &[]);
+    let good = json!({"points": points_of("table6.2-closed.csv")}).to_string();
+    let post = "POST /api/query/path HTTP/1.1\r\nHost: {addr}";
+    let cases: Vec<(String, &str, u16, &str)> = vec![
+        (format!("{post}\r\nContent-Type: text/plain"), &good, 415, "Content-Type: application/json, got `text/plain`"),
+        (post.to_string(), &good, 415, "got no Content-Type"),
+        (format!("{post}\r\nContent-Type: application/x-www-form-urlencoded"), &good, 415, "application/json"),
+        (format!("{post}\r\nContent-Type: application/json\r\nOrigin: http://evil.example"), &good, 403, "cross-site request refused: Origin `http://evil.example`"),
+        (format!("{post}\r\nContent-Type: application/json\r\nOrigin: null"), &good, 403, "Origin `null`"),
+        ("POST /api/query/path HTTP/1.1\r\nHost: rebound.example:7878\r\nContent-Type: application/json".into(), &good, 403, "Host `rebound.example:7878` is not this server"),
+        ("GET /api/library HTTP/1.1\r\nHost: rebound.example".into(), "", 403, "is not this server"),
+        ("GET /api/query/path HTTP/1.1\r\nHost: {addr}".into(), "", 405, "GET is not allowed on /api/query/path; it takes POST"),
+        ("POST /api/library HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json".into(), "{}", 405, "it takes GET"),
+        ("DELETE /api/compare HTTP/1.1\r\nHost: {addr}".into(), "", 405, "DELETE is not allowed"),
+    ];
+    for (head, body, status, message) in cases {
+        let (got, doc) = server.raw(&head, body);
+        assert_eq!(got, status, "{head}: {doc}");
+        let error = doc["error"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{head}: {doc}"));
+        assert!(
+            error.contains(message),
+            "{head}: {error:?} lacks {message:?}"
+        );
+    }
+    // The page's own requests: same origin, JSON, by any loopback name of the port.
+    let port = server.url.rsplit(':').next().unwrap().to_string();
+    for host in [
+        "{addr}".to_string(),
+        format!("localhost:{port}"),
+        format!("[::1]:{port}"),
+    ] {
+        let head = format!(
+            "POST /api/query/path HTTP/1.1\r\nHost: {host}\r\nOrigin: http://{host}\r\n\
+             Content-Type: application/json; charset=utf-8"
+        );
+        let (status, doc) = server.raw(&head, &good);
+        assert_eq!(status, 200, "{host}: {doc}");
+    }
+}
+
+#[test]
+fn idle_and_dribbling_connections_are_closed() {
+    use std::io::{Read, Write};
+    let server = Served::start(tiny_library(), &[]);
+    let addr = server.url.trim_start_matches("http://").to_string();
+    let closed_after = |dribble: bool| {
+        let mut stream = std::net::TcpStream::connect(&addr).unwrap();
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_millis(500)))
+            .unwrap();
+        let start = std::time::Instant::now();
+        if dribble {
+            stream
+                .write_all(b"POST /api/query/path HTTP/1.1\r\n")
+                .unwrap();
+        }
+        let mut buf = [0u8; 1024];
+        loop {
+            assert!(start.elapsed().as_secs() < 30, "still open after 30 s");
+            match stream.read(&mut buf) {
+                Ok(_) => return start.elapsed(),
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => {
+                    return start.elapsed()
+                }
+                Err(_) => {
+                    if dribble {
+                        // One header byte at a time, each within the read timeout.
+                        if stream.write_all(b"X").is_err() {
+                            return start.elapsed();
+                        }
+                    }
+                }
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        let idle = scope.spawn(|| closed_after(false));
+        let dribbling = scope.spawn(|| closed_after(true));
+        for (what, took) in [("idle", idle), ("dribbling", dribbling)] {
+            let took = took.join().unwrap().as_secs_f64();
+            assert!((4.0..10.0).contains(&took), "{what}: closed after {took} s");
+        }
+    });
+    // Still serving.
+    let (status, doc) = server.post(
+        "/api/query/path",
+        &json!({"points": points_of("table6.2-closed.csv")}),
+    );
+    assert_eq!(status, 200, "{doc}");
 }

@@ -54,7 +54,7 @@ pub(super) fn constraints(
     map: &ErrorMap,
     region: [f64; 4],
     options: &MotionQueryOptions,
-) -> (Vec<PointConstraint>, Vec<PointConstraint>) {
+) -> Result<(Vec<PointConstraint>, Vec<PointConstraint>)> {
     let scale = motion_scale(motion);
     let diagonal = (region[2] - region[0]).hypot(region[3] - region[1]);
     let separation = MINIMA_SEPARATION * diagonal;
@@ -73,32 +73,43 @@ pub(super) fn constraints(
         .chain(minima(map, "arc", arcs, separation))
         .collect();
     let four_bar_seeds: Vec<Point> = seeds(FamilyKind::FourBar.name());
-    let refine_from_map = || -> Vec<PointConstraint> {
-        let jobs: Vec<Box<dyn Fn() -> Vec<PointConstraint> + Sync + Send + '_>> = vec![
+    // Each seed's fit is one step of cancellable work (`crate::cancel`).
+    let each = |fit: &dyn Fn(Point) -> Option<PointConstraint>, seeds: &[Point]| {
+        let mut found = Vec::new();
+        for p in seeds {
+            crate::cancel::check()?;
+            found.extend(fit(*p));
+        }
+        Ok(found)
+    };
+    type Job<'a> = Box<dyn Fn() -> Result<Vec<PointConstraint>> + Sync + Send + 'a>;
+    let refine_from_map = || -> Result<Vec<PointConstraint>> {
+        let jobs: Vec<Job<'_>> = vec![
+            Box::new(|| each(&|p| circle_point_from(motion, p).ok(), &circle_seeds)),
+            Box::new(|| each(&|p| line_point_from(motion, p).ok(), &seeds("line"))),
             Box::new(|| {
-                circle_seeds
-                    .iter()
-                    .filter_map(|p| circle_point_from(motion, *p).ok())
-                    .collect()
+                crate::cancel::check()?;
+                Ok(ellipse_points(motion, &seeds("ellipse")).unwrap_or_default())
             }),
-            Box::new(|| {
-                seeds("line")
-                    .iter()
-                    .filter_map(|p| line_point_from(motion, *p).ok())
-                    .collect()
-            }),
-            Box::new(|| ellipse_points(motion, &seeds("ellipse")).unwrap_or_default()),
             Box::new(|| {
                 four_bar_seeds
                     .par_iter()
-                    .filter_map(|p| four_bar_point(atlas, motion, *p, options).ok().flatten())
-                    .collect()
+                    .map(|p| {
+                        crate::cancel::check()?;
+                        Ok(four_bar_point(atlas, motion, *p, options).ok().flatten())
+                    })
+                    .collect::<Result<Vec<_>>>()
+                    .map(|found| found.into_iter().flatten().collect())
             }),
         ];
-        jobs.par_iter().flat_map(|job| job()).collect()
+        let found = jobs
+            .par_iter()
+            .map(|job| job())
+            .collect::<Result<Vec<_>>>()?;
+        Ok(found.into_iter().flatten().collect())
     };
     // The least-squares searches over the region, without the map.
-    let search_region = || -> Vec<PointConstraint> {
+    let search_region = || -> Result<Vec<PointConstraint>> {
         // The coupler curve given to its search is the map's best four-bar, unplaced.
         let coupler = || {
             let entry = atlas
@@ -120,9 +131,18 @@ pub(super) fn constraints(
             },
             &|| coupler().into_iter().collect(),
         ];
-        searches.par_iter().flat_map(|search| search()).collect()
+        searches
+            .par_iter()
+            .map(|search| {
+                crate::cancel::check()?;
+                Ok(search())
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(|found| found.into_iter().flatten().collect::<Vec<_>>())
     };
-    let (mut pool, least_squares) = rayon::join(refine_from_map, search_region);
+    let (pool, least_squares) = rayon::join(refine_from_map, search_region);
+    let (mut pool, least_squares) = (pool?, least_squares?);
+    crate::cancel::check()?;
     pool.extend(least_squares.iter().cloned());
     // A least-squares fit may run away from the region (a circle point running off to
     // a huge radius is a line point): keep body points near the region and curves of the
@@ -153,7 +173,7 @@ pub(super) fn constraints(
             distinct.push(c);
         }
     }
-    (distinct, least_squares)
+    Ok((distinct, least_squares))
 }
 
 /// Up to `count` local minima of `family`'s map (no smaller neighbour), smallest first, at

@@ -249,7 +249,7 @@ pub fn query_motion(
         options.descriptor,
         options.candidates,
     )?;
-    let (mut distinct, mut least_squares) = constraints(atlas, motion, &map, region, options);
+    let (mut distinct, mut least_squares) = constraints(atlas, motion, &map, region, options)?;
     let burmester = burmester(motion, region)?;
     if let Some(b) = &burmester {
         // Five poses: the Burmester points are the exact circle points; searches may find
@@ -292,7 +292,7 @@ pub fn query_motion(
         .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
         .collect();
 
-    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
+    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise)?;
     let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
     let results: Vec<MotionResult> = assemblies
         .into_iter()

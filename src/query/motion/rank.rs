@@ -4,6 +4,7 @@
 
 use rayon::prelude::*;
 
+use crate::error::Result;
 use crate::identify::{parameters, PointConstraint};
 use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
@@ -45,7 +46,7 @@ pub(super) fn mechanisms(
     lines: &[LineConstraint],
     scale: f64,
     noise: Option<f64>,
-) -> Vec<Assembly> {
+) -> Result<Vec<Assembly>> {
     // Pairs of the best distinct constraints.
     let paired = &distinct[..distinct.len().min(PAIRED)];
     let pairs: Vec<(usize, usize)> = (0..paired.len())
@@ -53,15 +54,19 @@ pub(super) fn mechanisms(
         .collect();
     let mut assemblies: Vec<Assembly> = pairs
         .par_iter()
-        .filter_map(|&(i, j)| {
+        .map(|&(i, j)| {
+            crate::cancel::check()?;
             let (a, b) = (&paired[i], &paired[j]);
             let gap = (Point::new(a.body_point[0], a.body_point[1])
                 - Point::new(b.body_point[0], b.body_point[1]))
             .norm();
-            (gap >= PIN_SEPARATION * scale)
+            Ok((gap >= PIN_SEPARATION * scale)
                 .then(|| assemble(motion, a, b))
-                .flatten()
+                .flatten())
         })
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
         .collect();
     // Cranks and sliders with lines through fixed points (inverted slider-cranks,
     // slider-swivels) and cranks with conic tangents (crank-conic generators).
@@ -72,11 +77,14 @@ pub(super) fn mechanisms(
     assemblies.extend(
         with_lines
             .par_iter()
-            .filter_map(|&(i, j)| {
+            .map(|&(i, j)| {
+                crate::cancel::check()?;
                 let (p, l) = (&paired[i], &lines[j]);
-                assemble_inverted(motion, p, l).or_else(|| assemble_crank_conic(motion, p, l))
+                Ok(assemble_inverted(motion, p, l).or_else(|| assemble_crank_conic(motion, p, l)))
             })
-            .collect::<Vec<_>>(),
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten(),
     );
     // Two line constraints: a conic generator with a swivel block (chapter 10.6), in the
     // lines' rank order.
@@ -90,6 +98,7 @@ pub(super) fn mechanisms(
             .collect::<Vec<_>>(),
     );
     for a in assemblies.iter_mut() {
+        crate::cancel::check()?;
         a.defects = defects(motion, a);
     }
     let poses = motion.poses().len();
@@ -159,7 +168,8 @@ pub(super) fn mechanisms(
                 .as_ref()
                 .map(|d| (d.order_defect, d.branch_defect))
         };
-        assemblies.par_iter_mut().for_each(|a| {
+        assemblies.par_iter_mut().try_for_each(|a| {
+            crate::cancel::check()?;
             if let Some(mut refined) = refine_slider_crank(motion, a) {
                 refined.defects = defects(motion, &refined);
                 let no_worse = match (flaws(&refined), flaws(a)) {
@@ -174,9 +184,10 @@ pub(super) fn mechanisms(
             if follows(a, noisy, poses) {
                 a.spread = spread(motion, a);
             }
-        });
+            Ok::<(), crate::error::Error>(())
+        })?;
     }
-    assemblies
+    Ok(assemblies)
 }
 
 /// Whether the mechanism `a` follows the task of `poses` poses (`noisy` or not). With its
