@@ -210,6 +210,7 @@ pub fn benchmark(options: &CompareOptions) -> Result<Vec<Case>> {
         .collect();
     jobs.par_iter()
         .map(|&(i, family, noise)| {
+            crate::cancel::check()?;
             let mut rng = SplitMix64::stream(options.seed, 2 * i as u64 + 1);
             let (params, curve) = draw_member(family, &mut rng)?;
             let (perturbation, curve) = perturb(&curve, noise, &mut rng)?;
@@ -286,6 +287,7 @@ pub fn reference_set(options: &CompareOptions) -> Result<Vec<Reference>> {
     let refs: Vec<Option<Reference>> = jobs
         .par_iter()
         .map(|&(i, family)| {
+            crate::cancel::check()?;
             let mut rng = SplitMix64::stream(options.seed, 2 * i as u64 + 2);
             let (params, curve) = draw_member(family, &mut rng)?;
             Ok(vectors(&curve, options)?.map(|vectors| Reference {

@@ -70,6 +70,7 @@ pub fn measure_library(atlas: &Atlas, cases: &[Case], noise: &[f64]) -> Result<L
         let outcomes: Vec<Option<LibraryOutcome>> = cases
             .par_iter()
             .map(|case| -> Result<Option<LibraryOutcome>> {
+                crate::cancel::check()?;
                 let started = Instant::now();
                 let Some(q) = crate::shape::descriptor::index_vector(&case.curve, kind, &options)
                 else {

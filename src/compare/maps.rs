@@ -88,9 +88,10 @@ pub fn descriptor_maps(
     let cells: Vec<[[f64; 4]; 4]> = (0..grid * grid)
         .into_par_iter()
         .map(|i| {
+            crate::cancel::check()?;
             let mut out = [[f64::NAN; 4]; 4];
             let Ok(curve) = Curve::new(motion.trajectory(at(i)), motion.is_closed()) else {
-                return out;
+                return Ok(out);
             };
             for (ki, &kind) in DescriptorKind::ALL.iter().enumerate() {
                 let Ok(fd) = Descriptor::of(kind, &curve, &options) else {
@@ -111,9 +112,9 @@ pub fn descriptor_maps(
                     out[row][ki] = d;
                 }
             }
-            out
+            Ok(out)
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let mut maps = Vec::new();
     for (row, (family, _)) in constraints.iter().enumerate() {
         for (ki, &kind) in DescriptorKind::ALL.iter().enumerate() {

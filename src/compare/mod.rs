@@ -598,7 +598,10 @@ pub fn measure(
         for kind in DescriptorKind::ALL {
             let matches: Vec<Option<CaseMatch>> = cases
                 .par_iter()
-                .map(|c| match_case(c, kind, hi, h, options.samples, refs))
+                .map(|c| {
+                    crate::cancel::check()?;
+                    match_case(c, kind, hi, h, options.samples, refs)
+                })
                 .collect::<Result<_>>()?;
             out.push(summarize(kind, h, cases, &matches, &options.noise));
         }

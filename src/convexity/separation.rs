@@ -240,6 +240,7 @@ pub fn separation(
         }
         let mut bounds = Vec::with_capacity(pieces.len());
         for piece in &pieces {
+            crate::cancel::check()?;
             let near = nearest_on_simplex(piece.controls(), &p)?;
             let (t0, t1) = piece.range();
             let n = piece.degree() as f64;

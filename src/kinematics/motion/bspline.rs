@@ -264,7 +264,10 @@ impl BSplineMotion {
     /// `n < 2`; [`Error::Degenerate`] if the motion does not move.
     pub fn sample(&self, n: usize) -> Result<Motion> {
         let mut poses: Vec<Pose> = Vec::with_capacity(n);
-        for u in self.sample_parameters(n)? {
+        for (j, u) in self.sample_parameters(n)?.into_iter().enumerate() {
+            if j % 1024 == 0 {
+                crate::cancel::check()?;
+            }
             let mut p = self.evaluate(u);
             if let Some(prev) = poses.last() {
                 p.theta = prev.theta + angle_difference(p.theta, prev.theta);

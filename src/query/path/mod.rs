@@ -243,7 +243,7 @@ pub fn query_path(
     let wanted = factor * options.refined.max(options.results);
     let samples = atlas.info().samples;
     let choose = |candidates| realigned(&task, within.chosen(candidates, wanted), samples);
-    let mut refined = refine_in_two_rounds(&within, choose(&candidates), factor * FULLY_REFINED);
+    let mut refined = refine_in_two_rounds(&within, choose(&candidates), factor * FULLY_REFINED)?;
     // A sparse loop's spline guesses the curve across its gaps; the best four-bars found
     // trace curves through its points that are better guesses, and the library is asked
     // again with them, twice.
@@ -260,14 +260,14 @@ pub fn query_path(
         &within,
         choose(&again),
         factor * FULLY_REFINED,
-    ));
+    )?);
     let (third, skipped, _) = redescribe(&refined, fit);
     unusable += skipped;
     refined.extend(refine_in_two_rounds(
         &within,
         choose(&third),
         factor * FULLY_REFINED,
-    ));
+    )?);
     let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
     let admitted = refined
         .into_iter()
@@ -281,7 +281,7 @@ pub fn query_path(
         &ranking,
         &options.bounds,
         closure.closed,
-    );
+    )?;
     let note =
         (!bounds.is_empty() && results.len() < options.results).then(|| match results.len() {
             0 => "no mechanism found within the design bounds".to_string(),

@@ -5,6 +5,7 @@
 use num_complex::Complex64;
 use rayon::prelude::*;
 
+use crate::error::Result;
 use crate::kinematics::geom::{to_complex, Point};
 use crate::library::mechanism::Mechanism;
 use crate::mechanism::bounds::{figures, DesignBounds};
@@ -95,7 +96,7 @@ pub(super) fn refine_in_two_rounds(
     within: &Within<'_>,
     chosen: Vec<Candidate>,
     fully: usize,
-) -> Vec<(Candidate, Mechanism, f64)> {
+) -> Result<Vec<(Candidate, Mechanism, f64)>> {
     let first = RefineOptions {
         iterations: 6,
         ..FULL_REFINEMENT
@@ -110,7 +111,7 @@ pub(super) fn refine_in_two_rounds(
             })
             .collect(),
         first,
-    );
+    )?;
     let mut best = Vec::new();
     let mut rest = Vec::new();
     let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
@@ -128,8 +129,8 @@ pub(super) fn refine_in_two_rounds(
     }
     let mut refined = rest;
     let best: Vec<_> = best.into_iter().map(|(c, m, _)| (c, m)).collect();
-    refined.extend(refine_all(within, best, within.full));
-    refined
+    refined.extend(refine_all(within, best, within.full)?);
+    Ok(refined)
 }
 
 /// The fit error a mechanism is ranked by: simpler mechanisms win near-ties, each step of
@@ -174,11 +175,40 @@ pub(super) fn placed_results(
     ranking: &impl Fn(&Mechanism, f64) -> f64,
     bounds: &DesignBounds,
     closed: bool,
-) -> (Vec<PathResult>, usize) {
+) -> Result<(Vec<PathResult>, usize)> {
     let wanted = kept.len();
-    let mut results: Vec<PathResult> = kept
+    let results: Vec<Option<PathResult>> = kept
         .into_par_iter()
-        .filter_map(|(candidate, mechanism)| {
+        .map(|(candidate, mechanism)| {
+            crate::cancel::check()?;
+            Ok(placed_result(
+                points, task, candidate, mechanism, bounds, closed,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let mut results: Vec<PathResult> = results.into_iter().flatten().collect();
+    let unplaced = wanted - results.len();
+    results.sort_by(|a, b| {
+        ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
+    });
+    for (i, r) in results.iter_mut().enumerate() {
+        r.rank = i + 1;
+    }
+    Ok((results, unplaced))
+}
+
+/// A kept mechanism in the task's own coordinates with its honest fit there; `None` when it
+/// cannot be placed there or is outside the designer's bounds.
+fn placed_result(
+    points: &[Point],
+    task: &Normalized,
+    candidate: Candidate,
+    mechanism: Mechanism,
+    bounds: &DesignBounds,
+    closed: bool,
+) -> Option<PathResult> {
+    {
+        {
             let placed = denormalize(task, &mechanism).ok()?;
             let fit_error = fit_error(points, &placed);
             let design = figures(&placed, points, closed);
@@ -207,16 +237,8 @@ pub(super) fn placed_results(
                 mechanism: placed,
                 library_entry: candidate.entry.id,
             })
-        })
-        .collect();
-    let unplaced = wanted - results.len();
-    results.sort_by(|a, b| {
-        ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
-    });
-    for (i, r) in results.iter_mut().enumerate() {
-        r.rank = i + 1;
+        }
     }
-    (results, unplaced)
 }
 
 /// Refines each chosen candidate's mechanism by `options`; best fit first.
@@ -224,20 +246,21 @@ fn refine_all(
     within: &Within<'_>,
     chosen: Vec<(Candidate, Mechanism)>,
     options: RefineOptions,
-) -> Vec<(Candidate, Mechanism, f64)> {
+) -> Result<Vec<(Candidate, Mechanism, f64)>> {
     let points = within.task;
     let out: Vec<(Candidate, Mechanism, f64)> = chosen
         .into_par_iter()
         .map(|(c, m)| {
+            crate::cancel::check()?;
             let m = within.refine(&m, &options);
             let e = quick_fit_error(points, &m, 512);
-            (c, m, e)
+            Ok((c, m, e))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     // Within the bounds first: the full refinement goes to what can be answered.
     let mut keyed: Vec<_> = out.into_iter().map(|r| (!within.admits(&r.1), r)).collect();
     keyed.sort_by(|(a, ra), (b, rb)| a.cmp(b).then(ra.2.total_cmp(&rb.2)));
-    keyed.into_iter().map(|(_, r)| r).collect()
+    Ok(keyed.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Whether two mechanisms (of a unit-size task) are the same solution to within `tol`:
