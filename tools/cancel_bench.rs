@@ -129,7 +129,9 @@ fn main() -> anyhow::Result<()> {
                     scope.spawn(move || -> anyhow::Result<Vec<f64>> {
                         let mut ms = Vec::new();
                         let mut i = c;
-                        while !stop.load(Ordering::Relaxed) && !(once && ms.len() == paths.len()) {
+                        let done =
+                            |n: usize| stop.load(Ordering::Relaxed) || (once && n == paths.len());
+                        while !done(ms.len()) {
                             let (status, t) = post(agent, url, &paths[i % paths.len()])?;
                             anyhow::ensure!(status == 200, "a path query was answered {status}");
                             ms.push(t);

@@ -29,6 +29,9 @@ use crate::task::{compare, describe, explore, motion, path, synth, Limits};
 pub const READ_TIMEOUT: Duration = Duration::from_secs(5);
 /// Longest a request's body may take to arrive (408 beyond).
 pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
+/// Requests computing at once per core: a few, so that cheap requests share the cores
+/// with expensive ones (each stopped at its deadline) instead of queueing behind them.
+pub const WORKERS_PER_CORE: usize = 4;
 /// Most connections open at once; further ones wait to be accepted.
 pub const MAX_CONNECTIONS: usize = 256;
 
@@ -37,8 +40,7 @@ struct Server {
     limits: Limits,
     /// Requests admitted (computing or waiting to).
     permits: Arc<Semaphore>,
-    /// Requests computing: one per core, taken in arrival order, so a burst of requests is
-    /// answered first come first served instead of all slowing down together.
+    /// Requests computing: [`WORKERS_PER_CORE`] per core, taken in arrival order.
     workers: Arc<Workers>,
     /// The addresses requests may name in `Host` and `Origin`.
     addresses: guard::Addresses,
@@ -160,7 +162,8 @@ pub fn serve(
 /// The routes: the web app at `/`, the API under `/api/`, for a server bound to `addr`
 /// (requests naming another host or coming from another site's page are refused).
 pub fn router(atlas: Atlas, limits: Limits, addr: SocketAddr) -> Result<Router> {
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = WORKERS_PER_CORE * cores;
     let state = Arc::new(Server {
         permits: Arc::new(Semaphore::new(limits.max_concurrent)),
         workers: Arc::new(Workers::new(workers)?),

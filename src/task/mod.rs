@@ -52,7 +52,7 @@ pub struct Limits {
     pub max_references: usize,
     /// Longest a request may compute (503 beyond). Server 120 s.
     pub timeout: std::time::Duration,
-    /// Requests admitted at once, computing (one per core) or queued (503 beyond). Server 32.
+    /// Requests admitted at once, computing (four per core) or queued (503 beyond). Server 32.
     pub max_concurrent: usize,
 }
 
