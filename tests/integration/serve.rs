@@ -453,9 +453,9 @@ fn expensive_motion() -> String {
     .to_string()
 }
 
-/// Workers of a server on this machine: one per core.
+/// Workers of a server on this machine: requests computing at once.
 fn workers() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    kinatlas::serve::WORKERS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// Regression test: a request past `--timeout` kept computing and held its worker, so the
