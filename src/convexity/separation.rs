@@ -255,6 +255,7 @@ pub fn separation(
         }
         let mut bounds = Vec::with_capacity(pieces.len());
         for piece in &pieces {
+            crate::cancel::check()?;
             solved += face_systems(piece.controls().len());
             let near = nearest_on_simplex(piece.controls(), &p)?;
             let (t0, t1) = piece.range();

@@ -301,7 +301,7 @@ pub fn query_motion(
     )?;
     let unusable = std::sync::atomic::AtomicUsize::new(map.unusable);
     let (mut distinct, mut least_squares) =
-        constraints(atlas, motion, &map, region, options, &unusable);
+        constraints(atlas, motion, &map, region, options, &unusable)?;
     let damaged = unusable.into_inner();
     let burmester = burmester(motion, region)?;
     if let Some(b) = &burmester {
@@ -345,7 +345,7 @@ pub fn query_motion(
         .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
         .collect();
 
-    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise);
+    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise)?;
     let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
     if given > poses {
         notes.push(format!(
