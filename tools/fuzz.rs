@@ -44,7 +44,7 @@ fn main() -> anyhow::Result<()> {
     let progress = |i: usize, t: &fuzz_cases::Tally| {
         if trace {
             eprintln!("case {i}");
-        } else if i % 10_000 == 0 {
+        } else if i.is_multiple_of(10_000) {
             eprint!(
                 "\r{:>9} cases, {} failures, {:.0} s",
                 t.cases,
