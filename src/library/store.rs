@@ -824,9 +824,10 @@ pub(crate) fn record_verified(library: &Path) -> Result<()> {
 /// Whether `library` passed `verify` and its content has not changed since: its size and
 /// the checksum of its every byte are the recorded ones (this reads the whole file).
 pub fn is_verified(library: &Path) -> bool {
-    let recorded = std::fs::read_to_string(record_path(library))
+    // A record is a few hundred bytes; anything else (a FIFO, a large file) is no record.
+    let recorded = crate::input::read_bounded(&record_path(library), 64 * 1024, "record")
         .ok()
-        .and_then(|t| serde_json::from_str::<Record>(&t).ok());
+        .and_then(|t| serde_json::from_slice::<Record>(&t).ok());
     let Some(recorded) = recorded else {
         return false;
     };

@@ -32,6 +32,9 @@ pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
 /// Requests computing at once per core: a few, so that cheap requests share the cores
 /// with expensive ones (each stopped at its deadline) instead of queueing behind them.
 pub const WORKERS_PER_CORE: usize = 4;
+/// Most threads of one request's parallel work: with [`WORKERS_PER_CORE`] workers per core,
+/// a large machine's server holds at most `32 × cores` threads, not `4 × cores²`.
+pub const MAX_WORKER_THREADS: usize = 8;
 /// Most connections open at once; further ones wait to be accepted.
 pub const MAX_CONNECTIONS: usize = 256;
 
@@ -57,7 +60,9 @@ struct Workers {
 
 impl Workers {
     fn new(count: usize) -> Result<Workers> {
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(MAX_WORKER_THREADS);
         Ok(Workers {
             idle: Mutex::new(
                 (0..count)

@@ -1531,3 +1531,22 @@ fn a_manifest_too_large_is_refused_as_one() {
         "{e}"
     );
 }
+
+#[test]
+fn a_verification_record_that_is_a_fifo_is_no_record_and_never_blocks_info() {
+    let dir = tempfile::tempdir().unwrap();
+    let library = dir.path().join("t.sqlite");
+    std::fs::copy(tiny(), &library).unwrap();
+    crate::common::mkfifo(&dir.path().join("t.sqlite.verified"));
+    let out = crate::common::kinatlas_within(
+        dir.path(),
+        &["info", "--library", "t.sqlite", "--json"],
+        20,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("\"verified\": false"),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
