@@ -38,22 +38,23 @@ pub struct CompareArgs {
     /// uses library/examples/table9.1-control-positions.csv); needs --maps.
     #[arg(long, value_name = "FILE", requires = "maps")]
     motion: Option<PathBuf>,
-    /// Poses the B-spline motion is sampled at.
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    /// Poses the B-spline motion is sampled at (with --maps).
+    #[arg(long, value_name = "N", default_value_t = 100, requires = "maps")]
     bspline: usize,
-    /// Body region of the maps.
+    /// Body region of the maps (with --maps).
     #[arg(
         long,
         value_name = "X0,Y0,X1,Y1",
         allow_hyphen_values = true,
-        default_value = "-6,-3,6,3"
+        default_value = "-6,-3,6,3",
+        requires = "maps"
     )]
     region: Corners,
-    /// Grid points per side of the maps.
-    #[arg(long, default_value_t = 100)]
+    /// Grid points per side of the maps (with --maps).
+    #[arg(long, default_value_t = 100, requires = "maps")]
     grid: usize,
-    /// Harmonics of the maps' descriptors (chapter 9.7: the three lowest).
-    #[arg(long, value_name = "H", default_value_t = 3)]
+    /// Harmonics of the maps' descriptors (chapter 9.7: the three lowest; with --maps).
+    #[arg(long, value_name = "H", default_value_t = 3, requires = "maps")]
     map_harmonics: usize,
 }
 

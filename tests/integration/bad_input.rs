@@ -554,6 +554,8 @@ fn misleading_messages_name_the_real_problem() {
             vec!["compare", "--motion", gripper],
             "--maps <DIR>",
         ),
+        (vec!["compare", "--grid", "20"], "--maps <DIR>"),
+        (vec!["compare", "--map-harmonics", "2"], "--maps <DIR>"),
         (
             vec!["describe", "dup.csv"],
             "dup.csv, line 1: the header names column `x` twice (fields 1 and 2)",
