@@ -103,17 +103,8 @@ impl LibraryFile {
             };
             let (id, params, class) = read().map_err(read_error(&self.path))?;
             let id = u32::try_from(id).map_err(|_| corrupt(format!("an entry id {id}")))?;
-            let params = store::f64s(&params)
-                .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
-            let class = class
-                .map(|c| {
-                    usize::try_from(c)
-                        .ok()
-                        .and_then(|c| self.classes.get(c))
-                        .ok_or_else(|| corrupt(format!("entry {id} has an unknown class {c}")))
-                })
-                .transpose()?;
-            checksum.add(id, &params, class.map(String::as_str));
+            let (params, class) = self.decode(id, &params, class)?;
+            checksum.add(id, &params, class);
         }
         Ok(checksum.hex())
     }
@@ -219,23 +210,35 @@ impl LibraryFile {
             .checked_sub(1)
             .and_then(|f| FamilyKind::from_name(&families[f].name))
             .ok_or_else(|| corrupt(format!("entry {id} is in no family")))?;
-        let params = store::f64s(&params)
+        let (params, class) = self.decode(id, &params, class)?;
+        Ok(Entry {
+            id,
+            family,
+            params,
+            class: class.map(str::to_string),
+        })
+    }
+
+    /// Entry `id`'s parameters and class label from its stored row.
+    fn decode(
+        &self,
+        id: u32,
+        params: &[u8],
+        class: Option<i64>,
+    ) -> Result<(Vec<f64>, Option<&str>)> {
+        let corrupt = |detail: String| store::corrupt(&self.path, detail);
+        let params = store::f64s(params)
             .ok_or_else(|| corrupt(format!("entry {id} has malformed parameters")))?;
         let class = class
             .map(|c| {
                 usize::try_from(c)
                     .ok()
                     .and_then(|c| self.classes.get(c))
-                    .cloned()
+                    .map(String::as_str)
                     .ok_or_else(|| corrupt(format!("entry {id} has an unknown class {c}")))
             })
             .transpose()?;
-        Ok(Entry {
-            id,
-            family,
-            params,
-            class,
-        })
+        Ok((params, class))
     }
 
     /// Every entry's `kind` index vector, end to end in entry order, as the tree holds
