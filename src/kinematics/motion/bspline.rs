@@ -1,6 +1,6 @@
 //! Uniform rational cubic B-spline motions in planar-quaternion space (eq. 2.14).
 
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::Vector3;
 
 use super::{angle_difference, envelope, Motion};
 use crate::error::{Error, Result};
@@ -62,7 +62,8 @@ impl BSplineMotion {
     /// (as displacements): the control quaternions solve the cyclic system
     /// `(Z_{i-1} + 4 Z_i + Z_{i+1}) / 6 = Q_i` for the sign-consistent unit quaternions
     /// `Q_i` of the poses, with the same wrap sign. The system is strictly diagonally
-    /// dominant, hence always solvable. Errors as [`periodic`](Self::periodic).
+    /// dominant, hence always solvable, in time linear in the number of poses. Errors as
+    /// [`periodic`](Self::periodic).
     pub fn periodic_interpolating(poses: &[Pose]) -> Result<Self> {
         let qs = consistent_controls(poses, 3, "periodic")?;
         let n = qs.len();
@@ -71,23 +72,87 @@ impl BSplineMotion {
         } else {
             1.0
         };
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        let mut b = DMatrix::<f64>::zeros(n, 4);
-        for (i, q) in qs.iter().enumerate() {
-            a[(i, i)] = 4.0 / 6.0;
-            a[(i, (i + n - 1) % n)] = if i == 0 { wrap_sign } else { 1.0 } / 6.0;
-            a[(i, (i + 1) % n)] = if i == n - 1 { wrap_sign } else { 1.0 } / 6.0;
-            for (j, v) in [q.z1, q.z2, q.z3, q.z4].into_iter().enumerate() {
-                b[(i, j)] = v;
-            }
-        }
-        let x = a.lu().solve(&b).ok_or_else(|| {
-            Error::Degenerate("the interpolation system for the poses is singular".into())
-        })?;
-        let zs = (0..n)
-            .map(|i| PlanarQuaternion::new(x[(i, 0)], x[(i, 1)], x[(i, 2)], x[(i, 3)]))
-            .collect();
+        let rows = (0..n)
+            .map(|i| Row {
+                lower: Some(((i + n - 1) % n, if i == 0 { wrap_sign } else { 1.0 } / 6.0)),
+                diagonal: 4.0 / 6.0,
+                upper: Some(((i + 1) % n, if i == n - 1 { wrap_sign } else { 1.0 } / 6.0)),
+            })
+            .collect::<Vec<_>>();
+        let zs = solve_dominant(&rows, &qs)?;
         Self::periodic_from(zs, wrap_sign)
+    }
+
+    /// The open (clamped) spline that passes through all of `poses` (at least 3),
+    /// `evaluate(i) = poses[i]` (as displacements), with zero second derivative in
+    /// quaternion space at both ends (the natural end conditions): `n + 2` control
+    /// quaternions over the clamped uniform knots of [`open`](Self::open), domain
+    /// `[0, n-1]`. The end controls are the end poses, the next ones follow from the end
+    /// conditions (`Z_1 = (2 Q_0 + Z_2) / 3`), and the others solve a strictly diagonally
+    /// dominant tridiagonal system, in time linear in the number of poses. Errors as
+    /// [`open`](Self::open).
+    pub fn open_interpolating(poses: &[Pose]) -> Result<Self> {
+        let qs = consistent_controls(poses, 3, "open interpolating")?;
+        let n = qs.len();
+        let knots = clamped_knots(n - 1);
+        // Unknowns Z_2..Z_{n-1}; the rows are the interpolations at u = 1..n-2, with Z_1
+        // and Z_n replaced through the end conditions.
+        let m = n - 2;
+        let mut rows = Vec::with_capacity(m);
+        let mut rhs = Vec::with_capacity(m);
+        for r in 0..m {
+            let u = (r + 1) as f64;
+            // The basis functions not zero at the knot u = r + 1: those of Z_{r+1}..Z_{r+3},
+            // the unknowns r-1..r+1.
+            let [a, b, c] = [r + 1, r + 2, r + 3].map(|j| basis(&knots, j, DEGREE, u));
+            let mut lower = r.checked_sub(1).map(|j| (j, a));
+            let mut diagonal = b;
+            let mut upper = Some((r + 1, c));
+            let mut q = qs[r + 1];
+            if r == 0 {
+                // a Z_1 = a (2 Q_0 + Z_2) / 3.
+                diagonal += a / 3.0;
+                q = q - qs[0] * (2.0 * a / 3.0);
+                lower = None;
+            }
+            if r == m - 1 {
+                // c Z_n = c (2 Q_{n-1} + Z_{n-1}) / 3.
+                diagonal += c / 3.0;
+                q = q - qs[n - 1] * (2.0 * c / 3.0);
+                upper = None;
+            }
+            rows.push(Row {
+                lower,
+                diagonal,
+                upper,
+            });
+            rhs.push(q);
+        }
+        let inner = solve_dominant(&rows, &rhs)?;
+        let mut zs = Vec::with_capacity(n + 2);
+        zs.push(qs[0]);
+        zs.push((qs[0] * 2.0 + inner[0]) * (1.0 / 3.0));
+        zs.extend_from_slice(&inner);
+        zs.push((qs[n - 1] * 2.0 + inner[m - 1]) * (1.0 / 3.0));
+        zs.push(qs[n - 1]);
+        Self::open_from(zs)
+    }
+
+    /// The periodic or the open spline through `poses` (see
+    /// [`periodic_interpolating`](Self::periodic_interpolating) and
+    /// [`open_interpolating`](Self::open_interpolating)), a refusal saying they are not
+    /// positions a B-spline motion can interpolate.
+    pub fn through_positions(poses: &[Pose], periodic: bool) -> Result<Self> {
+        let spline = if periodic {
+            Self::periodic_interpolating(poses)
+        } else {
+            Self::open_interpolating(poses)
+        };
+        spline.map_err(|e| {
+            Error::Degenerate(format!(
+                "not positions a B-spline motion can interpolate: {e}"
+            ))
+        })
     }
 
     /// The periodic spline of sign-consistent control quaternions `zs` wrapping with
@@ -125,12 +190,12 @@ impl BSplineMotion {
     /// The open spline of at least 4 control positions, interpolating the first and last
     /// (see the type's docs). Errors as [`periodic`](Self::periodic).
     pub fn open(controls: &[Pose]) -> Result<Self> {
-        let zs = consistent_controls(controls, DEGREE + 1, "open")?;
-        let spans = zs.len() - DEGREE;
-        let knots = std::iter::repeat_n(0.0, DEGREE)
-            .chain((0..=spans).map(|k| k as f64))
-            .chain(std::iter::repeat_n(spans as f64, DEGREE))
-            .collect();
+        Self::open_from(consistent_controls(controls, DEGREE + 1, "open")?)
+    }
+
+    /// The open spline of sign-consistent control quaternions `zs` (at least 4).
+    fn open_from(zs: Vec<PlanarQuaternion>) -> Result<Self> {
+        let knots = clamped_knots(zs.len() - DEGREE);
         let points = zs.clone();
         Self::build(zs, false, 1.0, points, knots)
     }
@@ -357,6 +422,81 @@ fn consistent_controls(controls: &[Pose], min: usize, kind: &str) -> Result<Vec<
         zs.push(z);
     }
     Ok(zs)
+}
+
+/// The clamped uniform knots of an open cubic spline of `spans` knot spans:
+/// `(0,0,0,0,1,2,…,spans-1,spans,spans,spans,spans)`.
+fn clamped_knots(spans: usize) -> Vec<f64> {
+    std::iter::repeat_n(0.0, DEGREE)
+        .chain((0..=spans).map(|k| k as f64))
+        .chain(std::iter::repeat_n(spans as f64, DEGREE))
+        .collect()
+}
+
+/// The B-spline basis function `N_{j,degree}` of `knots` at `u` (Cox–de Boor, `0/0 = 0`,
+/// half-open spans).
+fn basis(knots: &[f64], j: usize, degree: usize, u: f64) -> f64 {
+    if degree == 0 {
+        return if knots[j] <= u && u < knots[j + 1] {
+            1.0
+        } else {
+            0.0
+        };
+    }
+    let mut value = 0.0;
+    let left = knots[j + degree] - knots[j];
+    if left > 0.0 {
+        value += (u - knots[j]) / left * basis(knots, j, degree - 1, u);
+    }
+    let right = knots[j + degree + 1] - knots[j + 1];
+    if right > 0.0 {
+        value += (knots[j + degree + 1] - u) / right * basis(knots, j + 1, degree - 1, u);
+    }
+    value
+}
+
+/// One row of a tridiagonal (or cyclic tridiagonal) system: its neighbours' columns and
+/// coefficients, and its diagonal coefficient.
+struct Row {
+    lower: Option<(usize, f64)>,
+    diagonal: f64,
+    upper: Option<(usize, f64)>,
+}
+
+/// The solution of a strictly diagonally dominant (cyclic) tridiagonal system by
+/// Gauss–Seidel sweeps: each sweep shrinks the error by at least the rows' largest ratio of
+/// off-diagonal to diagonal weight (1/2 for the interpolation systems here), so a few
+/// dozen sweeps reach rounding, in time linear in the number of rows.
+fn solve_dominant(rows: &[Row], rhs: &[PlanarQuaternion]) -> Result<Vec<PlanarQuaternion>> {
+    const SWEEPS: usize = 200;
+    let scale = rhs.iter().map(|q| q.dot(q).sqrt()).fold(0.0, f64::max);
+    let mut x: Vec<PlanarQuaternion> = rhs
+        .iter()
+        .zip(rows)
+        .map(|(b, r)| *b * (1.0 / r.diagonal))
+        .collect();
+    for sweep in 0..SWEEPS {
+        if sweep % 16 == 0 {
+            crate::cancel::check()?;
+        }
+        let mut change: f64 = 0.0;
+        for (i, row) in rows.iter().enumerate() {
+            let mut b = rhs[i];
+            for (j, a) in [row.lower, row.upper].into_iter().flatten() {
+                b = b - x[j] * a;
+            }
+            let next = b * (1.0 / row.diagonal);
+            let d = next - x[i];
+            change = change.max(d.dot(&d).sqrt());
+            x[i] = next;
+        }
+        if change <= 1e-15 * scale {
+            return Ok(x);
+        }
+    }
+    Err(Error::Degenerate(
+        "the interpolation system for the poses did not converge".into(),
+    ))
 }
 
 /// de Boor's algorithm: the B-spline of `degree` with `points` and `knots`
@@ -671,6 +811,58 @@ mod tests {
                 "largest steps: translation {dt}, rotation {dr}"
             );
         }
+    }
+
+    #[test]
+    fn open_interpolating_passes_through_the_poses_with_natural_ends() {
+        let arc: Vec<[f64; 3]> = (0..7)
+            .map(|i| {
+                let t = 0.4 * i as f64;
+                [2.0 * t.cos(), t.sin() + 0.3 * t, 0.8 * t]
+            })
+            .collect();
+        for rows in [&TABLE_8_2[..9], &arc[..], &arc[..3], &TABLE_8_2[..4]] {
+            let poses: Vec<Pose> = rows.iter().map(|r| Pose::new(r[0], r[1], r[2])).collect();
+            let s = BSplineMotion::open_interpolating(&poses).unwrap();
+            assert!(!s.is_closed());
+            assert_eq!(s.domain(), (0.0, (poses.len() - 1) as f64));
+            for (i, p) in poses.iter().enumerate() {
+                assert_same_displacement(&s.evaluate(i as f64), p, 1e-12);
+            }
+            // Natural ends: Z(0) - 2 Z(h) + Z(2h) = O(h^3) when Z''(0) = 0.
+            let h = 1e-3;
+            let (lo, hi) = s.domain();
+            for (a, step) in [(lo, h), (hi, -h)] {
+                let d =
+                    s.quaternion(a) - s.quaternion(a + step) * 2.0 + s.quaternion(a + 2.0 * step);
+                let second = d.dot(&d).sqrt() / (h * h);
+                assert!(second < 1e-2, "second derivative {second} at u = {a}");
+            }
+        }
+        let two = [Pose::new(0.0, 0.0, 0.0), Pose::new(1.0, 0.0, 0.5)];
+        assert!(BSplineMotion::open_interpolating(&two).is_err());
+    }
+
+    /// Regression: the interpolation systems are solved in linear time, not by a dense
+    /// factorization (a server accepts 20,000 poses).
+    #[test]
+    fn interpolating_many_poses_is_linear() {
+        let poses: Vec<Pose> = (0..20_000)
+            .map(|i| {
+                let t = TAU * i as f64 / 20_000.0;
+                Pose::new(3.0 * t.cos(), t.sin(), 0.5 * (2.0 * t).sin())
+            })
+            .collect();
+        let started = std::time::Instant::now();
+        for s in [
+            BSplineMotion::periodic_interpolating(&poses).unwrap(),
+            BSplineMotion::open_interpolating(&poses).unwrap(),
+        ] {
+            for i in [0, 1, 7_777, 19_998, 19_999] {
+                assert_same_displacement(&s.evaluate(i as f64), &poses[i], 1e-9);
+            }
+        }
+        assert!(started.elapsed().as_secs() < 20, "{:?}", started.elapsed());
     }
 
     #[test]
