@@ -580,7 +580,7 @@ fn convexity_case(rng: &mut SplitMix64, query: bool, tally: &mut Tally) -> Outco
             };
             let found = r
                 .obstacle()
-                .and_then(|o| Ok((r.motion(&poses, &o)?, o)))
+                .and_then(|o| Ok((r.motion(&poses)?, o)))
                 .and_then(|(m, o)| r.separation(&m, &o));
             match found {
                 Ok(found) => finite(&found, &[]),

@@ -36,7 +36,7 @@ pub fn run(args: &SeparationArgs, out: &mut impl Write) -> Result<()> {
     let name = args.file.display();
     let motion = args
         .request
-        .motion(&poses, &obstacle)
+        .motion(&poses)
         .with_context(|| format!("{name}: not the control positions of a motion"))?;
     let found = args
         .request

@@ -32,7 +32,7 @@ pub mod separation;
 pub use bezier::{BezierCurve, ImageMotion};
 pub use hull::{hull_of_poses, Hull, HullMethod, PoseHull};
 pub use image::{DoubleQuaternion, ImagePoint, ImageSpace};
-pub use separation::{separation, Sampled, Separation, SeparationOptions, Stop};
+pub use separation::{separation, LengthSource, Sampled, Separation, SeparationOptions, Stop};
 
 /// All `k`-subsets of `0..n`, increasing.
 pub(crate) fn combinations(n: usize, k: usize) -> impl Iterator<Item = Vec<usize>> {

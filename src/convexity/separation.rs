@@ -79,6 +79,20 @@ pub struct Sampled {
     pub distance: f64,
 }
 
+/// How a separation's characteristic length was chosen. The default is taken from the
+/// motion alone, never from the obstacle, so distances to different obstacles of one motion
+/// are measured in one metric and compare.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LengthSource {
+    /// Given (`--length`).
+    Given,
+    /// The largest distance of a control position of the motion from the fixed origin.
+    ControlPositions,
+    /// The largest distance of a position the motion interpolates from the fixed origin.
+    Positions,
+}
+
 /// What [`separation`] found. Distances are angles of the image space
 /// ([`ImageSpace::distance`]) for its characteristic length.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -87,6 +101,10 @@ pub struct Separation {
     pub obstacle: [f64; 3],
     /// The characteristic length `R` of the metric.
     pub length: f64,
+    /// How [`length`](Self::length) was chosen, when the caller says
+    /// ([`LengthSource`]; every front end does).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length_from: Option<LengthSource>,
     /// The distance from the obstacle to [`nearest`](Self::nearest).
     pub distance: f64,
     /// The nearest pose found.
@@ -319,6 +337,7 @@ pub fn separation(
     Ok(Separation {
         obstacle: [obstacle.x, obstacle.y, obstacle.theta],
         length: space.length(),
+        length_from: None,
         distance: best.0,
         nearest: Nearest {
             t: best.1,

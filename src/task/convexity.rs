@@ -8,8 +8,8 @@ use super::options::text_option;
 use super::List;
 use crate::convexity::separation::MAX_LEVELS;
 use crate::convexity::{
-    hull_of_poses, separation, HullMethod, ImageMotion, ImageSpace, PoseHull, Separation,
-    SeparationOptions, Stop,
+    hull_of_poses, separation, HullMethod, ImageMotion, ImageSpace, LengthSource, PoseHull,
+    Separation, SeparationOptions, Stop,
 };
 use crate::error::{echo, Error, Result};
 use crate::kinematics::geom::Pose;
@@ -100,14 +100,19 @@ pub struct SeparationRequest {
     )]
     pub obstacle: List<f64>,
     /// The poses are the Bézier displacements of one rational Bézier motion (the default).
-    #[arg(long, conflicts_with = "bspline")]
+    #[arg(long, conflicts_with_all = ["bspline", "interpolate"])]
     pub bezier: bool,
     /// The poses are the control positions of a uniform rational cubic B-spline motion
     /// (chapter 2.4; periodic unless --open), checked against N evenly spaced poses.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", conflicts_with = "interpolate")]
     pub bspline: Option<usize>,
-    /// With --bspline: an open (clamped) spline.
-    #[arg(long, requires = "bspline")]
+    /// The poses are positions the uniform rational cubic B-spline motion passes through
+    /// (chapters 5 and 9.7; periodic unless --open, open with natural ends), checked
+    /// against N evenly spaced poses.
+    #[arg(long, value_name = "N")]
+    pub interpolate: Option<usize>,
+    /// With --bspline or --interpolate: an open (clamped) spline.
+    #[arg(long)]
     pub open: bool,
     /// Subdivide exactly this many levels.
     #[arg(long, value_name = "N", conflicts_with = "tolerance")]
@@ -115,8 +120,9 @@ pub struct SeparationRequest {
     /// Subdivide until the estimate is within this fraction of the nearest pose's distance.
     #[arg(long, value_name = "T", default_value_t = SeparationRequest::default().tolerance, allow_hyphen_values = true)]
     pub tolerance: f64,
-    /// Characteristic length R of the metric [default: the largest distance of a control
-    /// position or the obstacle from the origin].
+    /// Characteristic length R of the metric [default: from the motion alone, the largest
+    /// distance of a pose given (a control position, or a position interpolated) from the
+    /// origin, so distances to different obstacles compare].
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
     pub length: Option<f64>,
 }
@@ -127,6 +133,7 @@ impl Default for SeparationRequest {
             obstacle: List(Vec::new()),
             bezier: false,
             bspline: None,
+            interpolate: None,
             open: false,
             levels: None,
             tolerance: 1e-4,
@@ -162,7 +169,8 @@ impl SeparationRequest {
     }
 
     /// The options' ranges, before any work: `--length` ([`characteristic_length`]),
-    /// `--bspline` (3 to [`MAX_TASK_POINTS`] poses checked), `--levels` (at most
+    /// `--bspline` and `--interpolate` (3 to [`MAX_TASK_POINTS`] poses checked, one of
+    /// them, not with `--bezier`; `--open` only with one), `--levels` (at most
     /// [`MAX_LEVELS`]), `--tolerance` (finite and positive).
     pub fn check(&self) -> Result<()> {
         if let Some(n) = self.levels {
@@ -180,19 +188,59 @@ impl SeparationRequest {
         if let Some(n) = self.bspline {
             within("bspline", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
         }
+        if let Some(n) = self.interpolate {
+            within("interpolate", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
+        }
+        let spline = self.bspline.is_some() || self.interpolate.is_some();
+        if self.bspline.is_some() && self.interpolate.is_some() {
+            return Err(Error::InvalidOption(
+                "`bspline` and `interpolate` exclude each other: the poses are either a \
+                 B-spline motion's control positions or the positions it passes through"
+                    .into(),
+            ));
+        }
+        if self.bezier && spline {
+            return Err(Error::InvalidOption(
+                "`bezier` excludes `bspline` and `interpolate`: the poses make one kind of motion"
+                    .into(),
+            ));
+        }
+        if self.open && !spline {
+            return Err(Error::option(
+                "open",
+                "is for a B-spline motion (`bspline` or `interpolate`); a Bézier motion is open",
+            ));
+        }
         Ok(())
     }
 
-    /// The motion the poses control, in the image space of the poses and the obstacle.
-    pub fn motion(&self, poses: &[Pose], obstacle: &Pose) -> Result<ImageMotion> {
+    /// The motion the poses make, in the image space of its characteristic length: the
+    /// one given, or the largest distance of a pose from the origin — of the motion alone,
+    /// not of the obstacle, so that separations from different obstacles compare.
+    pub fn motion(&self, poses: &[Pose]) -> Result<ImageMotion> {
         self.check()?;
         let space = match self.length {
             Some(r) => characteristic_length(r)?,
-            None => ImageSpace::for_poses(&[poses, &[*obstacle]].concat()),
+            None => ImageSpace::for_poses(poses),
         };
-        match self.bspline {
-            Some(_) => ImageMotion::bspline(&BSplineMotion::of_controls(poses, !self.open)?, space),
-            None => ImageMotion::bezier(poses, space),
+        match (self.bspline, self.interpolate) {
+            (Some(_), _) => {
+                ImageMotion::bspline(&BSplineMotion::of_controls(poses, !self.open)?, space)
+            }
+            (None, Some(_)) => ImageMotion::bspline(
+                &BSplineMotion::through_positions(poses, !self.open)?,
+                space,
+            ),
+            (None, None) => ImageMotion::bezier(poses, space),
+        }
+    }
+
+    /// How the characteristic length of [`motion`](Self::motion) is chosen.
+    pub fn length_from(&self) -> LengthSource {
+        match (self.length, self.interpolate) {
+            (Some(_), _) => LengthSource::Given,
+            (None, Some(_)) => LengthSource::Positions,
+            (None, None) => LengthSource::ControlPositions,
         }
     }
 
@@ -204,9 +252,14 @@ impl SeparationRequest {
                 Some(n) => Stop::Levels(n),
                 None => Stop::Tolerance(self.tolerance),
             },
-            samples: self.bspline.unwrap_or(SeparationOptions::default().samples),
+            samples: self
+                .bspline
+                .or(self.interpolate)
+                .unwrap_or(SeparationOptions::default().samples),
             ..SeparationOptions::default()
         };
-        separation(motion, obstacle, &options)
+        let mut found = separation(motion, obstacle, &options)?;
+        found.length_from = Some(self.length_from());
+        Ok(found)
     }
 }

@@ -7,24 +7,29 @@ use serde_json::{json, Value};
 
 use super::options::Corners;
 use super::{to_value, Body, ClosureFlags, DesignRequest, Limits};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::kinematics::geom::Pose;
-use crate::kinematics::motion::Motion;
+use crate::kinematics::motion::{BSplineMotion, Motion};
 use crate::library::atlas::Atlas;
-use crate::limits::within;
+use crate::limits::{within, MAX_TASK_POINTS, MIN_MOTION_POSES};
 use crate::mechanism::bounds::MOTION_TYPES;
 use crate::query::{query_motion, task_motion, MotionQueryOptions};
 use crate::shape::descriptor::DescriptorKind;
 
-/// How poses become the task motion: as given, or as the control positions of a B-spline
-/// motion.
+/// How poses become the task motion: as given, as the control positions of a B-spline
+/// motion, or as the positions a B-spline motion interpolates.
 #[derive(Args, Clone, Copy, Debug, Default, Deserialize, Serialize)]
 #[serde(default)]
 pub struct MotionRequest {
     /// Treat the poses as control positions of a uniform rational cubic B-spline motion
     /// (chapter 2.4; periodic unless --open) sampled at N poses, 3 to 100000.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", conflicts_with = "interpolate")]
     pub bspline: Option<usize>,
+    /// Treat the poses as positions to interpolate (chapters 5 and 9.7): the uniform
+    /// rational cubic B-spline motion through every pose (periodic unless --open; open with
+    /// natural ends) sampled at N poses, 3 to 100000.
+    #[arg(long, value_name = "N")]
+    pub interpolate: Option<usize>,
     /// Whether the task closes, when not detected.
     #[command(flatten)]
     #[serde(flatten)]
@@ -34,10 +39,25 @@ pub struct MotionRequest {
 impl MotionRequest {
     /// The task motion of `poses`, its B-spline samples bounded by `limits`.
     pub fn motion(&self, poses: Vec<Pose>, limits: &Limits) -> Result<Motion> {
-        if let Some(n) = self.bspline {
-            limits.check_points(n)?;
+        match (self.bspline, self.interpolate) {
+            (Some(_), Some(_)) => Err(Error::InvalidOption(
+                "`bspline` and `interpolate` exclude each other: the poses are either a \
+                 B-spline motion's control positions or the positions it passes through"
+                    .into(),
+            )),
+            (None, Some(n)) => {
+                within("interpolate", n, MIN_MOTION_POSES..=MAX_TASK_POINTS)?;
+                limits.check_points(n)?;
+                let periodic = self.closure.closed()?.unwrap_or(true);
+                BSplineMotion::through_positions(&poses, periodic)?.sample(n)
+            }
+            (bspline, None) => {
+                if let Some(n) = bspline {
+                    limits.check_points(n)?;
+                }
+                task_motion(poses, self.closure.closed()?, bspline)
+            }
         }
-        task_motion(poses, self.closure.closed()?, self.bspline)
     }
 }
 
@@ -134,4 +154,75 @@ pub fn answer(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
         });
     }
     Ok(doc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table_9_1() -> Vec<Pose> {
+        let text = include_str!("../../library/examples/table9.1-control-positions.csv");
+        crate::input::parse_poses(text, std::path::Path::new("table9.1.csv")).unwrap()
+    }
+
+    #[test]
+    fn interpolate_passes_through_the_positions() {
+        let given = table_9_1();
+        let request = MotionRequest {
+            interpolate: Some(10 * given.len()),
+            ..Default::default()
+        };
+        let motion = request.motion(given.clone(), &Limits::cli()).unwrap();
+        assert!(motion.is_closed());
+        for (i, p) in given.iter().enumerate() {
+            let q = motion.poses()[10 * i];
+            assert!(
+                (q.matrix() - p.matrix()).abs().max() < 1e-9,
+                "{i}: {q:?} vs {p:?}"
+            );
+        }
+        // As control positions they are not on the motion.
+        let controlled = MotionRequest {
+            bspline: Some(10 * given.len()),
+            ..Default::default()
+        };
+        let q = controlled
+            .motion(given.clone(), &Limits::cli())
+            .unwrap()
+            .poses()[10];
+        assert!((q.matrix() - given[1].matrix()).abs().max() > 1e-3);
+    }
+
+    #[test]
+    fn interpolate_is_checked_like_bspline() {
+        let given = table_9_1();
+        let both = MotionRequest {
+            bspline: Some(50),
+            interpolate: Some(50),
+            ..Default::default()
+        };
+        let e = both
+            .motion(given.clone(), &Limits::cli())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("exclude each other"), "{e}");
+        let few = MotionRequest {
+            interpolate: Some(2),
+            ..Default::default()
+        };
+        let e = few
+            .motion(given.clone(), &Limits::cli())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("interpolate must be between 3 and 100000"),
+            "{e}"
+        );
+        let many = MotionRequest {
+            interpolate: Some(30_000),
+            ..Default::default()
+        };
+        let e = many.motion(given, &Limits::server()).unwrap_err();
+        assert!(matches!(e, Error::TooLarge(_)), "{e}");
+    }
 }

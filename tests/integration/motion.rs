@@ -197,6 +197,80 @@ fn table_8_2_maps_and_best_points() {
     assert!(maps.join("best-points.png").exists());
 }
 
+/// The best circle constraint of a Table 9.1 motion, and the results built on it.
+fn table_9_1(dir: &Path, how: &str) -> (f64, Vec<Value>) {
+    let file = example("library/examples/table9.1-control-positions.csv");
+    let report = query(
+        dir,
+        &[
+            file.to_str().unwrap(),
+            how,
+            "100",
+            "--region=-6,-3,6,3",
+            "--grid",
+            "100",
+            "-k",
+            "30",
+        ],
+    );
+    assert_eq!(report["query"]["poses"], 100);
+    let circle = report["identified"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|i| i["family"] == "circle")
+        .expect("a circle constraint")["least_squares"]["error"]
+        .as_f64()
+        .unwrap();
+    let on_circle = report["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| (r["error"].as_f64().unwrap() - circle).abs() <= 1e-12 * circle)
+        .cloned()
+        .collect();
+    (circle, on_circle)
+}
+
+/// Chapter 9.7 gives Table 9.1 as positions to interpolate: the B-spline motion through
+/// them (`--interpolate`) fits its best circle at 2.74e-3 where the motion they control
+/// (`--bspline`) fits at 3.31e-3, and the mechanisms on that circle assemble at every pose.
+#[test]
+fn table_9_1_as_positions_to_interpolate() {
+    let dir = tempfile::tempdir().unwrap();
+    let (controlled, _) = table_9_1(dir.path(), "--bspline");
+    assert!((controlled - 3.31e-3).abs() < 0.01e-3, "{controlled}");
+    let (interpolated, built) = table_9_1(dir.path(), "--interpolate");
+    assert!((interpolated - 2.74e-3).abs() < 0.01e-3, "{interpolated}");
+    assert!(!built.is_empty(), "no mechanism on the best circle");
+    for r in &built {
+        assert_eq!(r["verification"]["unassembled"], 0, "{r:#}");
+    }
+}
+
+/// The poses are control positions or positions to interpolate, not both.
+#[test]
+fn bspline_and_interpolate_exclude_each_other() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/table9.1-control-positions.csv");
+    let args = [
+        file.to_str().unwrap(),
+        "--bspline",
+        "50",
+        "--interpolate",
+        "50",
+    ];
+    let mut all = vec!["query", "motion"];
+    all.extend(args);
+    all.extend(["--library", tiny().to_str().unwrap()]);
+    let out = kinatlas(dir.path(), &all);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("--interpolate") && stderr.contains("--bspline"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn bad_motion_input_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();

@@ -117,9 +117,25 @@ export function initMotion() {
   });
   $('#motion-fit').addEventListener('click', () => fitView());
 
+  /** What the loaded rows are, by the B-spline choice. */
+  function taskWord() {
+    if ($('#motion-bspline').checked) return 'control positions';
+    if ($('#motion-interpolate').checked) return 'positions to interpolate';
+    return 'poses';
+  }
+
+  // The poses are control positions or positions to interpolate, not both.
+  for (const [id, other] of [['#motion-bspline', '#motion-interpolate'], ['#motion-interpolate', '#motion-bspline']]) {
+    $(id).addEventListener('change', () => {
+      if ($(id).checked) $(other).checked = false;
+    });
+  }
+
   function motionOptions() {
     const o = { ...closureOption($('#motion-closure')) };
-    if ($('#motion-bspline').checked) o.bspline = Math.round(numberValue($('#motion-bspline-n'), 100));
+    const samples = Math.round(numberValue($('#motion-bspline-n'), 100));
+    if ($('#motion-bspline').checked) o.bspline = samples;
+    else if ($('#motion-interpolate').checked) o.interpolate = samples;
     return o;
   }
 
@@ -185,11 +201,12 @@ export function initMotion() {
     }
     if (example) {
       $('#motion-bspline').checked = Boolean(example.bspline);
-      if (example.bspline) $('#motion-bspline-n').value = example.bspline;
+      $('#motion-interpolate').checked = Boolean(example.interpolate);
+      if (example.bspline || example.interpolate) $('#motion-bspline-n').value = example.bspline || example.interpolate;
       $('#motion-lines').checked = Boolean(example.lines);
     }
     state.input = rows;
-    $('#motion-count').textContent = `${rows.length} ${$('#motion-bspline').checked ? 'control positions' : 'poses'} · ${name}`;
+    $('#motion-count').textContent = `${rows.length} ${taskWord()} · ${name}`;
     clearAnswer();
     await run();
   }
@@ -244,7 +261,7 @@ export function initMotion() {
     if (!answer) return;
     // The motion as the engine samples it (a B-spline's poses).
     let sampled = null;
-    if (mo.bspline) {
+    if (mo.bspline || mo.interpolate) {
       try {
         sampled = await requests.api('/api/motion/point', { poses: input, options: mo, point: [0, 0] }, {
           what: 'sampling the B-spline motion',
@@ -260,7 +277,8 @@ export function initMotion() {
     state.pins = [null, null];
     state.point = null;
     stopAnimation();
-    state.controls = sampled ? input : null;
+    // Control positions are drawn apart; positions to interpolate lie on the motion.
+    state.controls = sampled && mo.bspline ? input : null;
     state.poses = sampled ? sampled.poses : input;
     $('#motion-point').hidden = true;
     $('#motion-mechanism').hidden = true;

@@ -35,7 +35,7 @@ export const PATH_EXAMPLES = [
 export const MOTION_EXAMPLES = [
   { file: 'ch7.6-crank-rocker-motion.csv', label: 'Ch. 7.6 crank-rocker coupler motion' },
   { file: 'table8.2-control-positions.csv', label: 'Table 8.2 B-spline control positions', bspline: 100 },
-  { file: 'table9.1-control-positions.csv', label: 'Table 9.1 B-spline control positions', bspline: 100 },
+  { file: 'table9.1-control-positions.csv', label: 'Table 9.1 positions to interpolate', interpolate: 100 },
   { file: 'ch10.6-tangent-lines-motion.csv', label: 'Ch. 10.6 tangent-line motion', lines: true },
   { file: 'ch5-table5.2-positions.csv', label: 'Table 5.2 positions (degrees)' },
   { file: 'ch4.4-bezier-gripper.csv', label: 'Ch. 4.4 gripper Bézier positions (degrees)' },

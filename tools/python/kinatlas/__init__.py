@@ -153,7 +153,9 @@ class Library:
         """Mechanisms whose coupler follows ``poses`` (n × 3 of x, y, theta in radians):
         ``kinatlas query motion --json``.
 
-        Options: ``bspline`` (sample the poses' B-spline motion at N poses), ``closed``/``open``,
+        Options: ``bspline`` (the poses are control positions: sample their B-spline motion
+        at N poses) or ``interpolate`` (the poses are positions to interpolate: sample the
+        B-spline motion through them at N poses), ``closed``/``open``,
         ``region`` ((x0, y0, x1, y1)), ``grid``, ``descriptor``, ``k`` (default 10), ``lines``,
         ``maps`` (also the error maps as numeric grids).
         """

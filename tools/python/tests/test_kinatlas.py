@@ -29,6 +29,11 @@ MOTION_CASES = [
         ["--bspline", "100", "--region=-6,-3,6,3", "--grid", "20", "-k", "4"],
     ),
     ("ch10.6-tangent-lines-motion.csv", {"lines": True, "grid": 16}, ["--lines", "--grid", "16"]),
+    (
+        "table9.1-control-positions.csv",
+        {"interpolate": 60, "grid": 12, "k": 3},
+        ["--interpolate", "60", "--grid", "12", "-k", "3"],
+    ),
 ]
 
 
