@@ -208,7 +208,8 @@ impl SeparationRequest {
         if self.open && !spline {
             return Err(Error::option(
                 "open",
-                "is for a B-spline motion (`bspline` or `interpolate`); a Bézier motion is open",
+                "is for a B-spline motion (of control positions or through positions); a \
+                 Bézier motion is open",
             ));
         }
         Ok(())
@@ -227,10 +228,9 @@ impl SeparationRequest {
             (Some(_), _) => {
                 ImageMotion::bspline(&BSplineMotion::of_controls(poses, !self.open)?, space)
             }
-            (None, Some(_)) => ImageMotion::bspline(
-                &BSplineMotion::through_positions(poses, !self.open)?,
-                space,
-            ),
+            (None, Some(_)) => {
+                ImageMotion::bspline(&BSplineMotion::through_positions(poses, !self.open)?, space)
+            }
             (None, None) => ImageMotion::bezier(poses, space),
         }
     }

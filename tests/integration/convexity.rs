@@ -106,6 +106,73 @@ fn separation_json_is_honest_and_converges() {
     assert!((levels[5] - d).abs() <= 1e-3 * d, "{levels:?}");
 }
 
+/// Regression: the default characteristic length came from the control positions and the
+/// obstacle, so an obstacle far away shrank the metric and read nearer (0.445) than one on
+/// the path turned by π (0.955). It comes from the motion alone now, and says so.
+#[test]
+fn separations_from_different_obstacles_share_one_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "gripper.csv", GRIPPER);
+    let far = [85.0, 0.0, 0.0];
+    let turned = [0.0, 0.0, std::f64::consts::PI];
+    let separate = |obstacle: [f64; 3], extra: &[&str]| {
+        let text = format!("{},{},{}", obstacle[0], obstacle[1], obstacle[2]);
+        let mut args = vec!["separation", "gripper.csv", "--obstacle", &text, "--json"];
+        args.extend(extra);
+        run_json(dir.path(), &args)
+    };
+    let (a, b) = (separate(far, &[]), separate(turned, &[]));
+    for (doc, obstacle) in [(&a, far), (&b, turned)] {
+        assert_eq!(doc["length"], 6.0, "the farthest control position: {doc:#}");
+        assert_eq!(doc["length_from"], "control-positions");
+        // Each distance is the one of the same metric, recomputed from the JSON alone.
+        let pose: [f64; 3] = numbers(&doc["nearest"]["pose"]).try_into().unwrap();
+        let d = doc["distance"].as_f64().unwrap();
+        let recomputed = distance(image(pose, 6.0), image(obstacle, 6.0));
+        assert!((recomputed - d).abs() < 1e-12, "{recomputed} vs {d}");
+        // The same as asking for that length.
+        let given = separate(obstacle, &["--length", "6"]);
+        assert_eq!(given["length_from"], "given");
+        assert_eq!(given["distance"], doc["distance"]);
+    }
+    let (da, db) = (
+        a["distance"].as_f64().unwrap(),
+        b["distance"].as_f64().unwrap(),
+    );
+    assert!(
+        da > 1.4 && db < da,
+        "85 units away is farther than on the path turned: {da} vs {db}"
+    );
+}
+
+#[test]
+fn separation_of_an_interpolated_motion() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "gripper.csv", GRIPPER);
+    // The obstacle is the third position: the motion passes through it.
+    let doc = run_json(
+        dir.path(),
+        &[
+            "separation",
+            "gripper.csv",
+            "--obstacle",
+            &format!("4.5,2.5,{}", 75f64.to_radians()),
+            "--interpolate",
+            "200",
+            "--open",
+            "--json",
+        ],
+    );
+    assert_eq!(doc["length_from"], "positions");
+    assert_eq!(doc["length"], 6.0);
+    assert!(doc["distance"].as_f64().unwrap() < 1e-6, "{doc:#}");
+    let t = doc["nearest"]["t"].as_f64().unwrap();
+    assert!(
+        (t - 2.0).abs() < 1e-3,
+        "the knot of the third position: {t}"
+    );
+}
+
 #[test]
 fn separation_of_a_bspline_motion_with_its_picture() {
     let dir = tempfile::tempdir().unwrap();
@@ -245,10 +312,27 @@ fn convexity_commands_refuse_bad_input_clearly() {
         .map(|i| format!("{i},0,{}\n", 0.01 * i as f64))
         .collect();
     write(dir.path(), "many.csv", &format!("x,y,theta\n{many}"));
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 10] = [
         (
             &["separation", "gripper.csv", "--obstacle", "1,2"],
             "--obstacle takes three numbers",
+        ),
+        (
+            &["separation", "gripper.csv", "--obstacle", "1,2,0", "--open"],
+            "--open is for a B-spline motion",
+        ),
+        (
+            &[
+                "separation",
+                "gripper.csv",
+                "--obstacle",
+                "1,2,0",
+                "--bspline",
+                "50",
+                "--interpolate",
+                "50",
+            ],
+            "cannot be used with",
         ),
         (
             &[
