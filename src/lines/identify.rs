@@ -32,6 +32,7 @@ use super::explicit::explicit_constraint;
 use super::implicit::{conic_matrix, implicit_constraints, AnnealOptions};
 use super::least_squares::{best_point_line, ellipse_line_at, point_line_near, tangent_line_from};
 use super::map::{envelope, line_map, BestLine, LineMap};
+use super::pencil::{pencil, Pencil, Ranked};
 use super::{LineConstraint, TangentCurve};
 use crate::error::Result;
 use crate::identify::ellipse::algebraic_ellipse;
@@ -193,6 +194,9 @@ pub struct LineReport {
     pub found: Vec<FoundLine>,
     /// The distinct constraints, best first.
     pub constraints: Vec<RankedLine>,
+    /// The pencil the exact constraints form, when they do ([`pencil`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pencil: Option<Pencil>,
     /// The map.
     #[serde(skip)]
     pub map: LineMap,
@@ -254,11 +258,17 @@ pub fn identify_lines(atlas: &Atlas, motion: &Motion, options: &LineOptions) -> 
         }
     }
     let constraints = rank(&found, scale);
+    let ranked: Vec<Ranked<'_>> = constraints
+        .iter()
+        .map(|r| (r.rank, &r.constraint, r.methods.as_slice()))
+        .collect();
+    let pencil = pencil(&ranked, scale);
     Ok(LineReport {
         offsets,
         grid: options.grid,
         found,
         constraints,
+        pencil,
         map,
     })
 }

@@ -19,6 +19,7 @@ pub mod identify;
 pub mod implicit;
 pub mod least_squares;
 pub mod map;
+pub mod pencil;
 pub mod synthetic;
 
 use crate::identify::motion_scale;

@@ -100,6 +100,87 @@ fn ch10_6_with_maps(grid: &str) -> (tempfile::TempDir, Value, std::path::PathBuf
     (dir, report, maps)
 }
 
+/// Chapter 10.6's exact lines are one pencil: every body line through the meeting point
+/// of the moving x-axis (tangent to the ellipse) and the swivel's line, (−1.8541, 0); it is
+/// named once, with the members each method found, the x-axis among them.
+#[test]
+fn chapter_10_6_lines_name_their_pencil() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = example("library/examples/ch10.6-tangent-lines-motion.csv");
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--lines", "--grid", "40"],
+    );
+    let scale = report["query"]["scale"].as_f64().unwrap();
+    let pencil = &report["lines"]["pencil"];
+    let base = xy(&pencil["base_point"]);
+    // x cos β + y sin β = 1.5 for the swivel's line (−0.8090, 0.5878), with y = 0.
+    let expected = [-1.5 / 0.8090, 0.0];
+    assert!(
+        (base[0] - expected[0]).hypot(base[1]) < 1e-3,
+        "{base:?} vs {expected:?}: {pencil:#}"
+    );
+    let constraints = report["lines"]["constraints"].as_array().unwrap();
+    let members = pencil["members"].as_array().unwrap();
+    let ranks: Vec<u64> = members
+        .iter()
+        .map(|m| m["rank"].as_u64().unwrap())
+        .collect();
+    // Every exact constraint is a member, and every member passes through the base point.
+    for c in constraints {
+        let rank = c["rank"].as_u64().unwrap();
+        let through = {
+            let l = &c["body_line"];
+            let [a, b, d] = [0, 1, 2].map(|i| l[i].as_f64().unwrap());
+            (a * base[0] + b * base[1] - d).abs() / a.hypot(b)
+        };
+        if c["error"].as_f64().unwrap() <= 1e-8 {
+            assert!(
+                ranks.contains(&rank),
+                "rank {rank} is exact but not a member: {pencil:#}"
+            );
+            assert!(
+                through < 1e-6 * scale,
+                "rank {rank} misses the base point by {through}"
+            );
+        } else {
+            assert!(
+                !ranks.contains(&rank),
+                "rank {rank} is not exact: {pencil:#}"
+            );
+        }
+    }
+    assert!(members.len() >= 3, "{pencil:#}");
+    assert!(members.iter().any(|m| m["family"] == "point"), "{pencil:#}");
+    // The explicit (and implicit) members, as the members' own methods say.
+    for (method, key) in [("explicit", "explicit"), ("implicit", "implicit")] {
+        let listed: Vec<u64> = pencil[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_u64().unwrap())
+            .collect();
+        let by_methods: Vec<u64> = members
+            .iter()
+            .filter(|m| m["methods"].as_array().unwrap().iter().any(|x| x == method))
+            .map(|m| m["rank"].as_u64().unwrap())
+            .collect();
+        assert_eq!(listed, by_methods, "{method}: {pencil:#}");
+    }
+    assert!(
+        !pencil["explicit"].as_array().unwrap().is_empty(),
+        "{pencil:#}"
+    );
+    // The chapter's own line, the moving x-axis, is a member.
+    assert_eq!(pencil["task_line"]["member"], true, "{pencil:#}");
+    let [from, to] = [0, 1].map(|i| pencil["normal_angles"][i].as_f64().unwrap());
+    assert!(
+        (0.0..std::f64::consts::PI).contains(&from)
+            && to >= from
+            && to - from < std::f64::consts::PI
+    );
+}
+
 #[test]
 fn chapter_10_6_lines_and_their_recomputed_errors() {
     let file = example("library/examples/ch10.6-tangent-lines-motion.csv");

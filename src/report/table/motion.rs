@@ -2,6 +2,7 @@
 //! constraints found and the mechanisms they make.
 
 use crate::identify::{FixedCurve, PointConstraint};
+use crate::lines::pencil::Pencil;
 use crate::mechanism::assembly::{Constraint, Spread};
 use crate::query::MotionReport;
 
@@ -121,9 +122,43 @@ impl MotionReport {
                     r.methods.join(", ")
                 );
             }
+            if let Some(p) = &lines.pencil {
+                let _ = writeln!(s, "  {}", describe_pencil(p));
+            }
         }
         s
     }
+}
+
+/// One line naming a pencil of exact line constraints.
+fn describe_pencil(p: &Pencil) -> String {
+    let ranks = |r: &[usize]| {
+        if r.is_empty() {
+            "none".to_string()
+        } else {
+            r.iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let all: Vec<usize> = p.members.iter().map(|m| m.rank).collect();
+    let base = match (p.base_point, p.normal) {
+        (Some([x, y]), _) => format!("through body point ({x:.4}, {y:.4})"),
+        (None, Some([c, s])) => format!("parallel, normal [{c:.4}, {s:.4}]"),
+        (None, None) => "parallel".to_string(),
+    };
+    format!(
+        "pencil: {} exact lines {base} (ranks {}), normal angles {:.4}..{:.4} rad; \
+         explicit found {}, implicit {}; the moving x-axis is {}a member",
+        p.members.len(),
+        ranks(&all),
+        p.normal_angles[0],
+        p.normal_angles[1],
+        ranks(&p.explicit),
+        ranks(&p.implicit),
+        if p.task_line.member { "" } else { "not " }
+    )
 }
 
 /// Line constraints listed in the table.
