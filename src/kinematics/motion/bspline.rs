@@ -843,6 +843,25 @@ mod tests {
         assert!(BSplineMotion::open_interpolating(&two).is_err());
     }
 
+    /// The slow oracle: chapter 5.2's spline through positions at their time parameters
+    /// (a dense solve) at the parameters 0, 1, 2, ... is the same curve.
+    #[test]
+    fn open_interpolating_is_the_chapter_5_spline_at_uniform_parameters() {
+        let poses: Vec<Pose> = TABLE_8_2[..11]
+            .iter()
+            .map(|r| Pose::new(r[0], r[1], r[2]))
+            .collect();
+        let ours = BSplineMotion::open_interpolating(&poses).unwrap();
+        let parameters: Vec<f64> = (0..poses.len()).map(|i| i as f64).collect();
+        let oracle = crate::manifold::task::InterpolatingSpline::new(&poses, &parameters).unwrap();
+        for k in 0..=200 {
+            let u = 10.0 * k as f64 / 200.0;
+            let (a, b) = (ours.quaternion(u), oracle.quaternion(u));
+            let d = a - b;
+            assert!(d.dot(&d).sqrt() < 1e-10, "u = {u}: {a:?} vs {b:?}");
+        }
+    }
+
     /// Regression: the interpolation systems are solved in linear time, not by a dense
     /// factorization (a server accepts 20,000 poses).
     #[test]
