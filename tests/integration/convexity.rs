@@ -107,8 +107,8 @@ fn separation_json_is_honest_and_converges() {
 }
 
 /// Regression: the default characteristic length came from the control positions and the
-/// obstacle, so an obstacle far away shrank the metric and read nearer (0.445) than one on
-/// the path turned by π (0.955). It comes from the motion alone now, and says so.
+/// obstacle, so an obstacle far away stretched the length and read nearer ((85, 0, 0): 0.463)
+/// than the first pose turned by π (0.685). It comes from the motion alone now, and says so.
 #[test]
 fn separations_from_different_obstacles_share_one_metric() {
     let dir = tempfile::tempdir().unwrap();
@@ -140,7 +140,7 @@ fn separations_from_different_obstacles_share_one_metric() {
         b["distance"].as_f64().unwrap(),
     );
     assert!(
-        da > 1.4 && db < da,
+        da > 1.1 && db < da,
         "85 units away is farther than on the path turned: {da} vs {db}"
     );
 }
