@@ -1,7 +1,7 @@
 //! Kinematic convexity (chapter 4) as `kinatlas hull` and `separation` print it.
 
 use crate::convexity::hull::PoseHull;
-use crate::convexity::separation::Separation;
+use crate::convexity::separation::{LengthSource, Separation};
 
 impl PoseHull {
     /// A readable summary.
@@ -30,8 +30,14 @@ impl Separation {
     /// A readable summary.
     pub fn to_table(&self) -> String {
         let [x, y, theta] = self.nearest.pose;
+        let from = match self.length_from {
+            Some(LengthSource::Given) => ", given",
+            Some(LengthSource::ControlPositions) => ", of the control positions",
+            Some(LengthSource::Positions) => ", of the positions",
+            None => "",
+        };
         let mut out = format!(
-            "distance {:.6} (characteristic length {:.4}) at t = {:.6}: pose x {:.4}, y {:.4}, theta {:.4}\n\
+            "distance {:.6} (characteristic length {:.4}{from}) at t = {:.6}: pose x {:.4}, y {:.4}, theta {:.4}\n\
              level  estimate    hulls\n",
             self.distance, self.length, self.nearest.t, x, y, theta
         );
