@@ -323,3 +323,372 @@ pub fn trammel_motion(rng: &mut SplitMix64, angles: &[f64], closed: bool) -> (Mo
         }
     }
 }
+
+/// What generated a motion of the type benchmark, in the fixed frame, with the dimensions
+/// the Cramér–Rao bound needs ([`crate::cramer_rao::Model`]'s order). Simulated by code of
+/// its own: circle–circle intersections in closed form, no linkage code of the library.
+#[derive(Clone, Debug)]
+pub enum Generated {
+    /// A crank-rocker four-bar: `dims` in `Model::FourBar`'s order.
+    FourBar { pivots: [Point; 2], dims: Vec<f64> },
+    /// A slider-crank: the crank pivot, the guide (point, unit direction); `dims` in
+    /// `Model::SliderCrank`'s order.
+    SliderCrank {
+        pivot: Point,
+        line: (Point, Vector2<f64>),
+        dims: Vec<f64>,
+    },
+    /// An elliptical trammel: the guides' meeting point.
+    Trammel { center: Point },
+    /// A geared 2R dyad driving `P` on an ellipse about `center`, `Q` on a rocker about
+    /// `pivot`; `dims` in `Model::Geared2R`'s order.
+    Geared2R {
+        center: Point,
+        pivot: Point,
+        dims: Vec<f64>,
+    },
+    /// `P` pinned to the coupler point of a crank-rocker (`pivots`: its two ground pivots
+    /// and its Roberts cognates' third, so a cognate's pivots are two of them), `Q` on a
+    /// rocker about `pivot`; `dims` in `Model::SixBar`'s order, `inner` its branch.
+    SixBar {
+        pivots: [Point; 3],
+        pivot: Point,
+        dims: Vec<f64>,
+        inner: f64,
+    },
+    /// A crank about `pivot` carrying the body, whose line slides through a block pivoted
+    /// at `swivel`.
+    InvertedSliderCrank { pivot: Point, swivel: Point },
+}
+
+impl Generated {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Generated::FourBar { .. } => "four-bar",
+            Generated::SliderCrank { .. } => "slider-crank",
+            Generated::Trammel { .. } => "elliptical-trammel",
+            Generated::Geared2R { .. } => "geared-2r",
+            Generated::SixBar { .. } => "six-bar",
+            Generated::InvertedSliderCrank { .. } => "inverted-slider-crank",
+        }
+    }
+}
+
+/// The types of the type benchmark, in its order.
+pub const GENERATED_TYPES: [&str; 6] = [
+    "four-bar",
+    "slider-crank",
+    "elliptical-trammel",
+    "geared-2r",
+    "six-bar",
+    "inverted-slider-crank",
+];
+
+/// Where the circle of radius `l` about `p` meets the circle of radius `r` about `c`, on
+/// branch `sign` (the side of `c → p`'s left for `+1`), and the cosine of the angle at the
+/// meeting point between its two radii (the transmission angle's); `None` where they do
+/// not meet.
+pub fn circles_meet(p: Point, l: f64, c: Point, r: f64, sign: f64) -> Option<(Point, f64)> {
+    let d = c - p;
+    let dd = d.norm();
+    if dd == 0.0 {
+        return None;
+    }
+    let along = (l * l - r * r + dd * dd) / (2.0 * dd);
+    let h2 = l * l - along * along;
+    if h2 < 0.0 {
+        return None;
+    }
+    let q = p + (d * along + Vector2::new(-d.y, d.x) * (sign * h2.sqrt())) / dd;
+    let cos_mu = (l * l + r * r - dd * dd) / (2.0 * l * r);
+    Some((q, cos_mu))
+}
+
+/// The coupler frames (origin at `P`, x-axis toward `Q`) of a body whose pin `P` is at
+/// `driver(t)` and whose pin `Q`, `l` from it, is on a rocker of radius `r` about `c` on
+/// branch `sign`, at the inputs `inputs`; `None` unless the transmission angle stays within
+/// [25°, 155°] over `check` (a whole cycle of the driver: away from the toggles).
+fn rocker_follower(
+    driver: &dyn Fn(f64) -> Point,
+    (l, c, r, sign): (f64, Point, f64, f64),
+    inputs: &[f64],
+    check: &[f64],
+) -> Option<Vec<Pose>> {
+    let limit = 25f64.to_radians().cos();
+    for &t in check {
+        let (_, cos_mu) = circles_meet(driver(t), l, c, r, sign)?;
+        if cos_mu.abs() > limit {
+            return None;
+        }
+    }
+    inputs
+        .iter()
+        .map(|&t| {
+            let p = driver(t);
+            let (q, _) = circles_meet(p, l, c, r, sign)?;
+            let pq = q - p;
+            Some(Pose::new(p.x, p.y, pq.y.atan2(pq.x)))
+        })
+        .collect()
+}
+
+/// A random rocker for a pin driven along `driver` (a closed curve of size about 1 about
+/// the origin): pivot 1.5–3 from the origin, radius and coupler 0.6–2.5, either branch.
+fn random_rocker(rng: &mut SplitMix64) -> (f64, Point, f64, f64) {
+    let at = rng.range(1.5, 3.0) * unit(rng.range(0.0, TAU));
+    let (l, r) = (rng.range(0.6, 2.5), rng.range(0.6, 2.5));
+    let sign = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+    (l, Point::from(at), r, sign)
+}
+
+/// Places coupler frames: the motion, the pins in the body frame, or `None` (see
+/// [`finish`]).
+fn placed(
+    couplers: &[Pose],
+    rng: &mut SplitMix64,
+    link: f64,
+    closed: bool,
+) -> Option<(Motion, [Point; 2], Pose)> {
+    let (body, place) = random_frames(rng, link);
+    let pins = [Point::origin(), Point::new(link, 0.0)];
+    finish(couplers, body, place, pins, closed).map(|(m, p)| (m, p, place))
+}
+
+/// A random geared 2R motion at dyad angles `inputs` (`inputs(rng)`): `P = r1 e^{iψ} +
+/// r2 e^{i(α2 − ψ)}` about the origin (an ellipse of semi-axes `r1 ± r2`, `r2/r1` in
+/// [0.15, 0.7]: neither nearly a circle nor nearly a segment), `Q` on a random rocker.
+pub fn geared_2r_motion(
+    rng: &mut SplitMix64,
+    inputs: &dyn Fn(&mut SplitMix64) -> Vec<f64>,
+    closed: bool,
+) -> (Motion, Generated) {
+    let check = cycle(360, 1.0, 0.0);
+    loop {
+        let r1 = 1.0;
+        let r2 = rng.range(0.15, 0.7);
+        let a2 = rng.range(0.0, TAU);
+        let driver = move |t: f64| Point::from(unit(t) * r1 + unit(a2 - t) * r2);
+        let rocker = random_rocker(rng);
+        let angles = inputs(rng);
+        let Some(couplers) = rocker_follower(&driver, rocker, &angles, &check) else {
+            continue;
+        };
+        let (l, c, r, _) = rocker;
+        let Some((motion, pins, place)) = placed(&couplers, rng, l, closed) else {
+            continue;
+        };
+        // In the fixed frame: the dyad's angles turn with the placement.
+        let (center, pivot) = (place.apply(Point::origin()), place.apply(c));
+        // The input ψ' = ψ + θ_place makes P = c' + r1 e^{iψ'} + r2 e^{i(α2' − ψ')}.
+        let a2_fixed = a2 + 2.0 * place.theta;
+        let dims = vec![
+            center.x, center.y, r1, r2, a2_fixed, pivot.x, pivot.y, r, pins[0].x, pins[0].y,
+            pins[1].x, pins[1].y,
+        ];
+        return (
+            motion,
+            Generated::Geared2R {
+                center,
+                pivot,
+                dims,
+            },
+        );
+    }
+}
+
+/// A random six-bar motion at crank angles `inputs(rng)`: `P` pinned to a coupler point
+/// of a random crank-rocker ([`crank_rocker`]'s dimensions, simulated here), at least 0.3
+/// coupler lengths from both of its pins (its curve is no circle), `Q` on a random rocker.
+pub fn six_bar_motion(
+    rng: &mut SplitMix64,
+    inputs: &dyn Fn(&mut SplitMix64) -> Vec<f64>,
+    closed: bool,
+) -> (Motion, Generated) {
+    let check = cycle(360, 1.0, 0.0);
+    loop {
+        let (linkage, branch) = crank_rocker(rng);
+        let (l2, l3, l4) = (linkage.crank, linkage.coupler, linkage.rocker);
+        let inner = if branch == Branch::Plus { 1.0 } else { -1.0 };
+        let (u, v) = (l3 * rng.range(-1.0, 2.0), l3 * rng.range(-1.5, 1.5));
+        if u.hypot(v) < 0.3 * l3 || (u - l3).hypot(v) < 0.3 * l3 {
+            continue;
+        }
+        let (a0, b0) = (Point::origin(), Point::new(1.0, 0.0));
+        // The inner four-bar's coupler point at crank angle φ.
+        let inner_point = move |phi: f64| -> Option<Point> {
+            let a = a0 + unit(phi) * l2;
+            let (b, _) = circles_meet(a, l3, b0, l4, inner)?;
+            let e = (b - a) / l3;
+            Some(a + e * u + Vector2::new(-e.y, e.x) * v)
+        };
+        if check.iter().any(|&t| inner_point(t).is_none()) {
+            continue;
+        }
+        let driver = move |t: f64| inner_point(t).unwrap_or(Point::new(f64::NAN, f64::NAN));
+        // The rocker about a point near the inner linkage, scaled to its curve.
+        let (l, c, r, sign) = random_rocker(rng);
+        let middle = check
+            .iter()
+            .fold(Vector2::zeros(), |s, &t| s + driver(t).coords)
+            / check.len() as f64;
+        let size = l3.max(1.0);
+        let rocker = (
+            l * size,
+            Point::from(middle + c.coords * size),
+            r * size,
+            sign,
+        );
+        let angles = inputs(rng);
+        let Some(couplers) = rocker_follower(&driver, rocker, &angles, &check) else {
+            continue;
+        };
+        let Some((motion, pins, place)) = placed(&couplers, rng, rocker.0, closed) else {
+            continue;
+        };
+        // Roberts' third pivot: A0 B0 C0 is similar to A B P.
+        let c0 = a0 + Vector2::new(u, v) / l3;
+        let [p0, p1, p2] = [a0, b0, c0].map(|p| place.apply(p));
+        let pivot = place.apply(rocker.1);
+        let a0f = place.apply(a0);
+        let dims = vec![
+            a0f.x, a0f.y, p1.x, p1.y, l2, l3, l4, u, v, pivot.x, pivot.y, rocker.2, pins[0].x,
+            pins[0].y, pins[1].x, pins[1].y,
+        ];
+        return (
+            motion,
+            Generated::SixBar {
+                pivots: [p0, p1, p2],
+                pivot,
+                dims,
+                inner,
+            },
+        );
+    }
+}
+
+/// A random inverted slider-crank's motion at crank angles `inputs(rng)`: crank 1 about the
+/// origin carrying the body at its pin `P`; the body line, at offset `k` from `P`, slides
+/// through a block pivoted at `(d, 0)`, `d` in [1.6, 3], `|k| ≤ 0.5 (d − 1)` (the line
+/// never reaches the fold where it is perpendicular to `P B0`).
+pub fn inverted_slider_crank_motion(
+    rng: &mut SplitMix64,
+    inputs: &dyn Fn(&mut SplitMix64) -> Vec<f64>,
+    closed: bool,
+) -> (Motion, Generated) {
+    loop {
+        let d = rng.range(1.6, 3.0);
+        let k = 0.5 * (d - 1.0) * rng.range(-1.0, 1.0);
+        let b0 = Point::new(d, 0.0);
+        let angles = inputs(rng);
+        // The body frame at the pin, its x-axis along the line: n(θ)·(B0 − P) = k.
+        let couplers: Vec<Pose> = angles
+            .iter()
+            .map(|&phi| {
+                let p = Point::from(unit(phi));
+                let w = b0 - p;
+                let theta = w.y.atan2(w.x) - (k / w.norm()).asin();
+                Pose::new(p.x, p.y, theta)
+            })
+            .collect();
+        // The second "pin": the line's point nearest the block at the first pose.
+        let reach = (b0 - Point::from(unit(angles[0]))).norm();
+        let (body, place) = random_frames(rng, reach);
+        let pins = [Point::origin(), Point::new(reach, k)];
+        if let Some((motion, _)) = finish(&couplers, body, place, pins, closed) {
+            return (
+                motion,
+                Generated::InvertedSliderCrank {
+                    pivot: place.apply(Point::origin()),
+                    swivel: place.apply(b0),
+                },
+            );
+        }
+    }
+}
+
+/// The four-bar, slider-crank and trammel motions of [`four_bar_motion`],
+/// [`slider_crank_motion`], [`trammel_motion`] with their [`Generated`] truth.
+pub fn generated_motion(
+    rng: &mut SplitMix64,
+    kind: &str,
+    inputs: &dyn Fn(&mut SplitMix64) -> Vec<f64>,
+    closed: bool,
+) -> (Motion, Generated) {
+    match kind {
+        "four-bar" => {
+            let (motion, truth) = four_bar_motion(rng, inputs, closed);
+            let Truth::FourBar {
+                pivots: [a0, b0],
+                pins: [pa, pb],
+            } = truth
+            else {
+                unreachable!("a four-bar's truth")
+            };
+            let first = motion.poses()[0];
+            let (a, b) = (first.apply(pa), first.apply(pb));
+            let dims = vec![
+                a0.x,
+                a0.y,
+                b0.x,
+                b0.y,
+                (a - a0).norm(),
+                (b - b0).norm(),
+                pa.x,
+                pa.y,
+                pb.x,
+                pb.y,
+            ];
+            (
+                motion,
+                Generated::FourBar {
+                    pivots: [a0, b0],
+                    dims,
+                },
+            )
+        }
+        "slider-crank" => {
+            let angles = inputs(rng);
+            let (motion, truth) = slider_crank_motion(rng, &angles, closed);
+            let Truth::SliderCrank {
+                pivot,
+                line: (on, dir),
+                pins: [pa, pb],
+            } = truth
+            else {
+                unreachable!("a slider-crank's truth")
+            };
+            let n = Vector2::new(-dir.y, dir.x);
+            let crank = (motion.poses()[0].apply(pa) - pivot).norm();
+            let dims = vec![
+                pivot.x,
+                pivot.y,
+                crank,
+                n.y.atan2(n.x),
+                n.dot(&on.coords),
+                pa.x,
+                pa.y,
+                pb.x,
+                pb.y,
+            ];
+            (
+                motion,
+                Generated::SliderCrank {
+                    pivot,
+                    line: (on, dir),
+                    dims,
+                },
+            )
+        }
+        "elliptical-trammel" => {
+            let angles = inputs(rng);
+            let (motion, truth) = trammel_motion(rng, &angles, closed);
+            let Truth::Trammel { center } = truth else {
+                unreachable!("a trammel's truth")
+            };
+            (motion, Generated::Trammel { center })
+        }
+        "geared-2r" => geared_2r_motion(rng, inputs, closed),
+        "six-bar" => six_bar_motion(rng, inputs, closed),
+        _ => inverted_slider_crank_motion(rng, inputs, closed),
+    }
+}

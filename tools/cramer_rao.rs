@@ -29,6 +29,15 @@ pub enum Model {
     /// `[a0x, a0y, crank, γ, h, pax, pay, pbx, pby]`: the crank pivot, the crank, the
     /// slider line `(cos γ, sin γ)·X = h` and the two pins in the body frame.
     SliderCrank,
+    /// `[cx, cy, r1, r2, α2, c0x, c0y, r, pax, pay, pbx, pby]`: the pin `P` driven by a
+    /// geared 2R dyad, `c + r1 e^{iψ} + r2 e^{i(α2 − ψ)}` (an ellipse of semi-axes
+    /// `r1 ± r2`), `Q` on a rocker of radius `r` about `c0`, and the pins in the body frame.
+    Geared2R,
+    /// `[a0x, a0y, b0x, b0y, l2, l3, l4, u, v, c0x, c0y, r, pax, pay, pbx, pby]`: `P`
+    /// pinned to the coupler point `(u, v)` (coupler frame) of the four-bar of pivots `A0`,
+    /// `B0`, links `l2, l3, l4`, assembled on branch `inner`; `Q` on a rocker of radius `r`
+    /// about `c0`; the pins in the body frame.
+    SixBar { inner: f64 },
 }
 
 fn unit(angle: f64) -> Vector2<f64> {
@@ -37,6 +46,16 @@ fn unit(angle: f64) -> Vector2<f64> {
 
 fn perp(v: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(-v.y, v.x)
+}
+
+/// Where the circle of radius `l` about `p` meets the circle of radius `r` about `c`, on
+/// branch `sign`.
+fn meet(p: Vector2<f64>, l: f64, c: Vector2<f64>, r: f64, sign: f64) -> Option<Vector2<f64>> {
+    let d = c - p;
+    let dd = d.norm();
+    let along = (l * l - r * r + dd * dd) / (2.0 * dd);
+    let h2 = l * l - along * along;
+    (dd > 0.0 && h2 >= 0.0).then(|| p + (d * along + perp(d) * (sign * h2.sqrt())) / dd)
 }
 
 /// The body pose with pins `pa`, `pb` (body frame) at `a`, `b` (fixed frame).
@@ -53,6 +72,8 @@ impl Model {
         match self {
             Model::FourBar => 10,
             Model::SliderCrank => 9,
+            Model::Geared2R => 12,
+            Model::SixBar { .. } => 16,
         }
     }
 
@@ -84,6 +105,21 @@ impl Model {
                     let b = a + n * off + perp(n) * (sign * h2.sqrt());
                     pose_through(pa, pb, a, b)
                 })
+            }
+            Model::Geared2R => {
+                let (pa, pb) = (v(8), v(10));
+                let a = v(0) + unit(phi) * x[2] + unit(x[4] - phi) * x[3];
+                let b = meet(a, (pb - pa).norm(), v(5), x[7], sign)?;
+                Some(pose_through(pa, pb, a, b))
+            }
+            Model::SixBar { inner } => {
+                let (pa, pb) = (v(12), v(14));
+                let a = v(0) + unit(phi) * x[4];
+                let b = meet(a, x[5], v(2), x[6], inner)?;
+                let e = (b - a) / x[5];
+                let p = a + e * x[7] + perp(e) * x[8];
+                let q = meet(p, (pb - pa).norm(), v(9), x[11], sign)?;
+                Some(pose_through(pa, pb, p, q))
             }
         }
     }
@@ -174,6 +210,8 @@ impl Model {
         match self {
             Model::FourBar => [6, 8],
             Model::SliderCrank => [5, 7],
+            Model::Geared2R => [8, 10],
+            Model::SixBar { .. } => [12, 14],
         }
     }
 
@@ -181,6 +219,9 @@ impl Model {
     /// crank pin's angle about the crank pivot, and the branch putting the other pin
     /// nearest its place.
     pub fn input(self, x: &[f64], pose: &Pose) -> (f64, f64) {
+        if matches!(self, Model::Geared2R | Model::SixBar { .. }) {
+            return self.searched_input(x, pose);
+        }
         let [i, j] = self.pins().map(|k| Point::new(x[k], x[k + 1]));
         let (a, b) = (pose.apply(i), pose.apply(j));
         let phi = (a.y - x[1]).atan2(a.x - x[0]);
@@ -189,5 +230,38 @@ impl Model {
                 .map_or(f64::INFINITY, |p| (p.apply(j) - b).norm())
         };
         (phi, if miss(1.0) <= miss(-1.0) { 1.0 } else { -1.0 })
+    }
+
+    /// The input and branch at which the mechanism `x` comes nearest the body pose `pose`,
+    /// by search: a grid of 3600 inputs on both branches, then golden-section refinement.
+    fn searched_input(self, x: &[f64], pose: &Pose) -> (f64, f64) {
+        let miss = |phi: f64, sign: f64| {
+            self.pose(x, phi, sign).map_or(f64::INFINITY, |p| {
+                (p.x - pose.x).powi(2)
+                    + (p.y - pose.y).powi(2)
+                    + angle_difference(p.theta, pose.theta).powi(2)
+            })
+        };
+        let step = std::f64::consts::TAU / 3600.0;
+        let (mut best, mut sign, mut low) = (f64::INFINITY, 1.0, 0.0);
+        for s in [1.0, -1.0] {
+            for k in 0..3600 {
+                let m = miss(k as f64 * step, s);
+                if m < best {
+                    (best, sign, low) = (m, s, k as f64 * step);
+                }
+            }
+        }
+        let (mut a, mut b) = (low - step, low + step);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if miss(c, sign) < miss(d, sign) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        (0.5 * (a + b), sign)
     }
 }

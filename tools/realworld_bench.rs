@@ -28,14 +28,22 @@
 //!   from its JSON, is at most 1.5 times the fit of the generating four-bar itself to the
 //!   same noisy points, measured the same way (RMS distance to the traced curve, both
 //!   assembly branches, over the points' RMS radius).
+//! - **types** (`--rows types`, `--type-cases` per row): motions of every type — four-bar,
+//!   slider-crank, trammel, geared 2R, six-bar, inverted slider-crank — at noise 0, 0.1%,
+//!   0.3%, 0.5% and 40% open portions: right when the top result is the generating type
+//!   (noise-free: exact), cases the Cramér–Rao bound cannot decide counted apart (see
+//!   `realworld_types.rs`).
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
-//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse] [--sparse-points 15]
+//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse,types] [--sparse-points 15]
+//!     [--type-cases 2]
 
 #[path = "common.rs"]
 mod common;
 #[path = "cramer_rao.rs"]
 mod cramer_rao;
+#[path = "realworld_types.rs"]
+mod realworld_types;
 #[path = "resimulate.rs"]
 mod resimulate;
 
@@ -419,6 +427,9 @@ struct Args {
     /// The rows to run, comma separated.
     #[arg(long, default_value = "5,4,noise,partial,bounds,sparse")]
     rows: String,
+    /// Cases per type row (each type at each noise level and its open portion).
+    #[arg(long, default_value_t = 2)]
+    type_cases: usize,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -432,6 +443,7 @@ fn main() -> anyhow::Result<()> {
         seed,
         sparse_points,
         rows: rows_wanted,
+        type_cases,
     } = Args::parse();
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
@@ -715,6 +727,12 @@ fn main() -> anyhow::Result<()> {
         }
     }
 
+    let types = if wanted.contains(&"types") {
+        realworld_types::types_rows(&atlas, &options, type_cases, seed + 20)?
+    } else {
+        Vec::new()
+    };
+
     if wanted.contains(&"bounds") {
         rows.push(bounds_row(&atlas, cases, seed + 9)?);
     }
@@ -777,6 +795,9 @@ fn main() -> anyhow::Result<()> {
         }
         println!("\n{}", r.label);
         r.failures.iter().for_each(|f| println!("  {f}"));
+    }
+    if !types.is_empty() {
+        realworld_types::print_types(&types);
     }
     Ok(())
 }
