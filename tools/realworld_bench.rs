@@ -33,9 +33,13 @@
 //!   0.3%, 0.5% and 40% open portions: right when the top result is the generating type
 //!   (noise-free: exact), cases the Cramér–Rao bound cannot decide counted apart (see
 //!   `realworld_types.rs`).
+//! - **path-types** (`--rows path-types`): noisy paths (0.1%, 0.3%) of a four-bar's coupler
+//!   point, an ellipse (a trammel's point), a conic generator's hyperbola or parabola arc, a
+//!   slider's segment and a slider-crank's coupler point: right when the top path result is
+//!   of the source's type and fits as well as the generating curve (`realworld_types.rs`).
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
-//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse,types] [--sparse-points 15]
+//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse,types,path-types] [--sparse-points 15]
 //!     [--type-cases 2]
 
 #[path = "common.rs"]
@@ -732,6 +736,11 @@ fn main() -> anyhow::Result<()> {
     } else {
         Vec::new()
     };
+    let path_types = if wanted.contains(&"path-types") {
+        realworld_types::path_type_rows(&atlas, type_cases, seed + 30)?
+    } else {
+        Vec::new()
+    };
 
     if wanted.contains(&"bounds") {
         rows.push(bounds_row(&atlas, cases, seed + 9)?);
@@ -748,11 +757,27 @@ fn main() -> anyhow::Result<()> {
         )?);
     }
 
+    if !rows.is_empty() {
+        print_rows(&rows);
+    }
+    if !types.is_empty() {
+        let title = "motion: generating type, task";
+        realworld_types::print_types(title, &types, realworld_types::MOTION_NOTE);
+    }
+    if !path_types.is_empty() {
+        let title = "path: source, noise";
+        realworld_types::print_types(title, &path_types, realworld_types::PATH_NOTE);
+    }
+    Ok(())
+}
+
+/// Prints the rows' table, the spreads' comparison and the failures.
+fn print_rows(rows: &[Row]) {
     println!(
         "{:<46} {:>5} {:>7} {:>10} {:>9} {:>9}",
         "task kind", "cases", "right", "attainable", "med ms", "max ms"
     );
-    for r in &rows {
+    for r in rows {
         let attainable = if r.attainable.is_empty() {
             "-".to_string()
         } else {
@@ -789,17 +814,13 @@ fn main() -> anyhow::Result<()> {
             r.spreads.len()
         );
     }
-    for r in &rows {
+    for r in rows {
         if r.failures.is_empty() {
             continue;
         }
         println!("\n{}", r.label);
         r.failures.iter().for_each(|f| println!("  {f}"));
     }
-    if !types.is_empty() {
-        realworld_types::print_types(&types);
-    }
-    Ok(())
 }
 
 /// Why a path result breaks `bounds`, recomputed from its JSON alone (empty when it does not).

@@ -249,6 +249,18 @@ fn nested_rivals(truth: &Generated, clean: &Motion, level: f64) -> Option<Vec<(f
         _ => return Some(Vec::new()),
     };
     let inputs: Vec<(f64, f64)> = clean.poses().iter().map(|p| model.input(&x, p)).collect();
+    // The bound's model must take the generating poses at their inputs: a check of the
+    // generator and the model against each other.
+    for (pose, &(phi, sign)) in clean.poses().iter().zip(&inputs) {
+        let at = model.pose(&x, phi, sign)?;
+        let miss = (at.x - pose.x).hypot(at.y - pose.y) / s
+            + kinatlas::kinematics::motion::angle_difference(at.theta, pose.theta).abs();
+        assert!(
+            miss < 1e-7,
+            "the bound's {} model misses a generating pose by {miss:e}",
+            truth.type_name()
+        );
+    }
     let cov = model.covariance(&x, &inputs, level * s, level)?;
     let p = model.dimensions();
     // λ of the function g with gradient w (`g / σ_g`, squared).
@@ -455,24 +467,17 @@ pub fn types_rows(
     Ok(out)
 }
 
-/// Prints the type rows' table: the rate over the decidable cases, the undecidable apart.
-pub fn print_types(rows: &[TypeRow]) {
+/// Prints a table of type rows under `title`, then `note`, then the rows' failures.
+pub fn print_types(title: &str, rows: &[TypeRow], note: &str) {
     println!(
-        "\n{:<36} {:>5} {:>7} {:>11} {:>8} {:>8} {:>9} {:>9}",
-        "generating type, task",
-        "cases",
-        "right",
-        "undecidable",
-        "in top 5",
-        "top fail",
-        "med ms",
-        "max ms"
+        "\n{:<52} {:>5} {:>7} {:>11} {:>8} {:>8} {:>9} {:>9}",
+        title, "cases", "right", "undecidable", "in top 5", "top fail", "med ms", "max ms"
     );
     for r in rows {
         let decidable = r.row.cases - r.undecidable;
         let in_top = r.ranks.iter().filter(|k| k.is_some_and(|k| k < 5)).count();
         println!(
-            "{:<36} {:>5} {:>6.0}% {:>11} {:>8} {:>8} {:>9.0} {:>9.0}",
+            "{:<52} {:>5} {:>6.0}% {:>11} {:>8} {:>8} {:>9.0} {:>9.0}",
             r.row.label,
             r.row.cases,
             100.0 * r.row.right as f64 / decidable.max(1) as f64,
@@ -483,12 +488,7 @@ pub fn print_types(rows: &[TypeRow]) {
             r.row.times.iter().cloned().fold(0.0, f64::max)
         );
     }
-    println!(
-        "(right: the top result is the generating type, over the decidable cases; noise-free \
-         also exact: error and re-simulation <= 1e-6, pivots within 0.5%. undecidable: the \
-         Cramér–Rao bound gives a nested rival a BIC power below 97%. target: >= 97% noisy, \
-         100% noise-free. top fail: top results reported as not passing verification)"
-    );
+    println!("({note})");
     for r in rows {
         if r.row.failures.is_empty() {
             continue;
@@ -496,4 +496,232 @@ pub fn print_types(rows: &[TypeRow]) {
         println!("\n{}", r.row.label);
         r.row.failures.iter().for_each(|f| println!("  {f}"));
     }
+}
+
+/// The note under the motion type table.
+pub const MOTION_NOTE: &str = "right: the top result is the generating type, over the \
+    decidable cases; noise-free also exact: error and re-simulation <= 1e-6, pivots within \
+    0.5%. undecidable: the Cramér–Rao bound gives a nested rival a BIC power below 97% \
+    (how many, and how many of them right). in top 5: the generating type among the first \
+    five. top fail: top results the answer marks as not passing verification. target: \
+    >= 97% noisy, 100% noise-free";
+
+/// The note under the path type table.
+pub const PATH_NOTE: &str = "right: the top result is of the source's type (an ellipse: \
+    trammel, standing for a trammel or a geared 2R; a slider-crank's coupler curve: \
+    four-bar) and its re-simulated fit is at most 1.5 times the generating curve's own fit \
+    to the same noisy points. in top 5: a result of that type among the first five";
+
+/// The path sources of the path type rows.
+pub const PATH_SOURCES: [&str; 5] = [
+    "four-bar coupler point",
+    "trammel point (ellipse)",
+    "conic generator (hyperbola/parabola)",
+    "slider (segment)",
+    "slider-crank coupler point",
+];
+
+/// The path types (`mechanism.type`) right for a source: a four-bar's coupler curve is a
+/// four-bar's; an ellipse is the trammel type's (which stands for an elliptical trammel or
+/// a geared 2R: the two trace the same family, and a path cannot tell them apart); a
+/// hyperbola or parabola arc the conic generator's; a segment the slider's. The catalogue of
+/// paths has no slider-crank: its coupler curves are four-bars' with the rocker infinitely
+/// long, and the four-bar is right for them when it fits as well as the generator.
+fn right_path_types(source: &str) -> &'static [&'static str] {
+    match source {
+        "four-bar coupler point" | "slider-crank coupler point" => &["four-bar"],
+        "trammel point (ellipse)" => &["trammel"],
+        "conic generator (hyperbola/parabola)" => &["conic-generator"],
+        _ => &["slider"],
+    }
+}
+
+/// A random crank-rocker's coupler-point function (simulated here) and whether it turns a
+/// whole cycle; coupler point in `[-1, 2] × [-1.5, 1.5]` coupler lengths.
+fn coupler_curve(rng: &mut SplitMix64) -> Box<dyn Fn(f64) -> Option<Point>> {
+    let (linkage, branch) = crate::common::crank_rocker(rng);
+    let (l2, l3, l4) = (linkage.crank, linkage.coupler, linkage.rocker);
+    let inner = if branch == kinatlas::kinematics::linkage::Branch::Plus {
+        1.0
+    } else {
+        -1.0
+    };
+    let (u, v) = (l3 * rng.range(-1.0, 2.0), l3 * rng.range(-1.5, 1.5));
+    Box::new(move |phi: f64| {
+        let a = Point::origin() + crate::common::unit(phi) * l2;
+        let (b, _) = crate::common::circles_meet(a, l3, Point::new(1.0, 0.0), l4, inner)?;
+        let e = (b - a) / l3;
+        Some(a + e * u + Vector2::new(-e.y, e.x) * v)
+    })
+}
+
+/// A path source's curve as a function of its parameter over `[0, 1]`, and whether it is
+/// closed.
+fn path_source(rng: &mut SplitMix64, source: &str) -> (Box<dyn Fn(f64) -> Option<Point>>, bool) {
+    use crate::common::unit;
+    match source {
+        "four-bar coupler point" => {
+            let f = coupler_curve(rng);
+            (Box::new(move |t| f(TAU * t)), true)
+        }
+        "trammel point (ellipse)" => {
+            let (a, b) = (1.0, rng.range(0.2, 0.8));
+            (
+                Box::new(move |t| Some(Point::new(a * (TAU * t).cos(), b * (TAU * t).sin()))),
+                true,
+            )
+        }
+        "conic generator (hyperbola/parabola)" => {
+            if rng.uniform() < 0.5 {
+                let (beta, reach) = (rng.range(0.5, 2.0), rng.range(0.8, 1.5));
+                (
+                    Box::new(move |t| {
+                        let s = reach * (2.0 * t - 1.0);
+                        Some(Point::new(s.cosh(), beta * s.sinh()))
+                    }),
+                    false,
+                )
+            } else {
+                let reach = rng.range(0.7, 1.5);
+                (
+                    Box::new(move |t| {
+                        let s = reach * (2.0 * t - 1.0);
+                        Some(Point::new(s, s * s))
+                    }),
+                    false,
+                )
+            }
+        }
+        "slider (segment)" => (Box::new(move |t| Some(Point::new(t, 0.0))), false),
+        _ => {
+            let e = rng.range(-0.8, 0.8);
+            let l = (1.0 + e.abs()) * rng.range(1.2, 3.0);
+            let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+            let (u, v) = (l * rng.range(-1.0, 2.0), l * rng.range(-1.5, 1.5));
+            (
+                Box::new(move |t| {
+                    let a = unit(TAU * t);
+                    let bx = a.x + side * (l * l - (e - a.y).powi(2)).sqrt();
+                    let ab = Vector2::new(bx - a.x, e - a.y) / l;
+                    Some(Point::from(a + ab * u + Vector2::new(-ab.y, ab.x) * v))
+                }),
+                true,
+            )
+        }
+    }
+}
+
+/// RMS distance from `task` to the polyline `curve` over the task's RMS radius.
+fn fit_to(task: &[Point], curve: &[Point], closed: bool) -> f64 {
+    let mut pieces = vec![curve.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()];
+    if closed {
+        if let (Some(a), Some(b)) = (curve.first(), curve.last()) {
+            pieces.push(vec![[b.x, b.y], [a.x, a.y]]);
+        }
+    }
+    let radius = kinatlas::shape::curve::rms_radius(task);
+    let sq: f64 = task.iter().map(|p| to_pieces(*p, &pieces).powi(2)).sum();
+    (sq / task.len() as f64).sqrt() / radius
+}
+
+/// The path type rows: per source and noise level (0.1%, 0.3% of the path's RMS radius),
+/// the rate at which the top result is of the right type and fits within 1.5 times the
+/// generating curve's own fit to the same noisy points.
+pub fn path_type_rows(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<Vec<TypeRow>> {
+    use crate::resimulate::resimulated_fit;
+    use kinatlas::query::{query_path, PathQueryOptions};
+    let mut out = Vec::new();
+    for (t, source) in PATH_SOURCES.iter().enumerate() {
+        for (j, level) in [0.001, 0.003].into_iter().enumerate() {
+            let mut rng = SplitMix64::new(seed + 1000 * t as u64 + j as u64);
+            let mut row = TypeRow {
+                row: Row::new(&format!("{source}, {:.1}% noise", 100.0 * level)),
+                undecidable: 0,
+                undecidable_right: 0,
+                ranks: Vec::new(),
+                top_failed: 0,
+            };
+            for case in 0..cases {
+                let (f, closed) = path_source(&mut rng, source);
+                // A random similarity.
+                let (k, turn) = (10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
+                let shift = Vector2::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
+                let place = |p: Point| {
+                    let (c, s) = (turn.cos(), turn.sin());
+                    Point::new(k * (c * p.x - s * p.y), k * (s * p.x + c * p.y)) + shift
+                };
+                let at = |n: usize, i: usize| {
+                    let span = if closed { n } else { n - 1 };
+                    f(i as f64 / span as f64).map(place)
+                };
+                let (Some(clean), Some(dense)) = (
+                    (0..100).map(|i| at(100, i)).collect::<Option<Vec<Point>>>(),
+                    (0..20_000)
+                        .map(|i| at(20_000, i))
+                        .collect::<Option<Vec<Point>>>(),
+                ) else {
+                    anyhow::bail!("a {source} path does not assemble");
+                };
+                let sigma = level * kinatlas::shape::curve::rms_radius(&clean);
+                let task: Vec<Point> = clean
+                    .iter()
+                    .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
+                    .collect();
+                let own = fit_to(&task, &dense, closed);
+                let options = PathQueryOptions {
+                    closed: Some(closed),
+                    ..PathQueryOptions::default()
+                };
+                let start = Instant::now();
+                let json = serde_json::to_value(query_path(atlas, &task, &options)?)?;
+                row.row.times.push(start.elapsed().as_secs_f64() * 1e3);
+                row.row.cases += 1;
+                let results = json["results"].as_array().cloned().unwrap_or_default();
+                let wanted = right_path_types(source);
+                let is_right_type = |r: &Value| {
+                    r["mechanism"]["type"]
+                        .as_str()
+                        .is_some_and(|t| wanted.contains(&t))
+                };
+                row.ranks.push(results.iter().position(is_right_type));
+                let top = results.first().cloned().unwrap_or(Value::Null);
+                if top["passed"].as_bool() == Some(false) {
+                    row.top_failed += 1;
+                }
+                let fit = if top.is_null() {
+                    f64::INFINITY
+                } else {
+                    resimulated_fit(&task, &top["mechanism"])
+                };
+                if is_right_type(&top) && fit <= 1.5 * own {
+                    row.row.right += 1;
+                } else {
+                    let own_rank = row.ranks.last().copied().flatten().map_or(
+                        "right type absent".to_string(),
+                        |i| {
+                            format!(
+                                "right type rank {}: fit {:.3}%",
+                                i + 1,
+                                100.0 * num(&results[i]["fit_error"]).unwrap_or(f64::NAN)
+                            )
+                        },
+                    );
+                    let mut extra = String::new();
+                    if let Some(c) = num(&top["criterion"]) {
+                        extra += &format!(" criterion {c:.4e}");
+                    }
+                    row.row.failures.push(format!(
+                        "case {case}: top {} fit {:.3}% (reported {:.3}%){extra}, the \
+                         generator's {:.3}%; {own_rank}",
+                        top["mechanism"]["type"].as_str().unwrap_or("-"),
+                        100.0 * fit,
+                        100.0 * num(&top["fit_error"]).unwrap_or(f64::NAN),
+                        100.0 * own
+                    ));
+                }
+            }
+            out.push(row);
+        }
+    }
+    Ok(out)
 }
