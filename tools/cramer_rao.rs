@@ -235,11 +235,18 @@ impl Model {
     /// The input and branch at which the mechanism `x` comes nearest the body pose `pose`,
     /// by search: a grid of 3600 inputs on both branches, then golden-section refinement.
     fn searched_input(self, x: &[f64], pose: &Pose) -> (f64, f64) {
+        let (phi, sign, _) = self.nearest(x, pose, 1.0, 1.0);
+        (phi, sign)
+    }
+
+    /// The input, branch and weighted squared miss `(Δx² + Δy²) / σ_x² + Δθ² / σ_θ²` of
+    /// the pose of the mechanism `x` nearest `pose`: a grid of 3600 inputs on both
+    /// branches, then golden-section refinement.
+    fn nearest(self, x: &[f64], pose: &Pose, sigma_x: f64, sigma_theta: f64) -> (f64, f64, f64) {
         let miss = |phi: f64, sign: f64| {
             self.pose(x, phi, sign).map_or(f64::INFINITY, |p| {
-                (p.x - pose.x).powi(2)
-                    + (p.y - pose.y).powi(2)
-                    + angle_difference(p.theta, pose.theta).powi(2)
+                ((p.x - pose.x).powi(2) + (p.y - pose.y).powi(2)) / (sigma_x * sigma_x)
+                    + (angle_difference(p.theta, pose.theta) / sigma_theta).powi(2)
             })
         };
         let step = std::f64::consts::TAU / 3600.0;
@@ -262,6 +269,16 @@ impl Model {
                 a = c;
             }
         }
-        (0.5 * (a + b), sign)
+        let phi = 0.5 * (a + b);
+        (phi, sign, miss(phi, sign).min(best))
+    }
+
+    /// The weighted residual sum of squares of `poses` against the mechanism `x`, each pose
+    /// against the nearest pose the mechanism reaches ([`Model::nearest`]).
+    pub fn residual(self, x: &[f64], poses: &[Pose], sigma_x: f64, sigma_theta: f64) -> f64 {
+        poses
+            .iter()
+            .map(|p| self.nearest(x, p, sigma_x, sigma_theta).2)
+            .sum()
     }
 }

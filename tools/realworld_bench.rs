@@ -434,6 +434,9 @@ struct Args {
     /// Cases per type row (each type at each noise level and its open portion).
     #[arg(long, default_value_t = 2)]
     type_cases: usize,
+    /// Only these generating types in the type rows (comma separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    types: Vec<String>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -448,6 +451,7 @@ fn main() -> anyhow::Result<()> {
         sparse_points,
         rows: rows_wanted,
         type_cases,
+        types: only_types,
     } = Args::parse();
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
@@ -732,7 +736,7 @@ fn main() -> anyhow::Result<()> {
     }
 
     let types = if wanted.contains(&"types") {
-        realworld_types::types_rows(&atlas, &options, type_cases, seed + 20)?
+        realworld_types::types_rows(&atlas, &options, type_cases, seed + 20, &only_types)?
     } else {
         Vec::new()
     };

@@ -270,8 +270,17 @@ fn nested_rivals(truth: &Generated, clean: &Motion, level: f64) -> Option<Vec<(f
         w[i] = 1.0;
         w
     };
+    // A rival exhibited: the linearized nearest point of `g = 0`, `x − Σ w g / wᵀΣw`, made
+    // exactly the rival by `exact`, and its weighted residual on the clean poses.
+    let exhibited = |g: f64, w: &DVector<f64>, exact: &dyn Fn(&mut Vec<f64>)| {
+        let step = &cov * w * (g / w.dot(&(&cov * w)));
+        let mut rival: Vec<f64> = x.iter().zip(step.iter()).map(|(a, d)| a - d).collect();
+        exact(&mut rival);
+        model.residual(&rival, clean.poses(), level * s, level)
+    };
     Some(match truth {
-        // 1/l = 0: σ_{1/l} = σ_l / l², so λ = (l / σ_l)².
+        // 1/l = 0: σ_{1/l} = σ_l / l², so λ = (l / σ_l)² (linearized: a rival with an
+        // infinite link cannot be exhibited in this model).
         Generated::FourBar { .. } => {
             vec![(lambda(x[4], single(4)), 1), (lambda(x[5], single(5)), 1)]
         }
@@ -280,23 +289,36 @@ fn nested_rivals(truth: &Generated, clean: &Motion, level: f64) -> Option<Vec<(f
             let mut w = DVector::zeros(p);
             w[2] = 1.0;
             w[3] = -1.0;
-            vec![(lambda(x[3], single(3)), 2), (lambda(x[2] - x[3], w), 3)]
+            let circle = exhibited(x[3], &single(3), &|r| r[3] = 0.0);
+            let segment = exhibited(x[2] - x[3], &w, &|r| {
+                let mean = 0.5 * (r[2] + r[3]);
+                r[2] = mean;
+                r[3] = mean;
+            });
+            vec![(circle, 2), (segment, 3)]
         }
         Generated::SixBar { .. } => {
             // The coupler point's distance from the nearer pin, `(0, 0)` or `(l3, 0)`.
             let (u, v, l3) = (x[7], x[8], x[5]);
             let (da, db) = (u.hypot(v), (u - l3).hypot(v));
             let mut w = DVector::zeros(p);
-            if da <= db {
+            let lambda = if da <= db {
                 w[7] = u / da;
                 w[8] = v / da;
-                vec![(lambda(da, w), 6)]
+                exhibited(da, &w, &|r| {
+                    r[7] = 0.0;
+                    r[8] = 0.0;
+                })
             } else {
                 w[7] = (u - l3) / db;
                 w[8] = v / db;
                 w[5] = -(u - l3) / db;
-                vec![(lambda(db, w), 6)]
-            }
+                exhibited(db, &w, &|r| {
+                    r[7] = r[5];
+                    r[8] = 0.0;
+                })
+            };
+            vec![(lambda, 6)]
         }
         _ => Vec::new(),
     })
@@ -371,12 +393,16 @@ pub fn types_rows(
     options: &MotionQueryOptions,
     cases: usize,
     seed: u64,
+    only: &[String],
 ) -> anyhow::Result<Vec<TypeRow>> {
     let mut options = options.clone();
     options.lines = true;
     let mut out = Vec::new();
     let mut draws = SplitMix64::new(seed + 100);
     for (t, kind) in GENERATED_TYPES.iter().enumerate() {
+        if !only.is_empty() && !only.iter().any(|o| o == kind) {
+            continue;
+        }
         let tasks: Vec<(Option<f64>, String)> = LEVELS
             .iter()
             .map(|&l| (Some(l), format!("{kind}, {:.1}% noise", 100.0 * l)))
@@ -438,6 +464,9 @@ pub fn types_rows(
                     row.undecidable_right += usize::from(right);
                 } else if right {
                     row.row.right += 1;
+                }
+                if !right && std::env::var_os("REALWORLD_DEBUG").is_some() {
+                    println!("{label} case {case}: top {top}");
                 }
                 if !right {
                     let own = row
