@@ -20,17 +20,26 @@
 //! or rocker curvature `1/l` is zero is a slider-crank, a slider-crank whose crank curvature
 //! is zero a trammel, a geared 2R whose ellipse is a circle (`r2 = 0`) a four-bar and whose
 //! ellipse is a segment (`r1 = r2`) a slider-crank, a six-bar whose coupler point is a pin of
-//! its inner four-bar a four-bar. To first order, the best fit of `R` to the noise-free
-//! poses leaves a weighted residual `λ = (g / σ_g)²` (noise units), `σ_g` the Cramér–Rao
-//! standard deviation of `g` from those poses at the task's noise (`cramer_rao.rs`). The
-//! likelihood-ratio statistic of `T` over `R` on the noisy poses is then a non-central
-//! χ² of `Δk` (the difference of their dimensions) degrees of freedom and non-centrality `λ`;
-//! an information criterion with a penalty of `ln N` per dimension (`N` = 3 × poses
-//! residuals, BIC) prefers `T` when it exceeds `Δk ln N`. A case is **undecidable** when that
-//! happens with probability below 97% (sampled) for some nested rival: no criterion of that
-//! kind could be right as often as the target there. Undecidable cases are counted apart and
-//! left out of the rate. Trammels and inverted slider-cranks nest no simpler type of the
-//! catalogue; their cases are always decidable.
+//! its inner four-bar a four-bar. The rival is *exhibited*: from the generating dimensions
+//! `x`, the Cramér–Rao covariance `Σ` of them on the noise-free poses at the task's noise
+//! (`cramer_rao.rs`) gives the linearized nearest point of `g = 0`, `x − Σ∇g g / ∇gᵀΣ∇g`,
+//! which is then made exactly the rival (`r2 = 0`; `r1 = r2` at their mean; the coupler point
+//! on the pin), and `λ` is its weighted residual sum of squares on the noise-free poses
+//! (noise units, each pose against the rival's nearest pose, input searched). The
+//! likelihood-ratio statistic of `T` over `R` on the noisy poses is then about a non-central
+//! χ² of `Δk` (the difference of their dimensions) degrees of freedom and non-centrality at
+//! most `λ`; an information criterion with a penalty of `ln N` per dimension (`N` = 3 ×
+//! poses residuals, BIC) prefers `T` when it exceeds `Δk ln N`. A case is **undecidable**
+//! when that happens with probability below 97% (sampled) for some exhibited rival: a
+//! simpler mechanism fits the poses within what the noise explains, and no criterion of that
+//! kind could be right as often as the target there. Since the exhibited rival is one rival,
+//! not the best, a case is counted undecidable only when the rival is shown; undecidable
+//! cases are counted apart and left out of the rate. A four-bar's or slider-crank's rival
+//! (an infinite link) cannot be exhibited in these models: there `λ = (l / σ_l)²`, the
+//! linearized value, which for the generated links (within a factor 4 of the ground) is far
+//! beyond any threshold. Trammels and inverted slider-cranks nest no simpler type of the
+//! catalogue; their cases are always decidable. The path rows count none undecidable: no
+//! bound of path fits is computed here.
 
 use std::time::Instant;
 
