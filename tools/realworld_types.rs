@@ -539,8 +539,9 @@ pub fn print_types(title: &str, rows: &[TypeRow], note: &str) {
 /// The note under the motion type table.
 pub const MOTION_NOTE: &str = "right: the top result is the generating type, over the \
     decidable cases; noise-free also exact: error and re-simulation <= 1e-6, pivots within \
-    0.5%. undecidable: the Cramér–Rao bound gives a nested rival a BIC power below 97% \
-    (how many, and how many of them right). in top 5: the generating type among the first \
+    0.5%. undecidable: a simpler nested rival, exhibited from the Cramér–Rao \
+    bound, fits the clean poses so well that a BIC-like choice is right less than 97% of the \
+    time (how many, and how many of them right). in top 5: the generating type among the first \
     five. top fail: top results the answer marks as not passing verification. target: \
     >= 97% noisy, 100% noise-free";
 
