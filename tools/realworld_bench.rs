@@ -40,7 +40,7 @@
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
 //!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse,types,path-types] [--sparse-points 15]
-//!     [--type-cases 2]
+//!     [--type-cases 2] [--types four-bar,six-bar,...] [--type-tasks 0,0.1,0.3,0.5,open]
 
 #[path = "common.rs"]
 mod common;
@@ -437,6 +437,10 @@ struct Args {
     /// Only these generating types in the type rows (comma separated; default all).
     #[arg(long, value_delimiter = ',')]
     types: Vec<String>,
+    /// Only these tasks in the type rows: noise levels in percent (0, 0.1, 0.3, 0.5) and
+    /// `open` (comma separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    type_tasks: Vec<String>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -452,6 +456,7 @@ fn main() -> anyhow::Result<()> {
         rows: rows_wanted,
         type_cases,
         types: only_types,
+        type_tasks,
     } = Args::parse();
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
@@ -736,7 +741,14 @@ fn main() -> anyhow::Result<()> {
     }
 
     let types = if wanted.contains(&"types") {
-        realworld_types::types_rows(&atlas, &options, type_cases, seed + 20, &only_types)?
+        realworld_types::types_rows(
+            &atlas,
+            &options,
+            type_cases,
+            seed + 20,
+            &only_types,
+            &type_tasks,
+        )?
     } else {
         Vec::new()
     };

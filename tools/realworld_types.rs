@@ -403,6 +403,7 @@ pub fn types_rows(
     cases: usize,
     seed: u64,
     only: &[String],
+    tasks_wanted: &[String],
 ) -> anyhow::Result<Vec<TypeRow>> {
     let mut options = options.clone();
     options.lines = true;
@@ -418,6 +419,10 @@ pub fn types_rows(
             .chain([(None, format!("{kind}, 40% open"))])
             .collect();
         for (j, (level, label)) in tasks.into_iter().enumerate() {
+            let name = level.map_or("open".to_string(), |l| format!("{}", 100.0 * l));
+            if !tasks_wanted.is_empty() && !tasks_wanted.contains(&name) {
+                continue;
+            }
             let mut rng = SplitMix64::new(seed + 1000 * t as u64 + j as u64);
             let mut row = TypeRow {
                 row: Row::new(&label),
