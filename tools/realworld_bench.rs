@@ -28,14 +28,26 @@
 //!   from its JSON, is at most 1.5 times the fit of the generating four-bar itself to the
 //!   same noisy points, measured the same way (RMS distance to the traced curve, both
 //!   assembly branches, over the points' RMS radius).
+//! - **types** (`--rows types`, `--type-cases` per row): motions of every type — four-bar,
+//!   slider-crank, trammel, geared 2R, six-bar, inverted slider-crank — at noise 0, 0.1%,
+//!   0.3%, 0.5% and 40% open portions: right when the top result is the generating type
+//!   (noise-free: exact), cases the Cramér–Rao bound cannot decide counted apart (see
+//!   `realworld_types.rs`).
+//! - **path-types** (`--rows path-types`): noisy paths (0.1%, 0.3%) of a four-bar's coupler
+//!   point, an ellipse (a trammel's point), a conic generator's hyperbola or parabola arc, a
+//!   slider's segment and a slider-crank's coupler point: right when the top path result is
+//!   of the source's type and fits as well as the generating curve (`realworld_types.rs`).
 //!
 //! cargo run --release --example realworld_bench -- --library FILE [--cases 20] [--seed 15]
-//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse] [--sparse-points 15]
+//!     [--grid 100] [--rows 5,4,noise,partial,bounds,sparse,types,path-types] [--sparse-points 15]
+//!     [--type-cases 2] [--types four-bar,six-bar,...] [--type-tasks 0,0.1,0.3,0.5,open]
 
 #[path = "common.rs"]
 mod common;
 #[path = "cramer_rao.rs"]
 mod cramer_rao;
+#[path = "realworld_types.rs"]
+mod realworld_types;
 #[path = "resimulate.rs"]
 mod resimulate;
 
@@ -419,6 +431,16 @@ struct Args {
     /// The rows to run, comma separated.
     #[arg(long, default_value = "5,4,noise,partial,bounds,sparse")]
     rows: String,
+    /// Cases per type row (each type at each noise level and its open portion).
+    #[arg(long, default_value_t = 2)]
+    type_cases: usize,
+    /// Only these generating types in the type rows (comma separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    types: Vec<String>,
+    /// Only these tasks in the type rows: noise levels in percent (0, 0.1, 0.3, 0.5) and
+    /// `open` (comma separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    type_tasks: Vec<String>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -432,6 +454,9 @@ fn main() -> anyhow::Result<()> {
         seed,
         sparse_points,
         rows: rows_wanted,
+        type_cases,
+        types: only_types,
+        type_tasks,
     } = Args::parse();
     let wanted: Vec<&str> = rows_wanted.split(',').collect();
     let options = MotionQueryOptions {
@@ -715,6 +740,24 @@ fn main() -> anyhow::Result<()> {
         }
     }
 
+    let types = if wanted.contains(&"types") {
+        realworld_types::types_rows(
+            &atlas,
+            &options,
+            type_cases,
+            seed + 20,
+            &only_types,
+            &type_tasks,
+        )?
+    } else {
+        Vec::new()
+    };
+    let path_types = if wanted.contains(&"path-types") {
+        realworld_types::path_type_rows(&atlas, type_cases, seed + 30)?
+    } else {
+        Vec::new()
+    };
+
     if wanted.contains(&"bounds") {
         rows.push(bounds_row(&atlas, cases, seed + 9)?);
     }
@@ -730,11 +773,27 @@ fn main() -> anyhow::Result<()> {
         )?);
     }
 
+    if !rows.is_empty() {
+        print_rows(&rows);
+    }
+    if !types.is_empty() {
+        let title = "motion: generating type, task";
+        realworld_types::print_types(title, &types, realworld_types::MOTION_NOTE);
+    }
+    if !path_types.is_empty() {
+        let title = "path: source, noise";
+        realworld_types::print_types(title, &path_types, realworld_types::PATH_NOTE);
+    }
+    Ok(())
+}
+
+/// Prints the rows' table, the spreads' comparison and the failures.
+fn print_rows(rows: &[Row]) {
     println!(
         "{:<46} {:>5} {:>7} {:>10} {:>9} {:>9}",
         "task kind", "cases", "right", "attainable", "med ms", "max ms"
     );
-    for r in &rows {
+    for r in rows {
         let attainable = if r.attainable.is_empty() {
             "-".to_string()
         } else {
@@ -771,14 +830,13 @@ fn main() -> anyhow::Result<()> {
             r.spreads.len()
         );
     }
-    for r in &rows {
+    for r in rows {
         if r.failures.is_empty() {
             continue;
         }
         println!("\n{}", r.label);
         r.failures.iter().for_each(|f| println!("  {f}"));
     }
-    Ok(())
 }
 
 /// Why a path result breaks `bounds`, recomputed from its JSON alone (empty when it does not).
