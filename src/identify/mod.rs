@@ -12,6 +12,9 @@
 //!   (chapter 8.5: the error map).
 //! - [`coupler`] finds the body point whose trajectory is a similar copy of a given
 //!   four-bar's coupler curve (chapter 7.5).
+//! - [`dyads`] finds, in closed form, every body point whose trajectory is an exact circle
+//!   or line (an RR or PR dyad): the null vectors of one linear system over all the poses
+//!   that lie on the dyad quadric, seeds of the circle and line fits.
 //! - [`burmester`] answers four or five precision poses with their circle and centre points
 //!   (Burmester theory).
 //!
@@ -21,11 +24,13 @@
 
 pub mod burmester;
 pub mod coupler;
+pub mod dyads;
 pub mod ellipse;
 pub mod error_map;
 pub mod least_squares;
 
 pub use coupler::best_coupler_point;
+pub use dyads::{dyad_seeds, exact_dyads};
 pub use ellipse::{best_ellipse_point, ellipse_points};
 pub use error_map::{error_map, BestPoint, ErrorMap};
 pub use least_squares::{

@@ -272,3 +272,114 @@ fn a_noisy_elliptical_trammel_ranks_as_a_trammel() {
         assert!(c["error"].as_f64().unwrap() < 0.01, "{c:#}");
     }
 }
+
+/// 40% open portions (100 poses) of seeded random crank-rockers' coupler motions, in random
+/// body frames: the query identifies both pins' exact arcs or circles, whatever the map's
+/// minima, so the exact four-bar on the generating pivots is among the mechanisms, its
+/// error at the numerical floor and its verification exact.
+#[test]
+fn partial_crank_rocker_motions_assemble_their_exact_four_bar() {
+    use kinatlas::kinematics::geom::Pose;
+    use kinatlas::kinematics::linkage::Grashof;
+    let mut rng = SplitMix64::new(33);
+    let dir = tempfile::tempdir().unwrap();
+    let mut cases = 0;
+    while cases < 6 {
+        let mut len = || 4f64.powf(rng.range(-1.0, 1.0));
+        let (l2, l3, l4) = (len(), len(), len());
+        let ground = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+        let Ok(linkage) = FourBar::new(ground, l2, l3, l4, [0.0, 0.0]) else {
+            continue;
+        };
+        if linkage.grashof() != Grashof::CrankRocker {
+            continue;
+        }
+        let branch = if rng.uniform() < 0.5 {
+            Branch::Plus
+        } else {
+            Branch::Minus
+        };
+        let start = rng.range(0.0, TAU);
+        let body = Pose::new(
+            l3 * rng.range(-0.5, 1.5),
+            l3 * rng.range(-1.0, 1.0),
+            rng.range(0.0, TAU),
+        );
+        let place = Pose::new(
+            rng.range(-5.0, 5.0),
+            rng.range(-5.0, 5.0),
+            rng.range(0.0, TAU),
+        );
+        let poses: Vec<Pose> = (0..100)
+            .map(|i| {
+                let at = linkage
+                    .position(start + 0.4 * TAU * i as f64 / 99.0, branch)
+                    .unwrap();
+                let ab = at.b - at.a;
+                place.compose(&Pose::new(at.a.x, at.a.y, ab.y.atan2(ab.x)).compose(&body))
+            })
+            .collect();
+        // The size constraint errors are divided by: the frame origin's RMS radius.
+        let n = poses.len() as f64;
+        let (mx, my) = (
+            poses.iter().map(|p| p.x).sum::<f64>() / n,
+            poses.iter().map(|p| p.y).sum::<f64>() / n,
+        );
+        let scale = (poses
+            .iter()
+            .map(|p| (p.x - mx).powi(2) + (p.y - my).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        // Both pins inside the default region (half-side 3 motion sizes).
+        let inv = body.inverse();
+        let pins = [Point::origin(), Point::new(l3, 0.0)].map(|q| inv.apply(q));
+        if pins.iter().any(|q| q.x.abs().max(q.y.abs()) > 3.0 * scale) {
+            continue;
+        }
+        cases += 1;
+        let pivots = ground.map(|g| place.apply(g));
+        let mut csv = String::from("x,y,theta\n");
+        for p in &poses {
+            csv += &format!("{},{},{}\n", p.x, p.y, p.theta);
+        }
+        let file = write(dir.path(), &format!("partial-{cases}.csv"), &csv);
+        let report = query(
+            dir.path(),
+            &[file.to_str().unwrap(), "--open", "--grid", "30", "-k", "40"],
+        );
+        let s = report["query"]["scale"].as_f64().unwrap();
+        let tol = 1e-6 * s;
+        let exact = report["results"].as_array().unwrap().iter().find(|r| {
+            let m = &r["mechanism"];
+            if r["type"] != "four-bar" {
+                return false;
+            }
+            let g = [xy(&m["ground"][0]), xy(&m["ground"][1])];
+            let [a, b] = pivots.map(|p| [p.x, p.y]);
+            (close(g[0], a, tol) && close(g[1], b, tol))
+                || (close(g[0], b, tol) && close(g[1], a, tol))
+        });
+        let Some(exact) = exact else {
+            panic!("case {cases}: no four-bar on the pivots {pivots:?}: {report:#}");
+        };
+        assert!(
+            exact["error"].as_f64().unwrap() < 1e-9,
+            "case {cases}: {exact:#}"
+        );
+        let v = &exact["verification"];
+        assert!(
+            v["position_deviation"].as_f64().unwrap() < 1e-6
+                && v["unassembled"] == 0
+                && v["branch_changes"] == 0,
+            "case {cases}: {exact:#}"
+        );
+        for c in exact["constraints"].as_array().unwrap() {
+            let p = xy(&c["body_point"]);
+            assert!(
+                pins.iter().any(|q| close(p, [q.x, q.y], tol)),
+                "case {cases}: {c:#} against pins {pins:?}"
+            );
+        }
+    }
+}

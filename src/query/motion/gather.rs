@@ -1,6 +1,7 @@
 //! A motion query's constraints (steps 1 and 2 of [`super`]): each family's separated minima
-//! of the error map seed exact least-squares fits, beside the region-wide searches; repeats
-//! are merged.
+//! of the error map seed exact least-squares fits, beside the region-wide searches and the
+//! closed-form dyads of all the poses ([`exact_dyads`]: every body point on an exact circle
+//! or line, however little of it the motion sweeps); repeats are merged.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -11,7 +12,7 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, circle_point_from, constraint_error,
-    ellipse_points, line_point_from, line_points, motion_scale, ErrorMap, FixedCurve,
+    ellipse_points, exact_dyads, line_point_from, line_points, motion_scale, ErrorMap, FixedCurve,
     PointConstraint,
 };
 use crate::kinematics::geom::{Equiform, Point};
@@ -91,6 +92,12 @@ pub(super) fn constraints(
         let jobs: Vec<Job<'_>> = vec![
             Box::new(|| each(&|p| circle_point_from(motion, p).ok(), &circle_seeds)),
             Box::new(|| each(&|p| line_point_from(motion, p).ok(), &seeds("line"))),
+            // The map's minima of a rocker that swings little lie along a long, flat valley
+            // and may all miss its pin; the closed-form dyads do not depend on the map.
+            Box::new(|| {
+                crate::cancel::check()?;
+                Ok(exact_dyads(motion))
+            }),
             Box::new(|| {
                 crate::cancel::check()?;
                 Ok(ellipse_points(motion, &seeds("ellipse")).unwrap_or_default())
