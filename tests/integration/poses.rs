@@ -383,3 +383,34 @@ fn partial_crank_rocker_motions_assemble_their_exact_four_bar() {
         }
     }
 }
+
+#[test]
+fn a_partial_motion_whose_rocker_pin_no_map_minimum_finds_gives_its_four_bar() {
+    // 40% of a random crank-rocker's cycle (100 poses, open) on which, with the default
+    // library's error map, the crank pin's arc was found but no map minimum led to the
+    // rocker pin's, so a six-bar of error 3.6e-3 ranked first: the closed-form dyads, which
+    // need no map, find both pins whatever the library.
+    let file = example("tests/data/partial-four-bar-six-bar-first.csv");
+    let dir = tempfile::tempdir().unwrap();
+    let report = query(
+        dir.path(),
+        &[file.to_str().unwrap(), "--open", "--grid", "40"],
+    );
+    let top = &report["results"][0];
+    assert_eq!(top["type"], "four-bar", "{top:#}");
+    assert!(top["error"].as_f64().unwrap() < 1e-9, "{top:#}");
+    let ground = [
+        xy(&top["mechanism"]["ground"][0]),
+        xy(&top["mechanism"]["ground"][1]),
+    ];
+    let pivots = [
+        [-0.657041298824657, -4.0621154863755145],
+        [0.34293374429885914, -4.0550505638619905],
+    ];
+    let s = report["query"]["scale"].as_f64().unwrap();
+    let on = |g: [f64; 2]| pivots.iter().any(|p| close(g, *p, 1e-6 * s));
+    assert!(
+        on(ground[0]) && on(ground[1]),
+        "{ground:?} against {pivots:?}"
+    );
+}

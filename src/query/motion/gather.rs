@@ -334,3 +334,58 @@ pub(super) fn identify_report(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::identify::testing::crank_rocker;
+    use crate::shape::descriptor::DescriptorKind;
+
+    /// An open 40% of the chapter 7.6 crank-rocker's motion and a map that offers no minima
+    /// (as when every grid minimum of a rocker's long, flat valley misses its pin): both
+    /// pins are still among the constraints, exact, each on its pivot.
+    #[test]
+    fn both_pins_are_found_without_the_maps_minima() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny.kinatlas");
+        let preset = crate::library::preset::Preset::named("tiny").unwrap();
+        crate::library::build::build(&preset, &file, &|_| {}).unwrap();
+        let atlas = Atlas::open(&file).unwrap();
+        let (_, closed) = crank_rocker();
+        let motion = Motion::new(closed.poses()[..40].to_vec(), false).unwrap();
+        let region = [-1.0, -2.0, 6.0, 2.0];
+        let map = ErrorMap {
+            region,
+            grid: 10,
+            kind: DescriptorKind::Position,
+            errors: BTreeMap::new(),
+            degenerate: vec![false; 100],
+            best: BTreeMap::new(),
+            unusable: 0,
+        };
+        let unusable = AtomicUsize::new(0);
+        let (distinct, _) = constraints(
+            &atlas,
+            &motion,
+            &map,
+            region,
+            &MotionQueryOptions::default(),
+            &unusable,
+        )
+        .unwrap();
+        for (pin, pivot) in [([0.0, 0.0], [0.0, 0.0]), ([5.0, 0.0], [3.8, 0.0])] {
+            let found = distinct.iter().find(|c| {
+                let center = match c.fixed {
+                    FixedCurve::Circle { center, .. } | FixedCurve::Arc { center, .. } => center,
+                    _ => return false,
+                };
+                let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+                d(c.body_point, pin) < 1e-6 && d(center, pivot) < 1e-6
+            });
+            let found = found.unwrap_or_else(|| panic!("pin {pin:?} not in {distinct:#?}"));
+            assert!(found.error < 1e-9, "{found:?}");
+        }
+    }
+}
