@@ -168,7 +168,7 @@ pub fn dyad_seeds(motion: &Motion) -> Vec<(Point, bool)> {
         // in complex numbers.
         let cw = Vector2::new(c.x * w.x - c.y * w.y, c.x * w.y + c.y * w.x);
         let denominator = lambda * lambda + c.norm_squared();
-        if !(denominator > 0.0) {
+        if denominator.is_nan() || denominator <= 0.0 {
             continue;
         }
         let body = (p * lambda + cw) / denominator;
