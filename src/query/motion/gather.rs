@@ -1,6 +1,7 @@
 //! A motion query's constraints (steps 1 and 2 of [`super`]): each family's separated minima
-//! of the error map seed exact least-squares fits, beside the region-wide searches; repeats
-//! are merged.
+//! of the error map seed exact least-squares fits, beside the region-wide searches and the
+//! closed-form dyads of all the poses ([`exact_dyads`]: every body point on an exact circle
+//! or line, however little of it the motion sweeps); repeats are merged.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -11,7 +12,7 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::identify::{
     best_circle_point, best_coupler_point, best_ellipse_point, circle_point_from, constraint_error,
-    ellipse_points, line_point_from, line_points, motion_scale, ErrorMap, FixedCurve,
+    ellipse_points, exact_dyads, line_point_from, line_points, motion_scale, ErrorMap, FixedCurve,
     PointConstraint,
 };
 use crate::kinematics::geom::{Equiform, Point};
@@ -91,6 +92,12 @@ pub(super) fn constraints(
         let jobs: Vec<Job<'_>> = vec![
             Box::new(|| each(&|p| circle_point_from(motion, p).ok(), &circle_seeds)),
             Box::new(|| each(&|p| line_point_from(motion, p).ok(), &seeds("line"))),
+            // The map's minima of a rocker that swings little lie along a long, flat valley
+            // and may all miss its pin; the closed-form dyads do not depend on the map.
+            Box::new(|| {
+                crate::cancel::check()?;
+                Ok(exact_dyads(motion))
+            }),
             Box::new(|| {
                 crate::cancel::check()?;
                 Ok(ellipse_points(motion, &seeds("ellipse")).unwrap_or_default())
@@ -326,4 +333,59 @@ pub(super) fn identify_report(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::identify::testing::crank_rocker;
+    use crate::shape::descriptor::DescriptorKind;
+
+    /// An open 40% of the chapter 7.6 crank-rocker's motion and a map that offers no minima
+    /// (as when every grid minimum of a rocker's long, flat valley misses its pin): both
+    /// pins are still among the constraints, exact, each on its pivot.
+    #[test]
+    fn both_pins_are_found_without_the_maps_minima() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny.kinatlas");
+        let preset = crate::library::preset::Preset::named("tiny").unwrap();
+        crate::library::build::build(&preset, &file, &|_| {}).unwrap();
+        let atlas = Atlas::open(&file).unwrap();
+        let (_, closed) = crank_rocker();
+        let motion = Motion::new(closed.poses()[..40].to_vec(), false).unwrap();
+        let region = [-1.0, -2.0, 6.0, 2.0];
+        let map = ErrorMap {
+            region,
+            grid: 10,
+            kind: DescriptorKind::Position,
+            errors: BTreeMap::new(),
+            degenerate: vec![false; 100],
+            best: BTreeMap::new(),
+            unusable: 0,
+        };
+        let unusable = AtomicUsize::new(0);
+        let (distinct, _) = constraints(
+            &atlas,
+            &motion,
+            &map,
+            region,
+            &MotionQueryOptions::default(),
+            &unusable,
+        )
+        .unwrap();
+        for (pin, pivot) in [([0.0, 0.0], [0.0, 0.0]), ([5.0, 0.0], [3.8, 0.0])] {
+            let found = distinct.iter().find(|c| {
+                let center = match c.fixed {
+                    FixedCurve::Circle { center, .. } | FixedCurve::Arc { center, .. } => center,
+                    _ => return false,
+                };
+                let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+                d(c.body_point, pin) < 1e-6 && d(center, pivot) < 1e-6
+            });
+            let found = found.unwrap_or_else(|| panic!("pin {pin:?} not in {distinct:#?}"));
+            assert!(found.error < 1e-9, "{found:?}");
+        }
+    }
 }
