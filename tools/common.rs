@@ -74,6 +74,14 @@ pub fn quantile(values: &mut [f64], q: f64) -> f64 {
 /// evenly spaced by arc length from a random start, moved by a random similarity, with
 /// Gaussian noise of 0.2% of the path's RMS radius.
 pub fn noisy_path(rng: &mut SplitMix64, closed: bool) -> Vec<Point> {
+    noisy_portion(rng, if closed { 1.0 } else { 0.4 }, 0.002)
+}
+
+/// A task as [`noisy_path`] makes it, of `fraction` of the circuit's length (the whole
+/// loop, closed, when `fraction` is 1, else an open portion of 100 points), with Gaussian
+/// noise of `noise` times the path's RMS radius.
+pub fn noisy_portion(rng: &mut SplitMix64, fraction: f64, noise: f64) -> Vec<Point> {
+    let closed = fraction >= 1.0;
     let m = random_four_bar(rng, 5.0);
     let circuits = m.circuits(2048);
     let c = &circuits[(rng.next_u64() % circuits.len() as u64) as usize];
@@ -93,7 +101,7 @@ pub fn noisy_path(rng: &mut SplitMix64, closed: bool) -> Vec<Point> {
             .to_vec()
     } else {
         loop_curve
-            .portion(start, 0.4, 100)
+            .portion(start, fraction, 100)
             .expect("portion")
             .points()
             .to_vec()
@@ -109,7 +117,7 @@ pub fn noisy_path(rng: &mut SplitMix64, closed: bool) -> Vec<Point> {
             )
         })
         .collect();
-    let sigma = 0.002 * kinatlas::shape::curve::rms_radius(&moved);
+    let sigma = noise * kinatlas::shape::curve::rms_radius(&moved);
     moved
         .iter()
         .map(|p| Point::new(p.x + sigma * rng.normal(), p.y + sigma * rng.normal()))
