@@ -5,8 +5,8 @@
 //! re-simulated from its JSON alone, by code independent of the query, and its fit measured.
 //!
 //! cargo run --release --example path_bench -- [--library FILE (default: build the default
-//!     preset into a temporary folder)] [--cases 30] [--seed 11]
-//!     [--kinds closed,open40,open20,exact20] [--quiet]
+//!     preset, or the preset file --preset names, into a temporary folder)] [--cases 30] [--seed 11]
+//!     [--kinds closed,open40,open20,exact20] [--dump DIR] [--quiet]
 
 #[path = "common.rs"]
 mod common;
@@ -38,6 +38,10 @@ struct Args {
     /// The library queried [default: the default preset, built into a temporary folder].
     #[arg(long, value_name = "FILE")]
     library: Option<PathBuf>,
+    /// Without --library: the preset TOML file built and queried [default: the default
+    /// preset].
+    #[arg(long, value_name = "FILE", conflicts_with = "library")]
+    preset: Option<PathBuf>,
     /// Cases per kind.
     #[arg(long, default_value_t = 30)]
     cases: usize,
@@ -52,6 +56,9 @@ struct Args {
         default_value = "closed,open40,open20,exact20"
     )]
     kinds: Vec<String>,
+    /// Write each case's points to DIR/KIND-CASE.csv, to query them again.
+    #[arg(long, value_name = "DIR")]
+    dump: Option<PathBuf>,
     /// Print only the summary lines.
     #[arg(long)]
     quiet: bool,
@@ -60,9 +67,11 @@ struct Args {
 fn main() -> anyhow::Result<()> {
     let Args {
         library,
+        preset,
         cases,
         seed,
         kinds,
+        dump,
         quiet,
     } = Args::parse();
     if let Some(bad) = kinds.iter().find(|k| !KINDS.iter().any(|(n, ..)| n == k)) {
@@ -72,12 +81,22 @@ fn main() -> anyhow::Result<()> {
     let file = match library {
         Some(f) => f,
         None => {
+            use kinatlas::library::preset::Preset;
+            let preset = match &preset {
+                Some(f) => {
+                    Preset::from_toml(&std::fs::read_to_string(f)?, &f.display().to_string())?
+                }
+                None => Preset::named("default")?,
+            };
             let file = dir.path().join("default.sqlite");
-            kinatlas::library::build::build(
-                &kinatlas::library::preset::Preset::named("default")?,
-                &file,
-                &|_| {},
-            )?;
+            let t = Instant::now();
+            kinatlas::library::build::build(&preset, &file, &|_| {})?;
+            println!(
+                "built     preset {} in {:.1} s, {:.0} MB",
+                preset.name,
+                t.elapsed().as_secs_f64(),
+                std::fs::metadata(&file)?.len() as f64 / 1e6
+            );
             file
         }
     };
@@ -99,6 +118,13 @@ fn main() -> anyhow::Result<()> {
             let points = noisy_portion(&mut rng, fraction, noise);
             if !run {
                 continue;
+            }
+            if let Some(dir) = &dump {
+                let mut csv = String::from("x,y\n");
+                for p in &points {
+                    csv += &format!("{},{}\n", p.x, p.y);
+                }
+                std::fs::write(dir.join(format!("{name}-{case}.csv")), csv)?;
             }
             let options = PathQueryOptions {
                 closed: Some(closed),

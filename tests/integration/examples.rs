@@ -19,7 +19,23 @@ fn example_paths_are_the_linkages_they_claim() {
     let open: Vec<_> = (0..40)
         .map(|i| point(0.4 * tau * i as f64 / 39.0))
         .collect();
-    for (name, points) in [("table6.2-closed.csv", closed), ("table6.2-open.csv", open)] {
+    // Table 6.4's triple rocker as chapter 6.3.2 states its open path: the input angle at
+    // steps of 0.01 over its whole feasible range, from the toggle at one end to the last
+    // step before the other, on the branch (Minus) that reproduces Table 6.3.
+    let m64 = FourBar::from_reference(-2.0, -3.0, 0.2, 3.0, 1.0, 2.0, 1.6, 0.5, 0.3).unwrap();
+    let range = m64.input_ranges()[0];
+    let steps = (range.width() / 0.01).floor() as usize;
+    let table_6_4: Vec<_> = (0..=steps)
+        .map(|i| {
+            let phi = (range.lo + 0.01 * i as f64).min(range.hi);
+            m64.position(phi, Branch::Minus).unwrap().coupler_point
+        })
+        .collect();
+    for (name, points) in [
+        ("table6.2-closed.csv", closed),
+        ("table6.2-open.csv", open),
+        ("table6.4-open.csv", table_6_4),
+    ] {
         let mut text = String::from("x,y\n");
         for p in &points {
             text.push_str(&format!("{:.9},{:.9}\n", p.x, p.y));
