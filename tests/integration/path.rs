@@ -587,3 +587,59 @@ fn sparse_uneven_points_fit_as_well_as_their_own_four_bar() {
     let missed = misses(&fifth, false, &starts);
     assert!(missed.is_empty(), "fifths: {missed:#?}");
 }
+
+#[path = "../../tools/resimulate.rs"]
+mod resimulate;
+
+/// The default preset's library: `KINATLAS_LIBRARY` when it names one built from the
+/// shipped default preset, else one built here.
+fn default_library() -> PathBuf {
+    let shipped = serde_json::to_value(Preset::named("default").unwrap()).unwrap();
+    if let Some(file) = std::env::var_os("KINATLAS_LIBRARY").map(PathBuf::from) {
+        if Atlas::open(&file).is_ok_and(|a| a.info().preset == shipped) {
+            return file;
+        }
+    }
+    library("default", || Preset::named("default").unwrap())
+}
+
+/// Chapter 6.3.2's open path, Table 6.4's triple rocker over its whole input range from
+/// toggle to toggle, is traced by the top answer (its linkage or a cognate) to 0.1% of the
+/// path's size, measured on the answer re-simulated from its JSON.
+#[test]
+fn table_6_4_open_path_is_recovered() {
+    let dir = tempfile::tempdir().unwrap();
+    let library = default_library();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("library/examples/table6.4-open.csv");
+    let out = kinatlas(
+        dir.path(),
+        &[
+            "query",
+            "path",
+            file.to_str().unwrap(),
+            "--open",
+            "--json",
+            "--library",
+            library.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let points: Vec<Point> = std::fs::read_to_string(&file)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (x, y) = l.split_once(',').unwrap();
+            Point::new(x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    let top = &report["results"][0];
+    let fit = resimulate::resimulated_fit(&points, &top["mechanism"]);
+    assert!(fit <= 1e-3, "top {top}: re-simulated fit {fit}");
+    assert_eq!(top["mechanism"]["type"], "four-bar");
+}

@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::library::atlas::{Atlas, Directions, Entry};
+use crate::library::family::{FamilyKind, COUPLER_SAMPLES, PORTION_POINTS};
 use crate::library::mechanism::Mechanism;
 use crate::numeric::fourier::Spectrum;
 use crate::shape::align::{align, curve_spectrum, fit_to_points, AlignOptions};
@@ -31,6 +32,8 @@ pub(super) struct Candidate {
     pub(super) entry: Entry,
     /// The spectrum, at the library's resolution, of the curve it was aligned to.
     pub(super) described: Arc<Spectrum>,
+    /// The same curve's spectrum at the [`ORDERING`] resolution.
+    coarse: Arc<Spectrum>,
     pub(super) shape_error: f64,
     /// What candidates are ordered by: the shape error, or for a sparse path the RMS
     /// distance of its points to the candidate's curve placed on them.
@@ -86,7 +89,7 @@ pub(super) fn aligned_candidates(
         samples: ORDERING.samples.min(samples),
         ..ORDERING
     };
-    let coarse = curve_spectrum(curve, ordering.samples)?;
+    let coarse = Arc::new(curve_spectrum(curve, ordering.samples)?);
     let entries = atlas.entries(&ids);
     let unreadable = ids.len() - entries.len();
     let wanted = |e: &Entry| options.bounds.allows_type(Mechanism::type_of(e.family));
@@ -96,7 +99,8 @@ pub(super) fn aligned_candidates(
         .filter(wanted)
         .map(|entry| {
             let (family, params) = (entry.family, entry.params.clone());
-            match aligned(entry, described.clone(), &coarse, task, ordering) {
+            let spectra = (described.clone(), coarse.clone());
+            match aligned(entry, spectra, Scale::Coarse, task, ordering) {
                 Some(c) => Ok(Some(c)),
                 // An entry the build described always regenerates: one that does not is
                 // damaged.
@@ -112,17 +116,30 @@ pub(super) fn aligned_candidates(
     Ok((candidates, unusable, damaged))
 }
 
-/// An entry's curve regenerated and aligned at `resolution` to the curve of spectrum
-/// `spectrum` (at that resolution; `described` at the library's), and placed on the task:
-/// ordered by its shape error, or for a sparse path by its fit to the task's points, not
-/// to their spline.
+/// Which of a curve's two spectra an alignment is at.
+#[derive(Clone, Copy, PartialEq)]
+enum Scale {
+    /// The [`ORDERING`] resolution.
+    Coarse,
+    /// The library's own.
+    Full,
+}
+
+/// An entry's curve regenerated and aligned at `resolution` to the curve of spectra
+/// `(described, coarse)` (at the library's resolution and at [`ORDERING`]'s; `scale` says
+/// which one `resolution` is), and placed on the task: ordered by its shape error, or for
+/// a sparse path by its fit to the task's points, not to their spline.
 fn aligned(
     entry: Entry,
-    described: Arc<Spectrum>,
-    spectrum: &Spectrum,
+    (described, coarse): (Arc<Spectrum>, Arc<Spectrum>),
+    scale: Scale,
     task: &Normalized,
     resolution: Resolution,
 ) -> Option<Candidate> {
+    let spectrum = match scale {
+        Scale::Coarse => coarse.clone(),
+        Scale::Full => described.clone(),
+    };
     let c = match resolution.trace {
         Some(trace) => entry.family.curve_traced(&entry.params, trace),
         None => entry.curve(),
@@ -133,7 +150,7 @@ fn aligned(
         ..AlignOptions::default()
     };
     let samples = resolution.samples;
-    let alignment = align(spectrum, &curve_spectrum(&c, samples).ok()?, &exact_shifts).ok()?;
+    let alignment = align(&spectrum, &curve_spectrum(&c, samples).ok()?, &exact_shifts).ok()?;
     let (transform, order) = if task.points.len() < SPARSE_PATH_POINTS {
         fit_to_points(
             &task.points,
@@ -148,6 +165,7 @@ fn aligned(
     Some(Candidate {
         entry,
         described,
+        coarse,
         shape_error: alignment.error,
         order,
         mechanism,
@@ -155,11 +173,14 @@ fn aligned(
 }
 
 /// The chosen candidates aligned again at the library's own resolution (leaving out any
-/// that no longer align or place), in their new order.
+/// that no longer align or place), in their new order; for an open task a portion is first
+/// moved along its circuit and stretched to the part that matches the task best
+/// ([`rewindowed`]).
 pub(super) fn realigned(
     task: &Normalized,
     chosen: Vec<&Candidate>,
     samples: usize,
+    open: bool,
 ) -> Vec<Candidate> {
     let full = Resolution {
         samples,
@@ -168,17 +189,87 @@ pub(super) fn realigned(
     let mut candidates: Vec<Candidate> = chosen
         .into_par_iter()
         .filter_map(|c| {
-            aligned(
-                c.entry.clone(),
-                c.described.clone(),
-                &c.described,
-                task,
-                full,
-            )
+            let entry = if open {
+                rewindowed(&c.entry, &c.coarse)
+            } else {
+                c.entry.clone()
+            };
+            let spectra = (c.described.clone(), c.coarse.clone());
+            aligned(entry, spectra, Scale::Full, task, full)
         })
         .collect();
     candidates.sort_by(|a, b| a.order.total_cmp(&b.order));
     candidates
+}
+
+/// The first step of the window search, as a fraction of the circuit's length, and the
+/// step below which it stops: the library's portions start a sixth of a circuit apart.
+const WINDOW_STEP: (f64, f64) = (0.05, 0.002);
+
+/// Shortest and longest window, as fractions of the circuit's length.
+const WINDOW_LENGTHS: (f64, f64) = (0.05, 0.95);
+
+/// A portion entry with its window on its circuit (start and length, the last two
+/// parameters) moved to where the portion's shape matches the task's of coarse spectrum
+/// `coarse` best, by a pattern search on the alignment error at the [`ORDERING`]
+/// resolution: each end alone and both together are moved by a step, halved when no move
+/// gains. The library's portions come in a few lengths from a few starts; a task's arc
+/// seldom begins and ends where one does, and the alignment maps end onto end. Other
+/// entries, and one whose circuit cannot be traced, as they are.
+fn rewindowed(entry: &Entry, coarse: &Spectrum) -> Entry {
+    if entry.family != FamilyKind::FourBarPortion || entry.params.len() < 2 {
+        return entry.clone();
+    }
+    let n = entry.params.len() - 2;
+    // Traced as the library traces it: a short window of a coarser trace loses its shape.
+    let Ok(circuit) = FamilyKind::FourBar.curve_traced(&entry.params[..n], COUPLER_SAMPLES) else {
+        return entry.clone();
+    };
+    let exact_shifts = AlignOptions {
+        subsample: false,
+        ..AlignOptions::default()
+    };
+    let error = |start: f64, end: f64| -> Option<f64> {
+        let length = end - start;
+        if !(WINDOW_LENGTHS.0..=WINDOW_LENGTHS.1).contains(&length) {
+            return None;
+        }
+        let portion = circuit.portion(start, length, PORTION_POINTS).ok()?;
+        let spectrum = curve_spectrum(&portion, coarse.len()).ok()?;
+        Some(align(coarse, &spectrum, &exact_shifts).ok()?.error)
+    };
+    let (mut start, mut end) = (entry.params[n], entry.params[n] + entry.params[n + 1]);
+    let Some(mut best) = error(start, end) else {
+        return entry.clone();
+    };
+    let mut step = WINDOW_STEP.0;
+    while step >= WINDOW_STEP.1 {
+        let moves = [
+            (-step, 0.0),
+            (step, 0.0),
+            (0.0, -step),
+            (0.0, step),
+            (-step, -step),
+            (step, step),
+        ];
+        let found = moves
+            .iter()
+            .filter_map(|&(a, b)| Some((error(start + a, end + b)?, a, b)))
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .filter(|m| m.0 < best);
+        match found {
+            Some((e, a, b)) => {
+                best = e;
+                start += a;
+                end += b;
+            }
+            None => step *= 0.5,
+        }
+    }
+    let mut moved = entry.clone();
+    moved.params[n] = start.rem_euclid(1.0);
+    moved.params[n + 1] = end - start;
+    moved
 }
 
 /// The candidates for the task described anew by the curves of the two best distinct

@@ -155,6 +155,13 @@ pub struct PathReport {
     pub results: Vec<PathResult>,
 }
 
+/// An open path's nearest neighbours are this many times [`PathQueryOptions::candidates`].
+const OPEN_CANDIDATE_FACTOR: usize = 3;
+
+/// An open path's candidates are this many times [`PathQueryOptions::refined`] refined, and
+/// fully refined, as a sparse path's are.
+const OPEN_REFINEMENT_FACTOR: usize = 3;
+
 /// Relative deviation from the best-fit line below which a path counts as straight.
 pub const STRAIGHT_TOLERANCE: f64 = 1e-6;
 
@@ -240,8 +247,16 @@ pub fn query_path(
     }
     let sparse = points.len() < SPARSE_PATH_POINTS;
     let description = described_curve(&task.points, closure.closed)?;
+    // An open task's arc is matched by an arc of many shapes of coupler curve, and the
+    // refinement reaches the exact one from few of them: more are taken and refined.
+    let open = !closure.closed && !sparse;
+    let widened = PathQueryOptions {
+        candidates: options.candidates * OPEN_CANDIDATE_FACTOR,
+        ..options.clone()
+    };
+    let retrieval = if open { &widened } else { options };
     let (candidates, mut unusable, mut damaged) =
-        aligned_candidates(atlas, &task, &description, options)?;
+        aligned_candidates(atlas, &task, &description, retrieval)?;
     let within = Within {
         bounds: bounds.normalized(from_complex(task.center), task.scale),
         task: &task.points,
@@ -252,10 +267,23 @@ pub fn query_path(
             FULL_REFINEMENT
         },
     };
-    let factor = if sparse { SPARSE_REFINEMENT_FACTOR } else { 1 };
+    let factor = if sparse {
+        SPARSE_REFINEMENT_FACTOR
+    } else if open {
+        OPEN_REFINEMENT_FACTOR
+    } else {
+        1
+    };
     let wanted = factor * options.refined.max(options.results);
     let samples = atlas.info().samples;
-    let choose = |candidates| realigned(&task, within.chosen(candidates, wanted), samples);
+    let choose = |candidates| {
+        realigned(
+            &task,
+            within.chosen(candidates, wanted),
+            samples,
+            !closure.closed,
+        )
+    };
     let mut refined = refine_in_two_rounds(&within, choose(&candidates), factor * FULLY_REFINED)?;
     // A sparse loop's spline guesses the curve across its gaps; the best four-bars found
     // trace curves through its points that are better guesses, and the library is asked
