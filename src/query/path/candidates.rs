@@ -338,3 +338,46 @@ pub(super) fn distinct_candidates<'a>(
     }
     chosen
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A portion entry of the crank-rocker `[0.6, 1.2, 1.1, 0.5, 0.4]`, circuit 0, window
+    /// `(start, fraction)`.
+    fn portion_entry(start: f64, fraction: f64) -> Entry {
+        Entry {
+            id: 0,
+            family: FamilyKind::FourBarPortion,
+            params: vec![0.6, 1.2, 1.1, 0.5, 0.4, 0.0, start, fraction],
+            class: None,
+        }
+    }
+
+    #[test]
+    fn a_portion_window_moves_to_the_arc_the_task_is() {
+        let truth = portion_entry(0.4, 0.2);
+        let task = truth.curve().unwrap();
+        let coarse = curve_spectrum(&task, ORDERING.samples).unwrap();
+        let error = |e: &Entry| {
+            let c = curve_spectrum(&e.curve().unwrap(), ORDERING.samples).unwrap();
+            align(&coarse, &c, &AlignOptions::default()).unwrap().error
+        };
+        // A stored window a sixth of a circuit off and half as long again.
+        let stored = portion_entry(1.0 / 3.0, 0.3);
+        let moved = rewindowed(&stored, &coarse);
+        let (start, fraction) = (moved.params[6], moved.params[7]);
+        assert!((start - 0.4).abs() < 0.01, "start {start}");
+        assert!((fraction - 0.2).abs() < 0.01, "fraction {fraction}");
+        assert!(error(&moved) < 0.1 * error(&stored));
+        assert_eq!(moved.params[..6], stored.params[..6]);
+        // Other families are left as they are.
+        let circle = Entry {
+            id: 1,
+            family: FamilyKind::Circle,
+            params: Vec::new(),
+            class: None,
+        };
+        assert_eq!(rewindowed(&circle, &coarse), circle);
+    }
+}
