@@ -6,9 +6,11 @@
 //! ([`query_motion`]). It hands ranked reports to [`crate::report`] and mechanisms to
 //! [`crate::synth`].
 
+mod criterion;
 mod motion;
 mod path;
 
+pub use criterion::{Criterion, RESIDUAL_FLOOR};
 pub use motion::*;
 pub use path::*;
 

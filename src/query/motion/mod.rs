@@ -9,8 +9,9 @@
 //!    [`crate::identify`] (circle, line, ellipse, and the map's best coupler curve) run
 //!    too, without the map's grid, and both are reported.
 //! 3. Pairs of distinct, separated constraints become mechanisms of the
-//!    [catalogue](crate::mechanism::assembly), verified by assembling them at every task pose, and are
-//!    ranked by their constraint errors (simpler mechanisms win near-ties).
+//!    [catalogue](crate::mechanism::assembly), verified by assembling them at every task
+//!    pose, and are ranked: those that pass their verification first, each group by the
+//!    information criterion of its pose residuals ([`Criterion`]).
 
 mod gather;
 mod rank;
@@ -37,9 +38,10 @@ use crate::shape::curve::Closure;
 use crate::shape::descriptor::DescriptorKind;
 
 use super::path::LibrarySummary;
-use super::{damaged_note, is_zero};
+use super::{damaged_note, is_zero, Criterion};
 use gather::{constraints, identify_report, same_constraint, SAME_POINT};
-use rank::mechanisms;
+use rank::{mechanisms, Ranked};
+pub use rank::{dimensions, pose_criterion};
 
 /// Options of a motion query.
 #[derive(Clone, Debug)]
@@ -144,6 +146,18 @@ pub struct MotionResult {
     /// The mechanism, its constraints and their verification.
     #[serde(flatten)]
     pub assembly: Assembly,
+    /// Whether it passed its verification: it assembles near every task pose (on a noisy
+    /// task, all but one in 25), follows them on one branch in order, is no change-point
+    /// linkage, and deviates from the task no farther than its constraints' errors and the
+    /// noise explain. Every result that passed ranks above every one that did not.
+    pub passed: bool,
+    /// Why it did not pass, in this order: `unassembled`, `order-defect`, `branch-changes`,
+    /// `change-point`, `deviation` (README "How motion results are ranked"). Omitted when it
+    /// passed.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub failures: Vec<&'static str>,
+    /// The information criterion it is ranked by within its group.
+    pub criterion: Criterion,
     /// Its figures against the design bounds (whether or not any were given).
     pub design: DesignFigures,
 }
@@ -345,26 +359,32 @@ pub fn query_motion(
         .flat_map(|l| l.constraints.iter().map(|r| r.constraint.clone()))
         .collect();
 
-    let assemblies = mechanisms(motion, &distinct, &line_constraints, scale, noise)?;
-    let mut notes = notes(poses, &distinct, &assemblies, burmester.as_ref(), scale);
+    let ranked = mechanisms(motion, &distinct, &line_constraints, scale, noise)?;
+    let mut notes = notes(poses, &distinct, &ranked, burmester.as_ref(), scale);
     if given > poses {
         notes.push(format!(
             "{given} poses: the constraints were identified, ranked and verified on {poses} \
              evenly spaced of them (at most {IDENTIFY_POSES})"
         ));
     }
-    let results: Vec<MotionResult> = assemblies
+    let results: Vec<MotionResult> = ranked
         .into_iter()
-        .map(|assembly| (assembly_figures(&assembly), assembly))
-        .filter(|(design, a)| options.bounds.admits(a.type_name, design))
+        .map(|r| (assembly_figures(&r.assembly), r))
+        .filter(|(design, r)| options.bounds.admits(r.assembly.type_name, design))
         .take(options.results)
         .enumerate()
-        .map(|(i, (design, assembly))| MotionResult {
+        .map(|(i, (design, r))| MotionResult {
             rank: i + 1,
-            assembly,
+            passed: r.failures.is_empty(),
+            failures: r.failures,
+            criterion: r.criterion,
+            assembly: r.assembly,
             design,
         })
         .collect();
+    if let Some(note) = failed_note(&results) {
+        notes.push(note);
+    }
     if !options.bounds.is_empty() && results.len() < options.results {
         notes.push(format!(
             "{} mechanisms assembled from the task's constraints are within the design bounds",
@@ -421,7 +441,7 @@ pub fn noise_estimate(constraints: &[PointConstraint], poses: usize) -> Option<f
 fn notes(
     poses: usize,
     constraints: &[PointConstraint],
-    assemblies: &[Assembly],
+    ranked: &[Ranked],
     burmester: Option<&BurmesterReport>,
     scale: f64,
 ) -> Vec<String> {
@@ -454,7 +474,7 @@ fn notes(
             ));
         }
     }
-    if let Some(best) = assemblies.first() {
+    if let Some(best) = ranked.first().map(|r| &r.assembly) {
         if best.error > LARGE_ERROR {
             out.push(format!(
                 "the best mechanism's constraint error is {:.2}% of the motion size, above \
@@ -474,6 +494,32 @@ fn notes(
         }
     }
     out
+}
+
+/// The note of results some of which failed their verification: how many, and why.
+fn failed_note(results: &[MotionResult]) -> Option<String> {
+    let failed: Vec<&MotionResult> = results.iter().filter(|r| !r.passed).collect();
+    if failed.is_empty() {
+        return None;
+    }
+    let mut reasons: Vec<(&str, usize)> = Vec::new();
+    for f in failed.iter().flat_map(|r| &r.failures) {
+        match reasons.iter_mut().find(|(name, _)| name == f) {
+            Some((_, n)) => *n += 1,
+            None => reasons.push((f, 1)),
+        }
+    }
+    let reasons: Vec<String> = reasons
+        .iter()
+        .map(|(name, n)| format!("{n} {name}"))
+        .collect();
+    Some(format!(
+        "{} of the {} mechanisms failed their verification ({}) and rank after every one that \
+         passed (`passed`, `failures`)",
+        failed.len(),
+        results.len(),
+        reasons.join(", ")
+    ))
 }
 
 /// The mechanism two body points make (the explorer's two pins): each point's best

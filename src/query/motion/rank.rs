@@ -1,6 +1,7 @@
 //! A motion query's mechanisms (step 3 of [`super`]): pairs of distinct, separated
-//! constraints assembled, verified on the task and ranked by their constraint errors, with
-//! penalties for broken or loose answers (simpler mechanisms win near-ties).
+//! constraints assembled, verified on the task, and ranked: every mechanism that passes its
+//! verification ([`failures`]) above every one that fails, each group by its information
+//! criterion ([`crate::query::Criterion`]) over its pose residuals.
 
 use rayon::prelude::*;
 
@@ -10,10 +11,12 @@ use crate::kinematics::geom::Point;
 use crate::kinematics::motion::Motion;
 use crate::lines::identify::Generator;
 use crate::lines::LineConstraint;
+use crate::kinematics::motion::angle_difference;
 use crate::mechanism::assembly::{
-    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
-    Constraint,
+    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, reassembled,
+    Assembled, Assembly, Constraint,
 };
+use crate::query::Criterion;
 use crate::mechanism::defects::defects;
 use crate::mechanism::pose_fit::{refine_slider_crank, spread};
 
@@ -23,21 +26,27 @@ const PIN_SEPARATION: f64 = 0.05;
 /// Constraints paired into mechanisms, best first.
 const PAIRED: usize = 16;
 
-/// Errors below this count as equal when ranking (the numerical floor).
-const ERROR_FLOOR: f64 = 1e-7;
-
-/// Each step of mechanism complexity multiplies the ranking error by this.
-const COMPLEXITY_STEP: f64 = 2.0;
-
-/// A mechanism that does not follow the task on one branch, or whose input cannot take it
-/// through the poses in order, multiplies it by this.
-const BROKEN: f64 = 10.0;
-
 /// A task whose estimated noise exceeds this (of the motion size) is noisy.
 const NOISY: f64 = 1e-4;
 
 /// On a noisy task, one pose in this many may be out of a mechanism's reach.
 const UNREACHED: usize = 25;
+
+/// How many times its constraints' errors a mechanism's body may deviate from the task
+/// before the deviation counts as unexplained, over `sqrt(2 ln n)` for `n` poses (see
+/// [`unexplained`]): a pin's distance from its curve moves the body at most this many times
+/// as far while the transmission angle stays above 6° (`1 / sin 6° ≈ 10`).
+const AMPLIFICATION: f64 = 10.0;
+
+/// A mechanism of a motion query, verified and ranked.
+pub(super) struct Ranked {
+    /// The mechanism, its constraints and their verification.
+    pub(super) assembly: Assembly,
+    /// Why it fails its verification ([`failures`]); empty when it passes.
+    pub(super) failures: Vec<&'static str>,
+    /// Its information criterion over its pose residuals.
+    pub(super) criterion: Criterion,
+}
 
 /// The catalogue's mechanisms from pairs of the best constraints, ranked.
 pub(super) fn mechanisms(
@@ -46,7 +55,7 @@ pub(super) fn mechanisms(
     lines: &[LineConstraint],
     scale: f64,
     noise: Option<f64>,
-) -> Result<Vec<Assembly>> {
+) -> Result<Vec<Ranked>> {
     // Pairs of the best distinct constraints.
     let paired = &distinct[..distinct.len().min(PAIRED)];
     let pairs: Vec<(usize, usize)> = (0..paired.len())
@@ -103,28 +112,48 @@ pub(super) fn mechanisms(
     }
     let poses = motion.poses().len();
     let noisy = noise.is_some_and(|n| n > NOISY);
-    // Ranked by the information criterion of the pair (`penalized_error`); each step of
-    // complexity doubles it, and a mechanism that cannot follow the whole task on one branch
-    // or through the poses in order counts ten times worse. Undetermined ones come last.
-    let key = |a: &Assembly| {
-        let broken = if follows(a, noisy, poses) {
-            1.0
-        } else {
-            BROKEN
+    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
+    // their motion to the poses (`pose_fit`) before they are ranked: the pair is found on
+    // the evidence of its constraints fitted separately, and the refined mechanism explains
+    // the poses better. A refinement is kept only when its defects are no worse. An exact
+    // task's constraints are exact already.
+    if noisy {
+        let flaws = |a: &Assembly| {
+            a.defects
+                .as_ref()
+                .map(|d| (d.order_defect, d.branch_defect))
         };
-        // Each constraint's curve parameters and its body point's two.
-        let fitted = |c: &Constraint| (c.error(), parameters(c.family()) + 2);
-        let criterion = penalized_error(
-            [fitted(&a.constraints[0]), fitted(&a.constraints[1])],
-            poses,
-        );
-        let key = criterion.max(ERROR_FLOOR)
-            * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32)
-            * broken;
-        (a.undetermined, key)
-    };
-    // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
-    // coupler base is the better conditioned mechanism.
+        assemblies.par_iter_mut().try_for_each(|a| {
+            crate::cancel::check()?;
+            if let Some(mut refined) = refine_slider_crank(motion, a) {
+                refined.defects = defects(motion, &refined);
+                let no_worse = match (flaws(&refined), flaws(a)) {
+                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
+                    (None, None) => true,
+                    _ => false,
+                };
+                if no_worse {
+                    *a = refined;
+                }
+            }
+            Ok::<(), crate::error::Error>(())
+        })?;
+    }
+    let mut ranked: Vec<Ranked> = assemblies
+        .into_par_iter()
+        .map(|assembly| {
+            crate::cancel::check()?;
+            let criterion = pose_criterion(motion, &assembly, scale);
+            let failures = failures(&assembly, noisy, poses, noise);
+            Ok(Ranked {
+                assembly,
+                failures,
+                criterion,
+            })
+        })
+        .collect::<Result<_>>()?;
+    // At equal criteria (errors at the numerical floor, equal dimensions) the pins farther
+    // apart win: a longer coupler base is the better conditioned mechanism.
     let gap = |a: &Assembly| match (&a.constraints, &a.mechanism) {
         ([Constraint::Point(p), Constraint::Point(q)], _) => {
             -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
@@ -149,45 +178,34 @@ pub(super) fn mechanisms(
         // the frame origin (see `lines::identify`).
         _ => 0.0,
     };
-    assemblies.sort_by(|a, b| {
+    // Passed first, then determined first (an undetermined constraint is no evidence),
+    // then by the criterion.
+    let key = |r: &Ranked| {
+        (
+            !r.failures.is_empty(),
+            r.assembly.undetermined,
+            r.criterion.value,
+        )
+    };
+    ranked.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
         ka.0.cmp(&kb.0)
-            .then(ka.1.total_cmp(&kb.1))
-            .then(gap(a).total_cmp(&gap(b)))
+            .then(ka.1.cmp(&kb.1))
+            .then(ka.2.total_cmp(&kb.2))
+            .then(gap(&a.assembly).total_cmp(&gap(&b.assembly)))
     });
-    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
-    // their motion to the poses (`pose_fit`), in their ranks: the pair is chosen on the
-    // evidence of its constraints fitted separately, and a refined constraint fits its own
-    // pin's trajectory a little worse than that optimum, so ranking refined slider-cranks by
-    // their constraints would put them below unrefined rivals. A refinement is kept only
-    // when its defects are no worse. An exact task's constraints are exact already. Each
-    // four-bar and slider-crank then reports how closely the poses fix its pivots.
+    // Each four-bar and slider-crank that follows a noisy task reports how closely the poses
+    // fix its pivots.
     if noisy {
-        let flaws = |a: &Assembly| {
-            a.defects
-                .as_ref()
-                .map(|d| (d.order_defect, d.branch_defect))
-        };
-        assemblies.par_iter_mut().try_for_each(|a| {
+        ranked.par_iter_mut().try_for_each(|r| {
             crate::cancel::check()?;
-            if let Some(mut refined) = refine_slider_crank(motion, a) {
-                refined.defects = defects(motion, &refined);
-                let no_worse = match (flaws(&refined), flaws(a)) {
-                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
-                    (None, None) => true,
-                    _ => false,
-                };
-                if no_worse {
-                    *a = refined;
-                }
-            }
-            if follows(a, noisy, poses) {
-                a.spread = spread(motion, a);
+            if follows(&r.assembly, noisy, poses) {
+                r.assembly.spread = spread(motion, &r.assembly);
             }
             Ok::<(), crate::error::Error>(())
         })?;
     }
-    Ok(assemblies)
+    Ok(ranked)
 }
 
 /// Whether the mechanism `a` follows the task of `poses` poses (`noisy` or not). With its
@@ -196,26 +214,95 @@ pub(super) fn mechanisms(
 /// are toggles when the rocker drives. On a noisy task a pose near a dead centre may lie
 /// just beyond the mechanism's reach: a few such poses are noise, not a broken mechanism.
 pub(super) fn follows(a: &Assembly, noisy: bool, poses: usize) -> bool {
-    let v = &a.verification;
-    let assembles = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
-    match &a.defects {
-        Some(d) => assembles && !v.change_point && !d.order_defect,
-        None => assembles && v.branch_changes == 0 && !v.change_point,
-    }
+    following_failures(a, noisy, poses).is_empty()
 }
 
-/// The error a pair of constraints is ranked by: each constraint's RMS error `e` (over the
-/// motion size) penalized by its own Bayesian information criterion (Schwarz 1978) for its
-/// `k` fitted parameters (its curve's and its body point's two) over its `n` residuals, one
-/// a pose, and the two combined as their RMS. Each constraint has a noise level of its own
-/// (the noise on the pose angles moves a body point in proportion to its distance from the
-/// frame origin), so each is weighed against its own: under Gaussian noise `BIC = n ln(RSS /
-/// n) + k ln n`, and comparing `BIC`s is comparing `e · n^(k / 2n)`. A parameter more must
-/// lower a constraint's RMS error by the factor `n^(1/2n)` (2.3% at 100 poses), well beyond
-/// the 0.5% one extra parameter gains by fitting noise, so a noisy slider's line beats the
-/// long rocker's arc, large circle or ellipse that fits its noise a little better.
-pub fn penalized_error(constraints: [(f64, usize); 2], poses: usize) -> f64 {
-    let n = poses.max(1) as f64;
-    let [a, b] = constraints.map(|(e, k)| e * n.powf(k as f64 / (2.0 * n)));
-    (0.5 * (a * a + b * b)).sqrt()
+/// The ways `a` fails to follow the task (see [`follows`]).
+fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static str> {
+    let v = &a.verification;
+    let mut out = Vec::new();
+    let reached = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
+    if !reached {
+        out.push("unassembled");
+    }
+    match &a.defects {
+        Some(d) if d.order_defect => out.push("order-defect"),
+        Some(_) => {}
+        None if v.branch_changes > 0 => out.push("branch-changes"),
+        None => {}
+    }
+    if v.change_point {
+        out.push("change-point");
+    }
+    out
+}
+
+/// Why the mechanism `a` fails its verification on a task of `poses` poses whose estimated
+/// noise is `noise` (`noisy` when above [`NOISY`]); empty when it passes. In this order:
+///
+/// - `unassembled`: it cannot be assembled near some task pose (on a noisy task, near more
+///   than one pose in [`UNREACHED`]);
+/// - `order-defect` (four-bars, slider-cranks): no input, turning one way, takes it through
+///   the poses in order on one branch;
+/// - `branch-changes` (the others): it changes assembly branch between poses;
+/// - `change-point`: it can switch branch where it folds;
+/// - `deviation`: its body deviates from the task farther than its constraints' errors and
+///   the noise explain ([`unexplained`]).
+pub(super) fn failures(
+    a: &Assembly,
+    noisy: bool,
+    poses: usize,
+    noise: Option<f64>,
+) -> Vec<&'static str> {
+    let mut out = following_failures(a, noisy, poses);
+    if unexplained(a, poses, noise) {
+        out.push("deviation");
+    }
+    out
+}
+
+/// Whether the largest deviation of `a`'s body origin from the task (over the motion size,
+/// `position_deviation`) exceeds `AMPLIFICATION · sqrt(2 ln n) · max(e, σ, floor)` for its
+/// larger constraint error `e` and the task's noise `σ` over `n` poses: the largest of `n`
+/// Gaussian residuals is within `sqrt(2 ln n)` times their RMS (3.0 at 100 poses), and a pin
+/// off its curve by `e` moves the body at most [`AMPLIFICATION`] times as far on a mechanism
+/// that transmits its input.
+fn unexplained(a: &Assembly, poses: usize, noise: Option<f64>) -> bool {
+    let n = poses.max(2) as f64;
+    let explained = a
+        .error
+        .max(noise.unwrap_or(0.0))
+        .max(crate::query::RESIDUAL_FLOOR);
+    let deviation = a.verification.position_deviation;
+    !(deviation <= AMPLIFICATION * (2.0 * n.ln()).sqrt() * explained)
+}
+
+/// The mechanism's fitted dimensions: each constraint's curve parameters and its body
+/// point's (or body line's) two.
+pub fn dimensions(a: &Assembly) -> usize {
+    a.constraints
+        .iter()
+        .map(|c| parameters(c.family()) + 2)
+        .sum()
+}
+
+/// The [`Criterion`] of `a` over its pose residuals: at each task pose it reaches, the
+/// pose it takes there ([`reassembled`]) against the task's, `(Δx / s, Δy / s, Δθ)` for the
+/// motion size `scale`, three residuals a pose.
+pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (at, task) in reassembled(motion, a).iter().zip(motion.poses()) {
+        if let Some(at) = at {
+            let (dx, dy) = ((at.x - task.x) / scale, (at.y - task.y) / scale);
+            let dt = angle_difference(at.theta, task.theta);
+            sum += dx * dx + dy * dy + dt * dt;
+            count += 3;
+        }
+    }
+    let rms = if count > 0 {
+        (sum / count as f64).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    Criterion::bic(rms, count, dimensions(a))
 }

@@ -12,7 +12,9 @@
 //!    places the candidate's mechanism on the task. All are ordered at a coarse resolution;
 //!    the ones chosen for refinement are aligned again at the library's own.
 //! 4. The best distinct candidates are refined on the true point-to-curve fit
-//!    ([`crate::mechanism::fit::refine`]) and ranked by it; near-duplicates are merged.
+//!    ([`crate::mechanism::fit::refine`]) and ranked by its information criterion
+//!    ([`crate::query::Criterion`]: the fit against the curve's dimensions); near-duplicates
+//!    are merged.
 
 mod candidates;
 mod refine;
@@ -22,7 +24,7 @@ use std::time::Instant;
 use num_complex::Complex64;
 use serde::Serialize;
 
-use super::{damaged_note, is_zero};
+use super::{damaged_note, is_zero, Criterion};
 use crate::error::Result;
 use crate::kinematics::geom::{from_complex, to_complex, Point};
 use crate::library::atlas::Atlas;
@@ -37,8 +39,9 @@ use crate::shape::descriptor::DescriptorKind;
 use crate::shape::spline::{described_curve, SPARSE_PATH_POINTS};
 
 use candidates::{aligned_candidates, realigned, redescribed, Candidate};
+pub use refine::path_dimensions;
 use refine::{
-    best_distinct, placed_results, ranking_error, refine_in_two_rounds, Within, FULLY_REFINED,
+    best_distinct, placed_results, ranking_criterion, refine_in_two_rounds, Within, FULLY_REFINED,
     FULL_REFINEMENT, SPARSE_FULL_REFINEMENT, SPARSE_REFINEMENT_FACTOR,
 };
 
@@ -116,6 +119,9 @@ pub struct PathResult {
     /// RMS distance from the task points to the mechanism's own curve over the task's RMS
     /// radius (DESIGN `fit_error`).
     pub fit_error: f64,
+    /// The information criterion it is ranked by: its fit over the task's points against
+    /// its curve's dimensions (README "How path results are ranked").
+    pub criterion: Criterion,
     /// The mechanism, in the task's coordinates.
     pub mechanism: Mechanism,
     /// For a four-bar: its two Roberts–Chebyshev cognates, tracing the same curve.
@@ -283,7 +289,7 @@ pub fn query_path(
         choose(&third),
         factor * FULLY_REFINED,
     )?);
-    let ranking = |m: &Mechanism, e: f64| ranking_error(m, e, closure.closed);
+    let ranking = |m: &Mechanism, e: f64| ranking_criterion(m, e, points.len(), closure.closed);
     let admitted = refined
         .into_iter()
         .filter(|(_, m, _)| within.admits(m))
@@ -331,6 +337,7 @@ fn slider_answer(
         family: FamilyKind::Line.name(),
         shape_error: 0.0,
         fit_error: fit_error(points, &slider),
+        criterion: ranking_criterion(&slider, fit_error(points, &slider), points.len(), closed),
         design: figures(&slider, points, closed),
         mechanism: slider,
         cognates: Vec::new(),

@@ -12,6 +12,7 @@ use crate::mechanism::bounds::{figures, DesignBounds};
 use crate::mechanism::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 
 use super::candidates::{distinct_candidates, Candidate};
+use crate::query::Criterion;
 use super::{denormalize, Normalized, PathResult};
 
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
@@ -133,24 +134,52 @@ pub(super) fn refine_in_two_rounds(
     Ok(refined)
 }
 
-/// The fit error a mechanism is ranked by: simpler mechanisms win near-ties, each step of
-/// complexity costing 20% of fit error. A closed path is best traced by a mechanism that
-/// goes round: a rocker, slider or conic arc (an open curve) counts as one step more there.
-pub(super) fn ranking_error(m: &Mechanism, error: f64, closed: bool) -> f64 {
+/// The [`Criterion`] a path's mechanism is ranked by: its fit error `error` (the RMS of its
+/// `points` residuals over the task's size) against its curve's dimensions
+/// ([`path_dimensions`]).
+pub(super) fn ranking_criterion(
+    m: &Mechanism,
+    error: f64,
+    points: usize,
+    closed: bool,
+) -> Criterion {
+    Criterion::bic(error, points, path_dimensions(m, closed))
+}
+
+/// The dimensions of a mechanism's curve fitted to a path: a crank's or rocker's circle 3, a
+/// slider's line 2, a trammel's ellipse 5, a conic generator's parabola 4 (vertex, axis,
+/// scale) or hyperbola 5 (and its shape), a four-bar 9. A closed path is best traced by a
+/// mechanism that goes round: one whose curve is open (a rocker, a slider, a conic arc, a
+/// four-bar's open branch) counts the two ends of its stroke too, where it must turn back.
+pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
+    use crate::library::mechanism::Conic;
+    let curve = match m {
+        Mechanism::Crank { .. } | Mechanism::Rocker { .. } => 3,
+        Mechanism::Slider { .. } => 2,
+        Mechanism::Trammel { .. } => 5,
+        Mechanism::ConicGenerator { conic, .. } => match conic {
+            Conic::Parabola { .. } => 4,
+            Conic::Hyperbola { .. } => 5,
+        },
+        Mechanism::FourBar { .. } => 9,
+    };
     let open = matches!(m.curve(3), Some((_, false)));
-    let steps = m.complexity() + usize::from(closed && open);
-    error * (1.0 + 0.2 * steps as f64)
+    curve + if closed && open { 2 } else { 0 }
 }
 
 /// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
 pub(super) fn best_distinct(
     refined: Vec<(Candidate, Mechanism, f64)>,
     results: usize,
-    ranking: &impl Fn(&Mechanism, f64) -> f64,
+    ranking: &impl Fn(&Mechanism, f64) -> Criterion,
 ) -> Vec<(Candidate, Mechanism)> {
     let mut ranked: Vec<(Candidate, Mechanism, f64)> =
         refined.into_iter().filter(|r| r.2.is_finite()).collect();
-    ranked.sort_by(|a, b| ranking(&a.1, a.2).total_cmp(&ranking(&b.1, b.2)));
+    ranked.sort_by(|a, b| {
+        ranking(&a.1, a.2)
+            .value
+            .total_cmp(&ranking(&b.1, b.2).value)
+    });
     let mut kept: Vec<(Candidate, Mechanism)> = Vec::new();
     for (candidate, mechanism, _) in ranked {
         if kept.len() == results {
@@ -172,7 +201,7 @@ pub(super) fn placed_results(
     points: &[Point],
     task: &Normalized,
     kept: Vec<(Candidate, Mechanism)>,
-    ranking: &impl Fn(&Mechanism, f64) -> f64,
+    ranking: &impl Fn(&Mechanism, f64) -> Criterion,
     bounds: &DesignBounds,
     closed: bool,
 ) -> Result<(Vec<PathResult>, usize)> {
@@ -188,9 +217,10 @@ pub(super) fn placed_results(
         .collect::<Result<_>>()?;
     let mut results: Vec<PathResult> = results.into_iter().flatten().collect();
     let unplaced = wanted - results.len();
-    results.sort_by(|a, b| {
-        ranking(&a.mechanism, a.fit_error).total_cmp(&ranking(&b.mechanism, b.fit_error))
-    });
+    for r in results.iter_mut() {
+        r.criterion = ranking(&r.mechanism, r.fit_error);
+    }
+    results.sort_by(|a, b| a.criterion.value.total_cmp(&b.criterion.value));
     for (i, r) in results.iter_mut().enumerate() {
         r.rank = i + 1;
     }
@@ -218,6 +248,8 @@ fn placed_result(
             }
             fit_error.is_finite().then(|| PathResult {
                 design,
+                // Set by the ranking.
+                criterion: Criterion::bic(fit_error, points.len(), 0),
                 rank: 0,
                 family: candidate.entry.family.name(),
                 shape_error: candidate.shape_error,

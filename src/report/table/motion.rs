@@ -82,6 +82,20 @@ impl MotionReport {
                     )
                 }
             );
+            let _ = writeln!(
+                s,
+                "      {:<8} {}{} {:.1} (noise {:.1e}, {} dimensions)",
+                if r.passed { "passed" } else { "failed" },
+                if r.passed {
+                    String::new()
+                } else {
+                    format!("{}; ", r.failures.join(", "))
+                },
+                r.criterion.name,
+                r.criterion.value,
+                r.criterion.noise,
+                r.criterion.dimensions,
+            );
             for c in &a.constraints {
                 let (body, fixed) = match c {
                     Constraint::Point(c) => (point(c.body_point), describe_fixed(&c.fixed)),
