@@ -561,6 +561,19 @@ fn the_motion_designer_inspects_a_map_point_and_assembles_two_pins() {
         app.find("#motion-canvas [data-pin=\"2\"]").await?;
         app.step("pins assembled");
         app.screenshot("assembled").await?;
+        // Each ranked mechanism shows its verdict: rank 1 of the chapter 7.6 motion passed.
+        let verdict = app
+            .find("#motion-results tr[data-rank=\"1\"] .verdict")
+            .await?
+            .text()
+            .await?;
+        assert_eq!(verdict, "passed");
+        assert_eq!(
+            app.attr("#motion-results tr[data-rank=\"1\"]", "data-passed")
+                .await?
+                .as_deref(),
+            Some("true")
+        );
         // A ranked mechanism of the query animates the same way.
         app.find("#motion-results tr[data-rank=\"1\"]")
             .await?

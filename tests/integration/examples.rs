@@ -148,6 +148,9 @@ fn example_answers_match_the_recorded_ones() {
         );
         let mut doc: serde_json::Value =
             serde_json::from_slice(&out.stdout).expect("stdout is JSON only");
+        if name.starts_with("motion-") {
+            verified_first(name, &doc);
+        }
         without_keys(
             &mut doc,
             &["elapsed_ms", "query_us", "build_seconds", "file"],
@@ -177,6 +180,26 @@ fn example_answers_match_the_recorded_ones() {
         changed.is_empty(),
         "answers differ from tests/golden/ for {changed:?}"
     );
+}
+
+/// Every motion result above a failing one passed its verification, each says whether it
+/// did, and the ones that failed say why.
+fn verified_first(name: &str, doc: &serde_json::Value) {
+    let results = doc["results"].as_array().unwrap();
+    assert!(!results.is_empty(), "{name}");
+    let passed: Vec<bool> = results
+        .iter()
+        .map(|r| r["passed"].as_bool().unwrap_or_else(|| panic!("{name}: {r:#}")))
+        .collect();
+    assert!(
+        passed.windows(2).all(|w| w[0] || !w[1]),
+        "{name}: a failing result ranks above a passing one: {passed:?}"
+    );
+    for r in results {
+        let failures = r["failures"].as_array().map_or(0, Vec::len);
+        assert_eq!(failures == 0, r["passed"] == true, "{name}: {r:#}");
+        assert_eq!(r["criterion"]["name"], "bic", "{name}: {r:#}");
+    }
 }
 
 /// The path, motion and line examples answer over the tiny library split into 4 shards

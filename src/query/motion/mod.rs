@@ -148,12 +148,12 @@ pub struct MotionResult {
     pub assembly: Assembly,
     /// Whether it passed its verification: it assembles near every task pose (on a noisy
     /// task, all but one in 25), follows them on one branch in order, is no change-point
-    /// linkage, and deviates from the task no farther than its constraints' errors and the
-    /// noise explain. Every result that passed ranks above every one that did not.
+    /// linkage, deviates from the task no farther than its constraints' errors and the
+    /// noise explain, and its constraints are determined by the poses. Every result that passed ranks above every one that did not.
     pub passed: bool,
     /// Why it did not pass, in this order: `unassembled`, `order-defect`, `branch-changes`,
-    /// `change-point`, `deviation` (README "How motion results are ranked"). Omitted when it
-    /// passed.
+    /// `change-point`, `deviation`, `undetermined` (the guide's "How motion results are
+    /// ranked"). Omitted when it passed.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub failures: Vec<&'static str>,
     /// The information criterion it is ranked by within its group.

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::identify::{parameters, PointConstraint};
-use crate::kinematics::geom::Point;
+use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::motion::Motion;
 use crate::lines::identify::Generator;
 use crate::lines::LineConstraint;
@@ -178,8 +178,8 @@ pub(super) fn mechanisms(
         // the frame origin (see `lines::identify`).
         _ => 0.0,
     };
-    // Passed first, then determined first (an undetermined constraint is no evidence),
-    // then by the criterion.
+    // Passed first, then determined first (an undetermined mechanism fails, and ranks after
+    // the determined ones that fail too), then by the criterion.
     let key = |r: &Ranked| {
         (
             !r.failures.is_empty(),
@@ -247,7 +247,9 @@ fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static s
 /// - `branch-changes` (the others): it changes assembly branch between poses;
 /// - `change-point`: it can switch branch where it folds;
 /// - `deviation`: its body deviates from the task farther than its constraints' errors and
-///   the noise explain ([`unexplained`]).
+///   the noise explain ([`unexplained`]);
+/// - `undetermined`: a constraint of it has too few poses for its family's parameters, so
+///   that following them is no evidence.
 pub(super) fn failures(
     a: &Assembly,
     noisy: bool,
@@ -257,6 +259,9 @@ pub(super) fn failures(
     let mut out = following_failures(a, noisy, poses);
     if unexplained(a, poses, noise) {
         out.push("deviation");
+    }
+    if a.undetermined {
+        out.push("undetermined");
     }
     out
 }
@@ -286,23 +291,114 @@ pub fn dimensions(a: &Assembly) -> usize {
         .sum()
 }
 
-/// The [`Criterion`] of `a` over its pose residuals: at each task pose it reaches, the
-/// pose it takes there ([`reassembled`]) against the task's, `(Δx / s, Δy / s, Δθ)` for the
-/// motion size `scale`, three residuals a pose.
+/// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
+/// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
+/// mechanism's motion, the polyline through the poses it takes near the task poses
+/// ([`reassembled`]) — each task pose against the nearest point of the segments to its own
+/// pose's neighbours, so that only the distance across the motion counts, as in the
+/// maximum-likelihood fit (`pose_fit`), not the placement's slip along it. A task pose it
+/// does not reach counts at the RMS of those it reaches (at most one in [`UNREACHED`] on a
+/// mechanism that passes; one that fails ranks after those anyway).
 pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
-    let (mut sum, mut count) = (0.0, 0usize);
-    for (at, task) in reassembled(motion, a).iter().zip(motion.poses()) {
-        if let Some(at) = at {
-            let (dx, dy) = ((at.x - task.x) / scale, (at.y - task.y) / scale);
-            let dt = angle_difference(at.theta, task.theta);
-            sum += dx * dx + dy * dy + dt * dt;
-            count += 3;
+    let task = motion.poses();
+    let at = reassembled(motion, a);
+    let n = task.len();
+    let closed = motion.is_closed();
+    // The weighted offset of `p` from the task pose `t`, the angle unwrapped about `t`'s.
+    let offset = |p: &Pose, t: &Pose| {
+        [
+            (p.x - t.x) / scale,
+            (p.y - t.y) / scale,
+            angle_difference(p.theta, t.theta),
+        ]
+    };
+    let (mut sum, mut reached) = (0.0, 0usize);
+    for (i, t) in task.iter().enumerate() {
+        let Some(own) = &at[i] else { continue };
+        let o = offset(own, t);
+        let mut best = o.iter().map(|v| v * v).sum::<f64>();
+        let neighbours = [
+            (i > 0 || closed).then(|| (i + n - 1) % n),
+            (i + 1 < n || closed).then(|| (i + 1) % n),
+        ];
+        for j in neighbours.into_iter().flatten().filter(|&j| j != i) {
+            let Some(other) = &at[j] else { continue };
+            let q = offset(other, t);
+            // The segment o + u (q − o), u in [0, 1], nearest the task pose (the origin).
+            let d = [q[0] - o[0], q[1] - o[1], q[2] - o[2]];
+            let dd: f64 = d.iter().map(|v| v * v).sum();
+            if dd > 0.0 {
+                let u = (-(o[0] * d[0] + o[1] * d[1] + o[2] * d[2]) / dd).clamp(0.0, 1.0);
+                let r: f64 = (0..3).map(|k| (o[k] + u * d[k]).powi(2)).sum();
+                best = best.min(r);
+            }
         }
+        sum += best;
+        reached += 1;
     }
-    let rms = if count > 0 {
-        (sum / count as f64).sqrt()
+    let rms = if reached > 0 {
+        (sum / (3 * reached) as f64).sqrt()
     } else {
         f64::INFINITY
     };
-    Criterion::bic(rms, count, dimensions(a))
+    Criterion::bic(rms, 3 * n, dimensions(a))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::constraints_near;
+    use crate::numeric::rng::SplitMix64;
+
+    /// Crank 1 about the origin, coupler 3, slider on the x-axis: the body frame at the crank
+    /// pin, x toward the slider pin (3, 0); 100 poses over a turn with Gaussian noise of 0.3%
+    /// of the crank on the origin and 0.003 rad on the angle.
+    fn noisy_slider_crank(seed: u64) -> Motion {
+        let mut rng = SplitMix64::new(seed);
+        let poses = (0..100)
+            .map(|i| {
+                let phi = std::f64::consts::TAU * i as f64 / 100.0;
+                let a = Point::new(phi.cos(), phi.sin());
+                let b = Point::new(a.x + (9.0 - a.y * a.y).sqrt(), 0.0);
+                let theta = (b.y - a.y).atan2(b.x - a.x);
+                Pose::new(
+                    a.x + 0.003 * rng.normal(),
+                    a.y + 0.003 * rng.normal(),
+                    theta + 0.003 * rng.normal(),
+                )
+            })
+            .collect();
+        Motion::new(poses, true).unwrap()
+    }
+
+    /// A slider-crank with 0.3% pose noise outranks the geared 2R made of its crank and an
+    /// ellipse that fits its slider pin's noisy line a little better: the ellipse's three
+    /// dimensions more do not explain the poses better by enough.
+    #[test]
+    fn a_noisy_slider_crank_outranks_the_geared_2r_that_fits_its_noise_a_little_better() {
+        for seed in [15, 16, 17] {
+            let motion = noisy_slider_crank(seed);
+            let scale = crate::identify::motion_scale(&motion);
+            let near = |p: Point, family: &str| {
+                constraints_near(&motion, p)
+                    .into_iter()
+                    .find(|c| c.family == family || (family == "circle" && c.family == "arc"))
+                    .unwrap_or_else(|| panic!("no {family} near {p:?}"))
+            };
+            let crank = near(Point::new(0.0, 0.0), "circle");
+            let line = near(Point::new(3.0, 0.0), "line");
+            let ellipse = near(Point::new(3.0, 0.0), "ellipse");
+            // Fitted on its own, the ellipse follows the slider pin's noisy line closer.
+            assert!(ellipse.error < line.error, "{seed}: {ellipse:?} {line:?}");
+            let slider_crank = assemble(&motion, &crank, &line).unwrap();
+            let geared = assemble(&motion, &ellipse, &crank).unwrap();
+            assert_eq!(slider_crank.type_name, "slider-crank");
+            assert_eq!(geared.type_name, "geared-2r");
+            let (s, g) = (
+                pose_criterion(&motion, &slider_crank, scale),
+                pose_criterion(&motion, &geared, scale),
+            );
+            assert!(s.value < g.value, "{seed}: {s:?} {g:?}");
+        }
+    }
 }

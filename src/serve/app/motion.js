@@ -652,8 +652,13 @@ export function initMotion() {
     if (!answer.results.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'No mechanism found.')));
     answer.results.forEach((r) => {
       const v = r.verification;
-      const tr = h('tr', { 'data-rank': r.rank, 'data-type': r.type, tabindex: 0 },
-        h('td', {}, r.rank), h('td', {}, r.type), h('td', {}, num(r.error, 3)),
+      // `passed` is the engine's verdict on its verification; the ones that failed rank last.
+      const verdict = r.passed
+        ? h('span', { class: 'badge verdict', 'data-passed': 'true' }, 'passed')
+        : h('span', { class: 'badge verdict failed', 'data-passed': 'false', title: (r.failures || []).join(', ') },
+          `failed: ${(r.failures || []).join(', ')}`);
+      const tr = h('tr', { 'data-rank': r.rank, 'data-type': r.type, 'data-passed': String(Boolean(r.passed)), tabindex: 0 },
+        h('td', {}, r.rank), h('td', {}, r.type, ' ', verdict), h('td', {}, num(r.error, 3)),
         h('td', {}, r.constraints.map(constraintLabel).join(' + ')),
         h('td', {}, num(v.position_deviation, 3)), h('td', {}, `${num(deg(v.orientation_deviation), 3)}°`),
         h('td', {}, v.unassembled), h('td', {}, `${v.branch_changes}${v.change_point ? ' (change point)' : ''}`));
