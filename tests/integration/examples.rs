@@ -189,7 +189,11 @@ fn verified_first(name: &str, doc: &serde_json::Value) {
     assert!(!results.is_empty(), "{name}");
     let passed: Vec<bool> = results
         .iter()
-        .map(|r| r["passed"].as_bool().unwrap_or_else(|| panic!("{name}: {r:#}")))
+        .map(|r| {
+            r["passed"]
+                .as_bool()
+                .unwrap_or_else(|| panic!("{name}: {r:#}"))
+        })
         .collect();
     assert!(
         passed.windows(2).all(|w| w[0] || !w[1]),

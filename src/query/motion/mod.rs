@@ -40,8 +40,8 @@ use crate::shape::descriptor::DescriptorKind;
 use super::path::LibrarySummary;
 use super::{damaged_note, is_zero, Criterion};
 use gather::{constraints, identify_report, same_constraint, SAME_POINT};
-use rank::{mechanisms, Ranked};
 pub use rank::{dimensions, pose_criterion};
+use rank::{mechanisms, Ranked};
 
 /// Options of a motion query.
 #[derive(Clone, Debug)]

@@ -8,17 +8,17 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::identify::{parameters, PointConstraint};
 use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::motion::angle_difference;
 use crate::kinematics::motion::Motion;
 use crate::lines::identify::Generator;
 use crate::lines::LineConstraint;
-use crate::kinematics::motion::angle_difference;
 use crate::mechanism::assembly::{
     assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, reassembled,
     Assembled, Assembly, Constraint,
 };
-use crate::query::Criterion;
 use crate::mechanism::defects::defects;
 use crate::mechanism::pose_fit::{refine_slider_crank, spread};
+use crate::query::Criterion;
 
 /// Pins closer than this fraction of the motion size do not make a mechanism.
 const PIN_SEPARATION: f64 = 0.05;
@@ -293,10 +293,10 @@ pub fn dimensions(a: &Assembly) -> usize {
 
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
 /// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
-/// mechanism's motion, the polyline through the poses it takes near the task poses
-/// ([`reassembled`]) — each task pose against the nearest point of the segments to its own
-/// pose's neighbours, so that only the distance across the motion counts, as in the
-/// maximum-likelihood fit (`pose_fit`), not the placement's slip along it. A task pose it
+/// mechanism's motion, interpolated through the poses it takes near the task poses
+/// ([`reassembled`]; [`nearest_on_motion`]), so that only the distance across the motion
+/// counts, as in the maximum-likelihood fit (`pose_fit`), not the placement's slip along
+/// it. A task pose it
 /// does not reach counts at the RMS of those it reaches (at most one in [`UNREACHED`] on a
 /// mechanism that passes; one that fails ranks after those anyway).
 pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
@@ -315,25 +315,14 @@ pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
     let (mut sum, mut reached) = (0.0, 0usize);
     for (i, t) in task.iter().enumerate() {
         let Some(own) = &at[i] else { continue };
-        let o = offset(own, t);
-        let mut best = o.iter().map(|v| v * v).sum::<f64>();
-        let neighbours = [
-            (i > 0 || closed).then(|| (i + n - 1) % n),
-            (i + 1 < n || closed).then(|| (i + 1) % n),
-        ];
-        for j in neighbours.into_iter().flatten().filter(|&j| j != i) {
-            let Some(other) = &at[j] else { continue };
-            let q = offset(other, t);
-            // The segment o + u (q − o), u in [0, 1], nearest the task pose (the origin).
-            let d = [q[0] - o[0], q[1] - o[1], q[2] - o[2]];
-            let dd: f64 = d.iter().map(|v| v * v).sum();
-            if dd > 0.0 {
-                let u = (-(o[0] * d[0] + o[1] * d[1] + o[2] * d[2]) / dd).clamp(0.0, 1.0);
-                let r: f64 = (0..3).map(|k| (o[k] + u * d[k]).powi(2)).sum();
-                best = best.min(r);
-            }
-        }
-        sum += best;
+        let neighbour = |j: Option<usize>| {
+            j.filter(|&j| j != i)
+                .and_then(|j| at[j].as_ref())
+                .map(|p| offset(p, t))
+        };
+        let before = neighbour((i > 0 || closed).then(|| (i + n - 1) % n));
+        let after = neighbour((i + 1 < n || closed).then(|| (i + 1) % n));
+        sum += nearest_on_motion(offset(own, t), before, after);
         reached += 1;
     }
     let rms = if reached > 0 {
@@ -342,6 +331,47 @@ pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
         f64::INFINITY
     };
     Criterion::bic(rms, 3 * n, dimensions(a))
+}
+
+/// The smallest squared distance from the origin (the task pose) to the mechanism's motion
+/// near the pose `own` it takes there, both as weighted offsets from the task pose: on the
+/// parabola through `own` and its neighbours `before`, `after` (parametrized by chord
+/// length, between the neighbours), or the segment to the one neighbour there is. A chord
+/// alone would leave its sag, `h² κ / 8` at the middle of a step `h` — of the noise's size at
+/// 100 poses — to the mechanisms whose placement slips along the motion.
+fn nearest_on_motion(own: [f64; 3], before: Option<[f64; 3]>, after: Option<[f64; 3]>) -> f64 {
+    let norm2 = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>();
+    let gap = |a: [f64; 3], b: [f64; 3]| norm2([a[0] - b[0], a[1] - b[1], a[2] - b[2]]).sqrt();
+    let mut best = norm2(own);
+    // Points of the curve at parameters over `[lo, hi]`, sampled finely.
+    let mut search = |at: &dyn Fn(f64) -> [f64; 3], lo: f64, hi: f64| {
+        const SAMPLES: usize = 64;
+        for k in 0..=SAMPLES {
+            let u = lo + (hi - lo) * k as f64 / SAMPLES as f64;
+            best = best.min(norm2(at(u)));
+        }
+    };
+    match (before, after) {
+        (Some(b), Some(a)) => {
+            let (h0, h1) = (gap(own, b), gap(own, a));
+            if h0 > 0.0 && h1 > 0.0 {
+                // Lagrange's parabola through (−h0, b), (0, own), (h1, a).
+                let at = |u: f64| {
+                    let lb = u * (u - h1) / (h0 * (h0 + h1));
+                    let lo = (u + h0) * (u - h1) / (-h0 * h1);
+                    let la = (u + h0) * u / (h1 * (h0 + h1));
+                    [0, 1, 2].map(|k| lb * b[k] + lo * own[k] + la * a[k])
+                };
+                search(&at, -h0, h1);
+            }
+        }
+        (Some(other), None) | (None, Some(other)) => {
+            let at = |u: f64| [0, 1, 2].map(|k| own[k] + u * (other[k] - own[k]));
+            search(&at, 0.0, 1.0);
+        }
+        (None, None) => {}
+    }
+    best
 }
 
 #[cfg(test)]
@@ -369,6 +399,31 @@ mod tests {
             })
             .collect();
         Motion::new(poses, true).unwrap()
+    }
+
+    /// The distance to a circle through three of its points is found across the chord's sag.
+    #[test]
+    fn the_motion_between_its_poses_is_interpolated_past_the_chord() {
+        // The unit circle about (0, −1) through (−sin h, cos h − 1), (0, 0), (sin h, ...):
+        // the task pose (the origin) lies on it at (0, 0) shifted along by half a step.
+        let h: f64 = 0.2;
+        let c = [0.0, -1.0, 0.0];
+        let on = |a: f64| [c[0] + a.sin(), c[1] + a.cos(), 0.0];
+        let shift = |p: [f64; 3]| [p[0] - (0.5 * h).sin(), p[1] - ((0.5 * h).cos() - 1.0), 0.0];
+        let (b, own, a) = (shift(on(-h)), shift(on(0.0)), shift(on(h)));
+        let chord = {
+            // The origin is the circle's point halfway from `own` to `a`: a chord leaves its
+            // sag, the parabola almost nothing.
+            let m = [0.5 * (own[0] + a[0]), 0.5 * (own[1] + a[1])];
+            m[0].hypot(m[1])
+        };
+        let found = nearest_on_motion(own, Some(b), Some(a)).sqrt();
+        assert!(chord > 2e-3, "{chord}");
+        assert!(found < 0.02 * chord, "{found} {chord}");
+        assert!(
+            (nearest_on_motion(own, None, None) - (own[0] * own[0] + own[1] * own[1])).abs()
+                < 1e-15
+        );
     }
 
     /// A slider-crank with 0.3% pose noise outranks the geared 2R made of its crank and an

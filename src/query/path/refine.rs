@@ -12,8 +12,8 @@ use crate::mechanism::bounds::{figures, DesignBounds};
 use crate::mechanism::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 
 use super::candidates::{distinct_candidates, Candidate};
-use crate::query::Criterion;
 use super::{denormalize, Normalized, PathResult};
+use crate::query::Criterion;
 
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
 pub(super) const FULLY_REFINED: usize = 3;
