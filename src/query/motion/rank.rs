@@ -279,7 +279,12 @@ fn unexplained(a: &Assembly, poses: usize, noise: Option<f64>) -> bool {
         .max(noise.unwrap_or(0.0))
         .max(crate::query::RESIDUAL_FLOOR);
     let deviation = a.verification.position_deviation;
-    !(deviation <= AMPLIFICATION * (2.0 * n.ln()).sqrt() * explained)
+    // A deviation that is not a number (no pose assembled) is unexplained too.
+    let bound = AMPLIFICATION * (2.0 * n.ln()).sqrt() * explained;
+    !matches!(
+        deviation.partial_cmp(&bound),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
 }
 
 /// The mechanism's fitted dimensions: each constraint's curve parameters and its body
