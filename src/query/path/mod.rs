@@ -120,7 +120,7 @@ pub struct PathResult {
     /// radius (DESIGN `fit_error`).
     pub fit_error: f64,
     /// The information criterion it is ranked by: its fit over the task's points against
-    /// its curve's dimensions (README "How path results are ranked").
+    /// its curve's dimensions (the path guide's "How path results are ranked").
     pub criterion: Criterion,
     /// The mechanism, in the task's coordinates.
     pub mechanism: Mechanism,
