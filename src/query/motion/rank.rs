@@ -1,21 +1,24 @@
 //! A motion query's mechanisms (step 3 of [`super`]): pairs of distinct, separated
-//! constraints assembled, verified on the task and ranked by their constraint errors, with
-//! penalties for broken or loose answers (simpler mechanisms win near-ties).
+//! constraints assembled, verified on the task, and ranked: every mechanism that passes its
+//! verification ([`failures`]) above every one that fails, each group by its information
+//! criterion ([`crate::query::Criterion`]) over its pose residuals.
 
 use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::identify::{parameters, PointConstraint};
-use crate::kinematics::geom::Point;
+use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::motion::angle_difference;
 use crate::kinematics::motion::Motion;
 use crate::lines::identify::Generator;
 use crate::lines::LineConstraint;
 use crate::mechanism::assembly::{
-    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, Assembled, Assembly,
-    Constraint,
+    assemble, assemble_conic_swivel, assemble_crank_conic, assemble_inverted, reassembled,
+    Assembled, Assembly, Constraint,
 };
 use crate::mechanism::defects::defects;
 use crate::mechanism::pose_fit::{refine_slider_crank, spread};
+use crate::query::Criterion;
 
 /// Pins closer than this fraction of the motion size do not make a mechanism.
 const PIN_SEPARATION: f64 = 0.05;
@@ -23,21 +26,27 @@ const PIN_SEPARATION: f64 = 0.05;
 /// Constraints paired into mechanisms, best first.
 const PAIRED: usize = 16;
 
-/// Errors below this count as equal when ranking (the numerical floor).
-const ERROR_FLOOR: f64 = 1e-7;
-
-/// Each step of mechanism complexity multiplies the ranking error by this.
-const COMPLEXITY_STEP: f64 = 2.0;
-
-/// A mechanism that does not follow the task on one branch, or whose input cannot take it
-/// through the poses in order, multiplies it by this.
-const BROKEN: f64 = 10.0;
-
 /// A task whose estimated noise exceeds this (of the motion size) is noisy.
 const NOISY: f64 = 1e-4;
 
 /// On a noisy task, one pose in this many may be out of a mechanism's reach.
 const UNREACHED: usize = 25;
+
+/// How many times its constraints' errors a mechanism's body may deviate from the task
+/// before the deviation counts as unexplained, over `sqrt(2 ln n)` for `n` poses (see
+/// [`unexplained`]): a pin's distance from its curve moves the body at most this many times
+/// as far while the transmission angle stays above 6° (`1 / sin 6° ≈ 10`).
+const AMPLIFICATION: f64 = 10.0;
+
+/// A mechanism of a motion query, verified and ranked.
+pub(super) struct Ranked {
+    /// The mechanism, its constraints and their verification.
+    pub(super) assembly: Assembly,
+    /// Why it fails its verification ([`failures`]); empty when it passes.
+    pub(super) failures: Vec<&'static str>,
+    /// Its information criterion over its pose residuals.
+    pub(super) criterion: Criterion,
+}
 
 /// The catalogue's mechanisms from pairs of the best constraints, ranked.
 pub(super) fn mechanisms(
@@ -46,7 +55,7 @@ pub(super) fn mechanisms(
     lines: &[LineConstraint],
     scale: f64,
     noise: Option<f64>,
-) -> Result<Vec<Assembly>> {
+) -> Result<Vec<Ranked>> {
     // Pairs of the best distinct constraints.
     let paired = &distinct[..distinct.len().min(PAIRED)];
     let pairs: Vec<(usize, usize)> = (0..paired.len())
@@ -103,28 +112,48 @@ pub(super) fn mechanisms(
     }
     let poses = motion.poses().len();
     let noisy = noise.is_some_and(|n| n > NOISY);
-    // Ranked by the information criterion of the pair (`penalized_error`); each step of
-    // complexity doubles it, and a mechanism that cannot follow the whole task on one branch
-    // or through the poses in order counts ten times worse. Undetermined ones come last.
-    let key = |a: &Assembly| {
-        let broken = if follows(a, noisy, poses) {
-            1.0
-        } else {
-            BROKEN
+    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
+    // their motion to the poses (`pose_fit`) before they are ranked: the pair is found on
+    // the evidence of its constraints fitted separately, and the refined mechanism explains
+    // the poses better. A refinement is kept only when its defects are no worse. An exact
+    // task's constraints are exact already.
+    if noisy {
+        let flaws = |a: &Assembly| {
+            a.defects
+                .as_ref()
+                .map(|d| (d.order_defect, d.branch_defect))
         };
-        // Each constraint's curve parameters and its body point's two.
-        let fitted = |c: &Constraint| (c.error(), parameters(c.family()) + 2);
-        let criterion = penalized_error(
-            [fitted(&a.constraints[0]), fitted(&a.constraints[1])],
-            poses,
-        );
-        let key = criterion.max(ERROR_FLOOR)
-            * COMPLEXITY_STEP.powi(a.mechanism.complexity() as i32)
-            * broken;
-        (a.undetermined, key)
-    };
-    // At equal keys (errors at the numerical floor) the pins farther apart win: a longer
-    // coupler base is the better conditioned mechanism.
+        assemblies.par_iter_mut().try_for_each(|a| {
+            crate::cancel::check()?;
+            if let Some(mut refined) = refine_slider_crank(motion, a) {
+                refined.defects = defects(motion, &refined);
+                let no_worse = match (flaws(&refined), flaws(a)) {
+                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
+                    (None, None) => true,
+                    _ => false,
+                };
+                if no_worse {
+                    *a = refined;
+                }
+            }
+            Ok::<(), crate::error::Error>(())
+        })?;
+    }
+    let mut ranked: Vec<Ranked> = assemblies
+        .into_par_iter()
+        .map(|assembly| {
+            crate::cancel::check()?;
+            let criterion = pose_criterion(motion, &assembly, scale);
+            let failures = failures(&assembly, noisy, poses, noise);
+            Ok(Ranked {
+                assembly,
+                failures,
+                criterion,
+            })
+        })
+        .collect::<Result<_>>()?;
+    // At equal criteria (errors at the numerical floor, equal dimensions) the pins farther
+    // apart win: a longer coupler base is the better conditioned mechanism.
     let gap = |a: &Assembly| match (&a.constraints, &a.mechanism) {
         ([Constraint::Point(p), Constraint::Point(q)], _) => {
             -(p.body_point[0] - q.body_point[0]).hypot(p.body_point[1] - q.body_point[1])
@@ -149,45 +178,34 @@ pub(super) fn mechanisms(
         // the frame origin (see `lines::identify`).
         _ => 0.0,
     };
-    assemblies.sort_by(|a, b| {
+    // Passed first, then determined first (an undetermined mechanism fails, and ranks after
+    // the determined ones that fail too), then by the criterion.
+    let key = |r: &Ranked| {
+        (
+            !r.failures.is_empty(),
+            r.assembly.undetermined,
+            r.criterion.value,
+        )
+    };
+    ranked.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
         ka.0.cmp(&kb.0)
-            .then(ka.1.total_cmp(&kb.1))
-            .then(gap(a).total_cmp(&gap(b)))
+            .then(ka.1.cmp(&kb.1))
+            .then(ka.2.total_cmp(&kb.2))
+            .then(gap(&a.assembly).total_cmp(&gap(&b.assembly)))
     });
-    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
-    // their motion to the poses (`pose_fit`), in their ranks: the pair is chosen on the
-    // evidence of its constraints fitted separately, and a refined constraint fits its own
-    // pin's trajectory a little worse than that optimum, so ranking refined slider-cranks by
-    // their constraints would put them below unrefined rivals. A refinement is kept only
-    // when its defects are no worse. An exact task's constraints are exact already. Each
-    // four-bar and slider-crank then reports how closely the poses fix its pivots.
+    // Each four-bar and slider-crank that follows a noisy task reports how closely the poses
+    // fix its pivots.
     if noisy {
-        let flaws = |a: &Assembly| {
-            a.defects
-                .as_ref()
-                .map(|d| (d.order_defect, d.branch_defect))
-        };
-        assemblies.par_iter_mut().try_for_each(|a| {
+        ranked.par_iter_mut().try_for_each(|r| {
             crate::cancel::check()?;
-            if let Some(mut refined) = refine_slider_crank(motion, a) {
-                refined.defects = defects(motion, &refined);
-                let no_worse = match (flaws(&refined), flaws(a)) {
-                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
-                    (None, None) => true,
-                    _ => false,
-                };
-                if no_worse {
-                    *a = refined;
-                }
-            }
-            if follows(a, noisy, poses) {
-                a.spread = spread(motion, a);
+            if follows(&r.assembly, noisy, poses) {
+                r.assembly.spread = spread(motion, &r.assembly);
             }
             Ok::<(), crate::error::Error>(())
         })?;
     }
-    Ok(assemblies)
+    Ok(ranked)
 }
 
 /// Whether the mechanism `a` follows the task of `poses` poses (`noisy` or not). With its
@@ -196,26 +214,251 @@ pub(super) fn mechanisms(
 /// are toggles when the rocker drives. On a noisy task a pose near a dead centre may lie
 /// just beyond the mechanism's reach: a few such poses are noise, not a broken mechanism.
 pub(super) fn follows(a: &Assembly, noisy: bool, poses: usize) -> bool {
-    let v = &a.verification;
-    let assembles = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
-    match &a.defects {
-        Some(d) => assembles && !v.change_point && !d.order_defect,
-        None => assembles && v.branch_changes == 0 && !v.change_point,
-    }
+    following_failures(a, noisy, poses).is_empty()
 }
 
-/// The error a pair of constraints is ranked by: each constraint's RMS error `e` (over the
-/// motion size) penalized by its own Bayesian information criterion (Schwarz 1978) for its
-/// `k` fitted parameters (its curve's and its body point's two) over its `n` residuals, one
-/// a pose, and the two combined as their RMS. Each constraint has a noise level of its own
-/// (the noise on the pose angles moves a body point in proportion to its distance from the
-/// frame origin), so each is weighed against its own: under Gaussian noise `BIC = n ln(RSS /
-/// n) + k ln n`, and comparing `BIC`s is comparing `e · n^(k / 2n)`. A parameter more must
-/// lower a constraint's RMS error by the factor `n^(1/2n)` (2.3% at 100 poses), well beyond
-/// the 0.5% one extra parameter gains by fitting noise, so a noisy slider's line beats the
-/// long rocker's arc, large circle or ellipse that fits its noise a little better.
-pub fn penalized_error(constraints: [(f64, usize); 2], poses: usize) -> f64 {
-    let n = poses.max(1) as f64;
-    let [a, b] = constraints.map(|(e, k)| e * n.powf(k as f64 / (2.0 * n)));
-    (0.5 * (a * a + b * b)).sqrt()
+/// The ways `a` fails to follow the task (see [`follows`]).
+fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static str> {
+    let v = &a.verification;
+    let mut out = Vec::new();
+    let reached = v.unassembled == 0 || (noisy && v.unassembled * UNREACHED <= poses);
+    if !reached {
+        out.push("unassembled");
+    }
+    match &a.defects {
+        Some(d) if d.order_defect => out.push("order-defect"),
+        Some(_) => {}
+        None if v.branch_changes > 0 => out.push("branch-changes"),
+        None => {}
+    }
+    if v.change_point {
+        out.push("change-point");
+    }
+    out
+}
+
+/// Why the mechanism `a` fails its verification on a task of `poses` poses whose estimated
+/// noise is `noise` (`noisy` when above [`NOISY`]); empty when it passes. In this order:
+///
+/// - `unassembled`: it cannot be assembled near some task pose (on a noisy task, near more
+///   than one pose in [`UNREACHED`]);
+/// - `order-defect` (four-bars, slider-cranks): no input, turning one way, takes it through
+///   the poses in order on one branch;
+/// - `branch-changes` (the others): it changes assembly branch between poses;
+/// - `change-point`: it can switch branch where it folds;
+/// - `deviation`: its body deviates from the task farther than its constraints' errors and
+///   the noise explain ([`unexplained`]);
+/// - `undetermined`: a constraint of it has too few poses for its family's parameters, so
+///   that following them is no evidence.
+pub(super) fn failures(
+    a: &Assembly,
+    noisy: bool,
+    poses: usize,
+    noise: Option<f64>,
+) -> Vec<&'static str> {
+    let mut out = following_failures(a, noisy, poses);
+    if unexplained(a, poses, noise) {
+        out.push("deviation");
+    }
+    if a.undetermined {
+        out.push("undetermined");
+    }
+    out
+}
+
+/// Whether the largest deviation of `a`'s body origin from the task (over the motion size,
+/// `position_deviation`) exceeds `AMPLIFICATION · sqrt(2 ln n) · max(e, σ, floor)` for its
+/// larger constraint error `e` and the task's noise `σ` over `n` poses: the largest of `n`
+/// Gaussian residuals is within `sqrt(2 ln n)` times their RMS (3.0 at 100 poses), and a pin
+/// off its curve by `e` moves the body at most [`AMPLIFICATION`] times as far on a mechanism
+/// that transmits its input.
+fn unexplained(a: &Assembly, poses: usize, noise: Option<f64>) -> bool {
+    let n = poses.max(2) as f64;
+    let explained = a
+        .error
+        .max(noise.unwrap_or(0.0))
+        .max(crate::query::RESIDUAL_FLOOR);
+    let deviation = a.verification.position_deviation;
+    // A deviation that is not a number (no pose assembled) is unexplained too.
+    let bound = AMPLIFICATION * (2.0 * n.ln()).sqrt() * explained;
+    !matches!(
+        deviation.partial_cmp(&bound),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
+}
+
+/// The mechanism's fitted dimensions: each constraint's curve parameters and its body
+/// point's (or body line's) two.
+pub fn dimensions(a: &Assembly) -> usize {
+    a.constraints
+        .iter()
+        .map(|c| parameters(c.family()) + 2)
+        .sum()
+}
+
+/// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
+/// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
+/// mechanism's motion, interpolated through the poses it takes near the task poses
+/// ([`reassembled`]; [`nearest_on_motion`]), so that only the distance across the motion
+/// counts, as in the maximum-likelihood fit (`pose_fit`), not the placement's slip along
+/// it. A task pose it
+/// does not reach counts at the RMS of those it reaches (at most one in [`UNREACHED`] on a
+/// mechanism that passes; one that fails ranks after those anyway).
+pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
+    let task = motion.poses();
+    let at = reassembled(motion, a);
+    let n = task.len();
+    let closed = motion.is_closed();
+    // The weighted offset of `p` from the task pose `t`, the angle unwrapped about `t`'s.
+    let offset = |p: &Pose, t: &Pose| {
+        [
+            (p.x - t.x) / scale,
+            (p.y - t.y) / scale,
+            angle_difference(p.theta, t.theta),
+        ]
+    };
+    let (mut sum, mut reached) = (0.0, 0usize);
+    for (i, t) in task.iter().enumerate() {
+        let Some(own) = &at[i] else { continue };
+        let neighbour = |j: Option<usize>| {
+            j.filter(|&j| j != i)
+                .and_then(|j| at[j].as_ref())
+                .map(|p| offset(p, t))
+        };
+        let before = neighbour((i > 0 || closed).then(|| (i + n - 1) % n));
+        let after = neighbour((i + 1 < n || closed).then(|| (i + 1) % n));
+        sum += nearest_on_motion(offset(own, t), before, after);
+        reached += 1;
+    }
+    let rms = if reached > 0 {
+        (sum / (3 * reached) as f64).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    Criterion::bic(rms, 3 * n, dimensions(a))
+}
+
+/// The smallest squared distance from the origin (the task pose) to the mechanism's motion
+/// near the pose `own` it takes there, both as weighted offsets from the task pose: on the
+/// parabola through `own` and its neighbours `before`, `after` (parametrized by chord
+/// length, between the neighbours), or the segment to the one neighbour there is. A chord
+/// alone would leave its sag, `h² κ / 8` at the middle of a step `h` — of the noise's size at
+/// 100 poses — to the mechanisms whose placement slips along the motion.
+fn nearest_on_motion(own: [f64; 3], before: Option<[f64; 3]>, after: Option<[f64; 3]>) -> f64 {
+    let norm2 = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>();
+    let gap = |a: [f64; 3], b: [f64; 3]| norm2([a[0] - b[0], a[1] - b[1], a[2] - b[2]]).sqrt();
+    let mut best = norm2(own);
+    // Points of the curve at parameters over `[lo, hi]`, sampled finely.
+    let mut search = |at: &dyn Fn(f64) -> [f64; 3], lo: f64, hi: f64| {
+        const SAMPLES: usize = 64;
+        for k in 0..=SAMPLES {
+            let u = lo + (hi - lo) * k as f64 / SAMPLES as f64;
+            best = best.min(norm2(at(u)));
+        }
+    };
+    match (before, after) {
+        (Some(b), Some(a)) => {
+            let (h0, h1) = (gap(own, b), gap(own, a));
+            if h0 > 0.0 && h1 > 0.0 {
+                // Lagrange's parabola through (−h0, b), (0, own), (h1, a).
+                let at = |u: f64| {
+                    let lb = u * (u - h1) / (h0 * (h0 + h1));
+                    let lo = (u + h0) * (u - h1) / (-h0 * h1);
+                    let la = (u + h0) * u / (h1 * (h0 + h1));
+                    [0, 1, 2].map(|k| lb * b[k] + lo * own[k] + la * a[k])
+                };
+                search(&at, -h0, h1);
+            }
+        }
+        (Some(other), None) | (None, Some(other)) => {
+            let at = |u: f64| [0, 1, 2].map(|k| own[k] + u * (other[k] - own[k]));
+            search(&at, 0.0, 1.0);
+        }
+        (None, None) => {}
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::constraints_near;
+    use crate::numeric::rng::SplitMix64;
+
+    /// Crank 1 about the origin, coupler 3, slider on the x-axis: the body frame at the crank
+    /// pin, x toward the slider pin (3, 0); 100 poses over a turn with Gaussian noise of 0.3%
+    /// of the crank on the origin and 0.003 rad on the angle.
+    fn noisy_slider_crank(seed: u64) -> Motion {
+        let mut rng = SplitMix64::new(seed);
+        let poses = (0..100)
+            .map(|i| {
+                let phi = std::f64::consts::TAU * i as f64 / 100.0;
+                let a = Point::new(phi.cos(), phi.sin());
+                let b = Point::new(a.x + (9.0 - a.y * a.y).sqrt(), 0.0);
+                let theta = (b.y - a.y).atan2(b.x - a.x);
+                Pose::new(
+                    a.x + 0.003 * rng.normal(),
+                    a.y + 0.003 * rng.normal(),
+                    theta + 0.003 * rng.normal(),
+                )
+            })
+            .collect();
+        Motion::new(poses, true).unwrap()
+    }
+
+    /// The distance to a circle through three of its points is found across the chord's sag.
+    #[test]
+    fn the_motion_between_its_poses_is_interpolated_past_the_chord() {
+        // The unit circle about (0, −1) through (−sin h, cos h − 1), (0, 0), (sin h, ...):
+        // the task pose (the origin) lies on it at (0, 0) shifted along by half a step.
+        let h: f64 = 0.2;
+        let c = [0.0, -1.0, 0.0];
+        let on = |a: f64| [c[0] + a.sin(), c[1] + a.cos(), 0.0];
+        let shift = |p: [f64; 3]| [p[0] - (0.5 * h).sin(), p[1] - ((0.5 * h).cos() - 1.0), 0.0];
+        let (b, own, a) = (shift(on(-h)), shift(on(0.0)), shift(on(h)));
+        let chord = {
+            // The origin is the circle's point halfway from `own` to `a`: a chord leaves its
+            // sag, the parabola a tenth of it.
+            let m = [0.5 * (own[0] + a[0]), 0.5 * (own[1] + a[1])];
+            m[0].hypot(m[1])
+        };
+        let found = nearest_on_motion(own, Some(b), Some(a)).sqrt();
+        assert!(chord > 2e-3, "{chord}");
+        assert!(found < 0.15 * chord, "{found} {chord}");
+        assert!(
+            (nearest_on_motion(own, None, None) - (own[0] * own[0] + own[1] * own[1])).abs()
+                < 1e-15
+        );
+    }
+
+    /// A slider-crank with 0.3% pose noise outranks the geared 2R made of its crank and an
+    /// ellipse that fits its slider pin's noisy line a little better: the ellipse's three
+    /// dimensions more do not explain the poses better by enough.
+    #[test]
+    fn a_noisy_slider_crank_outranks_the_geared_2r_that_fits_its_noise_a_little_better() {
+        for seed in [15, 16, 17] {
+            let motion = noisy_slider_crank(seed);
+            let scale = crate::identify::motion_scale(&motion);
+            let near = |p: Point, family: &str| {
+                constraints_near(&motion, p)
+                    .into_iter()
+                    .find(|c| c.family == family || (family == "circle" && c.family == "arc"))
+                    .unwrap_or_else(|| panic!("no {family} near {p:?}"))
+            };
+            let crank = near(Point::new(0.0, 0.0), "circle");
+            let line = near(Point::new(3.0, 0.0), "line");
+            let ellipse = near(Point::new(3.0, 0.0), "ellipse");
+            // Fitted on its own, the ellipse follows the slider pin's noisy line closer.
+            assert!(ellipse.error < line.error, "{seed}: {ellipse:?} {line:?}");
+            let slider_crank = assemble(&motion, &crank, &line).unwrap();
+            let geared = assemble(&motion, &ellipse, &crank).unwrap();
+            assert_eq!(slider_crank.type_name, "slider-crank");
+            assert_eq!(geared.type_name, "geared-2r");
+            let (s, g) = (
+                pose_criterion(&motion, &slider_crank, scale),
+                pose_criterion(&motion, &geared, scale),
+            );
+            assert!(s.value < g.value, "{seed}: {s:?} {g:?}");
+        }
+    }
 }
