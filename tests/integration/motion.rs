@@ -236,7 +236,7 @@ fn table_9_1(dir: &Path, how: &str) -> (f64, Vec<Value>) {
 /// them (`--interpolate`) fits its best circle at 2.74e-3 where the motion they control
 /// (`--bspline`) fits at 3.31e-3, and the mechanisms on that circle assemble at more poses
 /// (on the tiny library 2 unassembled poses over them against 6; on the default library
-/// none against 9), the first of them at every pose.
+/// none against 9), one of them, passing, at every pose.
 #[test]
 fn table_9_1_as_positions_to_interpolate() {
     let dir = tempfile::tempdir().unwrap();
@@ -251,7 +251,15 @@ fn table_9_1_as_positions_to_interpolate() {
     let (interpolated, built) = table_9_1(dir.path(), "--interpolate");
     assert!((interpolated - 2.74e-3).abs() < 0.01e-3, "{interpolated}");
     assert!(!built.is_empty(), "no mechanism on the best circle");
-    assert_eq!(built[0]["verification"]["unassembled"], 0, "{:#}", built[0]);
+    // Ranked by the criterion, not by constraint error, the first on the circle may be
+    // one that passes with a pose or two out of reach on this noisy-looking task; one that
+    // assembles at every pose and passes must be among them.
+    assert!(
+        built
+            .iter()
+            .any(|r| r["verification"]["unassembled"] == 0 && r["passed"] == true),
+        "{built:#?}"
+    );
     assert!(
         unassembled(&built) < unassembled(&as_controls),
         "{} unassembled poses through the positions, {} as control positions",
