@@ -299,11 +299,10 @@ pub fn dimensions(a: &Assembly) -> usize {
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
 /// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
 /// mechanism's motion, interpolated through the poses it takes near the task poses
-/// ([`reassembled`]; [`nearest_on_motion`]), so that only the distance across the motion
+/// ([`reassembled`]; `nearest_on_motion`), so that only the distance across the motion
 /// counts, as in the maximum-likelihood fit (`pose_fit`), not the placement's slip along
-/// it. A task pose it
-/// does not reach counts at the RMS of those it reaches (at most one in [`UNREACHED`] on a
-/// mechanism that passes; one that fails ranks after those anyway).
+/// it. A task pose it does not reach counts at the RMS of those it reaches (at most one in
+/// `UNREACHED` on a mechanism that passes; one that fails ranks after those anyway).
 pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
     let task = motion.poses();
     let at = reassembled(motion, a);
