@@ -178,6 +178,45 @@ impl Truth {
             Truth::Trammel { .. } => "elliptical-trammel",
         }
     }
+
+    /// The dimensions in the layout of the Cramér–Rao models (`cramer_rao.rs`), the link
+    /// lengths measured at the motion's `first` pose: a four-bar's `[A0, B0, crank, rocker,
+    /// pins]`, a slider-crank's `[pivot, crank, normal angle, offset, pins]`; `None` for a
+    /// trammel.
+    pub fn model_dimensions(&self, first: &Pose) -> Option<Vec<f64>> {
+        match *self {
+            Truth::FourBar {
+                pivots: [a0, b0],
+                pins: [pa, pb],
+            } => {
+                let (a, b) = (first.apply(pa), first.apply(pb));
+                let (crank, rocker) = ((a - a0).norm(), (b - b0).norm());
+                Some(vec![
+                    a0.x, a0.y, b0.x, b0.y, crank, rocker, pa.x, pa.y, pb.x, pb.y,
+                ])
+            }
+            Truth::SliderCrank {
+                pivot,
+                line: (on, dir),
+                pins: [pa, pb],
+            } => {
+                let n = Vector2::new(-dir.y, dir.x);
+                let crank = (first.apply(pa) - pivot).norm();
+                Some(vec![
+                    pivot.x,
+                    pivot.y,
+                    crank,
+                    n.y.atan2(n.x),
+                    n.dot(&on.coords),
+                    pa.x,
+                    pa.y,
+                    pb.x,
+                    pb.y,
+                ])
+            }
+            Truth::Trammel { .. } => None,
+        }
+    }
 }
 
 /// A random body frame carried by the coupler link of length `link` (coupler frame: origin
@@ -625,67 +664,24 @@ pub fn generated_motion(
     match kind {
         "four-bar" => {
             let (motion, truth) = four_bar_motion(rng, inputs, closed);
-            let Truth::FourBar {
-                pivots: [a0, b0],
-                pins: [pa, pb],
-            } = truth
-            else {
+            let Truth::FourBar { pivots, .. } = truth else {
                 unreachable!("a four-bar's truth")
             };
-            let first = motion.poses()[0];
-            let (a, b) = (first.apply(pa), first.apply(pb));
-            let dims = vec![
-                a0.x,
-                a0.y,
-                b0.x,
-                b0.y,
-                (a - a0).norm(),
-                (b - b0).norm(),
-                pa.x,
-                pa.y,
-                pb.x,
-                pb.y,
-            ];
-            (
-                motion,
-                Generated::FourBar {
-                    pivots: [a0, b0],
-                    dims,
-                },
-            )
+            let dims = truth
+                .model_dimensions(&motion.poses()[0])
+                .expect("a four-bar's dimensions");
+            (motion, Generated::FourBar { pivots, dims })
         }
         "slider-crank" => {
             let angles = inputs(rng);
             let (motion, truth) = slider_crank_motion(rng, &angles, closed);
-            let Truth::SliderCrank {
-                pivot,
-                line: (on, dir),
-                pins: [pa, pb],
-            } = truth
-            else {
+            let Truth::SliderCrank { pivot, line, .. } = truth else {
                 unreachable!("a slider-crank's truth")
             };
-            let n = Vector2::new(-dir.y, dir.x);
-            let crank = (motion.poses()[0].apply(pa) - pivot).norm();
-            let dims = vec![
-                pivot.x,
-                pivot.y,
-                crank,
-                n.y.atan2(n.x),
-                n.dot(&on.coords),
-                pa.x,
-                pa.y,
-                pb.x,
-                pb.y,
-            ];
-            (
-                motion,
-                Generated::SliderCrank {
-                    pivot,
-                    line: (on, dir),
-                    dims,
-                },
-            )
+            let dims = truth
+                .model_dimensions(&motion.poses()[0])
+                .expect("a slider-crank's dimensions");
+            (motion, Generated::SliderCrank { pivot, line, dims })
         }
         "elliptical-trammel" => {
             let angles = inputs(rng);

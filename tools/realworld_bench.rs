@@ -155,23 +155,8 @@ fn attainable(
     let s = motion_scale(clean);
     let poses = clean.poses();
     let (model, x, distance, spread): (Model, Vec<f64>, Distance, Spread) = match *truth {
-        Truth::FourBar {
-            pivots: [a0, b0],
-            pins: [pa, pb],
-        } => {
-            let (a, b) = (poses[0].apply(pa), poses[0].apply(pb));
-            let x = vec![
-                a0.x,
-                a0.y,
-                b0.x,
-                b0.y,
-                (a - a0).norm(),
-                (b - b0).norm(),
-                pa.x,
-                pa.y,
-                pb.x,
-                pb.y,
-            ];
+        Truth::FourBar { .. } => {
+            let x = truth.model_dimensions(&poses[0])?;
             let distance = |x: &[f64], y: &[f64]| {
                 let d = |i: usize| (x[i] - y[i]).hypot(x[i + 1] - y[i + 1]);
                 d(0).max(d(2))
@@ -179,23 +164,8 @@ fn attainable(
             let spread = |c: &DMatrix<f64>| point_spread(c, 0).max(point_spread(c, 2));
             (Model::FourBar, x, Box::new(distance), Box::new(spread))
         }
-        Truth::SliderCrank {
-            pivot,
-            line: (on, dir),
-            pins: [pa, pb],
-        } => {
-            let n = Vector2::new(-dir.y, dir.x);
-            let x = vec![
-                pivot.x,
-                pivot.y,
-                (poses[0].apply(pa) - pivot).norm(),
-                n.y.atan2(n.x),
-                n.dot(&on.coords),
-                pa.x,
-                pa.y,
-                pb.x,
-                pb.y,
-            ];
+        Truth::SliderCrank { pins: [_, pb], .. } => {
+            let x = truth.model_dimensions(&poses[0])?;
             // The reported slider point is the slider pin's centroid on the line.
             let centroid = poses
                 .iter()
