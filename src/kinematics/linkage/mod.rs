@@ -5,10 +5,13 @@
 //! (the DESIGN contract). [`FourBar::position`] solves the loop closure (eq. 6.8) on
 //! either assembly [`Branch`]; [`FourBar::circuits`] traces every closed loop of the
 //! configuration space continuously, joining the two branches at the toggle positions
-//! when the input rocks.
+//! when the input rocks. Any revolute linkage (a six-bar too) has the general form
+//! [`Linkage`]: joints, the crank and dyads in solving order.
 
 mod four_bar;
+mod general;
 mod grashof;
 
 pub use four_bar::{Branch, Circuit, FourBar, FourBarPosition, InputRange};
+pub use general::{Linkage, Trace, MAX_JOINTS};
 pub use grashof::{Grashof, Link};
