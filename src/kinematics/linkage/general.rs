@@ -425,7 +425,8 @@ mod tests {
     fn bad_forms_are_refused_with_the_entry_named() {
         let good = Linkage::of_four_bar(&four_bar(), 0.0, Branch::Plus).unwrap();
         good.validate().unwrap();
-        let cases: [(fn(&mut Linkage), &str); 5] = [
+        type Spoil = fn(&mut Linkage);
+        let cases: [(Spoil, &str); 5] = [
             (|l| l.dyads[0][1] = 9, "not placed before"),
             (|l| l.dyads.swap(0, 1), "not placed before"),
             (|l| l.fixed.push(2), "placed twice"),
