@@ -413,6 +413,20 @@ struct Args {
     type_tasks: Vec<String>,
 }
 
+/// With `REALWORLD_DUMP=DIR`, the motion written to `DIR/NAME.csv` (`x,y,theta`, radians)
+/// for a look with the command line; whether it was.
+fn dump(motion: &Motion, name: &str) -> std::io::Result<bool> {
+    let Some(dir) = std::env::var_os("REALWORLD_DUMP") else {
+        return Ok(false);
+    };
+    let mut csv = String::from("x,y,theta\n");
+    for p in motion.poses() {
+        csv += &format!("{},{},{}\n", p.x, p.y, p.theta);
+    }
+    std::fs::write(std::path::Path::new(&dir).join(format!("{name}.csv")), csv)?;
+    Ok(true)
+}
+
 fn main() -> anyhow::Result<()> {
     let Args {
         common:
@@ -692,14 +706,7 @@ fn main() -> anyhow::Result<()> {
                         exact,
                         100.0 * d
                     ));
-                    if let Some(dir) = std::env::var_os("REALWORLD_DUMP") {
-                        let file =
-                            std::path::Path::new(&dir).join(format!("partial-{kind}-{case}.csv"));
-                        let mut csv = String::from("x,y,theta\n");
-                        for p in motion.poses() {
-                            csv += &format!("{},{},{}\n", p.x, p.y, p.theta);
-                        }
-                        std::fs::write(file, csv)?;
+                    if dump(&motion, &format!("partial-{kind}-{case}"))? {
                         if let Truth::FourBar { pivots, pins } = truth {
                             println!("case {case}: pivots {pivots:?}, pins {pins:?}");
                         }

@@ -483,6 +483,9 @@ pub fn types_rows(
                     println!("{label} case {case}: top {top}");
                 }
                 if !right {
+                    crate::dump(&motion, &format!("{kind}-{level}-{case}"))?;
+                }
+                if !right {
                     let own = row
                         .ranks
                         .last()

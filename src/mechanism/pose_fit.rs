@@ -1,7 +1,7 @@
-//! The maximum-likelihood slider-crank of a noisy motion: the mechanism's dimensions fitted
-//! to the task poses themselves, not to its pins' trajectories one at a time; and for
-//! four-bars and slider-cranks alike, how closely the poses fix those dimensions (their
-//! Cramér–Rao spread, [`spread`]).
+//! The maximum-likelihood four-bar, slider-crank or elliptical trammel of a noisy motion:
+//! the mechanism's dimensions fitted to the task poses themselves, not to its pins'
+//! trajectories one at a time; and for four-bars and slider-cranks, how closely the poses
+//! fix those dimensions (their Cramér–Rao spread, [`spread`]).
 //!
 //! Each constraint of a pair is its own least-squares optimum over its body point's
 //! positions (chapter 7.5), but those positions are not the measurements: the poses are,
@@ -18,20 +18,18 @@
 //! The noise we expect of measured poses is a fraction of the motion size `s` on the
 //! coordinates and the same fraction in radians on the angles (`σ_x = σ_θ s`, the
 //! benchmark's 0.3% and 0.003 rad), so the angle errors are weighted by `s`. Each input
-//! `φ_i` is eliminated by a 1-D Gauss–Newton search from the crank angle of the task's own
-//! crank pin, and the dimensions are fitted by Levenberg–Marquardt on the projected
+//! `φ_i` is eliminated by a 1-D Gauss–Newton search from the input of the task's own
+//! driven pin, and the dimensions are fitted by Levenberg–Marquardt on the projected
 //! Jacobian `(I − g gᵀ / gᵀg) J` (`g = ∂r/∂φ_i`): variable projection (Golub and Pereyra
 //! 1973, "The differentiation of pseudo-inverses and nonlinear least squares problems
 //! whose variables separate", SIAM J. Numer. Anal. 10).
 //!
-//! The dimensions are the crank pivot, the crank, the two pins in the body and the slider
-//! line (its normal angle and offset). Each task pose keeps the assembly branch the starting
-//! mechanism puts it on.
-//!
-//! Four-bars are not refined: the same fit with a rocker for the slider moved the pivots of
-//! the benchmark's noisy four-bars farther from the generating ones in 12 of 20 cases (its
-//! Cramér–Rao spread of a long rocker's pivot reaches 4% of the motion size), so it is left
-//! until measured over repeated noise.
+//! The dimensions are the driver (a crank's pivot and length, or the trammel's first slider
+//! line), the two pins in the body and the follower's guide (a rocker's pivot and length, or
+//! a slider line's normal angle and offset). Each task pose keeps the assembly branch the
+//! starting mechanism puts it on. The ranking compares types by their likelihood at this
+//! optimum (`query::criterion`), so every type it ranks on a noisy task should be fitted
+//! so; the richer types (geared 2R, six-bars) keep their constraints' own fits.
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
@@ -86,41 +84,99 @@ impl Normalized {
     }
 }
 
-/// The 1-dof mechanisms fitted to poses. Their dimensions `x` share the crank's layout:
-/// `[a0x, a0y, r, bpx, bpy, bqx, bqy, ..]`, the crank pivot, the crank and the two pins in
-/// the body, then the follower's guide.
+/// The 1-dof mechanisms fitted to poses. Their dimensions `x` hold the driver, the two pins
+/// `P, Q` in the body, then the follower's guide: `[a0x, a0y, r, bpx, bpy, bqx, bqy, ..]`
+/// for a crank (pivot and length), `[γ, h, bpx, bpy, bqx, bqy, ..]` for a slider driving
+/// `P` along the line `(cos γ, sin γ)·X = h`.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
-    /// `.., γ, h]`: the slider line `(cos γ, sin γ)·X = h`.
+    /// A crank, then `.., γ, h]`: the slider line `(cos γ, sin γ)·X = h`.
     SliderCrank,
-    /// `.., b0x, b0y, r4]`: the rocker's pivot and length.
+    /// A crank, then `.., b0x, b0y, r4]`: the rocker's pivot and length.
     FourBar,
+    /// A slider, then `.., γ, h]`: the second slider's line (the elliptical trammel).
+    Trammel,
+}
+
+impl Kind {
+    /// Where the pins' coordinates start in `x`.
+    fn pins_at(self) -> usize {
+        match self {
+            Kind::Trammel => 2,
+            Kind::SliderCrank | Kind::FourBar => 3,
+        }
+    }
+
+    /// The pins `P, Q` in the body.
+    fn pins(self, x: &[f64]) -> (Vector2<f64>, Vector2<f64>) {
+        let i = self.pins_at();
+        (
+            Vector2::new(x[i], x[i + 1]),
+            Vector2::new(x[i + 2], x[i + 3]),
+        )
+    }
+
+    /// `P` at the input `phi`: the crank's angle, or the distance along the first slider's
+    /// line from its foot on the normal through the origin.
+    fn driven(self, x: &[f64], phi: f64) -> Vector2<f64> {
+        match self {
+            Kind::Trammel => {
+                let (s, c) = x[0].sin_cos();
+                Vector2::new(c, s) * x[1] + Vector2::new(-s, c) * phi
+            }
+            Kind::SliderCrank | Kind::FourBar => {
+                Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin())
+            }
+        }
+    }
+
+    /// The input that puts `P` nearest `pin`.
+    fn input_at(self, x: &[f64], pin: Point) -> f64 {
+        match self {
+            Kind::Trammel => Vector2::new(-x[0].sin(), x[0].cos()).dot(&pin.coords),
+            Kind::SliderCrank | Kind::FourBar => (pin.y - x[1]).atan2(pin.x - x[0]),
+        }
+    }
+
+    /// The follower's reference direction `g` seen from `P` (the slider line's normal, or
+    /// the direction toward the rocker's pivot) and the cosine of the coupler's angle from
+    /// it, for a coupler of length `l`.
+    fn follower(self, x: &[f64], p: Vector2<f64>, l: f64) -> (f64, f64) {
+        let slider = |g: f64, h: f64| (g, (h - (g.cos() * p.x + g.sin() * p.y)) / l);
+        match self {
+            Kind::SliderCrank => slider(x[7], x[8]),
+            Kind::Trammel => slider(x[6], x[7]),
+            Kind::FourBar => {
+                let d = Vector2::new(x[7], x[8]) - p;
+                let dd = d.norm();
+                (
+                    d.y.atan2(d.x),
+                    (l * l - x[9] * x[9] + dd * dd) / (2.0 * l * dd),
+                )
+            }
+        }
+    }
+
+    /// Whether the dimensions make a mechanism: positive crank and rocker, distinct pins.
+    fn is_mechanism(self, x: &[f64]) -> bool {
+        let (bp, bq) = self.pins(x);
+        let links = match self {
+            Kind::SliderCrank => x[2] > 0.0,
+            Kind::FourBar => x[2] > 0.0 && x[9] > 0.0,
+            Kind::Trammel => true,
+        };
+        x.iter().all(|v| v.is_finite()) && links && (bq - bp).norm() > 0.0
+    }
 }
 
 /// The body pose the mechanism `x` takes at input `phi` on the branch `sigma` (±1): the
 /// side of the coupler `P Q` from the slider line's normal, or from the line `P B0`. The
 /// follower is clamped at its dead centre where the input puts it out of reach.
 fn placed(kind: Kind, x: &[f64], phi: f64, sigma: f64) -> Pose {
-    let p = Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin());
-    let (bp, bq) = (Vector2::new(x[3], x[4]), Vector2::new(x[5], x[6]));
+    let p = kind.driven(x, phi);
+    let (bp, bq) = kind.pins(x);
     let pq = bq - bp;
-    let l = pq.norm();
-    // The coupler's direction α from P toward Q: at the angle whose cosine is `c` from the
-    // slider's normal `g`, or from the direction `g` toward the rocker's pivot.
-    let (g, c) = match kind {
-        Kind::SliderCrank => {
-            let (g, h) = (x[7], x[8]);
-            (g, (h - (g.cos() * p.x + g.sin() * p.y)) / l)
-        }
-        Kind::FourBar => {
-            let d = Vector2::new(x[7], x[8]) - p;
-            let dd = d.norm();
-            (
-                d.y.atan2(d.x),
-                (l * l - x[9] * x[9] + dd * dd) / (2.0 * l * dd),
-            )
-        }
-    };
+    let (g, c) = kind.follower(x, p, pq.norm());
     let alpha = g + sigma * c.clamp(-1.0, 1.0).acos();
     let theta = alpha - pq.y.atan2(pq.x);
     let (s, c) = theta.sin_cos();
@@ -141,11 +197,11 @@ fn pose_error(kind: Kind, x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vec
     )
 }
 
-/// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from the crank angle
-/// of the target's own crank pin, each step halved until it lowers the error.
+/// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from the input that
+/// puts the driven pin where the target puts it, each step halved until it lowers the error.
 fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose) -> f64 {
-    let pin = target.apply(Point::new(x[3], x[4]));
-    let mut phi = (pin.y - x[1]).atan2(pin.x - x[0]);
+    let (bp, _) = kind.pins(x);
+    let mut phi = kind.input_at(x, target.apply(Point::from(bp)));
     let error = |phi: f64| pose_error(kind, x, phi, sigma, target);
     let mut r = error(phi);
     for _ in 0..INPUT_STEPS {
@@ -228,16 +284,10 @@ fn cost(kind: Kind, x: &[f64], task: &[(Pose, f64)]) -> f64 {
 
 /// The branch the mechanism `x` puts the task pose `target` on (see [`placed`]).
 fn branch(kind: Kind, x: &[f64], target: &Pose) -> f64 {
-    let (p, q) = (
-        target.apply(Point::new(x[3], x[4])),
-        target.apply(Point::new(x[5], x[6])),
-    );
-    let alpha = (q.y - p.y).atan2(q.x - p.x);
-    let g = match kind {
-        Kind::SliderCrank => x[7],
-        Kind::FourBar => (x[8] - p.y).atan2(x[7] - p.x),
-    };
-    if angle_difference(alpha, g) < 0.0 {
+    let (bp, bq) = kind.pins(x);
+    let (p, q) = (target.apply(Point::from(bp)), target.apply(Point::from(bq)));
+    let (g, _) = kind.follower(x, p.coords, (q - p).norm());
+    if angle_difference((q.y - p.y).atan2(q.x - p.x), g) < 0.0 {
         -1.0
     } else {
         1.0
@@ -248,41 +298,69 @@ fn branch(kind: Kind, x: &[f64], target: &Pose) -> f64 {
 enum Dimensions {
     SliderCrank(SVector<f64, 9>),
     FourBar(SVector<f64, 10>),
+    Trammel(SVector<f64, 8>),
 }
 
-/// The dimensions of a four-bar's or slider-crank's `assembly`; `None` for another type.
+/// The dimensions of a four-bar's, slider-crank's or elliptical trammel's `assembly`;
+/// `None` for another type.
 fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
     let [Constraint::Point(p), Constraint::Point(q)] = &assembly.constraints else {
         return None;
     };
-    let (FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. }) = &p.fixed
-    else {
-        return None;
-    };
-    let a0 = task.fixed(*center);
     let (bp, bq) = (
         Vector2::from(p.body_point) / task.scale,
         Vector2::from(q.body_point) / task.scale,
     );
-    let crank = [a0.x, a0.y, radius / task.scale, bp.x, bp.y, bq.x, bq.y];
-    let with = |guide: [f64; 3]| {
-        let mut x = [0.0; 10];
-        x[..7].copy_from_slice(&crank);
-        x[7..].copy_from_slice(&guide);
-        x
+    let pins = [bp.x, bp.y, bq.x, bq.y];
+    // A line's `(γ, h)`: its normal's angle and its offset along it.
+    let line = |point: &[f64; 2], direction: &[f64; 2]| {
+        let gamma = direction[1].atan2(direction[0]) + std::f64::consts::FRAC_PI_2;
+        [
+            gamma,
+            Vector2::new(gamma.cos(), gamma.sin()).dot(&task.fixed(*point)),
+        ]
     };
-    Some(match (&assembly.mechanism, &q.fixed) {
-        (Assembled::SliderCrank { .. }, FixedCurve::Line { point, direction }) => {
-            let gamma = direction[1].atan2(direction[0]) + std::f64::consts::FRAC_PI_2;
-            let h = Vector2::new(gamma.cos(), gamma.sin()).dot(&task.fixed(*point));
-            Dimensions::SliderCrank(SVector::from_column_slice(&with([gamma, h, 0.0])[..9]))
-        }
+    let x = |driver: &[f64], guide: &[f64]| -> Vec<f64> {
+        driver.iter().chain(&pins).chain(guide).copied().collect()
+    };
+    Some(match (&assembly.mechanism, &p.fixed, &q.fixed) {
         (
-            Assembled::FourBar { .. },
+            Assembled::EllipticalTrammel { .. },
+            FixedCurve::Line { point, direction },
+            FixedCurve::Line {
+                point: q_point,
+                direction: q_direction,
+            },
+        ) => Dimensions::Trammel(SVector::from_column_slice(&x(
+            &line(point, direction),
+            &line(q_point, q_direction),
+        ))),
+        (
+            _,
             FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
+            follower,
         ) => {
-            let b0 = task.fixed(*center);
-            Dimensions::FourBar(SVector::from(with([b0.x, b0.y, radius / task.scale])))
+            let a0 = task.fixed(*center);
+            let crank = [a0.x, a0.y, radius / task.scale];
+            match (&assembly.mechanism, follower) {
+                (Assembled::SliderCrank { .. }, FixedCurve::Line { point, direction }) => {
+                    Dimensions::SliderCrank(SVector::from_column_slice(&x(
+                        &crank,
+                        &line(point, direction),
+                    )))
+                }
+                (
+                    Assembled::FourBar { .. },
+                    FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
+                ) => {
+                    let b0 = task.fixed(*center);
+                    Dimensions::FourBar(SVector::from_column_slice(&x(
+                        &crank,
+                        &[b0.x, b0.y, radius / task.scale],
+                    )))
+                }
+                _ => return None,
+            }
         }
         _ => return None,
     })
@@ -320,6 +398,7 @@ pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
                 slider_direction: cov[(7, 7)].max(0.0).sqrt(),
             }
         }
+        Dimensions::Trammel(_) => return None,
     };
     Some(spread)
 }
@@ -353,33 +432,69 @@ fn covariance<const N: usize>(
     cov.iter().all(|v| v.is_finite()).then_some(cov)
 }
 
-/// The slider-crank `assembly` with its dimensions refined by the maximum-likelihood fit
-/// of its motion to the task poses (see the module docs); `None` for another mechanism,
-/// when the fit degenerates or does not lower the pose errors, or when the refined
-/// mechanism does not assemble on the task as well as the given one.
-pub(crate) fn refine_slider_crank(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
+/// The four-bar, slider-crank or elliptical trammel `assembly` with its dimensions refined
+/// by the maximum-likelihood fit of its motion to the task poses (see the module docs);
+/// `None` for another mechanism, when the fit degenerates or does not lower the pose
+/// errors, or when the refined mechanism does not assemble on the task as well as the given
+/// one.
+pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
     let task = Normalized::of(motion)?;
-    let Some(Dimensions::SliderCrank(x0)) = dimensions(&task, assembly) else {
-        return None;
-    };
-    let x = fit(x0, &task)?;
     let scale = task.scale;
-    let offset = x[8] * scale + Vector2::new(x[7].cos(), x[7].sin()).dot(&task.center);
-    let pin = |i: usize| Point::new(x[i] * scale, x[i + 1] * scale);
-    let mut driver = circle_or_arc(
-        motion,
-        pin(3),
-        task.unfixed(Vector2::new(x[0], x[1])),
-        x[2] * scale,
-    );
-    let mut slider = line_constraint(motion, pin(5), x[7], offset);
+    let pin = |x: &[f64], i: usize| Point::new(x[i] * scale, x[i + 1] * scale);
+    // The line `(cos γ, sin γ)·X' = h` of the normalized task in the task's own units.
+    let line = |gamma: f64, h: f64| {
+        (
+            gamma,
+            h * scale + Vector2::new(gamma.cos(), gamma.sin()).dot(&task.center),
+        )
+    };
+    let (mut driver, mut follower) = match dimensions(&task, assembly)? {
+        Dimensions::SliderCrank(x0) => {
+            let x = fit(Kind::SliderCrank, x0, &task)?;
+            let (gamma, h) = line(x[7], x[8]);
+            (
+                circle_or_arc(
+                    motion,
+                    pin(x.as_slice(), 3),
+                    task.unfixed(Vector2::new(x[0], x[1])),
+                    x[2] * scale,
+                ),
+                line_constraint(motion, pin(x.as_slice(), 5), gamma, h),
+            )
+        }
+        Dimensions::FourBar(x0) => {
+            let x = fit(Kind::FourBar, x0, &task)?;
+            (
+                circle_or_arc(
+                    motion,
+                    pin(x.as_slice(), 3),
+                    task.unfixed(Vector2::new(x[0], x[1])),
+                    x[2] * scale,
+                ),
+                circle_or_arc(
+                    motion,
+                    pin(x.as_slice(), 5),
+                    task.unfixed(Vector2::new(x[7], x[8])),
+                    x[9] * scale,
+                ),
+            )
+        }
+        Dimensions::Trammel(x0) => {
+            let x = fit(Kind::Trammel, x0, &task)?;
+            let ((g0, h0), (g1, h1)) = (line(x[0], x[1]), line(x[6], x[7]));
+            (
+                line_constraint(motion, pin(x.as_slice(), 2), g0, h0),
+                line_constraint(motion, pin(x.as_slice(), 4), g1, h1),
+            )
+        }
+    };
     let undetermined = |c: &Constraint| matches!(c, Constraint::Point(p) if p.undetermined);
     driver.undetermined = undetermined(&assembly.constraints[0]);
-    slider.undetermined = undetermined(&assembly.constraints[1]);
-    if !(driver.error.is_finite() && slider.error.is_finite()) {
+    follower.undetermined = undetermined(&assembly.constraints[1]);
+    if !(driver.error.is_finite() && follower.error.is_finite()) {
         return None;
     }
-    let out = assemble(motion, &driver, &slider)?;
+    let out = assemble(motion, &driver, &follower)?;
     let (old, new) = (&assembly.verification, &out.verification);
     let keeps = out.type_name == assembly.type_name
         && new.unassembled <= old.unassembled
@@ -388,19 +503,69 @@ pub(crate) fn refine_slider_crank(motion: &Motion, assembly: &Assembly) -> Optio
     keeps.then_some(out)
 }
 
-/// The fitted slider-crank from `x0`, when every dimension is finite, the links are not
-/// degenerate and the fit lowers the pose errors.
-fn fit(x0: SVector<f64, 9>, task: &Normalized) -> Option<SVector<f64, 9>> {
-    let sides: Vec<(Pose, f64)> = task
-        .poses
-        .iter()
-        .map(|pose| (*pose, branch(Kind::SliderCrank, x0.as_slice(), pose)))
-        .collect();
-    let before = cost(Kind::SliderCrank, x0.as_slice(), &sides);
-    let (x, after) = levenberg_marquardt(x0, |x| residuals(Kind::SliderCrank, x, &sides));
-    let links = x[2] > 0.0 && (Vector2::new(x[5], x[6]) - Vector2::new(x[3], x[4])).norm() > 0.0;
-    (x.iter().all(|v| v.is_finite()) && links && after < before).then_some(x)
+/// The weighted pose residuals `(Δx / s, Δy / s, Δθ)` of a four-bar, slider-crank or
+/// elliptical trammel `assembly` (`s` the motion size), three a task pose: each task pose
+/// against the mechanism's nearest pose on the branch it puts that pose on, the input
+/// searched (the residuals the fit minimizes; `None` for another mechanism). Unlike a
+/// re-assembly that places the driver pin where the task puts it, the nearest pose is
+/// found through the follower's dead centres too.
+pub(crate) fn pose_residuals(motion: &Motion, assembly: &Assembly) -> Option<Vec<f64>> {
+    let task = Normalized::of(motion)?;
+    let of = |kind: Kind, x: &[f64]| {
+        task.poses
+            .iter()
+            .flat_map(|pose| {
+                let sigma = branch(kind, x, pose);
+                let phi = nearest_input(kind, x, sigma, pose);
+                let r = pose_error(kind, x, phi, sigma, pose);
+                [r.x, r.y, r.z]
+            })
+            .collect::<Vec<f64>>()
+    };
+    let residuals = match dimensions(&task, assembly)? {
+        Dimensions::SliderCrank(x) => of(Kind::SliderCrank, x.as_slice()),
+        Dimensions::FourBar(x) => of(Kind::FourBar, x.as_slice()),
+        Dimensions::Trammel(x) => of(Kind::Trammel, x.as_slice()),
+    };
+    residuals.iter().all(|r| r.is_finite()).then_some(residuals)
 }
+
+/// The fitted `kind` from `x0`, when every dimension is finite, the links are not
+/// degenerate and the fit lowers the pose errors.
+fn fit<const N: usize>(
+    kind: Kind,
+    x0: SVector<f64, N>,
+    task: &Normalized,
+) -> Option<SVector<f64, N>> {
+    let sides_of = |x: &SVector<f64, N>| -> Vec<(Pose, f64)> {
+        task.poses
+            .iter()
+            .map(|pose| (*pose, branch(kind, x.as_slice(), pose)))
+            .collect()
+    };
+    let mut sides = sides_of(&x0);
+    let before = cost(kind, x0.as_slice(), &sides);
+    let (mut x, mut after) = (x0, before);
+    // A start far from the optimum may put poses near a dead centre on the wrong branch:
+    // the fit is repeated on the branches its result gives them while that lowers the cost.
+    for _ in 0..BRANCH_ROUNDS {
+        let (next, cost) = levenberg_marquardt(x, |x| residuals(kind, x, &sides));
+        if !(cost < after && kind.is_mechanism(next.as_slice())) {
+            break;
+        }
+        (x, after) = (next, cost);
+        let again = sides_of(&x);
+        if again == sides {
+            break;
+        }
+        sides = again;
+        after = self::cost(kind, x.as_slice(), &sides);
+    }
+    (after < before).then_some(x)
+}
+
+/// Rounds of the fit, each on the branches the previous one gives the poses.
+const BRANCH_ROUNDS: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -497,8 +662,7 @@ mod tests {
             let motion = noisy(&clean, s, &mut rng);
             let crank = circle_point_from(&motion, bp).unwrap();
             let slider = line_point_from(&motion, bq).unwrap();
-            let refined =
-                refine_slider_crank(&motion, &assemble(&motion, &crank, &slider).unwrap()).unwrap();
+            let refined = refine(&motion, &assemble(&motion, &crank, &slider).unwrap()).unwrap();
             let (
                 Assembled::SliderCrank { crank_pivot, .. },
                 Some(Spread::SliderCrank {
@@ -595,7 +759,7 @@ mod tests {
             let crank = circle_point_from(&motion, bp).unwrap();
             let slider = line_point_from(&motion, bq).unwrap();
             let assembly = assemble(&motion, &crank, &slider).unwrap();
-            let refined = refine_slider_crank(&motion, &assembly).unwrap();
+            let refined = refine(&motion, &assembly).unwrap();
             assert_eq!(refined.type_name, "slider-crank");
             separate.push(distance(&assembly, s));
             fitted.push(distance(&refined, s));

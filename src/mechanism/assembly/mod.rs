@@ -290,12 +290,24 @@ pub struct Verification {
     /// zero; a slider-crank whose crank and coupler fold onto the slider line): it can
     /// switch branch where it folds, so it does not follow the task unguided.
     pub change_point: bool,
+    /// How often its driver pin jumps along its ellipse or coupler curve between
+    /// consecutive poses ([`driver_jumps`]; geared 2Rs and six-bars). Serialized only when
+    /// not zero.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub driver_jumps: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Verification {
     /// Whether the mechanism follows the whole task on one branch.
     pub fn follows(&self) -> bool {
-        self.unassembled == 0 && self.branch_changes == 0 && !self.change_point
+        self.unassembled == 0
+            && self.branch_changes == 0
+            && !self.change_point
+            && self.driver_jumps == 0
     }
 }
 
@@ -430,7 +442,7 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         change_point: mechanism.is_change_point(CHANGE_POINT),
         ..verify(motion, p, q)
     };
-    let assembly = Assembly {
+    let mut assembly = Assembly {
         type_name: mechanism.type_name(),
         error: p.error.max(q.error),
         verification,
@@ -440,6 +452,7 @@ pub fn assemble(motion: &Motion, a: &PointConstraint, b: &PointConstraint) -> Op
         spread: None,
         undetermined: p.undetermined || q.undetermined,
     };
+    assembly.verification.driver_jumps = driver_jumps(motion, &assembly);
     Some(assembly)
 }
 
@@ -511,6 +524,7 @@ fn follow_circuits(
         unassembled: 0,
         branch_changes: 0,
         change_point: false,
+        driver_jumps: 0,
     };
     let mut previous: Option<(f64, i8)> = None;
     for pose in motion.poses() {
@@ -593,6 +607,120 @@ impl Projector {
 fn foot(point: [f64; 2], direction: [f64; 2], x: Point) -> Point {
     let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
     pt(point) + d * (x - pt(point)).dot(&d)
+}
+
+/// How many times the driver pin of a pair mechanism whose driver curve is an ellipse or
+/// a four-bar's coupler curve (a geared 2R, a six-bar) jumps along that curve between
+/// consecutive task poses as [`reassembled`] places it: moves along it, the shorter way, by
+/// more than [`JUMP`] times the task's own step of that pin plus six of the constraint's
+/// RMS errors. Placing each pose's pin at the nearest point of its curve lets it change side
+/// of a thin ellipse or a coupler curve's narrow loop from one pose to the next, fitting the
+/// noise across the curve; a real input moves the pin along the curve, so such a mechanism
+/// does not follow the task. Zero for other mechanisms (their drivers cannot jump: a crank's
+/// circle, a slider's line).
+pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
+    let [Constraint::Point(p), Constraint::Point(_)] = &assembly.constraints else {
+        return 0;
+    };
+    let (points, closed) = match &p.fixed {
+        FixedCurve::Ellipse {
+            center,
+            semi_axes,
+            angle,
+        } => {
+            let (sin, cos) = angle.sin_cos();
+            let ring = (0..ELLIPSE_SAMPLES)
+                .map(|k| {
+                    let t = std::f64::consts::TAU * k as f64 / ELLIPSE_SAMPLES as f64;
+                    let (u, v) = (semi_axes[0] * t.cos(), semi_axes[1] * t.sin());
+                    Point::new(center[0] + cos * u - sin * v, center[1] + sin * u + cos * v)
+                })
+                .collect();
+            (ring, true)
+        }
+        FixedCurve::FourBar { mechanism } => match mechanism.fit_curve() {
+            Some(curve) => curve,
+            None => return 0,
+        },
+        _ => return 0,
+    };
+    let along = arc_coordinates(&points, closed);
+    let Some(&length) = along.last() else {
+        return 0;
+    };
+    let poses = motion.poses();
+    let placed = reassembled(motion, assembly);
+    let pin = pt(p.body_point);
+    let slack = 6.0 * p.error.max(crate::query::RESIDUAL_FLOOR) * motion_scale(motion);
+    let at = |i: usize| {
+        placed[i].map(|pose| locate_on_polyline(&points, &along, closed, pose.apply(pin)))
+    };
+    let n = poses.len();
+    let steps = if motion.is_closed() {
+        n
+    } else {
+        n.saturating_sub(1)
+    };
+    (0..steps)
+        .filter(|&i| {
+            let j = (i + 1) % n;
+            let (Some(a), Some(b)) = (at(i), at(j)) else {
+                return false;
+            };
+            let mut moved = (b - a).abs();
+            if closed {
+                moved = moved.min(length - moved);
+            }
+            let step = (poses[j].apply(pin) - poses[i].apply(pin)).norm();
+            moved > JUMP * step + slack
+        })
+        .count()
+}
+
+/// How much farther than the task's own step a driver pin may move along its curve between
+/// two poses ([`driver_jumps`]).
+pub const JUMP: f64 = 3.0;
+
+/// Samples of an ellipse for [`driver_jumps`].
+const ELLIPSE_SAMPLES: usize = 720;
+
+/// The arc length from the first point to each point of a polyline, and (closed) to the
+/// first again at the end.
+fn arc_coordinates(points: &[Point], closed: bool) -> Vec<f64> {
+    let mut along = Vec::with_capacity(points.len() + 1);
+    let mut total = 0.0;
+    along.push(0.0);
+    let ends = if closed {
+        points.len()
+    } else {
+        points.len().saturating_sub(1)
+    };
+    for i in 0..ends {
+        total += (points[(i + 1) % points.len()] - points[i]).norm();
+        along.push(total);
+    }
+    along
+}
+
+/// The arc coordinate of the nearest point of the polyline to `x` (see [`arc_coordinates`]).
+fn locate_on_polyline(points: &[Point], along: &[f64], closed: bool, x: Point) -> f64 {
+    let n = points.len();
+    let segments = if closed { n } else { n.saturating_sub(1) };
+    let mut best = (f64::INFINITY, 0.0);
+    for i in 0..segments {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        let ab = b - a;
+        let t = if ab.norm_squared() > 0.0 {
+            ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = (x - (a + ab * t)).norm_squared();
+        if d < best.0 {
+            best = (d, along[i] + t * (along[i + 1] - along[i]));
+        }
+    }
+    best.1
 }
 
 fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {

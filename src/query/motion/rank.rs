@@ -17,7 +17,7 @@ use crate::mechanism::assembly::{
     Assembled, Assembly, Constraint,
 };
 use crate::mechanism::defects::defects;
-use crate::mechanism::pose_fit::{refine_slider_crank, spread};
+use crate::mechanism::pose_fit::{pose_residuals, refine, spread};
 use crate::query::Criterion;
 
 /// Pins closer than this fraction of the motion size do not make a mechanism.
@@ -112,11 +112,12 @@ pub(super) fn mechanisms(
     }
     let poses = motion.poses().len();
     let noisy = noise.is_some_and(|n| n > NOISY);
-    // On a noisy task the slider-cranks get the dimensions of the maximum-likelihood fit of
-    // their motion to the poses (`pose_fit`) before they are ranked: the pair is found on
-    // the evidence of its constraints fitted separately, and the refined mechanism explains
-    // the poses better. A refinement is kept only when its defects are no worse. An exact
-    // task's constraints are exact already.
+    // On a noisy task the four-bars, slider-cranks and trammels get the dimensions of the
+    // maximum-likelihood fit of their motion to the poses (`pose_fit`) before they are
+    // ranked: the pair is found on the evidence of its constraints fitted separately, and
+    // the refined mechanism explains the poses better, which is what the criterion weighs.
+    // A refinement is kept only when its defects are no worse. An exact task's constraints
+    // are exact already.
     if noisy {
         let flaws = |a: &Assembly| {
             a.defects
@@ -125,7 +126,7 @@ pub(super) fn mechanisms(
         };
         assemblies.par_iter_mut().try_for_each(|a| {
             crate::cancel::check()?;
-            if let Some(mut refined) = refine_slider_crank(motion, a) {
+            if let Some(mut refined) = refine(motion, a) {
                 refined.defects = defects(motion, &refined);
                 let no_worse = match (flaws(&refined), flaws(a)) {
                     (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
@@ -231,6 +232,9 @@ fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static s
         None if v.branch_changes > 0 => out.push("branch-changes"),
         None => {}
     }
+    if v.driver_jumps > 0 {
+        out.push("driver-jumps");
+    }
     if v.change_point {
         out.push("change-point");
     }
@@ -245,6 +249,8 @@ fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static s
 /// - `order-defect` (four-bars, slider-cranks): no input, turning one way, takes it through
 ///   the poses in order on one branch;
 /// - `branch-changes` (the others): it changes assembly branch between poses;
+/// - `driver-jumps` (geared 2Rs, six-bars): its driver pin jumps along its ellipse or
+///   coupler curve between poses (`assembly::driver_jumps`);
 /// - `change-point`: it can switch branch where it folds;
 /// - `deviation`: its body deviates from the task farther than its constraints' errors and
 ///   the noise explain ([`unexplained`]);
@@ -298,13 +304,19 @@ pub fn dimensions(a: &Assembly) -> usize {
 
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
 /// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
-/// mechanism's motion, interpolated through the poses it takes near the task poses
+/// mechanism's motion. For a four-bar, slider-crank or elliptical trammel that is its
+/// nearest pose, the input searched (`pose_fit`); for the others the motion is
+/// interpolated through the poses it takes near the task poses
 /// ([`reassembled`]; `nearest_on_motion`), so that only the distance across the motion
 /// counts, as in the maximum-likelihood fit (`pose_fit`), not the placement's slip along
 /// it. A task pose it does not reach counts at the RMS of those it reaches (at most one in
 /// `UNREACHED` on a mechanism that passes; one that fails ranks after those anyway).
 pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
     let task = motion.poses();
+    if let Some(r) = pose_residuals(motion, a) {
+        let rms = (r.iter().map(|v| v * v).sum::<f64>() / r.len().max(1) as f64).sqrt();
+        return Criterion::bic(rms, r.len(), dimensions(a));
+    }
     let at = reassembled(motion, a);
     let n = task.len();
     let closed = motion.is_closed();
