@@ -1,8 +1,10 @@
-"""kinatlas.ray on a real local Ray runtime (2 CPUs, no dashboard, no usage reporting):
-the shard builds as Ray tasks (the yield count, then the shards), and the query service with
-one actor per shard, against the single-file library. Skipped only when ray is not
-installed."""
+"""kinatlas.ray on a real local Ray runtime (4 logical CPUs, no dashboard, no usage
+reporting): the shard builds as Ray tasks (the yield count, then the shards, handed back
+through the object store), the query service with one actor per shard against the
+single-file library, and its failures: broken sets refused before any actor starts, as
+kinatlas.Error, with no actor left. Skipped only when ray is not installed."""
 
+import json
 import os
 import time
 
@@ -17,32 +19,74 @@ from test_shards import assert_same_library, same_answer, whole_yields  # noqa: 
 
 
 @pytest.fixture(scope="module")
-def runtime():
-    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield
-    ray.shutdown()
+def local(tmp_path_factory):
+    """The node-local storage of the runtime's workers."""
+    return tmp_path_factory.mktemp("node-local")
 
 
 @pytest.fixture(scope="module")
-def ray_set(runtime, tmp_path_factory):
-    """The tiny library built as 4 shards by Ray tasks."""
+def runtime(local):
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    # The workers inherit the driver's environment: their local storage is `local`.
+    saved = os.environ.get("KINATLAS_RAY_DIR")
+    os.environ["KINATLAS_RAY_DIR"] = str(local)
+    ray.init(num_cpus=4, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+    if saved is None:
+        del os.environ["KINATLAS_RAY_DIR"]
+    else:
+        os.environ["KINATLAS_RAY_DIR"] = saved
+
+
+def live_actors():
+    """The actors of this job Ray does not count as dead, and the named ones."""
+    job = ray.get_runtime_context().get_job_id()
+    table = ray._private.state.actors()
+    alive = [a for a in table.values() if a["State"] != "DEAD" and a["JobID"] == job]
+    return alive, ray.util.list_named_actors(all_namespaces=True)
+
+
+def assert_no_actor_left():
+    end = time.monotonic() + 10
+    while time.monotonic() < end and any(live_actors()):
+        time.sleep(0.1)
+    assert live_actors() == ([], [])
+
+
+@pytest.fixture(scope="module")
+def ray_build(runtime, tmp_path_factory, local):
+    """The tiny library built as 4 shards by Ray tasks, and saved with its manifest."""
     manifest = tmp_path_factory.mktemp("ray-set") / "set.toml"
     started = time.perf_counter()
-    built = kray.build_shards("tiny", 4, manifest)
+    shards = kray.build_shards("tiny", 4, manifest)
     print(f"\n4-shard Ray build of tiny: {time.perf_counter() - started:.2f} s")
-    assert len(built["shards"]) == 4 and built["manifest"]["preset"] == "tiny"
-    assert built["yields"]["preset"] == "tiny"
-    return manifest
+    assert isinstance(shards, kray.ShardSet) and len(shards) == 4
+    assert shards.preset == "tiny" and shards.yields["preset"] == "tiny"
+    assert shards.manifest == str(manifest)
+    assert [s["shard"]["index"] for s in shards.summaries] == [1, 2, 3, 4]
+    # Built in the workers' local storage, which they left empty.
+    assert list(local.iterdir()) == []
+    return shards
 
 
-def test_ray_build_equals_the_single_file(ray_set, tiny_file, tiny):
+@pytest.fixture(scope="module")
+def ray_set(ray_build):
+    return ray_build.manifest
+
+
+def test_ray_build_equals_the_single_file(ray_build, ray_set, tiny_file, tiny):
     files = kinatlas.shard_set_files(ray_set)
     assert [os.path.basename(f) for f in files] == [f"set.shard-{i}-of-4.sqlite" for i in range(1, 5)]
+    assert ray_build.names == [os.path.basename(f) for f in files]
+    assert ray_build.bytes == [os.path.getsize(f) for f in files]
     assert_same_library(files, tiny_file)
     info = kinatlas.Library.open(ray_set).info()
-    assert info["entries"] == tiny.info()["entries"]
+    assert info["entries"] == tiny.info()["entries"] == ray_build.library["entries"]
     assert [f["entries"] for f in info["families"]] == [f["entries"] for f in tiny.info()["families"]]
+    # The bytes in the object store are the saved files.
+    for ref, f in zip(ray_build.data, files):
+        assert ray.get(ref).tobytes() == open(f, "rb").read()
 
 
 def test_yields_counted_in_waves_are_the_serial_count(runtime, tiny_file, tmp_path):
@@ -57,7 +101,7 @@ def test_yields_counted_in_waves_are_the_serial_count(runtime, tiny_file, tmp_pa
     # One table serves any number of shards.
     manifest = tmp_path / "set.toml"
     built = kray.build_shards("tiny", 7, manifest, yields=counted)
-    assert built["yields"] is counted
+    assert built.yields is counted
     assert_same_library(kinatlas.shard_set_files(manifest), tiny_file)
 
 
@@ -67,14 +111,21 @@ def test_bad_shard_counts_raise(runtime, tmp_path):
             kray.build_shards("tiny", n, tmp_path / "set.toml")
         with pytest.raises(kinatlas.Error, match="tasks must be"):
             kray.count_yields("tiny", n)
+    with pytest.raises(kinatlas.Error, match="threads must be"):
+        kray.build_shards("tiny", 2, threads=0)
+    assert list(tmp_path.iterdir()) == []
 
 
-def test_service_answers_as_the_single_file(ray_set, tiny, tiny_file, cli):
+def test_service_answers_as_the_single_file(ray_build, ray_set, tiny, tiny_file, cli, local):
     path = read_task("table6.2-closed.csv")
     motion = read_task("ch7.6-crank-rocker-motion.csv")
     with kray.ShardService(ray_set) as service:
         assert len(service.actors) == 4
         assert service.info() == kinatlas.Library.open(ray_set).info()
+        # Each actor holds its shard in its own local storage, not at the driver's path.
+        held = [w["path"] for w in service.where()]
+        assert all(os.path.dirname(os.path.dirname(p)) == str(local) for p in held)
+        assert [os.path.basename(p) for p in held] == ray_build.names
         for options in ({}, {"descriptor": "curvature", "k": 3}):
             answer = service.query_path(path, **options)
             assert same_answer(answer, tiny.query_path(path, **options)), options
@@ -90,15 +141,98 @@ def test_service_answers_as_the_single_file(ray_set, tiny, tiny_file, cli):
         expected = cli("query", "motion", example, "--grid", "24", "--library", ray_set)
         assert same_answer(answer, expected)
         assert answer["results"]
-        # The same manifest opened from files answers the very same document.
-        local = kinatlas.Library.open(ray_set).query_path(path)
-        assert same_answer(service.query_path(path), local)
+    # Closed: the local files are gone, and so are the actors.
+    assert list(local.iterdir()) == []
+    assert_no_actor_left()
+    # The set straight from the object store answers the same, named after its manifest.
+    with kray.ShardService(ray_build) as service:
+        assert same_answer(service.query_path(path), default)
+        assert service.path == str(ray_set)
+    assert_no_actor_left()
 
 
 def test_service_reports_a_dead_shard(ray_set):
     service = kray.ShardService(ray_set)
-    service.info()
-    ray.kill(service.actors[2])
-    with pytest.raises(kinatlas.Error, match="shard 3/4"):
+    ray.kill(service.actors[2], no_restart=True)
+    with pytest.raises(kinatlas.Error, match="shard 3/4") as failed:
         service.query_path(read_task("table6.2-closed.csv"))
+    message = str(failed.value)
+    assert "died" in message and "Traceback" not in message and len(message.splitlines()) == 1
     service.close()
+    assert_no_actor_left()
+
+
+def test_a_restarted_actor_answers_the_same(ray_set, tiny):
+    path = read_task("table6.2-closed.csv")
+    with kray.ShardService(ray_set) as service:
+        before = service.where()[1]
+        # Killed as a crash would: Ray restarts it, and the query waits for it.
+        ray.kill(service.actors[1], no_restart=False)
+        assert same_answer(service.query_path(path), tiny.query_path(path))
+        after = service.where()[1]
+        assert after["path"] != before["path"] and os.path.basename(after["path"]) == os.path.basename(before["path"])
+    assert_no_actor_left()
+
+
+def write_manifest(path, preset_hash, files):
+    """A manifest written by hand, with no check of the files it lists."""
+    listed = ", ".join(json.dumps(str(f)) for f in files)
+    path.write_text(
+        f'format = "kinatlas-shard-set-1"\npreset = "tiny"\npreset_hash = "{preset_hash}"\n'
+        f"shards = [{listed}]\n"
+    )
+    return path
+
+
+def test_broken_sets_are_refused_before_any_actor_starts(ray_build, ray_set, tmp_path):
+    files = kinatlas.shard_set_files(ray_set)
+    preset_hash = ray_build.infos[0]["shard"]["preset_hash"]
+    other = tmp_path / "other.shard-1-of-3.sqlite"
+    kinatlas.build("tiny", other, shard="1/3", threads=1)
+    garbage = tmp_path / "garbage.sqlite"
+    garbage.write_bytes(b"not a library" * 100)
+    cases = {
+        "missing": ([*files[:3], tmp_path / "gone.sqlite"], "gone.sqlite"),
+        "another split": ([other, *files[1:]], "shard 1 of 3"),
+        "a shard left out": (files[:3], "shard"),
+        "not a library": ([garbage, *files[1:]], "garbage.sqlite"),
+    }
+    for case, (listed, expected) in cases.items():
+        manifest = write_manifest(tmp_path / "broken.toml", preset_hash, listed)
+        with pytest.raises(kinatlas.Error, match=expected) as failed:
+            kray.ShardService(manifest)
+        assert "Traceback" not in str(failed.value), case
+        assert live_actors() == ([], []), case
+    # A set made of two builds' shards is refused when it is made.
+    mixed_infos = [dict(ray_build.infos[0], shard=json.loads(kinatlas.ShardFile.open(other).info())["shard"])]
+    with pytest.raises(kinatlas.Error, match="shard 1 of 3"):
+        kray.ShardSet(mixed_infos + ray_build.infos[1:], ray_build.data)
+    assert live_actors() == ([], [])
+
+
+def test_failures_while_starting_stop_every_actor(ray_build):
+    # Shard 2's bytes handed to shard 1: the actor refuses them; the others are stopped.
+    swapped = kray.ShardSet(ray_build.infos, [ray_build.data[1], *ray_build.data[1:]])
+    with pytest.raises(kinatlas.Error, match=r"shard 1/4 \(set.shard-1-of-4.sqlite\).*not this shard"):
+        kray.ShardService(swapped)
+    assert_no_actor_left()
+    # More than any node has: refused before any actor starts.
+    with pytest.raises(kinatlas.Error, match=r"shard 1/4 \(set.shard-1-of-4.sqlite\) needs [\d,]+ MB of memory, 1 CPU; no node"):
+        kray.ShardService(ray_build, memory=1 << 50)
+    with pytest.raises(kinatlas.Error, match="need 6 CPUs together, the cluster has 4"):
+        kray.ShardService(ray_build, num_cpus=1.5)
+    with pytest.raises(kinatlas.Error, match=r"needs [\d,]+ MB of memory, 1 CPU, 1 gpu; no node"):
+        kray.ShardService(ray_build, resources={"gpu": 1})
+    assert live_actors() == ([], [])
+    for bad, message in (
+        (dict(num_cpus=-1), "num_cpus must be"),
+        (dict(memory=0), "memory must be"),
+        (dict(max_restarts=-2), "max_restarts must be"),
+        (dict(timeout=0), "timeout must be"),
+    ):
+        with pytest.raises(kinatlas.Error, match=message):
+            kray.ShardService(ray_build, **bad)
+    with pytest.raises(kinatlas.Error, match="shards must be a ShardSet or a manifest path"):
+        kray.ShardService(42)
+    assert live_actors() == ([], [])
+
