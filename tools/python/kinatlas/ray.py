@@ -505,7 +505,9 @@ class ShardService:
     ``runtime_env=``, ...). An actor that dies (its node lost) is restarted, up to
     ``max_restarts`` times (``-1``: always), on any node with room, and the calls it was
     answering are retried: queries wait for it. ``timeout`` bounds each call in seconds
-    (``None``: no bound), ``start_timeout`` the actors' start."""
+    (``None``: no bound), ``start_timeout`` the actors' start. Each actor answers up to
+    ``max_concurrency`` calls at once (the shard's calls release the GIL), so concurrent
+    queries from threads sharing the service do not wait for each other."""
 
     def __init__(
         self,
@@ -515,6 +517,7 @@ class ShardService:
         max_restarts=-1,
         timeout=None,
         start_timeout=300.0,
+        max_concurrency=4,
         **actor_options,
     ):
         if isinstance(shards, (str, os.PathLike)):
@@ -529,6 +532,8 @@ class ShardService:
             raise kinatlas.Error(f"memory must be a positive number of bytes, got {memory!r}")
         if not isinstance(max_restarts, int) or isinstance(max_restarts, bool) or max_restarts < -1:
             raise kinatlas.Error(f"max_restarts must be -1 (always) or a number of restarts, got {max_restarts!r}")
+        if not isinstance(max_concurrency, int) or isinstance(max_concurrency, bool) or max_concurrency < 1:
+            raise kinatlas.Error(f"max_concurrency must be a positive number of calls, got {max_concurrency!r}")
         for key, value in (("timeout", timeout), ("start_timeout", start_timeout)):
             if value is not None and (not isinstance(value, (int, float)) or isinstance(value, bool) or value <= 0):
                 raise kinatlas.Error(f"{key} must be a positive number of seconds, got {value!r}")
@@ -548,6 +553,8 @@ class ShardService:
             "max_restarts": max_restarts,
             "max_task_retries": -1 if max_restarts else 0,
             "scheduling_strategy": "SPREAD",
+            # The shard's calls release the GIL: concurrent queries run in parallel.
+            "max_concurrency": max_concurrency,
             **actor_options,
         }
         token = uuid.uuid4().hex[:8]

@@ -229,6 +229,8 @@ def test_failures_while_starting_stop_every_actor(ray_build):
         (dict(memory=0), "memory must be"),
         (dict(max_restarts=-2), "max_restarts must be"),
         (dict(timeout=0), "timeout must be"),
+        (dict(start_timeout=-1.0), "start_timeout must be"),
+        (dict(max_concurrency=0), "max_concurrency must be"),
     ):
         with pytest.raises(kinatlas.Error, match=message):
             kray.ShardService(ray_build, **bad)
@@ -236,3 +238,15 @@ def test_failures_while_starting_stop_every_actor(ray_build):
         kray.ShardService(42)
     assert live_actors() == ([], [])
 
+
+
+def test_concurrent_queries_share_the_service(ray_build, tiny):
+    from concurrent.futures import ThreadPoolExecutor
+
+    path = read_task("table6.2-closed.csv")
+    expected = tiny.query_path(path, k=3)
+    with kray.ShardService(ray_build, num_cpus=0.5, max_concurrency=2) as service:
+        with ThreadPoolExecutor(4) as pool:
+            answers = list(pool.map(lambda _: service.query_path(path, k=3), range(8)))
+    assert all(same_answer(a, expected) for a in answers)
+    assert_no_actor_left()
