@@ -30,6 +30,7 @@ import math
 import os
 import re
 import shutil
+import stat
 import tempfile
 import time
 import uuid
@@ -282,25 +283,102 @@ class ShardSet:
 
     def save(self, manifest):
         """Writes the shard files beside ``manifest`` (named as :func:`shard_files` names
-        them; each written to a temporary name and moved into place) and the manifest
-        listing them, in a folder this process owns. Answers the manifest (a dict)."""
+        them) and the manifest listing them, in a folder this process owns, by the rule of
+        every file kinatlas writes: each path new, an empty regular file or one of its kind
+        (a kinatlas library; the manifest a manifest), checked for all before any is
+        written; each written to ``FILE.partial`` beside it and moved into place. Answers
+        the manifest (a dict)."""
         manifest = os.path.abspath(os.fspath(manifest))
         files = shard_files(manifest, len(self))
+        _check_output(manifest, "manifest")
+        for out in files:
+            _check_output(out, "library")
         for ref, info, out in zip(self.data, self.infos, files):
             (array,) = _get([ref], f"{_place(info)} ({info['file']})")
-            part = f"{out}.part-{uuid.uuid4().hex[:8]}"
-            try:
-                with open(part, "wb") as f:
-                    f.write(memoryview(array))
-                os.replace(part, out)
-            except OSError as e:
-                raise kinatlas.Error(f"{out}: cannot write the shard: {e.strerror}") from None
-            finally:
-                if os.path.exists(part):
-                    os.remove(part)
+            _write_output(out, memoryview(array))
+            del array
         written = kinatlas.write_shard_set(manifest, files)
         self.manifest = manifest
         return written
+
+
+_KINDS = {"library": "a kinatlas library", "manifest": "a shard-set manifest"}
+
+
+def _holds(path, kind, size):
+    """Whether the regular file ``path`` of ``size`` bytes holds ``kind`` (or is empty)."""
+    if size == 0:
+        return True
+    with open(path, "rb") as f:
+        head = f.read(64 * 1024)
+    sqlite = head.startswith(b"SQLite format 3\0")
+    if kind == "library":
+        return sqlite and head[68:72] == b"KATL"
+    return not sqlite and b"kinatlas-shard-set" in head
+
+
+def _what_is(path, mode):
+    if stat.S_ISLNK(mode):
+        return f"a symbolic link (to {os.readlink(path)}), which kinatlas does not write through"
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def _check_output(path, kind):
+    """Refuses ``path`` as a file of ``kind`` to write unless nothing is there, or an empty
+    regular file, or a regular file holding ``kind``: the engine's rule for its outputs."""
+    try:
+        meta = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise kinatlas.Error(f"{path}: {e.strerror}") from None
+    advice = f"name a new file or {_KINDS[kind]}"
+    if not stat.S_ISREG(meta.st_mode):
+        if stat.S_ISDIR(meta.st_mode):
+            advice = "name a file (a new one, or one inside it)"
+        raise kinatlas.Error(f"refusing to write {path}: it is {_what_is(path, meta.st_mode)}; {advice}")
+    try:
+        holds = _holds(path, kind, meta.st_size)
+    except OSError as e:
+        raise kinatlas.Error(f"{path}: {e.strerror}") from None
+    if not holds:
+        raise kinatlas.Error(f"refusing to write {path}: it is a file that is not {_KINDS[kind]}; {advice}")
+
+
+def _write_output(out, data):
+    """``data`` written to ``out.partial`` and moved into place, ``out`` checked again
+    first; a new path is taken with a hard link, so a file made there meanwhile is kept."""
+    partial = f"{out}.partial"
+    try:
+        if os.path.lexists(partial):
+            os.remove(partial)
+        with open(partial, "xb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        _check_output(out, "library")
+        if os.path.lexists(out):
+            os.replace(partial, out)
+        else:
+            try:
+                os.link(partial, out)
+            except FileExistsError:
+                raise kinatlas.Error(f"refusing to write {out}: a file was made there meanwhile") from None
+    except OSError as e:
+        raise kinatlas.Error(f"{e.filename or out}: cannot write the shard: {e.strerror}") from None
+    finally:
+        if os.path.lexists(partial):
+            os.remove(partial)
 
 
 def build_shards(preset, n, manifest=None, threads=1, yields=None):
@@ -313,6 +391,11 @@ def build_shards(preset, n, manifest=None, threads=1, yields=None):
     owns), also saved there (:meth:`ShardSet.save`)."""
     _positive(n, "n must be a positive number of shards")
     _positive(threads, "threads must be a positive number of threads")
+    if manifest is not None:
+        # Where the set will be saved is checked before any work.
+        _check_output(os.path.abspath(os.fspath(manifest)), "manifest")
+        for out in shard_files(manifest, n):
+            _check_output(out, "library")
     if yields is None:
         yields = count_yields(preset, n, threads)
     stem = "library" if manifest is None else os.path.splitext(os.path.basename(os.fspath(manifest)))[0]

@@ -6,6 +6,7 @@ kinatlas.Error, with no actor left. Skipped only when ray is not installed."""
 
 import json
 import os
+import re
 import time
 
 import pytest
@@ -250,3 +251,36 @@ def test_concurrent_queries_share_the_service(ray_build, tiny):
             answers = list(pool.map(lambda _: service.query_path(path, k=3), range(8)))
     assert all(same_answer(a, expected) for a in answers)
     assert_no_actor_left()
+
+
+def test_saving_follows_the_rule_of_every_output(ray_build, tmp_path):
+    files = kray.shard_files(tmp_path / "set.toml", 4)
+    text = tmp_path / "notes.txt"
+    text.write_text("not a library")
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "folder").mkdir()
+    cases = {
+        "a symbolic link (to notes.txt), which kinatlas does not write through": lambda f: os.symlink("notes.txt", f),
+        "a directory; name a file": lambda f: os.mkdir(f),
+        "a FIFO (named pipe)": lambda f: os.mkfifo(f),
+        "a file that is not a kinatlas library": lambda f: open(f, "w").write("x,y\n"),
+    }
+    for expected, make in cases.items():
+        make(files[2])
+        before = sorted(p.name for p in tmp_path.iterdir())
+        with pytest.raises(kinatlas.Error, match=re.escape(f"refusing to write {files[2]}: it is {expected}")):
+            ray_build.save(tmp_path / "set.toml")
+        # Refused before any file is written.
+        assert sorted(p.name for p in tmp_path.iterdir()) == before, expected
+        with pytest.raises(kinatlas.Error, match="refusing to write"):
+            kray.build_shards("tiny", 4, tmp_path / "set.toml")
+        os.rmdir(files[2]) if os.path.isdir(files[2]) and not os.path.islink(files[2]) else os.remove(files[2])
+    with pytest.raises(kinatlas.Error, match="it is a file that is not a shard-set manifest"):
+        ray_build.save(text)
+    assert text.read_text() == "not a library"
+    # Over an earlier save, and over empty files, the set is written again.
+    open(files[0], "w").close()
+    written = ray_build.save(tmp_path / "set.toml")
+    assert written == ray_build.save(tmp_path / "set.toml")
+    assert [os.path.getsize(f) for f in files] == ray_build.bytes
+    assert not any(p.name.endswith(".partial") for p in tmp_path.iterdir())
