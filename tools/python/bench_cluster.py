@@ -96,7 +96,9 @@ def main():
         folder = Path(folder)
         single = folder / "single.sqlite"
         kinatlas.build(args.preset, single)
-        files = [folder / f"set.shard-{i}-of-{args.shards}.sqlite" for i in range(1, args.shards + 1)]
+        files = [
+            folder / f"set.shard-{i}-of-{args.shards}.sqlite" for i in range(1, args.shards + 1)
+        ]
         for i, f in enumerate(files, start=1):
             kinatlas.build(args.preset, f, shard=f"{i}/{args.shards}")
         manifest = folder / "set.toml"
@@ -112,7 +114,12 @@ def main():
             ]
 
         rows = [("single file, this process", rates(whole))]
-        rows.append((f"{args.shards}-shard set from files, this process", rates(kinatlas.Library.open(manifest))))
+        rows.append(
+            (
+                f"{args.shards}-shard set from files, this process",
+                rates(kinatlas.Library.open(manifest)),
+            )
+        )
         for n in nodes:
             cluster = Cluster(
                 initialize_head=True, head_node_args={"num_cpus": 0, "include_dashboard": False}
@@ -128,7 +135,12 @@ def main():
             ray.init(address=cluster.address, log_to_driver=False)
             with kray.ShardService(manifest) as service:
                 spread = len({w["node"] for w in service.where()})
-                rows.append((f"Ray service, {n} worker node{'s' if n > 1 else ''} ({spread} used)", rates(service)))
+                rows.append(
+                    (
+                        f"Ray service, {n} worker node{'s' if n > 1 else ''} ({spread} used)",
+                        rates(service),
+                    )
+                )
             ray.shutdown()
             cluster.shutdown()
 
@@ -136,7 +148,9 @@ def main():
         f"{args.preset} preset, {args.shards} shards, {args.clients} client threads, "
         f"median of {args.rounds} rounds; answers identical"
     )
-    header = " | ".join(f"{m} {n}{' grid=' + str(o['grid']) if o else ''} (q/s)" for m, n, o, _ in CASES)
+    header = " | ".join(
+        f"{m} {n}{' grid=' + str(o['grid']) if o else ''} (q/s)" for m, n, o, _ in CASES
+    )
     print(f"| | {header} |")
     print("|---|" + "---|" * len(CASES))
     base = rows[0][1]

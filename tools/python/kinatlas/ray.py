@@ -239,7 +239,9 @@ class ShardSet:
 
     def __init__(self, infos, data, summaries=None, yields=None, manifest=None):
         if len(infos) != len(data):
-            raise kinatlas.Error(f"a shard set needs one object per shard: {len(infos)} infos, {len(data)} objects")
+            raise kinatlas.Error(
+                f"a shard set needs one object per shard: {len(infos)} infos, {len(data)} objects"
+            )
         self.library = _check_set(manifest or "shard-set", infos, manifest)
         order = sorted(range(len(infos)), key=lambda i: infos[i]["shard"]["index"])
         self.infos = [infos[i] for i in order]
@@ -276,7 +278,10 @@ class ShardSet:
         for info in infos:
             array = np.fromfile(info["file"], dtype=np.uint8)
             if array.size != int(info["bytes"]):
-                raise kinatlas.Error(f"{info['file']}: changed while being read ({array.size} bytes, {info['bytes']} before)")
+                raise kinatlas.Error(
+                    f"{info['file']}: changed while being read "
+                    f"({array.size} bytes, {info['bytes']} before)"
+                )
             data.append(ray.put(array))
             del array
         return cls(infos, data, manifest=manifest)
@@ -346,13 +351,17 @@ def _check_output(path, kind):
     if not stat.S_ISREG(meta.st_mode):
         if stat.S_ISDIR(meta.st_mode):
             advice = "name a file (a new one, or one inside it)"
-        raise kinatlas.Error(f"refusing to write {path}: it is {_what_is(path, meta.st_mode)}; {advice}")
+        raise kinatlas.Error(
+            f"refusing to write {path}: it is {_what_is(path, meta.st_mode)}; {advice}"
+        )
     try:
         holds = _holds(path, kind, meta.st_size)
     except OSError as e:
         raise kinatlas.Error(f"{path}: {e.strerror}") from None
     if not holds:
-        raise kinatlas.Error(f"refusing to write {path}: it is a file that is not {_KINDS[kind]}; {advice}")
+        raise kinatlas.Error(
+            f"refusing to write {path}: it is a file that is not {_KINDS[kind]}; {advice}"
+        )
 
 
 def _write_output(out, data):
@@ -373,7 +382,9 @@ def _write_output(out, data):
             try:
                 os.link(partial, out)
             except FileExistsError:
-                raise kinatlas.Error(f"refusing to write {out}: a file was made there meanwhile") from None
+                raise kinatlas.Error(
+                    f"refusing to write {out}: a file was made there meanwhile"
+                ) from None
     except OSError as e:
         raise kinatlas.Error(f"{e.filename or out}: cannot write the shard: {e.strerror}") from None
     finally:
@@ -398,7 +409,11 @@ def build_shards(preset, n, manifest=None, threads=1, yields=None):
             _check_output(out, "library")
     if yields is None:
         yields = count_yields(preset, n, threads)
-    stem = "library" if manifest is None else os.path.splitext(os.path.basename(os.fspath(manifest)))[0]
+    stem = (
+        "library"
+        if manifest is None
+        else os.path.splitext(os.path.basename(os.fspath(manifest)))[0]
+    )
     table = ray.put(yields)
     builds = [
         _build_shard.options(scheduling_strategy="SPREAD").remote(
@@ -505,9 +520,7 @@ class RemoteShard:
         try:
             return ray.get(getattr(self.actor, method).remote(*args), timeout=self.timeout)
         except ray.exceptions.GetTimeoutError:
-            raise kinatlas.Error(
-                f"its Ray actor gave no answer within {self.timeout} s"
-            ) from None
+            raise kinatlas.Error(f"its Ray actor gave no answer within {self.timeout} s") from None
         except ray.exceptions.RayError as e:
             raise kinatlas.Error(f"its Ray actor failed: {_reason(e)}") from None
 
@@ -611,14 +624,26 @@ class ShardService:
             )
         if not isinstance(num_cpus, (int, float)) or isinstance(num_cpus, bool) or num_cpus < 0:
             raise kinatlas.Error(f"num_cpus must be a number of CPUs, at least 0, got {num_cpus!r}")
-        if memory is not None and (not isinstance(memory, int) or isinstance(memory, bool) or memory < 1):
+        if memory is not None and (
+            not isinstance(memory, int) or isinstance(memory, bool) or memory < 1
+        ):
             raise kinatlas.Error(f"memory must be a positive number of bytes, got {memory!r}")
         if not isinstance(max_restarts, int) or isinstance(max_restarts, bool) or max_restarts < -1:
-            raise kinatlas.Error(f"max_restarts must be -1 (always) or a number of restarts, got {max_restarts!r}")
-        if not isinstance(max_concurrency, int) or isinstance(max_concurrency, bool) or max_concurrency < 1:
-            raise kinatlas.Error(f"max_concurrency must be a positive number of calls, got {max_concurrency!r}")
+            raise kinatlas.Error(
+                f"max_restarts must be -1 (always) or a number of restarts, got {max_restarts!r}"
+            )
+        if (
+            not isinstance(max_concurrency, int)
+            or isinstance(max_concurrency, bool)
+            or max_concurrency < 1
+        ):
+            raise kinatlas.Error(
+                f"max_concurrency must be a positive number of calls, got {max_concurrency!r}"
+            )
         for key, value in (("timeout", timeout), ("start_timeout", start_timeout)):
-            if value is not None and (not isinstance(value, (int, float)) or isinstance(value, bool) or value <= 0):
+            if value is not None and (
+                not isinstance(value, (int, float)) or isinstance(value, bool) or value <= 0
+            ):
                 raise kinatlas.Error(f"{key} must be a positive number of seconds, got {value!r}")
         self.shards = shards
         self.actors = []
@@ -645,7 +670,9 @@ class ShardService:
             for info, data, need in zip(shards.infos, shards.data, needs):
                 part = info["shard"]
                 name = f"kinatlas-{token}-shard-{part['index']}-of-{part['count']}"
-                actor = ShardActor.options(name=name, memory=need["memory"], **options).remote([data], info)
+                actor = ShardActor.options(name=name, memory=need["memory"], **options).remote(
+                    [data], info
+                )
                 self.actors.append(actor)
                 self.names.append(name)
             self.placed = self._started(start_timeout)
@@ -667,9 +694,13 @@ class ShardService:
             try:
                 placed.append(ray.get(ref, timeout=left))
             except ray.exceptions.GetTimeoutError:
-                raise kinatlas.Error(f"{where}: its Ray actor did not start within {timeout} s") from None
+                raise kinatlas.Error(
+                    f"{where}: its Ray actor did not start within {timeout} s"
+                ) from None
             except ray.exceptions.RayError as e:
-                raise kinatlas.Error(f"{where}: its Ray actor did not start: {_reason(e)}") from None
+                raise kinatlas.Error(
+                    f"{where}: its Ray actor did not start: {_reason(e)}"
+                ) from None
         return placed
 
     def where(self):

@@ -78,13 +78,17 @@ def ray_set(ray_build):
 
 def test_ray_build_equals_the_single_file(ray_build, ray_set, tiny_file, tiny):
     files = kinatlas.shard_set_files(ray_set)
-    assert [os.path.basename(f) for f in files] == [f"set.shard-{i}-of-4.sqlite" for i in range(1, 5)]
+    assert [os.path.basename(f) for f in files] == [
+        f"set.shard-{i}-of-4.sqlite" for i in range(1, 5)
+    ]
     assert ray_build.names == [os.path.basename(f) for f in files]
     assert ray_build.bytes == [os.path.getsize(f) for f in files]
     assert_same_library(files, tiny_file)
     info = kinatlas.Library.open(ray_set).info()
     assert info["entries"] == tiny.info()["entries"] == ray_build.library["entries"]
-    assert [f["entries"] for f in info["families"]] == [f["entries"] for f in tiny.info()["families"]]
+    assert [f["entries"] for f in info["families"]] == [
+        f["entries"] for f in tiny.info()["families"]
+    ]
     # The bytes in the object store are the saved files.
     for ref, f in zip(ray_build.data, files):
         assert ray.get(ref).tobytes() == open(f, "rb").read()
@@ -171,7 +175,9 @@ def test_a_restarted_actor_answers_the_same(ray_set, tiny):
         ray.kill(service.actors[1], no_restart=False)
         assert same_answer(service.query_path(path), tiny.query_path(path))
         after = service.where()[1]
-        assert after["path"] != before["path"] and os.path.basename(after["path"]) == os.path.basename(before["path"])
+        assert after["path"] != before["path"] and os.path.basename(
+            after["path"]
+        ) == os.path.basename(before["path"])
     assert_no_actor_left()
 
 
@@ -205,7 +211,9 @@ def test_broken_sets_are_refused_before_any_actor_starts(ray_build, ray_set, tmp
         assert "Traceback" not in str(failed.value), case
         assert live_actors() == ([], []), case
     # A set made of two builds' shards is refused when it is made.
-    mixed_infos = [dict(ray_build.infos[0], shard=json.loads(kinatlas.ShardFile.open(other).info())["shard"])]
+    mixed_infos = [
+        dict(ray_build.infos[0], shard=json.loads(kinatlas.ShardFile.open(other).info())["shard"])
+    ]
     with pytest.raises(kinatlas.Error, match="shard 1 of 3"):
         kray.ShardSet(mixed_infos + ray_build.infos[1:], ray_build.data)
     assert live_actors() == ([], [])
@@ -214,11 +222,16 @@ def test_broken_sets_are_refused_before_any_actor_starts(ray_build, ray_set, tmp
 def test_failures_while_starting_stop_every_actor(ray_build):
     # Shard 2's bytes handed to shard 1: the actor refuses them; the others are stopped.
     swapped = kray.ShardSet(ray_build.infos, [ray_build.data[1], *ray_build.data[1:]])
-    with pytest.raises(kinatlas.Error, match=r"shard 1/4 \(set.shard-1-of-4.sqlite\).*not this shard"):
+    with pytest.raises(
+        kinatlas.Error, match=r"shard 1/4 \(set.shard-1-of-4.sqlite\).*not this shard"
+    ):
         kray.ShardService(swapped)
     assert_no_actor_left()
     # More than any node has: refused before any actor starts.
-    with pytest.raises(kinatlas.Error, match=r"shard 1/4 \(set.shard-1-of-4.sqlite\) needs [\d,]+ MB of memory, 1 CPU; no node"):
+    with pytest.raises(
+        kinatlas.Error,
+        match=r"shard 1/4 \(set.shard-1-of-4.sqlite\) needs [\d,]+ MB of memory, 1 CPU; no node",
+    ):
         kray.ShardService(ray_build, memory=1 << 50)
     with pytest.raises(kinatlas.Error, match="need 6 CPUs together, the cluster has 4"):
         kray.ShardService(ray_build, num_cpus=1.5)
@@ -240,7 +253,6 @@ def test_failures_while_starting_stop_every_actor(ray_build):
     assert live_actors() == ([], [])
 
 
-
 def test_concurrent_queries_share_the_service(ray_build, tiny):
     from concurrent.futures import ThreadPoolExecutor
 
@@ -257,10 +269,9 @@ def test_saving_follows_the_rule_of_every_output(ray_build, tmp_path):
     files = kray.shard_files(tmp_path / "set.toml", 4)
     text = tmp_path / "notes.txt"
     text.write_text("not a library")
-    os.mkfifo(tmp_path / "fifo")
-    (tmp_path / "folder").mkdir()
+    link = "a symbolic link (to notes.txt), which kinatlas does not write through"
     cases = {
-        "a symbolic link (to notes.txt), which kinatlas does not write through": lambda f: os.symlink("notes.txt", f),
+        link: lambda f: os.symlink("notes.txt", f),
         "a directory; name a file": lambda f: os.mkdir(f),
         "a FIFO (named pipe)": lambda f: os.mkfifo(f),
         "a file that is not a kinatlas library": lambda f: open(f, "w").write("x,y\n"),
@@ -268,13 +279,18 @@ def test_saving_follows_the_rule_of_every_output(ray_build, tmp_path):
     for expected, make in cases.items():
         make(files[2])
         before = sorted(p.name for p in tmp_path.iterdir())
-        with pytest.raises(kinatlas.Error, match=re.escape(f"refusing to write {files[2]}: it is {expected}")):
+        with pytest.raises(
+            kinatlas.Error, match=re.escape(f"refusing to write {files[2]}: it is {expected}")
+        ):
             ray_build.save(tmp_path / "set.toml")
         # Refused before any file is written.
         assert sorted(p.name for p in tmp_path.iterdir()) == before, expected
         with pytest.raises(kinatlas.Error, match="refusing to write"):
             kray.build_shards("tiny", 4, tmp_path / "set.toml")
-        os.rmdir(files[2]) if os.path.isdir(files[2]) and not os.path.islink(files[2]) else os.remove(files[2])
+        if os.path.isdir(files[2]) and not os.path.islink(files[2]):
+            os.rmdir(files[2])
+        else:
+            os.remove(files[2])
     with pytest.raises(kinatlas.Error, match="it is a file that is not a shard-set manifest"):
         ray_build.save(text)
     assert text.read_text() == "not a library"
