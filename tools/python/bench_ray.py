@@ -5,8 +5,8 @@ files, on the shipped path and motion examples.
     RAY_USAGE_STATS_ENABLED=0 python tools/python/bench_ray.py [--preset tiny] [--shards 4]
         [--cpus 2] [--rounds 5]
 
-Each build is timed once, start to last file written (the Ray build includes writing the
-manifest, not starting Ray). Query latencies are medians of `--rounds` calls per example,
+Each build is timed once, start to last file written (the Ray build includes fetching the
+shards from the object store and writing them and the manifest, not starting Ray). Query latencies are medians of `--rounds` calls per example,
 after one untimed call that loads the trees; every answer is checked equal to the single
 file's (timing and file fields aside).
 """
@@ -93,7 +93,8 @@ def main():
             ("query_path", "table6.2-closed.csv", {}),
             ("query_motion", "ch7.6-crank-rocker-motion.csv", {"grid": 24}),
         ]
-        with kray.ShardService(manifest) as service:
+        # The actors share the runtime's CPUs.
+        with kray.ShardService(manifest, num_cpus=min(1, args.cpus / args.shards)) as service:
             for method, name, options in cases:
                 data = task(name)
                 answers = [getattr(lib, method)(data, **options) for lib in (whole, files, service)]

@@ -421,7 +421,10 @@ def build_shards(preset, n, manifest=None, threads=1, yields=None):
         )
         for i in range(1, n + 1)
     ]
-    metas = _get([meta for meta, _ in builds], f"shard build of {preset}")
+    metas = [
+        _get([meta], f"the build of shard {i}/{n} of {preset}")[0]
+        for i, (meta, _) in enumerate(builds, start=1)
+    ]
     shards = ShardSet(
         [m["info"] for m in metas],
         [data for _, data in builds],
@@ -706,7 +709,13 @@ class ShardService:
     def where(self):
         """Where each shard is held now: ``{"node", "path"}`` per shard, in shard order
         (after a restart, the new place)."""
-        return [r._call("ready") for r in self.remote]
+        placed = []
+        for shard, info in zip(self.remote, self.shards.infos):
+            try:
+                placed.append(shard._call("ready"))
+            except kinatlas.Error as e:
+                raise kinatlas.Error(f"{_place(info)} ({info['file']}): {e}") from None
+        return placed
 
     @property
     def path(self):

@@ -300,3 +300,13 @@ def test_saving_follows_the_rule_of_every_output(ray_build, tmp_path):
     assert written == ray_build.save(tmp_path / "set.toml")
     assert [os.path.getsize(f) for f in files] == ray_build.bytes
     assert not any(p.name.endswith(".partial") for p in tmp_path.iterdir())
+
+
+def test_a_failing_shard_build_names_the_shard(runtime, tmp_path):
+    # A yield table of another preset: every shard task refuses it.
+    table = kinatlas.merge_yields("default", [kinatlas.count_yields("default", "circle")])
+    with pytest.raises(
+        kinatlas.Error, match=r"the build of shard 1/2 of tiny: .*is for preset default"
+    ):
+        kray.build_shards("tiny", 2, yields=table)
+    assert list(tmp_path.iterdir()) == []
