@@ -227,22 +227,23 @@ def _get(refs, what):
 
 
 class ShardSet:
-    """The shards of one library held in the Ray object store: for each shard (in shard
-    order) its ``info`` (``kinatlas info --json`` of the file, ``"file"`` its name in the
-    set) and an object ref of its file's bytes (a uint8 array). Made by
+    """The shards of one library held in the Ray object store: ``infos``, for each shard (in
+    shard order) its ``info`` (``kinatlas info --json`` of the file, ``"file"`` its name in
+    the set), and ``data``, an object ref of its file's bytes (a uint8 array) for each;
+    ``info`` is the whole library's (``kinatlas info --json`` of the set). Made by
     :func:`build_shards` or :meth:`from_manifest`; checked to be one complete set when
     made. ``summaries`` are the shard builds' summaries (``None`` for a set read from
     files), ``yields`` the yield table they used, ``manifest`` the manifest it was saved
     to or read from (``None`` until then)."""
 
-    __slots__ = ("preset", "infos", "data", "summaries", "yields", "manifest", "library")
+    __slots__ = ("preset", "infos", "data", "summaries", "yields", "manifest", "info")
 
     def __init__(self, infos, data, summaries=None, yields=None, manifest=None):
         if len(infos) != len(data):
             raise kinatlas.Error(
                 f"a shard set needs one object per shard: {len(infos)} infos, {len(data)} objects"
             )
-        self.library = _check_set(manifest or "shard-set", infos, manifest)
+        self.info = _check_set(manifest or "shard-set", infos, manifest)
         order = sorted(range(len(infos)), key=lambda i: infos[i]["shard"]["index"])
         self.infos = [infos[i] for i in order]
         self.data = [data[i] for i in order]
@@ -679,12 +680,12 @@ class ShardService:
                 self.actors.append(actor)
                 self.names.append(name)
             self.placed = self._started(start_timeout)
+            self.remote = [RemoteShard(a, i, timeout) for a, i in zip(self.actors, shards.infos)]
+            name = shards.manifest if shards.manifest is not None else f"{shards.preset}.shard-set"
+            self.library = kinatlas.Library.from_shards(name, self.remote, shards.manifest)
         except BaseException:
             self.close()
             raise
-        self.remote = [RemoteShard(a, i, timeout) for a, i in zip(self.actors, shards.infos)]
-        name = shards.manifest if shards.manifest is not None else f"{shards.preset}.shard-set"
-        self.library = kinatlas.Library.from_shards(name, self.remote, shards.manifest)
 
     def _started(self, timeout):
         """Waits for every actor to hold its shard: where each is."""

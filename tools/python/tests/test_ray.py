@@ -85,7 +85,7 @@ def test_ray_build_equals_the_single_file(ray_build, ray_set, tiny_file, tiny):
     assert ray_build.bytes == [os.path.getsize(f) for f in files]
     assert_same_library(files, tiny_file)
     info = kinatlas.Library.open(ray_set).info()
-    assert info["entries"] == tiny.info()["entries"] == ray_build.library["entries"]
+    assert info["entries"] == tiny.info()["entries"] == ray_build.info["entries"]
     assert [f["entries"] for f in info["families"]] == [
         f["entries"] for f in tiny.info()["families"]
     ]
