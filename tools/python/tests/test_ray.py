@@ -152,7 +152,7 @@ def test_service_answers_as_the_single_file(ray_build, ray_set, tiny, tiny_file,
     # The set straight from the object store answers the same, named after its manifest.
     with kray.ShardService(ray_build) as service:
         assert same_answer(service.query_path(path), default)
-        assert service.path == str(ray_set)
+        assert str(service.path) == str(ray_set)
     assert_no_actor_left()
 
 
