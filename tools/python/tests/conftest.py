@@ -3,7 +3,9 @@ the shipped example tasks read by an independent CSV reader."""
 
 import json
 import os
+import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +46,9 @@ def read_task(name):
     return np.array(rows)
 
 
-def _cli_binary():
-    given = os.environ.get("KINATLAS_BIN")
-    if given:
-        return Path(given)
+def _built_binary():
+    """A kinatlas binary already built in the repository's target folder (or
+    ``$CARGO_TARGET_DIR``), the release one first."""
     targets = [Path(os.environ["CARGO_TARGET_DIR"])] if "CARGO_TARGET_DIR" in os.environ else []
     targets.append(ROOT / "target")
     for target in targets:
@@ -58,13 +59,47 @@ def _cli_binary():
     return None
 
 
+def _cli_binary():
+    """The command line the tests compare with: ``$KINATLAS_BIN``; else one built in the
+    repository's target folder; else built here, once, with ``cargo build``."""
+    given = os.environ.get("KINATLAS_BIN")
+    if given:
+        binary = Path(given)
+        if not binary.is_file():
+            pytest.fail(f"KINATLAS_BIN={given}: no such file", pytrace=False)
+        return binary
+    found = _built_binary()
+    if found is not None:
+        return found
+    if shutil.which("cargo") is None:
+        pytest.fail(
+            "no kinatlas binary to compare with and no cargo to build one: install a Rust "
+            "toolchain, run `cargo build` in the repository, or set KINATLAS_BIN",
+            pytrace=False,
+        )
+    # Shown even under pytest's capture: the first build of a fresh clone takes minutes.
+    print(
+        f"\nkinatlas tests: building the command line they compare with "
+        f"(cargo build --bin kinatlas in {ROOT}; minutes on a fresh clone) ...",
+        file=sys.__stderr__,
+        flush=True,
+    )
+    done = subprocess.run(
+        ["cargo", "build", "--quiet", "--bin", "kinatlas"], cwd=ROOT, stderr=subprocess.PIPE,
+        text=True,
+    )
+    if done.returncode != 0:
+        pytest.fail(f"cargo build --bin kinatlas failed:\n{done.stderr}", pytrace=False)
+    found = _built_binary()
+    if found is None:
+        pytest.fail("cargo build --bin kinatlas left no target/debug/kinatlas", pytrace=False)
+    return found
+
+
 @pytest.fixture(scope="session")
 def cli():
     """Runs the kinatlas command line with ``--json`` and answers its document."""
     binary = _cli_binary()
-    assert binary is not None and binary.is_file(), (
-        "no kinatlas binary: build it with `cargo build --release` or set KINATLAS_BIN"
-    )
 
     def run(*args):
         done = subprocess.run(
