@@ -1,39 +1,71 @@
 """kinatlas: which mechanisms make a point trace a path, or a body follow a motion.
 
-A thin layer over the Rust engine. Every call sends the same request the HTTP API takes
+A layer over the Rust engine. Every call sends the same request the HTTP API takes
 (``{"points": ..., "options": {...}}``) to the same engine call the server and the command
-line make, and answers the document ``kinatlas ... --json`` prints, as a dict::
+line make, and answers the document ``kinatlas ... --json`` prints, as a typed ``dict``
+(:mod:`kinatlas.results`: equal to the JSON document, with attributes and methods)::
 
     import kinatlas, numpy as np
 
     lib = kinatlas.Library.open()          # the default library, built on first use
     t = np.linspace(0, 2 * np.pi, 60, endpoint=False)
     answer = lib.query_path(np.c_[5 + 2 * np.cos(t), 1 + 2 * np.sin(t)], k=3)
-    answer["results"][0]["mechanism"]      # {'type': 'crank', 'center': [5.0, 1.0], ...}
+    best = answer.results[0]
+    best.mechanism.type, best.fit_error    # ('crank', ...)
+    best.mechanism.curve(200)              # its curve, re-traced by the engine: 200 × 2
+    answer["results"][0]["mechanism"]      # the same document, as a dict
 
-Options are the command line's long option names with ``-`` written ``_`` (``closed=True``,
-``k=5``, ``descriptor="curvature"``, ``bspline=100``, ``grid=50``,
-``region=(-3, -3, 3, 3)``, ``lines=True``), checked by the engine's task layer as the
-command line's options are. Queries release the GIL, so threads sharing one
-:class:`Library` run in parallel. Every refusal raises :class:`Error` with the command
-line's message, naming the keyword (``k must be between 1 and 1000, got 0``).
+Options are keyword parameters named as the command line's long options with ``-`` written
+``_`` (``closed=True``, ``k=5``, ``descriptor="curvature"``, ``bspline=100``, ``grid=50``,
+``region=(-3, -3, 3, 3)``, ``lines=True``); their defaults and help are the task layer's,
+checked by it as the command line's options are. Queries release the GIL, so threads
+sharing one :class:`Library` run in parallel; Ctrl-C stops any call within a fraction of a
+second (``KeyboardInterrupt``). Every refusal raises :class:`Error` with the command line's
+message, naming the keyword (``k must be between 1 and 1000, got 0``).
 
 Task files are read by the engine's reader, as the command line reads them::
 
     poses = kinatlas.read_task("library/examples/ch5-table5.2-positions.csv")  # theta_deg → rad
 """
 
+from __future__ import annotations
+
 import json
 import os
+import sys
+from typing import Any, Callable, NamedTuple, Optional, Union
 
 import numpy as np
 
 from . import _native
+from .results import (
+    Answer,
+    DescribeAnswer,
+    Mechanism,
+    MotionAnswer,
+    MotionMaps,
+    MotionResult,
+    PathAnswer,
+    PathResult,
+    SynthAnswer,
+    SynthResult,
+)
 
 __all__ = [
+    "Answer",
+    "BuildProgress",
+    "DescribeAnswer",
     "Error",
     "Library",
+    "Mechanism",
+    "MotionAnswer",
+    "MotionMaps",
+    "MotionResult",
+    "PathAnswer",
+    "PathResult",
     "ShardFile",
+    "SynthAnswer",
+    "SynthResult",
     "build",
     "count_yields",
     "default_library",
@@ -42,6 +74,7 @@ __all__ = [
     "read_task",
     "shard_set_files",
     "synth_fourbar",
+    "task_options",
     "write_shard_set",
     "yield_plan",
 ]
@@ -52,6 +85,45 @@ Error.__module__ = "kinatlas"
 
 _PATH_COLUMNS = ("x", "y")
 _MOTION_COLUMNS = ("x", "y", "theta")
+
+
+def task_options(task):
+    """The options the task ``task`` (``"query path"``, ``"query motion"``, ``"describe"``,
+    ``"synth fourbar"``) takes, as the engine's task layer declares them for the command
+    line and the HTTP API: a list of ``{"keyword", "default", "help", "value"}``
+    (``default`` ``None`` where the engine decides; ``value`` the command line's value
+    name). The keyword parameters of :class:`Library`'s queries, :func:`describe` and
+    :func:`synth_fourbar` are these, with these defaults."""
+    return [
+        {"keyword": k, "default": json.loads(d), "help": h, "value": v}
+        for k, d, h, v in _native.task_options(task)
+    ]
+
+
+_TASKS = {
+    task: task_options(task) for task in ("query path", "query motion", "describe", "synth fourbar")
+}
+
+
+def _documented(task, extra=""):
+    """Appends the task layer's options (keyword, default, help) to a call's docstring."""
+
+    def document(function):
+        lines = []
+        for option in _TASKS[task]:
+            default = option["default"]
+            shown = "" if default is None else f" (default ``{default!r}``)"
+            lines.append(f"    ``{option['keyword']}``{shown}: {' '.join(option['help'].split())}")
+        function.__doc__ = (
+            (function.__doc__ or "").rstrip()
+            + f"\n\n    Options (the task layer's, as ``kinatlas {task}`` takes them):\n\n"
+            + "\n".join(lines)
+            + ("\n" + extra if extra else "")
+            + "\n"
+        )
+        return function
+
+    return document
 
 
 def _json_default(value):
@@ -84,16 +156,87 @@ def _rows(data, key, columns):
     return array.tolist()
 
 
+def _options(task, given, extra=()):
+    """The request's options: the task's keywords (and ``extra``) given a value."""
+    keys = [o["keyword"] for o in _TASKS[task]] + list(extra)
+    return {k: given[k] for k in keys if given.get(k) is not None}
+
+
 def _request(key, data, columns, options):
-    """The HTTP API's request document for a task and its options, as JSON text."""
+    """The HTTP API's request document for a task and its options, as a dict and as JSON
+    text."""
+    document = {key: _rows(data, key, columns), "options": options}
     try:
-        return json.dumps(
-            {key: _rows(data, key, columns), "options": options},
-            default=_json_default,
-            allow_nan=False,
-        )
+        return document, json.dumps(document, default=_json_default, allow_nan=False)
     except (TypeError, ValueError) as e:
         raise Error(f"options: {e}") from None
+
+
+class BuildProgress(NamedTuple):
+    """What a build reports to its ``progress`` callback: ``stage`` ``"generate"`` (family
+    ``name`` has ``done`` entries so far, of ``total``: its target, or its candidates when
+    it has no target, so a family may stop short of it) or ``"index"`` (descriptor kind
+    ``name`` being indexed, ``done`` of the ``total`` 4 kinds finished)."""
+
+    stage: str
+    name: str
+    done: int
+    total: Optional[int]
+
+
+class _StderrBar:
+    """The default progress of a build when stderr is a terminal: one line, redrawn."""
+
+    def __init__(self):
+        self.shown = False
+
+    def __call__(self, event):
+        if event.stage == "index":
+            text = f"indexing {event.name} ({event.done + 1}/{event.total})"
+        elif event.total:
+            share = min(1.0, event.done / event.total)
+            bar = "=" * int(share * 30)
+            text = f"{event.name:>24} [{bar:<30}] {event.done:,}/{event.total:,}"
+        else:
+            text = f"{event.name:>24} {event.done:,}"
+        sys.stderr.write("\r\x1b[K" + text)
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\r\x1b[K")
+            sys.stderr.flush()
+
+
+class _Progress:
+    """A call's ``progress`` argument as the native callback (four positional values)."""
+
+    def __init__(self, progress):
+        self.bar = None
+        if progress is None:
+            progress = sys.stderr is not None and sys.stderr.isatty()
+        if progress is True:
+            self.bar = _StderrBar()
+            progress = self.bar
+        if progress is False:
+            self.callback = None
+        elif callable(progress):
+            self.callback = lambda stage, name, done, total: progress(
+                BuildProgress(stage, name, done, total)
+            )
+        else:
+            raise Error(
+                f"progress must be a callable taking a BuildProgress, True, False or None, "
+                f"got {progress!r}"
+            )
+
+    def __enter__(self):
+        return self.callback
+
+    def __exit__(self, *_):
+        if self.bar is not None:
+            self.bar.close()
 
 
 class Library:
@@ -106,16 +249,17 @@ class Library:
         self._native = native
 
     @classmethod
-    def open(cls, path=None):
+    def open(cls, path=None, progress=None):
         """Opens the library at ``path``; with ``None``, the default library (the command
         line's: ``$KINATLAS_LIBRARY`` or the user's data folder), built first when it does
-        not exist yet."""
+        not exist yet, reporting to ``progress`` as :func:`build` does."""
         if path is not None:
             try:
                 path = os.fspath(path)
             except TypeError:
                 raise Error(f"path must be a library path, got {path!r}") from None
-        return cls(_native.Library.open(path))
+        with _Progress(progress) as callback:
+            return cls(_native.Library.open(path, callback))
 
     @classmethod
     def from_shards(cls, path, shards, manifest=None):
@@ -140,32 +284,77 @@ class Library:
         """What the library holds: ``kinatlas info --json``."""
         return json.loads(self._native.info())
 
-    def query_path(self, points, **options):
-        """Mechanisms whose point traces ``points`` (n × 2): ``kinatlas query path --json``.
+    @_documented("query path")
+    def query_path(
+        self,
+        points,
+        *,
+        open=None,
+        closed=None,
+        descriptor="position",
+        k=5,
+        max_link_ratio=None,
+        pivots_in=None,
+        grashof=None,
+        min_transmission=None,
+        types=None,
+    ):
+        """Mechanisms whose point traces ``points`` (n × 2): ``kinatlas query path --json``,
+        as a :class:`PathAnswer`."""
+        options = _options("query path", locals())
+        _, body = _request("points", points, _PATH_COLUMNS, options)
+        return PathAnswer(json.loads(self._native.query_path(body)), points)
 
-        Options: ``closed``/``open`` (bool, overriding detection), ``descriptor`` (``position``,
-        ``centroid-distance``, ``curvature``, ``cumulative-angle``), ``k`` (results, default 5).
-        """
-        body = _request("points", points, _PATH_COLUMNS, options)
-        return json.loads(self._native.query_path(body))
-
-    def query_motion(self, poses, **options):
+    @_documented(
+        "query motion",
+        "    ``maps`` (default ``False``): Also the error maps, as numeric grids "
+        "(:attr:`MotionAnswer.maps`: arrays of the grid's shape).",
+    )
+    def query_motion(
+        self,
+        poses,
+        *,
+        bspline=None,
+        interpolate=None,
+        open=None,
+        closed=None,
+        region=None,
+        grid=100,
+        descriptor="position",
+        k=10,
+        lines=False,
+        max_link_ratio=None,
+        pivots_in=None,
+        grashof=None,
+        min_transmission=None,
+        types=None,
+        maps=False,
+    ):
         """Mechanisms whose coupler follows ``poses`` (n × 3 of x, y, theta in radians):
-        ``kinatlas query motion --json``.
+        ``kinatlas query motion --json``, as a :class:`MotionAnswer`."""
+        options = _options("query motion", locals(), ["maps"])
+        request, body = _request("poses", poses, _MOTION_COLUMNS, options)
+        return MotionAnswer(json.loads(self._native.query_motion(body)), request)
 
-        Options: ``bspline`` (the poses are control positions: sample their B-spline motion
-        at N poses) or ``interpolate`` (the poses are positions to interpolate: sample the
-        B-spline motion through them at N poses), ``closed``/``open``,
-        ``region`` ((x0, y0, x1, y1)), ``grid``, ``descriptor``, ``k`` (default 10), ``lines``,
-        ``maps`` (also the error maps as numeric grids).
-        """
-        body = _request("poses", poses, _MOTION_COLUMNS, options)
-        return json.loads(self._native.query_motion(body))
-
-    def synth_fourbar(self, points, **options):
+    @_documented("synth fourbar")
+    def synth_fourbar(
+        self,
+        points,
+        *,
+        open=None,
+        closed=None,
+        timing="input-angle",
+        range=None,
+        harmonics=None,
+        kmax=5.0,
+        method="library",
+        k=5,
+        seed=1,
+    ):
         """:func:`synth_fourbar` with this library for ``method="library"``."""
-        body = _request("points", points, _PATH_COLUMNS, options)
-        return json.loads(self._native.synth_fourbar(body))
+        options = _options("synth fourbar", locals())
+        _, body = _request("points", points, _PATH_COLUMNS, options)
+        return SynthAnswer(json.loads(self._native.synth_fourbar(body)))
 
     def __repr__(self):
         return repr(self._native)
@@ -187,32 +376,44 @@ def read_task(path, kind=None):
     return np.asarray(rows, dtype=np.float64)
 
 
-def describe(points, **options):
-    """A path's four Fourier descriptors and spectra: ``kinatlas describe --json``.
+@_documented("describe")
+def describe(points, *, open=None, closed=None, samples=256, harmonics=8):
+    """A path's four Fourier descriptors and spectra: ``kinatlas describe --json``, as a
+    :class:`DescribeAnswer`."""
+    options = _options("describe", locals())
+    _, body = _request("points", points, _PATH_COLUMNS, options)
+    return DescribeAnswer(json.loads(_native.describe(body)))
 
-    Options: ``closed``/``open``, ``samples``, ``harmonics``.
-    """
-    body = _request("points", points, _PATH_COLUMNS, options)
-    return json.loads(_native.describe(body))
 
-
-def synth_fourbar(points, library=None, **options):
+@_documented("synth fourbar")
+def synth_fourbar(
+    points,
+    library=None,
+    *,
+    open=None,
+    closed=None,
+    timing="input-angle",
+    range=None,
+    harmonics=None,
+    kmax=5.0,
+    method="anneal",
+    k=5,
+    seed=1,
+):
     """Four-bars whose coupler point follows a time-prescribed path (chapter 6):
-    ``kinatlas synth fourbar --json``.
-
-    Options: ``closed``/``open``, ``timing`` (``input-angle``, ``arc-length``), ``range``,
-    ``harmonics``, ``kmax``, ``method`` (``anneal``, ``grid``, ``library``), ``k``, ``seed``.
-    ``method="library"`` seeds the search from ``library`` (a :class:`Library` or a path;
-    default: the default library).
-    """
-    if options.get("method") == "library":
+    ``kinatlas synth fourbar --json``, as a :class:`SynthAnswer`. ``method="library"``
+    seeds the search from ``library`` (a :class:`Library` or a path; default: the default
+    library)."""
+    options = _options("synth fourbar", locals())
+    if method == "library":
         if not isinstance(library, Library):
             library = Library.open(library)
-        return library.synth_fourbar(points, **options)
+        _, body = _request("points", points, _PATH_COLUMNS, options)
+        return SynthAnswer(json.loads(library._native.synth_fourbar(body)))
     if library is not None and not isinstance(library, (Library, str, os.PathLike)):
         raise Error(f"library must be a Library or a path, got {type(library).__name__}")
-    body = _request("points", points, _PATH_COLUMNS, options)
-    return json.loads(_native.synth_fourbar(body))
+    _, body = _request("points", points, _PATH_COLUMNS, options)
+    return SynthAnswer(json.loads(_native.synth_fourbar(body)))
 
 
 ShardFile = _native.ShardFile
@@ -246,14 +447,18 @@ def _table_text(table, what="yields"):
     return json.dumps(table)
 
 
-def build(preset, out, shard=None, threads=None, yields=None):
+def build(preset, out, shard=None, threads=None, yields=None, progress=None):
     """Builds the library ``preset`` (``tiny``, ``default``, ``large``) into the file ``out``,
     written atomically: ``kinatlas build --json``. ``threads`` bounds the worker threads
     (default: all cores). With ``shard="I/N"``, builds only shard ``I`` of ``N`` of the
     library (``kinatlas build --shard I/N``); :func:`write_shard_set` then lists the shards
     in a manifest. With ``yields``, a yield table of the preset (:func:`count_yields`,
     :func:`merge_yields`), the shard generates only about its own share
-    (``--yields``); the file is the same."""
+    (``--yields``); the file is the same.
+
+    ``progress`` is called with a :class:`BuildProgress` at every step of the build (by
+    default, when stderr is a terminal, a bar is drawn there; ``False`` for none). Ctrl-C
+    (or ``progress`` raising) stops the build at its next step and leaves no file."""
     if shard is not None and not isinstance(shard, str):
         raise Error(f"shard must be a text I/N, got {shard!r}")
     threads = _check_threads(threads)
@@ -263,15 +468,16 @@ def build(preset, out, shard=None, threads=None, yields=None):
     except TypeError:
         raise Error(f"out must be a file path, got {out!r}") from None
     yields = None if yields is None else _table_text(yields)
-    return json.loads(_native.build(preset, out, threads, shard, yields))
+    with _Progress(progress) as callback:
+        return json.loads(_native.build(preset, out, threads, shard, yields, callback))
 
 
-def count_yields(preset, family, blocks=None, threads=None):
+def count_yields(preset, family, blocks=None, threads=None, progress=None):
     """Counts how many entries each block of :func:`yield_plan`'s ``block`` candidates of
     ``family`` yields, for blocks ``blocks = (first, end)`` (all of the family when
     ``None``: up to its target for a sampled one), generating and describing them as a
     build does: ``kinatlas build --count-yields FAMILY:FIRST..END``. Answers the yield table
-    as a dict; :func:`merge_yields` joins tables."""
+    as a dict; :func:`merge_yields` joins tables. ``progress`` as :func:`build`'s."""
     _check_preset(preset)
     if not isinstance(family, str):
         raise Error(f"family must be a family name, got {family!r}")
@@ -284,7 +490,8 @@ def count_yields(preset, family, blocks=None, threads=None):
             raise Error(f"blocks must be a pair (first, end) of block numbers, got {blocks!r}")
         blocks = (int(blocks[0]), int(blocks[1]))
     threads = _check_threads(threads)
-    return json.loads(_native.count_yields(preset, family, blocks, threads))
+    with _Progress(progress) as callback:
+        return json.loads(_native.count_yields(preset, family, blocks, threads, callback))
 
 
 def merge_yields(preset, tables):

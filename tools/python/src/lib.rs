@@ -3,25 +3,43 @@
 //! the same call the server makes (the task layer, `kinatlas::task`), and answers the CLI's
 //! `--json` document as JSON text; `kinatlas/__init__.py` turns arrays and keyword options into the
 //! request and the answer into a dict. The GIL is released while the engine computes.
+//!
+//! Every long call runs on a thread of its own while the calling thread waits without the
+//! GIL and looks at Python's signals every [`SIGNAL_POLL`]: a signal handler that raises
+//! (Ctrl-C's `KeyboardInterrupt`) cancels the work, which stops at its next step, and the
+//! call raises. Queries stop through the engine's own cancellation ([`kinatlas::cancel`]:
+//! they run on a [`Worker`] under a [`Cancel`] token); builds stop at their next progress
+//! event, unwinding (without the panic hook) out of the engine, which removes its partial
+//! file on the way.
 
+use std::cell::OnceCell;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, RecvTimeoutError};
+use std::sync::{Mutex, PoisonError};
+use std::time::Duration;
 
+use kinatlas::cancel::{Cancel, Worker};
+use kinatlas::error::Wording;
+use kinatlas::input::{read_task as read_task_file, TaskKind};
+use kinatlas::kinematics::geom::Point;
 use kinatlas::library::atlas::{default_library_path, Atlas};
 use kinatlas::library::build::{build as build_library, build_shard};
 use kinatlas::library::file::LibraryFile;
 use kinatlas::library::index::Neighbour;
 use kinatlas::library::info::{Entry, LibraryInfo};
+use kinatlas::library::mechanism::Mechanism;
 use kinatlas::library::preset::Preset;
+use kinatlas::library::progress::BuildEvent;
 use kinatlas::library::shard::{within_radius, Shard, ShardSpec};
 use kinatlas::library::shard_set::{write_manifest, Manifest};
 use kinatlas::library::yields::{
     count_yields as count_family_yields, family_blocks, YieldCount, YieldTable, YIELD_BLOCK,
 };
-use kinatlas::error::Wording;
-use kinatlas::input::{read_task as read_task_file, TaskKind};
 use kinatlas::limits::{within, THREADS};
-use kinatlas::task::{describe as describe_task, explore, motion, path, synth, Limits};
+use kinatlas::report::svg::path_svg;
 use kinatlas::shape::descriptor::DescriptorKind;
+use kinatlas::task::{describe as describe_task, explore, motion, path, synth, Limits};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -48,20 +66,142 @@ fn request(body: &str) -> PyResult<Value> {
     }
 }
 
-/// Runs `task` on the request `body` without the GIL; its document as JSON text.
+/// How often a waiting call looks at Python's signals.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Runs `work` on a thread of its own under a cancellation token while this thread waits
+/// without the GIL, looking at Python's signals every [`SIGNAL_POLL`]. A signal handler
+/// that raises cancels the token; once `work` has stopped, its exception is raised.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&Cancel) -> PyResult<T> + Send,
+) -> PyResult<T> {
+    let token = Cancel::new(None);
+    let (send, mut receive) = channel();
+    std::thread::scope(|scope| {
+        let shared = &token;
+        scope.spawn(move || {
+            let _ = send.send(work(shared));
+        });
+        loop {
+            // The receiver goes into the wait and comes back: it is not `Sync`.
+            let (got, back) = py.detach(move || (receive.recv_timeout(SIGNAL_POLL), receive));
+            receive = back;
+            match got {
+                Ok(answer) => return answer,
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(signal) = py.check_signals() {
+                        token.cancel();
+                        let _ = py.detach(move || receive.recv());
+                        return Err(signal);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(Error::new_err("the computation ended without an answer"))
+                }
+            }
+        }
+    })
+}
+
+thread_local! {
+    /// The engine's worker of the Python thread calling (its threads see the token of the
+    /// call they run): made on the thread's first query, one per calling thread so that
+    /// threads querying at once cancel only their own work.
+    static WORKER: OnceCell<Worker> = const { OnceCell::new() };
+}
+
+/// Runs `work` on the calling thread's [`Worker`] under the call's token, interruptibly.
+fn on_worker<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> kinatlas::Result<T> + Send,
+) -> PyResult<T> {
+    WORKER.with(|cell| {
+        if cell.get().is_none() {
+            let threads = std::thread::available_parallelism().map_or(1, usize::from);
+            let _ = cell.set(Worker::new(threads).map_err(raise)?);
+        }
+        let worker = cell
+            .get()
+            .ok_or_else(|| Error::new_err("no worker threads"))?;
+        interruptible(py, |token| worker.run(token, work).map_err(raise))
+    })
+}
+
+/// Runs `task` on the request `body` without the GIL, interruptibly; its document as JSON
+/// text.
 fn answer(
     py: Python<'_>,
     body: &str,
     task: impl FnOnce(&Value, &Limits) -> kinatlas::Result<Value> + Send,
 ) -> PyResult<String> {
     let body = request(body)?;
-    py.detach(|| task(&body, &Limits::cli()).map(|doc| doc.to_string()))
-        .map_err(raise)
+    on_worker(py, || {
+        task(&body, &Limits::cli()).map(|doc| doc.to_string())
+    })
+}
+
+/// The payload a build's progress callback unwinds with to stop the build.
+struct Stopped;
+
+/// The stage, name, done and total of a build event, for the Python callback: a family
+/// being generated (its entries so far, of its target or candidates), or one of the four
+/// descriptor kinds being indexed (kinds done, of 4).
+type Event = (&'static str, String, usize, Option<usize>);
+
+/// Runs the build `run` interruptibly, reporting its events to `progress` (a Python
+/// callable taking the [`Event`] tuple). Cancelled, or when `progress` raises, the build
+/// stops at its next event; the callback's exception is then raised.
+fn building<T: Send>(
+    py: Python<'_>,
+    progress: Option<Py<PyAny>>,
+    run: impl FnOnce(&(dyn Fn(BuildEvent<'_>) + Sync)) -> kinatlas::Result<T> + Send,
+) -> PyResult<T> {
+    interruptible(py, |token| {
+        let failed: Mutex<Option<PyErr>> = Mutex::new(None);
+        let family: Mutex<(String, Option<usize>, usize)> = Mutex::new((String::new(), None, 0));
+        let on_event = |event: BuildEvent<'_>| {
+            if token.is_cancelled() {
+                resume_unwind(Box::new(Stopped));
+            }
+            let Some(callback) = &progress else {
+                return;
+            };
+            let reported: Event = {
+                let mut at = family.lock().unwrap_or_else(PoisonError::into_inner);
+                match event {
+                    BuildEvent::Family { name, expected } => {
+                        at.0 = name.to_string();
+                        at.1 = expected;
+                        ("generate", name.to_string(), 0, expected)
+                    }
+                    BuildEvent::Entries(n) => ("generate", at.0.clone(), n, at.1),
+                    BuildEvent::Indexing(kind) => {
+                        at.2 += 1;
+                        ("index", kind.name().to_string(), (at.2 - 1) % 4, Some(4))
+                    }
+                }
+            };
+            if let Err(e) = Python::attach(|py| callback.call1(py, reported).map(drop)) {
+                *failed.lock().unwrap_or_else(PoisonError::into_inner) = Some(e);
+                resume_unwind(Box::new(Stopped));
+            }
+        };
+        match catch_unwind(AssertUnwindSafe(|| run(&on_event))) {
+            Ok(built) => built.map_err(raise),
+            Err(payload) if payload.is::<Stopped>() => Err(failed
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .take()
+                .unwrap_or_else(|| raise(kinatlas::Error::Cancelled))),
+            Err(payload) => resume_unwind(payload),
+        }
+    })
 }
 
 /// Opens the library at `path`; with none, the default library, built first (as the CLI
-/// does on first use) when it does not exist yet.
-fn open(path: Option<PathBuf>) -> kinatlas::Result<Atlas> {
+/// does on first use, reporting to `progress`) when it does not exist yet.
+fn open(py: Python<'_>, path: Option<PathBuf>, progress: Option<Py<PyAny>>) -> PyResult<Atlas> {
     let file = match path {
         Some(p) => p,
         None => {
@@ -71,12 +211,15 @@ fn open(path: Option<PathBuf>) -> kinatlas::Result<Atlas> {
                     "kinatlas: no library at {} yet; building the default library once (about a minute)",
                     file.display()
                 );
-                build_library(&Preset::named("default")?, &file, &|_| {})?;
+                let preset = Preset::named("default").map_err(raise)?;
+                building(py, progress, |on_event| {
+                    build_library(&preset, &file, on_event)
+                })?;
             }
             file
         }
     };
-    Atlas::open(&file)
+    py.detach(|| Atlas::open(&file)).map_err(raise)
 }
 
 /// An opened library: its SQLite file, with its k-d trees loaded on first use and shared by
@@ -88,11 +231,16 @@ struct Library {
 
 #[pymethods]
 impl Library {
-    /// Opens the library file `path` (default: the default library, built on first use).
+    /// Opens the library file `path` (default: the default library, built on first use,
+    /// reporting to `progress`).
     #[staticmethod]
-    #[pyo3(signature = (path=None))]
-    fn open(py: Python<'_>, path: Option<PathBuf>) -> PyResult<Library> {
-        let atlas = py.detach(|| open(path)).map_err(raise)?;
+    #[pyo3(signature = (path=None, progress=None))]
+    fn open(
+        py: Python<'_>,
+        path: Option<PathBuf>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Library> {
+        let atlas = open(py, path, progress)?;
         Ok(Library { atlas })
     }
 
@@ -490,9 +638,7 @@ fn synth_fourbar(py: Python<'_>, body: &str) -> PyResult<String> {
 #[pyo3(signature = (path, kind=None))]
 fn read_task(py: Python<'_>, path: PathBuf, kind: Option<&str>) -> PyResult<String> {
     let kind: Option<TaskKind> = kind.map(str::parse).transpose().map_err(raise)?;
-    let task = py
-        .detach(|| read_task_file(&path, kind))
-        .map_err(raise)?;
+    let task = py.detach(|| read_task_file(&path, kind)).map_err(raise)?;
     Ok(explore::task_document(&task).to_string())
 }
 
@@ -500,7 +646,7 @@ fn read_task(py: Python<'_>, path: PathBuf, kind: Option<&str>) -> PyResult<Stri
 /// JSON text, says when given) into `out` (written atomically) on `threads` workers
 /// (default: all cores); `build --json` as JSON text.
 #[pyfunction]
-#[pyo3(signature = (preset, out, threads=None, shard=None, yields=None))]
+#[pyo3(signature = (preset, out, threads=None, shard=None, yields=None, progress=None))]
 fn build(
     py: Python<'_>,
     preset: &str,
@@ -508,9 +654,18 @@ fn build(
     threads: Option<usize>,
     shard: Option<String>,
     yields: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
-    py.detach(|| build_into(preset, &out, threads, shard.as_deref(), yields.as_deref()))
-        .map_err(raise)
+    building(py, progress, |on_event| {
+        build_into(
+            preset,
+            &out,
+            threads,
+            shard.as_deref(),
+            yields.as_deref(),
+            on_event,
+        )
+    })
 }
 
 fn build_into(
@@ -519,6 +674,7 @@ fn build_into(
     threads: Option<usize>,
     shard: Option<&str>,
     yields: Option<&str>,
+    on_event: &(dyn Fn(BuildEvent<'_>) + Sync),
 ) -> kinatlas::Result<String> {
     let preset = Preset::named(preset)?;
     let spec = shard.map(ShardSpec::parse).transpose()?;
@@ -533,8 +689,8 @@ fn build_into(
     let threads = threads.map(|n| within("threads", n, THREADS)).transpose()?;
     let pool = rayon_pool(threads)?;
     let summary = pool.install(|| match spec {
-        Some(spec) => build_shard(&preset, spec, table.as_ref(), out, &|_| {}),
-        None => build_library(&preset, out, &|_| {}),
+        Some(spec) => build_shard(&preset, spec, table.as_ref(), out, on_event),
+        None => build_library(&preset, out, on_event),
     })?;
     serde_json::to_string(&summary).map_err(|e| kinatlas::Error::Io(std::io::Error::other(e)))
 }
@@ -543,15 +699,16 @@ fn build_into(
 /// when `None`) of `family` of `preset` yields, on `threads` workers: the yield table as
 /// JSON text (`build --count-yields FAMILY:FIRST..END`).
 #[pyfunction]
-#[pyo3(signature = (preset, family, blocks=None, threads=None))]
+#[pyo3(signature = (preset, family, blocks=None, threads=None, progress=None))]
 fn count_yields(
     py: Python<'_>,
     preset: &str,
     family: &str,
     blocks: Option<(usize, usize)>,
     threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
-    let count = || -> kinatlas::Result<String> {
+    building(py, progress, |on_event| -> kinatlas::Result<String> {
         let preset = Preset::named(preset)?;
         let what = YieldCount {
             family: family.into(),
@@ -559,10 +716,9 @@ fn count_yields(
         };
         let threads = threads.map(|n| within("threads", n, THREADS)).transpose()?;
         let table =
-            rayon_pool(threads)?.install(|| count_family_yields(&preset, &what, &|_| {}))?;
+            rayon_pool(threads)?.install(|| count_family_yields(&preset, &what, on_event))?;
         Ok(table.to_json())
-    };
-    py.detach(count).map_err(raise)
+    })
 }
 
 /// The yield tables `tables` (JSON texts) of `preset` merged into one (JSON text).
@@ -603,6 +759,107 @@ fn yield_plan(preset: &str) -> PyResult<String> {
     )
 }
 
+/// A path answer's mechanism document (JSON text), checked.
+fn mechanism(text: &str) -> PyResult<Mechanism> {
+    let mechanism: Mechanism = serde_json::from_str(text).map_err(|e| {
+        Error::new_err(format!(
+            "mechanism must be a mechanism document of a path answer: {e}"
+        ))
+    })?;
+    mechanism.validated().map_err(raise)
+}
+
+/// The curve the mechanism `mechanism_text` (a path answer's mechanism document, JSON text)
+/// traces, with about `samples` points, and whether it is closed: the engine's trace.
+#[pyfunction]
+fn mechanism_curve(
+    py: Python<'_>,
+    mechanism_text: &str,
+    samples: usize,
+) -> PyResult<(Vec<[f64; 2]>, bool)> {
+    let mechanism = mechanism(mechanism_text)?;
+    let (curve, closed) = py.detach(|| mechanism.curve(samples)).ok_or_else(|| {
+        Error::new_err(format!(
+            "this {} does not assemble along its curve",
+            mechanism.type_name()
+        ))
+    })?;
+    Ok((curve.iter().map(|p| [p.x, p.y]).collect(), closed))
+}
+
+/// `POST /api/mechanism/frames` for the request `body` (`{"mechanism", "frames"}`).
+#[pyfunction]
+fn mechanism_frames(py: Python<'_>, body: &str) -> PyResult<String> {
+    answer(py, body, |b, _| explore::mechanism_frames(b))
+}
+
+/// `POST /api/export/dxf` for the request `body` (`{"mechanism"}`): `{"dxf": text}`.
+#[pyfunction]
+fn mechanism_dxf(py: Python<'_>, body: &str) -> PyResult<String> {
+    answer(py, body, |b, _| explore::mechanism_dxf(b))
+}
+
+/// `POST /api/motion/frames` for the request `body` (`{"poses", "options", "result"}`).
+#[pyfunction]
+fn motion_frames(py: Python<'_>, body: &str) -> PyResult<String> {
+    answer(py, body, explore::motion_frames)
+}
+
+/// The SVG drawing (as `--svg` draws one) of the path `points` (`closed` or not) and the
+/// labelled mechanisms `drawn` (`(label, mechanism document as JSON text)`).
+#[pyfunction]
+fn path_drawing(
+    py: Python<'_>,
+    points: Vec<[f64; 2]>,
+    closed: bool,
+    drawn: Vec<(String, String)>,
+) -> PyResult<String> {
+    let task: Vec<Point> = points.iter().map(|p| Point::new(p[0], p[1])).collect();
+    let results = drawn
+        .iter()
+        .map(|(label, text)| Ok((label.clone(), mechanism(text)?)))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(py.detach(|| path_svg(&task, closed, &results)))
+}
+
+/// The options of `Request` as the task layer declares them: `(keyword, default as JSON
+/// text, help, value name)`, the default `null` where the engine decides.
+fn option_list<Request: clap::Args + Default + serde::Serialize>(
+) -> PyResult<Vec<(String, String, String, Option<String>)>> {
+    let defaults = serde_json::to_value(Request::default())
+        .map_err(|e| Error::new_err(format!("option defaults: {e}")))?;
+    let command = Request::augment_args(clap::Command::new("options"));
+    Ok(command
+        .get_arguments()
+        .map(|arg| {
+            let keyword = arg.get_id().as_str().to_string();
+            let default = defaults.get(&keyword).cloned().unwrap_or(Value::Null);
+            let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+            let value = arg
+                .get_value_names()
+                .and_then(|names| names.first())
+                .map(|n| n.to_string());
+            (keyword, default.to_string(), help, value)
+        })
+        .collect())
+}
+
+/// The options the task `task` (`query path`, `query motion`, `describe`, `synth fourbar`)
+/// takes, declared by the task layer (the command line's and the HTTP API's options):
+/// `(keyword, default as JSON text, help, value name)` each, in the command line's order.
+#[pyfunction]
+fn task_options(task: &str) -> PyResult<Vec<(String, String, String, Option<String>)>> {
+    match task {
+        "query path" => option_list::<path::PathRequest>(),
+        "query motion" => option_list::<motion::MotionQueryRequest>(),
+        "describe" => option_list::<describe_task::DescribeRequest>(),
+        "synth fourbar" => option_list::<synth::SynthRequest>(),
+        _ => Err(Error::new_err(format!(
+            "task must be one of query path, query motion, describe, synth fourbar, got {task:?}"
+        ))),
+    }
+}
+
 fn rayon_pool(threads: Option<usize>) -> kinatlas::Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -632,6 +889,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(merge_yields, m)?)?;
     m.add_function(wrap_pyfunction!(yield_plan, m)?)?;
     m.add_function(wrap_pyfunction!(default_library, m)?)?;
+    m.add_function(wrap_pyfunction!(mechanism_curve, m)?)?;
+    m.add_function(wrap_pyfunction!(mechanism_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(mechanism_dxf, m)?)?;
+    m.add_function(wrap_pyfunction!(motion_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(path_drawing, m)?)?;
+    m.add_function(wrap_pyfunction!(task_options, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -191,7 +191,9 @@ def test_degenerate_tasks_carry_the_cli_message(tiny, tiny_file, cli, tmp_path):
 def test_bad_options_raise(tiny):
     """Refusals name the keyword, never a command-line flag or a Rust type."""
     points = read_task("table6.2-closed.csv")
-    assert "unknown option `nonsense`" in message(lambda: tiny.query_path(points, nonsense=1))
+    # Keywords are explicit parameters: an unknown one is Python's TypeError, naming it.
+    with pytest.raises(TypeError, match="unexpected keyword argument 'nonsense'"):
+        tiny.query_path(points, nonsense=1)
     assert "k must be between 1 and 1000, got 0" in message(lambda: tiny.query_path(points, k=0))
     assert "k must be between 1 and 1000, got 1000000" in message(
         lambda: tiny.query_path(points, k=10**6)
