@@ -30,10 +30,11 @@ Task files are read by the engine's reader, as the command line reads them::
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import sys
-from typing import Any, Callable, NamedTuple, Optional, Union
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -113,12 +114,13 @@ def _documented(task, extra=""):
         for option in _TASKS[task]:
             default = option["default"]
             shown = "" if default is None else f" (default ``{default!r}``)"
-            lines.append(f"    ``{option['keyword']}``{shown}: {' '.join(option['help'].split())}")
+            lines.append(f"``{option['keyword']}``{shown}: {' '.join(option['help'].split())}")
+        if extra:
+            lines.append(extra)
         function.__doc__ = (
-            (function.__doc__ or "").rstrip()
-            + f"\n\n    Options (the task layer's, as ``kinatlas {task}`` takes them):\n\n"
+            inspect.cleandoc(function.__doc__ or "")
+            + f"\n\nOptions (the task layer's, as ``kinatlas {task}`` takes them):\n\n"
             + "\n".join(lines)
-            + ("\n" + extra if extra else "")
             + "\n"
         )
         return function
@@ -307,7 +309,7 @@ class Library:
 
     @_documented(
         "query motion",
-        "    ``maps`` (default ``False``): Also the error maps, as numeric grids "
+        "``maps`` (default ``False``): Also the error maps, as numeric grids "
         "(:attr:`MotionAnswer.maps`: arrays of the grid's shape).",
     )
     def query_motion(
