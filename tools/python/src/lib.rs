@@ -822,10 +822,12 @@ fn path_drawing(
     Ok(py.detach(|| path_svg(&task, closed, &results)))
 }
 
+/// One option of a task: keyword, default (JSON text), help and value name.
+type TaskOption = (String, String, String, Option<String>);
+
 /// The options of `Request` as the task layer declares them: `(keyword, default as JSON
 /// text, help, value name)`, the default `null` where the engine decides.
-fn option_list<Request: clap::Args + Default + serde::Serialize>(
-) -> PyResult<Vec<(String, String, String, Option<String>)>> {
+fn option_list<Request: clap::Args + Default + serde::Serialize>() -> PyResult<Vec<TaskOption>> {
     let defaults = serde_json::to_value(Request::default())
         .map_err(|e| Error::new_err(format!("option defaults: {e}")))?;
     let command = Request::augment_args(clap::Command::new("options"));
@@ -848,7 +850,7 @@ fn option_list<Request: clap::Args + Default + serde::Serialize>(
 /// takes, declared by the task layer (the command line's and the HTTP API's options):
 /// `(keyword, default as JSON text, help, value name)` each, in the command line's order.
 #[pyfunction]
-fn task_options(task: &str) -> PyResult<Vec<(String, String, String, Option<String>)>> {
+fn task_options(task: &str) -> PyResult<Vec<TaskOption>> {
     match task {
         "query path" => option_list::<path::PathRequest>(),
         "query motion" => option_list::<motion::MotionQueryRequest>(),
