@@ -59,9 +59,10 @@ def _built_binary():
     return None
 
 
-def _cli_binary():
+def _cli_binary(config):
     """The command line the tests compare with: ``$KINATLAS_BIN``; else one built in the
-    repository's target folder; else built here, once, with ``cargo build``."""
+    repository's target folder; else built here, once, with ``cargo build``, its progress
+    shown past pytest's capture (the first build of a fresh clone takes minutes)."""
     given = os.environ.get("KINATLAS_BIN")
     if given:
         binary = Path(given)
@@ -77,19 +78,18 @@ def _cli_binary():
             "toolchain, run `cargo build` in the repository, or set KINATLAS_BIN",
             pytrace=False,
         )
-    # Shown even under pytest's capture: the first build of a fresh clone takes minutes.
-    print(
-        f"\nkinatlas tests: building the command line they compare with "
-        f"(cargo build --bin kinatlas in {ROOT}; minutes on a fresh clone) ...",
-        file=sys.__stderr__,
-        flush=True,
-    )
-    done = subprocess.run(
-        ["cargo", "build", "--quiet", "--bin", "kinatlas"], cwd=ROOT, stderr=subprocess.PIPE,
-        text=True,
-    )
+    capture = config.pluginmanager.getplugin("capturemanager")
+    with capture.global_and_fixture_disabled():
+        print(
+            f"\nkinatlas tests: no kinatlas command line found (KINATLAS_BIN, target/); "
+            f"building it once with `cargo build --bin kinatlas` in {ROOT} "
+            f"(minutes on a fresh clone) ...",
+            file=sys.stderr,
+            flush=True,
+        )
+        done = subprocess.run(["cargo", "build", "--bin", "kinatlas"], cwd=ROOT)
     if done.returncode != 0:
-        pytest.fail(f"cargo build --bin kinatlas failed:\n{done.stderr}", pytrace=False)
+        pytest.fail("cargo build --bin kinatlas failed (its messages are above)", pytrace=False)
     found = _built_binary()
     if found is None:
         pytest.fail("cargo build --bin kinatlas left no target/debug/kinatlas", pytrace=False)
@@ -97,9 +97,9 @@ def _cli_binary():
 
 
 @pytest.fixture(scope="session")
-def cli():
+def cli(pytestconfig):
     """Runs the kinatlas command line with ``--json`` and answers its document."""
-    binary = _cli_binary()
+    binary = _cli_binary(pytestconfig)
 
     def run(*args):
         done = subprocess.run(
