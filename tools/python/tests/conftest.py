@@ -3,7 +3,9 @@ the shipped example tasks read by an independent CSV reader."""
 
 import json
 import os
+import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +46,9 @@ def read_task(name):
     return np.array(rows)
 
 
-def _cli_binary():
-    given = os.environ.get("KINATLAS_BIN")
-    if given:
-        return Path(given)
+def _built_binary():
+    """A kinatlas binary already built in the repository's target folder (or
+    ``$CARGO_TARGET_DIR``), the release one first."""
     targets = [Path(os.environ["CARGO_TARGET_DIR"])] if "CARGO_TARGET_DIR" in os.environ else []
     targets.append(ROOT / "target")
     for target in targets:
@@ -58,13 +59,47 @@ def _cli_binary():
     return None
 
 
+def _cli_binary(config):
+    """The command line the tests compare with: ``$KINATLAS_BIN``; else one built in the
+    repository's target folder; else built here, once, with ``cargo build``, its progress
+    shown past pytest's capture (the first build of a fresh clone takes minutes)."""
+    given = os.environ.get("KINATLAS_BIN")
+    if given:
+        binary = Path(given)
+        if not binary.is_file():
+            pytest.fail(f"KINATLAS_BIN={given}: no such file", pytrace=False)
+        return binary
+    found = _built_binary()
+    if found is not None:
+        return found
+    if shutil.which("cargo") is None:
+        pytest.fail(
+            "no kinatlas binary to compare with and no cargo to build one: install a Rust "
+            "toolchain, run `cargo build` in the repository, or set KINATLAS_BIN",
+            pytrace=False,
+        )
+    capture = config.pluginmanager.getplugin("capturemanager")
+    with capture.global_and_fixture_disabled():
+        print(
+            f"\nkinatlas tests: no kinatlas command line found (KINATLAS_BIN, target/); "
+            f"building it once with `cargo build --bin kinatlas` in {ROOT} "
+            f"(minutes on a fresh clone) ...",
+            file=sys.stderr,
+            flush=True,
+        )
+        done = subprocess.run(["cargo", "build", "--bin", "kinatlas"], cwd=ROOT)
+    if done.returncode != 0:
+        pytest.fail("cargo build --bin kinatlas failed (its messages are above)", pytrace=False)
+    found = _built_binary()
+    if found is None:
+        pytest.fail("cargo build --bin kinatlas left no target/debug/kinatlas", pytrace=False)
+    return found
+
+
 @pytest.fixture(scope="session")
-def cli():
+def cli(pytestconfig):
     """Runs the kinatlas command line with ``--json`` and answers its document."""
-    binary = _cli_binary()
-    assert binary is not None and binary.is_file(), (
-        "no kinatlas binary: build it with `cargo build --release` or set KINATLAS_BIN"
-    )
+    binary = _cli_binary(pytestconfig)
 
     def run(*args):
         done = subprocess.run(
