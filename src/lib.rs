@@ -129,6 +129,7 @@
 //!     defaults and its validation in one place; [`serve`] answers those tasks over HTTP.
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod cancel;
 pub mod compare;
 pub mod convexity;
