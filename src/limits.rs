@@ -36,6 +36,17 @@ pub const RESULTS: RangeInclusive<usize> = 1..=1_000;
 pub const GRID: RangeInclusive<usize> = 2..=1_000;
 /// Arc-length samples of a described curve.
 pub const SAMPLES: RangeInclusive<usize> = 8..=1 << 20;
+/// Crank steps per turn of an analysed circuit (`analyze --samples`): a rocking circuit's
+/// trace goes out and back, at most four times this many samples, each solving every
+/// dimension's sensitivity through every dyad.
+pub const ANALYSIS_SAMPLES: RangeInclusive<usize> = 8..=16_384;
+/// Largest input speed of an analysis, revolutions per minute either way.
+pub const MAX_ANALYSIS_SPEED: f64 = 1e6;
+/// Most task points an analysis times on its circuit (each against every sample).
+pub const MAX_TIMING_POINTS: usize = 10_000;
+/// Largest tolerance `±D` of an analysis as a fraction of the shortest link: beyond it the
+/// band's first-order model says little.
+pub const MAX_TOLERANCE_FRACTION: f64 = 0.1;
 /// Worker threads of a build.
 pub const THREADS: RangeInclusive<usize> = 1..=1_024;
 

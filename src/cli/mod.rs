@@ -1,6 +1,7 @@
 //! The command line: clap structs holding the raw arguments, one file per command turning
 //! them into the library's options, making one library call and printing its answer.
 
+mod analyze;
 mod build;
 mod compare;
 mod describe;
@@ -91,6 +92,13 @@ enum Command {
     ///
     /// Example: kinatlas separation library/examples/ch4.4-bezier-gripper.csv --obstacle 2.5,1.8,0.9 --plot separation.png
     Separation(separation::SeparationArgs),
+    /// A mechanism over its circuit at a constant input speed: the traced point's
+    /// position, velocity and acceleration, the timing of a task's points, every loop's
+    /// transmission angle, the input torque and link forces holding a static load, and the
+    /// tolerance band (how far the path moves when every dimension is made within ±D).
+    ///
+    /// Example: kinatlas analyze library/examples/four-bar-mechanism.json --load 0,-10 --tolerance 0.01 --plot analysis.svg
+    Analyze(analyze::AnalyzeArgs),
 }
 
 #[derive(Subcommand)]
@@ -145,5 +153,6 @@ pub fn run(cli: &Cli, out: &mut impl Write) -> Result<()> {
         Command::Serve(args) => serve::run(args, out),
         Command::Hull(args) => hull::run(args, out),
         Command::Separation(args) => separation::run(args, out),
+        Command::Analyze(args) => analyze::run(args, out),
     }
 }

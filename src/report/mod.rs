@@ -5,6 +5,7 @@
 //! the descriptor comparison ([`compare`], chapter 9), the picture of a kinematic separation
 //! ([`separation`], chapter 4), and the text tables of every other stage's answer ([`table`]).
 
+pub mod analysis;
 pub mod compare;
 pub mod describe;
 pub mod dxf;

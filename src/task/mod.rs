@@ -9,6 +9,7 @@
 //! (`answer` in each task's module); the CLI reads task files and calls the same
 //! validations and engine calls.
 
+pub mod analyze;
 pub mod compare;
 pub mod convexity;
 pub mod describe;

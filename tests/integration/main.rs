@@ -1,6 +1,7 @@
 //! The built `kinatlas` binary, run in temporary directories: one test binary, one module
 //! per use, sharing the tiny library of [`common`].
 
+mod analyze;
 mod bad_input;
 mod browser;
 mod common;
