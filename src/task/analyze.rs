@@ -225,6 +225,15 @@ pub fn linkage_of(document: &Value, result: usize, source: &Path) -> Result<Link
             })?;
         return linkage_of(chosen, 1, source).map_err(|e| relabel(e, source, result));
     }
+    if result != 1 {
+        return Err(Error::option(
+            "result",
+            format!(
+                "chooses among an answer's `results`, and {} has none, got {result}",
+                source.display()
+            ),
+        ));
+    }
     let linkage = if let Some(linkage) = object.get("linkage") {
         parse_linkage(linkage, source, "linkage")?
     } else if object.contains_key("joints") {

@@ -197,6 +197,12 @@ fn bad_input_is_refused_with_the_file_and_the_key_named() {
     );
     write(d, "nothing.json", r#"{"answer": 1}"#);
     write(d, "empty.json", r#"{"results": []}"#);
+    let mechanism = std::fs::read_to_string(file).unwrap();
+    write(
+        d,
+        "one.json",
+        &format!(r#"{{"results": [{{"mechanism": {mechanism}}}]}}"#),
+    );
     mkfifo(&d.join("fifo.json"));
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["not-json.json"], "not-json.json: not a JSON document"),
@@ -207,6 +213,10 @@ fn bad_input_is_refused_with_the_file_and_the_key_named() {
         (vec!["fifo.json"], "not a regular file"),
         (
             vec![file, "--result", "2"],
+            "chooses among an answer's `results`",
+        ),
+        (
+            vec!["one.json", "--result", "2"],
             "result must be between 1 and 1",
         ),
         (
@@ -227,7 +237,7 @@ fn bad_input_is_refused_with_the_file_and_the_key_named() {
             vec![file, "--tolerance", "-0.01"],
             "tolerance must be above 0",
         ),
-        (vec![file, "--plot", file], "is one of the command's inputs"),
+        (vec![file, "--plot", file], "one of the command's inputs"),
     ];
     for (extra, expected) in cases {
         let mut args = vec!["analyze"];
