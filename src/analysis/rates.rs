@@ -50,16 +50,15 @@ pub(crate) fn attachment(n: Point, f: Point, t: Point) -> (f64, f64) {
     (w.dot(&d) / d2, d.perp(&w) / d2)
 }
 
+/// Every joint's first and second derivative with respect to the input angle.
+pub(crate) type JointRates = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
+
 /// Every joint's first and second derivative with respect to the input angle at the
 /// configuration `at` (every joint's position), in solving order. `rigid[k]` says dyad `k`'s
 /// two known joints keep their distance (it extends a rigid body): an in-line rigid dyad
 /// moves with its body; an in-line dyad that is not rigid is at a toggle, and the answer is
 /// `None` there.
-pub(crate) fn joint_rates(
-    linkage: &Linkage,
-    at: &[Point],
-    rigid: &[bool],
-) -> Option<(Vec<Vector2<f64>>, Vec<Vector2<f64>>)> {
+pub(crate) fn joint_rates(linkage: &Linkage, at: &[Point], rigid: &[bool]) -> Option<JointRates> {
     let n = at.len();
     let mut v = vec![Vector2::zeros(); n];
     let mut a = vec![Vector2::zeros(); n];

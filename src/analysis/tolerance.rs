@@ -146,7 +146,7 @@ pub fn perturbed(linkage: &Linkage, deltas: &[f64]) -> Option<Linkage> {
         let d2 = ab.norm_squared();
         let along = (d2 + rf * rf - rt * rt) / (2.0 * d2);
         let h2 = rf * rf / d2 - along * along;
-        if !(h2 >= 0.0) {
+        if h2.is_nan() || h2 < 0.0 {
             return None;
         }
         let foot = a + ab * along;
