@@ -97,7 +97,7 @@ enum Command {
     /// transmission angle, the input torque and link forces holding a static load, and the
     /// tolerance band (how far the path moves when every dimension is made within ±D).
     ///
-    /// Example: kinatlas analyze library/examples/four-bar-mechanism.json --load 0,-10 --tolerance 0.01 --plot analysis.svg
+    /// Example: kinatlas analyze library/examples/crank-rocker-mechanism.json --load 0,-10 --tolerance 0.01 --plot analysis.svg
     Analyze(analyze::AnalyzeArgs),
 }
 
