@@ -6,12 +6,15 @@
 //! either assembly [`Branch`]; [`FourBar::circuits`] traces every closed loop of the
 //! configuration space continuously, joining the two branches at the toggle positions
 //! when the input rocks. Any revolute linkage (a six-bar too) has the general form
-//! [`Linkage`]: joints, the crank and dyads in solving order.
+//! [`Linkage`]: joints, the crank and dyads in solving order; [`SixBar`] is the
+//! Stephenson III and Watt I six-bars by their own closed form.
 
 mod four_bar;
 mod general;
 mod grashof;
+mod six_bar;
 
 pub use four_bar::{Branch, Circuit, FourBar, FourBarPosition, InputRange};
 pub use general::{Linkage, Trace, MAX_JOINTS};
 pub use grashof::{Grashof, Link};
+pub use six_bar::{Side, SixBar, SixBarCircuit, SixBarKind, SixBarPosition};
