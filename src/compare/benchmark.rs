@@ -21,9 +21,11 @@ const MAX_LINK_RATIO: f64 = 5.0;
 const COUPLER_REGION: [f64; 4] = [-1.0, -1.5, 2.0, 1.5];
 
 /// Parameters of a random member of `family`, drawn from the default preset's ranges
-/// (library/presets/default.toml); `None` when a draw is not realizable (retry).
+/// (library/presets/default.toml); `None` when a draw is not realizable (retry), and for the
+/// six-bar families, which are not among the comparison's classes ([`FamilyKind::ALL`]).
 fn draw_params(family: FamilyKind, rng: &mut SplitMix64) -> Option<Vec<f64>> {
     Some(match family {
+        FamilyKind::StephensonIii | FamilyKind::WattI => return None,
         FamilyKind::Circle | FamilyKind::Line => vec![],
         FamilyKind::Arc => vec![rng.range(5.0, 345.0).to_radians()],
         FamilyKind::Ellipse => vec![rng.range(0.02, 0.98)],

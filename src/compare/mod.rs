@@ -181,7 +181,8 @@ fn distance(
 /// A family's parameter error between a recovered and a true entry: arc central angle in
 /// degrees, ellipse axis ratio, conic parameters as the largest error relative to their
 /// preset range, four-bar links as the mean `|ln(l_found / l_true)|` of crank, coupler and
-/// rocker (ground 1; cognates count as errors). `None` for circle and line.
+/// rocker (ground 1; cognates count as errors), six-bar links the same over those three and
+/// the dyad's two. `None` for circle and line.
 pub fn parameter_error(family: FamilyKind, found: &[f64], truth: &[f64]) -> Option<f64> {
     let rel = |i: usize, range: f64| (found[i] - truth[i]).abs() / range;
     match family {
@@ -195,6 +196,13 @@ pub fn parameter_error(family: FamilyKind, found: &[f64], truth: &[f64]) -> Opti
                 .map(|i| (found[i] / truth[i]).ln().abs())
                 .sum::<f64>()
                 / 3.0,
+        ),
+        FamilyKind::StephensonIii | FamilyKind::WattI => Some(
+            [0, 1, 2, 8, 9]
+                .into_iter()
+                .map(|i| (found[i] / truth[i]).ln().abs())
+                .sum::<f64>()
+                / 5.0,
         ),
     }
 }

@@ -279,6 +279,8 @@ impl Mechanism {
             FamilyKind::Ellipse => "trammel",
             FamilyKind::Parabola | FamilyKind::Hyperbola => "conic-generator",
             FamilyKind::FourBar | FamilyKind::FourBarPortion => "four-bar",
+            FamilyKind::StephensonIii => "stephenson-iii",
+            FamilyKind::WattI => "watt-i",
         }
     }
 
@@ -340,6 +342,12 @@ impl Mechanism {
                     linkage,
                     circuit: params[5] as usize,
                 }
+            }
+            FamilyKind::StephensonIii | FamilyKind::WattI => {
+                return Err(Error::InvalidOption(format!(
+                    "{} entries are matched by their curves only: no answer places them",
+                    family.name()
+                )))
             }
         })
     }

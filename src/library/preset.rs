@@ -4,9 +4,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::kinematics::linkage::SixBarKind;
 use crate::library::family::{
     ArcFamily, CircleFamily, EllipseFamily, Family, FourBarFamily, FourBarPortionFamily,
-    HyperbolaFamily, LineFamily, ParabolaFamily,
+    HyperbolaFamily, LineFamily, ParabolaFamily, SixBarFamily,
 };
 use crate::library::index::INDEX_HARMONICS;
 use crate::shape::descriptor::DescriptorOptions;
@@ -57,6 +58,10 @@ pub struct Preset {
     pub four_bar: Option<FourBarFamily>,
     /// Open portions of four-bar coupler curves, if present.
     pub four_bar_portions: Option<FourBarPortionFamily>,
+    /// Stephenson III six-bar curves, if present.
+    pub stephenson_iii: Option<SixBarFamily>,
+    /// Watt I six-bar curves, if present.
+    pub watt_i: Option<SixBarFamily>,
 }
 
 impl Preset {
@@ -75,11 +80,18 @@ impl Preset {
 
     /// Parses and validates a preset; `source` names it in errors.
     pub fn from_toml(text: &str, source: &str) -> Result<Preset> {
-        let preset: Preset = toml::from_str(text).map_err(|e| Error::Input {
+        let mut preset: Preset = toml::from_str(text).map_err(|e| Error::Input {
             file: source.into(),
             line: e.span().map(|s| text[..s.start].matches('\n').count() + 1),
             problem: e.message().to_string(),
         })?;
+        // The section says which six-bar a family is.
+        if let Some(f) = &mut preset.stephenson_iii {
+            f.kind = SixBarKind::StephensonIii;
+        }
+        if let Some(f) = &mut preset.watt_i {
+            f.kind = SixBarKind::WattI;
+        }
         preset.validate()?;
         Ok(preset)
     }
@@ -106,6 +118,9 @@ impl Preset {
         self.four_bar
             .as_ref()
             .map_or(Ok(()), FourBarFamily::validate)?;
+        for f in [&self.stephenson_iii, &self.watt_i].into_iter().flatten() {
+            f.validate()?;
+        }
         if self.families().is_empty() {
             return Err(Error::InvalidOption(format!(
                 "preset `{}` has no families",
@@ -148,6 +163,12 @@ impl Preset {
             out.push(f);
         }
         if let Some(f) = &self.four_bar_portions {
+            out.push(f);
+        }
+        if let Some(f) = &self.stephenson_iii {
+            out.push(f);
+        }
+        if let Some(f) = &self.watt_i {
             out.push(f);
         }
         out

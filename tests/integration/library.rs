@@ -1550,3 +1550,68 @@ fn a_verification_record_that_is_a_fifo_is_no_record_and_never_blocks_info() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The tiny preset with small six-bar families beside it.
+fn tiny_with_six_bars() -> Preset {
+    let (_, tiny) = kinatlas::library::preset::SHIPPED[0];
+    let sections = "
+[stephenson_iii]
+curves = 300
+max_link_ratio = 5.0
+coupler_region = [-1.0, -1.5, 2.0, 1.5]
+anchor_region = [-1.5, -2.0, 2.5, 2.0]
+point_region = [-1.0, -1.5, 2.0, 1.5]
+min_transmission_deg = 20.0
+
+[watt_i]
+curves = 300
+max_link_ratio = 5.0
+coupler_region = [-1.0, -1.5, 2.0, 1.5]
+anchor_region = [-1.0, -1.5, 2.0, 1.5]
+point_region = [-1.0, -1.5, 2.0, 1.5]
+min_transmission_deg = 20.0
+";
+    Preset::from_toml(&format!("{tiny}{sections}"), "six-bars.toml").unwrap()
+}
+
+#[test]
+fn six_bar_families_are_stored_with_their_own_trees_and_verify() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("six.sqlite");
+    let preset = tiny_with_six_bars();
+    assert_eq!(preset.families().len(), 10);
+    build(&preset, &file, &|_| {}).unwrap();
+    let atlas = Atlas::open(&file).unwrap();
+    let info = atlas.info().clone();
+    let all = atlas.vectors(DescriptorKind::Position).unwrap();
+    let d = kinatlas::library::index::dims(DescriptorKind::Position);
+    for name in ["stephenson-iii", "watt-i"] {
+        let family = info.families.iter().find(|f| f.name == name).unwrap();
+        assert_eq!(family.entries, 300, "{name}");
+        // Each family's own tree finds its own entries, the nearest to an entry being itself.
+        let id = family.first_entry + 123;
+        let entry = atlas.entry(id).unwrap();
+        assert_eq!(entry.family.name(), name);
+        let vector = &all[id as usize * d..(id as usize + 1) * d];
+        let found = atlas
+            .family_nearest(DescriptorKind::Position, name, vector, 3)
+            .unwrap();
+        assert_eq!(found[0].entry, id, "{name}");
+        assert!(found.iter().all(|n| n.entry >= family.first_entry
+            && n.entry < family.first_entry + family.entries as u32));
+        // The entry is a six-bar whose crank turns fully with both loops away from toggles.
+        let kind = entry.family.six_bar().unwrap();
+        let six_bar = kinatlas::library::family::six_bar_of(kind, &entry.params).unwrap();
+        assert!(six_bar.min_transmission_angle(512).unwrap() >= 19f64.to_radians());
+        assert!(
+            six_bar
+                .to_linkage()
+                .unwrap()
+                .circuit(256)
+                .unwrap()
+                .full_rotation
+        );
+    }
+    let report = kinatlas::library::verify::verify(&file, 2000, 1).unwrap();
+    assert!(report.ok, "{:?}", report.checks);
+}

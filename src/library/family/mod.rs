@@ -10,6 +10,7 @@
 mod conic;
 mod four_bar;
 mod simple;
+mod six_bar;
 
 pub use conic::{HyperbolaFamily, ParabolaFamily};
 pub use four_bar::{
@@ -17,12 +18,14 @@ pub use four_bar::{
     PORTION_POINTS,
 };
 pub use simple::{ArcFamily, CircleFamily, EllipseFamily, LineFamily};
+pub use six_bar::{params_of as six_bar_params, six_bar_of, SixBarFamily, SIX_BAR_SAMPLES};
 
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::kinematics::linkage::SixBarKind;
 use crate::shape::curve::Curve;
 
 /// Points of the parametric sampling from which a simple family's curve is resampled.
@@ -49,10 +52,15 @@ pub enum FamilyKind {
     FourBar,
     /// An open portion of a four-bar coupler curve, double traced: what open tasks match.
     FourBarPortion,
+    /// One circuit of a Stephenson III six-bar's curve.
+    StephensonIii,
+    /// One circuit of a Watt I six-bar's curve.
+    WattI,
 }
 
 impl FamilyKind {
-    /// Every family, in the order a library stores them.
+    /// The curve and four-bar families, in the order a library stores them: the shape
+    /// comparison's classes. The six-bar families ([`FamilyKind::SIX_BARS`]) follow them.
     pub const ALL: [FamilyKind; 8] = [
         FamilyKind::Circle,
         FamilyKind::Arc,
@@ -63,6 +71,18 @@ impl FamilyKind {
         FamilyKind::FourBar,
         FamilyKind::FourBarPortion,
     ];
+
+    /// The six-bar families, after [`FamilyKind::ALL`]'s in a library.
+    pub const SIX_BARS: [FamilyKind; 2] = [FamilyKind::StephensonIii, FamilyKind::WattI];
+
+    /// The six-bar kind of a six-bar family.
+    pub fn six_bar(self) -> Option<SixBarKind> {
+        match self {
+            FamilyKind::StephensonIii => Some(SixBarKind::StephensonIii),
+            FamilyKind::WattI => Some(SixBarKind::WattI),
+            _ => None,
+        }
+    }
 
     /// The stable name (DESIGN constraint `family`).
     pub fn name(self) -> &'static str {
@@ -75,12 +95,17 @@ impl FamilyKind {
             FamilyKind::Hyperbola => "hyperbola",
             FamilyKind::FourBar => "four-bar",
             FamilyKind::FourBarPortion => "four-bar-portion",
+            FamilyKind::StephensonIii => "stephenson-iii",
+            FamilyKind::WattI => "watt-i",
         }
     }
 
     /// The family with this stable name.
     pub fn from_name(name: &str) -> Option<FamilyKind> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+        Self::ALL
+            .into_iter()
+            .chain(Self::SIX_BARS)
+            .find(|k| k.name() == name)
     }
 
     /// The mechanism type that realizes the family's curves (DESIGN mechanism names).
@@ -92,6 +117,8 @@ impl FamilyKind {
             FamilyKind::Ellipse => "trammel",
             FamilyKind::Parabola | FamilyKind::Hyperbola => "conic-generator",
             FamilyKind::FourBar | FamilyKind::FourBarPortion => "four-bar",
+            FamilyKind::StephensonIii => "stephenson-iii",
+            FamilyKind::WattI => "watt-i",
         }
     }
 
@@ -105,8 +132,8 @@ impl FamilyKind {
         self.curve_traced(params, four_bar::COUPLER_SAMPLES)
     }
 
-    /// [`FamilyKind::curve`] with a four-bar's circuit traced at `samples` input positions
-    /// (other families are regenerated as stored).
+    /// [`FamilyKind::curve`] with a four-bar's or six-bar's circuit traced at `samples`
+    /// input positions (other families are regenerated as stored).
     pub fn curve_traced(self, params: &[f64], samples: usize) -> Result<Curve> {
         let want = match self {
             FamilyKind::Circle | FamilyKind::Line => 0,
@@ -115,6 +142,7 @@ impl FamilyKind {
             FamilyKind::Hyperbola => 3,
             FamilyKind::FourBar => four_bar::PARAMS,
             FamilyKind::FourBarPortion => four_bar::PARAMS + 2,
+            FamilyKind::StephensonIii | FamilyKind::WattI => six_bar::PARAMS,
         };
         if params.len() != want || params.iter().any(|p| !p.is_finite()) {
             return Err(Error::InvalidOption(format!(
@@ -131,6 +159,8 @@ impl FamilyKind {
             FamilyKind::Hyperbola => conic::hyperbola(params[0], params[1], params[2]),
             FamilyKind::FourBar => four_bar::curve(params, samples),
             FamilyKind::FourBarPortion => four_bar::portion(params, samples),
+            FamilyKind::StephensonIii => six_bar::curve(SixBarKind::StephensonIii, params, samples),
+            FamilyKind::WattI => six_bar::curve(SixBarKind::WattI, params, samples),
         }
     }
 }
@@ -220,7 +250,7 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_parameters_are_checked() {
-        for kind in FamilyKind::ALL {
+        for kind in FamilyKind::ALL.into_iter().chain(FamilyKind::SIX_BARS) {
             assert_eq!(FamilyKind::from_name(kind.name()), Some(kind));
         }
         assert!(FamilyKind::Ellipse.curve(&[]).is_err());
