@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::fourier_synthesis::{ReferenceParameters, SynthesizedDesign, TimedTask};
 use super::{SynthOptions, Timing};
 use crate::kinematics::geom::{to_complex, Point};
-use crate::kinematics::linkage::{Branch, FourBar};
+use crate::kinematics::linkage::{Branch, FourBar, Linkage};
 use crate::library::mechanism::Mechanism;
 use crate::shape::curve::rms_radius;
 use crate::shape::curve::Closure;
@@ -47,6 +47,10 @@ pub struct MechanismReport {
     pub linkage: FourBar,
     /// Grashof class name.
     pub grashof: &'static str,
+    /// The general linkage form at the start of the input range (`φ0` on the design's
+    /// branch); omitted where the linkage does not assemble there.
+    #[serde(rename = "linkage", skip_serializing_if = "Option::is_none")]
+    pub general: Option<Linkage>,
 }
 
 /// The input angles a design runs over: `φ0` to `φ0 + Δφ`, relative to the ground line.
@@ -142,6 +146,7 @@ impl Synthesis {
                         kind: "four-bar",
                         linkage: d.linkage,
                         grashof: d.linkage.grashof().name(),
+                        general: Linkage::of_four_bar(&d.linkage, phi0, d.point.branch),
                     },
                 }
             })

@@ -12,6 +12,7 @@ mod front_ends;
 mod fuzz;
 mod library;
 mod lines;
+mod linkage;
 mod motion;
 mod path;
 mod poses;

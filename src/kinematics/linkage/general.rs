@@ -83,13 +83,42 @@ impl Linkage {
         let at = four_bar.position(phi, branch)?;
         let [a0, b0] = four_bar.ground;
         let xy = |p: Point| [p.x, p.y];
-        Some(Linkage {
-            joints: vec![xy(a0), xy(b0), xy(at.a), xy(at.b), xy(at.coupler_point)],
-            fixed: vec![0, 1],
-            crank: [0, 2],
-            dyads: vec![[3, 2, 1], [4, 2, 3]],
-            point: 4,
-        })
+        Some(
+            Linkage {
+                joints: vec![xy(a0), xy(b0), xy(at.a), xy(at.b), xy(at.coupler_point)],
+                fixed: vec![0, 1],
+                crank: [0, 2],
+                dyads: vec![[3, 2, 1], [4, 2, 3]],
+                point: 4,
+            }
+            .with_coincident_point_merged(),
+        )
+    }
+
+    /// The linkage with a traced point that lies on a joint it is solved from (a coupler
+    /// point at `A` or `B`) traced on that joint instead: its last dyad, which would have
+    /// a link of zero length, dropped. Unchanged otherwise.
+    pub fn with_coincident_point_merged(mut self) -> Linkage {
+        let last = self.joints.len() - 1;
+        let Some(&[new, from, to]) = self.dyads.last() else {
+            return self;
+        };
+        if self.point != last || new != last {
+            return self;
+        }
+        let p = |i: usize| Point::new(self.joints[i][0], self.joints[i][1]);
+        let scale = (0..self.joints.len())
+            .map(|i| (p(i) - p(0)).norm())
+            .fold(0.0, f64::max);
+        if let Some(on) = [from, to]
+            .into_iter()
+            .find(|&j| (p(j) - p(new)).norm() <= 1e-12 * scale)
+        {
+            self.joints.pop();
+            self.dyads.pop();
+            self.point = on;
+        }
+        self
     }
 
     /// Check the form: a bounded number of finite joints, every joint placed exactly once
@@ -370,6 +399,71 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Random four-bars (seeded) in the general form, at a random reference on each
+    /// branch, agree with [`FourBar::position`] to 1e-9 wherever the four-bar assembles,
+    /// and fail to close exactly where it does not (away from the toggles' round-off).
+    #[test]
+    fn random_four_bars_in_the_general_form_agree_with_their_position_analysis() {
+        let mut rng = crate::numeric::rng::SplitMix64::new(34);
+        let (mut compared, mut linkages) = (0, 0);
+        while linkages < 200 {
+            let ground = [
+                Point::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)),
+                Point::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)),
+            ];
+            let Ok(f) = FourBar::new(
+                ground,
+                rng.range(0.2, 5.0),
+                rng.range(0.2, 5.0),
+                rng.range(0.2, 5.0),
+                [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
+            ) else {
+                continue;
+            };
+            let phi = rng.range(0.0, TAU);
+            for branch in [Branch::Plus, Branch::Minus] {
+                let Some(linkage) = Linkage::of_four_bar(&f, phi, branch) else {
+                    continue;
+                };
+                linkages += 1;
+                let size = linkage
+                    .joints
+                    .iter()
+                    .map(|p| p[0].abs().max(p[1].abs()))
+                    .fold(1.0, f64::max);
+                for k in 0..64 {
+                    let turn = k as f64 * TAU / 64.0;
+                    let truth = f.position(phi + turn, branch);
+                    let at = linkage.positions(turn);
+                    match (truth, at) {
+                        (Some(truth), Some(at)) => {
+                            compared += 1;
+                            for (got, want) in [
+                                (at[2], truth.a),
+                                (at[3], truth.b),
+                                (at[4], truth.coupler_point),
+                            ] {
+                                assert!(
+                                    (got - want).norm() <= 1e-9 * size,
+                                    "{f:?} {branch:?} at {turn}: {got:?} vs {want:?}"
+                                );
+                            }
+                        }
+                        (None, None) => {}
+                        // Only at a toggle's round-off may one close and the other not.
+                        (truth, at) => {
+                            let near = [-1e-7, 1e-7].iter().any(|d| {
+                                f.position(phi + turn + d, branch).is_some() != truth.is_some()
+                            });
+                            assert!(near, "{f:?} {branch:?} at {turn}: {:?}", at.is_some());
+                        }
+                    }
+                }
+            }
+        }
+        assert!(compared > 5000, "{compared} positions compared");
     }
 
     #[test]

@@ -27,6 +27,7 @@ use crate::identify::{
     constraints_near, error_map, motion_scale, parameters, ErrorMap, PointConstraint,
 };
 use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::linkage::Linkage;
 use crate::kinematics::motion::{BSplineMotion, Motion};
 use crate::library::atlas::Atlas;
 use crate::limits::{task_size, within, GRID, MAX_TASK_POINTS, MIN_MOTION_POSES, RESULTS};
@@ -34,6 +35,7 @@ use crate::lines::identify::{identify_lines, LineOptions, LineReport};
 use crate::lines::LineConstraint;
 use crate::mechanism::assembly::{assemble, Assembly};
 use crate::mechanism::bounds::{assembly_figures, DesignBounds, DesignFigures};
+use crate::mechanism::general::of_assembly;
 use crate::shape::curve::Closure;
 use crate::shape::descriptor::DescriptorKind;
 
@@ -160,6 +162,12 @@ pub struct MotionResult {
     pub criterion: Criterion,
     /// Its figures against the design bounds (whether or not any were given).
     pub design: DesignFigures,
+    /// A revolute mechanism (a four-bar; a six-bar whose follower is on a circle or arc) in
+    /// the general linkage form at the task's first pose
+    /// ([`crate::mechanism::general::of_assembly`]); omitted for the others and where it
+    /// does not assemble there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linkage: Option<Linkage>,
 }
 
 /// A motion query's answer (DESIGN JSON contract).
@@ -378,6 +386,10 @@ pub fn query_motion(
             passed: r.failures.is_empty(),
             failures: r.failures,
             criterion: r.criterion,
+            linkage: motion
+                .poses()
+                .first()
+                .and_then(|pose| of_assembly(&r.assembly, pose)),
             assembly: r.assembly,
             design,
         })

@@ -122,10 +122,16 @@ pub struct PathResult {
     /// The information criterion it is ranked by: its fit over the task's points against
     /// its curve's dimensions (the path guide's "How path results are ranked").
     pub criterion: Criterion,
-    /// The mechanism, in the task's coordinates.
+    /// The mechanism, in the task's coordinates; a revolute one with its `linkage` (the
+    /// general form, [`crate::mechanism::general`]) beside its named fields.
+    #[serde(serialize_with = "crate::mechanism::general::serialize_with_linkage")]
     pub mechanism: Mechanism,
-    /// For a four-bar: its two Roberts–Chebyshev cognates, tracing the same curve.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    /// For a four-bar: its two Roberts–Chebyshev cognates, tracing the same curve, each
+    /// with its `linkage`.
+    #[serde(
+        skip_serializing_if = "Vec::is_empty",
+        serialize_with = "crate::mechanism::general::serialize_with_linkages"
+    )]
     pub cognates: Vec<Mechanism>,
     /// The library entry it was seeded from.
     pub library_entry: u32,
