@@ -258,6 +258,10 @@ fn motion_answers_re_simulated_from_their_linkage_follow_the_task() {
         four_bars >= 1 && six_bars >= 1,
         "{four_bars} four-bars, {six_bars} six-bars"
     );
+    assert!(
+        missing_six_bars < six_bars,
+        "{missing_six_bars} six-bars without a form"
+    );
 }
 
 /// A synthesized four-bar's `linkage` is the design at the start of its input range: its
