@@ -13,6 +13,7 @@ mod front_ends;
 mod fuzz;
 mod library;
 mod lines;
+mod linkage;
 mod motion;
 mod path;
 mod poses;
