@@ -258,6 +258,11 @@ impl Linkage {
                 left
             } else if side < 0.0 {
                 right
+            } else if (left - right).norm() <= FLAT.sqrt() * (d.r_from + d.r_to) {
+                // In line with the two at the reference and still (a rigid body's third
+                // joint on the line of its two): on the line, not the round-off's
+                // square root off it.
+                Point::from(0.5 * (left.coords + right.coords))
             } else {
                 let previous = near.map_or(left, |q| q[d.new]);
                 if (left - previous).norm() <= (right - previous).norm() {

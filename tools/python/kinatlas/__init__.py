@@ -54,6 +54,7 @@ from .results import (
 
 __all__ = [
     "Answer",
+    "analyze",
     "BuildProgress",
     "DescribeAnswer",
     "Error",
@@ -102,7 +103,8 @@ def task_options(task):
 
 
 _TASKS = {
-    task: task_options(task) for task in ("query path", "query motion", "describe", "synth fourbar")
+    task: task_options(task)
+    for task in ("query path", "query motion", "describe", "synth fourbar", "analyze")
 }
 
 
@@ -385,6 +387,27 @@ def describe(points, *, open=None, closed=None, samples=256, harmonics=8):
     options = _options("describe", locals())
     _, body = _request("points", points, _PATH_COLUMNS, options)
     return DescribeAnswer(json.loads(_native.describe(body)))
+
+
+@_documented("analyze")
+def analyze(
+    mechanism, *, points=None, result=1, speed=60.0, load=None, tolerance=None, samples=360
+):
+    """A mechanism's motion over its circuit, its transmission angles, the torque and link
+    forces that hold a static ``load`` (fx, fy) at its point, and its path's tolerance band
+    for dimensions within ±``tolerance``: ``kinatlas analyze --json``, as a dict.
+    ``mechanism`` is any document ``kinatlas analyze`` reads (a ``linkage``, a mechanism, a
+    result or a whole answer, whose ``result``-th result is taken); ``points`` (n × 2), a
+    path task whose points are timed on the circuit."""
+    options = _options("analyze", locals())
+    document = {"mechanism": mechanism, "options": options}
+    if points is not None:
+        document["points"] = _rows(points, "points", _PATH_COLUMNS)
+    try:
+        body = json.dumps(document, default=_json_default, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise Error(f"analyze: {e}") from None
+    return Answer(json.loads(_native.analyze(body)))
 
 
 @_documented("synth fourbar")

@@ -108,6 +108,16 @@ def describe(
     samples: int = 256,
     harmonics: int = 8,
 ) -> DescribeAnswer: ...
+def analyze(
+    mechanism: Dict[str, Any],
+    *,
+    points: Optional[Points] = None,
+    result: int = 1,
+    speed: float = 60.0,
+    load: Optional[Tuple[float, float]] = None,
+    tolerance: Optional[float] = None,
+    samples: int = 360,
+) -> Answer: ...
 def synth_fourbar(
     points: Points,
     library: Union[Library, PathLike, None] = None,

@@ -61,6 +61,14 @@ class Mechanism(Answer):
     def _text(self) -> str:
         return json.dumps(self)
 
+    def analyze(self, **options: Any) -> Answer:
+        """:func:`kinatlas.analyze` of this mechanism (a revolute one: it has a
+        ``linkage``, or is a four-bar), with its keyword ``options``."""
+        from . import analyze
+
+        answer: Answer = analyze(dict(self), **options)
+        return answer
+
     def curve(self, samples: int = 200) -> npt.NDArray[np.float64]:
         """The curve the mechanism's point traces, about ``samples`` points, as an
         ``n × 2`` array (the engine's trace: a four-bar along its circuit)."""

@@ -39,7 +39,9 @@ use kinatlas::library::yields::{
 use kinatlas::limits::{within, THREADS};
 use kinatlas::report::svg::path_svg;
 use kinatlas::shape::descriptor::DescriptorKind;
-use kinatlas::task::{describe as describe_task, explore, motion, path, synth, Limits};
+use kinatlas::task::{
+    analyze as analyze_task, describe as describe_task, explore, motion, path, synth, Limits,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -625,6 +627,12 @@ fn describe(py: Python<'_>, body: &str) -> PyResult<String> {
     answer(py, body, describe_task::answer)
 }
 
+/// `analyze --json` for the request `body` (`{"mechanism", "points", "options"}`).
+#[pyfunction]
+fn analyze(py: Python<'_>, body: &str) -> PyResult<String> {
+    answer(py, body, analyze_task::answer)
+}
+
 /// `synth fourbar --json` for the request `body`, with no library (methods `anneal`, `grid`).
 #[pyfunction]
 fn synth_fourbar(py: Python<'_>, body: &str) -> PyResult<String> {
@@ -856,8 +864,10 @@ fn task_options(task: &str) -> PyResult<Vec<TaskOption>> {
         "query motion" => option_list::<motion::MotionQueryRequest>(),
         "describe" => option_list::<describe_task::DescribeRequest>(),
         "synth fourbar" => option_list::<synth::SynthRequest>(),
+        "analyze" => option_list::<analyze_task::AnalyzeRequest>(),
         _ => Err(Error::new_err(format!(
-            "task must be one of query path, query motion, describe, synth fourbar, got {task:?}"
+            "task must be one of query path, query motion, describe, synth fourbar, analyze, \
+             got {task:?}"
         ))),
     }
 }
@@ -884,6 +894,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_shard_set, m)?)?;
     m.add_function(wrap_pyfunction!(shard_set_files, m)?)?;
     m.add_function(wrap_pyfunction!(describe, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(read_task, m)?)?;
     m.add_function(wrap_pyfunction!(synth_fourbar, m)?)?;
     m.add_function(wrap_pyfunction!(build, m)?)?;

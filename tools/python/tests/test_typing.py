@@ -22,6 +22,7 @@ CALLS = [
     ("describe", kinatlas.describe, "describe", {}),
     ("synth_fourbar", kinatlas.synth_fourbar, "synth fourbar", {}),
     ("Library.synth_fourbar", kinatlas.Library.synth_fourbar, "synth fourbar", {}),
+    ("analyze", kinatlas.analyze, "analyze", {"points": None}),
 ]
 
 
