@@ -651,7 +651,7 @@ pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
     let poses = motion.poses();
     let placed = reassembled(motion, assembly);
     let pin = pt(p.body_point);
-    let slack = 6.0 * p.error.max(crate::query::RESIDUAL_FLOOR) * motion_scale(motion);
+    let slack = 6.0 * p.error.max(EXACT) * motion_scale(motion);
     let at = |i: usize| {
         placed[i].map(|pose| locate_on_polyline(&points, &along, closed, pose.apply(pin)))
     };
@@ -680,6 +680,10 @@ pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
 /// How much farther than the task's own step a driver pin may move along its curve between
 /// two poses ([`driver_jumps`]).
 pub const JUMP: f64 = 3.0;
+
+/// A constraint error below this (of the motion size) is numerical: the slack of
+/// [`driver_jumps`] does not shrink below it.
+const EXACT: f64 = 1e-7;
 
 /// Samples of an ellipse for [`driver_jumps`].
 const ELLIPSE_SAMPLES: usize = 720;
