@@ -30,7 +30,6 @@ from pathlib import Path
 # The installed package, not its sources beside this script.
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-import numpy as np  # noqa: E402
 
 import kinatlas  # noqa: E402
 
@@ -42,15 +41,6 @@ CASES = [
     ("query_path", "table6.2-closed.csv", {}, 16),
     ("query_motion", "ch7.6-crank-rocker-motion.csv", {"grid": 24}, 4),
 ]
-
-
-def task(name):
-    rows = [
-        [float(v) for v in line.split(",")]
-        for line in (EXAMPLES / name).read_text().splitlines()
-        if line.strip() and not line.startswith("#") and line[0] not in "xX"
-    ]
-    return np.array(rows)
 
 
 def plain(doc):
@@ -104,7 +94,7 @@ def main():
         manifest = folder / "set.toml"
         kinatlas.write_shard_set(manifest, files)
         whole = kinatlas.Library.open(single)
-        work = [(m, task(n), o, b) for m, n, o, b in CASES]
+        work = [(m, kinatlas.read_task(EXAMPLES / n), o, b) for m, n, o, b in CASES]
         expected = [plain(getattr(whole, m)(d, **o)) for m, d, o, _ in work]
 
         def rates(library):

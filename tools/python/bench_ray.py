@@ -22,22 +22,12 @@ from pathlib import Path
 # The installed package, not its sources beside this script.
 sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-import numpy as np  # noqa: E402
 
 import kinatlas  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "library" / "examples"
 IGNORED = {"elapsed_ms", "seconds", "build_seconds", "file", "library"}
-
-
-def task(name):
-    rows = [
-        [float(v) for v in line.split(",")]
-        for line in (EXAMPLES / name).read_text().splitlines()
-        if line.strip() and not line.startswith("#") and line[0] not in "xX"
-    ]
-    return np.array(rows)
 
 
 def plain(doc):
@@ -96,7 +86,7 @@ def main():
         # The actors share the runtime's CPUs.
         with kray.ShardService(manifest, num_cpus=min(1, args.cpus / args.shards)) as service:
             for method, name, options in cases:
-                data = task(name)
+                data = kinatlas.read_task(EXAMPLES / name)
                 answers = [getattr(lib, method)(data, **options) for lib in (whole, files, service)]
                 assert all(plain(a) == plain(answers[0]) for a in answers), name
                 times = [

@@ -708,29 +708,20 @@ fn arc_coordinates(points: &[Point], closed: bool) -> Vec<f64> {
 
 /// The arc coordinate of the nearest point of the polyline to `x` (see [`arc_coordinates`]).
 fn locate_on_polyline(points: &[Point], along: &[f64], closed: bool, x: Point) -> f64 {
-    let n = points.len();
-    let segments = if closed { n } else { n.saturating_sub(1) };
-    let mut best = (f64::INFINITY, 0.0);
-    for i in 0..segments {
-        let (a, b) = (points[i], points[(i + 1) % n]);
-        let ab = b - a;
-        let t = if ab.norm_squared() > 0.0 {
-            ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let d = (x - (a + ab * t)).norm_squared();
-        if d < best.0 {
-            best = (d, along[i] + t * (along[i + 1] - along[i]));
-        }
-    }
-    best.1
+    nearest_segment(points, closed, x)
+        .map_or(0.0, |(i, t, _)| along[i] + t * (along[i + 1] - along[i]))
 }
 
 fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {
+    nearest_segment(points, closed, x).map_or(x, |(_, _, y)| y)
+}
+
+/// The polyline's segment nearest `x` (from point `i`), the fraction `t` along it and the
+/// nearest point; `None` for a polyline without segments.
+fn nearest_segment(points: &[Point], closed: bool, x: Point) -> Option<(usize, f64, Point)> {
     let n = points.len();
     let segments = if closed { n } else { n.saturating_sub(1) };
-    let mut best = (f64::INFINITY, x);
+    let mut best: Option<(f64, (usize, f64, Point))> = None;
     for i in 0..segments {
         let (a, b) = (points[i], points[(i + 1) % n]);
         let ab = b - a;
@@ -741,11 +732,11 @@ fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {
         };
         let y = a + ab * t;
         let d = (x - y).norm_squared();
-        if d < best.0 {
-            best = (d, y);
+        if best.is_none_or(|(e, _)| d < e) {
+            best = Some((d, (i, t, y)));
         }
     }
-    best.1
+    best.map(|(_, found)| found)
 }
 
 #[cfg(test)]
