@@ -105,7 +105,8 @@ fn main() -> kinatlas::Result<()> {
             rng.range(-3.0, 3.0),
             rng.range(-1.5, 1.5),
         );
-        let space = ImageSpace::for_poses(&[controls.as_slice(), &[obstacle]].concat());
+        // The characteristic length of the motion alone, as the task layer's default.
+        let space = ImageSpace::for_poses(&controls);
         let motion = match kind {
             0 => ImageMotion::bezier(&controls, space)?,
             1 => ImageMotion::bspline(&BSplineMotion::open(&controls)?, space)?,

@@ -7,11 +7,12 @@ use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::compare::{compare_document, MapsOptions};
 use kinatlas::input::read_poses;
-use kinatlas::kinematics::motion::{BSplineMotion, Motion};
+use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::library::output::OutputKind;
 use kinatlas::task::compare::CompareRequest;
-use kinatlas::task::{Corners, Limits};
+use kinatlas::task::motion::MotionRequest;
+use kinatlas::task::{ClosureFlags, Corners, Limits};
 
 use super::output::{check_folder_output, check_outputs, print, write_drawing};
 
@@ -38,9 +39,15 @@ pub struct CompareArgs {
     /// uses library/examples/table9.1-control-positions.csv); needs --maps.
     #[arg(long, value_name = "FILE", requires = "maps")]
     motion: Option<PathBuf>,
-    /// Poses the B-spline motion is sampled at (with --maps).
+    /// Poses the B-spline motion is sampled at, the --motion poses its control positions
+    /// (with --maps).
     #[arg(long, value_name = "N", default_value_t = 100, requires = "maps")]
     bspline: usize,
+    /// Treat the --motion poses as positions to interpolate instead (chapter 9.7 states
+    /// Table 9.1 so): the periodic B-spline motion through every pose, sampled at N poses
+    /// (with --maps).
+    #[arg(long, value_name = "N", conflicts_with = "bspline", requires = "maps")]
+    interpolate: Option<usize>,
     /// Body region of the maps (with --maps).
     #[arg(
         long,
@@ -72,7 +79,7 @@ pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
         .map(|f| Atlas::open(f).with_context(|| format!("cannot open {}", f.display())))
         .transpose()?;
     let motion = match (&args.maps, &args.motion) {
-        (Some(_), Some(file)) => Some(maps_motion(file, args.bspline)?),
+        (Some(_), Some(file)) => Some(maps_motion(file, args.bspline, args.interpolate)?),
         _ => None,
     };
     let maps = MapsOptions {
@@ -99,17 +106,22 @@ pub fn run(args: &CompareArgs, out: &mut impl Write) -> Result<()> {
     })
 }
 
-/// The motion of the maps: the periodic B-spline motion `file`'s poses control, sampled at
-/// `samples` poses.
-fn maps_motion(file: &Path, samples: usize) -> Result<Motion> {
+/// The motion of the maps: the periodic B-spline motion `file`'s poses control (or, with
+/// `interpolate`, pass through), sampled at that many poses, by the task layer's rule.
+fn maps_motion(file: &Path, bspline: usize, interpolate: Option<usize>) -> Result<Motion> {
     let poses = read_poses(file)?;
-    BSplineMotion::periodic(&poses)
-        .with_context(|| {
-            format!(
-                "{}: not the control positions of a B-spline motion",
-                file.display()
-            )
-        })?
-        .sample(samples)
-        .with_context(|| format!("{}: cannot sample {samples} poses", file.display()))
+    let request = MotionRequest {
+        bspline: interpolate.is_none().then_some(bspline),
+        interpolate,
+        closure: ClosureFlags {
+            open: None,
+            closed: Some(true),
+        },
+    };
+    request.motion(poses, &Limits::cli()).with_context(|| {
+        format!(
+            "{}: not the poses of a periodic B-spline motion",
+            file.display()
+        )
+    })
 }

@@ -73,6 +73,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("../../library/examples/table6.2-open.csv"),
     ),
     (
+        "ex-table6.4-open.csv",
+        "text/csv; charset=utf-8",
+        include_str!("../../library/examples/table6.4-open.csv"),
+    ),
+    (
         "ex-ch7.6-crank-rocker-motion.csv",
         "text/csv; charset=utf-8",
         include_str!("../../library/examples/ch7.6-crank-rocker-motion.csv"),

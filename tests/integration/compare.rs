@@ -177,3 +177,54 @@ fn compare_draws_the_descriptor_maps_of_a_motion() {
     assert_eq!(maps[0]["constraint"], "circle");
     assert!(maps[0]["best"][1].as_f64().unwrap() < 1e-3);
 }
+
+/// `--interpolate` makes the maps' motion pass through the poses (chapter 9.7's reading of
+/// Table 9.1): another motion than the one they control, so other maps; it excludes
+/// `--bspline` and is bounded as the motion query's.
+#[test]
+fn compare_maps_read_the_poses_as_positions_to_interpolate() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/library/examples/table9.1-control-positions.csv"
+    );
+    let maps = |spline: &[&str]| {
+        let mut args = vec![
+            "--cases",
+            "1",
+            "--references",
+            "5",
+            "--harmonics",
+            "3",
+            "--maps",
+            "maps",
+            "--motion",
+            table,
+            "--grid",
+            "6",
+        ];
+        args.extend_from_slice(spline);
+        compare_json(dir.path(), &args)["maps"].clone()
+    };
+    let controlled = maps(&["--bspline", "60"]);
+    let interpolated = maps(&["--interpolate", "60"]);
+    assert_eq!(interpolated.as_array().unwrap().len(), 16);
+    assert_ne!(controlled, interpolated);
+    for (args, message) in [
+        (
+            vec!["--interpolate", "60", "--bspline", "60"],
+            "cannot be used with",
+        ),
+        (vec!["--interpolate", "2"], "interpolate"),
+    ] {
+        let mut all = vec![
+            "compare", "--cases", "1", "--maps", "maps", "--motion", table,
+        ];
+        all.extend_from_slice(&args);
+        let out = kinatlas(dir.path(), &all);
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

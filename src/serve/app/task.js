@@ -30,6 +30,7 @@ export function readFile(input) {
 export const PATH_EXAMPLES = [
   { file: 'table6.2-closed.csv', label: 'Table 6.2 coupler curve (closed)' },
   { file: 'table6.2-open.csv', label: 'Table 6.2 coupler curve, 40 % (open)' },
+  { file: 'table6.4-open.csv', label: 'Tables 6.3/6.4 open path (open)' },
 ];
 
 export const MOTION_EXAMPLES = [
