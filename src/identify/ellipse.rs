@@ -120,12 +120,24 @@ pub fn best_ellipse_point(
 /// its error.
 fn to_constraint(motion: &Motion, x: &Unknowns) -> PointConstraint {
     let (axes, angle) = axes_of([x[4], x[5], x[6]]);
+    ellipse_constraint(motion, Point::new(x[0], x[1]), [x[2], x[3]], axes, angle)
+}
+
+/// The ellipse constraint of body point `p` on the ellipse of centre `center`, semi-axes
+/// `axes` (either order) and first axis at `angle`, normalized, with its error.
+pub(crate) fn ellipse_constraint(
+    motion: &Motion,
+    p: Point,
+    center: [f64; 2],
+    axes: [f64; 2],
+    angle: f64,
+) -> PointConstraint {
     let (semi_axes, angle) = normalized(axes, angle);
     let mut constraint = PointConstraint {
         family: "ellipse",
-        body_point: [x[0], x[1]],
+        body_point: [p.x, p.y],
         fixed: FixedCurve::Ellipse {
-            center: [x[2], x[3]],
+            center,
             semi_axes,
             angle,
         },

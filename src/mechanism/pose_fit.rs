@@ -1,4 +1,5 @@
-//! The maximum-likelihood four-bar, slider-crank or elliptical trammel of a noisy motion:
+//! The maximum-likelihood four-bar, slider-crank, elliptical trammel or geared 2R of a noisy
+//! motion:
 //! the mechanism's dimensions fitted to the task poses themselves, not to its pins'
 //! trajectories one at a time; and for four-bars and slider-cranks, how closely the poses
 //! fix those dimensions (their Cramér–Rao spread, [`spread`]).
@@ -24,15 +25,16 @@
 //! 1973, "The differentiation of pseudo-inverses and nonlinear least squares problems
 //! whose variables separate", SIAM J. Numer. Anal. 10).
 //!
-//! The dimensions are the driver (a crank's pivot and length, or the trammel's first slider
-//! line), the two pins in the body and the follower's guide (a rocker's pivot and length, or
-//! a slider line's normal angle and offset). Each task pose keeps the assembly branch the
-//! starting mechanism puts it on. The ranking compares types by their likelihood at this
+//! The dimensions are the driver (a crank's pivot and length, the trammel's first slider
+//! line, or the geared 2R's ellipse), the two pins in the body and the follower's guide (a
+//! rocker's pivot and length, or a slider line's normal angle and offset). Each task pose
+//! keeps the assembly branch the starting mechanism puts it on. The ranking compares types by their likelihood at this
 //! optimum (`query::criterion`), so every type it ranks on a noisy task should be fitted
-//! so; the richer types (geared 2R, six-bars) keep their constraints' own fits.
+//! so; six-bars keep their constraints' own fits.
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
+use crate::identify::ellipse::ellipse_constraint;
 use crate::identify::least_squares::{levenberg_marquardt, line_constraint};
 use crate::identify::{circle_or_arc, motion_scale, FixedCurve};
 use crate::kinematics::geom::{Point, Pose};
@@ -87,7 +89,9 @@ impl Normalized {
 /// The 1-dof mechanisms fitted to poses. Their dimensions `x` hold the driver, the two pins
 /// `P, Q` in the body, then the follower's guide: `[a0x, a0y, r, bpx, bpy, bqx, bqy, ..]`
 /// for a crank (pivot and length), `[γ, h, bpx, bpy, bqx, bqy, ..]` for a slider driving
-/// `P` along the line `(cos γ, sin γ)·X = h`.
+/// `P` along the line `(cos γ, sin γ)·X = h`, `[cx, cy, a, b, α, bpx, bpy, bqx, bqy, ..]`
+/// for a geared 2R dyad driving `P` round the ellipse of centre `c`, semi-axes `a, b` and
+/// axis angle `α` (its crank angle `t` puts `P` at `c + R(α) (a cos t, b sin t)`).
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
     /// A crank, then `.., γ, h]`: the slider line `(cos γ, sin γ)·X = h`.
@@ -96,6 +100,10 @@ enum Kind {
     FourBar,
     /// A slider, then `.., γ, h]`: the second slider's line (the elliptical trammel).
     Trammel,
+    /// A geared 2R, then `.., b0x, b0y, r4]`: a rocker follows.
+    Geared2R,
+    /// A geared 2R, then `.., γ, h]`: a slider follows.
+    Geared2RSlider,
 }
 
 impl Kind {
@@ -104,7 +112,13 @@ impl Kind {
         match self {
             Kind::Trammel => 2,
             Kind::SliderCrank | Kind::FourBar => 3,
+            Kind::Geared2R | Kind::Geared2RSlider => 5,
         }
+    }
+
+    /// Whether the follower is a rocker (else a slider).
+    fn rocker_follows(self) -> bool {
+        matches!(self, Kind::FourBar | Kind::Geared2R)
     }
 
     /// The pins `P, Q` in the body.
@@ -127,14 +141,25 @@ impl Kind {
             Kind::SliderCrank | Kind::FourBar => {
                 Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin())
             }
+            Kind::Geared2R | Kind::Geared2RSlider => {
+                let (s, c) = x[4].sin_cos();
+                let (u, v) = (x[2] * phi.cos(), x[3] * phi.sin());
+                Vector2::new(x[0] + c * u - s * v, x[1] + s * u + c * v)
+            }
         }
     }
 
-    /// The input that puts `P` nearest `pin`.
+    /// The input that puts `P` nearest `pin` (for the ellipse, the eccentric angle of the
+    /// point it scales onto the unit circle).
     fn input_at(self, x: &[f64], pin: Point) -> f64 {
         match self {
             Kind::Trammel => Vector2::new(-x[0].sin(), x[0].cos()).dot(&pin.coords),
             Kind::SliderCrank | Kind::FourBar => (pin.y - x[1]).atan2(pin.x - x[0]),
+            Kind::Geared2R | Kind::Geared2RSlider => {
+                let (s, c) = x[4].sin_cos();
+                let (dx, dy) = (pin.x - x[0], pin.y - x[1]);
+                ((-s * dx + c * dy) / x[3]).atan2((c * dx + s * dy) / x[2])
+            }
         }
     }
 
@@ -142,29 +167,30 @@ impl Kind {
     /// the direction toward the rocker's pivot) and the cosine of the coupler's angle from
     /// it, for a coupler of length `l`.
     fn follower(self, x: &[f64], p: Vector2<f64>, l: f64) -> (f64, f64) {
-        let slider = |g: f64, h: f64| (g, (h - (g.cos() * p.x + g.sin() * p.y)) / l);
-        match self {
-            Kind::SliderCrank => slider(x[7], x[8]),
-            Kind::Trammel => slider(x[6], x[7]),
-            Kind::FourBar => {
-                let d = Vector2::new(x[7], x[8]) - p;
-                let dd = d.norm();
-                (
-                    d.y.atan2(d.x),
-                    (l * l - x[9] * x[9] + dd * dd) / (2.0 * l * dd),
-                )
-            }
+        let i = self.pins_at() + 4;
+        if self.rocker_follows() {
+            let d = Vector2::new(x[i], x[i + 1]) - p;
+            let dd = d.norm();
+            (
+                d.y.atan2(d.x),
+                (l * l - x[i + 2] * x[i + 2] + dd * dd) / (2.0 * l * dd),
+            )
+        } else {
+            let g = x[i];
+            (g, (x[i + 1] - (g.cos() * p.x + g.sin() * p.y)) / l)
         }
     }
 
-    /// Whether the dimensions make a mechanism: positive crank and rocker, distinct pins.
+    /// Whether the dimensions make a mechanism: positive crank, semi-axes and rocker,
+    /// distinct pins.
     fn is_mechanism(self, x: &[f64]) -> bool {
         let (bp, bq) = self.pins(x);
-        let links = match self {
-            Kind::SliderCrank => x[2] > 0.0,
-            Kind::FourBar => x[2] > 0.0 && x[9] > 0.0,
+        let driver = match self {
+            Kind::SliderCrank | Kind::FourBar => x[2] > 0.0,
+            Kind::Geared2R | Kind::Geared2RSlider => x[2] > 0.0 && x[3] > 0.0,
             Kind::Trammel => true,
         };
+        let links = driver && (!self.rocker_follows() || x[self.pins_at() + 6] > 0.0);
         x.iter().all(|v| v.is_finite()) && links && (bq - bp).norm() > 0.0
     }
 }
@@ -299,10 +325,12 @@ enum Dimensions {
     SliderCrank(SVector<f64, 9>),
     FourBar(SVector<f64, 10>),
     Trammel(SVector<f64, 8>),
+    Geared2R(SVector<f64, 12>),
+    Geared2RSlider(SVector<f64, 11>),
 }
 
-/// The dimensions of a four-bar's, slider-crank's or elliptical trammel's `assembly`;
-/// `None` for another type.
+/// The dimensions of a four-bar's, slider-crank's, elliptical trammel's or geared 2R's
+/// `assembly`; `None` for another type.
 fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
     let [Constraint::Point(p), Constraint::Point(q)] = &assembly.constraints else {
         return None;
@@ -335,6 +363,32 @@ fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
             &line(point, direction),
             &line(q_point, q_direction),
         ))),
+        (
+            Assembled::Geared2R { .. },
+            FixedCurve::Ellipse {
+                center,
+                semi_axes,
+                angle,
+            },
+            follower,
+        ) => {
+            let c = task.fixed(*center);
+            let [a, b] = semi_axes.map(|v| v / task.scale);
+            let ellipse = [c.x, c.y, a, b, *angle];
+            match follower {
+                FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. } => {
+                    let b0 = task.fixed(*center);
+                    Dimensions::Geared2R(SVector::from_column_slice(&x(
+                        &ellipse,
+                        &[b0.x, b0.y, radius / task.scale],
+                    )))
+                }
+                FixedCurve::Line { point, direction } => Dimensions::Geared2RSlider(
+                    SVector::from_column_slice(&x(&ellipse, &line(point, direction))),
+                ),
+                _ => return None,
+            }
+        }
         (
             _,
             FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. },
@@ -398,7 +452,9 @@ pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
                 slider_direction: cov[(7, 7)].max(0.0).sqrt(),
             }
         }
-        Dimensions::Trammel(_) => return None,
+        Dimensions::Trammel(_) | Dimensions::Geared2R(_) | Dimensions::Geared2RSlider(_) => {
+            return None
+        }
     };
     Some(spread)
 }
@@ -432,11 +488,11 @@ fn covariance<const N: usize>(
     cov.iter().all(|v| v.is_finite()).then_some(cov)
 }
 
-/// The four-bar, slider-crank or elliptical trammel `assembly` with its dimensions refined
-/// by the maximum-likelihood fit of its motion to the task poses (see the module docs);
-/// `None` for another mechanism, when the fit degenerates or does not lower the pose
-/// errors, or when the refined mechanism does not assemble on the task as well as the given
-/// one.
+/// The four-bar, slider-crank, elliptical trammel or geared 2R `assembly` with its
+/// dimensions refined by the maximum-likelihood fit of its motion to the task poses (see the
+/// module docs); `None` for another mechanism, when the fit degenerates or does not lower
+/// the pose errors, or when the refined mechanism does not assemble on the task as well as
+/// the given one (unassembled poses, branch changes, driver jumps).
 pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
     let task = Normalized::of(motion)?;
     let scale = task.scale;
@@ -446,6 +502,17 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
         (
             gamma,
             h * scale + Vector2::new(gamma.cos(), gamma.sin()).dot(&task.center),
+        )
+    };
+    // The geared 2R's ellipse, `x`'s first five dimensions, traced by its pin `P`.
+    let ellipse = |x: &[f64]| {
+        let c = task.unfixed(Vector2::new(x[0], x[1]));
+        ellipse_constraint(
+            motion,
+            pin(x, 5),
+            [c.x, c.y],
+            [x[2] * scale, x[3] * scale],
+            x[4],
         )
     };
     let (mut driver, mut follower) = match dimensions(&task, assembly)? {
@@ -487,6 +554,26 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
                 line_constraint(motion, pin(x.as_slice(), 4), g1, h1),
             )
         }
+        Dimensions::Geared2R(x0) => {
+            let x = fit(Kind::Geared2R, x0, &task)?;
+            (
+                ellipse(x.as_slice()),
+                circle_or_arc(
+                    motion,
+                    pin(x.as_slice(), 7),
+                    task.unfixed(Vector2::new(x[9], x[10])),
+                    x[11] * scale,
+                ),
+            )
+        }
+        Dimensions::Geared2RSlider(x0) => {
+            let x = fit(Kind::Geared2RSlider, x0, &task)?;
+            let (gamma, h) = line(x[9], x[10]);
+            (
+                ellipse(x.as_slice()),
+                line_constraint(motion, pin(x.as_slice(), 7), gamma, h),
+            )
+        }
     };
     let undetermined = |c: &Constraint| matches!(c, Constraint::Point(p) if p.undetermined);
     driver.undetermined = undetermined(&assembly.constraints[0]);
@@ -499,12 +586,13 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
     let keeps = out.type_name == assembly.type_name
         && new.unassembled <= old.unassembled
         && new.branch_changes <= old.branch_changes
+        && new.driver_jumps <= old.driver_jumps
         && new.change_point == old.change_point;
     keeps.then_some(out)
 }
 
-/// The weighted pose residuals `(Δx / s, Δy / s, Δθ)` of a four-bar, slider-crank or
-/// elliptical trammel `assembly` (`s` the motion size), three a task pose: each task pose
+/// The weighted pose residuals `(Δx / s, Δy / s, Δθ)` of a four-bar, slider-crank,
+/// elliptical trammel or geared 2R `assembly` (`s` the motion size), three a task pose: each task pose
 /// against the mechanism's nearest pose on the branch it puts that pose on, the input
 /// searched (the residuals the fit minimizes; `None` for another mechanism). Unlike a
 /// re-assembly that places the driver pin where the task puts it, the nearest pose is
@@ -526,6 +614,8 @@ pub(crate) fn pose_residuals(motion: &Motion, assembly: &Assembly) -> Option<Vec
         Dimensions::SliderCrank(x) => of(Kind::SliderCrank, x.as_slice()),
         Dimensions::FourBar(x) => of(Kind::FourBar, x.as_slice()),
         Dimensions::Trammel(x) => of(Kind::Trammel, x.as_slice()),
+        Dimensions::Geared2R(x) => of(Kind::Geared2R, x.as_slice()),
+        Dimensions::Geared2RSlider(x) => of(Kind::Geared2RSlider, x.as_slice()),
     };
     residuals.iter().all(|r| r.is_finite()).then_some(residuals)
 }
@@ -570,8 +660,9 @@ const BRANCH_ROUNDS: usize = 4;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::{circle_point_from, line_point_from};
+    use crate::identify::{circle_point_from, line_point_from, PointConstraint};
     use crate::numeric::rng::SplitMix64;
+    use std::f64::consts::TAU;
 
     /// A slider-crank's motion (crank 1 about the origin, coupler 3, the slider on the line
     /// `y = 0.5`) with its body frame far from both pins: the pose angles' noise then moves
@@ -773,6 +864,78 @@ mod tests {
         );
         assert!(
             within(&fitted) > within(&separate),
+            "{separate:.4?} {fitted:.4?}"
+        );
+    }
+
+    /// A geared 2R's motion: the pin `P` driven round the ellipse of centre `(0.2, −0.1)`,
+    /// semi-axes 2 and 0.8 at 0.4 rad, the pin `Q` (3 from `P`) on the rocker of pivot
+    /// `(0.5, 4)` and length 3.5, the body frame far from both (as in
+    /// [`far_frame_slider_crank`]); its pins in the body and the generating ellipse.
+    fn geared_2r() -> (Vec<Pose>, [Point; 2], [f64; 5]) {
+        let ellipse = [0.2, -0.1, 2.0, 0.8, 0.4];
+        let (b0, r4) = (Point::new(0.5, 4.0), 3.5);
+        let x = [ellipse.as_slice(), &[0.0, 0.0, 3.0, 0.5, b0.x, b0.y, r4]].concat();
+        let body = Pose::new(1.0, -3.5, 0.3);
+        let poses = (0..100)
+            .map(|i| placed(Kind::Geared2R, &x, TAU * i as f64 / 100.0, 1.0).compose(&body))
+            .collect();
+        let inv = body.inverse();
+        (
+            poses,
+            [inv.apply(Point::origin()), inv.apply(Point::new(3.0, 0.5))],
+            ellipse,
+        )
+    }
+
+    /// From its pins' separate fits, the pose fit brings a noisy geared 2R's pose residuals
+    /// to the noise and its ellipse nearer the generating one; the ranking's residuals are
+    /// the fit's.
+    #[test]
+    fn the_pose_fit_brings_a_noisy_geared_2r_to_its_maximum_likelihood() {
+        use crate::identify::ellipse::ellipse_points;
+        let (clean, [bp, bq], truth) = geared_2r();
+        let clean_motion = Motion::new(clean.clone(), true).unwrap();
+        // The generator is a mechanism: its pins trace the ellipse and the circle.
+        let traced = clean_motion.trajectory(bq);
+        assert!(traced
+            .iter()
+            .all(|q| ((q - Point::new(0.5, 4.0)).norm() - 3.5).abs() < 1e-9));
+        let s = motion_scale(&clean_motion);
+        let mut rng = SplitMix64::new(21);
+        let rms = |r: &[f64]| (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
+        let centre_off = |a: &Assembly| match a.constraints[0] {
+            Constraint::Point(PointConstraint {
+                fixed: FixedCurve::Ellipse { center, .. },
+                ..
+            }) => (center[0] - truth[0]).hypot(center[1] - truth[1]) / s,
+            _ => f64::INFINITY,
+        };
+        let (mut separate, mut fitted) = (Vec::new(), Vec::new());
+        for _ in 0..6 {
+            let motion = noisy(&clean, s, &mut rng);
+            let driver = ellipse_points(&motion, &[bp]).unwrap().remove(0);
+            let follower = circle_point_from(&motion, bq).unwrap();
+            let assembly = assemble(&motion, &driver, &follower).unwrap();
+            assert_eq!(assembly.type_name, "geared-2r");
+            let refined = refine(&motion, &assembly).expect("the fit lowers the pose errors");
+            assert_eq!(refined.type_name, "geared-2r");
+            let (before, after) = (
+                rms(&pose_residuals(&motion, &assembly).unwrap()),
+                rms(&pose_residuals(&motion, &refined).unwrap()),
+            );
+            assert!(after < before, "{before} -> {after}");
+            // 300 residuals of standard deviation 0.003, less 100 inputs and 12 dimensions
+            // fitted: the optimum leaves about 0.003 · √(188 / 300) = 0.0024.
+            assert!(after < 0.003 && after > 0.002, "{after}");
+            separate.push(centre_off(&assembly));
+            fitted.push(centre_off(&refined));
+        }
+        // Over these 6 draws the centre is off by 2.1% of the motion size on average
+        // separately, 1.1% fitted.
+        let mean = |d: &[f64]| d.iter().sum::<f64>() / d.len() as f64;
+        assert!(
+            mean(&fitted) < 0.7 * mean(&separate),
             "{separate:.4?} {fitted:.4?}"
         );
     }
