@@ -38,6 +38,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("app/design.js"),
     ),
     (
+        "analysis.js",
+        "text/javascript; charset=utf-8",
+        include_str!("app/analysis.js"),
+    ),
+    (
         "path.js",
         "text/javascript; charset=utf-8",
         include_str!("app/path.js"),

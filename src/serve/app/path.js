@@ -4,6 +4,7 @@ import { $, h, clear, num, pct, showError, clearMessage, closureOption, numberVa
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
+import { AnalysisView, analysable, fourBarCrank } from './analysis.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
 export function closureBadge(badge, closed, detected) {
@@ -35,6 +36,13 @@ export function initPath(app) {
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
   app.pathTask = () => editor.points;
+  const analysis = new AnalysisView({
+    panel: $('#path-analysis'), prefix: 'path-', plot: editor.plot, requests,
+    crankAt: (i) => fourBarCrank(state.frames, i), pointAt: (i) => state.frames && state.frames.frames[i] && state.frames.frames[i].joints.P,
+    task: () => editor.points,
+  });
+  analysis.follow(view.player);
+  analysis.redrawWith(editor);
 
   function invalidate() {
     requests.newTask();
@@ -42,6 +50,7 @@ export function initPath(app) {
     state.answer = null;
     state.doc = null;
     view.hide();
+    analysis.hide();
     delete $('#path-results').dataset.points;
     $('#path-details').hidden = true;
     $('#path-closure-info').hidden = true;
@@ -115,9 +124,12 @@ export function initPath(app) {
     state.frames = frames;
     if (!frames) {
       view.hide();
+      analysis.hide();
       return;
     }
     view.show(doc, frames);
+    if (analysable(doc)) analysis.select(doc);
+    else analysis.hide();
     $('#path-details').hidden = false;
     $('#path-selected-name').textContent = `rank ${r.rank} · ${r.family}${c ? ` · cognate ${c}` : ''}`;
     showDims($('#path-dims'), doc, [

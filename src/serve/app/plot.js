@@ -33,6 +33,8 @@ const STYLE = `
 .trajectory { fill: none; stroke: #d6336c; stroke-width: 1.8; }
 .origin-path { fill: none; stroke: #495057; stroke-width: 1; stroke-opacity: .5; }
 .pin { fill: #fff; stroke: #a61e4d; stroke-width: 2; }
+.band { fill: #f08c00; fill-opacity: .22; stroke: none; }
+.band-edge { fill: none; stroke: #e8590c; stroke-width: 1; stroke-opacity: .8; }
 .label { font: 11px system-ui, sans-serif; fill: #495057; }
 .label.warn { fill: #c92a2a; font-weight: 600; }
 `;

@@ -6,6 +6,7 @@ import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPL
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
+import { AnalysisView, fourBarCrank } from './analysis.js';
 
 const FULL_ROTATION = ['crank-rocker', 'double-crank'];
 
@@ -55,6 +56,13 @@ export function initSynth(app) {
     editor, controls: $('#synth-mech-controls'), button: $('#synth-play'), slider: $('#synth-input-slider'),
     label: $('#synth-input-label'), prefix: 'synth-',
   });
+  const analysis = new AnalysisView({
+    panel: $('#synth-analysis'), prefix: 'synth-', plot: editor.plot, requests,
+    crankAt: (i) => fourBarCrank(view.frames, i), pointAt: (i) => view.frames && view.frames.frames[i] && view.frames.frames[i].joints.P,
+    task: () => editor.points,
+  });
+  analysis.follow(view.player);
+  analysis.redrawWith(editor);
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
@@ -65,6 +73,7 @@ export function initSynth(app) {
     state.answer = null;
     state.doc = null;
     view.hide();
+    analysis.hide();
     $('#synth-details').hidden = true;
     $('#synth-closure-info').hidden = true;
     $('#synth-summary').textContent = '';
@@ -129,9 +138,11 @@ export function initSynth(app) {
     state.doc = doc;
     if (!frames) {
       view.hide();
+      analysis.hide();
       return showError(`design ${r.rank} does not move on either circuit`);
     }
     view.show(doc, frames);
+    analysis.select(doc);
     $('#synth-details').hidden = false;
     $('#synth-selected-name').textContent = `rank ${r.rank} · branch ${r.branch}`;
     const p = r.parameters;
