@@ -43,6 +43,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("app/analysis.js"),
     ),
     (
+        "project.js",
+        "text/javascript; charset=utf-8",
+        include_str!("app/project.js"),
+    ),
+    (
         "path.js",
         "text/javascript; charset=utf-8",
         include_str!("app/path.js"),

@@ -6,6 +6,7 @@ import { initPath } from './path.js';
 import { initMotion } from './motion.js';
 import { initSynth } from './synth.js';
 import { initLibrary, showLibrary } from './library.js';
+import { initProject, restoreFromLink } from './project.js';
 
 const PAGES = ['path', 'motion', 'synthesis', 'library'];
 
@@ -26,6 +27,7 @@ async function main() {
   window.addEventListener('hashchange', () => showPage(location.hash.slice(1)));
   $('#message-close').addEventListener('click', clearMessage);
   showPage(location.hash.slice(1));
+  initProject(app);
   initPath(app);
   initMotion(app);
   initSynth(app);
@@ -40,6 +42,7 @@ async function main() {
   }
   showLibrary(info);
   document.body.dataset.ready = 'true';
+  await restoreFromLink(app);
 }
 
 main();

@@ -82,10 +82,10 @@ function drawFixed(plot, g, c, fourBarFrames) {
   }
 }
 
-export function initMotion() {
+export function initMotion(app) {
   const state = {
     input: null, options: null, answer: null, poses: null, controls: null,
-    pins: [null, null], point: null, anim: null,
+    pins: [null, null], point: null, anim: null, name: null, example: null, picks: new Map(),
   };
   // The page's task: a new file, example or query drops the answers still on their way.
   const requests = new Requests($('#motion-progress'));
@@ -205,10 +205,17 @@ export function initMotion() {
       if (example.bspline || example.interpolate) $('#motion-bspline-n').value = example.bspline || example.interpolate;
       $('#motion-lines').checked = Boolean(example.lines);
     }
+    useRows(rows, name, example ? example.file : null);
+    await run();
+  }
+
+  /** The task's rows, read from `name` (an example's file, or null). */
+  function useRows(rows, name, example) {
     state.input = rows;
+    state.name = name;
+    state.example = example;
     $('#motion-count').textContent = `${rows.length} ${taskWord()} · ${name}`;
     clearAnswer();
-    await run();
   }
 
   /** A new task: the old answer's maps, tables and mechanism go; the new task is drawn. */
@@ -493,7 +500,7 @@ export function initMotion() {
     });
     if (!doc || state.answer !== answer) return;
     for (const tr of document.querySelectorAll('#motion-results tr')) tr.classList.remove('selected');
-    animate({
+    return animate({
       constraints: doc.constraints, result: doc, title: `${doc.type} from the pins`,
       verification: doc.verification, error: doc.error, type: doc.type, source: 'assembled',
     });
@@ -666,6 +673,7 @@ export function initMotion() {
 
   function renderResults(answer) {
     const tb = clear($('#motion-results tbody'));
+    state.picks = new Map();
     $('#motion-summary').textContent = `${answer.results.length} · ${answer.query.poses} poses, ${answer.query.closed ? 'closed' : 'open'} · ${num(answer.elapsed_ms, 3)} ms`;
     if (!answer.results.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'No mechanism found.')));
     answer.results.forEach((r) => {
@@ -682,11 +690,12 @@ export function initMotion() {
         h('td', {}, v.unassembled), h('td', {}, `${v.branch_changes}${v.change_point ? ' (change point)' : ''}`));
       const pick = () => {
         for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
-        animate({
+        return animate({
           constraints: r.constraints, result: r, title: `rank ${r.rank} · ${r.type}`,
           verification: v, error: r.error, type: r.type, source: 'result', spread: r.spread,
         });
       };
+      state.picks.set(r.rank, pick);
       tr.addEventListener('click', pick);
       tr.addEventListener('keydown', (e) => { if (e.key === 'Enter') pick(); });
       tb.append(tr);
@@ -743,4 +752,34 @@ export function initMotion() {
     e.target.value = '';
   });
   $('#motion-run').addEventListener('click', run);
+
+  // What a project keeps of this page (project.js).
+  app.pages = app.pages || {};
+  app.pages.motion = {
+    plot, player,
+    task: () => (state.input ? { poses: state.input, name: state.name, ...(state.example ? { example: state.example } : {}) } : null),
+    answer() {
+      const tr = $('#motion-results tr.selected');
+      if (tr && state.anim) return { rank: Number(tr.dataset.rank) };
+      if (state.anim && state.anim.source === 'assembled') return { pins: state.pins };
+      return null;
+    },
+    async restore(task, answer) {
+      const ex = MOTION_EXAMPLES.find((x) => x.file === task.example);
+      if (task.poses) {
+        useRows(task.poses, task.name || 'the project', ex ? ex.file : null);
+        await run();
+      } else if (ex) {
+        await load(await fetchExample(ex.file), ex.file, ex, requests.newTask());
+      } else throw new Error(`task: no example "${task.example}"`);
+      if (!answer || !state.answer) return;
+      if (answer.rank && state.picks.has(answer.rank)) await state.picks.get(answer.rank)();
+      else if (answer.pins && answer.pins[0] && answer.pins[1]) {
+        state.pins = answer.pins.map((p) => [p[0], p[1]]);
+        updatePins();
+        updateMapMarkers();
+        await assemble();
+      }
+    },
+  };
 }

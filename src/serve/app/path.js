@@ -25,7 +25,10 @@ export function initPath(app) {
     fitButton: $('#path-fit'), count: $('#path-count'), cursor: $('#path-cursor'),
     onChange: (kind) => {
       if (kind === 'draw') view.hide();
-      if (kind === 'points') invalidate();
+      if (kind === 'points') {
+        state.example = null;
+        invalidate();
+      }
     },
   });
   const view = new MechanismView({
@@ -118,6 +121,7 @@ export function initPath(app) {
 
   async function showDoc(r, doc, c) {
     state.doc = doc;
+    state.cognate = c;
     for (const b of $('#cognates').children) b.classList.toggle('active', b.dataset.cognate === String(c));
     const frames = await framesOf(doc);
     if (state.doc !== doc) return;
@@ -128,8 +132,7 @@ export function initPath(app) {
       return;
     }
     view.show(doc, frames);
-    if (analysable(doc)) analysis.select(doc);
-    else analysis.hide();
+    if (!analysable(doc)) analysis.hide();
     $('#path-details').hidden = false;
     $('#path-selected-name').textContent = `rank ${r.rank} · ${r.family}${c ? ` · cognate ${c}` : ''}`;
     showDims($('#path-dims'), doc, [
@@ -137,6 +140,7 @@ export function initPath(app) {
       ['transmission angle', transmissionText(frames)], ['library entry', r.library_entry],
     ]);
     downloads.update(state.answer, doc, frames);
+    if (analysable(doc)) await analysis.select(doc);
   }
 
   /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
@@ -153,17 +157,18 @@ export function initPath(app) {
     await run();
   }
 
-  fillExamples($('#path-example'), PATH_EXAMPLES);
-  $('#path-example').addEventListener('change', async (e) => {
-    const file = e.target.value;
-    if (!file) return;
+  async function loadExample(file) {
     const g = requests.newTask();
     try {
       await load(await fetchExample(file), file, g);
+      if (requests.live(g)) state.example = file;
     } catch (err) {
       if (requests.live(g)) showError(err.message);
     }
-  });
+  }
+
+  fillExamples($('#path-example'), PATH_EXAMPLES);
+  $('#path-example').addEventListener('change', (e) => e.target.value && loadExample(e.target.value));
   $('#path-file').addEventListener('change', async (e) => {
     const g = requests.newTask();
     try {
@@ -175,5 +180,26 @@ export function initPath(app) {
     e.target.value = '';
   });
   $('#path-run').addEventListener('click', run);
+
+  // What a project keeps of this page (project.js).
+  app.pages = app.pages || {};
+  app.pages.path = {
+    plot: editor.plot, player: view.player, analysis,
+    task: () => (editor.points.length ? { points: editor.points, ...(state.example ? { example: state.example } : {}) } : null),
+    answer: () => (state.answer && state.selected >= 0 ? { index: state.selected, cognate: state.cognate || 0 } : null),
+    async restore(task, answer) {
+      if (task.points) {
+        editor.setPoints(task.points);
+        await run();
+        if (task.example) state.example = task.example;
+      } else await loadExample(task.example);
+      const r = answer && state.answer && state.answer.results[answer.index];
+      if (!r) return;
+      if (answer.index !== state.selected) await select(answer.index);
+      const c = answer.cognate || 0;
+      const docs = [r.mechanism, ...(r.cognates || [])];
+      if (c > 0 && docs[c]) await showDoc(r, docs[c], c);
+    },
+  };
   return { editor, view };
 }

@@ -49,7 +49,10 @@ export function initSynth(app) {
     fitButton: $('#synth-fit'), count: $('#synth-count'), cursor: $('#synth-cursor'),
     onChange: (kind) => {
       if (kind === 'draw') view.hide();
-      if (kind === 'points') invalidate();
+      if (kind === 'points') {
+        state.example = null;
+        invalidate();
+      }
     },
   });
   const view = new MechanismView({
@@ -142,7 +145,6 @@ export function initSynth(app) {
       return showError(`design ${r.rank} does not move on either circuit`);
     }
     view.show(doc, frames);
-    analysis.select(doc);
     $('#synth-details').hidden = false;
     $('#synth-selected-name').textContent = `rank ${r.rank} · branch ${r.branch}`;
     const p = r.parameters;
@@ -154,6 +156,7 @@ export function initSynth(app) {
       ['transmission angle', transmissionText(frames)],
     ]);
     downloads.update(state.answer, doc, frames);
+    await analysis.select(doc);
   }
 
   /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
@@ -170,17 +173,18 @@ export function initSynth(app) {
     await run();
   }
 
-  fillExamples($('#synth-example'), PATH_EXAMPLES);
-  $('#synth-example').addEventListener('change', async (e) => {
-    const file = e.target.value;
-    if (!file) return;
+  async function loadExample(file) {
     const g = requests.newTask();
     try {
       await load(await fetchExample(file), file, g);
+      if (requests.live(g)) state.example = file;
     } catch (err) {
       if (requests.live(g)) showError(err.message);
     }
-  });
+  }
+
+  fillExamples($('#synth-example'), PATH_EXAMPLES);
+  $('#synth-example').addEventListener('change', (e) => e.target.value && loadExample(e.target.value));
   $('#synth-file').addEventListener('change', async (e) => {
     const g = requests.newTask();
     try {
@@ -197,5 +201,21 @@ export function initSynth(app) {
     editor.setPoints(pts);
   });
   $('#synth-run').addEventListener('click', run);
+
+  // What a project keeps of this page (project.js).
+  app.pages = app.pages || {};
+  app.pages.synthesis = {
+    plot: editor.plot, player: view.player, analysis,
+    task: () => (editor.points.length ? { points: editor.points, ...(state.example ? { example: state.example } : {}) } : null),
+    answer: () => (state.answer && state.selected >= 0 ? { index: state.selected } : null),
+    async restore(task, answer) {
+      if (task.points) {
+        editor.setPoints(task.points);
+        await run();
+        if (task.example) state.example = task.example;
+      } else await loadExample(task.example);
+      if (answer && state.answer && state.answer.results[answer.index] && answer.index !== state.selected) await select(answer.index);
+    },
+  };
   return { editor, view };
 }
