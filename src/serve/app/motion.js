@@ -4,7 +4,7 @@
 
 import { $, h, s, clear, num, deg, pointText, showError, clearMessage, closureOption, numberValue, Requests, isDropped } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
-import { readTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
+import { readTask, readFile, fetchExample, fillExamples, poseEntry, MOTION_EXAMPLES } from './task.js';
 import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
 import { framesOf } from './design.js';
 
@@ -752,6 +752,7 @@ export function initMotion(app) {
     e.target.value = '';
   });
   $('#motion-run').addEventListener('click', run);
+  poseEntry($('#motion-by-hand'), (text) => load(text, 'poses typed by hand', null, requests.newTask()));
 
   // What a project keeps of this page (project.js).
   app.pages = app.pages || {};

@@ -9,6 +9,7 @@ const STYLE = `
 .grid line.axis { stroke: #c3c9d3; }
 .grid text { fill: #8a94a3; font: 10px system-ui, sans-serif; }
 .task circle { fill: #1f2933; }
+.task circle.selected { fill: #d6336c; stroke: #fff; stroke-width: 1.5; }
 .task polyline { fill: none; stroke: #1f2933; stroke-width: 1; stroke-opacity: .35; }
 .curve { fill: none; stroke: #7048e8; stroke-width: 1.6; }
 .curve.faint { stroke-opacity: .45; stroke-dasharray: 4 3; }
@@ -122,11 +123,17 @@ export class Plot {
     return pts.filter((p) => p).map((p) => `${this.X(p[0]).toFixed(2)},${this.Y(p[1]).toFixed(2)}`).join(' ');
   }
 
+  /** The grid's spacing in task units at the current view. */
+  gridStep() {
+    const v = this.visible();
+    return niceStep(Math.max(v.x1 - v.x0, v.y1 - v.y0));
+  }
+
   /** The grid (task units) in the `grid` layer. */
   drawGrid() {
     const g = clear(this.layer('grid'));
     const v = this.visible();
-    const step = niceStep(Math.max(v.x1 - v.x0, v.y1 - v.y0));
+    const step = this.gridStep();
     const decimals = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
     const label = (x) => num(Number(x.toFixed(decimals + 1)), 6);
     for (let x = Math.ceil(v.x0 / step) * step; x <= v.x1; x += step) {

@@ -163,7 +163,11 @@ export function animatedSvg(plot, player) {
   const t = (k) => (k / n).toFixed(6);
   frames.forEach((nodes, i) => {
     const g = s('g', { class: 'frame', 'data-frame': i, visibility: i === 0 ? 'visible' : 'hidden' });
-    for (const c of nodes) g.append(doc.importNode(c, true));
+    for (const c of nodes) {
+      // Each frame's copy of an element gets an id of its own.
+      for (const e of [c, ...(c.querySelectorAll ? c.querySelectorAll('[id]') : [])]) if (e.id) e.id = `${e.id}-${i}`;
+      g.append(doc.importNode(c, true));
+    }
     const values = i === 0 ? 'visible;hidden' : i === n - 1 ? 'hidden;visible' : 'hidden;visible;hidden';
     const keyTimes = i === 0 ? `0;${t(1)}` : i === n - 1 ? `0;${t(n - 1)}` : `0;${t(i)};${t(i + 1)}`;
     s('animate', { attributeName: 'visibility', values, keyTimes, dur, calcMode: 'discrete', repeatCount: 'indefinite' }, g);

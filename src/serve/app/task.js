@@ -1,6 +1,6 @@
 // Task input: reading task files (CSV or JSON) and drawing a path with the mouse.
 
-import { s, clear, num, h } from './util.js';
+import { s, clear, num, h, showError } from './util.js';
 import { Plot, bbox, validBox } from './plot.js';
 
 /**
@@ -51,23 +51,52 @@ export function fillExamples(select, list) {
   for (const ex of list) select.append(h('option', { value: ex.file }, ex.label));
 }
 
+/** Most edits the task's undo keeps. */
+const UNDO_DEPTH = 200;
+/** How near (px) a press must be to a point to take it. */
+const NEAR_PX = 8;
+
+/** The nearest point of segment a–b to p, and the distance. */
+function nearestOnSegment(p, a, b) {
+  const dx = b[0] - a[0], dy = b[1] - a[1];
+  const len2 = dx * dx + dy * dy;
+  const t = len2 > 0 ? Math.min(1, Math.max(0, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2)) : 0;
+  const q = [a[0] + t * dx, a[1] + t * dy];
+  return { q, d: Math.hypot(p[0] - q[0], p[1] - q[1]) };
+}
+
 /**
- * A path task on an SVG canvas: shows the points over a grid, and (while drawing is on)
- * adds a point per click or a stroke of points per press-and-drag.
+ * A path task on an SVG canvas: shows the points over a grid; while drawing is on, adds a
+ * point per click or a stroke of points per press-and-drag; while editing is on, a press on a
+ * point drags it, a click selects it (Delete removes it), a double click inserts a point on
+ * the nearest segment, and a press elsewhere pans. The wheel zooms; Snap puts every added,
+ * moved or inserted point on the grid; Undo (or Ctrl+Z) takes back the last change.
  */
 export class TaskEditor {
   constructor({ svg, drawButton, clearButton, fitButton, count, cursor, onChange }) {
     this.plot = new Plot(svg);
     for (const name of ['grid', 'under', 'task', 'mech', 'over']) this.plot.layer(name);
     this.points = [];
+    this.history = [];
+    this.selected = -1;
     this.count = count;
     this.onChange = onChange || (() => {});
     this.onRedraw = () => {};
     this.drawButton = drawButton;
     this.drawing = true;
+    this.editing = false;
     svg.classList.add('drawing');
     this.plot.fit({ x0: 0, y0: 0, x1: 10, y1: 6 }, 0);
+    const id = svg.id;
+    this.editButton = h('button', { id: `${id}-edit`, class: 'toggle', 'aria-pressed': 'false', title: 'Move (drag), select (click), insert (double click) points; drag elsewhere to pan' }, '✥ Edit');
+    this.deleteButton = h('button', { id: `${id}-delete`, disabled: true, title: 'Delete the selected point (Delete)' }, 'Delete point');
+    this.undoButton = h('button', { id: `${id}-undo`, disabled: true, title: 'Undo the last change of the task (Ctrl+Z)' }, 'Undo');
+    this.snapBox = h('input', { type: 'checkbox', id: `${id}-snap` });
+    clearButton.after(this.editButton, this.deleteButton, this.undoButton, h('label', { class: 'check snap', title: 'Put points on the grid' }, this.snapBox, 'Snap'));
     drawButton.addEventListener('click', () => this.setDrawing(!this.drawing));
+    this.editButton.addEventListener('click', () => this.setEditing(!this.editing));
+    this.deleteButton.addEventListener('click', () => this.deleteSelected());
+    this.undoButton.addEventListener('click', () => this.undo());
     clearButton.addEventListener('click', () => {
       // Keep the old task's scale: its box, without what the answer drew around it.
       const b = bbox(this.points);
@@ -79,33 +108,154 @@ export class TaskEditor {
     fitButton.addEventListener('click', () => this.fitView());
     this.plot.enableZoom(() => this.redraw());
     this.listen(svg, cursor);
+    window.addEventListener('keydown', (e) => {
+      if (svg.offsetParent === null || (e.target && e.target.closest && e.target.closest('input, textarea, select'))) return;
+      if ((e.ctrlKey || e.metaKey) && e.key === 'z') {
+        e.preventDefault();
+        this.undo();
+      } else if ((e.key === 'Delete' || e.key === 'Backspace') && this.editing && this.selected >= 0) {
+        e.preventDefault();
+        this.deleteSelected();
+      }
+    });
     this.redraw();
   }
 
   setDrawing(on) {
     this.drawing = on;
+    if (on && this.editing) this.setEditing(false);
     this.drawButton.setAttribute('aria-pressed', on ? 'true' : 'false');
     this.plot.svg.classList.toggle('drawing', on);
     this.drawTask();
     if (on) this.onChange('draw');
   }
 
+  setEditing(on) {
+    this.editing = on;
+    if (on && this.drawing) this.setDrawing(false);
+    if (!on) this.select(-1);
+    this.editButton.setAttribute('aria-pressed', on ? 'true' : 'false');
+    this.plot.svg.classList.toggle('editing', on);
+    this.drawTask();
+  }
+
+  /** `p` on the grid when Snap is on. */
+  snap(p) {
+    if (!this.snapBox.checked) return [p[0], p[1]];
+    const step = this.plot.gridStep();
+    return [Math.round(p[0] / step) * step, Math.round(p[1] / step) * step];
+  }
+
+  /** Keeps the task as it is for Undo, before a change. */
+  remember() {
+    this.history.push(this.points.map((p) => [p[0], p[1]]));
+    if (this.history.length > UNDO_DEPTH) this.history.shift();
+    this.undoButton.disabled = false;
+  }
+
+  undo() {
+    const previous = this.history.pop();
+    this.undoButton.disabled = this.history.length === 0;
+    if (!previous) return;
+    this.select(-1);
+    this.setPoints(previous, { fit: false, remember: false });
+  }
+
+  /** The index of the task point within NEAR_PX of the event, or -1. */
+  pointAt(e) {
+    const ctm = this.plot.svg.getScreenCTM();
+    const scale = ctm ? ctm.a : 1;
+    const w = this.plot.eventWorld(e);
+    let best = -1, bestD = NEAR_PX / scale / this.plot.scale;
+    this.points.forEach((p, i) => {
+      const d = Math.hypot(p[0] - w[0], p[1] - w[1]);
+      if (d <= bestD) { best = i; bestD = d; }
+    });
+    return best;
+  }
+
+  select(i) {
+    this.selected = i;
+    this.deleteButton.disabled = i < 0;
+    this.drawTask();
+  }
+
+  deleteSelected() {
+    const i = this.selected;
+    if (i < 0 || i >= this.points.length) return;
+    this.remember();
+    this.points.splice(i, 1);
+    this.select(-1);
+    this.updateCount();
+    this.onChange('points');
+  }
+
+  /** Inserts `w` (snapped) on the segment of the task nearest to it; its index. */
+  insertAt(w) {
+    const p = this.snap(w);
+    let at = this.points.length;
+    if (this.points.length > 1) {
+      let best = Infinity;
+      for (let i = 0; i + 1 < this.points.length; i++) {
+        const { d } = nearestOnSegment(w, this.points[i], this.points[i + 1]);
+        if (d < best) { best = d; at = i + 1; }
+      }
+    }
+    this.remember();
+    this.points.splice(at, 0, p);
+    this.select(at);
+    this.updateCount();
+    this.onChange('points');
+    return at;
+  }
+
   listen(svg, cursor) {
     let stroke = null;
+    let grab = null;
     svg.addEventListener('pointerdown', (e) => {
-      if (!this.drawing || e.button !== 0) return;
+      if (e.button !== 0) return;
+      if (this.editing) {
+        e.preventDefault();
+        svg.setPointerCapture(e.pointerId);
+        const i = this.pointAt(e);
+        grab = { index: i, x: e.clientX, y: e.clientY, moved: false, world: this.plot.eventWorld(e), center: [this.plot.cx, this.plot.cy] };
+        return;
+      }
+      if (!this.drawing) return;
       e.preventDefault();
       svg.setPointerCapture(e.pointerId);
-      stroke = { x: e.clientX, y: e.clientY, dragging: false, last: null };
+      stroke = { x: e.clientX, y: e.clientY, dragging: false, last: null, remembered: false };
     });
     svg.addEventListener('pointermove', (e) => {
       const w = this.plot.eventWorld(e);
       if (cursor) cursor.textContent = `${num(w[0], 4)}, ${num(w[1], 4)}`;
+      if (grab) {
+        if (!grab.moved && Math.hypot(e.clientX - grab.x, e.clientY - grab.y) > 3) {
+          grab.moved = true;
+          if (grab.index >= 0) this.remember();
+        }
+        if (!grab.moved) return;
+        if (grab.index >= 0) {
+          this.points[grab.index] = this.snap(w);
+          this.selected = grab.index;
+          this.drawTask();
+        } else {
+          // Pan: the world point pressed stays under the pointer.
+          const ctm = svg.getScreenCTM();
+          const k = (ctm ? ctm.a : 1) * this.plot.scale;
+          this.plot.cx = grab.center[0] - (e.clientX - grab.x) / k;
+          this.plot.cy = grab.center[1] + (e.clientY - grab.y) / k;
+          this.redraw();
+        }
+        return;
+      }
       if (!stroke) return;
       const moved = Math.hypot(e.clientX - stroke.x, e.clientY - stroke.y);
       if (!stroke.dragging && moved > 5) {
         stroke.dragging = true;
         const start = this.plot.eventWorld({ clientX: stroke.x, clientY: stroke.y });
+        this.remember();
+        stroke.remembered = true;
         this.add(start);
         stroke.last = [stroke.x, stroke.y];
       }
@@ -115,24 +265,44 @@ export class TaskEditor {
       }
     });
     const end = (e) => {
+      if (grab) {
+        const g = grab;
+        grab = null;
+        if (g.index >= 0 && g.moved) {
+          this.select(g.index);
+          this.onChange('points');
+        } else if (!g.moved && e.type === 'pointerup') this.select(g.index);
+        return;
+      }
       if (!stroke) return;
-      if (!stroke.dragging && e.type === 'pointerup') this.add(this.plot.eventWorld(e));
+      if (!stroke.dragging && e.type === 'pointerup') {
+        this.remember();
+        this.add(this.plot.eventWorld(e));
+      }
       stroke = null;
       this.onChange('points');
     };
     svg.addEventListener('pointerup', end);
     svg.addEventListener('pointercancel', end);
+    svg.addEventListener('dblclick', (e) => {
+      if (!this.editing) return;
+      e.preventDefault();
+      this.insertAt(this.plot.eventWorld(e));
+    });
     svg.addEventListener('pointerleave', () => { if (cursor) cursor.textContent = ''; });
   }
 
   add(p) {
-    this.points.push([p[0], p[1]]);
+    this.points.push(this.snap(p));
     this.drawTask();
     this.updateCount();
   }
 
-  setPoints(points, { fit = true } = {}) {
+  setPoints(points, { fit = true, remember = true } = {}) {
+    if (remember && (this.points.length || points.length)) this.remember();
     this.points = points.map((p) => [p[0], p[1]]);
+    this.selected = -1;
+    this.deleteButton.disabled = true;
     if (fit && this.points.length) this.fitView();
     else this.redraw();
     this.updateCount();
@@ -168,7 +338,28 @@ export class TaskEditor {
     }
     if (this.points.length > 1) s('polyline', { points: this.plot.points(this.points) }, g);
     const r = this.points.length > 200 ? 1.6 : 2.6;
-    for (const p of this.points) s('circle', { cx: this.plot.X(p[0]), cy: this.plot.Y(p[1]), r }, g);
+    this.points.forEach((p, i) => {
+      const on = i === this.selected;
+      s('circle', {
+        cx: this.plot.X(p[0]), cy: this.plot.Y(p[1]), r: on ? r + 2.4 : r, 'data-index': i,
+        class: on ? 'selected' : null, 'data-x': p[0], 'data-y': p[1],
+      }, g);
+    });
   }
 }
 
+/**
+ * Poses typed by hand on the motion page: one pose a line, `x, y, angle` with the angle in
+ * degrees (commas, spaces or semicolons between). `use(text)` gets them as the CSV text the
+ * engine's task reader reads (a `theta_deg` column), so the page parses nothing itself.
+ */
+export function poseEntry(container, use) {
+  const area = h('textarea', { id: 'motion-hand-poses', rows: 5, class: 'mono', placeholder: '0, 0, 0\n1, 0.5, 15\n2, 0.8, 30', 'aria-label': 'Poses x, y, angle in degrees' });
+  const button = h('button', { id: 'motion-hand-use' }, 'Use these poses');
+  button.addEventListener('click', () => {
+    const lines = area.value.split('\n').map((l) => l.trim()).filter((l) => l && !l.startsWith('#'));
+    if (!lines.length) return showError('Type one pose a line: x, y, angle in degrees.');
+    use(`x,y,theta_deg\n${lines.map((l) => l.split(/[\s,;]+/).join(',')).join('\n')}\n`);
+  });
+  container.append(h('label', {}, 'Poses by hand (x, y, angle in degrees; one a line)', area), h('div', { class: 'row' }, button));
+}
