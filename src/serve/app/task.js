@@ -212,6 +212,7 @@ export class TaskEditor {
   listen(svg, cursor) {
     let stroke = null;
     let grab = null;
+    let lastTap = null;
     svg.addEventListener('pointerdown', (e) => {
       if (e.button !== 0) return;
       if (this.editing) {
@@ -271,7 +272,16 @@ export class TaskEditor {
         if (g.index >= 0 && g.moved) {
           this.select(g.index);
           this.onChange('points');
-        } else if (!g.moved && e.type === 'pointerup') this.select(g.index);
+        } else if (!g.moved && e.type === 'pointerup') {
+          // A second click within 450 ms and 6 px is a double click: it inserts a point.
+          const now = performance.now();
+          const tap = lastTap;
+          lastTap = { t: now, x: e.clientX, y: e.clientY };
+          if (tap && now - tap.t < 450 && Math.hypot(e.clientX - tap.x, e.clientY - tap.y) < 6) {
+            lastTap = null;
+            this.insertAt(this.plot.eventWorld(e));
+          } else this.select(g.index);
+        }
         return;
       }
       if (!stroke) return;
@@ -284,11 +294,6 @@ export class TaskEditor {
     };
     svg.addEventListener('pointerup', end);
     svg.addEventListener('pointercancel', end);
-    svg.addEventListener('dblclick', (e) => {
-      if (!this.editing) return;
-      e.preventDefault();
-      this.insertAt(this.plot.eventWorld(e));
-    });
     svg.addEventListener('pointerleave', () => { if (cursor) cursor.textContent = ''; });
   }
 
