@@ -6,6 +6,7 @@ import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPL
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
+import { AnalysisView, fourBarCrank } from './analysis.js';
 
 const FULL_ROTATION = ['crank-rocker', 'double-crank'];
 
@@ -48,13 +49,23 @@ export function initSynth(app) {
     fitButton: $('#synth-fit'), count: $('#synth-count'), cursor: $('#synth-cursor'),
     onChange: (kind) => {
       if (kind === 'draw') view.hide();
-      if (kind === 'points') invalidate();
+      if (kind === 'points') {
+        state.example = null;
+        invalidate();
+      }
     },
   });
   const view = new MechanismView({
     editor, controls: $('#synth-mech-controls'), button: $('#synth-play'), slider: $('#synth-input-slider'),
     label: $('#synth-input-label'), prefix: 'synth-',
   });
+  const analysis = new AnalysisView({
+    panel: $('#synth-analysis'), prefix: 'synth-', plot: editor.plot, requests,
+    crankAt: (i) => fourBarCrank(view.frames, i), pointAt: (i) => view.frames && view.frames.frames[i] && view.frames.frames[i].joints.P,
+    task: () => editor.points,
+  });
+  analysis.follow(view.player);
+  analysis.redrawWith(editor);
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
@@ -65,6 +76,7 @@ export function initSynth(app) {
     state.answer = null;
     state.doc = null;
     view.hide();
+    analysis.hide();
     $('#synth-details').hidden = true;
     $('#synth-closure-info').hidden = true;
     $('#synth-summary').textContent = '';
@@ -129,6 +141,7 @@ export function initSynth(app) {
     state.doc = doc;
     if (!frames) {
       view.hide();
+      analysis.hide();
       return showError(`design ${r.rank} does not move on either circuit`);
     }
     view.show(doc, frames);
@@ -143,6 +156,7 @@ export function initSynth(app) {
       ['transmission angle', transmissionText(frames)],
     ]);
     downloads.update(state.answer, doc, frames);
+    await analysis.select(doc);
   }
 
   /** Reads a task file and answers it, unless the task changed (generation `g`) meanwhile. */
@@ -159,17 +173,18 @@ export function initSynth(app) {
     await run();
   }
 
-  fillExamples($('#synth-example'), PATH_EXAMPLES);
-  $('#synth-example').addEventListener('change', async (e) => {
-    const file = e.target.value;
-    if (!file) return;
+  async function loadExample(file) {
     const g = requests.newTask();
     try {
       await load(await fetchExample(file), file, g);
+      if (requests.live(g)) state.example = file;
     } catch (err) {
       if (requests.live(g)) showError(err.message);
     }
-  });
+  }
+
+  fillExamples($('#synth-example'), PATH_EXAMPLES);
+  $('#synth-example').addEventListener('change', (e) => e.target.value && loadExample(e.target.value));
   $('#synth-file').addEventListener('change', async (e) => {
     const g = requests.newTask();
     try {
@@ -186,5 +201,21 @@ export function initSynth(app) {
     editor.setPoints(pts);
   });
   $('#synth-run').addEventListener('click', run);
+
+  // What a project keeps of this page (project.js).
+  app.pages = app.pages || {};
+  app.pages.synthesis = {
+    plot: editor.plot, player: view.player, analysis,
+    task: () => (editor.points.length ? { points: editor.points, ...(state.example ? { example: state.example } : {}) } : null),
+    answer: () => (state.answer && state.selected >= 0 ? { index: state.selected } : null),
+    async restore(task, answer) {
+      if (task.points) {
+        editor.setPoints(task.points);
+        await run();
+        if (task.example) state.example = task.example;
+      } else await loadExample(task.example);
+      if (answer && state.answer && state.answer.results[answer.index] && answer.index !== state.selected) await select(answer.index);
+    },
+  };
   return { editor, view };
 }
