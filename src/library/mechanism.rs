@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::kinematics::geom::{from_complex, to_complex, Equiform, Point};
-use crate::kinematics::linkage::{FourBar, Grashof};
+use crate::kinematics::linkage::{Branch, FourBar, Grashof, Side, SixBar, SixBarKind};
 use crate::library::family::FamilyKind;
 
 /// A conic arc realized by a conic generator.
@@ -46,6 +46,20 @@ pub enum Mechanism {
         /// the `minus` assembly branch; rocking input: the interval of positive input
         /// angles first).
         circuit: usize,
+    },
+    /// A Stephenson III six-bar: a dyad from the four-bar's coupler point to a third fixed
+    /// pivot, the point traced on the dyad's link, its crank turning fully.
+    StephensonIii {
+        /// Its dimensions.
+        #[serde(flatten)]
+        six_bar: SixBarDimensions,
+    },
+    /// A Watt I six-bar: a dyad joining the four-bar's coupler point and a point of its
+    /// rocker, the point traced on the dyad's link, its crank turning fully.
+    WattI {
+        /// Its dimensions.
+        #[serde(flatten)]
+        six_bar: SixBarDimensions,
     },
     /// A revolute crank: the point turns on a circle.
     Crank {
@@ -95,6 +109,56 @@ pub enum Mechanism {
     },
 }
 
+/// A six-bar's dimensions in an answer: the [`SixBar`]'s fields but its kind, which the
+/// answer's `type` names.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SixBarDimensions {
+    /// The base four-bar `A0 A B B0`, its coupler point the dyad's joint `C`.
+    pub four_bar: FourBar,
+    /// The base four-bar's assembly branch.
+    pub branch: Branch,
+    /// `E`: the third fixed pivot `C0` (Stephenson III) or the rocker point in the rocker's
+    /// frame (Watt I: origin `B0`, x-axis toward `B`).
+    pub anchor: [f64; 2],
+    /// `|C D|`.
+    pub link_c: f64,
+    /// `|E D|`.
+    pub link_e: f64,
+    /// Where `D` lies relative to `C → E`.
+    pub side: Side,
+    /// The traced point in the frame of link `C D` (origin `C`, x-axis toward `D`).
+    pub point: [f64; 2],
+}
+
+impl SixBarDimensions {
+    /// The six-bar of `kind` with these dimensions.
+    pub fn six_bar(&self, kind: SixBarKind) -> SixBar {
+        SixBar {
+            kind,
+            four_bar: self.four_bar,
+            branch: self.branch,
+            anchor: self.anchor,
+            link_c: self.link_c,
+            link_e: self.link_e,
+            side: self.side,
+            point: self.point,
+        }
+    }
+
+    /// A six-bar's dimensions.
+    pub fn of(six_bar: &SixBar) -> SixBarDimensions {
+        SixBarDimensions {
+            four_bar: six_bar.four_bar,
+            branch: six_bar.branch,
+            anchor: six_bar.anchor,
+            link_c: six_bar.link_c,
+            link_e: six_bar.link_e,
+            side: six_bar.side,
+            point: six_bar.point,
+        }
+    }
+}
+
 /// A Grashof class as read: the name is not trusted; [`Mechanism::validated`] recomputes it.
 fn any_grashof<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Grashof, D::Error> {
     String::deserialize(d).map(|_| Grashof::ChangePoint)
@@ -139,6 +203,27 @@ fn dense_circuit(linkage: &FourBar, circuit: usize, samples: usize) -> Option<Ve
     Some(out)
 }
 
+/// A six-bar's circuit traced at `samples` input angles, the steps longer than the mean
+/// subdivided at intermediate input angles (as [`dense_circuit`] a four-bar's).
+fn dense_six_bar_circuit(six_bar: &SixBar, samples: usize) -> Option<Vec<Point>> {
+    let c = six_bar.circuit(samples)?;
+    let n = c.points.len();
+    let step = |i: usize| (c.points[(i + 1) % n] - c.points[i]).norm();
+    let mean = (0..n).map(step).sum::<f64>() / n as f64;
+    let mut out = Vec::with_capacity(n + n / 4);
+    for i in 0..n {
+        out.push(c.points[i]);
+        let pieces = ((step(i) / mean).ceil() as usize).min(64);
+        let a = c.input_angles[i];
+        let b = a + TAU / n as f64;
+        for k in 1..pieces.max(1) {
+            let phi = a + (b - a) * k as f64 / pieces as f64;
+            out.push(six_bar.position(phi)?.p);
+        }
+    }
+    Some(out)
+}
+
 /// How finely a mechanism's curve is traced when measuring a fit.
 pub const FIT_SAMPLES: usize = 2048;
 
@@ -150,6 +235,7 @@ impl Mechanism {
     /// fault.
     pub fn validated(self) -> Result<Mechanism> {
         self.check()?;
+        let kind = self.six_bar_kind();
         Ok(match self {
             Mechanism::FourBar {
                 linkage, circuit, ..
@@ -166,6 +252,26 @@ impl Mechanism {
                     linkage: l,
                     circuit,
                 }
+            }
+            Mechanism::StephensonIii { six_bar } | Mechanism::WattI { six_bar } => {
+                let kind = kind.unwrap_or(SixBarKind::StephensonIii);
+                let f = six_bar.four_bar;
+                let four_bar =
+                    FourBar::new(f.ground, f.crank, f.coupler, f.rocker, f.coupler_point)?;
+                let six_bar = SixBar {
+                    four_bar,
+                    ..six_bar.six_bar(kind)
+                };
+                if six_bar.circuit(FIT_SAMPLES).is_none() {
+                    return Err(Error::InvalidMechanism(format!(
+                        "the {} does not assemble at every crank angle on its branch {:?} \
+                         and side {:?}: its crank must turn fully with both loops closed",
+                        kind.name(),
+                        six_bar.branch,
+                        six_bar.side
+                    )));
+                }
+                Mechanism::of_six_bar(&six_bar)
             }
             Mechanism::Slider {
                 point,
@@ -206,6 +312,9 @@ impl Mechanism {
         };
         match self {
             Mechanism::FourBar { linkage, .. } => linkage.validate(),
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+                self.six_bar().map_or(Ok(()), |s| s.validate())
+            }
             Mechanism::Crank { center, radius } => {
                 finite("centre", center)?;
                 positive("radius", *radius)
@@ -262,6 +371,8 @@ impl Mechanism {
     pub fn type_name(&self) -> &'static str {
         match self {
             Mechanism::FourBar { .. } => "four-bar",
+            Mechanism::StephensonIii { .. } => "stephenson-iii",
+            Mechanism::WattI { .. } => "watt-i",
             Mechanism::Crank { .. } => "crank",
             Mechanism::Rocker { .. } => "rocker",
             Mechanism::Slider { .. } => "slider",
@@ -291,6 +402,39 @@ impl Mechanism {
             Mechanism::Trammel { .. } => 1,
             Mechanism::ConicGenerator { .. } => 2,
             Mechanism::FourBar { .. } => 3,
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => 5,
+        }
+    }
+
+    /// A six-bar as the mechanism of its kind.
+    pub fn of_six_bar(six_bar: &SixBar) -> Mechanism {
+        let dimensions = SixBarDimensions::of(six_bar);
+        match six_bar.kind {
+            SixBarKind::StephensonIii => Mechanism::StephensonIii {
+                six_bar: dimensions,
+            },
+            SixBarKind::WattI => Mechanism::WattI {
+                six_bar: dimensions,
+            },
+        }
+    }
+
+    /// Which six-bar it is; `None` for the other types.
+    pub fn six_bar_kind(&self) -> Option<SixBarKind> {
+        match self {
+            Mechanism::StephensonIii { .. } => Some(SixBarKind::StephensonIii),
+            Mechanism::WattI { .. } => Some(SixBarKind::WattI),
+            _ => None,
+        }
+    }
+
+    /// The six-bar of a six-bar mechanism; `None` for the other types.
+    pub fn six_bar(&self) -> Option<SixBar> {
+        match self {
+            Mechanism::StephensonIii { six_bar } | Mechanism::WattI { six_bar } => {
+                Some(six_bar.six_bar(self.six_bar_kind()?))
+            }
+            _ => None,
         }
     }
 
@@ -344,10 +488,12 @@ impl Mechanism {
                 }
             }
             FamilyKind::StephensonIii | FamilyKind::WattI => {
-                return Err(Error::InvalidOption(format!(
-                    "{} entries are matched by their curves only: no answer places them",
-                    family.name()
-                )))
+                let kind = family.six_bar().ok_or_else(|| {
+                    Error::InvalidOption(format!("{} is not a six-bar family", family.name()))
+                })?;
+                let six_bar =
+                    crate::library::family::six_bar_of(kind, params)?.transformed(s, c)?;
+                Mechanism::of_six_bar(&six_bar)
             }
         })
     }
@@ -367,6 +513,9 @@ impl Mechanism {
             Mechanism::FourBar {
                 linkage, circuit, ..
             } => (linkage.circuit(*circuit, samples)?.points, true),
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+                (self.six_bar()?.circuit(samples)?.points, true)
+            }
             Mechanism::Crank { center, radius } => (
                 ring(samples, &|t| {
                     pt(*center) + nalgebra::Vector2::new((TAU * t).cos(), (TAU * t).sin()) * *radius
@@ -444,6 +593,10 @@ impl Mechanism {
             Mechanism::FourBar {
                 linkage, circuit, ..
             } => Some((dense_circuit(linkage, *circuit, FIT_SAMPLES)?, true)),
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => Some((
+                dense_six_bar_circuit(&self.six_bar()?, FIT_SAMPLES)?,
+                true,
+            )),
             _ => self.curve(FIT_SAMPLES),
         }
     }
@@ -467,6 +620,12 @@ impl Mechanism {
                     linkage,
                     circuit: *circuit,
                 }
+            }
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+                let six_bar = self.six_bar().ok_or_else(|| {
+                    Error::InvalidMechanism("a six-bar without its kind".into())
+                })?;
+                Mechanism::of_six_bar(&six_bar.transformed(s, c)?)
             }
             Mechanism::Crank { center, radius } => Mechanism::Crank {
                 center: map(*center),

@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::identify::FixedCurve;
 use crate::kinematics::geom::Point;
-use crate::kinematics::linkage::{Circuit, FourBar, Grashof};
+use crate::kinematics::linkage::{Circuit, FourBar, Grashof, SixBar, SixBarKind};
 use crate::library::mechanism::Mechanism;
 use crate::mechanism::assembly::{Assembled, Assembly};
 
@@ -27,13 +27,15 @@ pub const GRASHOF_CLASSES: [&str; 6] = [
 ];
 
 /// The mechanism types of a path query's answers.
-pub const PATH_TYPES: [&str; 6] = [
+pub const PATH_TYPES: [&str; 8] = [
     "crank",
     "rocker",
     "slider",
     "trammel",
     "conic-generator",
     "four-bar",
+    "stephenson-iii",
+    "watt-i",
 ];
 
 /// The mechanism types of a motion query's answers.
@@ -226,6 +228,9 @@ impl DesignBounds {
         let f = figures_on(m, portion, self.min_transmission_deg.is_some());
         let grashof = match m {
             Mechanism::FourBar { linkage, .. } => Some(grashof_margin(linkage, &self.grashof)),
+            Mechanism::StephensonIii { six_bar, .. } | Mechanism::WattI { six_bar, .. } => {
+                Some(grashof_margin(&six_bar.four_bar, &self.grashof))
+            }
             _ => None,
         };
         self.tightened()
@@ -363,6 +368,10 @@ fn figures_on(m: &Mechanism, portion: Option<&[Point]>, transmission: bool) -> D
                 },
             }
         }
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => match m.six_bar() {
+            Some(s) => six_bar_figures(&s, portion, transmission),
+            None => none,
+        },
         Mechanism::Crank { center, .. } | Mechanism::Rocker { center, .. } => DesignFigures {
             pivots: vec![*center],
             ..none
@@ -379,6 +388,55 @@ fn figures_on(m: &Mechanism, portion: Option<&[Point]>, transmission: bool) -> D
             ..none
         },
         Mechanism::Slider { .. } => none,
+    }
+}
+
+/// A six-bar's figures: its six link lengths (the base four-bar's four, the dyad's two),
+/// its fixed pivots (`A0`, `B0`, and a Stephenson III's `C0`), the base four-bar's Grashof
+/// class, and the transmission angle of both loops (at `B` between coupler and rocker, at
+/// `D` between the dyad's links) over the part of the circuit the task follows.
+fn six_bar_figures(s: &SixBar, portion: Option<&[Point]>, transmission: bool) -> DesignFigures {
+    let l = &s.four_bar;
+    let links = [
+        l.ground_length(),
+        l.crank,
+        l.coupler,
+        l.rocker,
+        s.link_c,
+        s.link_e,
+    ];
+    let longest = links.iter().cloned().fold(0.0, f64::max);
+    let shortest = links.iter().cloned().fold(f64::INFINITY, f64::min);
+    let mut pivots: Vec<[f64; 2]> = l.ground.iter().map(|p| [p.x, p.y]).collect();
+    if s.kind == SixBarKind::StephensonIii {
+        pivots.push(s.anchor);
+    }
+    let transmission_deg = transmission
+        .then(|| {
+            let c = s.circuit(TRANSMISSION_SAMPLES)?;
+            let indices: Vec<usize> = match portion {
+                None => (0..c.points.len()).collect(),
+                Some(points) => covered_samples(&c.points, points),
+            };
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for i in indices {
+                let at = s.position(c.input_angles[i])?;
+                for mu in [
+                    transmission_angle(at.a, at.b, l.ground[1]),
+                    transmission_angle(at.c, at.d, at.e),
+                ] {
+                    lo = lo.min(mu);
+                    hi = hi.max(mu);
+                }
+            }
+            lo.is_finite().then_some([lo, hi])
+        })
+        .flatten();
+    DesignFigures {
+        link_ratio: Some(longest / shortest),
+        pivots,
+        grashof: Some(l.grashof().name()),
+        transmission_deg,
     }
 }
 

@@ -48,6 +48,26 @@ pub(crate) fn params(m: &Mechanism) -> Vec<f64> {
             l.coupler_point[0],
             l.coupler_point[1],
         ],
+        Mechanism::StephensonIii { six_bar: s } | Mechanism::WattI { six_bar: s } => {
+            let l = &s.four_bar;
+            vec![
+                l.ground[0].x,
+                l.ground[0].y,
+                l.ground[1].x,
+                l.ground[1].y,
+                l.crank,
+                l.coupler,
+                l.rocker,
+                l.coupler_point[0],
+                l.coupler_point[1],
+                s.anchor[0],
+                s.anchor[1],
+                s.link_c,
+                s.link_e,
+                s.point[0],
+                s.point[1],
+            ]
+        }
         Mechanism::Crank { center, radius } | Mechanism::Rocker { center, radius, .. } => {
             vec![center[0], center[1], *radius]
         }
@@ -99,6 +119,28 @@ fn with_params(m: &Mechanism, p: &[f64]) -> Option<Mechanism> {
                 linkage: l,
                 circuit: *circuit,
             }
+        }
+        Mechanism::StephensonIii { six_bar: s } | Mechanism::WattI { six_bar: s } => {
+            let four_bar = FourBar::new(
+                [Point::new(p[0], p[1]), Point::new(p[2], p[3])],
+                p[4],
+                p[5],
+                p[6],
+                [p[7], p[8]],
+            )
+            .ok()?;
+            let six_bar = crate::kinematics::linkage::SixBar {
+                kind: m.six_bar_kind()?,
+                four_bar,
+                branch: s.branch,
+                anchor: [p[9], p[10]],
+                link_c: p[11],
+                link_e: p[12],
+                side: s.side,
+                point: [p[13], p[14]],
+            };
+            six_bar.validate().ok()?;
+            Mechanism::of_six_bar(&six_bar)
         }
         Mechanism::Crank { .. } => Mechanism::Crank {
             center: [p[0], p[1]],

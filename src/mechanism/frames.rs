@@ -44,7 +44,7 @@ pub struct Frames {
     pub closed: bool,
     /// A four-bar's transmission angle range `[min, max]` over the frames, radians: the
     /// angle between coupler and rocker at `B` (best near π/2; a designer's usual bound is
-    /// 40°–140°).
+    /// 40°–140°); a six-bar's over both loops (at `B`, and at `D` between the dyad's links).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transmission_angle: Option<[f64; 2]>,
 }
@@ -83,6 +83,41 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
                             ("B", xy(at.b)),
                             ("B0", xy(b0)),
                             ("P", xy(at.coupler_point)),
+                        ]),
+                    })
+                })
+                .collect()
+        }
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+            let six_bar = mechanism.six_bar().ok_or_else(none)?;
+            let c = six_bar.circuit(count.max(2)).ok_or_else(none)?;
+            let [a0, b0] = six_bar.four_bar.ground;
+            let angle = |u: nalgebra::Vector2<f64>, w: nalgebra::Vector2<f64>| {
+                (u.dot(&w) / (u.norm() * w.norm())).clamp(-1.0, 1.0).acos()
+            };
+            let e = match six_bar.kind {
+                crate::kinematics::linkage::SixBarKind::StephensonIii => "C0",
+                crate::kinematics::linkage::SixBarKind::WattI => "E",
+            };
+            c.input_angles
+                .iter()
+                .filter_map(|&phi| {
+                    let at = six_bar.position(phi)?;
+                    for mu in [angle(at.a - at.b, b0 - at.b), angle(at.c - at.d, at.e - at.d)] {
+                        let range = transmission.get_or_insert([mu, mu]);
+                        *range = [range[0].min(mu), range[1].max(mu)];
+                    }
+                    Some(Frame {
+                        input: phi,
+                        joints: BTreeMap::from([
+                            ("A0", xy(a0)),
+                            ("A", xy(at.a)),
+                            ("B", xy(at.b)),
+                            ("B0", xy(b0)),
+                            ("C", xy(at.c)),
+                            ("D", xy(at.d)),
+                            (e, xy(at.e)),
+                            ("P", xy(at.p)),
                         ]),
                     })
                 })

@@ -26,8 +26,9 @@ fn pt(a: [f64; 2]) -> Point {
 
 /// A placed library mechanism in the general form: a four-bar at the first sample of its
 /// circuit (input angle 0 on its branch when the crank turns fully; on a rocking circuit,
-/// the sample a quarter of the way round, clear of both toggles). `None` for every other
-/// type, and for a four-bar whose circuit does not assemble.
+/// the sample a quarter of the way round, clear of both toggles), a six-bar at input angle
+/// 0 ([`crate::kinematics::linkage::SixBar::to_linkage`]). `None` for every other type, and
+/// for a linkage whose circuit does not assemble.
 pub fn of_mechanism(mechanism: &Mechanism) -> Option<Linkage> {
     match mechanism {
         Mechanism::FourBar {
@@ -40,6 +41,10 @@ pub fn of_mechanism(mechanism: &Mechanism) -> Option<Linkage> {
                 c.points.len() / 4
             };
             Linkage::of_four_bar(linkage, *c.input_angles.get(k)?, *c.branches.get(k)?)
+        }
+        // At input angle 0, where its circuit starts.
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+            mechanism.six_bar()?.to_linkage()
         }
         _ => None,
     }

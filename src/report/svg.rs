@@ -219,6 +219,8 @@ impl Pose {
                     position: linkage.position(phi, branch)?,
                 }
             }
+            // Drawn through the general form elsewhere; no pose of the named kinds here.
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => return None,
             Mechanism::Crank { center, radius } => Pose::Arm {
                 center: pt(*center),
                 end: on_circle(pt(*center), *radius, 0.0),

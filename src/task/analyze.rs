@@ -299,6 +299,18 @@ fn of_mechanism(value: &Value, source: &Path) -> Result<Linkage> {
             Linkage::of_four_bar(&linkage, phi, branch)
                 .ok_or_else(|| bad_input(source, "the four-bar does not assemble on its circuit"))
         }
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => mechanism
+            .six_bar()
+            .and_then(|s| s.to_linkage())
+            .ok_or_else(|| {
+                bad_input(
+                    source,
+                    format!(
+                        "the {} does not assemble at input angle 0",
+                        mechanism.type_name()
+                    ),
+                )
+            }),
         other => Err(bad_input(
             source,
             format!(

@@ -101,6 +101,95 @@ fn check_four_bar_fields(m: &Value, l: &Linkage) {
     assert!(close(uv[1], m["coupler_point"][1].as_f64().unwrap()));
 }
 
+/// A six-bar document's dimensions as its general form has them: the base four-bar's
+/// pivots and links, the dyad's links and the traced point's distances on the dyad's link.
+fn check_six_bar_fields(m: &Value, l: &Linkage) {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+    let d = |i: usize, j: usize| (joint(l, i) - joint(l, j)).norm();
+    let f = &m["four_bar"];
+    let num = |v: &Value| v.as_f64().unwrap();
+    let stephenson = m["type"] == "stephenson-iii";
+    // Stephenson III: [A0, B0, C0, A, B, C, D, P]; Watt I: [A0, B0, A, B, C, E, D, P].
+    let (a, b, c, e) = if stephenson { (3, 4, 5, 2) } else { (2, 3, 4, 5) };
+    assert_eq!(pt(&f["ground"][0]), joint(l, 0));
+    assert_eq!(pt(&f["ground"][1]), joint(l, 1));
+    assert!(close(d(0, a), num(&f["crank"])));
+    assert!(close(d(a, b), num(&f["coupler"])));
+    assert!(close(d(1, b), num(&f["rocker"])));
+    let uv = [num(&f["coupler_point"][0]), num(&f["coupler_point"][1])];
+    assert!(close(d(a, c), uv[0].hypot(uv[1])));
+    assert!(close(d(c, 6), num(&m["link_c"])));
+    assert!(close(d(e, 6), num(&m["link_e"])));
+    let point = [num(&m["point"][0]), num(&m["point"][1])];
+    assert!(close(d(c, 7), point[0].hypot(point[1])));
+    if stephenson {
+        assert_eq!(pt(&m["anchor"]), joint(l, 2));
+    } else {
+        let anchor = [num(&m["anchor"][0]), num(&m["anchor"][1])];
+        assert!(close(d(1, e), anchor[0].hypot(anchor[1])));
+    }
+}
+
+/// A closed path traced by a six-bar of the tiny library's own families, written as CSV:
+/// its top answer is a six-bar whose `linkage`, re-simulated alone, gives the fit it
+/// reports, and whose named dimensions are the linkage's.
+#[test]
+fn a_six_bar_answer_re_simulated_from_its_linkage_gives_its_reported_fit() {
+    use kinatlas::library::atlas::Atlas;
+    use kinatlas::library::family::six_bar_of;
+    use kinatlas::shape::curve::Curve;
+    use num_complex::Complex64;
+
+    let atlas = Atlas::open(tiny_library()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (family, pick, turn) in [("stephenson-iii", 7, 0.7), ("watt-i", 11, -2.0)] {
+        let info = atlas
+            .info()
+            .families
+            .iter()
+            .find(|f| f.name == family)
+            .unwrap()
+            .clone();
+        let entry = atlas
+            .entries(&[info.first_entry + pick])
+            .pop()
+            .unwrap();
+        let six_bar = six_bar_of(entry.family.six_bar().unwrap(), &entry.params)
+            .unwrap()
+            .transformed(Complex64::from_polar(3.0, turn), Complex64::new(5.0, -2.0))
+            .unwrap();
+        let points = Curve::closed(six_bar.circuit(4096).unwrap().points)
+            .unwrap()
+            .resample(100)
+            .unwrap()
+            .points()
+            .to_vec();
+        let mut text = String::from("x,y\n");
+        for p in &points {
+            text.push_str(&format!("{},{}\n", p.x, p.y));
+        }
+        let file = dir.path().join(format!("{family}.csv"));
+        std::fs::write(&file, text).unwrap();
+        let doc = answer(&["query", "path", file.to_str().unwrap(), "--closed"]);
+        let top = &doc["results"][0];
+        let m = &top["mechanism"];
+        assert!(
+            m["type"] == "stephenson-iii" || m["type"] == "watt-i",
+            "{family}: top {}",
+            m["type"]
+        );
+        let l = linkage_of(m).expect("a six-bar answer carries its linkage");
+        check_six_bar_fields(m, &l);
+        let reported = top["fit_error"].as_f64().unwrap();
+        let fit = rms_distance(&points, &traced(&l), true) / rms_radius(&points);
+        assert!(
+            (fit - reported).abs() <= FIT_TOLERANCE,
+            "{family}: {fit} re-simulated, {reported} reported"
+        );
+        assert!(reported <= 3e-3, "{family}: fit {reported}");
+    }
+}
+
 /// Every four-bar path answer (and each cognate) re-simulated from its `linkage` alone
 /// gives the fit the answer reports, on closed, open and rocking-circuit tasks.
 #[test]
@@ -121,8 +210,11 @@ fn path_answers_re_simulated_from_their_linkage_give_their_reported_fit() {
                 assert_ne!(m["type"], "four-bar", "{task}: a four-bar without linkage");
                 continue;
             };
-            assert_eq!(m["type"], "four-bar");
-            check_four_bar_fields(m, &l);
+            match m["type"].as_str() {
+                Some("four-bar") => check_four_bar_fields(m, &l),
+                Some("stephenson-iii" | "watt-i") => check_six_bar_fields(m, &l),
+                other => panic!("{task}: a {other:?} with a linkage"),
+            }
             let reported = r["fit_error"].as_f64().unwrap();
             for (which, l) in std::iter::once(("itself".to_string(), l)).chain(
                 r["cognates"]

@@ -643,3 +643,64 @@ fn table_6_4_open_path_is_recovered() {
     assert!(fit <= 1e-3, "top {top}: re-simulated fit {fit}");
     assert_eq!(top["mechanism"]["type"], "four-bar");
 }
+
+/// Closed paths traced by six-bars of the library's own families (entries of the tiny
+/// library, moved to a random frame and scale, noise-free, 100 points from a random start)
+/// are answered by a six-bar within 0.3% of the path's size; its curve is the answer's own.
+#[test]
+fn a_six_bar_path_is_answered_by_a_six_bar() {
+    use kinatlas::library::family::six_bar_of;
+    use kinatlas::numeric::rng::SplitMix64;
+    use kinatlas::shape::curve::Curve;
+    use num_complex::Complex64;
+    use std::f64::consts::TAU;
+
+    let atlas = Atlas::open(&tiny()).unwrap();
+    let mut rng = SplitMix64::new(34);
+    for family in ["stephenson-iii", "watt-i"] {
+        let info = atlas
+            .info()
+            .families
+            .iter()
+            .find(|f| f.name == family)
+            .unwrap_or_else(|| panic!("the tiny library holds {family}"))
+            .clone();
+        assert!(info.entries > 100, "{family}: {} entries", info.entries);
+        for case in 0..3 {
+            let id = info.first_entry + (rng.next_u64() % info.entries as u64) as u32;
+            let entry = atlas.entries(&[id]).pop().unwrap();
+            let six_bar = six_bar_of(entry.family.six_bar().unwrap(), &entry.params).unwrap();
+            let s = Complex64::from_polar(10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
+            let c = Complex64::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
+            let moved = six_bar.transformed(s, c).unwrap();
+            let loop_points = moved.circuit(4096).unwrap().points;
+            let start = (rng.next_u64() % 4096) as usize;
+            let shifted: Vec<Point> = (0..4096).map(|i| loop_points[(start + i) % 4096]).collect();
+            let points = Curve::closed(shifted)
+                .unwrap()
+                .resample(100)
+                .unwrap()
+                .points()
+                .to_vec();
+            let options = PathQueryOptions {
+                closed: Some(true),
+                ..PathQueryOptions::default()
+            };
+            let report = query_path(&atlas, &points, &options).unwrap();
+            let top = &report.results[0];
+            assert!(
+                top.mechanism.six_bar_kind().is_some(),
+                "{family} case {case} (entry {id}): top is a {} of fit {}",
+                top.mechanism.type_name(),
+                top.fit_error
+            );
+            assert!(
+                top.fit_error <= 3e-3,
+                "{family} case {case} (entry {id}): fit {}",
+                top.fit_error
+            );
+            assert!((fit_error(&points, &top.mechanism) - top.fit_error).abs() < 1e-12);
+            assert_eq!(top.criterion.dimensions, 15);
+        }
+    }
+}

@@ -22,6 +22,11 @@ use super::{Normalized, PathQueryOptions};
 /// Nearest entries of each simple (non-four-bar) family always considered.
 const SIMPLE_PER_FAMILY: usize = 3;
 
+/// Of every six-bar family, a closed task's nearest entries are this fraction of
+/// [`PathQueryOptions::candidates`] (per traversal direction), from the family's own tree:
+/// the whole library's nearest are mostly four-bars, whose curves crowd those of six-bars.
+const SIX_BAR_SHARE: usize = 3;
+
 /// How many of the best distinct four-bars describe a sparse loop anew.
 const REDESCRIBED_FROM: usize = 2;
 
@@ -76,7 +81,7 @@ pub(super) fn aligned_candidates(
     };
     let query = index_vector(curve, options.descriptor, &descriptor_options)
         .ok_or_else(|| Error::Degenerate("the path's descriptors are not finite".into()))?;
-    let ids = atlas.candidates(
+    let mut ids = atlas.candidates(
         options.descriptor,
         &query,
         options.candidates,
@@ -84,6 +89,28 @@ pub(super) fn aligned_candidates(
         SIMPLE_PER_FAMILY,
         None,
     )?;
+    // A six-bar family's entries are whole circuits: they are asked for a closed task only.
+    let six_bars: Vec<&str> = FamilyKind::SIX_BARS
+        .iter()
+        .map(|k| k.name())
+        .filter(|name| {
+            options.bounds.allows_type(name)
+                && info.families.iter().any(|f| f.name == *name && f.entries > 0)
+        })
+        .collect();
+    if curve.is_closed() && !six_bars.is_empty() {
+        let k = (options.candidates / SIX_BAR_SHARE).max(1);
+        ids.extend(atlas.candidates(
+            options.descriptor,
+            &query,
+            k,
+            Directions::Each,
+            k,
+            Some(&six_bars),
+        )?);
+        ids.sort_unstable();
+        ids.dedup();
+    }
     let described = Arc::new(curve_spectrum(curve, samples)?);
     let ordering = Resolution {
         samples: ORDERING.samples.min(samples),
@@ -320,12 +347,27 @@ pub(super) fn redescribed(
     (candidates, skipped, damaged, fit)
 }
 
+/// Distinct six-bar candidates refined beside the others, at most.
+const SIX_BARS_REFINED: usize = 6;
+
 /// The best `wanted` distinct candidates (cognates count as one: they share their fixed
-/// pivots), and the best of every family besides, so each stays in play.
+/// pivots), and the best of every family besides, so each stays in play; six-bars are
+/// chosen apart, up to [`SIX_BARS_REFINED`] of them, so that they never displace the
+/// simpler mechanisms a task may be answered by.
 pub(super) fn distinct_candidates<'a>(
     candidates: impl IntoIterator<Item = &'a Candidate>,
     wanted: usize,
 ) -> Vec<&'a Candidate> {
+    let (six_bars, others): (Vec<&Candidate>, Vec<&Candidate>) = candidates
+        .into_iter()
+        .partition(|c| c.entry.family.six_bar().is_some());
+    let mut chosen = distinct_of(others, wanted);
+    chosen.extend(distinct_of(six_bars, SIX_BARS_REFINED.min(wanted)));
+    chosen
+}
+
+/// [`distinct_candidates`] of one group.
+fn distinct_of(candidates: Vec<&Candidate>, wanted: usize) -> Vec<&Candidate> {
     let mut chosen: Vec<&Candidate> = Vec::new();
     for c in candidates {
         let new_type = !chosen.iter().any(|k| k.entry.family == c.entry.family);

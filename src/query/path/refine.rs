@@ -148,7 +148,7 @@ pub(super) fn ranking_criterion(
 
 /// The dimensions of a mechanism's curve fitted to a path: a crank's or rocker's circle 3, a
 /// slider's line 2, a trammel's ellipse 5, a conic generator's parabola 4 (vertex, axis,
-/// scale) or hyperbola 5 (and its shape), a four-bar 9. A closed path is best traced by a
+/// scale) or hyperbola 5 (and its shape), a four-bar 9, a six-bar 15. A closed path is best traced by a
 /// mechanism that goes round: one whose curve is open (a rocker, a slider, a conic arc, a
 /// four-bar's open branch) counts the two ends of its stroke too, where it must turn back.
 pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
@@ -162,10 +162,16 @@ pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
             Conic::Hyperbola { .. } => 5,
         },
         Mechanism::FourBar { .. } => 9,
+        // The base four-bar's nine, the dyad's anchor (two), its two links and the traced
+        // point on its link (two).
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => SIX_BAR_DIMENSIONS,
     };
     let open = matches!(m.curve(3), Some((_, false)));
     curve + if closed && open { 2 } else { 0 }
 }
+
+/// The dimensions of a six-bar's curve ([`path_dimensions`]).
+pub const SIX_BAR_DIMENSIONS: usize = 15;
 
 /// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
 pub(super) fn best_distinct(

@@ -91,6 +91,24 @@ pub fn describe_mechanism(m: &Mechanism) -> String {
             f2(l.coupler_point),
             grashof.name()
         ),
+        Mechanism::StephensonIii { six_bar: s } | Mechanism::WattI { six_bar: s } => {
+            let l = &s.four_bar;
+            format!(
+                "A0 {} B0 {} crank {:.4} coupler {:.4} rocker {:.4} C {} {} E {} CD {:.4} ED {:.4} {} point {}",
+                f2([l.ground[0].x, l.ground[0].y]),
+                f2([l.ground[1].x, l.ground[1].y]),
+                l.crank,
+                l.coupler,
+                l.rocker,
+                f2(l.coupler_point),
+                serde_json::to_value(s.branch).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+                f2(s.anchor),
+                s.link_c,
+                s.link_e,
+                serde_json::to_value(s.side).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+                f2(s.point),
+            )
+        }
         Mechanism::Crank { center, radius } => {
             format!("centre {} radius {:.4}", f2(*center), radius)
         }
