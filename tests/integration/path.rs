@@ -704,3 +704,46 @@ fn a_six_bar_path_is_answered_by_a_six_bar() {
         }
     }
 }
+
+/// A six-bar answer read back (as `analyze`, the server's routes and the DXF export read
+/// one): a sound one is accepted as it is; a dimension that is not positive, a dyad that
+/// cannot close over the turn, a missing field or an unknown side are clear errors naming
+/// what is wrong.
+#[test]
+fn bad_six_bar_answers_read_back_are_clear_errors() {
+    let sound = serde_json::json!({
+        "type": "stephenson-iii",
+        "four_bar": {"ground": [[0.0, 0.0], [1.0, 0.0]], "crank": 0.3, "coupler": 1.0,
+                     "rocker": 0.9, "coupler_point": [0.5, 0.4]},
+        "branch": "plus", "anchor": [0.4, 1.6], "link_c": 1.4, "link_e": 1.2,
+        "side": "left", "point": [0.5, 0.2],
+        "linkage": {"ignored": true}
+    });
+    let read = |doc: &Value| -> Result<Mechanism, String> {
+        serde_json::from_value::<Mechanism>(doc.clone())
+            .map_err(|e| e.to_string())?
+            .validated()
+            .map_err(|e| e.to_string())
+    };
+    let m = read(&sound).expect("a sound Stephenson III");
+    assert_eq!(m.type_name(), "stephenson-iii");
+    assert!(m.curve(64).is_some());
+    let with = |key: &str, value: Value| {
+        let mut doc = sound.clone();
+        doc[key] = value;
+        doc
+    };
+    let cases = [
+        (with("link_c", serde_json::json!(-1.0)), "link_c"),
+        (with("link_e", serde_json::json!(0.01)), "does not assemble"),
+        (with("side", serde_json::json!("middle")), "middle"),
+    ];
+    for (doc, expected) in cases {
+        let message = read(&doc).expect_err(expected);
+        assert!(message.contains(expected), "{expected}: {message}");
+    }
+    let mut missing = sound.clone();
+    missing.as_object_mut().unwrap().remove("link_e");
+    let message = read(&missing).unwrap_err();
+    assert!(message.contains("link_e"), "{message}");
+}
