@@ -410,9 +410,38 @@ impl Atlas {
             }
         };
         if whole {
+            // Six-bar entries are answered from their families' own trees: the whole tree's
+            // nearest are asked for twice over and its six-bars left out, so that they do
+            // not crowd out the four-bars (a library without six-bars is asked as before).
+            let six_bars: Vec<std::ops::Range<u32>> = self
+                .info
+                .families
+                .iter()
+                .filter(|f| {
+                    f.entries > 0
+                        && crate::library::family::FamilyKind::SIX_BARS
+                            .iter()
+                            .any(|s| s.name() == f.name)
+                })
+                .map(|f| f.first_entry..f.first_entry.saturating_add(f.entries as u32))
+                .collect();
+            let asked_k = if six_bars.is_empty() { k } else { 2 * k };
+            let without_six_bars = |mut lists: Vec<Vec<Neighbour>>| {
+                for list in &mut lists {
+                    list.retain(|n| !six_bars.iter().any(|r| r.contains(&n.entry)));
+                    list.truncate(k);
+                }
+                lists
+            };
             match directions {
-                Directions::Each => add(self.nearest_many(kind, &asked, k)?, ways),
-                Directions::Nearer => add(self.nearest_either_way(kind, queries, k)?, 1),
+                Directions::Each => add(
+                    without_six_bars(self.nearest_many(kind, &asked, asked_k)?),
+                    ways,
+                ),
+                Directions::Nearer => add(
+                    without_six_bars(self.nearest_either_way(kind, queries, asked_k)?),
+                    1,
+                ),
             }
         }
         for name in &own {

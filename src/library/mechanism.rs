@@ -593,10 +593,9 @@ impl Mechanism {
             Mechanism::FourBar {
                 linkage, circuit, ..
             } => Some((dense_circuit(linkage, *circuit, FIT_SAMPLES)?, true)),
-            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => Some((
-                dense_six_bar_circuit(&self.six_bar()?, FIT_SAMPLES)?,
-                true,
-            )),
+            Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+                Some((dense_six_bar_circuit(&self.six_bar()?, FIT_SAMPLES)?, true))
+            }
             _ => self.curve(FIT_SAMPLES),
         }
     }
@@ -622,9 +621,9 @@ impl Mechanism {
                 }
             }
             Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
-                let six_bar = self.six_bar().ok_or_else(|| {
-                    Error::InvalidMechanism("a six-bar without its kind".into())
-                })?;
+                let six_bar = self
+                    .six_bar()
+                    .ok_or_else(|| Error::InvalidMechanism("a six-bar without its kind".into()))?;
                 Mechanism::of_six_bar(&six_bar.transformed(s, c)?)
             }
             Mechanism::Crank { center, radius } => Mechanism::Crank {

@@ -103,7 +103,10 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
                 .iter()
                 .filter_map(|&phi| {
                     let at = six_bar.position(phi)?;
-                    for mu in [angle(at.a - at.b, b0 - at.b), angle(at.c - at.d, at.e - at.d)] {
+                    for mu in [
+                        angle(at.a - at.b, b0 - at.b),
+                        angle(at.c - at.d, at.e - at.d),
+                    ] {
                         let range = transmission.get_or_insert([mu, mu]);
                         *range = [range[0].min(mu), range[1].max(mu)];
                     }

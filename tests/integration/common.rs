@@ -25,6 +25,40 @@ pub fn tiny_library() -> &'static Path {
     file
 }
 
+/// The tiny preset with 1,500 curves of each six-bar family, built once: the tiny preset
+/// itself holds none, so that its answers (the recorded ones) are four-bars' and simpler.
+pub fn tiny_six_bar_library() -> &'static Path {
+    static LIB: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, file) = LIB.get_or_init(|| {
+        let (_, tiny) = kinatlas::library::preset::SHIPPED[0];
+        let sections = "
+[stephenson_iii]
+curves = 1500
+max_link_ratio = 5.0
+coupler_region = [-1.0, -1.5, 2.0, 1.5]
+anchor_region = [-1.5, -2.0, 2.5, 2.0]
+point_region = [-0.5, -1.0, 1.5, 1.0]
+min_transmission_deg = 20.0
+
+[watt_i]
+curves = 1500
+max_link_ratio = 5.0
+coupler_region = [-1.0, -1.5, 2.0, 1.5]
+anchor_region = [0.0, -1.5, 1.5, 1.5]
+point_region = [-0.5, -1.0, 1.5, 1.0]
+min_transmission_deg = 20.0
+";
+        let preset =
+            kinatlas::library::preset::Preset::from_toml(&format!("{tiny}{sections}"), "six.toml")
+                .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("tiny-six.sqlite");
+        kinatlas::library::build::build(&preset, &file, &|_| {}).unwrap();
+        (dir, file)
+    });
+    file
+}
+
 /// Writes `text` to `dir/name`.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);

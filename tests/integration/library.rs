@@ -1571,7 +1571,9 @@ anchor_region = [-1.0, -1.5, 2.0, 1.5]
 point_region = [-1.0, -1.5, 2.0, 1.5]
 min_transmission_deg = 20.0
 ";
-    Preset::from_toml(&format!("{tiny}{sections}"), "six-bars.toml").unwrap()
+    // The shipped tiny preset's own six-bar sections give way to these smaller ones.
+    let four_bars = tiny.split("\n[stephenson_iii]").next().unwrap_or(tiny);
+    Preset::from_toml(&format!("{four_bars}{sections}"), "six-bars.toml").unwrap()
 }
 
 #[test]

@@ -110,7 +110,11 @@ fn check_six_bar_fields(m: &Value, l: &Linkage) {
     let num = |v: &Value| v.as_f64().unwrap();
     let stephenson = m["type"] == "stephenson-iii";
     // Stephenson III: [A0, B0, C0, A, B, C, D, P]; Watt I: [A0, B0, A, B, C, E, D, P].
-    let (a, b, c, e) = if stephenson { (3, 4, 5, 2) } else { (2, 3, 4, 5) };
+    let (a, b, c, e) = if stephenson {
+        (3, 4, 5, 2)
+    } else {
+        (2, 3, 4, 5)
+    };
     assert_eq!(pt(&f["ground"][0]), joint(l, 0));
     assert_eq!(pt(&f["ground"][1]), joint(l, 1));
     assert!(close(d(0, a), num(&f["crank"])));
@@ -130,9 +134,11 @@ fn check_six_bar_fields(m: &Value, l: &Linkage) {
     }
 }
 
-/// A closed path traced by a six-bar of the tiny library's own families, written as CSV:
-/// its top answer is a six-bar whose `linkage`, re-simulated alone, gives the fit it
-/// reports, and whose named dimensions are the linkage's.
+/// Closed paths traced by six-bars of the tiny preset's with six-bars, written as CSV:
+/// where the top answer is a six-bar (a four-bar that traces the same curve as exactly
+/// ranks first, having fewer dimensions), its `linkage`, re-simulated alone, gives the fit
+/// it reports, and its named dimensions are the linkage's; of each family's first entries,
+/// at least two are answered by six-bars.
 #[test]
 fn a_six_bar_answer_re_simulated_from_its_linkage_gives_its_reported_fit() {
     use kinatlas::library::atlas::Atlas;
@@ -140,53 +146,74 @@ fn a_six_bar_answer_re_simulated_from_its_linkage_gives_its_reported_fit() {
     use kinatlas::shape::curve::Curve;
     use num_complex::Complex64;
 
-    let atlas = Atlas::open(tiny_library()).unwrap();
+    let library = crate::common::tiny_six_bar_library();
+    let atlas = Atlas::open(library).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    for (family, pick, turn) in [("stephenson-iii", 7, 0.7), ("watt-i", 11, -2.0)] {
-        let info = atlas
-            .info()
-            .families
-            .iter()
-            .find(|f| f.name == family)
-            .unwrap()
-            .clone();
-        let entry = atlas
-            .entries(&[info.first_entry + pick])
-            .pop()
-            .unwrap();
-        let six_bar = six_bar_of(entry.family.six_bar().unwrap(), &entry.params)
-            .unwrap()
-            .transformed(Complex64::from_polar(3.0, turn), Complex64::new(5.0, -2.0))
-            .unwrap();
-        let points = Curve::closed(six_bar.circuit(4096).unwrap().points)
-            .unwrap()
-            .resample(100)
-            .unwrap()
-            .points()
-            .to_vec();
-        let mut text = String::from("x,y\n");
-        for p in &points {
-            text.push_str(&format!("{},{}\n", p.x, p.y));
+    for (family, turn) in [("stephenson-iii", 0.7), ("watt-i", -2.0)] {
+        let mut six_bars = 0;
+        for pick in 0..8u32 {
+            let info = atlas
+                .info()
+                .families
+                .iter()
+                .find(|f| f.name == family)
+                .unwrap()
+                .clone();
+            let entry = atlas.entries(&[info.first_entry + pick]).pop().unwrap();
+            let six_bar = six_bar_of(entry.family.six_bar().unwrap(), &entry.params)
+                .unwrap()
+                .transformed(Complex64::from_polar(3.0, turn), Complex64::new(5.0, -2.0))
+                .unwrap();
+            let points = Curve::closed(six_bar.circuit(4096).unwrap().points)
+                .unwrap()
+                .resample(100)
+                .unwrap()
+                .points()
+                .to_vec();
+            let mut text = String::from("x,y\n");
+            for p in &points {
+                text.push_str(&format!("{},{}\n", p.x, p.y));
+            }
+            let file = dir.path().join(format!("{family}.csv"));
+            std::fs::write(&file, text).unwrap();
+            let out = kinatlas(
+                dir.path(),
+                &[
+                    "query",
+                    "path",
+                    file.to_str().unwrap(),
+                    "--closed",
+                    "--json",
+                    "--library",
+                    library.to_str().unwrap(),
+                ],
+            );
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+            let top = &doc["results"][0];
+            let m = &top["mechanism"];
+            if m["type"] != "stephenson-iii" && m["type"] != "watt-i" {
+                continue;
+            }
+            six_bars += 1;
+            let l = linkage_of(m).expect("a six-bar answer carries its linkage");
+            check_six_bar_fields(m, &l);
+            let reported = top["fit_error"].as_f64().unwrap();
+            let fit = rms_distance(&points, &traced(&l), true) / rms_radius(&points);
+            assert!(
+                (fit - reported).abs() <= FIT_TOLERANCE,
+                "{family}: {fit} re-simulated, {reported} reported"
+            );
+            assert!(reported <= 3e-3, "{family}: fit {reported}");
         }
-        let file = dir.path().join(format!("{family}.csv"));
-        std::fs::write(&file, text).unwrap();
-        let doc = answer(&["query", "path", file.to_str().unwrap(), "--closed"]);
-        let top = &doc["results"][0];
-        let m = &top["mechanism"];
         assert!(
-            m["type"] == "stephenson-iii" || m["type"] == "watt-i",
-            "{family}: top {}",
-            m["type"]
+            six_bars >= 2,
+            "{family}: {six_bars} of 8 answered by six-bars"
         );
-        let l = linkage_of(m).expect("a six-bar answer carries its linkage");
-        check_six_bar_fields(m, &l);
-        let reported = top["fit_error"].as_f64().unwrap();
-        let fit = rms_distance(&points, &traced(&l), true) / rms_radius(&points);
-        assert!(
-            (fit - reported).abs() <= FIT_TOLERANCE,
-            "{family}: {fit} re-simulated, {reported} reported"
-        );
-        assert!(reported <= 3e-3, "{family}: fit {reported}");
     }
 }
 

@@ -645,7 +645,7 @@ fn table_6_4_open_path_is_recovered() {
 }
 
 /// Closed paths traced by six-bars of the library's own families (entries of the tiny
-/// library, moved to a random frame and scale, noise-free, 100 points from a random start)
+/// preset with six-bars, moved to a random frame and scale, noise-free, 100 points from a random start)
 /// are answered by a six-bar within 0.3% of the path's size; its curve is the answer's own.
 #[test]
 fn a_six_bar_path_is_answered_by_a_six_bar() {
@@ -655,7 +655,7 @@ fn a_six_bar_path_is_answered_by_a_six_bar() {
     use num_complex::Complex64;
     use std::f64::consts::TAU;
 
-    let atlas = Atlas::open(&tiny()).unwrap();
+    let atlas = Atlas::open(crate::common::tiny_six_bar_library()).unwrap();
     let mut rng = SplitMix64::new(34);
     for family in ["stephenson-iii", "watt-i"] {
         let info = atlas

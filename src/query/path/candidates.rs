@@ -95,7 +95,10 @@ pub(super) fn aligned_candidates(
         .map(|k| k.name())
         .filter(|name| {
             options.bounds.allows_type(name)
-                && info.families.iter().any(|f| f.name == *name && f.entries > 0)
+                && info
+                    .families
+                    .iter()
+                    .any(|f| f.name == *name && f.entries > 0)
         })
         .collect();
     if curve.is_closed() && !six_bars.is_empty() {

@@ -15,6 +15,10 @@ use super::candidates::{distinct_candidates, Candidate};
 use super::{denormalize, Normalized, PathResult};
 use crate::query::Criterion;
 
+/// How many of the refined six-bars get the full refinement, at most (and the first of each
+/// six-bar family).
+const SIX_BARS_FULLY_REFINED: usize = 2;
+
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
 pub(super) const FULLY_REFINED: usize = 3;
 
@@ -116,7 +120,18 @@ pub(super) fn refine_in_two_rounds(
     let mut best = Vec::new();
     let mut rest = Vec::new();
     let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
-    for (i, (c, m, e)) in refined.into_iter().enumerate() {
+    // Six-bars are counted apart: they never take a simpler mechanism's full refinement.
+    let (mut six_bars, mut others) = (0, 0);
+    for (c, m, e) in refined.into_iter() {
+        let six_bar = c.entry.family.six_bar().is_some();
+        let count = if six_bar { &mut six_bars } else { &mut others };
+        let i = *count;
+        *count += 1;
+        let fully = if six_bar {
+            SIX_BARS_FULLY_REFINED
+        } else {
+            fully
+        };
         // Families far behind after the first steps are not worth the full refinement.
         let first_of_family = e < 10.0 * leader
             && !best
