@@ -643,3 +643,107 @@ fn table_6_4_open_path_is_recovered() {
     assert!(fit <= 1e-3, "top {top}: re-simulated fit {fit}");
     assert_eq!(top["mechanism"]["type"], "four-bar");
 }
+
+/// Closed paths traced by six-bars of the library's own families (entries of the tiny
+/// preset with six-bars, moved to a random frame and scale, noise-free, 100 points from a random start)
+/// are answered by a six-bar within 0.3% of the path's size; its curve is the answer's own.
+#[test]
+fn a_six_bar_path_is_answered_by_a_six_bar() {
+    use kinatlas::library::family::six_bar_of;
+    use kinatlas::numeric::rng::SplitMix64;
+    use kinatlas::shape::curve::Curve;
+    use num_complex::Complex64;
+    use std::f64::consts::TAU;
+
+    let atlas = Atlas::open(crate::common::tiny_six_bar_library()).unwrap();
+    let mut rng = SplitMix64::new(34);
+    for family in ["stephenson-iii", "watt-i"] {
+        let info = atlas
+            .info()
+            .families
+            .iter()
+            .find(|f| f.name == family)
+            .unwrap_or_else(|| panic!("the tiny library holds {family}"))
+            .clone();
+        assert!(info.entries > 100, "{family}: {} entries", info.entries);
+        for case in 0..3 {
+            let id = info.first_entry + (rng.next_u64() % info.entries as u64) as u32;
+            let entry = atlas.entries(&[id]).pop().unwrap();
+            let six_bar = six_bar_of(entry.family.six_bar().unwrap(), &entry.params).unwrap();
+            let s = Complex64::from_polar(10f64.powf(rng.range(-1.0, 1.0)), rng.range(0.0, TAU));
+            let c = Complex64::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0));
+            let moved = six_bar.transformed(s, c).unwrap();
+            let loop_points = moved.circuit(4096).unwrap().points;
+            let start = (rng.next_u64() % 4096) as usize;
+            let shifted: Vec<Point> = (0..4096).map(|i| loop_points[(start + i) % 4096]).collect();
+            let points = Curve::closed(shifted)
+                .unwrap()
+                .resample(100)
+                .unwrap()
+                .points()
+                .to_vec();
+            let options = PathQueryOptions {
+                closed: Some(true),
+                ..PathQueryOptions::default()
+            };
+            let report = query_path(&atlas, &points, &options).unwrap();
+            let top = &report.results[0];
+            assert!(
+                top.mechanism.six_bar_kind().is_some(),
+                "{family} case {case} (entry {id}): top is a {} of fit {}",
+                top.mechanism.type_name(),
+                top.fit_error
+            );
+            assert!(
+                top.fit_error <= 3e-3,
+                "{family} case {case} (entry {id}): fit {}",
+                top.fit_error
+            );
+            assert!((fit_error(&points, &top.mechanism) - top.fit_error).abs() < 1e-12);
+            assert_eq!(top.criterion.dimensions, 15);
+        }
+    }
+}
+
+/// A six-bar answer read back (as `analyze`, the server's routes and the DXF export read
+/// one): a sound one is accepted as it is; a dimension that is not positive, a dyad that
+/// cannot close over the turn, a missing field or an unknown side are clear errors naming
+/// what is wrong.
+#[test]
+fn bad_six_bar_answers_read_back_are_clear_errors() {
+    let sound = serde_json::json!({
+        "type": "stephenson-iii",
+        "four_bar": {"ground": [[0.0, 0.0], [1.0, 0.0]], "crank": 0.3, "coupler": 1.0,
+                     "rocker": 0.9, "coupler_point": [0.5, 0.4]},
+        "branch": "plus", "anchor": [0.4, 1.6], "link_c": 1.4, "link_e": 1.2,
+        "side": "left", "point": [0.5, 0.2],
+        "linkage": {"ignored": true}
+    });
+    let read = |doc: &Value| -> Result<Mechanism, String> {
+        serde_json::from_value::<Mechanism>(doc.clone())
+            .map_err(|e| e.to_string())?
+            .validated()
+            .map_err(|e| e.to_string())
+    };
+    let m = read(&sound).expect("a sound Stephenson III");
+    assert_eq!(m.type_name(), "stephenson-iii");
+    assert!(m.curve(64).is_some());
+    let with = |key: &str, value: Value| {
+        let mut doc = sound.clone();
+        doc[key] = value;
+        doc
+    };
+    let cases = [
+        (with("link_c", serde_json::json!(-1.0)), "link_c"),
+        (with("link_e", serde_json::json!(0.01)), "does not assemble"),
+        (with("side", serde_json::json!("middle")), "middle"),
+    ];
+    for (doc, expected) in cases {
+        let message = read(&doc).expect_err(expected);
+        assert!(message.contains(expected), "{expected}: {message}");
+    }
+    let mut missing = sound.clone();
+    missing.as_object_mut().unwrap().remove("link_e");
+    let message = read(&missing).unwrap_err();
+    assert!(message.contains("link_e"), "{message}");
+}

@@ -15,6 +15,10 @@ use super::candidates::{distinct_candidates, Candidate};
 use super::{denormalize, Normalized, PathResult};
 use crate::query::Criterion;
 
+/// How many of the refined six-bars get the full refinement, at most (and the first of each
+/// six-bar family).
+const SIX_BARS_FULLY_REFINED: usize = 2;
+
 /// How many of the refined candidates get the full refinement (the rest get a few steps).
 pub(super) const FULLY_REFINED: usize = 3;
 
@@ -116,7 +120,18 @@ pub(super) fn refine_in_two_rounds(
     let mut best = Vec::new();
     let mut rest = Vec::new();
     let leader = refined.first().map_or(f64::INFINITY, |r| r.2);
-    for (i, (c, m, e)) in refined.into_iter().enumerate() {
+    // Six-bars are counted apart: they never take a simpler mechanism's full refinement.
+    let (mut six_bars, mut others) = (0, 0);
+    for (c, m, e) in refined.into_iter() {
+        let six_bar = c.entry.family.six_bar().is_some();
+        let count = if six_bar { &mut six_bars } else { &mut others };
+        let i = *count;
+        *count += 1;
+        let fully = if six_bar {
+            SIX_BARS_FULLY_REFINED
+        } else {
+            fully
+        };
         // Families far behind after the first steps are not worth the full refinement.
         let first_of_family = e < 10.0 * leader
             && !best
@@ -148,7 +163,7 @@ pub(super) fn ranking_criterion(
 
 /// The dimensions of a mechanism's curve fitted to a path: a crank's or rocker's circle 3, a
 /// slider's line 2, a trammel's ellipse 5, a conic generator's parabola 4 (vertex, axis,
-/// scale) or hyperbola 5 (and its shape), a four-bar 9. A closed path is best traced by a
+/// scale) or hyperbola 5 (and its shape), a four-bar 9, a six-bar 15. A closed path is best traced by a
 /// mechanism that goes round: one whose curve is open (a rocker, a slider, a conic arc, a
 /// four-bar's open branch) counts the two ends of its stroke too, where it must turn back.
 pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
@@ -162,10 +177,16 @@ pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
             Conic::Hyperbola { .. } => 5,
         },
         Mechanism::FourBar { .. } => 9,
+        // The base four-bar's nine, the dyad's anchor (two), its two links and the traced
+        // point on its link (two).
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => SIX_BAR_DIMENSIONS,
     };
     let open = matches!(m.curve(3), Some((_, false)));
     curve + if closed && open { 2 } else { 0 }
 }
+
+/// The dimensions of a six-bar's curve ([`path_dimensions`]).
+pub const SIX_BAR_DIMENSIONS: usize = 15;
 
 /// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
 pub(super) fn best_distinct(
