@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use kinatlas::library::atlas::{default_library_path, Atlas};
+use kinatlas::library::atlas::{default_library_path, Atlas, DefaultLibrary};
 use kinatlas::library::build::{
     build, build_shard, build_shard_set, BuildSummary, ShardSetSummary,
 };
@@ -112,14 +112,16 @@ pub fn library_file(given: &Option<PathBuf>) -> PathBuf {
     given.clone().unwrap_or_else(default_library_path)
 }
 
-/// Opens a library; the default one is built first (with a progress bar) if it does not exist.
+/// Opens a library; the default one is built first (with a progress bar) if it does not exist
+/// or was built from an older default preset ([`DefaultLibrary`]).
 pub fn open_library(given: &Option<PathBuf>) -> Result<Atlas> {
     let file = library_file(given);
-    if given.is_none() && !file.exists() {
-        eprintln!(
-            "kinatlas: no library at {} yet; building the default library once (about a minute)",
-            file.display()
-        );
+    if let Some(notice) = given
+        .is_none()
+        .then(|| DefaultLibrary::of(&file).notice(&file))
+        .flatten()
+    {
+        eprintln!("kinatlas: {notice}");
         build_with_progress(&Preset::named("default")?, &file, None, Target::Whole)?;
     }
     Ok(Atlas::open(&file)?)

@@ -35,6 +35,52 @@ pub fn default_library_path() -> PathBuf {
         .join(format!("default-v{}.sqlite", store::FORMAT_VERSION))
 }
 
+/// What the default library at `file` ([`default_library_path`]) needs before it is opened.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefaultLibrary {
+    /// Nothing: open it.
+    Ready,
+    /// A first build: there is no file yet.
+    Missing,
+    /// A rebuild: the file at the default path was built from another default preset than
+    /// this version ships (one before the six-bar families, say). A library that
+    /// `$KINATLAS_LIBRARY` names is the user's own and is never outdated.
+    Outdated,
+}
+
+impl DefaultLibrary {
+    /// The state of `file`, the default library's path. A file that does not open is
+    /// `Ready`: opening it reports why.
+    pub fn of(file: &Path) -> DefaultLibrary {
+        if !file.exists() {
+            return DefaultLibrary::Missing;
+        }
+        let own = std::env::var_os(LIBRARY_ENV).is_some_and(|p| !p.is_empty());
+        let shipped = crate::library::preset::Preset::named("default")
+            .ok()
+            .and_then(|p| serde_json::to_value(p).ok());
+        match (own, shipped, LibraryFile::open(file)) {
+            (false, Some(shipped), Ok(f)) if f.info().preset != shipped => DefaultLibrary::Outdated,
+            _ => DefaultLibrary::Ready,
+        }
+    }
+
+    /// The line a front end prints before it builds, `None` when `Ready`.
+    pub fn notice(self, file: &Path) -> Option<String> {
+        let file = file.display();
+        match self {
+            DefaultLibrary::Ready => None,
+            DefaultLibrary::Missing => Some(format!(
+                "no library at {file} yet; building the default library once (about a minute)"
+            )),
+            DefaultLibrary::Outdated => Some(format!(
+                "the library at {file} was built from an older default preset; rebuilding it \
+                 once (about a minute; the old file stays until the new one is complete)"
+            )),
+        }
+    }
+}
+
 /// Which `k` nearest a position query takes of its two traversal directions (the curve as
 /// given and reversed).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

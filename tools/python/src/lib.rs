@@ -23,7 +23,7 @@ use kinatlas::cancel::{Cancel, Worker};
 use kinatlas::error::Wording;
 use kinatlas::input::{read_task as read_task_file, TaskKind};
 use kinatlas::kinematics::geom::Point;
-use kinatlas::library::atlas::{default_library_path, Atlas};
+use kinatlas::library::atlas::{default_library_path, Atlas, DefaultLibrary};
 use kinatlas::library::build::{build as build_library, build_shard};
 use kinatlas::library::file::LibraryFile;
 use kinatlas::library::index::Neighbour;
@@ -202,17 +202,15 @@ fn building<T: Send>(
 }
 
 /// Opens the library at `path`; with none, the default library, built first (as the CLI
-/// does on first use, reporting to `progress`) when it does not exist yet.
+/// does on first use, reporting to `progress`) when it does not exist yet or was built from
+/// an older default preset.
 fn open(py: Python<'_>, path: Option<PathBuf>, progress: Option<Py<PyAny>>) -> PyResult<Atlas> {
     let file = match path {
         Some(p) => p,
         None => {
             let file = default_library_path();
-            if !file.exists() {
-                eprintln!(
-                    "kinatlas: no library at {} yet; building the default library once (about a minute)",
-                    file.display()
-                );
+            if let Some(notice) = DefaultLibrary::of(&file).notice(&file) {
+                eprintln!("kinatlas: {notice}");
                 let preset = Preset::named("default").map_err(raise)?;
                 building(py, progress, |on_event| {
                     build_library(&preset, &file, on_event)
