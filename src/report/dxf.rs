@@ -1,27 +1,33 @@
 //! A DXF drawing of one placed mechanism, to take it into CAD: each moving link as a plate
-//! outline, a hole at every joint, one layer per link, and the traced curve.
+//! outline with a hole at each of its joints, one layer per link, and the traced curve.
 //!
-//! The mechanism is drawn at the pose its SVG drawing shows ([`super::svg`]): a four-bar
-//! at the first sample of its circuit, a crank at angle 0, a rocker at the middle of its
-//! arc, a slider at mid-stroke. Lengths are the task's units; the file says nothing about
-//! units (`$INSUNITS` 0, unitless). Hole radius and plate half-width are fractions of the
-//! mechanism's size (its longest link), so the drawing reads the same at any scale.
+//! A revolute mechanism is drawn from its general form ([`Linkage`]) alone, at its
+//! reference (a path answer's four-bar at its circuit's start, as its SVG drawing shows
+//! it, [`super::svg`]); the others at the pose their SVG drawing shows: a crank at angle
+//! 0, a rocker at the middle of its arc, a slider at mid-stroke. Lengths are the task's
+//! units; the file says nothing about units (`$INSUNITS` 0, unitless). Hole radius and
+//! plate half-width are fractions of the mechanism's size (its longest link), so the
+//! drawing reads the same at any scale.
 //!
 //! The file is ASCII DXF, AutoCAD 2000 (`AC1015`). Layers, each drawn only when used:
 //!
 //! * `ground`: the holes at the fixed pivots; a trammel's axes and centre, a conic
 //!   generator's frame (its origin and unit x-axis).
-//! * `crank`, `rocker`: the link's plate, a stadium around its two pivots, and the hole at
-//!   its moving end (`A`, `B`).
-//! * `coupler`: the four-bar coupler's plate, a rounded triangle around `A`, `B` and the
-//!   coupler point `P`, and the hole at `P`.
+//! * one layer per moving link of a revolute mechanism ([`Linkage::bodies`]), named as
+//!   [`super::svg`] names them: `crank` (the link the crank turns), `rocker`, `rocker-2`,
+//!   ... (the other links on a fixed pivot), `coupler`, `coupler-2`, ... (the floating
+//!   ones) — a four-bar's `crank`, `coupler`, `rocker`. Each holds the link's plate (a
+//!   stadium around a link of two joints, a rounded outline around the convex hull of a
+//!   ternary or larger link: a coupler triangle `A B P`) and a hole at each of its joints,
+//!   so each layer is the part as it is cut.
+//! * `crank`, `rocker` of a lone crank or rocker: its plate and the hole at its moving end.
 //! * `rail`, `slider`: a slider's stroke as a line; its block and pin hole.
-//! * `coupler-curve`: the curve the point traces ([`Mechanism::fit_curve`]), a polyline,
-//!   closed when the curve is.
+//! * `coupler-curve`: the curve the point traces (a revolute mechanism's re-simulated from
+//!   its general form, [`Linkage::circuit`]; the others' [`Mechanism::fit_curve`]), a
+//!   polyline, closed when the curve is.
 //!
-//! Each joint's hole is drawn once, on the layer of the fixed pivot or of the link that
-//! carries it. Outlines are closed `LWPOLYLINE`s whose rounded ends are bulges, holes are
-//! `CIRCLE`s, rails and frame marks `LINE`s.
+//! Outlines are closed `LWPOLYLINE`s whose rounded ends are bulges, holes are `CIRCLE`s,
+//! rails and frame marks `LINE`s.
 
 use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
 use dxf::enums::AcadVersion;
@@ -29,10 +35,11 @@ use dxf::tables::Layer;
 use dxf::{Color, Drawing, LwPolylineVertex};
 use nalgebra::Vector2;
 
-use super::svg::Pose;
+use super::svg::{body_names, linkage_curve, Drawable, Pose};
 use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
-use crate::library::mechanism::{Conic, Mechanism};
+use crate::kinematics::linkage::Linkage;
+use crate::library::mechanism::{Conic, Mechanism, FIT_SAMPLES};
 
 /// Hole radius, as a fraction of the mechanism's size.
 const HOLE: f64 = 0.02;
@@ -40,7 +47,9 @@ const HOLE: f64 = 0.02;
 /// of the mechanism's size.
 const PLATE: f64 = 0.05;
 
-/// Every layer, in the order the file lists them, with its AutoCAD colour index.
+/// The named layers, in the order the file lists them, with their AutoCAD colour index; a
+/// linkage's further links (`rocker-2`, `coupler-2`, ...) follow in the order they are
+/// drawn, coloured from [`MORE_COLOURS`].
 const LAYERS: [(&str, u8); 7] = [
     ("ground", 8),
     ("crank", 1),
@@ -50,6 +59,9 @@ const LAYERS: [(&str, u8); 7] = [
     ("slider", 4),
     ("coupler-curve", 6),
 ];
+
+/// AutoCAD colour indices for the layers not in [`LAYERS`], cycled.
+const MORE_COLOURS: [u8; 5] = [2, 30, 140, 200, 94];
 
 /// One entity of the drawing, in task coordinates.
 enum Item {
@@ -124,21 +136,62 @@ pub fn mechanism_dxf(mechanism: &Mechanism) -> Result<String> {
             "its drawing has coordinates that are not finite",
         ));
     }
+    encode(&items)
+}
+
+/// The DXF text of a revolute linkage in the general form at its reference (see the
+/// [module](self) documentation): what [`mechanism_dxf`] draws of any revolute answer.
+///
+/// Errors with [`Error::InvalidMechanism`] when the form is invalid
+/// ([`Linkage::validate`]), does not assemble at its reference, or would have a coordinate
+/// that is not finite.
+pub fn linkage_dxf(linkage: &Linkage) -> Result<String> {
+    let bad =
+        |problem: String| Error::InvalidMechanism(format!("cannot draw the linkage: {problem}"));
+    linkage.validate().map_err(|e| bad(e.to_string()))?;
+    let items = linkage_items(linkage).map_err(bad)?;
+    if !items.iter().all(|(_, item)| item.is_finite()) {
+        return Err(bad("its drawing has coordinates that are not finite".into()));
+    }
+    encode(&items)
+}
+
+/// The DXF text of `drawable`: [`linkage_dxf`] of a linkage, [`mechanism_dxf`] of a
+/// mechanism (which draws a revolute one from its general form too).
+pub fn drawable_dxf(drawable: &Drawable) -> Result<String> {
+    match drawable {
+        Drawable::Mechanism(mechanism) => mechanism_dxf(mechanism),
+        Drawable::Linkage(linkage) => linkage_dxf(linkage),
+    }
+}
+
+/// The drawing of `items` as DXF text.
+fn encode(items: &[(String, Item)]) -> Result<String> {
     let mut drawing = Drawing::new();
     drawing.header.version = AcadVersion::R2000;
-    let (lo, hi) = extents(&items);
+    let (lo, hi) = extents(items);
     drawing.header.minimum_drawing_extents = dxf::Point::new(lo.x, lo.y, 0.0);
     drawing.header.maximum_drawing_extents = dxf::Point::new(hi.x, hi.y, 0.0);
-    for (name, colour) in LAYERS {
-        if items.iter().any(|(layer, _)| *layer == name) {
-            drawing.add_layer(Layer {
-                name: name.to_string(),
-                color: Color::from_index(colour),
-                ..Default::default()
-            });
+    let mut layers: Vec<(String, u8)> = LAYERS
+        .iter()
+        .filter(|(name, _)| items.iter().any(|(layer, _)| layer == name))
+        .map(|&(name, colour)| (name.to_string(), colour))
+        .collect();
+    for (layer, _) in items {
+        if !layers.iter().any(|(name, _)| name == layer) {
+            let colour =
+                MORE_COLOURS[(layers.len() - LAYERS.len().min(layers.len())) % MORE_COLOURS.len()];
+            layers.push((layer.clone(), colour));
         }
     }
-    for (layer, item) in &items {
+    for (name, colour) in layers {
+        drawing.add_layer(Layer {
+            name,
+            color: Color::from_index(colour),
+            ..Default::default()
+        });
+    }
+    for (layer, item) in items {
         drawing.add_entity(item.entity(layer));
     }
     let mut out = Vec::new();
@@ -156,25 +209,72 @@ fn invalid(mechanism: &Mechanism, problem: &str) -> Error {
     ))
 }
 
+/// Every entity of a linkage in the general form with its layer, back to front: plates,
+/// then holes, then the curve; an error saying what is wrong.
+fn linkage_items(linkage: &Linkage) -> std::result::Result<Vec<(String, Item)>, String> {
+    let (curve, closed) = linkage_curve(linkage, FIT_SAMPLES)
+        .ok_or_else(|| "it does not assemble at its reference".to_string())?;
+    let at = |i: usize| Point::new(linkage.joints[i][0], linkage.joints[i][1]);
+    let bodies = linkage.bodies();
+    let spread = |joints: &[usize]| {
+        joints
+            .iter()
+            .flat_map(|&i| joints.iter().map(move |&j| (at(i) - at(j)).norm()))
+            .fold(0.0, f64::max)
+    };
+    let size = bodies
+        .iter()
+        .map(|b| spread(b))
+        .fold(spread(&linkage.fixed), f64::max);
+    if !(size.is_finite() && size > 0.0) {
+        return Err(format!(
+            "its size (longest link) {size} must be positive and finite"
+        ));
+    }
+    let (hole, plate) = (HOLE * size, PLATE * size);
+    let names = body_names(linkage, &bodies);
+    let mut items: Vec<(String, Item)> = bodies
+        .iter()
+        .zip(&names)
+        .map(|(joints, name)| {
+            let corners: Vec<Point> = joints.iter().map(|&j| at(j)).collect();
+            (
+                name.clone(),
+                Item::Polyline(rounded_hull(&corners, plate), true),
+            )
+        })
+        .collect();
+    items.extend(
+        linkage
+            .fixed
+            .iter()
+            .map(|&j| ("ground".to_string(), Item::Circle(at(j), hole))),
+    );
+    for (joints, name) in bodies.iter().zip(&names) {
+        items.extend(
+            joints
+                .iter()
+                .map(|&j| (name.clone(), Item::Circle(at(j), hole))),
+        );
+    }
+    let curve = curve.into_iter().map(|p| (p, 0.0)).collect();
+    items.push(("coupler-curve".to_string(), Item::Polyline(curve, closed)));
+    Ok(items)
+}
+
 /// Every entity with its layer, back to front: plates, then holes, then the curve.
-fn items(mechanism: &Mechanism) -> Result<Vec<(&'static str, Item)>> {
+fn items(mechanism: &Mechanism) -> Result<Vec<(String, Item)>> {
     check(mechanism)?;
     let pose = Pose::of(mechanism)
         .ok_or_else(|| invalid(mechanism, "it does not assemble on its circuit"))?;
+    if let Pose::Linkage(linkage) = &pose {
+        return linkage_items(linkage).map_err(|problem| invalid(mechanism, &problem));
+    }
     let (curve, closed) = mechanism
         .fit_curve()
         .ok_or_else(|| invalid(mechanism, "it traces no curve"))?;
     let size = match &pose {
-        Pose::FourBar {
-            ground: [a0, b0],
-            position,
-        } => {
-            let (a, b, p) = (position.a, position.b, position.coupler_point);
-            [(b0 - a0), (a - a0), (b - a), (b - b0), (p - a), (p - b)]
-                .iter()
-                .map(|d| d.norm())
-                .fold(0.0, f64::max)
-        }
+        Pose::Linkage(_) => 0.0,
         Pose::Arm { center, end } => (end - center).norm(),
         Pose::Slider {
             rail: [from, to], ..
@@ -195,23 +295,8 @@ fn items(mechanism: &Mechanism) -> Result<Vec<(&'static str, Item)>> {
     }
     let (hole, plate) = (HOLE * size, PLATE * size);
     let outline = |points: &[Point]| Item::Polyline(rounded_hull(points, plate), true);
-    let mut items = match pose {
-        Pose::FourBar {
-            ground: [a0, b0],
-            position,
-        } => {
-            let (a, b, p) = (position.a, position.b, position.coupler_point);
-            vec![
-                ("crank", outline(&[a0, a])),
-                ("rocker", outline(&[b0, b])),
-                ("coupler", outline(&[a, b, p])),
-                ("ground", Item::Circle(a0, hole)),
-                ("ground", Item::Circle(b0, hole)),
-                ("crank", Item::Circle(a, hole)),
-                ("rocker", Item::Circle(b, hole)),
-                ("coupler", Item::Circle(p, hole)),
-            ]
-        }
+    let items = match pose {
+        Pose::Linkage(_) => Vec::new(),
         Pose::Arm { center, end } => {
             let layer = match mechanism {
                 Mechanism::Rocker { .. } => "rocker",
@@ -257,7 +342,11 @@ fn items(mechanism: &Mechanism) -> Result<Vec<(&'static str, Item)>> {
         ],
     };
     let curve = curve.into_iter().map(|p| (p, 0.0)).collect();
-    items.push(("coupler-curve", Item::Polyline(curve, closed)));
+    let mut items: Vec<(String, Item)> = items
+        .into_iter()
+        .map(|(layer, item)| (layer.to_string(), item))
+        .collect();
+    items.push(("coupler-curve".to_string(), Item::Polyline(curve, closed)));
     Ok(items)
 }
 
@@ -300,7 +389,7 @@ pub(crate) fn bounds(points: impl IntoIterator<Item = Point>) -> (Point, Point) 
 
 /// The drawing's extents: the items' points, widened by the largest circle radius and
 /// the largest sagitta of a polyline's arcs.
-fn extents(items: &[(&str, Item)]) -> (Point, Point) {
+fn extents(items: &[(String, Item)]) -> (Point, Point) {
     let (lo, hi) = bounds(items.iter().flat_map(|(_, item)| item.points()));
     let reach = items
         .iter()
@@ -349,7 +438,7 @@ fn rounded_hull(points: &[Point], r: f64) -> Vec<(Point, f64)> {
 
 /// The corners of the convex hull of `points`, counter-clockwise, without repeated or
 /// collinear points (Andrew's monotone chain).
-fn convex_hull(points: &[Point]) -> Vec<Point> {
+pub(crate) fn convex_hull(points: &[Point]) -> Vec<Point> {
     let mut sorted = points.to_vec();
     sorted.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     sorted.dedup();
@@ -377,7 +466,7 @@ fn convex_hull(points: &[Point]) -> Vec<Point> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::collections::BTreeSet;
     use std::io::Cursor;
 
@@ -386,7 +475,7 @@ mod tests {
 
     use super::*;
     use crate::kinematics::geom::{from_complex, to_complex};
-    use crate::kinematics::linkage::FourBar;
+    use crate::kinematics::linkage::{Branch, FourBar, Side, SixBar, SixBarKind};
 
     fn load(text: &str) -> Drawing {
         Drawing::load(&mut Cursor::new(text.as_bytes())).expect("the text reads back as DXF")
@@ -537,12 +626,29 @@ mod tests {
             ("rocker", p.b),
             ("coupler", p.coupler_point),
         ];
+        // Each layer a part: the ground's pivots, each link's hole at every joint it carries.
+        let parts = [
+            ("ground", vec![a0, b0]),
+            ("crank", vec![a0, p.a]),
+            ("coupler", vec![p.a, p.b, p.coupler_point]),
+            ("rocker", vec![b0, p.b]),
+        ];
         let holes = circles(&d);
-        assert_eq!(holes.len(), joints.len(), "{holes:?}");
-        for (layer, at) in joints {
-            let found: Vec<_> = holes.iter().filter(|(_, c, _)| near(*c, at)).collect();
-            assert_eq!(found.len(), 1, "one hole at {at}: {holes:?}");
-            assert_eq!(found[0].0, layer, "the hole at {at}");
+        assert_eq!(holes.len(), 9, "{holes:?}");
+        for (layer, at) in parts {
+            let on: Vec<_> = holes.iter().filter(|(l, _, _)| l == layer).collect();
+            assert_eq!(on.len(), at.len(), "{layer}: {on:?}");
+            for q in at {
+                assert_eq!(
+                    on.iter().filter(|(_, c, _)| near(*c, q)).count(),
+                    1,
+                    "one hole at {q} on {layer}: {holes:?}"
+                );
+            }
+        }
+        // Its four joints and the coupler point, each with a hole.
+        for (_, q) in joints {
+            assert!(holes.iter().any(|(_, c, _)| near(*c, q)), "no hole at {q}");
         }
         // The longest link is the ground, 11: holes of 2%, plates 5% wide either side.
         assert!(holes.iter().all(|(_, _, r)| (r - 0.22).abs() < 1e-9));
@@ -684,6 +790,138 @@ mod tests {
             assert_eq!(circles(&d).len(), 1);
             assert_eq!(polylines(&d, "coupler-curve")[0].is_closed(), closed);
         }
+    }
+
+    /// A Stephenson III and a Watt I on the crank-rocker `(0, 0) (4, 0)`, crank 1, coupler
+    /// 3.5, rocker 3, each turning fully.
+    pub(crate) fn six_bars() -> [SixBar; 2] {
+        let four_bar = FourBar::new(
+            [Point::new(0.0, 0.0), Point::new(4.0, 0.0)],
+            1.0,
+            3.5,
+            3.0,
+            [1.5, 1.2],
+        )
+        .expect("valid");
+        let six_bar = |kind, anchor, link_c, link_e| SixBar {
+            kind,
+            four_bar,
+            branch: Branch::Plus,
+            anchor,
+            link_c,
+            link_e,
+            side: Side::Left,
+            point: [1.5, 0.8],
+        };
+        let both = [
+            six_bar(SixBarKind::StephensonIii, [4.5, 4.0], 3.0, 3.0),
+            six_bar(SixBarKind::WattI, [1.5, 1.0], 2.5, 2.5),
+        ];
+        for s in &both {
+            assert!(s.circuit(360).is_some(), "{:?} turns fully", s.kind);
+        }
+        both
+    }
+
+    #[test]
+    fn six_bars_draw_a_layer_per_link_and_their_plates_holes_at_the_joints() {
+        for six_bar in six_bars() {
+            let linkage = six_bar.to_linkage().expect("assembles at 0");
+            let text = linkage_dxf(&linkage).expect("drawable");
+            let d = load(&text);
+            all_finite(&d);
+            let at = six_bar.position(0.0).expect("assembles at 0");
+            let [a0, b0] = six_bar.four_bar.ground;
+            // Each layer: its plate (one outline) and a hole at each of its joints.
+            let parts: Vec<(&str, Vec<Point>)> = match six_bar.kind {
+                SixBarKind::StephensonIii => vec![
+                    ("ground", vec![a0, b0, at.e]),
+                    ("crank", vec![a0, at.a]),
+                    ("coupler", vec![at.a, at.b, at.c]),
+                    ("rocker", vec![b0, at.b]),
+                    ("coupler-2", vec![at.c, at.d, at.p]),
+                    ("rocker-2", vec![at.e, at.d]),
+                ],
+                SixBarKind::WattI => vec![
+                    ("ground", vec![a0, b0]),
+                    ("crank", vec![a0, at.a]),
+                    ("coupler", vec![at.a, at.b, at.c]),
+                    ("rocker", vec![b0, at.b, at.e]),
+                    ("coupler-2", vec![at.c, at.d, at.p]),
+                    ("coupler-3", vec![at.e, at.d]),
+                ],
+            };
+            let mut expected: BTreeSet<String> = parts.iter().map(|(l, _)| l.to_string()).collect();
+            expected.insert("coupler-curve".into());
+            assert_eq!(layers(&d), expected, "{:?}", six_bar.kind);
+            assert!(expected.iter().all(|l| d.layers().any(|t| &t.name == l)));
+            let holes = circles(&d);
+            for (layer, joints) in &parts {
+                let count = |f: fn(&EntityType) -> bool| {
+                    d.entities()
+                        .filter(|e| e.common.layer == *layer && f(&e.specific))
+                        .count()
+                };
+                assert_eq!(count(|e| matches!(e, EntityType::Circle(_))), joints.len());
+                let outlines = count(|e| matches!(e, EntityType::LwPolyline(_)));
+                assert_eq!(outlines, usize::from(*layer != "ground"), "{layer}");
+                assert_eq!(
+                    d.entities().filter(|e| e.common.layer == *layer).count(),
+                    joints.len() + outlines
+                );
+                for q in joints {
+                    assert!(
+                        holes.iter().any(|(l, c, _)| l == layer && near(*c, *q)),
+                        "{:?}: no hole at {q} on {layer}",
+                        six_bar.kind
+                    );
+                }
+                if *layer != "ground" {
+                    let outline = polylines(&d, layer)[0];
+                    let hull = convex_hull(joints);
+                    surrounds(outline, &hull, PLATE * size(&parts));
+                }
+            }
+            // The curve: the traced point at every crank step from the reference.
+            let curve = polylines(&d, "coupler-curve");
+            assert_eq!(curve.len(), 1);
+            assert!(curve[0].is_closed());
+            let points = vertices(curve[0]);
+            assert_eq!(points.len(), FIT_SAMPLES);
+            for (k, q) in points.iter().enumerate() {
+                let phi = k as f64 * std::f64::consts::TAU / FIT_SAMPLES as f64;
+                let truth = six_bar.position(phi).expect("turns fully").p;
+                assert!((q - truth).norm() < 1e-9, "{:?} sample {k}", six_bar.kind);
+            }
+        }
+    }
+
+    /// The longest distance between two joints of one part.
+    fn size(parts: &[(&str, Vec<Point>)]) -> f64 {
+        parts
+            .iter()
+            .flat_map(|(_, j)| {
+                j.iter()
+                    .flat_map(move |a| j.iter().map(move |b| (a - b).norm()))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn bad_linkages_are_errors_naming_the_problem() {
+        let mut linkage = six_bars()[0].to_linkage().expect("assembles");
+        linkage.dyads[0][1] = 9;
+        let message = linkage_dxf(&linkage).unwrap_err().to_string();
+        assert!(
+            message.contains("cannot draw the linkage") && message.contains("not placed before"),
+            "{message}"
+        );
+        let mut open = six_bars()[1].to_linkage().expect("assembles");
+        open.joints[1] = [f64::INFINITY, 0.0];
+        assert!(linkage_dxf(&open)
+            .unwrap_err()
+            .to_string()
+            .contains("not finite"));
     }
 
     #[test]

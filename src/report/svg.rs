@@ -10,9 +10,11 @@ use std::fmt::Write;
 
 use nalgebra::Vector2;
 
+use super::dxf::convex_hull;
 use crate::kinematics::geom::Point;
-use crate::kinematics::linkage::FourBarPosition;
+use crate::kinematics::linkage::Linkage;
 use crate::library::mechanism::Mechanism;
+use crate::mechanism::general::of_mechanism;
 use crate::query::PathReport;
 use crate::synth::Synthesis;
 
@@ -121,8 +123,9 @@ fn pt(a: [f64; 2]) -> Point {
 enum Shape {
     /// A binary link between two joints.
     Link(Point, Point),
-    /// A ternary link (the four-bar's coupler triangle `A B P`).
-    Plate([Point; 3]),
+    /// A link of three or more joints (a four-bar's coupler triangle `A B P`, a ternary
+    /// link): the convex hull of its joints.
+    Plate(Vec<Point>),
     /// A fixed pivot.
     Ground(Point),
     /// A moving revolute joint.
@@ -143,7 +146,7 @@ impl Shape {
     fn points(&self) -> Vec<Point> {
         match self {
             Shape::Link(a, b) | Shape::Axis(a, b) | Shape::Rail(a, b) => vec![*a, *b],
-            Shape::Plate(p) => p.to_vec(),
+            Shape::Plate(p) => p.clone(),
             Shape::Ground(p)
             | Shape::Joint(p)
             | Shape::Tracer(p)
@@ -164,13 +167,9 @@ impl Shape {
 /// A mechanism at the one pose it is drawn in, here and in the DXF export
 /// ([`super::dxf`]).
 pub(crate) enum Pose {
-    /// A four-bar at the first sample of its circuit.
-    FourBar {
-        /// The fixed pivots `[A0, B0]`.
-        ground: [Point; 2],
-        /// The moving joints `A`, `B` and the coupler point.
-        position: FourBarPosition,
-    },
+    /// A revolute linkage in the general form at its reference (a path answer's four-bar
+    /// at its circuit's start, [`of_mechanism`]).
+    Linkage(Linkage),
     /// A crank (at angle 0) or a rocker (at the middle of its arc).
     Arm {
         /// The fixed pivot.
@@ -204,21 +203,14 @@ pub(crate) enum Pose {
 }
 
 impl Pose {
-    /// `mechanism` at its drawn pose; `None` for a four-bar that does not assemble on its
-    /// circuit.
+    /// `mechanism` at its drawn pose: a revolute one in its general form
+    /// ([`of_mechanism`]); `None` for a four-bar that does not assemble on its circuit.
     pub(crate) fn of(mechanism: &Mechanism) -> Option<Pose> {
+        if let Some(linkage) = of_mechanism(mechanism) {
+            return Some(Pose::Linkage(linkage));
+        }
         let on_circle = |c: Point, r: f64, a: f64| c + Vector2::new(a.cos(), a.sin()) * r;
         Some(match mechanism {
-            Mechanism::FourBar {
-                linkage, circuit, ..
-            } => {
-                let c = linkage.circuits(CURVE_SAMPLES).into_iter().nth(*circuit)?;
-                let (&phi, &branch) = (c.input_angles.first()?, c.branches.first()?);
-                Pose::FourBar {
-                    ground: linkage.ground,
-                    position: linkage.position(phi, branch)?,
-                }
-            }
             Mechanism::Crank { center, radius } => Pose::Arm {
                 center: pt(*center),
                 end: on_circle(pt(*center), *radius, 0.0),
@@ -268,8 +260,79 @@ impl Pose {
                 origin: pt(*origin),
                 x_axis: on_circle(pt(*origin), *scale, *angle),
             },
+            // The revolute ones have their general form above, unless they do not assemble.
+            _ => return None,
         })
     }
+}
+
+/// The name of each moving link of `linkage` ([`Linkage::bodies`], in that order), as the
+/// DXF's layers and the SVG's classes call them: `crank` (the link the crank turns),
+/// `rocker`, `rocker-2`, ... (the other links on a fixed pivot) and `coupler`,
+/// `coupler-2`, ... (the floating ones), each numbered in solving order.
+pub(crate) fn body_names(linkage: &Linkage, bodies: &[Vec<usize>]) -> Vec<String> {
+    let (mut rockers, mut couplers) = (0, 0);
+    let numbered = |base: &str, k: usize| match k {
+        1 => base.to_string(),
+        k => format!("{base}-{k}"),
+    };
+    bodies
+        .iter()
+        .map(|joints| {
+            if linkage.crank.iter().all(|j| joints.contains(j)) {
+                "crank".to_string()
+            } else if joints.iter().any(|j| linkage.fixed.contains(j)) {
+                rockers += 1;
+                numbered("rocker", rockers)
+            } else {
+                couplers += 1;
+                numbered("coupler", couplers)
+            }
+        })
+        .collect()
+}
+
+/// The curve `linkage`'s point traces along its circuit ([`Linkage::circuit`], `samples`
+/// steps of the crank per turn) and whether it closes: the crank turned fully round, or
+/// the trace came back to its reference (its end within two of its steps of its start).
+/// `None` when the linkage does not assemble at its reference.
+pub(crate) fn linkage_curve(linkage: &Linkage, samples: usize) -> Option<(Vec<Point>, bool)> {
+    let trace = linkage.circuit(samples)?;
+    let points = trace.points(linkage.point);
+    let step = points
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .fold(0.0, f64::max);
+    let closed = trace.full_rotation
+        || match (points.first(), points.last()) {
+            (Some(a), Some(b)) => points.len() > 2 && (b - a).norm() <= 2.0 * step,
+            _ => false,
+        };
+    Some((points, closed))
+}
+
+/// `linkage` at its reference, back to front: its links (bars, and plates of three or more
+/// joints), then its fixed pivots, moving joints and traced point.
+fn linkage_shapes(linkage: &Linkage) -> Vec<Shape> {
+    let at = |i: usize| pt(linkage.joints[i]);
+    let mut shapes: Vec<Shape> = linkage
+        .bodies()
+        .iter()
+        .map(|joints| match joints[..] {
+            [a, b] => Shape::Link(at(a), at(b)),
+            _ => Shape::Plate(convex_hull(
+                &joints.iter().map(|&j| at(j)).collect::<Vec<_>>(),
+            )),
+        })
+        .collect();
+    shapes.extend(linkage.fixed.iter().map(|&j| Shape::Ground(at(j))));
+    shapes.extend(
+        (0..linkage.joints.len())
+            .filter(|j| !linkage.fixed.contains(j) && *j != linkage.point)
+            .map(|j| Shape::Joint(at(j))),
+    );
+    shapes.push(Shape::Tracer(at(linkage.point)));
+    shapes
 }
 
 /// The mechanism at one pose, drawn back to front: links, then pivots, then joints.
@@ -278,19 +341,7 @@ fn pose(mechanism: &Mechanism) -> Vec<Shape> {
         return Vec::new();
     };
     let shapes = match pose {
-        Pose::FourBar {
-            ground: [a0, b0],
-            position: p,
-        } => vec![
-            Shape::Plate([p.a, p.b, p.coupler_point]),
-            Shape::Link(a0, p.a),
-            Shape::Link(b0, p.b),
-            Shape::Ground(a0),
-            Shape::Ground(b0),
-            Shape::Joint(p.a),
-            Shape::Joint(p.b),
-            Shape::Tracer(p.coupler_point),
-        ],
+        Pose::Linkage(linkage) => linkage_shapes(&linkage),
         Pose::Arm { center, end } => {
             vec![
                 Shape::Link(center, end),
@@ -320,6 +371,45 @@ fn pose(mechanism: &Mechanism) -> Vec<Shape> {
     shapes.into_iter().filter(Shape::is_finite).collect()
 }
 
+/// What a drawing shows of one result: a library mechanism (a revolute one drawn from its
+/// general form), or any revolute linkage in the general form (a motion answer's
+/// mechanism, a six-bar).
+#[derive(Clone, Debug)]
+pub enum Drawable {
+    /// A path answer's mechanism.
+    Mechanism(Mechanism),
+    /// A linkage in the general form, drawn at its reference.
+    Linkage(Linkage),
+}
+
+impl Drawable {
+    /// The curve the drawing traces (about `samples` steps) and whether it closes: a
+    /// linkage's along its circuit ([`Linkage::circuit`]), a mechanism's as
+    /// [`Mechanism::curve`] gives it (a revolute one's from its general form).
+    pub fn curve(&self, samples: usize) -> Option<(Vec<Point>, bool)> {
+        self.drawn(samples).map(|(curve, _)| curve)
+    }
+
+    /// The traced curve (`samples` steps) and whether it closes, and the shapes at the
+    /// drawn pose; `None` without a curve.
+    fn drawn(&self, samples: usize) -> Option<((Vec<Point>, bool), Vec<Shape>)> {
+        match self {
+            Drawable::Mechanism(mechanism) => match of_mechanism(mechanism) {
+                Some(linkage) => Drawable::Linkage(linkage).drawn(samples),
+                None => Some((mechanism.curve(samples)?, pose(mechanism))),
+            },
+            Drawable::Linkage(linkage) => {
+                let curve = linkage_curve(linkage, samples)?;
+                let shapes = linkage_shapes(linkage)
+                    .into_iter()
+                    .filter(Shape::is_finite)
+                    .collect();
+                Some((curve, shapes))
+            }
+        }
+    }
+}
+
 /// One result as drawn.
 struct Drawn<'a> {
     /// Position in the result list (picks the colour).
@@ -332,19 +422,19 @@ struct Drawn<'a> {
 }
 
 /// The results that have a curve, and the frame fitted to them and the task.
-fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<'a>>, Viewport) {
+fn layout<'a>(task: &[Point], results: &'a [(String, Drawable)]) -> (Vec<Drawn<'a>>, Viewport) {
     let drawn: Vec<Drawn> = results
         .iter()
         .enumerate()
-        .filter_map(|(index, (label, mechanism))| {
-            let (curve, closed) = mechanism.curve(CURVE_SAMPLES)?;
+        .filter_map(|(index, (label, drawable))| {
+            let ((curve, closed), shapes) = drawable.drawn(CURVE_SAMPLES)?;
             let curve: Vec<Point> = curve.into_iter().filter(finite).collect();
             (!curve.is_empty()).then(|| Drawn {
                 index,
                 label,
                 curve,
                 closed,
-                shapes: pose(mechanism),
+                shapes,
             })
         })
         .collect();
@@ -364,7 +454,19 @@ fn layout<'a>(task: &[Point], results: &'a [(String, Mechanism)]) -> (Vec<Drawn<
 
 /// The frame [`path_svg`] draws `task` and `results` in.
 pub fn path_frame(task: &[Point], results: &[(String, Mechanism)]) -> Viewport {
+    layout(task, &drawables(results)).1
+}
+
+/// The frame [`drawing_svg`] draws `task` and `results` in.
+pub fn drawing_frame(task: &[Point], results: &[(String, Drawable)]) -> Viewport {
     layout(task, results).1
+}
+
+fn drawables(results: &[(String, Mechanism)]) -> Vec<(String, Drawable)> {
+    results
+        .iter()
+        .map(|(label, m)| (label.clone(), Drawable::Mechanism(m.clone())))
+        .collect()
 }
 
 /// A standalone SVG document showing how `results` fit the path `task` (`closed` if the
@@ -373,13 +475,20 @@ pub fn path_frame(task: &[Point], results: &[(String, Mechanism)]) -> Viewport {
 /// * The task points as black dots, joined by a thin polyline (closed if `closed`).
 /// * Each result's curve ([`Mechanism::curve`]) as one `<path>` in its own colour, with a
 ///   legend entry showing its label; results without a curve are left out.
-/// * Each mechanism at one pose, in its colour: a four-bar at the first sample of its
-///   circuit (ground pivots, crank `A0 A`, coupler triangle `A B P`, rocker `B0 B`); a
-///   crank's pivot and link; a rocker's pivot and link to the middle of its arc; a
-///   slider's rail and block at mid-stroke; a trammel's centre and dashed axes; a conic
-///   generator's frame origin.
+/// * Each mechanism at one pose, in its colour: a revolute one from its general form at its
+///   reference ([`Drawable`]; a four-bar at its circuit's start): each link of two joints
+///   as a bar, each of three or more (a coupler triangle `A B P`, a ternary link) as a
+///   plate, each fixed pivot with a ground mark, each moving joint as a small circle, the
+///   traced point filled; a crank's pivot and link; a rocker's pivot and link to the
+///   middle of its arc; a slider's rail and block at mid-stroke; a trammel's centre and
+///   dashed axes; a conic generator's frame origin.
 /// * A light grid, a scale bar labelled in task units, and a title line.
 pub fn path_svg(task: &[Point], closed: bool, results: &[(String, Mechanism)]) -> String {
+    drawing_svg(task, closed, &drawables(results))
+}
+
+/// [`path_svg`] of any results: library mechanisms and linkages in the general form.
+pub fn drawing_svg(task: &[Point], closed: bool, results: &[(String, Drawable)]) -> String {
     let (drawn, frame) = layout(task, results);
     let plot_h = frame.size()[1];
     let width = PLOT_WIDTH + 2.0 * PAD;
@@ -602,11 +711,16 @@ fn draw(out: &mut String, frame: &Viewport, shape: &Shape, colour: &str) {
         );
     };
     match shape {
-        Shape::Link(a, b) => line(out, frame.map(*a), frame.map(*b), r#"stroke-width="3""#),
+        Shape::Link(a, b) => line(
+            out,
+            frame.map(*a),
+            frame.map(*b),
+            r#"class="link" stroke-width="3""#,
+        ),
         Shape::Plate(p) => {
             let _ = writeln!(
                 out,
-                r#"<polygon points="{}" fill="{colour}" fill-opacity="0.15" stroke-width="2.5"/>"#,
+                r#"<polygon class="plate" points="{}" fill="{colour}" fill-opacity="0.15" stroke-width="2.5"/>"#,
                 polyline(frame, p)
             );
         }
@@ -631,14 +745,14 @@ fn draw(out: &mut String, frame: &Viewport, shape: &Shape, colour: &str) {
                 );
             }
             out.push_str("</g>\n");
-            joint(out, [x, y]);
+            joint(out, [x, y], "fixed");
         }
-        Shape::Joint(p) => joint(out, frame.map(*p)),
+        Shape::Joint(p) => joint(out, frame.map(*p), "joint"),
         Shape::Tracer(p) => {
             let [x, y] = frame.map(*p);
             let _ = writeln!(
                 out,
-                r#"<circle cx="{x:.2}" cy="{y:.2}" r="4" fill="{colour}" stroke="white" stroke-width="1"/>"#
+                r#"<circle class="tracer" cx="{x:.2}" cy="{y:.2}" r="4" fill="{colour}" stroke="white" stroke-width="1"/>"#
             );
         }
         Shape::Axis(a, b) => line(
@@ -686,11 +800,12 @@ fn draw(out: &mut String, frame: &Viewport, shape: &Shape, colour: &str) {
     }
 }
 
-/// A revolute joint: a small open circle.
-fn joint(out: &mut String, [x, y]: [f64; 2]) {
+/// A revolute joint: a small open circle (`class` `fixed` on a ground pivot, `joint` on a
+/// moving link).
+fn joint(out: &mut String, [x, y]: [f64; 2], class: &str) {
     let _ = writeln!(
         out,
-        r#"<circle cx="{x:.2}" cy="{y:.2}" r="3.5" fill="white" stroke-width="1.5"/>"#
+        r#"<circle class="{class}" cx="{x:.2}" cy="{y:.2}" r="3.5" fill="white" stroke-width="1.5"/>"#
     );
 }
 
@@ -713,7 +828,7 @@ fn escape(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::linkage::FourBar;
+    use crate::kinematics::linkage::{FourBar, SixBarKind};
     use crate::library::mechanism::Conic;
 
     fn four_bar() -> Mechanism {
@@ -859,9 +974,89 @@ mod tests {
         };
         for g in linkage.ground {
             let [x, y] = frame.map(g);
-            let at = format!(r#"<circle cx="{x:.2}" cy="{y:.2}""#);
+            let at = format!(r#"<circle class="fixed" cx="{x:.2}" cy="{y:.2}""#);
             assert!(svg.contains(&at), "{at}");
         }
+    }
+
+    /// The `(cx, cy)` of every `<circle>` of `class`.
+    fn centres(svg: &str, class: &str) -> Vec<[f64; 2]> {
+        let number = |s: &str, key: &str| -> f64 {
+            let from = s.find(key).expect("the attribute") + key.len();
+            let rest = &s[from..];
+            rest[..rest.find('"').expect("closed")]
+                .parse()
+                .expect("a number")
+        };
+        svg.lines()
+            .filter(|l| l.starts_with(&format!(r#"<circle class="{class}""#)))
+            .map(|l| [number(l, r#"cx=""#), number(l, r#"cy=""#)])
+            .collect()
+    }
+
+    #[test]
+    fn six_bars_draw_bars_plates_pivots_and_joints_from_their_general_form() {
+        for six_bar in crate::report::dxf::tests::six_bars() {
+            let linkage = six_bar.to_linkage().expect("assembles");
+            let results = vec![(
+                six_bar.kind.name().to_string(),
+                Drawable::Linkage(linkage.clone()),
+            )];
+            let svg = drawing_svg(&task(), true, &results);
+            well_formed(&svg);
+            let frame = drawing_frame(&task(), &results);
+            let (plates, bars) = match six_bar.kind {
+                SixBarKind::StephensonIii => (2, 3),
+                SixBarKind::WattI => (3, 2),
+            };
+            assert_eq!(svg.matches(r#"class="plate""#).count(), plates);
+            assert_eq!(svg.matches(r#"class="link""#).count(), bars);
+            assert_eq!(svg.matches("<path").count(), 1);
+            let placed = |class: &str, joints: Vec<usize>| {
+                let mut want: Vec<[f64; 2]> = joints
+                    .iter()
+                    .map(|&j| frame.map(pt(linkage.joints[j])))
+                    .collect();
+                let mut got = centres(&svg, class);
+                let key =
+                    |a: &[f64; 2], b: &[f64; 2]| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]));
+                want.sort_by(key);
+                got.sort_by(key);
+                assert_eq!(got.len(), want.len(), "{class}");
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g[0] - w[0]).abs() <= 0.005 && (g[1] - w[1]).abs() <= 0.005,
+                        "{class}: {g:?} {w:?}"
+                    );
+                }
+            };
+            placed("fixed", linkage.fixed.clone());
+            placed(
+                "joint",
+                (0..8)
+                    .filter(|j| !linkage.fixed.contains(j) && *j != 7)
+                    .collect(),
+            );
+            placed("tracer", vec![7]);
+        }
+    }
+
+    #[test]
+    fn a_four_bar_is_drawn_from_its_general_form() {
+        let results = vec![("four-bar".to_string(), four_bar())];
+        let svg = path_svg(&task(), true, &results);
+        let linkage = of_mechanism(&results[0].1).expect("assembles");
+        let general = drawing_svg(
+            &task(),
+            true,
+            &[("four-bar".to_string(), Drawable::Linkage(linkage))],
+        );
+        assert_eq!(svg, general);
+        assert_eq!(svg.matches(r#"class="plate""#).count(), 1);
+        assert_eq!(svg.matches(r#"class="link""#).count(), 2);
+        assert_eq!(centres(&svg, "fixed").len(), 2);
+        assert_eq!(centres(&svg, "joint").len(), 2);
+        assert_eq!(centres(&svg, "tracer").len(), 1);
     }
 
     #[test]

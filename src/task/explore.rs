@@ -14,12 +14,14 @@ use crate::error::Result;
 use crate::identify::constraints_near;
 use crate::input::{parse_task, TaskFile};
 use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::linkage::Linkage;
 use crate::kinematics::motion::Motion;
 use crate::library::mechanism::Mechanism;
 use crate::limits::MAX_COORDINATE;
 use crate::mechanism::assembly::{assembled_from, constraints_of, reassembled, Constraint};
 use crate::mechanism::frames::{constraint_frames, frames, motion_frames as mechanism_moving};
 use crate::query::assemble_pins;
+use crate::report::svg::Drawable;
 use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
@@ -185,8 +187,43 @@ pub fn mechanism_frames(body: &Value) -> Result<Value> {
 }
 
 /// `POST /api/export/dxf` (`{"mechanism": ...}`): `{"dxf": text}`, the mechanism as
-/// `--dxf` writes it (link plates with pivot holes, one layer per link, the curve).
+/// `--dxf` writes it (link plates with pivot holes, one layer per link, the curve); any
+/// answer's mechanism with a `linkage` is drawn from that alone ([`drawable`]).
 pub fn mechanism_dxf(body: &Value) -> Result<Value> {
     let body = Body::new(body, &["mechanism"])?;
-    Ok(json!({ "dxf": crate::report::dxf::mechanism_dxf(&mechanism(&body)?)? }))
+    let mechanism = body
+        .get("mechanism")
+        .ok_or_else(|| invalid("mechanism must be a mechanism document of an answer"))?;
+    Ok(json!({ "dxf": crate::report::dxf::drawable_dxf(&drawable(mechanism)?)? }))
+}
+
+/// What the drawings (SVG, DXF) show of a mechanism document: its `linkage` (the general
+/// form every revolute answer carries: a path answer's, a motion answer's, a synthesized
+/// design's) when it has one, checked, its joints within the coordinate limit; otherwise
+/// the path answer's mechanism it must be.
+pub fn drawable(document: &Value) -> Result<Drawable> {
+    let Some(linkage) = document.get("linkage") else {
+        let mechanism: Mechanism = serde_json::from_value(document.clone()).map_err(|_| {
+            invalid(
+                "mechanism must be a mechanism document of a path answer, or one with a linkage",
+            )
+        })?;
+        return Ok(Drawable::Mechanism(mechanism.validated()?));
+    };
+    let linkage: Linkage = serde_json::from_value(linkage.clone()).map_err(|e| {
+        invalid(format!(
+            "mechanism.linkage must be a linkage (joints, fixed, crank, dyads, point): {e}"
+        ))
+    })?;
+    linkage.validate()?;
+    if let Some(i) = linkage
+        .joints
+        .iter()
+        .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
+    {
+        return Err(invalid(format!(
+            "mechanism.linkage: joint {i} is beyond the coordinate limit {MAX_COORDINATE:e}"
+        )));
+    }
+    Ok(Drawable::Linkage(linkage))
 }

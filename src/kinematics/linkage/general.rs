@@ -229,6 +229,66 @@ impl Linkage {
         links
     }
 
+    /// The moving links as the joints each carries, for drawing: bars (the crank and each
+    /// dyad's two) that close a triangle are one rigid body (a coupler with its coupler
+    /// point, a ternary link), and triangles sharing a bar are one body too. In order of
+    /// each body's first bar in [`links`](Self::links) (the crank's body first), each
+    /// body's joints ascending; a body with two or more fixed joints is part of the ground
+    /// and left out.
+    pub fn bodies(&self) -> Vec<Vec<usize>> {
+        let bars = self.links();
+        let mut owner: Vec<usize> = (0..bars.len()).collect();
+        fn root(owner: &mut [usize], mut i: usize) -> usize {
+            while owner[i] != i {
+                owner[i] = owner[owner[i]];
+                i = owner[i];
+            }
+            i
+        }
+        let same = |a: [usize; 2], b: [usize; 2]| a == b || a == [b[1], b[0]];
+        for i in 0..bars.len() {
+            for j in i + 1..bars.len() {
+                // Two bars sharing a joint, and a third joining their other ends.
+                let [a, b] = bars[i];
+                let [c, d] = bars[j];
+                let ends = if a == c {
+                    [b, d]
+                } else if a == d {
+                    [b, c]
+                } else if b == c {
+                    [a, d]
+                } else if b == d {
+                    [a, c]
+                } else {
+                    continue;
+                };
+                if let Some(k) = bars.iter().position(|&bar| same(bar, ends)) {
+                    for other in [j, k] {
+                        let (ri, ro) = (root(&mut owner, i), root(&mut owner, other));
+                        owner[ri.max(ro)] = ri.min(ro);
+                    }
+                }
+            }
+        }
+        let mut bodies: Vec<(usize, Vec<usize>)> = Vec::new();
+        for (i, bar) in bars.iter().enumerate() {
+            let r = root(&mut owner, i);
+            match bodies.iter_mut().find(|(first, _)| *first == r) {
+                Some((_, joints)) => joints.extend(bar),
+                None => bodies.push((r, bar.to_vec())),
+            }
+        }
+        bodies
+            .into_iter()
+            .map(|(_, mut joints)| {
+                joints.sort_unstable();
+                joints.dedup();
+                joints
+            })
+            .filter(|joints| joints.iter().filter(|j| self.fixed.contains(j)).count() < 2)
+            .collect()
+    }
+
     /// Every joint at crank rotation `angle` from the reference, each dyad on its
     /// reference side. `None` where some dyad does not close (or the form is invalid).
     pub fn positions(&self, angle: f64) -> Option<Vec<Point>> {

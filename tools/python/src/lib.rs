@@ -37,7 +37,7 @@ use kinatlas::library::yields::{
     count_yields as count_family_yields, family_blocks, YieldCount, YieldTable, YIELD_BLOCK,
 };
 use kinatlas::limits::{within, THREADS};
-use kinatlas::report::svg::path_svg;
+use kinatlas::report::svg::drawing_svg;
 use kinatlas::shape::descriptor::DescriptorKind;
 use kinatlas::task::{
     analyze as analyze_task, describe as describe_task, explore, motion, path, synth, Limits,
@@ -785,6 +785,18 @@ fn mechanism_curve(
     mechanism_text: &str,
     samples: usize,
 ) -> PyResult<(Vec<[f64; 2]>, bool)> {
+    let document: serde_json::Value = serde_json::from_str(mechanism_text)
+        .map_err(|e| Error::new_err(format!("mechanism must be a mechanism document: {e}")))?;
+    if document.get("linkage").is_some()
+        && serde_json::from_value::<Mechanism>(document.clone()).is_err()
+    {
+        // A motion answer's mechanism: its curve is its general form's.
+        let drawable = explore::drawable(&document).map_err(raise)?;
+        let (curve, closed) = py
+            .detach(|| drawable.curve(samples))
+            .ok_or_else(|| Error::new_err("this linkage does not assemble at its reference"))?;
+        return Ok((curve.iter().map(|p| [p.x, p.y]).collect(), closed));
+    }
     let mechanism = mechanism(mechanism_text)?;
     let (curve, closed) = py.detach(|| mechanism.curve(samples)).ok_or_else(|| {
         Error::new_err(format!(
@@ -825,9 +837,14 @@ fn path_drawing(
     let task: Vec<Point> = points.iter().map(|p| Point::new(p[0], p[1])).collect();
     let results = drawn
         .iter()
-        .map(|(label, text)| Ok((label.clone(), mechanism(text)?)))
+        .map(|(label, text)| {
+            let document: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+                Error::new_err(format!("mechanism must be a mechanism document: {e}"))
+            })?;
+            Ok((label.clone(), explore::drawable(&document).map_err(raise)?))
+        })
         .collect::<PyResult<Vec<_>>>()?;
-    Ok(py.detach(|| path_svg(&task, closed, &results)))
+    Ok(py.detach(|| drawing_svg(&task, closed, &results)))
 }
 
 /// One option of a task: keyword, default (JSON text), help and value name.
