@@ -154,14 +154,17 @@ fn path_answers_re_simulated_from_their_linkage_give_their_reported_fit() {
 /// traced origin passes every task pose no farther than the reported deviation.
 #[test]
 fn motion_answers_re_simulated_from_their_linkage_follow_the_task() {
-    let cases: [(&str, &[&str]); 2] = [
+    let cases: [(&str, &[&str]); 3] = [
         ("ch7.6-crank-rocker-motion.csv", &["--grid", "40"]),
+        // Two circle-guided six-bars here do not assemble at the first pose (the follower
+        // dyad cannot close with the pin at its curve's point nearest the task's).
+        ("ch10.6-tangent-lines-motion.csv", &["--grid", "30"]),
         (
             "table8.2-control-positions.csv",
             &["--bspline", "100", "--region=-6,-3,6,3", "--grid", "40"],
         ),
     ];
-    let (mut four_bars, mut six_bars, mut missing_six_bars) = (0, 0, 0);
+    let (mut four_bars, mut six_bars, mut late_references) = (0, 0, 0);
     for (task, options) in cases {
         let file = example(task);
         let mut args = vec!["query", "motion", file.to_str().unwrap()];
@@ -176,15 +179,16 @@ fn motion_answers_re_simulated_from_their_linkage_follow_the_task() {
         for r in doc["results"].as_array().unwrap() {
             let kind = r["type"].as_str().unwrap();
             let m = &r["mechanism"];
-            let Some(l) = linkage_of(r) else {
-                // Only a mechanism that does not assemble near the first pose may lack it.
-                let guide = m["guide"]["family"].as_str();
-                // (Open: some circle-guided six-bars that assemble at every pose get no
-                // form yet; they are counted below, four-bars are not exempt.)
-                let revolute = kind == "four-bar";
-                missing_six_bars += usize::from(kind == "six-bar" && guide != Some("line"));
+            assert!(
+                r.get("linkage").is_none(),
+                "{task}: the linkage is inside mechanism"
+            );
+            let Some(l) = linkage_of(m) else {
+                // Every four-bar and every six-bar guided on a circle or arc has its form
+                // (at the first pose where it assembles); a line-guided one has none.
+                let circle_guided = m["guide"].get("center").is_some();
                 assert!(
-                    !revolute || r["verification"]["unassembled"] != 0,
+                    kind != "four-bar" && !(kind == "six-bar" && circle_guided),
                     "{task}: a revolute {kind} without linkage"
                 );
                 continue;
@@ -229,8 +233,22 @@ fn motion_answers_re_simulated_from_their_linkage_follow_the_task() {
                 assert!((got - length).abs() <= 1e-9 * length, "{task} {kind}");
             }
             let deviation = r["verification"]["position_deviation"].as_f64().unwrap() * scale;
+            // The reference is at the first pose, or (where the mechanism does not assemble
+            // there) at a later one.
             let first = (joint(&l, l.point) - origin(&poses[0])).norm();
-            assert!(first <= deviation + 1e-9 * scale, "{task} {kind}: {first}");
+            let nearest = poses
+                .iter()
+                .map(|pose| (joint(&l, l.point) - origin(pose)).norm())
+                .fold(f64::INFINITY, f64::min);
+            if r["verification"]["unassembled"] == 0 {
+                assert!(first <= deviation + 1e-9 * scale, "{task} {kind}: {first}");
+            } else {
+                assert!(
+                    nearest <= deviation + 1e-9 * scale,
+                    "{task} {kind}: {nearest}"
+                );
+                late_references += usize::from(kind == "six-bar" && first > deviation);
+            }
             // A six-bar's verification lets its follower dyad pass from one side to the
             // other where it is stretched straight (a dead centre, where both sides meet),
             // which a trace of one circuit does not follow: its poses are checked at the
@@ -259,8 +277,8 @@ fn motion_answers_re_simulated_from_their_linkage_follow_the_task() {
         "{four_bars} four-bars, {six_bars} six-bars"
     );
     assert!(
-        missing_six_bars < six_bars,
-        "{missing_six_bars} six-bars without a form"
+        late_references >= 1,
+        "no six-bar unassembled at the first pose was given its form at a later one"
     );
 }
 

@@ -140,13 +140,13 @@ pub struct Identified {
     pub agreement: Option<f64>,
 }
 
-/// One ranked mechanism.
-#[derive(Clone, Debug, Serialize)]
+/// One ranked mechanism. Its JSON is the assembly's fields beside the rank and the rest,
+/// with the `linkage` inside the `mechanism` object (as a path answer's), not beside it.
+#[derive(Clone, Debug)]
 pub struct MotionResult {
     /// 1-based rank.
     pub rank: usize,
     /// The mechanism, its constraints and their verification.
-    #[serde(flatten)]
     pub assembly: Assembly,
     /// Whether it passed its verification: it assembles near every task pose (on a noisy
     /// task, all but one in 25), follows them on one branch in order, is no change-point
@@ -156,18 +156,85 @@ pub struct MotionResult {
     /// Why it did not pass, in this order: `unassembled`, `order-defect`, `branch-changes`,
     /// `change-point`, `deviation`, `undetermined` (the guide's "How motion results are
     /// ranked"). Omitted when it passed.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub failures: Vec<&'static str>,
     /// The information criterion it is ranked by within its group.
     pub criterion: Criterion,
     /// Its figures against the design bounds (whether or not any were given).
     pub design: DesignFigures,
     /// A revolute mechanism (a four-bar; a six-bar whose follower is on a circle or arc) in
-    /// the general linkage form at the task's first pose
-    /// ([`crate::mechanism::general::of_assembly`]); omitted for the others and where it
-    /// does not assemble there.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// the general linkage form at the first task pose where it assembles
+    /// ([`crate::mechanism::general::of_assembly`]), serialized inside the `mechanism`
+    /// object; omitted for the others and where it assembles at no task pose.
     pub linkage: Option<Linkage>,
+}
+
+impl Serialize for MotionResult {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        use crate::mechanism::assembly::{Assembled, Constraint, Defects, Spread, Verification};
+        /// The mechanism object: its dimensions, then its general form.
+        #[derive(Serialize)]
+        struct WithLinkage<'a> {
+            #[serde(flatten)]
+            mechanism: &'a Assembled,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            linkage: Option<&'a Linkage>,
+        }
+        /// The assembly's fields (every one: the pattern below names them all), its
+        /// mechanism with the linkage, and the result's own.
+        #[derive(Serialize)]
+        struct Document<'a> {
+            rank: usize,
+            #[serde(rename = "type")]
+            type_name: &'static str,
+            error: f64,
+            constraints: &'a [Constraint; 2],
+            mechanism: WithLinkage<'a>,
+            verification: &'a Verification,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            defects: Option<&'a Defects>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            spread: Option<&'a Spread>,
+            #[serde(skip_serializing_if = "std::ops::Not::not")]
+            undetermined: bool,
+            passed: bool,
+            #[serde(skip_serializing_if = "<[_]>::is_empty")]
+            failures: &'a [&'static str],
+            criterion: &'a Criterion,
+            design: &'a DesignFigures,
+        }
+        let Assembly {
+            type_name,
+            error,
+            constraints,
+            mechanism,
+            verification,
+            defects,
+            spread,
+            undetermined,
+        } = &self.assembly;
+        Document {
+            rank: self.rank,
+            type_name,
+            error: *error,
+            constraints,
+            mechanism: WithLinkage {
+                mechanism,
+                linkage: self.linkage.as_ref(),
+            },
+            verification,
+            defects: defects.as_ref(),
+            spread: spread.as_ref(),
+            undetermined: *undetermined,
+            passed: self.passed,
+            failures: &self.failures,
+            criterion: &self.criterion,
+            design: &self.design,
+        }
+        .serialize(serializer)
+    }
 }
 
 /// A motion query's answer (DESIGN JSON contract).
@@ -386,10 +453,13 @@ pub fn query_motion(
             passed: r.failures.is_empty(),
             failures: r.failures,
             criterion: r.criterion,
+            // At the first task pose where it assembles (a six-bar's follower dyad may not
+            // close at the first: its pin's nearest point on the coupler curve lies too
+            // near the guide's centre there).
             linkage: motion
                 .poses()
-                .first()
-                .and_then(|pose| of_assembly(&r.assembly, pose)),
+                .iter()
+                .find_map(|pose| of_assembly(&r.assembly, pose)),
             assembly: r.assembly,
             design,
         })
