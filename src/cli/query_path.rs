@@ -55,5 +55,11 @@ pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
     if let Some(dxf) = &args.dxf {
         write_dxf(dxf, report.results.first().map(|r| &r.mechanism))?;
     }
+    if args.json && !options.bounds.is_empty() {
+        // Each result's active bounds (`design.active`), as the task layer answers.
+        let mut doc = serde_json::to_value(&report)?;
+        options.bounds.mark_active(&mut doc);
+        return print(out, true, &doc, String::new);
+    }
     print(out, args.json, &report, || report.to_table())
 }

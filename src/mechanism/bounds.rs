@@ -49,6 +49,11 @@ pub const MOTION_TYPES: [&str; 9] = [
     "conic-generator-swivel",
 ];
 
+/// How near its bound a figure is at its limit (the bound is active): a fraction of the link
+/// ratio's bound, of the pivot box's smaller side, of 90° for the transmission angle — twice
+/// the margin the refinement keeps inside each bound ([`DesignBounds::penalties`]).
+pub const ACTIVE: f64 = 0.02;
+
 /// Task points, at most, located on a circuit to find the part of it a task follows.
 const COVER_POINTS: usize = 256;
 
@@ -233,6 +238,57 @@ impl DesignBounds {
             .into_iter()
             .map(|p| weight * p)
             .collect()
+    }
+
+    /// The bounds a result's figures `design` (its `design` object in an answer document)
+    /// are at the limit of, by option name: `max_link_ratio` when the link ratio is within
+    /// [`ACTIVE`] of its bound, `pivots_in` when a fixed pivot is within [`ACTIVE`] of the
+    /// box's smaller side from an edge, `min_transmission` when the transmission angle comes
+    /// within [`ACTIVE`] of 90° of its bound. A bound the refinement pushed a result against
+    /// is active; one it never came near is not.
+    pub fn active(&self, design: &serde_json::Value) -> Vec<&'static str> {
+        let mut active = Vec::new();
+        if let (Some(k), Some(r)) = (self.max_link_ratio, design["link_ratio"].as_f64()) {
+            if r >= k * (1.0 - ACTIVE) {
+                active.push("max_link_ratio");
+            }
+        }
+        if let Some([x0, y0, x1, y1]) = self.pivots_in {
+            let near = ACTIVE * (x1 - x0).min(y1 - y0);
+            let on_edge = design["pivots"].as_array().is_some_and(|pivots| {
+                pivots.iter().any(|p| match (p[0].as_f64(), p[1].as_f64()) {
+                    (Some(x), Some(y)) => (x - x0).min(x1 - x).min(y - y0).min(y1 - y) <= near,
+                    _ => false,
+                })
+            });
+            if on_edge {
+                active.push("pivots_in");
+            }
+        }
+        if let (Some(d), Some(lo), Some(hi)) = (
+            self.min_transmission_deg,
+            design["transmission_deg"][0].as_f64(),
+            design["transmission_deg"][1].as_f64(),
+        ) {
+            if lo.min(180.0 - hi) <= d + ACTIVE * 90.0 {
+                active.push("min_transmission");
+            }
+        }
+        active
+    }
+
+    /// Writes [`active`](Self::active) into every result's `design` of an answer document
+    /// (`results[i].design.active`, a list of option names, left out when empty).
+    pub fn mark_active(&self, document: &mut serde_json::Value) {
+        if let Some(results) = document["results"].as_array_mut() {
+            for result in results {
+                let active = self.active(&result["design"]);
+                if let (false, Some(design)) = (active.is_empty(), result["design"].as_object_mut())
+                {
+                    design.insert("active".into(), serde_json::json!(active));
+                }
+            }
+        }
     }
 
     /// The bounds drawn in a little, so that the penalized least squares, which settles
@@ -543,6 +599,49 @@ fn covered_samples(loop_points: &[Point], points: &[Point]) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bound_is_active_where_its_figure_is_at_its_limit() {
+        let bounds = DesignBounds {
+            max_link_ratio: Some(2.0),
+            pivots_in: Some([0.0, 0.0, 10.0, 5.0]),
+            min_transmission_deg: Some(30.0),
+            ..Default::default()
+        };
+        let design = |ratio: f64, pivot: [f64; 2], lo: f64| {
+            serde_json::json!({"link_ratio": ratio, "pivots": [[5.0, 2.5], pivot],
+                               "transmission_deg": [lo, 120.0]})
+        };
+        assert!(bounds.active(&design(1.5, [5.0, 2.0], 60.0)).is_empty());
+        assert_eq!(
+            bounds.active(&design(1.99, [5.0, 2.0], 60.0)),
+            ["max_link_ratio"]
+        );
+        assert_eq!(
+            bounds.active(&design(1.5, [9.95, 2.0], 60.0)),
+            ["pivots_in"]
+        );
+        assert_eq!(
+            bounds.active(&design(1.5, [5.0, 2.0], 31.0)),
+            ["min_transmission"]
+        );
+        assert_eq!(
+            bounds.active(&design(2.0, [0.0, 0.05], 30.0)),
+            ["max_link_ratio", "pivots_in", "min_transmission"]
+        );
+        // Without the bound, its figure is never active.
+        assert!(DesignBounds::default()
+            .active(&design(2.0, [0.0, 0.0], 30.0))
+            .is_empty());
+        let mut doc = serde_json::json!({"results": [{"design": design(1.99, [5.0, 2.0], 60.0)},
+                                                     {"design": design(1.0, [5.0, 2.0], 60.0)}]});
+        bounds.mark_active(&mut doc);
+        assert_eq!(
+            doc["results"][0]["design"]["active"],
+            serde_json::json!(["max_link_ratio"])
+        );
+        assert!(doc["results"][1]["design"].get("active").is_none());
+    }
 
     fn crank_rocker() -> FourBar {
         FourBar::from_reference(10.0, 14.0, 0.1745, 11.0, 6.0, 8.0, 10.0, 7.0, 0.6981).unwrap()

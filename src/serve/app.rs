@@ -58,6 +58,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("app/library.js"),
     ),
     (
+        "bounds.js",
+        "text/javascript; charset=utf-8",
+        include_str!("app/bounds.js"),
+    ),
+    (
         "style.css",
         "text/css; charset=utf-8",
         include_str!("app/style.css"),

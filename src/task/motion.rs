@@ -143,6 +143,7 @@ pub fn answer(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
     let motion = given.request.motion.motion(body.poses(limits)?, limits)?;
     let report = query_motion(atlas, &motion, &options)?;
     let mut doc = to_value(&report)?;
+    options.bounds.mark_active(&mut doc);
     if given.maps {
         let map = &report.map;
         doc["maps"] = json!({

@@ -63,5 +63,7 @@ impl PathRequest {
 pub fn answer(atlas: &Atlas, body: &Value, limits: &Limits) -> Result<Value> {
     let body = Body::new(body, &["points", "options"])?;
     let options = body.options::<PathRequest>()?.options(limits)?;
-    to_value(&query_path(atlas, &body.points(limits)?, &options)?)
+    let mut doc = to_value(&query_path(atlas, &body.points(limits)?, &options)?)?;
+    options.bounds.mark_active(&mut doc);
+    Ok(doc)
 }

@@ -7,6 +7,7 @@ import { Plot, bbox, validBox } from './plot.js';
 import { readTask, readFile, fetchExample, fillExamples, MOTION_EXAMPLES } from './task.js';
 import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
 import { framesOf } from './design.js';
+import { boundsOptions, activeText } from './bounds.js';
 
 const FAMILY_ORDER = ['circle', 'arc', 'line', 'ellipse', 'parabola', 'hyperbola', 'four-bar', 'four-bar-portion'];
 
@@ -230,7 +231,7 @@ export function initMotion() {
     $('#maps-info').textContent = '';
     const changed = 'The task changed: press Find mechanisms.';
     clear($('#motion-identified tbody')).append(h('tr', { class: 'empty' }, h('td', { colspan: 6 }, changed)));
-    clear($('#motion-results tbody')).append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, changed)));
+    clear($('#motion-results tbody')).append(h('tr', { class: 'empty' }, h('td', { colspan: 9 }, changed)));
     $('#motion-summary').textContent = '';
     $('#motion-lines-card').hidden = true;
     fitView();
@@ -247,6 +248,7 @@ export function initMotion() {
       lines: $('#motion-lines').checked,
       maps: true,
     };
+    try { Object.assign(options, boundsOptions('motion')); } catch (e) { return showError(e.message); }
     const region = $('#motion-region').value.trim();
     if (region) {
       const r = region.split(/[\s,;]+/).map(Number);
@@ -667,7 +669,7 @@ export function initMotion() {
   function renderResults(answer) {
     const tb = clear($('#motion-results tbody'));
     $('#motion-summary').textContent = `${answer.results.length} · ${answer.query.poses} poses, ${answer.query.closed ? 'closed' : 'open'} · ${num(answer.elapsed_ms, 3)} ms`;
-    if (!answer.results.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'No mechanism found.')));
+    if (!answer.results.length) tb.append(h('tr', { class: 'empty' }, h('td', { colspan: 9 }, 'No mechanism found.')));
     answer.results.forEach((r) => {
       const v = r.verification;
       // `passed` is the engine's verdict on its verification; the ones that failed rank last.
@@ -679,7 +681,8 @@ export function initMotion() {
         h('td', {}, r.rank), h('td', {}, r.type, ' ', verdict), h('td', {}, num(r.error, 3)),
         h('td', {}, r.constraints.map(constraintLabel).join(' + ')),
         h('td', {}, num(v.position_deviation, 3)), h('td', {}, `${num(deg(v.orientation_deviation), 3)}°`),
-        h('td', {}, v.unassembled), h('td', {}, `${v.branch_changes}${v.change_point ? ' (change point)' : ''}`));
+        h('td', {}, v.unassembled), h('td', {}, `${v.branch_changes}${v.change_point ? ' (change point)' : ''}`),
+        h('td', { class: 'active-bounds' }, activeText(r.design)));
       const pick = () => {
         for (const row of tb.querySelectorAll('tr')) row.classList.toggle('selected', row === tr);
         animate({

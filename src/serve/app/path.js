@@ -4,6 +4,7 @@ import { $, h, clear, num, pct, showError, clearMessage, closureOption, numberVa
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
+import { boundsOptions, activeText } from './bounds.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
 export function closureBadge(badge, closed, detected) {
@@ -46,13 +47,15 @@ export function initPath(app) {
     $('#path-details').hidden = true;
     $('#path-closure-info').hidden = true;
     $('#path-summary').textContent = '';
-    clear(table).append(h('tr', { class: 'empty' }, h('td', { colspan: 7 }, 'The task changed: press Find mechanisms.')));
+    clear(table).append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'The task changed: press Find mechanisms.')));
   }
 
   async function run() {
     if (editor.points.length < 3) return showError('Give at least a few points: click on the canvas, or load a file or an example.');
     const k = Math.round(numberValue($('#path-k'), 5));
-    const options = { ...closureOption($('#path-closure')), descriptor: $('#path-descriptor').value, k };
+    let bounds;
+    try { bounds = boundsOptions('path'); } catch (e) { return showError(e.message); }
+    const options = { ...closureOption($('#path-closure')), descriptor: $('#path-descriptor').value, k, ...bounds };
     requests.newTask();
     const n = editor.points.length;
     const answer = await requests.call('/api/query/path', { points: editor.points, options }, {
@@ -77,12 +80,13 @@ export function initPath(app) {
     closureBadge($('#path-closure-info'), q.closed, q.closure_detected);
     $('#path-summary').textContent = `${answer.results.length} of ${answer.library.entries.toLocaleString('en')} entries · ${answer.descriptor} · ${num(answer.elapsed_ms, 3)} ms`;
     clear(table);
-    if (!answer.results.length) table.append(h('tr', { class: 'empty' }, h('td', { colspan: 7 }, 'No mechanism found.')));
+    if (!answer.results.length) table.append(h('tr', { class: 'empty' }, h('td', { colspan: 8 }, 'No mechanism found.')));
     answer.results.forEach((r, i) => {
       const m = r.mechanism;
       const tr = h('tr', { 'data-rank': r.rank, 'data-index': i, 'data-family': r.family, 'data-fit': r.fit_error, tabindex: 0 },
         h('td', {}, r.rank), h('td', {}, m.type), h('td', {}, r.family), h('td', { class: 'fit' }, pct(r.fit_error)),
-        h('td', {}, num(r.shape_error, 3)), h('td', {}, m.grashof || '—'), h('td', { class: 'transmission' }, m.type === 'four-bar' ? '…' : '—'));
+        h('td', {}, num(r.shape_error, 3)), h('td', {}, m.grashof || '—'), h('td', { class: 'transmission' }, m.type === 'four-bar' ? '…' : '—'),
+        h('td', { class: 'active-bounds' }, activeText(r.design)));
       tr.addEventListener('click', () => select(i));
       tr.addEventListener('keydown', (e) => { if (e.key === 'Enter') select(i); });
       table.append(tr);
