@@ -996,7 +996,7 @@ mod tests {
 
     #[test]
     fn six_bars_draw_bars_plates_pivots_and_joints_from_their_general_form() {
-        for six_bar in crate::report::dxf::tests::six_bars() {
+        for six_bar in crate::report::dxf::fixtures::six_bars() {
             let linkage = six_bar.to_linkage().expect("assembles");
             let results = vec![(
                 six_bar.kind.name().to_string(),

@@ -51,7 +51,10 @@ class Answer(dict):  # type: ignore[type-arg]
 
 
 class Mechanism(Answer):
-    """A path answer's mechanism document (``{"type": "four-bar", "ground": ..., ...}``)."""
+    """An answer's mechanism document (``{"type": "four-bar", "ground": ..., ...}``): a path
+    answer's, a synthesized design's or a motion result's. One with a ``linkage`` (every
+    revolute one) is drawn from that general form alone by ``.to_svg()`` and ``.to_dxf()``;
+    ``.curve()``, ``.frames()`` take a path answer's."""
 
     @property
     def type(self) -> str:
@@ -278,6 +281,11 @@ _MOTION_OPTIONS = ("bspline", "interpolate", "open", "closed")
 class MotionResult(Answer):
     """One result of a motion query: a mechanism made of two identified constraints."""
 
+    def __init__(self, doc: Dict[str, Any]) -> None:
+        super().__init__(doc)
+        if isinstance(self.get("mechanism"), dict):
+            self["mechanism"] = Mechanism(self["mechanism"])
+
     @property
     def rank(self) -> int:
         return int(self["rank"])
@@ -296,8 +304,10 @@ class MotionResult(Answer):
         return constraints
 
     @property
-    def mechanism(self) -> Dict[str, Any]:
-        mechanism: Dict[str, Any] = self["mechanism"]
+    def mechanism(self) -> Mechanism:
+        """The mechanism: its dimensions, and its ``linkage`` when it is revolute (a
+        four-bar, a circle-guided six-bar), which ``.to_svg()`` and ``.to_dxf()`` draw."""
+        mechanism: Mechanism = self["mechanism"]
         return mechanism
 
     @property
