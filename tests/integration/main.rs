@@ -5,6 +5,7 @@ mod analyze;
 mod bad_input;
 mod browser;
 mod browser_keep;
+mod browser_bounds;
 mod common;
 mod compare;
 mod convexity;
