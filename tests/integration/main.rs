@@ -4,8 +4,8 @@
 mod analyze;
 mod bad_input;
 mod browser;
-mod browser_keep;
 mod browser_bounds;
+mod browser_keep;
 mod common;
 mod compare;
 mod convexity;
