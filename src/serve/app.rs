@@ -33,6 +33,11 @@ const FILES: &[(&str, &str, &str)] = &[
         include_str!("app/mech.js"),
     ),
     (
+        "edit.js",
+        "text/javascript; charset=utf-8",
+        include_str!("app/edit.js"),
+    ),
+    (
         "design.js",
         "text/javascript; charset=utf-8",
         include_str!("app/design.js"),

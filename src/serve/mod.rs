@@ -22,7 +22,7 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use crate::cancel::{Cancel, Worker};
 use crate::error::{Error, Result, Wording};
 use crate::library::atlas::Atlas;
-use crate::task::{analyze, compare, describe, explore, motion, path, synth, Limits};
+use crate::task::{analyze, compare, describe, explore, linkage, motion, path, synth, Limits};
 
 /// Longest a connection may take to send a request's head, or wait idle between requests,
 /// before it is closed.
@@ -219,6 +219,14 @@ pub fn router(atlas: Atlas, limits: Limits, addr: SocketAddr) -> Result<Router> 
         .route(
             "/api/mechanism/frames",
             post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_frames(b))),
+        )
+        .route(
+            "/api/linkage/frames",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| linkage::frames(b, l))),
+        )
+        .route(
+            "/api/linkage/refine",
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| linkage::refine(b, l))),
         )
         .route(
             "/api/analyze",

@@ -24,7 +24,7 @@ use crate::shape::align::curve_spectrum;
 use crate::shape::curve::Curve;
 
 /// Most frames of a mechanism's animation.
-const MAX_FRAMES: usize = 2_000;
+pub(crate) const MAX_FRAMES: usize = 2_000;
 
 /// `POST /api/task/read` (`{"text", "name", "kind"}`): a task file's text read by the one
 /// task-file reader, `{"kind": "path", "points"}` or `{"kind": "motion", "poses"}` with

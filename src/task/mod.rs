@@ -14,6 +14,7 @@ pub mod compare;
 pub mod convexity;
 pub mod describe;
 pub mod explore;
+pub mod linkage;
 pub mod motion;
 mod options;
 pub mod path;

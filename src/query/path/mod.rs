@@ -39,11 +39,11 @@ use crate::shape::descriptor::DescriptorKind;
 use crate::shape::spline::{described_curve, SPARSE_PATH_POINTS};
 
 use candidates::{aligned_candidates, realigned, redescribed, Candidate};
-pub use refine::path_dimensions;
 use refine::{
     best_distinct, placed_results, ranking_criterion, refine_in_two_rounds, Within, FULLY_REFINED,
     FULL_REFINEMENT, SPARSE_FULL_REFINEMENT, SPARSE_REFINEMENT_FACTOR,
 };
+pub use refine::{path_dimensions, refine_placed};
 
 /// Options of a path query.
 #[derive(Clone, Debug)]

@@ -134,6 +134,24 @@ pub(super) fn refine_in_two_rounds(
     Ok(refined)
 }
 
+/// The full refinement of a path query started at `mechanism`, placed in the task's own
+/// coordinates (the explorer's "refine from here"): the task normalized as the query
+/// normalizes it, the mechanism refined there and placed back, with its honest fit
+/// (DESIGN `fit_error`). The refinement keeps a four-bar's circuit.
+pub fn refine_placed(points: &[Point], mechanism: &Mechanism) -> Result<(Mechanism, f64)> {
+    let task = super::normalize(points);
+    let inverse = Complex64::new(1.0 / task.scale, 0.0);
+    let start = mechanism.transformed(inverse, -task.center * inverse)?;
+    let options = if points.len() < crate::shape::spline::SPARSE_PATH_POINTS {
+        SPARSE_FULL_REFINEMENT
+    } else {
+        FULL_REFINEMENT
+    };
+    let refined = denormalize(&task, &refine(&task.points, &start, &options))?;
+    let error = fit_error(points, &refined);
+    Ok((refined, error))
+}
+
 /// The [`Criterion`] a path's mechanism is ranked by: its fit error `error` (the RMS of its
 /// `points` residuals over the task's size) against its curve's dimensions
 /// ([`path_dimensions`]).

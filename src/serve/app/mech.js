@@ -1,7 +1,9 @@
-// Drawing mechanisms to scale and animating them: a path answer's mechanism from its
+// Drawing mechanisms to scale and animating them: any answer's mechanism from its general
+// linkage form (the /api/linkage/frames document: links as bars, rigid triangles as plates,
+// fixed pivots as grounds, the traced point), the other path mechanisms from their
 // /api/mechanism/frames document, and the frame player (play/pause and a slider).
 
-import { s, clear, num, deg } from './util.js';
+import { s, clear, num, deg, api, showError } from './util.js';
 
 /** Plays frames 0..n-1 in a loop (`period` ms per loop); the slider sets the frame. */
 export class Player {
@@ -119,6 +121,90 @@ export function framePoints(frames) {
   return pts;
 }
 
+/** The four-bar's joint names in its general form ([A0, B0, A, B, P]); `J<i>` otherwise. */
+const FOUR_BAR_NAMES = ['A0', 'B0', 'A', 'B', 'P'];
+
+/** What a linkage's joint `i` is called in the drawing (its `data-joint`). */
+export function jointName(frames, i) {
+  return frames.type === 'four-bar' ? FOUR_BAR_NAMES[i] : `J${i}`;
+}
+
+const linkageCache = new Map();
+
+/**
+ * The /api/linkage/frames document of `linkage` (with the task `points` its fit too), asked
+ * once per linkage and task; null when the engine refuses it (the error shown unless `quiet`).
+ */
+export function linkageFramesOf(linkage, points = null, { quiet = false, frames = 120 } = {}) {
+  const body = { linkage, frames };
+  if (points && points.length) body.points = points;
+  const key = JSON.stringify(body);
+  if (!linkageCache.has(key)) {
+    if (linkageCache.size > 64) linkageCache.clear();
+    linkageCache.set(key, api('/api/linkage/frames', body).catch((e) => {
+      linkageCache.delete(key);
+      if (!quiet) showError(e.message, '/api/linkage/frames');
+      return null;
+    }));
+  }
+  return linkageCache.get(key);
+}
+
+/** Each loop's transmission angle range of a linkage frames document, in degrees. */
+export function loopsText(frames) {
+  const t = frames && frames.transmission;
+  if (!t || !t.length) return '—';
+  return t.map((l) => `${deg(l.range[0]).toFixed(1)}°–${deg(l.range[1]).toFixed(1)}°`).join(', ');
+}
+
+/**
+ * The static part of a linkage's drawing (its traced curve, the ground line between its
+ * fixed pivots and their ground symbols) in `g`.
+ */
+function drawLinkageStatic(plot, g, frames, prefix) {
+  const curve = s('polyline', {
+    id: `${prefix}coupler-curve`, class: 'curve', points: plot.points([...frames.curve, frames.curve[0]]),
+  }, g);
+  curve.dataset.closed = 'true';
+  const at = frames.linkage.joints;
+  const fixed = frames.linkage.fixed;
+  for (let k = 1; k < fixed.length; k++) link(plot, g, at[fixed[k - 1]], at[fixed[k]], '', { class: 'ground-line' });
+  for (const i of fixed) ground(plot, g, at[i]);
+}
+
+/**
+ * A linkage at one frame in `g`: its rigid triangles as plates, every link as a bar (the
+ * crank, the rocker and coupler of a four-bar named as the path page always named them),
+ * every joint (`data-joint`, `data-index`) and the traced point.
+ */
+function drawLinkageFrame(plot, g, frames, i, prefix) {
+  const f = frames.frames[i];
+  const j = f.joints, l = frames.linkage;
+  const plates = frames.plates || [];
+  plates.forEach((tri, k) => {
+    s('polygon', { points: plot.points(tri.map((n) => j[n])), class: 'plate', id: k === 0 ? `${prefix}link-coupler` : `${prefix}plate-${k}`, 'data-plate': tri.join('-') }, g);
+  });
+  const inPlate = ([a, b]) => plates.some((t) => t.includes(a) && t.includes(b));
+  let rocker = false;
+  for (const [a, b] of frames.links) {
+    const crank = a === l.crank[0] && b === l.crank[1];
+    const fromGround = !crank && (l.fixed.includes(a) || l.fixed.includes(b));
+    let cls = crank ? 'crank' : fromGround ? 'rocker' : inPlate([a, b]) ? 'bar in-plate' : 'bar';
+    const attrs = { 'data-link': `${a}-${b}` };
+    if (crank) attrs.id = `${prefix}link-crank`;
+    else if (fromGround && !rocker) { attrs.id = `${prefix}link-rocker`; rocker = true; }
+    link(plot, g, j[a], j[b], cls, attrs);
+  }
+  j.forEach((p, n) => {
+    if (n === l.point) return;
+    const fixed = l.fixed.includes(n);
+    const e = joint(plot, g, p, fixed ? 5 : 4.5, fixed ? 'joint fixed' : 'joint', { 'data-joint': jointName(frames, n), 'data-index': n });
+    e.dataset.x = String(p[0]);
+    e.dataset.y = String(p[1]);
+  });
+  return j[l.point];
+}
+
 /**
  * A path answer's mechanism drawn on a TaskEditor's plot: its curve, fixed pivots, links and
  * coupler point at one frame. `prefix` makes the element ids unique per page.
@@ -142,6 +228,7 @@ export class MechanismView {
   describeFrame(i, n) {
     const f = this.frames && this.frames.frames[i];
     if (!f) return '';
+    if (this.frames.linkage) return `input ${num(deg(f.input), 4)}°  (${i + 1}/${n})`;
     return this.frames.type === 'four-bar' ? `φ = ${num(deg(f.input), 4)}°  (${i + 1}/${n})` : `t = ${f.input.toFixed(3)}  (${i + 1}/${n})`;
   }
 
@@ -170,9 +257,20 @@ export class MechanismView {
     clear(this.plot.layer('mech'));
   }
 
+  /** New frames of the same mechanism (an edit): drawn at once, the view and frame kept. */
+  update(doc, frames) {
+    this.doc = doc;
+    this.frames = frames;
+    this.editor.extra = framePoints(frames);
+    this.player.setCount(frames.frames.length);
+    this.drawStatic();
+    this.drawFrame(this.player.frame);
+  }
+
   drawStatic() {
     const g = clear(this.plot.layer('under'));
     const f = this.frames;
+    if (f.linkage) return drawLinkageStatic(this.plot, g, f, this.prefix);
     const curve = s('polyline', {
       id: `${this.prefix}coupler-curve`, class: 'curve',
       points: this.plot.points(f.closed ? [...f.curve, f.curve[0]] : f.curve),
@@ -201,7 +299,12 @@ export class MechanismView {
     const g = clear(this.plot.layer('mech'));
     const f = this.frames && this.frames.frames[i];
     if (!f) return;
-    const j = f.joints, d = this.doc, plot = this.plot;
+    const d = this.doc, plot = this.plot;
+    if (this.frames.linkage) {
+      const traced = drawLinkageFrame(plot, g, this.frames, i, this.prefix);
+      return this.drawPoint(g, traced, i);
+    }
+    const j = f.joints;
     if (d.type === 'four-bar') {
       s('polygon', { points: plot.points([j.A, j.B, j.P]), class: 'plate', id: `${this.prefix}link-coupler` }, g);
       link(plot, g, j.A0, j.A, 'crank', { id: `${this.prefix}link-crank` });
@@ -221,9 +324,15 @@ export class MechanismView {
       joint(plot, g, j.A, 3.5);
       joint(plot, g, j.B, 3.5);
     }
-    const p = joint(plot, g, j.P, 5.5, 'coupler-point', { id: `${this.prefix}coupler-point` });
-    p.dataset.x = String(j.P[0]);
-    p.dataset.y = String(j.P[1]);
-    p.dataset.frame = String(i);
+    this.drawPoint(g, j.P, i);
+  }
+
+  /** The traced point at `p` (frame `i`), over everything else. */
+  drawPoint(g, p, i) {
+    const e = joint(this.plot, g, p, 5.5, 'coupler-point', { id: `${this.prefix}coupler-point` });
+    e.dataset.x = String(p[0]);
+    e.dataset.y = String(p[1]);
+    e.dataset.frame = String(i);
+    if (this.onDrawn) this.onDrawn(g, i);
   }
 }

@@ -2,7 +2,8 @@
 
 import { $, h, clear, num, pct, showError, clearMessage, closureOption, numberValue, pool, Requests, isDropped } from './util.js';
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
-import { MechanismView } from './mech.js';
+import { MechanismView, linkageFramesOf, loopsText } from './mech.js';
+import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
@@ -31,6 +32,7 @@ export function initPath(app) {
     editor, controls: $('#path-mech-controls'), button: $('#play'), slider: $('#input-slider'),
     label: $('#input-label'),
   });
+  const edit = new LinkageEditor({ view, panel: $('#path-edit'), task: () => editor.points });
   const downloads = wireDownloads({
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
@@ -42,6 +44,7 @@ export function initPath(app) {
     state.answer = null;
     state.doc = null;
     view.hide();
+    edit.detach();
     delete $('#path-results').dataset.points;
     $('#path-details').hidden = true;
     $('#path-closure-info').hidden = true;
@@ -110,19 +113,23 @@ export function initPath(app) {
   async function showDoc(r, doc, c) {
     state.doc = doc;
     for (const b of $('#cognates').children) b.classList.toggle('active', b.dataset.cognate === String(c));
-    const frames = await framesOf(doc);
+    // A revolute answer is drawn, animated and edited from its general linkage form.
+    const frames = doc.linkage ? await linkageFramesOf(doc.linkage, editor.points) : await framesOf(doc);
     if (state.doc !== doc) return;
     state.frames = frames;
     if (!frames) {
       view.hide();
+      edit.detach();
       return;
     }
     view.show(doc, frames);
+    if (frames.linkage) edit.attach(doc, frames);
+    else edit.detach();
     $('#path-details').hidden = false;
     $('#path-selected-name').textContent = `rank ${r.rank} · ${r.family}${c ? ` · cognate ${c}` : ''}`;
     showDims($('#path-dims'), doc, [
       ['fit error', pct(r.fit_error)], ['shape error', num(r.shape_error)],
-      ['transmission angle', transmissionText(frames)], ['library entry', r.library_entry],
+      ['transmission angle', frames.linkage ? loopsText(frames) : transmissionText(frames)], ['library entry', r.library_entry],
     ]);
     downloads.update(state.answer, doc, frames);
   }
@@ -163,5 +170,5 @@ export function initPath(app) {
     e.target.value = '';
   });
   $('#path-run').addEventListener('click', run);
-  return { editor, view };
+  return { editor, view, edit };
 }

@@ -23,6 +23,8 @@ const STYLE = `
 .plate { fill: #1971c2; fill-opacity: .18; stroke: #1971c2; stroke-width: 2.5; stroke-linejoin: round; }
 .joint { fill: #fff; stroke: #212529; stroke-width: 1.6; }
 .coupler-point { fill: #d6336c; stroke: #fff; stroke-width: 1.5; }
+.link.bar.in-plate { stroke-width: 3; }
+.mech [data-index], .mech .coupler-point { cursor: grab; }
 .block { fill: #fab005; fill-opacity: .8; stroke: #5c4400; stroke-width: 1.2; }
 .guide { stroke: #868e96; stroke-width: 1.2; stroke-dasharray: 8 4; fill: none; }
 .body { fill: #495057; fill-opacity: .08; stroke: #495057; stroke-width: 1; }
