@@ -41,8 +41,8 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// The server and the driver, stopped when dropped (the driver with its browser: it runs in
 /// its own process group).
-struct Processes {
-    _server: Served,
+pub(crate) struct Processes {
+    pub(crate) _server: Served,
     driver: Child,
     profile: tempfile::TempDir,
 }
@@ -60,12 +60,12 @@ impl Drop for Processes {
 }
 
 /// A page of the app in the browser.
-struct App {
-    driver: WebDriver,
+pub(crate) struct App {
+    pub(crate) driver: WebDriver,
     url: String,
     name: &'static str,
     started: Instant,
-    _processes: Processes,
+    pub(crate) _processes: Processes,
 }
 
 fn free_port() -> u16 {
@@ -84,7 +84,7 @@ fn screenshots() -> PathBuf {
     dir
 }
 
-fn example(name: &str) -> String {
+pub(crate) fn example(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("library/examples")
         .join(name)
@@ -160,14 +160,14 @@ impl App {
     }
 
     /// Opens page `page` of the app and waits for the library summary.
-    async fn open(&self, page: &str) -> WebDriverResult<()> {
+    pub(crate) async fn open(&self, page: &str) -> WebDriverResult<()> {
         self.driver.goto(format!("{}#{page}", self.url)).await?;
         self.wait_for("document.body.dataset.ready === 'true'", "the app to load")
             .await?;
         Ok(())
     }
 
-    async fn js(&self, script: &str) -> WebDriverResult<Value> {
+    pub(crate) async fn js(&self, script: &str) -> WebDriverResult<Value> {
         Ok(self
             .driver
             .execute(script, Vec::new())
@@ -177,7 +177,7 @@ impl App {
     }
 
     /// Waits (up to 30 s) for `condition` (a JS expression) to be truthy; its value.
-    async fn wait_for(&self, condition: &str, what: &str) -> WebDriverResult<Value> {
+    pub(crate) async fn wait_for(&self, condition: &str, what: &str) -> WebDriverResult<Value> {
         let started = Instant::now();
         let script = format!("return ({condition}) || null;");
         loop {
@@ -203,13 +203,13 @@ impl App {
         Ok(v.as_str().map(str::to_string))
     }
 
-    async fn find(&self, css: &str) -> WebDriverResult<WebElement> {
+    pub(crate) async fn find(&self, css: &str) -> WebDriverResult<WebElement> {
         self.driver.find(By::Css(css)).await
     }
 
     /// Attribute `name` of the element `css` selects, read in one script: the drawings are
     /// redrawn every frame, so a found element may be gone by the next command.
-    async fn attr(&self, css: &str, name: &str) -> WebDriverResult<Option<String>> {
+    pub(crate) async fn attr(&self, css: &str, name: &str) -> WebDriverResult<Option<String>> {
         let v = self
             .driver
             .execute(
@@ -220,14 +220,14 @@ impl App {
         Ok(v.json().as_str().map(str::to_string))
     }
 
-    async fn attr_f64(&self, css: &str, name: &str) -> WebDriverResult<f64> {
+    pub(crate) async fn attr_f64(&self, css: &str, name: &str) -> WebDriverResult<f64> {
         let v = self.attr(css, name).await?.unwrap_or_default();
         Ok(v.parse()
             .unwrap_or_else(|_| panic!("{css} [{name}] is not a number: {v:?}")))
     }
 
     /// Notes how long the test has run when it reaches `step`.
-    fn step(&self, step: &str) {
+    pub(crate) fn step(&self, step: &str) {
         eprintln!(
             "{}: {step} at {:.1} s",
             self.name,
@@ -236,7 +236,7 @@ impl App {
     }
 
     /// A screenshot of the whole page (the window stretched to its height for the shot).
-    async fn screenshot(&self, step: &str) -> WebDriverResult<()> {
+    pub(crate) async fn screenshot(&self, step: &str) -> WebDriverResult<()> {
         let file = screenshots().join(format!("{}-{step}.png", self.name));
         let height = self
             .js("window.scrollTo(0, 0); return document.documentElement.scrollHeight;")
@@ -259,7 +259,10 @@ impl App {
 
 /// Runs `test` on a fresh browser and server; then the page must have logged no error and
 /// shown no error message.
-fn browser_test(name: &'static str, test: impl AsyncFnOnce(&App) -> WebDriverResult<()>) {
+pub(crate) fn browser_test(
+    name: &'static str,
+    test: impl AsyncFnOnce(&App) -> WebDriverResult<()>,
+) {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let missing: Vec<&str> = [CHROMIUM, CHROMEDRIVER]
         .into_iter()
@@ -341,14 +344,14 @@ async fn body_pose(app: &App) -> WebDriverResult<Value> {
         .await
 }
 
-async fn curve(app: &App, css: &str) -> WebDriverResult<Vec<(f64, f64)>> {
+pub(crate) async fn curve(app: &App, css: &str) -> WebDriverResult<Vec<(f64, f64)>> {
     Ok(svg_points(
         &app.attr(css, "points").await?.unwrap_or_default(),
     ))
 }
 
 /// Uploads the Table 6.2 path: rank 1 fits it to well under 0.1 % and is drawn.
-async fn upload_table_6_2(app: &App) -> WebDriverResult<()> {
+pub(crate) async fn upload_table_6_2(app: &App) -> WebDriverResult<()> {
     app.open("path").await?;
     app.step("app loaded");
     app.find("#path-file")

@@ -4,6 +4,7 @@
 mod analyze;
 mod bad_input;
 mod browser;
+mod browser_edit;
 mod common;
 mod compare;
 mod convexity;

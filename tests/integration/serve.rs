@@ -410,6 +410,12 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"region": [1, 2]}}).to_string(), 400, "four numbers"),
         ("/api/query/motion", json!({"poses": poses_of("ch7.6-crank-rocker-motion.csv"), "options": {"bspline": 5000}}).to_string(), 413, "at most 1000"),
         ("/api/mechanism/frames", json!({"mechanism": {"type": "crank", "center": [0, 0], "radius": -1}}).to_string(), 400, "positive"),
+        ("/api/linkage/frames", "{}".into(), 400, "linkage must be a linkage in the general form"),
+        ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}, "frames": 5000}).to_string(), 400, "frames must be an integer between 2 and 2000"),
+        ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [1e60, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "beyond the coordinate limit"),
+        ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [1, 0], [1, 0], [1, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "does not assemble"),
+        ("/api/linkage/refine", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "\"points\""),
+        ("/api/linkage/refine", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2], [5, 3]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1], [4, 3, 1]], "point": 4}, "points": good["points"]}).to_string(), 400, "refine takes a four-bar"),
         ("/api/nowhere", "{}".into(), 404, "no such route"),
     ];
     for (route, body, status, message) in cases {
@@ -615,4 +621,63 @@ fn idle_and_dribbling_connections_are_closed() {
         &json!({"points": points_of("table6.2-closed.csv")}),
     );
     assert_eq!(status, 200, "{doc}");
+}
+
+/// The page's editing routes on a path answer: its linkage re-simulated fits the task as the
+/// answer says, a moved pivot fits worse, and the refinement from there recovers the fit.
+#[test]
+fn an_answers_linkage_re_simulates_to_its_fit_and_refines_back_after_an_edit() {
+    let server = Served::start(tiny_library(), &[]);
+    let points = points_of("table6.2-closed.csv");
+    let (status, answer) = server.post("/api/query/path", &json!({"points": points}));
+    assert_eq!(status, 200, "{answer}");
+    let best = &answer["results"][0];
+    let linkage = best["mechanism"]["linkage"].clone();
+    let (status, frames) = server.post(
+        "/api/linkage/frames",
+        &json!({"linkage": linkage, "points": points, "frames": 60}),
+    );
+    assert_eq!(status, 200, "{frames}");
+    let fit = frames["fit_error"].as_f64().unwrap();
+    let reported = best["fit_error"].as_f64().unwrap();
+    assert!(
+        (fit - reported).abs() <= 1e-3 * reported,
+        "re-simulated {fit}, answered {reported}"
+    );
+    assert_eq!(frames["type"], "four-bar");
+    assert_eq!(frames["grashof"], best["mechanism"]["grashof"]);
+    assert_eq!(frames["frames"].as_array().unwrap().len(), 60);
+    assert_eq!(frames["frames"][0]["joints"], linkage["joints"]);
+    assert_eq!(frames["verification"]["verified"], true);
+    assert_eq!(frames["plates"], json!([[2, 3, 4]]));
+    // The rocker's pivot moved by 2% of the ground line.
+    let mut edited = linkage.clone();
+    let ground = (linkage["joints"][1][0].as_f64().unwrap()
+        - linkage["joints"][0][0].as_f64().unwrap())
+    .hypot(linkage["joints"][1][1].as_f64().unwrap() - linkage["joints"][0][1].as_f64().unwrap());
+    edited["joints"][1][0] = json!(linkage["joints"][1][0].as_f64().unwrap() + 0.02 * ground);
+    let (status, moved) = server.post(
+        "/api/linkage/frames",
+        &json!({"linkage": edited, "points": points}),
+    );
+    assert_eq!(status, 200, "{moved}");
+    let worse = moved["fit_error"].as_f64().unwrap();
+    assert!(worse > 2.0 * fit, "moved {worse}, answer {fit}");
+    let (status, refined) = server.post(
+        "/api/linkage/refine",
+        &json!({"linkage": edited, "points": points}),
+    );
+    assert_eq!(status, 200, "{refined}");
+    assert_eq!(refined["improved"], true);
+    assert_eq!(refined["start_fit_error"].as_f64().unwrap(), worse);
+    let back = refined["fit_error"].as_f64().unwrap();
+    assert!(back <= fit * (1.0 + 1e-6), "refined {back}, answer {fit}");
+    // The refined linkage re-simulates to the fit the refinement reports.
+    let (status, again) = server.post(
+        "/api/linkage/frames",
+        &json!({"linkage": refined["linkage"], "points": points}),
+    );
+    assert_eq!(status, 200, "{again}");
+    assert_eq!(again["fit_error"].as_f64().unwrap(), back);
+    assert_eq!(refined["mechanism"]["type"], "four-bar");
 }

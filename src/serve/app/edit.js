@@ -6,7 +6,7 @@
 // (/api/linkage/refine: the path query's refinement started at the edited four-bar).
 
 import { h, clear, num, pct, api, isDropped } from './util.js';
-import { jointName, loopsText } from './mech.js';
+import { jointName, loopsText, linkageFramesOf } from './mech.js';
 
 const copy = (linkage) => JSON.parse(JSON.stringify(linkage));
 const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
@@ -47,19 +47,43 @@ export class LinkageEditor {
     this.redoButton = button('redo', 'Redo', 'Redo (Ctrl+Shift+Z)', () => this.redo());
     this.refineButton = button('refine', 'Refine from here', 'Refine the edited four-bar on the task', () => this.refine());
     this.resetButton = button('reset', 'Back to the answer', 'Undoably return to the answer as found', () => this.reset());
+    this.startButton = button('start', 'Edit this design', 'Draw it from its linkage and edit it', () => this.start());
     this.readout = h('dl', { id: id('readout'), class: 'dims' });
     this.status = h('p', { id: id('status'), class: 'hint' }, 'Drag a joint, a pivot or the traced point; or type a dimension below.');
     this.table = h('div', { id: id('dims'), class: 'edit-dims' });
-    clear(this.panel).append(
-      h('h4', {}, 'Edit the mechanism'),
-      h('div', { class: 'row' }, this.undoButton, this.redoButton, this.refineButton, this.resetButton),
-      this.readout, this.status, this.table,
-    );
+    this.controls = h('div', {}, h('div', { class: 'row' }, this.undoButton, this.redoButton, this.refineButton, this.resetButton),
+      this.readout, this.status, this.table);
+    clear(this.panel).append(h('h4', {}, 'Edit the mechanism'), this.startButton, this.controls);
     this.panel.hidden = true;
+  }
+
+  /**
+   * Offers to edit answer `doc`, drawn another way, by its `linkage`: a button that redraws
+   * it from the linkage and starts editing.
+   */
+  offer(doc, linkage) {
+    this.detach();
+    this.offered = { doc, linkage };
+    this.panel.hidden = false;
+    this.startButton.hidden = false;
+    this.controls.hidden = true;
+  }
+
+  async start() {
+    if (!this.offered) return;
+    const { doc, linkage } = this.offered;
+    const g = this.generation;
+    const frames = await linkageFramesOf(linkage, this.task());
+    if (!frames || g !== this.generation) return;
+    this.view.show(doc, frames, { fit: false });
+    this.attach(doc, frames);
   }
 
   /** Starts editing the linkage `frames` (a /api/linkage/frames document) of answer `doc`. */
   attach(doc, frames) {
+    this.offered = null;
+    this.startButton.hidden = true;
+    this.controls.hidden = false;
     this.generation += 1;
     this.doc = doc;
     this.frames = frames;
@@ -76,6 +100,7 @@ export class LinkageEditor {
 
   detach() {
     this.generation += 1;
+    this.offered = null;
     this.linkage = null;
     this.frames = null;
     this.panel.hidden = true;

@@ -32,7 +32,7 @@ export function initPath(app) {
     editor, controls: $('#path-mech-controls'), button: $('#play'), slider: $('#input-slider'),
     label: $('#input-label'),
   });
-  const edit = new LinkageEditor({ view, panel: $('#path-edit'), task: () => editor.points });
+  const edit = new LinkageEditor({ view, panel: $('#path-edit'), task: () => editor.points, prefix: 'path-' });
   const downloads = wireDownloads({
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));

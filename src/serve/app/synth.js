@@ -4,6 +4,7 @@
 import { $, h, clear, num, pct, deg, showError, clearMessage, closureOption, numberValue, Requests, isDropped } from './util.js';
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
+import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
 
@@ -55,6 +56,7 @@ export function initSynth(app) {
     editor, controls: $('#synth-mech-controls'), button: $('#synth-play'), slider: $('#synth-input-slider'),
     label: $('#synth-input-label'), prefix: 'synth-',
   });
+  const edit = new LinkageEditor({ view, panel: $('#synth-edit'), task: () => editor.points, prefix: 'synth-' });
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
@@ -65,6 +67,7 @@ export function initSynth(app) {
     state.answer = null;
     state.doc = null;
     view.hide();
+    edit.detach();
     $('#synth-details').hidden = true;
     $('#synth-closure-info').hidden = true;
     $('#synth-summary').textContent = '';
@@ -129,9 +132,12 @@ export function initSynth(app) {
     state.doc = doc;
     if (!frames) {
       view.hide();
+      edit.detach();
       return showError(`design ${r.rank} does not move on either circuit`);
     }
     view.show(doc, frames);
+    if (r.mechanism.linkage) edit.offer(doc, r.mechanism.linkage);
+    else edit.detach();
     $('#synth-details').hidden = false;
     $('#synth-selected-name').textContent = `rank ${r.rank} · branch ${r.branch}`;
     const p = r.parameters;
@@ -186,5 +192,5 @@ export function initSynth(app) {
     editor.setPoints(pts);
   });
   $('#synth-run').addEventListener('click', run);
-  return { editor, view };
+  return { editor, view, edit };
 }
