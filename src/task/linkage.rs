@@ -17,6 +17,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::geom::Point;
 use crate::kinematics::linkage::{Branch, FourBar, Grashof, Linkage};
 use crate::library::mechanism::{Mechanism, FIT_SAMPLES};
+use crate::mechanism::fit::fit_error;
 use crate::mechanism::general::{of_mechanism, serialize_with_linkage};
 use crate::query::refine_placed;
 use crate::shape::curve::rms_radius;
@@ -132,10 +133,15 @@ fn body_linkage(body: &Body<'_>) -> Result<Linkage> {
     linkage_of(document, 1, Path::new(SOURCE))
 }
 
-/// DESIGN `fit_error` of a linkage's circuit: the RMS distance from `points` to the traced
-/// point's closed circuit, [`FIT_SAMPLES`] crank steps per turn, over the points' RMS
-/// radius. Infinite where the reference does not close.
+/// DESIGN `fit_error` of a linkage: a four-bar's exactly as a path answer's is measured
+/// ([`fit_error`] of the four-bar on the circuit through its reference), any other
+/// linkage's the RMS distance from `points` to the traced point's closed circuit
+/// ([`FIT_SAMPLES`] crank steps per turn) over the points' RMS radius. Infinite where the
+/// reference does not close.
 pub fn linkage_fit_error(points: &[Point], linkage: &Linkage) -> f64 {
+    if let Some(four_bar) = four_bar_mechanism(linkage) {
+        return fit_error(points, &four_bar);
+    }
     match linkage.circuit(FIT_SAMPLES) {
         Some(trace) => {
             rms_distance(points, &trace.points(linkage.point), true) / rms_radius(points)
@@ -349,7 +355,7 @@ mod tests {
     }
 
     #[test]
-    fn the_linkage_fit_is_the_mechanism_fit_of_its_four_bar() {
+    fn a_four_bars_linkage_fits_as_its_mechanism_and_any_linkage_as_its_circuit() {
         let f = four_bar();
         let m = Mechanism::FourBar {
             grashof: f.grashof(),
@@ -365,10 +371,15 @@ mod tests {
                 Point::new(p.x + 0.01 * (k as f64).sin(), p.y + 0.01 * (k as f64).cos())
             })
             .collect();
-        let engine = crate::mechanism::fit::fit_error(&points, &m);
-        let here = linkage_fit_error(&points, &linkage);
-        assert!((engine - here).abs() <= 1e-4 * engine, "{engine} {here}");
-        assert!(four_bar_mechanism(&linkage).is_some());
+        let engine = fit_error(&points, &m);
+        assert_eq!(linkage_fit_error(&points, &linkage), engine);
+        // The same four-bar with its coupler point solved from B and A (no four-bar's form):
+        // its circuit's fit, to the sampling's chord error.
+        let mut general = linkage.clone();
+        general.dyads[1] = [4, 3, 2];
+        assert!(four_bar_of(&general).is_none());
+        let here = linkage_fit_error(&points, &general);
+        assert!((engine - here).abs() <= 1e-3 * engine, "{engine} {here}");
     }
 
     #[test]

@@ -84,7 +84,7 @@ fn a_dragged_pivot_moves_the_curve_and_fit_undo_restores_it_and_refine_recovers(
             .attr_f64("#path-results tr[data-rank=\"1\"]", "data-fit")
             .await?;
         assert!(
-            (fit0 - shown).abs() <= 1e-3 * shown + 1e-9,
+            (fit0 - shown).abs() <= 1e-9 * shown,
             "the edit panel's fit {fit0} is the answer's {shown}"
         );
         let curve0 = curve(app, "#coupler-curve").await?;

@@ -641,7 +641,7 @@ fn an_answers_linkage_re_simulates_to_its_fit_and_refines_back_after_an_edit() {
     let fit = frames["fit_error"].as_f64().unwrap();
     let reported = best["fit_error"].as_f64().unwrap();
     assert!(
-        (fit - reported).abs() <= 1e-3 * reported,
+        (fit - reported).abs() <= 1e-9 * reported,
         "re-simulated {fit}, answered {reported}"
     );
     assert_eq!(frames["type"], "four-bar");
