@@ -36,6 +36,9 @@ const DEFAULT_FRAMES: usize = 120;
 /// dyad solver places joints to round-off, far below it.
 const VERIFIED_LINK_ERROR: f64 = 1e-9;
 
+/// Most rounds of the path query's full refinement "refine from here" runs.
+const REFINE_ROUNDS: usize = 4;
+
 /// How far the edited linkage's re-simulation holds together.
 #[derive(Clone, Debug, Serialize)]
 pub struct Verification {
@@ -292,7 +295,20 @@ pub fn refine(body: &Value, limits: &Limits) -> Result<Value> {
         ))
     })?;
     let start_fit_error = linkage_fit_error(&points, &linkage);
-    let (refined, _) = refine_placed(&points, &start)?;
+    // Rounds of the query's refinement while they still gain: an edit starts further from
+    // the optimum than a library candidate, and one round stops at its step gain.
+    let mut best = refine_placed(&points, &start)?;
+    for _ in 1..REFINE_ROUNDS {
+        let again = refine_placed(&points, &best.0)?;
+        let gained = again.1 < best.1 * (1.0 - 1e-9);
+        if again.1 <= best.1 {
+            best = again;
+        }
+        if !gained {
+            break;
+        }
+    }
+    let refined = best.0;
     let refined_linkage = of_mechanism(&refined)
         .ok_or_else(|| Error::InvalidMechanism("the refined four-bar does not assemble".into()))?;
     let fit_error = linkage_fit_error(&points, &refined_linkage);
@@ -372,7 +388,9 @@ mod tests {
             })
             .collect();
         let engine = fit_error(&points, &m);
-        assert_eq!(linkage_fit_error(&points, &linkage), engine);
+        // The four-bar read back from the joints, to round-off.
+        let exact = linkage_fit_error(&points, &linkage);
+        assert!((exact - engine).abs() <= 1e-12 * engine, "{engine} {exact}");
         // The same four-bar with its coupler point solved from B and A (no four-bar's form):
         // its circuit's fit, to the sampling's chord error.
         let mut general = linkage.clone();
