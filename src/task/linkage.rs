@@ -109,7 +109,7 @@ fn four_bar_mechanism(linkage: &Linkage) -> Option<Mechanism> {
         .circuits(DRAWN_SAMPLES)
         .iter()
         .enumerate()
-        .filter_map(|(k, c)| {
+        .map(|(k, c)| {
             let miss = c
                 .input_angles
                 .iter()
@@ -117,7 +117,7 @@ fn four_bar_mechanism(linkage: &Linkage) -> Option<Mechanism> {
                 .filter_map(|(&phi, &branch)| four_bar.position(phi, branch))
                 .map(|q| (q.b - at.b).norm() + (q.coupler_point - at.coupler_point).norm())
                 .fold(f64::INFINITY, f64::min);
-            Some((k, miss))
+            (k, miss)
         })
         .min_by(|x, y| x.1.total_cmp(&y.1))?
         .0;
