@@ -413,7 +413,7 @@ fn bad_requests_get_json_errors_and_the_server_keeps_answering() {
         ("/api/linkage/frames", "{}".into(), 400, "linkage must be a linkage in the general form"),
         ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}, "frames": 5000}).to_string(), 400, "frames must be an integer between 2 and 2000"),
         ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [1e60, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "beyond the coordinate limit"),
-        ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [1, 0], [1, 0], [1, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "does not assemble"),
+        ("/api/linkage/frames", json!({"linkage": {"joints": [[0, 0], [1, 0], [1, 0], [1, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "has a link of zero length"),
         ("/api/linkage/refine", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1]], "point": 3}}).to_string(), 400, "\"points\""),
         ("/api/linkage/refine", json!({"linkage": {"joints": [[0, 0], [4, 0], [1, 0], [3, 2], [5, 3]], "fixed": [0, 1], "crank": [0, 2], "dyads": [[3, 2, 1], [4, 3, 1]], "point": 4}, "points": good["points"]}).to_string(), 400, "refine takes a four-bar"),
         ("/api/nowhere", "{}".into(), 404, "no such route"),
