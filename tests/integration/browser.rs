@@ -41,8 +41,8 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// The server and the driver, stopped when dropped (the driver with its browser: it runs in
 /// its own process group).
-struct Processes {
-    _server: Served,
+pub(crate) struct Processes {
+    pub(crate) _server: Served,
     driver: Child,
     profile: tempfile::TempDir,
 }
@@ -65,7 +65,7 @@ pub(crate) struct App {
     url: String,
     name: &'static str,
     started: Instant,
-    _processes: Processes,
+    pub(crate) _processes: Processes,
 }
 
 fn free_port() -> u16 {

@@ -6,6 +6,7 @@ mod bad_input;
 mod browser;
 mod browser_bounds;
 mod browser_keep;
+mod browser_edit;
 mod common;
 mod compare;
 mod convexity;

@@ -4,6 +4,7 @@
 import { $, h, clear, num, pct, deg, showError, clearMessage, closureOption, numberValue, Requests, isDropped } from './util.js';
 import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPLES } from './task.js';
 import { MechanismView } from './mech.js';
+import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
 import { AnalysisView, fourBarCrank } from './analysis.js';
@@ -66,6 +67,7 @@ export function initSynth(app) {
   });
   analysis.follow(view.player);
   analysis.redrawWith(editor);
+  const edit = new LinkageEditor({ view, panel: $('#synth-edit'), task: () => editor.points, prefix: 'synth-' });
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
@@ -77,6 +79,7 @@ export function initSynth(app) {
     state.doc = null;
     view.hide();
     analysis.hide();
+    edit.detach();
     $('#synth-details').hidden = true;
     $('#synth-closure-info').hidden = true;
     $('#synth-summary').textContent = '';
@@ -142,9 +145,12 @@ export function initSynth(app) {
     if (!frames) {
       view.hide();
       analysis.hide();
+      edit.detach();
       return showError(`design ${r.rank} does not move on either circuit`);
     }
     view.show(doc, frames);
+    if (r.mechanism.linkage) edit.offer(doc, r.mechanism.linkage);
+    else edit.detach();
     $('#synth-details').hidden = false;
     $('#synth-selected-name').textContent = `rank ${r.rank} · branch ${r.branch}`;
     const p = r.parameters;
@@ -217,5 +223,5 @@ export function initSynth(app) {
       if (answer && state.answer && state.answer.results[answer.index] && answer.index !== state.selected) await select(answer.index);
     },
   };
-  return { editor, view };
+  return { editor, view, edit };
 }
