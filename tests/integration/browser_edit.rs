@@ -153,8 +153,10 @@ fn a_dragged_pivot_moves_the_curve_and_fit_undo_restores_it_and_refine_recovers(
             fit2 < fit1,
             "the refinement improves the edit: {fit1} -> {fit2}"
         );
+        // To the fit's resolution: two refinements to one optimum from different starts
+        // stop within a step gaining 1e-7 of the squares, a few parts in a million apart.
         assert!(
-            fit2 <= fit0 * (1.0 + 1e-6),
+            fit2 <= fit0 * (1.0 + 1e-5),
             "refined from the drag {fit2}, the answer before it {fit0}"
         );
         assert_eq!(engine_fit(app, &refined, &points), fit2);

@@ -671,7 +671,9 @@ fn an_answers_linkage_re_simulates_to_its_fit_and_refines_back_after_an_edit() {
     assert_eq!(refined["improved"], true);
     assert_eq!(refined["start_fit_error"].as_f64().unwrap(), worse);
     let back = refined["fit_error"].as_f64().unwrap();
-    assert!(back <= fit * (1.0 + 1e-6), "refined {back}, answer {fit}");
+    // No worse to the fit's resolution: two refinements to one optimum from different
+    // starts stop within a step gaining 1e-7 of the squares, a few parts in a million apart.
+    assert!(back <= fit * (1.0 + 1e-5), "refined {back}, answer {fit}");
     // The refined linkage re-simulates to the fit the refinement reports.
     let (status, again) = server.post(
         "/api/linkage/frames",
