@@ -1617,3 +1617,60 @@ fn six_bar_families_are_stored_with_their_own_trees_and_verify() {
     let report = kinatlas::library::verify::verify(&file, 2000, 1).unwrap();
     assert!(report.ok, "{:?}", report.checks);
 }
+
+/// A default library built from another preset than the shipped default (an older one) is
+/// rebuilt once on use, and the old file stays whole until the new one is complete; a
+/// library `$KINATLAS_LIBRARY` names is the user's own and is used as it is.
+#[test]
+fn an_outdated_default_library_is_rebuilt_and_a_named_one_is_kept() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let default = data.join(format!(
+        "kinatlas/default-v{}.sqlite",
+        kinatlas::library::store::FORMAT_VERSION
+    ));
+    std::fs::create_dir_all(default.parent().unwrap()).unwrap();
+    std::fs::copy(tiny(), &default).unwrap();
+    let old = std::fs::read(&default).unwrap();
+    let task = dir.path().join("circle.csv");
+    let mut text = String::from("x,y\n");
+    for i in 0..40 {
+        let a = std::f64::consts::TAU * i as f64 / 40.0;
+        text.push_str(&format!("{},{}\n", a.cos(), a.sin()));
+    }
+    std::fs::write(&task, text).unwrap();
+    let command = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_kinatlas"));
+        c.args(["query", "path", task.to_str().unwrap(), "--json"])
+            .env("XDG_DATA_HOME", &data)
+            .env_remove("KINATLAS_LIBRARY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        c
+    };
+    // Named: answered from the tiny library, nothing rebuilt.
+    let named = command()
+        .env("KINATLAS_LIBRARY", &default)
+        .output()
+        .unwrap();
+    assert!(
+        named.status.success(),
+        "{}",
+        String::from_utf8_lossy(&named.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&named.stderr).contains("rebuilding"));
+    // The default path: the rebuild starts; stopped, it leaves the old file as it was.
+    let mut child = command().spawn().unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        first.contains("older default preset; rebuilding"),
+        "{first}"
+    );
+    assert!(first.contains(default.to_str().unwrap()), "{first}");
+    assert_eq!(std::fs::read(&default).unwrap(), old);
+}
