@@ -382,6 +382,9 @@ pub enum Drawable {
     Linkage(Linkage),
 }
 
+/// A traced curve and whether it closes.
+type Traced = (Vec<Point>, bool);
+
 impl Drawable {
     /// The curve the drawing traces (about `samples` steps) and whether it closes: a
     /// linkage's along its circuit ([`Linkage::circuit`]), a mechanism's as
@@ -392,7 +395,7 @@ impl Drawable {
 
     /// The traced curve (`samples` steps) and whether it closes, and the shapes at the
     /// drawn pose; `None` without a curve.
-    fn drawn(&self, samples: usize) -> Option<((Vec<Point>, bool), Vec<Shape>)> {
+    fn drawn(&self, samples: usize) -> Option<(Traced, Vec<Shape>)> {
         match self {
             Drawable::Mechanism(mechanism) => match of_mechanism(mechanism) {
                 Some(linkage) => Drawable::Linkage(linkage).drawn(samples),

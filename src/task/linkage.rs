@@ -34,7 +34,7 @@ const DEFAULT_FRAMES: usize = 120;
 
 /// A link's largest relative change of length over the circuit that still verifies: the
 /// dyad solver places joints to round-off, far below it.
-const VERIFIED_LINK_ERROR: f64 = 1e-9;
+pub const VERIFIED_LINK_ERROR: f64 = 1e-9;
 
 /// Most rounds of the path query's full refinement "refine from here" runs.
 const REFINE_ROUNDS: usize = 4;
