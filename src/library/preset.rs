@@ -184,7 +184,10 @@ mod tests {
         for (name, _) in SHIPPED {
             let p = Preset::named(name).unwrap();
             assert_eq!(p.name, name);
-            assert_eq!(p.families().len(), 8);
+            // The six simple families and the four-bars' two, and in the default and large
+            // presets the two six-bar families.
+            let six_bars = usize::from(name != "tiny") * 2;
+            assert_eq!(p.families().len(), 8 + six_bars, "{name}");
         }
         assert!(Preset::named("default").unwrap().four_bar.unwrap().curves >= 1_000_000);
         assert!(Preset::named("large").unwrap().four_bar.unwrap().curves >= 10_000_000);
