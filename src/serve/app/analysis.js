@@ -15,10 +15,24 @@ const norm = (v) => (v ? Math.hypot(v[0], v[1]) : null);
 /** Whether the engine analyses `doc`: a linkage in the general form, or a four-bar. */
 export const analysable = (doc) => Boolean(doc && (doc.linkage || doc.type === 'four-bar'));
 
-/** A four-bar's crank [A0, A] at frame `i` of its /api/mechanism/frames document. */
+/** A crank's joints [pivot, pin] at frame `i` of a frames document: the named joints of
+ * /api/mechanism/frames, or the general form's of /api/linkage/frames. */
 export function fourBarCrank(frames, i) {
   const f = frames && frames.frames[i];
-  return f && f.joints.A0 && f.joints.A ? [f.joints.A0, f.joints.A] : null;
+  if (!f) return null;
+  if (Array.isArray(f.joints)) {
+    const c = frames.linkage && frames.linkage.crank;
+    return c ? [f.joints[c[0]], f.joints[c[1]]] : null;
+  }
+  return f.joints.A0 && f.joints.A ? [f.joints.A0, f.joints.A] : null;
+}
+
+/** The traced point at animation frame `i`, of either frames document (as above). */
+export function tracedPoint(frames, i) {
+  const f = frames && frames.frames[i];
+  if (!f) return null;
+  if (Array.isArray(f.joints)) return frames.linkage ? f.joints[frames.linkage.point] || null : null;
+  return f.joints.P || null;
 }
 
 /**

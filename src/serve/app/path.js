@@ -5,7 +5,7 @@ import { TaskEditor, readTask, readFile, fetchExample, fillExamples, PATH_EXAMPL
 import { MechanismView, linkageFramesOf, loopsText } from './mech.js';
 import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
-import { AnalysisView, analysable, fourBarCrank } from './analysis.js';
+import { AnalysisView, analysable, fourBarCrank, tracedPoint } from './analysis.js';
 import { boundsOptions, activeText } from './bounds.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
@@ -44,7 +44,7 @@ export function initPath(app) {
   app.pathTask = () => editor.points;
   const analysis = new AnalysisView({
     panel: $('#path-analysis'), prefix: 'path-', plot: editor.plot, requests,
-    crankAt: (i) => fourBarCrank(state.frames, i), pointAt: (i) => state.frames && state.frames.frames[i] && state.frames.frames[i].joints.P,
+    crankAt: (i) => fourBarCrank(state.frames, i), pointAt: (i) => tracedPoint(state.frames, i),
     task: () => editor.points,
   });
   analysis.follow(view.player);

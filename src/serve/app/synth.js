@@ -7,7 +7,7 @@ import { MechanismView } from './mech.js';
 import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { closureBadge } from './path.js';
-import { AnalysisView, fourBarCrank } from './analysis.js';
+import { AnalysisView, fourBarCrank, tracedPoint } from './analysis.js';
 
 const FULL_ROTATION = ['crank-rocker', 'double-crank'];
 
@@ -62,7 +62,7 @@ export function initSynth(app) {
   });
   const analysis = new AnalysisView({
     panel: $('#synth-analysis'), prefix: 'synth-', plot: editor.plot, requests,
-    crankAt: (i) => fourBarCrank(view.frames, i), pointAt: (i) => view.frames && view.frames.frames[i] && view.frames.frames[i].joints.P,
+    crankAt: (i) => fourBarCrank(view.frames, i), pointAt: (i) => tracedPoint(view.frames, i),
     task: () => editor.points,
   });
   analysis.follow(view.player);

@@ -110,6 +110,8 @@ export class TaskEditor {
     this.plot.enableZoom(() => this.redraw());
     this.listen(svg, cursor);
     window.addEventListener('keydown', (e) => {
+      // An undo an answer's editor has taken (edit.js) is not the task's.
+      if (e.defaultPrevented) return;
       if (svg.offsetParent === null || (e.target && e.target.closest && e.target.closest('input, textarea, select'))) return;
       if ((e.ctrlKey || e.metaKey) && e.key === 'z') {
         e.preventDefault();
