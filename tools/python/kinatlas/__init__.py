@@ -142,7 +142,10 @@ def _json_default(value):
 
 
 def _rows(data, key, columns):
-    """``data`` (an n × len(columns) array or nested sequence) as a list of rows of floats."""
+    """``data`` (an n × len(columns) array or nested sequence, or a task file's path read by
+    :func:`read_task`) as a list of rows of floats."""
+    if isinstance(data, (str, os.PathLike)):
+        data = read_task(data, "path" if key == "points" else "motion")
     width = len(columns)
     shape_name = f"an n × {width} array of [{', '.join(columns)}] rows"
     try:
@@ -306,8 +309,8 @@ class Library:
         """Mechanisms whose point traces ``points`` (n × 2): ``kinatlas query path --json``,
         as a :class:`PathAnswer`."""
         options = _options("query path", locals())
-        _, body = _request("points", points, _PATH_COLUMNS, options)
-        return PathAnswer(json.loads(self._native.query_path(body)), points)
+        request, body = _request("points", points, _PATH_COLUMNS, options)
+        return PathAnswer(json.loads(self._native.query_path(body)), request["points"])
 
     @_documented(
         "query motion",

@@ -24,7 +24,7 @@ from .results import (
 __version__: str
 
 PathLike = Union[str, "os.PathLike[str]"]
-Points = Union[npt.ArrayLike, Sequence[Sequence[float]]]
+Points = Union[npt.ArrayLike, Sequence[Sequence[float]], PathLike]
 Box = Sequence[float]
 Names = Union[str, Sequence[str]]
 

@@ -105,6 +105,20 @@ def test_query_motion_equals_the_cli(tiny, tiny_file, cli, example, options, fla
     assert answer["results"], "the examples have mechanisms"
 
 
+def test_a_task_file_path_stands_for_its_array(tiny):
+    path = EXAMPLES / "table6.2-closed.csv"
+    for given in (path, str(path)):
+        assert without_timing(tiny.query_path(given, k=2)) == without_timing(
+            tiny.query_path(read_task("table6.2-closed.csv"), k=2)
+        )
+    # Read as the command line reads it: a motion file's positions are a path, a path file
+    # is no motion.
+    with pytest.raises(kinatlas.Error, match="table6.2-closed.csv, line 1: .* no column `theta`"):
+        tiny.query_motion(path)
+    with pytest.raises(kinatlas.Error, match="no-such-task.csv"):
+        tiny.query_motion("no-such-task.csv")
+
+
 def test_query_motion_maps_are_grids(tiny):
     motion = read_task("ch7.6-crank-rocker-motion.csv")
     answer = tiny.query_motion(motion, grid=12, maps=True)
