@@ -3,15 +3,19 @@
 #![allow(dead_code)]
 
 use std::f64::consts::TAU;
-use std::path::PathBuf;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
 
 use kinatlas::identify::motion_scale;
 use kinatlas::kinematics::geom::{Point, Pose};
 use kinatlas::kinematics::linkage::{Branch, FourBar, Grashof};
 use kinatlas::kinematics::motion::Motion;
+use kinatlas::library::atlas::Atlas;
 use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::default_region;
+use kinatlas::serve::serve;
 use kinatlas::shape::curve::Curve;
+use kinatlas::task::Limits;
 use nalgebra::Vector2;
 
 /// The flags of the motion benchmarks: the library queried, the cases and the maps' grid.
@@ -695,4 +699,23 @@ pub fn generated_motion(
         "six-bar" => six_bar_motion(rng, inputs, closed),
         _ => inverted_slider_crank_motion(rng, inputs, closed),
     }
+}
+
+/// `kinatlas serve` on the library `file` in a background thread, on a free local port with
+/// the default limits: its base URL once it listens, after printing the library's size.
+pub fn serve_in_background(file: &Path) -> anyhow::Result<String> {
+    let atlas = Atlas::open(file)?;
+    println!(
+        "library {} ({} entries)",
+        file.display(),
+        atlas.info().entries
+    );
+    let (tx, rx) = std::sync::mpsc::channel::<SocketAddr>();
+    let addr: SocketAddr = "127.0.0.1:0".parse()?;
+    std::thread::spawn(move || {
+        let _ = serve(atlas, addr, Limits::default(), |a| {
+            let _ = tx.send(a);
+        });
+    });
+    Ok(format!("http://{}", rx.recv()?))
 }

@@ -9,15 +9,12 @@
 
 mod common;
 
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use common::quantile;
-use kinatlas::library::atlas::{default_library_path, Atlas};
-use kinatlas::serve::serve;
-use kinatlas::task::Limits;
+use common::{quantile, serve_in_background};
+use kinatlas::library::atlas::default_library_path;
 use serde_json::{json, Value};
 
 /// Edit-to-answer latency of the explorer's editing.
@@ -51,20 +48,7 @@ fn main() -> anyhow::Result<()> {
         steps,
     } = Args::parse();
     let file = library.unwrap_or_else(default_library_path);
-    let atlas = Atlas::open(&file)?;
-    println!(
-        "library {} ({} entries)",
-        file.display(),
-        atlas.info().entries
-    );
-    let (tx, rx) = std::sync::mpsc::channel::<SocketAddr>();
-    let addr: SocketAddr = "127.0.0.1:0".parse()?;
-    std::thread::spawn(move || {
-        let _ = serve(atlas, addr, Limits::default(), |a| {
-            let _ = tx.send(a);
-        });
-    });
-    let base = format!("http://{}", rx.recv()?);
+    let base = serve_in_background(&file)?;
     let agent: ureq::Agent = ureq::Agent::config_builder().build().into();
 
     let example = concat!(

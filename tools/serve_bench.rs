@@ -5,16 +5,13 @@
 
 mod common;
 
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Parser;
-use common::{noisy_path, quantile};
-use kinatlas::library::atlas::{default_library_path, Atlas};
+use common::{noisy_path, quantile, serve_in_background};
+use kinatlas::library::atlas::default_library_path;
 use kinatlas::numeric::rng::SplitMix64;
-use kinatlas::serve::serve;
-use kinatlas::task::Limits;
 use serde_json::{json, Value};
 
 /// Milliseconds of each `POST route` of `bodies`, all answered 200.
@@ -58,20 +55,7 @@ struct Args {
 fn main() -> anyhow::Result<()> {
     let Args { library, requests } = Args::parse();
     let file = library.unwrap_or_else(default_library_path);
-    let atlas = Atlas::open(&file)?;
-    println!(
-        "library {} ({} entries)",
-        file.display(),
-        atlas.info().entries
-    );
-    let (tx, rx) = std::sync::mpsc::channel::<SocketAddr>();
-    let addr: SocketAddr = "127.0.0.1:0".parse()?;
-    std::thread::spawn(move || {
-        let _ = serve(atlas, addr, Limits::default(), |a| {
-            let _ = tx.send(a);
-        });
-    });
-    let base = format!("http://{}", rx.recv()?);
+    let base = serve_in_background(&file)?;
     let agent: ureq::Agent = ureq::Agent::config_builder().build().into();
 
     let mut rng = SplitMix64::new(5);

@@ -515,22 +515,11 @@ fn tolerance_band(
 mod tests {
     use super::tolerance::perturbed;
     use super::*;
-    use crate::kinematics::linkage::{Branch, FourBar};
+    use crate::kinematics::linkage::{fixtures, Branch, FourBar};
     use crate::numeric::rng::SplitMix64;
 
-    fn crank_rocker_bar(coupler_point: [f64; 2]) -> FourBar {
-        FourBar::new(
-            [Point::new(0.0, 0.0), Point::new(4.0, 0.0)],
-            1.0,
-            3.5,
-            3.0,
-            coupler_point,
-        )
-        .unwrap()
-    }
-
     fn crank_rocker(coupler_point: [f64; 2]) -> Linkage {
-        Linkage::of_four_bar(&crank_rocker_bar(coupler_point), 0.3, Branch::Plus).unwrap()
+        Linkage::of_four_bar(&fixtures::crank_rocker(coupler_point), 0.3, Branch::Plus).unwrap()
     }
 
     /// A rocking (non-Grashof) four-bar, and the input angle of its reference: its circuit
@@ -596,7 +585,7 @@ mod tests {
     /// six-bar.
     fn linkages() -> Vec<(&'static str, Linkage, Truth)> {
         let four = |coupler_point: [f64; 2]| -> Truth {
-            let f = crank_rocker_bar(coupler_point);
+            let f = fixtures::crank_rocker(coupler_point);
             Box::new(move |x| Some(f.position(0.3 + x, Branch::Plus)?.coupler_point))
         };
         let (f, mid) = rocking_bar();

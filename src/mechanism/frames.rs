@@ -53,6 +53,18 @@ fn xy(p: Point) -> [f64; 2] {
     [p.x, p.y]
 }
 
+/// The angle between two links leaving one joint along `u` and `w`: a loop's
+/// transmission angle at its output joint.
+fn angle_between(u: nalgebra::Vector2<f64>, w: nalgebra::Vector2<f64>) -> f64 {
+    (u.dot(&w) / (u.norm() * w.norm())).clamp(-1.0, 1.0).acos()
+}
+
+/// `range` widened to hold `mu`.
+fn widen(range: &mut Option<[f64; 2]>, mu: f64) {
+    let r = range.get_or_insert([mu, mu]);
+    *r = [r[0].min(mu), r[1].max(mu)];
+}
+
 /// `mechanism` at `count` inputs along its curve.
 pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
     let none = || Error::InvalidMechanism(format!("this {} does not move", mechanism.type_name()));
@@ -69,12 +81,7 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
                 .zip(&c.branches)
                 .filter_map(|(&phi, &branch)| {
                     let at = linkage.position(phi, branch)?;
-                    let (ba, bb0) = (at.a - at.b, b0 - at.b);
-                    let mu = (ba.dot(&bb0) / (ba.norm() * bb0.norm()))
-                        .clamp(-1.0, 1.0)
-                        .acos();
-                    let range = transmission.get_or_insert([mu, mu]);
-                    *range = [range[0].min(mu), range[1].max(mu)];
+                    widen(&mut transmission, angle_between(at.a - at.b, b0 - at.b));
                     Some(Frame {
                         input: phi,
                         joints: BTreeMap::from([
@@ -92,9 +99,6 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
             let six_bar = mechanism.six_bar().ok_or_else(none)?;
             let c = six_bar.circuit(count.max(2)).ok_or_else(none)?;
             let [a0, b0] = six_bar.four_bar.ground;
-            let angle = |u: nalgebra::Vector2<f64>, w: nalgebra::Vector2<f64>| {
-                (u.dot(&w) / (u.norm() * w.norm())).clamp(-1.0, 1.0).acos()
-            };
             let e = match six_bar.kind {
                 crate::kinematics::linkage::SixBarKind::StephensonIii => "C0",
                 crate::kinematics::linkage::SixBarKind::WattI => "E",
@@ -103,13 +107,8 @@ pub fn frames(mechanism: &Mechanism, count: usize) -> Result<Frames> {
                 .iter()
                 .filter_map(|&phi| {
                     let at = six_bar.position(phi)?;
-                    for mu in [
-                        angle(at.a - at.b, b0 - at.b),
-                        angle(at.c - at.d, at.e - at.d),
-                    ] {
-                        let range = transmission.get_or_insert([mu, mu]);
-                        *range = [range[0].min(mu), range[1].max(mu)];
-                    }
+                    widen(&mut transmission, angle_between(at.a - at.b, b0 - at.b));
+                    widen(&mut transmission, angle_between(at.c - at.d, at.e - at.d));
                     Some(Frame {
                         input: phi,
                         joints: BTreeMap::from([

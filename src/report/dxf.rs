@@ -465,44 +465,6 @@ pub(crate) fn convex_hull(points: &[Point]) -> Vec<Point> {
     hull
 }
 
-/// Linkages the drawings' tests share.
-#[cfg(test)]
-pub mod fixtures {
-    use crate::kinematics::geom::Point;
-    use crate::kinematics::linkage::{Branch, FourBar, Side, SixBar, SixBarKind};
-
-    /// A Stephenson III and a Watt I on the crank-rocker `(0, 0) (4, 0)`, crank 1, coupler
-    /// 3.5, rocker 3, each turning fully.
-    pub fn six_bars() -> [SixBar; 2] {
-        let four_bar = FourBar::new(
-            [Point::new(0.0, 0.0), Point::new(4.0, 0.0)],
-            1.0,
-            3.5,
-            3.0,
-            [1.5, 1.2],
-        )
-        .expect("valid");
-        let six_bar = |kind, anchor, link_c, link_e| SixBar {
-            kind,
-            four_bar,
-            branch: Branch::Plus,
-            anchor,
-            link_c,
-            link_e,
-            side: Side::Left,
-            point: [1.5, 0.8],
-        };
-        let both = [
-            six_bar(SixBarKind::StephensonIii, [4.5, 4.0], 3.0, 3.0),
-            six_bar(SixBarKind::WattI, [1.5, 1.0], 2.5, 2.5),
-        ];
-        for s in &both {
-            assert!(s.circuit(360).is_some(), "{:?} turns fully", s.kind);
-        }
-        both
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use std::collections::BTreeSet;
@@ -511,9 +473,9 @@ mod tests {
     use dxf::entities::LwPolyline;
     use num_complex::Complex64;
 
-    use super::fixtures::six_bars;
     use super::*;
     use crate::kinematics::geom::{from_complex, to_complex};
+    use crate::kinematics::linkage::fixtures::six_bars;
     use crate::kinematics::linkage::{FourBar, SixBarKind};
 
     fn load(text: &str) -> Drawing {

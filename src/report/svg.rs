@@ -999,7 +999,7 @@ mod tests {
 
     #[test]
     fn six_bars_draw_bars_plates_pivots_and_joints_from_their_general_form() {
-        for six_bar in crate::report::dxf::fixtures::six_bars() {
+        for six_bar in crate::kinematics::linkage::fixtures::six_bars() {
             let linkage = six_bar.to_linkage().expect("assembles");
             let results = vec![(
                 six_bar.kind.name().to_string(),

@@ -333,14 +333,7 @@ mod tests {
     use super::*;
 
     fn four_bar() -> FourBar {
-        FourBar::new(
-            [Point::new(0.0, 0.0), Point::new(4.0, 0.0)],
-            1.0,
-            3.5,
-            3.0,
-            [1.5, 1.2],
-        )
-        .unwrap()
+        crate::kinematics::linkage::fixtures::crank_rocker([1.5, 1.2])
     }
 
     #[test]

@@ -25,15 +25,13 @@ pub fn tiny_library() -> &'static Path {
     file
 }
 
-/// The tiny preset with 1,500 curves of each six-bar family, built once: the tiny preset
-/// itself holds none, so that its answers (the recorded ones) are four-bars' and simpler.
-pub fn tiny_six_bar_library() -> &'static Path {
-    static LIB: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
-    let (_, file) = LIB.get_or_init(|| {
-        let (_, tiny) = kinatlas::library::preset::SHIPPED[0];
-        let sections = "
+/// The tiny preset with `curves` curves of each six-bar family beside its four-bars.
+pub fn tiny_six_bar_preset(curves: usize) -> kinatlas::library::preset::Preset {
+    let (_, tiny) = kinatlas::library::preset::SHIPPED[0];
+    let sections = format!(
+        "
 [stephenson_iii]
-curves = 1500
+curves = {curves}
 max_link_ratio = 5.0
 coupler_region = [-1.0, -1.5, 2.0, 1.5]
 anchor_region = [-1.5, -2.0, 2.5, 2.0]
@@ -41,16 +39,23 @@ point_region = [-0.5, -1.0, 1.5, 1.0]
 min_transmission_deg = 20.0
 
 [watt_i]
-curves = 1500
+curves = {curves}
 max_link_ratio = 5.0
 coupler_region = [-1.0, -1.5, 2.0, 1.5]
 anchor_region = [0.0, -1.5, 1.5, 1.5]
 point_region = [-0.5, -1.0, 1.5, 1.0]
 min_transmission_deg = 20.0
-";
-        let preset =
-            kinatlas::library::preset::Preset::from_toml(&format!("{tiny}{sections}"), "six.toml")
-                .unwrap();
+"
+    );
+    kinatlas::library::preset::Preset::from_toml(&format!("{tiny}{sections}"), "six.toml").unwrap()
+}
+
+/// [`tiny_six_bar_preset`] with 1,500 curves of each family, built once: the tiny preset
+/// itself holds none, so that its answers (the recorded ones) are four-bars' and simpler.
+pub fn tiny_six_bar_library() -> &'static Path {
+    static LIB: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, file) = LIB.get_or_init(|| {
+        let preset = tiny_six_bar_preset(1500);
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("tiny-six.sqlite");
         kinatlas::library::build::build(&preset, &file, &|_| {}).unwrap();

@@ -1551,36 +1551,11 @@ fn a_verification_record_that_is_a_fifo_is_no_record_and_never_blocks_info() {
     );
 }
 
-/// The tiny preset with small six-bar families beside it.
-fn tiny_with_six_bars() -> Preset {
-    let (_, tiny) = kinatlas::library::preset::SHIPPED[0];
-    let sections = "
-[stephenson_iii]
-curves = 300
-max_link_ratio = 5.0
-coupler_region = [-1.0, -1.5, 2.0, 1.5]
-anchor_region = [-1.5, -2.0, 2.5, 2.0]
-point_region = [-1.0, -1.5, 2.0, 1.5]
-min_transmission_deg = 20.0
-
-[watt_i]
-curves = 300
-max_link_ratio = 5.0
-coupler_region = [-1.0, -1.5, 2.0, 1.5]
-anchor_region = [-1.0, -1.5, 2.0, 1.5]
-point_region = [-1.0, -1.5, 2.0, 1.5]
-min_transmission_deg = 20.0
-";
-    // The shipped tiny preset's own six-bar sections give way to these smaller ones.
-    let four_bars = tiny.split("\n[stephenson_iii]").next().unwrap_or(tiny);
-    Preset::from_toml(&format!("{four_bars}{sections}"), "six-bars.toml").unwrap()
-}
-
 #[test]
 fn six_bar_families_are_stored_with_their_own_trees_and_verify() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("six.sqlite");
-    let preset = tiny_with_six_bars();
+    let preset = crate::common::tiny_six_bar_preset(300);
     assert_eq!(preset.families().len(), 10);
     build(&preset, &file, &|_| {}).unwrap();
     let atlas = Atlas::open(&file).unwrap();

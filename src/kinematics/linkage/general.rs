@@ -439,14 +439,7 @@ mod tests {
     use crate::kinematics::linkage::Grashof;
 
     fn four_bar() -> FourBar {
-        FourBar::new(
-            [Point::new(0.0, 0.0), Point::new(4.0, 0.0)],
-            1.0,
-            3.5,
-            3.0,
-            [1.5, 1.2],
-        )
-        .unwrap()
+        crate::kinematics::linkage::fixtures::crank_rocker([1.5, 1.2])
     }
 
     #[test]

@@ -9,6 +9,8 @@
 //! [`Linkage`]: joints, the crank and dyads in solving order; [`SixBar`] is the
 //! Stephenson III and Watt I six-bars by their own closed form.
 
+#[cfg(test)]
+pub mod fixtures;
 mod four_bar;
 mod general;
 mod grashof;
