@@ -4,11 +4,12 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use kinatlas::library::mechanism::Mechanism;
+use kinatlas::kinematics::geom::Point;
 use kinatlas::library::output::{
     check_folder, check_not_input, check_output, write_output, OutputKind,
 };
-use kinatlas::report::dxf::mechanism_dxf;
+use kinatlas::report::dxf::drawable_dxf;
+use kinatlas::report::svg::Drawable;
 use serde::Serialize;
 
 /// Writes `doc` as one pretty JSON document and a newline when `json`, else `table()`.
@@ -50,16 +51,13 @@ pub fn write_drawing(file: &Path, text: &str) -> Result<()> {
         .with_context(|| format!("cannot write {}", file.display()))
 }
 
-/// Writes `mechanism`'s DXF drawing to `file` (`--dxf`); an error naming the file when
-/// there is no mechanism or it cannot be drawn.
-pub fn write_dxf(file: &Path, mechanism: Option<&Mechanism>) -> Result<()> {
+/// Writes the DXF drawing of `drawn` with the task's `points` to `file` (`--dxf`); an
+/// error naming the file when there is nothing to draw or it cannot be drawn.
+pub fn write_dxf(file: &Path, drawn: Option<Drawable>, points: &[Point]) -> Result<()> {
     let write = || -> Result<()> {
-        let mechanism = mechanism.context("there is no mechanism to draw")?;
-        write_output(
-            file,
-            OutputKind::Drawing,
-            mechanism_dxf(mechanism)?.as_bytes(),
-        )?;
+        let drawn = drawn.context("there is no mechanism to draw")?;
+        let text = drawable_dxf(&drawn, points)?;
+        write_output(file, OutputKind::Drawing, text.as_bytes())?;
         Ok(())
     };
     write().with_context(|| format!("cannot write {}", file.display()))

@@ -8,7 +8,7 @@ use clap::Args;
 use kinatlas::input::read_path;
 use kinatlas::library::output::OutputKind;
 use kinatlas::query::query_path;
-use kinatlas::report::svg::path_query_svg;
+use kinatlas::report::svg::{path_query_svg, Drawable};
 use kinatlas::task::path::PathRequest;
 use kinatlas::task::Limits;
 
@@ -30,7 +30,7 @@ pub struct QueryPathArgs {
     #[arg(long)]
     svg: Option<PathBuf>,
     /// Also write the best (rank-1) mechanism to this DXF file for CAD: a layer per link
-    /// with its plate outline, a hole at every joint, and the traced curve.
+    /// with its plate outline, a hole at every joint, the traced curve and the task's points.
     #[arg(long, value_name = "OUT")]
     dxf: Option<PathBuf>,
     #[command(flatten)]
@@ -53,7 +53,12 @@ pub fn run(args: &QueryPathArgs, out: &mut impl Write) -> Result<()> {
         write_drawing(svg, &path_query_svg(&points, &report))?;
     }
     if let Some(dxf) = &args.dxf {
-        write_dxf(dxf, report.results.first().map(|r| &r.mechanism))?;
+        let best = report.results.first();
+        write_dxf(
+            dxf,
+            best.map(|r| Drawable::Mechanism(r.mechanism.clone())),
+            &points,
+        )?;
     }
     if args.json && !options.bounds.is_empty() {
         // Each result's active bounds (`design.active`), as the task layer answers.

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use kinatlas::input::read_path;
 use kinatlas::library::output::OutputKind;
-use kinatlas::report::svg::synthesis_svg;
+use kinatlas::report::svg::{synthesis_svg, Drawable};
 use kinatlas::task::synth::SynthRequest;
 use kinatlas::task::{Limits, Method};
 
@@ -32,7 +32,8 @@ pub struct FourbarArgs {
     #[arg(long, value_name = "OUT")]
     svg: Option<PathBuf>,
     /// Also write the best design, placed on its circuit, to this DXF file for CAD: a layer
-    /// per link with its plate outline, a hole at every joint, and the traced curve.
+    /// per link with its plate outline, a hole at every joint, the traced curve and the
+    /// task's points.
     #[arg(long, value_name = "OUT")]
     dxf: Option<PathBuf>,
 }
@@ -59,7 +60,8 @@ pub fn run_fourbar(args: &FourbarArgs, out: &mut impl Write) -> Result<()> {
     }
     if let Some(dxf) = &args.dxf {
         let drawn = synthesis.drawn();
-        write_dxf(dxf, drawn.first().map(|(_, m)| m))?;
+        let best = drawn.first().map(|(_, m)| Drawable::Mechanism(m.clone()));
+        write_dxf(dxf, best, &points)?;
     }
     print(out, args.json, &synthesis, || synthesis.to_table())
 }

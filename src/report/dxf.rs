@@ -25,11 +25,13 @@
 //! * `coupler-curve`: the curve the point traces (a revolute mechanism's re-simulated from
 //!   its general form, [`Linkage::circuit`]; the others' [`Mechanism::fit_curve`]), a
 //!   polyline, closed when the curve is.
+//! * `task`: the task's points, when the drawing is of an answer to one
+//!   ([`drawable_dxf`]), each a `POINT` at its exact coordinates.
 //!
 //! Outlines are closed `LWPOLYLINE`s whose rounded ends are bulges, holes are `CIRCLE`s,
 //! rails and frame marks `LINE`s.
 
-use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
+use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline, ModelPoint};
 use dxf::enums::AcadVersion;
 use dxf::tables::Layer;
 use dxf::{Color, Drawing, LwPolylineVertex};
@@ -50,7 +52,7 @@ const PLATE: f64 = 0.05;
 /// The named layers, in the order the file lists them, with their AutoCAD colour index; a
 /// linkage's further links (`rocker-2`, `coupler-2`, ...) follow in the order they are
 /// drawn, coloured from [`MORE_COLOURS`].
-const LAYERS: [(&str, u8); 7] = [
+const LAYERS: [(&str, u8); 8] = [
     ("ground", 8),
     ("crank", 1),
     ("coupler", 3),
@@ -58,6 +60,7 @@ const LAYERS: [(&str, u8); 7] = [
     ("rail", 8),
     ("slider", 4),
     ("coupler-curve", 6),
+    ("task", 7),
 ];
 
 /// AutoCAD colour indices for the layers not in [`LAYERS`], cycled.
@@ -67,6 +70,8 @@ const MORE_COLOURS: [u8; 5] = [2, 30, 140, 200, 94];
 enum Item {
     /// A circle: centre and radius.
     Circle(Point, f64),
+    /// A point.
+    Point(Point),
     /// A line segment.
     Line(Point, Point),
     /// A polyline: each vertex with the bulge of the segment after it (`tan` of a quarter
@@ -77,7 +82,7 @@ enum Item {
 impl Item {
     fn points(&self) -> Vec<Point> {
         match self {
-            Item::Circle(c, _) => vec![*c],
+            Item::Circle(c, _) | Item::Point(c) => vec![*c],
             Item::Line(a, b) => vec![*a, *b],
             Item::Polyline(v, _) => v.iter().map(|(p, _)| *p).collect(),
         }
@@ -87,7 +92,7 @@ impl Item {
         let numbers = match self {
             Item::Circle(_, r) => vec![*r],
             Item::Polyline(v, _) => v.iter().map(|(_, b)| *b).collect(),
-            Item::Line(..) => Vec::new(),
+            Item::Line(..) | Item::Point(_) => Vec::new(),
         };
         numbers.iter().all(|x| x.is_finite())
             && self
@@ -101,6 +106,7 @@ impl Item {
         let mut entity = Entity::new(match self {
             Item::Circle(c, r) => EntityType::Circle(Circle::new(at(*c), *r)),
             Item::Line(a, b) => EntityType::Line(Line::new(at(*a), at(*b))),
+            Item::Point(p) => EntityType::ModelPoint(ModelPoint::new(at(*p))),
             Item::Polyline(vertices, closed) => {
                 let mut poly = LwPolyline::default();
                 poly.set_is_closed(*closed);
@@ -129,14 +135,7 @@ impl Item {
 /// a coordinate or angle is not finite, a four-bar does not assemble on its circuit, or
 /// the drawing would have a coordinate that is not finite.
 pub fn mechanism_dxf(mechanism: &Mechanism) -> Result<String> {
-    let items = items(mechanism)?;
-    if !items.iter().all(|(_, item)| item.is_finite()) {
-        return Err(invalid(
-            mechanism,
-            "its drawing has coordinates that are not finite",
-        ));
-    }
-    encode(&items)
+    encode(&mechanism_items(mechanism)?)
 }
 
 /// The DXF text of a revolute linkage in the general form at its reference (see the
@@ -146,6 +145,44 @@ pub fn mechanism_dxf(mechanism: &Mechanism) -> Result<String> {
 /// ([`Linkage::validate`]), does not assemble at its reference, or would have a coordinate
 /// that is not finite.
 pub fn linkage_dxf(linkage: &Linkage) -> Result<String> {
+    encode(&checked_linkage_items(linkage)?)
+}
+
+/// The DXF text of `drawable` ([`linkage_dxf`] of a linkage, [`mechanism_dxf`] of a
+/// mechanism, which draws a revolute one from its general form too) with the task's
+/// `points` on the `task` layer. Errors as those do, and when a point is not finite.
+pub fn drawable_dxf(drawable: &Drawable, points: &[Point]) -> Result<String> {
+    let mut items = match drawable {
+        Drawable::Mechanism(mechanism) => mechanism_items(mechanism)?,
+        Drawable::Linkage(linkage) => checked_linkage_items(linkage)?,
+    };
+    if let Some(i) = points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
+        return Err(Error::InvalidMechanism(format!(
+            "cannot draw the task: its point {} is not finite",
+            i + 1
+        )));
+    }
+    items.extend(points.iter().map(|&p| ("task".to_string(), Item::Point(p))));
+    encode(&items)
+}
+
+/// [`items`] of `mechanism`, every coordinate checked finite.
+fn mechanism_items(mechanism: &Mechanism) -> Result<Vec<(String, Item)>> {
+    let items = items(mechanism)?;
+    if !items.iter().all(|(_, item)| item.is_finite()) {
+        return Err(invalid(
+            mechanism,
+            "its drawing has coordinates that are not finite",
+        ));
+    }
+    Ok(items)
+}
+
+/// [`linkage_items`] of a validated `linkage`, every coordinate checked finite.
+fn checked_linkage_items(linkage: &Linkage) -> Result<Vec<(String, Item)>> {
     let bad =
         |problem: String| Error::InvalidMechanism(format!("cannot draw the linkage: {problem}"));
     linkage.validate().map_err(|e| bad(e.to_string()))?;
@@ -153,16 +190,7 @@ pub fn linkage_dxf(linkage: &Linkage) -> Result<String> {
     if !items.iter().all(|(_, item)| item.is_finite()) {
         return Err(bad("its drawing has coordinates that are not finite".into()));
     }
-    encode(&items)
-}
-
-/// The DXF text of `drawable`: [`linkage_dxf`] of a linkage, [`mechanism_dxf`] of a
-/// mechanism (which draws a revolute one from its general form too).
-pub fn drawable_dxf(drawable: &Drawable) -> Result<String> {
-    match drawable {
-        Drawable::Mechanism(mechanism) => mechanism_dxf(mechanism),
-        Drawable::Linkage(linkage) => linkage_dxf(linkage),
-    }
+    Ok(items)
 }
 
 /// The drawing of `items` as DXF text.
@@ -398,7 +426,7 @@ fn extents(items: &[(String, Item)]) -> (Point, Point) {
             Item::Polyline(v, _) => (0..v.len())
                 .map(|i| 0.5 * v[i].1.abs() * (v[(i + 1) % v.len()].0 - v[i].0).norm())
                 .fold(0.0, f64::max),
-            Item::Line(..) => 0.0,
+            Item::Line(..) | Item::Point(_) => 0.0,
         })
         .fold(0.0, f64::max);
     let margin = Vector2::new(reach, reach);
@@ -791,6 +819,36 @@ mod tests {
             assert_eq!(circles(&d).len(), 1);
             assert_eq!(polylines(&d, "coupler-curve")[0].is_closed(), closed);
         }
+    }
+
+    #[test]
+    fn the_task_points_are_points_on_their_own_layer_and_must_be_finite() {
+        let linkage = six_bars()[0].to_linkage().expect("assembles at 0");
+        let drawn = Drawable::Linkage(linkage);
+        let task = [
+            Point::new(1.0, 2.0),
+            Point::new(-3.5, 0.25),
+            Point::new(1e12, -1e-12),
+        ];
+        let d = load(&drawable_dxf(&drawn, &task).expect("drawable"));
+        let points: Vec<Point> = d
+            .entities()
+            .filter_map(|e| match &e.specific {
+                EntityType::ModelPoint(p) => {
+                    assert_eq!(e.common.layer, "task");
+                    Some(Point::new(p.location.x, p.location.y))
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(points, task);
+        // The extents hold them.
+        assert!(d.header.maximum_drawing_extents.x >= 1e12);
+        let without = load(&drawable_dxf(&drawn, &[]).expect("drawable"));
+        assert!(!layers(&without).contains("task"));
+        let bad = [Point::new(0.0, 0.0), Point::new(f64::NAN, 1.0)];
+        let message = drawable_dxf(&drawn, &bad).unwrap_err().to_string();
+        assert!(message.contains("point 2 is not finite"), "{message}");
     }
 
     #[test]

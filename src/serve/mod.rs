@@ -234,7 +234,7 @@ pub fn router(atlas: Atlas, limits: Limits, addr: SocketAddr) -> Result<Router> 
         )
         .route(
             "/api/export/dxf",
-            post(|s: State<Shared>, b| answer(s, b, |_, b, _| explore::mechanism_dxf(b))),
+            post(|s: State<Shared>, b| answer(s, b, |_, b, l| explore::mechanism_dxf(b, l))),
         )
         .fallback(no_route)
         .method_not_allowed_fallback(wrong_method)

@@ -186,15 +186,20 @@ pub fn mechanism_frames(body: &Value) -> Result<Value> {
     to_value(&frames(&mechanism, count)?)
 }
 
-/// `POST /api/export/dxf` (`{"mechanism": ...}`): `{"dxf": text}`, the mechanism as
-/// `--dxf` writes it (link plates with pivot holes, one layer per link, the curve); any
-/// answer's mechanism with a `linkage` is drawn from that alone ([`drawable`]).
-pub fn mechanism_dxf(body: &Value) -> Result<Value> {
-    let body = Body::new(body, &["mechanism"])?;
+/// `POST /api/export/dxf` (`{"mechanism": ..., "points"}`): `{"dxf": text}`, the
+/// mechanism as `--dxf` writes it (link plates with pivot holes, one layer per link, the
+/// curve, and the path task's `points` when given); any answer's mechanism with a
+/// `linkage` is drawn from that alone ([`drawable`]).
+pub fn mechanism_dxf(body: &Value, limits: &Limits) -> Result<Value> {
+    let body = Body::new(body, &["mechanism", "points"])?;
     let mechanism = body
         .get("mechanism")
         .ok_or_else(|| invalid("mechanism must be a mechanism document of an answer"))?;
-    Ok(json!({ "dxf": crate::report::dxf::drawable_dxf(&drawable(mechanism)?)? }))
+    let points = match body.get("points") {
+        Some(_) => body.points(limits)?,
+        None => Vec::new(),
+    };
+    Ok(json!({ "dxf": crate::report::dxf::drawable_dxf(&drawable(mechanism)?, &points)? }))
 }
 
 /// What the drawings (SVG, DXF) show of a mechanism document: its `linkage` (the general

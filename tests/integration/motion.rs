@@ -391,3 +391,44 @@ fn design_bounds_hold_for_every_mechanism() {
         assert!((ratio(&links) - r["design"]["link_ratio"].as_f64().unwrap()).abs() < 1e-9);
     }
 }
+
+#[test]
+fn dxf_draws_the_best_revolute_result_from_its_linkage() {
+    let dir = tempfile::tempdir().unwrap();
+    let task = example("library/examples/ch7.6-crank-rocker-motion.csv");
+    let task = task.to_str().unwrap();
+    let answer = query(dir.path(), &[task, "--grid", "24", "--dxf", "best.dxf"]);
+    let best = answer["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["mechanism"].get("linkage").is_some())
+        .expect("a revolute result");
+    let joints: Vec<[f64; 2]> = best["mechanism"]["linkage"]["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(xy)
+        .collect();
+    let drawing = dxf::Drawing::load_file(dir.path().join("best.dxf")).expect("a DXF file");
+    let holes: Vec<[f64; 2]> = drawing
+        .entities()
+        .filter_map(|e| match &e.specific {
+            dxf::entities::EntityType::Circle(c) => Some([c.center.x, c.center.y]),
+            _ => None,
+        })
+        .collect();
+    // Every joint of its linkage is a hole of the drawing, and the drawing has no others.
+    let near = |a: &[f64; 2], b: &[f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9;
+    assert!(joints.iter().all(|j| holes.iter().any(|h| near(h, j))));
+    assert!(holes.iter().all(|h| joints.iter().any(|j| near(h, j))));
+    // An output that is the task itself is refused before any work, the task kept.
+    let before = std::fs::read(task).unwrap();
+    let library = tiny().to_str().unwrap();
+    let out = kinatlas(
+        dir.path(),
+        &["query", "motion", task, "--library", library, "--dxf", task],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read(task).unwrap(), before);
+}

@@ -298,6 +298,18 @@ fn dxf_draws_the_best_result_for_cad() {
         .filter(|e| matches!(e.specific, dxf::entities::EntityType::Circle(_)))
         .count();
     assert!(circles >= 5, "{circles} holes");
+    // The task's points, each where the task file puts it, on layer `task`.
+    let task_points: Vec<kinatlas::Point> = drawing
+        .entities()
+        .filter_map(|e| match &e.specific {
+            dxf::entities::EntityType::ModelPoint(p) if e.common.layer == "task" => {
+                Some(kinatlas::Point::new(p.location.x, p.location.y))
+            }
+            _ => None,
+        })
+        .collect();
+    let points = kinatlas::input::read_path(&task).unwrap();
+    assert_eq!(task_points, points);
 
     // A file that cannot be written is named in the error.
     let out = kinatlas(

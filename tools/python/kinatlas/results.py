@@ -92,10 +92,14 @@ class Mechanism(Answer):
         frames: Dict[str, Any] = json.loads(_native.mechanism_frames(body))
         return frames
 
-    def to_dxf(self) -> str:
+    def to_dxf(self, points: Any = None) -> str:
         """The mechanism for CAD, as ``--dxf`` writes it: link plates with pivot holes, one
-        layer per link, and its curve."""
-        text: str = json.loads(_native.mechanism_dxf(json.dumps({"mechanism": self})))["dxf"]
+        layer per link, its curve, and the task ``points`` (n × 2) on layer ``task`` when
+        given."""
+        document: Dict[str, Any] = {"mechanism": self}
+        if points is not None:
+            document["points"] = _points(points)
+        text: str = json.loads(_native.mechanism_dxf(json.dumps(document)))["dxf"]
         return text
 
     def to_svg(
@@ -231,12 +235,13 @@ class PathAnswer(Answer):
         return str(_native.path_drawing(task, bool(self.query["closed"]), drawn))
 
     def to_dxf(self) -> str:
-        """The best result's mechanism for CAD, as ``kinatlas query path --dxf`` writes it."""
+        """The best result's mechanism for CAD with the task's points, as ``kinatlas query
+        path --dxf`` writes it."""
         from . import Error
 
         if not self.results:
             raise Error("this answer has no mechanism to export")
-        return self.results[0].mechanism.to_dxf()
+        return self.results[0].mechanism.to_dxf(self.__dict__.get("points"))
 
 
 class MotionMaps:

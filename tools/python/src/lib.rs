@@ -814,7 +814,7 @@ fn mechanism_frames(py: Python<'_>, body: &str) -> PyResult<String> {
 /// `POST /api/export/dxf` for the request `body` (`{"mechanism"}`): `{"dxf": text}`.
 #[pyfunction]
 fn mechanism_dxf(py: Python<'_>, body: &str) -> PyResult<String> {
-    answer(py, body, |b, _| explore::mechanism_dxf(b))
+    answer(py, body, explore::mechanism_dxf)
 }
 
 /// `POST /api/motion/frames` for the request `body` (`{"poses", "options", "result"}`).

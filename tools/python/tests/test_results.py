@@ -109,7 +109,12 @@ def test_mechanism_drawings_are_the_command_lines(path_case, tiny_file, cli, tmp
     written = dxf_content(dxf.read_bytes().decode())
     assert "(varies)" in written and len(written) > 1000
     assert dxf_content(answer.to_dxf()) == written
-    assert dxf_content(answer.results[0].mechanism.to_dxf()) == written
+    mechanism = answer.results[0].mechanism
+    assert dxf_content(mechanism.to_dxf(answer.points)) == written
+    # Without the task's points: no `task` layer and no POINT entities.
+    alone = dxf_content(mechanism.to_dxf())
+    assert "task" in written and "task" not in alone
+    assert written.count("POINT") == len(answer.points) and "POINT" not in alone
     alone = answer.results[0].mechanism.to_svg(label="best")
     assert alone.startswith("<svg") and "best" in alone
 
