@@ -325,8 +325,8 @@ impl Default for RefineOptions {
 
 /// Refines every free dimension of `mechanism` (a four-bar's nine, keeping its circuit) to
 /// minimize the squared point-to-curve distances of `points`, by Levenberg–Marquardt: a
-/// four-bar's Jacobian by the envelope theorem (`envelope_jacobian`), other curves' by
-/// forward differences. Points should be of unit size (the steps assume it).
+/// four-bar's and a six-bar's Jacobian by the envelope theorem (`envelope_jacobian`),
+/// other curves' by forward differences. Points should be of unit size (the steps assume it).
 pub fn refine(points: &[Point], mechanism: &Mechanism, options: &RefineOptions) -> Mechanism {
     refine_penalized(points, mechanism, options, &|_| Vec::new())
 }
@@ -418,14 +418,15 @@ fn difference_jacobian(
     jac
 }
 
-/// A four-bar's Jacobian by the envelope theorem: a point's distance to the coupler curve
-/// changes, to first order, only as the curve's point nearest to it moves along the
-/// line between them, `∂r_i/∂p_j = -n_i · ∂P(s_i)/∂p_j` with the nearest point's place
-/// `s_i` on the circuit held ([`FourBar::circuit_point`]). So each column differences
-/// the coupler point at the task points' `s_i` alone, not the whole traced curve and its
-/// distances. The penalty rows are differenced as they are. `None` (use
-/// [`difference_jacobian`]) for other mechanisms and where the circuit cannot be
-/// followed so: a change point, a skipped sample, a step that does not assemble.
+/// A four-bar's or six-bar's Jacobian by the envelope theorem: a point's distance to the
+/// traced curve changes, to first order, only as the curve's point nearest to it moves
+/// along the line between them, `∂r_i/∂p_j = -n_i · ∂P(s_i)/∂p_j` with the nearest point's
+/// place `s_i` on the circuit held ([`FourBar::circuit_point_gradients`],
+/// [`crate::kinematics::linkage::SixBar::circuit_point_gradients`]). So each column
+/// differences the traced point at the task points' `s_i` alone, not the whole traced
+/// curve and its distances. The penalty rows are differenced as they are. `None` (use
+/// [`difference_jacobian`]) for other mechanisms and where the circuit cannot be followed
+/// so: a change point, a skipped sample, a step that does not assemble.
 fn envelope_jacobian(
     points: &[Point],
     m: &Mechanism,
@@ -435,11 +436,10 @@ fn envelope_jacobian(
     h: f64,
     penalties: &(dyn Fn(&Mechanism) -> Vec<f64> + Sync),
 ) -> Option<DMatrix<f64>> {
-    let Mechanism::FourBar {
-        linkage, circuit, ..
-    } = m
-    else {
-        return None;
+    let six_bar = match m {
+        Mechanism::FourBar { .. } => None,
+        Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => Some(m.six_bar()?),
+        _ => return None,
     };
     let count = traced.curve.len();
     if count != samples {
@@ -466,12 +466,31 @@ fn envelope_jacobian(
             (s, normal / tangent.norm().max(1e-300))
         })
         .unzip();
-    let gradients = linkage.circuit_point_gradients(*circuit, samples, &places, h)?;
     let mut jac = DMatrix::<f64>::zeros(r.len(), p.len());
-    for (i, ((_, gradient), n)) in gradients.iter().zip(&normals).enumerate() {
+    let mut fill = |i: usize, gradient: &[nalgebra::Vector2<f64>]| {
         for (j, d) in gradient.iter().enumerate() {
-            jac[(i, j)] = -n.dot(d);
+            jac[(i, j)] = -normals[i].dot(d);
         }
+    };
+    match (m, six_bar) {
+        (_, Some(six_bar)) => {
+            let gradients = six_bar.circuit_point_gradients(samples, &places, h)?;
+            for (i, (_, gradient)) in gradients.iter().enumerate() {
+                fill(i, gradient);
+            }
+        }
+        (
+            Mechanism::FourBar {
+                linkage, circuit, ..
+            },
+            None,
+        ) => {
+            let gradients = linkage.circuit_point_gradients(*circuit, samples, &places, h)?;
+            for (i, (_, gradient)) in gradients.iter().enumerate() {
+                fill(i, gradient);
+            }
+        }
+        _ => return None,
     }
     if r.len() > points.len() {
         for j in 0..p.len() {
@@ -604,6 +623,87 @@ mod tests {
             misses.push(miss);
         }
         // Near a toggle the traced polyline's distances bend a little from the curve's.
+        misses.sort_by(f64::total_cmp);
+        assert!(misses[20] < 0.01 && misses[39] < 0.1, "{misses:?}");
+    }
+
+    /// The same for six-bars of both kinds: the envelope Jacobian of their fifteen
+    /// dimensions against central differences of the traced distances.
+    #[test]
+    fn a_six_bar_envelope_jacobian_is_the_difference_jacobian() {
+        use crate::kinematics::linkage::{Branch, Side, SixBar, SixBarKind};
+        let mut rng = crate::numeric::rng::SplitMix64::new(9);
+        let samples = RefineOptions::default().samples;
+        let none = |_: &Mechanism| Vec::new();
+        let mut misses = Vec::new();
+        while misses.len() < 40 {
+            let kind = SixBarKind::ALL[misses.len() % 2];
+            let l1 = 1.0;
+            let Ok(four_bar) = FourBar::new(
+                [Point::new(0.0, 0.0), Point::new(l1, 0.0)],
+                rng.range(0.15, 0.6),
+                rng.range(0.5, 2.5),
+                rng.range(0.5, 2.5),
+                [rng.range(-1.5, 1.5), rng.range(-1.5, 1.5)],
+            ) else {
+                continue;
+            };
+            let six_bar = SixBar {
+                kind,
+                four_bar,
+                branch: Branch::Plus,
+                anchor: match kind {
+                    SixBarKind::StephensonIii => [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
+                    SixBarKind::WattI => [rng.range(-1.5, 1.5), rng.range(-1.5, 1.5)],
+                },
+                link_c: rng.range(0.5, 3.0),
+                link_e: rng.range(0.5, 3.0),
+                side: Side::Left,
+                point: [rng.range(-1.5, 1.5), rng.range(-1.5, 1.5)],
+            };
+            // Away from the toggles of either loop, as the library's six-bars are.
+            if six_bar.validate().is_err()
+                || six_bar
+                    .min_transmission_angle(360)
+                    .is_none_or(|a| a < 20f64.to_radians())
+            {
+                continue;
+            }
+            let c = six_bar.circuit(400).unwrap();
+            let n = c.points.len();
+            let points: Vec<Point> = (0..n)
+                .step_by(8)
+                .map(|k| {
+                    let t = c.points[(k + 1) % n] - c.points[(k + n - 1) % n];
+                    let side = if rng.next_u64().is_multiple_of(2) {
+                        0.02
+                    } else {
+                        -0.02
+                    };
+                    c.points[k] + nalgebra::Vector2::new(-t.y, t.x) * (side / t.norm())
+                })
+                .collect();
+            let m = Mechanism::of_six_bar(&six_bar);
+            let p = params(&m);
+            let eval = |q: &[f64]| residuals(&points, &with_params(&m, q)?, samples);
+            let (r, traced) = eval(&p).unwrap();
+            let traced = traced.unwrap();
+            let envelope =
+                envelope_jacobian(&points, &m, &traced, (&p, &r), samples, 1e-6, &none).unwrap();
+            assert_eq!(envelope.ncols(), 15);
+            let h = 1e-4;
+            let mut differences = DMatrix::<f64>::zeros(r.len(), p.len());
+            for j in 0..p.len() {
+                let (mut a, mut b) = (p.clone(), p.clone());
+                a[j] += h;
+                b[j] -= h;
+                let (ra, rb) = (eval(&a).unwrap().0, eval(&b).unwrap().0);
+                for i in 0..r.len() {
+                    differences[(i, j)] = (ra[i] - rb[i]) / (2.0 * h);
+                }
+            }
+            misses.push((&envelope - &differences).norm() / differences.norm());
+        }
         misses.sort_by(f64::total_cmp);
         assert!(misses[20] < 0.01 && misses[39] < 0.1, "{misses:?}");
     }

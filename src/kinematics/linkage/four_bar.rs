@@ -363,6 +363,29 @@ impl FourBar {
         }
     }
 
+    /// The joint `B` and the coupler point at each of `samples` input angles
+    /// `φ_k = 2πk / samples` of a full turn on `branch`, equal to the bit to those of
+    /// [`FourBar::position`] at the same angles (`None` where it is), with the ground frame,
+    /// the lengths and `e^{jφ_k}` ([`SampleTable`]) computed once for the whole turn.
+    pub(super) fn full_turn(
+        &self,
+        samples: usize,
+        branch: Branch,
+    ) -> impl Iterator<Item = Option<(Point, Point)>> {
+        let table = SampleTable::of(samples);
+        let (a0, e1) = self.ground_frame();
+        let lengths = self.lengths();
+        let zeta = Complex64::new(self.coupler_point[0], self.coupler_point[1]);
+        let (crank, coupler) = (self.crank, self.coupler);
+        (0..samples).map(move |k| {
+            let turn = table.turns[k] * crank;
+            let lambda = direction_from(lengths, turn, branch)?;
+            let a = a0 + e1 * turn;
+            let e3 = e1 * lambda;
+            Some((from_complex(a + e3 * coupler), from_complex(a + e3 * zeta)))
+        })
+    }
+
     /// Every circuit of the coupler curve, each traced continuously with `samples`
     /// points (fewer if a sample lands on an undetermined position, see
     /// [`coupler_angle`](Self::coupler_angle); none if `samples == 0` or the linkage

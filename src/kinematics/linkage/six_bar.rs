@@ -182,30 +182,36 @@ impl SixBar {
     /// loop does not close.
     pub fn position(&self, phi: f64) -> Option<SixBarPosition> {
         let at = self.four_bar.position(phi, self.branch)?;
+        let (e, d, p) = self.dyad(at.b, at.coupler_point)?;
+        Some(SixBarPosition {
+            a: at.a,
+            b: at.b,
+            c: at.coupler_point,
+            e,
+            d,
+            p,
+        })
+    }
+
+    /// The dyad's joints `E`, `D` and the traced point `P` where the base four-bar's joint
+    /// `B` and coupler point `C` are `b` and `c`; `None` where the dyad does not close.
+    fn dyad(&self, b: Point, c: Point) -> Option<(Point, Point, Point)> {
         let [_, b0] = self.four_bar.ground;
         let e = match self.kind {
             SixBarKind::StephensonIii => Point::new(self.anchor[0], self.anchor[1]),
             SixBarKind::WattI => {
-                let rocker = to_complex(at.b) - to_complex(b0);
+                let rocker = to_complex(b) - to_complex(b0);
                 let frame = rocker / rocker.norm();
                 from_complex(
                     to_complex(b0) + frame * Complex64::new(self.anchor[0], self.anchor[1]),
                 )
             }
         };
-        let c = at.coupler_point;
         let d = law_of_cosines(c, e, self.link_c, self.link_e, self.side)?;
         let along = to_complex(d) - to_complex(c);
         let frame = along / along.norm();
         let p = from_complex(to_complex(c) + frame * Complex64::new(self.point[0], self.point[1]));
-        Some(SixBarPosition {
-            a: at.a,
-            b: at.b,
-            c,
-            e,
-            d,
-            p,
-        })
+        Some((e, d, p))
     }
 
     /// The joints at `phi` in the general form's order ([`SixBar::to_linkage`]).
@@ -263,12 +269,78 @@ impl SixBar {
             points: Vec::with_capacity(samples),
             input_angles: Vec::with_capacity(samples),
         };
-        for k in 0..samples {
-            let phi = TAU * k as f64 / samples as f64;
-            circuit.points.push(self.position(phi)?.p);
-            circuit.input_angles.push(phi);
+        // The four-bar's turn traced at once; each sample as `position` gives it, to the bit.
+        for (k, at) in self.four_bar.full_turn(samples, self.branch).enumerate() {
+            let (b, c) = at?;
+            circuit.points.push(self.dyad(b, c)?.2);
+            circuit.input_angles.push(TAU * k as f64 / samples as f64);
         }
         Some(circuit)
+    }
+
+    /// The traced point at each fractional sample `s` of `places` (`0 <= s < samples`) of
+    /// [`SixBar::circuit`] traced with `samples` points (input angle `φ = 2π s / samples`),
+    /// with its derivatives with respect to the fifteen dimensions in the order
+    /// `A0.x, A0.y, B0.x, B0.y`, crank, coupler, rocker, `u, v` (the joint `C`), the anchor's
+    /// two coordinates, `link_c`, `link_e`, the point's two coordinates, the place held: the
+    /// last six by forward differences of the dyad alone on the four-bar's position, the
+    /// first nine by forward differences of the whole position, each of step `h`. `None`
+    /// where a place or step does not assemble.
+    pub fn circuit_point_gradients(
+        &self,
+        samples: usize,
+        places: &[f64],
+        h: f64,
+    ) -> Option<Vec<(Point, [Vector2<f64>; 15])>> {
+        if samples == 0 {
+            return None;
+        }
+        let stepped: Vec<SixBar> = (0..9)
+            .map(|j| {
+                let mut s = *self;
+                let f = &mut s.four_bar;
+                match j {
+                    0 => f.ground[0].x += h,
+                    1 => f.ground[0].y += h,
+                    2 => f.ground[1].x += h,
+                    3 => f.ground[1].y += h,
+                    4 => f.crank += h,
+                    5 => f.coupler += h,
+                    6 => f.rocker += h,
+                    7 => f.coupler_point[0] += h,
+                    _ => f.coupler_point[1] += h,
+                }
+                s
+            })
+            .collect();
+        let dyads: [SixBar; 6] = std::array::from_fn(|j| {
+            let mut s = *self;
+            match j {
+                0 => s.anchor[0] += h,
+                1 => s.anchor[1] += h,
+                2 => s.link_c += h,
+                3 => s.link_e += h,
+                4 => s.point[0] += h,
+                _ => s.point[1] += h,
+            }
+            s
+        });
+        places
+            .iter()
+            .map(|&s| {
+                let phi = TAU * s / samples as f64;
+                let at = self.four_bar.position(phi, self.branch)?;
+                let p = self.dyad(at.b, at.coupler_point)?.2;
+                let mut gradient = [Vector2::zeros(); 15];
+                for (d, l) in gradient.iter_mut().zip(&stepped) {
+                    *d = (l.position(phi)?.p - p) / h;
+                }
+                for (d, l) in gradient[9..].iter_mut().zip(&dyads) {
+                    *d = (l.dyad(at.b, at.coupler_point)?.2 - p) / h;
+                }
+                Some((p, gradient))
+            })
+            .collect()
     }
 
     /// The smallest transmission angle of either loop over `samples` input angles of a full
@@ -446,6 +518,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn circuit_points_are_the_traced_samples_and_their_gradients_the_differences() {
+        let mut rng = Seeded(12);
+        let samples = 97;
+        for kind in SixBarKind::ALL {
+            for trial in 0..10 {
+                let six_bar = random(kind, &mut rng);
+                let c = six_bar.circuit(samples).unwrap();
+                let places: Vec<f64> = (0..samples).map(|k| k as f64).collect();
+                let at = six_bar
+                    .circuit_point_gradients(samples, &places, 1e-7)
+                    .unwrap();
+                for (k, (p, _)) in at.iter().enumerate() {
+                    assert_eq!(*p, c.points[k], "{kind:?} {trial} {k}");
+                    let phi = TAU * k as f64 / samples as f64;
+                    assert_eq!(c.points[k], six_bar.position(phi).unwrap().p);
+                    assert_eq!(c.input_angles[k], phi);
+                }
+                // Each of the fifteen dimensions, in order, moved by `h`.
+                let stepped = |j: usize, h: f64| {
+                    let mut s = six_bar;
+                    let f = &mut s.four_bar;
+                    match j {
+                        0 => f.ground[0].x += h,
+                        1 => f.ground[0].y += h,
+                        2 => f.ground[1].x += h,
+                        3 => f.ground[1].y += h,
+                        4 => f.crank += h,
+                        5 => f.coupler += h,
+                        6 => f.rocker += h,
+                        7 => f.coupler_point[0] += h,
+                        8 => f.coupler_point[1] += h,
+                        9 => s.anchor[0] += h,
+                        10 => s.anchor[1] += h,
+                        11 => s.link_c += h,
+                        12 => s.link_e += h,
+                        13 => s.point[0] += h,
+                        _ => s.point[1] += h,
+                    }
+                    s
+                };
+                for place in [0.5, 3.3, 40.0, 77.25, 96.9] {
+                    let (p, gradient) = six_bar
+                        .circuit_point_gradients(samples, &[place], 1e-7)
+                        .unwrap()[0];
+                    let phi = TAU * place / samples as f64;
+                    assert_eq!(p, six_bar.position(phi).unwrap().p);
+                    for (j, d) in gradient.iter().enumerate() {
+                        let h = 1e-5;
+                        let ahead = stepped(j, h).position(phi).unwrap().p;
+                        let behind = stepped(j, -h).position(phi).unwrap().p;
+                        let central = (ahead - behind) / (2.0 * h);
+                        assert!(
+                            (d - central).norm() < 1e-4 * (1.0 + central.norm()),
+                            "{kind:?} {trial} {place} {j}: {d:?} {central:?}"
+                        );
+                    }
+                }
+            }
+        }
+        // A dyad that never closes has no gradients.
+        let short = SixBar {
+            link_c: 1e-3,
+            link_e: 1e-3,
+            ..random(SixBarKind::WattI, &mut rng)
+        };
+        assert!(short.circuit_point_gradients(64, &[1.0], 1e-7).is_none());
     }
 
     #[test]
