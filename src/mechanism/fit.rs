@@ -704,8 +704,10 @@ mod tests {
             }
             misses.push((&envelope - &differences).norm() / differences.norm());
         }
+        // As close as the four-bars' but for the few cases, two of forty at most, where some
+        // point's differenced distance is not smooth within the step (one measured here).
         misses.sort_by(f64::total_cmp);
-        assert!(misses[20] < 0.01 && misses[39] < 0.1, "{misses:?}");
+        assert!(misses[20] < 0.005 && misses[37] < 0.01, "{misses:?}");
     }
 
     #[test]
