@@ -331,11 +331,20 @@ pub(crate) fn distance_to_polyline(p: (f64, f64), line: &[(f64, f64)]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The coupler point's drawn position and the drawn curve, read in one script: while the
+/// animation plays each frame redraws the point, so two reads would mix two frames.
+async fn point_and_curve(app: &App) -> WebDriverResult<((f64, f64), Vec<(f64, f64)>)> {
+    let v = app
+        .js("const p = document.querySelector('#coupler-point'), c = document.querySelector('#coupler-curve'); return p && c ? [Number(p.getAttribute('cx')), Number(p.getAttribute('cy')), c.getAttribute('points')] : null;")
+        .await?;
+    let (Some(x), Some(y), Some(points)) = (v[0].as_f64(), v[1].as_f64(), v[2].as_str()) else {
+        panic!("no coupler point and curve drawn: {v}");
+    };
+    Ok(((x, y), svg_points(points)))
+}
+
 async fn coupler_point(app: &App) -> WebDriverResult<(f64, f64)> {
-    Ok((
-        app.attr_f64("#coupler-point", "cx").await?,
-        app.attr_f64("#coupler-point", "cy").await?,
-    ))
+    Ok(point_and_curve(app).await?.0)
 }
 
 /// The drawn body's frame and outline.
@@ -429,16 +438,39 @@ fn an_uploaded_path_is_answered_drawn_and_animated_along_its_curve() {
         // A cognate traces the same curve with other links.
         let crank = app.attr("#link-crank", "x1").await?;
         app.find("#cognate-1").await?.click().await?;
+        // Drawn, not only chosen: the button is active before its frames are answered.
         app.wait_for(
-            "document.querySelector('#cognate-1.active') && document.querySelector('#link-crank')",
+            "document.querySelector('#cognate-1.active') && document.querySelector('#cognates').dataset.shown === '1' && document.querySelector('#link-crank')",
             "cognate 1 drawn",
         )
         .await?;
         assert_ne!(app.attr("#link-crank", "x1").await?, crank);
-        let line = curve(app, "#coupler-curve").await?;
-        let off = distance_to_polyline(coupler_point(app).await?, &line);
-        assert!(off < 1.0, "the cognate's coupler point is {off} px off");
-        app.screenshot("cognate").await
+        // Playing, and checked at several frames as it moves.
+        for _ in 0..5 {
+            let (p, line) = point_and_curve(app).await?;
+            let off = distance_to_polyline(p, &line);
+            assert!(off < 1.0, "the cognate's coupler point is {off} px off");
+            tokio::time::sleep(Duration::from_millis(60)).await;
+        }
+        app.screenshot("cognate").await?;
+        // Two choices in one go: the later one is drawn, the earlier one's frames dropped.
+        app.js("document.querySelector('#cognate-2').click(); document.querySelector('#cognate-0').click();")
+            .await?;
+        app.wait_for(
+            "document.querySelector('#cognates').dataset.shown === '0'",
+            "the mechanism drawn again",
+        )
+        .await?;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        assert_eq!(
+            app.attr("#cognates", "data-shown").await?.as_deref(),
+            Some("0"),
+            "the cognate chosen first is drawn over the one chosen last"
+        );
+        let (p, line) = point_and_curve(app).await?;
+        let off = distance_to_polyline(p, &line);
+        assert!(off < 1.0, "the coupler point is {off} px off");
+        Ok(())
     });
 }
 

@@ -17,7 +17,7 @@ export function closureBadge(badge, closed, detected) {
 }
 
 export function initPath(app) {
-  const state = { answer: null, selected: -1, doc: null, frames: null, stale: false };
+  const state = { answer: null, selected: -1, doc: null, frames: null, stale: false, shows: 0 };
   const table = $('#path-results tbody');
   // The page's task: a new file, example, drawing or query drops the answers still on their way.
   const requests = new Requests($('#path-progress'));
@@ -52,6 +52,7 @@ export function initPath(app) {
 
   function invalidate() {
     requests.newTask();
+    state.shows += 1;
     if (!state.answer) return;
     state.answer = null;
     state.doc = null;
@@ -127,12 +128,17 @@ export function initPath(app) {
   }
 
   async function showDoc(r, doc, c) {
+    // Only the newest choice is drawn: the frames of an answer or cognate chosen before it,
+    // answered later, are dropped (a cached answer and a new request resolve in any order).
+    const shown = ++state.shows;
     state.doc = doc;
     state.cognate = c;
-    for (const b of $('#cognates').children) b.classList.toggle('active', b.dataset.cognate === String(c));
+    const cognates = $('#cognates');
+    delete cognates.dataset.shown;
+    for (const b of cognates.children) b.classList.toggle('active', b.dataset.cognate === String(c));
     // A revolute answer is drawn, animated and edited from its general linkage form.
     const frames = doc.linkage ? await linkageFramesOf(doc.linkage, editor.points) : await framesOf(doc);
-    if (state.doc !== doc) return;
+    if (shown !== state.shows) return;
     state.frames = frames;
     if (!frames) {
       view.hide();
@@ -141,6 +147,8 @@ export function initPath(app) {
       return;
     }
     view.show(doc, frames);
+    // Which of the answer's mechanisms the drawing now shows.
+    cognates.dataset.shown = String(c);
     if (!analysable(doc)) analysis.hide();
     if (frames.linkage) edit.attach(doc, frames);
     else edit.detach();
