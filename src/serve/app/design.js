@@ -61,17 +61,30 @@ export function showDims(dl, doc, extra = []) {
   for (const [k, v] of [...rows, ...extra]) dl.append(h('dt', {}, k), h('dd', {}, String(v)));
 }
 
+/** A download name with `-edited` before its extension. */
+const editedName = (name) => name.replace(/(\.[a-z]+)$/i, '-edited$1');
+
 /**
  * The four download links of a design: the answer as JSON, the drawing as SVG, the curve as
- * CSV and the mechanism as DXF (asked of /api/export/dxf when clicked).
+ * CSV and the mechanism as DXF (asked of /api/export/dxf when clicked). While the design is
+ * edited (`edited(e)`, an edit of LinkageEditor.edited()) they give the edited mechanism:
+ * its document as JSON, its curve, its linkage's DXF, each link labelled "edited" (its
+ * text, its `data-edited` and its file name).
  */
 export function wireDownloads({ json, svg, csv, dxf }, state) {
+  const links = [json, svg, csv, dxf];
+  const texts = links.map((a) => a.textContent);
+  const names = links.map((a) => a.getAttribute('download'));
+  let current = { answer: null, doc: null, frames: null };
+  let edit = null;
   const refreshSvg = () => {
     if (state().plot && state().doc) setDownload(svg, state().plot.serialize(), 'image/svg+xml');
   };
   for (const kind of ['mousedown', 'focus', 'click']) svg.addEventListener(kind, refreshSvg);
+  /** What the DXF is drawn from: the edited linkage, or the design as found. */
+  const drawn = () => (edit ? edit.mechanism : state().doc);
   dxf.addEventListener('click', async (e) => {
-    const { doc } = state();
+    const doc = drawn();
     if (!doc) return e.preventDefault();
     const key = JSON.stringify(doc);
     if (dxf.dataset.url && dxf.dataset.for === key) return; // ready: the browser downloads it
@@ -80,27 +93,47 @@ export function wireDownloads({ json, svg, csv, dxf }, state) {
     const answer = await call('/api/export/dxf', { mechanism: doc });
     dxf.classList.remove('pending');
     if (!answer || typeof answer.dxf !== 'string') return;
-    if (JSON.stringify(state().doc) !== key) return;
+    if (JSON.stringify(drawn()) !== key) return;
     setDownload(dxf, answer.dxf, 'application/dxf');
     dxf.dataset.for = key;
     dxf.click();
   });
+  const fill = () => {
+    const { answer, doc } = current;
+    const frames = edit ? edit.frames : current.frames;
+    links.forEach((a, k) => {
+      a.textContent = edit ? `${texts[k]} (edited)` : texts[k];
+      a.setAttribute('download', edit ? editedName(names[k]) : names[k]);
+      a.dataset.edited = String(Boolean(edit));
+    });
+    if (edit) setDownload(json, JSON.stringify(edit.document, null, 2), 'application/json');
+    else if (answer) setDownload(json, JSON.stringify(answer, null, 2), 'application/json');
+    else disableDownload(json);
+    if (frames) {
+      const text = 'x,y\n' + frames.curve.map((p) => `${p[0]},${p[1]}`).join('\n') + '\n';
+      setDownload(csv, text, 'text/csv');
+      refreshSvg();
+    } else {
+      disableDownload(csv);
+      disableDownload(svg);
+    }
+    disableDownload(dxf);
+    delete dxf.dataset.for;
+    if (doc) dxf.classList.remove('disabled');
+  };
   return {
     /** Sets the links for the answer `answer`, design `doc` and its `frames`. */
     update(answer, doc, frames) {
-      if (answer) setDownload(json, JSON.stringify(answer, null, 2), 'application/json');
-      else disableDownload(json);
-      if (frames) {
-        const text = 'x,y\n' + frames.curve.map((p) => `${p[0]},${p[1]}`).join('\n') + '\n';
-        setDownload(csv, text, 'text/csv');
-        refreshSvg();
-      } else {
-        disableDownload(csv);
-        disableDownload(svg);
-      }
-      disableDownload(dxf);
-      delete dxf.dataset.for;
-      if (doc) dxf.classList.remove('disabled');
+      current = { answer, doc, frames };
+      edit = null;
+      fill();
+    },
+    /** The design's edit (LinkageEditor.edited()), or null for the design as found. */
+    edited(e) {
+      if (!e && !edit) return;
+      if (e && edit && e.frames === edit.frames) return;
+      edit = e;
+      if (current.doc) fill();
     },
   };
 }

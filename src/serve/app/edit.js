@@ -104,6 +104,36 @@ export class LinkageEditor {
     this.linkage = null;
     this.frames = null;
     this.panel.hidden = true;
+    this.changed();
+  }
+
+  /**
+   * The edited mechanism, or null while none is edited or it is the answer as found: its
+   * frames document, the mechanism document the drawings are made of (its `linkage`) and
+   * the JSON document the downloads give (library/guide/explorer.md "Editing an answer").
+   */
+  edited() {
+    const f = this.frames;
+    if (!this.linkage || !f || !this.original || same(f.linkage, this.original)) return null;
+    const figure = (v) => (v === undefined ? null : v);
+    return {
+      frames: f,
+      mechanism: { linkage: f.linkage },
+      document: {
+        edited: true,
+        mechanism: { type: f.type, linkage: f.linkage },
+        original: { type: f.type, linkage: this.original },
+        fit_error: figure(f.fit_error),
+        grashof: figure(f.grashof),
+        transmission: figure(f.transmission),
+        verification: figure(f.verification),
+      },
+    };
+  }
+
+  /** Tells `onChange` (the page's downloads) what is edited now. */
+  changed() {
+    if (this.onChange) this.onChange(this.edited());
   }
 
   listen() {
@@ -178,7 +208,7 @@ export class LinkageEditor {
       if (points && points.length) body.points = points;
       const frames = await api('/api/linkage/frames', body);
       if (g !== this.generation) return;
-      this.shown(frames, performance.now() - started);
+      this.shown(frames, started);
     } catch (e) {
       if (g !== this.generation || isDropped(e)) return;
       this.panel.dataset.state = 'refused';
@@ -192,14 +222,25 @@ export class LinkageEditor {
     }
   }
 
-  /** Draws an answered linkage and its figures; `ms` the edit-to-answer time. */
-  shown(frames, ms) {
+  /**
+   * Draws an answered linkage and its figures; `started` is when its edit was made (the
+   * pointer move, the typed value), null for the answer as found. Each edit's time to its
+   * new curve drawn is a performance measure `kinatlas-edit` (edit → the drawing's DOM
+   * holds the new curve) and `kinatlas-edit-frame` (→ the next animation frame after it).
+   */
+  shown(frames, started) {
     this.frames = frames;
     this.linkage = copy(frames.linkage);
-    if (ms !== null) {
+    if (started !== null) {
       // Frame 0 is the new reference: the configuration under the pointer.
       this.view.player.frame = 0;
       this.view.update(this.doc, frames);
+      const drawn = performance.now();
+      const ms = drawn - started;
+      // A long session keeps the newest measures only.
+      if (performance.getEntriesByName('kinatlas-edit').length >= 5000) performance.clearMeasures();
+      performance.measure('kinatlas-edit', { start: started, end: drawn });
+      requestAnimationFrame(() => performance.measure('kinatlas-edit-frame', { start: started, end: performance.now() }));
       this.status.textContent = `Re-simulated in ${ms.toFixed(1)} ms.`;
       this.panel.dataset.lastMs = ms.toFixed(2);
     }
@@ -223,6 +264,7 @@ export class LinkageEditor {
     }
     this.drawDims();
     this.updateButtons();
+    this.changed();
   }
 
   updateButtons() {

@@ -6,7 +6,7 @@ import { MechanismView, linkageFramesOf, loopsText } from './mech.js';
 import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { AnalysisView, analysable, fourBarCrank, tracedPoint } from './analysis.js';
-import { boundsOptions, activeText } from './bounds.js';
+import { boundsOptions, activeText, buildBounds } from './bounds.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
 export function closureBadge(badge, closed, detected) {
@@ -17,6 +17,7 @@ export function closureBadge(badge, closed, detected) {
 }
 
 export function initPath(app) {
+  buildBounds('path');
   const state = { answer: null, selected: -1, doc: null, frames: null, stale: false, shows: 0 };
   const table = $('#path-results tbody');
   // The page's task: a new file, example, drawing or query drops the answers still on their way.
@@ -41,6 +42,7 @@ export function initPath(app) {
   const downloads = wireDownloads({
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
+  edit.onChange = (e) => downloads.edited(e);
   app.pathTask = () => editor.points;
   const analysis = new AnalysisView({
     panel: $('#path-analysis'), prefix: 'path-', plot: editor.plot, requests,

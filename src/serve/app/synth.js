@@ -71,6 +71,7 @@ export function initSynth(app) {
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
+  edit.onChange = (e) => downloads.edited(e);
 
   function invalidate() {
     requests.newTask();
