@@ -581,3 +581,163 @@ fn poses_typed_by_hand_are_read_by_the_task_layer_in_degrees() {
         Ok(())
     });
 }
+
+/// Whether two JSON documents are equal, their numbers compared as f64 (JavaScript writes
+/// 60.0 as 60).
+fn same_numbers(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => x.as_f64() == y.as_f64(),
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same_numbers(p, q))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| same_numbers(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// The Motion page's analysis cursor and where the frame shown puts the body and its joints.
+async fn motion_cursor(app: &App) -> WebDriverResult<Value> {
+    app.js(
+        "const a = document.querySelector('#motion-analysis').dataset;
+         const b = document.querySelector('#motion-body').dataset;
+         const near = [[Number(b.x), Number(b.y)], ...[...document.querySelectorAll('#motion-canvas [data-layer=\"mech\"] [data-joint]')].map((e) => [Number(e.dataset.x), Number(e.dataset.y)])];
+         return { sample: Number(a.sample), frame: Number(a.frame), x: Number(a.x), y: Number(a.y), body: Number(b.frame), near,
+                  charts: [...document.querySelectorAll('#motion-analysis-charts .cursor')].map((l) => Number(l.dataset.sample)) };",
+    )
+    .await
+}
+
+#[test]
+fn a_motion_answer_with_a_linkage_gets_the_analysis_view_following_its_poses() {
+    browser_test("motion-analysis", async |app| {
+        app.open("motion").await?;
+        app.js(
+            "window.__analyze = [];
+             const fetch0 = window.fetch.bind(window);
+             window.fetch = async (url, init) => {
+               const r = await fetch0(url, init);
+               if (String(url).endsWith('/api/analyze')) window.__analyze.push({ body: JSON.parse(init.body), answer: await r.clone().json() });
+               return r;
+             };",
+        )
+        .await?;
+        let select = app.find("#motion-example").await?;
+        thirtyfour::components::SelectElement::new(&select)
+            .await?
+            .select_by_value("ch7.6-crank-rocker-motion.csv")
+            .await?;
+        app.wait_for(
+            "document.querySelector('#motion-results tr[data-type=\"four-bar\"]')",
+            "a four-bar among the motion answers",
+        )
+        .await?;
+        app.find("#motion-results tr[data-type=\"four-bar\"]")
+            .await?
+            .click()
+            .await?;
+        app.wait_for(
+            "!document.querySelector('#motion-analysis').hidden && document.querySelector('#motion-analysis[data-ready]') && window.__analyze.length",
+            "the four-bar's analysis",
+        )
+        .await?;
+        app.step("motion analysis");
+        // What the page analysed is the answer's mechanism with its linkage, as the engine
+        // answers it.
+        let call = app
+            .js("return window.__analyze[window.__analyze.length - 1];")
+            .await?;
+        assert!(
+            call["body"]["mechanism"]["linkage"].is_object(),
+            "{}",
+            call["body"]
+        );
+        let (status, engine) = app._processes._server.post("/api/analyze", &call["body"]);
+        assert_eq!(status, 200, "{engine}");
+        assert!(
+            same_numbers(&engine, &call["answer"]),
+            "the page's analysis is not the engine's"
+        );
+        let samples = app.attr("#motion-analysis", "data-samples").await?;
+        assert_eq!(samples, Some(engine["samples"].to_string()));
+        for id in [
+            "#motion-chart-speed",
+            "#motion-chart-acceleration",
+            "#motion-chart-transmission",
+        ] {
+            let d = app.attr(&format!("{id} path.series"), "d").await?;
+            assert!(
+                d.as_deref().is_some_and(|d| d.matches('L').count() > 100),
+                "{id} has no line: {d:?}"
+            );
+        }
+        // The cursor follows the poses: at the sample whose traced point is where the frame
+        // shown puts the body or one of its joints.
+        app.js("const p = document.querySelector('#motion-play'); if (p.dataset.playing === 'true') p.click();")
+            .await?;
+        let n: usize = app
+            .attr("#motion-slider", "max")
+            .await?
+            .and_then(|m| m.parse().ok())
+            .expect("the slider's last frame");
+        let xs: Vec<f64> = engine["points"]
+            .as_array()
+            .expect("points")
+            .iter()
+            .filter_map(|p| p[0].as_f64())
+            .collect();
+        let ys: Vec<f64> = engine["points"]
+            .as_array()
+            .expect("points")
+            .iter()
+            .filter_map(|p| p[1].as_f64())
+            .collect();
+        let span = |v: &[f64]| {
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        let size = span(&xs).hypot(span(&ys));
+        let mut samples = Vec::new();
+        for frame in [n / 6, n / 2, 5 * n / 6] {
+            app.js(&format!(
+                "const s = document.querySelector('#motion-slider'); s.value = '{frame}'; s.dispatchEvent(new Event('input'));"
+            ))
+            .await?;
+            let c = motion_cursor(app).await?;
+            assert_eq!(f(&c, "frame") as usize, frame, "{c}");
+            assert_eq!(f(&c, "body") as usize, frame, "{c}");
+            let charts: Vec<f64> = serde_json::from_value(c["charts"].clone()).unwrap_or_default();
+            assert_eq!(charts.len(), 3, "{c}");
+            assert!(charts.iter().all(|&s| s == f(&c, "sample")), "{c}");
+            let near: Vec<(f64, f64)> =
+                serde_json::from_value(c["near"].clone()).unwrap_or_default();
+            let gap = near
+                .iter()
+                .map(|&(x, y)| (x - f(&c, "x")).hypot(y - f(&c, "y")))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                gap < 0.03 * size,
+                "frame {frame}: the cursor's traced point is {gap} from the body (size {size}): {c}"
+            );
+            samples.push(f(&c, "sample"));
+        }
+        assert!(
+            samples[0] != samples[1] && samples[1] != samples[2],
+            "{samples:?}"
+        );
+        app.screenshot("analysis").await?;
+        // A result without a linkage has none.
+        app.find("#motion-results tr[data-type=\"geared-2r\"]")
+            .await?
+            .click()
+            .await?;
+        app.wait_for(
+            "document.querySelector('#motion-mechanism[data-type=\"geared-2r\"]') && document.querySelector('#motion-analysis').hidden",
+            "the geared 2R shown without an analysis",
+        )
+        .await?;
+        Ok(())
+    });
+}

@@ -2,7 +2,38 @@
 // read into exactly the option names the engine's task layer accepts (`max_link_ratio`,
 // `pivots_in`, `grashof`, `min_transmission`, `types`), and each result's active bounds shown.
 
-import { $ } from './util.js';
+import { $, h } from './util.js';
+
+const GRASHOF = ['crank-rocker', 'double-crank', 'double-rocker', 'rocker-crank', 'triple-rocker', 'change-point'];
+
+/** What each form's types field suggests. */
+const TYPES_HINT = { path: 'four-bar, crank, ...', motion: 'four-bar, six-bar, ...' };
+
+/**
+ * The bound fields, one definition for both forms: the id suffix, the label and the
+ * control. The ids (`PREFIX-bound-NAME`) are those the project file keeps.
+ */
+const FIELDS = [
+  { name: 'ratio', label: 'Longest / shortest link at most', control: () => h('input', { type: 'number', min: 1, step: 'any', placeholder: 'free' }) },
+  { name: 'box', label: 'Fixed pivots in box', control: () => h('input', { type: 'text', placeholder: 'x0, y0, x1, y1' }) },
+  {
+    name: 'grashof', label: 'Grashof classes',
+    control: () => h('select', { multiple: true, size: 3 }, GRASHOF.map((g) => h('option', { value: g }, g))),
+  },
+  { name: 'transmission', label: 'Least transmission angle (°)', control: () => h('input', { type: 'number', min: 0, max: 90, step: 'any', placeholder: 'free' }) },
+  { name: 'types', label: 'Types', control: (prefix) => h('input', { type: 'text', placeholder: TYPES_HINT[prefix] }) },
+];
+
+/** Fills the form `prefix`'s empty `#PREFIX-bounds` with its summary and bound fields. */
+export function buildBounds(prefix) {
+  const box = $(`#${prefix}-bounds`);
+  box.append(h('summary', {}, 'Design bounds'));
+  for (const f of FIELDS) {
+    const control = f.control(prefix);
+    control.id = `${prefix}-bound-${f.name}`;
+    box.append(h('label', {}, f.label, control));
+  }
+}
 
 /** The bounds given in the form `prefix` (`path`, `motion`) as task options, only those
  * filled in; throws an Error naming the field when one cannot be read. */

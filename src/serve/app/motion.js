@@ -7,7 +7,8 @@ import { Plot, bbox, validBox } from './plot.js';
 import { readTask, readFile, fetchExample, fillExamples, poseEntry, MOTION_EXAMPLES } from './task.js';
 import { Player, ground, link, joint, block, guideLine, ellipse } from './mech.js';
 import { framesOf } from './design.js';
-import { boundsOptions, activeText } from './bounds.js';
+import { boundsOptions, activeText, buildBounds } from './bounds.js';
+import { AnalysisView } from './analysis.js';
 
 const FAMILY_ORDER = ['circle', 'arc', 'line', 'ellipse', 'parabola', 'hyperbola', 'four-bar', 'four-bar-portion'];
 
@@ -84,6 +85,7 @@ function drawFixed(plot, g, c, fourBarFrames) {
 }
 
 export function initMotion(app) {
+  buildBounds('motion');
   const state = {
     input: null, options: null, answer: null, poses: null, controls: null,
     pins: [null, null], point: null, anim: null, name: null, example: null, picks: new Map(),
@@ -110,7 +112,25 @@ export function initMotion(app) {
       drawStatic();
       drawFrame(player.frame);
     }
+    analysis.drawBand();
   }
+
+  // A result whose mechanism carries a linkage is analysed as a path answer is; the cursor
+  // follows the poses through the linkage's joints tracked in the motion's frames.
+  const analysis = new AnalysisView({
+    panel: $('#motion-analysis'), prefix: 'motion-', plot, requests,
+    crankAt: (i) => {
+      const t = state.anim && state.anim.tracks;
+      const f = t && state.anim.moving.frames[i];
+      return f ? [t.crank[0](f), t.crank[1](f)] : null;
+    },
+    pointAt: (i) => {
+      const t = state.anim && state.anim.tracks;
+      const f = t && state.anim.moving.frames[i];
+      return f ? t.point(f) : null;
+    },
+  });
+  analysis.follow(player);
   plot.enableZoom(redraw);
   plot.svg.addEventListener('pointermove', (e) => {
     const w = plot.eventWorld(e);
@@ -537,6 +557,7 @@ export function initMotion(app) {
   function stopAnimation() {
     player.pause();
     state.anim = null;
+    analysis.hide();
     $('#motion-mech-controls').hidden = true;
     clear(plot.layer('under'));
     clear(plot.layer('mech'));
@@ -574,6 +595,49 @@ export function initMotion(app) {
     player.setCount(moving.frames.length);
     player.set(0);
     player.play();
+    const mechanism = a.result && a.result.mechanism;
+    a.tracks = mechanism && mechanism.linkage ? linkageTracks(mechanism.linkage, moving.frames) : null;
+    if (a.tracks) await analysis.select(mechanism);
+    else analysis.hide();
+  }
+
+  /**
+   * How a linkage's crank joints and traced point are found in each of the motion's frames:
+   * the frame where the linkage's joints lie on the frame's joints is its configuration; a
+   * joint there is followed by name, any other point (the traced point on the body) by its
+   * body coordinates at that frame's pose.
+   */
+  function linkageTracks(linkage, frames) {
+    const j = linkage.joints;
+    const near = (f, p) => {
+      let best = null, d = Infinity;
+      for (const q of f.joints) {
+        const e = Math.hypot(q.at[0] - p[0], q.at[1] - p[1]);
+        if (e < d) { d = e; best = q; }
+      }
+      return { joint: best, distance: d };
+    };
+    let ref = null, score = Infinity;
+    for (const f of frames) {
+      if (!f) continue;
+      const e = j.reduce((sum, p) => sum + near(f, p).distance, 0);
+      if (e < score) { score = e; ref = f; }
+    }
+    if (!ref) return null;
+    const xs = j.map((p) => p[0]), ys = j.map((p) => p[1]);
+    const size = Math.hypot(Math.max(...xs) - Math.min(...xs), Math.max(...ys) - Math.min(...ys)) || 1;
+    const track = (p) => {
+      const n = near(ref, p);
+      if (n.joint && n.distance <= 1e-6 * size) {
+        const name = n.joint.name;
+        return (f) => { const q = f.joints.find((x) => x.name === name); return q ? q.at : null; };
+      }
+      // Body coordinates at the reference pose.
+      const [x, y, th] = ref.pose, c = Math.cos(th), sn = Math.sin(th);
+      const u = [c * (p[0] - x) + sn * (p[1] - y), -sn * (p[0] - x) + c * (p[1] - y)];
+      return (f) => place(f.pose, u);
+    };
+    return { crank: linkage.crank.map((k) => track(j[k])), point: track(j[linkage.point]) };
   }
 
   function drawStatic() {
@@ -760,7 +824,7 @@ export function initMotion(app) {
   // What a project keeps of this page (project.js).
   app.pages = app.pages || {};
   app.pages.motion = {
-    plot, player,
+    plot, player, analysis,
     task: () => (state.input ? { poses: state.input, name: state.name, ...(state.example ? { example: state.example } : {}) } : null),
     answer() {
       const tr = $('#motion-results tr.selected');
