@@ -6,7 +6,7 @@ import { MechanismView, linkageFramesOf, loopsText } from './mech.js';
 import { LinkageEditor } from './edit.js';
 import { framesOf, transmissionText, showDims, wireDownloads } from './design.js';
 import { AnalysisView, analysable, fourBarCrank, tracedPoint } from './analysis.js';
-import { boundsOptions, activeText } from './bounds.js';
+import { boundsOptions, activeText, buildBounds } from './bounds.js';
 
 /** Shows `query.closed` / `closure_detected` in a badge. */
 export function closureBadge(badge, closed, detected) {
@@ -17,7 +17,8 @@ export function closureBadge(badge, closed, detected) {
 }
 
 export function initPath(app) {
-  const state = { answer: null, selected: -1, doc: null, frames: null, stale: false };
+  buildBounds('path');
+  const state = { answer: null, selected: -1, doc: null, frames: null, stale: false, shows: 0 };
   const table = $('#path-results tbody');
   // The page's task: a new file, example, drawing or query drops the answers still on their way.
   const requests = new Requests($('#path-progress'));
@@ -41,6 +42,7 @@ export function initPath(app) {
   const downloads = wireDownloads({
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
   }, () => ({ doc: state.doc, plot: editor.plot }));
+  edit.onChange = (e) => downloads.edited(e);
   app.pathTask = () => editor.points;
   const analysis = new AnalysisView({
     panel: $('#path-analysis'), prefix: 'path-', plot: editor.plot, requests,
@@ -52,6 +54,7 @@ export function initPath(app) {
 
   function invalidate() {
     requests.newTask();
+    state.shows += 1;
     if (!state.answer) return;
     state.answer = null;
     state.doc = null;
@@ -127,12 +130,17 @@ export function initPath(app) {
   }
 
   async function showDoc(r, doc, c) {
+    // Only the newest choice is drawn: the frames of an answer or cognate chosen before it,
+    // answered later, are dropped (a cached answer and a new request resolve in any order).
+    const shown = ++state.shows;
     state.doc = doc;
     state.cognate = c;
-    for (const b of $('#cognates').children) b.classList.toggle('active', b.dataset.cognate === String(c));
+    const cognates = $('#cognates');
+    delete cognates.dataset.shown;
+    for (const b of cognates.children) b.classList.toggle('active', b.dataset.cognate === String(c));
     // A revolute answer is drawn, animated and edited from its general linkage form.
     const frames = doc.linkage ? await linkageFramesOf(doc.linkage, editor.points) : await framesOf(doc);
-    if (state.doc !== doc) return;
+    if (shown !== state.shows) return;
     state.frames = frames;
     if (!frames) {
       view.hide();
@@ -141,6 +149,8 @@ export function initPath(app) {
       return;
     }
     view.show(doc, frames);
+    // Which of the answer's mechanisms the drawing now shows.
+    cognates.dataset.shown = String(c);
     if (!analysable(doc)) analysis.hide();
     if (frames.linkage) edit.attach(doc, frames);
     else edit.detach();
