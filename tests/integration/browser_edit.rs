@@ -292,7 +292,26 @@ fn an_edited_answers_downloads_are_the_edited_mechanism_labelled_so() {
         // The DXF, asked of the engine for the edited linkage: its ground holes are at the
         // edited fixed pivots, B0 where it was dragged and not where it was.
         app.find("#download-dxf").await?.click().await?;
-        let holes = dxf_circles(&download_text(app, "#download-dxf").await?, "ground");
+        let text = download_text(app, "#download-dxf").await?;
+        let holes = dxf_circles(&text, "ground");
+        // With the task's points, each where the engine reads it, on layer `task`.
+        let drawing = dxf::Drawing::load(&mut Cursor::new(text.as_bytes())).expect("DXF");
+        let drawn: Vec<(f64, f64)> = drawing
+            .entities()
+            .filter_map(|e| match &e.specific {
+                dxf::entities::EntityType::ModelPoint(p) if e.common.layer == "task" => {
+                    Some((p.location.x, p.location.y))
+                }
+                _ => None,
+            })
+            .collect();
+        let task: Vec<(f64, f64)> = task_points(app)
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(|p| (p[0].as_f64().expect("x"), p[1].as_f64().expect("y")))
+            .collect();
+        assert_eq!(drawn, task);
         assert_eq!(holes.len(), 2, "two fixed pivots: {holes:?}");
         let near = |p: (f64, f64), q: (f64, f64)| {
             (p.0 - q.0).hypot(p.1 - q.1) <= 1e-9 * (1.0 + q.0.hypot(q.1))

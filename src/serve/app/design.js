@@ -66,7 +66,8 @@ const editedName = (name) => name.replace(/(\.[a-z]+)$/i, '-edited$1');
 
 /**
  * The four download links of a design: the answer as JSON, the drawing as SVG, the curve as
- * CSV and the mechanism as DXF (asked of /api/export/dxf when clicked). While the design is
+ * CSV and the mechanism with the task's points as DXF (asked of /api/export/dxf when
+ * clicked; `state().points`, the task). While the design is
  * edited (`edited(e)`, an edit of LinkageEditor.edited()) they give the edited mechanism:
  * its document as JSON, its curve, its linkage's DXF, each link labelled "edited" (its
  * text, its `data-edited` and its file name).
@@ -86,14 +87,16 @@ export function wireDownloads({ json, svg, csv, dxf }, state) {
   dxf.addEventListener('click', async (e) => {
     const doc = drawn();
     if (!doc) return e.preventDefault();
-    const key = JSON.stringify(doc);
+    const points = state().points || [];
+    const body = points.length ? { mechanism: doc, points } : { mechanism: doc };
+    const key = JSON.stringify(body);
     if (dxf.dataset.url && dxf.dataset.for === key) return; // ready: the browser downloads it
     e.preventDefault();
     dxf.classList.add('pending');
-    const answer = await call('/api/export/dxf', { mechanism: doc });
+    const answer = await call('/api/export/dxf', body);
     dxf.classList.remove('pending');
     if (!answer || typeof answer.dxf !== 'string') return;
-    if (JSON.stringify(drawn()) !== key) return;
+    if (JSON.stringify(drawn()) !== JSON.stringify(doc)) return;
     setDownload(dxf, answer.dxf, 'application/dxf');
     dxf.dataset.for = key;
     dxf.click();

@@ -41,7 +41,7 @@ export function initPath(app) {
   const edit = new LinkageEditor({ view, panel: $('#path-edit'), task: () => editor.points, prefix: 'path-' });
   const downloads = wireDownloads({
     json: $('#download-json'), svg: $('#download-svg'), csv: $('#download-csv'), dxf: $('#download-dxf'),
-  }, () => ({ doc: state.doc, plot: editor.plot }));
+  }, () => ({ doc: state.doc, plot: editor.plot, points: editor.points }));
   edit.onChange = (e) => downloads.edited(e);
   app.pathTask = () => editor.points;
   const analysis = new AnalysisView({

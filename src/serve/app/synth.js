@@ -70,7 +70,7 @@ export function initSynth(app) {
   const edit = new LinkageEditor({ view, panel: $('#synth-edit'), task: () => editor.points, prefix: 'synth-' });
   const downloads = wireDownloads({
     json: $('#synth-download-json'), svg: $('#synth-download-svg'), csv: $('#synth-download-csv'), dxf: $('#synth-download-dxf'),
-  }, () => ({ doc: state.doc, plot: editor.plot }));
+  }, () => ({ doc: state.doc, plot: editor.plot, points: editor.points }));
   edit.onChange = (e) => downloads.edited(e);
 
   function invalidate() {
