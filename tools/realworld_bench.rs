@@ -414,17 +414,20 @@ struct Args {
 }
 
 /// With `REALWORLD_DUMP=DIR`, the motion written to `DIR/NAME.csv` (`x,y,theta`, radians)
-/// for a look with the command line; whether it was.
-fn dump(motion: &Motion, name: &str) -> std::io::Result<bool> {
+/// for a look with the command line; the file when it was.
+fn dump(motion: &Motion, name: &str) -> std::io::Result<Option<std::path::PathBuf>> {
     let Some(dir) = std::env::var_os("REALWORLD_DUMP") else {
-        return Ok(false);
+        return Ok(None);
     };
+    // `{}` writes the shortest text that reads back as the same number: the replay's poses
+    // are the benchmark's bit for bit.
     let mut csv = String::from("x,y,theta\n");
     for p in motion.poses() {
         csv += &format!("{},{},{}\n", p.x, p.y, p.theta);
     }
-    std::fs::write(std::path::Path::new(&dir).join(format!("{name}.csv")), csv)?;
-    Ok(true)
+    let file = std::path::Path::new(&dir).join(format!("{name}.csv"));
+    std::fs::write(&file, csv)?;
+    Ok(Some(file))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -706,7 +709,7 @@ fn main() -> anyhow::Result<()> {
                         exact,
                         100.0 * d
                     ));
-                    if dump(&motion, &format!("partial-{kind}-{case}"))? {
+                    if dump(&motion, &format!("partial-{kind}-{case}"))?.is_some() {
                         if let Truth::FourBar { pivots, pins } = truth {
                             println!("case {case}: pivots {pivots:?}, pins {pins:?}");
                         }

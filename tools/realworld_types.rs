@@ -53,6 +53,8 @@ use kinatlas::kinematics::motion::Motion;
 use kinatlas::library::atlas::Atlas;
 use kinatlas::numeric::rng::SplitMix64;
 use kinatlas::query::{query_motion, MotionQueryOptions};
+use kinatlas::task::motion::{MotionQueryRequest, MotionRequest};
+use kinatlas::task::{ClosureFlags, Limits};
 use nalgebra::{DVector, Vector2};
 use serde_json::Value;
 use std::f64::consts::TAU;
@@ -74,6 +76,13 @@ pub struct TypeRow {
     /// Cases whose top result the query marks as not passing its verification, where it
     /// says (`passed`; absent on older answers).
     pub top_failed: usize,
+    /// Right cases whose top result is marked as not passing.
+    pub right_failed: usize,
+    /// Wrong cases whose top result passes.
+    pub wrong_passed: usize,
+    /// Results (any rank) that pass although their constraint error is more than ten times
+    /// the task's estimated noise (noisy cases).
+    pub loose_passed: usize,
 }
 
 /// The distance from `x` to the polylines `pieces`.
@@ -405,8 +414,22 @@ pub fn types_rows(
     only: &[String],
     tasks_wanted: &[String],
 ) -> anyhow::Result<Vec<TypeRow>> {
-    let mut options = options.clone();
-    options.lines = true;
+    // The queries as the command line makes them (`kinatlas query motion FILE --grid G
+    // --lines --closed|--open`): its request, turned into the engine's options and its task
+    // motion in the one place that does so, so that a dumped case replays as it ran here.
+    let limits = Limits::cli();
+    let request = |closed: bool| MotionQueryRequest {
+        grid: options.grid,
+        lines: true,
+        motion: MotionRequest {
+            closure: ClosureFlags {
+                closed: Some(closed),
+                open: None,
+            },
+            ..MotionRequest::default()
+        },
+        ..MotionQueryRequest::default()
+    };
     let mut out = Vec::new();
     let mut draws = SplitMix64::new(seed + 100);
     for (t, kind) in GENERATED_TYPES.iter().enumerate() {
@@ -430,6 +453,9 @@ pub fn types_rows(
                 undecidable_right: 0,
                 ranks: Vec::new(),
                 top_failed: 0,
+                right_failed: 0,
+                wrong_passed: 0,
+                loose_passed: 0,
             };
             for case in 0..cases {
                 let (clean, truth) = match level {
@@ -448,6 +474,9 @@ pub fn types_rows(
                     clean.clone()
                 };
                 let (can_tell, least) = decidable(&truth, &clean, level, &mut draws);
+                let request = request(motion.is_closed());
+                let options = request.options(&limits)?;
+                let motion = request.motion.motion(motion.poses().to_vec(), &limits)?;
                 let start = Instant::now();
                 let json = serde_json::to_value(query_motion(atlas, &motion, &options)?)?;
                 row.row.times.push(start.elapsed().as_secs_f64() * 1e3);
@@ -473,6 +502,18 @@ pub fn types_rows(
                     && miss <= 1e-6
                     && pivots <= 0.005;
                 let right = typed && (level > 0.0 || exact);
+                let passed = top["passed"].as_bool() == Some(true);
+                row.right_failed += usize::from(right && !passed);
+                row.wrong_passed += usize::from(!right && passed);
+                if let (true, Some(noise)) = (level > 0.0, num(&json["noise"])) {
+                    row.loose_passed += results
+                        .iter()
+                        .filter(|r| {
+                            r["passed"].as_bool() == Some(true)
+                                && num(&r["error"]).is_some_and(|e| e > 10.0 * noise)
+                        })
+                        .count();
+                }
                 if !can_tell {
                     row.undecidable += 1;
                     row.undecidable_right += usize::from(right);
@@ -483,7 +524,16 @@ pub fn types_rows(
                     println!("{label} case {case}: top {top}");
                 }
                 if !right {
-                    crate::dump(&motion, &format!("{kind}-{level}-{case}"))?;
+                    let name = format!("{kind}-{level}-{case}");
+                    if let Some(file) = crate::dump(&motion, &name)? {
+                        println!(
+                            "{label} case {case} dumped: kinatlas query motion {} --grid {} \
+                             --lines {}",
+                            file.display(),
+                            options.grid,
+                            if motion.is_closed() { "--closed" } else { "--open" }
+                        );
+                    }
                 }
                 if !right {
                     let own = row
@@ -516,20 +566,33 @@ pub fn types_rows(
 /// Prints a table of type rows under `title`, then `note`, then the rows' failures.
 pub fn print_types(title: &str, rows: &[TypeRow], note: &str) {
     println!(
-        "\n{:<52} {:>5} {:>7} {:>11} {:>8} {:>8} {:>9} {:>9}",
-        title, "cases", "right", "undecidable", "in top 5", "top fail", "med ms", "max ms"
+        "\n{:<52} {:>5} {:>7} {:>11} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9}",
+        title,
+        "cases",
+        "right",
+        "undecidable",
+        "in top 5",
+        "top fail",
+        "right fail",
+        "wrong pass",
+        "loose pass",
+        "med ms",
+        "max ms"
     );
     for r in rows {
         let decidable = r.row.cases - r.undecidable;
         let in_top = r.ranks.iter().filter(|k| k.is_some_and(|k| k < 5)).count();
         println!(
-            "{:<52} {:>5} {:>6.0}% {:>11} {:>8} {:>8} {:>9.0} {:>9.0}",
+            "{:<52} {:>5} {:>6.0}% {:>11} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9.0} {:>9.0}",
             r.row.label,
             r.row.cases,
             100.0 * r.row.right as f64 / decidable.max(1) as f64,
             format!("{} ({} right)", r.undecidable, r.undecidable_right),
             in_top,
             r.top_failed,
+            r.right_failed,
+            r.wrong_passed,
+            r.loose_passed,
             median(&mut r.row.times.clone()),
             r.row.times.iter().cloned().fold(0.0, f64::max)
         );
@@ -550,8 +613,10 @@ pub const MOTION_NOTE: &str = "right: the top result is the generating type, ove
     0.5%. undecidable: a simpler nested rival, exhibited from the Cramér–Rao \
     bound, fits the clean poses so well that a BIC-like choice is right less than 97% of the \
     time (how many, and how many of them right). in top 5: the generating type among the first \
-    five. top fail: top results the answer marks as not passing verification. target: \
-    >= 97% noisy, 100% noise-free";
+    five. top fail: top results the answer marks as not passing verification; right fail: \
+    of them, right ones; wrong pass: wrong top results marked as passing; loose pass: results \
+    of any rank passing with a constraint error above ten times the task's estimated noise \
+    (noisy tasks). target: >= 97% noisy, 100% noise-free";
 
 /// The note under the path type table.
 pub const PATH_NOTE: &str = "right: the top result is of the source's type (an ellipse: \
@@ -687,6 +752,9 @@ pub fn path_type_rows(atlas: &Atlas, cases: usize, seed: u64) -> anyhow::Result<
                 undecidable_right: 0,
                 ranks: Vec::new(),
                 top_failed: 0,
+                right_failed: 0,
+                wrong_passed: 0,
+                loose_passed: 0,
             };
             for case in 0..cases {
                 let (f, closed) = path_source(&mut rng, source);
