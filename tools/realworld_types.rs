@@ -531,7 +531,11 @@ pub fn types_rows(
                              --lines {}",
                             file.display(),
                             options.grid,
-                            if motion.is_closed() { "--closed" } else { "--open" }
+                            if motion.is_closed() {
+                                "--closed"
+                            } else {
+                                "--open"
+                            }
                         );
                     }
                 }

@@ -153,6 +153,22 @@ pub(super) fn mechanisms(
             })
         })
         .collect::<Result<_>>()?;
+    // On a noisy task, a mechanism whose pose residuals the task's pose noise does not
+    // explain deviates too ([`pose_noise`], [`beyond_noise`]).
+    if noisy {
+        if let Some(sigma) = pose_noise(&ranked) {
+            for r in ranked.iter_mut() {
+                if beyond_noise(&r.criterion, sigma) && !r.failures.contains(&"deviation") {
+                    let at = r
+                        .failures
+                        .iter()
+                        .position(|f| *f == "undetermined")
+                        .unwrap_or(r.failures.len());
+                    r.failures.insert(at, "deviation");
+                }
+            }
+        }
+    }
     // At equal criteria (errors at the numerical floor, equal dimensions) the pins farther
     // apart win: a longer coupler base is the better conditioned mechanism.
     let gap = |a: &Assembly| match (&a.constraints, &a.mechanism) {
@@ -253,7 +269,9 @@ fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static s
 ///   coupler curve between poses (`assembly::driver_jumps`);
 /// - `change-point`: it can switch branch where it folds;
 /// - `deviation`: its body deviates from the task farther than its constraints' errors and
-///   the noise explain ([`unexplained`]);
+///   the noise explain ([`unexplained`]), or, on a noisy task, its pose residuals exceed
+///   what the task's pose noise explains ([`beyond_noise`] at [`pose_noise`]; added by
+///   [`mechanisms`], which sees every mechanism of the task);
 /// - `undetermined`: a constraint of it has too few poses for its family's parameters, so
 ///   that following them is no evidence.
 pub(super) fn failures(
@@ -291,6 +309,50 @@ fn unexplained(a: &Assembly, poses: usize, noise: Option<f64>) -> bool {
         deviation.partial_cmp(&bound),
         Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
     )
+}
+
+/// The task's pose noise as the mechanisms explain it: the smallest unbiased residual
+/// standard deviation `e √(n / (n − k))` (`e` the RMS of the `n` pose residuals, `k` the
+/// mechanism's dimensions; [`Criterion`]) among the determined mechanisms that follow the
+/// task. `None` when none does, or none has spare residuals.
+fn pose_noise(ranked: &[Ranked]) -> Option<f64> {
+    ranked
+        .iter()
+        .filter(|r| !r.assembly.undetermined && r.failures.is_empty())
+        .filter_map(|r| unbiased(&r.criterion))
+        .min_by(f64::total_cmp)
+}
+
+/// The unbiased residual standard deviation of a criterion's fit (see [`pose_noise`]).
+fn unbiased(c: &Criterion) -> Option<f64> {
+    (c.residuals > c.dimensions && c.noise.is_finite())
+        .then(|| c.noise * (c.residuals as f64 / (c.residuals - c.dimensions) as f64).sqrt())
+}
+
+/// One-sided standard normal quantile of the deviation test: a right mechanism fails it by
+/// chance once in a thousand tasks.
+const DEVIATION_Z: f64 = 3.09;
+
+/// Whether the pose residuals of a fit (`c`) exceed what Gaussian pose noise of standard
+/// deviation `sigma` explains: their sum of squares `n e²` beyond `sigma²` times the
+/// `1 − 10⁻³` quantile of χ² with `n − k` degrees of freedom ([`chi_square_quantile`]).
+/// At 100 poses (300 residuals) that is an RMS about 12% above `sigma`.
+fn beyond_noise(c: &Criterion, sigma: f64) -> bool {
+    if c.residuals <= c.dimensions {
+        return false;
+    }
+    let dof = (c.residuals - c.dimensions) as f64;
+    let sum = c.residuals as f64 * c.noise * c.noise;
+    // A sum that is not a number (no pose reached) is beyond any noise.
+    !(sum <= sigma * sigma * chi_square_quantile(dof, DEVIATION_Z))
+}
+
+/// The quantile of χ² with `dof` degrees of freedom at the standard normal quantile `z`:
+/// Wilson and Hilferty's cube-root approximation (1931, "The distribution of chi-square",
+/// PNAS 17), within 0.1% of it beyond 30 degrees of freedom.
+fn chi_square_quantile(dof: f64, z: f64) -> f64 {
+    let v = 2.0 / (9.0 * dof);
+    dof * (1.0 - v + z * v.sqrt()).powi(3)
 }
 
 /// The mechanism's fitted dimensions: each constraint's curve parameters and its body
@@ -415,6 +477,76 @@ mod tests {
             })
             .collect();
         Motion::new(poses, true).unwrap()
+    }
+
+    /// Wilson–Hilferty's χ² quantile is within 0.1% of the tabulated ones, and the deviation
+    /// test lets a fit at the noise through and stops one 20% above it.
+    #[test]
+    fn pose_residuals_beyond_the_noise_are_a_deviation() {
+        // χ² quantiles at 1 − 10⁻³ (z = 3.0902): 100 and 300 degrees of freedom.
+        for (dof, table) in [(100.0, 149.449), (300.0, 381.425)] {
+            let q = chi_square_quantile(dof, 3.0902);
+            assert!((q / table - 1.0).abs() < 1e-3, "{dof}: {q} {table}");
+        }
+        let sigma = 3e-3;
+        let fit = |rms: f64| Criterion::bic(rms, 300, 9);
+        assert!(!beyond_noise(&fit(sigma), sigma));
+        assert!(!beyond_noise(&fit(1.08 * sigma), sigma));
+        assert!(beyond_noise(&fit(1.2 * sigma), sigma));
+        assert!(beyond_noise(&fit(f64::NAN), sigma));
+    }
+
+    /// On a slider-crank's noisy motion, the slider-crank passes, and a four-bar of its crank
+    /// and a body point whose path is only roughly a circle — which its constraints' errors
+    /// would excuse — fails with a deviation: its pose residuals are far beyond the noise.
+    #[test]
+    fn a_rough_four_bar_on_noisy_poses_fails_and_the_right_mechanism_passes() {
+        let motion = noisy_slider_crank(15);
+        let scale = crate::identify::motion_scale(&motion);
+        let near = |p: Point, family: &str| {
+            constraints_near(&motion, p)
+                .into_iter()
+                .find(|c| c.family == family)
+                .unwrap_or_else(|| panic!("no {family} near {p:?}"))
+        };
+        let crank = near(Point::new(0.0, 0.0), "circle");
+        let line = near(Point::new(3.0, 0.0), "line");
+        let rough = near(Point::new(2.0, 0.6), "circle");
+        let distinct = vec![crank, line, rough.clone()];
+        let noise = crate::query::motion::noise_estimate(&distinct, motion.poses().len());
+        assert!(noise.is_some_and(|n| n > NOISY && rough.error > 10.0 * n));
+        let ranked = mechanisms(&motion, &distinct, &[], scale, noise).unwrap();
+        let of = |name: &str, pin: [f64; 2]| {
+            ranked
+                .iter()
+                .find(|r| {
+                    r.assembly.type_name == name
+                        && r.assembly.constraints.iter().any(|c| match c {
+                            Constraint::Point(p) => p.body_point == pin,
+                            _ => false,
+                        })
+                })
+                .unwrap_or_else(|| panic!("no {name} with the pin {pin:?}"))
+        };
+        let right = of("slider-crank", line_pin(&ranked));
+        assert!(right.failures.is_empty(), "{:?}", right.failures);
+        let wrong = of("four-bar", rough.body_point);
+        // Only the new test stops it: it assembles, follows in order, and its deviation is
+        // within what its own constraints' errors explain.
+        assert_eq!(wrong.failures, vec!["deviation"], "{:?}", wrong.criterion);
+        assert!(!unexplained(&wrong.assembly, 100, noise));
+    }
+
+    /// The body point of the slider-crank's line constraint among `ranked`.
+    fn line_pin(ranked: &[Ranked]) -> [f64; 2] {
+        ranked
+            .iter()
+            .flat_map(|r| &r.assembly.constraints)
+            .find_map(|c| match c {
+                Constraint::Point(p) if p.family == "line" => Some(p.body_point),
+                _ => None,
+            })
+            .expect("a line constraint")
     }
 
     /// The distance to a circle through three of its points is found across the chord's sag.
