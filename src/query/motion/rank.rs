@@ -344,7 +344,10 @@ fn beyond_noise(c: &Criterion, sigma: f64) -> bool {
     let dof = (c.residuals - c.dimensions) as f64;
     let sum = c.residuals as f64 * c.noise * c.noise;
     // A sum that is not a number (no pose reached) is beyond any noise.
-    !(sum <= sigma * sigma * chi_square_quantile(dof, DEVIATION_Z))
+    !matches!(
+        sum.partial_cmp(&(sigma * sigma * chi_square_quantile(dof, DEVIATION_Z))),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
 }
 
 /// The quantile of χ² with `dof` degrees of freedom at the standard normal quantile `z`:
