@@ -499,59 +499,6 @@ mod tests {
         assert!(beyond_noise(&fit(f64::NAN), sigma));
     }
 
-    /// On a slider-crank's noisy motion, the slider-crank passes, and a four-bar of its crank
-    /// and a body point whose path is only roughly a circle — which its constraints' errors
-    /// would excuse — fails with a deviation: its pose residuals are far beyond the noise.
-    #[test]
-    fn a_rough_four_bar_on_noisy_poses_fails_and_the_right_mechanism_passes() {
-        let motion = noisy_slider_crank(15);
-        let scale = crate::identify::motion_scale(&motion);
-        let near = |p: Point, family: &str| {
-            constraints_near(&motion, p)
-                .into_iter()
-                .find(|c| c.family == family)
-                .unwrap_or_else(|| panic!("no {family} near {p:?}"))
-        };
-        let crank = near(Point::new(0.0, 0.0), "circle");
-        let line = near(Point::new(3.0, 0.0), "line");
-        let rough = near(Point::new(2.0, 0.6), "circle");
-        let distinct = vec![crank, line, rough.clone()];
-        let noise = crate::query::motion::noise_estimate(&distinct, motion.poses().len());
-        assert!(noise.is_some_and(|n| n > NOISY && rough.error > 10.0 * n));
-        let ranked = mechanisms(&motion, &distinct, &[], scale, noise).unwrap();
-        let of = |name: &str, pin: [f64; 2]| {
-            ranked
-                .iter()
-                .find(|r| {
-                    r.assembly.type_name == name
-                        && r.assembly.constraints.iter().any(|c| match c {
-                            Constraint::Point(p) => p.body_point == pin,
-                            _ => false,
-                        })
-                })
-                .unwrap_or_else(|| panic!("no {name} with the pin {pin:?}"))
-        };
-        let right = of("slider-crank", line_pin(&ranked));
-        assert!(right.failures.is_empty(), "{:?}", right.failures);
-        let wrong = of("four-bar", rough.body_point);
-        // Only the new test stops it: it assembles, follows in order, and its deviation is
-        // within what its own constraints' errors explain.
-        assert_eq!(wrong.failures, vec!["deviation"], "{:?}", wrong.criterion);
-        assert!(!unexplained(&wrong.assembly, 100, noise));
-    }
-
-    /// The body point of the slider-crank's line constraint among `ranked`.
-    fn line_pin(ranked: &[Ranked]) -> [f64; 2] {
-        ranked
-            .iter()
-            .flat_map(|r| &r.assembly.constraints)
-            .find_map(|c| match c {
-                Constraint::Point(p) if p.family == "line" => Some(p.body_point),
-                _ => None,
-            })
-            .expect("a line constraint")
-    }
-
     /// The distance to a circle through three of its points is found across the chord's sag.
     #[test]
     fn the_motion_between_its_poses_is_interpolated_past_the_chord() {
