@@ -153,6 +153,22 @@ pub(super) fn mechanisms(
             })
         })
         .collect::<Result<_>>()?;
+    // On a noisy task, a mechanism whose pose residuals the task's pose noise does not
+    // explain deviates too ([`pose_noise`], [`beyond_noise`]).
+    if noisy {
+        if let Some(sigma) = pose_noise(&ranked) {
+            for r in ranked.iter_mut() {
+                if beyond_noise(&r.criterion, sigma) && !r.failures.contains(&"deviation") {
+                    let at = r
+                        .failures
+                        .iter()
+                        .position(|f| *f == "undetermined")
+                        .unwrap_or(r.failures.len());
+                    r.failures.insert(at, "deviation");
+                }
+            }
+        }
+    }
     // At equal criteria (errors at the numerical floor, equal dimensions) the pins farther
     // apart win: a longer coupler base is the better conditioned mechanism.
     let gap = |a: &Assembly| match (&a.constraints, &a.mechanism) {
@@ -253,7 +269,9 @@ fn following_failures(a: &Assembly, noisy: bool, poses: usize) -> Vec<&'static s
 ///   coupler curve between poses (`assembly::driver_jumps`);
 /// - `change-point`: it can switch branch where it folds;
 /// - `deviation`: its body deviates from the task farther than its constraints' errors and
-///   the noise explain ([`unexplained`]);
+///   the noise explain ([`unexplained`]), or, on a noisy task, its pose residuals exceed
+///   what the task's pose noise explains ([`beyond_noise`] at [`pose_noise`]; added by
+///   [`mechanisms`], which sees every mechanism of the task);
 /// - `undetermined`: a constraint of it has too few poses for its family's parameters, so
 ///   that following them is no evidence.
 pub(super) fn failures(
@@ -291,6 +309,53 @@ fn unexplained(a: &Assembly, poses: usize, noise: Option<f64>) -> bool {
         deviation.partial_cmp(&bound),
         Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
     )
+}
+
+/// The task's pose noise as the mechanisms explain it: the smallest unbiased residual
+/// standard deviation `e √(n / (n − k))` (`e` the RMS of the `n` pose residuals, `k` the
+/// mechanism's dimensions; [`Criterion`]) among the determined mechanisms that follow the
+/// task. `None` when none does, or none has spare residuals.
+fn pose_noise(ranked: &[Ranked]) -> Option<f64> {
+    ranked
+        .iter()
+        .filter(|r| !r.assembly.undetermined && r.failures.is_empty())
+        .filter_map(|r| unbiased(&r.criterion))
+        .min_by(f64::total_cmp)
+}
+
+/// The unbiased residual standard deviation of a criterion's fit (see [`pose_noise`]).
+fn unbiased(c: &Criterion) -> Option<f64> {
+    (c.residuals > c.dimensions && c.noise.is_finite())
+        .then(|| c.noise * (c.residuals as f64 / (c.residuals - c.dimensions) as f64).sqrt())
+}
+
+/// One-sided standard normal quantile of the deviation test: a right mechanism fails it by
+/// chance once in a thousand tasks.
+const DEVIATION_Z: f64 = 3.09;
+
+/// Whether the pose residuals of a fit (`c`) exceed what Gaussian pose noise of standard
+/// deviation `sigma` explains: their sum of squares `n e²` beyond `sigma²` times the
+/// `1 − 10⁻³` quantile of χ² with `n − k` degrees of freedom ([`chi_square_quantile`]).
+/// At 100 poses (300 residuals) that is an RMS about 12% above `sigma`.
+fn beyond_noise(c: &Criterion, sigma: f64) -> bool {
+    if c.residuals <= c.dimensions {
+        return false;
+    }
+    let dof = (c.residuals - c.dimensions) as f64;
+    let sum = c.residuals as f64 * c.noise * c.noise;
+    // A sum that is not a number (no pose reached) is beyond any noise.
+    !matches!(
+        sum.partial_cmp(&(sigma * sigma * chi_square_quantile(dof, DEVIATION_Z))),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
+}
+
+/// The quantile of χ² with `dof` degrees of freedom at the standard normal quantile `z`:
+/// Wilson and Hilferty's cube-root approximation (1931, "The distribution of chi-square",
+/// PNAS 17), within 0.1% of it beyond 30 degrees of freedom.
+fn chi_square_quantile(dof: f64, z: f64) -> f64 {
+    let v = 2.0 / (9.0 * dof);
+    dof * (1.0 - v + z * v.sqrt()).powi(3)
 }
 
 /// The mechanism's fitted dimensions: each constraint's curve parameters and its body
@@ -415,6 +480,23 @@ mod tests {
             })
             .collect();
         Motion::new(poses, true).unwrap()
+    }
+
+    /// Wilson–Hilferty's χ² quantile is within 0.1% of the tabulated ones, and the deviation
+    /// test lets a fit at the noise through and stops one 20% above it.
+    #[test]
+    fn pose_residuals_beyond_the_noise_are_a_deviation() {
+        // χ² quantiles at 1 − 10⁻³ (z = 3.0902): 100 and 300 degrees of freedom.
+        for (dof, table) in [(100.0, 149.449), (300.0, 381.425)] {
+            let q = chi_square_quantile(dof, 3.0902);
+            assert!((q / table - 1.0).abs() < 1e-3, "{dof}: {q} {table}");
+        }
+        let sigma = 3e-3;
+        let fit = |rms: f64| Criterion::bic(rms, 300, 9);
+        assert!(!beyond_noise(&fit(sigma), sigma));
+        assert!(!beyond_noise(&fit(1.08 * sigma), sigma));
+        assert!(beyond_noise(&fit(1.2 * sigma), sigma));
+        assert!(beyond_noise(&fit(f64::NAN), sigma));
     }
 
     /// The distance to a circle through three of its points is found across the chord's sag.
