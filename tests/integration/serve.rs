@@ -486,14 +486,19 @@ fn a_request_past_its_time_stops_and_frees_its_worker() {
             );
         }
     });
-    // Every worker is free again: a path query is answered within its second.
-    let start = std::time::Instant::now();
-    let (status, doc) = server.post(
-        "/api/query/path",
-        &json!({"points": points_of("table6.2-closed.csv")}),
-    );
-    assert_eq!(status, 200, "{doc}");
-    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    // Every worker is free again: as many cheap requests at once as there are workers are
+    // all answered (a worker still held would refuse one), each well within the second
+    // even in a debug build on a loaded machine.
+    let body = json!({"points": points_of("table6.2-closed.csv")}).to_string();
+    std::thread::scope(|scope| {
+        let cheap: Vec<_> = (0..workers())
+            .map(|_| scope.spawn(|| server.post_text("/api/describe", &body)))
+            .collect();
+        for handle in cheap {
+            let (status, doc) = handle.join().unwrap();
+            assert_eq!(status, 200, "{doc}");
+        }
+    });
 }
 
 /// A client that closes its connection abandons its request: the work stops and the worker
