@@ -11,17 +11,15 @@
 
 mod common;
 
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{TcpListener, TcpStream};
 use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use common::quantile;
-use kinatlas::library::atlas::{default_library_path, Atlas};
-use kinatlas::serve::serve;
-use kinatlas::task::Limits;
+use common::{quantile, serve_in_background};
+use kinatlas::library::atlas::default_library_path;
 use serde_json::Value;
 use thirtyfour::prelude::*;
 
@@ -108,20 +106,7 @@ fn main() -> anyhow::Result<()> {
         steps,
     } = Args::parse();
     let file = library.unwrap_or_else(default_library_path);
-    let atlas = Atlas::open(&file)?;
-    println!(
-        "library {} ({} entries)",
-        file.display(),
-        atlas.info().entries
-    );
-    let (tx, rx) = std::sync::mpsc::channel::<SocketAddr>();
-    let addr: SocketAddr = "127.0.0.1:0".parse()?;
-    std::thread::spawn(move || {
-        let _ = serve(atlas, addr, Limits::default(), |a| {
-            let _ = tx.send(a);
-        });
-    });
-    let url = format!("http://{}/#path", rx.recv()?);
+    let url = format!("{}/#path", serve_in_background(&file)?);
 
     let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
     let _driver = Driver(
