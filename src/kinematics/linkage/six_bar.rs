@@ -278,6 +278,33 @@ impl SixBar {
         Some(circuit)
     }
 
+    /// This six-bar with its dimension `j` moved by `h`, the fifteen in the order of
+    /// [`SixBar::circuit_point_gradients`]: the four-bar's pivots (four coordinates), crank,
+    /// coupler, rocker and coupler point (two), then the anchor (two), `link_c`, `link_e`
+    /// and the point (two).
+    pub fn moved(&self, j: usize, h: f64) -> SixBar {
+        let mut s = *self;
+        let f = &mut s.four_bar;
+        match j {
+            0 => f.ground[0].x += h,
+            1 => f.ground[0].y += h,
+            2 => f.ground[1].x += h,
+            3 => f.ground[1].y += h,
+            4 => f.crank += h,
+            5 => f.coupler += h,
+            6 => f.rocker += h,
+            7 => f.coupler_point[0] += h,
+            8 => f.coupler_point[1] += h,
+            9 => s.anchor[0] += h,
+            10 => s.anchor[1] += h,
+            11 => s.link_c += h,
+            12 => s.link_e += h,
+            13 => s.point[0] += h,
+            _ => s.point[1] += h,
+        }
+        s
+    }
+
     /// The traced point at each fractional sample `s` of `places` (`0 <= s < samples`) of
     /// [`SixBar::circuit`] traced with `samples` points (input angle `φ = 2π s / samples`),
     /// with its derivatives with respect to the fifteen dimensions in the order
@@ -295,36 +322,8 @@ impl SixBar {
         if samples == 0 {
             return None;
         }
-        let stepped: Vec<SixBar> = (0..9)
-            .map(|j| {
-                let mut s = *self;
-                let f = &mut s.four_bar;
-                match j {
-                    0 => f.ground[0].x += h,
-                    1 => f.ground[0].y += h,
-                    2 => f.ground[1].x += h,
-                    3 => f.ground[1].y += h,
-                    4 => f.crank += h,
-                    5 => f.coupler += h,
-                    6 => f.rocker += h,
-                    7 => f.coupler_point[0] += h,
-                    _ => f.coupler_point[1] += h,
-                }
-                s
-            })
-            .collect();
-        let dyads: [SixBar; 6] = std::array::from_fn(|j| {
-            let mut s = *self;
-            match j {
-                0 => s.anchor[0] += h,
-                1 => s.anchor[1] += h,
-                2 => s.link_c += h,
-                3 => s.link_e += h,
-                4 => s.point[0] += h,
-                _ => s.point[1] += h,
-            }
-            s
-        });
+        let stepped: Vec<SixBar> = (0..9).map(|j| self.moved(j, h)).collect();
+        let dyads: [SixBar; 6] = std::array::from_fn(|j| self.moved(9 + j, h));
         places
             .iter()
             .map(|&s| {
@@ -538,29 +537,7 @@ mod tests {
                     assert_eq!(c.points[k], six_bar.position(phi).unwrap().p);
                     assert_eq!(c.input_angles[k], phi);
                 }
-                // Each of the fifteen dimensions, in order, moved by `h`.
-                let stepped = |j: usize, h: f64| {
-                    let mut s = six_bar;
-                    let f = &mut s.four_bar;
-                    match j {
-                        0 => f.ground[0].x += h,
-                        1 => f.ground[0].y += h,
-                        2 => f.ground[1].x += h,
-                        3 => f.ground[1].y += h,
-                        4 => f.crank += h,
-                        5 => f.coupler += h,
-                        6 => f.rocker += h,
-                        7 => f.coupler_point[0] += h,
-                        8 => f.coupler_point[1] += h,
-                        9 => s.anchor[0] += h,
-                        10 => s.anchor[1] += h,
-                        11 => s.link_c += h,
-                        12 => s.link_e += h,
-                        13 => s.point[0] += h,
-                        _ => s.point[1] += h,
-                    }
-                    s
-                };
+                let stepped = |j: usize, h: f64| six_bar.moved(j, h);
                 for place in [0.5, 3.3, 40.0, 77.25, 96.9] {
                     let (p, gradient) = six_bar
                         .circuit_point_gradients(samples, &[place], 1e-7)
