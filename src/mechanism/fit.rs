@@ -609,22 +609,34 @@ mod tests {
                 envelope_jacobian(&points, &m, &traced, (&p, &r), samples, 1e-6, &none).unwrap();
             // Central differences of the traced distances, with a step above the chords' kinks.
             let h = 1e-4;
-            let mut differences = DMatrix::<f64>::zeros(r.len(), p.len());
-            for j in 0..p.len() {
-                let (mut a, mut b) = (p.clone(), p.clone());
-                a[j] += h;
-                b[j] -= h;
-                let (ra, rb) = (eval(&a).unwrap().0, eval(&b).unwrap().0);
-                for i in 0..r.len() {
-                    differences[(i, j)] = (ra[i] - rb[i]) / (2.0 * h);
-                }
-            }
+            let differences = central_differences(|q| eval(q).unwrap().0, &p, h);
             let miss = (&envelope - &differences).norm() / differences.norm();
             misses.push(miss);
         }
         // Near a toggle the traced polyline's distances bend a little from the curve's.
         misses.sort_by(f64::total_cmp);
         assert!(misses[20] < 0.01 && misses[39] < 0.1, "{misses:?}");
+    }
+
+    /// The Jacobian of `residuals` at `p` by central differences of step `h`.
+    fn central_differences(
+        residuals: impl Fn(&[f64]) -> Vec<f64>,
+        p: &[f64],
+        h: f64,
+    ) -> DMatrix<f64> {
+        let columns: Vec<Vec<f64>> = (0..p.len())
+            .map(|j| {
+                let (mut a, mut b) = (p.to_vec(), p.to_vec());
+                a[j] += h;
+                b[j] -= h;
+                let (ra, rb) = (residuals(&a), residuals(&b));
+                ra.iter()
+                    .zip(&rb)
+                    .map(|(x, y)| (x - y) / (2.0 * h))
+                    .collect()
+            })
+            .collect();
+        DMatrix::from_fn(columns[0].len(), p.len(), |i, j| columns[j][i])
     }
 
     /// The same for six-bars of both kinds: the envelope Jacobian of their fifteen
@@ -692,16 +704,7 @@ mod tests {
                 envelope_jacobian(&points, &m, &traced, (&p, &r), samples, 1e-6, &none).unwrap();
             assert_eq!(envelope.ncols(), 15);
             let h = 1e-4;
-            let mut differences = DMatrix::<f64>::zeros(r.len(), p.len());
-            for j in 0..p.len() {
-                let (mut a, mut b) = (p.clone(), p.clone());
-                a[j] += h;
-                b[j] -= h;
-                let (ra, rb) = (eval(&a).unwrap().0, eval(&b).unwrap().0);
-                for i in 0..r.len() {
-                    differences[(i, j)] = (ra[i] - rb[i]) / (2.0 * h);
-                }
-            }
+            let differences = central_differences(|q| eval(q).unwrap().0, &p, h);
             misses.push((&envelope - &differences).norm() / differences.norm());
         }
         // As close as the four-bars' but for the few cases, two of forty at most, where some
