@@ -6,7 +6,7 @@
 //! curve in the drawing, `kinatlas-edit-frame` to the next animation frame after it; their
 //! p50, p99 and max are printed (target p50 <= 30 ms).
 //!
-//! `cargo run --example redraw_bench [-- --library FILE --drags N --steps N]`; needs
+//! `cargo run --release --example redraw_bench [-- --library FILE --drags N --steps N]`; needs
 //! /usr/bin/chromium and /usr/bin/chromedriver.
 
 mod common;
