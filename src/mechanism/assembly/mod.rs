@@ -40,6 +40,7 @@ mod conic_swivel;
 mod crank_conic;
 mod document;
 mod inverted;
+mod jumps;
 mod pair;
 
 pub use conic_drive::generator_pin;
@@ -48,6 +49,7 @@ pub use conic_swivel::{assemble_conic_swivel, verify_conic_swivel};
 pub use crank_conic::{assemble_crank_conic, verify_crank_conic};
 pub use document::{assembled_from, constraints_of};
 pub use inverted::{assemble_inverted, verify_inverted};
+pub use jumps::driver_jumps;
 pub use pair::verify;
 
 use serde::Serialize;
@@ -607,109 +609,6 @@ impl Projector {
 fn foot(point: [f64; 2], direction: [f64; 2], x: Point) -> Point {
     let d = nalgebra::Vector2::new(direction[0], direction[1]).normalize();
     pt(point) + d * (x - pt(point)).dot(&d)
-}
-
-/// How many times the driver pin of a pair mechanism whose driver curve is an ellipse or
-/// a four-bar's coupler curve (a geared 2R, a six-bar) jumps along that curve between
-/// consecutive task poses as [`reassembled`] places it: moves along it, the shorter way, by
-/// more than [`JUMP`] times the task's own step of that pin plus six of the constraint's
-/// RMS errors. Placing each pose's pin at the nearest point of its curve lets it change side
-/// of a thin ellipse or a coupler curve's narrow loop from one pose to the next, fitting the
-/// noise across the curve; a real input moves the pin along the curve, so such a mechanism
-/// does not follow the task. Zero for other mechanisms (their drivers cannot jump: a crank's
-/// circle, a slider's line).
-pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
-    let [Constraint::Point(p), Constraint::Point(_)] = &assembly.constraints else {
-        return 0;
-    };
-    let (points, closed) = match &p.fixed {
-        FixedCurve::Ellipse {
-            center,
-            semi_axes,
-            angle,
-        } => {
-            let (sin, cos) = angle.sin_cos();
-            let ring = (0..ELLIPSE_SAMPLES)
-                .map(|k| {
-                    let t = std::f64::consts::TAU * k as f64 / ELLIPSE_SAMPLES as f64;
-                    let (u, v) = (semi_axes[0] * t.cos(), semi_axes[1] * t.sin());
-                    Point::new(center[0] + cos * u - sin * v, center[1] + sin * u + cos * v)
-                })
-                .collect();
-            (ring, true)
-        }
-        FixedCurve::FourBar { mechanism } => match mechanism.fit_curve() {
-            Some(curve) => curve,
-            None => return 0,
-        },
-        _ => return 0,
-    };
-    let along = arc_coordinates(&points, closed);
-    let Some(&length) = along.last() else {
-        return 0;
-    };
-    let poses = motion.poses();
-    let placed = reassembled(motion, assembly);
-    let pin = pt(p.body_point);
-    let slack = 6.0 * p.error.max(EXACT) * motion_scale(motion);
-    let at = |i: usize| {
-        placed[i].map(|pose| locate_on_polyline(&points, &along, closed, pose.apply(pin)))
-    };
-    let n = poses.len();
-    let steps = if motion.is_closed() {
-        n
-    } else {
-        n.saturating_sub(1)
-    };
-    (0..steps)
-        .filter(|&i| {
-            let j = (i + 1) % n;
-            let (Some(a), Some(b)) = (at(i), at(j)) else {
-                return false;
-            };
-            let mut moved = (b - a).abs();
-            if closed {
-                moved = moved.min(length - moved);
-            }
-            let step = (poses[j].apply(pin) - poses[i].apply(pin)).norm();
-            moved > JUMP * step + slack
-        })
-        .count()
-}
-
-/// How much farther than the task's own step a driver pin may move along its curve between
-/// two poses ([`driver_jumps`]).
-pub const JUMP: f64 = 3.0;
-
-/// A constraint error below this (of the motion size) is numerical: the slack of
-/// [`driver_jumps`] does not shrink below it.
-const EXACT: f64 = 1e-7;
-
-/// Samples of an ellipse for [`driver_jumps`].
-const ELLIPSE_SAMPLES: usize = 720;
-
-/// The arc length from the first point to each point of a polyline, and (closed) to the
-/// first again at the end.
-fn arc_coordinates(points: &[Point], closed: bool) -> Vec<f64> {
-    let mut along = Vec::with_capacity(points.len() + 1);
-    let mut total = 0.0;
-    along.push(0.0);
-    let ends = if closed {
-        points.len()
-    } else {
-        points.len().saturating_sub(1)
-    };
-    for i in 0..ends {
-        total += (points[(i + 1) % points.len()] - points[i]).norm();
-        along.push(total);
-    }
-    along
-}
-
-/// The arc coordinate of the nearest point of the polyline to `x` (see [`arc_coordinates`]).
-fn locate_on_polyline(points: &[Point], along: &[f64], closed: bool, x: Point) -> f64 {
-    nearest_segment(points, closed, x)
-        .map_or(0.0, |(i, t, _)| along[i] + t * (along[i + 1] - along[i]))
 }
 
 fn nearest_on_polyline(points: &[Point], closed: bool, x: Point) -> Point {

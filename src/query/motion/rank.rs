@@ -359,12 +359,22 @@ fn chi_square_quantile(dof: f64, z: f64) -> f64 {
 }
 
 /// The mechanism's fitted dimensions: each constraint's curve parameters and its body
-/// point's (or body line's) two.
+/// point's (or body line's) two, less those that do not change its motion. An elliptical
+/// trammel's motion is the Cardan motion, whose moving circle through its two pins is all
+/// points that trace lines: either pin slides along that circle, to another line through
+/// the lines' meeting point, and the motion stays the same (the trammel's motions are 6
+/// dimensional, its parameters 8). Counted at 8 it would lose to the geared 2Rs that trace
+/// the same motion with an ellipse for one line, on poses a trammel moves.
 pub fn dimensions(a: &Assembly) -> usize {
-    a.constraints
+    let count: usize = a
+        .constraints
         .iter()
         .map(|c| parameters(c.family()) + 2)
-        .sum()
+        .sum();
+    match a.mechanism {
+        Assembled::EllipticalTrammel { .. } => count - 2,
+        _ => count,
+    }
 }
 
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
