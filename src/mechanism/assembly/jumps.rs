@@ -25,14 +25,15 @@ const ELLIPSE_SAMPLES: usize = 720;
 /// Placing each pose's pin at the nearest point of its curve lets it change side of a thin
 /// ellipse or a coupler curve's narrow loop from one pose to the next, fitting the noise
 /// across the curve; a real input moves the pin along the curve, so such a mechanism does
-/// not follow the task. A pin that passes a crossing of its curve follows it, whichever
-/// pass is nearer. Zero for other mechanisms (their drivers cannot jump: a crank's circle,
-/// a slider's line).
+/// not follow the task. A pin that passes a crossing of its coupler curve follows it,
+/// whichever pass is nearer. An ellipse has no crossing: there the pin's nearest point
+/// must stay within that reach of the last one, however thin the ellipse. Zero for other
+/// mechanisms (their drivers cannot jump: a crank's circle, a slider's line).
 pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
     let [Constraint::Point(p), Constraint::Point(_)] = &assembly.constraints else {
         return 0;
     };
-    let curve = match &p.fixed {
+    let (curve, crosses) = match &p.fixed {
         FixedCurve::Ellipse {
             center,
             semi_axes,
@@ -46,10 +47,10 @@ pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
                     Point::new(center[0] + cos * u - sin * v, center[1] + sin * u + cos * v)
                 })
                 .collect();
-            (ring, true)
+            ((ring, true), false)
         }
         FixedCurve::FourBar { mechanism } => match mechanism.fit_curve() {
-            Some(curve) => curve,
+            Some(curve) => (curve, true),
             None => return 0,
         },
         _ => return 0,
@@ -67,17 +68,19 @@ pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
         })
         .collect();
     let slack = 6.0 * p.error.max(EXACT) * motion_scale(motion);
-    jumps_along(&curve, &placed, &steps, slack, motion.is_closed())
+    jumps_along(&curve, crosses, &placed, &steps, slack, motion.is_closed())
 }
 
 /// How many of the steps of `pins` (`steps[i]` the task's own step from pin `i` to the
 /// next; the last back to the first when `cyclic`) leave `curve` (a polyline, closed or
 /// not): the pin is tracked along the curve, and a step jumps when every point of the
 /// curve within `JUMP · step + slack` of the tracked place along it is farther from the
-/// new pin than its nearest point of the whole curve, plus `slack`. A missing pin (an
-/// unassembled pose) restarts the tracking.
+/// new pin than its nearest point of the whole curve, plus `slack` — or, on a curve that
+/// does not cross itself (`crosses` false), when that nearest point is not within that
+/// reach of the last. A missing pin (an unassembled pose) restarts the tracking.
 fn jumps_along(
     curve: &(Vec<Point>, bool),
+    crosses: bool,
     pins: &[Option<Point>],
     steps: &[f64],
     slack: f64,
@@ -108,6 +111,19 @@ fn jumps_along(
             continue;
         };
         let reach = (JUMP * step + slack).min(length);
+        if !crosses {
+            let moved = anywhere.map_or(0.0, |(to, _)| {
+                let d = (to - at).abs();
+                if closed {
+                    d.min(length - d)
+                } else {
+                    d
+                }
+            });
+            jumps += usize::from(moved > reach);
+            tracked = anywhere;
+            continue;
+        }
         let near = nearest_within(points, &along, closed, x, Some((at, reach)));
         tracked = match (near, anywhere) {
             (Some(near), Some(best)) if near.1 <= best.1 + slack => Some(near),
@@ -244,7 +260,7 @@ mod tests {
             let steps = steps_of(&true_pins);
             let slack = 6.0 * sigma;
             assert_eq!(
-                jumps_along(&curve, &noisy, &steps, slack, true),
+                jumps_along(&curve, true, &noisy, &steps, slack, true),
                 0,
                 "at {scale}"
             );
@@ -254,7 +270,7 @@ mod tests {
                 sent[k] = Some(Point::new(-true_pins[k].x, true_pins[k].y));
             }
             assert_eq!(
-                jumps_along(&curve, &sent, &steps, slack, true),
+                jumps_along(&curve, true, &sent, &steps, slack, true),
                 2,
                 "at {scale}"
             );
@@ -262,15 +278,15 @@ mod tests {
             let mut gap = noisy.clone();
             gap[50] = None;
             assert_eq!(
-                jumps_along(&curve, &gap, &steps, slack, true),
+                jumps_along(&curve, true, &gap, &steps, slack, true),
                 0,
                 "at {scale}"
             );
         }
     }
 
-    /// Across a thin ellipse: a pin that alternates sides every pose jumps at every step;
-    /// the open count leaves out the closing step.
+    /// Across a thin ellipse: a pin that alternates sides every pose jumps at every step,
+    /// by either rule; the open count leaves out the closing step.
     #[test]
     fn a_pin_alternating_across_a_thin_ellipse_jumps_at_every_step() {
         let ring: Vec<Point> = (0..720)
@@ -288,7 +304,11 @@ mod tests {
             })
             .collect();
         let steps = vec![0.05; 20];
-        assert_eq!(jumps_along(&curve, &pins, &steps, 1e-4, false), 19);
-        assert_eq!(jumps_along(&curve, &[], &[], 1e-4, true), 0);
+        assert_eq!(jumps_along(&curve, false, &pins, &steps, 1e-4, false), 19);
+        assert_eq!(jumps_along(&curve, true, &pins, &steps, 1e-4, false), 19);
+        // Thinner than the slack, a side change is still a jump on an ellipse, which has
+        // no crossing to pass.
+        assert_eq!(jumps_along(&curve, false, &pins, &steps, 0.1, false), 19);
+        assert_eq!(jumps_along(&curve, false, &[], &[], 1e-4, true), 0);
     }
 }
