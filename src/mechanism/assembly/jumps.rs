@@ -19,9 +19,9 @@ const ELLIPSE_SAMPLES: usize = 720;
 
 /// How many times the driver pin of a pair mechanism whose driver curve is an ellipse or
 /// a four-bar's coupler curve (a geared 2R, a six-bar) jumps along that curve between
-/// consecutive task poses as [`reassembled`] places them ([`jumps_along`]: it is not within
+/// consecutive task poses as [`reassembled`] places them (`jumps_along`: it is not within
 /// six of the constraint's RMS errors of any point of the curve it can reach by moving
-/// [`JUMP`] times the task's own step of that pin, plus that slack, from where it was).
+/// `JUMP` times the task's own step of that pin, plus that slack, from where it was).
 /// Placing each pose's pin at the nearest point of its curve lets it change side of a thin
 /// ellipse or a coupler curve's narrow loop from one pose to the next, fitting the noise
 /// across the curve; a real input moves the pin along the curve, so such a mechanism does
