@@ -56,6 +56,9 @@ def interrupt(script, *args, env=None, settle=0.5):
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, **(env or {})},
+        # A shell runs background jobs with SIGINT ignored, and Python keeps an ignored
+        # SIGINT ignored: the child gets the default disposition, as at a terminal.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         line = child.stdout.readline()
