@@ -211,16 +211,10 @@ mod tests {
     use crate::numeric::rng::SplitMix64;
     use std::f64::consts::TAU;
 
-    /// Bernoulli's lemniscate, which crosses itself at the origin, sampled closed.
-    fn lemniscate(n: usize) -> (Vec<Point>, bool) {
-        let at = |t: f64| {
-            let d = 1.0 + t.sin().powi(2);
-            Point::new(t.cos() / d, t.sin() * t.cos() / d)
-        };
-        (
-            (0..n).map(|k| at(TAU * k as f64 / n as f64)).collect(),
-            true,
-        )
+    /// Bernoulli's lemniscate at `t`: it crosses itself at the origin, at `t = π/2, 3π/2`.
+    fn lemniscate(t: f64) -> Point {
+        let d = 1.0 + t.sin().powi(2);
+        Point::new(t.cos() / d, t.sin() * t.cos() / d)
     }
 
     fn steps_of(pins: &[Point]) -> Vec<f64> {
@@ -236,22 +230,15 @@ mod tests {
     fn a_pin_through_a_crossing_follows_and_one_sent_to_the_other_pass_jumps() {
         let mut rng = SplitMix64::new(7);
         for scale in [1e-12, 1.0, 1e12] {
-            let curve = lemniscate(512);
             let curve = (
-                curve
-                    .0
-                    .iter()
-                    .map(|p| Point::from(p.coords * scale))
+                (0..512)
+                    .map(|k| lemniscate(TAU * k as f64 / 512.0) * scale)
                     .collect(),
                 true,
             );
             let sigma = 2e-3 * scale;
             let true_pins: Vec<Point> = (0..100)
-                .map(|k| {
-                    let t = TAU * k as f64 / 100.0;
-                    let d = 1.0 + t.sin().powi(2);
-                    Point::new(t.cos() / d, t.sin() * t.cos() / d) * scale
-                })
+                .map(|k| lemniscate(TAU * k as f64 / 100.0) * scale)
                 .collect();
             let noisy: Vec<Option<Point>> = true_pins
                 .iter()
