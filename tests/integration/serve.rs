@@ -470,35 +470,33 @@ fn workers() -> usize {
 fn a_request_past_its_time_stops_and_frees_its_worker() {
     let server = Served::start(tiny_library(), &["--timeout", "1"]);
     let body = expensive_motion();
-    std::thread::scope(|scope| {
-        let slow: Vec<_> = (0..workers())
-            .map(|_| scope.spawn(|| server.post_text("/api/query/motion", &body)))
-            .collect();
-        for handle in slow {
-            let (status, doc) = handle.join().unwrap();
-            assert_eq!(status, 503, "{doc}");
-            assert!(
-                doc["error"]
-                    .as_str()
-                    .unwrap()
-                    .contains("longer than the server's limit of 1 s"),
-                "{doc}"
-            );
-        }
-    });
+    for (status, doc) in at_once(&server, "/api/query/motion", &body) {
+        assert_eq!(status, 503, "{doc}");
+        assert!(
+            doc["error"]
+                .as_str()
+                .unwrap()
+                .contains("longer than the server's limit of 1 s"),
+            "{doc}"
+        );
+    }
     // Every worker is free again: as many cheap requests at once as there are workers are
     // all answered (a worker still held would refuse one), each well within the second
     // even in a debug build on a loaded machine.
     let body = json!({"points": points_of("table6.2-closed.csv")}).to_string();
+    for (status, doc) in at_once(&server, "/api/describe", &body) {
+        assert_eq!(status, 200, "{doc}");
+    }
+}
+
+/// As many `body` posts to `route` at once as the server has workers, and their answers.
+fn at_once(server: &Served, route: &str, body: &str) -> Vec<(u16, Value)> {
     std::thread::scope(|scope| {
-        let cheap: Vec<_> = (0..workers())
-            .map(|_| scope.spawn(|| server.post_text("/api/describe", &body)))
+        let handles: Vec<_> = (0..workers())
+            .map(|_| scope.spawn(|| server.post_text(route, body)))
             .collect();
-        for handle in cheap {
-            let (status, doc) = handle.join().unwrap();
-            assert_eq!(status, 200, "{doc}");
-        }
-    });
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
 }
 
 /// A client that closes its connection abandons its request: the work stops and the worker

@@ -137,6 +137,24 @@ enum Ranges {
 }
 
 impl FourBar {
+    /// This four-bar with its dimension `j` moved by `h`, the nine in field order: the
+    /// pivots (four coordinates), crank, coupler, rocker and coupler point (two).
+    pub fn moved(&self, j: usize, h: f64) -> FourBar {
+        let mut m = *self;
+        match j {
+            0 => m.ground[0].x += h,
+            1 => m.ground[0].y += h,
+            2 => m.ground[1].x += h,
+            3 => m.ground[1].y += h,
+            4 => m.crank += h,
+            5 => m.coupler += h,
+            6 => m.rocker += h,
+            7 => m.coupler_point[0] += h,
+            _ => m.coupler_point[1] += h,
+        }
+        m
+    }
+
     /// A four-bar from its pivots, link lengths and coupler point.
     ///
     /// Errors with [`Error::InvalidMechanism`] unless every number is finite, every
@@ -970,22 +988,6 @@ mod tests {
             m.circuit_point_gradients(index, samples, &[s], 1e-7)
                 .map(|g| g[0].0)
         };
-        // Each of the nine dimensions, in field order, moved by `h`.
-        let stepped = |m: &FourBar, j: usize, h: f64| {
-            let mut m = *m;
-            match j {
-                0 => m.ground[0].x += h,
-                1 => m.ground[0].y += h,
-                2 => m.ground[1].x += h,
-                3 => m.ground[1].y += h,
-                4 => m.crank += h,
-                5 => m.coupler += h,
-                6 => m.rocker += h,
-                7 => m.coupler_point[0] += h,
-                _ => m.coupler_point[1] += h,
-            }
-            m
-        };
         for m in &linkages {
             for (index, c) in m.circuits(samples).iter().enumerate() {
                 let n = c.points.len();
@@ -1009,8 +1011,8 @@ mod tests {
                         .unwrap()[0];
                     for (j, d) in gradient.iter().enumerate() {
                         let h = 1e-5;
-                        let ahead = point(&stepped(m, j, h), index, s).unwrap();
-                        let behind = point(&stepped(m, j, -h), index, s).unwrap();
+                        let ahead = point(&m.moved(j, h), index, s).unwrap();
+                        let behind = point(&m.moved(j, -h), index, s).unwrap();
                         let central = (ahead - behind) / (2.0 * h);
                         assert!(
                             (d - central).norm() < 1e-4 * (1.0 + central.norm()),

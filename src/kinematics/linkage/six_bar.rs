@@ -284,17 +284,8 @@ impl SixBar {
     /// and the point (two).
     pub fn moved(&self, j: usize, h: f64) -> SixBar {
         let mut s = *self;
-        let f = &mut s.four_bar;
         match j {
-            0 => f.ground[0].x += h,
-            1 => f.ground[0].y += h,
-            2 => f.ground[1].x += h,
-            3 => f.ground[1].y += h,
-            4 => f.crank += h,
-            5 => f.coupler += h,
-            6 => f.rocker += h,
-            7 => f.coupler_point[0] += h,
-            8 => f.coupler_point[1] += h,
+            0..=8 => s.four_bar = s.four_bar.moved(j, h),
             9 => s.anchor[0] += h,
             10 => s.anchor[1] += h,
             11 => s.link_c += h,
