@@ -38,6 +38,7 @@ use crate::identify::ellipse::ellipse_constraint;
 use crate::identify::least_squares::{levenberg_marquardt, line_constraint};
 use crate::identify::{circle_or_arc, motion_scale, FixedCurve};
 use crate::kinematics::geom::{Point, Pose};
+use crate::kinematics::linkage::Trammel;
 use crate::kinematics::motion::{angle_difference, Motion};
 use crate::mechanism::assembly::{assemble, Assembled, Assembly, Constraint, Spread};
 
@@ -98,7 +99,10 @@ enum Kind {
     SliderCrank,
     /// A crank, then `.., b0x, b0y, r4]`: the rocker's pivot and length.
     FourBar,
-    /// A slider, then `.., γ, h]`: the second slider's line (the elliptical trammel).
+    /// A slider, then `.., γ, h]`: the second slider's line (the elliptical trammel). Its
+    /// input is the angle of its loop of configurations ([`Trammel`]), not the slider's
+    /// stroke: a pose past the end of a stroke, or on the other side there, is no
+    /// different from any other.
     Trammel,
     /// A geared 2R, then `.., b0x, b0y, r4]`: a rocker follows.
     Geared2R,
@@ -130,15 +134,10 @@ impl Kind {
         )
     }
 
-    /// `P` at the input `phi`: the crank's angle, or the distance along the first slider's
-    /// line from its foot on the normal through the origin.
+    /// `P` at the input `phi`, the crank's angle (not for the trammel).
     fn driven(self, x: &[f64], phi: f64) -> Vector2<f64> {
         match self {
-            Kind::Trammel => {
-                let (s, c) = x[0].sin_cos();
-                Vector2::new(c, s) * x[1] + Vector2::new(-s, c) * phi
-            }
-            Kind::SliderCrank | Kind::FourBar => {
+            Kind::SliderCrank | Kind::FourBar | Kind::Trammel => {
                 Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin())
             }
             Kind::Geared2R | Kind::Geared2RSlider => {
@@ -149,11 +148,14 @@ impl Kind {
         }
     }
 
-    /// The input that puts `P` nearest `pin` (for the ellipse, the eccentric angle of the
-    /// point it scales onto the unit circle).
-    fn input_at(self, x: &[f64], pin: Point) -> f64 {
+    /// The input that puts `P` nearest where `target` puts it (for the ellipse, the
+    /// eccentric angle of the point it scales onto the unit circle; for the trammel, the
+    /// loop angle nearest both pins).
+    fn input_at(self, x: &[f64], target: &Pose) -> f64 {
+        let (bp, _) = self.pins(x);
+        let pin = target.apply(Point::from(bp));
         match self {
-            Kind::Trammel => Vector2::new(-x[0].sin(), x[0].cos()).dot(&pin.coords),
+            Kind::Trammel => trammel(x).map_or(f64::NAN, |t| t.angle_near(target)),
             Kind::SliderCrank | Kind::FourBar => (pin.y - x[1]).atan2(pin.x - x[0]),
             Kind::Geared2R | Kind::Geared2RSlider => {
                 let (s, c) = x[4].sin_cos();
@@ -188,7 +190,7 @@ impl Kind {
         let driver = match self {
             Kind::SliderCrank | Kind::FourBar => x[2] > 0.0,
             Kind::Geared2R | Kind::Geared2RSlider => x[2] > 0.0 && x[3] > 0.0,
-            Kind::Trammel => true,
+            Kind::Trammel => trammel(x).is_some(),
         };
         let links = driver && (!self.rocker_follows() || x[self.pins_at() + 6] > 0.0);
         x.iter().all(|v| v.is_finite()) && links && (bq - bp).norm() > 0.0
@@ -199,6 +201,9 @@ impl Kind {
 /// side of the coupler `P Q` from the slider line's normal, or from the line `P B0`. The
 /// follower is clamped at its dead centre where the input puts it out of reach.
 fn placed(kind: Kind, x: &[f64], phi: f64, sigma: f64) -> Pose {
+    if kind == Kind::Trammel {
+        return trammel(x).map_or(Pose::new(f64::NAN, f64::NAN, f64::NAN), |t| t.pose(phi));
+    }
     let p = kind.driven(x, phi);
     let (bp, bq) = kind.pins(x);
     let pq = bq - bp;
@@ -210,6 +215,21 @@ fn placed(kind: Kind, x: &[f64], phi: f64, sigma: f64) -> Pose {
         p.x - (c * bp.x - s * bp.y),
         p.y - (s * bp.x + c * bp.y),
         theta,
+    )
+}
+
+/// The trammel `[γ, h, bpx, bpy, bqx, bqy, γ2, h2]`: pins on the lines
+/// `(cos γ, sin γ)·X = h`; `None` for parallel lines.
+fn trammel(x: &[f64]) -> Option<Trammel> {
+    let line = |g: f64, h: f64| {
+        let (s, c) = g.sin_cos();
+        (Point::new(c * h, s * h), Vector2::new(-s, c))
+    };
+    let ((a, u), (b, v)) = (line(x[0], x[1]), line(x[6], x[7]));
+    Trammel::new(
+        [a, b],
+        [u, v],
+        [Point::new(x[2], x[3]), Point::new(x[4], x[5])],
     )
 }
 
@@ -226,8 +246,7 @@ fn pose_error(kind: Kind, x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vec
 /// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from the input that
 /// puts the driven pin where the target puts it, each step halved until it lowers the error.
 fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose) -> f64 {
-    let (bp, _) = kind.pins(x);
-    let mut phi = kind.input_at(x, target.apply(Point::from(bp)));
+    let mut phi = kind.input_at(x, target);
     let error = |phi: f64| pose_error(kind, x, phi, sigma, target);
     let mut r = error(phi);
     for _ in 0..INPUT_STEPS {
@@ -310,6 +329,9 @@ fn cost(kind: Kind, x: &[f64], task: &[(Pose, f64)]) -> f64 {
 
 /// The branch the mechanism `x` puts the task pose `target` on (see [`placed`]).
 fn branch(kind: Kind, x: &[f64], target: &Pose) -> f64 {
+    if kind == Kind::Trammel {
+        return 1.0;
+    }
     let (bp, bq) = kind.pins(x);
     let (p, q) = (target.apply(Point::from(bp)), target.apply(Point::from(bq)));
     let (g, _) = kind.follower(x, p.coords, (q - p).norm());

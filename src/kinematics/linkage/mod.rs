@@ -7,17 +7,20 @@
 //! configuration space continuously, joining the two branches at the toggle positions
 //! when the input rocks. Any revolute linkage (a six-bar too) has the general form
 //! [`Linkage`]: joints, the crank and dyads in solving order; [`SixBar`] is the
-//! Stephenson III and Watt I six-bars by their own closed form.
+//! Stephenson III and Watt I six-bars by their own closed form; [`Trammel`] the elliptical
+//! trammel's loop of configurations.
 
 mod four_bar;
 mod general;
 mod grashof;
 mod six_bar;
+mod trammel;
 
 pub use four_bar::{Branch, Circuit, FourBar, FourBarPosition, InputRange};
 pub use general::{Linkage, Trace, MAX_JOINTS};
 pub use grashof::{Grashof, Link};
 pub use six_bar::{Side, SixBar, SixBarCircuit, SixBarKind, SixBarPosition};
+pub use trammel::Trammel;
 
 /// Linkages the tests share: a crank-rocker and two six-bars built on it.
 #[cfg(test)]

@@ -5,7 +5,8 @@
 
 use crate::identify::{FixedCurve, PointConstraint};
 use crate::kinematics::geom::{Point, Pose};
-use crate::kinematics::linkage::FourBar;
+use crate::kinematics::linkage::{FourBar, Trammel};
+use nalgebra::Vector2;
 use crate::kinematics::motion::Motion;
 
 use super::{body_pose, follow, foot, pt, Assembled, Projector, Verification};
@@ -158,21 +159,48 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
 
 /// Where the mechanism of driver `p` and follower `q` puts the body near a task pose: the
 /// driver pin at its curve's point nearest the task, the follower pin on the branch nearest
-/// the task; with the branch's signed offset from the dead centre.
+/// the task; with the branch's signed offset from the dead centre. An elliptical trammel
+/// is placed on its loop of configurations instead ([`Trammel`]), which has no branches
+/// and no stroke end a noisy pose could lie beyond.
 pub(super) fn pair_placer<'a>(
     p: &'a PointConstraint,
     q: &'a PointConstraint,
-) -> impl Fn(&Pose) -> Option<(Pose, f64)> + 'a {
+) -> Box<dyn Fn(&Pose) -> Option<(Pose, f64)> + 'a> {
+    if let Some(trammel) = trammel_of(p, q) {
+        return Box::new(move |pose| Some((trammel.pose(trammel.angle_near(pose)), 1.0)));
+    }
     let (bp, bq) = (pt(p.body_point), pt(q.body_point));
     let coupler = (bq - bp).norm();
     let body_angle = (bq.y - bp.y).atan2(bq.x - bp.x);
     let driver = Projector::new(&p.fixed);
-    move |pose| {
+    Box::new(move |pose| {
         let at_p = driver.nearest(pose.apply(bp));
         let (at_q, branch) = follower_position(&q.fixed, at_p, coupler, pose.apply(bq))?;
         let theta = (at_q.y - at_p.y).atan2(at_q.x - at_p.x) - body_angle;
         Some((body_pose(at_p, bp, theta), branch))
-    }
+    })
+}
+
+/// The elliptical trammel of two line constraints, `None` for other pairs or parallel lines.
+fn trammel_of(p: &PointConstraint, q: &PointConstraint) -> Option<Trammel> {
+    let (
+        FixedCurve::Line {
+            point: p0,
+            direction: d0,
+        },
+        FixedCurve::Line {
+            point: p1,
+            direction: d1,
+        },
+    ) = (&p.fixed, &q.fixed)
+    else {
+        return None;
+    };
+    Trammel::new(
+        [pt(*p0), pt(*p1)],
+        [Vector2::from(*d0), Vector2::from(*d1)],
+        [pt(p.body_point), pt(q.body_point)],
+    )
 }
 
 /// Where the follower pin is when the driver pin is at `at_p`: the meeting point of the
