@@ -42,7 +42,10 @@ impl Trammel {
         directions: [Vector2<f64>; 2],
         pins: [Point; 2],
     ) -> Option<Trammel> {
-        let (u, v) = (directions[0].try_normalize(0.0)?, directions[1].try_normalize(0.0)?);
+        let (u, v) = (
+            directions[0].try_normalize(0.0)?,
+            directions[1].try_normalize(0.0)?,
+        );
         let sin = u.perp(&v);
         let d = (pins[1] - pins[0]).norm();
         // Lines within 1e-9 rad of parallel do not meet anywhere a mechanism could.
@@ -66,7 +69,10 @@ impl Trammel {
             sin,
             body_angle: q.y.atan2(q.x),
         };
-        [o.x, o.y, out.diameter, out.cos].iter().all(|x| x.is_finite()).then_some(out)
+        [o.x, o.y, out.diameter, out.cos]
+            .iter()
+            .all(|x| x.is_finite())
+            .then_some(out)
     }
 
     /// The lines' meeting point `O`.
@@ -143,7 +149,10 @@ mod tests {
             }
         }
         let parallel = [Vector2::new(1.0, 0.0), Vector2::new(-2.0, 0.0)];
-        let (o, pins) = ([Point::origin(); 2], [Point::origin(), Point::new(1.0, 0.0)]);
+        let (o, pins) = (
+            [Point::origin(); 2],
+            [Point::origin(), Point::new(1.0, 0.0)],
+        );
         assert!(Trammel::new(o, parallel, pins).is_none());
     }
 }

@@ -6,8 +6,8 @@
 use crate::identify::{FixedCurve, PointConstraint};
 use crate::kinematics::geom::{Point, Pose};
 use crate::kinematics::linkage::{FourBar, Trammel};
-use nalgebra::Vector2;
 use crate::kinematics::motion::Motion;
+use nalgebra::Vector2;
 
 use super::{body_pose, follow, foot, pt, Assembled, Projector, Verification};
 
@@ -157,6 +157,9 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
     follow(motion, pair_placer(p, q))
 }
 
+/// A placement of the body near a task pose, with its branch's signed offset.
+pub(super) type Placer<'a> = Box<dyn Fn(&Pose) -> Option<(Pose, f64)> + 'a>;
+
 /// Where the mechanism of driver `p` and follower `q` puts the body near a task pose: the
 /// driver pin at its curve's point nearest the task, the follower pin on the branch nearest
 /// the task; with the branch's signed offset from the dead centre. An elliptical trammel
@@ -165,7 +168,7 @@ pub fn verify(motion: &Motion, p: &PointConstraint, q: &PointConstraint) -> Veri
 pub(super) fn pair_placer<'a>(
     p: &'a PointConstraint,
     q: &'a PointConstraint,
-) -> Box<dyn Fn(&Pose) -> Option<(Pose, f64)> + 'a> {
+) -> Placer<'a> {
     if let Some(trammel) = trammel_of(p, q) {
         return Box::new(move |pose| Some((trammel.pose(trammel.angle_near(pose)), 1.0)));
     }
