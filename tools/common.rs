@@ -322,6 +322,24 @@ pub fn four_bar_motion(
     }
 }
 
+/// The motion with Gaussian noise: `level` of the motion size on each origin coordinate,
+/// `level` radians on each angle.
+pub fn noisy(rng: &mut SplitMix64, motion: &Motion, level: f64) -> Motion {
+    let s = motion_scale(motion);
+    let poses = motion
+        .poses()
+        .iter()
+        .map(|p| {
+            Pose::new(
+                p.x + level * s * rng.normal(),
+                p.y + level * s * rng.normal(),
+                p.theta + level * rng.normal(),
+            )
+        })
+        .collect();
+    Motion::new(poses, motion.is_closed()).expect("noisy poses")
+}
+
 /// A random slider-crank's coupler motion at crank angles `angles`: crank 1 about the
 /// origin, the slider on the line `y = e`, coupler longer than `1 + |e|`, either assembly
 /// branch.

@@ -33,6 +33,10 @@ pub enum Model {
     /// geared 2R dyad, `c + r1 e^{iψ} + r2 e^{i(α2 − ψ)}` (an ellipse of semi-axes
     /// `r1 ± r2`), `Q` on a rocker of radius `r` about `c0`, and the pins in the body frame.
     Geared2R,
+    /// `[cx, cy, r1, r2, α2, γ, h, pax, pay, pbx, pby]`: `P` on the geared 2R's ellipse as
+    /// in [`Model::Geared2R`], `Q` on the slider line `(cos γ, sin γ)·X = h`; with `r2 = 0`
+    /// it is the [`Model::SliderCrank`] of the same numbers (less `r2` and `α2`).
+    GearedSlider,
     /// `[a0x, a0y, b0x, b0y, l2, l3, l4, u, v, c0x, c0y, r, pax, pay, pbx, pby]`: `P`
     /// pinned to the coupler point `(u, v)` (coupler frame) of the four-bar of pivots `A0`,
     /// `B0`, links `l2, l3, l4`, assembled on branch `inner`; `Q` on a rocker of radius `r`
@@ -58,6 +62,15 @@ fn meet(p: Vector2<f64>, l: f64, c: Vector2<f64>, r: f64, sign: f64) -> Option<V
     (dd > 0.0 && h2 >= 0.0).then(|| p + (d * along + perp(d) * (sign * h2.sqrt())) / dd)
 }
 
+/// Where the circle of radius `l` about `p` meets the line `(cos γ, sin γ)·X = h`, on
+/// branch `sign`.
+fn on_line(p: Vector2<f64>, l: f64, gamma: f64, h: f64, sign: f64) -> Option<Vector2<f64>> {
+    let n = unit(gamma);
+    let off = h - n.dot(&p);
+    let h2 = l * l - off * off;
+    (h2 >= 0.0).then(|| p + n * off + perp(n) * (sign * h2.sqrt()))
+}
+
 /// The body pose with pins `pa`, `pb` (body frame) at `a`, `b` (fixed frame).
 fn pose_through(pa: Vector2<f64>, pb: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> Pose {
     let (body, fixed) = (pb - pa, b - a);
@@ -73,6 +86,7 @@ impl Model {
             Model::FourBar => 10,
             Model::SliderCrank => 9,
             Model::Geared2R => 12,
+            Model::GearedSlider => 11,
             Model::SixBar { .. } => 16,
         }
     }
@@ -97,14 +111,14 @@ impl Model {
             Model::SliderCrank => {
                 let (pa, pb) = (v(5), v(7));
                 let a = v(0) + unit(phi) * x[2];
-                let n = unit(x[3]);
-                let l3 = (pb - pa).norm();
-                let off = x[4] - n.dot(&a);
-                let h2 = l3 * l3 - off * off;
-                (h2 >= 0.0).then(|| {
-                    let b = a + n * off + perp(n) * (sign * h2.sqrt());
-                    pose_through(pa, pb, a, b)
-                })
+                let b = on_line(a, (pb - pa).norm(), x[3], x[4], sign)?;
+                Some(pose_through(pa, pb, a, b))
+            }
+            Model::GearedSlider => {
+                let (pa, pb) = (v(7), v(9));
+                let a = v(0) + unit(phi) * x[2] + unit(x[4] - phi) * x[3];
+                let b = on_line(a, (pb - pa).norm(), x[5], x[6], sign)?;
+                Some(pose_through(pa, pb, a, b))
             }
             Model::Geared2R => {
                 let (pa, pb) = (v(8), v(10));
@@ -211,6 +225,7 @@ impl Model {
             Model::FourBar => [6, 8],
             Model::SliderCrank => [5, 7],
             Model::Geared2R => [8, 10],
+            Model::GearedSlider => [7, 9],
             Model::SixBar { .. } => [12, 14],
         }
     }
@@ -219,7 +234,10 @@ impl Model {
     /// crank pin's angle about the crank pivot, and the branch putting the other pin
     /// nearest its place.
     pub fn input(self, x: &[f64], pose: &Pose) -> (f64, f64) {
-        if matches!(self, Model::Geared2R | Model::SixBar { .. }) {
+        if matches!(
+            self,
+            Model::Geared2R | Model::GearedSlider | Model::SixBar { .. }
+        ) {
             return self.searched_input(x, pose);
         }
         let [i, j] = self.pins().map(|k| Point::new(x[k], x[k + 1]));
@@ -280,5 +298,105 @@ impl Model {
             .iter()
             .map(|p| self.nearest(x, p, sigma_x, sigma_theta).2)
             .sum()
+    }
+}
+
+impl Model {
+    /// The maximum-likelihood dimensions of this type on `poses` from `x0`, and their
+    /// weighted residual sum of squares (as [`Model::residual`]): Levenberg–Marquardt on
+    /// the dimensions and every pose's input together, each pose on the branch it starts
+    /// on. `None` where `x0` does not reach every pose.
+    pub fn fit(
+        self,
+        x0: &[f64],
+        poses: &[Pose],
+        sigma_x: f64,
+        sigma_theta: f64,
+    ) -> Option<(Vec<f64>, f64)> {
+        let (n, p) = (poses.len(), self.dimensions());
+        let mut x = x0.to_vec();
+        let mut inputs: Vec<(f64, f64)> = poses
+            .iter()
+            .map(|q| {
+                let (phi, sign, _) = self.nearest(&x, q, sigma_x, sigma_theta);
+                (phi, sign)
+            })
+            .collect();
+        let residuals = |x: &[f64], inputs: &[(f64, f64)]| -> Option<DVector<f64>> {
+            let mut r = DVector::zeros(3 * n);
+            for (i, (q, &(phi, sign))) in poses.iter().zip(inputs).enumerate() {
+                let a = self.pose(x, phi, sign)?;
+                r[3 * i] = (a.x - q.x) / sigma_x;
+                r[3 * i + 1] = (a.y - q.y) / sigma_x;
+                r[3 * i + 2] = angle_difference(a.theta, q.theta) / sigma_theta;
+            }
+            Some(r)
+        };
+        let mut r = residuals(&x, &inputs)?;
+        let mut damping = 1e-3;
+        for _ in 0..200 {
+            // The Jacobian in (dimensions, inputs): the inputs' columns are one pose each.
+            let mut jacobian = DMatrix::<f64>::zeros(3 * n, p + n);
+            let mut shifted = x.clone();
+            for k in 0..p {
+                let step = 1e-7 * (1.0 + x[k].abs());
+                shifted[k] = x[k] + step;
+                let up = residuals(&shifted, &inputs);
+                shifted[k] = x[k] - step;
+                let down = residuals(&shifted, &inputs);
+                shifted[k] = x[k];
+                let (Some(up), Some(down)) = (up, down) else {
+                    return Some((x.clone(), r.norm_squared()));
+                };
+                jacobian.set_column(k, &((up - down) / (2.0 * step)));
+            }
+            for (i, &(phi, sign)) in inputs.iter().enumerate() {
+                let h = 1e-7;
+                let (Some(up), Some(down)) =
+                    (self.pose(&x, phi + h, sign), self.pose(&x, phi - h, sign))
+                else {
+                    return Some((x.clone(), r.norm_squared()));
+                };
+                jacobian[(3 * i, p + i)] = (up.x - down.x) / (2.0 * h * sigma_x);
+                jacobian[(3 * i + 1, p + i)] = (up.y - down.y) / (2.0 * h * sigma_x);
+                jacobian[(3 * i + 2, p + i)] =
+                    angle_difference(up.theta, down.theta) / (2.0 * h * sigma_theta);
+            }
+            let normal = jacobian.transpose() * &jacobian;
+            let gradient = jacobian.transpose() * &r;
+            let before = r.norm_squared();
+            let mut improved = false;
+            while damping < 1e12 {
+                let mut damped = normal.clone();
+                for d in 0..p + n {
+                    damped[(d, d)] += damping * normal[(d, d)].max(1e-12);
+                }
+                let Some(step) = damped.cholesky().map(|c| c.solve(&(-&gradient))) else {
+                    damping *= 4.0;
+                    continue;
+                };
+                let trial_x: Vec<f64> = x.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+                let trial_inputs: Vec<(f64, f64)> = inputs
+                    .iter()
+                    .zip(step.iter().skip(p))
+                    .map(|(&(phi, sign), d)| (phi + d, sign))
+                    .collect();
+                match residuals(&trial_x, &trial_inputs) {
+                    Some(trial) if trial.norm_squared() < before => {
+                        (x, inputs, r) = (trial_x, trial_inputs, trial);
+                        damping = (damping / 3.0).max(1e-12);
+                        improved = true;
+                        break;
+                    }
+                    _ => damping *= 4.0,
+                }
+            }
+            if !improved || before - r.norm_squared() <= 1e-12 * before.max(1e-300) {
+                break;
+            }
+        }
+        // The inputs searched again over the whole cycle, on either branch.
+        let searched = self.residual(&x, poses, sigma_x, sigma_theta);
+        Some((x, r.norm_squared().min(searched)))
     }
 }

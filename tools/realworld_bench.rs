@@ -56,7 +56,7 @@ use std::time::Instant;
 
 use clap::Parser;
 use common::{
-    cross, cycle, four_bar_motion, median, noisy_path, random_four_bar, slider_crank_motion,
+    cross, cycle, four_bar_motion, median, noisy, noisy_path, random_four_bar, slider_crank_motion,
     trammel_motion, unit, MotionBenchArgs, Truth,
 };
 use cramer_rao::{form_spread, point_spread, Distance, Model};
@@ -80,24 +80,6 @@ fn xy(v: &Value) -> Option<Point> {
 
 fn num(v: &Value) -> Option<f64> {
     v.as_f64()
-}
-
-/// The motion with Gaussian noise: `level` of the motion size on each origin coordinate,
-/// `level` radians on each angle.
-fn noisy(rng: &mut SplitMix64, motion: &Motion, level: f64) -> Motion {
-    let s = motion_scale(motion);
-    let poses = motion
-        .poses()
-        .iter()
-        .map(|p| {
-            Pose::new(
-                p.x + level * s * rng.normal(),
-                p.y + level * s * rng.normal(),
-                p.theta + level * rng.normal(),
-            )
-        })
-        .collect();
-    Motion::new(poses, motion.is_closed()).expect("noisy poses")
 }
 
 /// The largest distance between the reported and the generating pivots (guides), from the

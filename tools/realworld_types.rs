@@ -28,8 +28,8 @@
 //! (noise units, each pose against the rival's nearest pose, input searched). The
 //! likelihood-ratio statistic of `T` over `R` on the noisy poses is then about a non-central
 //! χ² of `Δk` (the difference of their dimensions) degrees of freedom and non-centrality at
-//! most `λ`; an information criterion with a penalty of `ln N` per dimension (`N` = 3 ×
-//! poses residuals, BIC) prefers `T` when it exceeds `Δk ln N`. A case is **undecidable**
+//! most `λ`; an information criterion with a penalty of `ln N` per dimension (`N` = 2 ×
+//! poses, the criterion's degrees of freedom, BIC) prefers `T` when it exceeds `Δk ln N`. A case is **undecidable**
 //! when that happens with probability below 97% (sampled) for some exhibited rival: a
 //! simpler mechanism fits the poses within what the noise explains, and no criterion of that
 //! kind could be right as often as the target there. Since the exhibited rival is one rival,
@@ -373,7 +373,7 @@ fn decidable(
         // Singular information: the poses do not fix the generator at all.
         return (false, None);
     };
-    let n = 3 * clean.poses().len();
+    let n = kinatlas::query::RESIDUALS_PER_POSE * clean.poses().len();
     let least = rivals
         .iter()
         .map(|&(lambda, k)| power(lambda, k, n, rng))

@@ -2,11 +2,13 @@
 //! explains the task against how many dimensions it took to do so.
 //!
 //! A mechanism of `k` fitted dimensions leaves `n` residuals of RMS `e` (over the task's
-//! size): for a path, each task point's distance to the mechanism's curve; for a motion,
-//! each task pose's three errors `(Δx / s, Δy / s, Δθ)` against the pose the mechanism takes
-//! there (`s` the motion size, so that measured poses' noise of a fraction `f` of `s` on the
-//! coordinates and `f` radians on the angle weighs the same on each). Under Gaussian noise
-//! of a standard deviation fitted to them (`σ = e`, its maximum-likelihood estimate), the
+//! size), `n` their degrees of freedom: for a path, each task point's distance to the
+//! mechanism's curve (one a point); for a motion, each task pose's three errors
+//! `(Δx / s, Δy / s, Δθ)` against the nearest pose the mechanism takes (two a pose: the input
+//! is fitted to it; `s` the motion size, so that measured poses' noise of a fraction `f` of
+//! `s` on the coordinates and `f` radians on the angle weighs the same on each), and `e` the
+//! square root of their sum of squares over `n`. Under Gaussian noise of a standard
+//! deviation fitted to them (`σ = e`), the
 //! Bayesian information criterion (Schwarz 1978, "Estimating the dimension of a model",
 //! Ann. Statist. 6) is, up to a constant common to every mechanism of the task,
 //!
@@ -31,12 +33,12 @@ pub struct Criterion {
     /// `n ln σ² + k ln n`: lower is better; comparable between the results of one task.
     /// `null` when the mechanism reaches no task pose.
     pub value: f64,
-    /// The noise `σ` it assumed: the RMS of the residuals over the task's size, at least
-    /// [`RESIDUAL_FLOOR`]. `null` when the mechanism reaches no task pose.
+    /// The noise `σ` it assumed: `√(S / n)` of the residuals' sum of squares `S`, over the
+    /// task's size, at least [`RESIDUAL_FLOOR`]. `null` when the mechanism reaches no task pose.
     pub noise: f64,
     /// The mechanism's fitted dimensions `k`.
     pub dimensions: usize,
-    /// The residuals `n`.
+    /// The residuals' degrees of freedom `n`: one a path point, two a task pose.
     pub residuals: usize,
 }
 

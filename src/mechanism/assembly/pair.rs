@@ -165,10 +165,7 @@ pub(super) type Placer<'a> = Box<dyn Fn(&Pose) -> Option<(Pose, f64)> + 'a>;
 /// the task; with the branch's signed offset from the dead centre. An elliptical trammel
 /// is placed on its loop of configurations instead ([`Trammel`]), which has no branches
 /// and no stroke end a noisy pose could lie beyond.
-pub(super) fn pair_placer<'a>(
-    p: &'a PointConstraint,
-    q: &'a PointConstraint,
-) -> Placer<'a> {
+pub(super) fn pair_placer<'a>(p: &'a PointConstraint, q: &'a PointConstraint) -> Placer<'a> {
     if let Some(trammel) = trammel_of(p, q) {
         return Box::new(move |pose| Some((trammel.pose(trammel.angle_near(pose)), 1.0)));
     }

@@ -42,7 +42,7 @@ use crate::shape::descriptor::DescriptorKind;
 use super::path::LibrarySummary;
 use super::{damaged_note, is_zero, Criterion};
 use gather::{constraints, identify_report, same_constraint, SAME_POINT};
-pub use rank::{dimensions, pose_criterion};
+pub use rank::{dimensions, pose_criterion, RESIDUALS_PER_POSE};
 use rank::{mechanisms, Ranked};
 
 /// Options of a motion query.

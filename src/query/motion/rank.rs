@@ -336,7 +336,7 @@ const DEVIATION_Z: f64 = 3.09;
 /// Whether the pose residuals of a fit (`c`) exceed what Gaussian pose noise of standard
 /// deviation `sigma` explains: their sum of squares `n e²` beyond `sigma²` times the
 /// `1 − 10⁻³` quantile of χ² with `n − k` degrees of freedom ([`chi_square_quantile`]).
-/// At 100 poses (300 residuals) that is an RMS about 12% above `sigma`.
+/// At 100 poses (200 degrees of freedom) that is an RMS about 13% above `sigma`.
 fn beyond_noise(c: &Criterion, sigma: f64) -> bool {
     if c.residuals <= c.dimensions {
         return false;
@@ -377,6 +377,16 @@ pub fn dimensions(a: &Assembly) -> usize {
     }
 }
 
+/// The degrees of freedom a task pose leaves to the criterion: its three errors less the
+/// input at which the mechanism comes nearest, fitted to it. Counted as three, the noise
+/// estimated from the residuals' sum of squares `S` (`S / 3m` over `m` poses, where
+/// `S ≈ 2m σ²`) is two thirds of the true one, and the likelihood ratio of two nested fits
+/// `3m ln(S₀ / S₁)` half as large again as the χ² it should follow (the Neyman–Scott
+/// problem of one nuisance parameter per observation; Neyman & Scott 1948,
+/// Econometrica 16): a slider-crank then lost to the geared 2R nesting it, which fits two
+/// dimensions more of noise, in 2.2% of noisy tasks rather than 0.5%.
+pub const RESIDUALS_PER_POSE: usize = 2;
+
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
 /// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
 /// mechanism's motion. For a four-bar, slider-crank or elliptical trammel that is its
@@ -389,8 +399,9 @@ pub fn dimensions(a: &Assembly) -> usize {
 pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
     let task = motion.poses();
     if let Some(r) = pose_residuals(motion, a) {
-        let rms = (r.iter().map(|v| v * v).sum::<f64>() / r.len().max(1) as f64).sqrt();
-        return Criterion::bic(rms, r.len(), dimensions(a));
+        let n = RESIDUALS_PER_POSE * r.len() / 3;
+        let rms = (r.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
+        return Criterion::bic(rms, n, dimensions(a));
     }
     let at = reassembled(motion, a);
     let n = task.len();
@@ -417,11 +428,11 @@ pub fn pose_criterion(motion: &Motion, a: &Assembly, scale: f64) -> Criterion {
         reached += 1;
     }
     let rms = if reached > 0 {
-        (sum / (3 * reached) as f64).sqrt()
+        (sum / (RESIDUALS_PER_POSE * reached) as f64).sqrt()
     } else {
         f64::INFINITY
     };
-    Criterion::bic(rms, 3 * n, dimensions(a))
+    Criterion::bic(rms, RESIDUALS_PER_POSE * n, dimensions(a))
 }
 
 /// The smallest squared distance from the origin (the task pose) to the mechanism's motion
@@ -502,7 +513,7 @@ mod tests {
             assert!((q / table - 1.0).abs() < 1e-3, "{dof}: {q} {table}");
         }
         let sigma = 3e-3;
-        let fit = |rms: f64| Criterion::bic(rms, 300, 9);
+        let fit = |rms: f64| Criterion::bic(rms, 200, 9);
         assert!(!beyond_noise(&fit(sigma), sigma));
         assert!(!beyond_noise(&fit(1.08 * sigma), sigma));
         assert!(beyond_noise(&fit(1.2 * sigma), sigma));
