@@ -398,8 +398,8 @@ fn describe(r: &Value) -> String {
     if let Some(p) = r["passed"].as_bool() {
         s += &format!(" passed {p}");
     }
-    if let Some(c) = num(&r["criterion"]) {
-        s += &format!(" criterion {c:.4e}");
+    if let (Some(c), Some(noise)) = (num(&r["criterion"]["value"]), num(&r["criterion"]["noise"])) {
+        s += &format!(" criterion {c:.1} (noise {noise:.2e})");
     }
     s
 }

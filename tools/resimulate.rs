@@ -131,8 +131,101 @@ pub fn simulate(m: &Value) -> Vec<Vec<[f64; 2]>> {
                 ]
             })]
         }
-        _ => Vec::new(),
+        // Any other revolute linkage (a six-bar): its general form.
+        _ => m
+            .get("linkage")
+            .map_or(Vec::new(), |l| linkage_pieces(l, steps)),
     }
+}
+
+/// The curve the traced joint of a linkage in the general form (README) draws over a full
+/// turn of its crank, as pieces: each dyad's joint is the meeting point of the circles about
+/// its two known joints (radii from the reference positions) on the side of their line the
+/// reference puts it; a piece ends where a dyad does not close.
+fn linkage_pieces(l: &Value, steps: usize) -> Vec<Vec<[f64; 2]>> {
+    let index = |v: &Value| v.as_u64().map(|i| i as usize);
+    let Some(joints) = l["joints"].as_array().map(|j| {
+        j.iter()
+            .map(|p| {
+                [
+                    p[0].as_f64().unwrap_or(f64::NAN),
+                    p[1].as_f64().unwrap_or(f64::NAN),
+                ]
+            })
+            .collect::<Vec<[f64; 2]>>()
+    }) else {
+        return Vec::new();
+    };
+    let (Some(pivot), Some(pin), Some(point)) = (
+        index(&l["crank"][0]),
+        index(&l["crank"][1]),
+        index(&l["point"]),
+    ) else {
+        return Vec::new();
+    };
+    let dyads: Vec<[usize; 3]> = l["dyads"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|d| Some([index(&d[0])?, index(&d[1])?, index(&d[2])?]))
+        .collect();
+    let n = joints.len();
+    if [pivot, pin, point]
+        .iter()
+        .chain(dyads.iter().flatten())
+        .any(|&i| i >= n)
+    {
+        return Vec::new();
+    }
+    let (sub, cross) = (
+        |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]],
+        |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0],
+    );
+    let norm = |a: [f64; 2]| a[0].hypot(a[1]);
+    // Each dyad's two radii and side at the reference.
+    let shape: Vec<(f64, f64, f64)> = dyads
+        .iter()
+        .map(|&[j, a, b]| {
+            let (pa, pb, pj) = (joints[a], joints[b], joints[j]);
+            let side = cross(sub(pb, pa), sub(pj, pa)).signum();
+            (norm(sub(pj, pa)), norm(sub(pj, pb)), side)
+        })
+        .collect();
+    let crank = sub(joints[pin], joints[pivot]);
+    let (radius, start) = (norm(crank), crank[1].atan2(crank[0]));
+    let mut pieces = vec![Vec::new()];
+    for k in 0..=steps {
+        let angle = start + TAU * k as f64 / steps as f64;
+        let mut at = joints.clone();
+        at[pin] = [
+            at[pivot][0] + radius * angle.cos(),
+            at[pivot][1] + radius * angle.sin(),
+        ];
+        let closes = dyads
+            .iter()
+            .zip(&shape)
+            .all(|(&[j, a, b], &(ra, rb, side))| {
+                let (pa, pb) = (at[a], at[b]);
+                let ab = sub(pb, pa);
+                let d = norm(ab);
+                let along = (ra * ra - rb * rb + d * d) / (2.0 * d);
+                let h2 = ra * ra - along * along;
+                if d == 0.0 || h2 < 0.0 {
+                    return false;
+                }
+                let (ux, uy) = (ab[0] / d, ab[1] / d);
+                let h = side * h2.sqrt();
+                at[j] = [pa[0] + along * ux - h * uy, pa[1] + along * uy + h * ux];
+                true
+            });
+        match (closes, pieces.last_mut()) {
+            (true, Some(piece)) => piece.push(at[point]),
+            (false, Some(piece)) if !piece.is_empty() => pieces.push(Vec::new()),
+            _ => {}
+        }
+    }
+    pieces.retain(|p| !p.is_empty());
+    pieces
 }
 
 fn segment_distance2(p: &Point, a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -71,6 +71,48 @@ pub fn driver_jumps(motion: &Motion, assembly: &Assembly) -> usize {
     jumps_along(&curve, crosses, &placed, &steps, slack, motion.is_closed())
 }
 
+/// How many of the steps between consecutive task `points` of a path (the last back to the
+/// first when `closed`) jump along the mechanism's `curve` (a polyline, closed or not) as
+/// [`driver_jumps`] counts a pin's: each point is tracked along the curve, with the slack of
+/// six times `rms`, the RMS distance of the points to the curve, and a step's reach taken
+/// from the longest of its chord and its neighbours'. A curve that cannot cross
+/// itself (`crosses` false: an ellipse) must keep each point's nearest point within reach
+/// of the last one: points alternating between the two sides of a thin ellipse fit the
+/// noise across a straight path, which no mechanism tracing that ellipse does in the task's
+/// order.
+pub fn path_jumps(
+    points: &[Point],
+    closed: bool,
+    curve: &(Vec<Point>, bool),
+    crosses: bool,
+    rms: f64,
+) -> usize {
+    let n = points.len();
+    let chords: Vec<f64> = (0..n)
+        .map(|i| (points[(i + 1) % n] - points[i]).norm())
+        .collect();
+    // A step's chord is short of the curve's arc where the curve turns sharply between two
+    // points (a cusp of a coupler curve): each step is granted its neighbours' chords too.
+    let steps: Vec<f64> = (0..n)
+        .map(|i| {
+            let before = if closed || i > 0 {
+                chords[(i + n - 1) % n]
+            } else {
+                0.0
+            };
+            let after = if closed || i + 2 < n {
+                chords[(i + 1) % n]
+            } else {
+                0.0
+            };
+            chords[i].max(before).max(after)
+        })
+        .collect();
+    let pins: Vec<Option<Point>> = points.iter().copied().map(Some).collect();
+    let floor = EXACT * crate::shape::curve::rms_radius(points);
+    jumps_along(curve, crosses, &pins, &steps, 6.0 * rms.max(floor), closed)
+}
+
 /// How many of the steps of `pins` (`steps[i]` the task's own step from pin `i` to the
 /// next; the last back to the first when `cyclic`) leave `curve` (a polyline, closed or
 /// not): the pin is tracked along the curve, and a step jumps when every point of the
@@ -215,6 +257,52 @@ mod tests {
     fn lemniscate(t: f64) -> Point {
         let d = 1.0 + t.sin().powi(2);
         Point::new(t.cos() / d, t.sin() * t.cos() / d)
+    }
+
+    /// Noisy points along a segment follow a line and an ellipse around the segment, but
+    /// not a thin ellipse whose two sides they take by turns, at any scale.
+    #[test]
+    fn a_path_taking_both_sides_of_a_thin_ellipse_jumps() {
+        for scale in [1e-12, 1.0, 1e12] {
+            let mut rng = SplitMix64::new(5);
+            let sigma = 3e-3;
+            let points: Vec<Point> = (0..100)
+                .map(|i| {
+                    let x = i as f64 / 99.0 - 0.5;
+                    Point::new(x + sigma * rng.normal(), sigma * rng.normal()) * scale
+                })
+                .collect();
+            let ellipse = |b: f64| {
+                let ring = (0..720)
+                    .map(|k| {
+                        let t = TAU * k as f64 / 720.0;
+                        Point::new(0.6 * t.cos(), b * t.sin()) * scale
+                    })
+                    .collect::<Vec<_>>();
+                (ring, true)
+            };
+            let line = (
+                vec![Point::new(-0.6, 0.0) * scale, Point::new(0.6, 0.0) * scale],
+                false,
+            );
+            let rms = sigma * scale;
+            assert_eq!(path_jumps(&points, false, &line, false, rms), 0);
+            // Each point nearest the side of the thin ellipse on its own side of the segment.
+            let thin = path_jumps(&points, false, &ellipse(1e-3), false, 0.5 * rms);
+            assert!(thin > 20, "{scale}: {thin}");
+            // The points along one side of a round ellipse, in order.
+            let round: Vec<Point> = (0..100)
+                .map(|i| {
+                    let t = 0.5 * TAU * i as f64 / 99.0;
+                    Point::new(0.6 * t.cos() + sigma * rng.normal(), 0.3 * t.sin()) * scale
+                })
+                .collect();
+            assert_eq!(
+                path_jumps(&round, false, &ellipse(0.3), false, rms),
+                0,
+                "{scale}"
+            );
+        }
     }
 
     fn steps_of(pins: &[Point]) -> Vec<f64> {

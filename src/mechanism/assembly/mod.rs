@@ -49,7 +49,7 @@ pub use conic_swivel::{assemble_conic_swivel, verify_conic_swivel};
 pub use crank_conic::{assemble_crank_conic, verify_crank_conic};
 pub use document::{assembled_from, constraints_of};
 pub use inverted::{assemble_inverted, verify_inverted};
-pub use jumps::driver_jumps;
+pub use jumps::{driver_jumps, path_jumps};
 pub use pair::verify;
 
 use serde::Serialize;

@@ -122,6 +122,14 @@ pub struct PathResult {
     /// The information criterion it is ranked by: its fit over the task's points against
     /// its curve's dimensions (the path guide's "How path results are ranked").
     pub criterion: Criterion,
+    /// Whether the task's points follow its curve in their order: no [`Self::jumps`]. Every
+    /// result that passed ranks above every one that did not.
+    pub passed: bool,
+    /// How many times a task point's nearest place on the curve jumps along it from the
+    /// last point's, farther than a mechanism moving through the points could (absent when
+    /// zero).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub jumps: usize,
     /// The mechanism, in the task's coordinates; a revolute one with its `linkage` (the
     /// general form, [`crate::mechanism::general`]) beside its named fields.
     #[serde(serialize_with = "crate::mechanism::general::serialize_with_linkage")]
@@ -328,7 +336,13 @@ pub fn query_path(
         .into_iter()
         .filter(|(_, m, _)| within.admits(m))
         .collect();
-    let kept = best_distinct(admitted, options.results, &ranking);
+    let kept = best_distinct(
+        admitted,
+        options.results,
+        &ranking,
+        &task.points,
+        closure.closed,
+    );
     let (results, unplaced) = placed_results(
         points,
         &task,
@@ -372,6 +386,8 @@ fn slider_answer(
         shape_error: 0.0,
         fit_error: fit_error(points, &slider),
         criterion: ranking_criterion(&slider, fit_error(points, &slider), points.len(), closed),
+        passed: true,
+        jumps: 0,
         design: figures(&slider, points, closed),
         mechanism: slider,
         cognates: Vec::new(),

@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::kinematics::geom::{to_complex, Point};
 use crate::library::mechanism::Mechanism;
+use crate::mechanism::assembly::path_jumps;
 use crate::mechanism::bounds::{figures, DesignBounds};
 use crate::mechanism::fit::{fit_error, quick_fit_error, refine, refine_penalized, RefineOptions};
 
@@ -206,12 +207,16 @@ pub fn path_dimensions(m: &Mechanism, closed: bool) -> usize {
 /// The dimensions of a six-bar's curve ([`path_dimensions`]).
 pub const SIX_BAR_DIMENSIONS: usize = 15;
 
-/// The `results` best of the refined, by `ranking`, leaving out near-duplicates.
+/// The `results` best of the refined, by `ranking`, leaving out near-duplicates: those
+/// whose curve the task's points follow in order first ([`jumps`] zero), then the rest
+/// (at most as many again are checked).
 pub(super) fn best_distinct(
     refined: Vec<(Candidate, Mechanism, f64)>,
     results: usize,
     ranking: &impl Fn(&Mechanism, f64) -> Criterion,
-) -> Vec<(Candidate, Mechanism)> {
+    points: &[Point],
+    closed: bool,
+) -> Vec<Kept> {
     let mut ranked: Vec<(Candidate, Mechanism, f64)> =
         refined.into_iter().filter(|r| r.2.is_finite()).collect();
     ranked.sort_by(|a, b| {
@@ -219,19 +224,47 @@ pub(super) fn best_distinct(
             .value
             .total_cmp(&ranking(&b.1, b.2).value)
     });
-    let mut kept: Vec<(Candidate, Mechanism)> = Vec::new();
-    for (candidate, mechanism, _) in ranked {
-        if kept.len() == results {
+    let (mut followed, mut jumped): (Vec<Kept>, Vec<Kept>) = (Vec::new(), Vec::new());
+    for (candidate, mechanism, error) in ranked {
+        if followed.len() == results || followed.len() + jumped.len() == 2 * results {
             break;
         }
-        if !kept
+        if followed
             .iter()
-            .any(|(_, k)| same_solution(k, &mechanism, 0.005))
+            .chain(&jumped)
+            .any(|k| same_solution(&k.1, &mechanism, 0.005))
         {
-            kept.push((candidate, mechanism));
+            continue;
         }
+        let n = jumps(points, closed, &mechanism, error);
+        let kept = if n == 0 { &mut followed } else { &mut jumped };
+        kept.push((candidate, mechanism, n));
     }
-    kept
+    followed.extend(jumped);
+    followed.truncate(results);
+    followed
+}
+
+/// A kept candidate: its refined mechanism and its [`jumps`].
+pub(super) type Kept = (Candidate, Mechanism, usize);
+
+/// How many times the task's `points` jump along the curve of `m` (fit `error`, over their
+/// RMS radius) between consecutive points ([`path_jumps`]). Zero for the mechanisms whose
+/// curve has no two passes near each other (a crank's circle, a rocker's arc, a slider's
+/// line, a conic generator's arc); an ellipse cannot cross itself, a coupler curve can.
+pub(super) fn jumps(points: &[Point], closed: bool, m: &Mechanism, error: f64) -> usize {
+    let crosses = match m {
+        Mechanism::Trammel { .. } => false,
+        Mechanism::FourBar { .. } | Mechanism::StephensonIii { .. } | Mechanism::WattI { .. } => {
+            true
+        }
+        _ => return 0,
+    };
+    let Some(curve) = m.fit_curve() else {
+        return 0;
+    };
+    let rms = error * crate::shape::curve::rms_radius(points);
+    path_jumps(points, closed, &curve, crosses, rms)
 }
 
 /// The kept mechanisms in the task's own coordinates, ranked by their honest fit there, and
@@ -239,7 +272,7 @@ pub(super) fn best_distinct(
 pub(super) fn placed_results(
     points: &[Point],
     task: &Normalized,
-    kept: Vec<(Candidate, Mechanism)>,
+    kept: Vec<Kept>,
     ranking: &impl Fn(&Mechanism, f64) -> Criterion,
     bounds: &DesignBounds,
     closed: bool,
@@ -247,11 +280,17 @@ pub(super) fn placed_results(
     let wanted = kept.len();
     let results: Vec<Option<PathResult>> = kept
         .into_par_iter()
-        .map(|(candidate, mechanism)| {
+        .map(|(candidate, mechanism, jumps)| {
             crate::cancel::check()?;
-            Ok(placed_result(
-                points, task, candidate, mechanism, bounds, closed,
-            ))
+            Ok(
+                placed_result(points, task, candidate, mechanism, bounds, closed).map(|r| {
+                    PathResult {
+                        passed: jumps == 0,
+                        jumps,
+                        ..r
+                    }
+                }),
+            )
         })
         .collect::<Result<_>>()?;
     let mut results: Vec<PathResult> = results.into_iter().flatten().collect();
@@ -259,7 +298,11 @@ pub(super) fn placed_results(
     for r in results.iter_mut() {
         r.criterion = ranking(&r.mechanism, r.fit_error);
     }
-    results.sort_by(|a, b| a.criterion.value.total_cmp(&b.criterion.value));
+    results.sort_by(|a, b| {
+        (!a.passed)
+            .cmp(&!b.passed)
+            .then(a.criterion.value.total_cmp(&b.criterion.value))
+    });
     for (i, r) in results.iter_mut().enumerate() {
         r.rank = i + 1;
     }
@@ -287,6 +330,9 @@ fn placed_result(
             }
             fit_error.is_finite().then(|| PathResult {
                 design,
+                // Set from the kept candidate.
+                passed: true,
+                jumps: 0,
                 // Set by the ranking.
                 criterion: Criterion::bic(fit_error, points.len(), 0),
                 rank: 0,
