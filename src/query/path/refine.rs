@@ -280,17 +280,9 @@ pub(super) fn placed_results(
     let wanted = kept.len();
     let results: Vec<Option<PathResult>> = kept
         .into_par_iter()
-        .map(|(candidate, mechanism, jumps)| {
+        .map(|kept| {
             crate::cancel::check()?;
-            Ok(
-                placed_result(points, task, candidate, mechanism, bounds, closed).map(|r| {
-                    PathResult {
-                        passed: jumps == 0,
-                        jumps,
-                        ..r
-                    }
-                }),
-            )
+            Ok(placed_result(points, task, kept, bounds, closed))
         })
         .collect::<Result<_>>()?;
     let mut results: Vec<PathResult> = results.into_iter().flatten().collect();
@@ -314,8 +306,7 @@ pub(super) fn placed_results(
 fn placed_result(
     points: &[Point],
     task: &Normalized,
-    candidate: Candidate,
-    mechanism: Mechanism,
+    (candidate, mechanism, jumps): Kept,
     bounds: &DesignBounds,
     closed: bool,
 ) -> Option<PathResult> {
@@ -330,9 +321,8 @@ fn placed_result(
             }
             fit_error.is_finite().then(|| PathResult {
                 design,
-                // Set from the kept candidate.
-                passed: true,
-                jumps: 0,
+                passed: jumps == 0,
+                jumps,
                 // Set by the ranking.
                 criterion: Criterion::bic(fit_error, points.len(), 0),
                 rank: 0,
