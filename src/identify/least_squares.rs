@@ -350,35 +350,46 @@ pub(crate) fn levenberg_marquardt<const N: usize>(
     x0: SVector<f64, N>,
     f: impl Fn(&SVector<f64, N>) -> (Vec<f64>, Vec<SVector<f64, N>>),
 ) -> (SVector<f64, N>, f64) {
+    minimize(x0, |x, _| f(x), false)
+}
+
+/// [`levenberg_marquardt`] for residuals whose gradients cost many times the residuals:
+/// `f(x, false)` gives the residuals alone, `f(x, true)` with their gradients, asked for only
+/// where a step is taken (a trial step that fails costs the residuals alone).
+pub(crate) fn levenberg_marquardt_lazy<const N: usize>(
+    x0: SVector<f64, N>,
+    f: impl Fn(&SVector<f64, N>, bool) -> (Vec<f64>, Vec<SVector<f64, N>>),
+) -> (SVector<f64, N>, f64) {
+    minimize(x0, f, true)
+}
+
+/// Levenberg–Marquardt from `x0`; with `lazy`, a trial step's gradients are asked of `f`
+/// only once it is taken.
+fn minimize<const N: usize>(
+    x0: SVector<f64, N>,
+    f: impl Fn(&SVector<f64, N>, bool) -> (Vec<f64>, Vec<SVector<f64, N>>),
+    lazy: bool,
+) -> (SVector<f64, N>, f64) {
     let sum_sq = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
-    let (mut x, (mut res, mut jac)) = (x0, f(&x0));
+    let (mut x, (mut res, mut jac)) = (x0, f(&x0, true));
     let mut cost = sum_sq(&res);
     let mut lambda = 1e-3;
     for _ in 0..300 {
         if cost <= 1e-30 || lambda > 1e12 {
             break;
         }
-        let mut h = SMatrix::<f64, N, N>::zeros();
-        let mut g = SVector::<f64, N>::zeros();
-        for (r, j) in res.iter().zip(&jac) {
-            h += j * j.transpose();
-            g += j * *r;
-        }
-        let mut damped = h;
-        for k in 0..N {
-            damped[(k, k)] += lambda * h[(k, k)].max(1e-12);
-        }
-        let Some(step) = damped.cholesky().map(|c| c.solve(&-g)) else {
+        let Some(step) = damped_step(&res, &jac, lambda) else {
             lambda *= 10.0;
             continue;
         };
         let trial = x + step;
-        let (r2, j2) = f(&trial);
+        let (r2, j2) = f(&trial, !lazy);
         let c2 = sum_sq(&r2);
         if c2.is_finite() && c2 < cost {
             // Relative to the solution, so that a task at any length scale converges alike.
             let small = step.norm() <= 1e-13 * x.norm();
-            (x, res, jac, cost) = (trial, r2, j2, c2);
+            (x, (res, jac)) = (trial, if lazy { f(&trial, true) } else { (r2, j2) });
+            cost = sum_sq(&res);
             lambda = (lambda / 3.0).max(1e-12);
             if small {
                 break;
@@ -388,6 +399,26 @@ pub(crate) fn levenberg_marquardt<const N: usize>(
         }
     }
     (x, cost)
+}
+
+/// The Levenberg–Marquardt step `−(JᵀJ + λ diag(JᵀJ))⁻¹ Jᵀr`; `None` when the damped
+/// normal matrix is not positive definite.
+fn damped_step<const N: usize>(
+    res: &[f64],
+    jac: &[SVector<f64, N>],
+    lambda: f64,
+) -> Option<SVector<f64, N>> {
+    let mut h = SMatrix::<f64, N, N>::zeros();
+    let mut g = SVector::<f64, N>::zeros();
+    for (r, j) in res.iter().zip(jac) {
+        h += j * j.transpose();
+        g += j * *r;
+    }
+    let mut damped = h;
+    for k in 0..N {
+        damped[(k, k)] += lambda * h[(k, k)].max(1e-12);
+    }
+    damped.cholesky().map(|c| c.solve(&-g))
 }
 
 /// The least-squares `(px, py, h)` for the line normal angle `gamma`, and its sum of squares.

@@ -1,5 +1,5 @@
-//! The maximum-likelihood four-bar, slider-crank, elliptical trammel or geared 2R of a noisy
-//! motion:
+//! The maximum-likelihood four-bar, slider-crank, elliptical trammel, geared 2R or six-bar
+//! of a noisy motion:
 //! the mechanism's dimensions fitted to the task poses themselves, not to its pins'
 //! trajectories one at a time; and for four-bars and slider-cranks, how closely the poses
 //! fix those dimensions (their Cramér–Rao spread, [`spread`]).
@@ -26,20 +26,25 @@
 //! whose variables separate", SIAM J. Numer. Anal. 10).
 //!
 //! The dimensions are the driver (a crank's pivot and length, the trammel's first slider
-//! line, or the geared 2R's ellipse), the two pins in the body and the follower's guide (a
-//! rocker's pivot and length, or a slider line's normal angle and offset). Each task pose
-//! keeps the assembly branch the starting mechanism puts it on. The ranking compares types by their likelihood at this
-//! optimum (`query::criterion`), so every type it ranks on a noisy task should be fitted
-//! so; six-bars keep their constraints' own fits.
+//! line, the geared 2R's ellipse, or the six-bar's whole four-bar), the two pins in the
+//! body and the follower's guide (a rocker's pivot and length, or a slider line's normal
+//! angle and offset). Each task pose keeps the assembly branch the starting mechanism puts
+//! it on, and a six-bar's four-bar its branch. The ranking compares types by their
+//! likelihood at this optimum (`query::criterion`), so every type it ranks on a noisy task
+//! should be fitted so; the mechanisms with line constraints keep their constraints' own
+//! fits.
+
+use std::cell::RefCell;
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
 use crate::identify::ellipse::ellipse_constraint;
-use crate::identify::least_squares::{levenberg_marquardt, line_constraint};
-use crate::identify::{circle_or_arc, motion_scale, FixedCurve};
+use crate::identify::least_squares::{levenberg_marquardt_lazy, line_constraint};
+use crate::identify::{circle_or_arc, constraint_error, motion_scale, FixedCurve, PointConstraint};
 use crate::kinematics::geom::{Point, Pose};
-use crate::kinematics::linkage::Trammel;
+use crate::kinematics::linkage::{FourBar, Grashof, Trammel};
 use crate::kinematics::motion::{angle_difference, Motion};
+use crate::library::mechanism::Mechanism;
 use crate::mechanism::assembly::{assemble, Assembled, Assembly, Constraint, Spread};
 
 /// Steps of the 1-D search for each pose's input.
@@ -47,6 +52,10 @@ const INPUT_STEPS: usize = 12;
 
 /// Relative step of the central differences.
 const STEP: f64 = 1e-6;
+
+/// Crank angles a six-bar's nearest input is searched from: where its coupler point moves
+/// fast, fewer start the search in another pose's valley.
+const SIX_BAR_SCAN: usize = 360;
 
 /// The task in units of its motion size about its origins' centroid (`X' = (X − c) / s`),
 /// so that the residuals are pose errors over `σ_x` up to one common factor.
@@ -93,7 +102,7 @@ impl Normalized {
 /// `P` along the line `(cos γ, sin γ)·X = h`, `[cx, cy, a, b, α, bpx, bpy, bqx, bqy, ..]`
 /// for a geared 2R dyad driving `P` round the ellipse of centre `c`, semi-axes `a, b` and
 /// axis angle `α` (its crank angle `t` puts `P` at `c + R(α) (a cos t, b sin t)`).
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, PartialEq)]
 enum Kind {
     /// A crank, then `.., γ, h]`: the slider line `(cos γ, sin γ)·X = h`.
     SliderCrank,
@@ -108,6 +117,13 @@ enum Kind {
     Geared2R,
     /// A geared 2R, then `.., γ, h]`: a slider follows.
     Geared2RSlider,
+    /// `P` pinned to the coupler point of a four-bar, `[a0x, a0y, b0x, b0y, l2, l3, l4, u,
+    /// v, ..]` (pivots, links, the coupler point in the frame at `A` toward `B`), assembled
+    /// on branch `inner` (±1, see [`meet`]) and driven by its crank's angle; then
+    /// `.., c0x, c0y, r4]`: a rocker follows.
+    SixBar { inner: f64 },
+    /// The six-bar's four-bar, then `.., γ, h]`: a slider follows.
+    SixBarSlider { inner: f64 },
 }
 
 impl Kind {
@@ -117,12 +133,13 @@ impl Kind {
             Kind::Trammel => 2,
             Kind::SliderCrank | Kind::FourBar => 3,
             Kind::Geared2R | Kind::Geared2RSlider => 5,
+            Kind::SixBar { .. } | Kind::SixBarSlider { .. } => 9,
         }
     }
 
     /// Whether the follower is a rocker (else a slider).
     fn rocker_follows(self) -> bool {
-        matches!(self, Kind::FourBar | Kind::Geared2R)
+        matches!(self, Kind::FourBar | Kind::Geared2R | Kind::SixBar { .. })
     }
 
     /// The pins `P, Q` in the body.
@@ -134,9 +151,15 @@ impl Kind {
         )
     }
 
-    /// `P` at the input `phi`, the crank's angle (not for the trammel).
+    /// `P` at the input `phi`, the crank's angle (not for the trammel). A six-bar's
+    /// four-bar is clamped at its toggle where the input puts it out of reach.
     fn driven(self, x: &[f64], phi: f64) -> Vector2<f64> {
         match self {
+            Kind::SixBar { inner } | Kind::SixBarSlider { inner } => {
+                let a = Vector2::new(x[0], x[1]) + x[4] * Vector2::new(phi.cos(), phi.sin());
+                let e = meet(a, x[5], Vector2::new(x[2], x[3]), x[6], inner);
+                a + e * x[7] + Vector2::new(-e.y, e.x) * x[8]
+            }
             Kind::SliderCrank | Kind::FourBar | Kind::Trammel => {
                 Vector2::new(x[0], x[1]) + x[2] * Vector2::new(phi.cos(), phi.sin())
             }
@@ -150,11 +173,18 @@ impl Kind {
 
     /// The input that puts `P` nearest where `target` puts it (for the ellipse, the
     /// eccentric angle of the point it scales onto the unit circle; for the trammel, the
-    /// loop angle nearest both pins).
-    fn input_at(self, x: &[f64], target: &Pose) -> f64 {
+    /// loop angle nearest both pins; for a six-bar, whose coupler curve may pass a point
+    /// twice, the best of [`SIX_BAR_SCAN`] crank angles by the whole pose error on branch
+    /// `sigma`).
+    fn input_at(self, x: &[f64], sigma: f64, target: &Pose) -> f64 {
         let (bp, _) = self.pins(x);
         let pin = target.apply(Point::from(bp));
         match self {
+            Kind::SixBar { .. } | Kind::SixBarSlider { .. } => (0..SIX_BAR_SCAN)
+                .map(|k| std::f64::consts::TAU * k as f64 / SIX_BAR_SCAN as f64)
+                .map(|phi| (phi, pose_error(self, x, phi, sigma, target).norm_squared()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(f64::NAN, |(phi, _)| phi),
             Kind::Trammel => trammel(x).map_or(f64::NAN, |t| t.angle_near(target)),
             Kind::SliderCrank | Kind::FourBar => (pin.y - x[1]).atan2(pin.x - x[0]),
             Kind::Geared2R | Kind::Geared2RSlider => {
@@ -191,6 +221,9 @@ impl Kind {
             Kind::SliderCrank | Kind::FourBar => x[2] > 0.0,
             Kind::Geared2R | Kind::Geared2RSlider => x[2] > 0.0 && x[3] > 0.0,
             Kind::Trammel => trammel(x).is_some(),
+            Kind::SixBar { .. } | Kind::SixBarSlider { .. } => {
+                x[4] > 0.0 && x[5] > 0.0 && x[6] > 0.0
+            }
         };
         let links = driver && (!self.rocker_follows() || x[self.pins_at() + 6] > 0.0);
         x.iter().all(|v| v.is_finite()) && links && (bq - bp).norm() > 0.0
@@ -218,6 +251,17 @@ fn placed(kind: Kind, x: &[f64], phi: f64, sigma: f64) -> Pose {
     )
 }
 
+/// The unit direction from `a` to where the circle of radius `l` about `a` meets the circle
+/// of radius `r` about `c`, on the side `sign` (±1) of the line `a c`; at the nearest
+/// position where they do not meet.
+fn meet(a: Vector2<f64>, l: f64, c: Vector2<f64>, r: f64, sign: f64) -> Vector2<f64> {
+    let d = c - a;
+    let dd = d.norm();
+    let cos = ((l * l - r * r + dd * dd) / (2.0 * l * dd)).clamp(-1.0, 1.0);
+    let sin = sign * (1.0 - cos * cos).sqrt();
+    (d * cos + Vector2::new(-d.y, d.x) * sin) / dd
+}
+
 /// The trammel `[γ, h, bpx, bpy, bqx, bqy, γ2, h2]`: pins on the lines
 /// `(cos γ, sin γ)·X = h`; `None` for parallel lines.
 fn trammel(x: &[f64]) -> Option<Trammel> {
@@ -243,10 +287,11 @@ fn pose_error(kind: Kind, x: &[f64], phi: f64, sigma: f64, target: &Pose) -> Vec
     )
 }
 
-/// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from the input that
-/// puts the driven pin where the target puts it, each step halved until it lowers the error.
-fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose) -> f64 {
-    let mut phi = kind.input_at(x, target);
+/// The input nearest `target` on branch `sigma`: Gauss–Newton in `φ` from `start`, or
+/// else from the input that puts the driven pin where the target puts it, each step halved
+/// until it lowers the error.
+fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose, start: Option<f64>) -> f64 {
+    let mut phi = start.unwrap_or_else(|| kind.input_at(x, sigma, target));
     let error = |phi: f64| pose_error(kind, x, phi, sigma, target);
     let mut r = error(phi);
     for _ in 0..INPUT_STEPS {
@@ -273,21 +318,39 @@ fn nearest_input(kind: Kind, x: &[f64], sigma: f64, target: &Pose) -> f64 {
 }
 
 /// Each pose's residuals `r_i` at its nearest input, with the gradients of the projected
-/// Jacobian.
+/// Jacobian when `gradients` is asked for. A six-bar's inputs are searched from those of
+/// the previous call in `warm` (its fit moves them a little at a time), the others' from
+/// their driven pin.
 fn residuals<const N: usize>(
     kind: Kind,
     x: &SVector<f64, N>,
     task: &[(Pose, f64)],
+    warm: &RefCell<Vec<f64>>,
+    gradients: bool,
 ) -> (Vec<f64>, Vec<SVector<f64, N>>) {
+    let mut warm = warm.borrow_mut();
+    let six_bar = matches!(kind, Kind::SixBar { .. } | Kind::SixBarSlider { .. });
+    if !six_bar || warm.len() != task.len() {
+        warm.clear();
+    }
     let xs = x.as_slice();
     let mut out = (
         Vec::with_capacity(3 * task.len()),
         Vec::with_capacity(3 * task.len()),
     );
     let mut shifted = xs.to_vec();
-    for (target, sigma) in task {
-        let phi = nearest_input(kind, xs, *sigma, target);
+    for (i, (target, sigma)) in task.iter().enumerate() {
+        let phi = nearest_input(kind, xs, *sigma, target, warm.get(i).copied());
+        if six_bar && warm.len() == i {
+            warm.push(phi);
+        } else if six_bar {
+            warm[i] = phi;
+        }
         let r = pose_error(kind, xs, phi, *sigma, target);
+        if !gradients {
+            out.0.extend(r.iter());
+            continue;
+        }
         let g = (pose_error(kind, xs, phi + STEP, *sigma, target)
             - pose_error(kind, xs, phi - STEP, *sigma, target))
             / (2.0 * STEP);
@@ -321,7 +384,7 @@ fn residuals<const N: usize>(
 fn cost(kind: Kind, x: &[f64], task: &[(Pose, f64)]) -> f64 {
     task.iter()
         .map(|(target, sigma)| {
-            let phi = nearest_input(kind, x, *sigma, target);
+            let phi = nearest_input(kind, x, *sigma, target, None);
             pose_error(kind, x, phi, *sigma, target).norm_squared()
         })
         .sum()
@@ -349,6 +412,8 @@ enum Dimensions {
     Trammel(SVector<f64, 8>),
     Geared2R(SVector<f64, 12>),
     Geared2RSlider(SVector<f64, 11>),
+    SixBar(SVector<f64, 16>, f64),
+    SixBarSlider(SVector<f64, 15>, f64),
 }
 
 /// The dimensions of a four-bar's, slider-crank's, elliptical trammel's or geared 2R's
@@ -374,6 +439,26 @@ fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
         driver.iter().chain(&pins).chain(guide).copied().collect()
     };
     Some(match (&assembly.mechanism, &p.fixed, &q.fixed) {
+        (Assembled::SixBar { .. }, FixedCurve::FourBar { mechanism }, follower) => {
+            let (four_bar, inner) = inner_four_bar(task, mechanism)?;
+            match follower {
+                FixedCurve::Circle { center, radius } | FixedCurve::Arc { center, radius, .. } => {
+                    let c0 = task.fixed(*center);
+                    Dimensions::SixBar(
+                        SVector::from_column_slice(&x(
+                            &four_bar,
+                            &[c0.x, c0.y, radius / task.scale],
+                        )),
+                        inner,
+                    )
+                }
+                FixedCurve::Line { point, direction } => Dimensions::SixBarSlider(
+                    SVector::from_column_slice(&x(&four_bar, &line(point, direction))),
+                    inner,
+                ),
+                _ => return None,
+            }
+        }
         (
             Assembled::EllipticalTrammel { .. },
             FixedCurve::Line { point, direction },
@@ -442,6 +527,79 @@ fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
     })
 }
 
+/// A six-bar's four-bar `mechanism` in the layout of [`Kind::SixBar`] (normalized units,
+/// the crank's angle absolute) and its branch there; `None` unless the link at one of its
+/// pivots turns fully on the circuit traced. That link is the crank of the layout (a
+/// rocker-crank's rocker: the four-bar is then read from `B0`, its coupler point in the
+/// frame at `B` toward `A`), and the fit keeps it turning.
+fn inner_four_bar(task: &Normalized, mechanism: &Mechanism) -> Option<([f64; 9], f64)> {
+    let Mechanism::FourBar {
+        linkage, circuit, ..
+    } = mechanism
+    else {
+        return None;
+    };
+    let traced = linkage.circuit(*circuit, 8)?;
+    let at = linkage.position(traced.input_angles[0], traced.branches[0])?;
+    let (read, pin) = if traced.full_rotation {
+        (*linkage, at.a)
+    } else if linkage.grashof() == Grashof::RockerCrank {
+        let [u, v] = linkage.coupler_point;
+        let [a0, b0] = linkage.ground;
+        let l3 = linkage.coupler;
+        let reversed = FourBar::new([b0, a0], linkage.rocker, l3, linkage.crank, [l3 - u, -v]);
+        (reversed.ok()?, at.b)
+    } else {
+        return None;
+    };
+    let (a0, b0) = (
+        task.fixed(read.ground[0].into()),
+        task.fixed(read.ground[1].into()),
+    );
+    let s = task.scale;
+    let x = [
+        a0.x,
+        a0.y,
+        b0.x,
+        b0.y,
+        read.crank / s,
+        read.coupler / s,
+        read.rocker / s,
+        read.coupler_point[0] / s,
+        read.coupler_point[1] / s,
+    ];
+    let turn = pin - read.ground[0];
+    let phi = turn.y.atan2(turn.x);
+    let point = task.fixed(at.coupler_point.into());
+    let off = |inner: f64| (Kind::SixBar { inner }.driven(&x, phi) - point).norm();
+    let inner = if off(1.0) <= off(-1.0) { 1.0 } else { -1.0 };
+    (off(inner) <= 1e-6).then_some((x, inner))
+}
+
+/// The four-bar of the six-bar dimensions `x` (fitted on branch `inner`) in the task's
+/// units, on the circuit that branch traces; `None` when its crank no longer turns fully.
+fn outer_four_bar(task: &Normalized, x: &[f64], inner: f64) -> Option<Mechanism> {
+    let s = task.scale;
+    let ground = [
+        task.unfixed(Vector2::new(x[0], x[1])),
+        task.unfixed(Vector2::new(x[2], x[3])),
+    ];
+    let linkage = FourBar::new(ground, x[4] * s, x[5] * s, x[6] * s, [x[7] * s, x[8] * s]).ok()?;
+    let kind = Kind::SixBar { inner };
+    (0..2).find_map(|circuit| {
+        let traced = linkage.circuit(circuit, 8)?;
+        let phi = traced.input_angles[0] + linkage.ground_angle();
+        let at = task.fixed(traced.points[0].into());
+        (traced.full_rotation && (kind.driven(x, phi) - at).norm() <= 1e-6).then(|| {
+            Mechanism::FourBar {
+                grashof: linkage.grashof(),
+                linkage,
+                circuit,
+            }
+        })
+    })
+}
+
 /// The [`Spread`] of a four-bar's or slider-crank's `assembly` on the task `motion`; `None`
 /// for another type, or when the poses do not determine its dimensions.
 ///
@@ -474,9 +632,11 @@ pub(crate) fn spread(motion: &Motion, assembly: &Assembly) -> Option<Spread> {
                 slider_direction: cov[(7, 7)].max(0.0).sqrt(),
             }
         }
-        Dimensions::Trammel(_) | Dimensions::Geared2R(_) | Dimensions::Geared2RSlider(_) => {
-            return None
-        }
+        Dimensions::Trammel(_)
+        | Dimensions::Geared2R(_)
+        | Dimensions::Geared2RSlider(_)
+        | Dimensions::SixBar(..)
+        | Dimensions::SixBarSlider(..) => return None,
     };
     Some(spread)
 }
@@ -501,7 +661,7 @@ fn covariance<const N: usize>(
         .iter()
         .map(|pose| (*pose, branch(kind, x.as_slice(), pose)))
         .collect();
-    let (r, rows) = residuals(kind, x, &sides);
+    let (r, rows) = residuals(kind, x, &sides, &RefCell::default(), true);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / freedom as f64;
     let info = rows
         .iter()
@@ -510,7 +670,7 @@ fn covariance<const N: usize>(
     cov.iter().all(|v| v.is_finite()).then_some(cov)
 }
 
-/// The four-bar, slider-crank, elliptical trammel or geared 2R `assembly` with its
+/// The four-bar, slider-crank, elliptical trammel, geared 2R or six-bar `assembly` with its
 /// dimensions refined by the maximum-likelihood fit of its motion to the task poses (see the
 /// module docs); `None` for another mechanism, when the fit degenerates or does not lower
 /// the pose errors, or when the refined mechanism does not assemble on the task as well as
@@ -536,6 +696,20 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
             [x[2] * scale, x[3] * scale],
             x[4],
         )
+    };
+    // A six-bar's pin `P` on the coupler curve of its fitted four-bar.
+    let coupler = |x: &[f64], inner: f64| {
+        let mut c = PointConstraint {
+            family: "four-bar",
+            body_point: [x[9] * scale, x[10] * scale],
+            fixed: FixedCurve::FourBar {
+                mechanism: outer_four_bar(&task, x, inner)?,
+            },
+            error: 0.0,
+            undetermined: false,
+        };
+        c.error = constraint_error(motion, &c);
+        Some(c)
     };
     let (mut driver, mut follower) = match dimensions(&task, assembly)? {
         Dimensions::SliderCrank(x0) => {
@@ -596,6 +770,26 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
                 line_constraint(motion, pin(x.as_slice(), 7), gamma, h),
             )
         }
+        Dimensions::SixBar(x0, inner) => {
+            let x = fit(Kind::SixBar { inner }, x0, &task)?;
+            (
+                coupler(x.as_slice(), inner)?,
+                circle_or_arc(
+                    motion,
+                    pin(x.as_slice(), 11),
+                    task.unfixed(Vector2::new(x[13], x[14])),
+                    x[15] * scale,
+                ),
+            )
+        }
+        Dimensions::SixBarSlider(x0, inner) => {
+            let x = fit(Kind::SixBarSlider { inner }, x0, &task)?;
+            let (gamma, h) = line(x[13], x[14]);
+            (
+                coupler(x.as_slice(), inner)?,
+                line_constraint(motion, pin(x.as_slice(), 11), gamma, h),
+            )
+        }
     };
     let undetermined = |c: &Constraint| matches!(c, Constraint::Point(p) if p.undetermined);
     driver.undetermined = undetermined(&assembly.constraints[0]);
@@ -614,7 +808,8 @@ pub(crate) fn refine(motion: &Motion, assembly: &Assembly) -> Option<Assembly> {
 }
 
 /// The weighted pose residuals `(Δx / s, Δy / s, Δθ)` of a four-bar, slider-crank,
-/// elliptical trammel or geared 2R `assembly` (`s` the motion size), three a task pose: each task pose
+/// elliptical trammel, geared 2R or six-bar `assembly` (`s` the motion size), three a task
+/// pose: each task pose
 /// against the mechanism's nearest pose on the branch it puts that pose on, the input
 /// searched (the residuals the fit minimizes; `None` for another mechanism). Unlike a
 /// re-assembly that places the driver pin where the task puts it, the nearest pose is
@@ -626,7 +821,7 @@ pub(crate) fn pose_residuals(motion: &Motion, assembly: &Assembly) -> Option<Vec
             .iter()
             .flat_map(|pose| {
                 let sigma = branch(kind, x, pose);
-                let phi = nearest_input(kind, x, sigma, pose);
+                let phi = nearest_input(kind, x, sigma, pose, None);
                 let r = pose_error(kind, x, phi, sigma, pose);
                 [r.x, r.y, r.z]
             })
@@ -638,6 +833,8 @@ pub(crate) fn pose_residuals(motion: &Motion, assembly: &Assembly) -> Option<Vec
         Dimensions::Trammel(x) => of(Kind::Trammel, x.as_slice()),
         Dimensions::Geared2R(x) => of(Kind::Geared2R, x.as_slice()),
         Dimensions::Geared2RSlider(x) => of(Kind::Geared2RSlider, x.as_slice()),
+        Dimensions::SixBar(x, inner) => of(Kind::SixBar { inner }, x.as_slice()),
+        Dimensions::SixBarSlider(x, inner) => of(Kind::SixBarSlider { inner }, x.as_slice()),
     };
     residuals.iter().all(|r| r.is_finite()).then_some(residuals)
 }
@@ -661,7 +858,10 @@ fn fit<const N: usize>(
     // A start far from the optimum may put poses near a dead centre on the wrong branch:
     // the fit is repeated on the branches its result gives them while that lowers the cost.
     for _ in 0..BRANCH_ROUNDS {
-        let (next, cost) = levenberg_marquardt(x, |x| residuals(kind, x, &sides));
+        let warm = RefCell::default();
+        let (next, cost) = levenberg_marquardt_lazy(x, |x, gradients| {
+            residuals(kind, x, &sides, &warm, gradients)
+        });
         if !(cost < after && kind.is_mechanism(next.as_slice())) {
             break;
         }
@@ -960,5 +1160,120 @@ mod tests {
             mean(&fitted) < 0.7 * mean(&separate),
             "{separate:.4?} {fitted:.4?}"
         );
+    }
+
+    /// A Stephenson six-bar's motion: the pin `P` (the body origin) on the coupler point
+    /// `(1.5, 1.2)` of the chapter 7.6 crank-rocker, the pin `Q = (4, 0.5)` on a rocker
+    /// about `(3, 7)` of the length that keeps it near the middle of its reach; its
+    /// dimensions in the layout of [`Kind::SixBar`], on the inner branch `+1`.
+    fn six_bar() -> (Vec<Pose>, [f64; 16]) {
+        let mut x = [
+            0.0, 0.0, 3.8, 0.0, 2.4, 5.0, 4.6, 1.5, 1.2, 0.0, 0.0, 4.0, 0.5, 3.0, 7.0, 0.0,
+        ];
+        let kind = Kind::SixBar { inner: 1.0 };
+        let c0 = Vector2::new(x[13], x[14]);
+        let reach: Vec<f64> = (0..360)
+            .map(|k| (kind.driven(&x, TAU * k as f64 / 360.0) - c0).norm())
+            .collect();
+        let (lo, hi) = reach
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
+        // Within the dyad's reach `r ± l` with a margin at every crank angle.
+        let l = 4.0f64.hypot(0.5);
+        x[15] = 0.5 * (lo + hi);
+        assert!(hi - lo < 1.6 * l, "{lo} {hi}");
+        let poses = (0..100)
+            .map(|i| placed(kind, &x, TAU * i as f64 / 100.0, 1.0))
+            .collect();
+        (poses, x)
+    }
+
+    /// From its exact constraints, the pose fit brings a noisy six-bar's pose residuals to
+    /// the noise (as a four-bar's), keeping its type and its inner four-bar's circuit,
+    /// whichever of its pivots the four-bar is read from; the ranking's residuals are the
+    /// fit's.
+    #[test]
+    fn the_pose_fit_brings_a_noisy_six_bar_to_its_maximum_likelihood() {
+        let (clean, x) = six_bar();
+        let unit = Normalized {
+            center: Vector2::zeros(),
+            scale: 1.0,
+            poses: clean.clone(),
+        };
+        let crank_rocker = outer_four_bar(&unit, &x, 1.0).expect("the crank turns fully");
+        // The same four-bar read from its other pivot is a rocker-crank, its input rocking:
+        // the circuit through the first pose's pin.
+        let reversed = FourBar::new(
+            [Point::new(3.8, 0.0), Point::origin()],
+            4.6,
+            5.0,
+            2.4,
+            [3.5, -1.2],
+        )
+        .unwrap();
+        assert_eq!(reversed.grashof(), Grashof::RockerCrank);
+        let near = |c: &usize| {
+            let traced = reversed.circuit(*c, 720).unwrap();
+            let pin = clean[0].apply(Point::origin());
+            traced
+                .points
+                .iter()
+                .map(|q| (q - pin).norm())
+                .fold(f64::MAX, f64::min)
+        };
+        let circuit = (0..2).min_by(|a, b| near(a).total_cmp(&near(b))).unwrap();
+        assert!(near(&circuit) < 0.05, "{}", near(&circuit));
+        let rocker_crank = Mechanism::FourBar {
+            linkage: reversed,
+            grashof: reversed.grashof(),
+            circuit,
+        };
+        let clean_motion = Motion::new(clean.clone(), true).unwrap();
+        let s = motion_scale(&clean_motion);
+        let rms = |r: &[f64]| (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
+        let mut rng = SplitMix64::new(5);
+        for draw in 0..4 {
+            let motion = noisy(&clean, s, &mut rng);
+            let mechanism = if draw % 2 == 0 {
+                &crank_rocker
+            } else {
+                &rocker_crank
+            };
+            let mut driver = PointConstraint {
+                family: "four-bar",
+                body_point: [0.0, 0.0],
+                fixed: FixedCurve::FourBar {
+                    mechanism: mechanism.clone(),
+                },
+                error: 0.0,
+                undetermined: false,
+            };
+            driver.error = constraint_error(&motion, &driver);
+            let follower = circle_or_arc(
+                &motion,
+                Point::new(x[11], x[12]),
+                Point::new(x[13], x[14]),
+                x[15],
+            );
+            let assembly = assemble(&motion, &driver, &follower).unwrap();
+            assert_eq!(assembly.type_name, "six-bar");
+            let refined = refine(&motion, &assembly).expect("the fit lowers the pose errors");
+            assert_eq!(refined.type_name, "six-bar");
+            let (before, after) = (
+                rms(&pose_residuals(&motion, &assembly).unwrap()),
+                rms(&pose_residuals(&motion, &refined).unwrap()),
+            );
+            // 300 residuals of standard deviation 0.003, less 100 inputs and 16 dimensions
+            // fitted: the optimum leaves about 0.003 · √(184 / 300) = 0.0023.
+            assert!(
+                after < before && after < 0.0026 && after > 0.002,
+                "{before} -> {after}"
+            );
+            assert!(
+                refined.verification.unassembled == 0,
+                "{:?}",
+                refined.verification
+            );
+        }
     }
 }

@@ -197,8 +197,9 @@ fn table_8_2_maps_and_best_points() {
     assert!(maps.join("best-points.png").exists());
 }
 
-/// The best circle constraint of a Table 9.1 motion, and the results built on it.
-fn table_9_1(dir: &Path, how: &str) -> (f64, Vec<Value>) {
+/// The best circle constraint of a Table 9.1 motion, the results built on it, and the first
+/// result.
+fn table_9_1(dir: &Path, how: &str) -> (f64, Vec<Value>, Value) {
     let file = example("library/examples/table9.1-control-positions.csv");
     let report = query(
         dir,
@@ -229,14 +230,15 @@ fn table_9_1(dir: &Path, how: &str) -> (f64, Vec<Value>) {
         .filter(|r| (r["error"].as_f64().unwrap() - circle).abs() <= 1e-12 * circle)
         .cloned()
         .collect();
-    (circle, on_circle)
+    (circle, on_circle, report["results"][0].clone())
 }
 
 /// Chapter 9.7 gives Table 9.1 as positions to interpolate: the B-spline motion through
 /// them (`--interpolate`) fits its best circle at 2.74e-3 where the motion they control
 /// (`--bspline`) fits at 3.31e-3, and the mechanisms on that circle assemble at more poses
 /// (on the tiny library 2 unassembled poses over them against 6; on the default library
-/// none against 9), one of them, passing, at every pose.
+/// none against 9). The first answer, a crank on a circle fitted with the rest of its
+/// mechanism to the poses, passes and assembles at every pose.
 #[test]
 fn table_9_1_as_positions_to_interpolate() {
     let dir = tempfile::tempdir().unwrap();
@@ -246,19 +248,25 @@ fn table_9_1_as_positions_to_interpolate() {
             .map(|r| r["verification"]["unassembled"].as_u64().unwrap())
             .sum()
     };
-    let (controlled, as_controls) = table_9_1(dir.path(), "--bspline");
+    let (controlled, as_controls, _) = table_9_1(dir.path(), "--bspline");
     assert!((controlled - 3.31e-3).abs() < 0.01e-3, "{controlled}");
-    let (interpolated, built) = table_9_1(dir.path(), "--interpolate");
+    let (interpolated, built, first) = table_9_1(dir.path(), "--interpolate");
     assert!((interpolated - 2.74e-3).abs() < 0.01e-3, "{interpolated}");
     assert!(!built.is_empty(), "no mechanism on the best circle");
-    // Ranked by the criterion, not by constraint error, the first on the circle may be
-    // one that passes with a pose or two out of reach on this noisy-looking task; one that
-    // assembles at every pose and passes must be among them.
+    // On this noisy-looking task the mechanisms are fitted to the poses before they are
+    // ranked, their circles with them: the first answer's crank is no longer the best
+    // circle of the separate fits, but it follows every pose.
+    let families: Vec<&Value> = first["constraints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| &c["family"])
+        .collect();
     assert!(
-        built
-            .iter()
-            .any(|r| r["verification"]["unassembled"] == 0 && r["passed"] == true),
-        "{built:#?}"
+        first["passed"] == true
+            && first["verification"]["unassembled"] == 0
+            && families.contains(&&Value::from("circle")),
+        "{first:#?}"
     );
     assert!(
         unassembled(&built) < unassembled(&as_controls),

@@ -29,6 +29,9 @@ const PAIRED: usize = 16;
 /// A task whose estimated noise exceeds this (of the motion size) is noisy.
 const NOISY: f64 = 1e-4;
 
+/// Six-bars fitted to a noisy task's poses, at most ([`mechanisms`]).
+const FITTED_SIX_BARS: usize = 4;
+
 /// On a noisy task, one pose in this many may be out of a mechanism's reach.
 const UNREACHED: usize = 25;
 
@@ -112,33 +115,53 @@ pub(super) fn mechanisms(
     }
     let poses = motion.poses().len();
     let noisy = noise.is_some_and(|n| n > NOISY);
-    // On a noisy task the four-bars, slider-cranks and trammels get the dimensions of the
-    // maximum-likelihood fit of their motion to the poses (`pose_fit`) before they are
-    // ranked: the pair is found on the evidence of its constraints fitted separately, and
-    // the refined mechanism explains the poses better, which is what the criterion weighs.
-    // A refinement is kept only when its defects are no worse. An exact task's constraints
-    // are exact already.
+    // On a noisy task the four-bars, slider-cranks, trammels, geared 2Rs and six-bars get
+    // the dimensions of the maximum-likelihood fit of their motion to the poses (`pose_fit`)
+    // before they are ranked: the pair is found on the evidence of its constraints fitted
+    // separately, and the refined mechanism explains the poses better, which is what the
+    // criterion weighs. A six-bar's fit (16 dimensions) costs several four-bars': only the
+    // `FITTED_SIX_BARS` six-bars of the best criteria before it are fitted. A refinement is
+    // kept only when its defects are no worse. An exact task's constraints are exact
+    // already.
     if noisy {
         let flaws = |a: &Assembly| {
             a.defects
                 .as_ref()
                 .map(|d| (d.order_defect, d.branch_defect))
         };
-        assemblies.par_iter_mut().try_for_each(|a| {
-            crate::cancel::check()?;
-            if let Some(mut refined) = refine(motion, a) {
-                refined.defects = defects(motion, &refined);
-                let no_worse = match (flaws(&refined), flaws(a)) {
-                    (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
-                    (None, None) => true,
-                    _ => false,
-                };
-                if no_worse {
-                    *a = refined;
+        let mut six_bars: Vec<(f64, usize)> = assemblies
+            .par_iter()
+            .enumerate()
+            .filter(|(_, a)| matches!(a.mechanism, Assembled::SixBar { .. }))
+            .map(|(i, a)| (pose_criterion(motion, a, scale).value, i))
+            .collect();
+        six_bars.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let unfitted: Vec<usize> = six_bars
+            .iter()
+            .skip(FITTED_SIX_BARS)
+            .map(|(_, i)| *i)
+            .collect();
+        assemblies
+            .par_iter_mut()
+            .enumerate()
+            .try_for_each(|(i, a)| {
+                crate::cancel::check()?;
+                if unfitted.contains(&i) {
+                    return Ok(());
                 }
-            }
-            Ok::<(), crate::error::Error>(())
-        })?;
+                if let Some(mut refined) = refine(motion, a) {
+                    refined.defects = defects(motion, &refined);
+                    let no_worse = match (flaws(&refined), flaws(a)) {
+                        (Some((o, b)), Some((o0, b0))) => o <= o0 && b <= b0,
+                        (None, None) => true,
+                        _ => false,
+                    };
+                    if no_worse {
+                        *a = refined;
+                    }
+                }
+                Ok::<(), crate::error::Error>(())
+            })?;
     }
     let mut ranked: Vec<Ranked> = assemblies
         .into_par_iter()
@@ -389,8 +412,8 @@ pub const RESIDUALS_PER_POSE: usize = 2;
 
 /// The [`Criterion`] of `a` over its pose residuals, three a task pose: the weighted
 /// distance `(Δx / s, Δy / s, Δθ)` (`s` the motion size `scale`) from each task pose to the
-/// mechanism's motion. For a four-bar, slider-crank or elliptical trammel that is its
-/// nearest pose, the input searched (`pose_fit`); for the others the motion is
+/// mechanism's motion. For a four-bar, slider-crank, elliptical trammel, geared 2R or
+/// six-bar (with a crank that turns fully) that is its nearest pose, the input searched (`pose_fit`); for the others the motion is
 /// interpolated through the poses it takes near the task poses
 /// ([`reassembled`]; `nearest_on_motion`), so that only the distance across the motion
 /// counts, as in the maximum-likelihood fit (`pose_fit`), not the placement's slip along
