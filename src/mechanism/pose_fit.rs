@@ -416,8 +416,8 @@ enum Dimensions {
     SixBarSlider(SVector<f64, 15>, f64),
 }
 
-/// The dimensions of a four-bar's, slider-crank's, elliptical trammel's or geared 2R's
-/// `assembly`; `None` for another type.
+/// The dimensions of a four-bar's, slider-crank's, elliptical trammel's, geared 2R's or
+/// six-bar's `assembly`; `None` for another type.
 fn dimensions(task: &Normalized, assembly: &Assembly) -> Option<Dimensions> {
     let [Constraint::Point(p), Constraint::Point(q)] = &assembly.constraints else {
         return None;
@@ -568,12 +568,25 @@ fn inner_four_bar(task: &Normalized, mechanism: &Mechanism) -> Option<([f64; 9],
         read.coupler_point[0] / s,
         read.coupler_point[1] / s,
     ];
+    [1.0, -1.0]
+        .into_iter()
+        .find(|&inner| traces(task, &x, inner, &read, pin, at.coupler_point))
+        .map(|inner| (x, inner))
+}
+
+/// Whether the six-bar dimensions `x` on the inner branch `inner` put the coupler point at
+/// `point` when their crank turns to `pin` about `read`'s first pivot (both fixed-frame).
+fn traces(
+    task: &Normalized,
+    x: &[f64],
+    inner: f64,
+    read: &FourBar,
+    pin: Point,
+    point: Point,
+) -> bool {
     let turn = pin - read.ground[0];
-    let phi = turn.y.atan2(turn.x);
-    let point = task.fixed(at.coupler_point.into());
-    let off = |inner: f64| (Kind::SixBar { inner }.driven(&x, phi) - point).norm();
-    let inner = if off(1.0) <= off(-1.0) { 1.0 } else { -1.0 };
-    (off(inner) <= 1e-6).then_some((x, inner))
+    let driven = Kind::SixBar { inner }.driven(x, turn.y.atan2(turn.x));
+    (driven - task.fixed(point.into())).norm() <= 1e-6
 }
 
 /// The four-bar of the six-bar dimensions `x` (fitted on branch `inner`) in the task's
@@ -585,18 +598,16 @@ fn outer_four_bar(task: &Normalized, x: &[f64], inner: f64) -> Option<Mechanism>
         task.unfixed(Vector2::new(x[2], x[3])),
     ];
     let linkage = FourBar::new(ground, x[4] * s, x[5] * s, x[6] * s, [x[7] * s, x[8] * s]).ok()?;
-    let kind = Kind::SixBar { inner };
     (0..2).find_map(|circuit| {
         let traced = linkage.circuit(circuit, 8)?;
-        let phi = traced.input_angles[0] + linkage.ground_angle();
-        let at = task.fixed(traced.points[0].into());
-        (traced.full_rotation && (kind.driven(x, phi) - at).norm() <= 1e-6).then(|| {
-            Mechanism::FourBar {
+        let at = linkage.position(traced.input_angles[0], traced.branches[0])?;
+        (traced.full_rotation && traces(task, x, inner, &linkage, at.a, at.coupler_point)).then(
+            || Mechanism::FourBar {
                 grashof: linkage.grashof(),
                 linkage,
                 circuit,
-            }
-        })
+            },
+        )
     })
 }
 
